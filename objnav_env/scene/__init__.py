@@ -1,0 +1,1 @@
+"""Scenes: specification, JSON files, procedural generation, meshes, navigation."""
