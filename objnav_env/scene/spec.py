@@ -60,15 +60,31 @@ class MeshRef:
 
     ``kind == "procedural"``: built by :func:`objnav_env.scene.furniture.build_parts`
     from ``(category, variant, size, seed)``.
-    ``kind == "file"``: a mesh file (obj/glb/ply/stl) read through trimesh; ``path`` is
-    relative to the scene file's folder. The file's geometry is used in the object's
-    local frame, then placed by the object's pose (``size`` is ignored for files).
+    ``kind == "file"``: a mesh file (obj/glb/gltf/ply/stl) read through trimesh; ``path``
+    is relative to the scene file's folder. The file's geometry (only node ``node`` of
+    a glb/gltf scene if given, else all of it) is scaled by ``scale``, turned z-up if
+    it was authored ``up == "y"``, then shifted so that the centre of its bounding-box
+    footprint at its lowest point is the local origin -- the same convention as
+    procedural objects, so ``size`` is the extents of that local mesh. Get it with
+    :func:`objnav_env.scene.io.load_object_mesh`; the object's pose places it.
+
+    Attributes:
+        kind: "procedural" or "file".
+        variant: procedural shape variant.
+        seed: procedural shape seed.
+        path: mesh file (kind "file").
+        scale: uniform scale applied to the file's coordinates (kind "file").
+        up: the file's up axis, "z" or "y" (kind "file"); "y" is rotated to z up.
+        node: name of one node/geometry of a glb/gltf scene, or None for the whole file.
     """
 
     kind: str
     variant: int = 0
     seed: int = 0
     path: str | None = None
+    scale: float = 1.0
+    up: str = "z"
+    node: str | None = None
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,6 @@
+"""Policies for objnav_env, chosen by name from :data:`POLICIES`."""
+
+from agents import shortest_path as _shortest_path  # noqa: F401  (registers "shortest_path")
+from agents.base import POLICIES, Policy
+
+__all__ = ["POLICIES", "Policy"]

@@ -1,0 +1,31 @@
+"""The policy interface shared by the expert, baselines and learned agents."""
+
+from __future__ import annotations
+
+from typing import Any, Protocol
+
+import gymnasium as gym
+
+from objnav_env.registry import Registry
+
+
+class Policy(Protocol):
+    """Chooses actions for one env.
+
+    Policies are built with the env they act in (``POLICIES.build(name, env=env)``),
+    so privileged ones (the shortest-path expert) can read its ground truth.
+    """
+
+    def reset(self) -> None:
+        """Called after every ``env.reset``."""
+
+    def act(self, observation: dict[str, Any]) -> Any:
+        """An action from the env's action space."""
+
+
+POLICIES: Registry[Policy] = Registry("policy")
+
+
+def unwrap(env: gym.Env):
+    """The innermost env (``ObjNavEnv``) under any wrappers."""
+    return env.unwrapped

@@ -1,0 +1,96 @@
+"""The env's configuration: one frozen dataclass, validated, built from keyword arguments."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+from difflib import get_close_matches
+
+from objnav_env.robot import ACTION_TYPES, RobotConfig
+from objnav_env.scene.library import SPLITS
+from objnav_env.sim.simulator import RENDERERS, CameraConfig
+from objnav_env.task import TaskConfig
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Everything that defines an :class:`~objnav_env.envs.ObjNavEnv`.
+
+    Attributes:
+        split: episode split, one of "train", "val", "test".
+        perception: perception model name (see ``objnav_env.perception.PERCEPTION``).
+        aggregator: aggregation method name (see ``objnav_env.mapping.aggregators.AGGREGATORS``).
+        action_type: "continuous" (paper) or "discrete" (Habitat).
+        width: camera width, pixels.
+        height: camera height, pixels.
+        cell_size: semantic map cell size, metres.
+        nav_cell_size: navigation / collision grid cell size, metres.
+        renderer: "tiny" (CPU TinyRenderer) or "egl".
+        dataset_dir: dataset folder; None for the shipped ``scenes/``.
+        camera, robot, task: component settings (resolution fields above override the camera's).
+    """
+
+    split: str = "train"
+    perception: str = "gt"
+    aggregator: str = "ground_truth"
+    action_type: str = "continuous"
+    width: int = 160
+    height: int = 120
+    cell_size: float = 0.05
+    nav_cell_size: float = 0.05
+    renderer: str = "tiny"
+    dataset_dir: str | None = None
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    task: TaskConfig = field(default_factory=TaskConfig)
+
+    def __post_init__(self) -> None:
+        from objnav_env.mapping.aggregators import AGGREGATORS
+        from objnav_env.perception import PERCEPTION
+
+        _check_choice("split", self.split, SPLITS)
+        _check_choice("renderer", self.renderer, tuple(RENDERERS))
+        PERCEPTION.get(self.perception)
+        AGGREGATORS.get(self.aggregator)
+        ACTION_TYPES.get(self.action_type)
+        if not (0.005 <= float(self.cell_size) <= 0.5):
+            raise ValueError(f"cell_size must be in [0.005, 0.5] m, got {self.cell_size!r}")
+        if not (0.01 <= float(self.nav_cell_size) <= 0.2):
+            raise ValueError(f"nav_cell_size must be in [0.01, 0.2] m, got {self.nav_cell_size!r}")
+        # Validates the resolution through CameraConfig's own checks.
+        object.__setattr__(self, "camera", self.camera_config)
+
+    @property
+    def camera_config(self) -> CameraConfig:
+        from dataclasses import replace
+
+        return replace(self.camera, width=int(self.width), height=int(self.height))
+
+    @classmethod
+    def from_kwargs(cls, **kwargs: object) -> EnvConfig:
+        """Build from ``gymnasium.make`` keyword arguments; unknown keys are rejected
+        with a suggestion. Nested settings may be given as dicts (``task={"max_steps": 500}``)."""
+        known = {f.name: f for f in fields(cls)}
+        nested = {"camera": CameraConfig, "robot": RobotConfig, "task": TaskConfig}
+        values = {}
+        for key, value in kwargs.items():
+            if key not in known:
+                hint = get_close_matches(key, known, n=1)
+                suggestion = f" (did you mean {hint[0]!r}?)" if hint else ""
+                raise ValueError(f"unknown env option {key!r}{suggestion}; known: {', '.join(known)}")
+            if key in nested and isinstance(value, dict):
+                value = _nested(nested[key], key, value)
+            values[key] = value
+        return cls(**values)  # type: ignore[arg-type]
+
+
+def _nested(kind: type, name: str, values: dict) -> object:
+    allowed = {f.name for f in fields(kind)}
+    unknown = sorted(set(values) - allowed)
+    if unknown:
+        raise ValueError(f"unknown {name} option(s) {unknown}; known: {', '.join(sorted(allowed))}")
+    return kind(**values)
+
+
+def _check_choice(name: str, value: object, allowed: tuple[str, ...]) -> None:
+    if value not in allowed:
+        raise ValueError(f"unknown {name} {value!r}; known: {', '.join(allowed)}")

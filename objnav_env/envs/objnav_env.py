@@ -1,0 +1,312 @@
+"""The ObjectNav Gymnasium environment."""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import EzPickle
+
+from objnav_env.categories import TARGET_CATEGORIES, category_index
+from objnav_env.config import EnvConfig
+from objnav_env.envs import rendering
+from objnav_env.mapping.aggregators import AGGREGATORS
+from objnav_env.mapping.geometry import GeometryMap
+from objnav_env.mapping.grid import MapGrid
+from objnav_env.mapping.projection import Projector
+from objnav_env.metrics import EpisodeTracker
+from objnav_env.perception import PERCEPTION
+from objnav_env.robot import ACTION_TYPES, Pose2D, integrate
+from objnav_env.scene.episodes import Episode
+from objnav_env.scene.library import SceneAssets, SceneLibrary, load_split
+from objnav_env.scene.navgrid import NavGridConfig
+from objnav_env.sim.simulator import Simulator
+from objnav_env.task import ObjectNavTask, goal_distance_field
+
+_FIELD_CACHE = 16
+
+
+class ObjNavEnv(gym.Env, EzPickle):
+    """Object-goal navigation in procedurally generated apartments.
+
+    ## Description
+
+    A cylinder robot with an RGB-D camera starts in an unexplored apartment and must
+    find an instance of a target category (chair, bed, plant, toilet, tv_monitor, sofa).
+    Each step the camera frame is passed through a perception model and fused into a
+    bird's-eye-view semantic map by an aggregation method; the aggregator's *found
+    decision* (agent within the found radius of a mapped target) ends the episode. It
+    succeeds if the agent is then within 1 m of a target instance that is visible from
+    there (Habitat 2023 ObjectNav rules).
+
+    ## Action Space
+
+    ``action_type="continuous"`` (default, the paper's): ``Box(-1, 1, (2,), float32)``;
+    ``a[0]`` maps to a linear speed in [0, 0.25] m/s (-1 → stand still), ``a[1]`` to an
+    angular speed in [-30, 30] °/s (positive = left); one step lasts 1 s. Values outside
+    [-1, 1] are clipped; NaN/inf raise ``ValueError`` and leave the state unchanged.
+    ``action_type="discrete"``: ``Discrete(3)``: 0 forward 0.25 m, 1 turn left 30°,
+    2 turn right 30°. A move that would hit an obstacle stops just before it.
+
+    ## Observation Space
+
+    A ``Dict``:
+
+    - ``rgb``: ``Box(0, 255, (H, W, 3), uint8)`` camera image.
+    - ``depth``: ``Box(0, 5, (H, W, 1), float32)`` metric depth in metres; 0 = invalid
+      (closer than 0.5 m, farther than 5 m, or nothing hit).
+    - ``gps``: ``Box(-inf, inf, (2,), float32)`` position in the start pose's frame,
+      (forward, left) in metres.
+    - ``compass``: ``Box(-pi, pi, (1,), float32)`` heading relative to the start, radians.
+    - ``objectgoal``: ``Discrete(6)`` index into ``TARGET_CATEGORIES``.
+
+    ## Rewards
+
+    The released code's shaping: +1 per metre of decrease of the geodesic distance to
+    the nearest view point, -0.1 per collision, +10 for a correct found decision,
+    -0.0025 per step. The terms are in ``info["reward_terms"]``.
+
+    ## Starting State
+
+    An episode of the split (random with the env's RNG, or chosen with
+    ``reset(options={"episode_index": i})`` / ``{"episode_id": "..."}``).
+
+    ## Episode End
+
+    ``terminated`` when the found decision is raised (right or wrong); ``truncated``
+    after ``task.max_steps`` steps (1000). At the end ``info`` holds ``success``,
+    ``spl``, ``soft_spl``, ``distance_to_goal``, ``found_false_positive``,
+    ``found_false_negative`` and ``path_length``.
+
+    ## Arguments
+
+    ``gymnasium.make("objnav_env:ObjNav-v0", split="val", perception="gt",
+    aggregator="ground_truth", action_type="continuous", width=160, height=120,
+    cell_size=0.05, renderer="tiny", render_mode="rgb_array")``; see
+    :class:`~objnav_env.config.EnvConfig` for all options.
+
+    ## Version History
+
+    - v0: initial release.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+
+    def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
+        EzPickle.__init__(self, render_mode=render_mode, **kwargs)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"unknown render_mode {render_mode!r}; known: {self.metadata['render_modes']}")
+        self.render_mode = render_mode
+        self.config = config = EnvConfig.from_kwargs(**kwargs)
+        self.perception = PERCEPTION.build(config.perception)
+        self.aggregator = AGGREGATORS.build(config.aggregator)
+        if self.aggregator.needs_probabilities and not self.perception.provides_probabilities:
+            raise ValueError(
+                f"aggregator {config.aggregator!r} needs class probabilities, which perception "
+                f"{config.perception!r} does not provide"
+            )
+        self.actions = ACTION_TYPES.build(config.action_type, config=config.robot)
+        self.action_space = self.actions.space()
+        camera = config.camera
+        self.observation_space = spaces.Dict(
+            {
+                "rgb": spaces.Box(0, 255, (camera.height, camera.width, 3), np.uint8),
+                "depth": spaces.Box(0.0, camera.max_depth, (camera.height, camera.width, 1), np.float32),
+                "gps": spaces.Box(-np.inf, np.inf, (2,), np.float32),
+                "compass": spaces.Box(-np.pi, np.pi, (1,), np.float32),
+                "objectgoal": spaces.Discrete(len(TARGET_CATEGORIES)),
+            }
+        )
+        root = Path(config.dataset_dir) if config.dataset_dir else None
+        self.episodes = load_split(config.split, str(root) if root else None)
+        if not self.episodes.episodes:
+            raise ValueError(f"split {config.split!r} has no episodes")
+        nav = NavGridConfig(cell_size=config.nav_cell_size, robot_radius=config.robot.radius, robot_height=config.robot.height)
+        self.library = SceneLibrary(root, nav)
+        self._sim: Simulator | None = None
+        self._assets: SceneAssets | None = None
+        self._fields: OrderedDict[tuple[str, str], np.ndarray] = OrderedDict()
+        self._episode: Episode | None = None
+        self._task: ObjectNavTask | None = None
+        self._needs_reset = True
+
+    # ------------------------------------------------------------------ helpers
+    @property
+    def sim(self) -> Simulator:
+        if self._sim is None or self._sim.closed:
+            self._sim = Simulator(self.config.camera, self.config.renderer)
+            self._assets = None
+        return self._sim
+
+    @property
+    def pose(self) -> Pose2D:
+        """The robot's pose (world frame, metres, radians)."""
+        return self._pose
+
+    @property
+    def task(self) -> ObjectNavTask:
+        if self._task is None:
+            raise RuntimeError("call reset() first")
+        return self._task
+
+    @property
+    def assets(self) -> SceneAssets:
+        if self._assets is None:
+            raise RuntimeError("call reset() first")
+        return self._assets
+
+    def _choose_episode(self, options: dict | None) -> Episode:
+        episodes = self.episodes.episodes
+        options = options or {}
+        unknown = set(options) - {"episode_index", "episode_id"}
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {sorted(unknown)}; known: episode_index, episode_id")
+        if "episode_id" in options:
+            for episode in episodes:
+                if episode.episode_id == options["episode_id"]:
+                    return episode
+            raise ValueError(f"no episode with id {options['episode_id']!r} in split {self.config.split!r}")
+        if "episode_index" in options:
+            index = options["episode_index"]
+            if not isinstance(index, (int, np.integer)) or not 0 <= index < len(episodes):
+                raise ValueError(f"episode_index must be an int in [0, {len(episodes)}), got {index!r}")
+            return episodes[int(index)]
+        return episodes[int(self.np_random.integers(len(episodes)))]
+
+    def _load_scene(self, episode: Episode) -> None:
+        sim = self.sim
+        if self._assets is not None and self._assets.scene.name == episode.scene:
+            return
+        assets = self.library.get(self.config.split, episode.scene)
+        sim.load(assets.parts, assets.scene.lighting)
+        self._assets = assets
+        grid = assets.grid
+        hi = (grid.origin[0] + grid.shape[1] * grid.cell_size, grid.origin[1] + grid.shape[0] * grid.cell_size)
+        self.map_grid = MapGrid.covering(grid.origin, hi, self.config.cell_size)
+        self.projector = Projector(self.map_grid, sim.intrinsics)
+        self.geometry = GeometryMap(self.map_grid)
+
+    def _distance_field(self, episode: Episode) -> np.ndarray:
+        key = (episode.scene, episode.target)
+        if key not in self._fields:
+            self._fields[key] = goal_distance_field(self.assets.grid, self.episodes.goals_of(episode))
+            while len(self._fields) > _FIELD_CACHE:
+                self._fields.popitem(last=False)
+        return self._fields[key]
+
+    def _observe(self) -> dict[str, np.ndarray]:
+        frame = self.sim.render(self._pose.x, self._pose.y, self._pose.yaw)
+        self._frame = frame
+        cells = self.projector.project(frame.depth, frame.pose)
+        cells = self.projector.gather(cells, self.perception(frame))
+        self.geometry.update(cells)
+        self.aggregator.update(cells)
+        start = self._episode.start_position  # type: ignore[union-attr]
+        dx, dy = self._pose.x - start[0], self._pose.y - start[1]
+        c, s = np.cos(self._episode.start_yaw), np.sin(self._episode.start_yaw)  # type: ignore[union-attr]
+        heading = (self._pose.yaw - self._episode.start_yaw + np.pi) % (2 * np.pi) - np.pi  # type: ignore[union-attr]
+        return {
+            "rgb": frame.rgb,
+            "depth": frame.depth[:, :, None].copy(),
+            "gps": np.array([c * dx + s * dy, -s * dx + c * dy], dtype=np.float32),
+            "compass": np.array([heading], dtype=np.float32),
+            "objectgoal": int(TARGET_CATEGORIES.index(self._episode.target)),  # type: ignore[union-attr]
+        }
+
+    def _info(self) -> dict[str, Any]:
+        episode = self._episode
+        assert episode is not None
+        return {
+            "episode_id": episode.episode_id,
+            "scene": episode.scene,
+            "target": episode.target,
+            "pose": (self._pose.x, self._pose.y, self._pose.yaw),
+            "distance_to_goal": self._distance,
+            "steps": self._steps,
+        }
+
+    # --------------------------------------------------------------------- API
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        episode = self._choose_episode(options)
+        self._load_scene(episode)
+        self._episode = episode
+        assets = self.assets
+        goals = self.episodes.goals_of(episode)
+        self._task = ObjectNavTask(
+            self.config.task,
+            episode,
+            goals,
+            assets.grid,
+            assets.footprints,
+            assets.visibility_targets,
+            self.sim.first_hit_instances,
+            self.config.camera.mount_height,
+            self._distance_field(episode),
+        )
+        self._pose = Pose2D(episode.start_position[0], episode.start_position[1], episode.start_yaw)
+        self._tracker = EpisodeTracker(shortest_path=episode.geodesic_distance)
+        self._steps = 0
+        self.perception.reset(self.np_random)
+        self.geometry.reset()
+        self.aggregator.reset(self.map_grid, category_index(episode.target))
+        self._distance = self._task.distance_to_goal((self._pose.x, self._pose.y))
+        self._needs_reset = False
+        observation = self._observe()
+        return observation, self._info()
+
+    def step(self, action):
+        if self._needs_reset:
+            raise RuntimeError("the episode has ended (or never started): call reset() first")
+        motion = self.actions.motion(action)  # raises before any state changes
+        task = self.task
+        grid = self.assets.grid
+        self._pose, collided, travelled = integrate(self._pose, motion, lambda x, y: grid.is_free((x, y)))
+        self._steps += 1
+        self._tracker.path_length += travelled
+        observation = self._observe()
+        previous, self._distance = self._distance, task.distance_to_goal((self._pose.x, self._pose.y))
+        xy = (self._pose.x, self._pose.y)
+        found = self.aggregator.found(xy, self.config.task.found_radius)
+        success = found and task.is_success(xy)
+        self._tracker.found, self._tracker.success = found, success
+        terms = task.reward(previous, self._distance, collided, success)
+        terminated = bool(found)
+        truncated = bool(not terminated and self._steps >= self.config.task.max_steps)
+        info = self._info()
+        info.update(collided=bool(collided), found=bool(found), reward_terms=terms)
+        if terminated or truncated:
+            self._needs_reset = True
+            metrics = self._tracker.metrics(self._distance)
+            info.update(metrics, metrics=metrics)
+        return observation, float(sum(terms.values())), terminated, truncated, info
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode != "rgb_array" or self._episode is None:
+            return None
+        goal_ids = self._episode.goal_ids
+        footprints = [self.assets.footprints[i] for i in goal_ids if i in self.assets.footprints]
+        goal_cells = np.concatenate(footprints) if footprints else np.zeros((0, 2), np.int64)
+        # Footprints live on the navigation grid; rescale to the map grid.
+        scale = self.assets.grid.cell_size / self.map_grid.cell_size
+        goal_cells = np.clip((goal_cells * scale).astype(np.int64), 0, np.array(self.map_grid.shape) - 1)
+        map_image = rendering.top_down(
+            self.map_grid,
+            self.aggregator.labels(),
+            self.geometry.explored,
+            category_index(self._episode.target),
+            (self._pose.x, self._pose.y, self._pose.yaw),
+            goal_cells,
+            self._frame.rgb.shape[0],
+        )
+        return rendering.composite(self._frame.rgb, self._frame.semantic, map_image)
+
+    def close(self) -> None:
+        if self._sim is not None:
+            self._sim.close()
+            self._sim = None
+        self._assets = None

@@ -1,0 +1,64 @@
+"""The top-down map grid shared by projection, aggregation and ego maps."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class MapGrid:
+    """A world-aligned grid: cell (row, col) covers
+    ``x in [x0 + col*s, x0 + (col+1)*s)``, ``y in [y0 + row*s, y0 + (row+1)*s)``.
+
+    Attributes:
+        origin: world (x, y) of the corner of cell (0, 0), metres.
+        cell_size: metres per cell.
+        shape: (rows, cols).
+    """
+
+    origin: tuple[float, float]
+    cell_size: float
+    shape: tuple[int, int]
+
+    @classmethod
+    def covering(cls, lo: tuple[float, float], hi: tuple[float, float], cell_size: float) -> MapGrid:
+        """The grid of ``cell_size`` cells covering the world box ``lo``..``hi`` (metres)."""
+        if not (np.isfinite(cell_size) and 0.005 <= cell_size <= 1.0):
+            raise ValueError(f"map cell size must be in [0.005, 1.0] m, got {cell_size}")
+        cols = int(np.ceil((hi[0] - lo[0]) / cell_size))
+        rows = int(np.ceil((hi[1] - lo[1]) / cell_size))
+        return cls((float(lo[0]), float(lo[1])), float(cell_size), (rows, cols))
+
+    @property
+    def size(self) -> int:
+        return self.shape[0] * self.shape[1]
+
+    def cell_centres(self) -> tuple[np.ndarray, np.ndarray]:
+        """World x (cols,) and y (rows,) of the cell centres, metres."""
+        xs = self.origin[0] + (np.arange(self.shape[1]) + 0.5) * self.cell_size
+        ys = self.origin[1] + (np.arange(self.shape[0]) + 0.5) * self.cell_size
+        return xs, ys
+
+    def window(self, xy: tuple[float, float], radius: float) -> tuple[slice, slice]:
+        """Row and column slices of the cells within ``radius`` metres (box) of world ``xy``."""
+        col0 = int(np.floor((xy[0] - radius - self.origin[0]) / self.cell_size))
+        row0 = int(np.floor((xy[1] - radius - self.origin[1]) / self.cell_size))
+        col1 = int(np.floor((xy[0] + radius - self.origin[0]) / self.cell_size)) + 1
+        row1 = int(np.floor((xy[1] + radius - self.origin[1]) / self.cell_size)) + 1
+        return (
+            slice(max(row0, 0), min(max(row1, 0), self.shape[0])),
+            slice(max(col0, 0), min(max(col1, 0), self.shape[1])),
+        )
+
+    def any_within(self, mask: np.ndarray, xy: tuple[float, float], radius: float) -> bool:
+        """Whether any True cell of ``mask`` has its centre within ``radius`` metres of ``xy``."""
+        rows, cols = self.window(xy, radius)
+        sub = mask[rows, cols]
+        if not sub.any():
+            return False
+        r, c = np.nonzero(sub)
+        x = self.origin[0] + (c + cols.start + 0.5) * self.cell_size
+        y = self.origin[1] + (r + rows.start + 0.5) * self.cell_size
+        return bool(np.any((x - xy[0]) ** 2 + (y - xy[1]) ** 2 <= radius**2))

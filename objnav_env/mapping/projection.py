@@ -1,0 +1,133 @@
+"""Depth + pose → bird's-eye-view cells (top-most point per cell).
+
+The projector turns one frame into a :class:`CellObservation`: which map cells
+the frame sees, the height of the top-most point in each, and which pixel that
+point came from, so perception outputs can be gathered per cell without any
+per-pixel Python loop.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from objnav_env.frame import CameraIntrinsics, CameraPose
+from objnav_env.mapping.grid import MapGrid
+from objnav_env.perception.base import PerceptionOutput
+
+
+@dataclass(frozen=True)
+class CellObservation:
+    """What one frame says about the map.
+
+    Attributes:
+        cells: (N,) int64 flat indices (row * cols + col) of the observed cells, unique.
+        height: (N,) float32 height of the top-most point in each cell, metres above floor.
+        distance: (N,) float32 horizontal distance from the camera to the cell's point, metres.
+        pixel: (N,) int64 flat pixel index (v * W + u) of that top-most point.
+        labels: (N,) uint8 env category of that point, or None before gathering.
+        probabilities: (N, C) float32 class probabilities, or None.
+        uncertainty: (N,) float32 normalised entropy in [0, 1], or None.
+        class_to_category: (C,) env category index of each probability column, or None.
+    """
+
+    cells: np.ndarray
+    height: np.ndarray
+    distance: np.ndarray
+    pixel: np.ndarray
+    labels: np.ndarray | None = None
+    probabilities: np.ndarray | None = None
+    uncertainty: np.ndarray | None = None
+    class_to_category: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class ProjectionConfig:
+    """Which points enter the map.
+
+    Attributes:
+        max_height_above_camera: points higher than camera height + this are dropped, metres
+            (the paper keeps points below camera height + 0.1 m).
+    """
+
+    max_height_above_camera: float = 0.1
+
+
+class Projector:
+    """Projects frames of one camera into one map grid.
+
+    Args:
+        grid: the map grid (world frame).
+        intrinsics: camera intrinsics.
+        config: point filter settings.
+    """
+
+    def __init__(self, grid: MapGrid, intrinsics: CameraIntrinsics, config: ProjectionConfig = ProjectionConfig()):
+        self.grid = grid
+        self.intrinsics = intrinsics
+        self.config = config
+        v, u = np.mgrid[: intrinsics.height, : intrinsics.width].astype(np.float32)
+        # Per-pixel ray in the camera frame (x right, y down, z forward) at unit depth.
+        self._ray_x = ((u - intrinsics.cx) / intrinsics.fx).ravel()
+        self._ray_y = ((v - intrinsics.cy) / intrinsics.fy).ravel()
+
+    def project(self, depth: np.ndarray, pose: CameraPose) -> CellObservation:
+        """Cells seen in a depth image (H, W) metres, 0 = invalid, from camera ``pose``."""
+        d = depth.ravel()
+        valid = np.flatnonzero(d > 0)
+        d = d[valid]
+        cy, sy = np.cos(pose.yaw), np.sin(pose.yaw)
+        cp, sp = np.cos(pose.pitch), np.sin(pose.pitch)
+        # Camera axes in the world frame: right, down, forward.
+        right = np.array([sy, -cy, 0.0])
+        down = np.array([cy * sp, sy * sp, -cp])
+        forward = np.array([cy * cp, sy * cp, sp])
+        xc, yc = self._ray_x[valid] * d, self._ray_y[valid] * d
+        offset = xc[:, None] * right + yc[:, None] * down + d[:, None] * forward
+        points = offset + np.asarray(pose.position)
+        keep = points[:, 2] <= pose.position[2] + self.config.max_height_above_camera
+        grid = self.grid
+        col = np.floor((points[:, 0] - grid.origin[0]) / grid.cell_size).astype(np.int64)
+        row = np.floor((points[:, 1] - grid.origin[1]) / grid.cell_size).astype(np.int64)
+        keep &= (row >= 0) & (row < grid.shape[0]) & (col >= 0) & (col < grid.shape[1])
+        cells = (row * grid.shape[1] + col)[keep]
+        height = points[keep, 2].astype(np.float32)
+        pixel = valid[keep]
+        horizontal = np.hypot(offset[keep, 0], offset[keep, 1]).astype(np.float32)
+        # Top-most point per cell: sort by (cell, height) and keep each cell's last entry.
+        order = np.lexsort((height, cells))
+        cells, height, pixel, horizontal = cells[order], height[order], pixel[order], horizontal[order]
+        last = np.ones(len(cells), dtype=bool)
+        last[:-1] = cells[1:] != cells[:-1]
+        return CellObservation(cells=cells[last], height=height[last], distance=horizontal[last], pixel=pixel[last])
+
+    @staticmethod
+    def gather(cells: CellObservation, output: PerceptionOutput, temperature: float = 1.0) -> CellObservation:
+        """Attach the perception output at each cell's pixel (labels, and probabilities if any).
+
+        Args:
+            cells: a projected observation.
+            output: the perception output of the same frame.
+            temperature: logits are divided by it before the softmax.
+        """
+        labels = output.labels.ravel()[cells.pixel]
+        if output.logits is None:
+            return CellObservation(cells.cells, cells.height, cells.distance, cells.pixel, labels)
+        classes = output.logits.shape[0]
+        logits = output.logits.reshape(classes, -1)[:, cells.pixel].T / temperature
+        logits -= logits.max(axis=1, keepdims=True)
+        probabilities = np.exp(logits)
+        probabilities /= probabilities.sum(axis=1, keepdims=True)
+        entropy = -(probabilities * np.log(np.clip(probabilities, 1e-12, None))).sum(axis=1)
+        uncertainty = (entropy / np.log(classes)).astype(np.float32)
+        return CellObservation(
+            cells.cells,
+            cells.height,
+            cells.distance,
+            cells.pixel,
+            labels,
+            probabilities.astype(np.float32),
+            uncertainty,
+            output.class_to_category,
+        )

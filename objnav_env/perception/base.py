@@ -1,0 +1,47 @@
+"""The perception interface: a camera frame in, per-pixel semantics out."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from objnav_env.frame import Frame
+from objnav_env.registry import Registry
+
+
+@dataclass(frozen=True)
+class PerceptionOutput:
+    """What a perception model says about one frame.
+
+    Attributes:
+        labels: (H, W) uint8 predicted env category index per pixel
+            (:data:`objnav_env.categories.CATEGORIES`).
+        logits: (C, H, W) float32 over the model's own C classes, or None for
+            label-only models (ground truth, detectors).
+        class_to_category: (C,) int env category index of each model class, or None.
+    """
+
+    labels: np.ndarray
+    logits: np.ndarray | None = None
+    class_to_category: np.ndarray | None = None
+
+
+class Perception(Protocol):
+    """A semantic perception model.
+
+    Attributes:
+        provides_probabilities: whether outputs carry per-pixel logits.
+    """
+
+    provides_probabilities: bool
+
+    def reset(self, rng: np.random.Generator) -> None:
+        """Start an episode; stochastic models draw from ``rng`` only."""
+
+    def __call__(self, frame: Frame) -> PerceptionOutput:
+        """Semantics of one frame."""
+
+
+PERCEPTION: Registry[Perception] = Registry("perception")

@@ -1,0 +1,21 @@
+"""Ground-truth perception: the simulator's semantic labels, unchanged."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from objnav_env.frame import Frame
+from objnav_env.perception.base import PERCEPTION, PerceptionOutput
+
+
+@PERCEPTION.register("gt")
+class GroundTruthPerception:
+    """Returns the rendered category of every pixel (no probabilities)."""
+
+    provides_probabilities = False
+
+    def reset(self, rng: np.random.Generator) -> None:
+        del rng
+
+    def __call__(self, frame: Frame) -> PerceptionOutput:
+        return PerceptionOutput(labels=frame.semantic)

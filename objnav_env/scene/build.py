@@ -1,0 +1,178 @@
+"""Build the scene + episode dataset: ``python -m objnav_env.scene.build --out scenes``.
+
+For every split, apartments are generated from fixed seed ranges, saved as scene
+JSON, and their goals (target instances with view points) and episodes (start
+pose, target, geodesic distance) are written to ``<split>/episodes.json``. Every
+episode is solvable by construction: its start has a finite geodesic distance to
+a view point.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from objnav_env.categories import TARGET_CATEGORIES
+from objnav_env.scene.episodes import Episode, EpisodeSet, Goal, save_episodes
+from objnav_env.scene.goals import distance_to_footprint, view_points
+from objnav_env.scene.library import SPLITS, build_assets
+from objnav_env.task import TaskConfig, goal_distance_field
+
+#: First generator seed of each split; scene i of a split uses SEED_BASE[split] + i.
+SEED_BASE = {"train": 100_000, "val": 200_000, "test": 300_000}
+
+
+@dataclass(frozen=True)
+class BuildConfig:
+    """Dataset sizes and episode sampling rules.
+
+    Attributes:
+        scenes: number of apartments per split.
+        episodes: number of episodes per split.
+        min_geodesic: shortest allowed start-to-goal geodesic distance, metres.
+        max_geodesic: longest allowed, metres.
+        view_point_stride: view points lie on a lattice of this many nav cells.
+        eye_height: camera height used for visibility, metres.
+    """
+
+    scenes: dict[str, int]
+    episodes: dict[str, int]
+    min_geodesic: float = 1.5
+    max_geodesic: float = 30.0
+    view_point_stride: int = 2
+    eye_height: float = 0.88
+
+
+def _scene_name(split: str, index: int) -> str:
+    return f"{split}_{index:03d}"
+
+
+def build_scene(args: tuple[str, int, int, str, BuildConfig]) -> tuple[str, dict[str, tuple[Goal, ...]], list[Episode], float]:
+    """Generate one apartment, save it, and sample its goals and episodes (a pool task)."""
+    from objnav_env.scene.generator import generate_apartment
+    from objnav_env.scene.io import save_scene
+    from objnav_env.sim.simulator import Simulator
+
+    split, index, episode_count, out, config = args
+    name = _scene_name(split, index)
+    seed = SEED_BASE[split] + index
+    started = time.perf_counter()
+    scene = generate_apartment(seed, name=name)
+    generate_seconds = time.perf_counter() - started
+    save_scene(scene, Path(out) / split / f"{name}.json")
+    assets = build_assets(scene)
+    simulator = Simulator()
+    simulator.load(assets.parts, scene.lighting)
+    grid = assets.grid
+    success_distance = TaskConfig().success_distance
+    goals: dict[str, tuple[Goal, ...]] = {}
+    for category in TARGET_CATEGORIES:
+        found = []
+        for obj in scene.objects_of(category):
+            footprint = assets.footprints.get(obj.instance_id)
+            if footprint is None or not len(footprint):
+                continue
+            points = view_points(
+                grid,
+                footprint,
+                assets.visibility_targets[obj.instance_id],
+                obj.instance_id,
+                simulator.first_hit_instances,
+                config.eye_height,
+                success_distance - 0.1,
+                config.view_point_stride,
+            )
+            if len(points):
+                centre = (obj.position[0], obj.position[1], obj.position[2] + obj.size[2] / 2)
+                found.append(Goal(obj.instance_id, category, centre, tuple(map(tuple, np.round(points, 2)))))
+        if found:
+            goals[category] = tuple(found)
+    simulator.close()
+    rng = np.random.default_rng([seed, 7])
+    episodes = []
+    fields = {c: goal_distance_field(grid, g) for c, g in goals.items()}
+    start_cells = np.argwhere(grid.navigable)
+    attempts = 0
+    while len(episodes) < episode_count and goals and attempts < 200 * max(episode_count, 1):
+        attempts += 1
+        category = str(rng.choice(sorted(goals)))
+        row, col = start_cells[rng.integers(len(start_cells))]
+        distance = float(fields[category][row, col])
+        if not (config.min_geodesic <= distance <= config.max_geodesic):
+            continue
+        xy = grid.cell_to_world(np.array([row, col]))
+        if any(
+            distance_to_footprint(grid, assets.footprints[g.instance_id], xy) <= success_distance + 0.5
+            for g in goals[category]
+        ):
+            continue
+        points = np.concatenate([np.asarray(g.view_points) for g in goals[category]])
+        episodes.append(
+            Episode(
+                episode_id=f"{name}_{len(episodes):03d}",
+                scene=name,
+                start_position=(round(float(xy[0]), 3), round(float(xy[1]), 3)),
+                start_yaw=round(float(rng.uniform(-np.pi, np.pi)), 4),
+                target=category,
+                goal_ids=tuple(g.instance_id for g in goals[category]),
+                geodesic_distance=round(distance, 3),
+                euclidean_distance=round(float(np.min(np.hypot(*(points - xy).T))), 3),
+            )
+        )
+    return name, goals, episodes, generate_seconds
+
+
+def build_dataset(out: Path, config: BuildConfig, workers: int = 2) -> dict:
+    """Build every split into ``out``; returns a summary (also written to ``out/summary.json``)."""
+    summary: dict = {"splits": {}, "seed_base": SEED_BASE}
+    for split in SPLITS:
+        count = config.scenes.get(split, 0)
+        if count == 0:
+            continue
+        (out / split).mkdir(parents=True, exist_ok=True)
+        per_scene = np.diff(np.linspace(0, config.episodes.get(split, 0), count + 1).round().astype(int))
+        tasks = [(split, i, int(per_scene[i]), str(out), config) for i in range(count)]
+        goals, episodes, seconds = {}, [], []
+        with multiprocessing.get_context("spawn").Pool(workers) as pool:
+            for name, scene_goals, scene_episodes, generate_seconds in tqdm(
+                pool.imap(build_scene, tasks), total=count, desc=f"building {split}"
+            ):
+                goals[name] = scene_goals
+                episodes.extend(scene_episodes)
+                seconds.append(generate_seconds)
+        save_episodes(EpisodeSet(split, goals, tuple(episodes)), out / split / "episodes.json")
+        summary["splits"][split] = {
+            "scenes": count,
+            "episodes": len(episodes),
+            "mean_generate_seconds": round(float(np.mean(seconds)), 3),
+            "targets": {c: sum(e.target == c for e in episodes) for c in TARGET_CATEGORIES},
+        }
+    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    return summary
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("scenes"), help="dataset folder (default: scenes)")
+    for split, scenes, episodes in (("train", 60, 1200), ("val", 15, 300), ("test", 15, 300)):
+        parser.add_argument(f"--{split}-scenes", type=int, default=scenes, help=f"apartments in {split} (default {scenes})")
+        parser.add_argument(f"--{split}-episodes", type=int, default=episodes, help=f"episodes in {split} (default {episodes})")
+    parser.add_argument("--workers", type=int, default=2, help="processes (default 2)")
+    args = parser.parse_args(argv)
+    config = BuildConfig(
+        scenes={s: getattr(args, f"{s}_scenes") for s in SPLITS},
+        episodes={s: getattr(args, f"{s}_episodes") for s in SPLITS},
+    )
+    summary = build_dataset(args.out, config, args.workers)
+    print(json.dumps(summary, indent=1))
+
+
+if __name__ == "__main__":
+    main()

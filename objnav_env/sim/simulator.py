@@ -1,0 +1,300 @@
+"""The PyBullet simulator: one DIRECT client per env, static scene bodies, a camera.
+
+This package is the only place that imports pybullet. The robot is not a pybullet
+body: its kinematics and collisions live on the navigation grid (see
+:mod:`objnav_env.robot`); pybullet renders frames and answers ray and contact
+queries.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pybullet
+from pybullet_utils.bullet_client import BulletClient
+
+from objnav_env.categories import CATEGORY_INDEX
+from objnav_env.frame import CameraIntrinsics, CameraPose, Frame
+from objnav_env.scene.meshes import Part
+from objnav_env.scene.spec import Appearance, Lighting
+from objnav_env.sim.textures import SEEDS_PER_TEXTURE, texture_file
+
+RENDERERS: dict[str, int] = {
+    "tiny": pybullet.ER_TINY_RENDERER,
+    "egl": pybullet.ER_BULLET_HARDWARE_OPENGL,
+}
+
+
+@dataclass(frozen=True)
+class CameraConfig:
+    """The robot's RGB-D camera.
+
+    Attributes:
+        width: image width, pixels.
+        height: image height, pixels.
+        hfov_deg: horizontal field of view, degrees.
+        pitch_deg: camera pitch, degrees (negative looks down).
+        mount_height: optical centre above the floor, metres.
+        min_depth: depth below this is invalid (reported as 0), metres.
+        max_depth: depth above this is invalid (reported as 0), metres.
+        shadows: let the renderer cast shadows (slower).
+    """
+
+    width: int = 160
+    height: int = 120
+    hfov_deg: float = 79.0
+    pitch_deg: float = -20.0
+    mount_height: float = 0.88
+    min_depth: float = 0.5
+    max_depth: float = 5.0
+    shadows: bool = False
+
+    def __post_init__(self) -> None:
+        if not (8 <= self.width <= 4096 and 8 <= self.height <= 4096):
+            raise ValueError(f"camera resolution must be within 8..4096 pixels, got {self.width}x{self.height}")
+        if not (1.0 <= self.hfov_deg <= 170.0):
+            raise ValueError(f"hfov_deg must be in [1, 170], got {self.hfov_deg}")
+        if not (0.0 < self.min_depth < self.max_depth):
+            raise ValueError(f"need 0 < min_depth < max_depth, got {self.min_depth}, {self.max_depth}")
+
+    @property
+    def intrinsics(self) -> CameraIntrinsics:
+        return CameraIntrinsics.from_hfov(self.width, self.height, np.deg2rad(self.hfov_deg))
+
+
+#: Near and far planes of the render, metres (depth outside min/max_depth is dropped after).
+_NEAR, _FAR = 0.05, 12.0
+_RAY_BATCH = 8192
+
+
+def _texture_folder() -> Path:
+    folder = Path(tempfile.gettempdir()) / f"objnav_env_textures_{os.getuid() if hasattr(os, 'getuid') else 0}"
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
+
+
+def _box_uvs(triangles: np.ndarray, scale: float) -> np.ndarray:
+    """Box-projected UVs (metres / scale) for unshared triangle vertices (T, 3, 3)."""
+    normals = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
+    dominant = np.abs(normals).argmax(axis=1)
+    # Project each triangle on the plane orthogonal to its dominant normal axis.
+    axes = np.array([[1, 2], [0, 2], [0, 1]])[dominant]
+    uvs = np.take_along_axis(triangles, np.repeat(axes[:, None, :], 3, axis=1), axis=2)
+    return (uvs / max(scale, 1e-3)).reshape(-1, 2)
+
+
+class Simulator:
+    """A pybullet DIRECT client holding one static scene and rendering a camera.
+
+    Args:
+        camera: camera settings.
+        renderer: ``"tiny"`` (TinyRenderer, CPU, default) or ``"egl"`` (eglRenderer plugin).
+    """
+
+    def __init__(self, camera: CameraConfig = CameraConfig(), renderer: str = "tiny") -> None:
+        if renderer not in RENDERERS:
+            raise ValueError(f"unknown renderer {renderer!r}; known: {', '.join(RENDERERS)}")
+        self.camera = camera
+        self.renderer = renderer
+        self.intrinsics = camera.intrinsics
+        self._client: BulletClient | None = BulletClient(connection_mode=pybullet.DIRECT)
+        self._egl_plugin = -1
+        if renderer == "egl":
+            self._load_egl()
+        self._projection = self._client.computeProjectionMatrixFOV(
+            fov=float(np.rad2deg(self.intrinsics.vfov_rad)),
+            aspect=camera.width / camera.height,
+            nearVal=_NEAR,
+            farVal=_FAR,
+        )
+        self._lighting = Lighting()
+        self._textures: dict[tuple[str, int], int] = {}
+        # Segmentation look-up tables indexed by body unique id + 1 (background is -1).
+        self._category_lut = np.zeros(1, dtype=np.uint8)
+        self._instance_lut = np.zeros(1, dtype=np.int32)
+        self._robot_probe = -1
+
+    # ----------------------------------------------------------------- lifecycle
+    def _load_egl(self) -> None:
+        import pkgutil
+
+        loader = pkgutil.get_loader("eglRenderer")
+        if loader is None:
+            raise RuntimeError("renderer='egl' needs pybullet's eglRenderer plugin, which was not found")
+        self._egl_plugin = self.client.loadPlugin(loader.get_filename(), "_eglRendererPlugin")
+        if self._egl_plugin < 0:
+            raise RuntimeError("pybullet could not load the eglRenderer plugin (is EGL/Mesa installed?)")
+
+    @property
+    def client(self) -> BulletClient:
+        if self._client is None:
+            raise RuntimeError("the simulator is closed")
+        return self._client
+
+    @property
+    def closed(self) -> bool:
+        return self._client is None
+
+    def close(self) -> None:
+        """Disconnect the client; safe to call twice."""
+        client = getattr(self, "_client", None)  # absent if __init__ failed early
+        if client is not None:
+            try:
+                client.disconnect()  # BulletClient forgets its id, so its finaliser is a no-op
+            except pybullet.error:
+                pass
+            self._client = None
+
+    def __del__(self) -> None:  # pragma: no cover - depends on GC timing
+        self.close()
+
+    # --------------------------------------------------------------------- scene
+    def load(self, parts: Sequence[Part], lighting: Lighting = Lighting()) -> None:
+        """Replace the current scene by ``parts`` (static bodies, one per instance and look).
+
+        ``resetSimulation`` frees all previous shapes (removing bodies one by one leaks).
+        """
+        client = self.client
+        client.resetSimulation()
+        self._textures.clear()
+        self._lighting = lighting
+        groups: dict[tuple[int, str, Appearance], list[np.ndarray]] = {}
+        for part in parts:
+            groups.setdefault((part.instance_id, part.category, part.appearance), []).append(
+                np.asarray(part.mesh.triangles, dtype=np.float64)
+            )
+        categories, instances = [0], [0]
+        for (instance_id, category, appearance), triangle_sets in groups.items():
+            body = self._create_body(np.concatenate(triangle_sets), appearance)
+            while len(categories) <= body + 1:
+                categories.append(0)
+                instances.append(0)
+            categories[body + 1] = CATEGORY_INDEX[category]
+            instances[body + 1] = instance_id
+        self._category_lut = np.asarray(categories, dtype=np.uint8)
+        self._instance_lut = np.asarray(instances, dtype=np.int32)
+        self._robot_probe = -1
+
+    def _texture(self, appearance: Appearance) -> int:
+        key = (appearance.texture, appearance.texture_seed % SEEDS_PER_TEXTURE)
+        if key not in self._textures:
+            path = texture_file(appearance.texture, appearance.texture_seed, _texture_folder())
+            self._textures[key] = self.client.loadTexture(str(path))
+        return self._textures[key]
+
+    def _create_body(self, triangles: np.ndarray, appearance: Appearance) -> int:
+        client = self.client
+        vertices = triangles.reshape(-1, 3)
+        indices = np.arange(len(vertices), dtype=np.int32)
+        normals = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
+        normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
+        rgba = [*appearance.color, 1.0]
+        visual = client.createVisualShape(
+            pybullet.GEOM_MESH,
+            vertices=vertices.tolist(),
+            indices=indices.tolist(),
+            uvs=_box_uvs(triangles, appearance.texture_scale).tolist(),
+            normals=np.repeat(normals, 3, axis=0).tolist(),
+            rgbaColor=rgba,
+        )
+        collision = client.createCollisionShape(
+            pybullet.GEOM_MESH, vertices=vertices.tolist(), indices=indices.tolist()
+        )
+        body = client.createMultiBody(baseMass=0, baseCollisionShapeIndex=collision, baseVisualShapeIndex=visual)
+        if appearance.texture != "plain":
+            client.changeVisualShape(body, -1, textureUniqueId=self._texture(appearance), rgbaColor=rgba)
+        return body
+
+    # -------------------------------------------------------------------- camera
+    def camera_pose(self, x: float, y: float, yaw: float) -> CameraPose:
+        """Camera pose of a robot at world (x, y) metres heading ``yaw`` radians."""
+        return CameraPose((float(x), float(y), self.camera.mount_height), float(yaw), np.deg2rad(self.camera.pitch_deg))
+
+    def render(self, x: float, y: float, yaw: float) -> Frame:
+        """Render the camera of a robot at world (x, y) metres, heading ``yaw`` radians."""
+        pose = self.camera_pose(x, y, yaw)
+        eye = np.asarray(pose.position)
+        cp, sp = np.cos(pose.pitch), np.sin(pose.pitch)
+        forward = np.array([np.cos(yaw) * cp, np.sin(yaw) * cp, sp])
+        up = np.array([-np.cos(yaw) * sp, -np.sin(yaw) * sp, cp])
+        view = self.client.computeViewMatrix(eye.tolist(), (eye + forward).tolist(), up.tolist())
+        light = self._lighting
+        width, height = self.camera.width, self.camera.height
+        _, _, rgba, depth_buffer, segmentation = self.client.getCameraImage(
+            width,
+            height,
+            viewMatrix=view,
+            projectionMatrix=self._projection,
+            renderer=RENDERERS[self.renderer],
+            lightDirection=list(light.direction),
+            lightColor=list(light.color),
+            lightAmbientCoeff=light.ambient,
+            lightDiffuseCoeff=light.diffuse,
+            lightSpecularCoeff=light.specular,
+            shadow=int(self.camera.shadows),
+        )
+        rgb = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()
+        buffer = np.asarray(depth_buffer, dtype=np.float32).reshape(height, width)
+        depth = (_FAR * _NEAR / (_FAR - (_FAR - _NEAR) * buffer)).astype(np.float32)
+        body = self._lut_index(np.asarray(segmentation, dtype=np.int64).reshape(height, width))
+        depth[body == 0] = 0.0
+        depth[(depth < self.camera.min_depth) | (depth > self.camera.max_depth)] = 0.0
+        return Frame(
+            rgb=rgb,
+            depth=depth,
+            semantic=self._category_lut[body],
+            instance=self._instance_lut[body],
+            pose=pose,
+            intrinsics=self.intrinsics,
+        )
+
+    # ------------------------------------------------------------------- queries
+    def first_hit_instances(self, origins: np.ndarray, targets: np.ndarray) -> np.ndarray:
+        """Instance id of the first thing each ray hits (0 for structure or nothing).
+
+        Args:
+            origins: (N, 3) ray starts, world frame, metres.
+            targets: (N, 3) ray ends, world frame, metres.
+        """
+        origins = np.asarray(origins, dtype=np.float64).reshape(-1, 3)
+        targets = np.asarray(targets, dtype=np.float64).reshape(-1, 3)
+        hits = np.zeros(len(origins), dtype=np.int32)
+        for start in range(0, len(origins), _RAY_BATCH):
+            stop = start + _RAY_BATCH
+            results = self.client.rayTestBatch(origins[start:stop].tolist(), targets[start:stop].tolist())
+            bodies = self._lut_index(np.array([r[0] for r in results], dtype=np.int64))
+            hits[start:stop] = self._instance_lut[bodies]
+        return hits
+
+    def _lut_index(self, body_ids: np.ndarray) -> np.ndarray:
+        """Index into the look-up tables: body id + 1, and 0 for anything unknown."""
+        index = body_ids + 1
+        index[(index < 0) | (index >= len(self._category_lut))] = 0
+        return index
+
+    def robot_contacts(self, x: float, y: float, radius: float, height: float, lift: float = 0.03) -> list[int]:
+        """Body ids a robot cylinder at world (x, y) would touch (a test oracle).
+
+        The cylinder spans z in ``[lift, height]`` metres so that it does not touch the floor.
+        """
+        client = self.client
+        length = height - lift
+        if self._robot_probe < 0:
+            shape = client.createCollisionShape(pybullet.GEOM_CYLINDER, radius=radius, height=length)
+            self._robot_probe = client.createMultiBody(0, shape, -1, basePosition=[x, y, lift + length / 2])
+        client.resetBasePositionAndOrientation(self._robot_probe, [x, y, lift + length / 2], [0, 0, 0, 1])
+        touching = set()
+        for body in range(client.getNumBodies()):
+            uid = client.getBodyUniqueId(body)
+            if uid == self._robot_probe:
+                continue
+            if client.getClosestPoints(self._robot_probe, uid, distance=0.0):
+                touching.add(uid)
+        # Park the probe far below the floor so rays and renders never meet it.
+        client.resetBasePositionAndOrientation(self._robot_probe, [0, 0, -100], [0, 0, 0, 1])
+        return sorted(touching)

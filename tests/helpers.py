@@ -1,0 +1,43 @@
+"""Small handmade scenes for unit tests (no generator involved)."""
+
+from __future__ import annotations
+
+import trimesh
+
+from objnav_env.scene.meshes import Part, structure_parts
+from objnav_env.scene.spec import Appearance, Room, Scene, Wall
+
+
+def appearance(color=(0.7, 0.7, 0.7), texture="plain") -> Appearance:
+    return Appearance(color, texture, 1, 0.5)
+
+
+def two_room_scene() -> Scene:
+    """Two rooms (5x4 m and 2.9x4 m) joined by a 1 m doorway at x = 5.05, y in [1.5, 2.5]."""
+    rooms = (
+        Room("living_room", (0.0, 0.0, 5.0, 4.0), appearance((0.6, 0.5, 0.4), "wood")),
+        Room("bedroom", (5.1, 0.0, 8.0, 4.0), appearance((0.5, 0.5, 0.6), "tiles")),
+    )
+    wall = appearance((0.9, 0.9, 0.85), "noise")
+    walls = (
+        Wall((-0.05, -0.05), (8.05, -0.05), 0.1, 2.5, wall),
+        Wall((-0.05, 4.05), (8.05, 4.05), 0.1, 2.5, wall),
+        Wall((-0.05, -0.05), (-0.05, 4.05), 0.1, 2.5, wall),
+        Wall((8.05, -0.05), (8.05, 4.05), 0.1, 2.5, wall),
+        Wall((5.05, 0.0), (5.05, 1.5), 0.1, 2.5, wall),
+        Wall((5.05, 2.5), (5.05, 4.0), 0.1, 2.5, wall),
+    )
+    return Scene("two_rooms", 0, 2.5, rooms, walls, (), ())
+
+
+def box_part(size, centre_xy, category="sofa", instance_id=1, z0=0.0) -> Part:
+    mesh = trimesh.creation.box(extents=size)
+    mesh.apply_translation((centre_xy[0], centre_xy[1], z0 + size[2] / 2))
+    return Part(mesh, category, instance_id, appearance((0.2, 0.6, 0.3), "checker"))
+
+
+def two_room_parts(with_box: bool = True) -> list[Part]:
+    parts = structure_parts(two_room_scene())
+    if with_box:
+        parts.append(box_part((0.8, 0.5, 0.7), (3.0, 2.0)))
+    return parts

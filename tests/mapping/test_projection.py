@@ -1,0 +1,68 @@
+import numpy as np
+import pytest
+from helpers import two_room_parts, two_room_scene
+
+from objnav_env.categories import CATEGORY_INDEX
+from objnav_env.mapping.aggregators import AGGREGATORS
+from objnav_env.mapping.geometry import GeometryMap
+from objnav_env.mapping.grid import MapGrid
+from objnav_env.mapping.projection import Projector
+from objnav_env.perception import PERCEPTION
+from objnav_env.sim.simulator import CameraConfig, Simulator
+
+
+@pytest.fixture(scope="module")
+def world():
+    simulator = Simulator(CameraConfig(width=160, height=120))
+    simulator.load(two_room_parts(), two_room_scene().lighting)
+    grid = MapGrid.covering((-0.5, -0.5), (8.5, 4.5), 0.05)
+    yield simulator, grid
+    simulator.close()
+
+
+def test_projected_box_lands_on_its_footprint(world):
+    sim, grid = world
+    projector = Projector(grid, sim.intrinsics)
+    frame = sim.render(1.0, 2.0, 0.0)
+    cells = projector.gather(projector.project(frame.depth, frame.pose), PERCEPTION.build("gt")(frame))
+    assert len(np.unique(cells.cells)) == len(cells.cells)
+    rows, cols = np.divmod(cells.cells, grid.shape[1])
+    x = grid.origin[0] + (cols + 0.5) * grid.cell_size
+    y = grid.origin[1] + (rows + 0.5) * grid.cell_size
+    sofa = cells.labels == CATEGORY_INDEX["sofa"]
+    assert sofa.sum() > 20
+    # The box spans x in [2.6, 3.4], y in [1.75, 2.25], height 0.7 m.
+    assert x[sofa].min() >= 2.6 - 0.06 and x[sofa].max() <= 3.4 + 0.06
+    assert y[sofa].min() >= 1.75 - 0.06 and y[sofa].max() <= 2.25 + 0.06
+    assert cells.height[sofa].max() == pytest.approx(0.7, abs=0.03)
+    floor = cells.labels == CATEGORY_INDEX["floor"]
+    assert np.abs(cells.height[floor]).max() < 0.03
+    assert cells.distance.min() >= 0.5 * np.cos(np.deg2rad(60))
+
+
+def test_points_above_camera_are_dropped(world):
+    sim, grid = world
+    projector = Projector(grid, sim.intrinsics)
+    frame = sim.render(4.5, 2.0, np.pi)  # facing the left wall, 4.5 m away
+    cells = projector.project(frame.depth, frame.pose)
+    assert cells.height.max() <= 0.88 + 0.1 + 1e-4
+
+
+def test_ground_truth_aggregator_and_geometry(world):
+    sim, grid = world
+    projector = Projector(grid, sim.intrinsics)
+    aggregator = AGGREGATORS.build("ground_truth")
+    aggregator.reset(grid, CATEGORY_INDEX["sofa"])
+    geometry = GeometryMap(grid)
+    assert not aggregator.found((2.0, 2.0), 1.0)
+    for x in (1.0, 1.5):
+        frame = sim.render(x, 2.0, 0.0)
+        cells = projector.gather(projector.project(frame.depth, frame.pose), PERCEPTION.build("gt")(frame))
+        aggregator.update(cells)
+        geometry.update(cells)
+    assert aggregator.target_mask().sum() > 20
+    assert aggregator.uncertainty() is None
+    assert aggregator.found((2.0, 2.0), 1.0)  # the box face is 0.6 m away
+    assert not aggregator.found((1.0, 2.0), 1.0)
+    assert (geometry.occupied & aggregator.target_mask()).sum() == aggregator.target_mask().sum()
+    assert geometry.explored.sum() > geometry.occupied.sum()

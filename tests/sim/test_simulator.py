@@ -1,0 +1,56 @@
+import numpy as np
+import pytest
+from helpers import two_room_parts, two_room_scene
+
+from objnav_env.categories import CATEGORY_INDEX
+from objnav_env.sim.simulator import CameraConfig, Simulator
+
+
+@pytest.fixture(scope="module")
+def sim():
+    simulator = Simulator(CameraConfig(width=80, height=60))
+    simulator.load(two_room_parts(), two_room_scene().lighting)
+    yield simulator
+    simulator.close()
+
+
+def test_frame_shapes_and_semantics(sim):
+    frame = sim.render(1.0, 2.0, 0.0)
+    assert frame.rgb.shape == (60, 80, 3) and frame.rgb.dtype == np.uint8
+    assert frame.depth.shape == (60, 80) and frame.depth.dtype == np.float32
+    labels = set(np.unique(frame.semantic).tolist())
+    assert {CATEGORY_INDEX["floor"], CATEGORY_INDEX["wall"], CATEGORY_INDEX["sofa"]} <= labels
+    assert set(np.unique(frame.instance).tolist()) == {0, 1}
+    valid = frame.depth > 0
+    assert frame.depth[valid].min() >= 0.5 and frame.depth.max() <= 5.0
+    # The box (instance 1) stands 1.75 m in front of the camera (its face at x = 2.6).
+    box_depth = frame.depth[(frame.instance == 1) & valid]
+    assert box_depth.min() == pytest.approx(1.6 * np.cos(np.deg2rad(20)), abs=0.25)
+
+
+def test_render_is_deterministic(sim):
+    a, b = sim.render(2.0, 1.0, 0.7), sim.render(2.0, 1.0, 0.7)
+    assert np.array_equal(a.rgb, b.rgb) and np.array_equal(a.depth, b.depth)
+
+
+def test_ray_and_contact_queries(sim):
+    hits = sim.first_hit_instances(np.array([[1.0, 2.0, 0.88], [1.0, 2.0, 0.88]]), np.array([[3.0, 2.0, 0.3], [1.0, 0.5, 0.3]]))
+    assert hits.tolist() == [1, 0]
+    assert sim.robot_contacts(3.0, 2.0, 0.18, 0.9)  # inside the box
+    assert not sim.robot_contacts(1.0, 1.0, 0.18, 0.9)
+    assert sim.robot_contacts(0.1, 1.0, 0.18, 0.9)  # touching the outer wall
+
+
+def test_close_is_idempotent():
+    simulator = Simulator(CameraConfig(width=16, height=16))
+    simulator.close()
+    simulator.close()
+    with pytest.raises(RuntimeError, match="closed"):
+        simulator.render(0, 0, 0)
+
+
+def test_bad_renderer_and_camera():
+    with pytest.raises(ValueError, match="tiny"):
+        Simulator(renderer="opengl3")
+    with pytest.raises(ValueError, match="resolution"):
+        CameraConfig(width=0)

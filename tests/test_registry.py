@@ -1,0 +1,29 @@
+import pytest
+
+from agents import POLICIES
+from objnav_env.mapping.aggregators import AGGREGATORS
+from objnav_env.perception import PERCEPTION
+from objnav_env.registry import Registry
+
+
+def test_registry_build_and_errors():
+    registry: Registry[object] = Registry("widget")
+
+    @registry.register("a")
+    class A:
+        def __init__(self, value=1):
+            self.value = value
+
+    assert registry.build("a", value=3).value == 3
+    assert "a" in registry and registry.names() == ("a",)
+    with pytest.raises(ValueError, match=r"unknown widget 'b'; known: a"):
+        registry.get("b")
+    with pytest.raises(ValueError, match="already registered"):
+        registry.register("a")(type("Other", (), {}))
+
+
+@pytest.mark.parametrize("registry", [PERCEPTION, AGGREGATORS, POLICIES])
+def test_shipped_registries_reject_unknown_names(registry):
+    assert registry.names()
+    with pytest.raises(ValueError, match="known: "):
+        registry.get("no-such-name")
