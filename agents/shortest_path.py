@@ -35,9 +35,10 @@ class ShortestPathExpert:
         heading_tolerance_deg: drive forward only when the waypoint is within this angle.
     """
 
-    def __init__(self, env: gym.Env, lookahead: float = 0.5, heading_tolerance_deg: float = 20.0) -> None:
+    def __init__(self, env: gym.Env, lookahead: float = 1.0, heading_tolerance_deg: float = 15.0) -> None:
         self.env = unwrap(env)
         self.lookahead = lookahead
+        self.preferred_clearance = 0.25
         self.tolerance = np.deg2rad(heading_tolerance_deg)
         self._field: np.ndarray | None = None
         self._key: tuple[str, str] | None = None
@@ -47,31 +48,50 @@ class ShortestPathExpert:
         key = (env.task.episode.scene, env.task.episode.target)
         if key != self._key:
             grid = env.assets.grid
-            self._field = goal_distance_field(grid, env.task.goals, traversable=grid.navigable)
+            self._field = goal_distance_field(grid, env.task.goals, cost=self._clearance_cost(grid))
             self._key = key
 
-    def _waypoint(self, rc: np.ndarray) -> np.ndarray | None:
-        """Walk down the planning field from ``rc``; None when already at a goal."""
-        field = self._field
+    def _clearance_cost(self, grid) -> np.ndarray:
+        """Step cost multiplier: 1 in open space, up to 5 next to obstacles, so that
+        paths keep to the middle of passages."""
+        low = grid.config.robot_radius + grid.config.collision_margin
+        high = grid.config.robot_radius + self.preferred_clearance
+        return 1.0 + 4.0 * np.clip((high - grid.clearance) / (high - low), 0.0, 1.0)
+
+    def _waypoint(self, xy: np.ndarray) -> np.ndarray | None:
+        """The farthest point down the geodesic field from ``xy`` that a straight drive
+        reaches through safe cells; None when already at a goal."""
         grid = self.env.assets.grid
-        if not grid.in_bounds(rc) or not np.isfinite(field[rc[0], rc[1]]):
-            field = self.env.task.distance_field  # off the planning cells: use the free-space field
+        rc = grid.world_to_cell(xy)
+        field, safe = self._field, grid.free
         if not grid.in_bounds(rc) or not np.isfinite(field[rc[0], rc[1]]):
             return None
-        current = rc.copy()
-        steps = max(1, int(self.lookahead / grid.cell_size))
-        for _ in range(steps):
-            neighbours = current + _OFFSETS
-            ok = grid.in_bounds(neighbours)
-            neighbours = neighbours[ok]
+        path = [rc]
+        for _ in range(max(1, int(self.lookahead / grid.cell_size))):
+            neighbours = path[-1] + _OFFSETS
+            neighbours = neighbours[grid.in_bounds(neighbours)]
             values = field[neighbours[:, 0], neighbours[:, 1]]
             best = int(np.argmin(values))
-            if not values[best] < field[current[0], current[1]]:
+            if not values[best] < field[path[-1][0], path[-1][1]]:
                 break
-            current = neighbours[best]
-        if np.array_equal(current, rc):
+            path.append(neighbours[best])
+        if len(path) == 1:
             return None
-        return grid.cell_to_world(current)
+        for cell in reversed(path[1:]):
+            target = grid.cell_to_world(cell)
+            if self._segment_clear(xy, target, safe):
+                return target
+        # No straight drive along the path is safe from here (we are off-centre next to an
+        # obstacle): recentre in the current cell first, from where the next cell is.
+        centre = grid.cell_to_world(rc)
+        return centre if np.hypot(*(centre - xy)) > 0.01 else grid.cell_to_world(path[1])
+
+    def _segment_clear(self, start: np.ndarray, end: np.ndarray, safe: np.ndarray) -> bool:
+        grid = self.env.assets.grid
+        samples = max(2, int(np.ceil(np.hypot(*(end - start)) / (grid.cell_size / 8))) + 1)
+        points = start + np.linspace(0.0, 1.0, samples)[:, None] * (end - start)
+        cells = grid.world_to_cell(points)
+        return bool(grid.in_bounds(cells).all() and safe[cells[:, 0], cells[:, 1]].all())
 
     def _face_goal(self, x: float, y: float) -> np.ndarray:
         goals = self.env.task.goals
@@ -83,20 +103,22 @@ class ShortestPathExpert:
         del observation  # privileged: reads the env instead
         if self._field is None:
             self.reset()
-        env = self.env
-        pose = env.pose
-        grid = env.assets.grid
-        rc = grid.world_to_cell(np.array([pose.x, pose.y]))
-        waypoint = self._waypoint(rc)
-        arrived = waypoint is None
-        aim = self._face_goal(pose.x, pose.y) if arrived else waypoint
-        error = _wrap(float(np.arctan2(aim[1] - pose.y, aim[0] - pose.x)) - pose.yaw)
-        if arrived and abs(error) < np.deg2rad(10):
-            error = np.deg2rad(30)  # facing the goal but not found yet: look around
-        distance = 0.0 if arrived else float(np.hypot(aim[0] - pose.x, aim[1] - pose.y))
+        pose = self.env.pose
+        xy = np.array([pose.x, pose.y])
+        waypoint = self._waypoint(xy)
+        if waypoint is None:  # at a view point: face the goal, then look around
+            aim = self._face_goal(pose.x, pose.y)
+            error = _wrap(float(np.arctan2(aim[1] - pose.y, aim[0] - pose.x)) - pose.yaw)
+            if abs(error) < np.deg2rad(10):
+                error = np.deg2rad(30)
+            return self._command(error, 0.0)
+        error = _wrap(float(np.arctan2(waypoint[1] - pose.y, waypoint[0] - pose.x)) - pose.yaw)
+        distance = float(np.hypot(*(waypoint - xy)))
         return self._command(error, distance if abs(error) < self.tolerance else 0.0)
 
     def _command(self, heading_error: float, distance: float) -> Any:
+        """Turn in place by the heading error, or drive ``distance`` metres along an arc
+        whose chord points at the waypoint (an arc turning by 2e has its chord at e)."""
         config = self.env.config.robot
         actions = self.env.actions
         if isinstance(actions, DiscreteAction):
@@ -106,6 +128,7 @@ class ShortestPathExpert:
         assert isinstance(actions, ContinuousAction)
         max_turn = np.deg2rad(config.max_angular_speed_deg) * config.step_duration
         max_distance = config.max_linear_speed * config.step_duration
-        angular = float(np.clip(heading_error / max_turn, -1.0, 1.0))
+        rotation = 2.0 * heading_error if distance > 0 else heading_error
+        angular = float(np.clip(rotation / max_turn, -1.0, 1.0))
         linear = float(np.clip(distance / max_distance, 0.0, 1.0)) * 2.0 - 1.0
         return np.array([linear, angular], dtype=np.float32)

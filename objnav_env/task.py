@@ -9,7 +9,7 @@ import numpy as np
 
 from objnav_env.scene.episodes import Episode, Goal
 from objnav_env.scene.goals import FirstHit, distance_to_footprint, visible_from
-from objnav_env.scene.navgrid import NavGrid
+from objnav_env.scene.navgrid import NavGrid, geodesic_field
 
 
 @dataclass(frozen=True)
@@ -119,9 +119,10 @@ class ObjectNavTask:
         }
 
 
-def goal_distance_field(grid: NavGrid, goals: tuple[Goal, ...], traversable: np.ndarray | None = None) -> np.ndarray:
-    """(H, W) geodesic distance (metres) to the nearest view point of any goal."""
+def goal_distance_field(grid: NavGrid, goals: tuple[Goal, ...], cost: np.ndarray | None = None) -> np.ndarray:
+    """(H, W) geodesic distance (metres) over free cells to the nearest view point of any goal
+    (a cost-to-go if a per-cell ``cost`` multiplier is given)."""
     points = [np.asarray(g.view_points, dtype=np.float64).reshape(-1, 2) for g in goals]
     cells = grid.world_to_cell(np.concatenate(points)) if points else np.zeros((0, 2), np.int64)
     cells = cells[grid.in_bounds(cells)]
-    return grid.geodesic_distances(cells, traversable)
+    return geodesic_field(grid.free, cells, grid.cell_size, cost)

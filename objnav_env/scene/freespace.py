@@ -111,6 +111,20 @@ class FreeSpaceGrid:
         b = self.blocked if blocked is None else blocked
         return bool((~b[self.window(rect, pad)]).any())
 
+    def free_near(self, rect: Rect, distance: float, blocked: np.ndarray | None = None) -> bool:
+        """Whether a free cell centre lies within Euclidean ``distance`` (m) of ``rect``."""
+        b = self.blocked if blocked is None else blocked
+        rs, cs = self.window(rect, distance)
+        sub = ~b[rs, cs]
+        if not sub.any():
+            return False
+        xs = self.origin[0] + (np.arange(cs.start, cs.stop) + 0.5) * self.cell
+        ys = self.origin[1] + (np.arange(rs.start, rs.stop) + 0.5) * self.cell
+        dx = np.maximum(np.maximum(rect[0] - xs, xs - rect[2]), 0.0)
+        dy = np.maximum(np.maximum(rect[1] - ys, ys - rect[3]), 0.0)
+        near = dy[:, None] ** 2 + dx[None, :] ** 2 <= distance**2
+        return bool((sub & near).any())
+
 
 def scene_bounds(scene: Scene, margin: float = 0.1) -> Rect:
     """Rectangle around all rooms and walls, world metres."""
@@ -134,7 +148,8 @@ def free_space_grid(scene: Scene, robot_radius: float = 0.18, margin: float = 0.
         The grid; cells outside the walls' extent are blocked only where an outer wall
         (inflated) covers them, so callers usually restrict to room interiors.
     """
-    grid = FreeSpaceGrid.empty(scene_bounds(scene), cell, robot_radius + margin)
+    # No margin: for generated scenes this is exactly the generator's own grid.
+    grid = FreeSpaceGrid.empty(scene_bounds(scene, margin=0.0), cell, robot_radius + margin)
     for w in scene.walls:
         grid.add(wall_rect(w))
     for obj in scene.objects:

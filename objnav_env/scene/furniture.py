@@ -37,6 +37,7 @@ __all__ = [
     "PROCEDURAL_CATEGORIES",
     "build_parts",
     "sample_size",
+    "size_bounds",
     "variant_count",
 ]
 
@@ -182,6 +183,16 @@ def variant_count(category: str) -> int:
     """
     _variant(category, 0)
     return len(_REGISTRY[category])
+
+
+def size_bounds(category: str, variant: int) -> tuple[Range, Range, Range]:
+    """The (width, depth, height) ranges, metres, that :func:`sample_size` draws from.
+
+    Raises:
+        ValueError: on an unknown category or a variant out of range.
+    """
+    v = _variant(category, variant)
+    return (v.width, v.width if v.square else v.depth, v.height)
 
 
 def sample_size(category: str, variant: int, rng: np.random.Generator) -> Size:

@@ -17,6 +17,7 @@ from objnav_env.scene.furniture_prims import (
     cyl_axis,
     cyl_z,
     ellipsoid,
+    fill_xy_top,
     fit_group,
     frustum_z,
     legs4,
@@ -82,7 +83,7 @@ def plant_leaves(s: Size, rng: np.random.Generator) -> Parts:
         reach = np.sin(tilt) * length / 2
         c = np.array([reach * np.sin(yaw), -reach * np.cos(yaw), h + np.cos(tilt) * length / 2])
         leaves.append(rotated_box_z(c, (rng.uniform(0.06, 0.12), 0.012, length), yaw, tilt))
-    leaves = fit_group(leaves, (-hx, -hy, h - 0.05), (hx, hy, sz))
+    leaves = fill_xy_top(fit_group(leaves, (-hx, -hy, h - 0.05), (hx, hy, sz)), hx, hy, h - 0.05, sz)
     return parts + [(m, FOLIAGE) for m in leaves]
 
 
@@ -98,7 +99,7 @@ def plant_bush(s: Size, rng: np.random.Generator) -> Parts:
         zc = h + rad * rng.uniform(0.6, 1.4)
         centre = (0.45 * rad * np.cos(a), 0.45 * rad * np.sin(a), zc)
         blobs.append(ellipsoid(centre, (rad, rad, rad * rng.uniform(0.8, 1.1)), subdivisions=int(k < 2)))
-    blobs = fit_group(blobs, (-hx, -hy, h - 0.05), (hx, hy, sz))
+    blobs = fill_xy_top(fit_group(blobs, (-hx, -hy, h - 0.05), (hx, hy, sz)), hx, hy, h - 0.05, sz)
     return parts + [(m, FOLIAGE) for m in blobs]
 
 
@@ -127,7 +128,8 @@ def lamp_tripod(s: Size, rng: np.random.Generator) -> Parts:
     phase = rng.uniform(0, 2 * np.pi)
     for k in range(3):
         a = phase + 2 * np.pi * k / 3
-        p0 = (foot * np.cos(a), foot * np.sin(a), leg_r)
+        lift = leg_r * foot / np.hypot(foot, apex) + 1e-4  # the tilted cap rim just clears z = 0
+        p0 = (foot * np.cos(a), foot * np.sin(a), lift)
         parts.append((cyl_axis(p0, (0.0, 0.0, apex), leg_r, sections=6), FRAME))
     parts.append((cyl_z(0, 0, r * rng.uniform(0.7, 0.95), sz - shade_h, sz, sections=12), SHADE))
     return parts

@@ -244,14 +244,34 @@ def vessel(
     return trimesh.Trimesh(vertices=verts, faces=faces, process=False)
 
 
+def fill_xy_top(meshes: list[trimesh.Trimesh], hx: float, hy: float, z0: float, z1: float) -> list[trimesh.Trimesh]:
+    """Scale a group (per axis) so it reaches exactly ``|x| = hx``, ``|y| = hy`` and z = z1.
+
+    x and y scale about the vertical axis through the origin, z about height ``z0``
+    (its bottom stays put). For randomly arranged parts (leaves, foliage blobs) so the
+    object fills its size box.
+    """
+    verts = np.vstack([m.vertices for m in meshes])
+    sx = hx / max(np.abs(verts[:, 0]).max(), 1e-9)
+    sy = hy / max(np.abs(verts[:, 1]).max(), 1e-9)
+    sz = (z1 - z0) / max(verts[:, 2].max() - z0, 1e-9)
+    out = []
+    for m in meshes:
+        v = m.vertices.copy()
+        v[:, 0] *= sx
+        v[:, 1] *= sy
+        v[:, 2] = z0 + (v[:, 2] - z0) * sz
+        out.append(trimesh.Trimesh(vertices=v, faces=m.faces, process=False))
+    return out
+
+
 def fit_group(
     meshes: list[trimesh.Trimesh], lo: Sequence[float], hi: Sequence[float]
 ) -> list[trimesh.Trimesh]:
     """Scale and shift a group of meshes (jointly, per axis) to fit inside ``lo``..``hi``.
 
     Axes already inside the box are left alone; only offending axes are shrunk about
-    the box centre (x, y) or mapped into the box (z). Used for randomly arranged parts
-    (leaves, books) whose extents are not known in closed form.
+    the box centre (x, y) or mapped into the box (z).
     """
     verts = np.vstack([m.vertices for m in meshes])
     vlo, vhi = verts.min(axis=0), verts.max(axis=0)

@@ -84,8 +84,8 @@ def chair_office(s: Size, rng: np.random.Generator) -> Parts:
     parts: Parts = []
     for k in range(5):
         a = phase + 2 * np.pi * k / 5
-        parts.append((rotated_box_z((0.5 * r * np.cos(a), 0.5 * r * np.sin(a), 0.035), (r, 0.04, 0.04), a), LEG))
-    parts.append((cyl_z(0, 0, 0.03, 0.055, seat_h - 0.07, sections=8), LEG))
+        parts.append((rotated_box_z((0.5 * r * np.cos(a), 0.5 * r * np.sin(a), 0.02), (r, 0.04, 0.04), a), LEG))
+    parts.append((cyl_z(0, 0, 0.03, 0.04, seat_h - 0.07, sections=8), LEG))
     parts.append((box((-hx + 0.02, -hy + 0.05, seat_h - 0.07), (hx - 0.02, hy, seat_h)), SOFT))
     parts.append((box((-0.025, -hy + 0.01, seat_h - 0.07), (0.025, -hy + 0.05, seat_h + 0.15)), LEG))
     parts.append((box((-hx * 0.85, -hy, seat_h + 0.12), (hx * 0.85, -hy + 0.06, sz)), SOFT))

@@ -210,7 +210,8 @@ def check_furniture_overlaps(scene: Scene, ctx: CheckContext) -> None:
     for k, (i, a, box_a) in enumerate(placed):
         for j, b, box_b in placed[k + 1:]:
             dz = _z_overlap(a.position[2], a.position[2] + a.size[2], b.position[2], b.position[2] + b.size[2])
-            if dz <= OVERLAP_TOLERANCE:
+            reach = math.hypot(box_a.hx, box_a.hy) + math.hypot(box_b.hx, box_b.hy)
+            if dz <= OVERLAP_TOLERANCE or math.hypot(box_a.cx - box_b.cx, box_a.cy - box_b.cy) >= reach:
                 continue
             depth = penetration(box_a, box_b)
             if depth > OVERLAP_TOLERANCE:

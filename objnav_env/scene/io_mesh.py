@@ -117,17 +117,25 @@ def node_geometries(loaded: trimesh.Scene) -> list[tuple[str, str, trimesh.Trime
     return sorted(result, key=lambda item: item[0])
 
 
+@lru_cache(maxsize=8)
+def _pieces(path: str, stamp: tuple[int, int]) -> tuple[tuple[str, str, trimesh.Trimesh], ...]:
+    """:func:`node_geometries` of a file, cached (treat the meshes as read-only)."""
+    return tuple(node_geometries(_read_scene(path, stamp)))
+
+
 @lru_cache(maxsize=512)
 def _local_mesh(path: str, stamp: tuple[int, int], node: str | None, scale: float, up: str) -> LocalMesh:
-    pieces = node_geometries(_read_scene(path, stamp))
-    if node is not None:
-        pieces = [p for p in pieces if node in (p[0], p[1])][:1]
-        if not pieces:
-            names = [p[0] for p in node_geometries(_read_scene(path, stamp))]
-            raise MissingNodeError(f"mesh file {path} has no node {node!r}; its nodes: {', '.join(names) or 'none'}")
+    everything = _pieces(path, stamp)
+    if node is None:
+        pieces = list(everything)
+    else:  # a node name wins over a geometry name
+        pieces = ([p for p in everything if p[0] == node] or [p for p in everything if p[1] == node])[:1]
+    if node is not None and not pieces:
+        names = ", ".join(p[0] for p in everything) or "none"
+        raise MissingNodeError(f"mesh file {path} has no node {node!r}; its nodes: {names}")
     if not pieces:
         raise MeshFileError(f"mesh file {path} contains no triangles")
-    mesh = trimesh.util.concatenate([p[2] for p in pieces]) if len(pieces) > 1 else pieces[0][2]
+    mesh = trimesh.util.concatenate([p[2] for p in pieces]) if len(pieces) > 1 else pieces[0][2].copy()
     mesh.apply_scale(scale)
     mesh.apply_transform(UP_TRANSFORMS[up])
     (xmin, ymin, zmin), (xmax, ymax, _) = mesh.bounds
@@ -301,8 +309,9 @@ def scene_from_mesh_file(path: Path, *, up: str = "z") -> Scene:
     if up not in UP_TRANSFORMS:
         raise SceneError(f"unknown up axis {up!r}; use one of {', '.join(UP_TRANSFORMS)}", path=path, field="up")
     try:
-        loaded = _scene_of(path)
-        pieces = node_geometries(loaded)
+        _scene_of(path)
+        info = path.stat()
+        pieces = _pieces(str(path.resolve()), (info.st_mtime_ns, info.st_size))
     except MeshFileError as exc:
         raise SceneError(str(exc), path=path, field=S.ROOT) from None
     if not pieces:

@@ -18,7 +18,6 @@ from objnav_env.scene.io_validate import (
     FieldError,
     JsonObject,
     NonFinite,
-    Parser,
     array,
     check_header,
     choice,

@@ -136,8 +136,18 @@ class NavGrid:
         return geodesic_field(traversable, goal_cells, self.cell_size)
 
 
-def geodesic_field(traversable: np.ndarray, goal_cells: np.ndarray, cell_size: float) -> np.ndarray:
-    """Multi-source Dijkstra over an 8-connected boolean grid (see :meth:`NavGrid.geodesic_distances`)."""
+def geodesic_field(
+    traversable: np.ndarray, goal_cells: np.ndarray, cell_size: float, cost: np.ndarray | None = None
+) -> np.ndarray:
+    """Multi-source Dijkstra over an 8-connected boolean grid (see :meth:`NavGrid.geodesic_distances`).
+
+    Args:
+        traversable: (H, W) bool cells a path may use.
+        goal_cells: (K, 2) row, col of the sources.
+        cell_size: metres per cell.
+        cost: optional (H, W) float multiplier >= 1 of the length of steps through each
+            cell; the result is then a cost-to-go rather than a distance.
+    """
     height, width = traversable.shape
     goal_cells = np.asarray(goal_cells, dtype=np.int64).reshape(-1, 2)
     result = np.full((height, width), np.inf, dtype=np.float32)
@@ -155,7 +165,10 @@ def geodesic_field(traversable: np.ndarray, goal_cells: np.ndarray, cell_size: f
             ok[ok] &= traversable[rows[ok], c2[ok]] & traversable[r2[ok], cols[ok]]
         sources.append(index[rows[ok], cols[ok]])
         targets.append(index[r2[ok], c2[ok]])
-        weights.append(np.full(ok.sum(), np.hypot(dr, dc) * cell_size))
+        length = np.full(ok.sum(), np.hypot(dr, dc) * cell_size)
+        if cost is not None:
+            length *= (cost[rows[ok], cols[ok]] + cost[r2[ok], c2[ok]]) / 2.0
+        weights.append(length)
     n = len(rows)
     graph = coo_matrix(
         (np.concatenate(weights), (np.concatenate(sources), np.concatenate(targets))), shape=(n, n)

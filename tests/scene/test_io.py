@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import math
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
+import trimesh
 
 from objnav_env.scene.io import load_scene, save_scene, scene_from_dict, scene_to_dict
 from objnav_env.scene.spec import (
@@ -101,14 +104,13 @@ def test_save_load_round_trip(scene: Scene, tmp_path: Path) -> None:
 
 def test_save_rounds_floats(scene: Scene, tmp_path: Path) -> None:
     bed = scene.objects[0]
-    moved = Scene(**{**scene.__dict__, "objects": (ObjectSpec(**{**bed.__dict__, "yaw": 0.123456789}),
-                                                   *scene.objects[1:])})
+    moved = dataclasses.replace(scene, objects=(dataclasses.replace(bed, yaw=0.123456789), *scene.objects[1:]))
     save_scene(moved, tmp_path / "r.json")
     assert load_scene(tmp_path / "r.json").objects[0].yaw == 0.1235
 
 
 def test_save_refuses_invalid_scene(scene: Scene, tmp_path: Path) -> None:
-    bad = Scene(**{**scene.__dict__, "wall_height": -1.0})
+    bad = dataclasses.replace(scene, wall_height=-1.0)
     with pytest.raises(SceneError, match="wall_height"):
         save_scene(bad, tmp_path / "bad.json")
     assert not list(tmp_path.iterdir())
@@ -181,6 +183,12 @@ def _rename(path: str, new: str) -> Callable[[Doc], None]:
     return mutate
 
 
+def _on_text(mutate: Callable[[str], str]) -> Callable[[str], str]:
+    """Mark a mutation as working on the JSON text rather than on the dict."""
+    mutate.on_text = True  # type: ignore[attr-defined]
+    return mutate
+
+
 def _text(old: str, new: str) -> Callable[[str], str]:
     """Text mutation replacing the first ``old`` by ``new``."""
 
@@ -188,9 +196,10 @@ def _text(old: str, new: str) -> Callable[[str], str]:
         assert old in text, old
         return text.replace(old, new, 1)
 
-    return mutate
+    return _on_text(mutate)
 
 
+@_on_text
 def _truncate(text: str) -> str:
     return text[: len(text) // 2]
 
@@ -210,8 +219,8 @@ def _no_floor(doc: Doc) -> None:
 # (case id, mutation of the dict or of the JSON text, expected SceneError.field)
 BROKEN: list[tuple[str, Callable[..., Any], str]] = [
     ("truncated_json", _truncate, "$"),
-    ("not_json", lambda text: "scene: yes\n", "$"),
-    ("top_level_array", lambda text: "[" + text + "]", "$"),
+    ("not_json", _on_text(lambda text: "scene: yes\n"), "$"),
+    ("top_level_array", _on_text(lambda text: "[" + text + "]"), "$"),
     ("wrong_format", _set("format", "objnav_env.episodes"), "format"),
     ("missing_format", _delete("format"), "format"),
     ("bad_version", _set("version", 2), "version"),
@@ -273,7 +282,7 @@ BROKEN: list[tuple[str, Callable[..., Any], str]] = [
 @pytest.mark.parametrize(("mutation", "field"), [c[1:] for c in BROKEN], ids=[c[0] for c in BROKEN])
 def test_broken_document(scene: Scene, tmp_path: Path, mutation: Callable[..., Any], field: str) -> None:
     doc = copy.deepcopy(scene_to_dict(scene))
-    if mutation.__code__.co_varnames[:1] == ("text",):
+    if getattr(mutation, "on_text", False):
         text = mutation(json.dumps(doc, indent=1))
     else:
         mutation(doc)
@@ -325,10 +334,6 @@ def test_load_scene_rejects_unknown_files(tmp_path: Path) -> None:
 
 
 def test_numpy_values_are_written_as_plain_numbers(scene: Scene, tmp_path: Path) -> None:
-    import dataclasses
-
-    import numpy as np
-
     bed = scene.objects[0]
     numpy_bed = dataclasses.replace(bed, instance_id=np.int64(1), position=tuple(np.float32(v) for v in bed.position))
     save_scene(dataclasses.replace(scene, seed=np.int64(7), objects=(numpy_bed, *scene.objects[1:])),
@@ -337,8 +342,6 @@ def test_numpy_values_are_written_as_plain_numbers(scene: Scene, tmp_path: Path)
 
 
 def test_schema_example_loads(tmp_path: Path) -> None:
-    import trimesh
-
     schema = (Path(__file__).parents[2] / "objnav_env" / "scene" / "SCHEMA.md").read_text()
     example = schema.split("## Example", 1)[1].split("```json", 1)[1].split("```", 1)[0]
     (tmp_path / "meshes").mkdir()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -93,7 +94,7 @@ def test_object_meshes_match_their_files(apartment: Path) -> None:
     local.apply_translation((10.0, 0.0, 0.0))
     assert load_object_mesh(scene, chair).bounds[0][0] == pytest.approx(-0.25)
     with pytest.raises(SceneError, match="procedural"):
-        load_object_mesh(scene, type(chair)(**{**chair.__dict__, "mesh": MeshRef(kind="procedural")}))
+        load_object_mesh(scene, dataclasses.replace(chair, mesh=MeshRef(kind="procedural")))
 
 
 def test_manifest_scene_saves_and_loads(apartment: Path, tmp_path: Path) -> None:

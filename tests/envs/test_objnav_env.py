@@ -1,0 +1,218 @@
+"""The env against Gymnasium's and SB3's checkers, for every registered ID."""
+
+import multiprocessing
+import pickle
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import objnav_env
+from agents import POLICIES
+
+# Small cameras keep the checks fast; the IDs' own defaults are exercised in test_registered_defaults.
+FAST = {"split": "val", "width": 64, "height": 48}
+
+
+@pytest.fixture(params=objnav_env.ENV_IDS)
+def env(request):
+    environment = gym.make(f"objnav_env:{request.param}", **FAST)
+    yield environment
+    environment.close()
+
+
+def test_gymnasium_check_env(env):
+    from gymnasium.utils.env_checker import check_env
+
+    check_env(env.unwrapped, skip_render_check=True)
+
+
+def test_sb3_check_env(env):
+    from stable_baselines3.common.env_checker import check_env
+
+    check_env(env.unwrapped, warn=False)
+
+
+@pytest.mark.parametrize("env_id", objnav_env.ENV_IDS)
+def test_registered_defaults(env_id):
+    spec = gym.spec(f"objnav_env:{env_id}" if ":" not in env_id else env_id)
+    env = gym.make(spec, split="val")
+    camera = env.unwrapped.config.camera
+    observation, info = env.reset(seed=0)
+    assert observation["rgb"].shape == (camera.height, camera.width, 3)
+    assert observation in env.observation_space
+    env.close()
+
+
+def _rollout(env_id, seed, steps=25, **kwargs):
+    env = gym.make(f"objnav_env:{env_id}", **{**FAST, **kwargs})
+    observation, _ = env.reset(seed=seed)
+    env.action_space.seed(seed)
+    trace = [observation]
+    for _ in range(steps):
+        observation, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        trace.append(observation)
+        trace.append({"reward": np.float64(reward), "pose": np.asarray(info["pose"])})
+        if terminated or truncated:
+            observation, _ = env.reset()
+            trace.append(observation)
+    env.close()
+    return trace
+
+
+def _assert_same(a, b):
+    assert len(a) == len(b)
+    for x, y in zip(a, b):
+        assert x.keys() == y.keys()
+        for key in x:
+            np.testing.assert_array_equal(np.asarray(x[key]), np.asarray(y[key]), err_msg=key)
+
+
+@pytest.mark.parametrize("env_id", objnav_env.ENV_IDS)
+def test_same_seed_same_rollout(env_id):
+    _assert_same(_rollout(env_id, 3), _rollout(env_id, 3))
+
+
+def test_different_seeds_differ():
+    a, b = _rollout("ObjNav-v0", 1, steps=2), _rollout("ObjNav-v0", 2, steps=2)
+    assert not np.array_equal(a[0]["gps"], b[0]["gps"]) or a[0]["objectgoal"] != b[0]["objectgoal"] or not np.array_equal(a[0]["rgb"], b[0]["rgb"])
+
+
+def _make_in_subprocess(queue):
+    env = gym.make("objnav_env:ObjNav-v0", **FAST)
+    observation, _ = env.reset(seed=5)
+    queue.put(observation["rgb"].sum())
+    env.close()
+
+
+def test_make_inside_spawned_process():
+    context = multiprocessing.get_context("spawn")
+    queue = context.Queue()
+    process = context.Process(target=_make_in_subprocess, args=(queue,))
+    process.start()
+    value = queue.get(timeout=120)
+    process.join(timeout=60)
+    env = gym.make("objnav_env:ObjNav-v0", **FAST)
+    observation, _ = env.reset(seed=5)
+    assert value == observation["rgb"].sum()
+    env.close()
+
+
+def test_pickle_rebuilds_independent_env():
+    env = gym.make("objnav_env:ObjNav-v0", **FAST)
+    env.reset(seed=11)
+    clone = pickle.loads(pickle.dumps(env.unwrapped))
+    a, _ = env.reset(seed=4)
+    b, _ = clone.reset(seed=4)
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key])
+    assert clone.sim.client._client != env.unwrapped.sim.client._client
+    clone.close()
+    # Closing the clone must not affect the original's simulator.
+    env.step(env.action_space.sample())
+    env.close()
+
+
+def test_subproc_vec_env_spawn():
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    vec = make_vec_env(
+        "objnav_env:ObjNav-v0",
+        n_envs=2,
+        seed=0,
+        vec_env_cls=SubprocVecEnv,
+        vec_env_kwargs={"start_method": "spawn"},
+        env_kwargs=FAST,
+    )
+    observations = vec.reset()
+    assert observations["rgb"].shape == (2, 48, 64, 3)
+    for _ in range(3):
+        observations, rewards, dones, infos = vec.step(np.array([vec.action_space.sample() for _ in range(2)]))
+    assert rewards.shape == (2,)
+    vec.close()
+
+
+def test_bad_options_are_rejected_at_make():
+    with pytest.raises(ValueError, match="did you mean 'perception'"):
+        gym.make("objnav_env:ObjNav-v0", perceptoin="gt")
+    with pytest.raises(ValueError, match="known: gt"):
+        gym.make("objnav_env:ObjNav-v0", perception="segformer-xl")
+    with pytest.raises(ValueError, match="ground_truth"):
+        gym.make("objnav_env:ObjNav-v0", aggregator="median")
+    with pytest.raises(ValueError, match="split"):
+        gym.make("objnav_env:ObjNav-v0", split="holdout")
+    with pytest.raises(ValueError, match="resolution"):
+        gym.make("objnav_env:ObjNav-v0", width=2)
+    with pytest.raises(ValueError, match="cell_size"):
+        gym.make("objnav_env:ObjNav-v0", cell_size=0.0)
+    with pytest.raises(ValueError, match="max_steps"):
+        gym.make("objnav_env:ObjNav-v0", task={"max_steps": 0})
+
+
+def test_rejected_action_leaves_state_unchanged():
+    env = gym.make("objnav_env:ObjNav-v0", **FAST)
+    env.reset(seed=2)
+    before = env.unwrapped.pose
+    for bad in ([np.nan, 0.0], [0.0, np.inf], [1.0, 2.0, 3.0]):
+        with pytest.raises(ValueError):
+            env.step(np.array(bad, dtype=np.float32))
+        assert env.unwrapped.pose == before
+    env.step(np.array([1.0, 0.0], dtype=np.float32))  # still usable
+    env.close()
+
+
+def test_step_before_reset_and_after_end():
+    env = gym.make("objnav_env:ObjNav-v0", **FAST, task={"max_steps": 2})
+    with pytest.raises(RuntimeError, match="reset"):
+        env.unwrapped.step(np.zeros(2, np.float32))
+    env.reset(seed=0)
+    env.step(np.array([-1.0, 1.0], np.float32))
+    _, _, terminated, truncated, info = env.step(np.array([-1.0, 1.0], np.float32))
+    assert terminated or truncated
+    for key in ("success", "spl", "soft_spl", "distance_to_goal", "found_false_positive", "found_false_negative"):
+        assert key in info
+    with pytest.raises(RuntimeError, match="reset"):
+        env.unwrapped.step(np.zeros(2, np.float32))
+    env.close()
+    env.close()  # idempotent
+
+
+def test_render_composite_and_render_does_not_change_trajectory():
+    actions = [np.array([0.8, a], np.float32) for a in (0.0, 0.5, -0.5, 0.2, 0.0)]
+    finals = []
+    for render_mode in (None, "rgb_array"):
+        env = gym.make("objnav_env:ObjNav-v0", **FAST, render_mode=render_mode)
+        observation, _ = env.reset(seed=9)
+        for action in actions:
+            if render_mode:
+                image = env.render()
+                assert image.shape == (48, 64 * 2 + 48, 3) and image.dtype == np.uint8
+                env.render()
+            observation, *_ = env.step(action)
+        finals.append((observation, env.unwrapped.pose))
+        env.close()
+    (a, pose_a), (b, pose_b) = finals
+    assert pose_a == pose_b
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key])
+
+
+def test_robot_never_ends_a_step_inside_an_obstacle():
+    """Random driving, checked against pybullet's own contact query (an independent oracle)."""
+    env = gym.make("objnav_env:ObjNav-v0", **FAST)
+    rng = np.random.default_rng(0)
+    collisions = 0
+    for episode in range(3):
+        env.reset(seed=episode)
+        sim, robot = env.unwrapped.sim, env.unwrapped.config.robot
+        for _ in range(60):
+            action = np.array([rng.uniform(0.5, 1.0), rng.uniform(-0.3, 0.3)], np.float32)
+            _, _, terminated, truncated, info = env.step(action)
+            collisions += info["collided"]
+            pose = env.unwrapped.pose
+            assert not sim.robot_contacts(pose.x, pose.y, robot.radius, robot.height), (episode, pose)
+            if terminated or truncated:
+                break
+    assert collisions > 0  # the drive really pushed into obstacles
+    env.close()
