@@ -9,6 +9,7 @@ decision itself is the aggregator's).
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import gymnasium as gym
@@ -16,6 +17,8 @@ import numpy as np
 
 from agents.base import POLICIES, unwrap
 from objnav_env.robot import ContinuousAction, DiscreteAction
+from objnav_env.scene.episodes import Goal
+from objnav_env.scene.goals import distance_to_footprint
 from objnav_env.task import goal_distance_field
 
 _OFFSETS = np.array([(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)])
@@ -39,6 +42,7 @@ class ShortestPathExpert:
         self.env = unwrap(env)
         self.lookahead = lookahead
         self.preferred_clearance = 0.25
+        self.approach_margin = 0.3
         self.tolerance = np.deg2rad(heading_tolerance_deg)
         self._field: np.ndarray | None = None
         self._key: tuple[str, str] | None = None
@@ -48,8 +52,21 @@ class ShortestPathExpert:
         key = (env.task.episode.scene, env.task.episode.target)
         if key != self._key:
             grid = env.assets.grid
-            self._field = goal_distance_field(grid, env.task.goals, cost=self._clearance_cost(grid))
+            goals = tuple(self._approach_points(goal) for goal in env.task.goals)
+            self._field = goal_distance_field(grid, goals, cost=self._clearance_cost(grid))
             self._key = key
+
+    def _approach_points(self, goal: Goal) -> Goal:
+        """The goal with only the view points well inside the found radius (all of them if
+        none is): stopping at the edge of the success distance would leave the mapped
+        target just outside the aggregator's found radius."""
+        env = self.env
+        grid = env.assets.grid
+        footprint = env.assets.footprints[goal.instance_id]
+        limit = env.config.task.found_radius - self.approach_margin
+        points = np.asarray(goal.view_points).reshape(-1, 2)
+        close = [p for p in points if distance_to_footprint(grid, footprint, p) <= limit]
+        return replace(goal, view_points=tuple(map(tuple, close))) if close else goal
 
     def _clearance_cost(self, grid) -> np.ndarray:
         """Step cost multiplier: 1 in open space, up to 5 next to obstacles, so that

@@ -20,7 +20,9 @@ class TaskConfig:
         success_distance: a found decision succeeds within this horizontal distance of a
             target instance's footprint, metres (Habitat: 1.0), if the instance is visible.
         found_radius: the aggregators' found rule looks for mapped target cells within
-            this distance of the agent, metres (paper: 1.0; released code: 0.9).
+            this distance of the agent, metres. The paper defines 1.0; its released code
+            uses 0.9 to absorb the map's discretisation (a cell centre may lie half a cell
+            diagonal beyond the object point it maps), and so do we by default.
         max_steps: episode step limit (truncation).
         reward_progress: reward per metre of decrease of the geodesic distance to the goal.
         reward_collision: reward per step with a collision.
@@ -29,7 +31,7 @@ class TaskConfig:
     """
 
     success_distance: float = 1.0
-    found_radius: float = 1.0
+    found_radius: float = 0.9
     max_steps: int = 1000
     reward_progress: float = 1.0
     reward_collision: float = -0.1

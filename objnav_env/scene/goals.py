@@ -19,7 +19,7 @@ from objnav_env.scene.navgrid import NavGrid, footprint_mask
 #: (origins (N, 3), targets (N, 3)) -> (N,) instance id of the first thing hit.
 FirstHit = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
-_SAMPLE_POINTS = 16
+_SAMPLE_POINTS = 48
 
 
 def parts_by_instance(parts: Sequence[Part]) -> dict[int, list[Part]]:

@@ -125,3 +125,11 @@ def test_bad_arguments_raise_value_error() -> None:
         F.sample_size("bed", 99, np.random.default_rng(0))
     with pytest.raises(ValueError, match="positive"):
         F.build_parts("chair", 0, (0.45, 0.0, 0.9), 0)
+
+
+@pytest.mark.parametrize(("category", "variant"), CASES)
+def test_sample_size_within_bounds(category: str, variant: int) -> None:
+    bounds = F.size_bounds(category, variant)
+    for size in _sizes(category, variant, 10):
+        for value, (lo, hi) in zip(size, bounds):
+            assert lo - 1e-3 <= value <= hi + 1e-3

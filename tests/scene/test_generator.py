@@ -244,3 +244,13 @@ def test_cli_writes_png(tmp_path) -> None:  # type: ignore[no-untyped-def]
 @given(st.integers(min_value=0, max_value=2**32 - 1))
 def test_any_seed_gives_valid_apartment(seed: int) -> None:
     check_scene(generate_apartment(seed))
+
+
+def test_scene_file_round_trip(scenes: list[Scene]) -> None:
+    """Generated scenes pass the scene-file validation and survive its 4-decimal rounding."""
+    import json
+
+    from objnav_env.scene.io import scene_from_dict, scene_to_dict
+
+    for scene in scenes[:5]:
+        assert scene_from_dict(json.loads(json.dumps(scene_to_dict(scene)))) == scene
