@@ -1,10 +1,11 @@
 """The shortest-path expert: drives to the nearest view point of the target category.
 
-It is privileged: it reads the env's navigation grid and the episode's goals. It
-plans on the grid's *navigable* cells (clearance with a safety margin), follows the
-steepest descent of the geodesic distance with a 0.5 m look-ahead, and at the goal
-turns towards the nearest goal instance so that the map can see it (the found
-decision itself is the aggregator's).
+It is privileged: it reads the env's navigation grid and the episode's goals. It plans
+a clearance-weighted geodesic field over the free cells (paths keep to the middle of
+passages), aims at the farthest point down that field a straight drive reaches, checks
+each command by simulating its motion on the grid before sending it, and at the goal
+turns towards the nearest goal instance so that the map can see it. The found decision
+itself is the aggregator's.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import gymnasium as gym
 import numpy as np
 
 from agents.base import POLICIES, unwrap
-from objnav_env.robot import ContinuousAction, DiscreteAction
+from objnav_env.robot import ContinuousAction, DiscreteAction, integrate
 from objnav_env.scene.episodes import Goal
 from objnav_env.scene.goals import distance_to_footprint
 from objnav_env.task import goal_distance_field
@@ -43,6 +44,7 @@ class ShortestPathExpert:
         self.lookahead = lookahead
         self.preferred_clearance = 0.25
         self.approach_margin = 0.3
+        self.safety_margin = 0.03
         self.tolerance = np.deg2rad(heading_tolerance_deg)
         self._field: np.ndarray | None = None
         self._key: tuple[str, str] | None = None
@@ -75,12 +77,19 @@ class ShortestPathExpert:
         high = grid.config.robot_radius + self.preferred_clearance
         return 1.0 + 4.0 * np.clip((high - grid.clearance) / (high - low), 0.0, 1.0)
 
+    def _masks(self) -> tuple[np.ndarray, np.ndarray]:
+        """(safe, free): cells with a small margin beyond collision-free, and all
+        collision-free cells. Moves prefer the first and fall back to the second."""
+        grid = self.env.assets.grid
+        safe = grid.clearance >= grid.config.robot_radius + grid.config.collision_margin + self.safety_margin
+        return safe, grid.free
+
     def _waypoint(self, xy: np.ndarray) -> np.ndarray | None:
         """The farthest point down the geodesic field from ``xy`` that a straight drive
-        reaches through safe cells; None when already at a goal."""
+        reaches through safe (else free) cells; None when already at a goal."""
         grid = self.env.assets.grid
         rc = grid.world_to_cell(xy)
-        field, safe = self._field, grid.free
+        field = self._field
         if not grid.in_bounds(rc) or not np.isfinite(field[rc[0], rc[1]]):
             return None
         path = [rc]
@@ -94,12 +103,13 @@ class ShortestPathExpert:
             path.append(neighbours[best])
         if len(path) == 1:
             return None
-        for cell in reversed(path[1:]):
-            target = grid.cell_to_world(cell)
-            if self._segment_clear(xy, target, safe):
-                return target
-        # No straight drive along the path is safe from here (we are off-centre next to an
-        # obstacle): recentre in the current cell first, from where the next cell is.
+        for mask in self._masks():
+            for cell in reversed(path[1:]):
+                target = grid.cell_to_world(cell)
+                if self._segment_clear(xy, target, mask):
+                    return target
+        # No straight drive along the path is possible from here (we are off-centre next to
+        # an obstacle): recentre in the current cell first, from where the next cell is.
         centre = grid.cell_to_world(rc)
         return centre if np.hypot(*(centre - xy)) > 0.01 else grid.cell_to_world(path[1])
 
@@ -124,14 +134,60 @@ class ShortestPathExpert:
         xy = np.array([pose.x, pose.y])
         waypoint = self._waypoint(xy)
         if waypoint is None:  # at a view point: face the goal, then look around
-            aim = self._face_goal(pose.x, pose.y)
-            error = _wrap(float(np.arctan2(aim[1] - pose.y, aim[0] - pose.x)) - pose.yaw)
-            if abs(error) < np.deg2rad(10):
-                error = np.deg2rad(30)
+            error = self._heading_error(self._face_goal(pose.x, pose.y))
+            return self._command(error if abs(error) >= np.deg2rad(10) else np.deg2rad(30), 0.0)
+        if isinstance(self.env.actions, DiscreteAction):
+            return self._discrete_step(xy)
+        error = self._heading_error(waypoint)
+        if abs(error) >= self.tolerance:
             return self._command(error, 0.0)
-        error = _wrap(float(np.arctan2(waypoint[1] - pose.y, waypoint[0] - pose.x)) - pose.yaw)
+        # Drive, shortening the move if the predicted arc would leave the safe cells.
         distance = float(np.hypot(*(waypoint - xy)))
-        return self._command(error, distance if abs(error) < self.tolerance else 0.0)
+        for mask in self._masks():
+            for fraction in (1.0, 0.5, 0.25):
+                command = self._command(error, distance * fraction)
+                if not self._would_collide(command, mask):
+                    return command
+        return self._command(error if abs(error) > np.deg2rad(1) else np.deg2rad(30), 0.0)
+
+    def _discrete_step(self, xy: np.ndarray) -> int:
+        """Discrete headings cannot follow a path exactly: try a forward move after each
+        number of turns, pick the heading whose move ends lowest on the field, and turn
+        towards it (or go forward if it is the current one)."""
+        config = self.env.config.robot
+        grid = self.env.assets.grid
+        turn = np.deg2rad(config.turn_angle_deg)
+        turns = int(round(2 * np.pi / turn))
+        pose = self.env.pose
+        best, best_value = None, self._field[tuple(grid.world_to_cell(xy))]
+        for penalty, mask in zip((0.0, 0.2), self._masks()):
+            for k in sorted(range(-(turns // 2) + 1, turns // 2 + 1), key=abs):
+                heading = pose.yaw + k * turn
+                end = xy + config.forward_step * np.array([np.cos(heading), np.sin(heading)])
+                if not self._segment_clear(xy, end, mask):
+                    continue
+                value = self._field[tuple(grid.world_to_cell(end))] + 0.05 * abs(k) + penalty
+                if value < best_value - 1e-6:
+                    best, best_value = k, value
+        if best is None:  # nothing makes progress: look around
+            return DiscreteAction.TURN_LEFT
+        if best == 0:
+            return DiscreteAction.FORWARD
+        return DiscreteAction.TURN_LEFT if best > 0 else DiscreteAction.TURN_RIGHT
+
+    def _heading_error(self, point: np.ndarray) -> float:
+        pose = self.env.pose
+        return _wrap(float(np.arctan2(point[1] - pose.y, point[0] - pose.x)) - pose.yaw)
+
+    def _would_collide(self, command: Any, safe: np.ndarray) -> bool:
+        """Whether the command's motion, simulated on the grid, leaves the ``safe`` cells."""
+        grid = self.env.assets.grid
+
+        def is_safe(x: float, y: float) -> bool:
+            cell = grid.world_to_cell(np.array([x, y]))
+            return bool(grid.in_bounds(cell) and safe[cell[0], cell[1]])
+
+        return integrate(self.env.pose, self.env.actions.motion(command), is_safe)[1]
 
     def _command(self, heading_error: float, distance: float) -> Any:
         """Turn in place by the heading error, or drive ``distance`` metres along an arc

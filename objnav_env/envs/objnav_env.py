@@ -28,6 +28,8 @@ from objnav_env.sim.simulator import Simulator
 from objnav_env.task import ObjectNavTask, goal_distance_field
 
 _FIELD_CACHE = 16
+#: Bound of the gps observation, metres (apartments are far smaller).
+_GPS_RANGE = 100.0
 
 
 class ObjNavEnv(gym.Env, EzPickle):
@@ -59,7 +61,7 @@ class ObjNavEnv(gym.Env, EzPickle):
     - ``rgb``: ``Box(0, 255, (H, W, 3), uint8)`` camera image.
     - ``depth``: ``Box(0, 5, (H, W, 1), float32)`` metric depth in metres; 0 = invalid
       (closer than 0.5 m, farther than 5 m, or nothing hit).
-    - ``gps``: ``Box(-inf, inf, (2,), float32)`` position in the start pose's frame,
+    - ``gps``: ``Box(-100, 100, (2,), float32)`` position in the start pose's frame,
       (forward, left) in metres.
     - ``compass``: ``Box(-pi, pi, (1,), float32)`` heading relative to the start, radians.
     - ``objectgoal``: ``Discrete(6)`` index into ``TARGET_CATEGORIES``.
@@ -116,7 +118,7 @@ class ObjNavEnv(gym.Env, EzPickle):
             {
                 "rgb": spaces.Box(0, 255, (camera.height, camera.width, 3), np.uint8),
                 "depth": spaces.Box(0.0, camera.max_depth, (camera.height, camera.width, 1), np.float32),
-                "gps": spaces.Box(-np.inf, np.inf, (2,), np.float32),
+                "gps": spaces.Box(-_GPS_RANGE, _GPS_RANGE, (2,), np.float32),
                 "compass": spaces.Box(-np.pi, np.pi, (1,), np.float32),
                 "objectgoal": spaces.Discrete(len(TARGET_CATEGORIES)),
             }

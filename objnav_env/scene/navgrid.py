@@ -206,6 +206,9 @@ def footprint_mask(
         for polygon in polygons:
             cv2.fillConvexPoly(fine, polygon, 1, lineType=cv2.LINE_8, shift=4)
         cv2.polylines(fine, polygons, True, 1, lineType=cv2.LINE_8, shift=4)
+    # cv2 fills sub-pixels whose integer corner lies inside; growing by one sub-pixel marks
+    # every sub-pixel a triangle touches at all.
+    fine = cv2.dilate(fine, np.ones((3, 3), np.uint8))
     return fine.reshape(shape[0], sub, shape[1], sub).max(axis=(1, 3)).astype(bool)
 
 

@@ -35,8 +35,7 @@ def test_sb3_check_env(env):
 
 @pytest.mark.parametrize("env_id", objnav_env.ENV_IDS)
 def test_registered_defaults(env_id):
-    spec = gym.spec(f"objnav_env:{env_id}" if ":" not in env_id else env_id)
-    env = gym.make(spec, split="val")
+    env = gym.make(f"objnav_env:{env_id}", split="val")
     camera = env.unwrapped.config.camera
     observation, info = env.reset(seed=0)
     assert observation["rgb"].shape == (camera.height, camera.width, 3)

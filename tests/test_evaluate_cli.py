@@ -1,0 +1,50 @@
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import evaluate
+from objnav_env.evaluation import format_table
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_evaluate_writes_rows_and_prints_table(tmp_path, capsys):
+    out = tmp_path / "results.json"
+    evaluate.main(["--policy", "shortest_path", "--perception", "gt", "--split", "val", "--episodes", "3", "--out", str(out), "--no-progress"])
+    printed = capsys.readouterr().out
+    assert "SR" in printed and "shortest_path" in printed
+    data = json.loads(out.read_text())
+    (row,) = data["rows"]
+    assert row["policy"] == "shortest_path" and row["perception"] == "gt" and row["episodes"] == 3
+    for key in ("SR", "FPR", "FNR", "SPL", "SoftSPL", "DTG"):
+        assert key in row
+    assert row["SR"] + row["FPR"] + row["FNR"] == 100.0
+    (records,) = data["episodes"].values()
+    assert [r["episode_id"] for r in records] == ["val_000_000", "val_000_001", "val_000_002"]
+
+
+def test_evaluate_is_deterministic(tmp_path):
+    rows = []
+    for name in ("a.json", "b.json"):
+        evaluate.main(["--episodes", "2", "--out", str(tmp_path / name), "--no-progress"])
+        rows.append(json.loads((tmp_path / name).read_text()))
+    assert rows[0] == rows[1]
+
+
+def test_evaluate_video(tmp_path):
+    evaluate.main(["--episodes", "1", "--video", str(tmp_path / "videos"), "--no-progress"])
+    videos = list((tmp_path / "videos").glob("*.mp4"))
+    assert len(videos) == 1 and videos[0].stat().st_size > 1000
+
+
+def test_evaluate_rejects_bad_names():
+    result = subprocess.run(
+        [sys.executable, str(ROOT / "evaluate.py"), "--policy", "oracle", "--episodes", "1"], capture_output=True, text=True
+    )
+    assert result.returncode != 0 and "known: shortest_path" in result.stderr
+
+
+def test_format_table_aligns_columns():
+    table = format_table([{"policy": "p", "SR": 12.345}], columns=("policy", "SR"))
+    assert table.splitlines()[2].split() == ["p", "12.35"]

@@ -1,0 +1,43 @@
+"""Packaging: every package folder is listed, and an installed wheel finds its scenes."""
+
+import subprocess
+import sys
+import tomllib
+import zipfile
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_every_package_folder_is_in_pyproject():
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    listed = set(config["tool"]["setuptools"]["packages"])
+    found = {".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "objnav_env").rglob("__init__.py")}
+    found |= {".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "agents").rglob("__init__.py")}
+    found = {name for name in found if "__pycache__" not in name}
+    assert found <= listed, f"add these packages to pyproject.toml: {sorted(found - listed)}"
+    assert "objnav_env.scenes" in listed
+
+
+def test_wheel_ships_scenes_and_finds_them(tmp_path):
+    """Build a wheel, unpack it somewhere else, and load a val episode from it."""
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(tmp_path), str(ROOT)],
+        check=True,
+    )
+    wheel = next(tmp_path.glob("objnav_env-*.whl"))
+    names = zipfile.ZipFile(wheel).namelist()
+    assert "objnav_env/scenes/val/episodes.json" in names
+    assert any(n.startswith("objnav_env/scenes/train/train_") for n in names)
+    target = tmp_path / "site"
+    zipfile.ZipFile(wheel).extractall(target)
+    script = (
+        "import objnav_env, objnav_env.scene.library as l; "
+        "d = l.dataset_dir(); print(d); assert str(d).startswith(%r), d; "
+        "print(len(l.load_split('val').episodes))" % str(target)
+    )
+    result = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, env={"PYTHONPATH": str(target)}, capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert int(result.stdout.split()[-1]) >= 300
