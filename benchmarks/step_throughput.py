@@ -18,31 +18,47 @@ import objnav_env  # noqa: F401  (registers the IDs)
 from objnav_env.sim.simulator import RENDERERS
 
 
-def raw_render_seconds(env, repeats: int) -> float:
-    """Mean seconds of one bare getCameraImage call with the env's camera and scene."""
+def raw_render_seconds(env, poses: list[tuple[float, float, float]]) -> float:
+    """Mean seconds of one bare getCameraImage call with the env's camera, scene and light,
+    at the given robot poses (the ones the stepping visited, so both see the same views)."""
     sim = env.unwrapped.sim
-    pose = env.unwrapped.pose
-    client = sim.client
-    camera = sim.camera
-    eye = np.array([pose.x, pose.y, camera.mount_height])
+    client, camera, light = sim.client, sim.camera, env.unwrapped.assets.scene.lighting
     pitch = np.deg2rad(camera.pitch_deg)
-    forward = np.array([np.cos(pose.yaw) * np.cos(pitch), np.sin(pose.yaw) * np.cos(pitch), np.sin(pitch)])
-    view = client.computeViewMatrix(eye.tolist(), (eye + forward).tolist(), [0, 0, 1])
-    projection = sim._projection
+    views = []
+    for x, y, yaw in poses:
+        eye = np.array([x, y, camera.mount_height])
+        forward = np.array([np.cos(yaw) * np.cos(pitch), np.sin(yaw) * np.cos(pitch), np.sin(pitch)])
+        up = np.array([-np.cos(yaw) * np.sin(pitch), -np.sin(yaw) * np.sin(pitch), np.cos(pitch)])
+        views.append(client.computeViewMatrix(eye.tolist(), (eye + forward).tolist(), up.tolist()))
     started = time.perf_counter()
-    for _ in range(repeats):
-        client.getCameraImage(camera.width, camera.height, view, projection, renderer=RENDERERS[sim.renderer])
-    return (time.perf_counter() - started) / repeats
+    for view in views:
+        client.getCameraImage(
+            camera.width,
+            camera.height,
+            view,
+            sim._projection,
+            renderer=RENDERERS[sim.renderer],
+            lightDirection=list(light.direction),
+            lightColor=list(light.color),
+            lightAmbientCoeff=light.ambient,
+            lightDiffuseCoeff=light.diffuse,
+            lightSpecularCoeff=light.specular,
+            shadow=0,
+        )
+    return (time.perf_counter() - started) / len(views)
 
 
-def step_seconds(env, steps: int, seed: int) -> float:
+def step_seconds(env, steps: int, seed: int) -> tuple[float, list[tuple[float, float, float]]]:
+    """Mean seconds per env.step under random actions, and the poses rendered."""
     env.action_space.seed(seed)
+    poses = []
     started = time.perf_counter()
     for _ in range(steps):
-        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        _, _, terminated, truncated, info = env.step(env.action_space.sample())
+        poses.append(info["pose"])
         if terminated or truncated:
             env.reset(options={"episode_index": 0})
-    return (time.perf_counter() - started) / steps
+    return (time.perf_counter() - started) / steps, poses
 
 
 def main() -> None:
@@ -53,8 +69,8 @@ def main() -> None:
     env = gym.make(f"objnav_env:{args.env_id}", split="val")
     env.reset(seed=0, options={"episode_index": 0})
     pybullet_version = pybullet.getAPIVersion()
-    raw = raw_render_seconds(env, args.steps)
-    step = step_seconds(env, args.steps, seed=0)
+    step, poses = step_seconds(env, args.steps, seed=0)
+    raw = raw_render_seconds(env, poses)
     camera = env.unwrapped.config.camera
     print(f"env {args.env_id}, camera {camera.width}x{camera.height}, scene {env.unwrapped.assets.scene.name}, pybullet API {pybullet_version}")
     print(f"{'measure':38s} {'ms':>8s} {'ratio':>7s}")

@@ -58,7 +58,8 @@ class Frame:
             nothing was hit within the renderer's far plane.
         semantic: (H, W) uint8 ground-truth category index
             (:data:`objnav_env.categories.CATEGORIES`; 0 = void).
-        instance: (H, W) int32 ground-truth instance id (0 for structure and void).
+        instance: (H, W) int32 ground-truth object instance id (0 for void and for the
+            floors and walls a scene describes as rooms and wall segments).
         pose: camera pose when rendered.
         intrinsics: camera intrinsics.
     """

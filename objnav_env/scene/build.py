@@ -1,5 +1,7 @@
 """Build the scene + episode dataset: ``python -m objnav_env.scene.build --out scenes``.
 
+``--import FILE ...`` instead turns your own scenes into an episode split.
+
 For every split, apartments are generated from fixed seed ranges, saved as scene
 JSON, and their goals (target instances with view points) and episodes (start
 pose, target, geodesic distance) are written to ``<split>/episodes.json``. Every
@@ -22,7 +24,8 @@ from tqdm import tqdm
 from objnav_env.categories import TARGET_CATEGORIES
 from objnav_env.scene.episodes import Episode, EpisodeSet, Goal, save_episodes
 from objnav_env.scene.goals import distance_to_footprint, view_points
-from objnav_env.scene.library import SPLITS, build_assets
+from objnav_env.scene.library import SPLITS, build_assets, split_dir
+from objnav_env.scene.spec import Scene, SceneError
 from objnav_env.task import TaskConfig, goal_distance_field
 
 #: First generator seed of each split; scene i of a split uses SEED_BASE[split] + i.
@@ -54,19 +57,19 @@ def _scene_name(split: str, index: int) -> str:
     return f"{split}_{index:03d}"
 
 
-def build_scene(args: tuple[str, int, int, str, BuildConfig]) -> tuple[str, dict[str, tuple[Goal, ...]], list[Episode], float]:
-    """Generate one apartment, save it, and sample its goals and episodes (a pool task)."""
-    from objnav_env.scene.generator import generate_apartment
-    from objnav_env.scene.io import save_scene
+def scene_episodes(
+    scene: Scene, episode_count: int, seed: int, config: BuildConfig
+) -> tuple[dict[str, tuple[Goal, ...]], list[Episode]]:
+    """The goals (target instances with view points) and sampled episodes of one scene.
+
+    Args:
+        scene: any scene (generated or loaded from the user's files).
+        episode_count: how many episodes to sample (fewer if the scene has no reachable goals).
+        seed: seed of the episode sampling.
+        config: sampling rules.
+    """
     from objnav_env.sim.simulator import Simulator
 
-    split, index, episode_count, out, config = args
-    name = _scene_name(split, index)
-    seed = SEED_BASE[split] + index
-    started = time.perf_counter()
-    scene = generate_apartment(seed, name=name)
-    generate_seconds = time.perf_counter() - started
-    save_scene(scene, Path(out) / split / f"{name}.json")
     assets = build_assets(scene)
     simulator = Simulator()
     simulator.load(assets.parts, scene.lighting)
@@ -96,11 +99,11 @@ def build_scene(args: tuple[str, int, int, str, BuildConfig]) -> tuple[str, dict
             goals[category] = tuple(found)
     simulator.close()
     rng = np.random.default_rng([seed, 7])
-    episodes = []
+    episodes: list[Episode] = []
     fields = {c: goal_distance_field(grid, g) for c, g in goals.items()}
     start_cells = np.argwhere(grid.navigable)
     attempts = 0
-    while len(episodes) < episode_count and goals and attempts < 200 * max(episode_count, 1):
+    while len(episodes) < episode_count and goals and len(start_cells) and attempts < 200 * max(episode_count, 1):
         attempts += 1
         category = str(rng.choice(sorted(goals)))
         row, col = start_cells[rng.integers(len(start_cells))]
@@ -116,8 +119,8 @@ def build_scene(args: tuple[str, int, int, str, BuildConfig]) -> tuple[str, dict
         points = np.concatenate([np.asarray(g.view_points) for g in goals[category]])
         episodes.append(
             Episode(
-                episode_id=f"{name}_{len(episodes):03d}",
-                scene=name,
+                episode_id=f"{scene.name}_{len(episodes):03d}",
+                scene=scene.name,
                 start_position=(round(float(xy[0]), 3), round(float(xy[1]), 3)),
                 start_yaw=round(float(rng.uniform(-np.pi, np.pi)), 4),
                 target=category,
@@ -126,7 +129,44 @@ def build_scene(args: tuple[str, int, int, str, BuildConfig]) -> tuple[str, dict
                 euclidean_distance=round(float(np.min(np.hypot(*(points - xy).T))), 3),
             )
         )
+    return goals, episodes
+
+
+def build_scene(args: tuple[str, int, int, str, BuildConfig]) -> tuple[str, dict[str, tuple[Goal, ...]], list[Episode], float]:
+    """Generate one apartment, save it, and sample its goals and episodes (a pool task)."""
+    from objnav_env.scene.generator import generate_apartment
+    from objnav_env.scene.io import save_scene
+
+    split, index, episode_count, out, config = args
+    name = _scene_name(split, index)
+    seed = SEED_BASE[split] + index
+    started = time.perf_counter()
+    scene = generate_apartment(seed, name=name)
+    generate_seconds = time.perf_counter() - started
+    save_scene(scene, Path(out) / split / f"{name}.json")
+    goals, episodes = scene_episodes(scene, episode_count, seed, config)
     return name, goals, episodes, generate_seconds
+
+
+def import_scenes(paths: list[Path], out: Path, split: str, episodes_per_scene: int, config: BuildConfig) -> EpisodeSet:
+    """Turn the user's own scenes (any file :func:`~objnav_env.scene.io.load_scene` reads)
+    into a dataset split at ``out/<split>`` that the env can use (``dataset_dir=out``)."""
+    from objnav_env.scene.io import load_scene, save_scene
+
+    folder = split_dir(split, out)
+    folder.mkdir(parents=True, exist_ok=True)
+    goals, episodes = {}, []
+    for index, path in enumerate(tqdm(paths, desc=f"importing into {split}")):
+        scene = load_scene(path)
+        save_scene(scene, folder / f"{scene.name}.json")
+        scene = load_scene(folder / f"{scene.name}.json")
+        goals[scene.name], scene_list = scene_episodes(scene, episodes_per_scene, index, config)
+        if not scene_list:
+            raise SceneError("no target category of this scene is reachable: no episodes", path=path)
+        episodes.extend(scene_list)
+    episode_set = EpisodeSet(split, goals, tuple(episodes))
+    save_episodes(episode_set, folder / "episodes.json")
+    return episode_set
 
 
 def build_dataset(out: Path, config: BuildConfig, workers: int = 2) -> dict:
@@ -165,11 +205,22 @@ def main(argv: list[str] | None = None) -> None:
         parser.add_argument(f"--{split}-scenes", type=int, default=scenes, help=f"apartments in {split} (default {scenes})")
         parser.add_argument(f"--{split}-episodes", type=int, default=episodes, help=f"episodes in {split} (default {episodes})")
     parser.add_argument("--workers", type=int, default=2, help="processes (default 2)")
+    parser.add_argument(
+        "--import", dest="imports", nargs="+", type=Path, metavar="FILE",
+        help="instead of generating, import these scene files (scene JSON, mesh manifest or glb) into --split",
+    )
+    parser.add_argument("--split", default="val", choices=SPLITS, help="split to import into (with --import)")
+    parser.add_argument("--episodes-per-scene", type=int, default=20, help="episodes per imported scene (default 20)")
     args = parser.parse_args(argv)
     config = BuildConfig(
         scenes={s: getattr(args, f"{s}_scenes") for s in SPLITS},
         episodes={s: getattr(args, f"{s}_episodes") for s in SPLITS},
     )
+    if args.imports:
+        imported = import_scenes(args.imports, args.out, args.split, args.episodes_per_scene, config)
+        print(f"wrote {len(imported.episodes)} episodes of {len(imported.goals)} scenes to {args.out / args.split}")
+        print(f"use them with gymnasium.make('objnav_env:ObjNav-v0', split={args.split!r}, dataset_dir={str(args.out)!r})")
+        return
     summary = build_dataset(args.out, config, args.workers)
     print(json.dumps(summary, indent=1))
 
