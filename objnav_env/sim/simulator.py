@@ -9,6 +9,7 @@ queries.
 from __future__ import annotations
 
 import os
+import shutil
 import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -88,6 +89,16 @@ def _box_uvs(triangles: np.ndarray, scale: float) -> np.ndarray:
     return (uvs / max(scale, 1e-3)).reshape(-1, 2)
 
 
+def _write_obj(path: Path, vertices: np.ndarray, uvs: np.ndarray, normals: np.ndarray) -> None:
+    """Write unshared triangle vertices (3 per face, in order) as a Wavefront OBJ file."""
+    faces = np.arange(1, len(vertices) + 1).reshape(-1, 3)
+    lines = [f"v {x:.5f} {y:.5f} {z:.5f}" for x, y, z in vertices]
+    lines += [f"vt {u:.5f} {v:.5f}" for u, v in uvs]
+    lines += [f"vn {x:.5f} {y:.5f} {z:.5f}" for x, y, z in normals]
+    lines += [f"f {a}/{a}/{a} {b}/{b}/{b} {c}/{c}/{c}" for a, b, c in faces]
+    path.write_text("\n".join(lines) + "\n")
+
+
 class Simulator:
     """A pybullet DIRECT client holding one static scene and rendering a camera.
 
@@ -104,8 +115,10 @@ class Simulator:
         self.intrinsics = camera.intrinsics
         self._client: BulletClient | None = BulletClient(connection_mode=pybullet.DIRECT)
         self._egl_plugin = -1
+        self._mesh_folder: Path | None = None
         if renderer == "egl":
             self._load_egl()
+            self._mesh_folder = Path(tempfile.mkdtemp(prefix="objnav_env_meshes_"))
         self._projection = self._client.computeProjectionMatrixFOV(
             fov=float(np.rad2deg(self.intrinsics.vfov_rad)),
             aspect=camera.width / camera.height,
@@ -142,6 +155,10 @@ class Simulator:
 
     def close(self) -> None:
         """Disconnect the client; safe to call twice."""
+        folder = getattr(self, "_mesh_folder", None)
+        if folder is not None:
+            shutil.rmtree(folder, ignore_errors=True)
+            self._mesh_folder = None
         client = getattr(self, "_client", None)  # absent if __init__ failed early
         if client is not None:
             try:
@@ -161,6 +178,9 @@ class Simulator:
         """
         client = self.client
         client.resetSimulation()
+        if self._mesh_folder is not None:
+            for old in self._mesh_folder.iterdir():
+                old.unlink()
         self._textures.clear()
         self._lighting = lighting
         groups: dict[tuple[int, str, Appearance], list[np.ndarray]] = {}
@@ -194,14 +214,21 @@ class Simulator:
         normals = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
         normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
         rgba = [*appearance.color, 1.0]
-        visual = client.createVisualShape(
-            pybullet.GEOM_MESH,
-            vertices=vertices.tolist(),
-            indices=indices.tolist(),
-            uvs=_box_uvs(triangles, appearance.texture_scale).tolist(),
-            normals=np.repeat(normals, 3, axis=0).tolist(),
-            rgbaColor=rgba,
-        )
+        uvs = _box_uvs(triangles, appearance.texture_scale)
+        if self._mesh_folder is not None:
+            # The eglRenderer plugin only draws meshes it can read from a file.
+            path = self._mesh_folder / f"body_{len(os.listdir(self._mesh_folder))}.obj"
+            _write_obj(path, vertices, uvs, np.repeat(normals, 3, axis=0))
+            visual = client.createVisualShape(pybullet.GEOM_MESH, fileName=str(path), rgbaColor=rgba)
+        else:
+            visual = client.createVisualShape(
+                pybullet.GEOM_MESH,
+                vertices=vertices.tolist(),
+                indices=indices.tolist(),
+                uvs=uvs.tolist(),
+                normals=np.repeat(normals, 3, axis=0).tolist(),
+                rgbaColor=rgba,
+            )
         collision = client.createCollisionShape(
             pybullet.GEOM_MESH, vertices=vertices.tolist(), indices=indices.tolist()
         )

@@ -54,3 +54,20 @@ def test_bad_renderer_and_camera():
         Simulator(renderer="opengl3")
     with pytest.raises(ValueError, match="resolution"):
         CameraConfig(width=0)
+
+
+def test_egl_renderer_agrees_with_tiny_renderer():
+    frames = {}
+    for renderer in ("tiny", "egl"):
+        try:
+            simulator = Simulator(CameraConfig(width=80, height=60), renderer=renderer)
+        except RuntimeError as error:  # no EGL on this machine
+            pytest.skip(str(error))
+        simulator.load(two_room_parts(), two_room_scene().lighting)
+        frames[renderer] = simulator.render(1.0, 2.0, 0.3)
+        simulator.close()
+    agree = (frames["tiny"].semantic == frames["egl"].semantic).mean()
+    assert agree > 0.97
+    both = (frames["tiny"].depth > 0) & (frames["egl"].depth > 0)
+    relative = np.abs(frames["tiny"].depth[both] / frames["egl"].depth[both] - 1.0)
+    assert np.median(relative) < 0.02  # the two rasterisers differ by ~1 % (pixel-centre conventions)
