@@ -12,39 +12,18 @@ import time
 
 import gymnasium as gym
 import numpy as np
-import pybullet
 
 import objnav_env  # noqa: F401  (registers the IDs)
-from objnav_env.sim.simulator import RENDERERS
 
 
 def raw_render_seconds(env, poses: list[tuple[float, float, float]]) -> float:
     """Mean seconds of one bare getCameraImage call with the env's camera, scene and light,
     at the given robot poses (the ones the stepping visited, so both see the same views)."""
     sim = env.unwrapped.sim
-    client, camera, light = sim.client, sim.camera, env.unwrapped.assets.scene.lighting
-    pitch = np.deg2rad(camera.pitch_deg)
-    views = []
-    for x, y, yaw in poses:
-        eye = np.array([x, y, camera.mount_height])
-        forward = np.array([np.cos(yaw) * np.cos(pitch), np.sin(yaw) * np.cos(pitch), np.sin(pitch)])
-        up = np.array([-np.cos(yaw) * np.sin(pitch), -np.sin(yaw) * np.sin(pitch), np.cos(pitch)])
-        views.append(client.computeViewMatrix(eye.tolist(), (eye + forward).tolist(), up.tolist()))
+    views = [sim.view_matrix(*pose) for pose in poses]
     started = time.perf_counter()
     for view in views:
-        client.getCameraImage(
-            camera.width,
-            camera.height,
-            view,
-            sim._projection,
-            renderer=RENDERERS[sim.renderer],
-            lightDirection=list(light.direction),
-            lightColor=list(light.color),
-            lightAmbientCoeff=light.ambient,
-            lightDiffuseCoeff=light.diffuse,
-            lightSpecularCoeff=light.specular,
-            shadow=0,
-        )
+        sim.raw_render(view)
     return (time.perf_counter() - started) / len(views)
 
 
@@ -68,11 +47,10 @@ def main() -> None:
     args = parser.parse_args()
     env = gym.make(f"objnav_env:{args.env_id}", split="val")
     env.reset(seed=0, options={"episode_index": 0})
-    pybullet_version = pybullet.getAPIVersion()
     step, poses = step_seconds(env, args.steps, seed=0)
     raw = raw_render_seconds(env, poses)
     camera = env.unwrapped.config.camera
-    print(f"env {args.env_id}, camera {camera.width}x{camera.height}, scene {env.unwrapped.assets.scene.name}, pybullet API {pybullet_version}")
+    print(f"env {args.env_id}, camera {camera.width}x{camera.height}, scene {env.unwrapped.assets.scene.name}")
     print(f"{'measure':38s} {'ms':>8s} {'ratio':>7s}")
     print(f"{'raw getCameraImage (reference)':38s} {raw * 1e3:8.2f} {1.0:7.2f}")
     print(f"{'env.step, gt perception':38s} {step * 1e3:8.2f} {step / raw:7.2f}")

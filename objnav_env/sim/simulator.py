@@ -242,19 +242,21 @@ class Simulator:
         """Camera pose of a robot at world (x, y) metres heading ``yaw`` radians."""
         return CameraPose((float(x), float(y), self.camera.mount_height), float(yaw), np.deg2rad(self.camera.pitch_deg))
 
-    def render(self, x: float, y: float, yaw: float) -> Frame:
-        """Render the camera of a robot at world (x, y) metres, heading ``yaw`` radians."""
+    def view_matrix(self, x: float, y: float, yaw: float) -> tuple[float, ...]:
+        """The pybullet view matrix of the camera of a robot at world (x, y) m, heading ``yaw`` rad."""
         pose = self.camera_pose(x, y, yaw)
         eye = np.asarray(pose.position)
         cp, sp = np.cos(pose.pitch), np.sin(pose.pitch)
         forward = np.array([np.cos(yaw) * cp, np.sin(yaw) * cp, sp])
         up = np.array([-np.cos(yaw) * sp, -np.sin(yaw) * sp, cp])
-        view = self.client.computeViewMatrix(eye.tolist(), (eye + forward).tolist(), up.tolist())
+        return self.client.computeViewMatrix(eye.tolist(), (eye + forward).tolist(), up.tolist())
+
+    def raw_render(self, view: tuple[float, ...]) -> tuple:
+        """The bare ``getCameraImage`` call with this camera, renderer and scene light."""
         light = self._lighting
-        width, height = self.camera.width, self.camera.height
-        _, _, rgba, depth_buffer, segmentation = self.client.getCameraImage(
-            width,
-            height,
+        return self.client.getCameraImage(
+            self.camera.width,
+            self.camera.height,
             viewMatrix=view,
             projectionMatrix=self._projection,
             renderer=RENDERERS[self.renderer],
@@ -265,6 +267,11 @@ class Simulator:
             lightSpecularCoeff=light.specular,
             shadow=int(self.camera.shadows),
         )
+
+    def render(self, x: float, y: float, yaw: float) -> Frame:
+        """Render the camera of a robot at world (x, y) metres, heading ``yaw`` radians."""
+        width, height = self.camera.width, self.camera.height
+        _, _, rgba, depth_buffer, segmentation = self.raw_render(self.view_matrix(x, y, yaw))
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()
         buffer = np.asarray(depth_buffer, dtype=np.float32).reshape(height, width)
         depth = (_FAR * _NEAR / (_FAR - (_FAR - _NEAR) * buffer)).astype(np.float32)
@@ -276,7 +283,7 @@ class Simulator:
             depth=depth,
             semantic=self._category_lut[body],
             instance=self._instance_lut[body],
-            pose=pose,
+            pose=self.camera_pose(x, y, yaw),
             intrinsics=self.intrinsics,
         )
 
