@@ -150,6 +150,13 @@ class ObjNavEnv(gym.Env, EzPickle):
         return self._pose
 
     @property
+    def last_frame(self):
+        """The :class:`~objnav_env.frame.Frame` rendered by the last reset or step."""
+        if self._episode is None:
+            raise RuntimeError("call reset() first")
+        return self._frame
+
+    @property
     def task(self) -> ObjectNavTask:
         if self._task is None:
             raise RuntimeError("call reset() first")
@@ -253,7 +260,9 @@ class ObjNavEnv(gym.Env, EzPickle):
         self._pose = Pose2D(episode.start_position[0], episode.start_position[1], episode.start_yaw)
         self._tracker = EpisodeTracker(shortest_path=episode.geodesic_distance)
         self._steps = 0
-        self.perception.reset(self.np_random)
+        # A child generator: stochastic perception must not shift the env's own draws
+        # (episode choice), so the same seed gives the same episodes with any perception.
+        self.perception.reset(np.random.default_rng(self.np_random.integers(2**63)))
         self.geometry.reset()
         self.aggregator.reset(self.map_grid, category_index(episode.target))
         self._distance = self._task.distance_to_goal((self._pose.x, self._pose.y))

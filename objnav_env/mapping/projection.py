@@ -103,14 +103,16 @@ class Projector:
         return CellObservation(cells=cells[last], height=height[last], distance=horizontal[last], pixel=pixel[last])
 
     @staticmethod
-    def gather(cells: CellObservation, output: PerceptionOutput, temperature: float = 1.0) -> CellObservation:
+    def gather(cells: CellObservation, output: PerceptionOutput, temperature: float | None = None) -> CellObservation:
         """Attach the perception output at each cell's pixel (labels, and probabilities if any).
 
         Args:
             cells: a projected observation.
             output: the perception output of the same frame.
-            temperature: logits are divided by it before the softmax.
+            temperature: logits are divided by it before the softmax; defaults to the
+                output's own (calibrated) temperature.
         """
+        temperature = output.temperature if temperature is None else temperature
         labels = output.labels.ravel()[cells.pixel]
         if output.logits is None:
             return CellObservation(cells.cells, cells.height, cells.distance, cells.pixel, labels)

@@ -21,11 +21,14 @@ class PerceptionOutput:
         logits: (C, H, W) float32 over the model's own C classes, or None for
             label-only models (ground truth, detectors).
         class_to_category: (C,) int env category index of each model class, or None.
+        temperature: the model's calibration temperature; probabilities are
+            ``softmax(logits / temperature)`` (1.0 = uncalibrated).
     """
 
     labels: np.ndarray
     logits: np.ndarray | None = None
     class_to_category: np.ndarray | None = None
+    temperature: float = 1.0
 
 
 class Perception(Protocol):

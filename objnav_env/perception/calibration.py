@@ -115,7 +115,9 @@ def _check_temperature(temperature: float) -> None:
         raise ValueError(f"temperature must be a finite number > 0, got {temperature!r}")
 
 
-def _confidences(logits: np.ndarray, labels: np.ndarray, temperature: float, kind: str) -> tuple[np.ndarray, np.ndarray]:
+def _confidences(
+    logits: np.ndarray, labels: np.ndarray, temperature: float, kind: str
+) -> tuple[np.ndarray, np.ndarray]:
     """(N,) confidence ("max" probability or "entropy" 1 - u) and (N,) correctness, chunked."""
     logits, labels = _checked(logits, labels)
     _check_temperature(temperature)

@@ -11,8 +11,9 @@ objects rather than salt-and-pepper speckle:
   random neighbour (labels bleed across edges);
 - *false positives*: random discs of a random target category on valid-depth pixels.
 
-Logits are overconfident: the (possibly wrong) label gets a margin of ``logit_scale``
-over every other class whether it is right or not, so a fitted temperature is above 1.
+Logits are overconfident: the (possibly wrong) label gets log-odds ``logit_scale``
+against the rest whether it is right or not (errors only slightly less confident, by
+``error_hint``), so a temperature fitted on its output is above 1.
 """
 
 from __future__ import annotations
@@ -73,7 +74,8 @@ _LOOKALIKE_TABLE, _LOOKALIKE_COUNTS = _lookalike_table(LOOKALIKES)
 
 
 def _check_range(name: str, value: float, low: float, high: float) -> None:
-    if not (np.isfinite(value) and low <= value <= high):
+    number = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+    if not (number and np.isfinite(value) and low <= value <= high):
         raise ValueError(f"NoiseConfig.{name} must be in [{low}, {high}], got {value!r}")
 
 
@@ -95,10 +97,13 @@ class NoiseConfig:
             instances without valid depth count as this far.
         boundary_px: half-width of the band around instance edges whose pixels take the
             label of a random neighbour within that distance, pixels (0 = off).
-        logit_scale: logit margin of the (possibly wrong) label over the other classes, > 0.
+        logit_scale: noise-free log-odds of the (possibly wrong) label against all other
+            classes together, > 0: its logit is L = logit_scale + log(C - 1) over the others'
+            0, so p(label) = sigmoid(logit_scale) (0.9975 at 6) right or wrong.
         logit_noise: standard deviation of i.i.d. Gaussian noise on every logit, >= 0.
-        error_hint: on pixels whose label is wrong, the true category's logit is raised by
-            ``error_hint * logit_scale``, in [0, 1) (0 = errors exactly as confident as hits).
+        error_hint: on pixels whose label is wrong, the true category's logit is
+            ``error_hint * L``, in [0, 0.99] (0 = errors as confident as hits; larger values make
+            errors less confident, so uncertainty tells errors apart).
     """
 
     confusion: float = 0.15
@@ -117,17 +122,19 @@ class NoiseConfig:
         _check_range("miss_rate_far", self.miss_rate_far, 0.0, 1.0)
         _check_range("false_positive_blobs", self.false_positive_blobs, 0.0, 1e3)
         _check_range("logit_noise", self.logit_noise, 0.0, 1e3)
-        _check_range("error_hint", self.error_hint, 0.0, 1.0)
-        if self.error_hint >= 1.0:
-            raise ValueError(f"NoiseConfig.error_hint must be < 1 (else errors are not argmax), got {self.error_hint}")
-        low, high = (float(r) for r in self.blob_radius_px)
-        if not (np.isfinite(high) and 0.0 < low <= high):
-            raise ValueError(f"NoiseConfig.blob_radius_px must be (min, max) with 0 < min <= max, got {self.blob_radius_px!r}")
+        _check_range("error_hint", self.error_hint, 0.0, 0.99)
+        radii = np.asarray(self.blob_radius_px, dtype=object).ravel()
+        if radii.size != 2:
+            raise ValueError(f"NoiseConfig.blob_radius_px must be (min, max), got {self.blob_radius_px!r}")
+        _check_range("blob_radius_px[0]", radii[0], 1e-6, 1e4)
+        _check_range("blob_radius_px[1]", radii[1], float(radii[0]), 1e4)
+        object.__setattr__(self, "blob_radius_px", (float(radii[0]), float(radii[1])))
         if not (np.isfinite(self.max_depth) and 0.0 <= self.miss_distance < self.max_depth):
             raise ValueError(
                 f"NoiseConfig needs 0 <= miss_distance < max_depth, got {self.miss_distance!r}, {self.max_depth!r}"
             )
-        if isinstance(self.boundary_px, bool) or not isinstance(self.boundary_px, (int, np.integer)) or self.boundary_px < 0:
+        band = self.boundary_px
+        if isinstance(band, bool) or not isinstance(band, (int, np.integer)) or band < 0:
             raise ValueError(f"NoiseConfig.boundary_px must be an int >= 0, got {self.boundary_px!r}")
         if not (np.isfinite(self.logit_scale) and self.logit_scale > 0.0):
             raise ValueError(f"NoiseConfig.logit_scale must be > 0, got {self.logit_scale!r}")
@@ -284,7 +291,8 @@ class NoisyPerception:
             labels[r0:r1, c0:c1][disc] = category
 
     def _logits(self, labels: np.ndarray, semantic: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        """(C, H, W) float32: noise + ``logit_scale`` at the label (+ a hint at the truth if wrong)."""
+        """(C, H, W) float32: noise, plus L = logit_scale + log(C - 1) at the label and
+        ``error_hint * L`` at the true category where the label is wrong."""
         config = self.config
         height, width = labels.shape
         if config.logit_noise > 0:
@@ -294,8 +302,9 @@ class NoisyPerception:
             logits = np.zeros((NUM_CLASSES, height, width), dtype=np.float32)
         flat = logits.reshape(NUM_CLASSES, -1)
         pixels = np.arange(height * width)
-        flat[labels.ravel(), pixels] += np.float32(config.logit_scale)
+        top = config.logit_scale + np.log(NUM_CLASSES - 1)  # log-odds logit_scale against the rest
+        flat[labels.ravel(), pixels] += np.float32(top)
         wrong = np.flatnonzero(labels.ravel() != semantic.ravel())
         if config.error_hint > 0 and wrong.size:
-            flat[semantic.ravel()[wrong], wrong] += np.float32(config.error_hint * config.logit_scale)
+            flat[semantic.ravel()[wrong], wrong] += np.float32(config.error_hint * top)
         return logits

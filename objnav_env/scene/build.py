@@ -132,14 +132,13 @@ def scene_episodes(
     return goals, episodes
 
 
-def build_scene(args: tuple[str, int, int, str, BuildConfig]) -> tuple[str, dict[str, tuple[Goal, ...]], list[Episode], float]:
+def build_scene(args: tuple[str, int, int, int, str, BuildConfig]) -> tuple[str, dict[str, tuple[Goal, ...]], list[Episode], float]:
     """Generate one apartment, save it, and sample its goals and episodes (a pool task)."""
     from objnav_env.scene.generator import generate_apartment
     from objnav_env.scene.io import save_scene
 
-    split, index, episode_count, out, config = args
+    split, index, seed, episode_count, out, config = args
     name = _scene_name(split, index)
-    seed = SEED_BASE[split] + index
     started = time.perf_counter()
     scene = generate_apartment(seed, name=name)
     generate_seconds = time.perf_counter() - started
@@ -169,16 +168,24 @@ def import_scenes(paths: list[Path], out: Path, split: str, episodes_per_scene: 
     return episode_set
 
 
-def build_dataset(out: Path, config: BuildConfig, workers: int = 2) -> dict:
-    """Build every split into ``out``; returns a summary (also written to ``out/summary.json``)."""
-    summary: dict = {"splits": {}, "seed_base": SEED_BASE}
+def build_dataset(out: Path, config: BuildConfig, workers: int = 2, seed_base: dict[str, int] | None = None) -> dict:
+    """Build every split into ``out``; returns a summary (also written to ``out/summary.json``).
+
+    Args:
+        out: dataset folder.
+        config: sizes and sampling rules.
+        workers: processes.
+        seed_base: first generator seed per split (default :data:`SEED_BASE`).
+    """
+    seed_base = SEED_BASE if seed_base is None else seed_base
+    summary: dict = {"splits": {}, "seed_base": seed_base}
     for split in SPLITS:
         count = config.scenes.get(split, 0)
         if count == 0:
             continue
         (out / split).mkdir(parents=True, exist_ok=True)
         per_scene = np.diff(np.linspace(0, config.episodes.get(split, 0), count + 1).round().astype(int))
-        tasks = [(split, i, int(per_scene[i]), str(out), config) for i in range(count)]
+        tasks = [(split, i, seed_base[split] + i, int(per_scene[i]), str(out), config) for i in range(count)]
         goals, episodes, seconds = {}, [], []
         with multiprocessing.get_context("spawn").Pool(workers) as pool:
             for name, scene_goals, scene_episodes, generate_seconds in tqdm(

@@ -1,0 +1,109 @@
+"""Learned segmentation perception: shipped torch models, calibrated by temperature.
+
+``gymnasium.make(..., perception="seg_rgbd")`` loads ``weights/seg_rgbd.pt`` and its
+temperature ``weights/seg_rgbd.calibration.json`` (``T = 1`` with
+``calibrated=False``, or when no calibration file exists yet).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from objnav_env.categories import CATEGORIES, CATEGORY_INDEX
+from objnav_env.frame import Frame
+from objnav_env.perception.base import PERCEPTION, PerceptionOutput
+from objnav_env.perception.networks import ARCHITECTURES, to_tensors
+
+WEIGHTS_DIR = Path(__file__).parent / "weights"
+
+
+def _regenerate_hint(name: str) -> str:
+    return (
+        f"regenerate with `python -m objnav_env.perception.frames` then "
+        f"`python -m objnav_env.perception.train --model {name}`"
+    )
+
+
+def load_model(name: str, folder: Path = WEIGHTS_DIR) -> tuple[torch.nn.Module, np.ndarray]:
+    """Load a shipped model; returns it (eval mode) and its class → env category table.
+
+    Raises:
+        FileNotFoundError / ValueError: naming the weights file and how to regenerate it.
+    """
+    path = folder / f"{name}.pt"
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: weights of perception model {name!r} not found; {_regenerate_hint(name)}")
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+        model = ARCHITECTURES.build(state["architecture"], classes=len(state["classes"]), widths=tuple(state["widths"]))
+        model.load_state_dict(state["state_dict"])
+    except Exception as error:  # torch raises many types for corrupt files
+        raise ValueError(f"{path}: cannot load weights ({type(error).__name__}: {error}); {_regenerate_hint(name)}") from None
+    unknown = [c for c in state["classes"] if c not in CATEGORY_INDEX]
+    if unknown:
+        raise ValueError(f"{path}: model classes {unknown} are not env categories; {_regenerate_hint(name)}")
+    return model.eval(), np.array([CATEGORY_INDEX[c] for c in state["classes"]], dtype=np.int64)
+
+
+def load_temperature(name: str, folder: Path = WEIGHTS_DIR) -> float:
+    """The fitted temperature of a model, or 1.0 if it has not been calibrated."""
+    path = folder / f"{name}.calibration.json"
+    if not path.exists():
+        return 1.0
+    try:
+        temperature = float(json.loads(path.read_text())["temperature"])
+    except (ValueError, KeyError, TypeError) as error:
+        raise ValueError(
+            f"{path}: corrupt calibration file ({error}); regenerate with "
+            f"`python -m objnav_env.perception.calibrate --model {name}`"
+        ) from None
+    if not (np.isfinite(temperature) and temperature > 0):
+        raise ValueError(f"{path}: temperature must be a positive number, got {temperature}")
+    return temperature
+
+
+class LearnedSegmentation:
+    """A shipped segmentation network as a perception model.
+
+    Args:
+        name: model name (a file stem in ``weights/``).
+        calibrated: use the fitted temperature (else T = 1).
+        folder: where the weights live.
+    """
+
+    provides_probabilities = True
+
+    def __init__(self, name: str, calibrated: bool = True, folder: Path = WEIGHTS_DIR) -> None:
+        self.name = name
+        self.model, self.class_to_category = load_model(name, folder)
+        self.temperature = load_temperature(name, folder) if calibrated else 1.0
+
+    def reset(self, rng: np.random.Generator) -> None:
+        del rng  # deterministic
+
+    @torch.no_grad()
+    def logits(self, rgb: np.ndarray, depth: np.ndarray) -> np.ndarray:
+        """(B, C, H, W) float32 raw logits for (B, H, W, 3) uint8 rgb and (B, H, W) depth in metres."""
+        rgb_t, depth_t = to_tensors(rgb, depth)
+        return self.model(rgb_t, depth_t).numpy()
+
+    def __call__(self, frame: Frame) -> PerceptionOutput:
+        logits = self.logits(frame.rgb[None], frame.depth[None])[0]
+        labels = self.class_to_category[logits.argmax(axis=0)].astype(np.uint8)
+        return PerceptionOutput(labels, logits, self.class_to_category, self.temperature)
+
+
+def _factory(name: str):
+    def build(calibrated: bool = True) -> LearnedSegmentation:
+        return LearnedSegmentation(name, calibrated=calibrated)
+
+    build.__doc__ = f"The shipped {name!r} model ({len(CATEGORIES)} classes)."
+    return build
+
+
+for _name in ("seg_rgb", "seg_rgbd"):
+    PERCEPTION.register(_name)(_factory(_name))

@@ -1,0 +1,125 @@
+"""Compact segmentation networks (torch) for CPU inference at the env's resolution.
+
+Two architectures play the roles the paper's models play:
+
+- :class:`RGBSegNet` (RGB only, the role of SegFormer): a 4-stage strided-conv encoder
+  and a U-Net style decoder with skip connections;
+- :class:`RGBDSegNet` (RGB-D, the role of EMSANet): the same RGB encoder plus a narrower
+  depth encoder whose features are added to the RGB features at every stage, as
+  EMSANet fuses its two branches.
+
+Both map ``(B, 3, H, W)`` rgb in [0, 1] (and ``(B, 1, H, W)`` depth in metres, 0 =
+invalid) to ``(B, C, H, W)`` logits. H and W must be multiples of 8 (the default 160×120
+is).
+"""
+
+from __future__ import annotations
+
+
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+from objnav_env.registry import Registry
+
+STAGES = (16, 32, 64, 96)
+#: Depth is divided by this (metres) before entering the network.
+DEPTH_SCALE = 5.0
+
+
+def conv_bn(cin: int, cout: int, stride: int = 1) -> nn.Sequential:
+    return nn.Sequential(nn.Conv2d(cin, cout, 3, stride, 1, bias=False), nn.BatchNorm2d(cout), nn.ReLU(inplace=True))
+
+
+class Encoder(nn.Module):
+    """Four stages of (strided conv, conv); returns the features of every stage (strides 2..16)."""
+
+    def __init__(self, channels_in: int, widths: tuple[int, ...]) -> None:
+        super().__init__()
+        stages, previous = [], channels_in
+        for width in widths:
+            stages.append(nn.Sequential(conv_bn(previous, width, 2), conv_bn(width, width)))
+            previous = width
+        self.stages = nn.ModuleList(stages)
+
+    def forward(self, x: torch.Tensor) -> list[torch.Tensor]:
+        features = []
+        for stage in self.stages:
+            x = stage(x)
+            features.append(x)
+        return features
+
+
+class Decoder(nn.Module):
+    """Upsample from the deepest stage, concatenating each shallower stage's features."""
+
+    def __init__(self, widths: tuple[int, ...], classes: int) -> None:
+        super().__init__()
+        blocks = []
+        for deep, shallow in zip(widths[::-1][:-1], widths[::-1][1:]):
+            blocks.append(conv_bn(deep + shallow, shallow))
+        self.blocks = nn.ModuleList(blocks)
+        self.head = nn.Conv2d(widths[0], classes, 1)
+
+    def forward(self, features: list[torch.Tensor], size: tuple[int, int]) -> torch.Tensor:
+        x = features[-1]
+        for block, skip in zip(self.blocks, features[-2::-1]):
+            x = F.interpolate(x, size=skip.shape[-2:], mode="bilinear", align_corners=False)
+            x = block(torch.cat([x, skip], dim=1))
+        return F.interpolate(self.head(x), size=size, mode="bilinear", align_corners=False)
+
+
+class RGBSegNet(nn.Module):
+    """RGB-only segmentation network."""
+
+    uses_depth = False
+
+    def __init__(self, classes: int, widths: tuple[int, ...] = STAGES) -> None:
+        super().__init__()
+        self.encoder = Encoder(3, widths)
+        self.decoder = Decoder(widths, classes)
+
+    def forward(self, rgb: torch.Tensor, depth: torch.Tensor | None = None) -> torch.Tensor:
+        del depth
+        return self.decoder(self.encoder(rgb - 0.5), rgb.shape[-2:])
+
+
+class RGBDSegNet(nn.Module):
+    """RGB-D segmentation network: a depth encoder fused into the RGB encoder by addition."""
+
+    uses_depth = True
+
+    def __init__(self, classes: int, widths: tuple[int, ...] = STAGES) -> None:
+        super().__init__()
+        self.rgb_encoder = Encoder(3, widths)
+        self.depth_stages = Encoder(1, tuple(w // 2 for w in widths)).stages
+        self.fuse = nn.ModuleList(nn.Conv2d(w // 2, w, 1) for w in widths)
+        self.decoder = Decoder(widths, classes)
+
+    def forward(self, rgb: torch.Tensor, depth: torch.Tensor | None = None) -> torch.Tensor:
+        assert depth is not None, "RGBDSegNet needs depth"
+        x, d = rgb - 0.5, depth / DEPTH_SCALE
+        features = []
+        for rgb_stage, depth_stage, fuse in zip(self.rgb_encoder.stages, self.depth_stages, self.fuse):
+            d = depth_stage(d)
+            x = rgb_stage(x) + fuse(d)
+            features.append(x)
+        return self.decoder(features, rgb.shape[-2:])
+
+
+ARCHITECTURES: Registry[nn.Module] = Registry("architecture")
+ARCHITECTURES.register("rgb_segnet")(RGBSegNet)
+ARCHITECTURES.register("rgbd_segnet")(RGBDSegNet)
+
+
+def parameter_count(model: nn.Module) -> int:
+    return sum(p.numel() for p in model.parameters())
+
+
+def to_tensors(rgb, depth) -> tuple[torch.Tensor, torch.Tensor]:
+    """(B, H, W, 3) uint8 rgb and (B, H, W) float metres → network input tensors."""
+    rgb_t = torch.as_tensor(rgb).permute(0, 3, 1, 2).float().div_(255.0)
+    depth_t = torch.as_tensor(depth).float().unsqueeze(1)
+    return rgb_t, depth_t
+
+
