@@ -1,7 +1,27 @@
 """Semantic perception models, chosen by name from :data:`PERCEPTION`."""
 
+from __future__ import annotations
+
 from objnav_env.perception import ground_truth as _ground_truth  # noqa: F401  (registers "gt")
-from objnav_env.perception import noisy as _noisy  # noqa: F401
+from objnav_env.perception import noisy as _noisy  # noqa: F401  (registers "noisy")
 from objnav_env.perception.base import PERCEPTION, Perception, PerceptionOutput
 
-__all__ = ["PERCEPTION", "Perception", "PerceptionOutput"]
+#: Shipped learned segmentation models (weights in ``perception/weights/``).
+LEARNED_MODELS = ("seg_rgb", "seg_rgbd")
+
+
+def _learned(name: str):
+    def build(calibrated: bool = True):
+        # torch is imported only when a learned model is asked for.
+        from objnav_env.perception.learned import LearnedSegmentation
+
+        return LearnedSegmentation(name, calibrated=calibrated)
+
+    build.__doc__ = f"The shipped {name!r} segmentation model (see perception/weights/{name}.md)."
+    return build
+
+
+for _name in LEARNED_MODELS:
+    PERCEPTION.register(_name)(_learned(_name))
+
+__all__ = ["LEARNED_MODELS", "PERCEPTION", "Perception", "PerceptionOutput"]

@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from objnav_env.categories import CATEGORIES, CATEGORY_INDEX
+from objnav_env.categories import CATEGORY_INDEX
 from objnav_env.frame import Frame
-from objnav_env.perception.base import PERCEPTION, PerceptionOutput
+from objnav_env.perception.base import PerceptionOutput
 from objnav_env.perception.networks import ARCHITECTURES, to_tensors
 
 WEIGHTS_DIR = Path(__file__).parent / "weights"
@@ -95,15 +95,3 @@ class LearnedSegmentation:
         logits = self.logits(frame.rgb[None], frame.depth[None])[0]
         labels = self.class_to_category[logits.argmax(axis=0)].astype(np.uint8)
         return PerceptionOutput(labels, logits, self.class_to_category, self.temperature)
-
-
-def _factory(name: str):
-    def build(calibrated: bool = True) -> LearnedSegmentation:
-        return LearnedSegmentation(name, calibrated=calibrated)
-
-    build.__doc__ = f"The shipped {name!r} model ({len(CATEGORIES)} classes)."
-    return build
-
-
-for _name in ("seg_rgb", "seg_rgbd"):
-    PERCEPTION.register(_name)(_factory(_name))

@@ -44,7 +44,7 @@ class TrainConfig:
         learning_rate: AdamW peak learning rate (cosine decay).
         weight_decay: AdamW weight decay.
         seed: torch and numpy seed of the run.
-        threads: torch CPU threads.
+        threads: torch CPU threads (set by the command line, not by :func:`train`).
     """
 
     model: str = "seg_rgbd"
@@ -116,7 +116,6 @@ def mean_iou(predicted: np.ndarray, target: np.ndarray, classes: int) -> float:
 def train(config: TrainConfig, frames_dir: Path, out: Path, resume: bool = False) -> dict:
     """Train one model; returns the training record (also written next to the weights)."""
     torch.manual_seed(config.seed)
-    torch.set_num_threads(config.threads)
     rng = np.random.default_rng(config.seed)
     train_set = FrameSet.load(frames_dir / "train.npz")
     test_set = FrameSet.load(frames_dir / "test.npz")
@@ -147,7 +146,7 @@ def train(config: TrainConfig, frames_dir: Path, out: Path, resume: bool = False
             loss.backward()
             optimizer.step()
             schedule.step()
-            losses.append(float(loss))
+            losses.append(loss.item())
             bar.set_postfix(loss=f"{np.mean(losses[-20:]):.3f}")
         elapsed += time.perf_counter() - started
         miou = mean_iou(predict(model, test_set), test_set.semantic, classes)
@@ -181,6 +180,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--resume", action="store_true", help="continue from runs/perception/<model>.ckpt")
     args = parser.parse_args(argv)
     config = TrainConfig(model=args.model, epochs=args.epochs, batch_size=args.batch_size, seed=args.seed, threads=args.threads)
+    torch.set_num_threads(config.threads)
     record = train(config, args.frames, args.out, args.resume)
     print(f"trained {args.model}: test mIoU {record['epochs'][-1]['test_miou']:.3f} in {record['train_seconds']:.0f} s")
 

@@ -72,6 +72,14 @@ def test_same_seed_same_rollout(env_id):
     _assert_same(_rollout(env_id, 3), _rollout(env_id, 3))
 
 
+def test_noisy_perception_is_seeded_and_keeps_episode_choice():
+    noisy_a, noisy_b = (_rollout("ObjNav-v0", 4, steps=8, perception="noisy") for _ in range(2))
+    _assert_same(noisy_a, noisy_b)
+    gt = _rollout("ObjNav-v0", 4, steps=8)
+    # Perception draws from a child generator: the same episode starts with either model.
+    np.testing.assert_array_equal(gt[0]["rgb"], noisy_a[0]["rgb"])
+
+
 def test_different_seeds_differ():
     a, b = _rollout("ObjNav-v0", 1, steps=2), _rollout("ObjNav-v0", 2, steps=2)
     assert not np.array_equal(a[0]["gps"], b[0]["gps"]) or a[0]["objectgoal"] != b[0]["objectgoal"] or not np.array_equal(a[0]["rgb"], b[0]["rgb"])

@@ -1,0 +1,92 @@
+"""Frame sets, training and learned perception at tiny settings (real rendering and torch)."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from objnav_env.categories import CATEGORIES
+from objnav_env.perception.frames import FrameSet, render_set
+from objnav_env.perception.learned import LearnedSegmentation, load_model
+from objnav_env.perception.networks import ARCHITECTURES
+from objnav_env.perception.train import TrainConfig, mean_iou, train
+
+
+@pytest.fixture(scope="module")
+def tiny_frames(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("frames")
+    frames = render_set("val", None, trajectory_episodes=1, random_frames=12, seed=0, resolution=(64, 48))
+    for name in ("train", "calib", "test"):
+        frames.save(folder / f"{name}.npz")
+    return folder, frames
+
+
+def test_frame_set_round_trip_and_content(tiny_frames):
+    folder, frames = tiny_frames
+    loaded = FrameSet.load(folder / "train.npz")
+    assert len(loaded) == len(frames) >= 13
+    assert loaded.rgb.shape[1:] == (48, 64, 3) and loaded.rgb.dtype == np.uint8
+    assert loaded.depth.dtype == np.uint16 and loaded.semantic.dtype == np.uint8
+    assert loaded.depth_metres.max() <= 5.0
+    assert len(np.unique(loaded.semantic)) > 3
+
+
+def test_frame_set_errors_name_the_file(tmp_path):
+    with pytest.raises(FileNotFoundError, match="missing.npz.*objnav_env.perception.frames"):
+        FrameSet.load(tmp_path / "missing.npz")
+    (tmp_path / "bad.npz").write_bytes(b"not a zip")
+    with pytest.raises(ValueError, match="bad.npz: corrupt"):
+        FrameSet.load(tmp_path / "bad.npz")
+
+
+@pytest.mark.parametrize("architecture", ARCHITECTURES.names())
+def test_network_output_shapes(architecture):
+    model = ARCHITECTURES.build(architecture, classes=len(CATEGORIES)).eval()
+    with torch.no_grad():
+        logits = model(torch.rand(2, 3, 120, 160), torch.rand(2, 1, 120, 160) * 5)
+    assert logits.shape == (2, len(CATEGORIES), 120, 160) and logits.dtype == torch.float32
+
+
+@pytest.mark.parametrize("model_name", ["seg_rgb", "seg_rgbd"])
+def test_train_smoke_then_load_as_perception(tiny_frames, tmp_path, model_name, monkeypatch):
+    folder, frames = tiny_frames
+    monkeypatch.chdir(tmp_path)  # checkpoints go to ./runs
+    config = TrainConfig(model=model_name, widths=(4, 8, 8, 8), epochs=2, batch_size=4, crop=(32, 24))
+    record = train(config, folder, tmp_path / "weights")
+    assert [e["epoch"] for e in record["epochs"]] == [1, 2]
+    assert record["epochs"][-1]["loss"] < record["epochs"][0]["loss"] * 1.05
+    assert json.loads((tmp_path / "weights" / f"{model_name}.train.json").read_text())["parameters"] > 0
+    perception = LearnedSegmentation(model_name, folder=tmp_path / "weights")
+    assert perception.temperature == 1.0  # not calibrated yet
+    from objnav_env.frame import CameraIntrinsics, CameraPose, Frame
+
+    frame = Frame(
+        frames.rgb[0], frames.depth_metres[0], frames.semantic[0], np.zeros((48, 64), np.int32),
+        CameraPose((0, 0, 0.88), 0.0, -0.35), CameraIntrinsics.from_hfov(64, 48, np.deg2rad(79)),
+    )
+    a, b = perception(frame), perception(frame)
+    assert a.logits.shape == (len(CATEGORIES), 48, 64) and a.logits.dtype == np.float32
+    assert a.labels.shape == (48, 64) and a.labels.dtype == np.uint8
+    np.testing.assert_array_equal(a.logits, b.logits)  # deterministic
+    assert 0.0 <= mean_iou(a.labels[None], frames.semantic[:1], len(CATEGORIES)) <= 1.0
+
+    from objnav_env.perception.calibrate import calibrate, format_report
+
+    report = calibrate(model_name, folder, tmp_path / "report.json", weights=tmp_path / "weights")
+    for key in ("model", "temperature", "ece_before", "ece_after", "uece_before", "uece_after", "pixels", "per_class_iou"):
+        assert key in json.loads((tmp_path / "report.json").read_text())
+    assert (tmp_path / "report.png").stat().st_size > 1000
+    assert "per-class IoU" in format_report(report)
+    calibrated = LearnedSegmentation(model_name, folder=tmp_path / "weights")
+    assert calibrated.temperature == pytest.approx(report["temperature"], abs=1e-3)
+    assert LearnedSegmentation(model_name, calibrated=False, folder=tmp_path / "weights").temperature == 1.0
+    assert calibrated(frame).temperature == calibrated.temperature
+
+
+def test_missing_and_corrupt_weights_say_how_to_regenerate(tmp_path):
+    with pytest.raises(FileNotFoundError, match="seg_rgbd.pt.*objnav_env.perception.train --model seg_rgbd"):
+        load_model("seg_rgbd", tmp_path)
+    (tmp_path / "seg_rgbd.pt").write_bytes(b"garbage")
+    with pytest.raises(ValueError, match="cannot load weights"):
+        load_model("seg_rgbd", tmp_path)
