@@ -112,6 +112,46 @@ def _diagram(logits: np.ndarray, labels: np.ndarray, temperature: float, name: s
     plot_reliability(bins[0], bins[1], f"{name}: T = {temperature:.2f}", path)
 
 
+def write_model_card(report: dict, weights: Path = WEIGHTS_DIR, frames_dir: Path = Path("data/frames")) -> Path:
+    """Write ``weights/<model>.md`` from the training record and the calibration report."""
+    name = report["model"]
+    record = json.loads((weights / f"{name}.train.json").read_text())
+    config = record["config"]
+    summary_path = frames_dir / "summary.json"
+    frames = json.loads(summary_path.read_text())["sets"] if summary_path.exists() else {}
+    lines = [
+        f"# {name}",
+        "",
+        f"- Architecture: `{config['model']}` → {'RGB-D (depth encoder fused by addition)' if 'rgbd' in name else 'RGB only'},"
+        f" stage widths {config['widths']}, {record['parameters']:,} parameters.",
+        f"- Classes: the env's {len(CATEGORIES)} categories (void included).",
+        f"- Data: {record['frames']['train']} training frames (train scenes), monitored on val-scene frames;"
+        f" frame sets from `python -m objnav_env.perception.frames --out data/frames` ({frames or 'see summary.json'}).",
+        f"- Training: `python -m objnav_env.perception.train --model {name} --epochs {config['epochs']}`,"
+        f" seed {config['seed']}, batch {config['batch_size']}, random {config['crop'][0]}×{config['crop'][1]} crops,"
+        f" AdamW lr {config['learning_rate']} one-cycle, {config['threads']} CPU threads:"
+        f" {record['train_seconds'] / 60:.1f} min on the 2-core development machine.",
+        f"- Calibration: T = {report['temperature']:.3f} (NLL on {report['pixels']:,} calibration pixels);"
+        f" on val-scene test pixels ECE {100 * report['ece_before']:.1f}% → {100 * report['ece_after']:.1f}%,"
+        f" uECE {100 * report['uece_before']:.1f}% → {100 * report['uece_after']:.1f}%.",
+        f"- Test mIoU (valid-depth pixels, val scenes): {report['mean_iou']}",
+        "",
+        "| class | IoU |",
+        "|---|---|",
+        *(f"| {c} | {'' if v is None else f'{v:.3f}'} |" for c, v in report["per_class_iou"].items()),
+        "",
+        "| target | precision | recall |",
+        "|---|---|---|",
+        *(f"| {c} | {v['precision']} | {v['recall']} |" for c, v in report["targets"].items()),
+        "",
+        "Learning curve (epoch, mean loss, monitored test mIoU): "
+        + "; ".join(f"{e['epoch']}: {e['loss']}, {e['test_miou']}" for e in record["epochs"]),
+    ]
+    path = weights / f"{name}.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
 def _round(value: float) -> float | None:
     return None if not np.isfinite(value) else round(float(value), 4)
 
@@ -141,7 +181,9 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     report_path = args.report or Path("results") / f"calibration_{args.model}.json"
     report = calibrate(args.model, args.frames, report_path, args.weights)
+    card = write_model_card(report, args.weights, args.frames)
     print(format_report(report))
+    print(f"model card: {card}")
     print(f"wrote {report_path} and {report_path.with_suffix('.png')}")
 
 

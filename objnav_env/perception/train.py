@@ -149,7 +149,9 @@ def train(config: TrainConfig, frames_dir: Path, out: Path, resume: bool = False
             losses.append(loss.item())
             bar.set_postfix(loss=f"{np.mean(losses[-20:]):.3f}")
         elapsed += time.perf_counter() - started
-        miou = mean_iou(predict(model, test_set), test_set.semantic, classes)
+        # Monitor on an evenly spaced subset of the test frames (the full set is reported by calibrate).
+        monitor = FrameSet(*(a[:: max(1, len(test_set) // 400)] for a in (test_set.rgb, test_set.depth, test_set.semantic)))
+        miou = mean_iou(predict(model, monitor), monitor.semantic, classes)
         record["epochs"].append({"epoch": epoch + 1, "loss": round(float(np.mean(losses)), 4), "test_miou": round(miou, 4), "seconds": round(elapsed, 1)})
         print(json.dumps(record["epochs"][-1]))
         checkpoint.parent.mkdir(parents=True, exist_ok=True)

@@ -78,6 +78,10 @@ def test_train_smoke_then_load_as_perception(tiny_frames, tmp_path, model_name, 
         assert key in json.loads((tmp_path / "report.json").read_text())
     assert (tmp_path / "report.png").stat().st_size > 1000
     assert "per-class IoU" in format_report(report)
+    from objnav_env.perception.calibrate import write_model_card
+
+    card = write_model_card(report, tmp_path / "weights", folder).read_text()
+    assert f"# {model_name}" in card and "ECE" in card and "| chair |" in card
     calibrated = LearnedSegmentation(model_name, folder=tmp_path / "weights")
     assert calibrated.temperature == pytest.approx(report["temperature"], abs=1e-3)
     assert LearnedSegmentation(model_name, calibrated=False, folder=tmp_path / "weights").temperature == 1.0

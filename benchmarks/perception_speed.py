@@ -1,0 +1,60 @@
+"""Perception cost per frame against the render of the same frame.
+
+``python benchmarks/perception_speed.py`` renders frames along a random drive in a
+shipped val scene at the default resolution, then times each perception model on
+exactly those frames. Prints milliseconds and the ratio to the render time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import gymnasium as gym
+import numpy as np
+
+import objnav_env  # noqa: F401
+from objnav_env.perception import PERCEPTION
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--frames", type=int, default=100)
+    parser.add_argument("--models", nargs="+", default=["gt", "noisy", "seg_rgb", "seg_rgbd"])
+    args = parser.parse_args()
+    env = gym.make("objnav_env:ObjNav-v0", split="val")
+    env.reset(seed=0, options={"episode_index": 0})
+    env.action_space.seed(0)
+    base = env.unwrapped
+    poses, frames = [], []
+    for _ in range(args.frames):
+        _, _, terminated, truncated, info = env.step(env.action_space.sample())
+        poses.append(info["pose"])
+        if terminated or truncated:
+            env.reset(options={"episode_index": 0})
+    started = time.perf_counter()
+    for pose in poses:
+        frames.append(base.sim.render(*pose))
+    render = (time.perf_counter() - started) / len(poses)
+    camera = base.config.camera
+    print(f"{len(frames)} frames at {camera.width}x{camera.height}, scene {base.assets.scene.name}")
+    print(f"{'model':10s} {'ms/frame':>9s} {'ratio to render':>16s}")
+    print(f"{'render':10s} {render * 1e3:9.2f} {1.0:16.2f}")
+    for name in args.models:
+        try:
+            model = PERCEPTION.build(name)
+        except (FileNotFoundError, ValueError) as error:
+            print(f"{name:10s} skipped: {error}")
+            continue
+        model.reset(np.random.default_rng(0))
+        model(frames[0])  # warm-up
+        started = time.perf_counter()
+        for frame in frames:
+            model(frame)
+        seconds = (time.perf_counter() - started) / len(frames)
+        print(f"{name:10s} {seconds * 1e3:9.2f} {seconds / render:16.2f}")
+    env.close()
+
+
+if __name__ == "__main__":
+    main()
