@@ -17,16 +17,12 @@ import gymnasium as gym
 import numpy as np
 
 from agents.base import POLICIES, unwrap
-from objnav_env.robot import ContinuousAction, DiscreteAction, integrate
+from objnav_env.robot import ContinuousAction, DiscreteAction, integrate, wrap_angle
 from objnav_env.scene.episodes import Goal
 from objnav_env.scene.goals import distance_to_footprint
 from objnav_env.task import goal_distance_field
 
 _OFFSETS = np.array([(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)])
-
-
-def _wrap(angle: float) -> float:
-    return float((angle + np.pi) % (2 * np.pi) - np.pi)
 
 
 @POLICIES.register("shortest_path")
@@ -177,7 +173,7 @@ class ShortestPathExpert:
 
     def _heading_error(self, point: np.ndarray) -> float:
         pose = self.env.pose
-        return _wrap(float(np.arctan2(point[1] - pose.y, point[0] - pose.x)) - pose.yaw)
+        return wrap_angle(float(np.arctan2(point[1] - pose.y, point[0] - pose.x)) - pose.yaw)
 
     def _would_collide(self, command: Any, safe: np.ndarray) -> bool:
         """Whether the command's motion, simulated on the grid, leaves the ``safe`` cells."""

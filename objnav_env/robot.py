@@ -166,12 +166,12 @@ def integrate(
         nx, ny = x + step_distance * np.cos(heading), y + step_distance * np.sin(heading)
         if step_distance != 0.0 and not is_free(nx, ny):
             # Blocked: keep the rotation the action asked for, stop translating.
-            return Pose2D(float(x), float(y), _wrap(pose.yaw + motion.rotation)), True, travelled
+            return Pose2D(float(x), float(y), wrap_angle(pose.yaw + motion.rotation)), True, travelled
         x, y, yaw = nx, ny, yaw + step_rotation
         travelled += abs(step_distance)
-    return Pose2D(float(x), float(y), _wrap(yaw)), False, travelled
+    return Pose2D(float(x), float(y), wrap_angle(yaw)), False, travelled
 
 
-def _wrap(angle: float) -> float:
+def wrap_angle(angle: float) -> float:
     """Wrap an angle to [-pi, pi)."""
     return float((angle + np.pi) % (2 * np.pi) - np.pi)

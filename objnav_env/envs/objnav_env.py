@@ -20,7 +20,7 @@ from objnav_env.mapping.grid import MapGrid
 from objnav_env.mapping.projection import Projector
 from objnav_env.metrics import EpisodeTracker
 from objnav_env.perception import PERCEPTION
-from objnav_env.robot import ACTION_TYPES, Pose2D, integrate
+from objnav_env.robot import ACTION_TYPES, Pose2D, integrate, wrap_angle
 from objnav_env.scene.episodes import Episode
 from objnav_env.scene.library import SceneAssets, SceneLibrary, load_split
 from objnav_env.scene.navgrid import NavGridConfig
@@ -217,7 +217,7 @@ class ObjNavEnv(gym.Env, EzPickle):
         start = self._episode.start_position  # type: ignore[union-attr]
         dx, dy = self._pose.x - start[0], self._pose.y - start[1]
         c, s = np.cos(self._episode.start_yaw), np.sin(self._episode.start_yaw)  # type: ignore[union-attr]
-        heading = (self._pose.yaw - self._episode.start_yaw + np.pi) % (2 * np.pi) - np.pi  # type: ignore[union-attr]
+        heading = wrap_angle(self._pose.yaw - self._episode.start_yaw)  # type: ignore[union-attr]
         return {
             "rgb": frame.rgb,
             "depth": frame.depth[:, :, None].copy(),
