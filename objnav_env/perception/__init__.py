@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from objnav_env.perception import ground_truth as _ground_truth  # noqa: F401  (registers "gt")
 from objnav_env.perception import noisy as _noisy  # noqa: F401  (registers "noisy")
-from objnav_env.perception.base import PERCEPTION, Perception, PerceptionOutput
+from objnav_env.perception.base import PERCEPTION, Detection, Perception, PerceptionOutput
 
 #: Shipped learned segmentation models (weights in ``perception/weights/``).
 LEARNED_MODELS = ("seg_rgb", "seg_rgbd")
@@ -24,4 +24,12 @@ def _learned(name: str):
 for _name in LEARNED_MODELS:
     PERCEPTION.register(_name)(_learned(_name))
 
-__all__ = ["LEARNED_MODELS", "PERCEPTION", "Perception", "PerceptionOutput"]
+
+@PERCEPTION.register("detector")
+def _detector(calibrated: bool = True):
+    """Instance detections from the RGB model (the paper's Mask R-CNN role)."""
+    from objnav_env.perception.detector import InstanceDetector
+
+    return InstanceDetector(calibrated=calibrated)
+
+__all__ = ["LEARNED_MODELS", "PERCEPTION", "Detection", "Perception", "PerceptionOutput"]

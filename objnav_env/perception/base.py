@@ -12,6 +12,21 @@ from objnav_env.registry import Registry
 
 
 @dataclass(frozen=True)
+class Detection:
+    """One detected object instance.
+
+    Attributes:
+        mask: (H, W) bool pixels of the instance.
+        category: env category index.
+        score: the detector's single confidence in [0, 1] (no per-pixel distribution).
+    """
+
+    mask: np.ndarray
+    category: int
+    score: float
+
+
+@dataclass(frozen=True)
 class PerceptionOutput:
     """What a perception model says about one frame.
 
@@ -23,12 +38,14 @@ class PerceptionOutput:
         class_to_category: (C,) int env category index of each model class, or None.
         temperature: the model's calibration temperature; probabilities are
             ``softmax(logits / temperature)`` (1.0 = uncalibrated).
+        detections: instance detections of an instance-level model, else None.
     """
 
     labels: np.ndarray
     logits: np.ndarray | None = None
     class_to_category: np.ndarray | None = None
     temperature: float = 1.0
+    detections: tuple[Detection, ...] | None = None
 
 
 class Perception(Protocol):

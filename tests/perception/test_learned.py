@@ -87,6 +87,20 @@ def test_train_smoke_then_load_as_perception(tiny_frames, tmp_path, model_name, 
     assert LearnedSegmentation(model_name, calibrated=False, folder=tmp_path / "weights").temperature == 1.0
     assert calibrated(frame).temperature == calibrated.temperature
 
+    if model_name == "seg_rgb":
+        from objnav_env.perception.detector import DetectorConfig, InstanceDetector
+
+        detector = InstanceDetector(config=DetectorConfig(score_threshold=0.0, min_area=0.0), folder=tmp_path / "weights")
+        output = detector(frame)
+        assert not detector.provides_probabilities and output.logits is None
+        assert output.detections, "a zero threshold keeps every predicted furniture region"
+        for detection in output.detections:
+            assert detection.mask.shape == (48, 64) and detection.mask.dtype == bool
+            assert 0.0 <= detection.score <= 1.0
+            assert (output.labels[detection.mask] == detection.category).all()
+        covered = np.logical_or.reduce([d.mask for d in output.detections])
+        assert (output.labels[~covered] == 0).all()  # no per-pixel labels outside instances
+
 
 def test_missing_and_corrupt_weights_say_how_to_regenerate(tmp_path):
     with pytest.raises(FileNotFoundError, match="seg_rgbd.pt.*objnav_env.perception.train --model seg_rgbd"):
@@ -94,3 +108,18 @@ def test_missing_and_corrupt_weights_say_how_to_regenerate(tmp_path):
     (tmp_path / "seg_rgbd.pt").write_bytes(b"garbage")
     with pytest.raises(ValueError, match="cannot load weights"):
         load_model("seg_rgbd", tmp_path)
+
+
+def test_env_refuses_probability_aggregators_for_label_only_perception(monkeypatch):
+    import gymnasium as gym
+
+    from objnav_env.mapping.aggregators import AGGREGATORS
+    from objnav_env.mapping.aggregators.ground_truth import GroundTruthAggregator
+
+    class NeedsProbabilities(GroundTruthAggregator):
+        needs_probabilities = True
+
+    monkeypatch.setitem(AGGREGATORS._factories, "needs_probabilities", NeedsProbabilities)
+    with pytest.raises(ValueError, match="needs class probabilities.*'gt'"):
+        gym.make("objnav_env:ObjNav-v0", perception="gt", aggregator="needs_probabilities")
+    gym.make("objnav_env:ObjNav-v0", perception="noisy", aggregator="needs_probabilities").close()
