@@ -98,10 +98,48 @@ def calibrate(model_name: str, frames_dir: Path, report_path: Path, weights: Pat
         "mean_iou": _round(float(np.nanmean(iou[1:]))),
         "targets": targets,
     }
+    report.update(error_profile(test, predictions, test_logits, test_labels, temperature))
     report_path.parent.mkdir(parents=True, exist_ok=True)
     report_path.write_text(json.dumps(report, indent=1))
     _diagram(test_logits, test_labels, temperature, model_name, report_path.with_suffix(".png"))
     return report
+
+
+#: Depth bins (metres) of the recall-by-distance profile.
+DEPTH_BINS = (0.5, 2.0, 3.5, 5.0)
+
+
+def error_profile(
+    frames: FrameSet, predictions: np.ndarray, logits: np.ndarray, labels: np.ndarray, temperature: float
+) -> dict:
+    """The kinds of errors the paper describes, measured on the test frames.
+
+    - ``target_recall_by_depth``: share of target-category pixels predicted as their
+      category, per depth bin (misses at distance);
+    - ``false_target_pixels``: share of non-target pixels predicted as some target
+      (false detections);
+    - ``overconfident_errors``: share of wrong sampled pixels with max probability > 0.9,
+      before and after temperature scaling.
+    """
+    targets = np.array([category_index(c) for c in TARGET_CATEGORIES])
+    depth = frames.depth_metres
+    truth = frames.semantic
+    is_target = np.isin(truth, targets) & (depth > 0)
+    recall = {}
+    for low, high in zip(DEPTH_BINS[:-1], DEPTH_BINS[1:]):
+        in_bin = is_target & (depth >= low) & (depth < high)
+        recall[f"{low}-{high} m"] = _round(float((predictions[in_bin] == truth[in_bin]).mean()) if in_bin.any() else float("nan"))
+    others = (~np.isin(truth, targets)) & (depth > 0)
+    overconfident = {}
+    for key, t in (("before", 1.0), ("after", temperature)):
+        p = softmax(logits.astype(np.float64), t, axis=1)
+        wrong = p.argmax(axis=1) != labels
+        overconfident[key] = _round(float((p.max(axis=1)[wrong] > 0.9).mean()) if wrong.any() else 0.0)
+    return {
+        "target_recall_by_depth": recall,
+        "false_target_pixels": _round(float(np.isin(predictions[others], targets).mean())),
+        "overconfident_errors": overconfident,
+    }
 
 
 def _diagram(logits: np.ndarray, labels: np.ndarray, temperature: float, name: str, path: Path) -> None:
@@ -135,6 +173,9 @@ def write_model_card(report: dict, weights: Path = WEIGHTS_DIR, frames_dir: Path
         f" on val-scene test pixels ECE {100 * report['ece_before']:.1f}% → {100 * report['ece_after']:.1f}%,"
         f" uECE {100 * report['uece_before']:.1f}% → {100 * report['uece_after']:.1f}%.",
         f"- Test mIoU (valid-depth pixels, val scenes): {report['mean_iou']}",
+        f"- Errors on val scenes: target recall by depth {report['target_recall_by_depth']};"
+        f" {100 * report['false_target_pixels']:.1f}% of non-target pixels predicted as a target;"
+        f" wrong pixels with p > 0.9: {report['overconfident_errors']}.",
         "",
         "| class | IoU |",
         "|---|---|",
@@ -165,6 +206,11 @@ def format_report(report: dict) -> str:
         f"{report['mean_iou'] or 0:6.3f} {report['pixels']:9d}"
     )
     lines.append("per-class IoU: " + ", ".join(f"{c} {v:.2f}" for c, v in report["per_class_iou"].items() if v is not None))
+    lines.append("target recall by depth: " + ", ".join(f"{k} {v}" for k, v in report["target_recall_by_depth"].items()))
+    lines.append(
+        f"non-target pixels predicted as a target: {report['false_target_pixels']}; wrong pixels with p > 0.9: "
+        f"{report['overconfident_errors']['before']} before, {report['overconfident_errors']['after']} after scaling"
+    )
     lines.append(
         "targets (precision/recall): "
         + ", ".join(f"{c} {v['precision'] or 0:.2f}/{v['recall'] or 0:.2f}" for c, v in report["targets"].items())
