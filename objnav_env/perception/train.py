@@ -45,6 +45,7 @@ class TrainConfig:
         weight_decay: AdamW weight decay.
         seed: torch and numpy seed of the run.
         threads: torch CPU threads (set by the command line, not by :func:`train`).
+        class_weighting: weight the loss by inverse square-root class frequency.
     """
 
     model: str = "seg_rgbd"
@@ -56,6 +57,7 @@ class TrainConfig:
     weight_decay: float = 1e-4
     seed: int = 0
     threads: int = 2
+    class_weighting: bool = True
 
     def __post_init__(self) -> None:
         if self.model not in MODELS:
@@ -124,7 +126,7 @@ def train(config: TrainConfig, frames_dir: Path, out: Path, resume: bool = False
     optimizer = torch.optim.AdamW(model.parameters(), lr=config.learning_rate, weight_decay=config.weight_decay)
     steps_per_epoch = len(train_set) // config.batch_size
     schedule = torch.optim.lr_scheduler.OneCycleLR(optimizer, config.learning_rate, total_steps=config.epochs * steps_per_epoch)
-    weights = class_weights(train_set.semantic, classes)
+    weights = class_weights(train_set.semantic, classes) if config.class_weighting else None
     checkpoint = Path("runs/perception") / f"{config.model}.ckpt"
     record = {"config": asdict(config), "frames": {"train": len(train_set), "test": len(test_set)}, "epochs": [], "parameters": parameter_count(model)}
     first_epoch, elapsed = 0, 0.0
@@ -180,8 +182,13 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--resume", action="store_true", help="continue from runs/perception/<model>.ckpt")
+    parser.add_argument("--no-class-weights", action="store_true", help="plain cross-entropy")
+    parser.add_argument("--out-name", help="save as this model name (default: --model)")
     args = parser.parse_args(argv)
-    config = TrainConfig(model=args.model, epochs=args.epochs, batch_size=args.batch_size, seed=args.seed, threads=args.threads)
+    config = TrainConfig(
+        model=args.model, epochs=args.epochs, batch_size=args.batch_size, seed=args.seed, threads=args.threads,
+        class_weighting=not args.no_class_weights,
+    )
     torch.set_num_threads(config.threads)
     record = train(config, args.frames, args.out, args.resume)
     print(f"trained {args.model}: test mIoU {record['epochs'][-1]['test_miou']:.3f} in {record['train_seconds']:.0f} s")
