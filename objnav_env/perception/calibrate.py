@@ -157,17 +157,21 @@ def write_model_card(report: dict, weights: Path = WEIGHTS_DIR, frames_dir: Path
     config = record["config"]
     summary_path = frames_dir / "summary.json"
     frames = json.loads(summary_path.read_text())["sets"] if summary_path.exists() else {}
+    from objnav_env.perception.train import MODELS
+
+    sets = ", ".join(f"{v['frames']} {k}" for k, v in frames.items()) or "see data/frames/summary.json"
     lines = [
         f"# {name}",
         "",
-        f"- Architecture: `{config['model']}` → {'RGB-D (depth encoder fused by addition)' if 'rgbd' in name else 'RGB only'},"
+        f"- Architecture: `{MODELS[name]}` ({'RGB-D, a depth encoder fused into the RGB encoder by addition' if 'rgbd' in name else 'RGB only'}),"
         f" stage widths {config['widths']}, {record['parameters']:,} parameters.",
         f"- Classes: the env's {len(CATEGORIES)} categories (void included).",
         f"- Data: {record['frames']['train']} training frames (train scenes), monitored on val-scene frames;"
-        f" frame sets from `python -m objnav_env.perception.frames --out data/frames` ({frames or 'see summary.json'}).",
+        f" frame sets from `python -m objnav_env.perception.frames --out data/frames` ({sets} frames).",
         f"- Training: `python -m objnav_env.perception.train --model {name} --epochs {config['epochs']}`,"
         f" seed {config['seed']}, batch {config['batch_size']}, random {config['crop'][0]}×{config['crop'][1]} crops,"
-        f" AdamW lr {config['learning_rate']} one-cycle, {config['threads']} CPU threads:"
+        f" AdamW lr {config['learning_rate']} one-cycle, class-weighted loss {config.get('class_weighting', True)},"
+        f" {config['threads']} CPU thread(s):"
         f" {record['train_seconds'] / 60:.1f} min on the 2-core development machine.",
         f"- Calibration: T = {report['temperature']:.3f} (NLL on {report['pixels']:,} calibration pixels);"
         f" on val-scene test pixels ECE {100 * report['ece_before']:.1f}% → {100 * report['ece_after']:.1f}%,"

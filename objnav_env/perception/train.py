@@ -183,7 +183,6 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--resume", action="store_true", help="continue from runs/perception/<model>.ckpt")
     parser.add_argument("--no-class-weights", action="store_true", help="plain cross-entropy")
-    parser.add_argument("--out-name", help="save as this model name (default: --model)")
     args = parser.parse_args(argv)
     config = TrainConfig(
         model=args.model, epochs=args.epochs, batch_size=args.batch_size, seed=args.seed, threads=args.threads,
