@@ -223,3 +223,13 @@ def test_robot_never_ends_a_step_inside_an_obstacle():
                 break
     assert collisions > 0  # the drive really pushed into obstacles
     env.close()
+
+
+@pytest.mark.parametrize("perception", ["gt", "noisy", "seg_rgb", "seg_rgbd", "detector"])
+def test_every_shipped_perception_runs_deterministically(perception):
+    from objnav_env.perception import PERCEPTION
+
+    assert perception in PERCEPTION.names()
+    a = _rollout("ObjNav-v0", 6, steps=4, perception=perception)
+    b = _rollout("ObjNav-v0", 6, steps=4, perception=perception)
+    _assert_same(a, b)
