@@ -25,6 +25,7 @@ class EnvConfig:
         cell_size: semantic map cell size, metres.
         nav_cell_size: navigation / collision grid cell size, metres.
         renderer: "tiny" (CPU TinyRenderer) or "egl".
+        calibrated: use the perception model's fitted temperature (False: T = 1).
         dataset_dir: dataset folder; None for the shipped ``scenes/``.
         camera, robot, task: component settings (resolution fields above override the camera's).
     """
@@ -38,6 +39,7 @@ class EnvConfig:
     cell_size: float = 0.05
     nav_cell_size: float = 0.05
     renderer: str = "tiny"
+    calibrated: bool = True
     dataset_dir: str | None = None
     camera: CameraConfig = field(default_factory=CameraConfig)
     robot: RobotConfig = field(default_factory=RobotConfig)
@@ -52,6 +54,8 @@ class EnvConfig:
         PERCEPTION.get(self.perception)
         AGGREGATORS.get(self.aggregator)
         ACTION_TYPES.get(self.action_type)
+        if not isinstance(self.calibrated, bool):
+            raise ValueError(f"calibrated must be True or False, got {self.calibrated!r}")
         if not (0.005 <= float(self.cell_size) <= 0.5):
             raise ValueError(f"cell_size must be in [0.005, 0.5] m, got {self.cell_size!r}")
         if not (0.01 <= float(self.nav_cell_size) <= 0.2):

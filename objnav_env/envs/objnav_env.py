@@ -211,7 +211,8 @@ class ObjNavEnv(gym.Env, EzPickle):
         frame = self.sim.render(self._pose.x, self._pose.y, self._pose.yaw)
         self._frame = frame
         cells = self.projector.project(frame.depth, frame.pose)
-        cells = self.projector.gather(cells, self.perception(frame))
+        temperature = None if self.config.calibrated else 1.0  # None: the model's own T
+        cells = self.projector.gather(cells, self.perception(frame), temperature)
         self.geometry.update(cells)
         self.aggregator.update(cells)
         start = self._episode.start_position  # type: ignore[union-attr]

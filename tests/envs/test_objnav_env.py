@@ -143,7 +143,7 @@ def test_subproc_vec_env_spawn():
 def test_bad_options_are_rejected_at_make():
     with pytest.raises(ValueError, match="did you mean 'perception'"):
         gym.make("objnav_env:ObjNav-v0", perceptoin="gt")
-    with pytest.raises(ValueError, match="known: gt"):
+    with pytest.raises(ValueError, match="known: detector, gt, noisy, seg_rgb, seg_rgbd"):
         gym.make("objnav_env:ObjNav-v0", perception="segformer-xl")
     with pytest.raises(ValueError, match="ground_truth"):
         gym.make("objnav_env:ObjNav-v0", aggregator="median")
@@ -233,3 +233,11 @@ def test_every_shipped_perception_runs_deterministically(perception):
     a = _rollout("ObjNav-v0", 6, steps=4, perception=perception)
     b = _rollout("ObjNav-v0", 6, steps=4, perception=perception)
     _assert_same(a, b)
+
+
+def test_calibrated_flag_switches_the_temperature():
+    env = gym.make("objnav_env:ObjNav-v0", **FAST, perception="seg_rgb")
+    assert env.unwrapped.perception.temperature != 1.0  # the shipped fitted temperature
+    env.close()
+    with pytest.raises(ValueError, match="calibrated"):
+        gym.make("objnav_env:ObjNav-v0", calibrated="yes")
