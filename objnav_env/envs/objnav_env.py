@@ -220,7 +220,7 @@ class ObjNavEnv(gym.Env, EzPickle):
         c, s = np.cos(self._episode.start_yaw), np.sin(self._episode.start_yaw)  # type: ignore[union-attr]
         heading = wrap_angle(self._pose.yaw - self._episode.start_yaw)  # type: ignore[union-attr]
         return {
-            "rgb": frame.rgb,
+            "rgb": frame.rgb.copy(),  # observations never alias the env's frame
             "depth": frame.depth[:, :, None].copy(),
             "gps": np.array([c * dx + s * dy, -s * dx + c * dy], dtype=np.float32),
             "compass": np.array([heading], dtype=np.float32),

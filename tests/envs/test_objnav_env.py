@@ -241,3 +241,12 @@ def test_calibrated_flag_switches_the_temperature():
     env.close()
     with pytest.raises(ValueError, match="calibrated"):
         gym.make("objnav_env:ObjNav-v0", calibrated="yes")
+
+
+def test_observations_do_not_alias_env_buffers():
+    env = gym.make("objnav_env:ObjNav-v0", **FAST)
+    observation, _ = env.reset(seed=1)
+    frame = env.unwrapped.last_frame
+    assert not np.shares_memory(observation["rgb"], frame.rgb)
+    assert not np.shares_memory(observation["depth"], frame.depth)
+    env.close()
