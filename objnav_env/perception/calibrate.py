@@ -168,7 +168,8 @@ def write_model_card(report: dict, weights: Path = WEIGHTS_DIR, frames_dir: Path
         f"- Classes: the env's {len(CATEGORIES)} categories (void included).",
         f"- Data: {record['frames']['train']} training frames (train scenes), monitored on val-scene frames;"
         f" frame sets from `python -m objnav_env.perception.frames --out data/frames` ({sets} frames).",
-        f"- Training: `python -m objnav_env.perception.train --model {name} --epochs {config['epochs']}`,"
+        f"- Training: `python -m objnav_env.perception.train --model {name} --epochs {config['epochs']}"
+        f"{'' if config.get('class_weighting', True) else ' --no-class-weights'}`,"
         f" seed {config['seed']}, batch {config['batch_size']}, random {config['crop'][0]}×{config['crop'][1]} crops,"
         f" AdamW lr {config['learning_rate']} one-cycle, class-weighted loss {config.get('class_weighting', True)},"
         f" {config['threads']} CPU thread(s):"
