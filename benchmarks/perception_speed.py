@@ -20,7 +20,7 @@ from objnav_env.perception import PERCEPTION
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=100)
-    parser.add_argument("--models", nargs="+", default=["gt", "noisy", "seg_rgb", "seg_rgbd"])
+    parser.add_argument("--models", nargs="+", default=["gt", "noisy", "seg_rgb", "seg_rgbd", "detector"])
     args = parser.parse_args()
     env = gym.make("objnav_env:ObjNav-v0", split="val")
     env.reset(seed=0, options={"episode_index": 0})
