@@ -17,7 +17,7 @@ import gymnasium as gym
 import numpy as np
 
 from agents.base import POLICIES, unwrap
-from objnav_env.robot import ContinuousAction, DiscreteAction, integrate, wrap_angle
+from objnav_env.robot import ContinuousAction, DiscreteAction, Motion, Pose2D, integrate, wrap_angle
 from objnav_env.scene.episodes import Goal
 from objnav_env.scene.goals import distance_to_footprint
 from objnav_env.task import goal_distance_field
@@ -156,14 +156,23 @@ class ShortestPathExpert:
         turns = int(round(2 * np.pi / turn))
         pose = self.env.pose
         best, best_value = None, self._field[tuple(grid.world_to_cell(xy))]
+        headings = sorted(range(-(turns // 2) + 1, turns // 2 + 1), key=abs)
         for penalty, mask in zip((0.0, 0.2), self._masks()):
-            for k in sorted(range(-(turns // 2) + 1, turns // 2 + 1), key=abs):
+            for k in headings:
                 heading = pose.yaw + k * turn
                 end = xy + config.forward_step * np.array([np.cos(heading), np.sin(heading)])
                 if not self._segment_clear(xy, end, mask):
                     continue
                 value = self._field[tuple(grid.world_to_cell(end))] + 0.05 * abs(k) + penalty
                 if value < best_value - 1e-6:
+                    best, best_value = k, value
+        if best is None:
+            # No full step fits (a passage the 30-degree headings cannot line up with): accept
+            # a step the env will cut short just before the obstacle, if it still makes progress.
+            for k in headings:
+                end, _, travelled = integrate(Pose2D(pose.x, pose.y, pose.yaw + k * turn), Motion(config.forward_step, 0.0), grid.is_free_xy)
+                value = self._field[tuple(grid.world_to_cell(np.array([end.x, end.y])))] + 0.05 * abs(k) + 0.3
+                if travelled > 0.02 and value < best_value - 1e-6:
                     best, best_value = k, value
         if best is None:  # nothing makes progress: look around
             return DiscreteAction.TURN_LEFT

@@ -277,7 +277,7 @@ class ObjNavEnv(gym.Env, EzPickle):
         motion = self.actions.motion(action)  # raises before any state changes
         task = self.task
         grid = self.assets.grid
-        self._pose, collided, travelled = integrate(self._pose, motion, lambda x, y: grid.is_free((x, y)))
+        self._pose, collided, travelled = integrate(self._pose, motion, grid.is_free_xy)
         self._steps += 1
         self._tracker.path_length += travelled
         observation = self._observe()

@@ -120,6 +120,10 @@ class NavGrid:
             return False
         return bool(self.free[rc[0], rc[1]])
 
+    def is_free_xy(self, x: float, y: float) -> bool:
+        """:meth:`is_free` with separate coordinates (the signature motion checks take)."""
+        return self.is_free((x, y))
+
     def geodesic_distances(self, goal_cells: np.ndarray, traversable: np.ndarray | None = None) -> np.ndarray:
         """Geodesic distance (metres) from every cell to the nearest goal cell.
 
