@@ -52,6 +52,8 @@ class ShortestPathExpert:
             grid = env.assets.grid
             goals = tuple(self._approach_points(goal) for goal in env.task.goals)
             self._field = goal_distance_field(grid, goals, cost=self._clearance_cost(grid))
+            safe = grid.clearance >= grid.config.robot_radius + grid.config.collision_margin + self.safety_margin
+            self._mask_ladder = (safe, grid.free)
             self._key = key
 
     def _approach_points(self, goal: Goal) -> Goal:
@@ -75,10 +77,9 @@ class ShortestPathExpert:
 
     def _masks(self) -> tuple[np.ndarray, np.ndarray]:
         """(safe, free): cells with a small margin beyond collision-free, and all
-        collision-free cells. Moves prefer the first and fall back to the second."""
-        grid = self.env.assets.grid
-        safe = grid.clearance >= grid.config.robot_radius + grid.config.collision_margin + self.safety_margin
-        return safe, grid.free
+        collision-free cells (built once per scene in :meth:`reset`). Moves prefer the
+        first and fall back to the second."""
+        return self._mask_ladder
 
     def _waypoint(self, xy: np.ndarray) -> np.ndarray | None:
         """The farthest point down the geodesic field from ``xy`` that a straight drive
@@ -119,8 +120,7 @@ class ShortestPathExpert:
     def _face_goal(self, x: float, y: float) -> np.ndarray:
         goals = self.env.task.goals
         centres = np.array([g.position[:2] for g in goals])
-        nearest = centres[np.argmin(np.hypot(*(centres - (x, y)).T))]
-        return nearest
+        return centres[np.argmin(np.hypot(*(centres - (x, y)).T))]
 
     def act(self, observation: dict[str, Any]) -> Any:
         del observation  # privileged: reads the env instead

@@ -11,7 +11,6 @@ import argparse
 import time
 
 import gymnasium as gym
-import numpy as np
 
 import objnav_env  # noqa: F401  (registers the IDs)
 

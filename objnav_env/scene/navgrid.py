@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import cv2
 import numpy as np
@@ -85,12 +86,12 @@ class NavGrid:
     def shape(self) -> tuple[int, int]:
         return self.floor.shape  # type: ignore[return-value]
 
-    @property
+    @cached_property
     def free(self) -> np.ndarray:
         """(H, W) bool: a robot centred in the cell touches nothing."""
         return self.clearance >= self.config.robot_radius + self.config.collision_margin
 
-    @property
+    @cached_property
     def navigable(self) -> np.ndarray:
         """(H, W) bool: free with the planner's extra margin."""
         return self.clearance >= self.config.robot_radius + self.config.planning_margin
@@ -115,10 +116,11 @@ class NavGrid:
 
     def is_free(self, xy: Sequence[float]) -> bool:
         """Whether a robot centred at world (x, y) metres touches no obstacle."""
-        rc = self.world_to_cell(np.asarray(xy[:2]))
-        if not self.in_bounds(rc):
+        col = int(np.floor((xy[0] - self.origin[0]) / self.cell_size))
+        row = int(np.floor((xy[1] - self.origin[1]) / self.cell_size))
+        if not (0 <= row < self.shape[0] and 0 <= col < self.shape[1]):
             return False
-        return bool(self.free[rc[0], rc[1]])
+        return bool(self.free[row, col])
 
     def is_free_xy(self, x: float, y: float) -> bool:
         """:meth:`is_free` with separate coordinates (the signature motion checks take)."""

@@ -1,5 +1,4 @@
 import gymnasium as gym
-import numpy as np
 import pytest
 
 import objnav_env  # noqa: F401

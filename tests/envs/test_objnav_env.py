@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 import objnav_env
-from agents import POLICIES
 
 # Small cameras keep the checks fast; the IDs' own defaults are exercised in test_registered_defaults.
 FAST = {"split": "val", "width": 64, "height": 48}
