@@ -56,8 +56,9 @@ def sampled_logits(
             logits.append(output[index].reshape(output.shape[1], -1)[:, chosen].T)
             labels.append(frames.semantic[start + index].ravel()[chosen])
     # Model classes are env categories in shipped models; map labels to class indices.
-    lookup = {int(c): i for i, c in enumerate(model.class_to_category)}
-    class_labels = np.array([lookup[int(v)] for v in np.concatenate(labels)])
+    to_class = np.full(256, -1, dtype=np.int64)
+    to_class[model.class_to_category] = np.arange(len(model.class_to_category))
+    class_labels = to_class[np.concatenate(labels)]
     return np.concatenate(logits).astype(np.float32), class_labels, np.concatenate(predictions)
 
 
