@@ -1,7 +1,13 @@
 """Evaluate a policy on ObjNav episodes and print the paper's metrics.
 
-Example:
+Examples:
     python evaluate.py --policy shortest_path --perception gt --split val --episodes 50 --out results.json
+    python evaluate.py --policy shortest_path --perception seg_rgbd --aggregators all \\
+        --split val --episodes 200 --out results/sp_seg_rgbd.json --figures results/figures
+
+Method names are aggregator registry names plus ablation flags: ``averaging/uncalibrated``,
+``averaging/no_uncertainty_found``, ``weighted_averaging/complement``; ``all`` is every row
+of the paper's tables the perception model can drive.
 """
 
 from __future__ import annotations
@@ -9,11 +15,31 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import gymnasium as gym
-
 import objnav_env
 from agents import POLICIES
-from objnav_env.evaluation import evaluate, format_table, write_results
+from objnav_env.evaluation import (
+    PAPER_COLUMNS,
+    evaluate,
+    evaluate_methods,
+    format_table,
+    row_labels,
+    supported_specs,
+    write_results,
+)
+from objnav_env.mapping.aggregators.methods import PAPER_ROWS, MethodSpec
+from objnav_env.perception import PERCEPTION
+
+
+def parse_methods(text: str, provides_probabilities: bool) -> list[MethodSpec]:
+    """``all`` or comma-separated method keys → configurations (``all`` drops the ones a
+    label-only model cannot drive; naming one explicitly is an error)."""
+    if text == "all":
+        return supported_specs(PAPER_ROWS, provides_probabilities)
+    specs = [MethodSpec.parse(key.strip()) for key in text.split(",") if key.strip()]
+    refused = [s.key for s in specs if s not in supported_specs(specs, provides_probabilities)]
+    if refused:
+        raise SystemExit(f"methods {refused} need class probabilities, which this perception model does not provide")
+    return specs
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -21,30 +47,94 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--env-id", default="ObjNav-v0", choices=objnav_env.ENV_IDS, help="registered env ID")
     parser.add_argument("--policy", default="shortest_path", help=f"one of {', '.join(POLICIES.names())}")
     parser.add_argument("--perception", default="gt", help="perception model name (default gt)")
-    parser.add_argument("--aggregator", default="ground_truth", help="aggregation method (default ground_truth)")
+    parser.add_argument("--aggregator", default="ground_truth", help="one method (default ground_truth)")
+    parser.add_argument("--aggregators", help="several methods: 'all' or comma-separated keys (the paper's tables)")
     parser.add_argument("--split", default="val", choices=("train", "val", "test"))
     parser.add_argument("--episodes", type=int, default=50, help="first N episodes of the split")
-    parser.add_argument("--out", type=Path, help="write results JSON here")
-    parser.add_argument("--video", type=Path, metavar="DIR", help="write mp4 videos of the first episodes here")
+    parser.add_argument("--found-radius", type=float, help="found radius, metres (default 0.9; the paper defines 1.0)")
+    parser.add_argument("--max-steps", type=int, help="episode step limit (default 1000)")
+    parser.add_argument("--separate", action="store_true", help="one rollout per method even for the expert")
+    parser.add_argument("--out", type=Path, help="write results JSON here (and a CSV beside it)")
+    parser.add_argument("--figures", type=Path, metavar="DIR", help="write the perception-gap chart and map pictures here")
+    parser.add_argument("--figure-episodes", type=int, default=3, help="episodes to draw maps of (default 3)")
+    parser.add_argument("--video", type=Path, metavar="DIR", help="single method: mp4 videos of the first episodes")
     parser.add_argument("--video-episodes", type=int, default=3, help="how many episodes to film (default 3)")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     args = parser.parse_args(argv)
     POLICIES.get(args.policy)  # fail fast on an unknown name
-    env = gym.make(
-        f"objnav_env:{args.env_id}",
-        split=args.split,
-        perception=args.perception,
-        aggregator=args.aggregator,
-        render_mode="rgb_array" if args.video else None,
-    )
-    policy = POLICIES.build(args.policy, env=env)
-    labels = {"policy": args.policy, "perception": args.perception, "aggregator": args.aggregator}
-    row, records = evaluate(env, policy, args.episodes, labels, args.video, args.video_episodes, not args.no_progress)
-    env.close()
-    print(format_table([row]))
+    perception = PERCEPTION.build(args.perception)
+    task = {k: v for k, v in (("found_radius", args.found_radius), ("max_steps", args.max_steps)) if v is not None}
+    options = {"task": task} if task else {}
+    if args.aggregators:
+        specs = parse_methods(args.aggregators, perception.provides_probabilities)
+        hook = _map_figures(args.figures, args.figure_episodes, args.perception) if args.figures else None
+        rows, records = evaluate_methods(
+            args.env_id,
+            args.policy,
+            args.perception,
+            specs,
+            args.split,
+            args.episodes,
+            options,
+            shared=False if args.separate else None,
+            progress=not args.no_progress,
+            on_episode_end=hook,
+        )
+        print(format_table(rows, PAPER_COLUMNS))
+    else:
+        import gymnasium as gym
+
+        spec = MethodSpec.parse(args.aggregator)
+        from objnav_env.evaluation import method_env_kwargs
+
+        kwargs = method_env_kwargs(spec, args.perception)
+        env = gym.make(f"objnav_env:{args.env_id}", split=args.split, render_mode="rgb_array" if args.video else None, **kwargs, **options)
+        policy = POLICIES.build(args.policy, env=env)
+        labels = row_labels(args.policy, kwargs["perception"], spec)
+        row, episode_records = evaluate(env, policy, args.episodes, {"policy": args.policy, "method": spec.key}, args.video, args.video_episodes, not args.no_progress)
+        env.close()
+        rows = [labels | {k: v for k, v in row.items() if k not in ("policy", "method")}]
+        records = {spec.key: episode_records}
+        print(format_table(rows, PAPER_COLUMNS))
     if args.out:
-        write_results(args.out, [row], {f"{args.policy}/{args.perception}/{args.aggregator}": records})
-        print(f"wrote {args.out}")
+        keyed = {f"{args.policy}/{r['perception']}/{r['method']}": records[r["method"]] for r in rows}
+        csv_path = write_results(args.out, rows, keyed)
+        print(f"wrote {args.out} and {csv_path}")
+    if args.figures and args.aggregators:
+        from objnav_env.plots import plot_perception_gap
+
+        if any(r["perception"] != "gt" for r in rows):
+            plot_perception_gap(rows, args.figures / "perception_gap.png")
+            print(f"wrote figures to {args.figures}")
+
+
+def _map_figures(folder: Path, episodes: int, perception: str):
+    """An ``on_episode_end`` hook drawing Fig. 4 for the first episodes: GT semantics, the
+    best uncertainty-aware method's map (weighted averaging if run) and its uncertainty."""
+    from objnav_env.plots import plot_map_triptych
+
+    preference = ("weighted_averaging", "averaging", "log_odds", "latest_filtered", "latest", "hits_views", "skill_fusion")
+
+    def hook(index: int, rows, env) -> None:
+        if index >= episodes:
+            return
+        by_key = {row.key: row for row in rows}
+        truth = by_key.get("ground_truth")
+        chosen = next((by_key[k] for k in preference if k in by_key), None)
+        if truth is None or chosen is None:
+            return
+        episode = env.task.episode
+        plot_map_triptych(
+            truth.aggregator.labels(),
+            chosen.aggregator.labels(),
+            chosen.aggregator.uncertainty(),
+            env.geometry.explored,
+            chosen.detections.false_detections(),
+            folder / f"map_{perception}_episode_{index:04d}.png",
+            f"{perception} / {chosen.key}: {episode.episode_id} (target {episode.target})",
+        )
+
+    return hook
 
 
 if __name__ == "__main__":

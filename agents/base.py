@@ -14,6 +14,10 @@ class Policy(Protocol):
 
     Policies are built with the env they act in (``POLICIES.build(name, env=env)``),
     so privileged ones (the shortest-path expert) can read its ground truth.
+
+    A policy whose trajectory does not depend on what perception reports (the expert)
+    sets the class attribute ``perception_independent = True``; evaluation then drives
+    every aggregator along one shared rollout instead of one rollout each.
     """
 
     def reset(self) -> None:

@@ -33,7 +33,13 @@ class ShortestPathExpert:
         env: the env it acts in (wrappers allowed).
         lookahead: distance along the path to aim at, metres.
         heading_tolerance_deg: drive forward only when the waypoint is within this angle.
+
+    Attributes:
+        perception_independent: True: its trajectory ignores perception, so one rollout
+            can score every aggregator (shared-trajectory evaluation).
     """
+
+    perception_independent = True
 
     def __init__(self, env: gym.Env, lookahead: float = 1.0, heading_tolerance_deg: float = 15.0) -> None:
         self.env = unwrap(env)

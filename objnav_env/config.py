@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
+from typing import Any
 from difflib import get_close_matches
 
 from objnav_env.robot import ACTION_TYPES, RobotConfig
@@ -26,6 +28,10 @@ class EnvConfig:
         nav_cell_size: navigation / collision grid cell size, metres.
         renderer: "tiny" (CPU TinyRenderer) or "egl".
         calibrated: use the perception model's fitted temperature (False: T = 1).
+        uncertainty_found: the aggregator's uncertainty found rule on or off (None: the
+            method's default; only methods that have one accept a value).
+        aggregator_params: parameter overrides for the aggregator (default: the values
+            tuned for this perception model, see ``objnav_env.mapping.tune``).
         dataset_dir: dataset folder; None for the shipped ``scenes/``.
         camera, robot, task: component settings (resolution fields above override the camera's).
     """
@@ -40,19 +46,23 @@ class EnvConfig:
     nav_cell_size: float = 0.05
     renderer: str = "tiny"
     calibrated: bool = True
+    uncertainty_found: bool | None = None
+    aggregator_params: Mapping[str, Any] | None = None
     dataset_dir: str | None = None
     camera: CameraConfig = field(default_factory=CameraConfig)
     robot: RobotConfig = field(default_factory=RobotConfig)
     task: TaskConfig = field(default_factory=TaskConfig)
 
     def __post_init__(self) -> None:
-        from objnav_env.mapping.aggregators import AGGREGATORS
+        from objnav_env.mapping.aggregators.methods import MethodSpec
         from objnav_env.perception import PERCEPTION
 
         _check_choice("split", self.split, SPLITS)
         _check_choice("renderer", self.renderer, tuple(RENDERERS))
         PERCEPTION.get(self.perception)
-        AGGREGATORS.get(self.aggregator)
+        MethodSpec(self.aggregator, bool(self.calibrated), self.uncertainty_found)  # validates the switches
+        if self.aggregator_params is not None and not isinstance(self.aggregator_params, Mapping):
+            raise ValueError(f"aggregator_params must be a dict of parameter values, got {self.aggregator_params!r}")
         ACTION_TYPES.get(self.action_type)
         if not isinstance(self.calibrated, bool):
             raise ValueError(f"calibrated must be True or False, got {self.calibrated!r}")
@@ -62,6 +72,13 @@ class EnvConfig:
             raise ValueError(f"nav_cell_size must be in [0.01, 0.2] m, got {self.nav_cell_size!r}")
         # Validates the resolution through CameraConfig's own checks.
         object.__setattr__(self, "camera", self.camera_config)
+
+    @property
+    def method(self):
+        """The aggregator configuration as a :class:`~objnav_env.mapping.aggregators.methods.MethodSpec`."""
+        from objnav_env.mapping.aggregators.methods import MethodSpec
+
+        return MethodSpec(self.aggregator, self.calibrated, self.uncertainty_found)
 
     @property
     def camera_config(self) -> CameraConfig:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import json
 from collections.abc import Sequence
 from pathlib import Path
@@ -11,14 +12,38 @@ import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
+from objnav_env.mapping.aggregators.methods import MethodSpec
 from objnav_env.metrics import summarize
 
 #: Columns of the printed results table, in order.
-TABLE_COLUMNS = ("policy", "perception", "aggregator", "episodes", "SR", "FPR", "FNR", "SPL", "SoftSPL", "DTG")
+TABLE_COLUMNS = ("policy", "perception", "aggregator", "episodes", "SR", "FPR", "FNR", "FP", "FN", "SPL", "SoftSPL", "DTG")
+
+#: The paper's table layout (method, ablation switches, metrics).
+PAPER_COLUMNS = ("policy", "method", "perception", "calibrated", "uncertainty_found", "episodes", "SR", "FPR", "FNR", "FP", "FN", "SPL")
+
+
+def row_labels(policy: str, perception: str, spec: MethodSpec) -> dict[str, Any]:
+    """The identifying columns of a result row for one method configuration."""
+    return {
+        "policy": policy,
+        "perception": perception,
+        "aggregator": spec.aggregator,
+        "method": spec.key,
+        "calibrated": spec.calibrated,
+        "uncertainty_found": bool(spec.uncertainty_found),
+        "weighting": spec.weighting,
+    }
+
+
+def episode_seed(episode_index: int) -> int:
+    """The reset seed of an evaluation episode: stochastic perception draws the same noise
+    for an episode in every run, whichever method or rollout scheme evaluates it."""
+    return 1_000_003 * 7 + int(episode_index)
 
 
 def run_episode(env: gym.Env, policy: Any, episode_index: int, video: Path | None = None) -> dict[str, Any]:
-    """Run one episode by index; returns its metrics plus ids and step count.
+    """Run one episode by index (seeded with :func:`episode_seed`); returns its metrics
+    plus ids and step count.
 
     Args:
         env: an ObjNav env (wrappers allowed).
@@ -26,7 +51,7 @@ def run_episode(env: gym.Env, policy: Any, episode_index: int, video: Path | Non
         episode_index: index into the env's split.
         video: write an mp4 of ``env.render()`` frames here (needs ``render_mode="rgb_array"``).
     """
-    observation, info = env.reset(options={"episode_index": episode_index})
+    observation, info = env.reset(seed=episode_seed(episode_index), options={"episode_index": episode_index})
     policy.reset()
     frames = [env.render()] if video is not None else []
     while True:
@@ -91,12 +116,111 @@ def format_table(rows: Sequence[dict[str, Any]], columns: Sequence[str] = TABLE_
 
 
 def _format(value: Any) -> str:
+    if isinstance(value, bool):
+        return "yes" if value else "no"
     if isinstance(value, float):
         return f"{value:.2f}"
-    return str(value)
+    return "" if value is None else str(value)
 
 
-def write_results(path: Path, rows: Sequence[dict[str, Any]], records: dict[str, list[dict[str, Any]]]) -> None:
-    """Write ``{"rows": [...], "episodes": {...}}`` JSON (rates in percent)."""
+def write_results(path: Path, rows: Sequence[dict[str, Any]], records: dict[str, list[dict[str, Any]]]) -> Path:
+    """Write ``{"rows": [...], "episodes": {...}}`` JSON (rates in percent) and the rows as
+    a CSV beside it (same name, ``.csv``); returns the CSV path."""
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps({"rows": list(rows), "episodes": records}, indent=1))
+    csv_path = path.with_suffix(".csv")
+    columns = list(dict.fromkeys(key for row in rows for key in row))
+    with csv_path.open("w", newline="") as stream:
+        writer = csv.DictWriter(stream, columns)
+        writer.writeheader()
+        writer.writerows(rows)
+    return csv_path
+
+
+def method_env_kwargs(spec: MethodSpec, perception: str) -> dict[str, Any]:
+    """``gymnasium.make`` options that run one method configuration on its own."""
+    kwargs: dict[str, Any] = {
+        "perception": "gt" if spec.aggregator == "ground_truth" else perception,
+        "aggregator": spec.aggregator,
+        "calibrated": spec.calibrated,
+        "uncertainty_found": spec.uncertainty_found,
+    }
+    if spec.weighting is not None:
+        kwargs["aggregator_params"] = {"weighting": spec.weighting}
+    return kwargs
+
+
+def supported_specs(specs: Sequence[MethodSpec], provides_probabilities: bool) -> list[MethodSpec]:
+    """The configurations a perception model can drive (label-only models: label methods)."""
+    return [s for s in specs if provides_probabilities or not s.uses_probabilities]
+
+
+def evaluate_methods(
+    env_id: str,
+    policy: str,
+    perception: str,
+    specs: Sequence[MethodSpec],
+    split: str,
+    episodes: int,
+    env_options: dict[str, Any] | None = None,
+    shared: bool | None = None,
+    progress: bool = True,
+    on_episode_end: Any = None,
+) -> tuple[list[dict[str, Any]], dict[str, list[dict[str, Any]]]]:
+    """Evaluate several method configurations of one perception model.
+
+    A policy with ``perception_independent = True`` (the expert) drives all of them along
+    one shared rollout per episode (:mod:`objnav_env.shared_trajectory`); any other policy
+    gets one rollout per configuration, since its trajectory depends on the map.
+
+    Args:
+        env_id: registered env ID (without the ``objnav_env:`` prefix).
+        policy: policy registry name.
+        perception: perception model name.
+        specs: the configurations (see ``PAPER_ROWS``).
+        split: episode split.
+        episodes: the first ``episodes`` episodes of the split.
+        env_options: further ``gymnasium.make`` options (e.g. ``task``).
+        shared: force (True) or forbid (False) the shared rollout; None decides by policy.
+        progress: show progress bars.
+        on_episode_end: shared rollouts only: called as ``f(index, rows, env)`` after each episode.
+
+    Returns:
+        (table rows, ``{method key: [episode record, ...]}``).
+    """
+    from agents import POLICIES
+    from objnav_env.shared_trajectory import (
+        Row,
+        evaluate_shared,
+        result_rows,
+        shared_env,
+    )
+
+    env_options = dict(env_options or {})
+    policy_type = POLICIES.get(policy)
+    if shared is None:
+        shared = bool(getattr(policy_type, "perception_independent", False)) and len(specs) > 1
+    if shared and not getattr(policy_type, "perception_independent", False):
+        raise ValueError(f"policy {policy!r} depends on perception; its methods cannot share a rollout")
+    if shared:
+        env = shared_env(env_id, split=split, perception=perception, **env_options)
+        try:
+            available = len(env.unwrapped.episodes.episodes)
+            if not 1 <= episodes <= available:
+                raise ValueError(f"episodes must be in [1, {available}] for this split, got {episodes}")
+            rows = [Row.build(spec, perception) for spec in specs]
+            records = evaluate_shared(env, POLICIES.build(policy, env=env), rows, range(episodes), progress, description=f"{policy} / {perception} / {len(rows)} methods", on_episode_end=on_episode_end)
+        finally:
+            env.close()
+        return result_rows(rows, records, policy), records
+    table, all_records = [], {}
+    for spec in specs:
+        env = gym.make(f"objnav_env:{env_id}", split=split, **method_env_kwargs(spec, perception), **env_options)
+        try:
+            labels = row_labels(policy, "gt" if spec.aggregator == "ground_truth" else perception, spec)
+            row, records = evaluate(env, POLICIES.build(policy, env=env), episodes, {"policy": policy, "method": spec.key}, progress=progress)
+        finally:
+            env.close()
+        table.append(labels | {k: v for k, v in row.items() if k not in ("policy", "method")})
+        all_records[spec.key] = records
+    return table, all_records

@@ -2,7 +2,9 @@
 
 Per episode: ``success`` (the found decision was correct), ``found_false_positive``
 (a found decision was raised but wrong), ``found_false_negative`` (no found decision
-within the step limit), ``spl``, ``soft_spl``, ``distance_to_goal`` (geodesic, metres).
+within the step limit), ``spl``, ``soft_spl``, ``distance_to_goal`` (geodesic, metres),
+and the detection counts ``false_detections`` (#FP) and ``missed_detections`` (#FN) of
+:mod:`objnav_env.mapping.detections` (averaged per episode, not percent).
 """
 
 from __future__ import annotations
@@ -50,6 +52,8 @@ SUMMARY_COLUMNS: dict[str, tuple[str, float]] = {
     "SR": ("success", 100.0),
     "FPR": ("found_false_positive", 100.0),
     "FNR": ("found_false_negative", 100.0),
+    "FP": ("false_detections", 1.0),
+    "FN": ("missed_detections", 1.0),
     "SPL": ("spl", 100.0),
     "SoftSPL": ("soft_spl", 100.0),
     "DTG": ("distance_to_goal", 1.0),

@@ -24,6 +24,9 @@ class TaskConfig:
             uses 0.9 to absorb the map's discretisation (a cell centre may lie half a cell
             diagonal beyond the object point it maps), and so do we by default.
         max_steps: episode step limit (truncation).
+        end_on_found: the found decision ends the episode (``terminated``). False keeps the
+            episode running to the step limit with the first decision scored, which is how
+            shared-trajectory evaluation drives many aggregators along one trajectory.
         reward_progress: reward per metre of decrease of the geodesic distance to the goal.
         reward_collision: reward per step with a collision.
         reward_success: reward for a correct found decision.
@@ -33,6 +36,7 @@ class TaskConfig:
     success_distance: float = 1.0
     found_radius: float = 0.9
     max_steps: int = 1000
+    end_on_found: bool = True
     reward_progress: float = 1.0
     reward_collision: float = -0.1
     reward_success: float = 10.0
@@ -45,6 +49,8 @@ class TaskConfig:
                 raise ValueError(f"TaskConfig.{name} must be in (0, 5] m, got {value!r}")
         if not (isinstance(self.max_steps, int) and self.max_steps >= 1):
             raise ValueError(f"TaskConfig.max_steps must be a positive int, got {self.max_steps!r}")
+        if not isinstance(self.end_on_found, bool):
+            raise ValueError(f"TaskConfig.end_on_found must be True or False, got {self.end_on_found!r}")
 
 
 class ObjectNavTask:

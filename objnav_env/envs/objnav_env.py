@@ -14,7 +14,8 @@ from gymnasium.utils import EzPickle
 from objnav_env.categories import TARGET_CATEGORIES, category_index
 from objnav_env.config import EnvConfig
 from objnav_env.envs import rendering
-from objnav_env.mapping.aggregators import AGGREGATORS
+from objnav_env.mapping.aggregators.methods import build_aggregator
+from objnav_env.mapping.detections import DetectionCounter, footprint_box
 from objnav_env.mapping.geometry import GeometryMap
 from objnav_env.mapping.grid import MapGrid
 from objnav_env.mapping.projection import Projector
@@ -28,6 +29,9 @@ from objnav_env.sim.simulator import Simulator
 from objnav_env.task import ObjectNavTask, goal_distance_field
 
 _FIELD_CACHE = 16
+#: Frames (and deterministic perception outputs) kept per scene for exactly repeated poses:
+#: a full turn in place in 30-degree steps revisits 12 poses.
+_POSE_MEMO = 12
 #: Bound of the gps observation, metres (apartments are far smaller).
 _GPS_RANGE = 100.0
 
@@ -82,7 +86,8 @@ class ObjNavEnv(gym.Env, EzPickle):
     ``terminated`` when the found decision is raised (right or wrong); ``truncated``
     after ``task.max_steps`` steps (1000). At the end ``info`` holds ``success``,
     ``spl``, ``soft_spl``, ``distance_to_goal``, ``found_false_positive``,
-    ``found_false_negative`` and ``path_length``.
+    ``found_false_negative``, ``path_length`` and the detection counts ``false_detections``
+    (#FP) and ``missed_detections`` (#FN).
 
     ## Arguments
 
@@ -105,12 +110,12 @@ class ObjNavEnv(gym.Env, EzPickle):
         self.render_mode = render_mode
         self.config = config = EnvConfig.from_kwargs(**kwargs)
         self.perception = PERCEPTION.build(config.perception)
-        self.aggregator = AGGREGATORS.build(config.aggregator)
-        if self.aggregator.needs_probabilities and not self.perception.provides_probabilities:
+        if config.method.uses_probabilities and not self.perception.provides_probabilities:
             raise ValueError(
                 f"aggregator {config.aggregator!r} needs class probabilities, which perception "
-                f"{config.perception!r} does not provide"
+                f"{config.perception!r} does not provide (label-only methods: latest, hits_views, skill_fusion)"
             )
+        self.aggregator = build_aggregator(config.method, config.perception, config.aggregator_params)
         self.actions = ACTION_TYPES.build(config.action_type, config=config.robot)
         self.action_space = self.actions.space()
         camera = config.camera
@@ -135,6 +140,8 @@ class ObjNavEnv(gym.Env, EzPickle):
         self._episode: Episode | None = None
         self._task: ObjectNavTask | None = None
         self._needs_reset = True
+        self.detections = DetectionCounter()
+        self._memo: OrderedDict[tuple[float, float, float], tuple] = OrderedDict()
 
     # ------------------------------------------------------------------ helpers
     @property
@@ -197,6 +204,7 @@ class ObjNavEnv(gym.Env, EzPickle):
         hi = (grid.origin[0] + grid.shape[1] * grid.cell_size, grid.origin[1] + grid.shape[0] * grid.cell_size)
         self.map_grid = MapGrid.covering(grid.origin, hi, self.config.cell_size)
         self.projector = Projector(self.map_grid, sim.intrinsics)
+        self._memo.clear()
         self.geometry = GeometryMap(self.map_grid)
 
     def _distance_field(self, episode: Episode) -> np.ndarray:
@@ -207,14 +215,74 @@ class ObjNavEnv(gym.Env, EzPickle):
                 self._fields.popitem(last=False)
         return self._fields[key]
 
+    def _target_boxes(self, episode: Episode) -> dict[int, tuple[int, int, int, int]]:
+        footprints = self.assets.footprints
+        cell = self.assets.grid.cell_size
+        return {i: footprint_box(footprints[i], cell, self.map_grid, 0.1) for i in episode.goal_ids if i in footprints}
+
+    @property
+    def last_cells(self):
+        """The :class:`~objnav_env.mapping.projection.CellObservation` of the last frame, gathered
+        as the env's aggregator saw it (and ``last_projection``: before gathering)."""
+        if self._episode is None:
+            raise RuntimeError("call reset() first")
+        return self._cells
+
+    @property
+    def last_projection(self):
+        if self._episode is None:
+            raise RuntimeError("call reset() first")
+        return self._projected
+
+    @property
+    def last_perception(self):
+        """The :class:`~objnav_env.perception.base.PerceptionOutput` of the last frame."""
+        if self._episode is None:
+            raise RuntimeError("call reset() first")
+        return self._output
+
+    @property
+    def last_instances(self) -> np.ndarray:
+        """(N,) GT instance id at each cell of :attr:`last_cells`."""
+        if self._episode is None:
+            raise RuntimeError("call reset() first")
+        return self._instances
+
+    @property
+    def path_length(self) -> float:
+        """Distance travelled in this episode, metres."""
+        return self._tracker.path_length
+
+    def _perceive(self):
+        """Render, project and perceive the current pose, reusing the work for a pose seen
+        exactly before in this scene (the renderer is deterministic; perception only if
+        the model is)."""
+        pose = self._pose
+        key = (round(pose.x, 9), round(pose.y, 9), round(pose.yaw, 9))
+        if key in self._memo:
+            self._memo.move_to_end(key)
+            frame, projected, output = self._memo[key]
+            if output is None:
+                output = self.perception(frame)
+            return frame, projected, output
+        frame = self.sim.render(pose.x, pose.y, pose.yaw)
+        projected = self.projector.project(frame.depth, frame.pose)
+        output = self.perception(frame)
+        self._memo[key] = (frame, projected, output if self.perception.deterministic else None)
+        while len(self._memo) > _POSE_MEMO:
+            self._memo.popitem(last=False)
+        return frame, projected, output
+
     def _observe(self) -> dict[str, np.ndarray]:
-        frame = self.sim.render(self._pose.x, self._pose.y, self._pose.yaw)
+        frame, projected, output = self._perceive()
         self._frame = frame
-        cells = self.projector.project(frame.depth, frame.pose)
         temperature = None if self.config.calibrated else 1.0  # None: the model's own T
-        cells = self.projector.gather(cells, self.perception(frame), temperature)
+        cells = self.projector.gather(projected, output, temperature, self.aggregator.needs_probabilities)
+        self._projected, self._output, self._cells = projected, output, cells
         self.geometry.update(cells)
         self.aggregator.update(cells)
+        self._instances = frame.instance.ravel()[cells.pixel]
+        self.detections.update(cells.cells, self._instances, self.aggregator.state.target_cells)
         start = self._episode.start_position  # type: ignore[union-attr]
         dx, dy = self._pose.x - start[0], self._pose.y - start[1]
         c, s = np.cos(self._episode.start_yaw), np.sin(self._episode.start_yaw)  # type: ignore[union-attr]
@@ -266,6 +334,8 @@ class ObjNavEnv(gym.Env, EzPickle):
         self.perception.reset(np.random.default_rng(self.np_random.integers(2**63)))
         self.geometry.reset()
         self.aggregator.reset(self.map_grid, category_index(episode.target))
+        self.detections.reset(self.map_grid, self._target_boxes(episode))
+        self._decision: dict[str, float] | None = None
         self._distance = self._task.distance_to_goal((self._pose.x, self._pose.y))
         self._needs_reset = False
         observation = self._observe()
@@ -284,16 +354,19 @@ class ObjNavEnv(gym.Env, EzPickle):
         previous, self._distance = self._distance, task.distance_to_goal((self._pose.x, self._pose.y))
         xy = (self._pose.x, self._pose.y)
         found = self.aggregator.found(xy, self.config.task.found_radius)
-        success = found and task.is_success(xy)
-        self._tracker.found, self._tracker.success = found, success
+        first_decision = found and self._decision is None
+        success = first_decision and task.is_success(xy)
+        if first_decision:
+            self._tracker.found, self._tracker.success = True, success
+            self._decision = self._tracker.metrics(self._distance) | self.detections.metrics()
         terms = task.reward(previous, self._distance, collided, success)
-        terminated = bool(found)
+        terminated = bool(found and self.config.task.end_on_found)
         truncated = bool(not terminated and self._steps >= self.config.task.max_steps)
         info = self._info()
         info.update(collided=bool(collided), found=bool(found), reward_terms=terms)
         if terminated or truncated:
             self._needs_reset = True
-            metrics = self._tracker.metrics(self._distance)
+            metrics = self._decision or (self._tracker.metrics(self._distance) | self.detections.metrics())
             info.update(metrics, metrics=metrics)
         return observation, float(sum(terms.values())), terminated, truncated, info
 

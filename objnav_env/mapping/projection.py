@@ -103,7 +103,12 @@ class Projector:
         return CellObservation(cells=cells[last], height=height[last], distance=horizontal[last], pixel=pixel[last])
 
     @staticmethod
-    def gather(cells: CellObservation, output: PerceptionOutput, temperature: float | None = None) -> CellObservation:
+    def gather(
+        cells: CellObservation,
+        output: PerceptionOutput,
+        temperature: float | None = None,
+        probabilities: bool = True,
+    ) -> CellObservation:
         """Attach the perception output at each cell's pixel (labels, and probabilities if any).
 
         Args:
@@ -111,10 +116,12 @@ class Projector:
             output: the perception output of the same frame.
             temperature: logits are divided by it before the softmax; defaults to the
                 output's own (calibrated) temperature.
+            probabilities: also gather probabilities and uncertainty (when the output has
+                logits); False skips the softmax for label-only consumers.
         """
         temperature = output.temperature if temperature is None else temperature
         labels = output.labels.ravel()[cells.pixel]
-        if output.logits is None:
+        if output.logits is None or not probabilities:
             return CellObservation(cells.cells, cells.height, cells.distance, cells.pixel, labels)
         classes = output.logits.shape[0]
         logits = output.logits.reshape(classes, -1)[:, cells.pixel].T / temperature

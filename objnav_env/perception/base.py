@@ -53,9 +53,12 @@ class Perception(Protocol):
 
     Attributes:
         provides_probabilities: whether outputs carry per-pixel logits.
+        deterministic: the same frame always gives the same output (no random draws),
+            so the env may reuse the output when a pose repeats exactly.
     """
 
     provides_probabilities: bool
+    deterministic: bool
 
     def reset(self, rng: np.random.Generator) -> None:
         """Start an episode; stochastic models draw from ``rng`` only."""

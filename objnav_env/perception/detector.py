@@ -55,6 +55,8 @@ class InstanceDetector:
 
     provides_probabilities = False
 
+    deterministic = True
+
     def __init__(
         self,
         model: str = "seg_rgb",

@@ -14,6 +14,8 @@ class GroundTruthPerception:
 
     provides_probabilities = False
 
+    deterministic = True
+
     def reset(self, rng: np.random.Generator) -> None:
         del rng
 

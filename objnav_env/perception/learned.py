@@ -77,6 +77,8 @@ class LearnedSegmentation:
 
     provides_probabilities = True
 
+    deterministic = True
+
     def __init__(self, name: str, calibrated: bool = True, folder: Path = WEIGHTS_DIR) -> None:
         self.name = name
         self.model, self.class_to_category = load_model(name, folder)

@@ -172,6 +172,8 @@ class NoisyPerception:
 
     provides_probabilities = True
 
+    deterministic = False
+
     def __init__(self, config: NoiseConfig = NoiseConfig()) -> None:
         if not isinstance(config, NoiseConfig):
             raise ValueError(f"config must be a NoiseConfig, got {type(config).__name__}")

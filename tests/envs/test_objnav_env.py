@@ -249,3 +249,61 @@ def test_observations_do_not_alias_env_buffers():
     assert not np.shares_memory(observation["rgb"], frame.rgb)
     assert not np.shares_memory(observation["depth"], frame.depth)
     env.close()
+
+
+def test_aggregator_switches_and_parameters_are_validated_at_make():
+    with pytest.raises(ValueError, match="no uncertainty found rule"):
+        gym.make("objnav_env:ObjNav-v0", aggregator="hits_views", uncertainty_found=True)
+    with pytest.raises(ValueError, match="unknown parameter"):
+        gym.make("objnav_env:ObjNav-v0", perception="seg_rgb", aggregator="averaging", aggregator_params={"xi": 0.3})
+    with pytest.raises(ValueError, match="needs class probabilities"):
+        gym.make("objnav_env:ObjNav-v0", perception="detector", aggregator="weighted_averaging")
+    env = gym.make(
+        "objnav_env:ObjNav-v0", **FAST, perception="seg_rgb", aggregator="weighted_averaging",
+        uncertainty_found=False, aggregator_params={"weighting": "complement", "max_uncertainty": 0.3},
+    )
+    params = env.unwrapped.aggregator.params
+    assert (params.weighting, params.max_uncertainty, params.uncertainty_found) == ("complement", 0.3, False)
+    env.close()
+    detector = gym.make("objnav_env:ObjNav-v0", **FAST, perception="detector", aggregator="skill_fusion")
+    detector.reset(seed=0)
+    detector.step(detector.action_space.sample())
+    detector.close()
+
+
+@pytest.mark.parametrize("aggregator", ["latest", "hits_views", "averaging"])
+def test_episode_metrics_include_detection_counts(aggregator):
+    env = gym.make("objnav_env:ObjNav-v0", **FAST, perception="noisy", aggregator=aggregator, task={"max_steps": 5})
+    env.reset(seed=3)
+    for _ in range(5):
+        *_, terminated, truncated, info = env.step(np.array([0.0, 1.0], np.float32))
+        if terminated or truncated:
+            break
+    assert terminated or truncated
+    metrics = info["metrics"]
+    assert metrics["false_detections"] >= 0 and metrics["missed_detections"] >= 0
+    assert float(metrics["false_detections"]).is_integer()
+    env.close()
+
+
+def test_without_end_on_found_the_first_decision_is_scored_and_the_episode_runs_on():
+    from agents import POLICIES
+
+    ended = gym.make("objnav_env:ObjNav-v0", split="val", task={"max_steps": 60})
+    running = gym.make("objnav_env:ObjNav-v0", split="val", task={"max_steps": 60, "end_on_found": False})
+    results = []
+    for env in (ended, running):
+        policy = POLICIES.build("shortest_path", env=env)
+        observation, _ = env.reset(seed=0, options={"episode_index": 0})
+        policy.reset()
+        steps = 0
+        while True:
+            observation, _, terminated, truncated, info = env.step(policy.act(observation))
+            steps += 1
+            if terminated or truncated:
+                break
+        results.append((steps, info["metrics"]))
+        env.close()
+    (steps_ended, first), (steps_running, second) = results
+    assert steps_ended < 60 and steps_running == 60
+    assert first == second  # scored at the first found decision in both

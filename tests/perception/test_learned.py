@@ -110,16 +110,11 @@ def test_missing_and_corrupt_weights_say_how_to_regenerate(tmp_path):
         load_model("seg_rgbd", tmp_path)
 
 
-def test_env_refuses_probability_aggregators_for_label_only_perception(monkeypatch):
+@pytest.mark.parametrize("aggregator", ["stubborn", "latest_filtered", "log_odds", "averaging", "weighted_averaging"])
+def test_env_refuses_probability_aggregators_for_label_only_perception(aggregator):
     import gymnasium as gym
 
-    from objnav_env.mapping.aggregators import AGGREGATORS
-    from objnav_env.mapping.aggregators.ground_truth import GroundTruthAggregator
-
-    class NeedsProbabilities(GroundTruthAggregator):
-        needs_probabilities = True
-
-    monkeypatch.setitem(AGGREGATORS._factories, "needs_probabilities", NeedsProbabilities)
-    with pytest.raises(ValueError, match="needs class probabilities.*'gt'"):
-        gym.make("objnav_env:ObjNav-v0", perception="gt", aggregator="needs_probabilities")
-    gym.make("objnav_env:ObjNav-v0", perception="noisy", aggregator="needs_probabilities").close()
+    for perception in ("gt", "detector"):
+        with pytest.raises(ValueError, match=f"needs class probabilities.*'{perception}'"):
+            gym.make("objnav_env:ObjNav-v0", perception=perception, aggregator=aggregator)
+    gym.make("objnav_env:ObjNav-v0", perception="seg_rgb", aggregator=aggregator).close()

@@ -1,8 +1,17 @@
-"""The aggregator interface: per-frame cell observations in, a semantic map and a found decision out."""
+"""The aggregator interface: per-frame cell observations in, a semantic map and a found decision out.
+
+Every method is a :class:`MapAggregator`: the shared per-cell read-outs (:class:`MapState`)
+composed with one small :class:`UpdateRule`, the part that differs between methods. A
+method is registered by name with its parameter dataclass (:func:`register_method`), so
+``AGGREGATORS.build("hits_views", min_views=4)`` gives a ready aggregator and unknown or
+out-of-range parameters are rejected with a message that lists the allowed ones.
+"""
 
 from __future__ import annotations
 
-from typing import Protocol
+from collections.abc import Callable
+from dataclasses import fields, is_dataclass
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -18,10 +27,12 @@ class Aggregator(Protocol):
     one trajectory drive many aggregators at once.
 
     Attributes:
+        name: the registry name.
         needs_probabilities: whether it needs per-pixel class probabilities
             (label-only perception such as detectors is refused).
     """
 
+    name: str
     needs_probabilities: bool
 
     def reset(self, grid: MapGrid, target: int) -> None:
@@ -31,16 +42,191 @@ class Aggregator(Protocol):
         """Fuse one frame's cells."""
 
     def labels(self) -> np.ndarray:
-        """(H, W) int category map (0 = unknown)."""
+        """(H, W) uint8 category map shown to the agent (0 = unknown or a rejected target)."""
 
     def uncertainty(self) -> np.ndarray | None:
-        """(H, W) float32 uncertainty in [0, 1], or None if the method has none."""
+        """(H, W) float32 map uncertainty in [0, 1] (1 where unseen), or None if the method has none."""
 
     def target_mask(self) -> np.ndarray:
-        """(H, W) bool cells currently mapped as the target."""
+        """(H, W) bool cells shown to the agent as the target."""
+
+    def found_mask(self) -> np.ndarray:
+        """(H, W) bool target cells that raise the found decision when within the found radius."""
 
     def found(self, agent_xy: tuple[float, float], radius: float) -> bool:
-        """The found decision: is the agent at world ``agent_xy`` (m) within ``radius`` m of the target?"""
+        """The found decision: is a found-mask cell within ``radius`` m of world ``agent_xy`` (m)?"""
 
 
 AGGREGATORS: Registry[Aggregator] = Registry("aggregator")
+
+
+class MapState:
+    """The per-cell read-outs every method maintains, as flat arrays over the grid's cells.
+
+    Rules write these only at the cells they update, so nothing is recomputed over the
+    whole map per step.
+
+    Attributes:
+        grid: the map grid.
+        target: env category index of the episode's target.
+        labels: (cells,) uint8 category shown per cell.
+        target_cells: (cells,) bool shown as the target.
+        found_cells: (cells,) bool target cells that raise the found decision.
+        uncertainty: (cells,) float32 in [0, 1], or None for methods without one.
+    """
+
+    def __init__(self) -> None:
+        self.grid: MapGrid | None = None
+        self.target = -1
+        self.labels = np.zeros(0, dtype=np.uint8)
+        self.target_cells = np.zeros(0, dtype=bool)
+        self.found_cells = np.zeros(0, dtype=bool)
+        self.uncertainty: np.ndarray | None = None
+
+    def reset(self, grid: MapGrid, target: int, with_uncertainty: bool) -> None:
+        self.grid, self.target = grid, int(target)
+        if self.labels.size != grid.size:
+            self.labels = np.zeros(grid.size, dtype=np.uint8)
+            self.target_cells = np.zeros(grid.size, dtype=bool)
+            self.found_cells = np.zeros(grid.size, dtype=bool)
+        self.labels.fill(0)
+        self.target_cells.fill(False)
+        self.found_cells.fill(False)
+        if with_uncertainty:
+            if self.uncertainty is None or self.uncertainty.size != grid.size:
+                self.uncertainty = np.ones(grid.size, dtype=np.float32)
+            self.uncertainty.fill(1.0)
+        else:
+            self.uncertainty = None
+
+    @property
+    def size(self) -> int:
+        return self.labels.size
+
+
+class UpdateRule(Protocol):
+    """What one aggregation method does with a frame's cells.
+
+    Attributes:
+        needs_probabilities: the rule reads ``cells.probabilities`` / ``cells.uncertainty``.
+        has_uncertainty: the rule maintains ``state.uncertainty``.
+    """
+
+    needs_probabilities: bool
+    has_uncertainty: bool
+
+    def reset(self, state: MapState) -> None:
+        """Clear the rule's own per-cell memory (``state`` is already reset)."""
+
+    def update(self, cells: CellObservation, state: MapState) -> None:
+        """Fuse one frame: update the rule's memory and ``state`` at ``cells.cells``."""
+
+
+class MapAggregator:
+    """An aggregation method: the shared :class:`MapState` read-outs plus one rule.
+
+    Args:
+        name: registry name (for messages and result rows).
+        rule: the method's update rule.
+        params: the rule's parameters (a frozen dataclass), kept for reporting.
+    """
+
+    def __init__(self, name: str, rule: UpdateRule, params: Any = None) -> None:
+        self.name = name
+        self.rule = rule
+        self.params = params
+        self.state = MapState()
+
+    @property
+    def needs_probabilities(self) -> bool:
+        return self.rule.needs_probabilities
+
+    def reset(self, grid: MapGrid, target: int) -> None:
+        self.state.reset(grid, target, self.rule.has_uncertainty)
+        self.rule.reset(self.state)
+
+    def update(self, cells: CellObservation) -> None:
+        if self.state.grid is None:
+            raise RuntimeError(f"aggregator {self.name!r}: call reset() before update()")
+        if self.rule.needs_probabilities and cells.probabilities is None:
+            raise ValueError(
+                f"aggregator {self.name!r} needs class probabilities; these cells carry labels only "
+                "(use a perception model that outputs logits)"
+            )
+        if cells.labels is None:
+            raise ValueError(f"aggregator {self.name!r}: gather perception into the cells first (Projector.gather)")
+        self.rule.update(cells, self.state)
+
+    def _shape(self) -> tuple[int, int]:
+        if self.state.grid is None:
+            raise RuntimeError(f"aggregator {self.name!r}: call reset() first")
+        return self.state.grid.shape
+
+    def labels(self) -> np.ndarray:
+        return self.state.labels.reshape(self._shape())
+
+    def uncertainty(self) -> np.ndarray | None:
+        u = self.state.uncertainty
+        return None if u is None else u.reshape(self._shape())
+
+    def target_mask(self) -> np.ndarray:
+        return self.state.target_cells.reshape(self._shape())
+
+    def found_mask(self) -> np.ndarray:
+        return self.state.found_cells.reshape(self._shape())
+
+    def found(self, agent_xy: tuple[float, float], radius: float) -> bool:
+        assert self.state.grid is not None, "call reset() first"
+        return self.state.grid.any_within(self.found_mask(), agent_xy, radius)
+
+    def __repr__(self) -> str:
+        return f"MapAggregator({self.name!r}, {self.params!r})"
+
+
+def register_method(name: str, params_type: type, rule_type: Callable[[Any], UpdateRule]) -> None:
+    """Register method ``name``: ``AGGREGATORS.build(name, **params)`` validates ``params``
+    against the dataclass ``params_type`` and returns a :class:`MapAggregator`."""
+    assert is_dataclass(params_type), f"{params_type} must be a dataclass"
+    allowed = tuple(f.name for f in fields(params_type))
+
+    def build(**params: Any) -> MapAggregator:
+        unknown = sorted(set(params) - set(allowed))
+        if unknown:
+            known = ", ".join(allowed) if allowed else "none"
+            raise ValueError(f"aggregator {name!r}: unknown parameter(s) {unknown}; known: {known}")
+        settings = params_type(**params)
+        return MapAggregator(name, rule_type(settings), settings)
+
+    build.params_type = params_type  # type: ignore[attr-defined]
+    build.__doc__ = f"Build the {name!r} aggregator from {params_type.__name__} fields."
+    AGGREGATORS.register(name)(build)
+
+
+def params_type(name: str) -> type:
+    """The parameter dataclass of registered method ``name``."""
+    return AGGREGATORS.get(name).params_type  # type: ignore[attr-defined]
+
+
+def check_range(method: str, field: str, value: float, low: float, high: float) -> None:
+    """Raise a ValueError naming the method and field unless ``low <= value <= high`` (finite)."""
+    if not (isinstance(value, (int, float, np.integer, np.floating)) and np.isfinite(value) and low <= value <= high):
+        raise ValueError(f"aggregator {method!r}: {field} must be in [{low}, {high}], got {value!r}")
+
+
+def target_columns(cells: CellObservation, target: int) -> np.ndarray:
+    """(C,) bool probability columns whose class maps to env category ``target``."""
+    assert cells.class_to_category is not None, "cells with probabilities carry class_to_category"
+    return np.asarray(cells.class_to_category) == target
+
+
+def normalised_entropy(probabilities: np.ndarray) -> np.ndarray:
+    """(N,) float32 normalised entropy in [0, 1] of (N, C) distributions."""
+    classes = probabilities.shape[1]
+    p = np.clip(probabilities, 1e-12, None)
+    entropy = -(probabilities * np.log(p)).sum(axis=1)
+    return np.clip(entropy / np.log(classes), 0.0, 1.0).astype(np.float32)
+
+
+def argmax_categories(probabilities: np.ndarray, class_to_category: np.ndarray) -> np.ndarray:
+    """(N,) uint8 env category of each row's most likely class."""
+    return np.asarray(class_to_category, dtype=np.uint8)[np.argmax(probabilities, axis=1)]

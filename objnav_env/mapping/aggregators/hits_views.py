@@ -1,0 +1,76 @@
+"""``hits_views``: probabilistic counting of target hits per close view (Thrun et al.).
+
+Every cell seen from closer than ``view_distance`` counts a view, and a hit if it is
+predicted as the target. Once a target cell has ``min_views`` close views its hit ratio
+decides: at least ``min_ratio`` makes it a found-capable target; below, it is classified
+as a false detection and the target is no longer mapped there (blacklisted for the rest
+of the episode). Labels only: works with detectors.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from objnav_env.mapping.aggregators.base import MapState, check_range, register_method
+from objnav_env.mapping.projection import CellObservation
+
+
+@dataclass(frozen=True)
+class HitsViewsParams:
+    """Attributes:
+    view_distance: d_view, a cell seen from closer than this counts a view, metres.
+    min_views: v, close views needed before a target cell is judged.
+    min_ratio: θ, the hits / views ratio a real target cell reaches.
+    """
+
+    view_distance: float = 2.5
+    min_views: int = 3
+    min_ratio: float = 0.5
+
+    def __post_init__(self) -> None:
+        check_range("hits_views", "view_distance", self.view_distance, 0.1, 10.0)
+        check_range("hits_views", "min_views", self.min_views, 1, 1000)
+        check_range("hits_views", "min_ratio", self.min_ratio, 0.0, 1.0)
+
+
+class HitsViewsRule:
+    """Counts hits and views per cell; blacklists cells whose ratio stays low."""
+
+    needs_probabilities = False
+    has_uncertainty = False
+
+    def __init__(self, params: HitsViewsParams) -> None:
+        self.params = params
+        self.hits = np.zeros(0, dtype=np.int32)
+        self.views = np.zeros(0, dtype=np.int32)
+        self.blacklisted = np.zeros(0, dtype=bool)
+
+    def reset(self, state: MapState) -> None:
+        if self.hits.size != state.size:
+            self.hits = np.zeros(state.size, dtype=np.int32)
+            self.views = np.zeros(state.size, dtype=np.int32)
+            self.blacklisted = np.zeros(state.size, dtype=bool)
+        self.hits.fill(0)
+        self.views.fill(0)
+        self.blacklisted.fill(False)
+
+    def update(self, cells: CellObservation, state: MapState) -> None:
+        index, labels = cells.cells, cells.labels
+        is_target = labels == state.target
+        close = cells.distance < self.params.view_distance
+        self.views[index[close]] += 1
+        self.hits[index[close & is_target]] += 1
+        hits, views = self.hits[index], self.views[index]
+        judged = views >= self.params.min_views
+        real = judged & (hits >= self.params.min_ratio * views)
+        self.blacklisted[index[judged & ~real & (hits > 0)]] = True
+        shown = is_target & ~self.blacklisted[index]
+        labels = np.where(is_target & ~shown, 0, labels).astype(np.uint8)
+        state.labels[index] = labels
+        state.target_cells[index] = shown
+        state.found_cells[index] = shown & real
+
+
+register_method("hits_views", HitsViewsParams, HitsViewsRule)

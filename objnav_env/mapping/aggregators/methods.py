@@ -1,0 +1,172 @@
+"""Named method configurations (the rows of the paper's tables) and their tuned parameters.
+
+A :class:`MethodSpec` is one row: an aggregation method plus the two ablation switches
+(calibrated probabilities, uncertainty found rule) and, for weighted averaging, the
+weighting. Its :attr:`MethodSpec.key` names it in result tables and in the tuned-parameter
+files ``tuned/<perception>.json`` written by ``python -m objnav_env.mapping.tune``.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+from objnav_env.mapping.aggregators.base import AGGREGATORS, MapAggregator, params_type
+from objnav_env.mapping.aggregators.stubborn import TUNED_DIR, classifier_path
+
+
+@dataclass(frozen=True)
+class MethodSpec:
+    """One configuration of an aggregation method.
+
+    Attributes:
+        aggregator: registry name.
+        calibrated: probabilities with the model's fitted temperature (False: T = 1).
+            Ignored (stored as False) for methods that read labels only.
+        uncertainty_found: the uncertainty found rule on or off; None means the method's
+            default (on) for methods that have one, and must be None for the others.
+        weighting: ``weighted_averaging`` only: "inverse" (1/u, default) or "complement" (1 − u).
+    """
+
+    aggregator: str
+    calibrated: bool = True
+    uncertainty_found: bool | None = None
+    weighting: str | None = None
+
+    def __post_init__(self) -> None:
+        names = {f.name for f in fields(params_type(self.aggregator))}  # validates the name
+        if self.uncertainty_found is not None and "uncertainty_found" not in names:
+            raise ValueError(f"aggregator {self.aggregator!r} has no uncertainty found rule; leave uncertainty_found unset")
+        if self.uncertainty_found is None and "uncertainty_found" in names:
+            object.__setattr__(self, "uncertainty_found", True)
+        if self.weighting is not None and "weighting" not in names:
+            raise ValueError(f"aggregator {self.aggregator!r} has no weighting option")
+        if self.weighting is None and "weighting" in names:
+            object.__setattr__(self, "weighting", "inverse")
+        if not isinstance(self.calibrated, bool):
+            raise ValueError(f"calibrated must be True or False, got {self.calibrated!r}")
+        if not self.uses_probabilities:
+            object.__setattr__(self, "calibrated", False)
+
+    @property
+    def uses_probabilities(self) -> bool:
+        return AGGREGATORS.get(self.aggregator).params_type not in _LABEL_ONLY  # type: ignore[attr-defined]
+
+    @property
+    def key(self) -> str:
+        """Row name, e.g. ``averaging/uncalibrated`` or ``weighted_averaging/complement``."""
+        parts = [self.aggregator]
+        if self.uses_probabilities and not self.calibrated:
+            parts.append("uncalibrated")
+        if self.uncertainty_found is False:
+            parts.append("no_uncertainty_found")
+        if self.weighting not in (None, "inverse"):
+            parts.append(self.weighting)
+        return "/".join(parts)
+
+    def spec_params(self) -> dict[str, Any]:
+        """The parameters the spec itself fixes."""
+        params: dict[str, Any] = {}
+        if self.uncertainty_found is not None:
+            params["uncertainty_found"] = self.uncertainty_found
+        if self.weighting is not None:
+            params["weighting"] = self.weighting
+        return params
+
+    @classmethod
+    def parse(cls, key: str) -> MethodSpec:
+        """Inverse of :attr:`key`."""
+        name, *flags = key.split("/")
+        known = {"uncalibrated", "no_uncertainty_found", "complement"}
+        if set(flags) - known:
+            raise ValueError(f"unknown flag(s) {sorted(set(flags) - known)} in method {key!r}; known: {sorted(known)}")
+        return cls(
+            name,
+            calibrated="uncalibrated" not in flags,
+            uncertainty_found=False if "no_uncertainty_found" in flags else None,
+            weighting="complement" if "complement" in flags else None,
+        )
+
+
+def _label_only() -> frozenset[type]:
+    return frozenset(
+        AGGREGATORS.get(name).params_type  # type: ignore[attr-defined]
+        for name in AGGREGATORS.names()
+        if not AGGREGATORS.build(name).needs_probabilities
+    )
+
+
+_LABEL_ONLY = _label_only()
+
+#: The rows of the paper's tables, in its order, plus the 1 − u weighting variant.
+PAPER_ROWS: tuple[MethodSpec, ...] = (
+    MethodSpec("ground_truth"),
+    MethodSpec("latest"),
+    MethodSpec("hits_views"),
+    MethodSpec("skill_fusion"),
+    MethodSpec("stubborn", calibrated=False),
+    MethodSpec("latest_filtered"),
+    MethodSpec("log_odds"),
+    MethodSpec("averaging", uncertainty_found=False),
+    MethodSpec("averaging", calibrated=False),
+    MethodSpec("averaging"),
+    MethodSpec("weighted_averaging"),
+    MethodSpec("weighted_averaging", weighting="complement"),
+)
+
+
+def tuned_path(perception: str, folder: Path | None = None) -> Path:
+    """The tuned-parameter file of a perception model."""
+    return (folder or TUNED_DIR) / f"{perception}.json"
+
+
+@lru_cache(maxsize=32)
+def _load_tuned(path: Path) -> Mapping[str, Any]:
+    if not path.is_file():
+        return {}
+    fix = f"regenerate it with `python -m objnav_env.mapping.tune --perception {path.stem}`"
+    try:
+        data = json.loads(path.read_text())
+        rows = data["rows"]
+        if not isinstance(rows, dict) or not all(isinstance(r.get("params"), dict) for r in rows.values()):
+            raise ValueError("every row needs a params object")
+        return rows
+    except (ValueError, KeyError, TypeError, AttributeError) as error:
+        raise ValueError(f"tuned parameters {path} are corrupt ({error}); {fix}") from None
+
+
+def tuned_params(perception: str, spec: MethodSpec, folder: Path | None = None) -> dict[str, Any]:
+    """The stored tuned parameters of ``spec`` for ``perception`` ({} when none are stored)."""
+    rows = _load_tuned(tuned_path(perception, folder))
+    entry = rows.get(spec.key)
+    return dict(entry["params"]) if entry else {}
+
+
+def build_aggregator(
+    spec: MethodSpec,
+    perception: str,
+    overrides: Mapping[str, Any] | None = None,
+    folder: Path | None = None,
+) -> MapAggregator:
+    """The aggregator of ``spec`` with the tuned parameters for ``perception``.
+
+    Parameters come from, in increasing priority: the method's defaults, the tuned file,
+    the spec's switches, ``overrides``.
+
+    Raises:
+        ValueError: unknown or out-of-range parameters, or Stubborn without a classifier.
+    """
+    params = {**tuned_params(perception, spec, folder), **spec.spec_params(), **dict(overrides or {})}
+    if spec.aggregator == "stubborn" and not params.get("classifier"):
+        default = f"stubborn_{perception}.json"
+        if not classifier_path(default).is_file():
+            raise ValueError(
+                f"no Stubborn classifier for perception {perception!r} ({classifier_path(default)}); fit one with "
+                f"`python -m objnav_env.mapping.stubborn_fit --perception {perception}`"
+            )
+        params["classifier"] = default
+    return AGGREGATORS.build(spec.aggregator, **params)  # type: ignore[return-value]

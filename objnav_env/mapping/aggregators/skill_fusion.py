@@ -1,0 +1,87 @@
+"""``skill_fusion``: eroded target detections accumulated with decay (Staroverov et al.).
+
+Each frame's target cells are first eroded on the map (a square kernel of
+``2 * erosion_radius + 1`` cells) to drop thin and isolated detections. A per-cell goal
+value G then grows by one on the surviving target cells and is multiplied by ``decay``
+(α) on every other cell the frame sees. A cell is the target while G > ``threshold``
+(T); the found decision fires on any such cell. Labels only: works with detectors.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from objnav_env.mapping.aggregators.base import MapState, check_range, register_method
+from objnav_env.mapping.projection import CellObservation
+
+
+@dataclass(frozen=True)
+class SkillFusionParams:
+    """Attributes:
+    erosion_radius: half-size of the square erosion kernel, cells (0: no erosion).
+    decay: α, multiplies G on observed non-target cells.
+    threshold: T, a cell is the target while G exceeds it.
+    """
+
+    erosion_radius: int = 1
+    decay: float = 0.9
+    threshold: float = 1.5
+
+    def __post_init__(self) -> None:
+        check_range("skill_fusion", "erosion_radius", self.erosion_radius, 0, 10)
+        check_range("skill_fusion", "decay", self.decay, 0.0, 1.0)
+        check_range("skill_fusion", "threshold", self.threshold, 0.0, 1000.0)
+
+
+def erode_cells(index: np.ndarray, shape: tuple[int, int], radius: int) -> np.ndarray:
+    """(N,) bool: which of the flat cells ``index`` survive a (2r+1)² erosion of their set.
+
+    Cells outside the set count as background, so a detection narrower than the kernel
+    disappears entirely.
+    """
+    if radius <= 0 or index.size == 0:
+        return np.ones(index.size, dtype=bool)
+    rows, cols = np.divmod(index, shape[1])
+    r0, c0 = rows.min() - radius, cols.min() - radius
+    image = np.zeros((rows.max() - r0 + radius + 1, cols.max() - c0 + radius + 1), dtype=np.uint8)
+    image[rows - r0, cols - c0] = 1
+    kernel = np.ones((2 * radius + 1, 2 * radius + 1), dtype=np.uint8)
+    eroded = cv2.erode(image, kernel, borderType=cv2.BORDER_CONSTANT, borderValue=0)
+    return eroded[rows - r0, cols - c0].astype(bool)
+
+
+class SkillFusionRule:
+    """Per-cell goal value with increment on eroded hits and decay elsewhere."""
+
+    needs_probabilities = False
+    has_uncertainty = False
+
+    def __init__(self, params: SkillFusionParams) -> None:
+        self.params = params
+        self.value = np.zeros(0, dtype=np.float32)
+
+    def reset(self, state: MapState) -> None:
+        if self.value.size != state.size:
+            self.value = np.zeros(state.size, dtype=np.float32)
+        self.value.fill(0.0)
+
+    def update(self, cells: CellObservation, state: MapState) -> None:
+        assert state.grid is not None
+        index, labels = cells.cells, cells.labels
+        hit = labels == state.target
+        hit[hit] = erode_cells(index[hit], state.grid.shape, self.params.erosion_radius)
+        self.value[index[hit]] += 1.0
+        self.value[index[~hit]] *= self.params.decay
+        shown = self.value[index] > self.params.threshold
+        labels = labels.copy()
+        labels[(labels == state.target) & ~shown] = 0
+        labels[shown] = state.target
+        state.labels[index] = labels
+        state.target_cells[index] = shown
+        state.found_cells[index] = shown
+
+
+register_method("skill_fusion", SkillFusionParams, SkillFusionRule)

@@ -1,0 +1,295 @@
+"""Each aggregation method on hand-built observation sequences."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from objnav_env.categories import CATEGORIES, CATEGORY_INDEX
+from objnav_env.mapping.aggregators import AGGREGATORS
+from objnav_env.mapping.aggregators.base import normalised_entropy
+from objnav_env.mapping.aggregators.methods import (
+    PAPER_ROWS,
+    MethodSpec,
+    build_aggregator,
+)
+from objnav_env.mapping.aggregators.skill_fusion import erode_cells
+from objnav_env.mapping.aggregators.stubborn import GaussianNaiveBayes
+from objnav_env.mapping.grid import MapGrid
+from objnav_env.mapping.projection import CellObservation
+
+GRID = MapGrid((0.0, 0.0), 0.05, (40, 40))  # 2 m x 2 m
+CLASSES = len(CATEGORIES)
+CHAIR, FLOOR, SOFA = CATEGORY_INDEX["chair"], CATEGORY_INDEX["floor"], CATEGORY_INDEX["sofa"]
+#: The uncertainty-aware methods with their variants: (name, params).
+UNCERTAINTY_AWARE = [
+    ("latest_filtered", {}),
+    ("log_odds", {}),
+    ("averaging", {}),
+    ("weighted_averaging", {"weighting": "inverse"}),
+    ("weighted_averaging", {"weighting": "complement"}),
+]
+AGENT = (1.0, 1.0)
+
+
+def cell(row: int, col: int) -> int:
+    return row * GRID.shape[1] + col
+
+
+def distribution(category: int, confidence: float) -> np.ndarray:
+    """``confidence`` on ``category``, the rest spread evenly over the other classes."""
+    p = np.full(CLASSES, (1.0 - confidence) / (CLASSES - 1), dtype=np.float32)
+    p[category] = confidence
+    return p
+
+
+def observe(cells: list[int], probabilities: list[np.ndarray], distance: float = 1.0) -> CellObservation:
+    p = np.stack(probabilities).astype(np.float32)
+    index = np.asarray(cells, dtype=np.int64)
+    return CellObservation(
+        cells=index,
+        height=np.full(len(index), 0.5, np.float32),
+        distance=np.full(len(index), distance, np.float32),
+        pixel=np.arange(len(index)),
+        labels=np.argmax(p, axis=1).astype(np.uint8),
+        probabilities=p,
+        uncertainty=normalised_entropy(p),
+        class_to_category=np.arange(CLASSES),
+    )
+
+
+def build(name: str, **params):
+    aggregator = AGGREGATORS.build(name, **params)
+    aggregator.reset(GRID, CHAIR)
+    return aggregator
+
+
+@pytest.mark.parametrize("name", AGGREGATORS.names())
+def test_every_method_starts_empty_and_reads_out_map_shapes(name):
+    aggregator = build(name)
+    assert not aggregator.found(AGENT, 1.0)
+    aggregator.update(observe([cell(20, 20)], [distribution(FLOOR, 0.9)]))
+    assert aggregator.labels().shape == GRID.shape and aggregator.labels().dtype == np.uint8
+    assert aggregator.target_mask().shape == GRID.shape and not aggregator.target_mask().any()
+    u = aggregator.uncertainty()
+    assert u is None or (u.shape == GRID.shape and 0 <= u.min() and u.max() <= 1)
+    assert not aggregator.found(AGENT, 1.0)
+
+
+@pytest.mark.parametrize("name", AGGREGATORS.names())
+def test_unknown_parameters_are_rejected_with_the_known_ones(name):
+    with pytest.raises(ValueError, match="unknown parameter"):
+        AGGREGATORS.build(name, nonsense=1)
+
+
+@pytest.mark.parametrize(
+    "name, params",
+    [("hits_views", {"min_ratio": 1.5}), ("skill_fusion", {"decay": -0.1}), ("averaging", {"max_uncertainty": float("nan")}),
+     ("weighted_averaging", {"weighting": "median"}), ("latest_filtered", {"max_uncertainty": 2.0})],
+)
+def test_out_of_range_parameters_are_rejected(name, params):
+    with pytest.raises(ValueError, match=name):
+        AGGREGATORS.build(name, **params)
+
+
+def test_probability_methods_refuse_label_only_cells():
+    aggregator = build("averaging")
+    cells = observe([cell(1, 1)], [distribution(FLOOR, 0.9)])
+    label_only = CellObservation(cells.cells, cells.height, cells.distance, cells.pixel, cells.labels)
+    with pytest.raises(ValueError, match="needs class probabilities"):
+        aggregator.update(label_only)
+    assert build("latest").needs_probabilities is False
+    for name in ("hits_views", "skill_fusion"):
+        build(name).update(label_only)  # label methods accept detector-style cells
+
+
+@pytest.mark.parametrize("name, params", UNCERTAINTY_AWARE)
+def test_one_spurious_uncertain_detection_does_not_raise_found(name, params):
+    aggregator = build(name, **params)
+    target_cell = cell(20, 24)  # 0.2 m from the agent
+    for _ in range(3):  # the cell is first seen as floor, confidently
+        aggregator.update(observe([target_cell], [distribution(FLOOR, 0.9)]))
+    spurious = distribution(CHAIR, 0.2)  # argmax chair, but nearly uniform: u ≈ 0.93
+    aggregator.update(observe([target_cell], [spurious]))
+    assert not aggregator.found(AGENT, 1.0)
+    # A fresh cell whose only observation is the spurious one: still no found decision.
+    aggregator.update(observe([cell(21, 24)], [spurious]))
+    assert not aggregator.found(AGENT, 1.0)
+
+
+@pytest.mark.parametrize("name, params", UNCERTAINTY_AWARE)
+def test_consistent_confident_detections_raise_found(name, params):
+    aggregator = build(name, **params)
+    for _ in range(4):
+        aggregator.update(observe([cell(20, 24)], [distribution(CHAIR, 0.95)]))
+    assert aggregator.target_mask()[20, 24]
+    assert aggregator.found(AGENT, 1.0)
+    assert not aggregator.found((0.1, 0.1), 0.5)  # too far from the cell
+
+
+def test_uncertainty_found_off_accepts_any_target_cell():
+    strict, loose = build("averaging"), build("averaging", uncertainty_found=False)
+    for aggregator in (strict, loose):
+        aggregator.update(observe([cell(20, 24)], [distribution(CHAIR, 0.2)]))
+    assert not strict.found(AGENT, 1.0) and loose.found(AGENT, 1.0)
+
+
+def test_hits_views_blacklists_a_cell_whose_ratio_is_too_low():
+    aggregator = build("hits_views", view_distance=2.0, min_views=4, min_ratio=0.5)
+    c = cell(20, 24)
+    aggregator.update(observe([c], [distribution(CHAIR, 0.9)]))
+    assert aggregator.target_mask()[20, 24] and not aggregator.found(AGENT, 1.0)  # 1 view: not judged yet
+    for _ in range(3):
+        aggregator.update(observe([c], [distribution(FLOOR, 0.9)]))
+    aggregator.update(observe([c], [distribution(CHAIR, 0.9)]))  # 2 hits / 5 views < 0.5
+    assert not aggregator.target_mask()[20, 24] and not aggregator.found(AGENT, 1.0)
+    for _ in range(10):  # blacklisted for good, however often it is seen as the target later
+        aggregator.update(observe([c], [distribution(CHAIR, 0.9)]))
+    assert not aggregator.target_mask()[20, 24] and aggregator.labels()[20, 24] == 0
+
+
+def test_hits_views_confirms_a_consistent_cell_and_ignores_far_views():
+    aggregator = build("hits_views", view_distance=2.0, min_views=3, min_ratio=0.6)
+    c = cell(20, 24)
+    for _ in range(5):
+        aggregator.update(observe([c], [distribution(CHAIR, 0.9)], distance=3.0))  # too far to count
+    assert aggregator.target_mask()[20, 24] and not aggregator.found(AGENT, 1.0)
+    for _ in range(3):
+        aggregator.update(observe([c], [distribution(CHAIR, 0.9)], distance=1.0))
+    assert aggregator.found(AGENT, 1.0)
+
+
+def test_skill_fusion_value_grows_on_hits_and_decays_on_observed_non_target_cells():
+    aggregator = build("skill_fusion", erosion_radius=0, decay=0.5, threshold=1.5)
+    c = cell(20, 24)
+    aggregator.update(observe([c], [distribution(CHAIR, 0.9)]))
+    assert not aggregator.target_mask()[20, 24]  # G = 1
+    aggregator.update(observe([c], [distribution(CHAIR, 0.9)]))
+    assert aggregator.found(AGENT, 1.0)  # G = 2 > 1.5
+    aggregator.update(observe([c], [distribution(FLOOR, 0.9)]))  # G = 1
+    assert not aggregator.target_mask()[20, 24] and not aggregator.found(AGENT, 1.0)
+    assert aggregator.rule.value[c] == pytest.approx(1.0)
+    aggregator.update(observe([cell(5, 5)], [distribution(FLOOR, 0.9)]))  # unobserved cells keep G
+    assert aggregator.rule.value[c] == pytest.approx(1.0)
+
+
+def test_skill_fusion_erosion_drops_isolated_detections_but_keeps_solid_ones():
+    block = [cell(r, c) for r in range(10, 15) for c in range(10, 15)]
+    lonely = cell(30, 30)
+    survives = erode_cells(np.array(block + [lonely]), GRID.shape, 1)
+    assert not survives[-1]
+    assert survives[block.index(cell(12, 12))] and not survives[block.index(cell(10, 10))]
+    assert erode_cells(np.array([lonely]), GRID.shape, 0).all()
+
+
+def test_log_odds_and_averaging_match_hand_computed_posteriors():
+    p1, p2 = distribution(CHAIR, 0.6), distribution(SOFA, 0.5)
+    c = cell(20, 24)
+    log_odds, mean, weighted = build("log_odds"), build("averaging"), build("weighted_averaging")
+    for aggregator in (log_odds, mean, weighted):
+        for p in (p1, p2):
+            aggregator.update(observe([c], [p]))
+    product = p1 * p2 / (p1 * p2).sum()
+    u1, u2 = normalised_entropy(np.stack([p1, p2]))
+    expected = {
+        "log_odds": product,
+        "averaging": (p1 + p2) / 2,
+        "weighted_averaging": (p1 / u1 + p2 / u2) / (1 / u1 + 1 / u2),
+    }
+    for aggregator in (log_odds, mean, weighted):
+        posterior = expected[aggregator.name]
+        assert aggregator.labels()[20, 24] == np.argmax(posterior)
+        assert aggregator.uncertainty()[20, 24] == pytest.approx(normalised_entropy(posterior[None])[0], abs=1e-5)
+    complement = build("weighted_averaging", weighting="complement")
+    for p in (p1, p2):
+        complement.update(observe([c], [p]))
+    posterior = (p1 * (1 - u1) + p2 * (1 - u2)) / ((1 - u1) + (1 - u2))
+    assert complement.uncertainty()[20, 24] == pytest.approx(normalised_entropy(posterior[None])[0], abs=1e-5)
+
+
+def test_latest_overwrites_and_ground_truth_keeps_the_highest_point():
+    latest, truth = build("latest"), build("ground_truth")
+    c = cell(20, 24)
+    high = observe([c], [distribution(CHAIR, 0.9)])
+    low = CellObservation(**{**high.__dict__, "height": np.array([0.0], np.float32), "labels": np.array([FLOOR], np.uint8)})
+    for aggregator in (latest, truth):
+        aggregator.update(high)
+        aggregator.update(low)
+    assert latest.labels()[20, 24] == FLOOR and not latest.found(AGENT, 1.0)
+    assert truth.labels()[20, 24] == CHAIR and truth.found(AGENT, 1.0)
+
+
+def test_gaussian_naive_bayes_separates_two_clusters_and_round_trips():
+    rng = np.random.default_rng(0)
+    real = rng.normal([20, 15, 0.9, 0.3], 1.0, size=(200, 4))
+    false = rng.normal([3, 1, 0.5, 0.9], 1.0, size=(200, 4))
+    model = GaussianNaiveBayes.fit(np.vstack([real, false]), np.r_[np.ones(200, bool), np.zeros(200, bool)])
+    assert model.probability_real(real).mean() > 0.95 and model.probability_real(false).mean() < 0.05
+    again = GaussianNaiveBayes.from_dict(json.loads(json.dumps(model.to_dict())))
+    np.testing.assert_allclose(again.probability_real(real), model.probability_real(real))
+    with pytest.raises(ValueError, match="both"):
+        GaussianNaiveBayes.fit(real, np.ones(200, bool))
+
+
+def _classifier_file(tmp_path):
+    """A classifier that calls a cell real after many confident views."""
+    rng = np.random.default_rng(1)
+    real = rng.normal([8, 7, 0.95, 0.05], [1, 1, 0.02, 0.02], size=(100, 4))
+    false = rng.normal([1, 0.3, 0.3, 0.7], [0.5, 0.1, 0.05, 0.05], size=(100, 4))
+    model = GaussianNaiveBayes.fit(np.vstack([real, false]), np.r_[np.ones(100, bool), np.zeros(100, bool)])
+    path = tmp_path / "stubborn_test.json"
+    path.write_text(json.dumps({"categories": {"chair": model.to_dict()}}))
+    return path
+
+
+def test_stubborn_found_needs_the_classifier_to_call_the_cell_real(tmp_path):
+    aggregator = build("stubborn", classifier=str(_classifier_file(tmp_path)))
+    c = cell(20, 24)
+    aggregator.update(observe([c], [distribution(CHAIR, 0.3)]))
+    assert aggregator.target_mask()[20, 24] and not aggregator.found(AGENT, 1.0)
+    for _ in range(8):
+        aggregator.update(observe([c], [distribution(CHAIR, 0.95)]))
+    assert aggregator.found(AGENT, 1.0)
+
+
+def test_stubborn_reports_missing_and_corrupt_classifiers(tmp_path):
+    with pytest.raises(FileNotFoundError, match="stubborn_fit"):
+        build("stubborn", classifier=str(tmp_path / "missing.json"))
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    with pytest.raises(ValueError, match="corrupt"):
+        build("stubborn", classifier=str(bad))
+    with pytest.raises(ValueError, match="no model for target 'sofa'"):
+        AGGREGATORS.build("stubborn", classifier=str(_classifier_file(tmp_path))).reset(GRID, SOFA)
+
+
+def test_method_spec_keys_round_trip_and_reject_impossible_switches():
+    assert len({spec.key for spec in PAPER_ROWS}) == len(PAPER_ROWS)
+    for spec in PAPER_ROWS:
+        assert MethodSpec.parse(spec.key) == spec
+    assert MethodSpec("latest", calibrated=True).calibrated is False  # labels only: no temperature
+    with pytest.raises(ValueError, match="no uncertainty found rule"):
+        MethodSpec("hits_views", uncertainty_found=True)
+    with pytest.raises(ValueError, match="weighting"):
+        MethodSpec("averaging", weighting="complement")
+    with pytest.raises(ValueError, match="unknown aggregator"):
+        MethodSpec("median")
+    with pytest.raises(ValueError, match="unknown flag"):
+        MethodSpec.parse("averaging/loud")
+
+
+def test_build_aggregator_layers_defaults_tuned_values_spec_and_overrides(tmp_path):
+    spec = MethodSpec("averaging", uncertainty_found=True)
+    (tmp_path / "mymodel.json").write_text(json.dumps({"rows": {"averaging": {"params": {"max_uncertainty": 0.25}}}}))
+    assert build_aggregator(spec, "mymodel", folder=tmp_path).params.max_uncertainty == 0.25
+    assert build_aggregator(spec, "mymodel", {"max_uncertainty": 0.6}, folder=tmp_path).params.max_uncertainty == 0.6
+    assert build_aggregator(spec, "other", folder=tmp_path).params.max_uncertainty == 0.4  # the default
+    off = build_aggregator(MethodSpec("averaging", uncertainty_found=False), "mymodel", folder=tmp_path)
+    assert off.params.uncertainty_found is False
+    (tmp_path / "broken.json").write_text(json.dumps({"rows": {"averaging": {"nope": 1}}}))
+    with pytest.raises(ValueError, match="corrupt"):
+        build_aggregator(spec, "broken", folder=tmp_path)
+    with pytest.raises(ValueError, match="no Stubborn classifier"):
+        build_aggregator(MethodSpec("stubborn"), "no_such_model", folder=tmp_path)

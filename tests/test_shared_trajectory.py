@@ -1,0 +1,68 @@
+"""Shared-trajectory evaluation scores every method exactly as its own rollout would."""
+
+from __future__ import annotations
+
+import pytest
+
+from objnav_env.evaluation import evaluate_methods
+from objnav_env.mapping.aggregators.methods import MethodSpec
+from objnav_env.shared_trajectory import Row, evaluate_shared, shared_env
+
+METHODS = [MethodSpec.parse(k) for k in ("ground_truth", "latest", "hits_views", "skill_fusion", "averaging", "weighted_averaging/complement")]
+OPTIONS = {"task": {"max_steps": 80}}
+
+
+@pytest.mark.parametrize("perception", ["noisy"])
+def test_shared_rollout_equals_separate_rollouts(perception):
+    shared_rows, shared = evaluate_methods("ObjNav-v0", "shortest_path", perception, METHODS, "val", 3, OPTIONS, progress=False)
+    separate_rows, separate = evaluate_methods(
+        "ObjNav-v0", "shortest_path", perception, METHODS, "val", 3, OPTIONS, shared=False, progress=False
+    )
+    assert [r["method"] for r in shared_rows] == [s.key for s in METHODS]
+    for spec in METHODS:
+        for mine, theirs in zip(shared[spec.key], separate[spec.key]):
+            assert mine == pytest.approx(theirs), spec.key
+    assert shared_rows == separate_rows
+    decided_early = [r for records in shared.values() for r in records if r["steps"] < 80]
+    assert decided_early, "the test needs some found decisions before the step limit"
+
+
+def test_shared_rollout_needs_an_env_that_does_not_end_on_found():
+    import gymnasium as gym
+
+    from agents import POLICIES
+
+    env = gym.make("objnav_env:ObjNav-v0", split="val")
+    with pytest.raises(ValueError, match="end_on_found"):
+        evaluate_shared(env, POLICIES.build("shortest_path", env=env), [Row.build(MethodSpec("latest"), "gt")], [0])
+    env.close()
+
+
+def test_row_keys_must_be_unique():
+    env = shared_env(split="val", task={"max_steps": 5})
+    from agents import POLICIES
+
+    rows = [Row.build(MethodSpec("latest"), "gt"), Row.build(MethodSpec("latest"), "gt")]
+    with pytest.raises(ValueError, match="unique"):
+        evaluate_shared(env, POLICIES.build("shortest_path", env=env), rows, [0], progress=False)
+    env.close()
+
+
+def test_a_policy_that_depends_on_perception_cannot_share_a_rollout():
+    from agents import POLICIES
+    @POLICIES.register("_test_random")
+    class RandomWalk:
+        def __init__(self, env):
+            self.env = env
+
+        def reset(self):
+            pass
+
+        def act(self, observation):
+            return self.env.action_space.sample()
+
+    try:
+        with pytest.raises(ValueError, match="depends on perception"):
+            evaluate_methods("ObjNav-v0", "_test_random", "gt", METHODS[:2], "val", 1, shared=True, progress=False)
+    finally:
+        POLICIES._factories.pop("_test_random")
