@@ -1,5 +1,5 @@
 # Quick start: `make eval` (set up + evaluate the expert on val) and `make test`.
-.PHONY: setup eval test test-slow dataset bench
+.PHONY: setup eval test test-slow dataset bench tables tune
 
 setup:
 	bash scripts/setup.sh
@@ -18,3 +18,17 @@ dataset: setup
 
 bench: setup
 	.venv/bin/python benchmarks/step_throughput.py
+	.venv/bin/python benchmarks/aggregators.py
+
+# The paper's shortest-path tables for every shipped perception model (all 300 val episodes).
+MODELS ?= noisy seg_rgb seg_rgbd detector
+tables: setup
+	for m in $(MODELS); do \
+	  .venv/bin/python evaluate.py --policy shortest_path --perception $$m --aggregators all --split val \
+	    --episodes 300 --out results/shortest_path_$$m.json --figures results/figures --no-progress || exit 1; \
+	done
+
+# Re-fit Stubborn's classifiers and re-tune every method (writes objnav_env/mapping/aggregators/tuned/).
+tune: setup
+	for m in noisy seg_rgb seg_rgbd; do .venv/bin/python -m objnav_env.mapping.stubborn_fit --perception $$m || exit 1; done
+	for m in $(MODELS); do .venv/bin/python -m objnav_env.mapping.tune --perception $$m || exit 1; done

@@ -61,8 +61,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--video-episodes", type=int, default=3, help="how many episodes to film (default 3)")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     args = parser.parse_args(argv)
-    POLICIES.get(args.policy)  # fail fast on an unknown name
-    perception = PERCEPTION.build(args.perception)
+    try:  # fail fast on unknown names, with the known ones
+        POLICIES.get(args.policy)
+        perception = PERCEPTION.build(args.perception)
+    except ValueError as error:
+        parser.error(str(error))
     task = {k: v for k, v in (("found_radius", args.found_radius), ("max_steps", args.max_steps)) if v is not None}
     options = {"task": task} if task else {}
     if args.aggregators:

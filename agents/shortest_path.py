@@ -16,8 +16,14 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from agents import control
 from agents.base import POLICIES, unwrap
-from objnav_env.robot import ContinuousAction, DiscreteAction, Motion, Pose2D, integrate, wrap_angle
+from objnav_env.robot import (
+    DiscreteAction,
+    Motion,
+    Pose2D,
+    integrate,
+)
 from objnav_env.scene.episodes import Goal
 from objnav_env.scene.goals import distance_to_footprint
 from objnav_env.task import goal_distance_field
@@ -187,8 +193,7 @@ class ShortestPathExpert:
         return DiscreteAction.TURN_LEFT if best > 0 else DiscreteAction.TURN_RIGHT
 
     def _heading_error(self, point: np.ndarray) -> float:
-        pose = self.env.pose
-        return wrap_angle(float(np.arctan2(point[1] - pose.y, point[0] - pose.x)) - pose.yaw)
+        return control.heading_error(self.env.pose, point)
 
     def _would_collide(self, command: Any, safe: np.ndarray) -> bool:
         """Whether the command's motion, simulated on the grid, leaves the ``safe`` cells."""
@@ -200,19 +205,5 @@ class ShortestPathExpert:
 
         return integrate(self.env.pose, self.env.actions.motion(command), is_safe)[1]
 
-    def _command(self, heading_error: float, distance: float) -> Any:
-        """Turn in place by the heading error, or drive ``distance`` metres along an arc
-        whose chord points at the waypoint (an arc turning by 2e has its chord at e)."""
-        config = self.env.config.robot
-        actions = self.env.actions
-        if isinstance(actions, DiscreteAction):
-            if distance > 0 and abs(heading_error) < np.deg2rad(config.turn_angle_deg) / 2:
-                return DiscreteAction.FORWARD
-            return DiscreteAction.TURN_LEFT if heading_error > 0 else DiscreteAction.TURN_RIGHT
-        assert isinstance(actions, ContinuousAction)
-        max_turn = np.deg2rad(config.max_angular_speed_deg) * config.step_duration
-        max_distance = config.max_linear_speed * config.step_duration
-        rotation = 2.0 * heading_error if distance > 0 else heading_error
-        angular = float(np.clip(rotation / max_turn, -1.0, 1.0))
-        linear = float(np.clip(distance / max_distance, 0.0, 1.0)) * 2.0 - 1.0
-        return np.array([linear, angular], dtype=np.float32)
+    def _command(self, error: float, distance: float) -> Any:
+        return control.command(self.env.actions, self.env.config.robot, error, distance)

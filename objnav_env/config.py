@@ -7,6 +7,7 @@ from dataclasses import dataclass, field, fields
 from typing import Any
 from difflib import get_close_matches
 
+from objnav_env.mapping.egomaps import EgoMapConfig
 from objnav_env.robot import ACTION_TYPES, RobotConfig
 from objnav_env.scene.library import SPLITS
 from objnav_env.sim.simulator import RENDERERS, CameraConfig
@@ -32,6 +33,9 @@ class EnvConfig:
             method's default; only methods that have one accept a value).
         aggregator_params: parameter overrides for the aggregator (default: the values
             tuned for this perception model, see ``objnav_env.mapping.tune``).
+        observation: observation type, "camera" (Habitat sensors) or "ego_maps" (map crops
+            for learned policies; see ``objnav_env.envs.observations``).
+        ego_maps: crop settings of the "ego_maps" observation.
         dataset_dir: dataset folder; None for the shipped ``scenes/``.
         camera, robot, task: component settings (resolution fields above override the camera's).
     """
@@ -48,6 +52,8 @@ class EnvConfig:
     calibrated: bool = True
     uncertainty_found: bool | None = None
     aggregator_params: Mapping[str, Any] | None = None
+    observation: str = "camera"
+    ego_maps: EgoMapConfig = field(default_factory=EgoMapConfig)
     dataset_dir: str | None = None
     camera: CameraConfig = field(default_factory=CameraConfig)
     robot: RobotConfig = field(default_factory=RobotConfig)
@@ -60,10 +66,13 @@ class EnvConfig:
         _check_choice("split", self.split, SPLITS)
         _check_choice("renderer", self.renderer, tuple(RENDERERS))
         PERCEPTION.get(self.perception)
-        MethodSpec(self.aggregator, bool(self.calibrated), self.uncertainty_found)  # validates the switches
         if self.aggregator_params is not None and not isinstance(self.aggregator_params, Mapping):
             raise ValueError(f"aggregator_params must be a dict of parameter values, got {self.aggregator_params!r}")
+        self.method  # noqa: B018  (validates the aggregator switches)
         ACTION_TYPES.get(self.action_type)
+        from objnav_env.envs.observations import OBSERVATIONS
+
+        OBSERVATIONS.get(self.observation)
         if not isinstance(self.calibrated, bool):
             raise ValueError(f"calibrated must be True or False, got {self.calibrated!r}")
         if not (0.005 <= float(self.cell_size) <= 0.5):
@@ -78,7 +87,8 @@ class EnvConfig:
         """The aggregator configuration as a :class:`~objnav_env.mapping.aggregators.methods.MethodSpec`."""
         from objnav_env.mapping.aggregators.methods import MethodSpec
 
-        return MethodSpec(self.aggregator, self.calibrated, self.uncertainty_found)
+        weighting = dict(self.aggregator_params or {}).get("weighting")
+        return MethodSpec(self.aggregator, self.calibrated, self.uncertainty_found, weighting)
 
     @property
     def camera_config(self) -> CameraConfig:
@@ -91,7 +101,7 @@ class EnvConfig:
         """Build from ``gymnasium.make`` keyword arguments; unknown keys are rejected
         with a suggestion. Nested settings may be given as dicts (``task={"max_steps": 500}``)."""
         known = {f.name: f for f in fields(cls)}
-        nested = {"camera": CameraConfig, "robot": RobotConfig, "task": TaskConfig}
+        nested = {"camera": CameraConfig, "robot": RobotConfig, "task": TaskConfig, "ego_maps": EgoMapConfig}
         values = {}
         for key, value in kwargs.items():
             if key not in known:

@@ -14,8 +14,12 @@ from typing import Any
 
 import numpy as np
 
-#: Bars per perception model: label → method key.
-GAP_BARS = (("one-step (latest)", "latest"), ("aggregated (weighted averaging)", "weighted_averaging"))
+#: Bars per perception model: label → method keys, the first one a model has is drawn
+#: (label-only models have no weighted averaging; their best label method stands in).
+GAP_BARS = (
+    ("one-step (latest)", ("latest",)),
+    ("aggregated (weighted averaging; skill fusion for label-only models)", ("weighted_averaging", "skill_fusion")),
+)
 
 
 def _pyplot():
@@ -36,19 +40,20 @@ def plot_perception_gap(rows: Sequence[dict[str, Any]], path: Path, metric: str 
     models = sorted({r["perception"] for r in rows if r["perception"] != "gt"})
     if not models:
         raise ValueError("no learned-perception rows to plot")
-    fig, ax = plt.subplots(figsize=(1.8 + 1.6 * len(models), 3.2))
+    fig, ax = plt.subplots(figsize=(2.5 + 1.8 * len(models), 3.4))
     width = 0.8 / (len(GAP_BARS) + 1)
     x = np.arange(len(models))
-    for i, (label, key) in enumerate(GAP_BARS):
-        values = [by_method.get((m, key), np.nan) for m in models]
-        ax.bar(x + i * width, values, width, label=label)
+    for i, (label, keys) in enumerate(GAP_BARS):
+        values = [next((by_method[(m, k)] for k in keys if (m, k) in by_method), np.nan) for m in models]
+        bars = ax.bar(x + i * width, values, width, label=label)
+        ax.bar_label(bars, fmt="%.0f", fontsize=7)
     if truth:
         ax.bar(x + len(GAP_BARS) * width, [truth[0]] * len(models), width, label="ground-truth semantics", color="0.6")
     ax.set_xticks(x + width * len(GAP_BARS) / 2, models)
     ax.set_ylabel(f"{metric} (%)")
-    ax.set_ylim(0, 100)
-    ax.legend(fontsize=7, loc="lower right")
-    ax.set_title("Shortest-path policy: the perception gap")
+    ax.set_ylim(0, 118)
+    ax.legend(fontsize=7, loc="upper center", ncol=3, frameon=False)
+    ax.set_title("Shortest-path policy: the perception gap", fontsize=10)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)

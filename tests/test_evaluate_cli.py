@@ -42,9 +42,45 @@ def test_evaluate_rejects_bad_names():
     result = subprocess.run(
         [sys.executable, str(ROOT / "evaluate.py"), "--policy", "oracle", "--episodes", "1"], capture_output=True, text=True
     )
-    assert result.returncode != 0 and "known: shortest_path" in result.stderr
+    assert result.returncode != 0 and "unknown policy 'oracle'; known: frontier, shortest_path" in result.stderr
+    assert "Traceback" not in result.stderr
 
 
 def test_format_table_aligns_columns():
     table = format_table([{"policy": "p", "SR": 12.345}], columns=("policy", "SR"))
     assert table.splitlines()[2].split() == ["p", "12.35"]
+
+
+def test_evaluate_all_methods_writes_the_paper_table_json_csv_and_figures(tmp_path, capsys):
+    out = tmp_path / "table.json"
+    figures = tmp_path / "figures"
+    evaluate.main(
+        ["--perception", "seg_rgb", "--aggregators", "all", "--episodes", "2", "--max-steps", "60",
+         "--out", str(out), "--figures", str(figures), "--figure-episodes", "1", "--no-progress"]
+    )
+    printed = capsys.readouterr().out
+    assert "weighted_averaging/complement" in printed and "uncertainty_found" in printed
+    rows = json.loads(out.read_text())["rows"]
+    from objnav_env.mapping.aggregators.methods import PAPER_ROWS
+
+    assert [r["method"] for r in rows] == [s.key for s in PAPER_ROWS]
+    required = {"policy", "perception", "aggregator", "calibrated", "uncertainty_found", "episodes", "SR", "FPR", "FNR", "FP", "FN", "SPL"}
+    for row in rows:
+        assert required <= set(row)
+        assert row["SR"] + row["FPR"] + row["FNR"] == 100.0
+    assert rows[0]["perception"] == "gt" and rows[1]["perception"] == "seg_rgb"
+    assert {r["aggregator"] for r in rows} == {s.aggregator for s in PAPER_ROWS}
+    csv_lines = out.with_suffix(".csv").read_text().splitlines()
+    assert len(csv_lines) == len(rows) + 1 and csv_lines[0].startswith("policy,perception,aggregator")
+    assert (figures / "perception_gap.png").stat().st_size > 1000
+    assert len(list(figures.glob("map_seg_rgb_episode_*.png"))) == 1
+
+
+def test_evaluate_all_with_a_detector_keeps_the_label_methods_and_refuses_the_others(tmp_path):
+    out = tmp_path / "detector.json"
+    evaluate.main(["--perception", "detector", "--aggregators", "all", "--episodes", "1", "--max-steps", "30", "--out", str(out), "--no-progress"])
+    assert [r["method"] for r in json.loads(out.read_text())["rows"]] == ["ground_truth", "latest", "hits_views", "skill_fusion"]
+    import pytest
+
+    with pytest.raises(SystemExit, match="need class probabilities"):
+        evaluate.main(["--perception", "detector", "--aggregators", "latest,averaging", "--episodes", "1"])

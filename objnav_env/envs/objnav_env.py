@@ -8,12 +8,12 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
-from objnav_env.categories import TARGET_CATEGORIES, category_index
+from objnav_env.categories import category_index
 from objnav_env.config import EnvConfig
 from objnav_env.envs import rendering
+from objnav_env.envs.observations import OBSERVATIONS
 from objnav_env.mapping.aggregators.methods import build_aggregator
 from objnav_env.mapping.detections import DetectionCounter, footprint_box
 from objnav_env.mapping.geometry import GeometryMap
@@ -21,7 +21,7 @@ from objnav_env.mapping.grid import MapGrid
 from objnav_env.mapping.projection import Projector
 from objnav_env.metrics import EpisodeTracker
 from objnav_env.perception import PERCEPTION
-from objnav_env.robot import ACTION_TYPES, Pose2D, integrate, wrap_angle
+from objnav_env.robot import ACTION_TYPES, Motion, Pose2D, integrate
 from objnav_env.scene.episodes import Episode
 from objnav_env.scene.library import SceneAssets, SceneLibrary, load_split
 from objnav_env.scene.navgrid import NavGridConfig
@@ -33,7 +33,6 @@ _FIELD_CACHE = 16
 #: a full turn in place in 30-degree steps revisits 12 poses.
 _POSE_MEMO = 12
 #: Bound of the gps observation, metres (apartments are far smaller).
-_GPS_RANGE = 100.0
 
 
 class ObjNavEnv(gym.Env, EzPickle):
@@ -60,7 +59,9 @@ class ObjNavEnv(gym.Env, EzPickle):
 
     ## Observation Space
 
-    A ``Dict``:
+    Chosen by ``observation`` (see :mod:`objnav_env.envs.observations`). ``"ego_maps"``:
+    ``local`` and ``global`` ego-centric map crops ``Box(0, 255, (C, n, n), uint8)`` and a
+    ``task`` vector (goal one-hot, last motion, collision flag). ``"camera"`` (default), a ``Dict``:
 
     - ``rgb``: ``Box(0, 255, (H, W, 3), uint8)`` camera image.
     - ``depth``: ``Box(0, 5, (H, W, 1), float32)`` metric depth in metres; 0 = invalid
@@ -118,16 +119,8 @@ class ObjNavEnv(gym.Env, EzPickle):
         self.aggregator = build_aggregator(config.method, config.perception, config.aggregator_params)
         self.actions = ACTION_TYPES.build(config.action_type, config=config.robot)
         self.action_space = self.actions.space()
-        camera = config.camera
-        self.observation_space = spaces.Dict(
-            {
-                "rgb": spaces.Box(0, 255, (camera.height, camera.width, 3), np.uint8),
-                "depth": spaces.Box(0.0, camera.max_depth, (camera.height, camera.width, 1), np.float32),
-                "gps": spaces.Box(-_GPS_RANGE, _GPS_RANGE, (2,), np.float32),
-                "compass": spaces.Box(-np.pi, np.pi, (1,), np.float32),
-                "objectgoal": spaces.Discrete(len(TARGET_CATEGORIES)),
-            }
-        )
+        self.observation_type = OBSERVATIONS.build(config.observation, config=config)
+        self.observation_space = self.observation_type.space()
         root = Path(config.dataset_dir) if config.dataset_dir else None
         self.episodes = load_split(config.split, str(root) if root else None)
         if not self.episodes.episodes:
@@ -249,6 +242,11 @@ class ObjNavEnv(gym.Env, EzPickle):
         return self._instances
 
     @property
+    def last_motion(self) -> tuple[Motion, bool]:
+        """The motion commanded by the last step and whether it collided."""
+        return self._last_motion
+
+    @property
     def path_length(self) -> float:
         """Distance travelled in this episode, metres."""
         return self._tracker.path_length
@@ -283,17 +281,7 @@ class ObjNavEnv(gym.Env, EzPickle):
         self.aggregator.update(cells)
         self._instances = frame.instance.ravel()[cells.pixel]
         self.detections.update(cells.cells, self._instances, self.aggregator.state.target_cells)
-        start = self._episode.start_position  # type: ignore[union-attr]
-        dx, dy = self._pose.x - start[0], self._pose.y - start[1]
-        c, s = np.cos(self._episode.start_yaw), np.sin(self._episode.start_yaw)  # type: ignore[union-attr]
-        heading = wrap_angle(self._pose.yaw - self._episode.start_yaw)  # type: ignore[union-attr]
-        return {
-            "rgb": frame.rgb.copy(),  # observations never alias the env's frame
-            "depth": frame.depth[:, :, None].copy(),
-            "gps": np.array([c * dx + s * dy, -s * dx + c * dy], dtype=np.float32),
-            "compass": np.array([heading], dtype=np.float32),
-            "objectgoal": int(TARGET_CATEGORIES.index(self._episode.target)),  # type: ignore[union-attr]
-        }
+        return self.observation_type.observe(self)
 
     def _info(self) -> dict[str, Any]:
         episode = self._episode
@@ -337,6 +325,7 @@ class ObjNavEnv(gym.Env, EzPickle):
         self.detections.reset(self.map_grid, self._target_boxes(episode))
         self._decision: dict[str, float] | None = None
         self._distance = self._task.distance_to_goal((self._pose.x, self._pose.y))
+        self._last_motion = (Motion(0.0, 0.0), False)
         self._needs_reset = False
         observation = self._observe()
         return observation, self._info()
@@ -348,6 +337,7 @@ class ObjNavEnv(gym.Env, EzPickle):
         task = self.task
         grid = self.assets.grid
         self._pose, collided, travelled = integrate(self._pose, motion, grid.is_free_xy)
+        self._last_motion = (motion, bool(collided))
         self._steps += 1
         self._tracker.path_length += travelled
         observation = self._observe()

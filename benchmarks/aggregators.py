@@ -1,0 +1,91 @@
+"""Aggregation cost per frame, and shared-trajectory evaluation against one method.
+
+``python benchmarks/aggregators.py`` records the expert's frames on val episodes with the
+learned RGB-D model, then, on exactly those frames:
+
+1. times projection and gathering (once per frame, shared by every method) and each
+   method's update, in milliseconds per frame, next to the render time;
+2. times the shared rollout of all the paper's rows against the same rollout with one
+   method, per step (both runs take the same steps: the step limit ends every episode).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from agents import POLICIES
+from objnav_env.categories import category_index
+from objnav_env.mapping.aggregators.methods import PAPER_ROWS
+from objnav_env.shared_trajectory import Row, evaluate_shared, rollout, shared_env
+
+
+def per_frame_costs(perception: str, episodes: int, steps: int) -> None:
+    env = shared_env(split="val", perception=perception, task={"max_steps": steps})
+    base = env.unwrapped
+    policy = POLICIES.build("shortest_path", env=env)
+    views = []  # (episode target, gathered streams, projection ms, render ms)
+    for index in range(episodes):
+        for view in rollout(env, policy, index):
+            pose = base.pose
+            started = time.perf_counter()
+            frame = base.sim.render(pose.x, pose.y, pose.yaw)
+            render = time.perf_counter() - started
+            started = time.perf_counter()
+            base.projector.project(frame.depth, frame.pose)
+            project = time.perf_counter() - started
+            started = time.perf_counter()
+            streams = {s: view.cells(s) for s in ("ground_truth", "labels", "calibrated", "uncalibrated")}
+            gather = (time.perf_counter() - started) / 4
+            views.append((index, category_index(base.task.episode.target), streams, project, render, gather))
+    print(f"{len(views)} frames, {episodes} val episodes, perception {perception}, map {base.map_grid.shape} cells")
+    print(f"render {1e3 * np.mean([v[4] for v in views]):.2f} ms/frame, projection {1e3 * np.mean([v[3] for v in views]):.2f} ms, "
+          f"gather (per stream) {1e3 * np.mean([v[5] for v in views]):.2f} ms")
+    print(f"{'method':32s} update ms/frame")
+    for spec in PAPER_ROWS:
+        row = Row.build(spec, perception)
+        elapsed, current = 0.0, None
+        for index, target, streams, *_ in views:
+            if index != current:
+                row.aggregator.reset(base.map_grid, target)
+                current = index
+            cells = streams[row.stream]
+            started = time.perf_counter()
+            row.aggregator.update(cells)
+            row.aggregator.found((base.pose.x, base.pose.y), 0.9)
+            elapsed += time.perf_counter() - started
+        print(f"{spec.key:32s} {1e3 * elapsed / len(views):8.3f}")
+    env.close()
+
+
+def shared_ratio(perception: str, episodes: int, steps: int) -> None:
+    """Per-step time of the shared rollout with every row against one row; each episode is
+    forced to the step limit so both runs take the same steps."""
+    timings = {}
+    for label, specs in (("one method (latest)", [s for s in PAPER_ROWS if s.key == "latest"]), ("all methods", list(PAPER_ROWS))):
+        env = shared_env(split="val", perception=perception, task={"max_steps": steps, "found_radius": 0.01})
+        policy = POLICIES.build("shortest_path", env=env)
+        rows = [Row.build(s, perception) for s in specs]
+        started = time.perf_counter()
+        records = evaluate_shared(env, policy, rows, range(episodes), progress=False)
+        total_steps = sum(r["steps"] for r in records[rows[0].key])
+        timings[label] = (time.perf_counter() - started) / total_steps
+        env.close()
+        print(f"{label:22s} {1e3 * timings[label]:7.2f} ms/step over {total_steps} steps")
+    print(f"all methods / one method: {timings['all methods'] / timings['one method (latest)']:.2f}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--perception", default="seg_rgbd")
+    parser.add_argument("--episodes", type=int, default=4)
+    parser.add_argument("--steps", type=int, default=60)
+    args = parser.parse_args()
+    per_frame_costs(args.perception, args.episodes, args.steps)
+    shared_ratio(args.perception, args.episodes, args.steps)
+
+
+if __name__ == "__main__":
+    main()

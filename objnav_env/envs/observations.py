@@ -1,0 +1,114 @@
+"""Observation types: each owns its space and builds observations from the env's state.
+
+- ``camera`` (default): Habitat-style sensors: ``rgb``, ``depth``, ``gps``, ``compass``,
+  ``objectgoal``.
+- ``ego_maps``: what the learned search policy sees: ``local`` and ``global`` ego-centric
+  map crops (uint8, channel-first, see :mod:`objnav_env.mapping.egomaps`) and ``task``, a
+  float vector: the goal category one-hot (6), the last motion (forward distance as a
+  fraction of the largest step, rotation as a fraction of the largest turn) and the
+  collision flag of the last step.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Protocol
+
+import numpy as np
+from gymnasium import spaces
+
+from objnav_env.categories import TARGET_CATEGORIES
+from objnav_env.mapping.egomaps import EgoMapConfig, EgoMaps
+from objnav_env.registry import Registry
+from objnav_env.robot import wrap_angle
+
+#: |gps| bound, metres (apartments are far smaller).
+GPS_RANGE = 100.0
+
+#: Length of the ``task`` vector of ``ego_maps``.
+TASK_VECTOR_SIZE = len(TARGET_CATEGORIES) + 3
+
+
+class ObservationType(Protocol):
+    """Builds one kind of observation for an env (HighwayEnv-style: it owns its space)."""
+
+    def space(self) -> spaces.Space:
+        """The observation space."""
+
+    def observe(self, env: Any) -> dict[str, np.ndarray]:
+        """The observation of the env's current state (never aliasing its buffers)."""
+
+
+OBSERVATIONS: Registry[ObservationType] = Registry("observation")
+
+
+@OBSERVATIONS.register("camera")
+class CameraObservation:
+    """Habitat ObjectNav sensors."""
+
+    def __init__(self, config: Any) -> None:
+        self.camera = config.camera
+
+    def space(self) -> spaces.Dict:
+        camera = self.camera
+        return spaces.Dict(
+            {
+                "rgb": spaces.Box(0, 255, (camera.height, camera.width, 3), np.uint8),
+                "depth": spaces.Box(0.0, camera.max_depth, (camera.height, camera.width, 1), np.float32),
+                "gps": spaces.Box(-GPS_RANGE, GPS_RANGE, (2,), np.float32),
+                "compass": spaces.Box(-np.pi, np.pi, (1,), np.float32),
+                "objectgoal": spaces.Discrete(len(TARGET_CATEGORIES)),
+            }
+        )
+
+    def observe(self, env: Any) -> dict[str, Any]:
+        frame, episode, pose = env.last_frame, env.task.episode, env.pose
+        dx, dy = pose.x - episode.start_position[0], pose.y - episode.start_position[1]
+        c, s = np.cos(episode.start_yaw), np.sin(episode.start_yaw)
+        return {
+            "rgb": frame.rgb.copy(),  # observations never alias the env's frame
+            "depth": frame.depth[:, :, None].copy(),
+            "gps": np.array([c * dx + s * dy, -s * dx + c * dy], dtype=np.float32),
+            "compass": np.array([wrap_angle(pose.yaw - episode.start_yaw)], dtype=np.float32),
+            "objectgoal": int(TARGET_CATEGORIES.index(episode.target)),
+        }
+
+
+@OBSERVATIONS.register("ego_maps")
+class EgoMapObservation:
+    """Ego-centric map crops plus a task vector (for SB3's ``MultiInputPolicy``)."""
+
+    def __init__(self, config: Any) -> None:
+        self.config: EgoMapConfig = config.ego_maps
+        self.robot = config.robot
+        self._maps: EgoMaps | None = None
+
+    def space(self) -> spaces.Dict:
+        shape = (len(self.config.channels), self.config.pixels, self.config.pixels)
+        return spaces.Dict(
+            {
+                "local": spaces.Box(0, 255, shape, np.uint8),
+                "global": spaces.Box(0, 255, shape, np.uint8),
+                "task": spaces.Box(-1.0, 1.0, (TASK_VECTOR_SIZE,), np.float32),
+            }
+        )
+
+    def observe(self, env: Any) -> dict[str, np.ndarray]:
+        if self._maps is None or self._maps.grid is not env.map_grid:
+            self._maps = EgoMaps(self.config, env.map_grid)
+        aggregator, geometry, pose = env.aggregator, env.geometry, env.pose
+        crops = self._maps(
+            (pose.x, pose.y, pose.yaw),
+            geometry.explored,
+            geometry.occupied,
+            aggregator.target_mask(),
+            aggregator.uncertainty() if self.config.uncertainty else None,
+        )
+        task = np.zeros(TASK_VECTOR_SIZE, dtype=np.float32)
+        task[TARGET_CATEGORIES.index(env.task.episode.target)] = 1.0
+        motion, collided = env.last_motion
+        largest_step = max(self.robot.max_linear_speed * self.robot.step_duration, self.robot.forward_step)
+        largest_turn = np.deg2rad(max(self.robot.max_angular_speed_deg * self.robot.step_duration, self.robot.turn_angle_deg))
+        task[-3] = np.clip(motion.distance / largest_step, 0.0, 1.0)
+        task[-2] = np.clip(motion.rotation / largest_turn, -1.0, 1.0)
+        task[-1] = float(collided)
+        return {"local": crops["local"], "global": crops["global"], "task": task}

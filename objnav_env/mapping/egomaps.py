@@ -1,0 +1,121 @@
+"""Ego-centric crops of the map: what a learned policy sees.
+
+Two square crops centred on the agent and rotated so the agent faces up (row 0 is
+ahead): a local one (about 3 m) for obstacles and a global one (about 15 m) for where to
+go. Each output pixel takes the maximum over the map cells it covers (sub-samples on a
+regular lattice), so a small target never vanishes from the coarse global crop. Channels,
+uint8 in {0, 255} (uncertainty scaled to 0..255):
+
+- ``free``: explored cells that are not occupied;
+- ``occupied``: cells whose highest point is above the obstacle height (walls, furniture,
+  also the target);
+- ``target``: cells the aggregator shows as the episode's target;
+- ``uncertainty`` (optional): the aggregator's map uncertainty, 0 where it has none.
+
+Unexplored cells are 0 in every channel. The crops are a pure function of the map
+read-outs and the pose, so a policy trained on ground truth runs on any aggregator.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from objnav_env.mapping.grid import MapGrid
+
+
+@dataclass(frozen=True)
+class EgoMapConfig:
+    """Attributes:
+    local_size: side of the local crop, metres.
+    global_size: side of the global crop, metres.
+    pixels: side of each crop, pixels.
+    uncertainty: add the uncertainty channel.
+    """
+
+    local_size: float = 3.0
+    global_size: float = 15.0
+    pixels: int = 64
+    uncertainty: bool = False
+
+    def __post_init__(self) -> None:
+        for name in ("local_size", "global_size"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and 0.5 <= value <= 50.0):
+                raise ValueError(f"EgoMapConfig.{name} must be in [0.5, 50] m, got {value!r}")
+        if not (isinstance(self.pixels, int) and 8 <= self.pixels <= 256):
+            raise ValueError(f"EgoMapConfig.pixels must be an int in [8, 256], got {self.pixels!r}")
+
+    @property
+    def channels(self) -> tuple[str, ...]:
+        return ("free", "occupied", "target") + (("uncertainty",) if self.uncertainty else ())
+
+
+class EgoMaps:
+    """Crops one map grid around poses.
+
+    Args:
+        config: crop sizes.
+        grid: the map grid (world frame, metres).
+    """
+
+    def __init__(self, config: EgoMapConfig, grid: MapGrid) -> None:
+        self.config = config
+        self.grid = grid
+        self._offsets = {name: self._lattice(size) for name, size in (("local", config.local_size), ("global", config.global_size))}
+
+    def _lattice(self, size: float) -> tuple[np.ndarray, np.ndarray, int]:
+        """Agent-frame (forward, right) sample offsets, metres, (pixels² · s²,) each."""
+        n = self.config.pixels
+        pixel = size / n
+        sub = max(int(np.ceil(pixel / self.grid.cell_size)), 1)
+        fine = (np.arange(n * sub) + 0.5) * (pixel / sub) - size / 2  # centred on the agent
+        forward = -fine  # row 0 is ahead
+        right = fine
+        f, r = np.meshgrid(forward, right, indexing="ij")  # (n·s, n·s)
+        # Group the s×s sub-samples of each output pixel together: (n, n, s·s).
+        f = f.reshape(n, sub, n, sub).transpose(0, 2, 1, 3).reshape(-1)
+        r = r.reshape(n, sub, n, sub).transpose(0, 2, 1, 3).reshape(-1)
+        return f, r, sub
+
+    def __call__(
+        self,
+        pose: tuple[float, float, float],
+        explored: np.ndarray,
+        occupied: np.ndarray,
+        target: np.ndarray,
+        uncertainty: np.ndarray | None = None,
+    ) -> dict[str, np.ndarray]:
+        """The crops at world ``pose`` (x, y metres, yaw radians) from (H, W) map read-outs.
+
+        Returns:
+            ``{"local": (C, n, n) uint8, "global": (C, n, n) uint8}``.
+        """
+        x, y, yaw = pose
+        c, s = np.cos(yaw), np.sin(yaw)
+        grid = self.grid
+        n = self.config.pixels
+        layers = [explored & ~occupied, occupied, target]
+        flat = [layer.ravel() for layer in layers]
+        u_flat = None
+        if self.config.uncertainty:
+            u_flat = np.zeros(grid.size, np.float32) if uncertainty is None else np.where(explored, uncertainty, 0.0).ravel()
+        crops = {}
+        for name, (forward, right, sub) in self._offsets.items():
+            wx = x + forward * c + right * s
+            wy = y + forward * s - right * c
+            col = np.floor((wx - grid.origin[0]) / grid.cell_size).astype(np.int64)
+            row = np.floor((wy - grid.origin[1]) / grid.cell_size).astype(np.int64)
+            inside = (row >= 0) & (row < grid.shape[0]) & (col >= 0) & (col < grid.shape[1])
+            index = np.where(inside, row * grid.shape[1] + col, 0)
+            channels = []
+            for layer in flat:
+                values = layer[index] & inside
+                channels.append(values.reshape(n, n, sub * sub).any(axis=2))
+            image = np.stack(channels).astype(np.uint8) * 255
+            if u_flat is not None:
+                u = np.where(inside, u_flat[index], 0.0).reshape(n, n, sub * sub).max(axis=2)
+                image = np.concatenate([image, np.round(255 * u)[None].astype(np.uint8)])
+            crops[name] = image
+        return crops

@@ -1,0 +1,50 @@
+"""Print a markdown table of our results beside the paper's.
+
+Example:
+    python scripts/compare_with_paper.py results/shortest_path_seg_rgbd.json --model emsanet
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+#: Our perception models and the paper's closest counterparts.
+COUNTERPARTS = {"seg_rgbd": "emsanet", "seg_rgb": "segformer", "detector": "maskrcnn"}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("results", type=Path, help="evaluate.py --out JSON")
+    parser.add_argument("--paper", type=Path, default=Path(__file__).resolve().parents[2] / "shared/paper/results.json")
+    parser.add_argument("--model", help="paper model (default: the counterpart of our perception model)")
+    parser.add_argument("--table", default="shortest_path", choices=("shortest_path", "rl_policy"))
+    args = parser.parse_args()
+    rows = json.loads(args.results.read_text())["rows"]
+    ours = next(r["perception"] for r in rows if r["perception"] != "gt")
+    model = args.model or COUNTERPARTS.get(ours)
+    paper = json.loads(args.paper.read_text())
+    columns = paper["columns"]
+    theirs = {
+        (r[0], bool(r[1]), bool(r[2])): dict(zip(columns, r)) for r in paper[args.table].get(model, [])
+    }
+    metrics = ("SR", "FPR", "FNR", "FP", "FN", "SPL")
+    print(f"| method | cal. | unc. found | {' | '.join(metrics)} | paper ({model}) SR | FPR | FNR | #FP | #FN |")
+    print("|---|---|---|" + "---|" * (len(metrics) + 5))
+    for row in rows:
+        key = (row["aggregator"], bool(row["calibrated"]), bool(row["uncertainty_found"]))
+        mine = " | ".join(f"{row[m]:.1f}" if m not in ("FP", "FN") else f"{row[m]:.2f}" for m in metrics)
+        reference = theirs.get(key) if row["method"] != "weighted_averaging/complement" else None
+        if reference:
+            paper_cells = " | ".join(
+                f"{reference[m]:.1f}" if m not in ("FP", "FN") else f"{reference[m]:.2f}" for m in ("SR", "FPR", "FNR", "FP", "FN")
+            )
+        else:
+            paper_cells = " | ".join(["–"] * 5)
+        flag = lambda b: "✓" if b else "✗"
+        print(f"| `{row['method']}` | {flag(row['calibrated'])} | {flag(row['uncertainty_found'])} | {mine} | {paper_cells} |")
+
+
+if __name__ == "__main__":
+    main()
