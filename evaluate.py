@@ -46,6 +46,7 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description="Evaluate a policy on ObjNav episodes.")
     parser.add_argument("--env-id", default="ObjNav-v0", choices=objnav_env.ENV_IDS, help="registered env ID")
     parser.add_argument("--policy", default="shortest_path", help=f"one of {', '.join(POLICIES.names())}")
+    parser.add_argument("--checkpoint", help="--policy ppo: shipped checkpoint name or .zip path (default ppo_gt)")
     parser.add_argument("--perception", default="gt", help="perception model name (default gt)")
     parser.add_argument("--aggregator", default="ground_truth", help="one method (default ground_truth)")
     parser.add_argument("--aggregators", help="several methods: 'all' or comma-separated keys (the paper's tables)")
@@ -66,6 +67,9 @@ def main(argv: list[str] | None = None) -> None:
         perception = PERCEPTION.build(args.perception)
     except ValueError as error:
         parser.error(str(error))
+    policy_kwargs = {"checkpoint": args.checkpoint} if args.checkpoint else {}
+    if args.checkpoint and args.policy != "ppo":
+        parser.error("--checkpoint goes with --policy ppo")
     task = {k: v for k, v in (("found_radius", args.found_radius), ("max_steps", args.max_steps)) if v is not None}
     options = {"task": task} if task else {}
     if args.aggregators:
@@ -82,6 +86,7 @@ def main(argv: list[str] | None = None) -> None:
             shared=False if args.separate else None,
             progress=not args.no_progress,
             on_episode_end=hook,
+            policy_kwargs=policy_kwargs,
         )
         print(format_table(rows, PAPER_COLUMNS))
     else:
@@ -91,8 +96,10 @@ def main(argv: list[str] | None = None) -> None:
         from objnav_env.evaluation import method_env_kwargs
 
         kwargs = method_env_kwargs(spec, args.perception)
+        needed = getattr(POLICIES.get(args.policy), "env_options", None)
+        options = {**(needed(**policy_kwargs) if needed else {}), **options}
         env = gym.make(f"objnav_env:{args.env_id}", split=args.split, render_mode="rgb_array" if args.video else None, **kwargs, **options)
-        policy = POLICIES.build(args.policy, env=env)
+        policy = POLICIES.build(args.policy, env=env, **policy_kwargs)
         labels = row_labels(args.policy, kwargs["perception"], spec)
         row, episode_records = evaluate(env, policy, args.episodes, {"policy": args.policy, "method": spec.key}, args.video, args.video_episodes, not args.no_progress)
         env.close()

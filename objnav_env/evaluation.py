@@ -166,6 +166,7 @@ def evaluate_methods(
     shared: bool | None = None,
     progress: bool = True,
     on_episode_end: Any = None,
+    policy_kwargs: dict[str, Any] | None = None,
 ) -> tuple[list[dict[str, Any]], dict[str, list[dict[str, Any]]]]:
     """Evaluate several method configurations of one perception model.
 
@@ -184,6 +185,8 @@ def evaluate_methods(
         shared: force (True) or forbid (False) the shared rollout; None decides by policy.
         progress: show progress bars.
         on_episode_end: shared rollouts only: called as ``f(index, rows, env)`` after each episode.
+        policy_kwargs: further arguments of the policy (e.g. a PPO ``checkpoint``); a policy
+            with an ``env_options(**policy_kwargs)`` static method adds the env options it needs.
 
     Returns:
         (table rows, ``{method key: [episode record, ...]}``).
@@ -196,8 +199,10 @@ def evaluate_methods(
         shared_env,
     )
 
-    env_options = dict(env_options or {})
+    policy_kwargs = dict(policy_kwargs or {})
     policy_type = POLICIES.get(policy)
+    needed = getattr(policy_type, "env_options", None)
+    env_options = {**(needed(**policy_kwargs) if needed else {}), **dict(env_options or {})}
     if shared is None:
         shared = bool(getattr(policy_type, "perception_independent", False)) and len(specs) > 1
     if shared and not getattr(policy_type, "perception_independent", False):
@@ -209,7 +214,7 @@ def evaluate_methods(
             if not 1 <= episodes <= available:
                 raise ValueError(f"episodes must be in [1, {available}] for this split, got {episodes}")
             rows = [Row.build(spec, perception) for spec in specs]
-            records = evaluate_shared(env, POLICIES.build(policy, env=env), rows, range(episodes), progress, description=f"{policy} / {perception} / {len(rows)} methods", on_episode_end=on_episode_end)
+            records = evaluate_shared(env, POLICIES.build(policy, env=env, **policy_kwargs), rows, range(episodes), progress, description=f"{policy} / {perception} / {len(rows)} methods", on_episode_end=on_episode_end)
         finally:
             env.close()
         return result_rows(rows, records, policy), records
@@ -218,7 +223,7 @@ def evaluate_methods(
         env = gym.make(f"objnav_env:{env_id}", split=split, **method_env_kwargs(spec, perception), **env_options)
         try:
             labels = row_labels(policy, "gt" if spec.aggregator == "ground_truth" else perception, spec)
-            row, records = evaluate(env, POLICIES.build(policy, env=env), episodes, {"policy": policy, "method": spec.key}, progress=progress)
+            row, records = evaluate(env, POLICIES.build(policy, env=env, **policy_kwargs), episodes, {"policy": policy, "method": spec.key}, progress=progress)
         finally:
             env.close()
         table.append(labels | {k: v for k, v in row.items() if k not in ("policy", "method")})

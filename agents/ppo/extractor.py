@@ -1,0 +1,50 @@
+"""The features extractor of the PPO agent: a compact CNN per map crop, an MLP for the task vector."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import torch
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from torch import nn
+
+
+def compact_cnn(channels: int, size: int, widths: tuple[int, ...], features: int) -> nn.Sequential:
+    """Stride-2 3×3 convolutions (``widths`` channels each) then a linear layer to ``features``."""
+    layers: list[nn.Module] = []
+    previous = channels
+    for width in widths:
+        layers += [nn.Conv2d(previous, width, 3, stride=2, padding=1), nn.ReLU()]
+        previous = width
+        size = (size + 1) // 2
+    layers += [nn.Flatten(), nn.Linear(previous * size * size, features), nn.ReLU()]
+    return nn.Sequential(*layers)
+
+
+class EgoMapExtractor(BaseFeaturesExtractor):
+    """Encodes the ``ego_maps`` observation: ``local`` and ``global`` (C, n, n) uint8 crops and
+    the ``task`` vector. SB3 scales the uint8 images to [0, 1] before this runs.
+
+    Args:
+        observation_space: the env's ``Dict`` space.
+        widths: convolution channels per stride-2 stage.
+        map_features: output size of each map encoder.
+        task_features: output size of the task-vector MLP.
+    """
+
+    def __init__(
+        self,
+        observation_space: gym.spaces.Dict,
+        widths: tuple[int, ...] = (16, 32, 32),
+        map_features: int = 128,
+        task_features: int = 32,
+    ) -> None:
+        local, global_, task = (observation_space[k] for k in ("local", "global", "task"))
+        super().__init__(observation_space, features_dim=2 * map_features + task_features)
+        self.local = compact_cnn(local.shape[0], local.shape[1], tuple(widths), map_features)
+        self.global_ = compact_cnn(global_.shape[0], global_.shape[1], tuple(widths), map_features)
+        self.task = nn.Sequential(nn.Linear(task.shape[0], task_features), nn.ReLU())
+
+    def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
+        return torch.cat(
+            [self.local(observations["local"]), self.global_(observations["global"]), self.task(observations["task"])], dim=1
+        )

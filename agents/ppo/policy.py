@@ -1,0 +1,84 @@
+"""A trained PPO checkpoint as a policy for ``evaluate.py`` (``--policy ppo``)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from agents.base import POLICIES, unwrap
+
+#: Shipped checkpoints: ``<name>.zip`` (SB3), ``<name>.json`` (its PPOSettings), ``<name>.md`` (card).
+CHECKPOINT_DIR = Path(__file__).parent / "checkpoints"
+
+#: The checkpoint ``--policy ppo`` loads unless told otherwise.
+DEFAULT_CHECKPOINT = "ppo_gt"
+
+
+def checkpoint_files(name: str | Path) -> tuple[Path, Path]:
+    """(zip, settings JSON) of a shipped checkpoint name or a path to a ``.zip``."""
+    path = Path(name)
+    if path.suffix != ".zip":
+        path = CHECKPOINT_DIR / f"{name}.zip"
+    settings = path.with_suffix(".json")
+    if not settings.is_file() and (path.parent / "settings.json").is_file():
+        settings = path.parent / "settings.json"  # a train.py run folder
+    return path, settings
+
+
+def required_env_options(checkpoint: str | Path = DEFAULT_CHECKPOINT) -> dict[str, Any]:
+    """The ``gymnasium.make`` options a checkpoint's observations need."""
+    zip_path, settings_path = checkpoint_files(checkpoint)
+    fix = "train one with `python train.py --out DIR` (see README, Training)"
+    if not settings_path.is_file():
+        raise FileNotFoundError(f"PPO settings {settings_path} for checkpoint {zip_path} not found; {fix}")
+    settings = json.loads(settings_path.read_text())
+    options = {"observation": "ego_maps"}
+    if "ego_maps" in settings.get("env_options", {}):
+        options["ego_maps"] = settings["env_options"]["ego_maps"]
+    return options
+
+
+@POLICIES.register("ppo")
+class PPOPolicy:
+    """Acts with a trained SB3 PPO model (deterministic: the Gaussian's mean).
+
+    Args:
+        env: an env made with the checkpoint's observation options (``required_env_options``).
+        checkpoint: shipped name or path to a ``.zip``.
+        deterministic: act with the mean action (True) or sample.
+    """
+
+    perception_independent = False
+
+    def __init__(self, env: gym.Env, checkpoint: str | Path = DEFAULT_CHECKPOINT, deterministic: bool = True) -> None:
+        from stable_baselines3 import PPO
+
+        zip_path, _ = checkpoint_files(checkpoint)
+        if not zip_path.is_file():
+            raise FileNotFoundError(f"PPO checkpoint {zip_path} not found; train one with `python train.py --out DIR`")
+        try:
+            self.model = PPO.load(zip_path, device="cpu")
+        except Exception as error:  # noqa: BLE001 - SB3 raises many kinds on a corrupt zip
+            raise ValueError(f"cannot load PPO checkpoint {zip_path} ({error}); retrain it with `python train.py`") from None
+        space = unwrap(env).observation_space
+        if space != self.model.observation_space:
+            raise ValueError(
+                f"env observation space {space} does not match checkpoint {zip_path.name}'s "
+                f"{self.model.observation_space}; make the env with {required_env_options(checkpoint)}"
+            )
+        self.deterministic = deterministic
+
+    @staticmethod
+    def env_options(checkpoint: str | Path = DEFAULT_CHECKPOINT) -> dict[str, Any]:
+        return required_env_options(checkpoint)
+
+    def reset(self) -> None:
+        pass
+
+    def act(self, observation: dict[str, Any]) -> np.ndarray:
+        action, _ = self.model.predict(observation, deterministic=self.deterministic)
+        return action

@@ -1,0 +1,98 @@
+"""PPO settings as data: one frozen dataclass, read from and written to JSON.
+
+The defaults start from the released code's PPO values where they fit this machine
+(γ = 0.99, GAE λ = 0.95, clip 0.2, entropy 0.001, value coefficient 0.5, Adam 2.5e-4) with
+a compact network and small ego maps (DESIGN: the policy network bounds CPU training).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+
+@dataclass(frozen=True)
+class PPOSettings:
+    """Everything ``train.py`` needs; every field can be overridden by a flag.
+
+    Attributes:
+        env_id: registered env ID (the ``ego_maps`` observation is added).
+        env_options: further ``gymnasium.make`` options (perception, aggregator, ego_maps, task).
+        n_envs: parallel envs (``SubprocVecEnv`` when > 1).
+        total_steps: environment steps to train for.
+        n_steps: rollout length per env and update.
+        batch_size, n_epochs, learning_rate, gamma, gae_lambda, clip_range, ent_coef, vf_coef,
+        max_grad_norm: PPO's own.
+        log_std_init: initial log standard deviation of the Gaussian actions.
+        widths, map_features, task_features: the extractor (see ``EgoMapExtractor``).
+        net_arch: policy / value MLP sizes after the extractor.
+        checkpoint_every: environment steps between checkpoints.
+        eval_every: environment steps between evaluations on val episodes.
+        eval_episodes: val episodes per evaluation.
+        seed: seed of the env draws and the network initialisation.
+        threads: torch threads in the learner process.
+    """
+
+    env_id: str = "ObjNav-v0"
+    env_options: dict[str, Any] = field(
+        default_factory=lambda: {"perception": "gt", "aggregator": "ground_truth", "ego_maps": {"pixels": 32}}
+    )
+    n_envs: int = 2
+    total_steps: int = 200_000
+    n_steps: int = 256
+    batch_size: int = 256
+    n_epochs: int = 4
+    learning_rate: float = 2.5e-4
+    gamma: float = 0.99
+    gae_lambda: float = 0.95
+    clip_range: float = 0.2
+    ent_coef: float = 0.001
+    vf_coef: float = 0.5
+    max_grad_norm: float = 0.5
+    log_std_init: float = -1.0
+    widths: tuple[int, ...] = (16, 32, 32)
+    map_features: int = 128
+    task_features: int = 32
+    net_arch: tuple[int, ...] = (128,)
+    checkpoint_every: int = 10_000
+    eval_every: int = 20_000
+    eval_episodes: int = 20
+    seed: int = 0
+    threads: int = 1
+
+    def __post_init__(self) -> None:
+        for name in ("n_envs", "total_steps", "n_steps", "batch_size", "n_epochs", "checkpoint_every", "eval_every", "threads"):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and value >= 1):
+                raise ValueError(f"PPOSettings.{name} must be a positive int, got {value!r}")
+        if not 0 < self.learning_rate < 1:
+            raise ValueError(f"PPOSettings.learning_rate must be in (0, 1), got {self.learning_rate!r}")
+        object.__setattr__(self, "widths", tuple(self.widths))
+        object.__setattr__(self, "net_arch", tuple(self.net_arch))
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> PPOSettings:
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValueError(f"unknown PPO setting(s) {unknown}; known: {', '.join(sorted(known))}")
+        return cls(**values)
+
+    @classmethod
+    def load(cls, path: Path) -> PPOSettings:
+        try:
+            return cls.from_dict(json.loads(Path(path).read_text()))
+        except json.JSONDecodeError as error:
+            raise ValueError(f"PPO settings {path} are not valid JSON: {error}") from None
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    def save(self, path: Path) -> None:
+        Path(path).write_text(json.dumps(self.to_dict(), indent=1))
+
+    def env_kwargs(self) -> dict[str, Any]:
+        """``gymnasium.make`` options of the training env."""
+        return {**self.env_options, "observation": "ego_maps"}

@@ -1,0 +1,128 @@
+"""The PPO agent on tiny settings: observations, training smoke run, checkpoints, loading."""
+
+from __future__ import annotations
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from agents import POLICIES
+from agents.ppo.settings import PPOSettings
+
+TINY = {
+    "n_envs": 1,
+    "total_steps": 128,
+    "n_steps": 64,
+    "batch_size": 32,
+    "n_epochs": 1,
+    "checkpoint_every": 64,
+    "eval_every": 128,
+    "eval_episodes": 1,
+    "env_options": {"perception": "gt", "ego_maps": {"pixels": 16}, "task": {"max_steps": 20}, "width": 64, "height": 48},
+}
+
+
+def test_ego_map_observation_passes_both_checkers():
+    from gymnasium.utils.env_checker import check_env as gym_check
+    from stable_baselines3.common.env_checker import check_env as sb3_check
+    from stable_baselines3.common.preprocessing import is_image_space
+
+    env = gym.make("objnav_env:ObjNav-v0", split="val", observation="ego_maps", width=64, height=48)
+    gym_check(env.unwrapped, skip_render_check=True)
+    sb3_check(env, warn=True)
+    assert is_image_space(env.observation_space["local"]) and is_image_space(env.observation_space["global"])
+    env.close()
+
+
+def test_settings_reject_unknown_and_bad_values(tmp_path):
+    with pytest.raises(ValueError, match="unknown PPO setting"):
+        PPOSettings.from_dict({"learning_rat": 1e-3})
+    with pytest.raises(ValueError, match="n_envs"):
+        PPOSettings(n_envs=0)
+    path = tmp_path / "s.json"
+    PPOSettings(n_envs=3).save(path)
+    assert PPOSettings.load(path).n_envs == 3
+    path.write_text("{oops")
+    with pytest.raises(ValueError, match="not valid JSON"):
+        PPOSettings.load(path)
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    from agents.ppo.training import train
+
+    out = tmp_path_factory.mktemp("ppo")
+    train(PPOSettings.from_dict(TINY), out, progress=False)
+    return out
+
+
+def test_smoke_training_writes_checkpoints_curve_and_settings(trained):
+    assert (trained / "latest.zip").is_file() and (trained / "best.zip").is_file()
+    assert sorted(p.name for p in (trained / "checkpoints").glob("*.zip")) == ["step_128.zip", "step_64.zip"]
+    curve = json.loads((trained / "curve.json").read_text())
+    assert [p["steps"] for p in curve] == [128] and 0 <= curve[0]["SR"] <= 100
+    assert PPOSettings.load(trained / "settings.json").total_steps == 128
+    assert any((trained / "tensorboard").rglob("events.out.tfevents*"))
+
+
+def test_resume_continues_the_step_count(trained):
+    from agents.ppo.training import train
+
+    settings = PPOSettings.from_dict({**TINY, "total_steps": 192})
+    model = train(settings, trained, resume=trained / "latest.zip", progress=False, evaluate=False)
+    assert model.num_timesteps == 192
+
+
+def test_checkpoint_loads_as_a_policy_and_acts_deterministically(trained):
+    checkpoint = trained / "latest.zip"
+    options = POLICIES.get("ppo").env_options(checkpoint)
+    assert options["observation"] == "ego_maps" and options["ego_maps"] == {"pixels": 16}
+    env = gym.make("objnav_env:ObjNav-v0", split="val", width=64, height=48, **options)
+    policy = POLICIES.build("ppo", env=env, checkpoint=checkpoint)
+    observation, _ = env.reset(seed=0)
+    first = [policy.act(observation) for _ in range(3)]
+    assert all(np.array_equal(first[0], a) for a in first)
+    assert env.action_space.contains(np.clip(first[0], -1, 1).astype(np.float32))
+    env.close()
+    camera_env = gym.make("objnav_env:ObjNav-v0", split="val", width=64, height=48)
+    with pytest.raises(ValueError, match="does not match"):
+        POLICIES.build("ppo", env=camera_env, checkpoint=checkpoint)
+    camera_env.close()
+
+
+def test_missing_and_corrupt_checkpoints_say_how_to_regenerate(tmp_path):
+    env = gym.make("objnav_env:ObjNav-v0", split="val", observation="ego_maps", width=64, height=48)
+    with pytest.raises(FileNotFoundError, match="train.py"):
+        POLICIES.build("ppo", env=env, checkpoint=tmp_path / "missing.zip")
+    bad = tmp_path / "bad.zip"
+    bad.write_bytes(b"not a zip")
+    with pytest.raises(ValueError, match="cannot load PPO checkpoint"):
+        POLICIES.build("ppo", env=env, checkpoint=bad)
+    env.close()
+
+
+def test_imitation_collect_and_pretrain_round_trip(tmp_path):
+    from agents.ppo.imitation import collect, pretrain
+
+    settings = PPOSettings.from_dict(TINY)
+    summary = collect(settings, "0:2", tmp_path / "teacher.npz", max_steps=15, progress=False)
+    assert summary["episodes"] == 2 and summary["samples"] > 10
+    data = np.load(tmp_path / "teacher.npz")
+    assert data["local"].dtype == np.uint8 and data["action"].shape == (summary["samples"], 2)
+    result = pretrain(settings, [tmp_path / "teacher.npz"], tmp_path / "bc.zip", epochs=2, progress=False)
+    assert np.isfinite(result["action_mse"]) and (tmp_path / "bc.zip").is_file()
+
+
+def test_evaluate_runs_every_aggregator_as_its_own_rollout_for_ppo(trained, tmp_path):
+    import evaluate
+
+    out = tmp_path / "rl.json"
+    evaluate.main(
+        ["--policy", "ppo", "--checkpoint", str(trained / "latest.zip"), "--perception", "seg_rgb",
+         "--aggregators", "latest,weighted_averaging", "--episodes", "1", "--max-steps", "10", "--out", str(out), "--no-progress"]
+    )
+    rows = json.loads(out.read_text())["rows"]
+    assert [(r["policy"], r["method"]) for r in rows] == [("ppo", "latest"), ("ppo", "weighted_averaging")]
+    assert all("SPL" in r for r in rows)
