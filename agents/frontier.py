@@ -7,9 +7,12 @@ reads the navigation grid or the episode's goals. Each step, on a coarse copy of
 1. obstacles are inflated by the robot radius plus a margin; cells around the robot and
    cells it has driven through count as free (the camera cannot see the floor under it);
 2. if the aggregator shows the target anywhere, the goal is the set of free cells near it
-   (within the found radius less a margin), so the found decision can fire on arrival;
+   (within the found radius less a margin), so the found decision can fire on arrival (a
+   target boxed in by furniture falls back to exploring);
    otherwise the goal is the frontier: known-free cells next to unexplored ones;
-3. it follows a geodesic field to the goal like the expert (farthest straight-line
+3. with no frontier left (everything reachable explored, the target still unseen), the goal
+   is any free cell farther than 2 m from where it has been, to look from new places;
+4. it follows a geodesic field to the goal like the expert (farthest straight-line
    waypoint down the field), and turns in place to look around where no goal is reachable.
 
 An episode starts with a full turn in place, which fills the map around the start.
@@ -73,6 +76,7 @@ class FrontierExplorer:
         self.lookahead = lookahead
         self.tolerance = np.deg2rad(heading_tolerance_deg)
         self.blind_radius = 0.9
+        self.revisit_distance = 2.0
         self.reset()
 
     def reset(self) -> None:
@@ -88,7 +92,7 @@ class FrontierExplorer:
         pose = env.pose
         self._visited.append((pose.x, pose.y))
         if env.last_motion[1]:  # the last move hit something just ahead: remember it
-            reach = env.config.robot.radius + 0.1
+            reach = env.config.robot.radius + 0.08
             self._bumps.append((pose.x + reach * np.cos(pose.yaw), pose.y + reach * np.sin(pose.yaw)))
         full_turn = int(np.ceil(2 * np.pi / turn))
         if self._initial_turns < full_turn:
@@ -111,39 +115,57 @@ class FrontierExplorer:
         factor = max(int(round(self.cell_size / grid.cell_size)), 1)
         cell = grid.cell_size * factor
         occupied = _block_any(env.geometry.occupied, factor)
-        for x, y in self._bumps:
+        self._bump_cells = np.zeros_like(occupied)
+        for x, y in self._bumps:  # marked as is, not inflated: the robot stands right behind them
             r, c = self._cell(x, y, cell, occupied.shape)
-            occupied[r, c] = True
+            self._bump_cells[r, c] = True
         explored = _block_any(env.geometry.explored, factor)
         target = _block_any(env.aggregator.target_mask(), factor)
-        inflate = int(np.ceil((env.config.robot.radius + self.obstacle_margin) / cell))
-        blocked = cv2.dilate(occupied.astype(np.uint8), _disc(inflate)).astype(bool)
-        free = explored & ~blocked
-        here = self._cell(env.pose.x, env.pose.y, cell, free.shape)
-        around = np.zeros_like(free)
-        # The camera first sees the floor ~0.7 m ahead: the robot's surroundings count as free.
+        here = self._cell(env.pose.x, env.pose.y, cell, occupied.shape)
+        # The camera first sees the floor ~0.7 m ahead: the robot's surroundings and the
+        # cells it drove through are known free, though never seen.
+        trail = np.zeros_like(occupied)
+        for x, y in self._visited[-300:]:
+            r, c = self._cell(x, y, cell, occupied.shape)
+            trail[r, c] = True
+        around = trail.copy()
         cv2.circle(around.view(np.uint8), (int(here[1]), int(here[0])), int(self.blind_radius / cell), 1, -1)
-        for x, y in self._visited[-200:]:
-            r, c = self._cell(x, y, cell, free.shape)
-            around[r, c] = True
-        free |= around & ~cv2.dilate(occupied.astype(np.uint8), _disc(max(inflate - 1, 0))).astype(bool)
-        if target.any():
-            reach = int(np.floor((env.config.task.found_radius - 0.3) / cell))
+        # Inflate obstacles by the robot radius plus margin; where that closes every way to a
+        # goal (a narrow door on the coarse grid), try once more with one cell less.
+        inflate = int(np.ceil((env.config.robot.radius + self.obstacle_margin) / cell))
+        # A mapped target that cannot be reached (boxed in by furniture) falls back to exploring.
+        for seek_target in (True, False) if target.any() else (False,):
+            for radius in (inflate, inflate - 1):
+                field, traversable = self._field(occupied, explored, target, around, trail, here, max(radius, 1), cell, seek_target)
+                if field is not None:
+                    return self._waypoint(field, traversable, here, cell)
+        return None
+
+    def _field(self, occupied, explored, target, around, trail, here, inflate: int, cell: float, seek_target: bool):
+        """(cost-to-goal field, traversable cells) on the coarse grid, or (None, None)."""
+        blocked = cv2.dilate(occupied.astype(np.uint8), _disc(inflate)).astype(bool) | self._bump_cells
+        free = explored & ~blocked
+        free |= around & ~cv2.dilate(occupied.astype(np.uint8), _disc(max(inflate - 1, 0))).astype(bool) & ~self._bump_cells
+        if seek_target:
+            reach = int(np.floor((self.env.config.task.found_radius - 0.3) / cell))
             near = cv2.dilate(target.astype(np.uint8), _disc(max(reach, 1))).astype(bool)
             traversable = ~blocked | free
             goals = near & traversable
         else:
-            unknown = ~explored
+            unknown = ~(explored | around)
             goals = free & cv2.dilate(unknown.astype(np.uint8), _disc(1)).astype(bool)
-            goals &= ~cv2.dilate(around.astype(np.uint8), _disc(2)).astype(bool)  # not where we stand
+            # A frontier that stays one after we drove by it (unseeable floor) is no goal.
+            goals &= ~cv2.dilate(trail.astype(np.uint8), _disc(3)).astype(bool)
             traversable = free
+            if not goals.any():  # all explored, target unseen: look from where we have not been
+                goals = free & ~cv2.dilate(trail.astype(np.uint8), _disc(int(self.revisit_distance / cell))).astype(bool)
         traversable[here[0], here[1]] = True
         if not goals.any():
-            return None
+            return None, None
         field = geodesic_field(traversable, np.argwhere(goals), cell)
         if not np.isfinite(field[here[0], here[1]]):
-            return None
-        return self._waypoint(field, traversable, here, cell)
+            return None, None
+        return field, traversable
 
     def _cell(self, x: float, y: float, cell: float, shape: tuple[int, int]) -> np.ndarray:
         origin = self.env.map_grid.origin

@@ -1,0 +1,45 @@
+"""PPO training throughput with the real env: steps per second with 1 and 2 envs.
+
+``python benchmarks/ppo_throughput.py`` trains the shipped settings (ground truth, ego maps)
+for a fixed number of steps with ``n_envs`` = 1 and 2 and prints env steps per second of
+the whole loop (rollouts and updates), and the 2-env / 1-env ratio.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from dataclasses import replace
+
+from agents.ppo.settings import PPOSettings
+from agents.ppo.training import make_model, make_vec_env
+
+
+def steps_per_second(settings: PPOSettings, steps: int) -> float:
+    import torch
+
+    torch.set_num_threads(settings.threads)
+    env = make_vec_env(settings)
+    model = make_model(settings, env)
+    model.learn(settings.n_steps * settings.n_envs)  # warm-up: spawn, first rollout
+    started = time.perf_counter()
+    model.learn(steps, reset_num_timesteps=False)
+    rate = steps / (time.perf_counter() - started)
+    env.close()
+    return rate
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=2048)
+    args = parser.parse_args()
+    base = PPOSettings()
+    rates = {}
+    for n in (1, 2):
+        rates[n] = steps_per_second(replace(base, n_envs=n, n_steps=base.n_steps * 2 // n), args.steps)
+        print(f"{n} env(s): {rates[n]:.1f} PPO steps/s")
+    print(f"2 envs / 1 env: {rates[2] / rates[1]:.2f}")
+
+
+if __name__ == "__main__":
+    main()
