@@ -25,7 +25,11 @@ class PPOSettings:
         n_steps: rollout length per env and update.
         batch_size, n_epochs, learning_rate, gamma, gae_lambda, clip_range, ent_coef, vf_coef,
         max_grad_norm: PPO's own.
-        log_std_init: initial log standard deviation of the Gaussian actions.
+        log_std_init: initial log standard deviation of the Gaussian actions (also applied
+            to an ``--init`` checkpoint).
+        critic_warmup_steps: environment steps at the start during which only the value
+            function learns (actor and shared extractor frozen), so a warm-started actor is
+            not pushed around by advantages from an untrained critic.
         widths, map_features, task_features: the extractor (see ``EgoMapExtractor``).
         net_arch: policy / value MLP sizes after the extractor.
         checkpoint_every: environment steps between checkpoints.
@@ -52,6 +56,7 @@ class PPOSettings:
     vf_coef: float = 0.5
     max_grad_norm: float = 0.5
     log_std_init: float = -1.0
+    critic_warmup_steps: int = 0
     widths: tuple[int, ...] = (16, 32, 32)
     map_features: int = 128
     task_features: int = 32

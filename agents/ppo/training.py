@@ -100,8 +100,23 @@ class TrainingCallback(BaseCallback):
 
     def _on_training_start(self) -> None:
         self._last_checkpoint = self._last_eval = self.num_timesteps
+        self._start = self.num_timesteps
+        self._frozen = self.settings.critic_warmup_steps > 0
+        if self._frozen:
+            self._set_actor_trainable(False)
+
+    def _set_actor_trainable(self, trainable: bool) -> None:
+        policy = self.model.policy
+        parts = [policy.features_extractor, policy.mlp_extractor.policy_net, policy.action_net]
+        for part in parts:
+            for parameter in part.parameters():
+                parameter.requires_grad_(trainable)
+        policy.log_std.requires_grad_(trainable)
 
     def _on_step(self) -> bool:
+        if self._frozen and self.num_timesteps - self._start >= self.settings.critic_warmup_steps:
+            self._frozen = False
+            self._set_actor_trainable(True)
         for info in self.locals.get("infos", []):
             if "metrics" in info:
                 self._successes.append(info["metrics"]["success"])
@@ -154,7 +169,14 @@ def train(
     env = make_vec_env(settings)
     source = resume or init
     if source is not None:
-        model = PPO.load(source, env=env, device="cpu", tensorboard_log=str(out / "tensorboard"))
+        overrides = {"learning_rate": settings.learning_rate, "clip_range": settings.clip_range, "ent_coef": settings.ent_coef,
+                     "n_epochs": settings.n_epochs, "n_steps": settings.n_steps, "batch_size": settings.batch_size}
+        model = PPO.load(source, env=env, device="cpu", tensorboard_log=str(out / "tensorboard"), custom_objects=overrides)
+        if init is not None:
+            import torch
+
+            with torch.no_grad():
+                model.policy.log_std.fill_(settings.log_std_init)
     else:
         model = make_model(settings, env, out / "tensorboard")
     eval_env = None

@@ -126,3 +126,17 @@ def test_evaluate_runs_every_aggregator_as_its_own_rollout_for_ppo(trained, tmp_
     rows = json.loads(out.read_text())["rows"]
     assert [(r["policy"], r["method"]) for r in rows] == [("ppo", "latest"), ("ppo", "weighted_averaging")]
     assert all("SPL" in r for r in rows)
+
+
+def test_critic_warmup_keeps_the_warm_started_actor_fixed(trained, tmp_path):
+    import torch
+    from stable_baselines3 import PPO
+
+    from agents.ppo.training import train
+
+    before = PPO.load(trained / "latest.zip", device="cpu").policy
+    settings = PPOSettings.from_dict({**TINY, "critic_warmup_steps": 10_000, "log_std_init": -1.5})
+    after = train(settings, tmp_path / "warm", init=trained / "latest.zip", progress=False, evaluate=False).policy
+    assert torch.equal(before.action_net.weight, after.action_net.weight)
+    assert not torch.equal(before.value_net.weight, after.value_net.weight)
+    assert torch.allclose(after.log_std, torch.full_like(after.log_std, -1.5))
