@@ -31,6 +31,7 @@ def plot_curve(curve: list[dict[str, Any]], path: Path, title: str) -> None:
     steps = [p["steps"] for p in curve]
     ax.plot(steps, [p["SR"] for p in curve], marker="o", label="val SR")
     ax.plot(steps, [p["SPL"] for p in curve], marker="s", label="val SPL")
+    ax.xaxis.set_major_formatter(plt.FuncFormatter(lambda value, _: f"{value / 1000:.0f}k"))
     ax.set_xlabel("PPO environment steps")
     ax.set_ylabel("%")
     ax.set_ylim(0, 100)
@@ -69,7 +70,8 @@ def write_card(run: Path, name: str, which: str, history: dict[str, Any], final:
     for key, value in history.get("cost", {}).items():
         lines.append(f"- {key}: {value}")
     if curve:
-        lines += ["", "## Learning curve (val, deterministic actions)", "", f"![curve]({name}_curve.png)", ""]
+        episodes, limit = settings.get("eval_episodes"), settings.get("env_options", {}).get("task", {}).get("max_steps", 1000)
+        lines += ["", f"## Learning curve (first {episodes} val episodes, step limit {limit}, deterministic actions)", "", f"![curve]({name}_curve.png)", ""]
         lines += ["| PPO steps | SR | SPL |", "|---|---|---|"] + [f"| {p['steps']} | {p['SR']:.1f} | {p['SPL']:.1f} |" for p in curve]
     if final:
         lines += ["", "## Final val metrics", "", "| episodes | SR | FPR | FNR | SPL | SoftSPL |", "|---|---|---|---|---|---|"]
