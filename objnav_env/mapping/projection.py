@@ -15,6 +15,7 @@ import numpy as np
 from objnav_env.frame import CameraIntrinsics, CameraPose
 from objnav_env.mapping.grid import MapGrid
 from objnav_env.perception.base import PerceptionOutput
+from objnav_env.perception.calibration import normalized_entropy
 
 
 @dataclass(frozen=True)
@@ -128,8 +129,7 @@ class Projector:
         logits -= logits.max(axis=1, keepdims=True)
         probabilities = np.exp(logits)
         probabilities /= probabilities.sum(axis=1, keepdims=True)
-        entropy = -(probabilities * np.log(np.clip(probabilities, 1e-12, None))).sum(axis=1)
-        uncertainty = (entropy / np.log(classes)).astype(np.float32)
+        uncertainty = normalized_entropy(probabilities, axis=1).astype(np.float32)
         return CellObservation(
             cells.cells,
             cells.height,

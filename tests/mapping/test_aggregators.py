@@ -9,7 +9,6 @@ import pytest
 
 from objnav_env.categories import CATEGORIES, CATEGORY_INDEX
 from objnav_env.mapping.aggregators import AGGREGATORS
-from objnav_env.mapping.aggregators.base import normalised_entropy
 from objnav_env.mapping.aggregators.methods import (
     PAPER_ROWS,
     MethodSpec,
@@ -19,6 +18,7 @@ from objnav_env.mapping.aggregators.skill_fusion import erode_cells
 from objnav_env.mapping.aggregators.stubborn import GaussianNaiveBayes
 from objnav_env.mapping.grid import MapGrid
 from objnav_env.mapping.projection import CellObservation
+from objnav_env.perception.calibration import normalized_entropy
 
 GRID = MapGrid((0.0, 0.0), 0.05, (40, 40))  # 2 m x 2 m
 CLASSES = len(CATEGORIES)
@@ -55,7 +55,7 @@ def observe(cells: list[int], probabilities: list[np.ndarray], distance: float =
         pixel=np.arange(len(index)),
         labels=np.argmax(p, axis=1).astype(np.uint8),
         probabilities=p,
-        uncertainty=normalised_entropy(p),
+        uncertainty=normalized_entropy(p, axis=1).astype(np.float32),
         class_to_category=np.arange(CLASSES),
     )
 
@@ -192,7 +192,7 @@ def test_log_odds_and_averaging_match_hand_computed_posteriors():
         for p in (p1, p2):
             aggregator.update(observe([c], [p]))
     product = p1 * p2 / (p1 * p2).sum()
-    u1, u2 = normalised_entropy(np.stack([p1, p2]))
+    u1, u2 = normalized_entropy(np.stack([p1, p2]), axis=1)
     expected = {
         "log_odds": product,
         "averaging": (p1 + p2) / 2,
@@ -201,12 +201,12 @@ def test_log_odds_and_averaging_match_hand_computed_posteriors():
     for aggregator in (log_odds, mean, weighted):
         posterior = expected[aggregator.name]
         assert aggregator.labels()[20, 24] == np.argmax(posterior)
-        assert aggregator.uncertainty()[20, 24] == pytest.approx(normalised_entropy(posterior[None])[0], abs=1e-5)
+        assert aggregator.uncertainty()[20, 24] == pytest.approx(normalized_entropy(posterior[None], axis=1)[0], abs=1e-5)
     complement = build("weighted_averaging", weighting="complement")
     for p in (p1, p2):
         complement.update(observe([c], [p]))
     posterior = (p1 * (1 - u1) + p2 * (1 - u2)) / ((1 - u1) + (1 - u2))
-    assert complement.uncertainty()[20, 24] == pytest.approx(normalised_entropy(posterior[None])[0], abs=1e-5)
+    assert complement.uncertainty()[20, 24] == pytest.approx(normalized_entropy(posterior[None], axis=1)[0], abs=1e-5)
 
 
 def test_latest_overwrites_and_ground_truth_keeps_the_highest_point():

@@ -219,14 +219,6 @@ def target_columns(cells: CellObservation, target: int) -> np.ndarray:
     return np.asarray(cells.class_to_category) == target
 
 
-def normalised_entropy(probabilities: np.ndarray) -> np.ndarray:
-    """(N,) float32 normalised entropy in [0, 1] of (N, C) distributions."""
-    classes = probabilities.shape[1]
-    p = np.clip(probabilities, 1e-12, None)
-    entropy = -(probabilities * np.log(p)).sum(axis=1)
-    return np.clip(entropy / np.log(classes), 0.0, 1.0).astype(np.float32)
-
-
 def argmax_categories(probabilities: np.ndarray, class_to_category: np.ndarray) -> np.ndarray:
     """(N,) uint8 env category of each row's most likely class."""
     return np.asarray(class_to_category, dtype=np.uint8)[np.argmax(probabilities, axis=1)]

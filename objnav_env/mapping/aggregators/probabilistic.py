@@ -21,10 +21,10 @@ from objnav_env.mapping.aggregators.base import (
     MapState,
     argmax_categories,
     check_range,
-    normalised_entropy,
     register_method,
 )
 from objnav_env.mapping.projection import CellObservation
+from objnav_env.perception.calibration import normalized_entropy
 
 #: Weight per observation as a function of its normalised entropy u.
 WEIGHTINGS = ("none", "inverse", "complement")
@@ -110,7 +110,7 @@ def _write(state: MapState, cells: CellObservation, fused: np.ndarray, params: U
     """Show the fused distribution's argmax and apply the (uncertainty) found rule."""
     index = cells.cells
     labels = argmax_categories(fused, cells.class_to_category)  # type: ignore[arg-type]
-    uncertainty = normalised_entropy(fused)
+    uncertainty = normalized_entropy(fused, axis=1).astype(np.float32)
     is_target = labels == state.target
     state.labels[index] = labels
     state.uncertainty[index] = uncertainty  # type: ignore[index]
