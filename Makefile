@@ -17,8 +17,7 @@ dataset: setup
 	.venv/bin/python -m objnav_env.scene.build --out scenes
 
 bench: setup
-	.venv/bin/python benchmarks/step_throughput.py
-	.venv/bin/python benchmarks/aggregators.py
+	.venv/bin/python benchmarks/performance.py --out docs/results/performance.json
 
 # The paper's shortest-path tables for every shipped perception model (all 300 val episodes).
 MODELS ?= noisy seg_rgb seg_rgbd detector

@@ -22,7 +22,9 @@ from objnav_env.mapping.aggregators.methods import PAPER_ROWS
 from objnav_env.shared_trajectory import Row, evaluate_shared, rollout, shared_env
 
 
-def per_frame_costs(perception: str, episodes: int, steps: int) -> None:
+def per_frame_costs(perception: str, episodes: int, steps: int, verbose: bool = True) -> dict[str, float]:
+    """Milliseconds per frame: ``render``, ``projection``, ``gather`` (per stream) and each
+    paper row's update (keyed by the row's key), on the expert's frames."""
     env = shared_env(split="val", perception=perception, task={"max_steps": steps})
     base = env.unwrapped
     policy = POLICIES.build("shortest_path", env=env)
@@ -40,10 +42,16 @@ def per_frame_costs(perception: str, episodes: int, steps: int) -> None:
             streams = {s: view.cells(s) for s in ("ground_truth", "labels", "calibrated", "uncalibrated")}
             gather = (time.perf_counter() - started) / 4
             views.append((index, category_index(base.task.episode.target), streams, project, render, gather))
-    print(f"{len(views)} frames, {episodes} val episodes, perception {perception}, map {base.map_grid.shape} cells")
-    print(f"render {1e3 * np.mean([v[4] for v in views]):.2f} ms/frame, projection {1e3 * np.mean([v[3] for v in views]):.2f} ms, "
-          f"gather (per stream) {1e3 * np.mean([v[5] for v in views]):.2f} ms")
-    print(f"{'method':32s} update ms/frame")
+    costs = {
+        "render": 1e3 * float(np.mean([v[4] for v in views])),
+        "projection": 1e3 * float(np.mean([v[3] for v in views])),
+        "gather": 1e3 * float(np.mean([v[5] for v in views])),
+    }
+    if verbose:
+        print(f"{len(views)} frames, {episodes} val episodes, perception {perception}, map {base.map_grid.shape} cells")
+        print(f"render {costs['render']:.2f} ms/frame, projection {costs['projection']:.2f} ms, "
+              f"gather (per stream) {costs['gather']:.2f} ms")
+        print(f"{'method':32s} update ms/frame")
     for spec in PAPER_ROWS:
         row = Row.build(spec, perception)
         elapsed, current = 0.0, None
@@ -56,13 +64,17 @@ def per_frame_costs(perception: str, episodes: int, steps: int) -> None:
             row.aggregator.update(cells)
             row.aggregator.found((base.pose.x, base.pose.y), 0.9)
             elapsed += time.perf_counter() - started
-        print(f"{spec.key:32s} {1e3 * elapsed / len(views):8.3f}")
+        costs[spec.key] = 1e3 * elapsed / len(views)
+        if verbose:
+            print(f"{spec.key:32s} {costs[spec.key]:8.3f}")
     env.close()
+    return costs
 
 
-def shared_ratio(perception: str, episodes: int, steps: int) -> None:
-    """Per-step time of the shared rollout with every row against one row; each episode is
-    forced to the step limit so both runs take the same steps."""
+def shared_ratio(perception: str, episodes: int, steps: int, verbose: bool = True) -> dict[str, float]:
+    """Milliseconds per step of the shared rollout with every row (``all``) and with one row
+    (``one``), and their ``ratio``; each episode is forced to the step limit so both runs
+    take the same steps."""
     timings = {}
     for label, specs in (("one method (latest)", [s for s in PAPER_ROWS if s.key == "latest"]), ("all methods", list(PAPER_ROWS))):
         env = shared_env(split="val", perception=perception, task={"max_steps": steps, "found_radius": 0.01})
@@ -73,8 +85,12 @@ def shared_ratio(perception: str, episodes: int, steps: int) -> None:
         total_steps = sum(r["steps"] for r in records[rows[0].key])
         timings[label] = (time.perf_counter() - started) / total_steps
         env.close()
-        print(f"{label:22s} {1e3 * timings[label]:7.2f} ms/step over {total_steps} steps")
-    print(f"all methods / one method: {timings['all methods'] / timings['one method (latest)']:.2f}")
+        if verbose:
+            print(f"{label:22s} {1e3 * timings[label]:7.2f} ms/step over {total_steps} steps")
+    ratio = timings["all methods"] / timings["one method (latest)"]
+    if verbose:
+        print(f"all methods / one method: {ratio:.2f}")
+    return {"one": 1e3 * timings["one method (latest)"], "all": 1e3 * timings["all methods"], "ratio": ratio}
 
 
 def main() -> None:

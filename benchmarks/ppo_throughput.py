@@ -16,6 +16,7 @@ from agents.ppo.training import make_model, make_vec_env
 
 
 def steps_per_second(settings: PPOSettings, steps: int) -> float:
+    """Env steps per second of ``model.learn`` (rollouts and updates) after a warm-up."""
     import torch
 
     torch.set_num_threads(settings.threads)

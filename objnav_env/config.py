@@ -28,6 +28,8 @@ class EnvConfig:
         cell_size: semantic map cell size, metres.
         nav_cell_size: navigation / collision grid cell size, metres.
         renderer: "tiny" (CPU TinyRenderer) or "egl".
+        culling: skip bodies the camera provably cannot see when rendering (identical
+            frames, cheaper in large apartments; see ``objnav_env.sim.culling``).
         calibrated: use the perception model's fitted temperature (False: T = 1).
         uncertainty_found: the aggregator's uncertainty found rule on or off (None: the
             method's default; only methods that have one accept a value).
@@ -49,6 +51,7 @@ class EnvConfig:
     cell_size: float = 0.05
     nav_cell_size: float = 0.05
     renderer: str = "tiny"
+    culling: bool = True
     calibrated: bool = True
     uncertainty_found: bool | None = None
     aggregator_params: Mapping[str, Any] | None = None

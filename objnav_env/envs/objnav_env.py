@@ -140,7 +140,7 @@ class ObjNavEnv(gym.Env, EzPickle):
     @property
     def sim(self) -> Simulator:
         if self._sim is None or self._sim.closed:
-            self._sim = Simulator(self.config.camera, self.config.renderer)
+            self._sim = Simulator(self.config.camera, self.config.renderer, self.config.culling)
             self._assets = None
         return self._sim
 

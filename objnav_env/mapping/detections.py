@@ -60,7 +60,7 @@ class DetectionCounter:
         for r0, r1, c0, c1 in self.boxes.values():
             inside[r0:r1, c0:c1] = True
         self._seen = set()
-        self._targets = np.array(sorted(self.boxes), dtype=np.int64)
+        self._targets = sorted(self.boxes)
 
     def update(self, cells: np.ndarray, instances: np.ndarray, target_cells: np.ndarray) -> None:
         """One step.
@@ -71,8 +71,9 @@ class DetectionCounter:
             target_cells: (cells,) bool flat map of cells shown as the target after the update.
         """
         self._shown[cells] |= target_cells[cells]
-        if self._targets.size:
-            self._seen.update(np.intersect1d(instances, self._targets).tolist())
+        for instance in self._targets:  # a few targets per episode: cheaper than set operations
+            if instance not in self._seen and (instances == instance).any():
+                self._seen.add(int(instance))
 
     def inside_boxes(self, cells: np.ndarray) -> np.ndarray:
         """(N,) bool: which flat map ``cells`` lie inside a GT target box."""

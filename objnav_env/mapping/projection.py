@@ -72,36 +72,51 @@ class Projector:
         # Per-pixel ray in the camera frame (x right, y down, z forward) at unit depth.
         self._ray_x = ((u - intrinsics.cx) / intrinsics.fx).ravel()
         self._ray_y = ((v - intrinsics.cy) / intrinsics.fy).ravel()
+        self._scratch_height: np.ndarray | None = None
+        self._scratch_pixel: np.ndarray | None = None
 
     def project(self, depth: np.ndarray, pose: CameraPose) -> CellObservation:
         """Cells seen in a depth image (H, W) metres, 0 = invalid, from camera ``pose``."""
         d = depth.ravel()
         valid = np.flatnonzero(d > 0)
-        d = d[valid]
+        d = d[valid].astype(np.float64)
         cy, sy = np.cos(pose.yaw), np.sin(pose.yaw)
         cp, sp = np.cos(pose.pitch), np.sin(pose.pitch)
-        # Camera axes in the world frame: right, down, forward.
-        right = np.array([sy, -cy, 0.0])
-        down = np.array([cy * sp, sy * sp, -cp])
-        forward = np.array([cy * cp, sy * cp, sp])
+        # Camera frame (x right, y down, z forward) → world: right = (sy, -cy, 0),
+        # down = (cy sp, sy sp, -cp), forward = (cy cp, sy cp, sp).
         xc, yc = self._ray_x[valid] * d, self._ray_y[valid] * d
-        offset = xc[:, None] * right + yc[:, None] * down + d[:, None] * forward
-        points = offset + np.asarray(pose.position)
-        keep = points[:, 2] <= pose.position[2] + self.config.max_height_above_camera
+        dx = xc * sy + yc * (cy * sp) + d * (cy * cp)
+        dy = -xc * cy + yc * (sy * sp) + d * (sy * cp)
+        z = pose.position[2] - yc * cp + d * sp
         grid = self.grid
-        col = np.floor((points[:, 0] - grid.origin[0]) / grid.cell_size).astype(np.int64)
-        row = np.floor((points[:, 1] - grid.origin[1]) / grid.cell_size).astype(np.int64)
+        col = np.floor((dx + (pose.position[0] - grid.origin[0])) / grid.cell_size).astype(np.int64)
+        row = np.floor((dy + (pose.position[1] - grid.origin[1])) / grid.cell_size).astype(np.int64)
+        keep = z <= pose.position[2] + self.config.max_height_above_camera
         keep &= (row >= 0) & (row < grid.shape[0]) & (col >= 0) & (col < grid.shape[1])
-        cells = (row * grid.shape[1] + col)[keep]
-        height = points[keep, 2].astype(np.float32)
+        keep = np.flatnonzero(keep)
+        cells = row[keep] * grid.shape[1] + col[keep]
+        height = z[keep].astype(np.float32)
         pixel = valid[keep]
-        horizontal = np.hypot(offset[keep, 0], offset[keep, 1]).astype(np.float32)
-        # Top-most point per cell: sort by (cell, height) and keep each cell's last entry.
-        order = np.lexsort((height, cells))
-        cells, height, pixel, horizontal = cells[order], height[order], pixel[order], horizontal[order]
-        last = np.ones(len(cells), dtype=bool)
-        last[:-1] = cells[1:] != cells[:-1]
-        return CellObservation(cells=cells[last], height=height[last], distance=horizontal[last], pixel=pixel[last])
+        return self._top_most(cells, height, pixel, np.hypot(dx[keep], dy[keep]).astype(np.float32))
+
+    def _top_most(self, cells: np.ndarray, height: np.ndarray, pixel: np.ndarray, distance: np.ndarray) -> CellObservation:
+        """Keep each cell's highest point (ties: the largest pixel index), cells ascending.
+
+        A scatter-max into a scratch map costs O(points) whatever the map's size; the
+        scratch cells touched are cleared again before returning.
+        """
+        if self._scratch_height is None or len(self._scratch_height) != self.grid.size:
+            self._scratch_height = np.full(self.grid.size, -np.inf, dtype=np.float32)
+            self._scratch_pixel = np.full(self.grid.size, -1, dtype=np.int64)
+        top, winner = self._scratch_height, self._scratch_pixel
+        np.maximum.at(top, cells, height)
+        highest = np.flatnonzero(height == top[cells])
+        np.maximum.at(winner, cells[highest], pixel[highest])
+        chosen = highest[pixel[highest] == winner[cells[highest]]]
+        top[cells] = -np.inf
+        winner[cells] = -1
+        chosen = chosen[np.argsort(cells[chosen])]
+        return CellObservation(cells=cells[chosen], height=height[chosen], distance=distance[chosen], pixel=pixel[chosen])
 
     @staticmethod
     def gather(

@@ -35,13 +35,24 @@ def softmax(logits: np.ndarray, temperature: float = 1.0, axis: int = 0) -> np.n
 
 
 def normalized_entropy(probabilities: np.ndarray, axis: int = 0) -> np.ndarray:
-    """H(p) / log C along ``axis``, in [0, 1] (0 = one-hot, 1 = uniform); C = that axis' size."""
-    p = np.asarray(probabilities, dtype=np.float64)
+    """H(p) / log C along ``axis``, in [0, 1] (0 = one-hot, 1 = uniform); C = that axis' size.
+
+    Computed in the input's precision (float32 stays float32: this runs per map update).
+    """
+    p = np.asarray(probabilities)
+    if p.dtype not in (np.float32, np.float64):
+        p = p.astype(np.float64)
     classes = p.shape[axis]
-    entropy = -(p * np.log(np.clip(p, 1e-12, None))).sum(axis=axis)
+    log_p = np.maximum(p, 1e-12)
+    np.log(log_p, out=log_p)
+    if p.ndim == 2 and axis in (1, -1):
+        entropy = -np.einsum("ij,ij->i", p, log_p)
+    else:
+        entropy = -(p * log_p).sum(axis=axis)
     if classes < 2:
         return np.zeros_like(entropy)
-    return np.clip(entropy / np.log(classes), 0.0, 1.0)
+    entropy /= np.log(classes)
+    return np.clip(entropy, 0.0, 1.0, out=entropy)
 
 
 @dataclass(frozen=True)

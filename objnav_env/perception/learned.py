@@ -16,7 +16,7 @@ import torch
 from objnav_env.categories import CATEGORY_INDEX
 from objnav_env.frame import Frame
 from objnav_env.perception.base import PerceptionOutput
-from objnav_env.perception.networks import ARCHITECTURES, to_tensors
+from objnav_env.perception.networks import ARCHITECTURES, fold_batch_norms, to_tensors
 
 WEIGHTS_DIR = Path(__file__).parent / "weights"
 
@@ -81,17 +81,23 @@ class LearnedSegmentation:
 
     def __init__(self, name: str, calibrated: bool = True, folder: Path = WEIGHTS_DIR) -> None:
         self.name = name
-        self.model, self.class_to_category = load_model(name, folder)
+        model, self.class_to_category = load_model(name, folder)
+        # Inference layout: BatchNorms folded into the convs, channels-last tensors (about
+        # 1.4x faster on one CPU core than NCHW, and the class axis of the logits ends up
+        # innermost, which makes the per-pixel argmax 3x cheaper).
+        self.model = fold_batch_norms(model).to(memory_format=torch.channels_last)
         self.temperature = load_temperature(name, folder) if calibrated else 1.0
 
     def reset(self, rng: np.random.Generator) -> None:
         del rng  # deterministic
 
-    @torch.no_grad()
+    @torch.inference_mode()
     def logits(self, rgb: np.ndarray, depth: np.ndarray) -> np.ndarray:
-        """(B, C, H, W) float32 raw logits for (B, H, W, 3) uint8 rgb and (B, H, W) depth in metres."""
+        """(B, C, H, W) float32 raw logits for (B, H, W, 3) uint8 rgb and (B, H, W) depth in metres
+        (a channels-last view: the class axis is the innermost in memory)."""
         rgb_t, depth_t = to_tensors(rgb, depth)
-        return self.model(rgb_t, depth_t).numpy()
+        channels_last = torch.channels_last
+        return self.model(rgb_t.contiguous(memory_format=channels_last), depth_t.contiguous(memory_format=channels_last)).numpy()
 
     def __call__(self, frame: Frame) -> PerceptionOutput:
         logits = self.logits(frame.rgb[None], frame.depth[None])[0]

@@ -112,6 +112,19 @@ ARCHITECTURES.register("rgb_segnet")(RGBSegNet)
 ARCHITECTURES.register("rgbd_segnet")(RGBDSegNet)
 
 
+def fold_batch_norms(model: nn.Module) -> nn.Module:
+    """Fold every eval-mode ``conv_bn`` block's BatchNorm into its conv, in place (inference
+    only: same outputs up to float rounding, one op fewer per block)."""
+    from torch.nn.utils.fusion import fuse_conv_bn_eval
+
+    model.eval()
+    for module in model.modules():
+        if isinstance(module, nn.Sequential) and len(module) == 3 and isinstance(module[1], nn.BatchNorm2d):
+            module[0] = fuse_conv_bn_eval(module[0], module[1])
+            module[1] = nn.Identity()
+    return model
+
+
 def parameter_count(model: nn.Module) -> int:
     return sum(p.numel() for p in model.parameters())
 

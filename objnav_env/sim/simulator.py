@@ -23,6 +23,7 @@ from objnav_env.categories import CATEGORY_INDEX
 from objnav_env.frame import CameraIntrinsics, CameraPose, Frame
 from objnav_env.scene.meshes import Part
 from objnav_env.scene.spec import Appearance, Lighting
+from objnav_env.sim.culling import Frustum, VisibilityCuller, convex_hull
 from objnav_env.sim.textures import SEEDS_PER_TEXTURE, texture_file
 
 RENDERERS: dict[str, int] = {
@@ -105,9 +106,13 @@ class Simulator:
     Args:
         camera: camera settings.
         renderer: ``"tiny"`` (TinyRenderer, CPU, default) or ``"egl"`` (eglRenderer plugin).
+        culling: before each TinyRenderer :meth:`render`, make the bodies the camera provably
+            cannot see (outside the frustum or behind walls, :mod:`objnav_env.sim.culling`)
+            fully transparent, which TinyRenderer skips. Frames are identical; ray and contact
+            queries are unaffected (they do not look at colours). Ignored by ``"egl"``.
     """
 
-    def __init__(self, camera: CameraConfig = CameraConfig(), renderer: str = "tiny") -> None:
+    def __init__(self, camera: CameraConfig = CameraConfig(), renderer: str = "tiny", culling: bool = True) -> None:
         if renderer not in RENDERERS:
             raise ValueError(f"unknown renderer {renderer!r}; known: {', '.join(RENDERERS)}")
         self.camera = camera
@@ -131,6 +136,11 @@ class Simulator:
         self._category_lut = np.zeros(1, dtype=np.uint8)
         self._instance_lut = np.zeros(1, dtype=np.int32)
         self._robot_probe = -1
+        self.culling = culling
+        self._culler = VisibilityCuller(np.zeros((0, 6)), [])
+        self._bodies = np.zeros(0, dtype=np.int64)
+        self._colors: list[list[float]] = []
+        self._hidden = np.zeros(0, dtype=bool)
 
     # ----------------------------------------------------------------- lifecycle
     def _load_egl(self) -> None:
@@ -189,16 +199,26 @@ class Simulator:
                 np.asarray(part.mesh.triangles, dtype=np.float64)
             )
         categories, instances = [0], [0]
+        bodies, boxes, colors = [], [], []
         for (instance_id, category, appearance), triangle_sets in groups.items():
-            body = self._create_body(np.concatenate(triangle_sets), appearance)
+            triangles = np.concatenate(triangle_sets)
+            body = self._create_body(triangles, appearance)
             while len(categories) <= body + 1:
                 categories.append(0)
                 instances.append(0)
             categories[body + 1] = CATEGORY_INDEX[category]
             instances[body + 1] = instance_id
+            points = triangles.reshape(-1, 3)
+            bodies.append(body)
+            colors.append([*appearance.color, 1.0])
+            boxes.append(np.concatenate([points.min(axis=0), points.max(axis=0)]))
         self._category_lut = np.asarray(categories, dtype=np.uint8)
         self._instance_lut = np.asarray(instances, dtype=np.int32)
         self._robot_probe = -1
+        self._bodies = np.asarray(bodies, dtype=np.int64)
+        self._colors = colors
+        self._hidden = np.zeros(len(bodies), dtype=bool)
+        self._culler = _culler(parts, np.asarray(boxes).reshape(-1, 6))
 
     def _texture(self, appearance: Appearance) -> int:
         key = (appearance.texture, appearance.texture_seed % SEEDS_PER_TEXTURE)
@@ -251,8 +271,46 @@ class Simulator:
         up = np.array([-np.cos(yaw) * sp, -np.sin(yaw) * sp, cp])
         return self.client.computeViewMatrix(eye.tolist(), (eye + forward).tolist(), up.tolist())
 
+    def frustum(self, x: float, y: float, yaw: float) -> Frustum:
+        """The view volume of the camera of a robot at world (x, y) metres, heading ``yaw`` rad."""
+        pose = self.camera_pose(x, y, yaw)
+        intrinsics = self.intrinsics
+        # 2 % wider than the image so that pixel-centre rounding never matters.
+        return Frustum(
+            position=pose.position,
+            yaw=pose.yaw,
+            pitch=pose.pitch,
+            tan_half_h=1.02 * intrinsics.width / (2 * intrinsics.fx),
+            tan_half_v=1.02 * intrinsics.height / (2 * intrinsics.fy),
+            near=_NEAR,
+            far=np.inf,
+        )
+
+    def _hide(self, hidden: np.ndarray) -> None:
+        """Make the bodies flagged in ``hidden`` transparent and the others opaque again."""
+        client = self.client
+        for index in np.flatnonzero(hidden != self._hidden):
+            color = [*self._colors[index][:3], 0.0] if hidden[index] else self._colors[index]
+            client.changeVisualShape(int(self._bodies[index]), -1, rgbaColor=color)
+        self._hidden = hidden.copy()
+
+    @property
+    def hidden(self) -> np.ndarray:
+        """(B,) bool copy: which scene bodies the last render culled (in load order)."""
+        return self._hidden.copy()
+
+    def set_hidden(self, hidden: np.ndarray) -> None:
+        """Cull exactly the bodies flagged in ``hidden`` (e.g. to restore :attr:`hidden`)."""
+        self._hide(np.asarray(hidden, dtype=bool))
+
+    def show_all(self) -> None:
+        """Make every culled body visible again (the whole scene renders)."""
+        if self._hidden.any():
+            self._hide(np.zeros_like(self._hidden))
+
     def raw_render(self, view: tuple[float, ...]) -> tuple:
-        """The bare ``getCameraImage`` call with this camera, renderer and scene light."""
+        """The bare ``getCameraImage`` call with this camera, renderer and scene light
+        (of the bodies shown now: call :meth:`show_all` first for the whole scene)."""
         light = self._lighting
         return self.client.getCameraImage(
             self.camera.width,
@@ -271,6 +329,10 @@ class Simulator:
     def render(self, x: float, y: float, yaw: float) -> Frame:
         """Render the camera of a robot at world (x, y) metres, heading ``yaw`` radians."""
         width, height = self.camera.width, self.camera.height
+        if self.culling and self.renderer == "tiny":
+            self._hide(self._culler.hidden(self.frustum(x, y, yaw)))
+        else:
+            self.show_all()
         _, _, rgba, depth_buffer, segmentation = self.raw_render(self.view_matrix(x, y, yaw))
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()
         buffer = np.asarray(depth_buffer, dtype=np.float32).reshape(height, width)
@@ -332,3 +394,16 @@ class Simulator:
         # Park the probe far below the floor so rays and renders never meet it.
         client.resetBasePositionAndOrientation(self._robot_probe, [0, 0, -100], [0, 0, 0, 1])
         return sorted(touching)
+
+
+def _culler(parts: Sequence[Part], body_boxes: np.ndarray) -> VisibilityCuller:
+    """The culler of a scene: its walls (parts of category ``"wall"`` standing on the floor)
+    occlude the bodies whose boxes are ``body_boxes``."""
+    footprints, tops = [], []
+    for part in parts:
+        vertices = np.asarray(part.mesh.vertices)
+        if part.category != "wall" or vertices[:, 2].min() > 1e-6:
+            continue
+        footprints.append(convex_hull(vertices[:, :2]))
+        tops.append(vertices[:, 2].max())
+    return VisibilityCuller(body_boxes, footprints, wall_top=min(tops, default=0.0))

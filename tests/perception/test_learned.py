@@ -9,7 +9,7 @@ import torch
 from objnav_env.categories import CATEGORIES
 from objnav_env.perception.frames import FrameSet, render_set
 from objnav_env.perception.learned import LearnedSegmentation, load_model
-from objnav_env.perception.networks import ARCHITECTURES
+from objnav_env.perception.networks import ARCHITECTURES, fold_batch_norms
 from objnav_env.perception.train import TrainConfig, mean_iou, train
 
 
@@ -46,6 +46,23 @@ def test_network_output_shapes(architecture):
     with torch.no_grad():
         logits = model(torch.rand(2, 3, 120, 160), torch.rand(2, 1, 120, 160) * 5)
     assert logits.shape == (2, len(CATEGORIES), 120, 160) and logits.dtype == torch.float32
+
+
+@pytest.mark.parametrize("architecture", ["rgb_segnet", "rgbd_segnet"])
+def test_folding_batch_norms_keeps_the_outputs(architecture):
+    torch.manual_seed(0)
+    model = ARCHITECTURES.build(architecture, classes=5)
+    for module in model.modules():  # non-trivial running statistics
+        if isinstance(module, torch.nn.BatchNorm2d):
+            module.running_mean.uniform_(-0.5, 0.5)
+            module.running_var.uniform_(0.5, 2.0)
+    model.eval()
+    rgb, depth = torch.rand(2, 3, 24, 32), torch.rand(2, 1, 24, 32) * 5
+    with torch.no_grad():
+        expected = model(rgb, depth)
+        folded = fold_batch_norms(model)
+        assert not any(isinstance(m, torch.nn.BatchNorm2d) for m in folded.modules())
+        assert torch.allclose(folded(rgb, depth), expected, atol=1e-4)
 
 
 @pytest.mark.parametrize("model_name", ["seg_rgb", "seg_rgbd"])

@@ -110,7 +110,7 @@ def _write(state: MapState, cells: CellObservation, fused: np.ndarray, params: U
     """Show the fused distribution's argmax and apply the (uncertainty) found rule."""
     index = cells.cells
     labels = argmax_categories(fused, cells.class_to_category)  # type: ignore[arg-type]
-    uncertainty = normalized_entropy(fused, axis=1).astype(np.float32)
+    uncertainty = normalized_entropy(fused, axis=1).astype(np.float32, copy=False)
     is_target = labels == state.target
     state.labels[index] = labels
     state.uncertainty[index] = uncertainty  # type: ignore[index]
@@ -135,7 +135,8 @@ class LogOddsRule:
         p = cells.probabilities
         memory = self.log_odds.ensure(state.size, p.shape[1])  # type: ignore[union-attr]
         index = cells.cells
-        l = memory[index] + np.log(np.maximum(p, self.params.min_probability))
+        l = np.take(memory, index, axis=0)
+        l += np.log(np.maximum(p, self.params.min_probability))
         l -= l.max(axis=1, keepdims=True)  # softmax-invariant, keeps the values bounded
         memory[index] = l
         posterior = np.exp(l)
@@ -176,10 +177,12 @@ class AveragingRule:
         index = cells.cells
         w = self.weights(cells.uncertainty).astype(np.float32)  # type: ignore[arg-type]
         total = self.weight_total[index] + w
-        fused = memory[index] + w[:, None] * p
+        fused = np.take(memory, index, axis=0)
+        fused += w[:, None] * p
         memory[index] = fused
         self.weight_total[index] = total
-        _write(state, cells, fused / total[:, None], self.params)
+        fused /= total[:, None]
+        _write(state, cells, fused, self.params)
 
 
 register_method("log_odds", LogOddsParams, LogOddsRule)

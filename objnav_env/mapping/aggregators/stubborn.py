@@ -153,9 +153,9 @@ class StubbornRule:
     def update(self, cells: CellObservation, state: MapState) -> None:
         index, p = cells.cells, cells.probabilities
         columns = target_columns(cells, state.target)
-        p_target = p[:, columns].sum(axis=1)  # type: ignore[index]
-        p_other = np.where(columns, 0.0, p).max(axis=1)
-        f = self.features[index]
+        p_target = p @ columns.astype(p.dtype)  # type: ignore[operator]
+        p_other = np.max(p, axis=1, where=~columns[None, :], initial=0.0)  # type: ignore[call-overload]
+        f = np.take(self.features, index, axis=0)
         f[:, 0] += 1.0
         f[:, 1] += p_target
         np.maximum(f[:, 2], p_target, out=f[:, 2])
