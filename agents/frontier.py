@@ -1,51 +1,20 @@
 """Frontier exploration: a classical, non-learned search policy (Yamauchi 1997).
 
-It sees only what a learned policy sees: the env's own map (explored and occupied cells
-from the geometry map, target cells from the aggregator) and the robot's pose. It never
-reads the navigation grid or the episode's goals. Each step, on a coarse copy of the map:
-
-1. obstacles are inflated by the robot radius plus a margin; cells around the robot and
-   cells it has driven through count as free (the camera cannot see the floor under it);
-2. if the aggregator shows the target anywhere, the goal is the set of free cells near it
-   (within the found radius less a margin), so the found decision can fire on arrival (a
-   target boxed in by furniture falls back to exploring);
-   otherwise the goal is the frontier: known-free cells next to unexplored ones;
-3. with no frontier left (everything reachable explored, the target still unseen), the goal
-   is any free cell farther than 2 m from where it has been, to look from new places;
-4. it follows a geodesic field to the goal like the expert (farthest straight-line
-   waypoint down the field), and turns in place to look around where no goal is reachable.
-
-An episode starts with a full turn in place, which fills the map around the start.
+It drives to the waypoints of :class:`objnav_env.mapping.frontier.FrontierPlanner`, which
+plans on the env's own map only (never the navigation grid or the episode's goals), turning
+in place to look around where it has no waypoint.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-import cv2
 import gymnasium as gym
 import numpy as np
 
 from agents import control
 from agents.base import POLICIES, unwrap
-from objnav_env.scene.navgrid import geodesic_field
-
-_OFFSETS = np.array([(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)])
-
-
-def _block_any(mask: np.ndarray, factor: int) -> np.ndarray:
-    """(H/f, W/f) bool: any True in each f×f block (edges padded with False)."""
-    if factor == 1:
-        return mask.copy()
-    h, w = mask.shape
-    padded = np.zeros((-(-h // factor) * factor, -(-w // factor) * factor), dtype=bool)
-    padded[:h, :w] = mask
-    return padded.reshape(padded.shape[0] // factor, factor, padded.shape[1] // factor, factor).any(axis=(1, 3))
-
-
-def _disc(radius_cells: int) -> np.ndarray:
-    size = 2 * radius_cells + 1
-    return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
+from objnav_env.mapping.frontier import FrontierConfig, FrontierPlanner
 
 
 @POLICIES.register("frontier")
@@ -54,150 +23,32 @@ class FrontierExplorer:
 
     Args:
         env: the env it acts in (wrappers allowed); any perception and aggregator.
-        cell_size: planning cell size, metres (a multiple of the map's).
-        obstacle_margin: clearance kept beyond the robot radius, metres.
-        lookahead: distance down the field to aim at, metres.
         heading_tolerance_deg: drive forward only when the waypoint is within this angle.
+        **planner: :class:`~objnav_env.mapping.frontier.FrontierConfig` fields
+            (``cell_size``, ``obstacle_margin``, ``lookahead``, ...).
     """
 
     perception_independent = False
 
-    def __init__(
-        self,
-        env: gym.Env,
-        cell_size: float = 0.1,
-        obstacle_margin: float = 0.08,
-        lookahead: float = 1.0,
-        heading_tolerance_deg: float = 20.0,
-    ) -> None:
+    def __init__(self, env: gym.Env, heading_tolerance_deg: float = 20.0, **planner: Any) -> None:
         self.env = unwrap(env)
-        self.cell_size = cell_size
-        self.obstacle_margin = obstacle_margin
-        self.lookahead = lookahead
         self.tolerance = np.deg2rad(heading_tolerance_deg)
-        self.blind_radius = 0.9
-        self.revisit_distance = 2.0
-        self.reset()
+        self.planner = FrontierPlanner(FrontierConfig(**planner))
 
     def reset(self) -> None:
-        self._initial_turns = 0
-        self._visited: list[tuple[float, float]] = []
-        self._bumps: list[tuple[float, float]] = []
+        self.planner.reset()
 
     def act(self, observation: dict[str, Any]) -> Any:
         del observation  # reads the env's map, which is what the observation is made from
         env = self.env
         config = env.config.robot
         turn = np.deg2rad(config.max_angular_speed_deg * config.step_duration)
+        plan = self.planner.step(env)
+        if plan.waypoint is None:  # the initial look-around, nothing reachable, or at the goal
+            return control.command(env.actions, config, turn, 0.0)
         pose = env.pose
-        self._visited.append((pose.x, pose.y))
-        if env.last_motion[1]:  # the last move hit something just ahead: remember it
-            reach = env.config.robot.radius + 0.08
-            self._bumps.append((pose.x + reach * np.cos(pose.yaw), pose.y + reach * np.sin(pose.yaw)))
-        full_turn = int(np.ceil(2 * np.pi / turn))
-        if self._initial_turns < full_turn:
-            self._initial_turns += 1
-            return control.command(env.actions, config, turn, 0.0)
-        plan = self._plan()
-        if plan is None:  # nothing reachable: look around
-            return control.command(env.actions, config, turn, 0.0)
-        waypoint = plan
-        error = control.heading_error(pose, waypoint)
+        error = control.heading_error(pose, plan.waypoint)
         if abs(error) >= self.tolerance:
             return control.command(env.actions, config, error, 0.0)
-        return control.command(env.actions, config, error, float(np.hypot(waypoint[0] - pose.x, waypoint[1] - pose.y)))
-
-    # ---------------------------------------------------------------- planning
-    def _plan(self) -> np.ndarray | None:
-        """World (x, y) of the next waypoint, or None if no goal is reachable."""
-        env = self.env
-        grid = env.map_grid
-        factor = max(int(round(self.cell_size / grid.cell_size)), 1)
-        cell = grid.cell_size * factor
-        occupied = _block_any(env.geometry.occupied, factor)
-        self._bump_cells = np.zeros_like(occupied)
-        for x, y in self._bumps:  # marked as is, not inflated: the robot stands right behind them
-            r, c = self._cell(x, y, cell, occupied.shape)
-            self._bump_cells[r, c] = True
-        explored = _block_any(env.geometry.explored, factor)
-        target = _block_any(env.aggregator.target_mask(), factor)
-        here = self._cell(env.pose.x, env.pose.y, cell, occupied.shape)
-        # The camera first sees the floor ~0.7 m ahead: the robot's surroundings and the
-        # cells it drove through are known free, though never seen.
-        trail = np.zeros_like(occupied)
-        for x, y in self._visited[-300:]:
-            r, c = self._cell(x, y, cell, occupied.shape)
-            trail[r, c] = True
-        around = trail.copy()
-        cv2.circle(around.view(np.uint8), (int(here[1]), int(here[0])), int(self.blind_radius / cell), 1, -1)
-        # Inflate obstacles by the robot radius plus margin; where that closes every way to a
-        # goal (a narrow door on the coarse grid), try once more with one cell less.
-        inflate = int(np.ceil((env.config.robot.radius + self.obstacle_margin) / cell))
-        # A mapped target that cannot be reached (boxed in by furniture) falls back to exploring.
-        for seek_target in (True, False) if target.any() else (False,):
-            for radius in (inflate, inflate - 1):
-                field, traversable = self._field(occupied, explored, target, around, trail, here, max(radius, 1), cell, seek_target)
-                if field is not None:
-                    return self._waypoint(field, traversable, here, cell)
-        return None
-
-    def _field(self, occupied, explored, target, around, trail, here, inflate: int, cell: float, seek_target: bool):
-        """(cost-to-goal field, traversable cells) on the coarse grid, or (None, None)."""
-        blocked = cv2.dilate(occupied.astype(np.uint8), _disc(inflate)).astype(bool) | self._bump_cells
-        free = explored & ~blocked
-        free |= around & ~cv2.dilate(occupied.astype(np.uint8), _disc(max(inflate - 1, 0))).astype(bool) & ~self._bump_cells
-        if seek_target:
-            reach = int(np.floor((self.env.config.task.found_radius - 0.3) / cell))
-            near = cv2.dilate(target.astype(np.uint8), _disc(max(reach, 1))).astype(bool)
-            traversable = ~blocked | free
-            goals = near & traversable
-        else:
-            unknown = ~(explored | around)
-            goals = free & cv2.dilate(unknown.astype(np.uint8), _disc(1)).astype(bool)
-            # A frontier that stays one after we drove by it (unseeable floor) is no goal.
-            goals &= ~cv2.dilate(trail.astype(np.uint8), _disc(3)).astype(bool)
-            traversable = free
-            if not goals.any():  # all explored, target unseen: look from where we have not been
-                goals = free & ~cv2.dilate(trail.astype(np.uint8), _disc(int(self.revisit_distance / cell))).astype(bool)
-        traversable[here[0], here[1]] = True
-        if not goals.any():
-            return None, None
-        field = geodesic_field(traversable, np.argwhere(goals), cell)
-        if not np.isfinite(field[here[0], here[1]]):
-            return None, None
-        return field, traversable
-
-    def _cell(self, x: float, y: float, cell: float, shape: tuple[int, int]) -> np.ndarray:
-        origin = self.env.map_grid.origin
-        rc = np.array([int((y - origin[1]) // cell), int((x - origin[0]) // cell)])
-        return np.clip(rc, 0, np.array(shape) - 1)
-
-    def _waypoint(self, field: np.ndarray, traversable: np.ndarray, here: np.ndarray, cell: float) -> np.ndarray | None:
-        shape = np.array(field.shape)
-        path = [here]
-        for _ in range(max(1, int(self.lookahead / cell))):
-            neighbours = path[-1] + _OFFSETS
-            neighbours = neighbours[((neighbours >= 0) & (neighbours < shape)).all(axis=1)]
-            values = field[neighbours[:, 0], neighbours[:, 1]]
-            best = int(np.argmin(values))
-            if not values[best] < field[path[-1][0], path[-1][1]]:
-                break
-            path.append(neighbours[best])
-        origin = np.array(self.env.map_grid.origin)
-        pose = self.env.pose
-        start = np.array([pose.x, pose.y])
-        if len(path) == 1:  # at the goal: look at it
-            return None
-        for rc in reversed(path[1:]):
-            point = origin + (rc[::-1] + 0.5) * cell
-            if self._segment_free(start, point, traversable, cell):
-                return point
-        return origin + (path[1][::-1] + 0.5) * cell
-
-    def _segment_free(self, start: np.ndarray, end: np.ndarray, traversable: np.ndarray, cell: float) -> bool:
-        samples = max(2, int(np.ceil(np.hypot(*(end - start)) / (cell / 4))) + 1)
-        points = start + np.linspace(0.0, 1.0, samples)[:, None] * (end - start)
-        origin = np.array(self.env.map_grid.origin)
-        cells = np.floor((points - origin) / cell).astype(np.int64)[:, ::-1]
-        inside = ((cells >= 0) & (cells < np.array(traversable.shape))).all(axis=1)
-        return bool(inside.all() and traversable[cells[:, 0], cells[:, 1]].all())
+        distance = float(np.hypot(plan.waypoint[0] - pose.x, plan.waypoint[1] - pose.y))
+        return control.command(env.actions, config, error, distance)

@@ -36,8 +36,8 @@ from objnav_env.scene.io import load_scene
 from objnav_env.scene.library import SPLITS, load_split, split_dir
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from aggregators import per_frame_costs, shared_ratio  # noqa: E402
-from ppo_throughput import steps_per_second  # noqa: E402
+from aggregators import per_frame_costs, shared_ratio
+from ppo_throughput import steps_per_second
 
 #: (perception, aggregator) of the env.step rows: each learned model with the paper's
 #: probability-based method, the detector with a label-only one.

@@ -54,10 +54,13 @@ def write_card(run: Path, name: str, which: str, history: dict[str, Any], final:
     if curve:
         plot_curve(curve, CHECKPOINT_DIR / f"{name}_curve.png", f"{name}: PPO fine-tuning on ground truth")
     settings = json.loads((run / "settings.json").read_text())
+    hint = bool(settings.get("env_options", {}).get("ego_maps", {}).get("frontier_hint"))
     lines = [
         f"# PPO checkpoint `{name}`",
         "",
-        "Search policy over ego-centric map crops (`observation=\"ego_maps\"`), trained with",
+        "Search policy over ego-centric map crops (`observation=\"ego_maps\"`"
+        + (", with the frontier planner's waypoint as a hint in the task vector" if hint else "")
+        + "), trained with",
         "ground-truth semantics (`perception=\"gt\"`, `aggregator=\"ground_truth\"`).",
         "",
         "## Recipe",

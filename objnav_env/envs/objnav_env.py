@@ -247,6 +247,11 @@ class ObjNavEnv(gym.Env, EzPickle):
         return self._last_motion
 
     @property
+    def steps(self) -> int:
+        """Steps taken in this episode (0 right after reset)."""
+        return self._steps
+
+    @property
     def path_length(self) -> float:
         """Distance travelled in this episode, metres."""
         return self._tracker.path_length

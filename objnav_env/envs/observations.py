@@ -6,7 +6,12 @@
   map crops (uint8, channel-first, see :mod:`objnav_env.mapping.egomaps`) and ``task``, a
   float vector: the goal category one-hot (6), the last motion (forward distance as a
   fraction of the largest step, rotation as a fraction of the largest turn) and the
-  collision flag of the last step.
+  collision flag of the last step. With ``ego_maps.frontier_hint`` it also carries the plan
+  of a :class:`~objnav_env.mapping.frontier.FrontierPlanner` run on the same map (6 more
+  values: initial look-around flag, has-waypoint flag, cos and sin of the waypoint's
+  bearing from the heading, its distance as a fraction of the lookahead, and whether it
+  leads to a mapped target): classical exploration as a hint a learned policy may follow
+  or overrule.
 """
 
 from __future__ import annotations
@@ -18,14 +23,16 @@ from gymnasium import spaces
 
 from objnav_env.categories import TARGET_CATEGORIES
 from objnav_env.mapping.egomaps import EgoMapConfig, EgoMaps
+from objnav_env.mapping.frontier import FrontierPlanner
 from objnav_env.registry import Registry
 from objnav_env.robot import wrap_angle
 
 #: |gps| bound, metres (apartments are far smaller).
 GPS_RANGE = 100.0
 
-#: Length of the ``task`` vector of ``ego_maps``.
+#: Length of the ``task`` vector of ``ego_maps`` (without / with the frontier hint).
 TASK_VECTOR_SIZE = len(TARGET_CATEGORIES) + 3
+HINT_SIZE = 6
 
 
 class ObservationType(Protocol):
@@ -81,6 +88,11 @@ class EgoMapObservation:
         self.config: EgoMapConfig = config.ego_maps
         self.robot = config.robot
         self._maps: EgoMaps | None = None
+        self.planner = FrontierPlanner() if self.config.frontier_hint else None
+
+    @property
+    def task_size(self) -> int:
+        return TASK_VECTOR_SIZE + (HINT_SIZE if self.planner is not None else 0)
 
     def space(self) -> spaces.Dict:
         shape = (len(self.config.channels), self.config.pixels, self.config.pixels)
@@ -88,7 +100,7 @@ class EgoMapObservation:
             {
                 "local": spaces.Box(0, 255, shape, np.uint8),
                 "global": spaces.Box(0, 255, shape, np.uint8),
-                "task": spaces.Box(-1.0, 1.0, (TASK_VECTOR_SIZE,), np.float32),
+                "task": spaces.Box(-1.0, 1.0, (self.task_size,), np.float32),
             }
         )
 
@@ -103,12 +115,31 @@ class EgoMapObservation:
             aggregator.target_mask(),
             aggregator.uncertainty() if self.config.uncertainty else None,
         )
-        task = np.zeros(TASK_VECTOR_SIZE, dtype=np.float32)
+        task = np.zeros(self.task_size, dtype=np.float32)
         task[TARGET_CATEGORIES.index(env.task.episode.target)] = 1.0
         motion, collided = env.last_motion
         largest_step = max(self.robot.max_linear_speed * self.robot.step_duration, self.robot.forward_step)
         largest_turn = np.deg2rad(max(self.robot.max_angular_speed_deg * self.robot.step_duration, self.robot.turn_angle_deg))
-        task[-3] = np.clip(motion.distance / largest_step, 0.0, 1.0)
-        task[-2] = np.clip(motion.rotation / largest_turn, -1.0, 1.0)
-        task[-1] = float(collided)
+        motion_at = TASK_VECTOR_SIZE - 3
+        task[motion_at] = np.clip(motion.distance / largest_step, 0.0, 1.0)
+        task[motion_at + 1] = np.clip(motion.rotation / largest_turn, -1.0, 1.0)
+        task[motion_at + 2] = float(collided)
+        if self.planner is not None:
+            task[TASK_VECTOR_SIZE:] = self._hint(env)
         return {"local": crops["local"], "global": crops["global"], "task": task}
+
+    def _hint(self, env: Any) -> np.ndarray:
+        """The frontier planner's plan for this step, as :data:`HINT_SIZE` values in [-1, 1]."""
+        assert self.planner is not None
+        if env.steps == 0:
+            self.planner.reset()
+        plan = self.planner.step(env)
+        hint = np.zeros(HINT_SIZE, dtype=np.float32)
+        hint[0] = float(plan.look_around)
+        if plan.waypoint is not None:
+            pose = env.pose
+            dx, dy = plan.waypoint[0] - pose.x, plan.waypoint[1] - pose.y
+            bearing = wrap_angle(float(np.arctan2(dy, dx)) - pose.yaw)
+            hint[1:5] = (1.0, np.cos(bearing), np.sin(bearing), min(np.hypot(dx, dy) / self.planner.config.lookahead, 1.0))
+            hint[5] = float(plan.seeking_target)
+        return hint

@@ -32,12 +32,15 @@ class EgoMapConfig:
     global_size: side of the global crop, metres.
     pixels: side of each crop, pixels.
     uncertainty: add the uncertainty channel.
+    frontier_hint: append the frontier planner's plan to the ``task`` vector (see
+        :mod:`objnav_env.envs.observations`).
     """
 
     local_size: float = 3.0
     global_size: float = 15.0
     pixels: int = 64
     uncertainty: bool = False
+    frontier_hint: bool = False
 
     def __post_init__(self) -> None:
         for name in ("local_size", "global_size"):

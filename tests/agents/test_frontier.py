@@ -43,3 +43,38 @@ def test_frontier_explorer_never_reads_privileged_state():
             break
     assert info["metrics"]["path_length"] > 0.5
     env.close()
+
+
+def test_frontier_hint_in_the_observation_is_the_explorers_plan():
+    """A policy that reads only the ``task`` vector's hint reproduces the explorer's actions."""
+    import numpy as np
+
+    from agents import control
+    from objnav_env.envs.observations import TASK_VECTOR_SIZE
+
+    env = gym.make("objnav_env:ObjNav-v0", split="val", observation="ego_maps", ego_maps={"pixels": 32, "frontier_hint": True})
+    assert env.observation_space["task"].shape == (TASK_VECTOR_SIZE + 6,)
+    teacher = POLICIES.build("frontier", env=env)
+    base = env.unwrapped
+    robot = base.config.robot
+    turn = np.deg2rad(robot.max_angular_speed_deg * robot.step_duration)
+    observation, _ = env.reset(seed=0, options={"episode_index": 3})
+    teacher.reset()
+    driven = 0
+    for _ in range(80):
+        hint = observation["task"][TASK_VECTOR_SIZE:]
+        if hint[1] == 0:
+            from_hint = control.command(base.actions, robot, turn, 0.0)
+        else:
+            bearing = float(np.arctan2(hint[3], hint[2]))
+            distance = float(hint[4]) * teacher.planner.config.lookahead
+            forward = abs(bearing) < teacher.tolerance
+            from_hint = control.command(base.actions, robot, bearing, distance if forward else 0.0)
+            driven += forward
+        action = teacher.act(observation)
+        np.testing.assert_allclose(from_hint, action, atol=1e-5)
+        observation, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            break
+    assert driven > 10
+    env.close()
