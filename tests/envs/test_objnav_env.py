@@ -44,18 +44,23 @@ def test_registered_defaults(env_id):
 
 def _rollout(env_id, seed, steps=25, **kwargs):
     env = gym.make(f"objnav_env:{env_id}", **{**FAST, **kwargs})
-    observation, _ = env.reset(seed=seed)
-    env.action_space.seed(seed)
-    trace = [observation]
-    for _ in range(steps):
-        observation, reward, terminated, truncated, info = env.step(env.action_space.sample())
-        trace.append(observation)
-        trace.append({"reward": np.float64(reward), "pose": np.asarray(info["pose"])})
-        if terminated or truncated:
-            observation, _ = env.reset()
-            trace.append(observation)
+    trace = [item for part in _trace(env, seed, steps) for item in part]
     env.close()
     return trace
+
+
+def _trace(env, seed, steps):
+    """Yield the trace of a seeded random rollout, one list of items per step."""
+    observation, _ = env.reset(seed=seed)
+    env.action_space.seed(seed)
+    yield [observation]
+    for _ in range(steps):
+        observation, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        part = [observation, {"reward": np.float64(reward), "pose": np.asarray(info["pose"])}]
+        if terminated or truncated:
+            observation, _ = env.reset()
+            part.append(observation)
+        yield part
 
 
 def _assert_same(a, b):
@@ -117,6 +122,41 @@ def test_pickle_rebuilds_independent_env():
     # Closing the clone must not affect the original's simulator.
     env.step(env.action_space.sample())
     env.close()
+
+
+def test_deepcopy_rebuilds_like_pickle():
+    """``copy.deepcopy`` rebuilds from the constructor arguments (as pickle does): a fresh env
+    with its own simulator that needs a reset and then behaves identically."""
+    import copy
+
+    env = gym.make("objnav_env:ObjNav-v0", **FAST)
+    env.reset(seed=3)
+    clone = copy.deepcopy(env.unwrapped)
+    with pytest.raises(RuntimeError, match="reset"):
+        clone.step(np.zeros(2, dtype=np.float32))
+    a, _ = env.reset(seed=9)
+    b, _ = clone.reset(seed=9)
+    action = np.array([0.5, 0.2], dtype=np.float32)
+    a, b = env.step(action)[0], clone.step(action)[0]
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key])
+    assert clone.sim.client._client != env.unwrapped.sim.client._client
+    clone.close()
+    env.close()
+
+
+def test_interleaved_envs_match_each_alone():
+    """Two envs stepped in turn in one process give the rollouts each gives alone."""
+    alone = [_rollout("ObjNav-v0", seed, steps=6) for seed in (1, 2)]
+    envs = [gym.make("objnav_env:ObjNav-v0", **FAST) for _ in range(2)]
+    together = [[], []]
+    for parts in zip(*(_trace(env, seed, 6) for env, seed in zip(envs, (1, 2)))):
+        for trace, part in zip(together, parts):
+            trace.extend(part)
+    for env in envs:
+        env.close()
+    for a, b in zip(alone, together):
+        _assert_same(a, b)
 
 
 def test_subproc_vec_env_spawn():
