@@ -65,8 +65,9 @@ class Table:
         print(f"{measure:58s} {value:9.2f} {unit:9s} {ratio_text:>7s}  {target}", flush=True)
 
 
-def make_env(split: str = "val", **kwargs) -> gym.Env:
-    return gym.make("objnav_env:ObjNav-v0", split=split, **{**FREE_RUN, **kwargs})
+def make_env(split: str = "val", env_id: str = "ObjNav-v0", **kwargs) -> gym.Env:
+    """An env of ``env_id`` whose episodes run on past found decisions (same poses for all)."""
+    return gym.make(f"objnav_env:{env_id}", split=split, **{**FREE_RUN, **kwargs})
 
 
 def episode_index_of(split: str, scene: str) -> int:

@@ -119,13 +119,11 @@ class FrontierPlanner:
         factor = max(round(self.config.cell_size / grid.cell_size), 1)
         cell = grid.cell_size * factor
         occupied = _block_any(env.geometry.occupied, factor)
-        self._bump_cells = np.zeros_like(occupied)
-        for x, y in self._bumps:
-            r, c = self._cell(env, x, y, cell, occupied.shape)
-            self._bump_cells[r, c] = True
         # What the robot bumped into is an obstacle the camera missed (too close or too low
         # to map): inflate it like the mapped ones, or the plan keeps grazing it.
-        occupied = occupied | self._bump_cells
+        for x, y in self._bumps:
+            r, c = self._cell(env, x, y, cell, occupied.shape)
+            occupied[r, c] = True
         explored = _block_any(env.geometry.explored, factor)
         target = _block_any(env.aggregator.target_mask(), factor)
         here = self._cell(env, env.pose.x, env.pose.y, cell, occupied.shape)
@@ -150,9 +148,9 @@ class FrontierPlanner:
 
     def _field(self, env: Any, occupied, explored, target, around, trail, here, inflate: int, cell: float, seek_target: bool):
         """(cost-to-goal field, traversable cells) on the coarse grid, or (None, None)."""
-        blocked = cv2.dilate(occupied.astype(np.uint8), _disc(inflate)).astype(bool) | self._bump_cells
+        blocked = cv2.dilate(occupied.astype(np.uint8), _disc(inflate)).astype(bool)
         free = explored & ~blocked
-        free |= around & ~cv2.dilate(occupied.astype(np.uint8), _disc(max(inflate - 1, 0))).astype(bool) & ~self._bump_cells
+        free |= around & ~cv2.dilate(occupied.astype(np.uint8), _disc(max(inflate - 1, 0))).astype(bool)
         if seek_target:
             reach = int(np.floor((env.config.task.found_radius - 0.3) / cell))
             near = cv2.dilate(target.astype(np.uint8), _disc(max(reach, 1))).astype(bool)

@@ -24,9 +24,12 @@ culling and requires them to be identical.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+
+from objnav_env.scene.meshes import Part
 
 #: Safety margin of the wall test, metres (body boxes grow by it; walls must be nearer by it).
 MARGIN = 0.02
@@ -55,6 +58,13 @@ class Frustum:
     tan_half_v: float
     near: float
     far: float
+
+
+def camera_axes(yaw: float, pitch: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """World-frame unit vectors (3,) of the camera's right, down and forward axes."""
+    cy, sy = np.cos(yaw), np.sin(yaw)
+    cp, sp = np.cos(pitch), np.sin(pitch)
+    return np.array([sy, -cy, 0.0]), np.array([cy * sp, sy * sp, -cp]), np.array([cy * cp, sy * cp, sp])
 
 
 def convex_hull(points: np.ndarray) -> np.ndarray:
@@ -128,9 +138,18 @@ class VisibilityCuller:
         bits = np.array([[(i >> k) & 1 for k in range(3)] for i in range(8)], dtype=bool)  # (8, 3)
         self._corners = np.where(bits[None], self.boxes[:, None, 3:], self.boxes[:, None, :3])  # (B, 8, 3)
 
-    @property
-    def size(self) -> int:
-        return len(self.boxes)
+    @classmethod
+    def for_scene(cls, parts: Sequence[Part], body_boxes: np.ndarray) -> VisibilityCuller:
+        """The culler of a scene: its walls (parts of category ``"wall"`` standing on the
+        floor) occlude the bodies whose boxes are ``body_boxes``."""
+        footprints, tops = [], []
+        for part in parts:
+            vertices = np.asarray(part.mesh.vertices)
+            if part.category != "wall" or vertices[:, 2].min() > 1e-6:
+                continue
+            footprints.append(convex_hull(vertices[:, :2]))
+            tops.append(vertices[:, 2].max())
+        return cls(body_boxes, footprints, wall_top=min(tops, default=0.0))
 
     def hidden(self, frustum: Frustum) -> np.ndarray:
         """(B,) bool: bodies that contribute no pixel to the frame of ``frustum``."""
@@ -144,11 +163,7 @@ class VisibilityCuller:
 
     # ------------------------------------------------------------------ tests
     def _outside_frustum(self, f: Frustum) -> np.ndarray:
-        cy, sy = np.cos(f.yaw), np.sin(f.yaw)
-        cp, sp = np.cos(f.pitch), np.sin(f.pitch)
-        right = np.array([sy, -cy, 0.0])
-        down = np.array([cy * sp, sy * sp, -cp])
-        forward = np.array([cy * cp, sy * cp, sp])
+        right, down, forward = camera_axes(f.yaw, f.pitch)
         corners = self._corners - np.asarray(f.position)
         x, y, z = corners @ right, corners @ down, corners @ forward
         return (
@@ -207,14 +222,18 @@ class VisibilityCuller:
         ends = np.stack([self._edge_start, self._edge_end]) - camera  # (2, E, 2)
         azimuth = _wrap(np.arctan2(ends[..., 1], ends[..., 0]) - heading)
         inside = ((azimuth > low) & (azimuth < high)).any(axis=0)
-        crossing = np.isfinite(self._first_wall_distance(camera, heading + np.array([low, high]), None, per_edge=True)).any(axis=0)
+        crossing = np.isfinite(self._wall_distances(camera, heading + np.array([low, high]), None)).any(axis=0)
         return np.flatnonzero(inside | crossing)
 
-    def _first_wall_distance(
-        self, camera: np.ndarray, angles: np.ndarray, edges: np.ndarray | None, per_edge: bool = False
-    ) -> np.ndarray:
+    def _first_wall_distance(self, camera: np.ndarray, angles: np.ndarray, edges: np.ndarray) -> np.ndarray:
         """(A,) distance from ``camera`` along each ray angle to the first of the wall
-        ``edges`` (indices; None: all), inf if none; ``per_edge``: the (A, E) distances."""
+        ``edges`` (indices), inf if none."""
+        distance = self._wall_distances(camera, angles, edges)
+        return distance.min(axis=1) if distance.shape[1] else np.full(len(angles), np.inf)
+
+    def _wall_distances(self, camera: np.ndarray, angles: np.ndarray, edges: np.ndarray | None) -> np.ndarray:
+        """(A, E) distance from ``camera`` along each ray angle to each wall edge of ``edges``
+        (indices; None: all), inf where the ray misses it."""
         direction = np.stack([np.cos(angles), np.sin(angles)], axis=1)  # (A, 2)
         starts, ends = (self._edge_start, self._edge_end) if edges is None else (self._edge_start[edges], self._edge_end[edges])
         edge = ends - starts  # (E, 2)
@@ -224,10 +243,7 @@ class VisibilityCuller:
             t = _cross(offset[None, :, :], edge[None, :, :]) / denominator  # along the ray
             s = _cross(offset[None, :, :], direction[:, None, :]) / denominator  # along the edge
         hit = (np.abs(denominator) > 1e-12) & (t > 0) & (s >= 0) & (s <= 1)
-        distance = np.where(hit, t, np.inf)
-        if per_edge:
-            return distance
-        return distance.min(axis=1) if distance.shape[1] else np.full(len(angles), np.inf)
+        return np.where(hit, t, np.inf)
 
 
 def _seen(camera: np.ndarray, lo: np.ndarray, hi: np.ndarray, angles: np.ndarray, reach: np.ndarray) -> np.ndarray:
@@ -248,12 +264,9 @@ def _view_wedge(f: Frustum) -> tuple[float, float, float] | None:
     """The top view of the frustum: (heading, low, high), the rays' azimuths relative to the
     heading in [low, high] radians; None when the cone reaches straight up or down (then
     every azimuth is in view). The top view of a convex cone is spanned by its edge rays."""
-    cy, sy = np.cos(f.yaw), np.sin(f.yaw)
-    cp, sp = np.cos(f.pitch), np.sin(f.pitch)
-    right = np.array([sy, -cy])
-    down = np.array([cy * sp, sy * sp])
-    forward = np.array([cy * cp, sy * cp])
-    heading_axis = np.array([cy, sy])
+    right, down, forward = (axis[:2] for axis in camera_axes(f.yaw, f.pitch))
+    heading_axis = np.array([np.cos(f.yaw), np.sin(f.yaw)])
+    left_axis = np.array([-heading_axis[1], heading_axis[0]])
     offsets = []
     for x in (-f.tan_half_h, f.tan_half_h):
         for y in (-f.tan_half_v, f.tan_half_v):
@@ -261,7 +274,7 @@ def _view_wedge(f: Frustum) -> tuple[float, float, float] | None:
             ahead = ray @ heading_axis
             if ahead <= 1e-6:
                 return None
-            offsets.append(np.arctan2(ray @ np.array([-sy, cy]), ahead))
+            offsets.append(np.arctan2(ray @ left_axis, ahead))
     return float(f.yaw), min(offsets) - 1e-3, max(offsets) + 1e-3
 
 

@@ -23,7 +23,7 @@ from objnav_env.categories import CATEGORY_INDEX
 from objnav_env.frame import CameraIntrinsics, CameraPose, Frame
 from objnav_env.scene.meshes import Part
 from objnav_env.scene.spec import Appearance, Lighting
-from objnav_env.sim.culling import Frustum, VisibilityCuller, convex_hull
+from objnav_env.sim.culling import Frustum, VisibilityCuller
 from objnav_env.sim.textures import SEEDS_PER_TEXTURE, texture_file
 
 RENDERERS: dict[str, int] = {
@@ -218,7 +218,7 @@ class Simulator:
         self._bodies = np.asarray(bodies, dtype=np.int64)
         self._colors = colors
         self._hidden = np.zeros(len(bodies), dtype=bool)
-        self._culler = _culler(parts, np.asarray(boxes).reshape(-1, 6))
+        self._culler = VisibilityCuller.for_scene(parts, np.asarray(boxes).reshape(-1, 6))
 
     def _texture(self, appearance: Appearance) -> int:
         key = (appearance.texture, appearance.texture_seed % SEEDS_PER_TEXTURE)
@@ -395,15 +395,3 @@ class Simulator:
         client.resetBasePositionAndOrientation(self._robot_probe, [0, 0, -100], [0, 0, 0, 1])
         return sorted(touching)
 
-
-def _culler(parts: Sequence[Part], body_boxes: np.ndarray) -> VisibilityCuller:
-    """The culler of a scene: its walls (parts of category ``"wall"`` standing on the floor)
-    occlude the bodies whose boxes are ``body_boxes``."""
-    footprints, tops = [], []
-    for part in parts:
-        vertices = np.asarray(part.mesh.vertices)
-        if part.category != "wall" or vertices[:, 2].min() > 1e-6:
-            continue
-        footprints.append(convex_hull(vertices[:, :2]))
-        tops.append(vertices[:, 2].max())
-    return VisibilityCuller(body_boxes, footprints, wall_top=min(tops, default=0.0))
