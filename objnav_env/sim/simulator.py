@@ -24,6 +24,7 @@ from objnav_env.frame import CameraIntrinsics, CameraPose, Frame
 from objnav_env.scene.meshes import Part
 from objnav_env.scene.spec import Appearance, Lighting
 from objnav_env.sim.culling import Frustum, VisibilityCuller
+from objnav_env.sim.references import call_releasing_references
 from objnav_env.sim.textures import SEEDS_PER_TEXTURE, texture_file
 
 RENDERERS: dict[str, int] = {
@@ -118,11 +119,12 @@ class Simulator:
         self.camera = camera
         self.renderer = renderer
         self.intrinsics = camera.intrinsics
-        self._client: BulletClient | None = BulletClient(connection_mode=pybullet.DIRECT)
+        self._client: BulletClient | None = None
         self._egl_plugin = -1
         self._mesh_folder: Path | None = None
+        self._scene_folder = Path()
+        self._connect()
         if renderer == "egl":
-            self._load_egl()
             self._mesh_folder = Path(tempfile.mkdtemp(prefix="objnav_env_meshes_"))
         self._projection = self._client.computeProjectionMatrixFOV(
             fov=float(np.rad2deg(self.intrinsics.vfov_rad)),
@@ -143,6 +145,12 @@ class Simulator:
         self._hidden = np.zeros(0, dtype=bool)
 
     # ----------------------------------------------------------------- lifecycle
+    def _connect(self) -> None:
+        self._client = BulletClient(connection_mode=pybullet.DIRECT)
+        if self.renderer == "egl":
+            self._client.setPhysicsEngineParameter(enableFileCaching=0)
+            self._load_egl()
+
     def _load_egl(self) -> None:
         import pkgutil
 
@@ -184,13 +192,21 @@ class Simulator:
     def load(self, parts: Sequence[Part], lighting: Lighting = Lighting()) -> None:
         """Replace the current scene by ``parts`` (static bodies, one per instance and look).
 
-        ``resetSimulation`` frees all previous shapes (removing bodies one by one leaks).
+        ``resetSimulation`` frees all previous shapes (removing bodies one by one leaks); the
+        mesh lists handed to pybullet are released by :mod:`objnav_env.sim.references`.
         """
+        if self.renderer == "egl" and self._bodies.size:
+            # The eglRenderer plugin keeps drawing meshes of a reset scene; a new client drops them.
+            self.client.disconnect()
+            self._connect()
         client = self.client
         client.resetSimulation()
         if self._mesh_folder is not None:
+            # The plugin caches meshes by file path for the life of the process: every scene
+            # gets paths never used before (fresh folder), or it would draw the old meshes.
             for old in self._mesh_folder.iterdir():
-                old.unlink()
+                shutil.rmtree(old, ignore_errors=True)
+            self._scene_folder = Path(tempfile.mkdtemp(dir=self._mesh_folder))
         self._textures.clear()
         self._lighting = lighting
         groups: dict[tuple[int, str, Appearance], list[np.ndarray]] = {}
@@ -237,11 +253,12 @@ class Simulator:
         uvs = _box_uvs(triangles, appearance.texture_scale)
         if self._mesh_folder is not None:
             # The eglRenderer plugin only draws meshes it can read from a file.
-            path = self._mesh_folder / f"body_{len(os.listdir(self._mesh_folder))}.obj"
+            path = self._scene_folder / f"body_{len(os.listdir(self._scene_folder))}.obj"
             _write_obj(path, vertices, uvs, np.repeat(normals, 3, axis=0))
             visual = client.createVisualShape(pybullet.GEOM_MESH, fileName=str(path), rgbaColor=rgba)
         else:
-            visual = client.createVisualShape(
+            visual = call_releasing_references(
+                client.createVisualShape,
                 pybullet.GEOM_MESH,
                 vertices=vertices.tolist(),
                 indices=indices.tolist(),
@@ -249,8 +266,8 @@ class Simulator:
                 normals=np.repeat(normals, 3, axis=0).tolist(),
                 rgbaColor=rgba,
             )
-        collision = client.createCollisionShape(
-            pybullet.GEOM_MESH, vertices=vertices.tolist(), indices=indices.tolist()
+        collision = call_releasing_references(
+            client.createCollisionShape, pybullet.GEOM_MESH, vertices=vertices.tolist(), indices=indices.tolist()
         )
         body = client.createMultiBody(baseMass=0, baseCollisionShapeIndex=collision, baseVisualShapeIndex=visual)
         if appearance.texture != "plain":

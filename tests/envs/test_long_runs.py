@@ -1,7 +1,12 @@
-"""Long runs stay flat: resets keep memory bounded, closed envs leave no connected client."""
+"""Long runs stay flat: resets across scenes keep memory bounded, closed envs leave nothing behind.
+
+The default run does a short version of each check; ``pytest -m slow tests/envs/test_long_runs.py``
+runs the long ones (thousands of resets, hundreds of envs).
+"""
 
 from __future__ import annotations
 
+import gc
 from pathlib import Path
 
 import gymnasium as gym
@@ -11,6 +16,8 @@ import pytest
 
 import objnav_env  # noqa: F401
 
+SMALL = {"split": "val", "width": 32, "height": 24}
+
 
 def _resident_mb() -> float:
     for line in Path("/proc/self/status").read_text().splitlines():
@@ -19,57 +26,72 @@ def _resident_mb() -> float:
     pytest.skip("no /proc/self/status on this system")
 
 
-def _resets_across_scenes(resets: int) -> float:
-    """RSS growth, MB, over ``resets`` resets cycling through every val scene (after a warm-up
-    pass that fills the bounded caches once)."""
-    env = gym.make("objnav_env:ObjNav-v0", split="val", width=64, height=48)
-    episodes = len(env.unwrapped.episodes.episodes)
-    scenes = sorted({e.scene for e in env.unwrapped.episodes.episodes})
-    first_of_scene = [next(i for i, e in enumerate(env.unwrapped.episodes.episodes) if e.scene == s) for s in scenes]
-    for index in first_of_scene * 2:  # warm-up: every scene twice (library and field caches fill)
-        env.reset(seed=index, options={"episode_index": index})
+def _growth_over_resets(resets: int, scene_switch_every: int) -> float:
+    """RSS growth, MB, over ``resets`` resets that change scene every ``scene_switch_every``
+    resets, cycling through every val scene (after a warm-up pass that fills the bounded caches)."""
+    env = gym.make("objnav_env:ObjNav-v0", **SMALL)
+    episodes = env.unwrapped.episodes.episodes
+    by_scene: dict[str, list[int]] = {}
+    for index, episode in enumerate(episodes):
+        by_scene.setdefault(episode.scene, []).append(index)
+    scenes = sorted(by_scene)
+    for scene in scenes * 2:  # warm-up: every scene twice (library and field caches fill)
+        env.reset(seed=0, options={"episode_index": by_scene[scene][0]})
+    gc.collect()
     before = _resident_mb()
     for k in range(resets):
-        env.reset(seed=k, options={"episode_index": (k * 7) % episodes})
+        in_scene = by_scene[scenes[(k // scene_switch_every) % len(scenes)]]
+        env.reset(seed=k, options={"episode_index": in_scene[k % len(in_scene)]})
         env.step(np.zeros(2, dtype=np.float32))
+    gc.collect()
     growth = _resident_mb() - before
     env.close()
     return growth
 
 
-_LEAK = (
-    "known: each scene load grows resident memory by ~10 MB (measured: 45 loads of the val scenes "
-    "+446 MB); it survives resetSimulation and a fresh pybullet client in the same process, and is "
-    "not the textures; open in issue 7"
-)
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=_LEAK)
-def test_resets_across_scenes_keep_memory_flat():
-    assert _resets_across_scenes(150) < 50.0
+def test_scene_switches_keep_memory_flat():
+    # 40 scene loads: before the pybullet reference workaround this grew by ~400 MB.
+    assert _growth_over_resets(40, scene_switch_every=1) < 50.0
 
 
 def test_resets_within_one_scene_keep_memory_flat():
-    env = gym.make("objnav_env:ObjNav-v0", split="val", width=64, height=48)
-    same_scene = [i for i, e in enumerate(env.unwrapped.episodes.episodes) if e.scene == "val_000"]
-    for index in same_scene:
-        env.reset(seed=index, options={"episode_index": index})
-    before = _resident_mb()
-    for k in range(300):
-        env.reset(seed=k, options={"episode_index": same_scene[k % len(same_scene)]})
+    assert _growth_over_resets(300, scene_switch_every=300) < 50.0
+
+
+@pytest.mark.slow
+def test_thousands_of_resets_across_scenes_keep_memory_flat():
+    assert _growth_over_resets(3000, scene_switch_every=3) < 50.0
+
+
+def _create_and_close(count: int) -> tuple[set[int], float]:
+    ids = set()
+    before = 0.0
+    for k in range(count):
+        env = gym.make("objnav_env:ObjNav-v0", **SMALL)
+        env.reset(seed=k)
         env.step(np.zeros(2, dtype=np.float32))
-    assert _resident_mb() - before < 50.0
-    env.close()
+        ids.add(env.unwrapped.sim.client._client)
+        env.close()
+        env.close()  # idempotent
+        if k == 4:  # after the caches have filled
+            gc.collect()
+            before = _resident_mb()
+    gc.collect()
+    return ids, _resident_mb() - before
 
 
-def test_closing_envs_disconnects_their_clients_and_close_is_idempotent():
-    ids = []
-    for _ in range(30):
-        env = gym.make("objnav_env:ObjNav-v0", split="val", width=32, height=24)
-        env.reset(seed=0)
-        ids.append(env.unwrapped.sim.client._client)
-        env.close()
-        env.close()
-    for client in set(ids):  # pybullet reuses a freed id: one id here means none leaked
+def _assert_no_residue(count: int) -> None:
+    ids, growth = _create_and_close(count)
+    for client in ids:  # pybullet reuses a freed id: one id here means none leaked
         assert not pybullet.getConnectionInfo(physicsClientId=client)["isConnected"]
+    assert len(ids) == 1, ids
+    assert growth < 50.0
+
+
+def test_creating_and_closing_envs_leaves_no_residue():
+    _assert_no_residue(30)
+
+
+@pytest.mark.slow
+def test_creating_and_closing_hundreds_of_envs_leaves_no_residue():
+    _assert_no_residue(300)

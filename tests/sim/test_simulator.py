@@ -1,8 +1,9 @@
 import numpy as np
 import pytest
-from helpers import two_room_parts, two_room_scene
+from helpers import box_part, two_room_parts, two_room_scene
 
 from objnav_env.categories import CATEGORY_INDEX
+from objnav_env.scene.library import SceneLibrary
 from objnav_env.sim.simulator import CameraConfig, Simulator
 
 
@@ -71,3 +72,26 @@ def test_egl_renderer_agrees_with_tiny_renderer():
     both = (frames["tiny"].depth > 0) & (frames["egl"].depth > 0)
     relative = np.abs(frames["tiny"].depth[both] / frames["egl"].depth[both] - 1.0)
     assert np.median(relative) < 0.02  # the two rasterisers differ by ~1 % (pixel-centre conventions)
+
+
+@pytest.mark.parametrize("renderer", ["tiny", "egl"])
+def test_a_reloaded_simulator_renders_like_a_fresh_one(renderer):
+    # The eglRenderer plugin keeps drawing a reset scene's meshes and caches meshes by file path;
+    # the simulator works around both, so switching scenes must leave nothing behind.
+    library = SceneLibrary()
+    first, second = library.get("val", "val_000"), library.get("val", "val_001")
+    try:
+        switched = Simulator(CameraConfig(width=48, height=36), renderer=renderer)
+        fresh = Simulator(CameraConfig(width=48, height=36), renderer=renderer)
+    except RuntimeError as error:  # no EGL on this machine
+        pytest.skip(str(error))
+    switched.load(first.parts, first.scene.lighting)
+    switched.load(second.parts, second.scene.lighting)
+    fresh.load(second.parts, second.scene.lighting)
+    x, y = second.grid.origin[0] + 2.0, second.grid.origin[1] + 2.0
+    for yaw in (0.0, 1.5, 3.0, -1.5):
+        a, b = switched.render(x, y, yaw), fresh.render(x, y, yaw)
+        assert np.array_equal(a.semantic, b.semantic) and np.array_equal(a.depth, b.depth), yaw
+        assert np.array_equal(a.rgb, b.rgb), yaw
+    switched.close()
+    fresh.close()

@@ -1,0 +1,68 @@
+"""The same seed gives the same episode, frames and metrics in separate processes.
+
+Each perception kind that draws random numbers or runs a network (``noisy``, a learned
+``seg_rgbd`` net) is included; children are started with both ``fork`` and ``spawn``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import multiprocessing
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import objnav_env  # noqa: F401
+
+SETTINGS = {
+    "gt": {"perception": "gt"},
+    "noisy": {"perception": "noisy", "aggregator": "averaging"},
+    "seg_rgbd": {"perception": "seg_rgbd", "aggregator": "weighted_averaging"},
+}
+METRICS = ("success", "spl", "soft_spl", "distance_to_goal", "found_false_positive", "found_false_negative")
+
+
+def digest(settings: str, seeds: tuple[int, ...] = (5, 6)) -> str:
+    """SHA-256 of every observation, reward and end-of-episode metric of a seeded two-episode run."""
+    env = gym.make("objnav_env:ObjNav-v0", split="val", width=48, height=36, task={"max_steps": 12},
+                   **SETTINGS[settings])
+    rng = np.random.default_rng(7)
+    sha = hashlib.sha256()
+    for seed in seeds:
+        observation, _ = env.reset(seed=seed, options={"episode_index": 3})
+        done = False
+        while not done:
+            for key in sorted(observation):
+                sha.update(np.ascontiguousarray(observation[key]).tobytes())
+            action = rng.uniform(-1.0, 1.0, size=2).astype(np.float32)
+            observation, reward, terminated, truncated, info = env.step(action)
+            sha.update(np.float64(reward).tobytes())
+            done = terminated or truncated
+        sha.update(repr([float(info[k]) for k in METRICS]).encode())
+    env.close()
+    return sha.hexdigest()
+
+
+def _child(queue, names: list[str]) -> None:
+    queue.put({name: digest(name) for name in names})
+
+
+@pytest.mark.parametrize("start_method", ["fork", "spawn"])
+def test_same_seed_same_digest_in_a_child_process(start_method):
+    if start_method not in multiprocessing.get_all_start_methods():
+        pytest.skip(f"{start_method} is not available here")
+    context = multiprocessing.get_context(start_method)
+    queue = context.Queue()
+    child = context.Process(target=_child, args=(queue, list(SETTINGS)))
+    child.start()
+    theirs = queue.get(timeout=300)
+    child.join(timeout=60)
+    ours = {name: digest(name) for name in SETTINGS}
+    assert theirs == ours
+
+
+def test_the_noise_follows_the_seed():
+    # Same episode (index 3) and actions: only the noisy model's draws depend on the seed.
+    assert digest("gt", seeds=(5,)) == digest("gt", seeds=(8,))
+    assert digest("noisy", seeds=(5,)) != digest("noisy", seeds=(8,))
