@@ -6,12 +6,17 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from typing import Any
 from difflib import get_close_matches
+from numbers import Integral, Real
 
 from objnav_env.mapping.egomaps import EgoMapConfig
 from objnav_env.robot import ACTION_TYPES, RobotConfig
 from objnav_env.scene.library import SPLITS
 from objnav_env.sim.simulator import RENDERERS, CameraConfig
 from objnav_env.task import TaskConfig
+
+
+#: Settings given as component dataclasses (or as dicts of their fields).
+NESTED: dict[str, type] = {"camera": CameraConfig, "robot": RobotConfig, "task": TaskConfig, "ego_maps": EgoMapConfig}
 
 
 @dataclass(frozen=True)
@@ -76,12 +81,17 @@ class EnvConfig:
         from objnav_env.envs.observations import OBSERVATIONS
 
         OBSERVATIONS.get(self.observation)
-        if not isinstance(self.calibrated, bool):
-            raise ValueError(f"calibrated must be True or False, got {self.calibrated!r}")
-        if not (0.005 <= float(self.cell_size) <= 0.5):
-            raise ValueError(f"cell_size must be in [0.005, 0.5] m, got {self.cell_size!r}")
-        if not (0.01 <= float(self.nav_cell_size) <= 0.2):
-            raise ValueError(f"nav_cell_size must be in [0.01, 0.2] m, got {self.nav_cell_size!r}")
+        for name in ("calibrated", "culling"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be True or False, got {getattr(self, name)!r}")
+        for name in ("width", "height"):
+            if isinstance(getattr(self, name), bool) or not isinstance(getattr(self, name), Integral):
+                raise ValueError(f"{name} must be an integer number of pixels, got {getattr(self, name)!r}")
+        _check_range("cell_size", self.cell_size, 0.005, 0.5)
+        _check_range("nav_cell_size", self.nav_cell_size, 0.01, 0.2)
+        for name, kind in NESTED.items():
+            if not isinstance(getattr(self, name), kind):
+                raise ValueError(f"{name} must be a {kind.__name__} or a dict of its fields, got {getattr(self, name)!r}")
         # Validates the resolution through CameraConfig's own checks.
         object.__setattr__(self, "camera", self.camera_config)
 
@@ -104,7 +114,7 @@ class EnvConfig:
         """Build from ``gymnasium.make`` keyword arguments; unknown keys are rejected
         with a suggestion. Nested settings may be given as dicts (``task={"max_steps": 500}``)."""
         known = {f.name: f for f in fields(cls)}
-        nested = {"camera": CameraConfig, "robot": RobotConfig, "task": TaskConfig, "ego_maps": EgoMapConfig}
+        nested = NESTED
         values = {}
         for key, value in kwargs.items():
             if key not in known:
@@ -123,6 +133,13 @@ def _nested(kind: type, name: str, values: dict) -> object:
     if unknown:
         raise ValueError(f"unknown {name} option(s) {unknown}; known: {', '.join(sorted(allowed))}")
     return kind(**values)
+
+
+def _check_range(name: str, value: object, low: float, high: float) -> None:
+    if isinstance(value, bool) or not isinstance(value, Real):
+        raise ValueError(f"{name} must be a number of metres in [{low}, {high}], got {value!r}")
+    if not (low <= float(value) <= high):  # also refuses NaN
+        raise ValueError(f"{name} must be in [{low}, {high}] m, got {value!r}")
 
 
 def _check_choice(name: str, value: object, allowed: tuple[str, ...]) -> None:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from difflib import get_close_matches
+
 from collections.abc import Callable
 from typing import Generic, TypeVar
 
@@ -42,9 +44,9 @@ class Registry(Generic[T]):
         try:
             return self._factories[name]
         except (KeyError, TypeError):
-            raise ValueError(
-                f"unknown {self.kind} {name!r}; known: {', '.join(self.names())}"
-            ) from None
+            close = get_close_matches(name, self.names(), n=1) if isinstance(name, str) else []
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise ValueError(f"unknown {self.kind} {name!r}{hint}; known: {', '.join(self.names())}") from None
 
     def build(self, name: str, **kwargs: object) -> T:
         """Instantiate the part registered under ``name`` with ``kwargs``."""

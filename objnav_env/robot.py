@@ -101,7 +101,10 @@ class ContinuousAction(ActionType):
         return spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
 
     def motion(self, action: object) -> Motion:
-        values = np.asarray(action, dtype=np.float64)
+        try:
+            values = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"continuous action must be two numbers in [-1, 1], got {action!r}") from None
         if values.shape != (2,):
             raise ValueError(f"continuous action must have shape (2,), got {values.shape}")
         if not np.all(np.isfinite(values)):
@@ -132,7 +135,10 @@ class DiscreteAction(ActionType):
         return spaces.Discrete(3)
 
     def motion(self, action: object) -> Motion:
-        values = np.asarray(action)
+        try:
+            values = np.asarray(action)
+        except (TypeError, ValueError):  # e.g. ragged sequences
+            raise ValueError(f"discrete action must be one integer in {{0, 1, 2}}, got {action!r}") from None
         if values.size != 1 or not np.issubdtype(values.dtype, np.integer):
             raise ValueError(f"discrete action must be one integer in {{0, 1, 2}}, got {action!r}")
         key = int(values.reshape(()))

@@ -35,10 +35,16 @@ def required_env_options(checkpoint: str | Path = DEFAULT_CHECKPOINT) -> dict[st
     fix = "train one with `python train.py --out DIR` (see README, Training)"
     if not settings_path.is_file():
         raise FileNotFoundError(f"PPO settings {settings_path} for checkpoint {zip_path} not found; {fix}")
-    settings = json.loads(settings_path.read_text())
+    try:
+        settings = json.loads(settings_path.read_text())
+        env_options = settings.get("env_options", {})
+        if not isinstance(env_options, dict):
+            raise TypeError("env_options must be an object")
+    except (ValueError, TypeError, AttributeError) as error:  # JSONDecodeError is a ValueError
+        raise ValueError(f"PPO settings {settings_path} are corrupt ({error}); {fix}") from None
     options = {"observation": "ego_maps"}
-    if "ego_maps" in settings.get("env_options", {}):
-        options["ego_maps"] = settings["env_options"]["ego_maps"]
+    if "ego_maps" in env_options:
+        options["ego_maps"] = env_options["ego_maps"]
     return options
 
 

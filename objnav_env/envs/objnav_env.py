@@ -23,7 +23,8 @@ from objnav_env.metrics import EpisodeTracker
 from objnav_env.perception import PERCEPTION
 from objnav_env.robot import ACTION_TYPES, Motion, Pose2D, integrate
 from objnav_env.scene.episodes import Episode
-from objnav_env.scene.library import SceneAssets, SceneLibrary, load_split
+from objnav_env.scene.library import SceneAssets, SceneLibrary, load_split, split_dir
+from objnav_env.scene.verify import check_episode
 from objnav_env.scene.navgrid import NavGridConfig
 from objnav_env.sim.simulator import Simulator
 from objnav_env.task import ObjectNavTask, goal_distance_field
@@ -123,6 +124,8 @@ class ObjNavEnv(gym.Env, EzPickle):
         self.observation_space = self.observation_type.space()
         root = Path(config.dataset_dir) if config.dataset_dir else None
         self.episodes = load_split(config.split, str(root) if root else None)
+        self._episodes_path = split_dir(config.split, root) / "episodes.json"
+        self._checked: set[int] = set()
         if not self.episodes.episodes:
             raise ValueError(f"split {config.split!r} has no episodes")
         nav = NavGridConfig(cell_size=config.nav_cell_size, robot_radius=config.robot.radius, robot_height=config.robot.height)
@@ -168,29 +171,45 @@ class ObjNavEnv(gym.Env, EzPickle):
             raise RuntimeError("call reset() first")
         return self._assets
 
-    def _choose_episode(self, options: dict | None) -> Episode:
+    def _choose_episode(self, options: dict | None) -> int:
+        """The index of the episode to run next (from ``options`` or drawn)."""
         episodes = self.episodes.episodes
         options = options or {}
         unknown = set(options) - {"episode_index", "episode_id"}
         if unknown:
             raise ValueError(f"unknown reset option(s) {sorted(unknown)}; known: episode_index, episode_id")
         if "episode_id" in options:
-            for episode in episodes:
+            for index, episode in enumerate(episodes):
                 if episode.episode_id == options["episode_id"]:
-                    return episode
+                    return index
             raise ValueError(f"no episode with id {options['episode_id']!r} in split {self.config.split!r}")
         if "episode_index" in options:
             index = options["episode_index"]
             if not isinstance(index, (int, np.integer)) or not 0 <= index < len(episodes):
                 raise ValueError(f"episode_index must be an int in [0, {len(episodes)}), got {index!r}")
-            return episodes[int(index)]
-        return episodes[int(self.np_random.integers(len(episodes)))]
+            return int(index)
+        return int(self.np_random.integers(len(episodes)))
 
-    def _load_scene(self, episode: Episode) -> None:
-        sim = self.sim
-        if self._assets is not None and self._assets.scene.name == episode.scene:
-            return
+    def _checked_episode(self, index: int) -> tuple[Episode, SceneAssets, np.ndarray]:
+        """The episode, its scene's assets and distance field, checked against each other.
+
+        Raises:
+            SceneError: a bad scene file or an episode its scene cannot run; raised before
+                anything of the env changes.
+        """
+        episode = self.episodes.episodes[index]
         assets = self.library.get(self.config.split, episode.scene)
+        field = self._distance_field(episode, assets)
+        if index not in self._checked:
+            on_build_grid = self.library.nav_config == NavGridConfig()  # the grid episodes were made on
+            check_episode(episode, index, self.episodes, assets, field, self._episodes_path, on_build_grid)
+            self._checked.add(index)
+        return episode, assets, field
+
+    def _load_scene(self, assets: SceneAssets) -> None:
+        sim = self.sim
+        if self._assets is not None and self._assets.scene.name == assets.scene.name:
+            return
         sim.load(assets.parts, assets.scene.lighting)
         self._assets = assets
         grid = assets.grid
@@ -200,10 +219,10 @@ class ObjNavEnv(gym.Env, EzPickle):
         self._memo.clear()
         self.geometry = GeometryMap(self.map_grid)
 
-    def _distance_field(self, episode: Episode) -> np.ndarray:
+    def _distance_field(self, episode: Episode, assets: SceneAssets) -> np.ndarray:
         key = (episode.scene, episode.target)
         if key not in self._fields:
-            self._fields[key] = goal_distance_field(self.assets.grid, self.episodes.goals_of(episode))
+            self._fields[key] = goal_distance_field(assets.grid, self.episodes.goals_of(episode))
             while len(self._fields) > _FIELD_CACHE:
                 self._fields.popitem(last=False)
         return self._fields[key]
@@ -303,10 +322,10 @@ class ObjNavEnv(gym.Env, EzPickle):
     # --------------------------------------------------------------------- API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        episode = self._choose_episode(options)
-        self._load_scene(episode)
+        self._needs_reset = True  # until this reset has succeeded
+        episode, assets, field = self._checked_episode(self._choose_episode(options))
+        self._load_scene(assets)
         self._episode = episode
-        assets = self.assets
         goals = self.episodes.goals_of(episode)
         self._task = ObjectNavTask(
             self.config.task,
@@ -317,7 +336,7 @@ class ObjNavEnv(gym.Env, EzPickle):
             assets.visibility_targets,
             self.sim.first_hit_instances,
             self.config.camera.mount_height,
-            self._distance_field(episode),
+            field,
         )
         self._pose = Pose2D(episode.start_position[0], episode.start_position[1], episode.start_yaw)
         self._tracker = EpisodeTracker(shortest_path=episode.geodesic_distance)

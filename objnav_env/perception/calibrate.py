@@ -158,7 +158,7 @@ def write_model_card(report: dict, weights: Path = WEIGHTS_DIR, frames_dir: Path
     config = record["config"]
     summary_path = frames_dir / "summary.json"
     frames = json.loads(summary_path.read_text())["sets"] if summary_path.exists() else {}
-    from objnav_env.perception.train import MODELS
+    from objnav_env.perception.networks import MODELS
 
     sets = ", ".join(f"{v['frames']} {k}" for k, v in frames.items()) or "see data/frames/summary.json"
     lines = [

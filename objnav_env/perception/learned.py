@@ -2,7 +2,7 @@
 
 ``gymnasium.make(..., perception="seg_rgbd")`` loads ``weights/seg_rgbd.pt`` and its
 temperature ``weights/seg_rgbd.calibration.json`` (``T = 1`` with
-``calibrated=False``, or when no calibration file exists yet).
+``calibrated=False``, the only way to run a model that has no calibration file yet).
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import torch
 from objnav_env.categories import CATEGORY_INDEX
 from objnav_env.frame import Frame
 from objnav_env.perception.base import PerceptionOutput
-from objnav_env.perception.networks import ARCHITECTURES, fold_batch_norms, to_tensors
+from objnav_env.perception.networks import ARCHITECTURES, MODELS, fold_batch_norms, to_tensors
 
 WEIGHTS_DIR = Path(__file__).parent / "weights"
 
@@ -43,6 +43,12 @@ def load_model(name: str, folder: Path = WEIGHTS_DIR) -> tuple[torch.nn.Module, 
         model.load_state_dict(state["state_dict"])
     except Exception as error:  # torch raises many types for corrupt files
         raise ValueError(f"{path}: cannot load weights ({type(error).__name__}: {error}); {_regenerate_hint(name)}") from None
+    expected = MODELS.get(name)
+    if expected is not None and state["architecture"] != expected:
+        raise ValueError(
+            f"{path}: holds a {state['architecture']} network, but model {name!r} is a {expected}; "
+            f"{_regenerate_hint(name)}"
+        )
     unknown = [c for c in state["classes"] if c not in CATEGORY_INDEX]
     if unknown:
         raise ValueError(f"{path}: model classes {unknown} are not env categories; {_regenerate_hint(name)}")
@@ -50,10 +56,18 @@ def load_model(name: str, folder: Path = WEIGHTS_DIR) -> tuple[torch.nn.Module, 
 
 
 def load_temperature(name: str, folder: Path = WEIGHTS_DIR) -> float:
-    """The fitted temperature of a model, or 1.0 if it has not been calibrated."""
+    """The fitted temperature of a model.
+
+    Raises:
+        FileNotFoundError / ValueError: the calibration file is missing or corrupt (naming it and
+            the command that writes it; ``calibrated=False`` runs the model at T = 1 without one).
+    """
     path = folder / f"{name}.calibration.json"
     if not path.exists():
-        return 1.0
+        raise FileNotFoundError(
+            f"{path}: model {name!r} has not been calibrated; fit its temperature with "
+            f"`python -m objnav_env.perception.calibrate --model {name}`, or use calibrated=False (T = 1)"
+        )
     try:
         temperature = float(json.loads(path.read_text())["temperature"])
     except (ValueError, KeyError, TypeError) as error:

@@ -111,6 +111,9 @@ ARCHITECTURES: Registry[nn.Module] = Registry("architecture")
 ARCHITECTURES.register("rgb_segnet")(RGBSegNet)
 ARCHITECTURES.register("rgbd_segnet")(RGBDSegNet)
 
+#: Shipped model name → architecture.
+MODELS: dict[str, str] = {"seg_rgb": "rgb_segnet", "seg_rgbd": "rgbd_segnet"}
+
 
 def fold_batch_norms(model: nn.Module) -> nn.Module:
     """Fold every eval-mode ``conv_bn`` block's BatchNorm into its conv, in place (inference

@@ -24,10 +24,8 @@ from tqdm import tqdm
 
 from objnav_env.categories import CATEGORIES
 from objnav_env.perception.frames import FrameSet
-from objnav_env.perception.networks import ARCHITECTURES, parameter_count, to_tensors
+from objnav_env.perception.networks import ARCHITECTURES, MODELS, parameter_count, to_tensors
 
-#: Shipped model name → architecture.
-MODELS = {"seg_rgb": "rgb_segnet", "seg_rgbd": "rgbd_segnet"}
 WEIGHTS_DIR = Path(__file__).parent / "weights"
 
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from objnav_env.categories import TARGET_CATEGORIES
+from objnav_env.scene import io_validate as V
 from objnav_env.scene.spec import SceneError
 
 EPISODES_FORMAT = "objnav_env.episodes"
@@ -131,61 +132,112 @@ def save_episodes(episode_set: EpisodeSet, path: str | Path) -> None:
 def load_episodes(path: str | Path) -> EpisodeSet:
     """Read and validate an episode file.
 
+    Checks the schema (every field present, known and of the right type, numbers
+    finite) and the file's own consistency: each episode's scene and target have
+    goals, its goal ids are exactly those goals, and episode ids are unique. What
+    needs the scene itself (goal objects exist, the start is free, a goal is
+    reachable) is :func:`objnav_env.scene.verify.check_episode`, run by the env
+    before it loads an episode.
+
     Raises:
-        SceneError: naming the file and field of anything malformed.
+        SceneError: naming the file and the field (JSON path) of the first problem.
     """
+    from objnav_env.scene.io import decode_json, read_text
+
     path = Path(path)
-    try:
-        data = json.loads(path.read_text(), parse_constant=_reject_constant)
-    except FileNotFoundError:
-        raise SceneError("episode file not found; regenerate with `python -m objnav_env.scene.dataset`", path=path) from None
-    except (json.JSONDecodeError, ValueError) as error:
-        raise SceneError(f"not valid JSON ({error})", path=path) from None
-    try:
-        return _parse(data, path)
-    except (KeyError, TypeError, IndexError) as error:
-        raise SceneError(f"malformed episode file ({type(error).__name__}: {error})", path=path) from None
-
-
-def _reject_constant(name: str) -> float:
-    raise ValueError(f"{name} is not allowed")
-
-
-def _parse(data: dict, path: Path) -> EpisodeSet:
-    if not isinstance(data, dict) or data.get("format") != EPISODES_FORMAT:
-        raise SceneError(f"expected an object with format {EPISODES_FORMAT!r}", path=path, field="format")
-    if data.get("version") != EPISODES_VERSION:
-        raise SceneError(f"unsupported version {data.get('version')!r}; supported: {EPISODES_VERSION}", path=path, field="version")
-    goals: dict[str, dict[str, tuple[Goal, ...]]] = {}
-    for scene, by_category in data["goals"].items():
-        goals[scene] = {}
-        for category, entries in by_category.items():
-            if category not in TARGET_CATEGORIES:
-                raise SceneError(f"unknown target category {category!r}", path=path, field=f"goals.{scene}.{category}")
-            goals[scene][category] = tuple(
-                Goal(
-                    int(g["instance_id"]),
-                    category,
-                    tuple(float(v) for v in g["position"]),  # type: ignore[arg-type]
-                    tuple((float(p[0]), float(p[1])) for p in g["view_points"]),
-                )
-                for g in entries
-            )
-    episodes = []
-    for index, e in enumerate(data["episodes"]):
-        field = f"episodes[{index}]"
-        if e["scene"] not in goals or e["target"] not in goals[e["scene"]]:
-            raise SceneError(f"no goals for scene {e['scene']!r} and target {e['target']!r}", path=path, field=field)
-        episodes.append(
-            Episode(
-                str(e["episode_id"]),
-                str(e["scene"]),
-                (float(e["start_position"][0]), float(e["start_position"][1])),
-                float(e["start_yaw"]),
-                str(e["target"]),
-                tuple(int(i) for i in e["goal_ids"]),
-                float(e["geodesic_distance"]),
-                float(e["euclidean_distance"]),
-            )
+    if not path.is_file():
+        raise SceneError(
+            "episode file not found; regenerate with `python -m objnav_env.scene.build` "
+            "or import scenes with its --import option",
+            path=path,
+            field=V.ROOT,
         )
-    return EpisodeSet(str(data["split"]), goals, tuple(episodes))
+    data = decode_json(read_text(path), path)
+    try:
+        V.check_header(data, EPISODES_FORMAT, (EPISODES_VERSION,))
+        document = EPISODES_DOCUMENT(data, V.ROOT)
+    except V.FieldError as error:
+        raise SceneError(error.message, path=path, field=error.field) from None
+    return EpisodeSet(document["split"], document["goals"], document["episodes"])
+
+
+# --------------------------------------------------------------------------- schema
+_XY = V.vector(2, V.number(), "numbers (x, y)")
+_GOAL = V.record(
+    (
+        V.Field("instance_id", V.integer(low=1)),
+        V.Field("position", V.vector(3, V.number(), "numbers (x, y, z)")),
+        V.Field("view_points", V.array(_XY)),
+    )
+)
+
+
+def _goals_of_category(entries: object, where: str) -> list[dict]:
+    goals = V.array(_GOAL)(entries, where)
+    if not goals:
+        raise V.FieldError("a category listed under goals needs at least one goal", where)
+    for index, goal in enumerate(goals):
+        if not goal["view_points"]:
+            raise V.FieldError("a goal needs at least one view point", V.join(V.join(where, index), "view_points"))
+    return list(goals)
+
+
+_GOALS = V.mapping(V.string(), V.mapping(V.choice(TARGET_CATEGORIES, "target category"), _goals_of_category))
+_EPISODE = V.record(
+    (
+        V.Field("episode_id", V.string()),
+        V.Field("scene", V.string()),
+        V.Field("start_position", _XY),
+        V.Field("start_yaw", V.number()),
+        V.Field("target", V.choice(TARGET_CATEGORIES, "target category")),
+        V.Field("goal_ids", V.array(V.integer(low=1))),
+        V.Field("geodesic_distance", V.number(low=0.0)),
+        V.Field("euclidean_distance", V.number(low=0.0)),
+    ),
+    Episode,
+)
+
+
+def _check_document(values: dict, where: str) -> None:
+    """Cross-field rules: episodes refer to listed goals, ids unique, something to run."""
+    del where
+    goals = values["goals"]
+    seen: set[str] = set()
+    if not values["episodes"]:
+        raise V.FieldError("the file holds no episodes", "episodes")
+    for index, episode in enumerate(values["episodes"]):
+        at = f"episodes[{index}]"
+        if episode.episode_id in seen:
+            raise V.FieldError(f"duplicate episode id {episode.episode_id!r}", f"{at}.episode_id")
+        seen.add(episode.episode_id)
+        if episode.scene not in goals:
+            raise V.FieldError(f"scene {episode.scene!r} has no entry under goals", f"{at}.scene")
+        if episode.target not in goals[episode.scene]:
+            raise V.FieldError(
+                f"scene {episode.scene!r} has no {episode.target} goals (it lists: "
+                f"{', '.join(goals[episode.scene]) or 'none'})",
+                f"{at}.target",
+            )
+        listed = sorted(g["instance_id"] for g in goals[episode.scene][episode.target])
+        if sorted(episode.goal_ids) != listed:
+            raise V.FieldError(f"expected the ids of the scene's {episode.target} goals, {listed}", f"{at}.goal_ids")
+    values["goals"] = {
+        scene: {
+            category: tuple(
+                Goal(g["instance_id"], category, g["position"], g["view_points"]) for g in entries
+            )
+            for category, entries in by_category.items()
+        }
+        for scene, by_category in goals.items()
+    }
+
+
+EPISODES_DOCUMENT = V.record(
+    (
+        *V.header(EPISODES_FORMAT, (EPISODES_VERSION,)),
+        V.Field("split", V.string()),
+        V.Field("goals", _GOALS),
+        V.Field("episodes", V.array(_EPISODE)),
+    ),
+    check=_check_document,
+)

@@ -170,7 +170,12 @@ def decode_json(text: str, path: str | Path | None) -> Any:
         raise SceneError("JSON is nested too deeply", path=path, field=S.ROOT) from None
 
 
-def _read_text(path: Path) -> str:
+def read_text(path: Path) -> str:
+    """The file's UTF-8 text.
+
+    Raises:
+        SceneError: missing, not a file, not UTF-8 or unreadable (naming the file).
+    """
     if not path.is_file():
         raise SceneError("file not found" if not path.exists() else "not a file", path=path, field=S.ROOT)
     try:
@@ -261,7 +266,7 @@ def load_scene(path: str | Path, *, up: str | None = None) -> Scene:
         )
     if up is not None:
         raise SceneError("'up' is only for single mesh files; in a manifest set \"up\" per mesh", path=file)
-    data = decode_json(_read_text(file), file)
+    data = decode_json(read_text(file), file)
     fmt = data.get("format") if isinstance(data, dict) else None
     if isinstance(data, dict) and fmt not in JSON_LOADERS:
         problem = "missing field 'format'" if fmt is None else f"unknown format {fmt!r}"

@@ -190,6 +190,19 @@ def array(item: Parser) -> Parser:
     return parse
 
 
+def mapping(key: Parser, value: Parser) -> Parser:
+    """A JSON object with free keys (each checked by ``key``), returned as a dict."""
+
+    def parse(data: Any, where: str) -> dict:
+        if not isinstance(data, dict):
+            raise FieldError(f"expected an object, got {describe(data)}", where)
+        for name in getattr(data, "duplicates", ()):
+            raise FieldError("key appears more than once in this object; keep one", join(where, name))
+        return {key(name, join(where, name)): value(item, join(where, name)) for name, item in data.items()}
+
+    return parse
+
+
 _REQUIRED = object()
 
 

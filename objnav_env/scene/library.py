@@ -41,10 +41,18 @@ def split_dir(split: str, root: Path | None = None) -> Path:
     return (root or dataset_dir()) / split
 
 
-@lru_cache(maxsize=6)
 def load_split(split: str, root: str | None = None) -> EpisodeSet:
-    """The episodes of one split (cached)."""
+    """The episodes of one split (cached until the file changes)."""
     path = split_dir(split, Path(root) if root else None) / "episodes.json"
+    if not path.is_file():
+        return load_episodes(path)  # raises, naming the file
+    info = path.stat()
+    return _load_episodes_version(path, (info.st_mtime_ns, info.st_size))
+
+
+@lru_cache(maxsize=6)
+def _load_episodes_version(path: Path, stamp: tuple[int, int]) -> EpisodeSet:
+    del stamp  # part of the cache key only
     return load_episodes(path)
 
 

@@ -74,8 +74,10 @@ def test_train_smoke_then_load_as_perception(tiny_frames, tmp_path, model_name, 
     assert [e["epoch"] for e in record["epochs"]] == [1, 2]
     assert record["epochs"][-1]["loss"] < record["epochs"][0]["loss"] * 1.05
     assert json.loads((tmp_path / "weights" / f"{model_name}.train.json").read_text())["parameters"] > 0
-    perception = LearnedSegmentation(model_name, folder=tmp_path / "weights")
-    assert perception.temperature == 1.0  # not calibrated yet
+    with pytest.raises(FileNotFoundError, match=f"calibration.json.*calibrate --model {model_name}.*calibrated=False"):
+        LearnedSegmentation(model_name, folder=tmp_path / "weights")  # not calibrated yet
+    perception = LearnedSegmentation(model_name, calibrated=False, folder=tmp_path / "weights")
+    assert perception.temperature == 1.0
     from objnav_env.frame import CameraIntrinsics, CameraPose, Frame
 
     frame = Frame(

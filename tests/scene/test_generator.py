@@ -254,3 +254,23 @@ def test_scene_file_round_trip(scenes: list[Scene]) -> None:
 
     for scene in scenes[:5]:
         assert scene_from_dict(json.loads(json.dumps(scene_to_dict(scene)))) == scene
+
+
+@settings(max_examples=4, deadline=None)
+@given(st.integers(min_value=0, max_value=2**32 - 1))
+def test_any_seed_gives_solvable_episodes(seed: int) -> None:
+    """Episodes sampled in any generated apartment pass the checks the env runs before an episode."""
+    from objnav_env.scene.build import BuildConfig, scene_episodes
+    from objnav_env.scene.episodes import EpisodeSet
+    from objnav_env.scene.library import build_assets
+    from objnav_env.scene.verify import check_episode
+    from objnav_env.task import goal_distance_field
+
+    scene = generate_apartment(seed)
+    goals, episodes = scene_episodes(scene, 3, seed, BuildConfig(scenes={}, episodes={}))
+    assert len(episodes) == 3
+    episode_set = EpisodeSet("val", {scene.name: goals}, tuple(episodes))
+    assets = build_assets(scene)
+    for index, episode in enumerate(episodes):
+        field = goal_distance_field(assets.grid, episode_set.goals_of(episode))
+        check_episode(episode, index, episode_set, assets, field)

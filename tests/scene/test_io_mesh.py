@@ -118,20 +118,21 @@ def _edit(path: Path, **changes: Any) -> Path:
     return path
 
 
-@pytest.mark.parametrize(
-    ("changes", "field", "words"),
-    [
-        ({"m1__file": "nope.ply"}, "meshes[1].file", "not found"),
-        ({"m0__category": "carpet"}, "meshes[0].category", "known:"),
-        ({"m0__category": "table"}, "meshes", "floor"),
-        ({"m2__up": "x"}, "meshes[2].up", "up axis"),
-        ({"m1__scale": 0}, "meshes[1].scale", "> 0"),
-        ({"m1__rotation": 1}, "meshes[1].rotation", "unknown field"),
-        ({"m1__room": 0}, "meshes[1].room", "out of range"),
-        ({"m1__position": [30.0, 2.0, 0.0]}, "meshes[1].position", "outside"),
-        ({"m2__node": "seat"}, "meshes[2].node", "no node 'seat'"),
-    ],
-)
+# (changes to the manifest, expected SceneError.field, words in the message)
+BAD_MANIFESTS: list[tuple[dict[str, Any], str, str]] = [
+    ({"m1__file": "nope.ply"}, "meshes[1].file", "not found"),
+    ({"m0__category": "carpet"}, "meshes[0].category", "known:"),
+    ({"m0__category": "table"}, "meshes", "floor"),
+    ({"m2__up": "x"}, "meshes[2].up", "up axis"),
+    ({"m1__scale": 0}, "meshes[1].scale", "> 0"),
+    ({"m1__rotation": 1}, "meshes[1].rotation", "unknown field"),
+    ({"m1__room": 0}, "meshes[1].room", "out of range"),
+    ({"m1__position": [30.0, 2.0, 0.0]}, "meshes[1].position", "outside"),
+    ({"m2__node": "seat"}, "meshes[2].node", "no node 'seat'"),
+]
+
+
+@pytest.mark.parametrize(("changes", "field", "words"), BAD_MANIFESTS)
 def test_bad_manifest(apartment: Path, changes: dict[str, Any], field: str, words: str) -> None:
     _edit(apartment, **changes)
     with pytest.raises(SceneError) as info:

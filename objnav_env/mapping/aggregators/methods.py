@@ -124,11 +124,21 @@ def tuned_path(perception: str, folder: Path | None = None) -> Path:
     return (folder or TUNED_DIR) / f"{perception}.json"
 
 
-@lru_cache(maxsize=32)
+def _tuned_fix(path: Path) -> str:
+    return f"regenerate it with `python -m objnav_env.mapping.tune --perception {path.stem}`"
+
+
 def _load_tuned(path: Path) -> Mapping[str, Any]:
     if not path.is_file():
         return {}
-    fix = f"regenerate it with `python -m objnav_env.mapping.tune --perception {path.stem}`"
+    info = path.stat()
+    return _load_tuned_version(path, (info.st_mtime_ns, info.st_size))
+
+
+@lru_cache(maxsize=32)
+def _load_tuned_version(path: Path, stamp: tuple[int, int]) -> Mapping[str, Any]:
+    del stamp  # part of the cache key only: an edited file is read again
+    fix = _tuned_fix(path)
     try:
         data = json.loads(path.read_text())
         rows = data["rows"]
@@ -160,7 +170,9 @@ def build_aggregator(
     Raises:
         ValueError: unknown or out-of-range parameters, or Stubborn without a classifier.
     """
-    params = {**tuned_params(perception, spec, folder), **spec.spec_params(), **dict(overrides or {})}
+    tuned = tuned_params(perception, spec, folder)
+    own = {**spec.spec_params(), **dict(overrides or {})}
+    params = {**tuned, **own}
     if spec.aggregator == "stubborn" and not params.get("classifier"):
         default = f"stubborn_{perception}.json"
         if not classifier_path(default).is_file():
@@ -169,4 +181,19 @@ def build_aggregator(
                 f"`python -m objnav_env.mapping.stubborn_fit --perception {perception}`"
             )
         params["classifier"] = default
-    return AGGREGATORS.build(spec.aggregator, **params)  # type: ignore[return-value]
+    try:
+        return AGGREGATORS.build(spec.aggregator, **params)  # type: ignore[return-value]
+    except ValueError as error:
+        without_tuned = {k: v for k, v in params.items() if k not in tuned or k in own}
+        if tuned and _builds(spec.aggregator, without_tuned):  # the stored values are at fault
+            path = tuned_path(perception, folder)
+            raise ValueError(f"tuned parameters {path}, row {spec.key!r}: {error}; {_tuned_fix(path)}") from None
+        raise
+
+
+def _builds(aggregator: str, params: dict[str, Any]) -> bool:
+    try:
+        AGGREGATORS.build(aggregator, **params)
+    except ValueError:
+        return False
+    return True

@@ -137,6 +137,8 @@ class StubbornRule:
         self.params = params
         self.features = np.zeros((0, len(FEATURES)), dtype=np.float32)
         self._model: GaussianNaiveBayes | None = None
+        if params.classifier:
+            load_classifiers(params.classifier)  # a missing or corrupt file fails here, at make time
 
     def reset(self, state: MapState) -> None:
         if self.features.shape[0] != state.size:

@@ -1,0 +1,66 @@
+"""The bad-input catalogue: how many malformed inputs of each kind the test suite tries.
+
+``python tests/bad_inputs.py`` prints the table the README shows under "Reliability";
+``tests/test_bad_inputs.py`` fails when the README's copy is out of date. Every count is
+the length of the case table a parametrized test runs, so each case is a test that passes.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+from types import ModuleType
+
+TESTS = Path(__file__).parent
+
+# (kind, test file, case tables in it, how each case is handled)
+ROWS: tuple[tuple[str, str, tuple[str, ...], str], ...] = (
+    ("Scene files", "scene/test_io.py", ("BROKEN",),
+     "`SceneError` naming the file and the JSON path of the field; no scene is returned"),
+    ("Mesh manifests", "scene/test_io_mesh.py", ("BAD_MANIFESTS",), "`SceneError` naming the file and the field"),
+    ("Episode files", "scene/test_episodes.py", ("BROKEN_FILES",), "`SceneError` naming the file and the field"),
+    ("Episodes their scene cannot run (and broken scene files) at `reset`", "scene/test_episodes.py",
+     ("BROKEN_AGAINST_SCENE",), "`SceneError` before anything changes; the next good `reset` works"),
+    ("Env options at `gymnasium.make`", "envs/test_config_errors.py", ("BAD_CONFIGS",),
+     "`ValueError` that lists what is allowed"),
+    ("Actions (continuous and discrete)", "envs/test_actions.py", ("CASES",),
+     "`ValueError`, state untouched, the rollout goes on as if the call never happened"),
+    ("Model weights, calibration, tuned parameters, classifiers, PPO checkpoints", "test_artifacts.py",
+     ("ARTIFACT_CASES",), "`FileNotFoundError` / `ValueError` naming the file and the command that regenerates it"),
+)
+
+
+def _load(relative: str) -> ModuleType:
+    path = TESTS / relative
+    name = "bad_inputs_" + relative.replace("/", "_").removesuffix(".py")
+    if name not in sys.modules:
+        if str(TESTS) not in sys.path:
+            sys.path.insert(0, str(TESTS))  # the test modules import tests/helpers.py
+        spec = importlib.util.spec_from_file_location(name, path)
+        assert spec is not None and spec.loader is not None, path
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        spec.loader.exec_module(module)
+    return sys.modules[name]
+
+
+def counts() -> list[tuple[str, int, str, str]]:
+    """(kind, number of cases, test file, handling) per row."""
+    return [
+        (kind, sum(len(getattr(_load(file), table)) for table in tables), f"tests/{file}", handled)
+        for kind, file, tables, handled in ROWS
+    ]
+
+
+def report() -> str:
+    """The markdown table of :func:`counts`, with a total."""
+    rows = counts()
+    lines = ["| Bad input | Cases | Handled as | Test |", "|---|---:|---|---|"]
+    lines += [f"| {kind} | {n} | {handled} | `{file}` |" for kind, n, file, handled in rows]
+    lines.append(f"| **Total** | **{sum(n for _, n, _, _ in rows)}** | all handled (each case is a passing test) | |")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    print(report())

@@ -1,0 +1,65 @@
+"""Every impossible or inconsistent configuration is refused at ``gymnasium.make`` with a
+message that says what is allowed."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import pytest
+
+import objnav_env  # noqa: F401
+
+SMALL = {"split": "val", "width": 32, "height": 24}
+
+# (case id, make kwargs, a regex the message must match)
+BAD_CONFIGS: list[tuple[str, dict, str]] = [
+    ("option_typo", {"perceptoin": "gt"}, "did you mean 'perception'.*known: split, perception"),
+    ("unknown_perception", {"perception": "segformer"}, "known: detector, gt, noisy, seg_rgb, seg_rgbd"),
+    ("perception_not_string", {"perception": 3}, "known: detector, gt"),
+    ("unknown_aggregator", {"aggregator": "median"}, "known: .*averaging.*latest"),
+    ("aggregator_typo", {"aggregator": "log_odd"}, "did you mean 'log_odds'"),
+    ("unknown_observation", {"observation": "maps"}, "known: camera, ego_maps"),
+    ("unknown_action_type", {"action_type": "joystick"}, "known: continuous, discrete"),
+    ("unknown_split", {"split": "holdout"}, "known: train, val, test"),
+    ("unknown_renderer", {"renderer": "opengl"}, "known: tiny, egl"),
+    ("tiny_resolution", {"width": 2}, "resolution"),
+    ("huge_resolution", {"width": 10_000}, "resolution"),
+    ("fractional_width", {"width": 64.5}, "width must be an integer"),
+    ("string_height", {"height": "48"}, "height must be an integer"),
+    ("zero_cell_size", {"cell_size": 0.0}, r"cell_size must be in \[0.005, 0.5\]"),
+    ("nan_cell_size", {"cell_size": math.nan}, r"cell_size must be in \[0.005, 0.5\]"),
+    ("string_cell_size", {"cell_size": "5cm"}, "cell_size must be a number of metres"),
+    ("huge_nav_cell_size", {"nav_cell_size": 1.0}, r"nav_cell_size must be in \[0.01, 0.2\]"),
+    ("calibrated_not_bool", {"calibrated": "yes"}, "calibrated must be True or False"),
+    ("culling_not_bool", {"culling": 1}, "culling must be True or False"),
+    ("probabilities_for_label_only_perception", {"perception": "detector", "aggregator": "averaging"},
+     "needs class probabilities.*label-only methods: latest, hits_views, skill_fusion"),
+    ("uncertainty_switch_on_a_method_without_it", {"aggregator": "latest", "uncertainty_found": True},
+     "uncertainty_found"),
+    ("unknown_aggregator_parameter",
+     {"perception": "noisy", "aggregator": "averaging", "aggregator_params": {"treshold": 0.5}}, "known"),
+    ("out_of_range_aggregator_parameter", {"aggregator": "hits_views", "aggregator_params": {"min_ratio": 7.0}},
+     "min_ratio"),
+    ("aggregator_params_not_dict", {"aggregator_params": [0.5]}, "aggregator_params must be a dict"),
+    ("unknown_task_option", {"task": {"max_step": 10}}, "unknown task option.*max_steps"),
+    ("zero_max_steps", {"task": {"max_steps": 0}}, "max_steps"),
+    ("task_not_dict", {"task": "fast"}, "task must be a TaskConfig or a dict"),
+    ("unknown_camera_option", {"camera": {"fov": 90}}, "unknown camera option.*hfov_deg"),
+    ("negative_robot_radius", {"robot": {"radius": -0.1}}, "radius"),
+    ("unknown_ego_maps_option", {"ego_maps": {"crop": 3}}, "unknown ego_maps option"),
+    ("missing_dataset_dir", {"dataset_dir": "/nonexistent/scenes"}, "episode file not found"),
+    ("unknown_render_mode", {"render_mode": "human3d"}, "render_mode"),
+]
+
+
+@pytest.mark.filterwarnings("ignore:.*not in the possible render_modes")  # gymnasium warns, then we refuse
+@pytest.mark.parametrize(("kwargs", "message"), [c[1:] for c in BAD_CONFIGS], ids=[c[0] for c in BAD_CONFIGS])
+def test_bad_config_is_rejected_at_make(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        gym.make("objnav_env:ObjNav-v0", **{**SMALL, **kwargs})
+
+
+def test_bad_config_cases_are_many():
+    assert len(BAD_CONFIGS) >= 25
+    assert len({c[0] for c in BAD_CONFIGS}) == len(BAD_CONFIGS)
