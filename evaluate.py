@@ -4,6 +4,8 @@ Examples:
     python evaluate.py --policy shortest_path --perception gt --split val --episodes 50 --out results.json
     python evaluate.py --policy shortest_path --perception seg_rgbd --aggregators all \\
         --split val --episodes 200 --out results/sp_seg_rgbd.json --figures results/figures
+    python evaluate.py --policy frontier --perception noisy --aggregators all --episodes 300 \\
+        --ray                      # on a local Ray (or --ray ray://HEAD:10001 for a cluster)
 
 Method names are aggregator registry names plus ablation flags: ``averaging/uncalibrated``,
 ``averaging/no_uncertainty_found``, ``weighted_averaging/complement``; ``all`` is every row
@@ -19,10 +21,8 @@ import objnav_env
 from agents import POLICIES
 from objnav_env.evaluation import (
     PAPER_COLUMNS,
-    evaluate,
     evaluate_methods,
     format_table,
-    row_labels,
     supported_specs,
     write_results,
 )
@@ -61,7 +61,19 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--video", type=Path, metavar="DIR", help="single method: mp4 videos of the first episodes")
     parser.add_argument("--video-episodes", type=int, default=3, help="how many episodes to film (default 3)")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    parser.add_argument(
+        "--ray", nargs="?", const="", metavar="ADDRESS",
+        help="run episode batches as Ray tasks: on a new local Ray without ADDRESS, else on the cluster "
+        "at ADDRESS (e.g. auto, or ray://HEAD:10001); the results equal a local run's",
+    )
+    parser.add_argument("--batch-size", type=int, help="episodes per task (default: 10 with --ray, else all)")
     args = parser.parse_args(argv)
+    if args.ray is not None and (args.figures or args.video):
+        parser.error("--figures and --video read the env after each episode: run them without --ray")
+    if args.video and args.aggregators:
+        parser.error("--video films one method: use --aggregator, not --aggregators")
+    if args.batch_size is not None and args.batch_size < 1:
+        parser.error("--batch-size must be >= 1")
     try:  # fail fast on unknown names, with the known ones
         POLICIES.get(args.policy)
         perception = PERCEPTION.build(args.perception)
@@ -74,7 +86,15 @@ def main(argv: list[str] | None = None) -> None:
     options = {"task": task} if task else {}
     if args.aggregators:
         specs = parse_methods(args.aggregators, perception.provides_probabilities)
-        hook = _map_figures(args.figures, args.figure_episodes, args.perception) if args.figures else None
+    else:
+        specs = [MethodSpec.parse(args.aggregator)]
+    runner = None
+    if args.ray is not None:
+        from objnav_env.distributed import ray_runner
+
+        runner = ray_runner(args.ray or None, progress=not args.no_progress)
+    hook = _map_figures(args.figures, args.figure_episodes, args.perception) if args.figures else None
+    try:
         rows, records = evaluate_methods(
             args.env_id,
             args.policy,
@@ -87,25 +107,14 @@ def main(argv: list[str] | None = None) -> None:
             progress=not args.no_progress,
             on_episode_end=hook,
             policy_kwargs=policy_kwargs,
+            runner=runner,
+            batch_size=args.batch_size or (10 if runner else None),
+            video_dir=args.video,
+            video_episodes=args.video_episodes,
         )
-        print(format_table(rows, PAPER_COLUMNS))
-    else:
-        import gymnasium as gym
-
-        spec = MethodSpec.parse(args.aggregator)
-        from objnav_env.evaluation import method_env_kwargs
-
-        kwargs = method_env_kwargs(spec, args.perception)
-        needed = getattr(POLICIES.get(args.policy), "env_options", None)
-        options = {**(needed(**policy_kwargs) if needed else {}), **options}
-        env = gym.make(f"objnav_env:{args.env_id}", split=args.split, render_mode="rgb_array" if args.video else None, **kwargs, **options)
-        policy = POLICIES.build(args.policy, env=env, **policy_kwargs)
-        labels = row_labels(args.policy, kwargs["perception"], spec)
-        row, episode_records = evaluate(env, policy, args.episodes, {"policy": args.policy, "method": spec.key}, args.video, args.video_episodes, not args.no_progress)
-        env.close()
-        rows = [labels | {k: v for k, v in row.items() if k not in ("policy", "method")}]
-        records = {spec.key: episode_records}
-        print(format_table(rows, PAPER_COLUMNS))
+    except ValueError as error:
+        parser.error(str(error))
+    print(format_table(rows, PAPER_COLUMNS))
     if args.out:
         keyed = {f"{args.policy}/{r['perception']}/{r['method']}": records[r["method"]] for r in rows}
         csv_path = write_results(args.out, rows, keyed)

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import csv
 import json
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -155,6 +156,151 @@ def supported_specs(specs: Sequence[MethodSpec], provides_probabilities: bool) -
     return [s for s in specs if provides_probabilities or not s.uses_probabilities]
 
 
+@dataclass(frozen=True)
+class EvalJob:
+    """One unit of evaluation work: a batch of episodes under one rollout configuration.
+
+    Attributes:
+        env_id: registered env ID (without the ``objnav_env:`` prefix).
+        policy: policy registry name.
+        perception: perception model name.
+        specs: the method configurations one rollout scores (several only when ``shared``).
+        shared: one rollout per episode scores every spec (perception-independent policies).
+        split: episode split.
+        episodes: episode indices into the split, in order.
+        env_options: further ``gymnasium.make`` options (already merged with the policy's).
+        policy_kwargs: further arguments of the policy.
+        render: make the env with ``render_mode="rgb_array"`` (videos).
+    """
+
+    env_id: str
+    policy: str
+    perception: str
+    specs: tuple[MethodSpec, ...]
+    shared: bool
+    split: str
+    episodes: tuple[int, ...]
+    env_options: dict[str, Any] = field(default_factory=dict)
+    policy_kwargs: dict[str, Any] = field(default_factory=dict)
+    render: bool = False
+
+    @property
+    def description(self) -> str:
+        what = f"{len(self.specs)} methods" if self.shared else self.specs[0].key
+        return f"{self.policy} / {self.perception} / {what}"
+
+
+def run_job(
+    job: EvalJob,
+    progress: bool = False,
+    on_episode_end: Any = None,
+    video_dir: Path | None = None,
+    video_episodes: int = 0,
+) -> dict[str, list[dict[str, Any]]]:
+    """Run one job; returns ``{method key: [episode record, ...]}`` in episode order.
+
+    Every episode is reset by index with :func:`episode_seed`, so a record does not depend on
+    which job, process or machine runs it. ``on_episode_end`` (shared jobs) and videos
+    (separate jobs, the first ``video_episodes`` of the split) are for local runs.
+    """
+    from agents import POLICIES
+    from objnav_env.shared_trajectory import Row, evaluate_shared, shared_env
+
+    if job.shared:
+        env = shared_env(job.env_id, split=job.split, perception=job.perception, **job.env_options)
+        try:
+            rows = [Row.build(spec, job.perception) for spec in job.specs]
+            policy = POLICIES.build(job.policy, env=env, **job.policy_kwargs)
+            return evaluate_shared(env, policy, rows, job.episodes, progress, job.description, on_episode_end)
+        finally:
+            env.close()
+    (spec,) = job.specs
+    render_mode = "rgb_array" if job.render else None
+    env = gym.make(f"objnav_env:{job.env_id}", split=job.split, render_mode=render_mode,
+                   **method_env_kwargs(spec, job.perception), **job.env_options)
+    try:
+        policy = POLICIES.build(job.policy, env=env, **job.policy_kwargs)
+        records: list[dict[str, Any]] = []
+        bar = tqdm(job.episodes, desc=job.description, disable=not progress)
+        for index in bar:
+            filmed = video_dir is not None and index < video_episodes
+            records.append(run_episode(env, policy, index, video_dir / f"episode_{index:04d}.mp4" if filmed else None))
+            bar.set_postfix(SR=f"{100 * np.mean([r['success'] for r in records]):.1f}%")
+        return {spec.key: records}
+    finally:
+        env.close()
+
+
+def plan_jobs(
+    env_id: str,
+    policy: str,
+    perception: str,
+    specs: Sequence[MethodSpec],
+    split: str,
+    episodes: int,
+    env_options: dict[str, Any] | None = None,
+    shared: bool | None = None,
+    policy_kwargs: dict[str, Any] | None = None,
+    batch_size: int | None = None,
+) -> list[EvalJob]:
+    """Split (configurations × the first ``episodes`` episodes) into jobs of ``batch_size``
+    episodes (one job per configuration if None). Arguments as in :func:`evaluate_methods`.
+
+    Raises:
+        ValueError: an impossible request (episode count, a shared rollout for a policy
+            that depends on perception, a bad batch size).
+    """
+    from agents import POLICIES
+    from objnav_env.scene.library import load_split
+
+    policy_kwargs = dict(policy_kwargs or {})
+    policy_type = POLICIES.get(policy)
+    needed = getattr(policy_type, "env_options", None)
+    env_options = {**(needed(**policy_kwargs) if needed else {}), **dict(env_options or {})}
+    independent = bool(getattr(policy_type, "perception_independent", False))
+    if shared is None:
+        shared = independent and len(specs) > 1
+    if shared and not independent:
+        raise ValueError(f"policy {policy!r} depends on perception; its methods cannot share a rollout")
+    available = len(load_split(split, env_options.get("dataset_dir")).episodes)
+    if not 1 <= episodes <= available:
+        raise ValueError(f"episodes must be in [1, {available}] for this split, got {episodes}")
+    if batch_size is not None and batch_size < 1:
+        raise ValueError(f"batch_size must be >= 1, got {batch_size}")
+    step = batch_size or episodes
+    batches = [tuple(range(start, min(start + step, episodes))) for start in range(0, episodes, step)]
+    groups = [tuple(specs)] if shared else [(spec,) for spec in specs]
+    return [
+        EvalJob(env_id, policy, perception, group, shared, split, batch, env_options, policy_kwargs)
+        for group in groups
+        for batch in batches
+    ]
+
+
+def merge_results(jobs: Sequence[EvalJob], results: Sequence[dict[str, list[dict[str, Any]]]]) -> dict[str, list[dict[str, Any]]]:
+    """Concatenate job results per method key in episode order (whatever order they finished in)."""
+    merged: dict[str, list[tuple[int, dict[str, Any]]]] = {}
+    for job, result in zip(jobs, results, strict=True):
+        for key, records in result.items():
+            merged.setdefault(key, []).extend(zip(job.episodes, records, strict=True))
+    return {key: [record for _, record in sorted(pairs, key=lambda pair: pair[0])] for key, pairs in merged.items()}
+
+
+def result_table(jobs: Sequence[EvalJob], records: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
+    """One table row per method configuration, in the order the jobs list them."""
+    specs = list(dict.fromkeys(spec for job in jobs for spec in job.specs))
+    job = jobs[0]
+    return [
+        row_labels(job.policy, "gt" if spec.aggregator == "ground_truth" else job.perception, spec)
+        | summarize(records[spec.key])
+        for spec in specs
+    ]
+
+
+#: Runs a list of jobs and returns their results in the same order (see ``objnav_env.distributed``).
+JobRunner = Callable[[Sequence[EvalJob]], Sequence[dict[str, list[dict[str, Any]]]]]
+
+
 def evaluate_methods(
     env_id: str,
     policy: str,
@@ -167,6 +313,10 @@ def evaluate_methods(
     progress: bool = True,
     on_episode_end: Any = None,
     policy_kwargs: dict[str, Any] | None = None,
+    runner: JobRunner | None = None,
+    batch_size: int | None = None,
+    video_dir: Path | None = None,
+    video_episodes: int = 3,
 ) -> tuple[list[dict[str, Any]], dict[str, list[dict[str, Any]]]]:
     """Evaluate several method configurations of one perception model.
 
@@ -184,48 +334,26 @@ def evaluate_methods(
         env_options: further ``gymnasium.make`` options (e.g. ``task``).
         shared: force (True) or forbid (False) the shared rollout; None decides by policy.
         progress: show progress bars.
-        on_episode_end: shared rollouts only: called as ``f(index, rows, env)`` after each episode.
+        on_episode_end: local shared rollouts only: called as ``f(index, rows, env)`` after
+            each episode.
         policy_kwargs: further arguments of the policy (e.g. a PPO ``checkpoint``); a policy
             with an ``env_options(**policy_kwargs)`` static method adds the env options it needs.
+        runner: runs the jobs elsewhere (e.g. :func:`objnav_env.distributed.ray_runner`); None
+            runs them here, one after the other. Either way the results are the same.
+        batch_size: episodes per job (default: one job per configuration).
+        video_dir: local separate rollouts: mp4s of the first ``video_episodes`` episodes.
 
     Returns:
         (table rows, ``{method key: [episode record, ...]}``).
     """
-    from agents import POLICIES
-    from objnav_env.shared_trajectory import (
-        Row,
-        evaluate_shared,
-        result_rows,
-        shared_env,
-    )
-
-    policy_kwargs = dict(policy_kwargs or {})
-    policy_type = POLICIES.get(policy)
-    needed = getattr(policy_type, "env_options", None)
-    env_options = {**(needed(**policy_kwargs) if needed else {}), **dict(env_options or {})}
-    if shared is None:
-        shared = bool(getattr(policy_type, "perception_independent", False)) and len(specs) > 1
-    if shared and not getattr(policy_type, "perception_independent", False):
-        raise ValueError(f"policy {policy!r} depends on perception; its methods cannot share a rollout")
-    if shared:
-        env = shared_env(env_id, split=split, perception=perception, **env_options)
-        try:
-            available = len(env.unwrapped.episodes.episodes)
-            if not 1 <= episodes <= available:
-                raise ValueError(f"episodes must be in [1, {available}] for this split, got {episodes}")
-            rows = [Row.build(spec, perception) for spec in specs]
-            records = evaluate_shared(env, POLICIES.build(policy, env=env, **policy_kwargs), rows, range(episodes), progress, description=f"{policy} / {perception} / {len(rows)} methods", on_episode_end=on_episode_end)
-        finally:
-            env.close()
-        return result_rows(rows, records, policy), records
-    table, all_records = [], {}
-    for spec in specs:
-        env = gym.make(f"objnav_env:{env_id}", split=split, **method_env_kwargs(spec, perception), **env_options)
-        try:
-            labels = row_labels(policy, "gt" if spec.aggregator == "ground_truth" else perception, spec)
-            row, records = evaluate(env, POLICIES.build(policy, env=env, **policy_kwargs), episodes, {"policy": policy, "method": spec.key}, progress=progress)
-        finally:
-            env.close()
-        table.append(labels | {k: v for k, v in row.items() if k not in ("policy", "method")})
-        all_records[spec.key] = records
-    return table, all_records
+    jobs = plan_jobs(env_id, policy, perception, specs, split, episodes, env_options, shared, policy_kwargs, batch_size)
+    if runner is None:
+        if video_dir is not None:
+            jobs = [replace(job, render=True) for job in jobs]
+        results = [run_job(job, progress, on_episode_end, video_dir, video_episodes) for job in jobs]
+    else:
+        if on_episode_end is not None or video_dir is not None:
+            raise ValueError("figures and videos need the local runner (they read the env after each episode)")
+        results = runner(jobs)
+    records = merge_results(jobs, results)
+    return result_table(jobs, records), records

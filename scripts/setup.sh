@@ -15,4 +15,5 @@ if ! python -c "import torch" >/dev/null 2>&1; then
     python -m pip install --quiet "torch==2.13.0" \
         || python -m pip install --quiet torch --index-url https://download.pytorch.org/whl/cpu
 fi
-python -m pip install --quiet -e ".[test]"
+# Extras: the test tools and Ray (the suite checks the distributed runs on a local Ray).
+python -m pip install --quiet -e ".[${EXTRAS:-test,ray}]"

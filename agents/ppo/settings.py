@@ -13,6 +13,10 @@ from pathlib import Path
 from typing import Any
 
 
+#: Ways to run the training envs.
+VEC_ENVS = ("subproc", "ray")
+
+
 @dataclass(frozen=True)
 class PPOSettings:
     """Everything ``train.py`` needs; every field can be overridden by a flag.
@@ -21,6 +25,9 @@ class PPOSettings:
         env_id: registered env ID (the ``ego_maps`` observation is added).
         env_options: further ``gymnasium.make`` options (perception, aggregator, ego_maps, task).
         n_envs: parallel envs (``SubprocVecEnv`` when > 1).
+        vec_env: how the envs run: "subproc" (spawned processes on this machine; one env runs
+            in-process) or "ray" (Ray actors, ``agents.ppo.ray_vec_env``).
+        ray_address: with ``vec_env="ray"``: the cluster address ("" starts a local Ray).
         total_steps: environment steps to train for.
         n_steps: rollout length per env and update.
         batch_size, n_epochs, learning_rate, gamma, gae_lambda, clip_range, ent_coef, vf_coef,
@@ -44,6 +51,8 @@ class PPOSettings:
         default_factory=lambda: {"perception": "gt", "aggregator": "ground_truth", "ego_maps": {"pixels": 32}}
     )
     n_envs: int = 2
+    vec_env: str = "subproc"
+    ray_address: str = ""
     total_steps: int = 200_000
     n_steps: int = 256
     batch_size: int = 256
@@ -72,6 +81,8 @@ class PPOSettings:
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
                 raise ValueError(f"PPOSettings.{name} must be a positive int, got {value!r}")
+        if self.vec_env not in VEC_ENVS:
+            raise ValueError(f"PPOSettings.vec_env must be one of {', '.join(VEC_ENVS)}, got {self.vec_env!r}")
         if not 0 < self.learning_rate < 1:
             raise ValueError(f"PPOSettings.learning_rate must be in (0, 1), got {self.learning_rate!r}")
         object.__setattr__(self, "widths", tuple(self.widths))

@@ -19,10 +19,16 @@ from agents.ppo.settings import PPOSettings
 
 
 def make_vec_env(settings: PPOSettings, n_envs: int | None = None, split: str = "train") -> VecEnv:
-    """The training envs: ``SubprocVecEnv`` (spawned workers) for more than one env."""
+    """The training envs: Ray actors (``vec_env="ray"``), else ``SubprocVecEnv`` (spawned
+    workers) for more than one env."""
     import objnav_env  # noqa: F401  (registers the IDs in this process)
 
     count = settings.n_envs if n_envs is None else n_envs
+    if settings.vec_env == "ray":
+        from agents.ppo.ray_vec_env import RayVecEnv
+
+        return RayVecEnv(f"objnav_env:{settings.env_id}", count, {"split": split, **settings.env_kwargs()},
+                         seed=settings.seed, address=settings.ray_address or None)
     return sb3_make_vec_env(
         f"objnav_env:{settings.env_id}",
         n_envs=count,
