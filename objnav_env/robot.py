@@ -78,6 +78,14 @@ class ActionType:
     def motion(self, action: object) -> Motion:  # pragma: no cover - protocol
         raise NotImplementedError
 
+    def keys_to_action(self) -> dict[str, object]:  # pragma: no cover - protocol
+        """Keyboard keys (``w`` forward, ``a``/``d`` turn; combinations as strings) → actions,
+        for ``gymnasium.utils.play``."""
+        raise NotImplementedError
+
+    #: The action to send while no key is pressed (None: there is none, play turn by turn).
+    noop: object = None
+
 
 ACTION_TYPES: Registry[ActionType] = Registry("action type")
 
@@ -114,6 +122,17 @@ class ContinuousAction(ActionType):
         turn_rate = angular * np.deg2rad(self.config.max_angular_speed_deg)
         return Motion(float(speed * self.config.step_duration), float(turn_rate * self.config.step_duration))
 
+    def keys_to_action(self) -> dict[str, object]:
+        def action(linear: float, angular: float) -> np.ndarray:
+            return np.array([linear, angular], dtype=np.float32)
+
+        return {"w": action(1.0, 0.0), "a": action(-1.0, 1.0), "d": action(-1.0, -1.0),
+                "aw": action(1.0, 0.5), "dw": action(1.0, -0.5)}
+
+    @property
+    def noop(self) -> np.ndarray:  # type: ignore[override]
+        return np.array([-1.0, 0.0], dtype=np.float32)  # standing still
+
 
 @ACTION_TYPES.register("discrete")
 class DiscreteAction(ActionType):
@@ -145,6 +164,9 @@ class DiscreteAction(ActionType):
         if key not in self._motions:
             raise ValueError(f"discrete action must be in {{0, 1, 2}}, got {key}")
         return self._motions[key]
+
+    def keys_to_action(self) -> dict[str, object]:
+        return {"w": self.FORWARD, "a": self.TURN_LEFT, "d": self.TURN_RIGHT}
 
 
 def integrate(

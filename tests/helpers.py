@@ -41,3 +41,49 @@ def two_room_parts(with_box: bool = True) -> list[Part]:
     if with_box:
         parts.append(box_part((0.8, 0.5, 0.7), (3.0, 2.0)))
     return parts
+
+
+# --------------------------------------------------------------------------- document mutations
+# For tests that break a decoded JSON document in one place. A path is dotted ("objects.0.size",
+# digits index arrays) or a tuple of keys.
+def _keys(path: str | tuple) -> tuple:
+    if isinstance(path, tuple):
+        return path
+    return tuple(int(k) if k.lstrip("-").isdigit() else k for k in path.split("."))
+
+
+def _parent(doc: dict, keys: tuple):
+    for key in keys[:-1]:
+        doc = doc[key]
+    return doc
+
+
+def set_at(path: str | tuple, value):
+    """A mutation setting the member at ``path`` to ``value``."""
+    keys = _keys(path)
+
+    def mutate(doc: dict) -> None:
+        _parent(doc, keys)[keys[-1]] = value
+
+    return mutate
+
+
+def delete_at(path: str | tuple):
+    """A mutation deleting the member at ``path``."""
+    keys = _keys(path)
+
+    def mutate(doc: dict) -> None:
+        del _parent(doc, keys)[keys[-1]]
+
+    return mutate
+
+
+def rename_at(path: str | tuple, new: str):
+    """A mutation renaming the member at ``path`` to ``new`` (same object)."""
+    keys = _keys(path)
+
+    def mutate(doc: dict) -> None:
+        parent = _parent(doc, keys)
+        parent[new] = parent.pop(keys[-1])
+
+    return mutate

@@ -42,7 +42,7 @@ def test_without_ray_nothing_imports_it():
         "evaluate.main(['--policy', 'shortest_path', '--episodes', '1', '--max-steps', '20', '--no-progress']); "
         "assert 'ray' not in sys.modules, 'ray was imported'"
     )
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    done = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
 
 

@@ -23,15 +23,20 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnv
-from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices, VecEnvObs, VecEnvStepReturn
+from stable_baselines3.common.vec_env.base_vec_env import (
+    VecEnvIndices,
+    VecEnvObs,
+    VecEnvStepReturn,
+)
 
 
 class EnvWorker:
     """One env in a Ray actor (also usable in-process, which the tests use to compare)."""
 
     def __init__(self, env_id: str, env_kwargs: dict[str, Any], rank: int, seed: int | None) -> None:
-        import objnav_env  # noqa: F401  (registers the IDs in this worker)
         from stable_baselines3.common.monitor import Monitor
+
+        import objnav_env  # noqa: F401  (registers the IDs in this worker)
 
         kwargs = {"render_mode": "rgb_array", **env_kwargs}
         self.env = Monitor(gym.make(env_id, **kwargs))

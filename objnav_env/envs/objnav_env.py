@@ -384,6 +384,11 @@ class ObjNavEnv(gym.Env, EzPickle):
             info.update(metrics, metrics=metrics)
         return observation, float(sum(terms.values())), terminated, truncated, info
 
+    def get_keys_to_action(self) -> dict[str, object]:
+        """Keyboard mapping for ``gymnasium.utils.play``: ``w`` forward, ``a`` / ``d`` turn left /
+        right (continuous actions also ``wa`` / ``wd``); see ``examples/play.py``."""
+        return self.actions.keys_to_action()
+
     def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array" or self._episode is None:
             return None

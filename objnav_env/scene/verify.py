@@ -22,7 +22,14 @@ from pathlib import Path
 import numpy as np
 
 from objnav_env.scene.episodes import Episode, EpisodeSet
-from objnav_env.scene.library import SPLITS, SceneAssets, SceneLibrary, dataset_dir, load_split, split_dir
+from objnav_env.scene.library import (
+    SPLITS,
+    SceneAssets,
+    SceneLibrary,
+    dataset_dir,
+    load_split,
+    split_dir,
+)
 from objnav_env.scene.spec import SceneError
 
 #: Largest accepted difference between a stored and a recomputed geodesic distance, metres

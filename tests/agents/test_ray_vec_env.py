@@ -23,9 +23,9 @@ def local_ray():
 
 
 def test_transitions_match_sb3_make_vec_env(local_ray):
-    import objnav_env  # noqa: F401
     from stable_baselines3.common.env_util import make_vec_env
 
+    import objnav_env  # noqa: F401
     from agents.ppo.ray_vec_env import RayVecEnv
 
     reference = make_vec_env("objnav_env:ObjNav-v0", n_envs=2, seed=5, env_kwargs=ENV_KWARGS)
@@ -63,9 +63,9 @@ def test_transitions_match_sb3_make_vec_env(local_ray):
 
 
 def test_ppo_trains_with_ray_env_workers(local_ray, tmp_path):
-    from agents.ppo.training import train
-
     from test_ppo import TINY
+
+    from agents.ppo.training import train
 
     TINY_RAY = {**TINY, "n_envs": 2, "vec_env": "ray", "total_steps": 64, "n_steps": 32}
 

@@ -14,6 +14,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import pytest
+from helpers import delete_at, rename_at, set_at
 
 import objnav_env  # noqa: F401
 from objnav_env.scene.episodes import load_episodes
@@ -23,6 +24,7 @@ from objnav_env.scene.verify import check_split, main
 
 Doc = dict[str, Any]
 SCENES = ("val_000", "val_001")
+_set, _delete, _rename = set_at, delete_at, rename_at
 
 
 def _small_dataset() -> Doc:
@@ -49,38 +51,6 @@ def _write(root: Path, doc: Doc | str) -> Path:
     path = folder / "episodes.json"
     path.write_text(doc if isinstance(doc, str) else json.dumps(doc))
     return path
-
-
-def _at(doc: Doc, dotted: str) -> tuple[Any, Any]:
-    keys = [int(k) if k.lstrip("-").isdigit() else k for k in dotted.split(".")]
-    target = doc
-    for key in keys[:-1]:
-        target = target[key]
-    return target, keys[-1]
-
-
-def _set(dotted: str, value: Any) -> Callable[[Doc], None]:
-    def mutate(doc: Doc) -> None:
-        target, key = _at(doc, dotted)
-        target[key] = value
-
-    return mutate
-
-
-def _delete(dotted: str) -> Callable[[Doc], None]:
-    def mutate(doc: Doc) -> None:
-        target, key = _at(doc, dotted)
-        del target[key]
-
-    return mutate
-
-
-def _rename(dotted: str, new: str) -> Callable[[Doc], None]:
-    def mutate(doc: Doc) -> None:
-        target, key = _at(doc, dotted)
-        target[new] = target.pop(key)
-
-    return mutate
 
 
 def _text(mutate: Callable[[str], str]) -> Callable[[str], str]:

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 import pytest
 import trimesh
+from helpers import delete_at, rename_at, set_at
 
 from objnav_env.scene.io import load_scene, save_scene, scene_from_dict, scene_to_dict
 from objnav_env.scene.spec import (
@@ -144,43 +145,7 @@ def test_json_file_mesh_is_resolved_next_to_scene(scene: Scene, tmp_path: Path) 
 
 # --------------------------------------------------------------------------- broken documents
 Doc = dict[str, Any]
-
-
-def _set(path: str, value: Any) -> Callable[[Doc], None]:
-    """Mutation setting ``doc[a][b]...`` (dotted path, ints index arrays)."""
-    keys = [int(k) if k.isdigit() else k for k in path.split(".")]
-
-    def mutate(doc: Doc) -> None:
-        target = doc
-        for key in keys[:-1]:
-            target = target[key]
-        target[keys[-1]] = value
-
-    return mutate
-
-
-def _delete(path: str) -> Callable[[Doc], None]:
-    keys = [int(k) if k.isdigit() else k for k in path.split(".")]
-
-    def mutate(doc: Doc) -> None:
-        target = doc
-        for key in keys[:-1]:
-            target = target[key]
-        del target[keys[-1]]
-
-    return mutate
-
-
-def _rename(path: str, new: str) -> Callable[[Doc], None]:
-    keys = [int(k) if k.isdigit() else k for k in path.split(".")]
-
-    def mutate(doc: Doc) -> None:
-        target = doc
-        for key in keys[:-1]:
-            target = target[key]
-        target[new] = target.pop(keys[-1])
-
-    return mutate
+_set, _delete, _rename = set_at, delete_at, rename_at
 
 
 def _on_text(mutate: Callable[[str], str]) -> Callable[[str], str]:

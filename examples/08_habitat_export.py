@@ -1,0 +1,43 @@
+"""Export a split as Habitat ObjectNav-v1 episodes (JSON.gz) and read them back.
+
+Positions and rotations are converted to Habitat's frame (y up, agents facing -z); the
+episodes, goals, view points and distances can then be compared with Habitat tooling. The
+geometry stays ours: ``scene_id`` names our scene JSON files.
+
+    python examples/08_habitat_export.py --split val --out runs/examples/habitat
+"""
+
+from __future__ import annotations
+
+import argparse
+import gzip
+import json
+from pathlib import Path
+
+from objnav_env.scene.habitat import export_habitat, import_habitat
+from objnav_env.scene.library import load_split
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--split", default="val")
+    parser.add_argument("--out", type=Path, default=Path("runs/examples/habitat"))
+    args = parser.parse_args()
+
+    ours = load_split(args.split)
+    written = export_habitat(ours, args.out)
+    print(f"wrote {len(written)} files under {args.out / args.split} (split file + one content file per scene)")
+    with gzip.open(written[1], "rt") as stream:
+        episode = json.load(stream)["episodes"][0]
+    print("first Habitat episode:", json.dumps({k: episode[k] for k in ("episode_id", "scene_id", "start_position",
+                                                                       "start_rotation", "object_category", "info")}))
+
+    back = import_habitat(written[0])
+    same = [(e.episode_id, e.target, e.goal_ids) for e in back.episodes] == [
+        (e.episode_id, e.target, e.goal_ids) for e in ours.episodes
+    ]
+    print(f"read back {len(back.episodes)} episodes; ids, targets and goals unchanged: {same}")
+
+
+if __name__ == "__main__":
+    main()

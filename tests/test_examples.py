@@ -1,0 +1,53 @@
+"""Every script in examples/ runs (with small settings) and writes what it says it writes."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).parents[1]
+EXAMPLES = ROOT / "examples"
+
+# script → (arguments given a temporary folder, files it must write there)
+RUNS: dict[str, tuple[list[str], list[str]]] = {
+    "01_make_env.py": (["--steps", "3", "--out", "{tmp}/frame.png"], ["frame.png"]),
+    "02_perception_and_aggregators.py": (["--episodes", "1", "--max-steps", "15"], []),
+    "03_train_ppo.py": (["--steps", "64", "--envs", "1", "--episodes", "1", "--out", "{tmp}/ppo"], ["ppo/latest.zip"]),
+    "04_evaluate.py": (["--episodes", "1", "--max-steps", "20", "--out", "{tmp}/results.json"], ["results.json"]),
+    "06_gymnasium_tools.py": (["--steps", "3", "--videos", "{tmp}/videos"], ["videos/rl-video-episode-0.mp4"]),
+    "07_ray.py": (["--steps", "64", "--episodes", "1", "--out", "{tmp}/ray_ppo"], ["ray_ppo/latest.zip"]),
+    "08_habitat_export.py": (["--out", "{tmp}/habitat"], ["habitat/val/val.json.gz"]),
+    "play.py": (["--quit-after", "2"], []),
+}
+
+
+def _run(script: str, arguments: list[str], tmp: Path) -> subprocess.CompletedProcess:
+    environment = {**os.environ, "SDL_VIDEODRIVER": "dummy", "OMP_NUM_THREADS": "1"}
+    command = [sys.executable, str(EXAMPLES / script), *(a.format(tmp=tmp) for a in arguments)]
+    return subprocess.run(command, cwd=ROOT, env=environment, check=False, capture_output=True, text=True, timeout=600)
+
+
+def test_every_example_is_covered():
+    scripts = {p.name for p in EXAMPLES.glob("*.py")}
+    assert scripts == set(RUNS) | {"05_plot.py"}  # 05 plots 04's output, run below
+
+
+@pytest.mark.parametrize("script", sorted(RUNS))
+def test_example_runs(script, tmp_path):
+    if script == "07_ray.py":
+        pytest.importorskip("ray")
+    if script == "play.py":
+        pytest.importorskip("pygame")
+    arguments, outputs = RUNS[script]
+    done = _run(script, arguments, tmp_path)
+    assert done.returncode == 0, done.stderr[-3000:]
+    for name in outputs:
+        assert (tmp_path / name).is_file(), name
+    if script == "04_evaluate.py":
+        plotted = _run("05_plot.py", [str(tmp_path / "results.json"), "--out", str(tmp_path / "results.png")], tmp_path)
+        assert plotted.returncode == 0, plotted.stderr[-3000:]
+        assert (tmp_path / "results.png").stat().st_size > 1000
