@@ -79,3 +79,15 @@ def test_ray_run_writes_the_same_json_as_the_plain_run(local_ray, tmp_path, argu
     plain, distributed = (json.loads((tmp_path / f"{name}.json").read_text()) for name in ("plain", "ray"))
     assert plain == distributed
     assert len(plain["rows"]) == 2 and all(len(v) == 3 for v in plain["episodes"].values())
+
+
+def test_ray_tasks_match_with_learned_perception_and_a_ppo_policy(local_ray):
+    # Ray workers run torch with one thread; the nets must still give the same actions and maps.
+    from objnav_env.distributed import ray_runner
+    from objnav_env.evaluation import evaluate_methods
+
+    for policy, perception, method in (("frontier", "seg_rgbd", "weighted_averaging"), ("ppo", "seg_rgb", "latest")):
+        common = ("ObjNav-v0", policy, perception, [MethodSpec.parse(method)], "val", 2, {"task": {"max_steps": 60}})
+        plain = evaluate_methods(*common, progress=False)
+        distributed = evaluate_methods(*common, progress=False, runner=ray_runner(progress=False), batch_size=1)
+        assert json.dumps(plain) == json.dumps(distributed), (policy, perception)
