@@ -48,6 +48,18 @@ class CameraPose:
     pitch: float
 
 
+def camera_axes(yaw: float, pitch: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """World-frame unit vectors (3,) of the camera frame's axes: right (+x), down (+y) and
+    forward (+z, the optical axis) of a camera heading ``yaw`` and pitched by ``pitch`` (radians).
+
+    The one definition of the camera frame: rendering (view matrix), projection into the map
+    and visibility culling all use it.
+    """
+    cy, sy = np.cos(yaw), np.sin(yaw)
+    cp, sp = np.cos(pitch), np.sin(pitch)
+    return np.array([sy, -cy, 0.0]), np.array([cy * sp, sy * sp, -cp]), np.array([cy * cp, sy * cp, sp])
+
+
 @dataclass(frozen=True)
 class Frame:
     """One rendered RGB-D + semantic frame.

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from objnav_env.frame import CameraIntrinsics, CameraPose
+from objnav_env.frame import CameraIntrinsics, CameraPose, camera_axes
 from objnav_env.mapping.grid import MapGrid
 from objnav_env.perception.base import PerceptionOutput
 from objnav_env.perception.calibration import normalized_entropy
@@ -80,14 +80,12 @@ class Projector:
         d = depth.ravel()
         valid = np.flatnonzero(d > 0)
         d = d[valid].astype(np.float64)
-        cy, sy = np.cos(pose.yaw), np.sin(pose.yaw)
-        cp, sp = np.cos(pose.pitch), np.sin(pose.pitch)
-        # Camera frame (x right, y down, z forward) → world: right = (sy, -cy, 0),
-        # down = (cy sp, sy sp, -cp), forward = (cy cp, sy cp, sp).
+        right, down, forward = camera_axes(pose.yaw, pose.pitch)
+        # Camera frame (x right, y down, z forward) → world offsets from the camera.
         xc, yc = self._ray_x[valid] * d, self._ray_y[valid] * d
-        dx = xc * sy + yc * (cy * sp) + d * (cy * cp)
-        dy = -xc * cy + yc * (sy * sp) + d * (sy * cp)
-        z = pose.position[2] - yc * cp + d * sp
+        dx = xc * right[0] + yc * down[0] + d * forward[0]
+        dy = xc * right[1] + yc * down[1] + d * forward[1]
+        z = pose.position[2] + yc * down[2] + d * forward[2]  # right[2] = 0
         grid = self.grid
         col = np.floor((dx + (pose.position[0] - grid.origin[0])) / grid.cell_size).astype(np.int64)
         row = np.floor((dy + (pose.position[1] - grid.origin[1])) / grid.cell_size).astype(np.int64)

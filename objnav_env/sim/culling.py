@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from objnav_env.frame import camera_axes
 from objnav_env.scene.meshes import Part
 
 #: Safety margin of the wall test, metres (body boxes grow by it; walls must be nearer by it).
@@ -58,13 +59,6 @@ class Frustum:
     tan_half_v: float
     near: float
     far: float
-
-
-def camera_axes(yaw: float, pitch: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """World-frame unit vectors (3,) of the camera's right, down and forward axes."""
-    cy, sy = np.cos(yaw), np.sin(yaw)
-    cp, sp = np.cos(pitch), np.sin(pitch)
-    return np.array([sy, -cy, 0.0]), np.array([cy * sp, sy * sp, -cp]), np.array([cy * cp, sy * cp, sp])
 
 
 def convex_hull(points: np.ndarray) -> np.ndarray:

@@ -20,7 +20,7 @@ import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
 from objnav_env.categories import CATEGORY_INDEX
-from objnav_env.frame import CameraIntrinsics, CameraPose, Frame
+from objnav_env.frame import CameraIntrinsics, CameraPose, Frame, camera_axes
 from objnav_env.scene.meshes import Part
 from objnav_env.scene.spec import Appearance, Lighting
 from objnav_env.sim.culling import Frustum, VisibilityCuller
@@ -283,10 +283,8 @@ class Simulator:
         """The pybullet view matrix of the camera of a robot at world (x, y) m, heading ``yaw`` rad."""
         pose = self.camera_pose(x, y, yaw)
         eye = np.asarray(pose.position)
-        cp, sp = np.cos(pose.pitch), np.sin(pose.pitch)
-        forward = np.array([np.cos(yaw) * cp, np.sin(yaw) * cp, sp])
-        up = np.array([-np.cos(yaw) * sp, -np.sin(yaw) * sp, cp])
-        return self.client.computeViewMatrix(eye.tolist(), (eye + forward).tolist(), up.tolist())
+        _, down, forward = camera_axes(pose.yaw, pose.pitch)
+        return self.client.computeViewMatrix(eye.tolist(), (eye + forward).tolist(), (-down).tolist())
 
     def frustum(self, x: float, y: float, yaw: float) -> Frustum:
         """The view volume of the camera of a robot at world (x, y) metres, heading ``yaw`` rad."""
