@@ -22,6 +22,8 @@ ROWS: tuple[tuple[str, str, tuple[str, ...], str], ...] = (
     ("Episode files", "scene/test_episodes.py", ("BROKEN_FILES",), "`SceneError` naming the file and the field"),
     ("Episodes their scene cannot run (and broken scene files) at `reset`", "scene/test_episodes.py",
      ("BROKEN_AGAINST_SCENE",), "`SceneError` before anything changes; the next good `reset` works"),
+    ("Habitat ObjectNav-v1 files (import)", "scene/test_habitat.py", ("BAD",),
+     "`SceneError` naming the file (split or content file) and the field"),
     ("Env options at `gymnasium.make`", "envs/test_config_errors.py", ("BAD_CONFIGS",),
      "`ValueError` that lists what is allowed"),
     ("Actions (continuous and discrete)", "envs/test_actions.py", ("CASES",),
