@@ -24,8 +24,8 @@ from objnav_env.perception import PERCEPTION
 from objnav_env.robot import ACTION_TYPES, Motion, Pose2D, integrate
 from objnav_env.scene.episodes import Episode
 from objnav_env.scene.library import SceneAssets, SceneLibrary, load_split, split_dir
-from objnav_env.scene.verify import check_episode
 from objnav_env.scene.navgrid import NavGridConfig
+from objnav_env.scene.verify import check_episode
 from objnav_env.sim.simulator import Simulator
 from objnav_env.task import ObjectNavTask, goal_distance_field
 
