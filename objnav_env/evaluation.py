@@ -96,14 +96,29 @@ def evaluate(
     available = len(env.unwrapped.episodes.episodes)
     if not 1 <= episodes <= available:
         raise ValueError(f"episodes must be in [1, {available}] for this split, got {episodes}")
-    records = []
-    bar = tqdm(range(episodes), desc=" / ".join(labels.values()), disable=not progress)
+    records = run_episodes(env, policy, range(episodes), " / ".join(labels.values()), progress, video_dir, video_episodes)
+    row = {**labels, **summarize(records)}
+    return row, records
+
+
+def run_episodes(
+    env: gym.Env,
+    policy: Any,
+    indices: Sequence[int],
+    description: str,
+    progress: bool = True,
+    video_dir: Path | None = None,
+    video_episodes: int = 0,
+) -> list[dict[str, Any]]:
+    """:func:`run_episode` for each episode index, with a progress bar showing the running SR;
+    films the episodes with an index below ``video_episodes`` into ``video_dir``."""
+    records: list[dict[str, Any]] = []
+    bar = tqdm(indices, desc=description, disable=not progress)
     for index in bar:
         video = video_dir / f"episode_{index:04d}.mp4" if video_dir is not None and index < video_episodes else None
         records.append(run_episode(env, policy, index, video))
         bar.set_postfix(SR=f"{100 * np.mean([r['success'] for r in records]):.1f}%")
-    row = {**labels, **summarize(records)}
-    return row, records
+    return records
 
 
 def format_table(rows: Sequence[dict[str, Any]], columns: Sequence[str] = TABLE_COLUMNS) -> str:
@@ -141,7 +156,7 @@ def write_results(path: Path, rows: Sequence[dict[str, Any]], records: dict[str,
 def method_env_kwargs(spec: MethodSpec, perception: str) -> dict[str, Any]:
     """``gymnasium.make`` options that run one method configuration on its own."""
     kwargs: dict[str, Any] = {
-        "perception": "gt" if spec.aggregator == "ground_truth" else perception,
+        "perception": spec.perception_of(perception),
         "aggregator": spec.aggregator,
         "calibrated": spec.calibrated,
         "uncertainty_found": spec.uncertainty_found,
@@ -220,13 +235,7 @@ def run_job(
                    **method_env_kwargs(spec, job.perception), **job.env_options)
     try:
         policy = POLICIES.build(job.policy, env=env, **job.policy_kwargs)
-        records: list[dict[str, Any]] = []
-        bar = tqdm(job.episodes, desc=job.description, disable=not progress)
-        for index in bar:
-            filmed = video_dir is not None and index < video_episodes
-            records.append(run_episode(env, policy, index, video_dir / f"episode_{index:04d}.mp4" if filmed else None))
-            bar.set_postfix(SR=f"{100 * np.mean([r['success'] for r in records]):.1f}%")
-        return {spec.key: records}
+        return {spec.key: run_episodes(env, policy, job.episodes, job.description, progress, video_dir, video_episodes)}
     finally:
         env.close()
 
@@ -291,8 +300,7 @@ def result_table(jobs: Sequence[EvalJob], records: dict[str, list[dict[str, Any]
     specs = list(dict.fromkeys(spec for job in jobs for spec in job.specs))
     job = jobs[0]
     return [
-        row_labels(job.policy, "gt" if spec.aggregator == "ground_truth" else job.perception, spec)
-        | summarize(records[spec.key])
+        row_labels(job.policy, spec.perception_of(job.perception), spec) | summarize(records[spec.key])
         for spec in specs
     ]
 

@@ -27,7 +27,7 @@ from objnav_env.mapping.aggregators.base import Aggregator
 from objnav_env.mapping.aggregators.methods import MethodSpec, build_aggregator
 from objnav_env.mapping.detections import DetectionCounter
 from objnav_env.mapping.projection import CellObservation, Projector
-from objnav_env.metrics import EpisodeTracker, summarize
+from objnav_env.metrics import EpisodeTracker
 from objnav_env.perception.ground_truth import GroundTruthPerception
 
 #: Which gathered cells a row reads.
@@ -64,7 +64,7 @@ class Row:
 
     @classmethod
     def build(cls, spec: MethodSpec, perception: str, overrides: Mapping[str, Any] | None = None, key: str | None = None) -> Row:
-        row_perception = "gt" if spec.aggregator == "ground_truth" else perception
+        row_perception = spec.perception_of(perception)
         aggregator = build_aggregator(spec, row_perception, overrides)
         return cls(key or spec.key, spec, row_perception, aggregator, stream_of(spec))
 
@@ -202,9 +202,3 @@ def evaluate_shared(
         bar.set_postfix(best_SR=f"{100 * best:.1f}%")
     return records
 
-
-def result_rows(rows: Sequence[Row], records: Mapping[str, list[dict[str, Any]]], policy: str) -> list[dict[str, Any]]:
-    """Summary table rows in the paper's format (see :func:`objnav_env.evaluation.row_labels`)."""
-    from objnav_env.evaluation import row_labels
-
-    return [row_labels(policy, row.perception, row.spec) | summarize(records[row.key]) for row in rows]

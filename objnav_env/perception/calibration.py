@@ -271,14 +271,16 @@ class Calibration:
             ValueError: if it is not valid JSON, lacks or adds fields, or holds NaN / out-of-range values.
         """
         path = Path(path)
-        hint = f"regenerate it with `{REGENERATE.format(model='NAME')}`"
+        # A shipped file is named <model>.calibration.json; its "model" field says so too.
+        model = path.name.removesuffix(".calibration.json") if path.name.endswith(".calibration.json") else "NAME"
+        hint = f"regenerate it with `{REGENERATE.format(model=model)}`"
         if not path.is_file():
             raise FileNotFoundError(f"calibration file {path} not found; {hint}")
         try:
             data = json.loads(path.read_text())
             if not isinstance(data, dict):
                 raise ValueError(f"expected a JSON object, got {type(data).__name__}")
-            hint = f"regenerate it with `{REGENERATE.format(model=data.get('model') or 'NAME')}`"
+            hint = f"regenerate it with `{REGENERATE.format(model=data.get('model') or model)}`"
             names = {field.name for field in fields(cls)}
             if set(data) != names:
                 raise ValueError(f"fields {sorted(data)} differ from {sorted(names)}")

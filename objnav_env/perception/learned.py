@@ -7,7 +7,6 @@ temperature ``weights/seg_rgbd.calibration.json`` (``T = 1`` with
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +15,13 @@ import torch
 from objnav_env.categories import CATEGORY_INDEX
 from objnav_env.frame import Frame
 from objnav_env.perception.base import PerceptionOutput
-from objnav_env.perception.networks import ARCHITECTURES, MODELS, fold_batch_norms, to_tensors
+from objnav_env.perception.calibration import Calibration
+from objnav_env.perception.networks import (
+    ARCHITECTURES,
+    MODELS,
+    fold_batch_norms,
+    to_tensors,
+)
 
 WEIGHTS_DIR = Path(__file__).parent / "weights"
 
@@ -68,16 +73,7 @@ def load_temperature(name: str, folder: Path = WEIGHTS_DIR) -> float:
             f"{path}: model {name!r} has not been calibrated; fit its temperature with "
             f"`python -m objnav_env.perception.calibrate --model {name}`, or use calibrated=False (T = 1)"
         )
-    try:
-        temperature = float(json.loads(path.read_text())["temperature"])
-    except (ValueError, KeyError, TypeError) as error:
-        raise ValueError(
-            f"{path}: corrupt calibration file ({error}); regenerate with "
-            f"`python -m objnav_env.perception.calibrate --model {name}`"
-        ) from None
-    if not (np.isfinite(temperature) and temperature > 0):
-        raise ValueError(f"{path}: temperature must be a positive number, got {temperature}")
-    return temperature
+    return Calibration.from_json(path).temperature
 
 
 class LearnedSegmentation:

@@ -155,10 +155,9 @@ def load_episodes(path: str | Path) -> EpisodeSet:
     data = decode_json(read_text(path), path)
     try:
         V.check_header(data, EPISODES_FORMAT, (EPISODES_VERSION,))
-        document = EPISODES_DOCUMENT(data, V.ROOT)
+        return EPISODES_DOCUMENT(data, V.ROOT)
     except V.FieldError as error:
         raise SceneError(error.message, path=path, field=error.field) from None
-    return EpisodeSet(document["split"], document["goals"], document["episodes"])
 
 
 # --------------------------------------------------------------------------- schema
@@ -221,15 +220,19 @@ def _check_document(values: dict, where: str) -> None:
         listed = sorted(g["instance_id"] for g in goals[episode.scene][episode.target])
         if sorted(episode.goal_ids) != listed:
             raise V.FieldError(f"expected the ids of the scene's {episode.target} goals, {listed}", f"{at}.goal_ids")
-    values["goals"] = {
+
+
+def _episode_set(format: str, version: int, split: str, goals: dict, episodes: tuple[Episode, ...]) -> EpisodeSet:
+    """The checked document as an :class:`EpisodeSet` (goals become :class:`Goal` tuples)."""
+    del format, version  # checked by the header fields
+    by_scene = {
         scene: {
-            category: tuple(
-                Goal(g["instance_id"], category, g["position"], g["view_points"]) for g in entries
-            )
+            category: tuple(Goal(g["instance_id"], category, g["position"], g["view_points"]) for g in entries)
             for category, entries in by_category.items()
         }
         for scene, by_category in goals.items()
     }
+    return EpisodeSet(split, by_scene, episodes)
 
 
 EPISODES_DOCUMENT = V.record(
@@ -239,5 +242,6 @@ EPISODES_DOCUMENT = V.record(
         V.Field("goals", _GOALS),
         V.Field("episodes", V.array(_EPISODE)),
     ),
-    check=_check_document,
+    _episode_set,
+    _check_document,
 )

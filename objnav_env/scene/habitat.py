@@ -366,7 +366,7 @@ class _ImportState:
             self._add_episode(value, V.join("episodes", index))
 
     def _add_goals(self, value: Any, where: str) -> None:
-        _object(value, where)
+        V.json_object(value, where)
         for key, entries in value.items():
             at = V.join(where, key)
             category = next((c for c in TARGET_CATEGORIES if key.endswith(f"_{c}")), None)
@@ -397,7 +397,7 @@ class _ImportState:
             self.goals.setdefault(scene, {})[category] = goals
 
     def _add_episode(self, value: Any, where: str) -> None:
-        _object(value, where)
+        V.json_object(value, where)
         raw_id = _member(value, "episode_id", where)
         if isinstance(raw_id, int) and not isinstance(raw_id, bool):
             episode_id = str(raw_id)
@@ -409,7 +409,7 @@ class _ImportState:
         hx, _, hz = _VECTOR3(_member(value, "start_position", where), V.join(where, "start_position"))
         yaw = _yaw(_member(value, "start_rotation", where), V.join(where, "start_rotation"))
         at_info = V.join(where, "info")
-        info = _object(_member(value, "info", where), at_info)
+        info = V.json_object(_member(value, "info", where), at_info)
         geodesic = _DISTANCE(_member(info, "geodesic_distance", at_info), V.join(at_info, "geodesic_distance"))
         euclidean = _DISTANCE(_member(info, "euclidean_distance", at_info), V.join(at_info, "euclidean_distance"))
         at_category = V.join(where, "object_category")
@@ -466,7 +466,7 @@ def _parse_goals(entries: Any, where: str, category: str) -> tuple[Goal, ...]:
     goals = []
     for index, entry in enumerate(entries):
         at = V.join(where, index)
-        _object(entry, at)
+        V.json_object(entry, at)
         position = from_habitat_position(_VECTOR3(_member(entry, "position", at), V.join(at, "position")))
         object_id = V.integer(low=1)(_member(entry, "object_id", at), V.join(at, "object_id"))
         at_category = V.join(at, "object_category")
@@ -479,9 +479,9 @@ def _parse_goals(entries: Any, where: str, category: str) -> tuple[Goal, ...]:
         points = []
         for number, view in enumerate(views):
             at_view = V.join(at_views, number)
-            _object(view, at_view)
+            V.json_object(view, at_view)
             at_state = V.join(at_view, "agent_state")
-            state = _object(_member(view, "agent_state", at_view), at_state)
+            state = V.json_object(_member(view, "agent_state", at_view), at_state)
             vx, vy, _ = from_habitat_position(
                 _VECTOR3(_member(state, "position", at_state), V.join(at_state, "position"))
             )
@@ -498,7 +498,7 @@ def _check_top_level(document: Any, where: str) -> bool:
     """Check the shape every split and content file shares; True if it lists episodes."""
     if not isinstance(document, dict):
         raise V.FieldError(f"expected a JSON object at the top level, got {V.describe(document)}", where)
-    _object(document, where)
+    V.json_object(document, where)
     episodes = _member(document, "episodes", where)
     if not isinstance(episodes, list):
         raise V.FieldError(f"expected an array, got {V.describe(episodes)}", V.join(where, "episodes"))
@@ -506,14 +506,6 @@ def _check_top_level(document: Any, where: str) -> bool:
         if name in document:
             _CATEGORY_MAP(document[name], V.join(where, name))
     return bool(episodes)
-
-
-def _object(value: Any, where: str) -> dict[str, Any]:
-    if not isinstance(value, dict):
-        raise V.FieldError(f"expected an object, got {V.describe(value)}", where)
-    for key in getattr(value, "duplicates", ()):
-        raise V.FieldError("key appears more than once in this object; keep one", V.join(where, key))
-    return value
 
 
 def _member(value: dict[str, Any], key: str, where: str) -> Any:

@@ -190,14 +190,25 @@ def array(item: Parser) -> Parser:
     return parse
 
 
+def no_duplicate_keys(value: dict, where: str) -> None:
+    """Refuse an object that had a key more than once (see :class:`JsonObject`)."""
+    for key in getattr(value, "duplicates", ()):
+        raise FieldError("key appears more than once in this object; keep one", join(where, key))
+
+
+def json_object(value: Any, where: str) -> dict:
+    """``value`` if it is a JSON object without repeated keys."""
+    if not isinstance(value, dict):
+        raise FieldError(f"expected an object, got {describe(value)}", where)
+    no_duplicate_keys(value, where)
+    return value
+
+
 def mapping(key: Parser, value: Parser) -> Parser:
     """A JSON object with free keys (each checked by ``key``), returned as a dict."""
 
     def parse(data: Any, where: str) -> dict:
-        if not isinstance(data, dict):
-            raise FieldError(f"expected an object, got {describe(data)}", where)
-        for name in getattr(data, "duplicates", ()):
-            raise FieldError("key appears more than once in this object; keep one", join(where, name))
+        json_object(data, where)
         return {key(name, join(where, name)): value(item, join(where, name)) for name, item in data.items()}
 
     return parse
@@ -241,8 +252,7 @@ def record(fields: tuple[Field, ...], build: Callable[..., Any] | None = None, c
     def parse(value: Any, where: str) -> Any:
         if not isinstance(value, dict):
             raise FieldError(f"expected an object with fields {', '.join(names)}; got {describe(value)}", where)
-        for key in getattr(value, "duplicates", ()):
-            raise FieldError("key appears more than once in this object; keep one", join(where, key))
+        no_duplicate_keys(value, where)
         for key in value:
             if key not in names:
                 raise FieldError(

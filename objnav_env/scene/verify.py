@@ -16,10 +16,10 @@ Usage::
 from __future__ import annotations
 
 import argparse
-from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+from rich.progress import track
 
 from objnav_env.scene.episodes import Episode, EpisodeSet
 from objnav_env.scene.library import (
@@ -111,12 +111,7 @@ def check_split(split: str, root: Path | None = None, progress: bool = False) ->
     path = split_dir(split, root) / "episodes.json"
     fields: dict[tuple[str, str], np.ndarray] = {}
     ordered = sorted(range(len(episodes.episodes)), key=lambda i: episodes.episodes[i].scene)
-    iterator: Sequence[int] | object = ordered
-    if progress:
-        from rich.progress import track
-
-        iterator = track(ordered, description=f"checking {split}")
-    for index in iterator:  # type: ignore[union-attr]
+    for index in track(ordered, description=f"checking {split}", disable=not progress):
         episode = episodes.episodes[index]
         assets = library.get(split, episode.scene)
         key = (episode.scene, episode.target)

@@ -17,7 +17,7 @@ BAD_CONFIGS: list[tuple[str, dict, str]] = [
     ("option_typo", {"perceptoin": "gt"}, "did you mean 'perception'.*known: split, perception"),
     ("unknown_perception", {"perception": "segformer"}, "known: detector, gt, noisy, seg_rgb, seg_rgbd"),
     ("perception_not_string", {"perception": 3}, "known: detector, gt"),
-    ("unknown_aggregator", {"aggregator": "median"}, "known: .*averaging.*latest"),
+    ("unknown_aggregator", {"aggregator": "median"}, "known: averaging, ground_truth, hits_views, latest"),
     ("aggregator_typo", {"aggregator": "log_odd"}, "did you mean 'log_odds'"),
     ("unknown_observation", {"observation": "maps"}, "known: camera, ego_maps"),
     ("unknown_action_type", {"action_type": "joystick"}, "known: continuous, discrete"),

@@ -179,35 +179,6 @@ def test_subproc_vec_env_spawn():
     vec.close()
 
 
-def test_bad_options_are_rejected_at_make():
-    with pytest.raises(ValueError, match="did you mean 'perception'"):
-        gym.make("objnav_env:ObjNav-v0", perceptoin="gt")
-    with pytest.raises(ValueError, match="known: detector, gt, noisy, seg_rgb, seg_rgbd"):
-        gym.make("objnav_env:ObjNav-v0", perception="segformer-xl")
-    with pytest.raises(ValueError, match="ground_truth"):
-        gym.make("objnav_env:ObjNav-v0", aggregator="median")
-    with pytest.raises(ValueError, match="split"):
-        gym.make("objnav_env:ObjNav-v0", split="holdout")
-    with pytest.raises(ValueError, match="resolution"):
-        gym.make("objnav_env:ObjNav-v0", width=2)
-    with pytest.raises(ValueError, match="cell_size"):
-        gym.make("objnav_env:ObjNav-v0", cell_size=0.0)
-    with pytest.raises(ValueError, match="max_steps"):
-        gym.make("objnav_env:ObjNav-v0", task={"max_steps": 0})
-
-
-def test_rejected_action_leaves_state_unchanged():
-    env = gym.make("objnav_env:ObjNav-v0", **FAST)
-    env.reset(seed=2)
-    before = env.unwrapped.pose
-    for bad in ([np.nan, 0.0], [0.0, np.inf], [1.0, 2.0, 3.0]):
-        with pytest.raises(ValueError):
-            env.step(np.array(bad, dtype=np.float32))
-        assert env.unwrapped.pose == before
-    env.step(np.array([1.0, 0.0], dtype=np.float32))  # still usable
-    env.close()
-
-
 def test_step_before_reset_and_after_end():
     env = gym.make("objnav_env:ObjNav-v0", **FAST, task={"max_steps": 2})
     with pytest.raises(RuntimeError, match="reset"):

@@ -56,6 +56,11 @@ class MethodSpec:
     def uses_probabilities(self) -> bool:
         return AGGREGATORS.get(self.aggregator).params_type not in _LABEL_ONLY  # type: ignore[attr-defined]
 
+    def perception_of(self, perception: str) -> str:
+        """The perception this configuration runs on when ``perception`` is asked for:
+        ``ground_truth`` always reads ground-truth semantics (``gt``)."""
+        return "gt" if self.aggregator == "ground_truth" else perception
+
     @property
     def key(self) -> str:
         """Row name, e.g. ``averaging/uncalibrated`` or ``weighted_averaging/complement``."""
