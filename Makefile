@@ -14,7 +14,7 @@ test-slow: setup
 	.venv/bin/python -m pytest -q -m slow
 
 dataset: setup
-	.venv/bin/python -m objnav_env.scene.build --out scenes
+	.venv/bin/python -m objnav_env.pipelines.build_dataset --out scenes
 
 bench: setup
 	.venv/bin/python benchmarks/performance.py --out docs/results/performance.json
@@ -29,5 +29,5 @@ tables: setup
 
 # Re-fit Stubborn's classifiers and re-tune every method (writes objnav_env/mapping/aggregators/tuned/).
 tune: setup
-	for m in noisy seg_rgb seg_rgbd; do .venv/bin/python -m objnav_env.mapping.stubborn_fit --perception $$m || exit 1; done
-	for m in $(MODELS); do .venv/bin/python -m objnav_env.mapping.tune --perception $$m || exit 1; done
+	for m in noisy seg_rgb seg_rgbd; do .venv/bin/python -m objnav_env.pipelines.fit_stubborn --perception $$m || exit 1; done
+	for m in $(MODELS); do .venv/bin/python -m objnav_env.pipelines.tune_methods --perception $$m || exit 1; done

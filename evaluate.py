@@ -18,8 +18,8 @@ import argparse
 from pathlib import Path
 
 import objnav_env
-from agents import POLICIES
-from objnav_env.evaluation import (
+from objnav_env.agents import POLICIES
+from objnav_env.evaluation.jobs import (
     PAPER_COLUMNS,
     evaluate_methods,
     format_table,
@@ -90,7 +90,7 @@ def main(argv: list[str] | None = None) -> None:
         specs = [MethodSpec.parse(args.aggregator)]
     runner = None
     if args.ray is not None:
-        from objnav_env.distributed import ray_runner
+        from objnav_env.evaluation.distributed import ray_runner
 
         runner = ray_runner(args.ray or None, progress=not args.no_progress)
     hook = _map_figures(args.figures, args.figure_episodes, args.perception) if args.figures else None
@@ -120,7 +120,7 @@ def main(argv: list[str] | None = None) -> None:
         csv_path = write_results(args.out, rows, keyed)
         print(f"wrote {args.out} and {csv_path}")
     if args.figures and args.aggregators:
-        from objnav_env.plots import plot_perception_gap
+        from objnav_env.evaluation.plots import plot_perception_gap
 
         if any(r["perception"] != "gt" for r in rows):
             plot_perception_gap(rows, args.figures / "perception_gap.png")
@@ -130,7 +130,7 @@ def main(argv: list[str] | None = None) -> None:
 def _map_figures(folder: Path, episodes: int, perception: str):
     """An ``on_episode_end`` hook drawing Fig. 4 for the first episodes: GT semantics, the
     best uncertainty-aware method's map (weighted averaging if run) and its uncertainty."""
-    from objnav_env.plots import plot_map_triptych
+    from objnav_env.evaluation.plots import plot_map_triptych
 
     preference = ("weighted_averaging", "averaging", "log_odds", "latest_filtered", "latest", "hits_views", "skill_fusion")
 

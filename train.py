@@ -6,7 +6,7 @@ Examples:
     python train.py --out runs/ppo/gt --resume runs/ppo/gt/latest.zip  # continue a run
     python train.py --config agents/ppo/checkpoints/ppo_gt.json --out runs/ppo/again
 
-Every field of ``agents.ppo.settings.PPOSettings`` is a flag (``--n-envs 2``,
+Every field of ``objnav_env.agents.ppo.settings.PPOSettings`` is a flag (``--n-envs 2``,
 ``--learning-rate 1e-4``, ...); a ``--config`` JSON sets them first, flags override it.
 TensorBoard logs go to ``OUT/tensorboard`` (``tensorboard --logdir OUT/tensorboard``).
 """
@@ -18,7 +18,7 @@ import json
 from dataclasses import fields
 from pathlib import Path
 
-from agents.ppo.settings import PPOSettings
+from objnav_env.agents.ppo.settings import PPOSettings
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -46,7 +46,7 @@ def main(argv: list[str] | None = None) -> None:
         settings = PPOSettings.from_dict(values)
     except ValueError as error:
         parser.error(str(error))
-    from agents.ppo.training import train
+    from objnav_env.pipelines.train_ppo import train
 
     train(settings, args.out, init=args.init, resume=args.resume, progress=not args.no_progress, evaluate=not args.no_eval)
     print(f"wrote {args.out}/latest.zip")

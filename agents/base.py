@@ -1,4 +1,4 @@
-"""The policy interface shared by the expert, baselines and learned agents."""
+"""The policy interface shared by the expert, baselines and learned objnav_env.agents."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ from typing import Any, Protocol
 
 import gymnasium as gym
 
-from objnav_env.registry import Registry
+from objnav_env.core.registry import Registry
 
 
 class Policy(Protocol):

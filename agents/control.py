@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from objnav_env.robot import (
+from objnav_env.task.robot import (
     ContinuousAction,
     DiscreteAction,
     Pose2D,

@@ -16,10 +16,10 @@ import time
 
 import numpy as np
 
-from agents import POLICIES
-from objnav_env.categories import category_index
+from objnav_env.agents import POLICIES
+from objnav_env.core.categories import category_index
 from objnav_env.mapping.aggregators.methods import PAPER_ROWS
-from objnav_env.shared_trajectory import Row, evaluate_shared, rollout, shared_env
+from objnav_env.evaluation.shared import Row, evaluate_shared, rollout, shared_env
 
 
 def per_frame_costs(perception: str, episodes: int, steps: int, verbose: bool = True) -> dict[str, float]:

@@ -32,8 +32,8 @@ import gymnasium as gym
 import numpy as np
 
 import objnav_env  # noqa: F401  (registers the IDs)
-from objnav_env.scene.io import load_scene
-from objnav_env.scene.library import SPLITS, load_split, split_dir
+from objnav_env.scene.io.scenes import load_scene
+from objnav_env.scene.dataset.library import SPLITS, load_split, split_dir
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from aggregators import per_frame_costs, shared_ratio
@@ -241,7 +241,7 @@ def main() -> None:
         process, per_env = env_memory_mb(perception)
         table.add(f"resident memory, process with one {perception} env", process, "MB", None, "<= 300" if perception == "gt" else "")
         table.add(f"resident memory, each further {perception} env", per_env, "MB")
-    from agents.ppo.settings import PPOSettings
+    from objnav_env.agents.ppo.settings import PPOSettings
 
     settings = PPOSettings.load(Path("agents/ppo/checkpoints/ppo_gt.json"))
     for n in (1, 2):

@@ -13,8 +13,8 @@ import argparse
 import time
 from dataclasses import replace
 
-from agents.ppo.settings import PPOSettings
-from agents.ppo.training import make_model, make_vec_env
+from objnav_env.agents.ppo.settings import PPOSettings
+from objnav_env.pipelines.train_ppo import make_model, make_vec_env
 
 
 def steps_per_second(settings: PPOSettings, steps: int) -> float:
@@ -44,7 +44,7 @@ def main() -> None:
         print(f"{n} env(s): {rates[n]:.1f} PPO steps/s")
     print(f"2 envs / 1 env: {rates[2] / rates[1]:.2f}")
     if args.ray:
-        from objnav_env.distributed import init_ray
+        from objnav_env.evaluation.distributed import init_ray
 
         init_ray(num_cpus=2)
         ray_rate = steps_per_second(replace(base, n_envs=2, n_steps=base.n_steps, vec_env="ray"), args.steps)

@@ -12,8 +12,8 @@ import argparse
 
 import gymnasium as gym
 
-from agents import POLICIES
-from objnav_env.evaluation import run_episode
+from objnav_env.agents import POLICIES
+from objnav_env.evaluation.jobs import run_episode
 from objnav_env.mapping.aggregators import AGGREGATORS
 from objnav_env.perception import PERCEPTION
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from objnav_env.evaluation import (
+from objnav_env.evaluation.jobs import (
     PAPER_COLUMNS,
     evaluate_methods,
     format_table,
@@ -35,7 +35,7 @@ def main() -> None:
     specs = [MethodSpec.parse(key) for key in args.methods.split(",")]
     runner = None
     if args.ray:
-        from objnav_env.distributed import ray_runner
+        from objnav_env.evaluation.distributed import ray_runner
 
         runner = ray_runner(progress=False)
     rows, records = evaluate_methods("ObjNav-v0", args.policy, args.perception, specs, "val", args.episodes,

@@ -11,10 +11,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from agents.ppo.settings import PPOSettings
-from agents.ppo.training import train
-from objnav_env.distributed import init_ray, ray_runner
-from objnav_env.evaluation import PAPER_COLUMNS, evaluate_methods, format_table
+from objnav_env.agents.ppo.settings import PPOSettings
+from objnav_env.pipelines.train_ppo import train
+from objnav_env.evaluation.distributed import init_ray, ray_runner
+from objnav_env.evaluation.jobs import PAPER_COLUMNS, evaluate_methods, format_table
 from objnav_env.mapping.aggregators.methods import MethodSpec
 
 

@@ -14,8 +14,8 @@ import gzip
 import json
 from pathlib import Path
 
-from objnav_env.scene.habitat import export_habitat, import_habitat
-from objnav_env.scene.library import load_split
+from objnav_env.scene.dataset.habitat import export_habitat, import_habitat
+from objnav_env.scene.dataset.library import load_split
 
 
 def main() -> None:

@@ -37,8 +37,8 @@ def _register() -> None:
 
 
 def load_scene(path):  # noqa: ANN001, ANN201 - re-exported with its own docstring
-    """Load a scene file (see :func:`objnav_env.scene.io.load_scene`)."""
-    from objnav_env.scene.io import load_scene as _load
+    """Load a scene file (see :func:`objnav_env.scene.io.scenes.load_scene`)."""
+    from objnav_env.scene.io.scenes import load_scene as _load
 
     return _load(path)
 

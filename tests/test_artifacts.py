@@ -14,10 +14,10 @@ import torch
 from objnav_env.mapping.aggregators.methods import MethodSpec, build_aggregator
 from objnav_env.perception.learned import WEIGHTS_DIR, LearnedSegmentation
 
-TRAIN = "objnav_env.perception.train --model seg_rgbd"
-CALIBRATE = "objnav_env.perception.calibrate --model seg_rgbd"
-TUNE = "objnav_env.mapping.tune --perception noisy"
-FIT = "objnav_env.mapping.stubborn_fit"
+TRAIN = "objnav_env.pipelines.train_perception --model seg_rgbd"
+CALIBRATE = "objnav_env.pipelines.calibrate_perception --model seg_rgbd"
+TUNE = "objnav_env.pipelines.tune_methods --perception noisy"
+FIT = "objnav_env.pipelines.fit_stubborn"
 RETRAIN = "train.py"
 
 
@@ -91,7 +91,7 @@ def _stubborn(text: str | None) -> Callable[[Path], object]:
 
 def _ppo(write: Callable[[Path], None] | None, settings_only: bool = False) -> Callable[[Path], object]:
     def load(tmp: Path) -> object:
-        from agents.ppo.policy import CHECKPOINT_DIR, PPOPolicy, required_env_options
+        from objnav_env.agents.ppo.policy import CHECKPOINT_DIR, PPOPolicy, required_env_options
 
         for suffix in (".zip", ".json"):
             shutil.copy(CHECKPOINT_DIR / f"ppo_gt{suffix}", tmp / f"ppo_gt{suffix}")

@@ -1,6 +1,6 @@
 import pytest
 
-from objnav_env.metrics import EpisodeTracker, summarize
+from objnav_env.core.metrics import EpisodeTracker, summarize
 
 
 def test_spl_and_soft_spl():

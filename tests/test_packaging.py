@@ -33,7 +33,7 @@ def test_wheel_ships_scenes_and_finds_them(tmp_path):
     target = tmp_path / "site"
     zipfile.ZipFile(wheel).extractall(target)
     script = (
-        "import objnav_env, objnav_env.scene.library as l; "
+        "import objnav_env, objnav_env.scene.dataset.library as l; "
         "d = l.dataset_dir(); print(d); assert str(d).startswith(%r), d; "
         "print(len(l.load_split('val').episodes))" % str(target)
     )

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from objnav_env.evaluation import evaluate_methods
+from objnav_env.evaluation.jobs import evaluate_methods
 from objnav_env.mapping.aggregators.methods import MethodSpec
-from objnav_env.shared_trajectory import Row, evaluate_shared, shared_env
+from objnav_env.evaluation.shared import Row, evaluate_shared, shared_env
 
 METHODS = [MethodSpec.parse(k) for k in ("ground_truth", "latest", "hits_views", "skill_fusion", "averaging", "weighted_averaging/complement")]
 OPTIONS = {"task": {"max_steps": 80}}
@@ -30,7 +30,7 @@ def test_shared_rollout_equals_separate_rollouts(perception):
 def test_shared_rollout_needs_an_env_that_does_not_end_on_found():
     import gymnasium as gym
 
-    from agents import POLICIES
+    from objnav_env.agents import POLICIES
 
     env = gym.make("objnav_env:ObjNav-v0", split="val")
     with pytest.raises(ValueError, match="end_on_found"):
@@ -40,7 +40,7 @@ def test_shared_rollout_needs_an_env_that_does_not_end_on_found():
 
 def test_row_keys_must_be_unique():
     env = shared_env(split="val", task={"max_steps": 5})
-    from agents import POLICIES
+    from objnav_env.agents import POLICIES
 
     rows = [Row.build(MethodSpec("latest"), "gt"), Row.build(MethodSpec("latest"), "gt")]
     with pytest.raises(ValueError, match="unique"):
@@ -49,7 +49,7 @@ def test_row_keys_must_be_unique():
 
 
 def test_a_policy_that_depends_on_perception_cannot_share_a_rollout():
-    from agents import POLICIES
+    from objnav_env.agents import POLICIES
     @POLICIES.register("_test_random")
     class RandomWalk:
         def __init__(self, env):

@@ -9,7 +9,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from agents.base import POLICIES, unwrap
+from objnav_env.agents.base import POLICIES, unwrap
 
 #: Shipped checkpoints: ``<name>.zip`` (SB3), ``<name>.json`` (its PPOSettings), ``<name>.md`` (card).
 CHECKPOINT_DIR = Path(__file__).parent / "checkpoints"

@@ -26,7 +26,7 @@ class PPOSettings:
         env_options: further ``gymnasium.make`` options (perception, aggregator, ego_maps, task).
         n_envs: parallel envs (``SubprocVecEnv`` when > 1).
         vec_env: how the envs run: "subproc" (spawned processes on this machine; one env runs
-            in-process) or "ray" (Ray actors, ``agents.ppo.ray_vec_env``).
+            in-process) or "ray" (Ray actors, ``objnav_env.pipelines.ray_vec_env``).
         ray_address: with ``vec_env="ray"``: the cluster address ("" starts a local Ray).
         total_steps: environment steps to train for.
         n_steps: rollout length per env and update.

@@ -10,8 +10,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.utils import EzPickle
 
-from objnav_env.categories import category_index
-from objnav_env.config import EnvConfig
+from objnav_env.core.categories import category_index
+from objnav_env.envs.config import EnvConfig
 from objnav_env.envs import rendering
 from objnav_env.envs.observations import OBSERVATIONS
 from objnav_env.mapping.aggregators.methods import build_aggregator
@@ -19,15 +19,15 @@ from objnav_env.mapping.detections import DetectionCounter, footprint_box
 from objnav_env.mapping.geometry import GeometryMap
 from objnav_env.mapping.grid import MapGrid
 from objnav_env.mapping.projection import Projector
-from objnav_env.metrics import EpisodeTracker
+from objnav_env.core.metrics import EpisodeTracker
 from objnav_env.perception import PERCEPTION
-from objnav_env.robot import ACTION_TYPES, Motion, Pose2D, integrate
-from objnav_env.scene.episodes import Episode
-from objnav_env.scene.library import SceneAssets, SceneLibrary, load_split, split_dir
-from objnav_env.scene.navgrid import NavGridConfig
-from objnav_env.scene.verify import check_episode
+from objnav_env.task.robot import ACTION_TYPES, Motion, Pose2D, integrate
+from objnav_env.scene.dataset.episodes import Episode
+from objnav_env.scene.dataset.library import SceneAssets, SceneLibrary, load_split, split_dir
+from objnav_env.scene.navigation.navgrid import NavGridConfig
+from objnav_env.scene.dataset.verify import check_episode
 from objnav_env.sim.simulator import Simulator
-from objnav_env.task import ObjectNavTask, goal_distance_field
+from objnav_env.task.objectnav import ObjectNavTask, goal_distance_field
 
 _FIELD_CACHE = 16
 #: Frames (and deterministic perception outputs) kept per scene for exactly repeated poses:
@@ -96,7 +96,7 @@ class ObjNavEnv(gym.Env, EzPickle):
     ``gymnasium.make("objnav_env:ObjNav-v0", split="val", perception="gt",
     aggregator="ground_truth", action_type="continuous", width=160, height=120,
     cell_size=0.05, renderer="tiny", render_mode="rgb_array")``; see
-    :class:`~objnav_env.config.EnvConfig` for all options.
+    :class:`~objnav_env.envs.config.EnvConfig` for all options.
 
     ## Version History
 
@@ -154,7 +154,7 @@ class ObjNavEnv(gym.Env, EzPickle):
 
     @property
     def last_frame(self):
-        """The :class:`~objnav_env.frame.Frame` rendered by the last reset or step."""
+        """The :class:`~objnav_env.core.frame.Frame` rendered by the last reset or step."""
         if self._episode is None:
             raise RuntimeError("call reset() first")
         return self._frame

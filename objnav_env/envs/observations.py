@@ -7,7 +7,7 @@
   float vector: the goal category one-hot (6), the last motion (forward distance as a
   fraction of the largest step, rotation as a fraction of the largest turn) and the
   collision flag of the last step. With ``ego_maps.frontier_hint`` it also carries the plan
-  of a :class:`~objnav_env.mapping.frontier.FrontierPlanner` run on the same map (6 more
+  of a :class:`~objnav_env.mapping.frontier_planner.FrontierPlanner` run on the same map (6 more
   values: initial look-around flag, has-waypoint flag, cos and sin of the waypoint's
   bearing from the heading, its distance as a fraction of the lookahead, and whether it
   leads to a mapped target): classical exploration as a hint a learned policy may follow
@@ -21,11 +21,11 @@ from typing import Any, Protocol
 import numpy as np
 from gymnasium import spaces
 
-from objnav_env.categories import TARGET_CATEGORIES
+from objnav_env.core.categories import TARGET_CATEGORIES
 from objnav_env.mapping.egomaps import EgoMapConfig, EgoMaps
-from objnav_env.mapping.frontier import FrontierPlanner
-from objnav_env.registry import Registry
-from objnav_env.robot import wrap_angle
+from objnav_env.mapping.frontier_planner import FrontierPlanner
+from objnav_env.core.registry import Registry
+from objnav_env.task.robot import wrap_angle
 
 #: |gps| bound, metres (apartments are far smaller).
 GPS_RANGE = 100.0

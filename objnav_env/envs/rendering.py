@@ -5,7 +5,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from objnav_env.categories import CATEGORIES
+from objnav_env.core.categories import CATEGORIES
 from objnav_env.mapping.grid import MapGrid
 
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from objnav_env.frame import CameraIntrinsics, CameraPose, camera_axes
+from objnav_env.core.frame import CameraIntrinsics, CameraPose, camera_axes
 from objnav_env.mapping.grid import MapGrid
 from objnav_env.perception.base import PerceptionOutput
 from objnav_env.perception.calibration import normalized_entropy

@@ -7,8 +7,8 @@ from typing import Protocol
 
 import numpy as np
 
-from objnav_env.frame import Frame
-from objnav_env.registry import Registry
+from objnav_env.core.frame import Frame
+from objnav_env.core.registry import Registry
 
 
 @dataclass(frozen=True)
@@ -32,7 +32,7 @@ class PerceptionOutput:
 
     Attributes:
         labels: (H, W) uint8 predicted env category index per pixel
-            (:data:`objnav_env.categories.CATEGORIES`).
+            (:data:`objnav_env.core.categories.CATEGORIES`).
         logits: (C, H, W) float32 over the model's own C classes, or None for
             label-only models (ground truth, detectors).
         class_to_category: (C,) int env category index of each model class, or None.

@@ -17,8 +17,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from objnav_env.categories import FURNITURE_CATEGORIES, category_index
-from objnav_env.frame import Frame
+from objnav_env.core.categories import FURNITURE_CATEGORIES, category_index
+from objnav_env.core.frame import Frame
 from objnav_env.perception.base import Detection, PerceptionOutput
 
 _FURNITURE = np.array([category_index(c) for c in FURNITURE_CATEGORIES])

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from objnav_env.frame import Frame
+from objnav_env.core.frame import Frame
 from objnav_env.perception.base import PERCEPTION, PerceptionOutput
 
 

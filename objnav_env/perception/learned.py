@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from objnav_env.categories import CATEGORY_INDEX
-from objnav_env.frame import Frame
+from objnav_env.core.categories import CATEGORY_INDEX
+from objnav_env.core.frame import Frame
 from objnav_env.perception.base import PerceptionOutput
 from objnav_env.perception.calibration import Calibration
 from objnav_env.perception.networks import (
@@ -28,8 +28,8 @@ WEIGHTS_DIR = Path(__file__).parent / "weights"
 
 def _regenerate_hint(name: str) -> str:
     return (
-        f"regenerate with `python -m objnav_env.perception.frames` then "
-        f"`python -m objnav_env.perception.train --model {name}`"
+        f"regenerate with `python -m objnav_env.pipelines.render_frames` then "
+        f"`python -m objnav_env.pipelines.train_perception --model {name}`"
     )
 
 
@@ -71,7 +71,7 @@ def load_temperature(name: str, folder: Path = WEIGHTS_DIR) -> float:
     if not path.exists():
         raise FileNotFoundError(
             f"{path}: model {name!r} has not been calibrated; fit its temperature with "
-            f"`python -m objnav_env.perception.calibrate --model {name}`, or use calibrated=False (T = 1)"
+            f"`python -m objnav_env.pipelines.calibrate_perception --model {name}`, or use calibrated=False (T = 1)"
         )
     return Calibration.from_json(path).temperature
 

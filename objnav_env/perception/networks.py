@@ -20,7 +20,7 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-from objnav_env.registry import Registry
+from objnav_env.core.registry import Registry
 
 STAGES = (16, 32, 64, 96)
 #: Depth is divided by this (metres) before entering the network.

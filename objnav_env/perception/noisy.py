@@ -25,8 +25,8 @@ from types import MappingProxyType
 import numpy as np
 from scipy import ndimage
 
-from objnav_env.categories import CATEGORIES, STRUCTURE_CATEGORIES, TARGET_CATEGORIES, VOID, category_index
-from objnav_env.frame import Frame
+from objnav_env.core.categories import CATEGORIES, STRUCTURE_CATEGORIES, TARGET_CATEGORIES, VOID, category_index
+from objnav_env.core.frame import Frame
 from objnav_env.perception.base import PERCEPTION, PerceptionOutput
 
 #: Categories a segmenter mistakes each furniture category for (targets ↔ distractors).
@@ -163,7 +163,7 @@ def _median_depth(inverse: np.ndarray, depth: np.ndarray, count: int, fallback: 
 class NoisyPerception:
     """Ground-truth semantics with coherent, seeded, distance-dependent errors.
 
-    Outputs logits over all env :data:`~objnav_env.categories.CATEGORIES` (void included),
+    Outputs logits over all env :data:`~objnav_env.core.categories.CATEGORIES` (void included),
     so ``class_to_category`` is the identity.
 
     Args:

@@ -65,7 +65,7 @@ def object_parts(scene: Scene, obj: ObjectSpec) -> list[Part]:
     """The world-frame parts of one object instance."""
     transform = pose_matrix(obj.position, obj.yaw)
     if obj.mesh.kind == "procedural":
-        from objnav_env.scene.furniture import build_parts
+        from objnav_env.scene.furniture.catalog import build_parts
 
         pieces = build_parts(obj.category, obj.mesh.variant, obj.size, obj.mesh.seed)
         parts = []
@@ -74,7 +74,7 @@ def object_parts(scene: Scene, obj: ObjectSpec) -> list[Part]:
             mesh.apply_transform(transform)
             parts.append(Part(mesh, obj.category, obj.instance_id, _shaded(obj.appearance, piece.shade)))
         return parts
-    from objnav_env.scene.io import load_object_mesh
+    from objnav_env.scene.io.scenes import load_object_mesh
 
     mesh = load_object_mesh(scene, obj).copy()
     mesh.apply_transform(transform)

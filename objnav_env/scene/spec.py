@@ -58,7 +58,7 @@ class Appearance:
 class MeshRef:
     """Where an object's geometry comes from.
 
-    ``kind == "procedural"``: built by :func:`objnav_env.scene.furniture.build_parts`
+    ``kind == "procedural"``: built by :func:`objnav_env.scene.furniture.catalog.build_parts`
     from ``(category, variant, size, seed)``.
     ``kind == "file"``: a mesh file (obj/glb/gltf/ply/stl) read through trimesh; ``path``
     is relative to the scene file's folder. The file's geometry (only node ``node`` of
@@ -66,7 +66,7 @@ class MeshRef:
     it was authored ``up == "y"``, then shifted so that the centre of its bounding-box
     footprint at its lowest point is the local origin -- the same convention as
     procedural objects, so ``size`` is the extents of that local mesh. Get it with
-    :func:`objnav_env.scene.io.load_object_mesh`; the object's pose places it.
+    :func:`objnav_env.scene.io.scenes.load_object_mesh`; the object's pose places it.
 
     Attributes:
         kind: "procedural" or "file".
@@ -93,7 +93,7 @@ class ObjectSpec:
 
     Attributes:
         instance_id: unique positive id within the scene (also the segmentation id).
-        category: a name from :data:`objnav_env.categories.CATEGORIES` (not ``void``).
+        category: a name from :data:`objnav_env.core.categories.CATEGORIES` (not ``void``).
         position: (x, y, z) of the object's local origin in the world frame, metres;
             procedural objects have their origin at the centre of their footprint on
             the bottom face, so z is the height they stand on (0 on the floor).
@@ -120,7 +120,7 @@ class Room:
     """An axis-aligned rectangular room.
 
     Attributes:
-        room_type: one of :data:`objnav_env.categories.ROOM_TYPES`.
+        room_type: one of :data:`objnav_env.core.categories.ROOM_TYPES`.
         bounds: (xmin, ymin, xmax, ymax) of its floor, world frame, metres (inner
             faces of its walls).
         floor: appearance of its floor.

@@ -5,8 +5,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from objnav_env.categories import TARGET_CATEGORIES
-from objnav_env.scene.freespace import free_space_grid, scene_bounds, wall_rect
+from objnav_env.core.categories import TARGET_CATEGORIES
+from objnav_env.scene.navigation.freespace import free_space_grid, scene_bounds, wall_rect
 from objnav_env.scene.spec import Scene
 
 #: BGR fill colour per room type.

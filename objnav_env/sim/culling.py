@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from objnav_env.frame import camera_axes
+from objnav_env.core.frame import camera_axes
 from objnav_env.scene.meshes import Part
 
 #: Safety margin of the wall test, metres (body boxes grow by it; walls must be nearer by it).

@@ -2,7 +2,7 @@
 
 This package is the only place that imports pybullet. The robot is not a pybullet
 body: its kinematics and collisions live on the navigation grid (see
-:mod:`objnav_env.robot`); pybullet renders frames and answers ray and contact
+:mod:`objnav_env.task.robot`); pybullet renders frames and answers ray and contact
 queries.
 """
 
@@ -19,8 +19,8 @@ import numpy as np
 import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
-from objnav_env.categories import CATEGORY_INDEX
-from objnav_env.frame import CameraIntrinsics, CameraPose, Frame, camera_axes
+from objnav_env.core.categories import CATEGORY_INDEX
+from objnav_env.core.frame import CameraIntrinsics, CameraPose, Frame, camera_axes
 from objnav_env.scene.meshes import Part
 from objnav_env.scene.spec import Appearance, Lighting
 from objnav_env.sim.culling import Frustum, VisibilityCuller

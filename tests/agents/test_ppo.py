@@ -8,8 +8,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from agents import POLICIES
-from agents.ppo.settings import PPOSettings
+from objnav_env.agents import POLICIES
+from objnav_env.agents.ppo.settings import PPOSettings
 
 TINY = {
     "n_envs": 1,
@@ -51,7 +51,7 @@ def test_settings_reject_unknown_and_bad_values(tmp_path):
 
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
-    from agents.ppo.training import train
+    from objnav_env.pipelines.train_ppo import train
 
     out = tmp_path_factory.mktemp("ppo")
     train(PPOSettings.from_dict(TINY), out, progress=False)
@@ -68,7 +68,7 @@ def test_smoke_training_writes_checkpoints_curve_and_settings(trained):
 
 
 def test_resume_continues_the_step_count(trained):
-    from agents.ppo.training import train
+    from objnav_env.pipelines.train_ppo import train
 
     settings = PPOSettings.from_dict({**TINY, "total_steps": 192})
     model = train(settings, trained, resume=trained / "latest.zip", progress=False, evaluate=False)
@@ -104,7 +104,7 @@ def test_missing_and_corrupt_checkpoints_say_how_to_regenerate(tmp_path):
 
 
 def test_imitation_collect_and_pretrain_round_trip(tmp_path):
-    from agents.ppo.imitation import collect, pretrain
+    from objnav_env.pipelines.ppo_imitation import collect, pretrain
 
     settings = PPOSettings.from_dict(TINY)
     summary = collect(settings, "0:2", tmp_path / "teacher.npz", max_steps=15, progress=False)
@@ -132,7 +132,7 @@ def test_critic_warmup_keeps_the_warm_started_actor_fixed(trained, tmp_path):
     import torch
     from stable_baselines3 import PPO
 
-    from agents.ppo.training import train
+    from objnav_env.pipelines.train_ppo import train
 
     before = PPO.load(trained / "latest.zip", device="cpu").policy
     settings = PPOSettings.from_dict({**TINY, "critic_warmup_steps": 10_000, "log_std_init": -1.5})

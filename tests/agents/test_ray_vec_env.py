@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agents.ppo.settings import PPOSettings
+from objnav_env.agents.ppo.settings import PPOSettings
 
 ray = pytest.importorskip("ray")
 
@@ -15,7 +15,7 @@ ENV_KWARGS = {"split": "val", "observation": "ego_maps", "ego_maps": {"pixels": 
 
 @pytest.fixture(scope="module")
 def local_ray():
-    from objnav_env.distributed import init_ray
+    from objnav_env.evaluation.distributed import init_ray
 
     init_ray(num_cpus=2)
     yield
@@ -26,7 +26,7 @@ def test_transitions_match_sb3_make_vec_env(local_ray):
     from stable_baselines3.common.env_util import make_vec_env
 
     import objnav_env  # noqa: F401
-    from agents.ppo.ray_vec_env import RayVecEnv
+    from objnav_env.pipelines.ray_vec_env import RayVecEnv
 
     reference = make_vec_env("objnav_env:ObjNav-v0", n_envs=2, seed=5, env_kwargs=ENV_KWARGS)
     actors = RayVecEnv("objnav_env:ObjNav-v0", 2, ENV_KWARGS, seed=5)
@@ -65,7 +65,7 @@ def test_transitions_match_sb3_make_vec_env(local_ray):
 def test_ppo_trains_with_ray_env_workers(local_ray, tmp_path):
     from test_ppo import TINY
 
-    from agents.ppo.training import train
+    from objnav_env.pipelines.train_ppo import train
 
     TINY_RAY = {**TINY, "n_envs": 2, "vec_env": "ray", "total_steps": 64, "n_steps": 32}
 

@@ -2,8 +2,8 @@ import gymnasium as gym
 import pytest
 
 import objnav_env  # noqa: F401
-from agents import POLICIES
-from objnav_env.evaluation import evaluate
+from objnav_env.agents import POLICIES
+from objnav_env.evaluation.jobs import evaluate
 
 
 def _expert_sr(episodes: int, **kwargs) -> dict:

@@ -1,6 +1,6 @@
 """Bad actions are refused without touching the env; out-of-range ones are clipped.
 
-Documented behaviour (``objnav_env.robot``): continuous actions must be two finite numbers,
+Documented behaviour (``objnav_env.task.robot``): continuous actions must be two finite numbers,
 values outside [-1, 1] are clipped; discrete actions must be one integer in {0, 1, 2}.
 Anything else raises ``ValueError`` before any state changes, and the env goes on exactly
 as if the call had never been made.

@@ -298,7 +298,7 @@ def test_episode_metrics_include_detection_counts(aggregator):
 
 
 def test_without_end_on_found_the_first_decision_is_scored_and_the_episode_runs_on():
-    from agents import POLICIES
+    from objnav_env.agents import POLICIES
 
     ended = gym.make("objnav_env:ObjNav-v0", split="val", task={"max_steps": 60})
     running = gym.make("objnav_env:ObjNav-v0", split="val", task={"max_steps": 60, "end_on_found": False})

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from objnav_env.categories import CATEGORIES, CATEGORY_INDEX
+from objnav_env.core.categories import CATEGORIES, CATEGORY_INDEX
 from objnav_env.mapping.aggregators import AGGREGATORS
 from objnav_env.mapping.aggregators.methods import (
     PAPER_ROWS,

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from helpers import two_room_parts, two_room_scene
 
-from objnav_env.categories import CATEGORY_INDEX
+from objnav_env.core.categories import CATEGORY_INDEX
 from objnav_env.mapping.aggregators import AGGREGATORS
 from objnav_env.mapping.geometry import GeometryMap
 from objnav_env.mapping.grid import MapGrid

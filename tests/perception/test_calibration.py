@@ -125,7 +125,7 @@ def test_calibration_json_round_trip(tmp_path):
 
 def test_calibration_json_errors(tmp_path):
     missing = tmp_path / "missing.json"
-    with pytest.raises(FileNotFoundError, match="missing.json.*objnav_env.perception.calibrate --model"):
+    with pytest.raises(FileNotFoundError, match="missing.json.*objnav_env.pipelines.calibrate_perception --model"):
         Calibration.from_json(missing)
     corrupt = tmp_path / "corrupt.json"
     corrupt.write_text("{not json")

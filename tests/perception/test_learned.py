@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 import torch
 
-from objnav_env.categories import CATEGORIES
-from objnav_env.perception.frames import FrameSet, render_set
+from objnav_env.core.categories import CATEGORIES
+from objnav_env.pipelines.render_frames import FrameSet, render_set
 from objnav_env.perception.learned import LearnedSegmentation, load_model
 from objnav_env.perception.networks import ARCHITECTURES, fold_batch_norms
-from objnav_env.perception.train import TrainConfig, mean_iou, train
+from objnav_env.pipelines.train_perception import TrainConfig, mean_iou, train
 
 
 @pytest.fixture(scope="module")
@@ -33,7 +33,7 @@ def test_frame_set_round_trip_and_content(tiny_frames):
 
 
 def test_frame_set_errors_name_the_file(tmp_path):
-    with pytest.raises(FileNotFoundError, match="missing.npz.*objnav_env.perception.frames"):
+    with pytest.raises(FileNotFoundError, match="missing.npz.*objnav_env.pipelines.render_frames"):
         FrameSet.load(tmp_path / "missing.npz")
     (tmp_path / "bad.npz").write_bytes(b"not a zip")
     with pytest.raises(ValueError, match="bad.npz: corrupt"):
@@ -78,7 +78,7 @@ def test_train_smoke_then_load_as_perception(tiny_frames, tmp_path, model_name, 
         LearnedSegmentation(model_name, folder=tmp_path / "weights")  # not calibrated yet
     perception = LearnedSegmentation(model_name, calibrated=False, folder=tmp_path / "weights")
     assert perception.temperature == 1.0
-    from objnav_env.frame import CameraIntrinsics, CameraPose, Frame
+    from objnav_env.core.frame import CameraIntrinsics, CameraPose, Frame
 
     frame = Frame(
         frames.rgb[0], frames.depth_metres[0], frames.semantic[0], np.zeros((48, 64), np.int32),
@@ -90,14 +90,14 @@ def test_train_smoke_then_load_as_perception(tiny_frames, tmp_path, model_name, 
     np.testing.assert_array_equal(a.logits, b.logits)  # deterministic
     assert 0.0 <= mean_iou(a.labels[None], frames.semantic[:1], len(CATEGORIES)) <= 1.0
 
-    from objnav_env.perception.calibrate import calibrate, format_report
+    from objnav_env.pipelines.calibrate_perception import calibrate, format_report
 
     report = calibrate(model_name, folder, tmp_path / "report.json", weights=tmp_path / "weights")
     for key in ("model", "temperature", "ece_before", "ece_after", "uece_before", "uece_after", "pixels", "per_class_iou"):
         assert key in json.loads((tmp_path / "report.json").read_text())
     assert (tmp_path / "report.png").stat().st_size > 1000
     assert "per-class IoU" in format_report(report)
-    from objnav_env.perception.calibrate import write_model_card
+    from objnav_env.pipelines.calibrate_perception import write_model_card
 
     card = write_model_card(report, tmp_path / "weights", folder).read_text()
     assert f"# {model_name}" in card and "ECE" in card and "| chair |" in card
@@ -122,7 +122,7 @@ def test_train_smoke_then_load_as_perception(tiny_frames, tmp_path, model_name, 
 
 
 def test_missing_and_corrupt_weights_say_how_to_regenerate(tmp_path):
-    with pytest.raises(FileNotFoundError, match="seg_rgbd.pt.*objnav_env.perception.train --model seg_rgbd"):
+    with pytest.raises(FileNotFoundError, match="seg_rgbd.pt.*objnav_env.pipelines.train_perception --model seg_rgbd"):
         load_model("seg_rgbd", tmp_path)
     (tmp_path / "seg_rgbd.pt").write_bytes(b"garbage")
     with pytest.raises(ValueError, match="cannot load weights"):

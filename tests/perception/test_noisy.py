@@ -5,8 +5,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from objnav_env.categories import CATEGORIES, TARGET_CATEGORIES, category_index
-from objnav_env.frame import CameraIntrinsics, CameraPose, Frame
+from objnav_env.core.categories import CATEGORIES, TARGET_CATEGORIES, category_index
+from objnav_env.core.frame import CameraIntrinsics, CameraPose, Frame
 from objnav_env.perception import PERCEPTION
 from objnav_env.perception.calibration import ece, fit_temperature, normalized_entropy, softmax
 from objnav_env.perception.noisy import LOOKALIKES, NoiseConfig, NoisyPerception

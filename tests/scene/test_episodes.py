@@ -17,10 +17,10 @@ import pytest
 from helpers import delete_at, rename_at, set_at
 
 import objnav_env  # noqa: F401
-from objnav_env.scene.episodes import load_episodes
-from objnav_env.scene.library import dataset_dir
+from objnav_env.scene.dataset.episodes import load_episodes
+from objnav_env.scene.dataset.library import dataset_dir
 from objnav_env.scene.spec import SceneError
-from objnav_env.scene.verify import check_split, main
+from objnav_env.scene.dataset.verify import check_split, main
 
 Doc = dict[str, Any]
 SCENES = ("val_000", "val_001")
@@ -128,7 +128,7 @@ def test_broken_episode_file(document, tmp_path, mutation, field):
 
 
 def test_missing_and_unreadable_files_name_the_file(tmp_path):
-    with pytest.raises(SceneError, match="not found; regenerate with `python -m objnav_env.scene.build`"):
+    with pytest.raises(SceneError, match="not found; regenerate with `python -m objnav_env.pipelines.build_dataset`"):
         load_episodes(tmp_path / "episodes.json")
     (tmp_path / "episodes.json").write_bytes(b"\xff\xfe{")
     with pytest.raises(SceneError, match="episodes.json"):

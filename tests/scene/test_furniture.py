@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from objnav_env.categories import FURNITURE_CATEGORIES, TARGET_CATEGORIES
-from objnav_env.scene import furniture as F
+from objnav_env.core.categories import FURNITURE_CATEGORIES, TARGET_CATEGORIES
+from objnav_env.scene.furniture import catalog as F
 
 CASES = [(c, v) for c in F.PROCEDURAL_CATEGORIES for v in range(F.variant_count(c))]
 MAX_TRIANGLES = 300

@@ -12,10 +12,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from objnav_env.categories import CATEGORIES, ROOM_TYPES, TARGET_CATEGORIES
-from objnav_env.scene.freespace import footprint, free_space_grid, wall_rect
-from objnav_env.scene.furniture import DOOR_JAMB_WIDTH, size_bounds, variant_count
-from objnav_env.scene.generator import GeneratorConfig, generate_apartment, main
+from objnav_env.core.categories import CATEGORIES, ROOM_TYPES, TARGET_CATEGORIES
+from objnav_env.scene.navigation.freespace import footprint, free_space_grid, wall_rect
+from objnav_env.scene.furniture.catalog import DOOR_JAMB_WIDTH, size_bounds, variant_count
+from objnav_env.scene.generation.generator import GeneratorConfig, generate_apartment, main
 from objnav_env.scene.spec import TEXTURES, Scene
 
 CFG = GeneratorConfig()
@@ -250,7 +250,7 @@ def test_scene_file_round_trip(scenes: list[Scene]) -> None:
     """Generated scenes pass the scene-file validation and survive its 4-decimal rounding."""
     import json
 
-    from objnav_env.scene.io import scene_from_dict, scene_to_dict
+    from objnav_env.scene.io.scenes import scene_from_dict, scene_to_dict
 
     for scene in scenes[:5]:
         assert scene_from_dict(json.loads(json.dumps(scene_to_dict(scene)))) == scene
@@ -260,11 +260,11 @@ def test_scene_file_round_trip(scenes: list[Scene]) -> None:
 @given(st.integers(min_value=0, max_value=2**32 - 1))
 def test_any_seed_gives_solvable_episodes(seed: int) -> None:
     """Episodes sampled in any generated apartment pass the checks the env runs before an episode."""
-    from objnav_env.scene.build import BuildConfig, scene_episodes
-    from objnav_env.scene.episodes import EpisodeSet
-    from objnav_env.scene.library import build_assets
-    from objnav_env.scene.verify import check_episode
-    from objnav_env.task import goal_distance_field
+    from objnav_env.pipelines.build_dataset import BuildConfig, scene_episodes
+    from objnav_env.scene.dataset.episodes import EpisodeSet
+    from objnav_env.scene.dataset.library import build_assets
+    from objnav_env.scene.dataset.verify import check_episode
+    from objnav_env.task.objectnav import goal_distance_field
 
     scene = generate_apartment(seed)
     goals, episodes = scene_episodes(scene, 3, seed, BuildConfig(scenes={}, episodes={}))

@@ -15,9 +15,9 @@ from typing import Any
 import pytest
 from helpers import delete_at, set_at
 
-from objnav_env.categories import CATEGORIES, TARGET_CATEGORIES
-from objnav_env.scene.episodes import Episode, EpisodeSet, Goal, load_episodes
-from objnav_env.scene.habitat import (
+from objnav_env.core.categories import CATEGORIES, TARGET_CATEGORIES
+from objnav_env.scene.dataset.episodes import Episode, EpisodeSet, Goal, load_episodes
+from objnav_env.scene.dataset.habitat import (
     export_habitat,
     import_habitat,
     main,
@@ -25,7 +25,7 @@ from objnav_env.scene.habitat import (
     scene_name,
     yaw_to_quaternion,
 )
-from objnav_env.scene.library import dataset_dir, load_split
+from objnav_env.scene.dataset.library import dataset_dir, load_split
 from objnav_env.scene.spec import SceneError
 
 Doc = dict[str, Any]
@@ -294,7 +294,7 @@ def test_cli_export_then_import(val, tmp_path, capsys):
 def test_cli_runs_as_a_module_and_reports_errors(tmp_path):
     bad = _write_gzip(tmp_path / "val" / "val.json.gz", {"episodes": "none"})
     result = subprocess.run(
-        [sys.executable, "-m", "objnav_env.scene.habitat", "import", str(bad), "--out", str(tmp_path / "out")],
+        [sys.executable, "-m", "objnav_env.scene.dataset.habitat", "import", str(bad), "--out", str(tmp_path / "out")],
         check=False,
         capture_output=True,
         text=True,

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from objnav_env.scene.io import load_object_mesh, load_scene, save_scene
+from objnav_env.scene.io.scenes import load_object_mesh, load_scene, save_scene
 from objnav_env.scene.spec import Appearance, MeshRef, SceneError
 
 

@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from objnav_env.scene.library import SceneLibrary, load_split
-from objnav_env.scene.navgrid import NavGridConfig
+from objnav_env.scene.dataset.library import SceneLibrary, load_split
+from objnav_env.scene.navigation.navgrid import NavGridConfig
 from objnav_env.sim.culling import Frustum, VisibilityCuller, convex_hull
 from objnav_env.sim.simulator import Simulator
 

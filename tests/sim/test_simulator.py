@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 from helpers import box_part, two_room_parts, two_room_scene
 
-from objnav_env.categories import CATEGORY_INDEX
-from objnav_env.scene.library import SceneLibrary
+from objnav_env.core.categories import CATEGORY_INDEX
+from objnav_env.scene.dataset.library import SceneLibrary
 from objnav_env.sim.simulator import CameraConfig, Simulator
 
 

@@ -3,7 +3,7 @@
 A :class:`MethodSpec` is one row: an aggregation method plus the two ablation switches
 (calibrated probabilities, uncertainty found rule) and, for weighted averaging, the
 weighting. Its :attr:`MethodSpec.key` names it in result tables and in the tuned-parameter
-files ``tuned/<perception>.json`` written by ``python -m objnav_env.mapping.tune``.
+files ``tuned/<perception>.json`` written by ``python -m objnav_env.pipelines.tune_methods``.
 """
 
 from __future__ import annotations
@@ -130,7 +130,7 @@ def tuned_path(perception: str, folder: Path | None = None) -> Path:
 
 
 def _tuned_fix(path: Path) -> str:
-    return f"regenerate it with `python -m objnav_env.mapping.tune --perception {path.stem}`"
+    return f"regenerate it with `python -m objnav_env.pipelines.tune_methods --perception {path.stem}`"
 
 
 def _load_tuned(path: Path) -> Mapping[str, Any]:
@@ -183,7 +183,7 @@ def build_aggregator(
         if not classifier_path(default).is_file():
             raise ValueError(
                 f"no Stubborn classifier for perception {perception!r} ({classifier_path(default)}); fit one with "
-                f"`python -m objnav_env.mapping.stubborn_fit --perception {perception}`"
+                f"`python -m objnav_env.pipelines.fit_stubborn --perception {perception}`"
             )
         params["classifier"] = default
     try:

@@ -6,7 +6,7 @@ class. Cells whose newest label is the target are shown as the target (as ``late
 a Gaussian naive Bayes classifier per target category decides from the features whether
 such a cell is a real target, and only those raise the found decision.
 
-The classifier is data: ``python -m objnav_env.mapping.stubborn_fit --perception NAME``
+The classifier is data: ``python -m objnav_env.pipelines.fit_stubborn --perception NAME``
 collects the features with the shortest-path expert on 64 training episodes and writes
 ``objnav_env/mapping/aggregators/tuned/stubborn_NAME.json``.
 """
@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from objnav_env.categories import CATEGORIES
+from objnav_env.core.categories import CATEGORIES
 from objnav_env.mapping.aggregators.base import (
     MapState,
     check_range,
@@ -102,7 +102,7 @@ def load_classifiers(name: str) -> dict[str, GaussianNaiveBayes]:
         FileNotFoundError / ValueError: naming the file and the command that regenerates it.
     """
     path = classifier_path(name)
-    fix = "regenerate it with `python -m objnav_env.mapping.stubborn_fit --perception NAME`"
+    fix = "regenerate it with `python -m objnav_env.pipelines.fit_stubborn --perception NAME`"
     if not path.is_file():
         raise FileNotFoundError(f"Stubborn classifier {path} not found; {fix}")
     try:

@@ -1,0 +1,147 @@
+"""The env's configuration: one frozen dataclass, validated, built from keyword arguments."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
+from typing import Any
+from difflib import get_close_matches
+from numbers import Integral, Real
+
+from objnav_env.mapping.egomaps import EgoMapConfig
+from objnav_env.task.robot import ACTION_TYPES, RobotConfig
+from objnav_env.scene.dataset.library import SPLITS
+from objnav_env.sim.simulator import RENDERERS, CameraConfig
+from objnav_env.task.objectnav import TaskConfig
+
+
+#: Settings given as component dataclasses (or as dicts of their fields).
+NESTED: dict[str, type] = {"camera": CameraConfig, "robot": RobotConfig, "task": TaskConfig, "ego_maps": EgoMapConfig}
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Everything that defines an :class:`~objnav_env.envs.ObjNavEnv`.
+
+    Attributes:
+        split: episode split, one of "train", "val", "test".
+        perception: perception model name (see ``objnav_env.perception.PERCEPTION``).
+        aggregator: aggregation method name (see ``objnav_env.mapping.aggregators.AGGREGATORS``).
+        action_type: "continuous" (paper) or "discrete" (Habitat).
+        width: camera width, pixels.
+        height: camera height, pixels.
+        cell_size: semantic map cell size, metres.
+        nav_cell_size: navigation / collision grid cell size, metres.
+        renderer: "tiny" (CPU TinyRenderer) or "egl".
+        culling: skip bodies the camera provably cannot see when rendering (identical
+            frames, cheaper in large apartments; see ``objnav_env.sim.culling``).
+        calibrated: use the perception model's fitted temperature (False: T = 1).
+        uncertainty_found: the aggregator's uncertainty found rule on or off (None: the
+            method's default; only methods that have one accept a value).
+        aggregator_params: parameter overrides for the aggregator (default: the values
+            tuned for this perception model, see ``objnav_env.pipelines.tune_methods``).
+        observation: observation type, "camera" (Habitat sensors) or "ego_maps" (map crops
+            for learned policies; see ``objnav_env.envs.observations``).
+        ego_maps: crop settings of the "ego_maps" observation.
+        dataset_dir: dataset folder; None for the shipped ``scenes/``.
+        camera, robot, task: component settings (resolution fields above override the camera's).
+    """
+
+    split: str = "train"
+    perception: str = "gt"
+    aggregator: str = "ground_truth"
+    action_type: str = "continuous"
+    width: int = 160
+    height: int = 120
+    cell_size: float = 0.05
+    nav_cell_size: float = 0.05
+    renderer: str = "tiny"
+    culling: bool = True
+    calibrated: bool = True
+    uncertainty_found: bool | None = None
+    aggregator_params: Mapping[str, Any] | None = None
+    observation: str = "camera"
+    ego_maps: EgoMapConfig = field(default_factory=EgoMapConfig)
+    dataset_dir: str | None = None
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    task: TaskConfig = field(default_factory=TaskConfig)
+
+    def __post_init__(self) -> None:
+        from objnav_env.mapping.aggregators.methods import MethodSpec
+        from objnav_env.perception import PERCEPTION
+
+        _check_choice("split", self.split, SPLITS)
+        _check_choice("renderer", self.renderer, tuple(RENDERERS))
+        PERCEPTION.get(self.perception)
+        if self.aggregator_params is not None and not isinstance(self.aggregator_params, Mapping):
+            raise ValueError(f"aggregator_params must be a dict of parameter values, got {self.aggregator_params!r}")
+        self.method  # noqa: B018  (validates the aggregator switches)
+        ACTION_TYPES.get(self.action_type)
+        from objnav_env.envs.observations import OBSERVATIONS
+
+        OBSERVATIONS.get(self.observation)
+        for name in ("calibrated", "culling"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be True or False, got {getattr(self, name)!r}")
+        for name in ("width", "height"):
+            if isinstance(getattr(self, name), bool) or not isinstance(getattr(self, name), Integral):
+                raise ValueError(f"{name} must be an integer number of pixels, got {getattr(self, name)!r}")
+        _check_range("cell_size", self.cell_size, 0.005, 0.5)
+        _check_range("nav_cell_size", self.nav_cell_size, 0.01, 0.2)
+        for name, kind in NESTED.items():
+            if not isinstance(getattr(self, name), kind):
+                raise ValueError(f"{name} must be a {kind.__name__} or a dict of its fields, got {getattr(self, name)!r}")
+        # Validates the resolution through CameraConfig's own checks.
+        object.__setattr__(self, "camera", self.camera_config)
+
+    @property
+    def method(self):
+        """The aggregator configuration as a :class:`~objnav_env.mapping.aggregators.methods.MethodSpec`."""
+        from objnav_env.mapping.aggregators.methods import MethodSpec
+
+        weighting = dict(self.aggregator_params or {}).get("weighting")
+        return MethodSpec(self.aggregator, self.calibrated, self.uncertainty_found, weighting)
+
+    @property
+    def camera_config(self) -> CameraConfig:
+        from dataclasses import replace
+
+        return replace(self.camera, width=int(self.width), height=int(self.height))
+
+    @classmethod
+    def from_kwargs(cls, **kwargs: object) -> EnvConfig:
+        """Build from ``gymnasium.make`` keyword arguments; unknown keys are rejected
+        with a suggestion. Nested settings may be given as dicts (``task={"max_steps": 500}``)."""
+        known = {f.name: f for f in fields(cls)}
+        nested = NESTED
+        values = {}
+        for key, value in kwargs.items():
+            if key not in known:
+                hint = get_close_matches(key, known, n=1)
+                suggestion = f" (did you mean {hint[0]!r}?)" if hint else ""
+                raise ValueError(f"unknown env option {key!r}{suggestion}; known: {', '.join(known)}")
+            if key in nested and isinstance(value, dict):
+                value = _nested(nested[key], key, value)
+            values[key] = value
+        return cls(**values)  # type: ignore[arg-type]
+
+
+def _nested(kind: type, name: str, values: dict) -> object:
+    allowed = {f.name for f in fields(kind)}
+    unknown = sorted(set(values) - allowed)
+    if unknown:
+        raise ValueError(f"unknown {name} option(s) {unknown}; known: {', '.join(sorted(allowed))}")
+    return kind(**values)
+
+
+def _check_range(name: str, value: object, low: float, high: float) -> None:
+    if isinstance(value, bool) or not isinstance(value, Real):
+        raise ValueError(f"{name} must be a number of metres in [{low}, {high}], got {value!r}")
+    if not (low <= float(value) <= high):  # also refuses NaN
+        raise ValueError(f"{name} must be in [{low}, {high}] m, got {value!r}")
+
+
+def _check_choice(name: str, value: object, allowed: tuple[str, ...]) -> None:
+    if value not in allowed:
+        raise ValueError(f"unknown {name} {value!r}; known: {', '.join(allowed)}")

@@ -1,0 +1,367 @@
+"""Running policies over episodes and reporting the paper's metrics."""
+
+from __future__ import annotations
+
+import csv
+import json
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from tqdm import tqdm
+
+from objnav_env.mapping.aggregators.methods import MethodSpec
+from objnav_env.core.metrics import summarize
+
+#: Columns of the printed results table, in order.
+TABLE_COLUMNS = ("policy", "perception", "aggregator", "episodes", "SR", "FPR", "FNR", "FP", "FN", "SPL", "SoftSPL", "DTG")
+
+#: The paper's table layout (method, ablation switches, metrics).
+PAPER_COLUMNS = ("policy", "method", "perception", "calibrated", "uncertainty_found", "episodes", "SR", "FPR", "FNR", "FP", "FN", "SPL")
+
+
+def row_labels(policy: str, perception: str, spec: MethodSpec) -> dict[str, Any]:
+    """The identifying columns of a result row for one method configuration."""
+    return {
+        "policy": policy,
+        "perception": perception,
+        "aggregator": spec.aggregator,
+        "method": spec.key,
+        "calibrated": spec.calibrated,
+        "uncertainty_found": bool(spec.uncertainty_found),
+        "weighting": spec.weighting,
+    }
+
+
+def episode_seed(episode_index: int) -> int:
+    """The reset seed of an evaluation episode: stochastic perception draws the same noise
+    for an episode in every run, whichever method or rollout scheme evaluates it."""
+    return 1_000_003 * 7 + int(episode_index)
+
+
+def run_episode(env: gym.Env, policy: Any, episode_index: int, video: Path | None = None) -> dict[str, Any]:
+    """Run one episode by index (seeded with :func:`episode_seed`); returns its metrics
+    plus ids and step count.
+
+    Args:
+        env: an ObjNav env (wrappers allowed).
+        policy: has ``reset()`` and ``act(observation)``.
+        episode_index: index into the env's split.
+        video: write an mp4 of ``env.render()`` frames here (needs ``render_mode="rgb_array"``).
+    """
+    observation, info = env.reset(seed=episode_seed(episode_index), options={"episode_index": episode_index})
+    policy.reset()
+    frames = [env.render()] if video is not None else []
+    while True:
+        observation, _, terminated, truncated, info = env.step(policy.act(observation))
+        if video is not None:
+            frames.append(env.render())
+        if terminated or truncated:
+            break
+    if video is not None:
+        write_video(frames, video)
+    record = dict(info["metrics"])
+    record.update(episode_id=info["episode_id"], scene=info["scene"], target=info["target"], steps=info["steps"])
+    return record
+
+
+def write_video(frames: Sequence[np.ndarray], path: Path, fps: int = 4) -> None:
+    """Write RGB frames (H, W, 3) uint8 as an mp4 file."""
+    import cv2
+
+    frames = [f for f in frames if f is not None]
+    if not frames:
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    height, width = frames[0].shape[:2]
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), fps, (width, height))
+    for frame in frames:
+        writer.write(np.ascontiguousarray(frame[:, :, ::-1]))
+    writer.release()
+
+
+def evaluate(
+    env: gym.Env,
+    policy: Any,
+    episodes: int,
+    labels: dict[str, str],
+    video_dir: Path | None = None,
+    video_episodes: int = 3,
+    progress: bool = True,
+) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """Run the first ``episodes`` episodes of the env's split; returns (table row, records)."""
+    available = len(env.unwrapped.episodes.episodes)
+    if not 1 <= episodes <= available:
+        raise ValueError(f"episodes must be in [1, {available}] for this split, got {episodes}")
+    records = run_episodes(env, policy, range(episodes), " / ".join(labels.values()), progress, video_dir, video_episodes)
+    row = {**labels, **summarize(records)}
+    return row, records
+
+
+def run_episodes(
+    env: gym.Env,
+    policy: Any,
+    indices: Sequence[int],
+    description: str,
+    progress: bool = True,
+    video_dir: Path | None = None,
+    video_episodes: int = 0,
+) -> list[dict[str, Any]]:
+    """:func:`run_episode` for each episode index, with a progress bar showing the running SR;
+    films the episodes with an index below ``video_episodes`` into ``video_dir``."""
+    records: list[dict[str, Any]] = []
+    bar = tqdm(indices, desc=description, disable=not progress)
+    for index in bar:
+        video = video_dir / f"episode_{index:04d}.mp4" if video_dir is not None and index < video_episodes else None
+        records.append(run_episode(env, policy, index, video))
+        bar.set_postfix(SR=f"{100 * np.mean([r['success'] for r in records]):.1f}%")
+    return records
+
+
+def format_table(rows: Sequence[dict[str, Any]], columns: Sequence[str] = TABLE_COLUMNS) -> str:
+    """A plain-text table of result rows."""
+    cells = [[_format(row.get(c, "")) for c in columns] for row in rows]
+    widths = [max(len(c), *(len(r[i]) for r in cells)) for i, c in enumerate(columns)]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(columns, widths))]
+    lines.append("  ".join("-" * w for w in widths))
+    lines += ["  ".join(v.ljust(w) for v, w in zip(r, widths)) for r in cells]
+    return "\n".join(lines)
+
+
+def _format(value: Any) -> str:
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        return f"{value:.2f}"
+    return "" if value is None else str(value)
+
+
+def write_results(path: Path, rows: Sequence[dict[str, Any]], records: dict[str, list[dict[str, Any]]]) -> Path:
+    """Write ``{"rows": [...], "episodes": {...}}`` JSON (rates in percent) and the rows as
+    a CSV beside it (same name, ``.csv``); returns the CSV path."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({"rows": list(rows), "episodes": records}, indent=1))
+    csv_path = path.with_suffix(".csv")
+    columns = list(dict.fromkeys(key for row in rows for key in row))
+    with csv_path.open("w", newline="") as stream:
+        writer = csv.DictWriter(stream, columns)
+        writer.writeheader()
+        writer.writerows(rows)
+    return csv_path
+
+
+def method_env_kwargs(spec: MethodSpec, perception: str) -> dict[str, Any]:
+    """``gymnasium.make`` options that run one method configuration on its own."""
+    kwargs: dict[str, Any] = {
+        "perception": spec.perception_of(perception),
+        "aggregator": spec.aggregator,
+        "calibrated": spec.calibrated,
+        "uncertainty_found": spec.uncertainty_found,
+    }
+    if spec.weighting is not None:
+        kwargs["aggregator_params"] = {"weighting": spec.weighting}
+    return kwargs
+
+
+def supported_specs(specs: Sequence[MethodSpec], provides_probabilities: bool) -> list[MethodSpec]:
+    """The configurations a perception model can drive (label-only models: label methods)."""
+    return [s for s in specs if provides_probabilities or not s.uses_probabilities]
+
+
+@dataclass(frozen=True)
+class EvalJob:
+    """One unit of evaluation work: a batch of episodes under one rollout configuration.
+
+    Attributes:
+        env_id: registered env ID (without the ``objnav_env:`` prefix).
+        policy: policy registry name.
+        perception: perception model name.
+        specs: the method configurations one rollout scores (several only when ``shared``).
+        shared: one rollout per episode scores every spec (perception-independent policies).
+        split: episode split.
+        episodes: episode indices into the split, in order.
+        env_options: further ``gymnasium.make`` options (already merged with the policy's).
+        policy_kwargs: further arguments of the policy.
+        render: make the env with ``render_mode="rgb_array"`` (videos).
+    """
+
+    env_id: str
+    policy: str
+    perception: str
+    specs: tuple[MethodSpec, ...]
+    shared: bool
+    split: str
+    episodes: tuple[int, ...]
+    env_options: dict[str, Any] = field(default_factory=dict)
+    policy_kwargs: dict[str, Any] = field(default_factory=dict)
+    render: bool = False
+
+    @property
+    def description(self) -> str:
+        what = f"{len(self.specs)} methods" if self.shared else self.specs[0].key
+        return f"{self.policy} / {self.perception} / {what}"
+
+
+def run_job(
+    job: EvalJob,
+    progress: bool = False,
+    on_episode_end: Any = None,
+    video_dir: Path | None = None,
+    video_episodes: int = 0,
+) -> dict[str, list[dict[str, Any]]]:
+    """Run one job; returns ``{method key: [episode record, ...]}`` in episode order.
+
+    Every episode is reset by index with :func:`episode_seed`, so a record does not depend on
+    which job, process or machine runs it. ``on_episode_end`` (shared jobs) and videos
+    (separate jobs, the first ``video_episodes`` of the split) are for local runs.
+    """
+    from objnav_env.agents import POLICIES
+    from objnav_env.evaluation.shared import Row, evaluate_shared, shared_env
+
+    if job.shared:
+        env = shared_env(job.env_id, split=job.split, perception=job.perception, **job.env_options)
+        try:
+            rows = [Row.build(spec, job.perception) for spec in job.specs]
+            policy = POLICIES.build(job.policy, env=env, **job.policy_kwargs)
+            return evaluate_shared(env, policy, rows, job.episodes, progress, job.description, on_episode_end)
+        finally:
+            env.close()
+    (spec,) = job.specs
+    render_mode = "rgb_array" if job.render else None
+    env = gym.make(f"objnav_env:{job.env_id}", split=job.split, render_mode=render_mode,
+                   **method_env_kwargs(spec, job.perception), **job.env_options)
+    try:
+        policy = POLICIES.build(job.policy, env=env, **job.policy_kwargs)
+        return {spec.key: run_episodes(env, policy, job.episodes, job.description, progress, video_dir, video_episodes)}
+    finally:
+        env.close()
+
+
+def plan_jobs(
+    env_id: str,
+    policy: str,
+    perception: str,
+    specs: Sequence[MethodSpec],
+    split: str,
+    episodes: int,
+    env_options: dict[str, Any] | None = None,
+    shared: bool | None = None,
+    policy_kwargs: dict[str, Any] | None = None,
+    batch_size: int | None = None,
+) -> list[EvalJob]:
+    """Split (configurations × the first ``episodes`` episodes) into jobs of ``batch_size``
+    episodes (one job per configuration if None). Arguments as in :func:`evaluate_methods`.
+
+    Raises:
+        ValueError: an impossible request (episode count, a shared rollout for a policy
+            that depends on perception, a bad batch size).
+    """
+    from objnav_env.agents import POLICIES
+    from objnav_env.scene.dataset.library import load_split
+
+    policy_kwargs = dict(policy_kwargs or {})
+    policy_type = POLICIES.get(policy)
+    needed = getattr(policy_type, "env_options", None)
+    env_options = {**(needed(**policy_kwargs) if needed else {}), **dict(env_options or {})}
+    independent = bool(getattr(policy_type, "perception_independent", False))
+    if shared is None:
+        shared = independent and len(specs) > 1
+    if shared and not independent:
+        raise ValueError(f"policy {policy!r} depends on perception; its methods cannot share a rollout")
+    available = len(load_split(split, env_options.get("dataset_dir")).episodes)
+    if not 1 <= episodes <= available:
+        raise ValueError(f"episodes must be in [1, {available}] for this split, got {episodes}")
+    if batch_size is not None and batch_size < 1:
+        raise ValueError(f"batch_size must be >= 1, got {batch_size}")
+    step = batch_size or episodes
+    batches = [tuple(range(start, min(start + step, episodes))) for start in range(0, episodes, step)]
+    groups = [tuple(specs)] if shared else [(spec,) for spec in specs]
+    return [
+        EvalJob(env_id, policy, perception, group, shared, split, batch, env_options, policy_kwargs)
+        for group in groups
+        for batch in batches
+    ]
+
+
+def merge_results(jobs: Sequence[EvalJob], results: Sequence[dict[str, list[dict[str, Any]]]]) -> dict[str, list[dict[str, Any]]]:
+    """Concatenate job results per method key in episode order (whatever order they finished in)."""
+    merged: dict[str, list[tuple[int, dict[str, Any]]]] = {}
+    for job, result in zip(jobs, results, strict=True):
+        for key, records in result.items():
+            merged.setdefault(key, []).extend(zip(job.episodes, records, strict=True))
+    return {key: [record for _, record in sorted(pairs, key=lambda pair: pair[0])] for key, pairs in merged.items()}
+
+
+def result_table(jobs: Sequence[EvalJob], records: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
+    """One table row per method configuration, in the order the jobs list them."""
+    specs = list(dict.fromkeys(spec for job in jobs for spec in job.specs))
+    job = jobs[0]
+    return [
+        row_labels(job.policy, spec.perception_of(job.perception), spec) | summarize(records[spec.key])
+        for spec in specs
+    ]
+
+
+#: Runs a list of jobs and returns their results in the same order (see ``objnav_env.evaluation.distributed``).
+JobRunner = Callable[[Sequence[EvalJob]], Sequence[dict[str, list[dict[str, Any]]]]]
+
+
+def evaluate_methods(
+    env_id: str,
+    policy: str,
+    perception: str,
+    specs: Sequence[MethodSpec],
+    split: str,
+    episodes: int,
+    env_options: dict[str, Any] | None = None,
+    shared: bool | None = None,
+    progress: bool = True,
+    on_episode_end: Any = None,
+    policy_kwargs: dict[str, Any] | None = None,
+    runner: JobRunner | None = None,
+    batch_size: int | None = None,
+    video_dir: Path | None = None,
+    video_episodes: int = 3,
+) -> tuple[list[dict[str, Any]], dict[str, list[dict[str, Any]]]]:
+    """Evaluate several method configurations of one perception model.
+
+    A policy with ``perception_independent = True`` (the expert) drives all of them along
+    one shared rollout per episode (:mod:`objnav_env.evaluation.shared`); any other policy
+    gets one rollout per configuration, since its trajectory depends on the map.
+
+    Args:
+        env_id: registered env ID (without the ``objnav_env:`` prefix).
+        policy: policy registry name.
+        perception: perception model name.
+        specs: the configurations (see ``PAPER_ROWS``).
+        split: episode split.
+        episodes: the first ``episodes`` episodes of the split.
+        env_options: further ``gymnasium.make`` options (e.g. ``task``).
+        shared: force (True) or forbid (False) the shared rollout; None decides by policy.
+        progress: show progress bars.
+        on_episode_end: local shared rollouts only: called as ``f(index, rows, env)`` after
+            each episode.
+        policy_kwargs: further arguments of the policy (e.g. a PPO ``checkpoint``); a policy
+            with an ``env_options(**policy_kwargs)`` static method adds the env options it needs.
+        runner: runs the jobs elsewhere (e.g. :func:`objnav_env.evaluation.distributed.ray_runner`); None
+            runs them here, one after the other. Either way the results are the same.
+        batch_size: episodes per job (default: one job per configuration).
+        video_dir: local separate rollouts: mp4s of the first ``video_episodes`` episodes.
+
+    Returns:
+        (table rows, ``{method key: [episode record, ...]}``).
+    """
+    jobs = plan_jobs(env_id, policy, perception, specs, split, episodes, env_options, shared, policy_kwargs, batch_size)
+    if runner is None:
+        if video_dir is not None:
+            jobs = [replace(job, render=True) for job in jobs]
+        results = [run_job(job, progress, on_episode_end, video_dir, video_episodes) for job in jobs]
+    else:
+        if on_episode_end is not None or video_dir is not None:
+            raise ValueError("figures and videos need the local runner (they read the env after each episode)")
+        results = runner(jobs)
+    records = merge_results(jobs, results)
+    return result_table(jobs, records), records

@@ -1,0 +1,125 @@
+"""Figures of the paper: the perception gap bar chart (Fig. 1) and map triptychs (Fig. 4).
+
+Example (combine result files of several perception models):
+    python -m objnav_env.evaluation.plots results/sp_*.json --out docs/perception_gap.png
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: Bars per perception model: label → method keys, the first one a model has is drawn
+#: (label-only models have no weighted averaging; their best label method stands in).
+GAP_BARS = (
+    ("one-step (latest)", ("latest",)),
+    ("aggregated (weighted averaging; skill fusion for label-only models)", ("weighted_averaging", "skill_fusion")),
+)
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_perception_gap(rows: Sequence[dict[str, Any]], path: Path, metric: str = "SR") -> None:
+    """Fig. 1: per perception model, ``metric`` of the one-step map, the aggregated map, and
+    ground-truth semantics (the ground_truth row), from result rows."""
+    plt = _pyplot()
+    by_method = {(r["perception"], r["method"]): r[metric] for r in rows}
+    truth = [r[metric] for r in rows if r["method"] == "ground_truth"]
+    models = sorted({r["perception"] for r in rows if r["perception"] != "gt"})
+    if not models:
+        raise ValueError("no learned-perception rows to plot")
+    fig, ax = plt.subplots(figsize=(2.5 + 1.8 * len(models), 3.4))
+    width = 0.8 / (len(GAP_BARS) + 1)
+    x = np.arange(len(models))
+    for i, (label, keys) in enumerate(GAP_BARS):
+        values = [next((by_method[(m, k)] for k in keys if (m, k) in by_method), np.nan) for m in models]
+        bars = ax.bar(x + i * width, values, width, label=label)
+        ax.bar_label(bars, fmt="%.0f", fontsize=7)
+    if truth:
+        ax.bar(x + len(GAP_BARS) * width, [truth[0]] * len(models), width, label="ground-truth semantics", color="0.6")
+    ax.set_xticks(x + width * len(GAP_BARS) / 2, models)
+    ax.set_ylabel(f"{metric} (%)")
+    ax.set_ylim(0, 118)
+    ax.legend(fontsize=7, loc="upper center", ncol=3, frameon=False)
+    ax.set_title("Shortest-path policy: the perception gap", fontsize=10)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot_map_triptych(
+    truth_labels: np.ndarray,
+    labels: np.ndarray,
+    uncertainty: np.ndarray | None,
+    explored: np.ndarray,
+    false_centres: np.ndarray,
+    path: Path,
+    title: str = "",
+) -> None:
+    """Fig. 4: GT semantics | aggregated prediction | map uncertainty (blue 0 → yellow 1),
+    false target detections circled. Maps are (H, W) in map cells, row 0 at the bottom."""
+    from objnav_env.envs.rendering import PALETTE
+
+    plt = _pyplot()
+    panels = 3 if uncertainty is not None else 2
+    fig, axes = plt.subplots(1, panels, figsize=(3.3 * panels, 3.4))
+    rows, cols = np.nonzero(explored)
+    if rows.size:
+        window = (slice(max(rows.min() - 5, 0), rows.max() + 6), slice(max(cols.min() - 5, 0), cols.max() + 6))
+    else:
+        window = (slice(None), slice(None))
+    offset = np.array([window[0].start or 0, window[1].start or 0])
+
+    def semantic(image: np.ndarray) -> np.ndarray:
+        picture = PALETTE[np.clip(image, 0, len(PALETTE) - 1)].copy()
+        picture[~explored] = 255
+        return picture[window]
+
+    axes[0].imshow(semantic(truth_labels), origin="lower")
+    axes[0].set_title("ground-truth semantics", fontsize=9)
+    axes[1].imshow(semantic(labels), origin="lower")
+    axes[1].set_title("aggregated prediction", fontsize=9)
+    if uncertainty is not None:
+        shown = np.where(explored, uncertainty, np.nan)[window]
+        image = axes[2].imshow(shown, origin="lower", cmap="viridis", vmin=0, vmax=1)
+        axes[2].set_title("map uncertainty", fontsize=9)
+        fig.colorbar(image, ax=axes[2], fraction=0.046)
+    for ax in axes[1:]:
+        for r, c in np.asarray(false_centres).reshape(-1, 2) - offset:
+            ax.add_patch(plt.Circle((c, r), 6, fill=False, color="red", linewidth=1.5))
+    for ax in axes:
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description="Plot the perception-gap bar chart from evaluate.py result files.")
+    parser.add_argument("results", nargs="+", type=Path, help="evaluate.py --out JSON files")
+    parser.add_argument("--out", type=Path, required=True, help="PNG to write")
+    parser.add_argument("--metric", default="SR", help="column to plot (default SR)")
+    args = parser.parse_args(argv)
+    rows = [row for path in args.results for row in json.loads(path.read_text())["rows"]]
+    plot_perception_gap(rows, args.out, args.metric)
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()

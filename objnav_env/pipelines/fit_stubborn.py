@@ -1,0 +1,125 @@
+"""Fit Stubborn's naive Bayes classifiers for one perception model.
+
+The shortest-path expert drives 64 training episodes (spread over the training scenes);
+at every step each cell shown as the target within the found radius of the agent is a
+sample: its four evidence features (see :mod:`objnav_env.mapping.aggregators.stubborn`)
+and whether it lies inside a GT box of a target instance. One Gaussian naive Bayes model
+per target category is fitted and written to ``tuned/stubborn_<perception>.json``.
+Collection in an episode stops two full look-arounds after ground truth would have
+decided (or at the step limit).
+
+Example:
+    python -m objnav_env.pipelines.fit_stubborn --perception seg_rgbd
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from objnav_env.core.categories import TARGET_CATEGORIES, category_index
+from objnav_env.mapping.aggregators import AGGREGATORS
+from objnav_env.mapping.aggregators.stubborn import (
+    FEATURES,
+    TUNED_DIR,
+    GaussianNaiveBayes,
+)
+
+#: Steps to keep collecting after ground truth would have decided (two 30-degree look-arounds).
+EXTRA_STEPS = 24
+
+
+def spread(count: int, total: int, offset: float = 0.0) -> list[int]:
+    """``count`` episode indices spread evenly over ``total`` (so over many scenes)."""
+    if not 1 <= count <= total:
+        raise ValueError(f"need 1 <= count <= {total}, got {count}")
+    return sorted({int((i + offset) * total / count) % total for i in range(count)})
+
+
+def collect(perception: str, episodes: int = 64, progress: bool = True) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Features and real/false labels per target category name."""
+    from objnav_env.agents import POLICIES
+    from objnav_env.evaluation.shared import rollout, shared_env
+
+    env = shared_env(split="train", perception=perception)
+    base = env.unwrapped
+    policy = POLICIES.build("shortest_path", env=env)
+    collector = AGGREGATORS.build("stubborn")  # no classifier: features only
+    truth = AGGREGATORS.build("ground_truth")
+    samples: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {name: [] for name in TARGET_CATEGORIES}
+    radius = base.config.task.found_radius
+    indices = spread(episodes, len(base.episodes.episodes))
+    for index in tqdm(indices, desc=f"stubborn features ({perception})", disable=not progress):
+        stop_at = base.config.task.max_steps
+        for view in rollout(env, policy, index):
+            if view.step >= stop_at:
+                break
+            if view.step == 0:
+                target = category_index(base.task.episode.target)
+                collector.reset(base.map_grid, target)
+                truth.reset(base.map_grid, target)
+            truth.update(view.cells("ground_truth"))
+            collector.update(view.cells("uncalibrated"))
+            xy = (base.pose.x, base.pose.y)
+            if view.step > 0 and stop_at == base.config.task.max_steps and truth.found(xy, radius):
+                stop_at = view.step + EXTRA_STEPS
+            rows, cols = base.map_grid.window(xy, radius)
+            candidates = collector.target_mask()[rows, cols]
+            if not candidates.any():
+                continue
+            r, c = np.nonzero(candidates)
+            flat = (r + rows.start) * base.map_grid.shape[1] + (c + cols.start)
+            inside = base.detections.inside_boxes(flat)
+            samples[base.task.episode.target].append((collector.rule.features[flat].copy(), inside.copy()))
+    env.close()
+    return {
+        name: (np.concatenate([f for f, _ in parts]), np.concatenate([y for _, y in parts]))
+        for name, parts in samples.items()
+        if parts
+    }
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--perception", required=True, help="perception model (needs probabilities)")
+    parser.add_argument("--episodes", type=int, default=64, help="training episodes to collect on (default 64)")
+    parser.add_argument("--out", type=Path, help="output file (default: the shipped tuned/stubborn_<perception>.json)")
+    parser.add_argument("--no-progress", action="store_true")
+    args = parser.parse_args(argv)
+    start = time.time()
+    data = collect(args.perception, args.episodes, not args.no_progress)
+    models, counts = {}, {}
+    for name, (features, real) in data.items():
+        counts[name] = {"samples": len(real), "real": int(real.sum())}
+        if real.any() and (~real).any():
+            models[name] = GaussianNaiveBayes.fit(features, real).to_dict()
+    missing = sorted(set(TARGET_CATEGORIES) - set(models))
+    if missing:
+        print(f"warning: no classifier for {missing} (not enough samples of both kinds)", file=sys.stderr)
+    out = args.out or TUNED_DIR / f"stubborn_{args.perception}.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(
+        json.dumps(
+            {
+                "perception": args.perception,
+                "features": list(FEATURES),
+                "command": "python -m objnav_env.pipelines.fit_stubborn " + " ".join(argv if argv is not None else sys.argv[1:]),
+                "episodes": args.episodes,
+                "samples": counts,
+                "seconds": round(time.time() - start, 1),
+                "categories": models,
+            },
+            indent=1,
+        )
+    )
+    print(f"wrote {out}: " + ", ".join(f"{k} {v['real']}/{v['samples']} real" for k, v in counts.items()))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,105 @@
+"""Ship a trained run as a named checkpoint with its training card.
+
+Copies ``RUN/<which>.zip`` to ``agents/ppo/checkpoints/<name>.zip`` with the run's settings
+(``<name>.json``), draws the learning curve (``<name>_curve.png``) and writes the card
+(``<name>.md``): recipe, steps, wall time, machine, final val metrics.
+
+Example:
+    python -m objnav_env.pipelines.ppo_card runs/ppo/gt --name ppo_gt --history runs/ppo/history.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shutil
+from pathlib import Path
+from typing import Any
+
+from objnav_env.agents.ppo.policy import CHECKPOINT_DIR
+
+
+def plot_curve(curve: list[dict[str, Any]], path: Path, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5, 3))
+    steps = [p["steps"] for p in curve]
+    ax.plot(steps, [p["SR"] for p in curve], marker="o", label="val SR")
+    ax.plot(steps, [p["SPL"] for p in curve], marker="s", label="val SPL")
+    ax.xaxis.set_major_formatter(plt.FuncFormatter(lambda value, _: f"{value / 1000:.0f}k"))
+    ax.set_xlabel("PPO environment steps")
+    ax.set_ylabel("%")
+    ax.set_ylim(0, 100)
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def machine() -> str:
+    return f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, {platform.system()} (no GPU)"
+
+
+def write_card(run: Path, name: str, which: str, history: dict[str, Any], final: dict[str, Any] | None) -> Path:
+    CHECKPOINT_DIR.mkdir(parents=True, exist_ok=True)
+    shutil.copy(run / f"{which}.zip", CHECKPOINT_DIR / f"{name}.zip")
+    shutil.copy(run / "settings.json", CHECKPOINT_DIR / f"{name}.json")
+    curve = json.loads((run / "curve.json").read_text()) if (run / "curve.json").is_file() else []
+    if curve:
+        plot_curve(curve, CHECKPOINT_DIR / f"{name}_curve.png", f"{name}: PPO fine-tuning on ground truth")
+    settings = json.loads((run / "settings.json").read_text())
+    hint = bool(settings.get("env_options", {}).get("ego_maps", {}).get("frontier_hint"))
+    lines = [
+        f"# PPO checkpoint `{name}`",
+        "",
+        "Search policy over ego-centric map crops (`observation=\"ego_maps\"`"
+        + (", with the frontier planner's waypoint as a hint in the task vector" if hint else "")
+        + "), trained with",
+        "ground-truth semantics (`perception=\"gt\"`, `aggregator=\"ground_truth\"`).",
+        "",
+        "## Recipe",
+        "",
+    ]
+    for stage in history.get("stages", []):
+        lines.append(f"- {stage}")
+    lines += ["", "## Settings", "", "```json", json.dumps(settings, indent=1), "```", ""]
+    lines += ["## Cost", "", f"- machine: {machine()}"]
+    for key, value in history.get("cost", {}).items():
+        lines.append(f"- {key}: {value}")
+    if curve:
+        episodes, limit = settings.get("eval_episodes"), settings.get("env_options", {}).get("task", {}).get("max_steps", 1000)
+        lines += ["", f"## Learning curve (first {episodes} val episodes, step limit {limit}, deterministic actions)", "", f"![curve]({name}_curve.png)", ""]
+        lines += ["| PPO steps | SR | SPL |", "|---|---|---|"] + [f"| {p['steps']} | {p['SR']:.1f} | {p['SPL']:.1f} |" for p in curve]
+    if final:
+        lines += ["", "## Final val metrics", "", "| episodes | SR | FPR | FNR | SPL | SoftSPL |", "|---|---|---|---|---|---|"]
+        lines.append(" | ".join(["", str(final["episodes"]), *(f"{final[k]:.1f}" for k in ("SR", "FPR", "FNR", "SPL", "SoftSPL"))]).strip() + " |")
+        lines.append(f"\nCommand: `{final.get('command', '')}`")
+    card = CHECKPOINT_DIR / f"{name}.md"
+    card.write_text("\n".join(lines) + "\n")
+    return card
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("run", type=Path, help="train.py --out folder")
+    parser.add_argument("--name", required=True, help="checkpoint name")
+    parser.add_argument("--which", default="best", choices=("best", "latest"))
+    parser.add_argument("--history", type=Path, help="JSON with 'stages' (list of text) and 'cost' (dict)")
+    parser.add_argument("--final", type=Path, help="evaluate.py --out JSON of the final evaluation")
+    args = parser.parse_args(argv)
+    history = json.loads(args.history.read_text()) if args.history else {}
+    final = None
+    if args.final:
+        data = json.loads(args.final.read_text())
+        final = {**data["rows"][0], "command": data.get("command", "")}
+    print(f"wrote {write_card(args.run, args.name, args.which, history, final)}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,204 @@
+"""Imitation warm start for PPO (the PIRLNav recipe: imitate first, then reinforce).
+
+The teacher is the frontier explorer (:mod:`objnav_env.agents.frontier_explorer`): not privileged, its action is
+a function of the same map the ego crops are made of, so a policy can learn it from them.
+
+``collect`` runs teacher episodes on training scenes and stores the ``ego_maps``
+observations, the teacher's actions and the discounted returns; with ``--student`` it is
+DAgger: the student drives (with probability 1 − ``beta``) and the teacher labels every
+state. ``pretrain`` fits a fresh PPO policy's action mean to the teacher's actions (MSE)
+and its value head to the returns, and saves it as an SB3 checkpoint that ``train.py
+--init`` fine-tunes with PPO.
+
+Examples:
+    python -m objnav_env.pipelines.ppo_imitation collect --episodes 0:300 --out data/bc/teacher_0.npz
+    python -m objnav_env.pipelines.ppo_imitation pretrain --data data/bc/*.npz --out runs/ppo/bc.zip
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from objnav_env.agents.ppo.settings import PPOSettings
+
+
+def _episode_range(text: str, total: int) -> list[int]:
+    """``START:STOP[:STEP]`` → episode indices (clipped to the split's size)."""
+    parts = [int(p) for p in text.split(":")]
+    if not 2 <= len(parts) <= 3:
+        raise ValueError(f"episode range must be START:STOP[:STEP], got {text!r}")
+    start, stop, step = parts[0], parts[1], parts[2] if len(parts) == 3 else 1
+    indices = list(range(start, min(stop, total), step))
+    if not indices:
+        raise ValueError(f"no episodes in {text!r} (the split has {total})")
+    return indices
+
+
+def collect(
+    settings: PPOSettings,
+    episodes: str,
+    out: Path,
+    max_steps: int = 500,
+    student: Path | None = None,
+    beta: float = 0.5,
+    seed: int = 0,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Roll out teacher (or DAgger) episodes on the training split and save the samples."""
+    import gymnasium as gym
+
+    from objnav_env.agents import POLICIES
+
+    kwargs = settings.env_kwargs()
+    kwargs["task"] = {**kwargs.get("task", {}), "max_steps": max_steps}
+    env = gym.make(f"objnav_env:{settings.env_id}", split="train", **kwargs)
+    teacher = POLICIES.build("frontier", env=env)
+    model = None
+    if student is not None:
+        from stable_baselines3 import PPO
+
+        model = PPO.load(student, device="cpu")
+    rng = np.random.default_rng(seed)
+    buffers: dict[str, list[np.ndarray]] = {k: [] for k in ("local", "global", "task", "action", "return", "episode")}
+    gamma = settings.gamma
+    successes = []
+    for index in tqdm(_episode_range(episodes, len(env.unwrapped.episodes.episodes)), desc="imitation data", disable=not progress):
+        observation, _ = env.reset(seed=seed * 100_003 + index, options={"episode_index": index})
+        teacher.reset()
+        rewards = []
+        while True:
+            label = teacher.act(observation)
+            for key in ("local", "global", "task"):
+                buffers[key].append(observation[key])
+            buffers["action"].append(np.asarray(label, dtype=np.float32))
+            buffers["episode"].append(np.int32(index))
+            action = label
+            if model is not None and rng.random() >= beta:
+                action, _ = model.predict(observation, deterministic=True)
+            observation, reward, terminated, truncated, info = env.step(action)
+            rewards.append(reward)
+            if terminated or truncated:
+                break
+        successes.append(info["metrics"]["success"])
+        returns = np.zeros(len(rewards), dtype=np.float32)
+        running = 0.0
+        for t in reversed(range(len(rewards))):
+            running = rewards[t] + gamma * running
+            returns[t] = running
+        buffers["return"].extend(returns)
+    env.close()
+    arrays = {k: np.stack(v) for k, v in buffers.items()}
+    out.parent.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(out, **arrays)
+    summary = {"samples": len(arrays["action"]), "episodes": len(successes), "success_rate": float(np.mean(successes))}
+    out.with_suffix(".json").write_text(json.dumps({**summary, "student": str(student) if student else None, "beta": beta}))
+    return summary
+
+
+def load_samples(paths: list[Path]) -> dict[str, np.ndarray]:
+    parts = [np.load(p) for p in paths]
+    return {k: np.concatenate([p[k] for p in parts]) for k in ("local", "global", "task", "action", "return")}
+
+
+def pretrain(
+    settings: PPOSettings,
+    data: list[Path],
+    out: Path,
+    epochs: int = 8,
+    batch_size: int = 256,
+    learning_rate: float = 1e-3,
+    init: Path | None = None,
+    progress: bool = True,
+) -> dict[str, float]:
+    """Fit a PPO policy's action mean and value to the samples; save it as an SB3 zip."""
+    import torch
+    from torch.nn import functional as F
+
+    from objnav_env.pipelines.train_ppo import make_model, make_vec_env
+
+    torch.manual_seed(settings.seed)
+    samples = load_samples(data)
+    env = make_vec_env(settings, n_envs=1)
+    if init is not None:
+        from stable_baselines3 import PPO
+
+        model = PPO.load(init, env=env, device="cpu")
+    else:
+        model = make_model(settings, env)
+    policy = model.policy
+    parameters = [p for name, p in policy.named_parameters() if name != "log_std"]
+    optimiser = torch.optim.Adam(parameters, lr=learning_rate)
+    count = len(samples["action"])
+    rng = np.random.default_rng(settings.seed)
+    returns = torch.as_tensor(samples["return"])
+    history = []
+    for epoch in tqdm(range(epochs), desc="pretrain", disable=not progress):
+        order = rng.permutation(count)
+        losses = []
+        for start in range(0, count, batch_size):
+            batch = order[start : start + batch_size]
+            observation = {k: torch.as_tensor(samples[k][batch]) for k in ("local", "global", "task")}
+            observation = policy.obs_to_tensor({k: v.numpy() for k, v in observation.items()})[0]
+            target = torch.as_tensor(samples["action"][batch])
+            distribution = policy.get_distribution(observation)
+            mean = distribution.distribution.mean
+            action_loss = F.mse_loss(mean, target)
+            value_loss = F.mse_loss(policy.predict_values(observation).squeeze(1), returns[batch])
+            loss = action_loss + 0.05 * value_loss
+            optimiser.zero_grad()
+            loss.backward()
+            optimiser.step()
+            losses.append((action_loss.item(), value_loss.item()))
+        action_loss, value_loss = np.mean(losses, axis=0)
+        history.append({"epoch": epoch + 1, "action_mse": float(action_loss), "value_mse": float(value_loss)})
+        if progress:
+            print(f"epoch {epoch + 1}: action MSE {action_loss:.4f}, value MSE {value_loss:.3f}")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    model.save(out)
+    env.close()
+    return {"samples": count, **history[-1]}
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    commands = parser.add_subparsers(dest="command", required=True)
+    c = commands.add_parser("collect", help="teacher / DAgger rollouts on training episodes")
+    c.add_argument("--episodes", default="0:300", help="train episode indices START:STOP[:STEP]")
+    c.add_argument("--out", type=Path, required=True)
+    c.add_argument("--max-steps", type=int, default=500)
+    c.add_argument("--student", type=Path, help="DAgger: a checkpoint that drives with probability 1 - beta")
+    c.add_argument("--beta", type=float, default=0.5)
+    c.add_argument("--seed", type=int, default=0)
+    p = commands.add_parser("pretrain", help="fit a PPO policy to collected samples")
+    p.add_argument("--data", type=Path, nargs="+", required=True)
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--epochs", type=int, default=8)
+    p.add_argument("--init", type=Path, help="continue from this checkpoint")
+    for sub in (c, p):
+        sub.add_argument("--config", type=Path, help="PPO settings JSON (default: the built-in settings)")
+        sub.add_argument("--threads", type=int, default=1)
+        sub.add_argument("--no-progress", action="store_true")
+    args = parser.parse_args(argv)
+    import torch
+
+    torch.set_num_threads(args.threads)
+    settings = PPOSettings.load(args.config) if args.config else PPOSettings()
+    started = time.time()
+    if args.command == "collect":
+        summary = collect(settings, args.episodes, args.out, args.max_steps, args.student, args.beta, args.seed, not args.no_progress)
+    else:
+        summary = pretrain(settings, args.data, args.out, args.epochs, init=args.init, progress=not args.no_progress)
+    print(json.dumps({**summary, "seconds": round(time.time() - started, 1)}))
+    sys.stdout.flush()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,195 @@
+"""Train a segmentation model on rendered frames.
+
+Example:
+    python -m objnav_env.pipelines.train_perception --model seg_rgbd --frames data/frames --epochs 12
+
+Writes ``<out>/<model>.pt`` (weights + architecture, loadable by
+:class:`~objnav_env.perception.learned.LearnedSegmentation`), ``<out>/<model>.train.json``
+(settings, per-epoch loss and test mIoU, wall time) and a resumable checkpoint
+``runs/perception/<model>.ckpt`` after every epoch (``--resume`` continues from it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch.nn import functional as F
+from tqdm import tqdm
+
+from objnav_env.core.categories import CATEGORIES
+from objnav_env.pipelines.render_frames import FrameSet
+from objnav_env.perception.networks import ARCHITECTURES, MODELS, parameter_count, to_tensors
+
+WEIGHTS_DIR = Path(__file__).parent / "weights"
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Training settings (all stored in the training record).
+
+    Attributes:
+        model: shipped model name (``seg_rgb`` or ``seg_rgbd``).
+        widths: encoder stage widths.
+        epochs: passes over the training frames.
+        batch_size: frames per step.
+        crop: (width, height) of random training crops, pixels.
+        learning_rate: AdamW peak learning rate (cosine decay).
+        weight_decay: AdamW weight decay.
+        seed: torch and numpy seed of the run.
+        threads: torch CPU threads (set by the command line, not by :func:`train`).
+        class_weighting: weight the loss by inverse square-root class frequency.
+    """
+
+    model: str = "seg_rgbd"
+    widths: tuple[int, ...] = (12, 24, 48, 64)
+    epochs: int = 12
+    batch_size: int = 16
+    crop: tuple[int, int] = (96, 72)
+    learning_rate: float = 3e-3
+    weight_decay: float = 1e-4
+    seed: int = 0
+    threads: int = 2
+    class_weighting: bool = True
+
+    def __post_init__(self) -> None:
+        if self.model not in MODELS:
+            raise ValueError(f"unknown model {self.model!r}; known: {', '.join(MODELS)}")
+
+
+def class_weights(semantic: np.ndarray, classes: int) -> torch.Tensor:
+    """Inverse square-root frequency weights, mean 1, clipped to [0.2, 5]."""
+    counts = np.bincount(semantic.ravel(), minlength=classes).astype(np.float64) + 1.0
+    weights = 1.0 / np.sqrt(counts / counts.sum())
+    weights /= weights.mean()
+    return torch.as_tensor(np.clip(weights, 0.2, 5.0), dtype=torch.float32)
+
+
+def _batches(frames: FrameSet, config: TrainConfig, rng: np.random.Generator):
+    """Random crops with horizontal flips and brightness/contrast jitter."""
+    order = rng.permutation(len(frames))
+    width, height = config.crop
+    full_h, full_w = frames.semantic.shape[1:]
+    for start in range(0, len(order) - config.batch_size + 1, config.batch_size):
+        index = order[start : start + config.batch_size]
+        x0 = rng.integers(0, full_w - width + 1)
+        y0 = rng.integers(0, full_h - height + 1)
+        window = (index, slice(y0, y0 + height), slice(x0, x0 + width))
+        rgb = frames.rgb[window].astype(np.float32)
+        depth = frames.depth[window].astype(np.float32) / 1000.0
+        labels = frames.semantic[window].astype(np.int64)
+        gain = rng.uniform(0.7, 1.3, size=(len(index), 1, 1, 1))
+        bias = rng.uniform(-25, 25, size=(len(index), 1, 1, 1))
+        rgb = np.clip(rgb * gain + bias, 0, 255)
+        if rng.random() < 0.5:
+            rgb, depth, labels = rgb[:, :, ::-1], depth[:, :, ::-1], labels[:, :, ::-1]
+        rgb_t, depth_t = to_tensors(np.ascontiguousarray(rgb), np.ascontiguousarray(depth))
+        yield rgb_t, depth_t, torch.as_tensor(np.ascontiguousarray(labels))
+
+
+@torch.no_grad()
+def predict(model: torch.nn.Module, frames: FrameSet, batch_size: int = 32) -> np.ndarray:
+    """(N, H, W) uint8 argmax predictions over a frame set."""
+    model.eval()
+    out = []
+    for start in range(0, len(frames), batch_size):
+        rgb, depth = to_tensors(frames.rgb[start : start + batch_size], frames.depth_metres[start : start + batch_size])
+        out.append(model(rgb, depth).argmax(1).to(torch.uint8).numpy())
+    return np.concatenate(out)
+
+
+def mean_iou(predicted: np.ndarray, target: np.ndarray, classes: int) -> float:
+    """Mean IoU over classes present in the target or prediction (void excluded)."""
+    index = target.astype(np.int64) * classes + predicted
+    confusion = np.bincount(index.ravel(), minlength=classes * classes).reshape(classes, classes)
+    intersection = np.diag(confusion)[1:]
+    union = (confusion.sum(0) + confusion.sum(1) - np.diag(confusion))[1:]
+    present = union > 0
+    return float((intersection[present] / union[present]).mean())
+
+
+def train(config: TrainConfig, frames_dir: Path, out: Path, resume: bool = False) -> dict:
+    """Train one model; returns the training record (also written next to the weights)."""
+    torch.manual_seed(config.seed)
+    rng = np.random.default_rng(config.seed)
+    train_set = FrameSet.load(frames_dir / "train.npz")
+    test_set = FrameSet.load(frames_dir / "test.npz")
+    classes = len(CATEGORIES)
+    model = ARCHITECTURES.build(MODELS[config.model], classes=classes, widths=config.widths)
+    optimizer = torch.optim.AdamW(model.parameters(), lr=config.learning_rate, weight_decay=config.weight_decay)
+    steps_per_epoch = len(train_set) // config.batch_size
+    schedule = torch.optim.lr_scheduler.OneCycleLR(optimizer, config.learning_rate, total_steps=config.epochs * steps_per_epoch)
+    weights = class_weights(train_set.semantic, classes) if config.class_weighting else None
+    checkpoint = Path("runs/perception") / f"{config.model}.ckpt"
+    record = {"config": asdict(config), "frames": {"train": len(train_set), "test": len(test_set)}, "epochs": [], "parameters": parameter_count(model)}
+    first_epoch, elapsed = 0, 0.0
+    if resume and checkpoint.exists():
+        state = torch.load(checkpoint, weights_only=False)
+        model.load_state_dict(state["model"])
+        optimizer.load_state_dict(state["optimizer"])
+        schedule.load_state_dict(state["schedule"])
+        rng = state["rng"]
+        record, first_epoch, elapsed = state["record"], state["epoch"] + 1, state["elapsed"]
+    for epoch in range(first_epoch, config.epochs):
+        started = time.perf_counter()
+        model.train()
+        losses = []
+        bar = tqdm(_batches(train_set, config, rng), total=steps_per_epoch, desc=f"{config.model} epoch {epoch + 1}/{config.epochs}")
+        for rgb, depth, labels in bar:
+            loss = F.cross_entropy(model(rgb, depth), labels, weight=weights)
+            optimizer.zero_grad()
+            loss.backward()
+            optimizer.step()
+            schedule.step()
+            losses.append(loss.item())
+            bar.set_postfix(loss=f"{np.mean(losses[-20:]):.3f}")
+        elapsed += time.perf_counter() - started
+        # Monitor on an evenly spaced subset of the test frames (the full set is reported by calibrate).
+        monitor = FrameSet(*(a[:: max(1, len(test_set) // 400)] for a in (test_set.rgb, test_set.depth, test_set.semantic)))
+        miou = mean_iou(predict(model, monitor), monitor.semantic, classes)
+        record["epochs"].append({"epoch": epoch + 1, "loss": round(float(np.mean(losses)), 4), "test_miou": round(miou, 4), "seconds": round(elapsed, 1)})
+        print(json.dumps(record["epochs"][-1]))
+        checkpoint.parent.mkdir(parents=True, exist_ok=True)
+        torch.save(
+            {"model": model.state_dict(), "optimizer": optimizer.state_dict(), "schedule": schedule.state_dict(),
+             "rng": rng, "record": record, "epoch": epoch, "elapsed": elapsed},
+            checkpoint,
+        )
+    record["train_seconds"] = round(elapsed, 1)
+    out.mkdir(parents=True, exist_ok=True)
+    torch.save(
+        {"architecture": MODELS[config.model], "widths": list(config.widths), "classes": list(CATEGORIES), "state_dict": model.state_dict()},
+        out / f"{config.model}.pt",
+    )
+    (out / f"{config.model}.train.json").write_text(json.dumps(record, indent=1))
+    return record
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description="Train a segmentation model on rendered frames.")
+    parser.add_argument("--model", default="seg_rgbd", choices=sorted(MODELS))
+    parser.add_argument("--frames", type=Path, default=Path("data/frames"))
+    parser.add_argument("--out", type=Path, default=WEIGHTS_DIR)
+    parser.add_argument("--epochs", type=int, default=TrainConfig.epochs)
+    parser.add_argument("--batch-size", type=int, default=TrainConfig.batch_size)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--resume", action="store_true", help="continue from runs/perception/<model>.ckpt")
+    parser.add_argument("--no-class-weights", action="store_true", help="plain cross-entropy")
+    args = parser.parse_args(argv)
+    config = TrainConfig(
+        model=args.model, epochs=args.epochs, batch_size=args.batch_size, seed=args.seed, threads=args.threads,
+        class_weighting=not args.no_class_weights,
+    )
+    torch.set_num_threads(config.threads)
+    record = train(config, args.frames, args.out, args.resume)
+    print(f"trained {args.model}: test mIoU {record['epochs'][-1]['test_miou']:.3f} in {record['train_seconds']:.0f} s")
+
+
+if __name__ == "__main__":
+    main()

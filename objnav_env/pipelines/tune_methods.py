@@ -1,0 +1,149 @@
+"""Tune every method's thresholds per perception model with Optuna's TPE sampler.
+
+Objective (the paper's): success rate of the shortest-path expert on 30 training
+episodes, spread over the training scenes. Trials run in rounds: each round asks every
+method's study for ``--batch`` trials and scores all of them along one shared rollout per
+episode (every trial is one more aggregator on the same frames), so 20 trials of all
+methods cost 20 / batch passes over the episodes. The first 10 trials of each study are
+TPE's random start-up; the rest are proposed with the constant-liar strategy.
+
+The best parameters are written to ``objnav_env/mapping/aggregators/tuned/<perception>.json``
+(with every trial), where the env and ``evaluate.py`` read them as defaults.
+
+Example:
+    python -m objnav_env.pipelines.tune_methods --perception seg_rgbd
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from objnav_env.mapping.aggregators.methods import PAPER_ROWS, MethodSpec, tuned_path
+
+#: Search space per method: parameter → (kind, low, high).
+SEARCH_SPACES: Mapping[str, Mapping[str, tuple[str, float, float]]] = {
+    "hits_views": {"view_distance": ("float", 1.0, 4.0), "min_views": ("int", 1, 15), "min_ratio": ("float", 0.1, 0.9)},
+    "skill_fusion": {"erosion_radius": ("int", 0, 2), "decay": ("float", 0.5, 0.99), "threshold": ("float", 0.5, 8.0)},
+    "stubborn": {"min_probability_real": ("float", 0.05, 0.99)},
+    "latest_filtered": {"max_uncertainty": ("float", 0.05, 0.95)},
+    "log_odds": {"max_uncertainty": ("float", 0.01, 0.95)},
+    "averaging": {"max_uncertainty": ("float", 0.05, 0.95)},
+    "weighted_averaging": {"max_uncertainty": ("float", 0.05, 0.95)},
+}
+
+
+def search_space(spec: MethodSpec) -> dict[str, tuple[str, float, float]]:
+    """The tunable parameters of one method configuration (none: nothing to tune)."""
+    space = dict(SEARCH_SPACES.get(spec.aggregator, {}))
+    if spec.uncertainty_found is False:
+        space.pop("max_uncertainty", None)
+    return space
+
+
+def suggest(trial: Any, space: Mapping[str, tuple[str, float, float]]) -> dict[str, Any]:
+    params: dict[str, Any] = {}
+    for name, (kind, low, high) in space.items():
+        if kind == "int":
+            params[name] = trial.suggest_int(name, int(low), int(high))
+        else:
+            params[name] = trial.suggest_float(name, low, high)
+    return params
+
+
+def tune(
+    perception: str,
+    specs: Sequence[MethodSpec],
+    trials: int = 20,
+    batch: int = 5,
+    episodes: int = 30,
+    max_steps: int = 300,
+    seed: int = 0,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Run the searches; returns ``{spec.key: {"params", "SR", "history"}}``."""
+    import optuna
+
+    from objnav_env.agents import POLICIES
+    from objnav_env.pipelines.fit_stubborn import spread
+    from objnav_env.evaluation.shared import Row, evaluate_shared, shared_env
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    env = shared_env(split="train", perception=perception, task={"max_steps": max_steps})
+    policy = POLICIES.build("shortest_path", env=env)
+    indices = spread(episodes, len(env.unwrapped.episodes.episodes), offset=0.5)
+    studies = {}
+    for number, spec in enumerate(specs):
+        sampler = optuna.samplers.TPESampler(seed=seed + number, n_startup_trials=10, constant_liar=True)
+        studies[spec.key] = (spec, optuna.create_study(direction="maximize", sampler=sampler))
+    history: dict[str, list[dict[str, Any]]] = {key: [] for key in studies}
+    rounds = int(np.ceil(trials / batch))
+    for round_index in range(rounds):
+        size = min(batch, trials - round_index * batch)
+        pending, rows = [], []
+        for key, (spec, study) in studies.items():
+            for _ in range(size):
+                trial = study.ask()
+                params = suggest(trial, search_space(spec))
+                row = Row.build(spec, perception, params, key=f"{key}#{trial.number}")
+                pending.append((key, study, trial, params, row.key))
+                rows.append(row)
+        records = evaluate_shared(env, policy, rows, indices, progress, description=f"tune {perception} round {round_index + 1}/{rounds}")
+        for key, study, trial, params, row_key in pending:
+            sr = 100.0 * float(np.mean([r["success"] for r in records[row_key]]))
+            study.tell(trial, sr)
+            history[key].append({"params": params, "SR": round(sr, 2)})
+    env.close()
+    return {
+        key: {"params": study.best_params, "SR": round(study.best_value, 2), "history": history[key]}
+        for key, (spec, study) in studies.items()
+    }
+
+
+def main(argv: list[str] | None = None) -> None:
+    from objnav_env.perception import PERCEPTION
+
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--perception", required=True, help="perception model to tune for")
+    parser.add_argument("--methods", default="all", help="comma-separated method keys (default: every tunable paper row)")
+    parser.add_argument("--trials", type=int, default=20, help="trials per method (default 20)")
+    parser.add_argument("--batch", type=int, default=5, help="trials per method scored on one rollout (default 5)")
+    parser.add_argument("--episodes", type=int, default=30, help="training episodes per trial (default 30)")
+    parser.add_argument("--max-steps", type=int, default=300, help="step limit while tuning (default 300)")
+    parser.add_argument("--seed", type=int, default=0, help="sampler seed (default 0)")
+    parser.add_argument("--out", type=Path, help="output file (default: the shipped tuned/<perception>.json)")
+    parser.add_argument("--no-progress", action="store_true")
+    args = parser.parse_args(argv)
+    labels_only = not PERCEPTION.build(args.perception).provides_probabilities
+    candidates = PAPER_ROWS if args.methods == "all" else tuple(MethodSpec.parse(k) for k in args.methods.split(","))
+    specs = [s for s in candidates if search_space(s) and not (labels_only and s.uses_probabilities)]
+    if not specs:
+        raise SystemExit(f"nothing to tune for {args.perception!r} among {[s.key for s in candidates]}")
+    start = time.time()
+    results = tune(args.perception, specs, args.trials, args.batch, args.episodes, args.max_steps, args.seed, not args.no_progress)
+    out = args.out or tuned_path(args.perception)
+    previous = json.loads(out.read_text()).get("rows", {}) if out.is_file() else {}
+    document = {
+        "perception": args.perception,
+        "command": "python -m objnav_env.pipelines.tune_methods " + " ".join(argv if argv is not None else sys.argv[1:]),
+        "objective": f"SR (%) of the shortest-path expert on {args.episodes} training episodes, max {args.max_steps} steps",
+        "trials": args.trials,
+        "seconds": round(time.time() - start, 1),
+        "rows": {**previous, **results},
+    }
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(document, indent=1))
+    for key, result in results.items():
+        print(f"{key:32s} SR {result['SR']:6.2f}  {result['params']}")
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,136 @@
+"""The ObjectNav task: goal distances, success, reward terms."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from objnav_env.scene.dataset.episodes import Episode, Goal
+from objnav_env.scene.navigation.goals import FirstHit, distance_to_footprint, visible_from
+from objnav_env.scene.navigation.navgrid import NavGrid, geodesic_field
+
+
+@dataclass(frozen=True)
+class TaskConfig:
+    """ObjectNav rules and reward weights.
+
+    Attributes:
+        success_distance: a found decision succeeds within this horizontal distance of a
+            target instance's footprint, metres (Habitat: 1.0), if the instance is visible.
+        found_radius: the aggregators' found rule looks for mapped target cells within
+            this distance of the agent, metres. The paper defines 1.0; its released code
+            uses 0.9 to absorb the map's discretisation (a cell centre may lie half a cell
+            diagonal beyond the object point it maps), and so do we by default.
+        max_steps: episode step limit (truncation).
+        end_on_found: the found decision ends the episode (``terminated``). False keeps the
+            episode running to the step limit with the first decision scored, which is how
+            shared-trajectory evaluation drives many aggregators along one trajectory.
+        reward_progress: reward per metre of decrease of the geodesic distance to the goal.
+        reward_collision: reward per step with a collision.
+        reward_success: reward for a correct found decision.
+        reward_step: reward per step (a time penalty).
+    """
+
+    success_distance: float = 1.0
+    found_radius: float = 0.9
+    max_steps: int = 1000
+    end_on_found: bool = True
+    reward_progress: float = 1.0
+    reward_collision: float = -0.1
+    reward_success: float = 10.0
+    reward_step: float = -0.0025
+
+    def __post_init__(self) -> None:
+        for name in ("success_distance", "found_radius"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and 0 < value <= 5):
+                raise ValueError(f"TaskConfig.{name} must be in (0, 5] m, got {value!r}")
+        if not (isinstance(self.max_steps, int) and self.max_steps >= 1):
+            raise ValueError(f"TaskConfig.max_steps must be a positive int, got {self.max_steps!r}")
+        if not isinstance(self.end_on_found, bool):
+            raise ValueError(f"TaskConfig.end_on_found must be True or False, got {self.end_on_found!r}")
+
+
+class ObjectNavTask:
+    """One episode's goal geometry and rules.
+
+    Args:
+        config: rules and rewards.
+        episode: the episode.
+        goals: its goal instances (with view points).
+        grid: the scene's navigation grid.
+        footprints: instance id → (K, 2) footprint cells on ``grid``.
+        visibility_targets: instance id → (P, 3) sample points for line-of-sight tests.
+        first_hit: the simulator's ray test.
+        eye_height: camera height, metres.
+        distance_field: (H, W) geodesic distance to the nearest view point, metres;
+            computed from the goals when not given (pass a cached one to save time).
+    """
+
+    def __init__(
+        self,
+        config: TaskConfig,
+        episode: Episode,
+        goals: tuple[Goal, ...],
+        grid: NavGrid,
+        footprints: Mapping[int, np.ndarray],
+        visibility_targets: Mapping[int, np.ndarray],
+        first_hit: FirstHit,
+        eye_height: float,
+        distance_field: np.ndarray | None = None,
+    ) -> None:
+        self.config = config
+        self.episode = episode
+        self.goals = goals
+        self.grid = grid
+        self._footprints = footprints
+        self._targets = visibility_targets
+        self._first_hit = first_hit
+        self._eye_height = eye_height
+        self.distance_field = goal_distance_field(grid, goals) if distance_field is None else distance_field
+
+    def distance_to_goal(self, xy: tuple[float, float]) -> float:
+        """Geodesic distance (metres) from world ``xy`` to the nearest view point.
+
+        Positions off the free grid take the best value of their 3×3 neighbourhood.
+        """
+        rc = self.grid.world_to_cell(np.asarray(xy))
+        rows = slice(max(rc[0] - 1, 0), rc[0] + 2)
+        cols = slice(max(rc[1] - 1, 0), rc[1] + 2)
+        if self.grid.in_bounds(rc) and np.isfinite(self.distance_field[rc[0], rc[1]]):
+            return float(self.distance_field[rc[0], rc[1]])
+        window = self.distance_field[rows, cols]
+        return float(window.min()) if window.size else float("inf")
+
+    def is_success(self, xy: tuple[float, float]) -> bool:
+        """Whether a found decision at world ``xy`` is correct: within the success distance
+        of a goal instance that is visible from the camera there."""
+        eye = np.array([[xy[0], xy[1], self._eye_height]])
+        for goal in self.goals:
+            footprint = self._footprints[goal.instance_id]
+            if distance_to_footprint(self.grid, footprint, xy) > self.config.success_distance:
+                continue
+            if visible_from(self._first_hit, eye, self._targets[goal.instance_id], goal.instance_id)[0]:
+                return True
+        return False
+
+    def reward(self, previous_distance: float, distance: float, collided: bool, success: bool) -> dict[str, float]:
+        """The reward terms of one step (sum them for the reward)."""
+        progress = previous_distance - distance if np.isfinite(previous_distance) and np.isfinite(distance) else 0.0
+        return {
+            "progress": self.config.reward_progress * float(progress),
+            "collision": self.config.reward_collision * float(collided),
+            "success": self.config.reward_success * float(success),
+            "step": self.config.reward_step,
+        }
+
+
+def goal_distance_field(grid: NavGrid, goals: tuple[Goal, ...], cost: np.ndarray | None = None) -> np.ndarray:
+    """(H, W) geodesic distance (metres) over free cells to the nearest view point of any goal
+    (a cost-to-go if a per-cell ``cost`` multiplier is given)."""
+    points = [np.asarray(g.view_points, dtype=np.float64).reshape(-1, 2) for g in goals]
+    cells = grid.world_to_cell(np.concatenate(points)) if points else np.zeros((0, 2), np.int64)
+    cells = cells[grid.in_bounds(cells)]
+    return geodesic_field(grid.free, cells, grid.cell_size, cost)
