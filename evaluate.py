@@ -17,9 +17,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import objnav_env
 from objnav_env.agents import POLICIES
-from objnav_env.evaluation.jobs import (
+
+import objnav_env
+from objnav_env.evaluation import (
     PAPER_COLUMNS,
     evaluate_methods,
     format_table,

@@ -11,9 +11,9 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-
 from objnav_env.agents import control
 from objnav_env.agents.base import POLICIES, unwrap
+
 from objnav_env.mapping.frontier_planner import FrontierConfig, FrontierPlanner
 
 

@@ -15,18 +15,18 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-
 from objnav_env.agents import control
 from objnav_env.agents.base import POLICIES, unwrap
+
+from objnav_env.scene.dataset.episodes import Goal
+from objnav_env.scene.dataset.fields import goal_distance_field
+from objnav_env.scene.navigation.goals import distance_to_footprint
 from objnav_env.task.robot import (
     DiscreteAction,
     Motion,
     Pose2D,
     integrate,
 )
-from objnav_env.scene.dataset.episodes import Goal
-from objnav_env.scene.navigation.goals import distance_to_footprint
-from objnav_env.task.objectnav import goal_distance_field
 
 _OFFSETS = np.array([(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)])
 

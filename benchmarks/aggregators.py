@@ -15,11 +15,11 @@ import argparse
 import time
 
 import numpy as np
-
 from objnav_env.agents import POLICIES
+
 from objnav_env.core.categories import category_index
-from objnav_env.mapping.aggregators.methods import PAPER_ROWS
 from objnav_env.evaluation.shared import Row, evaluate_shared, rollout, shared_env
+from objnav_env.mapping.aggregators.methods import PAPER_ROWS
 
 
 def per_frame_costs(perception: str, episodes: int, steps: int, verbose: bool = True) -> dict[str, float]:

@@ -32,8 +32,8 @@ import gymnasium as gym
 import numpy as np
 
 import objnav_env  # noqa: F401  (registers the IDs)
-from objnav_env.scene.io.scenes import load_scene
 from objnav_env.scene.dataset.library import SPLITS, load_split, split_dir
+from objnav_env.scene.io.scenes import load_scene
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from aggregators import per_frame_costs, shared_ratio

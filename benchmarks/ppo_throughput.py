@@ -14,6 +14,7 @@ import time
 from dataclasses import replace
 
 from objnav_env.agents.ppo.settings import PPOSettings
+
 from objnav_env.pipelines.train_ppo import make_model, make_vec_env
 
 

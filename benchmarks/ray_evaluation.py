@@ -13,8 +13,8 @@ import argparse
 import json
 import time
 
+from objnav_env.evaluation import evaluate_methods
 from objnav_env.evaluation.distributed import init_ray, ray_runner
-from objnav_env.evaluation.jobs import evaluate_methods
 from objnav_env.mapping.aggregators.methods import MethodSpec
 
 

@@ -11,9 +11,9 @@ from __future__ import annotations
 import argparse
 
 import gymnasium as gym
-
 from objnav_env.agents import POLICIES
-from objnav_env.evaluation.jobs import run_episode
+
+from objnav_env.evaluation import run_episode
 from objnav_env.mapping.aggregators import AGGREGATORS
 from objnav_env.perception import PERCEPTION
 

@@ -13,11 +13,11 @@ import argparse
 from pathlib import Path
 
 import gymnasium as gym
-
 from objnav_env.agents import POLICIES
 from objnav_env.agents.ppo.settings import PPOSettings
+
+from objnav_env.evaluation import evaluate
 from objnav_env.pipelines.train_ppo import train
-from objnav_env.evaluation.jobs import evaluate
 
 
 def main() -> None:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from objnav_env.evaluation.jobs import (
+from objnav_env.evaluation import (
     PAPER_COLUMNS,
     evaluate_methods,
     format_table,

@@ -12,10 +12,11 @@ import argparse
 from pathlib import Path
 
 from objnav_env.agents.ppo.settings import PPOSettings
-from objnav_env.pipelines.train_ppo import train
+
+from objnav_env.evaluation import PAPER_COLUMNS, evaluate_methods, format_table
 from objnav_env.evaluation.distributed import init_ray, ray_runner
-from objnav_env.evaluation.jobs import PAPER_COLUMNS, evaluate_methods, format_table
 from objnav_env.mapping.aggregators.methods import MethodSpec
+from objnav_env.pipelines.train_ppo import train
 
 
 def main() -> None:

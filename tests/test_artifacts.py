@@ -91,7 +91,11 @@ def _stubborn(text: str | None) -> Callable[[Path], object]:
 
 def _ppo(write: Callable[[Path], None] | None, settings_only: bool = False) -> Callable[[Path], object]:
     def load(tmp: Path) -> object:
-        from objnav_env.agents.ppo.policy import CHECKPOINT_DIR, PPOPolicy, required_env_options
+        from objnav_env.agents.ppo.policy import (
+            CHECKPOINT_DIR,
+            PPOPolicy,
+            required_env_options,
+        )
 
         for suffix in (".zip", ".json"):
             shutil.copy(CHECKPOINT_DIR / f"ppo_gt{suffix}", tmp / f"ppo_gt{suffix}")

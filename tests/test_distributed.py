@@ -9,7 +9,7 @@ import sys
 import pytest
 
 import evaluate
-from objnav_env.evaluation.jobs import EvalJob, merge_results, plan_jobs
+from objnav_env.evaluation import EvalJob, merge_results, plan_jobs
 from objnav_env.mapping.aggregators.methods import MethodSpec
 
 SPECS = [MethodSpec.parse("latest"), MethodSpec.parse("averaging")]
@@ -83,8 +83,8 @@ def test_ray_run_writes_the_same_json_as_the_plain_run(local_ray, tmp_path, argu
 
 def test_ray_tasks_match_with_learned_perception_and_a_ppo_policy(local_ray):
     # Ray workers run torch with one thread; the nets must still give the same actions and maps.
+    from objnav_env.evaluation import evaluate_methods
     from objnav_env.evaluation.distributed import ray_runner
-    from objnav_env.evaluation.jobs import evaluate_methods
 
     for policy, perception, method in (("frontier", "seg_rgbd", "weighted_averaging"), ("ppo", "seg_rgb", "latest")):
         common = ("ObjNav-v0", policy, perception, [MethodSpec.parse(method)], "val", 2, {"task": {"max_steps": 60}})

@@ -4,7 +4,7 @@ import sys
 from pathlib import Path
 
 import evaluate
-from objnav_env.evaluation.jobs import format_table
+from objnav_env.evaluation import format_table
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -1,7 +1,15 @@
 import numpy as np
 import pytest
 
-from objnav_env.task.robot import ACTION_TYPES, ContinuousAction, DiscreteAction, Motion, Pose2D, RobotConfig, integrate
+from objnav_env.task.robot import (
+    ACTION_TYPES,
+    ContinuousAction,
+    DiscreteAction,
+    Motion,
+    Pose2D,
+    RobotConfig,
+    integrate,
+)
 
 
 def test_continuous_action_maps_to_paper_velocities():

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from objnav_env.evaluation.jobs import evaluate_methods
-from objnav_env.mapping.aggregators.methods import MethodSpec
+from objnav_env.evaluation import evaluate_methods
 from objnav_env.evaluation.shared import Row, evaluate_shared, shared_env
+from objnav_env.mapping.aggregators.methods import MethodSpec
 
 METHODS = [MethodSpec.parse(k) for k in ("ground_truth", "latest", "hits_views", "skill_fusion", "averaging", "weighted_averaging/complement")]
 OPTIONS = {"task": {"max_steps": 80}}
@@ -29,7 +29,6 @@ def test_shared_rollout_equals_separate_rollouts(perception):
 
 def test_shared_rollout_needs_an_env_that_does_not_end_on_found():
     import gymnasium as gym
-
     from objnav_env.agents import POLICIES
 
     env = gym.make("objnav_env:ObjNav-v0", split="val")

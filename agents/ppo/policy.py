@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import json
+import zipfile
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-
 from objnav_env.agents.base import POLICIES, unwrap
+from objnav_env.agents.ppo.extractor import EgoMapExtractor
 
 #: Shipped checkpoints: ``<name>.zip`` (SB3), ``<name>.json`` (its PPOSettings), ``<name>.md`` (card).
 CHECKPOINT_DIR = Path(__file__).parent / "checkpoints"
@@ -27,6 +28,32 @@ def checkpoint_files(name: str | Path) -> tuple[Path, Path]:
     if not settings.is_file() and (path.parent / "settings.json").is_file():
         settings = path.parent / "settings.json"  # a train.py run folder
     return path, settings
+
+
+def load_ppo(path: str | Path, **kwargs: Any) -> Any:
+    """``PPO.load`` that also reads checkpoints saved before the policies moved into
+    ``objnav_env.agents`` (their extractor was pickled as ``agents.ppo.extractor.EgoMapExtractor``,
+    a module that no longer exists): the policy settings are rebuilt from the zip's readable
+    JSON with today's :class:`~objnav_env.agents.ppo.extractor.EgoMapExtractor`.
+
+    Args:
+        path: the ``.zip`` checkpoint.
+        kwargs: further ``PPO.load`` arguments (``custom_objects`` entries take precedence).
+    """
+    from stable_baselines3 import PPO
+
+    custom = dict(kwargs.pop("custom_objects", None) or {})
+    custom.setdefault("policy_kwargs", _policy_kwargs(Path(path)))
+    return PPO.load(path, custom_objects=custom, **kwargs)
+
+
+def _policy_kwargs(path: Path) -> dict[str, Any]:
+    with zipfile.ZipFile(path) as archive:
+        stored = json.loads(archive.read("data"))["policy_kwargs"]
+    kwargs = {key: value for key, value in stored.items() if not key.startswith(":")}
+    if "EgoMapExtractor" in str(kwargs.get("features_extractor_class", "")):
+        kwargs["features_extractor_class"] = EgoMapExtractor
+    return kwargs
 
 
 def required_env_options(checkpoint: str | Path = DEFAULT_CHECKPOINT) -> dict[str, Any]:
@@ -61,13 +88,11 @@ class PPOPolicy:
     perception_independent = False
 
     def __init__(self, env: gym.Env, checkpoint: str | Path = DEFAULT_CHECKPOINT, deterministic: bool = True) -> None:
-        from stable_baselines3 import PPO
-
         zip_path, _ = checkpoint_files(checkpoint)
         if not zip_path.is_file():
             raise FileNotFoundError(f"PPO checkpoint {zip_path} not found; train one with `python train.py --out DIR`")
         try:
-            self.model = PPO.load(zip_path, device="cpu")
+            self.model = load_ppo(zip_path, device="cpu")
         except Exception as error:  # noqa: BLE001 - SB3 raises many kinds on a corrupt zip
             raise ValueError(f"cannot load PPO checkpoint {zip_path} ({error}); retrain it with `python train.py`") from None
         space = unwrap(env).observation_space
@@ -77,6 +102,13 @@ class PPOPolicy:
                 f"{self.model.observation_space}; make the env with {required_env_options(checkpoint)}"
             )
         self.deterministic = deterministic
+
+    @classmethod
+    def from_model(cls, model: Any, deterministic: bool = True) -> PPOPolicy:
+        """A policy acting with an already loaded (or training) SB3 model."""
+        policy = cls.__new__(cls)
+        policy.model, policy.deterministic = model, deterministic
+        return policy
 
     @staticmethod
     def env_options(checkpoint: str | Path = DEFAULT_CHECKPOINT) -> dict[str, Any]:

@@ -12,7 +12,6 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-
 #: Ways to run the training envs.
 VEC_ENVS = ("subproc", "ray")
 

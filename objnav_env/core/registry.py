@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from difflib import get_close_matches
-
 from collections.abc import Callable
 from typing import Generic, TypeVar
+
+from objnav_env.core.validation import did_you_mean
 
 T = TypeVar("T")
 
@@ -44,8 +44,7 @@ class Registry(Generic[T]):
         try:
             return self._factories[name]
         except (KeyError, TypeError):
-            close = get_close_matches(name, self.names(), n=1) if isinstance(name, str) else []
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            hint = did_you_mean(name, self.names())
             raise ValueError(f"unknown {self.kind} {name!r}{hint}; known: {', '.join(self.names())}") from None
 
     def build(self, name: str, **kwargs: object) -> T:

@@ -3,17 +3,19 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field, fields
-from typing import Any
-from difflib import get_close_matches
+from dataclasses import dataclass, field, fields, replace
 from numbers import Integral, Real
+from typing import Any
 
+from objnav_env.core.validation import did_you_mean
+from objnav_env.envs.observations import OBSERVATIONS
+from objnav_env.mapping.aggregators.methods import MethodSpec
 from objnav_env.mapping.egomaps import EgoMapConfig
-from objnav_env.task.robot import ACTION_TYPES, RobotConfig
+from objnav_env.perception import PERCEPTION
 from objnav_env.scene.dataset.library import SPLITS
-from objnav_env.sim.simulator import RENDERERS, CameraConfig
+from objnav_env.sim.camera import RENDERER_NAMES, CameraConfig
 from objnav_env.task.objectnav import TaskConfig
-
+from objnav_env.task.robot import ACTION_TYPES, RobotConfig
 
 #: Settings given as component dataclasses (or as dicts of their fields).
 NESTED: dict[str, type] = {"camera": CameraConfig, "robot": RobotConfig, "task": TaskConfig, "ego_maps": EgoMapConfig}
@@ -68,18 +70,13 @@ class EnvConfig:
     task: TaskConfig = field(default_factory=TaskConfig)
 
     def __post_init__(self) -> None:
-        from objnav_env.mapping.aggregators.methods import MethodSpec
-        from objnav_env.perception import PERCEPTION
-
         _check_choice("split", self.split, SPLITS)
-        _check_choice("renderer", self.renderer, tuple(RENDERERS))
+        _check_choice("renderer", self.renderer, RENDERER_NAMES)
         PERCEPTION.get(self.perception)
         if self.aggregator_params is not None and not isinstance(self.aggregator_params, Mapping):
             raise ValueError(f"aggregator_params must be a dict of parameter values, got {self.aggregator_params!r}")
         self.method  # noqa: B018  (validates the aggregator switches)
         ACTION_TYPES.get(self.action_type)
-        from objnav_env.envs.observations import OBSERVATIONS
-
         OBSERVATIONS.get(self.observation)
         for name in ("calibrated", "culling"):
             if not isinstance(getattr(self, name), bool):
@@ -96,17 +93,13 @@ class EnvConfig:
         object.__setattr__(self, "camera", self.camera_config)
 
     @property
-    def method(self):
+    def method(self) -> MethodSpec:
         """The aggregator configuration as a :class:`~objnav_env.mapping.aggregators.methods.MethodSpec`."""
-        from objnav_env.mapping.aggregators.methods import MethodSpec
-
         weighting = dict(self.aggregator_params or {}).get("weighting")
         return MethodSpec(self.aggregator, self.calibrated, self.uncertainty_found, weighting)
 
     @property
     def camera_config(self) -> CameraConfig:
-        from dataclasses import replace
-
         return replace(self.camera, width=int(self.width), height=int(self.height))
 
     @classmethod
@@ -118,9 +111,7 @@ class EnvConfig:
         values = {}
         for key, value in kwargs.items():
             if key not in known:
-                hint = get_close_matches(key, known, n=1)
-                suggestion = f" (did you mean {hint[0]!r}?)" if hint else ""
-                raise ValueError(f"unknown env option {key!r}{suggestion}; known: {', '.join(known)}")
+                raise ValueError(f"unknown env option {key!r}{did_you_mean(key, known)}; known: {', '.join(known)}")
             if key in nested and isinstance(value, dict):
                 value = _nested(nested[key], key, value)
             values[key] = value

@@ -11,29 +11,36 @@ import numpy as np
 from gymnasium.utils import EzPickle
 
 from objnav_env.core.categories import category_index
-from objnav_env.envs.config import EnvConfig
+from objnav_env.core.frame import Frame
 from objnav_env.envs import rendering
+from objnav_env.envs.config import EnvConfig
 from objnav_env.envs.observations import OBSERVATIONS
+from objnav_env.mapping.aggregators.base import Aggregator
 from objnav_env.mapping.aggregators.methods import build_aggregator
 from objnav_env.mapping.detections import DetectionCounter, footprint_box
 from objnav_env.mapping.geometry import GeometryMap
 from objnav_env.mapping.grid import MapGrid
-from objnav_env.mapping.projection import Projector
-from objnav_env.core.metrics import EpisodeTracker
-from objnav_env.perception import PERCEPTION
-from objnav_env.task.robot import ACTION_TYPES, Motion, Pose2D, integrate
+from objnav_env.mapping.pipeline import MapPipeline, MethodMap, Perceived
+from objnav_env.mapping.projection import CellObservation
+from objnav_env.perception import PERCEPTION, Perception, PerceptionOutput
 from objnav_env.scene.dataset.episodes import Episode
-from objnav_env.scene.dataset.library import SceneAssets, SceneLibrary, load_split, split_dir
-from objnav_env.scene.navigation.navgrid import NavGridConfig
+from objnav_env.scene.dataset.fields import goal_distance_field
+from objnav_env.scene.dataset.library import (
+    SceneAssets,
+    SceneLibrary,
+    load_split,
+    split_dir,
+)
 from objnav_env.scene.dataset.verify import check_episode
+from objnav_env.scene.navigation.navgrid import NavGridConfig
 from objnav_env.sim.simulator import Simulator
-from objnav_env.task.objectnav import ObjectNavTask, goal_distance_field
+from objnav_env.task.objectnav import ObjectNavTask
+from objnav_env.task.robot import ACTION_TYPES, Motion, Pose2D, integrate
 
 _FIELD_CACHE = 16
 #: Frames (and deterministic perception outputs) kept per scene for exactly repeated poses:
 #: a full turn in place in 30-degree steps revisits 12 poses.
 _POSE_MEMO = 12
-#: Bound of the gps observation, metres (apartments are far smaller).
 
 
 class ObjNavEnv(gym.Env, EzPickle):
@@ -111,13 +118,20 @@ class ObjNavEnv(gym.Env, EzPickle):
             raise ValueError(f"unknown render_mode {render_mode!r}; known: {self.metadata['render_modes']}")
         self.render_mode = render_mode
         self.config = config = EnvConfig.from_kwargs(**kwargs)
-        self.perception = PERCEPTION.build(config.perception)
-        if config.method.uses_probabilities and not self.perception.provides_probabilities:
+        perception = PERCEPTION.build(config.perception)
+        if config.method.uses_probabilities and not perception.provides_probabilities:
             raise ValueError(
                 f"aggregator {config.aggregator!r} needs class probabilities, which perception "
                 f"{config.perception!r} does not provide (label-only methods: latest, hits_views, skill_fusion)"
             )
-        self.aggregator = build_aggregator(config.method, config.perception, config.aggregator_params)
+        aggregator = build_aggregator(config.method, config.perception, config.aggregator_params)
+        if not aggregator.needs_probabilities:
+            stream = "labels"
+        else:
+            stream = "calibrated" if config.calibrated else "uncalibrated"
+        main = MethodMap(config.method.key, aggregator, stream, config.method, config.perception)
+        #: perception → calibration → projection → aggregation → detections (one object, one temperature).
+        self.mapper = MapPipeline(perception, main)
         self.actions = ACTION_TYPES.build(config.action_type, config=config.robot)
         self.action_space = self.actions.space()
         self.observation_type = OBSERVATIONS.build(config.observation, config=config)
@@ -136,7 +150,6 @@ class ObjNavEnv(gym.Env, EzPickle):
         self._episode: Episode | None = None
         self._task: ObjectNavTask | None = None
         self._needs_reset = True
-        self.detections = DetectionCounter()
         self._memo: OrderedDict[tuple[float, float, float], tuple] = OrderedDict()
 
     # ------------------------------------------------------------------ helpers
@@ -146,6 +159,33 @@ class ObjNavEnv(gym.Env, EzPickle):
             self._sim = Simulator(self.config.camera, self.config.renderer, self.config.culling)
             self._assets = None
         return self._sim
+
+    @property
+    def perception(self) -> Perception:
+        """The perception model."""
+        return self.mapper.perception
+
+    @property
+    def aggregator(self) -> Aggregator:
+        """The env's aggregator (whose found decision ends its episodes)."""
+        return self.mapper.main.aggregator
+
+    @property
+    def detections(self) -> DetectionCounter:
+        """#FP / #FN counts of the env's aggregator."""
+        return self.mapper.main.detections
+
+    @property
+    def geometry(self) -> GeometryMap:
+        """Explored and occupied cells of the current scene's map."""
+        assert self.mapper.geometry is not None, "reset() first"
+        return self.mapper.geometry
+
+    @property
+    def map_grid(self) -> MapGrid:
+        """The current scene's semantic map grid (world frame)."""
+        assert self.mapper.grid is not None, "reset() first"
+        return self.mapper.grid
 
     @property
     def pose(self) -> Pose2D:
@@ -214,10 +254,8 @@ class ObjNavEnv(gym.Env, EzPickle):
         self._assets = assets
         grid = assets.grid
         hi = (grid.origin[0] + grid.shape[1] * grid.cell_size, grid.origin[1] + grid.shape[0] * grid.cell_size)
-        self.map_grid = MapGrid.covering(grid.origin, hi, self.config.cell_size)
-        self.projector = Projector(self.map_grid, sim.intrinsics)
+        self.mapper.set_scene(MapGrid.covering(grid.origin, hi, self.config.cell_size), sim.intrinsics)
         self._memo.clear()
-        self.geometry = GeometryMap(self.map_grid)
 
     def _distance_field(self, episode: Episode, assets: SceneAssets) -> np.ndarray:
         key = (episode.scene, episode.target)
@@ -233,32 +271,32 @@ class ObjNavEnv(gym.Env, EzPickle):
         return {i: footprint_box(footprints[i], cell, self.map_grid, 0.1) for i in episode.goal_ids if i in footprints}
 
     @property
-    def last_cells(self):
+    def last_cells(self) -> CellObservation:
         """The :class:`~objnav_env.mapping.projection.CellObservation` of the last frame, gathered
         as the env's aggregator saw it (and ``last_projection``: before gathering)."""
-        if self._episode is None:
-            raise RuntimeError("call reset() first")
-        return self._cells
+        self._check_started()
+        return self.mapper.cells(self.mapper.main.stream)
 
     @property
-    def last_projection(self):
-        if self._episode is None:
-            raise RuntimeError("call reset() first")
-        return self._projected
+    def last_projection(self) -> CellObservation:
+        self._check_started()
+        return self.mapper.last_perceived.projected
 
     @property
-    def last_perception(self):
+    def last_perception(self) -> PerceptionOutput:
         """The :class:`~objnav_env.perception.base.PerceptionOutput` of the last frame."""
-        if self._episode is None:
-            raise RuntimeError("call reset() first")
-        return self._output
+        self._check_started()
+        return self.mapper.last_perceived.output
 
     @property
     def last_instances(self) -> np.ndarray:
         """(N,) GT instance id at each cell of :attr:`last_cells`."""
+        self._check_started()
+        return self.mapper.last_instances
+
+    def _check_started(self) -> None:
         if self._episode is None:
             raise RuntimeError("call reset() first")
-        return self._instances
 
     @property
     def last_motion(self) -> tuple[Motion, bool]:
@@ -273,38 +311,28 @@ class ObjNavEnv(gym.Env, EzPickle):
     @property
     def path_length(self) -> float:
         """Distance travelled in this episode, metres."""
-        return self._tracker.path_length
+        return self._path_length
 
-    def _perceive(self):
-        """Render, project and perceive the current pose, reusing the work for a pose seen
+    def _perceive(self) -> tuple[Frame, Perceived]:
+        """Render, perceive and project the current pose, reusing the work for a pose seen
         exactly before in this scene (the renderer is deterministic; perception only if
         the model is)."""
         pose = self._pose
         key = (round(pose.x, 9), round(pose.y, 9), round(pose.yaw, 9))
         if key in self._memo:
             self._memo.move_to_end(key)
-            frame, projected, output = self._memo[key]
-            if output is None:
-                output = self.perception(frame)
-            return frame, projected, output
+            frame, projected, perceived = self._memo[key]
+            return frame, perceived or self.mapper.perceive(frame, projected)
         frame = self.sim.render(pose.x, pose.y, pose.yaw)
-        projected = self.projector.project(frame.depth, frame.pose)
-        output = self.perception(frame)
-        self._memo[key] = (frame, projected, output if self.perception.deterministic else None)
+        perceived = self.mapper.perceive(frame)
+        self._memo[key] = (frame, perceived.projected, perceived if self.perception.deterministic else None)
         while len(self._memo) > _POSE_MEMO:
             self._memo.popitem(last=False)
-        return frame, projected, output
+        return frame, perceived
 
     def _observe(self) -> dict[str, np.ndarray]:
-        frame, projected, output = self._perceive()
-        self._frame = frame
-        temperature = None if self.config.calibrated else 1.0  # None: the model's own T
-        cells = self.projector.gather(projected, output, temperature, self.aggregator.needs_probabilities)
-        self._projected, self._output, self._cells = projected, output, cells
-        self.geometry.update(cells)
-        self.aggregator.update(cells)
-        self._instances = frame.instance.ravel()[cells.pixel]
-        self.detections.update(cells.cells, self._instances, self.aggregator.state.target_cells)
+        self._frame, perceived = self._perceive()
+        self.mapper.update(self._frame, perceived)
         return self.observation_type.observe(self)
 
     def _info(self) -> dict[str, Any]:
@@ -339,15 +367,12 @@ class ObjNavEnv(gym.Env, EzPickle):
             field,
         )
         self._pose = Pose2D(episode.start_position[0], episode.start_position[1], episode.start_yaw)
-        self._tracker = EpisodeTracker(shortest_path=episode.geodesic_distance)
+        self._path_length = 0.0
         self._steps = 0
         # A child generator: stochastic perception must not shift the env's own draws
         # (episode choice), so the same seed gives the same episodes with any perception.
-        self.perception.reset(np.random.default_rng(self.np_random.integers(2**63)))
-        self.geometry.reset()
-        self.aggregator.reset(self.map_grid, category_index(episode.target))
-        self.detections.reset(self.map_grid, self._target_boxes(episode))
-        self._decision: dict[str, float] | None = None
+        rng = np.random.default_rng(self.np_random.integers(2**63))
+        self.mapper.reset(category_index(episode.target), self._target_boxes(episode), self._task, rng)
         self._distance = self._task.distance_to_goal((self._pose.x, self._pose.y))
         self._last_motion = (Motion(0.0, 0.0), False)
         self._needs_reset = False
@@ -363,16 +388,11 @@ class ObjNavEnv(gym.Env, EzPickle):
         self._pose, collided, travelled = integrate(self._pose, motion, grid.is_free_xy)
         self._last_motion = (motion, bool(collided))
         self._steps += 1
-        self._tracker.path_length += travelled
+        self._path_length += travelled
         observation = self._observe()
         previous, self._distance = self._distance, task.distance_to_goal((self._pose.x, self._pose.y))
         xy = (self._pose.x, self._pose.y)
-        found = self.aggregator.found(xy, self.config.task.found_radius)
-        first_decision = found and self._decision is None
-        success = first_decision and task.is_success(xy)
-        if first_decision:
-            self._tracker.found, self._tracker.success = True, success
-            self._decision = self._tracker.metrics(self._distance) | self.detections.metrics()
+        found, success = self.mapper.main.check_found(self._steps, xy, self.config.task.found_radius, self._path_length)
         terms = task.reward(previous, self._distance, collided, success)
         terminated = bool(found and self.config.task.end_on_found)
         truncated = bool(not terminated and self._steps >= self.config.task.max_steps)
@@ -380,7 +400,7 @@ class ObjNavEnv(gym.Env, EzPickle):
         info.update(collided=bool(collided), found=bool(found), reward_terms=terms)
         if terminated or truncated:
             self._needs_reset = True
-            metrics = self._decision or (self._tracker.metrics(self._distance) | self.detections.metrics())
+            metrics = self.mapper.main.metrics(xy, self._path_length)
             info.update(metrics, metrics=metrics)
         return observation, float(sum(terms.values())), terminated, truncated, info
 

@@ -22,9 +22,9 @@ import numpy as np
 from gymnasium import spaces
 
 from objnav_env.core.categories import TARGET_CATEGORIES
+from objnav_env.core.registry import Registry
 from objnav_env.mapping.egomaps import EgoMapConfig, EgoMaps
 from objnav_env.mapping.frontier_planner import FrontierPlanner
-from objnav_env.core.registry import Registry
 from objnav_env.task.robot import wrap_angle
 
 #: |gps| bound, metres (apartments are far smaller).

@@ -1,91 +1,34 @@
-"""Running policies over episodes and reporting the paper's metrics."""
+"""Evaluation as jobs: method configurations × episodes, run here or elsewhere (Ray).
+
+:func:`evaluate_methods` plans :class:`EvalJob` s, runs them (one after the other, or with
+a ``runner`` such as :func:`objnav_env.evaluation.distributed.ray_runner`) and merges
+their records into one table row per method; a record never depends on which job,
+process or machine produced it.
+"""
 
 from __future__ import annotations
 
-import csv
-import json
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
-import numpy as np
-from tqdm import tqdm
 
-from objnav_env.mapping.aggregators.methods import MethodSpec
+from objnav_env.agents import POLICIES
+from objnav_env.agents.base import Policy
 from objnav_env.core.metrics import summarize
-
-#: Columns of the printed results table, in order.
-TABLE_COLUMNS = ("policy", "perception", "aggregator", "episodes", "SR", "FPR", "FNR", "FP", "FN", "SPL", "SoftSPL", "DTG")
-
-#: The paper's table layout (method, ablation switches, metrics).
-PAPER_COLUMNS = ("policy", "method", "perception", "calibrated", "uncertainty_found", "episodes", "SR", "FPR", "FNR", "FP", "FN", "SPL")
-
-
-def row_labels(policy: str, perception: str, spec: MethodSpec) -> dict[str, Any]:
-    """The identifying columns of a result row for one method configuration."""
-    return {
-        "policy": policy,
-        "perception": perception,
-        "aggregator": spec.aggregator,
-        "method": spec.key,
-        "calibrated": spec.calibrated,
-        "uncertainty_found": bool(spec.uncertainty_found),
-        "weighting": spec.weighting,
-    }
-
-
-def episode_seed(episode_index: int) -> int:
-    """The reset seed of an evaluation episode: stochastic perception draws the same noise
-    for an episode in every run, whichever method or rollout scheme evaluates it."""
-    return 1_000_003 * 7 + int(episode_index)
-
-
-def run_episode(env: gym.Env, policy: Any, episode_index: int, video: Path | None = None) -> dict[str, Any]:
-    """Run one episode by index (seeded with :func:`episode_seed`); returns its metrics
-    plus ids and step count.
-
-    Args:
-        env: an ObjNav env (wrappers allowed).
-        policy: has ``reset()`` and ``act(observation)``.
-        episode_index: index into the env's split.
-        video: write an mp4 of ``env.render()`` frames here (needs ``render_mode="rgb_array"``).
-    """
-    observation, info = env.reset(seed=episode_seed(episode_index), options={"episode_index": episode_index})
-    policy.reset()
-    frames = [env.render()] if video is not None else []
-    while True:
-        observation, _, terminated, truncated, info = env.step(policy.act(observation))
-        if video is not None:
-            frames.append(env.render())
-        if terminated or truncated:
-            break
-    if video is not None:
-        write_video(frames, video)
-    record = dict(info["metrics"])
-    record.update(episode_id=info["episode_id"], scene=info["scene"], target=info["target"], steps=info["steps"])
-    return record
-
-
-def write_video(frames: Sequence[np.ndarray], path: Path, fps: int = 4) -> None:
-    """Write RGB frames (H, W, 3) uint8 as an mp4 file."""
-    import cv2
-
-    frames = [f for f in frames if f is not None]
-    if not frames:
-        return
-    path.parent.mkdir(parents=True, exist_ok=True)
-    height, width = frames[0].shape[:2]
-    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), fps, (width, height))
-    for frame in frames:
-        writer.write(np.ascontiguousarray(frame[:, :, ::-1]))
-    writer.release()
+from objnav_env.evaluation.rollout import run_episodes
+from objnav_env.evaluation.shared import evaluate_shared, shared_env
+from objnav_env.evaluation.tables import row_labels
+from objnav_env.mapping.aggregators.methods import MethodSpec
+from objnav_env.mapping.pipeline import MethodMap
+from objnav_env.scene.dataset.library import load_split
 
 
 def evaluate(
     env: gym.Env,
-    policy: Any,
+    policy: Policy,
     episodes: int,
     labels: dict[str, str],
     video_dir: Path | None = None,
@@ -99,58 +42,6 @@ def evaluate(
     records = run_episodes(env, policy, range(episodes), " / ".join(labels.values()), progress, video_dir, video_episodes)
     row = {**labels, **summarize(records)}
     return row, records
-
-
-def run_episodes(
-    env: gym.Env,
-    policy: Any,
-    indices: Sequence[int],
-    description: str,
-    progress: bool = True,
-    video_dir: Path | None = None,
-    video_episodes: int = 0,
-) -> list[dict[str, Any]]:
-    """:func:`run_episode` for each episode index, with a progress bar showing the running SR;
-    films the episodes with an index below ``video_episodes`` into ``video_dir``."""
-    records: list[dict[str, Any]] = []
-    bar = tqdm(indices, desc=description, disable=not progress)
-    for index in bar:
-        video = video_dir / f"episode_{index:04d}.mp4" if video_dir is not None and index < video_episodes else None
-        records.append(run_episode(env, policy, index, video))
-        bar.set_postfix(SR=f"{100 * np.mean([r['success'] for r in records]):.1f}%")
-    return records
-
-
-def format_table(rows: Sequence[dict[str, Any]], columns: Sequence[str] = TABLE_COLUMNS) -> str:
-    """A plain-text table of result rows."""
-    cells = [[_format(row.get(c, "")) for c in columns] for row in rows]
-    widths = [max(len(c), *(len(r[i]) for r in cells)) for i, c in enumerate(columns)]
-    lines = ["  ".join(c.ljust(w) for c, w in zip(columns, widths))]
-    lines.append("  ".join("-" * w for w in widths))
-    lines += ["  ".join(v.ljust(w) for v, w in zip(r, widths)) for r in cells]
-    return "\n".join(lines)
-
-
-def _format(value: Any) -> str:
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    if isinstance(value, float):
-        return f"{value:.2f}"
-    return "" if value is None else str(value)
-
-
-def write_results(path: Path, rows: Sequence[dict[str, Any]], records: dict[str, list[dict[str, Any]]]) -> Path:
-    """Write ``{"rows": [...], "episodes": {...}}`` JSON (rates in percent) and the rows as
-    a CSV beside it (same name, ``.csv``); returns the CSV path."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps({"rows": list(rows), "episodes": records}, indent=1))
-    csv_path = path.with_suffix(".csv")
-    columns = list(dict.fromkeys(key for row in rows for key in row))
-    with csv_path.open("w", newline="") as stream:
-        writer = csv.DictWriter(stream, columns)
-        writer.writeheader()
-        writer.writerows(rows)
-    return csv_path
 
 
 def method_env_kwargs(spec: MethodSpec, perception: str) -> dict[str, Any]:
@@ -218,13 +109,10 @@ def run_job(
     which job, process or machine runs it. ``on_episode_end`` (shared jobs) and videos
     (separate jobs, the first ``video_episodes`` of the split) are for local runs.
     """
-    from objnav_env.agents import POLICIES
-    from objnav_env.evaluation.shared import Row, evaluate_shared, shared_env
-
     if job.shared:
         env = shared_env(job.env_id, split=job.split, perception=job.perception, **job.env_options)
         try:
-            rows = [Row.build(spec, job.perception) for spec in job.specs]
+            rows = [MethodMap.build(spec, job.perception) for spec in job.specs]
             policy = POLICIES.build(job.policy, env=env, **job.policy_kwargs)
             return evaluate_shared(env, policy, rows, job.episodes, progress, job.description, on_episode_end)
         finally:
@@ -259,9 +147,6 @@ def plan_jobs(
         ValueError: an impossible request (episode count, a shared rollout for a policy
             that depends on perception, a bad batch size).
     """
-    from objnav_env.agents import POLICIES
-    from objnav_env.scene.dataset.library import load_split
-
     policy_kwargs = dict(policy_kwargs or {})
     policy_type = POLICIES.get(policy)
     needed = getattr(policy_type, "env_options", None)

@@ -14,6 +14,8 @@ from typing import Any
 
 import numpy as np
 
+from objnav_env.envs.rendering import PALETTE
+
 #: Bars per perception model: label → method keys, the first one a model has is drawn
 #: (label-only models have no weighted averaging; their best label method stands in).
 GAP_BARS = (
@@ -71,8 +73,6 @@ def plot_map_triptych(
 ) -> None:
     """Fig. 4: GT semantics | aggregated prediction | map uncertainty (blue 0 → yellow 1),
     false target detections circled. Maps are (H, W) in map cells, row 0 at the bottom."""
-    from objnav_env.envs.rendering import PALETTE
-
     plt = _pyplot()
     panels = 3 if uncertainty is not None else 2
     fig, axes = plt.subplots(1, panels, figsize=(3.3 * panels, 3.4))

@@ -15,7 +15,7 @@ import numpy as np
 from objnav_env.core.frame import CameraIntrinsics, CameraPose, camera_axes
 from objnav_env.mapping.grid import MapGrid
 from objnav_env.perception.base import PerceptionOutput
-from objnav_env.perception.calibration import normalized_entropy
+from objnav_env.perception.calibration import normalized_entropy, softmax
 
 
 @dataclass(frozen=True)
@@ -120,7 +120,7 @@ class Projector:
     def gather(
         cells: CellObservation,
         output: PerceptionOutput,
-        temperature: float | None = None,
+        temperature: float = 1.0,
         probabilities: bool = True,
     ) -> CellObservation:
         """Attach the perception output at each cell's pixel (labels, and probabilities if any).
@@ -128,20 +128,16 @@ class Projector:
         Args:
             cells: a projected observation.
             output: the perception output of the same frame.
-            temperature: logits are divided by it before the softmax; defaults to the
-                output's own (calibrated) temperature.
+            temperature: logits are divided by it before the softmax (1.0: uncalibrated);
+                :class:`~objnav_env.mapping.pipeline.MapPipeline` chooses it.
             probabilities: also gather probabilities and uncertainty (when the output has
                 logits); False skips the softmax for label-only consumers.
         """
-        temperature = output.temperature if temperature is None else temperature
         labels = output.labels.ravel()[cells.pixel]
         if output.logits is None or not probabilities:
             return CellObservation(cells.cells, cells.height, cells.distance, cells.pixel, labels)
         classes = output.logits.shape[0]
-        logits = output.logits.reshape(classes, -1)[:, cells.pixel].T / temperature
-        logits -= logits.max(axis=1, keepdims=True)
-        probabilities = np.exp(logits)
-        probabilities /= probabilities.sum(axis=1, keepdims=True)
+        probabilities = softmax(output.logits.reshape(classes, -1)[:, cells.pixel].T, temperature, axis=1)
         uncertainty = normalized_entropy(probabilities, axis=1).astype(np.float32)
         return CellObservation(
             cells.cells,
@@ -149,7 +145,7 @@ class Projector:
             cells.distance,
             cells.pixel,
             labels,
-            probabilities.astype(np.float32),
+            probabilities.astype(np.float32, copy=False),
             uncertainty,
             output.class_to_category,
         )

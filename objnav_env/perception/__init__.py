@@ -4,18 +4,23 @@ from __future__ import annotations
 
 from objnav_env.perception import ground_truth as _ground_truth  # noqa: F401  (registers "gt")
 from objnav_env.perception import noisy as _noisy  # noqa: F401  (registers "noisy")
-from objnav_env.perception.base import PERCEPTION, Detection, Perception, PerceptionOutput
+from objnav_env.perception.base import (
+    PERCEPTION,
+    Detection,
+    Perception,
+    PerceptionOutput,
+)
 
 #: Shipped learned segmentation models (weights in ``perception/weights/``).
 LEARNED_MODELS = ("seg_rgb", "seg_rgbd")
 
 
 def _learned(name: str):
-    def build(calibrated: bool = True):
+    def build():
         # torch is imported only when a learned model is asked for.
         from objnav_env.perception.learned import LearnedSegmentation
 
-        return LearnedSegmentation(name, calibrated=calibrated)
+        return LearnedSegmentation(name)
 
     build.__doc__ = f"The shipped {name!r} segmentation model (see perception/weights/{name}.md)."
     return build

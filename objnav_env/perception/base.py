@@ -36,15 +36,12 @@ class PerceptionOutput:
         logits: (C, H, W) float32 over the model's own C classes, or None for
             label-only models (ground truth, detectors).
         class_to_category: (C,) int env category index of each model class, or None.
-        temperature: the model's calibration temperature; probabilities are
-            ``softmax(logits / temperature)`` (1.0 = uncalibrated).
         detections: instance detections of an instance-level model, else None.
     """
 
     labels: np.ndarray
     logits: np.ndarray | None = None
     class_to_category: np.ndarray | None = None
-    temperature: float = 1.0
     detections: tuple[Detection, ...] | None = None
 
 
@@ -64,7 +61,16 @@ class Perception(Protocol):
         """Start an episode; stochastic models draw from ``rng`` only."""
 
     def __call__(self, frame: Frame) -> PerceptionOutput:
-        """Semantics of one frame."""
+        """Semantics of one frame (raw logits: calibration is the map pipeline's step)."""
+
+    def fitted_temperature(self) -> float:
+        """The temperature fitted for this model on labelled target-domain frames
+        (1.0 for models that ship no calibration). Read only by the map pipeline when a
+        method asks for calibrated probabilities (see :mod:`objnav_env.mapping.pipeline`).
+
+        Raises:
+            FileNotFoundError / ValueError: the calibration record is missing or corrupt.
+        """
 
 
 PERCEPTION: Registry[Perception] = Registry("perception")

@@ -23,15 +23,16 @@ REGENERATE = "python -m objnav_env.pipelines.calibrate_perception --model {model
 
 
 def softmax(logits: np.ndarray, temperature: float = 1.0, axis: int = 0) -> np.ndarray:
-    """Probabilities of ``logits / temperature`` along ``axis`` (float32 stays float32)."""
+    """Probabilities of ``logits / temperature`` along ``axis``, computed in the input's
+    floating precision (float32 stays float32, float64 stays float64)."""
     _check_temperature(temperature)
     logits = np.asarray(logits)
-    dtype = np.result_type(logits.dtype, np.float32)
-    z = logits.astype(np.float64) / temperature
+    # In the input's precision (float32 per map update; callers cast to float64 for fitting).
+    z = logits.astype(np.result_type(logits.dtype, np.float32), copy=False) / temperature
     z -= z.max(axis=axis, keepdims=True)
     p = np.exp(z)
     p /= p.sum(axis=axis, keepdims=True)
-    return p.astype(dtype, copy=False)
+    return p
 
 
 def normalized_entropy(probabilities: np.ndarray, axis: int = 0) -> np.ndarray:

@@ -20,6 +20,7 @@ import numpy as np
 from objnav_env.core.categories import FURNITURE_CATEGORIES, category_index
 from objnav_env.core.frame import Frame
 from objnav_env.perception.base import Detection, PerceptionOutput
+from objnav_env.perception.calibration import softmax
 
 _FURNITURE = np.array([category_index(c) for c in FURNITURE_CATEGORIES])
 
@@ -66,17 +67,21 @@ class InstanceDetector:
     ) -> None:
         from objnav_env.perception.learned import WEIGHTS_DIR, LearnedSegmentation
 
-        self.segmentation = LearnedSegmentation(model, calibrated=calibrated, folder=folder or WEIGHTS_DIR)
+        self.segmentation = LearnedSegmentation(model, folder=folder or WEIGHTS_DIR)
+        # The scores are part of the detector's output (a model-internal calibration),
+        # so the detector reads its segmenter's temperature itself.
+        self.temperature = self.segmentation.fitted_temperature() if calibrated else 1.0
         self.config = config
 
     def reset(self, rng: np.random.Generator) -> None:
         del rng
 
+    def fitted_temperature(self) -> float:
+        return 1.0  # instance labels only: the map has no probabilities to calibrate
+
     def __call__(self, frame: Frame) -> PerceptionOutput:
         output = self.segmentation(frame)
-        logits = output.logits / output.temperature
-        logits -= logits.max(axis=0, keepdims=True)
-        confidence = 1.0 / np.exp(logits).sum(axis=0)  # max probability = exp(0) / sum
+        confidence = softmax(output.logits, self.temperature, axis=0).max(axis=0)
         labels = np.zeros(frame.semantic.shape, dtype=np.uint8)
         min_pixels = self.config.min_area * labels.size
         detections = []

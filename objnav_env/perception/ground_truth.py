@@ -21,3 +21,6 @@ class GroundTruthPerception:
 
     def __call__(self, frame: Frame) -> PerceptionOutput:
         return PerceptionOutput(labels=frame.semantic)
+
+    def fitted_temperature(self) -> float:
+        return 1.0  # labels only: nothing to calibrate

@@ -1,8 +1,9 @@
 """Learned segmentation perception: shipped torch models, calibrated by temperature.
 
-``gymnasium.make(..., perception="seg_rgbd")`` loads ``weights/seg_rgbd.pt`` and its
-temperature ``weights/seg_rgbd.calibration.json`` (``T = 1`` with
-``calibrated=False``, the only way to run a model that has no calibration file yet).
+``gymnasium.make(..., perception="seg_rgbd")`` loads ``weights/seg_rgbd.pt``. The model
+outputs raw logits; its fitted temperature ``weights/seg_rgbd.calibration.json`` is read
+by the map pipeline only when a method asks for calibrated probabilities, so
+``calibrated=False`` (T = 1) runs a model that has no calibration file yet.
 """
 
 from __future__ import annotations
@@ -81,22 +82,32 @@ class LearnedSegmentation:
 
     Args:
         name: model name (a file stem in ``weights/``).
-        calibrated: use the fitted temperature (else T = 1).
-        folder: where the weights live.
+        folder: where the weights live (and its calibration record).
     """
 
     provides_probabilities = True
 
     deterministic = True
 
-    def __init__(self, name: str, calibrated: bool = True, folder: Path = WEIGHTS_DIR) -> None:
+    def __init__(self, name: str, folder: Path = WEIGHTS_DIR) -> None:
         self.name = name
+        self.folder = folder
         model, self.class_to_category = load_model(name, folder)
         # Inference layout: BatchNorms folded into the convs, channels-last tensors (about
         # 1.4x faster on one CPU core than NCHW, and the class axis of the logits ends up
         # innermost, which makes the per-pixel argmax 3x cheaper).
         self.model = fold_batch_norms(model).to(memory_format=torch.channels_last)
-        self.temperature = load_temperature(name, folder) if calibrated else 1.0
+        self._temperature: float | None = None
+
+    def fitted_temperature(self) -> float:
+        """The temperature of ``<folder>/<name>.calibration.json`` (read once).
+
+        Raises:
+            FileNotFoundError / ValueError: see :func:`load_temperature`.
+        """
+        if self._temperature is None:
+            self._temperature = load_temperature(self.name, self.folder)
+        return self._temperature
 
     def reset(self, rng: np.random.Generator) -> None:
         del rng  # deterministic
@@ -112,4 +123,4 @@ class LearnedSegmentation:
     def __call__(self, frame: Frame) -> PerceptionOutput:
         logits = self.logits(frame.rgb[None], frame.depth[None])[0]
         labels = self.class_to_category[logits.argmax(axis=0)].astype(np.uint8)
-        return PerceptionOutput(labels, logits, self.class_to_category, self.temperature)
+        return PerceptionOutput(labels, logits, self.class_to_category)

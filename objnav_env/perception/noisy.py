@@ -25,7 +25,13 @@ from types import MappingProxyType
 import numpy as np
 from scipy import ndimage
 
-from objnav_env.core.categories import CATEGORIES, STRUCTURE_CATEGORIES, TARGET_CATEGORIES, VOID, category_index
+from objnav_env.core.categories import (
+    CATEGORIES,
+    STRUCTURE_CATEGORIES,
+    TARGET_CATEGORIES,
+    VOID,
+    category_index,
+)
 from objnav_env.core.frame import Frame
 from objnav_env.perception.base import PERCEPTION, PerceptionOutput
 
@@ -186,6 +192,11 @@ class NoisyPerception:
         if not isinstance(rng, np.random.Generator):
             raise ValueError(f"rng must be a numpy Generator, got {type(rng).__name__}")
         self._rng = rng
+
+    def fitted_temperature(self) -> float:
+        """1.0: the noisy model ships no calibration, so its calibrated and uncalibrated
+        probabilities coincide (its overconfidence is part of what it models)."""
+        return 1.0
 
     def __call__(self, frame: Frame) -> PerceptionOutput:
         """Corrupted semantics of one frame: labels (H, W) uint8, logits (C, H, W) float32."""

@@ -23,10 +23,14 @@ from tqdm import tqdm
 
 from objnav_env.core.categories import TARGET_CATEGORIES
 from objnav_env.scene.dataset.episodes import Episode, EpisodeSet, Goal, save_episodes
-from objnav_env.scene.navigation.goals import distance_to_footprint, view_points
+from objnav_env.scene.dataset.fields import goal_distance_field
 from objnav_env.scene.dataset.library import SPLITS, build_assets, split_dir
+from objnav_env.scene.generation.generator import generate_apartment
+from objnav_env.scene.io.scenes import load_scene, save_scene
+from objnav_env.scene.navigation.goals import distance_to_footprint, view_points
 from objnav_env.scene.spec import Scene, SceneError
-from objnav_env.task.objectnav import TaskConfig, goal_distance_field
+from objnav_env.sim.simulator import Simulator
+from objnav_env.task.objectnav import TaskConfig
 
 #: First generator seed of each split; scene i of a split uses SEED_BASE[split] + i.
 SEED_BASE = {"train": 100_000, "val": 200_000, "test": 300_000}
@@ -68,8 +72,6 @@ def scene_episodes(
         seed: seed of the episode sampling.
         config: sampling rules.
     """
-    from objnav_env.sim.simulator import Simulator
-
     assets = build_assets(scene)
     simulator = Simulator()
     simulator.load(assets.parts, scene.lighting)
@@ -134,9 +136,6 @@ def scene_episodes(
 
 def build_scene(args: tuple[str, int, int, int, str, BuildConfig]) -> tuple[str, dict[str, tuple[Goal, ...]], list[Episode], float]:
     """Generate one apartment, save it, and sample its goals and episodes (a pool task)."""
-    from objnav_env.scene.generation.generator import generate_apartment
-    from objnav_env.scene.io.scenes import save_scene
-
     split, index, seed, episode_count, out, config = args
     name = _scene_name(split, index)
     started = time.perf_counter()
@@ -150,8 +149,6 @@ def build_scene(args: tuple[str, int, int, int, str, BuildConfig]) -> tuple[str,
 def import_scenes(paths: list[Path], out: Path, split: str, episodes_per_scene: int, config: BuildConfig) -> EpisodeSet:
     """Turn the user's own scenes (any file :func:`~objnav_env.scene.io.scenes.load_scene` reads)
     into a dataset split at ``out/<split>`` that the env can use (``dataset_dir=out``)."""
-    from objnav_env.scene.io.scenes import load_scene, save_scene
-
     folder = split_dir(split, out)
     folder.mkdir(parents=True, exist_ok=True)
     goals, episodes = {}, []

@@ -30,8 +30,9 @@ from objnav_env.perception.calibration import (
     softmax,
     uece,
 )
-from objnav_env.pipelines.render_frames import FrameSet
 from objnav_env.perception.learned import WEIGHTS_DIR, LearnedSegmentation
+from objnav_env.perception.networks import MODELS
+from objnav_env.pipelines.render_frames import FrameSet
 
 #: Labelled pixels sampled per frame for the calibration statistics.
 PIXELS_PER_FRAME = 1500
@@ -158,8 +159,6 @@ def write_model_card(report: dict, weights: Path = WEIGHTS_DIR, frames_dir: Path
     config = record["config"]
     summary_path = frames_dir / "summary.json"
     frames = json.loads(summary_path.read_text())["sets"] if summary_path.exists() else {}
-    from objnav_env.perception.networks import MODELS
-
     sets = ", ".join(f"{v['frames']} {k}" for k, v in frames.items()) or "see data/frames/summary.json"
     lines = [
         f"# {name}",

@@ -23,13 +23,14 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from objnav_env.core.categories import TARGET_CATEGORIES, category_index
+from objnav_env.agents import POLICIES
+from objnav_env.core.categories import TARGET_CATEGORIES
+from objnav_env.evaluation.rollout import rollout
+from objnav_env.evaluation.shared import shared_env
 from objnav_env.mapping.aggregators import AGGREGATORS
-from objnav_env.mapping.aggregators.stubborn import (
-    FEATURES,
-    TUNED_DIR,
-    GaussianNaiveBayes,
-)
+from objnav_env.mapping.aggregators.stubborn import FEATURES, GaussianNaiveBayes
+from objnav_env.mapping.aggregators.tuned import TUNED_DIR
+from objnav_env.mapping.pipeline import MethodMap
 
 #: Steps to keep collecting after ground truth would have decided (two 30-degree look-arounds).
 EXTRA_STEPS = 24
@@ -44,39 +45,35 @@ def spread(count: int, total: int, offset: float = 0.0) -> list[int]:
 
 def collect(perception: str, episodes: int = 64, progress: bool = True) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Features and real/false labels per target category name."""
-    from objnav_env.agents import POLICIES
-    from objnav_env.evaluation.shared import rollout, shared_env
-
     env = shared_env(split="train", perception=perception)
     base = env.unwrapped
     policy = POLICIES.build("shortest_path", env=env)
-    collector = AGGREGATORS.build("stubborn")  # no classifier: features only
-    truth = AGGREGATORS.build("ground_truth")
+    # A Stubborn aggregator without a classifier computes the features only.
+    collector = MethodMap("features", AGGREGATORS.build("stubborn"), "uncalibrated")
+    truth = MethodMap("ground_truth", AGGREGATORS.build("ground_truth"), "ground_truth")
+    base.mapper.attach([collector, truth])
     samples: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {name: [] for name in TARGET_CATEGORIES}
     radius = base.config.task.found_radius
     indices = spread(episodes, len(base.episodes.episodes))
     for index in tqdm(indices, desc=f"stubborn features ({perception})", disable=not progress):
         stop_at = base.config.task.max_steps
-        for view in rollout(env, policy, index):
-            if view.step >= stop_at:
+        for step in rollout(env, policy, index):
+            if step.index >= stop_at:
                 break
-            if view.step == 0:
-                target = category_index(base.task.episode.target)
-                collector.reset(base.map_grid, target)
-                truth.reset(base.map_grid, target)
-            truth.update(view.cells("ground_truth"))
-            collector.update(view.cells("uncalibrated"))
             xy = (base.pose.x, base.pose.y)
-            if view.step > 0 and stop_at == base.config.task.max_steps and truth.found(xy, radius):
-                stop_at = view.step + EXTRA_STEPS
+            if step.index > 0 and not truth.frozen:
+                truth.check_found(step.index, xy, radius, base.path_length)
+                if truth.score.decided:
+                    truth.frozen = True
+                    stop_at = step.index + EXTRA_STEPS
             rows, cols = base.map_grid.window(xy, radius)
-            candidates = collector.target_mask()[rows, cols]
+            candidates = collector.aggregator.target_mask()[rows, cols]
             if not candidates.any():
                 continue
             r, c = np.nonzero(candidates)
             flat = (r + rows.start) * base.map_grid.shape[1] + (c + cols.start)
-            inside = base.detections.inside_boxes(flat)
-            samples[base.task.episode.target].append((collector.rule.features[flat].copy(), inside.copy()))
+            inside = collector.detections.inside_boxes(flat)
+            samples[base.task.episode.target].append((collector.aggregator.rule.features[flat].copy(), inside.copy()))
     env.close()
     return {
         name: (np.concatenate([f for f, _ in parts]), np.concatenate([y for _, y in parts]))

@@ -24,10 +24,16 @@ import time
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
+from objnav_env.agents import POLICIES
+from objnav_env.agents.base import Policy
+from objnav_env.agents.ppo.policy import load_ppo
 from objnav_env.agents.ppo.settings import PPOSettings
+from objnav_env.evaluation.rollout import rollout
+from objnav_env.pipelines.train_ppo import make_model, make_vec_env
 
 
 def _episode_range(text: str, total: int) -> list[int]:
@@ -42,6 +48,32 @@ def _episode_range(text: str, total: int) -> list[int]:
     return indices
 
 
+class DaggerPolicy:
+    """Acts like the teacher, or (DAgger) with probability ``1 - beta`` like the student;
+    the teacher labels every state either way (:attr:`label`: the last label).
+
+    Args:
+        teacher: the labelling policy.
+        student: an SB3 model, or None (pure teacher rollouts).
+        beta: probability of the teacher's action when a student is given.
+        rng: draws the teacher/student choice.
+    """
+
+    def __init__(self, teacher: Policy, student: Any | None, beta: float, rng: np.random.Generator) -> None:
+        self.teacher, self.student, self.beta, self.rng = teacher, student, beta, rng
+        self.label: Any = None
+
+    def reset(self) -> None:
+        self.teacher.reset()
+
+    def act(self, observation: dict[str, np.ndarray]) -> Any:
+        self.label = self.teacher.act(observation)
+        if self.student is not None and self.rng.random() >= self.beta:
+            action, _ = self.student.predict(observation, deterministic=True)
+            return action
+        return self.label
+
+
 def collect(
     settings: PPOSettings,
     episodes: str,
@@ -53,41 +85,25 @@ def collect(
     progress: bool = True,
 ) -> dict[str, Any]:
     """Roll out teacher (or DAgger) episodes on the training split and save the samples."""
-    import gymnasium as gym
-
-    from objnav_env.agents import POLICIES
-
     kwargs = settings.env_kwargs()
     kwargs["task"] = {**kwargs.get("task", {}), "max_steps": max_steps}
     env = gym.make(f"objnav_env:{settings.env_id}", split="train", **kwargs)
-    teacher = POLICIES.build("frontier", env=env)
-    model = None
-    if student is not None:
-        from stable_baselines3 import PPO
-
-        model = PPO.load(student, device="cpu")
-    rng = np.random.default_rng(seed)
+    model = load_ppo(student, device="cpu") if student is not None else None
+    policy = DaggerPolicy(POLICIES.build("frontier", env=env), model, beta, np.random.default_rng(seed))
     buffers: dict[str, list[np.ndarray]] = {k: [] for k in ("local", "global", "task", "action", "return", "episode")}
     gamma = settings.gamma
     successes = []
     for index in tqdm(_episode_range(episodes, len(env.unwrapped.episodes.episodes)), desc="imitation data", disable=not progress):
-        observation, _ = env.reset(seed=seed * 100_003 + index, options={"episode_index": index})
-        teacher.reset()
         rewards = []
-        while True:
-            label = teacher.act(observation)
+        for step in rollout(env, policy, index, seed=seed * 100_003 + index):
+            if step.index == 0:
+                continue
             for key in ("local", "global", "task"):
-                buffers[key].append(observation[key])
-            buffers["action"].append(np.asarray(label, dtype=np.float32))
+                buffers[key].append(step.previous_observation[key])
+            buffers["action"].append(np.asarray(policy.label, dtype=np.float32))
             buffers["episode"].append(np.int32(index))
-            action = label
-            if model is not None and rng.random() >= beta:
-                action, _ = model.predict(observation, deterministic=True)
-            observation, reward, terminated, truncated, info = env.step(action)
-            rewards.append(reward)
-            if terminated or truncated:
-                break
-        successes.append(info["metrics"]["success"])
+            rewards.append(step.reward)
+        successes.append(step.info["metrics"]["success"])
         returns = np.zeros(len(rewards), dtype=np.float32)
         running = 0.0
         for t in reversed(range(len(rewards))):
@@ -122,15 +138,11 @@ def pretrain(
     import torch
     from torch.nn import functional as F
 
-    from objnav_env.pipelines.train_ppo import make_model, make_vec_env
-
     torch.manual_seed(settings.seed)
     samples = load_samples(data)
     env = make_vec_env(settings, n_envs=1)
     if init is not None:
-        from stable_baselines3 import PPO
-
-        model = PPO.load(init, env=env, device="cpu")
+        model = load_ppo(init, env=env, device="cpu")
     else:
         model = make_model(settings, env)
     policy = model.policy

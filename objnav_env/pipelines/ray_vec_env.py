@@ -29,6 +29,8 @@ from stable_baselines3.common.vec_env.base_vec_env import (
     VecEnvStepReturn,
 )
 
+from objnav_env.evaluation.distributed import init_ray
+
 
 class EnvWorker:
     """One env in a Ray actor (also usable in-process, which the tests use to compare)."""
@@ -111,8 +113,6 @@ class RayVecEnv(VecEnv):
         address: str | None = None,
         cpus_per_env: float = 1.0,
     ) -> None:
-        from objnav_env.evaluation.distributed import init_ray
-
         if n_envs < 1:
             raise ValueError(f"n_envs must be >= 1, got {n_envs}")
         self._ray = init_ray(address)

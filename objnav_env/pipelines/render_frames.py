@@ -20,8 +20,13 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
+
+from objnav_env.agents import POLICIES
+from objnav_env.evaluation.rollout import rollout
+from objnav_env.pipelines.build_dataset import BuildConfig, build_dataset
 
 #: Generator seeds of the calibration apartments (disjoint from every split's seeds).
 CALIBRATION_SEED_BASE = 400_000
@@ -63,22 +68,13 @@ class FrameSet:
 
 def _collect(env, episode_indices: list[int], random_frames: int, rng: np.random.Generator, bar) -> list:
     """Frames along expert trajectories of the given episodes, plus random-pose frames."""
-    from objnav_env.agents import POLICIES
-
     base = env.unwrapped
     policy = POLICIES.build("shortest_path", env=env)
     frames = []
     for index in episode_indices:
-        observation, _ = env.reset(options={"episode_index": index})
-        policy.reset()
-        frames.append(base.last_frame)
-        bar.update(1)
-        while True:
-            observation, _, terminated, truncated, _ = env.step(policy.act(observation))
+        for _ in rollout(env, policy, index):
             frames.append(base.last_frame)
             bar.update(1)
-            if terminated or truncated:
-                break
     # Random poses, scene by scene (switching scenes costs a rebuild).
     first_episode = {}
     for index, episode in enumerate(base.episodes.episodes):
@@ -106,10 +102,6 @@ def _to_set(frames: list) -> FrameSet:
 
 def render_set(split: str, dataset_dir: str | None, trajectory_episodes: int, random_frames: int, seed: int, resolution: tuple[int, int]) -> FrameSet:
     """Render one frame set from a dataset split (expert trajectories + random poses)."""
-    import gymnasium as gym
-
-    import objnav_env  # noqa: F401
-
     width, height = resolution
     env = gym.make("objnav_env:ObjNav-v0", split=split, dataset_dir=dataset_dir, width=width, height=height)
     rng = np.random.default_rng(seed)
@@ -123,8 +115,6 @@ def render_set(split: str, dataset_dir: str | None, trajectory_episodes: int, ra
 
 def build_calibration_scenes(out: Path, scenes: int, episodes: int) -> Path:
     """Generate the calibration apartments as a dataset folder (split name ``test`` inside it)."""
-    from objnav_env.pipelines.build_dataset import BuildConfig, build_dataset
-
     folder = out / "calibration_scenes"
     config = BuildConfig(scenes={"test": scenes}, episodes={"test": episodes})
     build_dataset(folder, config, seed_base={"test": CALIBRATION_SEED_BASE})

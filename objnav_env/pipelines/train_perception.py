@@ -23,8 +23,13 @@ from torch.nn import functional as F
 from tqdm import tqdm
 
 from objnav_env.core.categories import CATEGORIES
+from objnav_env.perception.networks import (
+    ARCHITECTURES,
+    MODELS,
+    parameter_count,
+    to_tensors,
+)
 from objnav_env.pipelines.render_frames import FrameSet
-from objnav_env.perception.networks import ARCHITECTURES, MODELS, parameter_count, to_tensors
 
 WEIGHTS_DIR = Path(__file__).parent / "weights"
 

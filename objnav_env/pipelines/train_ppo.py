@@ -15,13 +15,15 @@ from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
 from objnav_env.agents.ppo.extractor import EgoMapExtractor
+from objnav_env.agents.ppo.policy import PPOPolicy, load_ppo
 from objnav_env.agents.ppo.settings import PPOSettings
+from objnav_env.core.metrics import summarize
+from objnav_env.evaluation.rollout import run_episodes
 
 
 def make_vec_env(settings: PPOSettings, n_envs: int | None = None, split: str = "train") -> VecEnv:
     """The training envs: Ray actors (``vec_env="ray"``), else ``SubprocVecEnv`` (spawned
     workers) for more than one env."""
-    import objnav_env  # noqa: F401  (registers the IDs in this process)
 
     count = settings.n_envs if n_envs is None else n_envs
     if settings.vec_env == "ray":
@@ -73,19 +75,8 @@ def make_model(settings: PPOSettings, env: VecEnv, tensorboard: Path | None = No
 
 def evaluate_policy_on_val(model: PPO, env: gym.Env, episodes: int, deterministic: bool = True) -> dict[str, float]:
     """SR / SPL (%) of ``model`` on the first ``episodes`` val episodes of ``env``."""
-    from objnav_env.evaluation.jobs import episode_seed
-    from objnav_env.core.metrics import summarize
-
-    records = []
-    for index in range(episodes):
-        observation, _ = env.reset(seed=episode_seed(index), options={"episode_index": index})
-        while True:
-            action, _ = model.predict(observation, deterministic=deterministic)
-            observation, _, terminated, truncated, info = env.step(action)
-            if terminated or truncated:
-                break
-        records.append(info["metrics"])
-    return summarize(records)
+    policy = PPOPolicy.from_model(model, deterministic)
+    return summarize(run_episodes(env, policy, range(episodes), "val", progress=False))
 
 
 class TrainingCallback(BaseCallback):
@@ -177,7 +168,7 @@ def train(
     if source is not None:
         overrides = {"learning_rate": settings.learning_rate, "clip_range": settings.clip_range, "ent_coef": settings.ent_coef,
                      "n_epochs": settings.n_epochs, "n_steps": settings.n_steps, "batch_size": settings.batch_size}
-        model = PPO.load(source, env=env, device="cpu", tensorboard_log=str(out / "tensorboard"), custom_objects=overrides)
+        model = load_ppo(source, env=env, device="cpu", tensorboard_log=str(out / "tensorboard"), custom_objects=overrides)
         if init is not None:
             import torch
 
@@ -187,8 +178,6 @@ def train(
         model = make_model(settings, env, out / "tensorboard")
     eval_env = None
     if evaluate:
-        import objnav_env  # noqa: F401
-
         eval_env = gym.make(f"objnav_env:{settings.env_id}", split="val", **settings.env_kwargs())
     callback = TrainingCallback(settings, out, eval_env)
     remaining = settings.total_steps - (model.num_timesteps if resume else 0)

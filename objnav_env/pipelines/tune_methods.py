@@ -26,7 +26,13 @@ from typing import Any
 
 import numpy as np
 
-from objnav_env.mapping.aggregators.methods import PAPER_ROWS, MethodSpec, tuned_path
+from objnav_env.agents import POLICIES
+from objnav_env.evaluation.shared import evaluate_shared, shared_env
+from objnav_env.mapping.aggregators.methods import PAPER_ROWS, MethodSpec
+from objnav_env.mapping.aggregators.tuned import tuned_path
+from objnav_env.mapping.pipeline import MethodMap
+from objnav_env.perception import PERCEPTION
+from objnav_env.pipelines.fit_stubborn import spread
 
 #: Search space per method: parameter → (kind, low, high).
 SEARCH_SPACES: Mapping[str, Mapping[str, tuple[str, float, float]]] = {
@@ -71,10 +77,6 @@ def tune(
     """Run the searches; returns ``{spec.key: {"params", "SR", "history"}}``."""
     import optuna
 
-    from objnav_env.agents import POLICIES
-    from objnav_env.pipelines.fit_stubborn import spread
-    from objnav_env.evaluation.shared import Row, evaluate_shared, shared_env
-
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     env = shared_env(split="train", perception=perception, task={"max_steps": max_steps})
     policy = POLICIES.build("shortest_path", env=env)
@@ -92,7 +94,7 @@ def tune(
             for _ in range(size):
                 trial = study.ask()
                 params = suggest(trial, search_space(spec))
-                row = Row.build(spec, perception, params, key=f"{key}#{trial.number}")
+                row = MethodMap.build(spec, perception, params, key=f"{key}#{trial.number}")
                 pending.append((key, study, trial, params, row.key))
                 rows.append(row)
         records = evaluate_shared(env, policy, rows, indices, progress, description=f"tune {perception} round {round_index + 1}/{rounds}")
@@ -108,8 +110,6 @@ def tune(
 
 
 def main(argv: list[str] | None = None) -> None:
-    from objnav_env.perception import PERCEPTION
-
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--perception", required=True, help="perception model to tune for")
     parser.add_argument("--methods", default="all", help="comma-separated method keys (default: every tunable paper row)")

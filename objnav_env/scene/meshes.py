@@ -12,6 +12,8 @@ from functools import lru_cache
 import numpy as np
 import trimesh
 
+from objnav_env.scene.furniture.catalog import build_parts
+from objnav_env.scene.io.scenes import load_object_mesh
 from objnav_env.scene.spec import Appearance, ObjectSpec, Scene
 
 #: Floors are slabs of this thickness below z = 0, metres.
@@ -65,8 +67,6 @@ def object_parts(scene: Scene, obj: ObjectSpec) -> list[Part]:
     """The world-frame parts of one object instance."""
     transform = pose_matrix(obj.position, obj.yaw)
     if obj.mesh.kind == "procedural":
-        from objnav_env.scene.furniture.catalog import build_parts
-
         pieces = build_parts(obj.category, obj.mesh.variant, obj.size, obj.mesh.seed)
         parts = []
         for piece in pieces:
@@ -74,8 +74,6 @@ def object_parts(scene: Scene, obj: ObjectSpec) -> list[Part]:
             mesh.apply_transform(transform)
             parts.append(Part(mesh, obj.category, obj.instance_id, _shaded(obj.appearance, piece.shade)))
         return parts
-    from objnav_env.scene.io.scenes import load_object_mesh
-
     mesh = load_object_mesh(scene, obj).copy()
     mesh.apply_transform(transform)
     return [Part(mesh, obj.category, obj.instance_id, obj.appearance)]

@@ -6,7 +6,11 @@ import cv2
 import numpy as np
 
 from objnav_env.core.categories import TARGET_CATEGORIES
-from objnav_env.scene.navigation.freespace import free_space_grid, scene_bounds, wall_rect
+from objnav_env.scene.navigation.freespace import (
+    free_space_grid,
+    scene_bounds,
+    wall_rect,
+)
 from objnav_env.scene.spec import Scene
 
 #: BGR fill colour per room type.

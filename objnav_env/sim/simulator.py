@@ -12,7 +12,6 @@ import os
 import shutil
 import tempfile
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -20,54 +19,21 @@ import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
 from objnav_env.core.categories import CATEGORY_INDEX
-from objnav_env.core.frame import CameraIntrinsics, CameraPose, Frame, camera_axes
+from objnav_env.core.frame import CameraPose, Frame, camera_axes
 from objnav_env.scene.meshes import Part
 from objnav_env.scene.spec import Appearance, Lighting
+from objnav_env.sim.camera import RENDERER_NAMES, CameraConfig
 from objnav_env.sim.culling import Frustum, VisibilityCuller
+from objnav_env.sim.obj_files import box_uvs, write_obj
 from objnav_env.sim.references import call_releasing_references
 from objnav_env.sim.textures import SEEDS_PER_TEXTURE, texture_file
 
+#: pybullet's renderer of each name in :data:`~objnav_env.sim.camera.RENDERER_NAMES`.
 RENDERERS: dict[str, int] = {
     "tiny": pybullet.ER_TINY_RENDERER,
     "egl": pybullet.ER_BULLET_HARDWARE_OPENGL,
 }
-
-
-@dataclass(frozen=True)
-class CameraConfig:
-    """The robot's RGB-D camera.
-
-    Attributes:
-        width: image width, pixels.
-        height: image height, pixels.
-        hfov_deg: horizontal field of view, degrees.
-        pitch_deg: camera pitch, degrees (negative looks down).
-        mount_height: optical centre above the floor, metres.
-        min_depth: depth below this is invalid (reported as 0), metres.
-        max_depth: depth above this is invalid (reported as 0), metres.
-        shadows: let the renderer cast shadows (slower).
-    """
-
-    width: int = 160
-    height: int = 120
-    hfov_deg: float = 79.0
-    pitch_deg: float = -20.0
-    mount_height: float = 0.88
-    min_depth: float = 0.5
-    max_depth: float = 5.0
-    shadows: bool = False
-
-    def __post_init__(self) -> None:
-        if not (8 <= self.width <= 4096 and 8 <= self.height <= 4096):
-            raise ValueError(f"camera resolution must be within 8..4096 pixels, got {self.width}x{self.height}")
-        if not (1.0 <= self.hfov_deg <= 170.0):
-            raise ValueError(f"hfov_deg must be in [1, 170], got {self.hfov_deg}")
-        if not (0.0 < self.min_depth < self.max_depth):
-            raise ValueError(f"need 0 < min_depth < max_depth, got {self.min_depth}, {self.max_depth}")
-
-    @property
-    def intrinsics(self) -> CameraIntrinsics:
-        return CameraIntrinsics.from_hfov(self.width, self.height, np.deg2rad(self.hfov_deg))
+assert tuple(RENDERERS) == RENDERER_NAMES
 
 
 #: Near and far planes of the render, metres (depth outside min/max_depth is dropped after).
@@ -79,26 +45,6 @@ def _texture_folder() -> Path:
     folder = Path(tempfile.gettempdir()) / f"objnav_env_textures_{os.getuid() if hasattr(os, 'getuid') else 0}"
     folder.mkdir(parents=True, exist_ok=True)
     return folder
-
-
-def _box_uvs(triangles: np.ndarray, scale: float) -> np.ndarray:
-    """Box-projected UVs (metres / scale) for unshared triangle vertices (T, 3, 3)."""
-    normals = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
-    dominant = np.abs(normals).argmax(axis=1)
-    # Project each triangle on the plane orthogonal to its dominant normal axis.
-    axes = np.array([[1, 2], [0, 2], [0, 1]])[dominant]
-    uvs = np.take_along_axis(triangles, np.repeat(axes[:, None, :], 3, axis=1), axis=2)
-    return (uvs / max(scale, 1e-3)).reshape(-1, 2)
-
-
-def _write_obj(path: Path, vertices: np.ndarray, uvs: np.ndarray, normals: np.ndarray) -> None:
-    """Write unshared triangle vertices (3 per face, in order) as a Wavefront OBJ file."""
-    faces = np.arange(1, len(vertices) + 1).reshape(-1, 3)
-    lines = [f"v {x:.5f} {y:.5f} {z:.5f}" for x, y, z in vertices]
-    lines += [f"vt {u:.5f} {v:.5f}" for u, v in uvs]
-    lines += [f"vn {x:.5f} {y:.5f} {z:.5f}" for x, y, z in normals]
-    lines += [f"f {a}/{a}/{a} {b}/{b}/{b} {c}/{c}/{c}" for a, b, c in faces]
-    path.write_text("\n".join(lines) + "\n")
 
 
 class Simulator:
@@ -250,11 +196,11 @@ class Simulator:
         normals = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
         normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
         rgba = [*appearance.color, 1.0]
-        uvs = _box_uvs(triangles, appearance.texture_scale)
+        uvs = box_uvs(triangles, appearance.texture_scale)
         if self._mesh_folder is not None:
             # The eglRenderer plugin only draws meshes it can read from a file.
             path = self._scene_folder / f"body_{len(os.listdir(self._scene_folder))}.obj"
-            _write_obj(path, vertices, uvs, np.repeat(normals, 3, axis=0))
+            write_obj(path, vertices, uvs, np.repeat(normals, 3, axis=0))
             visual = client.createVisualShape(pybullet.GEOM_MESH, fileName=str(path), rgbaColor=rgba)
         else:
             visual = call_releasing_references(

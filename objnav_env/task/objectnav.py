@@ -8,8 +8,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from objnav_env.scene.dataset.episodes import Episode, Goal
-from objnav_env.scene.navigation.goals import FirstHit, distance_to_footprint, visible_from
-from objnav_env.scene.navigation.navgrid import NavGrid, geodesic_field
+from objnav_env.scene.dataset.fields import goal_distance_field
+from objnav_env.scene.navigation.goals import (
+    FirstHit,
+    distance_to_footprint,
+    visible_from,
+)
+from objnav_env.scene.navigation.navgrid import NavGrid
 
 
 @dataclass(frozen=True)
@@ -125,12 +130,3 @@ class ObjectNavTask:
             "success": self.config.reward_success * float(success),
             "step": self.config.reward_step,
         }
-
-
-def goal_distance_field(grid: NavGrid, goals: tuple[Goal, ...], cost: np.ndarray | None = None) -> np.ndarray:
-    """(H, W) geodesic distance (metres) over free cells to the nearest view point of any goal
-    (a cost-to-go if a per-cell ``cost`` multiplier is given)."""
-    points = [np.asarray(g.view_points, dtype=np.float64).reshape(-1, 2) for g in goals]
-    cells = grid.world_to_cell(np.concatenate(points)) if points else np.zeros((0, 2), np.int64)
-    cells = cells[grid.in_bounds(cells)]
-    return geodesic_field(grid.free, cells, grid.cell_size, cost)

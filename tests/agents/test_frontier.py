@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import gymnasium as gym
-
 from objnav_env.agents import POLICIES
-from objnav_env.evaluation.jobs import evaluate
+
+from objnav_env.evaluation import evaluate
 
 
 def test_frontier_explorer_finds_most_targets_with_ground_truth():
@@ -48,8 +48,8 @@ def test_frontier_explorer_never_reads_privileged_state():
 def test_frontier_hint_in_the_observation_is_the_explorers_plan():
     """A policy that reads only the ``task`` vector's hint reproduces the explorer's actions."""
     import numpy as np
-
     from objnav_env.agents import control
+
     from objnav_env.envs.observations import TASK_VECTOR_SIZE
 
     env = gym.make("objnav_env:ObjNav-v0", split="val", observation="ego_maps", ego_maps={"pixels": 32, "frontier_hint": True})

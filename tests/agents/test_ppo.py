@@ -7,7 +7,6 @@ import json
 import gymnasium as gym
 import numpy as np
 import pytest
-
 from objnav_env.agents import POLICIES
 from objnav_env.agents.ppo.settings import PPOSettings
 

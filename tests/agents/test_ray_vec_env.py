@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from objnav_env.agents.ppo.settings import PPOSettings
 
 ray = pytest.importorskip("ray")

@@ -1,9 +1,9 @@
 import gymnasium as gym
 import pytest
+from objnav_env.agents import POLICIES
 
 import objnav_env  # noqa: F401
-from objnav_env.agents import POLICIES
-from objnav_env.evaluation.jobs import evaluate
+from objnav_env.evaluation import evaluate
 
 
 def _expert_sr(episodes: int, **kwargs) -> dict:

@@ -255,7 +255,7 @@ def test_stubborn_found_needs_the_classifier_to_call_the_cell_real(tmp_path):
 
 
 def test_stubborn_reports_missing_and_corrupt_classifiers(tmp_path):
-    with pytest.raises(FileNotFoundError, match="stubborn_fit"):
+    with pytest.raises(FileNotFoundError, match="fit_stubborn"):
         build("stubborn", classifier=str(tmp_path / "missing.json"))
     bad = tmp_path / "bad.json"
     bad.write_text("{not json")

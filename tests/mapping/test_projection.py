@@ -8,7 +8,8 @@ from objnav_env.mapping.geometry import GeometryMap
 from objnav_env.mapping.grid import MapGrid
 from objnav_env.mapping.projection import Projector
 from objnav_env.perception import PERCEPTION
-from objnav_env.sim.simulator import CameraConfig, Simulator
+from objnav_env.sim.camera import CameraConfig
+from objnav_env.sim.simulator import Simulator
 
 
 @pytest.fixture(scope="module")

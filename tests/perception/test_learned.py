@@ -7,9 +7,9 @@ import pytest
 import torch
 
 from objnav_env.core.categories import CATEGORIES
-from objnav_env.pipelines.render_frames import FrameSet, render_set
 from objnav_env.perception.learned import LearnedSegmentation, load_model
 from objnav_env.perception.networks import ARCHITECTURES, fold_batch_norms
+from objnav_env.pipelines.render_frames import FrameSet, render_set
 from objnav_env.pipelines.train_perception import TrainConfig, mean_iou, train
 
 

@@ -8,7 +8,12 @@ import pytest
 from objnav_env.core.categories import CATEGORIES, TARGET_CATEGORIES, category_index
 from objnav_env.core.frame import CameraIntrinsics, CameraPose, Frame
 from objnav_env.perception import PERCEPTION
-from objnav_env.perception.calibration import ece, fit_temperature, normalized_entropy, softmax
+from objnav_env.perception.calibration import (
+    ece,
+    fit_temperature,
+    normalized_entropy,
+    softmax,
+)
 from objnav_env.perception.noisy import LOOKALIKES, NoiseConfig, NoisyPerception
 
 W, H = 160, 120

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from objnav_env.core.categories import TARGET_CATEGORIES
-from objnav_env.scene.io.scenes import load_scene
+from objnav_env.scene.dataset.fields import goal_distance_field
 from objnav_env.scene.dataset.library import SceneLibrary, dataset_dir, load_split
-from objnav_env.task.objectnav import goal_distance_field
+from objnav_env.scene.io.scenes import load_scene
 
 MINIMUM = {"train": (60, 1000), "val": (15, 300), "test": (15, 300)}
 

@@ -17,10 +17,11 @@ import pytest
 from helpers import delete_at, rename_at, set_at
 
 import objnav_env  # noqa: F401
+from objnav_env.pipelines.verify_dataset import main
 from objnav_env.scene.dataset.episodes import load_episodes
 from objnav_env.scene.dataset.library import dataset_dir
+from objnav_env.scene.dataset.verify import check_split
 from objnav_env.scene.spec import SceneError
-from objnav_env.scene.dataset.verify import check_split, main
 
 Doc = dict[str, Any]
 SCENES = ("val_000", "val_001")

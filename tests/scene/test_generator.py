@@ -13,9 +13,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from objnav_env.core.categories import CATEGORIES, ROOM_TYPES, TARGET_CATEGORIES
+from objnav_env.pipelines.draw_apartment import main
+from objnav_env.scene.furniture.catalog import (
+    DOOR_JAMB_WIDTH,
+    size_bounds,
+    variant_count,
+)
+from objnav_env.scene.generation.config import GeneratorConfig
+from objnav_env.scene.generation.generator import generate_apartment
 from objnav_env.scene.navigation.freespace import footprint, free_space_grid, wall_rect
-from objnav_env.scene.furniture.catalog import DOOR_JAMB_WIDTH, size_bounds, variant_count
-from objnav_env.scene.generation.generator import GeneratorConfig, generate_apartment, main
 from objnav_env.scene.spec import TEXTURES, Scene
 
 CFG = GeneratorConfig()
@@ -262,9 +268,9 @@ def test_any_seed_gives_solvable_episodes(seed: int) -> None:
     """Episodes sampled in any generated apartment pass the checks the env runs before an episode."""
     from objnav_env.pipelines.build_dataset import BuildConfig, scene_episodes
     from objnav_env.scene.dataset.episodes import EpisodeSet
+    from objnav_env.scene.dataset.fields import goal_distance_field
     from objnav_env.scene.dataset.library import build_assets
     from objnav_env.scene.dataset.verify import check_episode
-    from objnav_env.task.objectnav import goal_distance_field
 
     scene = generate_apartment(seed)
     goals, episodes = scene_episodes(scene, 3, seed, BuildConfig(scenes={}, episodes={}))

@@ -16,11 +16,11 @@ import pytest
 from helpers import delete_at, set_at
 
 from objnav_env.core.categories import CATEGORIES, TARGET_CATEGORIES
+from objnav_env.pipelines.habitat import main
 from objnav_env.scene.dataset.episodes import Episode, EpisodeSet, Goal, load_episodes
 from objnav_env.scene.dataset.habitat import (
     export_habitat,
     import_habitat,
-    main,
     quaternion_to_yaw,
     scene_name,
     yaw_to_quaternion,
@@ -294,7 +294,7 @@ def test_cli_export_then_import(val, tmp_path, capsys):
 def test_cli_runs_as_a_module_and_reports_errors(tmp_path):
     bad = _write_gzip(tmp_path / "val" / "val.json.gz", {"episodes": "none"})
     result = subprocess.run(
-        [sys.executable, "-m", "objnav_env.scene.dataset.habitat", "import", str(bad), "--out", str(tmp_path / "out")],
+        [sys.executable, "-m", "objnav_env.pipelines.habitat", "import", str(bad), "--out", str(tmp_path / "out")],
         check=False,
         capture_output=True,
         text=True,

@@ -15,7 +15,12 @@ import pytest
 import trimesh
 from helpers import delete_at, rename_at, set_at
 
-from objnav_env.scene.io.scenes import load_scene, save_scene, scene_from_dict, scene_to_dict
+from objnav_env.scene.io.scenes import (
+    load_scene,
+    save_scene,
+    scene_from_dict,
+    scene_to_dict,
+)
 from objnav_env.scene.spec import (
     Appearance,
     Doorway,

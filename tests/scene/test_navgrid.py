@@ -2,7 +2,12 @@ import numpy as np
 import pytest
 from helpers import box_part, two_room_parts
 
-from objnav_env.scene.navigation.navgrid import NavGridConfig, build_navgrid, footprint_mask, geodesic_field
+from objnav_env.scene.navigation.navgrid import (
+    NavGridConfig,
+    build_navgrid,
+    footprint_mask,
+    geodesic_field,
+)
 
 
 def test_free_space_respects_walls_box_and_doorway():

@@ -6,7 +6,8 @@ import trimesh
 import objnav_env
 from objnav_env.core.categories import CATEGORY_INDEX
 from objnav_env.scene.dataset.library import build_assets
-from objnav_env.sim.simulator import CameraConfig, Simulator
+from objnav_env.sim.camera import CameraConfig
+from objnav_env.sim.simulator import Simulator
 
 
 def _write_apartment(path):
@@ -47,8 +48,8 @@ def test_glb_apartment_renders_and_navigates(tmp_path):
 
 def test_imported_apartment_gives_a_playable_split(tmp_path):
     import gymnasium as gym
-
     from objnav_env.agents import POLICIES
+
     from objnav_env.pipelines.build_dataset import main
 
     path = tmp_path / "my_flat.glb"

@@ -1,10 +1,11 @@
 import numpy as np
 import pytest
-from helpers import box_part, two_room_parts, two_room_scene
+from helpers import two_room_parts, two_room_scene
 
 from objnav_env.core.categories import CATEGORY_INDEX
 from objnav_env.scene.dataset.library import SceneLibrary
-from objnav_env.sim.simulator import CameraConfig, Simulator
+from objnav_env.sim.camera import CameraConfig
+from objnav_env.sim.simulator import Simulator
 
 
 @pytest.fixture(scope="module")

@@ -15,9 +15,9 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from objnav_env.core.registry import Registry
 from objnav_env.mapping.grid import MapGrid
 from objnav_env.mapping.projection import CellObservation
-from objnav_env.core.registry import Registry
 
 
 class Aggregator(Protocol):

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from objnav_env.mapping.aggregators.base import AGGREGATORS, MapAggregator, params_type
-from objnav_env.mapping.aggregators.stubborn import TUNED_DIR, classifier_path
+from objnav_env.mapping.aggregators.tuned import classifier_path, tuned_path
 
 
 @dataclass(frozen=True)
@@ -122,11 +122,6 @@ PAPER_ROWS: tuple[MethodSpec, ...] = (
     MethodSpec("weighted_averaging"),
     MethodSpec("weighted_averaging", weighting="complement"),
 )
-
-
-def tuned_path(perception: str, folder: Path | None = None) -> Path:
-    """The tuned-parameter file of a perception model."""
-    return (folder or TUNED_DIR) / f"{perception}.json"
 
 
 def _tuned_fix(path: Path) -> str:

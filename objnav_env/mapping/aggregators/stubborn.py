@@ -16,7 +16,6 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from functools import lru_cache
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -28,10 +27,8 @@ from objnav_env.mapping.aggregators.base import (
     register_method,
     target_columns,
 )
+from objnav_env.mapping.aggregators.tuned import classifier_path
 from objnav_env.mapping.projection import CellObservation
-
-#: The folder of shipped tuned parameters and classifiers.
-TUNED_DIR = Path(__file__).parent / "tuned"
 
 #: Names of the per-cell features, in column order.
 FEATURES = ("views", "cumulative_target", "max_target", "max_other")
@@ -86,12 +83,6 @@ class GaussianNaiveBayes:
         if not (np.all(np.isfinite(model.means)) and np.all(model.variances > 0) and np.all(np.isfinite(model.log_priors))):
             raise ValueError("naive Bayes arrays must be finite with positive variances")
         return model
-
-
-def classifier_path(name: str) -> Path:
-    """Resolve a classifier file name: absolute paths as given, bare names in :data:`TUNED_DIR`."""
-    path = Path(name)
-    return path if path.is_absolute() or path.parent != Path(".") else TUNED_DIR / path
 
 
 @lru_cache(maxsize=16)

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from objnav_env.core.categories import TARGET_CATEGORIES
 from objnav_env.scene.io import validate as V
+from objnav_env.scene.io.scenes import decode_json, read_text
 from objnav_env.scene.spec import SceneError
 
 EPISODES_FORMAT = "objnav_env.episodes"
@@ -142,8 +143,6 @@ def load_episodes(path: str | Path) -> EpisodeSet:
     Raises:
         SceneError: naming the file and the field (JSON path) of the first problem.
     """
-    from objnav_env.scene.io.scenes import decode_json, read_text
-
     path = Path(path)
     if not path.is_file():
         raise SceneError(

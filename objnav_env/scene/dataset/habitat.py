@@ -34,24 +34,22 @@ the success distance, without a measured IoU). A view point's rotation faces the
 centre. ``info.closest_goal_object_id`` is the goal with the view point nearest to the
 start in straight-line distance (our episodes store no per-goal geodesic distance).
 
-Run ``python -m objnav_env.scene.dataset.habitat --help`` for the command line.
+Run ``python -m objnav_env.pipelines.habitat --help`` for the command line.
 """
 
 from __future__ import annotations
 
-import argparse
 import gzip
 import json
 import math
-import sys
 import zlib
 from collections.abc import Sequence
 from pathlib import Path, PurePosixPath, PureWindowsPath
 from typing import Any
 
 from objnav_env.core.categories import CATEGORIES, TARGET_CATEGORIES
+from objnav_env.scene.dataset.episodes import Episode, EpisodeSet, Goal
 from objnav_env.scene.io import validate as V
-from objnav_env.scene.dataset.episodes import Episode, EpisodeSet, Goal, save_episodes
 from objnav_env.scene.io.scenes import decode_json
 from objnav_env.scene.spec import SceneError
 
@@ -540,50 +538,3 @@ def _split_name(path: Path) -> str:
         if name.endswith(suffix):
             return name[: -len(suffix)]
     return path.stem
-
-
-# --------------------------------------------------------------------------- command line
-def main(argv: list[str] | None = None) -> int:
-    """Command line: ``export`` a split of ours, or ``import`` a Habitat split file."""
-    from objnav_env.scene.dataset.library import SPLITS, load_split
-
-    parser = argparse.ArgumentParser(
-        prog="python -m objnav_env.scene.dataset.habitat",
-        description="Export episodes to / import them from Habitat's ObjectNav-v1 dataset format (json.gz).",
-    )
-    commands = parser.add_subparsers(dest="command", required=True)
-    export = commands.add_parser("export", help="write <out>/<split>/<split>.json.gz and content/<scene>.json.gz")
-    export.add_argument("--split", choices=SPLITS, required=True, help="split to export")
-    export.add_argument("--dataset-dir", type=Path, default=None, help="dataset folder (default: the shipped scenes/)")
-    export.add_argument("--out", type=Path, required=True, help="output dataset root")
-    load = commands.add_parser("import", help="write <out>/<split>/episodes.json from a Habitat split file")
-    load.add_argument("file", type=Path, help="the split file, e.g. data/objectnav/val/val.json.gz")
-    load.add_argument("--out", type=Path, required=True, help="output dataset root")
-    load.add_argument("--split", default=None, help="split name (default: from the file name)")
-    args = parser.parse_args(argv)
-    try:
-        if args.command == "export":
-            episodes = load_split(args.split, str(args.dataset_dir) if args.dataset_dir else None)
-            paths = export_habitat(episodes, args.out)
-            for path in paths:
-                print(f"wrote {path}")
-            print(f"{len(episodes.episodes)} episodes of {len(episodes.goals)} scenes (split {episodes.split})")
-        else:
-            episodes = import_habitat(args.file, args.split)
-            folder = args.out / episodes.split
-            folder.mkdir(parents=True, exist_ok=True)
-            target = folder / "episodes.json"
-            save_episodes(episodes, target)
-            print(f"wrote {target}: {len(episodes.episodes)} episodes of {len(episodes.goals)} scenes")
-            print(
-                f"scene files were not copied: the env needs <scene>.json in {folder} for each of "
-                f"{', '.join(episodes.scenes)}"
-            )
-    except (SceneError, ValueError, OSError) as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 1
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -13,8 +13,13 @@ import numpy as np
 
 from objnav_env.core.categories import TARGET_CATEGORIES
 from objnav_env.scene.dataset.episodes import EpisodeSet, load_episodes
-from objnav_env.scene.navigation.goals import footprint_cells, parts_by_instance, sample_points
+from objnav_env.scene.io.scenes import load_scene
 from objnav_env.scene.meshes import Part, scene_parts
+from objnav_env.scene.navigation.goals import (
+    footprint_cells,
+    parts_by_instance,
+    sample_points,
+)
 from objnav_env.scene.navigation.navgrid import NavGrid, NavGridConfig, build_navgrid
 from objnav_env.scene.spec import Scene, SceneError
 
@@ -106,8 +111,6 @@ class SceneLibrary:
         if key in self._cache:
             self._cache.move_to_end(key)
             return self._cache[key]
-        from objnav_env.scene.io.scenes import load_scene
-
         path = split_dir(split, self.root) / f"{name}.json"
         if not path.exists():
             raise SceneError("scene file not found; regenerate with `python -m objnav_env.pipelines.build_dataset`", path=path)

@@ -7,26 +7,21 @@ goal view point is reachable from it, and the stored geodesic distance (the SPL
 denominator) is that path's length. The env runs :func:`check_episode` before it
 loads an episode, so a bad episode is refused before anything changes.
 
-Usage::
-
-    python -m objnav_env.scene.dataset.verify                 # the shipped dataset, every split
-    python -m objnav_env.scene.dataset.verify --dataset-dir my_scenes --split val
+The command ``python -m objnav_env.pipelines.verify_dataset`` checks a whole dataset.
 """
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import numpy as np
 from rich.progress import track
 
 from objnav_env.scene.dataset.episodes import Episode, EpisodeSet
+from objnav_env.scene.dataset.fields import goal_distance_field
 from objnav_env.scene.dataset.library import (
-    SPLITS,
     SceneAssets,
     SceneLibrary,
-    dataset_dir,
     load_split,
     split_dir,
 )
@@ -104,8 +99,6 @@ def check_split(split: str, root: Path | None = None, progress: bool = False) ->
     Raises:
         SceneError: the first problem found.
     """
-    from objnav_env.task.objectnav import goal_distance_field
-
     episodes = load_split(split, str(root) if root else None)
     library = SceneLibrary(root, capacity=1)
     path = split_dir(split, root) / "episodes.json"
@@ -120,27 +113,3 @@ def check_split(split: str, root: Path | None = None, progress: bool = False) ->
             fields[key] = goal_distance_field(assets.grid, episodes.goals_of(episode))
         check_episode(episode, index, episodes, assets, fields[key], path)
     return len(ordered)
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m objnav_env.scene.dataset.verify", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--dataset-dir", type=Path, default=None, help="dataset folder (default: the shipped scenes/)")
-    parser.add_argument("--split", choices=SPLITS, action="append", help="split to check (repeatable; default: all)")
-    args = parser.parse_args(argv)
-    root = args.dataset_dir
-    failures = 0
-    for split in args.split or SPLITS:
-        if not (split_dir(split, root) / "episodes.json").exists() and args.split is None:
-            continue
-        try:
-            count = check_split(split, root, progress=True)
-        except SceneError as error:
-            print(f"FAILED {split}: {error}")
-            failures += 1
-        else:
-            print(f"ok {split}: {count} episodes in {root or dataset_dir()}")
-    return 1 if failures else 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -11,7 +11,14 @@ from __future__ import annotations
 import numpy as np
 import trimesh
 
-from objnav_env.scene.furniture.prims import box, box_c, cyl_z, legs4, oval_frustum, vessel
+from objnav_env.scene.furniture.prims import (
+    box,
+    box_c,
+    cyl_z,
+    legs4,
+    oval_frustum,
+    vessel,
+)
 
 Size = tuple[float, float, float]
 Parts = list[tuple[trimesh.Trimesh, float]]

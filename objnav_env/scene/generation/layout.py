@@ -9,14 +9,11 @@ thickness on every side.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from objnav_env.scene.furniture.catalog import DOOR_JAMB_WIDTH
-
-if TYPE_CHECKING:
-    from objnav_env.scene.generation.generator import GeneratorConfig
+from objnav_env.scene.generation.config import GeneratorConfig
 
 Rect = tuple[float, float, float, float]
 _EPS = 1e-6

@@ -15,17 +15,24 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
+from objnav_env.scene.furniture.catalog import (
+    DOOR_JAMB_WIDTH,
+    sample_size,
+    size_bounds,
+    variant_count,
+)
+from objnav_env.scene.generation.config import GeneratorConfig
+from objnav_env.scene.generation.layout import Plan
+from objnav_env.scene.generation.priors import (
+    MIN_SHRINK,
+    OPEN_KITCHEN,
+    ROOM_PRIORS,
+    Prior,
+)
 from objnav_env.scene.navigation.freespace import FreeSpaceGrid, Rect, footprint
-from objnav_env.scene.furniture.catalog import DOOR_JAMB_WIDTH, sample_size, size_bounds, variant_count
-from objnav_env.scene.generation.priors import MIN_SHRINK, OPEN_KITCHEN, ROOM_PRIORS, Prior
-
-if TYPE_CHECKING:
-    from objnav_env.scene.generation.generator import GeneratorConfig
-    from objnav_env.scene.generation.layout import Plan
 
 #: Facing direction (world x, y) of quarter-turn index q.
 FRONT: dict[int, tuple[int, int]] = {0: (0, 1), 1: (-1, 0), 2: (0, -1), 3: (1, 0)}

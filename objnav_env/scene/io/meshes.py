@@ -27,7 +27,14 @@ import trimesh
 
 from objnav_env.scene.io import schema as S
 from objnav_env.scene.io.checks import CheckContext, run_checks
-from objnav_env.scene.spec import Appearance, Lighting, MeshRef, ObjectSpec, Scene, SceneError
+from objnav_env.scene.spec import (
+    Appearance,
+    Lighting,
+    MeshRef,
+    ObjectSpec,
+    Scene,
+    SceneError,
+)
 
 MANIFEST_FORMAT = "objnav_env.mesh_scene"
 MANIFEST_VERSIONS: tuple[int, ...] = (1,)

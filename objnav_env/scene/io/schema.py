@@ -32,7 +32,16 @@ from objnav_env.scene.io.validate import (
     string,
     vector,
 )
-from objnav_env.scene.spec import TEXTURES, Appearance, Doorway, Lighting, MeshRef, ObjectSpec, Room, Wall
+from objnav_env.scene.spec import (
+    TEXTURES,
+    Appearance,
+    Doorway,
+    Lighting,
+    MeshRef,
+    ObjectSpec,
+    Room,
+    Wall,
+)
 
 _opt = optional_field
 

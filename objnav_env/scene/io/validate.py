@@ -11,12 +11,13 @@ scene schema are in :mod:`objnav_env.scene.io.schema`.
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import math
 import numbers
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
+
+from objnav_env.core.validation import did_you_mean
 
 #: JSON path of the document itself.
 ROOT = "$"
@@ -79,12 +80,6 @@ def describe(value: Any) -> str:
     if isinstance(value, dict):
         return "an object"
     return type(value).__name__
-
-
-def suggest(word: str, options: tuple[str, ...] | list[str]) -> str:
-    """``" (did you mean 'x'?)"`` for the closest option, or ``""``."""
-    close = difflib.get_close_matches(word, list(options), n=1, cutoff=0.6)
-    return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 # --------------------------------------------------------------------------- scalars
@@ -151,7 +146,7 @@ def choice(options: tuple[str, ...], what: str) -> Parser:
             raise FieldError(f"expected a {what} name (string), got {describe(value)}", where)
         if value not in options:
             raise FieldError(
-                f"unknown {what} {value!r}{suggest(value, options)}; known: {', '.join(options)}", where
+                f"unknown {what} {value!r}{did_you_mean(value, options)}; known: {', '.join(options)}", where
             )
         return value
 
@@ -256,7 +251,7 @@ def record(fields: tuple[Field, ...], build: Callable[..., Any] | None = None, c
         for key in value:
             if key not in names:
                 raise FieldError(
-                    f"unknown field {key!r}{suggest(key, names)}; known fields: {', '.join(names)}",
+                    f"unknown field {key!r}{did_you_mean(key, names)}; known fields: {', '.join(names)}",
                     join(where, key),
                 )
         values: dict[str, Any] = {}

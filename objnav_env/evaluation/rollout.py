@@ -1,0 +1,142 @@
+"""The episode loop: one :func:`rollout` that every evaluation and pipeline drives.
+
+Every episode is reset by index with :func:`episode_seed` (unless a caller passes its own
+seed), so an episode's frames, perception noise and metrics do not depend on which job,
+process or machine runs it, nor on what ran before.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import cv2
+import gymnasium as gym
+import numpy as np
+from tqdm import tqdm
+
+from objnav_env.agents.base import Policy
+
+
+def episode_seed(episode_index: int) -> int:
+    """The reset seed of an evaluation episode: stochastic perception draws the same noise
+    for an episode in every run, whichever method or rollout scheme evaluates it."""
+    return 1_000_003 * 7 + int(episode_index)
+
+
+@dataclass(frozen=True)
+class Step:
+    """One step of an episode, as :func:`rollout` yields it.
+
+    Attributes:
+        index: steps taken so far (0: right after the reset).
+        observation: the observation after this step (after the reset at index 0).
+        info: the info of that step (of the reset at index 0).
+        action: the action taken (None at index 0).
+        previous_observation: the observation the action was chosen from (None at index 0).
+        reward: the step's reward (0 at index 0).
+        terminated: the env ended the episode (a found decision).
+        truncated: the step limit ended it.
+    """
+
+    index: int
+    observation: Any
+    info: dict[str, Any] = field(default_factory=dict)
+    action: Any = None
+    previous_observation: Any = None
+    reward: float = 0.0
+    terminated: bool = False
+    truncated: bool = False
+
+    @property
+    def done(self) -> bool:
+        """The episode has ended with this step."""
+        return self.terminated or self.truncated
+
+
+def rollout(env: gym.Env, policy: Policy, episode_index: int, seed: int | None = None) -> Iterator[Step]:
+    """Run one episode of the env's split, chosen by index; yield the reset and every step.
+
+    Consumers may stop early (``break``); otherwise the generator ends with the step that
+    ends the episode.
+
+    Args:
+        env: an ObjNav env (wrappers allowed).
+        policy: has ``reset()`` (called after the env's reset) and ``act(observation)``.
+        episode_index: index into the env's split.
+        seed: the reset seed (default :func:`episode_seed` of the index).
+    """
+    seed = episode_seed(episode_index) if seed is None else seed
+    observation, info = env.reset(seed=seed, options={"episode_index": episode_index})
+    policy.reset()
+    yield Step(0, observation, info)
+    index = 0
+    while True:
+        action = policy.act(observation)
+        next_observation, reward, terminated, truncated, info = env.step(action)
+        index += 1
+        yield Step(index, next_observation, info, action, observation, float(reward), bool(terminated), bool(truncated))
+        if terminated or truncated:
+            return
+        observation = next_observation
+
+
+def episode_record(info: dict[str, Any]) -> dict[str, Any]:
+    """An episode's result as evaluation stores it: its metrics, ids and step count
+    (from the info of the step that ended it)."""
+    record = dict(info["metrics"])
+    record.update(episode_id=info["episode_id"], scene=info["scene"], target=info["target"], steps=info["steps"])
+    return record
+
+
+def run_episode(env: gym.Env, policy: Policy, episode_index: int, video: Path | None = None) -> dict[str, Any]:
+    """Run one episode by index to its end; returns :func:`episode_record`.
+
+    Args:
+        env: an ObjNav env (wrappers allowed).
+        policy: has ``reset()`` and ``act(observation)``.
+        episode_index: index into the env's split.
+        video: write an mp4 of ``env.render()`` frames here (needs ``render_mode="rgb_array"``).
+    """
+    frames = []
+    for step in rollout(env, policy, episode_index):
+        if video is not None:
+            frames.append(env.render())
+    if video is not None:
+        write_video(frames, video)
+    return episode_record(step.info)
+
+
+def run_episodes(
+    env: gym.Env,
+    policy: Policy,
+    indices: Sequence[int],
+    description: str,
+    progress: bool = True,
+    video_dir: Path | None = None,
+    video_episodes: int = 0,
+) -> list[dict[str, Any]]:
+    """:func:`run_episode` for each episode index, with a progress bar showing the running SR;
+    films the episodes with an index below ``video_episodes`` into ``video_dir``."""
+    records: list[dict[str, Any]] = []
+    bar = tqdm(indices, desc=description, disable=not progress)
+    for index in bar:
+        video = video_dir / f"episode_{index:04d}.mp4" if video_dir is not None and index < video_episodes else None
+        records.append(run_episode(env, policy, index, video))
+        bar.set_postfix(SR=f"{100 * np.mean([r['success'] for r in records]):.1f}%")
+    return records
+
+
+def write_video(frames: Sequence[np.ndarray | None], path: Path, fps: int = 4) -> None:
+    """Write RGB frames (H, W, 3) uint8 as an mp4 file (None entries are skipped)."""
+    images = [f for f in frames if f is not None]
+    if not images:
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    height, width = images[0].shape[:2]
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), fps, (width, height))
+    for image in images:
+        writer.write(np.ascontiguousarray(image[:, :, ::-1]))
+    writer.release()

@@ -1,0 +1,62 @@
+"""Result tables: the identifying columns of a row, the printed table, JSON + CSV files."""
+
+from __future__ import annotations
+
+import csv
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from objnav_env.mapping.aggregators.methods import MethodSpec
+
+#: Columns of the printed results table, in order.
+TABLE_COLUMNS = ("policy", "perception", "aggregator", "episodes", "SR", "FPR", "FNR", "FP", "FN", "SPL", "SoftSPL", "DTG")
+
+#: The paper's table layout (method, ablation switches, metrics).
+PAPER_COLUMNS = ("policy", "method", "perception", "calibrated", "uncertainty_found", "episodes", "SR", "FPR", "FNR", "FP", "FN", "SPL")
+
+
+def row_labels(policy: str, perception: str, spec: MethodSpec) -> dict[str, Any]:
+    """The identifying columns of a result row for one method configuration."""
+    return {
+        "policy": policy,
+        "perception": perception,
+        "aggregator": spec.aggregator,
+        "method": spec.key,
+        "calibrated": spec.calibrated,
+        "uncertainty_found": bool(spec.uncertainty_found),
+        "weighting": spec.weighting,
+    }
+
+
+def format_table(rows: Sequence[dict[str, Any]], columns: Sequence[str] = TABLE_COLUMNS) -> str:
+    """A plain-text table of result rows."""
+    cells = [[_format(row.get(c, "")) for c in columns] for row in rows]
+    widths = [max(len(c), *(len(r[i]) for r in cells)) for i, c in enumerate(columns)]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(columns, widths))]
+    lines.append("  ".join("-" * w for w in widths))
+    lines += ["  ".join(v.ljust(w) for v, w in zip(r, widths)) for r in cells]
+    return "\n".join(lines)
+
+
+def _format(value: Any) -> str:
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        return f"{value:.2f}"
+    return "" if value is None else str(value)
+
+
+def write_results(path: Path, rows: Sequence[dict[str, Any]], records: dict[str, list[dict[str, Any]]]) -> Path:
+    """Write ``{"rows": [...], "episodes": {...}}`` JSON (rates in percent) and the rows as
+    a CSV beside it (same name, ``.csv``); returns the CSV path."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({"rows": list(rows), "episodes": records}, indent=1))
+    csv_path = path.with_suffix(".csv")
+    columns = list(dict.fromkeys(key for row in rows for key in row))
+    with csv_path.open("w", newline="") as stream:
+        writer = csv.DictWriter(stream, columns)
+        writer.writeheader()
+        writer.writerows(rows)
+    return csv_path
