@@ -1,5 +1,5 @@
 # Quick start: `make eval` (set up + evaluate the expert on val) and `make test`.
-.PHONY: setup eval test test-slow dataset bench tables tune
+.PHONY: setup eval test test-slow lint-imports dataset bench tables tune
 
 setup:
 	bash scripts/setup.sh
@@ -9,6 +9,9 @@ eval: setup
 
 test: setup
 	.venv/bin/python -m pytest -q
+
+lint-imports: setup
+	.venv/bin/python scripts/lint_imports.py
 
 test-slow: setup
 	.venv/bin/python -m pytest -q -m slow

@@ -7,6 +7,7 @@ from typing import Any, Protocol
 import gymnasium as gym
 
 from objnav_env.core.registry import Registry
+from objnav_env.envs.objnav_env import ObjNavEnv
 
 
 class Policy(Protocol):
@@ -30,6 +31,8 @@ class Policy(Protocol):
 POLICIES: Registry[Policy] = Registry("policy")
 
 
-def unwrap(env: gym.Env):
+def unwrap(env: gym.Env) -> ObjNavEnv:
     """The innermost env (``ObjNavEnv``) under any wrappers."""
-    return env.unwrapped
+    base = env.unwrapped
+    assert isinstance(base, ObjNavEnv), f"policies act in an ObjNavEnv, got {type(base).__name__}"
+    return base

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from objnav_env.task.robot import (
+    ActionType,
     ContinuousAction,
     DiscreteAction,
     Pose2D,
@@ -20,7 +19,7 @@ def heading_error(pose: Pose2D, point: np.ndarray) -> float:
     return wrap_angle(float(np.arctan2(point[1] - pose.y, point[0] - pose.x)) - pose.yaw)
 
 
-def command(actions: Any, config: RobotConfig, error: float, distance: float) -> Any:
+def command(actions: ActionType, config: RobotConfig, error: float, distance: float) -> int | np.ndarray:
     """Turn in place by ``error`` (rad), or drive ``distance`` metres along an arc whose chord
     points at the waypoint (an arc turning by 2e has its chord at e); discrete action
     types get the nearest of forward / left / right."""

@@ -43,7 +43,7 @@ class FrontierExplorer:
         env = self.env
         config = env.config.robot
         turn = np.deg2rad(config.max_angular_speed_deg * config.step_duration)
-        plan = self.planner.step(env)
+        plan = self.planner.step(env.planner_view())
         if plan.waypoint is None:  # the initial look-around, nothing reachable, or at the goal
             return control.command(env.actions, config, turn, 0.0)
         pose = env.pose

@@ -23,6 +23,9 @@ ENV_SPECS: dict[str, dict[str, object]] = {
 }
 ENV_IDS: tuple[str, ...] = tuple(ENV_SPECS)
 
+#: The registered horizon (``env.spec.max_episode_steps``), the default ``task.max_steps``.
+MAX_EPISODE_STEPS = 1000
+
 
 def _register() -> None:
     for env_id, kwargs in ENV_SPECS.items():
@@ -32,7 +35,8 @@ def _register() -> None:
             id=env_id,
             entry_point="objnav_env.envs:ObjNavEnv",
             kwargs=dict(kwargs),
-            max_episode_steps=None,  # the env truncates itself at task.max_steps
+            # The env truncates itself at task.max_steps (default the same), with the metrics.
+            max_episode_steps=MAX_EPISODE_STEPS,
         )
 
 

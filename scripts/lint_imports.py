@@ -20,10 +20,11 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+_LINT = "import sys; from importlinter.cli import lint_imports_command; sys.exit(lint_imports_command())"
 
 
 def stage(target: Path) -> Path:
-    """Copy ``objnav_env/`` with ``agents/`` as ``objnav_env/agents/`` under ``target``."""
+    """Copy ``objnav_env/`` with ``agents/`` as ``objnav_env/agents/`` under ``target``; returns it."""
     ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "weights", "tuned", "checkpoints")
     package = target / "objnav_env"
     shutil.copytree(ROOT / "objnav_env", package, ignore=ignore)
@@ -31,14 +32,17 @@ def stage(target: Path) -> Path:
     return target
 
 
-def main() -> int:
+def run(staged: Path, capture: bool = False) -> subprocess.CompletedProcess:
+    """Run lint-imports with this repository's contracts on a staged tree."""
+    env = {**os.environ, "PYTHONPATH": str(staged)}
+    command = [sys.executable, "-c", _LINT, str(ROOT / "pyproject.toml"), "--no-cache"]
+    return subprocess.run(command, cwd=staged, env=env, capture_output=capture, text=True)
+
+
+def main(capture: bool = False) -> subprocess.CompletedProcess:
     with tempfile.TemporaryDirectory() as tmp:
-        staged = stage(Path(tmp))
-        env = {**os.environ, "PYTHONPATH": str(staged)}
-        command = [sys.executable, "-c", "import sys; from importlinter.cli import lint_imports_command; sys.exit(lint_imports_command())",
-                   "--config", str(ROOT / "pyproject.toml"), "--no-cache"]
-        return subprocess.run(command, cwd=staged, env=env).returncode
+        return run(stage(Path(tmp)), capture)
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(main().returncode)

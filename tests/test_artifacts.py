@@ -69,7 +69,7 @@ def _calibration(**changes) -> Callable[[Path], None]:
 
 
 def _load_segmentation(write: Callable[[Path], None]) -> Callable[[Path], object]:
-    return lambda tmp: LearnedSegmentation("seg_rgbd", folder=_weights(tmp, write))
+    return lambda tmp: LearnedSegmentation("seg_rgbd", folder=_weights(tmp, write)).fitted_temperature()
 
 
 def _tuned(text: str) -> Callable[[Path], object]:
@@ -166,7 +166,7 @@ def test_broken_artifact_names_the_file_and_the_fix(tmp_path, load, error, file,
 
 def test_intact_copies_load(tmp_path):
     # The loaders above fail because of what each case breaks, not because of the copying.
-    assert LearnedSegmentation("seg_rgbd", folder=_weights(tmp_path)).temperature > 0
+    assert LearnedSegmentation("seg_rgbd", folder=_weights(tmp_path)).fitted_temperature() > 0
     assert _ppo(None)(tmp_path) is not None
 
 

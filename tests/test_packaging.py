@@ -14,7 +14,8 @@ def test_every_package_folder_is_in_pyproject():
     config = tomllib.loads((ROOT / "pyproject.toml").read_text())
     listed = set(config["tool"]["setuptools"]["packages"])
     found = {".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "objnav_env").rglob("__init__.py")}
-    found |= {".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "agents").rglob("__init__.py")}
+    # agents/ ships as objnav_env.agents ([tool.setuptools.package-dir])
+    found |= {".".join(("objnav_env", *p.parent.relative_to(ROOT).parts)) for p in (ROOT / "agents").rglob("__init__.py")}
     found = {name for name in found if "__pycache__" not in name}
     assert found <= listed, f"add these packages to pyproject.toml: {sorted(found - listed)}"
     assert "objnav_env.scenes" in listed
@@ -29,11 +30,15 @@ def test_wheel_ships_scenes_and_finds_them(tmp_path):
     wheel = next(tmp_path.glob("objnav_env-*.whl"))
     names = zipfile.ZipFile(wheel).namelist()
     assert "objnav_env/scenes/val/episodes.json" in names
+    assert "objnav_env/agents/ppo/checkpoints/ppo_gt.zip" in names
+    assert not [n for n in names if n.startswith("agents/")], "no top-level agents package"
     assert any(n.startswith("objnav_env/scenes/train/train_") for n in names)
     target = tmp_path / "site"
     zipfile.ZipFile(wheel).extractall(target)
     script = (
-        "import objnav_env, objnav_env.scene.dataset.library as l; "
+        "import importlib.util, objnav_env, objnav_env.scene.dataset.library as l; "
+        "from objnav_env.agents import POLICIES; assert 'ppo' in POLICIES; "
+        "assert importlib.util.find_spec('agents') is None; "
         "d = l.dataset_dir(); print(d); assert str(d).startswith(%r), d; "
         "print(len(l.load_split('val').episodes))" % str(target)
     )

@@ -18,6 +18,7 @@ from objnav_env.envs.observations import OBSERVATIONS
 from objnav_env.mapping.aggregators.base import Aggregator
 from objnav_env.mapping.aggregators.methods import build_aggregator
 from objnav_env.mapping.detections import DetectionCounter, footprint_box
+from objnav_env.mapping.frontier_planner import PlannerView
 from objnav_env.mapping.geometry import GeometryMap
 from objnav_env.mapping.grid import MapGrid
 from objnav_env.mapping.pipeline import MapPipeline, MethodMap, Perceived
@@ -93,7 +94,8 @@ class ObjNavEnv(gym.Env, EzPickle):
     ## Episode End
 
     ``terminated`` when the found decision is raised (right or wrong); ``truncated``
-    after ``task.max_steps`` steps (1000). At the end ``info`` holds ``success``,
+    after ``task.max_steps`` steps (1000, the IDs' registered ``max_episode_steps``: Gymnasium's
+    ``TimeLimit`` truncates at the same step; give both when changing it). At the end ``info`` holds ``success``,
     ``spl``, ``soft_spl``, ``distance_to_goal``, ``found_false_positive``,
     ``found_false_negative``, ``path_length`` and the detection counts ``false_detections``
     (#FP) and ``missed_detections`` (#FN).
@@ -302,6 +304,20 @@ class ObjNavEnv(gym.Env, EzPickle):
     def last_motion(self) -> tuple[Motion, bool]:
         """The motion commanded by the last step and whether it collided."""
         return self._last_motion
+
+    def planner_view(self) -> PlannerView:
+        """What a planner without privileged information may read now: the env's own map
+        (geometry and the aggregator's target cells), the pose and the last collision."""
+        return PlannerView(
+            self.map_grid,
+            self.geometry.occupied,
+            self.geometry.explored,
+            self.aggregator.target_mask(),
+            self.pose,
+            self.last_motion[1],
+            self.config.robot,
+            self.config.task.found_radius,
+        )
 
     @property
     def steps(self) -> int:

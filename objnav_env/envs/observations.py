@@ -22,10 +22,16 @@ import numpy as np
 from gymnasium import spaces
 
 from objnav_env.core.categories import TARGET_CATEGORIES
+from objnav_env.core.frame import Frame
 from objnav_env.core.registry import Registry
+from objnav_env.mapping.aggregators.base import Aggregator
 from objnav_env.mapping.egomaps import EgoMapConfig, EgoMaps
-from objnav_env.mapping.frontier_planner import FrontierPlanner
-from objnav_env.task.robot import wrap_angle
+from objnav_env.mapping.frontier_planner import FrontierPlanner, PlannerView
+from objnav_env.mapping.geometry import GeometryMap
+from objnav_env.mapping.grid import MapGrid
+from objnav_env.sim.camera import CameraConfig
+from objnav_env.task.objectnav import ObjectNavTask
+from objnav_env.task.robot import Motion, Pose2D, RobotConfig, wrap_angle
 
 #: |gps| bound, metres (apartments are far smaller).
 GPS_RANGE = 100.0
@@ -35,13 +41,51 @@ TASK_VECTOR_SIZE = len(TARGET_CATEGORIES) + 3
 HINT_SIZE = 6
 
 
+class ObservationSettings(Protocol):
+    """The settings an observation type is built from (an :class:`~objnav_env.envs.config.EnvConfig`)."""
+
+    camera: CameraConfig
+    robot: RobotConfig
+    ego_maps: EgoMapConfig
+
+
+class ObservedEnv(Protocol):
+    """What an observation type reads of the env's state (an :class:`~objnav_env.envs.ObjNavEnv`)."""
+
+    @property
+    def last_frame(self) -> Frame: ...
+
+    @property
+    def task(self) -> ObjectNavTask: ...
+
+    @property
+    def pose(self) -> Pose2D: ...
+
+    @property
+    def map_grid(self) -> MapGrid: ...
+
+    @property
+    def aggregator(self) -> Aggregator: ...
+
+    @property
+    def geometry(self) -> GeometryMap: ...
+
+    @property
+    def last_motion(self) -> tuple[Motion, bool]: ...
+
+    @property
+    def steps(self) -> int: ...
+
+    def planner_view(self) -> PlannerView: ...
+
+
 class ObservationType(Protocol):
     """Builds one kind of observation for an env (HighwayEnv-style: it owns its space)."""
 
     def space(self) -> spaces.Space:
         """The observation space."""
 
-    def observe(self, env: Any) -> dict[str, np.ndarray]:
+    def observe(self, env: ObservedEnv) -> dict[str, np.ndarray]:
         """The observation of the env's current state (never aliasing its buffers)."""
 
 
@@ -52,7 +96,7 @@ OBSERVATIONS: Registry[ObservationType] = Registry("observation")
 class CameraObservation:
     """Habitat ObjectNav sensors."""
 
-    def __init__(self, config: Any) -> None:
+    def __init__(self, config: ObservationSettings) -> None:
         self.camera = config.camera
 
     def space(self) -> spaces.Dict:
@@ -67,7 +111,7 @@ class CameraObservation:
             }
         )
 
-    def observe(self, env: Any) -> dict[str, Any]:
+    def observe(self, env: ObservedEnv) -> dict[str, Any]:
         frame, episode, pose = env.last_frame, env.task.episode, env.pose
         dx, dy = pose.x - episode.start_position[0], pose.y - episode.start_position[1]
         c, s = np.cos(episode.start_yaw), np.sin(episode.start_yaw)
@@ -84,7 +128,7 @@ class CameraObservation:
 class EgoMapObservation:
     """Ego-centric map crops plus a task vector (for SB3's ``MultiInputPolicy``)."""
 
-    def __init__(self, config: Any) -> None:
+    def __init__(self, config: ObservationSettings) -> None:
         self.config: EgoMapConfig = config.ego_maps
         self.robot = config.robot
         self._maps: EgoMaps | None = None
@@ -104,7 +148,7 @@ class EgoMapObservation:
             }
         )
 
-    def observe(self, env: Any) -> dict[str, np.ndarray]:
+    def observe(self, env: ObservedEnv) -> dict[str, np.ndarray]:
         if self._maps is None or self._maps.grid is not env.map_grid:
             self._maps = EgoMaps(self.config, env.map_grid)
         aggregator, geometry, pose = env.aggregator, env.geometry, env.pose
@@ -128,12 +172,12 @@ class EgoMapObservation:
             task[TASK_VECTOR_SIZE:] = self._hint(env)
         return {"local": crops["local"], "global": crops["global"], "task": task}
 
-    def _hint(self, env: Any) -> np.ndarray:
+    def _hint(self, env: ObservedEnv) -> np.ndarray:
         """The frontier planner's plan for this step, as :data:`HINT_SIZE` values in [-1, 1]."""
         assert self.planner is not None
         if env.steps == 0:
             self.planner.reset()
-        plan = self.planner.step(env)
+        plan = self.planner.step(env.planner_view())
         hint = np.zeros(HINT_SIZE, dtype=np.float32)
         hint[0] = float(plan.look_around)
         if plan.waypoint is not None:

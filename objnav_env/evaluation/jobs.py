@@ -19,7 +19,7 @@ from objnav_env.agents import POLICIES
 from objnav_env.agents.base import Policy
 from objnav_env.core.metrics import summarize
 from objnav_env.evaluation.rollout import run_episodes
-from objnav_env.evaluation.shared import evaluate_shared, shared_env
+from objnav_env.evaluation.shared import evaluate_shared, horizon_option, shared_env
 from objnav_env.evaluation.tables import row_labels
 from objnav_env.mapping.aggregators.methods import MethodSpec
 from objnav_env.mapping.pipeline import MethodMap
@@ -120,7 +120,8 @@ def run_job(
     (spec,) = job.specs
     render_mode = "rgb_array" if job.render else None
     env = gym.make(f"objnav_env:{job.env_id}", split=job.split, render_mode=render_mode,
-                   **method_env_kwargs(spec, job.perception), **job.env_options)
+                   **method_env_kwargs(spec, job.perception), **horizon_option(job.env_options.get("task", {})),
+                   **job.env_options)
     try:
         policy = POLICIES.build(job.policy, env=env, **job.policy_kwargs)
         return {spec.key: run_episodes(env, policy, job.episodes, job.description, progress, video_dir, video_episodes)}

@@ -35,7 +35,14 @@ def shared_env(env_id: str = "ObjNav-v0", **kwargs: Any) -> gym.Env:
     task = dict(kwargs.pop("task", {}) or {})
     task["end_on_found"] = False
     kwargs.setdefault("aggregator", "latest")
-    return gym.make(f"objnav_env:{env_id}", task=task, **kwargs)
+    return gym.make(f"objnav_env:{env_id}", task=task, **horizon_option(task), **kwargs)
+
+
+def horizon_option(task: dict[str, Any] | Any) -> dict[str, Any]:
+    """``gymnasium.make``'s ``max_episode_steps`` for a ``task`` setting with its own
+    ``max_steps`` (so a limit above the registered 1000 steps is not cut by ``TimeLimit``)."""
+    max_steps = task.get("max_steps") if isinstance(task, dict) else getattr(task, "max_steps", None)
+    return {"max_episode_steps": max_steps} if max_steps is not None else {}
 
 
 def _check_shared(base: ObjNavEnv) -> None:

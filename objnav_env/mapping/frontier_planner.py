@@ -25,12 +25,13 @@ frontier baseline policy (:mod:`objnav_env.agents.frontier_explorer`) drives to 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import cv2
 import numpy as np
 
+from objnav_env.mapping.grid import MapGrid
 from objnav_env.scene.navigation.navgrid import geodesic_field
+from objnav_env.task.robot import Pose2D, RobotConfig
 
 _OFFSETS = np.array([(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)])
 
@@ -68,6 +69,31 @@ class FrontierConfig:
 
 
 @dataclass(frozen=True)
+class PlannerView:
+    """What the planner reads each step: the agent's own map and pose, never ground truth.
+
+    Attributes:
+        grid: the map grid (world frame).
+        occupied: (H, W) bool cells mapped as obstacles.
+        explored: (H, W) bool cells seen so far.
+        target: (H, W) bool cells the aggregator shows as the target.
+        pose: the robot's pose (world frame, metres, radians).
+        collided: the last move hit something.
+        robot: the robot's settings (radius, turn speed, step duration).
+        found_radius: the found rule's radius, metres.
+    """
+
+    grid: MapGrid
+    occupied: np.ndarray
+    explored: np.ndarray
+    target: np.ndarray
+    pose: Pose2D
+    collided: bool
+    robot: RobotConfig
+    found_radius: float
+
+
+@dataclass(frozen=True)
 class Plan:
     """One step's plan.
 
@@ -99,60 +125,74 @@ class FrontierPlanner:
         self._visited: list[tuple[float, float]] = []
         self._bumps: list[tuple[float, float]] = []
 
-    def step(self, env: Any) -> Plan:
-        """Record the env's pose and last collision, and plan from its current map."""
-        robot = env.config.robot
-        pose = env.pose
+    def step(self, view: PlannerView) -> Plan:
+        """Record the pose and last collision, and plan from the current map."""
+        robot = view.robot
+        pose = view.pose
         self._visited.append((pose.x, pose.y))
-        if env.last_motion[1]:  # the last move hit something just ahead: remember it
+        if view.collided:  # the last move hit something just ahead: remember it
             reach = robot.radius + 0.08
             self._bumps.append((pose.x + reach * np.cos(pose.yaw), pose.y + reach * np.sin(pose.yaw)))
         self._steps += 1
         turn = np.deg2rad(robot.max_angular_speed_deg * robot.step_duration)
         if self._steps <= int(np.ceil(2 * np.pi / turn)):
             return Plan(look_around=True, waypoint=None)
-        return self._plan(env)
+        return self._plan(view)
 
     # ---------------------------------------------------------------- planning
-    def _plan(self, env: Any) -> Plan:
-        grid = env.map_grid
+    def _plan(self, view: PlannerView) -> Plan:
+        grid = view.grid
         factor = max(round(self.config.cell_size / grid.cell_size), 1)
         cell = grid.cell_size * factor
-        occupied = _block_any(env.geometry.occupied, factor)
+        occupied = _block_any(view.occupied, factor)
         # What the robot bumped into is an obstacle the camera missed (too close or too low
         # to map): inflate it like the mapped ones, or the plan keeps grazing it.
         for x, y in self._bumps:
-            r, c = self._cell(env, x, y, cell, occupied.shape)
+            r, c = self._cell(grid, x, y, cell, occupied.shape)
             occupied[r, c] = True
-        explored = _block_any(env.geometry.explored, factor)
-        target = _block_any(env.aggregator.target_mask(), factor)
-        here = self._cell(env, env.pose.x, env.pose.y, cell, occupied.shape)
+        explored = _block_any(view.explored, factor)
+        target = _block_any(view.target, factor)
+        here = self._cell(grid, view.pose.x, view.pose.y, cell, occupied.shape)
         # The camera first sees the floor ~0.7 m ahead: the robot's surroundings and the
         # cells it drove through are known free, though never seen.
         trail = np.zeros_like(occupied)
         for x, y in self._visited[-300:]:
-            r, c = self._cell(env, x, y, cell, occupied.shape)
+            r, c = self._cell(grid, x, y, cell, occupied.shape)
             trail[r, c] = True
         around = trail.copy()
         cv2.circle(around.view(np.uint8), (int(here[1]), int(here[0])), int(self.config.blind_radius / cell), 1, -1)
         # Inflate obstacles by the robot radius plus margin; where that closes every way to a
         # goal (a narrow door on the coarse grid), try once more with one cell less.
-        inflate = int(np.ceil((env.config.robot.radius + self.config.obstacle_margin) / cell))
+        inflate = int(np.ceil((view.robot.radius + self.config.obstacle_margin) / cell))
         # A mapped target that cannot be reached (boxed in by furniture) falls back to exploring.
         for seek_target in (True, False) if target.any() else (False,):
             for radius in (inflate, inflate - 1):
-                field, traversable = self._field(env, occupied, explored, target, around, trail, here, max(radius, 1), cell, seek_target)
+                field, traversable = self._field(
+                    view.found_radius, occupied, explored, target, around, trail, here, max(radius, 1), cell, seek_target
+                )
                 if field is not None:
-                    return Plan(False, self._waypoint(env, field, traversable, here, cell), seek_target)
+                    return Plan(False, self._waypoint(view, field, traversable, here, cell), seek_target)
         return Plan(False, None)
 
-    def _field(self, env: Any, occupied, explored, target, around, trail, here, inflate: int, cell: float, seek_target: bool):
+    def _field(
+        self,
+        found_radius: float,
+        occupied: np.ndarray,
+        explored: np.ndarray,
+        target: np.ndarray,
+        around: np.ndarray,
+        trail: np.ndarray,
+        here: np.ndarray,
+        inflate: int,
+        cell: float,
+        seek_target: bool,
+    ) -> tuple[np.ndarray, np.ndarray] | tuple[None, None]:
         """(cost-to-goal field, traversable cells) on the coarse grid, or (None, None)."""
         blocked = cv2.dilate(occupied.astype(np.uint8), _disc(inflate)).astype(bool)
         free = explored & ~blocked
         free |= around & ~cv2.dilate(occupied.astype(np.uint8), _disc(max(inflate - 1, 0))).astype(bool)
         if seek_target:
-            reach = int(np.floor((env.config.task.found_radius - 0.3) / cell))
+            reach = int(np.floor((found_radius - 0.3) / cell))
             near = cv2.dilate(target.astype(np.uint8), _disc(max(reach, 1))).astype(bool)
             traversable = ~blocked | free
             goals = near & traversable
@@ -172,12 +212,13 @@ class FrontierPlanner:
             return None, None
         return field, traversable
 
-    def _cell(self, env: Any, x: float, y: float, cell: float, shape: tuple[int, int]) -> np.ndarray:
-        origin = env.map_grid.origin
+    @staticmethod
+    def _cell(grid: MapGrid, x: float, y: float, cell: float, shape: tuple[int, int]) -> np.ndarray:
+        origin = grid.origin
         rc = np.array([int((y - origin[1]) // cell), int((x - origin[0]) // cell)])
         return np.clip(rc, 0, np.array(shape) - 1)
 
-    def _waypoint(self, env: Any, field: np.ndarray, traversable: np.ndarray, here: np.ndarray, cell: float) -> np.ndarray | None:
+    def _waypoint(self, view: PlannerView, field: np.ndarray, traversable: np.ndarray, here: np.ndarray, cell: float) -> np.ndarray | None:
         shape = np.array(field.shape)
         path = [here]
         for _ in range(max(1, int(self.config.lookahead / cell))):
@@ -188,21 +229,22 @@ class FrontierPlanner:
             if not values[best] < field[path[-1][0], path[-1][1]]:
                 break
             path.append(neighbours[best])
-        origin = np.array(env.map_grid.origin)
-        pose = env.pose
+        origin = np.array(view.grid.origin)
+        pose = view.pose
         start = np.array([pose.x, pose.y])
         if len(path) == 1:  # at the goal: look at it
             return None
         for rc in reversed(path[1:]):
             point = origin + (rc[::-1] + 0.5) * cell
-            if self._segment_free(env, start, point, traversable, cell):
+            if self._segment_free(view.grid, start, point, traversable, cell):
                 return point
         return origin + (path[1][::-1] + 0.5) * cell
 
-    def _segment_free(self, env: Any, start: np.ndarray, end: np.ndarray, traversable: np.ndarray, cell: float) -> bool:
+    @staticmethod
+    def _segment_free(grid: MapGrid, start: np.ndarray, end: np.ndarray, traversable: np.ndarray, cell: float) -> bool:
         samples = max(2, int(np.ceil(np.hypot(*(end - start)) / (cell / 4))) + 1)
         points = start + np.linspace(0.0, 1.0, samples)[:, None] * (end - start)
-        origin = np.array(env.map_grid.origin)
+        origin = np.array(grid.origin)
         cells = np.floor((points - origin) / cell).astype(np.int64)[:, ::-1]
         inside = ((cells >= 0) & (cells < np.array(traversable.shape))).all(axis=1)
         return bool(inside.all() and traversable[cells[:, 0], cells[:, 1]].all())

@@ -65,7 +65,7 @@ def sampled_logits(
 
 def calibrate(model_name: str, frames_dir: Path, report_path: Path, weights: Path = WEIGHTS_DIR, seed: int = 0) -> dict:
     """Fit, measure and write everything; returns the report."""
-    model = LearnedSegmentation(model_name, calibrated=False, folder=weights)
+    model = LearnedSegmentation(model_name, folder=weights)  # raw logits: the fit needs no record
     rng = np.random.default_rng(seed)
     calib_logits, calib_labels, _ = sampled_logits(model, FrameSet.load(frames_dir / "calib.npz"), rng)
     temperature = fit_temperature(calib_logits, calib_labels)

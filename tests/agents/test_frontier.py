@@ -5,6 +5,7 @@ from __future__ import annotations
 import gymnasium as gym
 from objnav_env.agents import POLICIES
 
+from objnav_env.envs import ObjNavEnv
 from objnav_env.evaluation import evaluate
 
 
@@ -29,6 +30,10 @@ class _MapOnlyView:
         if name not in self.ALLOWED:
             raise AssertionError(f"the frontier explorer read env.{name}")
         return getattr(self._env, name)
+
+    def planner_view(self):
+        # The env's own accessor, reading through this guarded view.
+        return ObjNavEnv.planner_view(self)
 
 
 def test_frontier_explorer_never_reads_privileged_state():

@@ -246,8 +246,14 @@ def test_every_shipped_perception_runs_deterministically(perception):
 
 
 def test_calibrated_flag_switches_the_temperature():
-    env = gym.make("objnav_env:ObjNav-v0", **FAST, perception="seg_rgb")
-    assert env.unwrapped.perception.temperature != 1.0  # the shipped fitted temperature
+    env = gym.make("objnav_env:ObjNav-v0", **FAST, perception="seg_rgb", aggregator="averaging")
+    mapper = env.unwrapped.mapper
+    assert mapper.main.stream == "calibrated"
+    assert mapper.temperature(mapper.main.stream) != 1.0  # the shipped fitted temperature
+    env.close()
+    env = gym.make("objnav_env:ObjNav-v0", **FAST, perception="seg_rgb", aggregator="averaging", calibrated=False)
+    mapper = env.unwrapped.mapper
+    assert mapper.main.stream == "uncalibrated" and mapper.temperature(mapper.main.stream) == 1.0
     env.close()
     with pytest.raises(ValueError, match="calibrated"):
         gym.make("objnav_env:ObjNav-v0", calibrated="yes")
@@ -318,3 +324,17 @@ def test_without_end_on_found_the_first_decision_is_scored_and_the_episode_runs_
     (steps_ended, first), (steps_running, second) = results
     assert steps_ended < 60 and steps_running == 60
     assert first == second  # scored at the first found decision in both
+
+
+@pytest.mark.parametrize("env_id", objnav_env.ENV_IDS)
+def test_registered_horizon_is_the_task_step_limit(env_id):
+    env = gym.make(f"objnav_env:{env_id}", **FAST)
+    assert env.spec.max_episode_steps == objnav_env.MAX_EPISODE_STEPS == env.unwrapped.config.task.max_steps
+    env.close()
+    # Both limits moved together: the truncating step carries the metrics.
+    env = gym.make(f"objnav_env:{env_id}", **FAST, max_episode_steps=3, task={"end_on_found": False, "max_steps": 3})
+    env.reset(seed=0, options={"episode_index": 0})
+    ends = [env.step(env.action_space.sample())[3:] for _ in range(3)]
+    assert [truncated for truncated, _ in ends] == [False, False, True]
+    assert ends[-1][1]["metrics"]["found_false_negative"] in (0.0, 1.0) and "spl" in ends[-1][1]
+    env.close()

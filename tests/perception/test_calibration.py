@@ -129,7 +129,7 @@ def test_calibration_json_errors(tmp_path):
         Calibration.from_json(missing)
     corrupt = tmp_path / "corrupt.json"
     corrupt.write_text("{not json")
-    with pytest.raises(ValueError, match="corrupt.json.*calibrate --model NAME"):
+    with pytest.raises(ValueError, match="corrupt.json.*calibrate_perception --model NAME"):
         Calibration.from_json(corrupt)
     good = {"model": "unet", "temperature": 1.5, "ece_before": 0.1, "ece_after": 0.05,
             "uece_before": 0.2, "uece_after": 0.1, "pixels": 10}

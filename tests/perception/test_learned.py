@@ -7,6 +7,8 @@ import pytest
 import torch
 
 from objnav_env.core.categories import CATEGORIES
+from objnav_env.mapping.aggregators import AGGREGATORS
+from objnav_env.mapping.pipeline import MapPipeline, MethodMap
 from objnav_env.perception.learned import LearnedSegmentation, load_model
 from objnav_env.perception.networks import ARCHITECTURES, fold_batch_norms
 from objnav_env.pipelines.render_frames import FrameSet, render_set
@@ -74,10 +76,13 @@ def test_train_smoke_then_load_as_perception(tiny_frames, tmp_path, model_name, 
     assert [e["epoch"] for e in record["epochs"]] == [1, 2]
     assert record["epochs"][-1]["loss"] < record["epochs"][0]["loss"] * 1.05
     assert json.loads((tmp_path / "weights" / f"{model_name}.train.json").read_text())["parameters"] > 0
-    with pytest.raises(FileNotFoundError, match=f"calibration.json.*calibrate --model {model_name}.*calibrated=False"):
-        LearnedSegmentation(model_name, folder=tmp_path / "weights")  # not calibrated yet
-    perception = LearnedSegmentation(model_name, calibrated=False, folder=tmp_path / "weights")
-    assert perception.temperature == 1.0
+    perception = LearnedSegmentation(model_name, folder=tmp_path / "weights")  # not calibrated yet
+    with pytest.raises(FileNotFoundError, match=f"calibration.json.*calibrate_perception --model {model_name}.*calibrated=False"):
+        perception.fitted_temperature()
+    uncalibrated = MapPipeline(perception, MethodMap("averaging", AGGREGATORS.build("averaging"), "uncalibrated"))
+    assert uncalibrated.temperature("uncalibrated") == 1.0  # needs no calibration record
+    with pytest.raises(FileNotFoundError, match="calibration.json"):
+        MapPipeline(perception, MethodMap("averaging", AGGREGATORS.build("averaging"), "calibrated"))
     from objnav_env.core.frame import CameraIntrinsics, CameraPose, Frame
 
     frame = Frame(
@@ -102,9 +107,10 @@ def test_train_smoke_then_load_as_perception(tiny_frames, tmp_path, model_name, 
     card = write_model_card(report, tmp_path / "weights", folder).read_text()
     assert f"# {model_name}" in card and "ECE" in card and "| chair |" in card
     calibrated = LearnedSegmentation(model_name, folder=tmp_path / "weights")
-    assert calibrated.temperature == pytest.approx(report["temperature"], abs=1e-3)
-    assert LearnedSegmentation(model_name, calibrated=False, folder=tmp_path / "weights").temperature == 1.0
-    assert calibrated(frame).temperature == calibrated.temperature
+    assert calibrated.fitted_temperature() == pytest.approx(report["temperature"], abs=1e-3)
+    pipeline = MapPipeline(calibrated, MethodMap("averaging", AGGREGATORS.build("averaging"), "calibrated"))
+    assert pipeline.temperature("calibrated") == calibrated.fitted_temperature()
+    assert pipeline.temperature("uncalibrated") == 1.0
 
     if model_name == "seg_rgb":
         from objnav_env.perception.detector import DetectorConfig, InstanceDetector

@@ -15,7 +15,7 @@ Frames and units:
 * Habitat: y up, metres; an unrotated agent looks along -z. A point (x, y, z) of ours
   is (x, z, -y) in Habitat. Agent positions (episode starts, view points) are on the
   floor, Habitat y = 0 -- not at our camera height of 0.88 m
-  (:class:`objnav_env.sim.simulator.CameraConfig` ``mount_height``).
+  (:class:`objnav_env.sim.camera.CameraConfig` ``mount_height``).
 * Rotations are unit quaternions stored ``[x, y, z, w]`` (Habitat's
   ``quaternion_to_list``). Our yaw θ is the rotation by φ = θ - π/2 about Habitat's +y:
   ``[0, sin(φ/2), 0, cos(φ/2)]``. It turns the agent's forward (0, 0, -1) into

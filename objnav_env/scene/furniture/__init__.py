@@ -1,1 +1,2 @@
-"""TODO"""
+"""Procedural furniture meshes (trimesh), one builder per category and variant (``catalog``).
+"""

@@ -11,7 +11,7 @@ bowl, cabinet doors, bed foot, desk user side) faces local **+y**; the back
 yaw ``a`` faces world direction ``(-sin a, cos a)``; an object with its back to a
 wall therefore faces into the room.
 
-Shapes are built by the ``furniture_*`` modules from boxes, cylinders and
+Shapes are built by the sibling modules (``prims``, ``seating``, ``fixtures``, ``decor``) from boxes, cylinders and
 low-poly spheres/cones/vessels; this module holds the registry, the size priors
 and the public API.
 """

@@ -1,1 +1,2 @@
-"""TODO"""
+"""The seeded apartment generator: settings, floor plans, furniture placement, priors, appearance.
+"""

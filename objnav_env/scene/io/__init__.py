@@ -1,1 +1,2 @@
-"""TODO"""
+"""Scene files: the JSON schema, mesh manifests, validation machinery and whole-scene checks.
+"""

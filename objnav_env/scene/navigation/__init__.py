@@ -1,1 +1,2 @@
-"""TODO"""
+"""Walkable space: the navigation grid, free-space rasters and goal view points.
+"""

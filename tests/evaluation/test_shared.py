@@ -5,8 +5,9 @@ from __future__ import annotations
 import pytest
 
 from objnav_env.evaluation import evaluate_methods
-from objnav_env.evaluation.shared import Row, evaluate_shared, shared_env
+from objnav_env.evaluation.shared import evaluate_shared, shared_env
 from objnav_env.mapping.aggregators.methods import MethodSpec
+from objnav_env.mapping.pipeline import MethodMap
 
 METHODS = [MethodSpec.parse(k) for k in ("ground_truth", "latest", "hits_views", "skill_fusion", "averaging", "weighted_averaging/complement")]
 OPTIONS = {"task": {"max_steps": 80}}
@@ -33,7 +34,7 @@ def test_shared_rollout_needs_an_env_that_does_not_end_on_found():
 
     env = gym.make("objnav_env:ObjNav-v0", split="val")
     with pytest.raises(ValueError, match="end_on_found"):
-        evaluate_shared(env, POLICIES.build("shortest_path", env=env), [Row.build(MethodSpec("latest"), "gt")], [0])
+        evaluate_shared(env, POLICIES.build("shortest_path", env=env), [MethodMap.build(MethodSpec("latest"), "gt")], [0])
     env.close()
 
 
@@ -41,7 +42,7 @@ def test_row_keys_must_be_unique():
     env = shared_env(split="val", task={"max_steps": 5})
     from objnav_env.agents import POLICIES
 
-    rows = [Row.build(MethodSpec("latest"), "gt"), Row.build(MethodSpec("latest"), "gt")]
+    rows = [MethodMap.build(MethodSpec("latest"), "gt"), MethodMap.build(MethodSpec("latest"), "gt")]
     with pytest.raises(ValueError, match="unique"):
         evaluate_shared(env, POLICIES.build("shortest_path", env=env), rows, [0], progress=False)
     env.close()
