@@ -56,6 +56,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--found-radius", type=float, help="found radius, metres (default 0.9; the paper defines 1.0)")
     parser.add_argument("--max-steps", type=int, help="episode step limit (default 1000)")
     parser.add_argument("--separate", action="store_true", help="one rollout per method even for the expert")
+    parser.add_argument(
+        "--sp-until-found",
+        action="store_true",
+        help="score the expert by the env's rule (each method's first found decision ends its episode) instead of "
+        "the released protocol (the episode ends at arrival at the view point); a documented deviation",
+    )
     parser.add_argument("--out", type=Path, help="write results JSON here (and a CSV beside it)")
     parser.add_argument("--figures", type=Path, metavar="DIR", help="write the perception-gap chart and map pictures here")
     parser.add_argument("--figure-episodes", type=int, default=3, help="episodes to draw maps of (default 3)")
@@ -112,6 +118,7 @@ def main(argv: list[str] | None = None) -> None:
             batch_size=args.batch_size or (10 if runner else None),
             video_dir=args.video,
             video_episodes=args.video_episodes,
+            protocol="until_found" if args.sp_until_found else None,
         )
     except ValueError as error:
         parser.error(str(error))

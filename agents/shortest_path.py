@@ -28,6 +28,8 @@ from objnav_env.task.robot import (
     integrate,
 )
 
+#: At its view point the expert faces the goal to within this angle before looking around, radians.
+_FACING = np.deg2rad(10)
 _OFFSETS = np.array([(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)])
 
 
@@ -43,9 +45,13 @@ class ShortestPathExpert:
     Attributes:
         perception_independent: True: its trajectory ignores perception, so one rollout
             can score every aggregator (shared-trajectory evaluation).
+        protocol: the scoring protocol evaluation applies by default (``"arrival"``).
     """
 
     perception_independent = True
+    #: How evaluation scores it by default: the released protocol, which ends the episode
+    #: when the expert has arrived at its view point (see :meth:`arrived`).
+    protocol = "arrival"
 
     def __init__(self, env: gym.Env, lookahead: float = 1.0, heading_tolerance_deg: float = 15.0) -> None:
         self.env = unwrap(env)
@@ -134,6 +140,17 @@ class ShortestPathExpert:
         centres = np.array([g.position[:2] for g in goals])
         return centres[np.argmin(np.hypot(*(centres - (x, y)).T))]
 
+    def arrived(self) -> bool:
+        """Whether the expert has arrived: it stands at its view point (the bottom of its
+        field) facing the nearest goal instance, the state from which it would start looking
+        around. The released protocol ends the episode here."""
+        if self._field is None:
+            self.reset()
+        pose = self.env.pose
+        if self._waypoint(np.array([pose.x, pose.y])) is not None:
+            return False
+        return abs(self._heading_error(self._face_goal(pose.x, pose.y))) < _FACING
+
     def act(self, observation: dict[str, Any]) -> Any:
         del observation  # privileged: reads the env instead
         if self._field is None:
@@ -143,7 +160,7 @@ class ShortestPathExpert:
         waypoint = self._waypoint(xy)
         if waypoint is None:  # at a view point: face the goal, then look around
             error = self._heading_error(self._face_goal(pose.x, pose.y))
-            return self._command(error if abs(error) >= np.deg2rad(10) else np.deg2rad(30), 0.0)
+            return self._command(error if abs(error) >= _FACING else np.deg2rad(30), 0.0)
         if isinstance(self.env.actions, DiscreteAction):
             return self._discrete_step(xy)
         error = self._heading_error(waypoint)

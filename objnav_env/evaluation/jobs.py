@@ -24,6 +24,7 @@ from objnav_env.evaluation.tables import row_labels
 from objnav_env.mapping.aggregators.methods import MethodSpec
 from objnav_env.mapping.pipeline import MethodMap
 from objnav_env.scene.dataset.library import load_split
+from objnav_env.task.scoring import PROTOCOLS
 
 
 def evaluate(
@@ -77,6 +78,9 @@ class EvalJob:
         env_options: further ``gymnasium.make`` options (already merged with the policy's).
         policy_kwargs: further arguments of the policy.
         render: make the env with ``render_mode="rgb_array"`` (videos).
+        protocol: how episodes are scored (:data:`~objnav_env.task.scoring.PROTOCOLS`):
+            ``"until_found"`` (the env's own rule) or ``"arrival"`` (the released
+            shortest-path protocol).
     """
 
     env_id: str
@@ -89,6 +93,7 @@ class EvalJob:
     env_options: dict[str, Any] = field(default_factory=dict)
     policy_kwargs: dict[str, Any] = field(default_factory=dict)
     render: bool = False
+    protocol: str = "until_found"
 
     @property
     def description(self) -> str:
@@ -114,19 +119,30 @@ def run_job(
         try:
             rows = [MethodMap.build(spec, job.perception) for spec in job.specs]
             policy = POLICIES.build(job.policy, env=env, **job.policy_kwargs)
-            return evaluate_shared(env, policy, rows, job.episodes, progress, job.description, on_episode_end)
+            return evaluate_shared(env, policy, rows, job.episodes, progress, job.description, on_episode_end, job.protocol)
         finally:
             env.close()
     (spec,) = job.specs
     render_mode = "rgb_array" if job.render else None
+    options = dict(job.env_options)
+    if job.protocol != "until_found":  # the protocol decides when an episode ends, not the env
+        options["task"] = {**dict(options.get("task", {}) or {}), "end_on_found": False}
     env = gym.make(f"objnav_env:{job.env_id}", split=job.split, render_mode=render_mode,
-                   **method_env_kwargs(spec, job.perception), **horizon_option(job.env_options.get("task", {})),
-                   **job.env_options)
+                   **method_env_kwargs(spec, job.perception), **horizon_option(options.get("task", {})), **options)
     try:
         policy = POLICIES.build(job.policy, env=env, **job.policy_kwargs)
+        if job.protocol != "until_found":
+            own = env.unwrapped.mapper.main
+            return evaluate_shared(env, policy, [own], job.episodes, progress, job.description, protocol=job.protocol)
         return {spec.key: run_episodes(env, policy, job.episodes, job.description, progress, video_dir, video_episodes)}
     finally:
         env.close()
+
+
+def default_protocol(policy: str) -> str:
+    """The scoring protocol a policy is evaluated with by default (its class attribute
+    ``protocol``; ``"until_found"``, the env's own rule, for the others)."""
+    return getattr(POLICIES.get(policy), "protocol", "until_found")
 
 
 def plan_jobs(
@@ -140,6 +156,7 @@ def plan_jobs(
     shared: bool | None = None,
     policy_kwargs: dict[str, Any] | None = None,
     batch_size: int | None = None,
+    protocol: str | None = None,
 ) -> list[EvalJob]:
     """Split (configurations × the first ``episodes`` episodes) into jobs of ``batch_size``
     episodes (one job per configuration if None). Arguments as in :func:`evaluate_methods`.
@@ -162,11 +179,15 @@ def plan_jobs(
         raise ValueError(f"episodes must be in [1, {available}] for this split, got {episodes}")
     if batch_size is not None and batch_size < 1:
         raise ValueError(f"batch_size must be >= 1, got {batch_size}")
+    protocol = default_protocol(policy) if protocol is None else protocol
+    PROTOCOLS.get(protocol)
+    if protocol == "arrival" and not callable(getattr(policy_type, "arrived", None)):
+        raise ValueError(f"the 'arrival' protocol needs a policy that knows when it has arrived, not {policy!r}")
     step = batch_size or episodes
     batches = [tuple(range(start, min(start + step, episodes))) for start in range(0, episodes, step)]
     groups = [tuple(specs)] if shared else [(spec,) for spec in specs]
     return [
-        EvalJob(env_id, policy, perception, group, shared, split, batch, env_options, policy_kwargs)
+        EvalJob(env_id, policy, perception, group, shared, split, batch, env_options, policy_kwargs, protocol=protocol)
         for group in groups
         for batch in batches
     ]
@@ -186,7 +207,7 @@ def result_table(jobs: Sequence[EvalJob], records: dict[str, list[dict[str, Any]
     specs = list(dict.fromkeys(spec for job in jobs for spec in job.specs))
     job = jobs[0]
     return [
-        row_labels(job.policy, spec.perception_of(job.perception), spec) | summarize(records[spec.key])
+        row_labels(job.policy, spec.perception_of(job.perception), spec, job.protocol) | summarize(records[spec.key])
         for spec in specs
     ]
 
@@ -211,6 +232,7 @@ def evaluate_methods(
     batch_size: int | None = None,
     video_dir: Path | None = None,
     video_episodes: int = 3,
+    protocol: str | None = None,
 ) -> tuple[list[dict[str, Any]], dict[str, list[dict[str, Any]]]]:
     """Evaluate several method configurations of one perception model.
 
@@ -236,11 +258,16 @@ def evaluate_methods(
             runs them here, one after the other. Either way the results are the same.
         batch_size: episodes per job (default: one job per configuration).
         video_dir: local separate rollouts: mp4s of the first ``video_episodes`` episodes.
+        protocol: the scoring protocol (:data:`~objnav_env.task.scoring.PROTOCOLS`); None: the
+            policy's default (``"arrival"`` for the shortest-path expert, the released protocol;
+            ``"until_found"``, the env's own rule, for the others).
 
     Returns:
         (table rows, ``{method key: [episode record, ...]}``).
     """
-    jobs = plan_jobs(env_id, policy, perception, specs, split, episodes, env_options, shared, policy_kwargs, batch_size)
+    jobs = plan_jobs(env_id, policy, perception, specs, split, episodes, env_options, shared, policy_kwargs, batch_size, protocol)
+    if video_dir is not None and jobs[0].protocol != "until_found":
+        raise ValueError("videos film env-scored rollouts: use protocol 'until_found' (evaluate.py --sp-until-found)")
     if runner is None:
         if video_dir is not None:
             jobs = [replace(job, render=True) for job in jobs]

@@ -27,6 +27,7 @@ from objnav_env.agents.base import Policy
 from objnav_env.envs.objnav_env import ObjNavEnv
 from objnav_env.evaluation.rollout import rollout
 from objnav_env.mapping.pipeline import MethodMap
+from objnav_env.task.scoring import PROTOCOLS, EpisodeScorer
 
 
 def shared_env(env_id: str = "ObjNav-v0", **kwargs: Any) -> gym.Env:
@@ -50,34 +51,51 @@ def _check_shared(base: ObjNavEnv) -> None:
         raise ValueError("shared rollouts need an env made with task={'end_on_found': False} (see shared_env)")
 
 
-def run_shared_episode(env: gym.Env, policy: Policy, rows: Sequence[MethodMap], episode_index: int) -> dict[str, dict[str, Any]]:
+def run_shared_episode(
+    env: gym.Env, policy: Policy, rows: Sequence[MethodMap], episode_index: int, protocol: str = "until_found"
+) -> dict[str, dict[str, Any]]:
     """Roll out one episode and score every row; returns ``{row.key: episode record}``.
 
     The rows are attached to the env's map pipeline for the episode (and stay attached
-    afterwards, holding the maps they decided on, until the next call).
+    afterwards, holding the maps they decided on, until the next call); the env's own map
+    may be one of them (a separate rollout scored by ``protocol``).
+
+    Args:
+        protocol: a :data:`~objnav_env.task.scoring.PROTOCOLS` name: ``"until_found"`` (each
+            row's first found decision ends its episode) or ``"arrival"`` (the released
+            shortest-path protocol; needs a policy with ``arrived()``).
     """
     base: ObjNavEnv = env.unwrapped
     _check_shared(base)
-    base.mapper.attach(rows)
+    PROTOCOLS.get(protocol)
+    uses_arrival = protocol == "arrival"
+    if uses_arrival and not callable(getattr(policy, "arrived", None)):
+        raise ValueError(f"the {protocol!r} protocol needs a policy that knows when it has arrived (e.g. shortest_path)")
+    base.mapper.attach([row for row in rows if row is not base.mapper.main])
     radius = base.config.task.found_radius
+    scorers: dict[str, EpisodeScorer] = {}
     last = 0
     for step in rollout(env, policy, episode_index):
         last = step.index
         if step.index == 0:
+            scorers = {row.key: PROTOCOLS.build(protocol, task=base.task) for row in rows}
             continue
         xy = (base.pose.x, base.pose.y)
+        arrived = uses_arrival and policy.arrived()
         for row in rows:
-            if not row.frozen:
-                row.check_found(step.index, xy, radius, base.path_length)
-                row.frozen = row.score.decided
-        if all(row.frozen for row in rows):
+            scorer = scorers[row.key]
+            if not scorer.done:
+                scorer.observe(step.index, xy, base.path_length, row.aggregator.found(xy, radius), row.detections.metrics, arrived)
+                row.frozen = scorer.done
+        if all(scorer.done for scorer in scorers.values()):
             break
     xy = (base.pose.x, base.pose.y)
     episode = base.task.episode
     records = {}
     for row in rows:
-        record: dict[str, Any] = row.metrics(xy, base.path_length)
-        steps = row.score.step if row.score.decided else last
+        scorer = scorers[row.key]
+        record: dict[str, Any] = scorer.metrics(xy, base.path_length, row.detections.metrics())
+        steps = scorer.step if scorer.done else last
         record.update(episode_id=episode.episode_id, scene=episode.scene, target=episode.target, steps=steps)
         records[row.key] = record
     return records
@@ -91,8 +109,10 @@ def evaluate_shared(
     progress: bool = True,
     description: str = "shared",
     on_episode_end: Callable[[int, Sequence[MethodMap], ObjNavEnv], None] | None = None,
+    protocol: str = "until_found",
 ) -> dict[str, list[dict[str, Any]]]:
-    """Run ``episodes`` (indices into the env's split) once each and score every row.
+    """Run ``episodes`` (indices into the env's split) once each and score every row
+    by ``protocol`` (see :func:`run_shared_episode`).
 
     ``on_episode_end(index, rows, env)`` is called after each episode, while every row's
     aggregator still holds the map it decided on (for figures).
@@ -108,7 +128,7 @@ def evaluate_shared(
     bar = tqdm(list(episodes), desc=description, disable=not progress)
     try:
         for index in bar:
-            for key, record in run_shared_episode(env, policy, rows, int(index)).items():
+            for key, record in run_shared_episode(env, policy, rows, int(index), protocol).items():
                 records[key].append(record)
             if on_episode_end is not None:
                 on_episode_end(int(index), rows, env.unwrapped)

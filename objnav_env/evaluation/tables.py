@@ -14,11 +14,12 @@ from objnav_env.mapping.aggregators.methods import MethodSpec
 TABLE_COLUMNS = ("policy", "perception", "aggregator", "episodes", "SR", "FPR", "FNR", "FP", "FN", "SPL", "SoftSPL", "DTG")
 
 #: The paper's table layout (method, ablation switches, metrics).
-PAPER_COLUMNS = ("policy", "method", "perception", "calibrated", "uncertainty_found", "episodes", "SR", "FPR", "FNR", "FP", "FN", "SPL")
+PAPER_COLUMNS = ("policy", "method", "perception", "calibrated", "uncertainty_found", "protocol", "episodes", "SR", "FPR", "FNR", "FP", "FN", "SPL")
 
 
-def row_labels(policy: str, perception: str, spec: MethodSpec) -> dict[str, Any]:
-    """The identifying columns of a result row for one method configuration."""
+def row_labels(policy: str, perception: str, spec: MethodSpec, protocol: str = "until_found") -> dict[str, Any]:
+    """The identifying columns of a result row for one method configuration scored by
+    ``protocol`` (rows of different protocols never mix)."""
     return {
         "policy": policy,
         "perception": perception,
@@ -27,6 +28,7 @@ def row_labels(policy: str, perception: str, spec: MethodSpec) -> dict[str, Any]
         "calibrated": spec.calibrated,
         "uncertainty_found": bool(spec.uncertainty_found),
         "weighting": spec.weighting,
+        "protocol": protocol,
     }
 
 

@@ -12,7 +12,7 @@ from objnav_env.perception.base import (
 )
 
 #: Shipped learned segmentation models (weights in ``perception/weights/``).
-LEARNED_MODELS = ("seg_rgb", "seg_rgbd")
+LEARNED_MODELS = ("seg_rgb", "seg_rgbd", "seg_rgb_indomain", "seg_rgbd_indomain")
 
 
 def _learned(name: str):
@@ -36,5 +36,13 @@ def _detector(calibrated: bool = True):
     from objnav_env.perception.detector import InstanceDetector
 
     return InstanceDetector(calibrated=calibrated)
+
+
+@PERCEPTION.register("detector_indomain")
+def _detector_indomain(calibrated: bool = True):
+    """Instance detections from the in-domain RGB model (the no-shift regime)."""
+    from objnav_env.perception.detector import InstanceDetector
+
+    return InstanceDetector("seg_rgb_indomain", calibrated=calibrated)
 
 __all__ = ["LEARNED_MODELS", "PERCEPTION", "Detection", "Perception", "PerceptionOutput"]

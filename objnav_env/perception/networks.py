@@ -111,7 +111,13 @@ ARCHITECTURES.register("rgb_segnet")(RGBSegNet)
 ARCHITECTURES.register("rgbd_segnet")(RGBDSegNet)
 
 #: Shipped model name → architecture.
-MODELS: dict[str, str] = {"seg_rgb": "rgb_segnet", "seg_rgbd": "rgbd_segnet"}
+MODELS: dict[str, str] = {
+    "seg_rgb": "rgb_segnet",
+    "seg_rgbd": "rgbd_segnet",
+    # The no-shift regime: trained on frames of the evaluation domain itself.
+    "seg_rgb_indomain": "rgb_segnet",
+    "seg_rgbd_indomain": "rgbd_segnet",
+}
 
 
 def fold_batch_norms(model: nn.Module) -> nn.Module:

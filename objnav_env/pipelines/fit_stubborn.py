@@ -5,8 +5,9 @@ at every step each cell shown as the target within the found radius of the agent
 sample: its four evidence features (see :mod:`objnav_env.mapping.aggregators.stubborn`)
 and whether it lies inside a GT box of a target instance. One Gaussian naive Bayes model
 per target category is fitted and written to ``tuned/stubborn_<perception>.json``.
-Collection in an episode stops two full look-arounds after ground truth would have
-decided (or at the step limit).
+Collection in an episode ends when the expert arrives at its view point (the released
+protocol's trajectory; ``--until-found``: two full look-arounds after ground truth would have
+decided), or at the step limit.
 
 Example:
     python -m objnav_env.pipelines.fit_stubborn --perception seg_rgbd
@@ -43,8 +44,15 @@ def spread(count: int, total: int, offset: float = 0.0) -> list[int]:
     return sorted({int((i + offset) * total / count) % total for i in range(count)})
 
 
-def collect(perception: str, episodes: int = 64, progress: bool = True) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Features and real/false labels per target category name."""
+def collect(
+    perception: str, episodes: int = 64, progress: bool = True, protocol: str = "arrival"
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Features and real/false labels per target category name.
+
+    Under the ``"arrival"`` protocol each episode is collected up to the expert's arrival at
+    its view point (the released protocol's trajectory); under ``"until_found"``, up to
+    :data:`EXTRA_STEPS` after ground truth's first found decision.
+    """
     env = shared_env(split="train", perception=perception)
     base = env.unwrapped
     policy = POLICIES.build("shortest_path", env=env)
@@ -61,7 +69,10 @@ def collect(perception: str, episodes: int = 64, progress: bool = True) -> dict[
             if step.index >= stop_at:
                 break
             xy = (base.pose.x, base.pose.y)
-            if step.index > 0 and not truth.frozen:
+            if protocol == "arrival":
+                if step.index > 0 and policy.arrived():
+                    stop_at = step.index + 1  # this step is the last one collected
+            elif step.index > 0 and not truth.frozen:
                 truth.check_found(step.index, xy, radius, base.path_length)
                 if truth.score.decided:
                     truth.frozen = True
@@ -87,10 +98,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--perception", required=True, help="perception model (needs probabilities)")
     parser.add_argument("--episodes", type=int, default=64, help="training episodes to collect on (default 64)")
     parser.add_argument("--out", type=Path, help="output file (default: the shipped tuned/stubborn_<perception>.json)")
+    parser.add_argument(
+        "--until-found", action="store_true",
+        help="collect until 24 steps after ground truth's found decision (the old protocol) instead of until arrival",
+    )
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     start = time.time()
-    data = collect(args.perception, args.episodes, not args.no_progress)
+    protocol = "until_found" if args.until_found else "arrival"
+    data = collect(args.perception, args.episodes, not args.no_progress, protocol)
     models, counts = {}, {}
     for name, (features, real) in data.items():
         counts[name] = {"samples": len(real), "real": int(real.sum())}
@@ -108,6 +124,7 @@ def main(argv: list[str] | None = None) -> None:
                 "features": list(FEATURES),
                 "command": "python -m objnav_env.pipelines.fit_stubborn " + " ".join(argv if argv is not None else sys.argv[1:]),
                 "episodes": args.episodes,
+                "protocol": protocol,
                 "samples": counts,
                 "seconds": round(time.time() - start, 1),
                 "categories": models,

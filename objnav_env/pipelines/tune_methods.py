@@ -1,7 +1,8 @@
 """Tune every method's thresholds per perception model with Optuna's TPE sampler.
 
 Objective (the paper's): success rate of the shortest-path expert on 30 training
-episodes, spread over the training scenes. Trials run in rounds: each round asks every
+episodes, spread over the training scenes, scored by the released arrival protocol
+(:class:`~objnav_env.task.scoring.ArrivalScorer`; ``--until-found`` for the env's rule). Trials run in rounds: each round asks every
 method's study for ``--batch`` trials and scores all of them along one shared rollout per
 episode (every trial is one more aggregator on the same frames), so 20 trials of all
 methods cost 20 / batch passes over the episodes. The first 10 trials of each study are
@@ -73,6 +74,7 @@ def tune(
     max_steps: int = 300,
     seed: int = 0,
     progress: bool = True,
+    protocol: str = "arrival",
 ) -> dict[str, Any]:
     """Run the searches; returns ``{spec.key: {"params", "SR", "history"}}``."""
     import optuna
@@ -97,7 +99,8 @@ def tune(
                 row = MethodMap.build(spec, perception, params, key=f"{key}#{trial.number}")
                 pending.append((key, study, trial, params, row.key))
                 rows.append(row)
-        records = evaluate_shared(env, policy, rows, indices, progress, description=f"tune {perception} round {round_index + 1}/{rounds}")
+        description = f"tune {perception} round {round_index + 1}/{rounds}"
+        records = evaluate_shared(env, policy, rows, indices, progress, description, protocol=protocol)
         for key, study, trial, params, row_key in pending:
             sr = 100.0 * float(np.mean([r["success"] for r in records[row_key]]))
             study.tell(trial, sr)
@@ -119,6 +122,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--max-steps", type=int, default=300, help="step limit while tuning (default 300)")
     parser.add_argument("--seed", type=int, default=0, help="sampler seed (default 0)")
     parser.add_argument("--out", type=Path, help="output file (default: the shipped tuned/<perception>.json)")
+    parser.add_argument(
+        "--until-found", action="store_true",
+        help="score trials by the env's rule (first found decision) instead of the released arrival protocol",
+    )
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     labels_only = not PERCEPTION.build(args.perception).provides_probabilities
@@ -127,13 +134,17 @@ def main(argv: list[str] | None = None) -> None:
     if not specs:
         raise SystemExit(f"nothing to tune for {args.perception!r} among {[s.key for s in candidates]}")
     start = time.time()
-    results = tune(args.perception, specs, args.trials, args.batch, args.episodes, args.max_steps, args.seed, not args.no_progress)
+    protocol = "until_found" if args.until_found else "arrival"
+    results = tune(
+        args.perception, specs, args.trials, args.batch, args.episodes, args.max_steps, args.seed, not args.no_progress, protocol
+    )
     out = args.out or tuned_path(args.perception)
     previous = json.loads(out.read_text()).get("rows", {}) if out.is_file() else {}
     document = {
         "perception": args.perception,
         "command": "python -m objnav_env.pipelines.tune_methods " + " ".join(argv if argv is not None else sys.argv[1:]),
         "objective": f"SR (%) of the shortest-path expert on {args.episodes} training episodes, max {args.max_steps} steps",
+        "protocol": protocol,
         "trials": args.trials,
         "seconds": round(time.time() - start, 1),
         "rows": {**previous, **results},

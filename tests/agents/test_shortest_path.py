@@ -3,7 +3,8 @@ import pytest
 from objnav_env.agents import POLICIES
 
 import objnav_env  # noqa: F401
-from objnav_env.evaluation import evaluate
+from objnav_env.evaluation import evaluate, evaluate_methods
+from objnav_env.mapping.aggregators.methods import MethodSpec
 
 
 def _expert_sr(episodes: int, **kwargs) -> dict:
@@ -20,9 +21,22 @@ def test_expert_with_ground_truth_reaches_98_percent_on_50_val_episodes():
     assert row["SPL"] >= 90.0, row
 
 
+def _expert_arrival_sr(episodes: int) -> dict:
+    rows, _ = evaluate_methods("ObjNav-v0", "shortest_path", "gt", [MethodSpec("ground_truth")], "val", episodes, progress=False)
+    assert rows[0]["protocol"] == "arrival"  # the expert's default: the released protocol
+    return rows[0]
+
+
+def test_expert_with_ground_truth_reaches_98_percent_under_the_arrival_protocol():
+    row = _expert_arrival_sr(50)
+    assert row["SR"] >= 98.0, row
+
+
 @pytest.mark.slow
 def test_expert_on_all_val_episodes():
     row = _expert_sr(300)
+    assert row["SR"] >= 98.0, row
+    row = _expert_arrival_sr(300)
     assert row["SR"] >= 98.0, row
 
 

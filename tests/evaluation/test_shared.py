@@ -13,12 +13,16 @@ METHODS = [MethodSpec.parse(k) for k in ("ground_truth", "latest", "hits_views",
 OPTIONS = {"task": {"max_steps": 80}}
 
 
-@pytest.mark.parametrize("perception", ["noisy"])
-def test_shared_rollout_equals_separate_rollouts(perception):
-    shared_rows, shared = evaluate_methods("ObjNav-v0", "shortest_path", perception, METHODS, "val", 3, OPTIONS, progress=False)
-    separate_rows, separate = evaluate_methods(
-        "ObjNav-v0", "shortest_path", perception, METHODS, "val", 3, OPTIONS, shared=False, progress=False
+@pytest.mark.parametrize("protocol", ["until_found", "arrival"])
+def test_shared_rollout_equals_separate_rollouts(protocol):
+    perception = "noisy"
+    shared_rows, shared = evaluate_methods(
+        "ObjNav-v0", "shortest_path", perception, METHODS, "val", 3, OPTIONS, progress=False, protocol=protocol
     )
+    separate_rows, separate = evaluate_methods(
+        "ObjNav-v0", "shortest_path", perception, METHODS, "val", 3, OPTIONS, shared=False, progress=False, protocol=protocol
+    )
+    assert {row["protocol"] for row in shared_rows} == {protocol}
     assert [r["method"] for r in shared_rows] == [s.key for s in METHODS]
     for spec in METHODS:
         for mine, theirs in zip(shared[spec.key], separate[spec.key]):
@@ -66,3 +70,23 @@ def test_a_policy_that_depends_on_perception_cannot_share_a_rollout():
             evaluate_methods("ObjNav-v0", "_test_random", "gt", METHODS[:2], "val", 1, shared=True, progress=False)
     finally:
         POLICIES._factories.pop("_test_random")
+
+
+def test_the_arrival_protocol_needs_a_policy_that_arrives():
+    with pytest.raises(ValueError, match="arrived"):
+        evaluate_methods("ObjNav-v0", "frontier", "gt", METHODS[:1], "val", 1, protocol="arrival", progress=False)
+    with pytest.raises(ValueError, match="unknown scoring protocol"):
+        evaluate_methods("ObjNav-v0", "shortest_path", "gt", METHODS[:1], "val", 1, protocol="whenever", progress=False)
+
+
+def test_the_arrival_protocol_ends_at_arrival_and_keeps_false_decisions_on_the_record():
+    """The released protocol: every method's episode ends at the expert's arrival (the same
+    step for all), a false decision on the way fails it, and ``latest`` on noisy labels raises
+    false decisions where ``ground_truth`` raises none."""
+    specs = [MethodSpec("ground_truth"), MethodSpec("latest")]
+    rows, records = evaluate_methods("ObjNav-v0", "shortest_path", "noisy", specs, "val", 4, OPTIONS, progress=False)
+    for truth, latest in zip(records["ground_truth"], records["latest"]):
+        assert truth["steps"] == latest["steps"] or truth["steps"] == OPTIONS["task"]["max_steps"]
+    by_method = {row["method"]: row for row in rows}
+    assert by_method["ground_truth"]["FPR"] == 0.0 and by_method["ground_truth"]["SR"] >= 75.0
+    assert by_method["latest"]["FPR"] > 0.0
