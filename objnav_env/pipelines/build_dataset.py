@@ -25,6 +25,7 @@ from objnav_env.core.categories import TARGET_CATEGORIES
 from objnav_env.scene.dataset.episodes import Episode, EpisodeSet, Goal, save_episodes
 from objnav_env.scene.dataset.fields import goal_distance_field
 from objnav_env.scene.dataset.library import SPLITS, build_assets, split_dir
+from objnav_env.scene.generation.domain import DomainShift
 from objnav_env.scene.generation.generator import generate_apartment
 from objnav_env.scene.io.scenes import load_scene, save_scene
 from objnav_env.scene.navigation.goals import distance_to_footprint, view_points
@@ -47,6 +48,9 @@ class BuildConfig:
         max_geodesic: longest allowed, metres.
         view_point_stride: view points lie on a lattice of this many nav cells.
         eye_height: camera height used for visibility, metres.
+        domain: appearance domain of the generated apartments (default: the target domain;
+            perception's source-domain training scenes use a shift, see
+            :mod:`objnav_env.scene.generation.domain`).
     """
 
     scenes: dict[str, int]
@@ -55,6 +59,7 @@ class BuildConfig:
     max_geodesic: float = 30.0
     view_point_stride: int = 2
     eye_height: float = 0.88
+    domain: DomainShift = DomainShift()
 
 
 def _scene_name(split: str, index: int) -> str:
@@ -139,7 +144,7 @@ def build_scene(args: tuple[str, int, int, int, str, BuildConfig]) -> tuple[str,
     split, index, seed, episode_count, out, config = args
     name = _scene_name(split, index)
     started = time.perf_counter()
-    scene = generate_apartment(seed, name=name)
+    scene = config.domain.apply(generate_apartment(seed, name=name))
     generate_seconds = time.perf_counter() - started
     save_scene(scene, Path(out) / split / f"{name}.json")
     goals, episodes = scene_episodes(scene, episode_count, seed, config)

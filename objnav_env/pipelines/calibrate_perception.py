@@ -118,6 +118,8 @@ def error_profile(
 
     - ``target_recall_by_depth``: share of target-category pixels predicted as their
       category, per depth bin (misses at distance);
+    - ``target_precision_by_depth``: share of pixels predicted as some target category that
+      are that category, per depth bin (false detections at distance);
     - ``false_target_pixels``: share of non-target pixels predicted as some target
       (false detections);
     - ``overconfident_errors``: share of wrong sampled pixels with max probability > 0.9,
@@ -127,10 +129,14 @@ def error_profile(
     depth = frames.depth_metres
     truth = frames.semantic
     is_target = np.isin(truth, targets) & (depth > 0)
-    recall = {}
+    predicted_target = np.isin(predictions, targets) & (depth > 0)
+    recall, precision = {}, {}
     for low, high in zip(DEPTH_BINS[:-1], DEPTH_BINS[1:]):
-        in_bin = is_target & (depth >= low) & (depth < high)
+        in_depth = (depth >= low) & (depth < high)
+        in_bin = is_target & in_depth
         recall[f"{low}-{high} m"] = _round(float((predictions[in_bin] == truth[in_bin]).mean()) if in_bin.any() else float("nan"))
+        claimed = predicted_target & in_depth
+        precision[f"{low}-{high} m"] = _round(float((predictions[claimed] == truth[claimed]).mean()) if claimed.any() else float("nan"))
     others = (~np.isin(truth, targets)) & (depth > 0)
     overconfident = {}
     for key, t in (("before", 1.0), ("after", temperature)):
@@ -139,6 +145,7 @@ def error_profile(
         overconfident[key] = _round(float((p.max(axis=1)[wrong] > 0.9).mean()) if wrong.any() else 0.0)
     return {
         "target_recall_by_depth": recall,
+        "target_precision_by_depth": precision,
         "false_target_pixels": _round(float(np.isin(predictions[others], targets).mean())),
         "overconfident_errors": overconfident,
     }
@@ -158,27 +165,39 @@ def write_model_card(report: dict, weights: Path = WEIGHTS_DIR, frames_dir: Path
     record = json.loads((weights / f"{name}.train.json").read_text())
     config = record["config"]
     summary_path = frames_dir / "summary.json"
-    frames = json.loads(summary_path.read_text())["sets"] if summary_path.exists() else {}
+    summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
+    frames = summary.get("sets", {})
     sets = ", ".join(f"{v['frames']} {k}" for k, v in frames.items()) or "see data/frames/summary.json"
+    shift = summary.get("shift", {"strength": 0.0, "seed": 0})
+    if shift["strength"] > 0:
+        origin = (
+            f"**source domain**: `DomainShift(strength={shift['strength']:g}, seed={shift['seed']})` apartments that no split"
+            " uses, through the source camera; the agent's apartments (target domain) never appear in training"
+        )
+    else:
+        origin = "train scenes: the target domain itself (no shift)"
     lines = [
         f"# {name}",
         "",
         f"- Architecture: `{MODELS[name]}` ({'RGB-D, a depth encoder fused into the RGB encoder by addition' if 'rgbd' in name else 'RGB only'}),"
         f" stage widths {config['widths']}, {record['parameters']:,} parameters.",
         f"- Classes: the env's {len(CATEGORIES)} categories (void included).",
-        f"- Data: {record['frames']['train']} training frames (train scenes), monitored on val-scene frames;"
-        f" frame sets from `python -m objnav_env.pipelines.render_frames --out data/frames` ({sets} frames).",
+        f"- Data: {record['frames']['train']} training frames ({origin}), monitored on val-scene frames;"
+        f" frame sets from `python -m objnav_env.pipelines.render_frames --out data/frames --shift {shift['strength']:g}`"
+        f" ({sets} frames).",
         f"- Training: `python -m objnav_env.pipelines.train_perception --model {name} --epochs {config['epochs']}"
         f"{'' if config.get('class_weighting', True) else ' --no-class-weights'}`,"
         f" seed {config['seed']}, batch {config['batch_size']}, random {config['crop'][0]}×{config['crop'][1]} crops,"
         f" AdamW lr {config['learning_rate']} one-cycle, class-weighted loss {config.get('class_weighting', True)},"
         f" {config['threads']} CPU thread(s):"
         f" {record['train_seconds'] / 60:.1f} min on the 2-core development machine.",
-        f"- Calibration: T = {report['temperature']:.3f} (NLL on {report['pixels']:,} calibration pixels);"
+        f"- Calibration: T = {report['temperature']:.3f} (NLL on {report['pixels']:,} pixels of target-domain"
+        f" calibration apartments that no split uses);"
         f" on val-scene test pixels ECE {100 * report['ece_before']:.1f}% → {100 * report['ece_after']:.1f}%,"
         f" uECE {100 * report['uece_before']:.1f}% → {100 * report['uece_after']:.1f}%.",
         f"- Test mIoU (valid-depth pixels, val scenes): {report['mean_iou']}",
-        f"- Errors on val scenes: target recall by depth {report['target_recall_by_depth']};"
+        f"- Errors on val scenes: target recall by depth {report['target_recall_by_depth']},"
+        f" precision by depth {report.get('target_precision_by_depth', {})};"
         f" {100 * report['false_target_pixels']:.1f}% of non-target pixels predicted as a target;"
         f" wrong pixels with p > 0.9: {report['overconfident_errors']}.",
         "",
@@ -212,6 +231,7 @@ def format_report(report: dict) -> str:
     )
     lines.append("per-class IoU: " + ", ".join(f"{c} {v:.2f}" for c, v in report["per_class_iou"].items() if v is not None))
     lines.append("target recall by depth: " + ", ".join(f"{k} {v}" for k, v in report["target_recall_by_depth"].items()))
+    lines.append("target precision by depth: " + ", ".join(f"{k} {v}" for k, v in report["target_precision_by_depth"].items()))
     lines.append(
         f"non-target pixels predicted as a target: {report['false_target_pixels']}; wrong pixels with p > 0.9: "
         f"{report['overconfident_errors']['before']} before, {report['overconfident_errors']['after']} after scaling"

@@ -2,8 +2,12 @@
 
 ``python -m objnav_env.pipelines.render_frames --out data/frames`` renders three sets:
 
-- ``train``: train scenes, half random poses, half frames along shortest-path expert
-  trajectories of train episodes;
+- ``train``: the **source domain** (``--shift``, default 1: the paper's regime, perception
+  trained on other data than it is deployed on): apartments from a seed range no split
+  uses, moved into the source domain by :class:`~objnav_env.scene.generation.domain.DomainShift`
+  (palette, textures, lighting, furniture shapes) and rendered through a shifted camera
+  (exposure, gamma, sensor noise); half random poses, half frames along shortest-path expert
+  trajectories. ``--shift 0`` renders the train split itself (the in-domain regime);
 - ``calib``: apartments generated from a seed range that no split uses (so no policy
   trains or evaluates there), random poses and expert trajectories;
 - ``test``: val scenes, the same mix.
@@ -16,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,9 +32,35 @@ from tqdm import tqdm
 from objnav_env.agents import POLICIES
 from objnav_env.evaluation.rollout import rollout
 from objnav_env.pipelines.build_dataset import BuildConfig, build_dataset
+from objnav_env.scene.generation.domain import DomainShift
 
 #: Generator seeds of the calibration apartments (disjoint from every split's seeds).
 CALIBRATION_SEED_BASE = 400_000
+#: Generator seeds of the source-domain training apartments (disjoint from all others).
+SOURCE_SEED_BASE = 500_000
+
+
+def shift_camera(rgb: np.ndarray, depth: np.ndarray, strength: float, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """One frame through the source domain's camera: exposure gain (up to ±0.6 stops at
+    strength 1), gamma, Gaussian sensor noise on RGB, multiplicative noise on depth.
+
+    Args:
+        rgb: (H, W, 3) uint8.
+        depth: (H, W) float32 metres, 0 = invalid (stays 0).
+        strength: the shift's strength (0: unchanged, no draws).
+        rng: draws the frame's camera.
+    """
+    if strength <= 0.0:
+        return rgb, depth
+    gain = 2.0 ** (0.6 * strength * rng.uniform(-1.0, 1.0))
+    gamma = 1.0 + 0.25 * strength * rng.uniform(-1.0, 1.0)
+    image = np.clip((rgb.astype(np.float32) / 255.0 * gain), 0.0, 1.0) ** gamma
+    image = image + rng.normal(0.0, 0.02 * strength, image.shape)
+    shifted_rgb = np.round(np.clip(image, 0.0, 1.0) * 255.0).astype(np.uint8)
+    scale = 1.0 + 0.03 * strength * rng.uniform(-1.0, 1.0)
+    noise = 1.0 + rng.normal(0.0, 0.01 * strength, depth.shape)
+    shifted_depth = np.where(depth > 0, depth * scale * noise, 0.0).astype(np.float32)
+    return shifted_rgb, shifted_depth
 
 
 @dataclass(frozen=True)
@@ -92,16 +123,27 @@ def _collect(env, episode_indices: list[int], random_frames: int, rng: np.random
     return frames
 
 
-def _to_set(frames: list) -> FrameSet:
+def _to_set(frames: list, shift: DomainShift = DomainShift()) -> FrameSet:
+    rng = shift.rng(3)
+    pairs = [shift_camera(f.rgb, f.depth, shift.strength, rng) for f in frames]
     return FrameSet(
-        rgb=np.stack([f.rgb for f in frames]),
-        depth=np.stack([np.round(f.depth * 1000).astype(np.uint16) for f in frames]),
+        rgb=np.stack([rgb for rgb, _ in pairs]),
+        depth=np.stack([np.round(depth * 1000).astype(np.uint16) for _, depth in pairs]),
         semantic=np.stack([f.semantic for f in frames]),
     )
 
 
-def render_set(split: str, dataset_dir: str | None, trajectory_episodes: int, random_frames: int, seed: int, resolution: tuple[int, int]) -> FrameSet:
-    """Render one frame set from a dataset split (expert trajectories + random poses)."""
+def render_set(
+    split: str,
+    dataset_dir: str | None,
+    trajectory_episodes: int,
+    random_frames: int,
+    seed: int,
+    resolution: tuple[int, int],
+    shift: DomainShift = DomainShift(),
+) -> FrameSet:
+    """Render one frame set from a dataset split (expert trajectories + random poses),
+    through the camera of ``shift``'s domain (its scenes must already be in that domain)."""
     width, height = resolution
     env = gym.make("objnav_env:ObjNav-v0", split=split, dataset_dir=dataset_dir, width=width, height=height)
     rng = np.random.default_rng(seed)
@@ -110,7 +152,7 @@ def render_set(split: str, dataset_dir: str | None, trajectory_episodes: int, ra
     with tqdm(desc=f"rendering {split} frames", unit="frame", mininterval=5.0) as bar:
         frames = _collect(env, indices, random_frames, rng, bar)
     env.close()
-    return _to_set(frames)
+    return _to_set(frames, shift)
 
 
 def build_calibration_scenes(out: Path, scenes: int, episodes: int) -> Path:
@@ -118,6 +160,14 @@ def build_calibration_scenes(out: Path, scenes: int, episodes: int) -> Path:
     folder = out / "calibration_scenes"
     config = BuildConfig(scenes={"test": scenes}, episodes={"test": episodes})
     build_dataset(folder, config, seed_base={"test": CALIBRATION_SEED_BASE})
+    return folder
+
+
+def build_source_scenes(out: Path, scenes: int, episodes: int, shift: DomainShift) -> Path:
+    """Generate the source-domain training apartments as a dataset folder (split ``train``)."""
+    folder = out / "source_scenes"
+    config = BuildConfig(scenes={"train": scenes}, episodes={"train": episodes}, domain=shift)
+    build_dataset(folder, config, seed_base={"train": SOURCE_SEED_BASE})
     return folder
 
 
@@ -133,20 +183,30 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--test-episodes", type=int, default=40)
     parser.add_argument("--test-random", type=int, default=800)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--shift", type=float, default=1.0, help="source-domain strength of the train set (0: in-domain)")
+    parser.add_argument("--shift-seed", type=int, default=0, help="seed of the domain shift's own choices")
+    parser.add_argument("--source-scenes", type=int, default=60, help="source-domain apartments (with --shift > 0)")
     args = parser.parse_args(argv)
+    try:
+        shift = DomainShift(args.shift, args.shift_seed)
+    except ValueError as error:
+        parser.error(str(error))
     resolution = (args.width, args.height)
     started = time.perf_counter()
     calibration = build_calibration_scenes(args.out, scenes=10, episodes=100)
-    summary = {"command": "python -m objnav_env.pipelines.render_frames " + " ".join(argv or []), "sets": {}}
+    summary = {"command": "python -m objnav_env.pipelines.render_frames " + " ".join(sys.argv[1:] if argv is None else argv), "sets": {}}
+    source = build_source_scenes(args.out, args.source_scenes, 3 * args.train_episodes, shift) if shift.active else None
     plan = {
-        "train": ("train", None, args.train_episodes, args.train_random),
-        "calib": ("test", str(calibration), args.calib_episodes, args.calib_random),
-        "test": ("val", None, args.test_episodes, args.test_random),
+        "train": ("train", str(source) if source else None, args.train_episodes, args.train_random, shift),
+        "calib": ("test", str(calibration), args.calib_episodes, args.calib_random, DomainShift()),
+        "test": ("val", None, args.test_episodes, args.test_random, DomainShift()),
     }
-    for name, (split, root, episodes, random_frames) in plan.items():
-        frames = render_set(split, root, episodes, random_frames, args.seed, resolution)
+    summary["shift"] = {"strength": shift.strength, "seed": shift.seed}
+    for name, (split, root, episodes, random_frames, domain) in plan.items():
+        frames = render_set(split, root, episodes, random_frames, args.seed, resolution, domain)
         frames.save(args.out / f"{name}.npz")
-        summary["sets"][name] = {"frames": len(frames), "source_split": split if root is None else "calibration scenes"}
+        origin = "source-domain scenes" if root == str(source) and source else ("calibration scenes" if root else split)
+        summary["sets"][name] = {"frames": len(frames), "source_split": origin, "domain_strength": domain.strength}
     summary["seconds"] = round(time.perf_counter() - started, 1)
     (args.out / "summary.json").write_text(json.dumps(summary, indent=1))
     print(json.dumps(summary, indent=1))

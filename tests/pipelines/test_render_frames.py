@@ -1,0 +1,27 @@
+"""The source domain's camera: exposure, gamma and noise, with invalid depth kept invalid."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from objnav_env.pipelines.render_frames import shift_camera
+
+
+def test_strength_zero_leaves_frames_alone():
+    rgb = np.full((6, 8, 3), 120, np.uint8)
+    depth = np.ones((6, 8), np.float32)
+    out_rgb, out_depth = shift_camera(rgb, depth, 0.0, np.random.default_rng(0))
+    assert out_rgb is rgb and out_depth is depth
+
+
+def test_the_source_camera_changes_images_and_keeps_invalid_depth():
+    rng = np.random.default_rng(0)
+    rgb = rng.integers(0, 256, (24, 32, 3), dtype=np.uint8)
+    depth = rng.uniform(0.5, 5.0, (24, 32)).astype(np.float32)
+    depth[:4] = 0.0
+    out_rgb, out_depth = shift_camera(rgb, depth, 1.0, np.random.default_rng(1))
+    assert out_rgb.dtype == np.uint8 and out_rgb.shape == rgb.shape and not np.array_equal(out_rgb, rgb)
+    assert out_depth.dtype == np.float32 and (out_depth[:4] == 0).all() and (out_depth[4:] > 0).all()
+    assert np.abs(out_depth[4:] / depth[4:] - 1.0).max() < 0.1
+    again = shift_camera(rgb, depth, 1.0, np.random.default_rng(1))
+    np.testing.assert_array_equal(again[0], out_rgb)
