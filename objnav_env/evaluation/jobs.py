@@ -133,7 +133,9 @@ def run_job(
         policy = POLICIES.build(job.policy, env=env, **job.policy_kwargs)
         if job.protocol != "until_found":
             own = env.unwrapped.mapper.main
-            return evaluate_shared(env, policy, [own], job.episodes, progress, job.description, protocol=job.protocol)
+            return evaluate_shared(
+                env, policy, [own], job.episodes, progress, job.description, None, job.protocol, video_dir, video_episodes
+            )
         return {spec.key: run_episodes(env, policy, job.episodes, job.description, progress, video_dir, video_episodes)}
     finally:
         env.close()
@@ -266,8 +268,6 @@ def evaluate_methods(
         (table rows, ``{method key: [episode record, ...]}``).
     """
     jobs = plan_jobs(env_id, policy, perception, specs, split, episodes, env_options, shared, policy_kwargs, batch_size, protocol)
-    if video_dir is not None and jobs[0].protocol != "until_found":
-        raise ValueError("videos film env-scored rollouts: use protocol 'until_found' (evaluate.py --sp-until-found)")
     if runner is None:
         if video_dir is not None:
             jobs = [replace(job, render=True) for job in jobs]

@@ -17,6 +17,7 @@ probabilities with or without the fitted temperature, as their spec says.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -25,7 +26,7 @@ from tqdm import tqdm
 
 from objnav_env.agents.base import Policy
 from objnav_env.envs.objnav_env import ObjNavEnv
-from objnav_env.evaluation.rollout import rollout
+from objnav_env.evaluation.rollout import rollout, write_video
 from objnav_env.mapping.pipeline import MethodMap
 from objnav_env.task.scoring import PROTOCOLS, EpisodeScorer
 
@@ -52,7 +53,12 @@ def _check_shared(base: ObjNavEnv) -> None:
 
 
 def run_shared_episode(
-    env: gym.Env, policy: Policy, rows: Sequence[MethodMap], episode_index: int, protocol: str = "until_found"
+    env: gym.Env,
+    policy: Policy,
+    rows: Sequence[MethodMap],
+    episode_index: int,
+    protocol: str = "until_found",
+    video: Path | None = None,
 ) -> dict[str, dict[str, Any]]:
     """Roll out one episode and score every row; returns ``{row.key: episode record}``.
 
@@ -64,6 +70,7 @@ def run_shared_episode(
         protocol: a :data:`~objnav_env.task.scoring.PROTOCOLS` name: ``"until_found"`` (each
             row's first found decision ends its episode) or ``"arrival"`` (the released
             shortest-path protocol; needs a policy with ``arrived()``).
+        video: write an mp4 of ``env.render()`` frames here (``render_mode="rgb_array"``).
     """
     base: ObjNavEnv = env.unwrapped
     _check_shared(base)
@@ -75,8 +82,11 @@ def run_shared_episode(
     radius = base.config.task.found_radius
     scorers: dict[str, EpisodeScorer] = {}
     last = 0
+    frames = []
     for step in rollout(env, policy, episode_index):
         last = step.index
+        if video is not None:
+            frames.append(env.render())
         if step.index == 0:
             scorers = {row.key: PROTOCOLS.build(protocol, task=base.task) for row in rows}
             continue
@@ -89,6 +99,8 @@ def run_shared_episode(
                 row.frozen = scorer.done
         if all(scorer.done for scorer in scorers.values()):
             break
+    if video is not None:
+        write_video(frames, video)
     xy = (base.pose.x, base.pose.y)
     episode = base.task.episode
     records = {}
@@ -110,12 +122,15 @@ def evaluate_shared(
     description: str = "shared",
     on_episode_end: Callable[[int, Sequence[MethodMap], ObjNavEnv], None] | None = None,
     protocol: str = "until_found",
+    video_dir: Path | None = None,
+    video_episodes: int = 0,
 ) -> dict[str, list[dict[str, Any]]]:
     """Run ``episodes`` (indices into the env's split) once each and score every row
     by ``protocol`` (see :func:`run_shared_episode`).
 
     ``on_episode_end(index, rows, env)`` is called after each episode, while every row's
-    aggregator still holds the map it decided on (for figures).
+    aggregator still holds the map it decided on (for figures). Episodes with an index
+    below ``video_episodes`` are filmed into ``video_dir``.
 
     Returns:
         ``{row.key: [episode record, ...]}`` in episode order.
@@ -128,7 +143,8 @@ def evaluate_shared(
     bar = tqdm(list(episodes), desc=description, disable=not progress)
     try:
         for index in bar:
-            for key, record in run_shared_episode(env, policy, rows, int(index), protocol).items():
+            video = video_dir / f"episode_{index:04d}.mp4" if video_dir is not None and index < video_episodes else None
+            for key, record in run_shared_episode(env, policy, rows, int(index), protocol, video).items():
                 records[key].append(record)
             if on_episode_end is not None:
                 on_episode_end(int(index), rows, env.unwrapped)
