@@ -22,15 +22,19 @@ dataset: setup
 bench: setup
 	.venv/bin/python benchmarks/performance.py --out docs/results/performance.json
 
-# The paper's shortest-path tables for every shipped perception model (all 300 val episodes).
-MODELS ?= noisy seg_rgb seg_rgbd detector
+# The paper's shortest-path tables for every shipped perception model (all 300 val episodes,
+# the released arrival protocol), plus seg_rgbd under the old until-found protocol for comparison.
+MODELS ?= noisy seg_rgb seg_rgbd detector seg_rgbd_indomain
+PROB_MODELS ?= noisy seg_rgb seg_rgbd seg_rgb_indomain seg_rgbd_indomain
 tables: setup
 	for m in $(MODELS); do \
 	  .venv/bin/python evaluate.py --policy shortest_path --perception $$m --aggregators all --split val \
 	    --episodes 300 --out results/shortest_path_$$m.json --figures results/figures --no-progress || exit 1; \
 	done
+	.venv/bin/python evaluate.py --policy shortest_path --perception seg_rgbd --aggregators all --split val \
+	  --episodes 300 --sp-until-found --out results/shortest_path_seg_rgbd_until_found.json --no-progress
 
 # Re-fit Stubborn's classifiers and re-tune every method (writes objnav_env/mapping/aggregators/tuned/).
 tune: setup
-	for m in noisy seg_rgb seg_rgbd; do .venv/bin/python -m objnav_env.pipelines.fit_stubborn --perception $$m || exit 1; done
-	for m in $(MODELS); do .venv/bin/python -m objnav_env.pipelines.tune_methods --perception $$m || exit 1; done
+	for m in $(PROB_MODELS); do .venv/bin/python -m objnav_env.pipelines.fit_stubborn --perception $$m || exit 1; done
+	for m in $(PROB_MODELS) detector detector_indomain; do .venv/bin/python -m objnav_env.pipelines.tune_methods --perception $$m || exit 1; done

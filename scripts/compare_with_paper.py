@@ -11,7 +11,15 @@ import json
 from pathlib import Path
 
 #: Our perception models and the paper's closest counterparts.
-COUNTERPARTS = {"seg_rgbd": "emsanet", "seg_rgb": "segformer", "detector": "maskrcnn"}
+COUNTERPARTS = {
+    "seg_rgbd": "emsanet",
+    "seg_rgb": "segformer",
+    "detector": "maskrcnn",
+    "seg_rgbd_indomain": "emsanet",
+    "seg_rgb_indomain": "segformer",
+    "detector_indomain": "maskrcnn",
+    "noisy": "emsanet",
+}
 
 
 def main() -> None:

@@ -87,3 +87,17 @@ def rename_at(path: str | tuple, new: str):
         parent[new] = parent.pop(keys[-1])
 
     return mutate
+
+
+#: A PPO run small enough for the default suite (train.py settings).
+TINY_PPO = {
+    "n_envs": 1,
+    "total_steps": 128,
+    "n_steps": 64,
+    "batch_size": 32,
+    "n_epochs": 1,
+    "checkpoint_every": 64,
+    "eval_every": 128,
+    "eval_episodes": 1,
+    "env_options": {"perception": "gt", "ego_maps": {"pixels": 16}, "task": {"max_steps": 20}, "width": 64, "height": 48},
+}

@@ -9,18 +9,8 @@ import numpy as np
 import pytest
 from objnav_env.agents import POLICIES
 from objnav_env.agents.ppo.settings import PPOSettings
+from helpers import TINY_PPO as TINY
 
-TINY = {
-    "n_envs": 1,
-    "total_steps": 128,
-    "n_steps": 64,
-    "batch_size": 32,
-    "n_epochs": 1,
-    "checkpoint_every": 64,
-    "eval_every": 128,
-    "eval_episodes": 1,
-    "env_options": {"perception": "gt", "ego_maps": {"pixels": 16}, "task": {"max_steps": 20}, "width": 64, "height": 48},
-}
 
 
 def test_ego_map_observation_passes_both_checkers():

@@ -62,7 +62,7 @@ def test_transitions_match_sb3_make_vec_env(local_ray):
 
 
 def test_ppo_trains_with_ray_env_workers(local_ray, tmp_path):
-    from test_ppo import TINY
+    from helpers import TINY_PPO as TINY
 
     from objnav_env.pipelines.train_ppo import train
 
