@@ -15,8 +15,8 @@ SMALL = {"split": "val", "width": 32, "height": 24}
 # (case id, make kwargs, a regex the message must match)
 BAD_CONFIGS: list[tuple[str, dict, str]] = [
     ("option_typo", {"perceptoin": "gt"}, "did you mean 'perception'.*known: split, perception"),
-    ("unknown_perception", {"perception": "segformer"}, "known: detector, gt, noisy, seg_rgb, seg_rgbd"),
-    ("perception_not_string", {"perception": 3}, "known: detector, gt"),
+    ("unknown_perception", {"perception": "segformer"}, "known: detector, detector_indomain, gt, noisy, seg_rgb, seg_rgb_indomain, seg_rgbd, seg_rgbd_indomain"),
+    ("perception_not_string", {"perception": 3}, "known: detector, detector_indomain, gt"),
     ("unknown_aggregator", {"aggregator": "median"}, "known: averaging, ground_truth, hits_views, latest"),
     ("aggregator_typo", {"aggregator": "log_odd"}, "did you mean 'log_odds'"),
     ("unknown_observation", {"observation": "maps"}, "known: camera, ego_maps"),
