@@ -95,6 +95,7 @@ class ObjectNavTask:
         self._first_hit = first_hit
         self._eye_height = eye_height
         self.distance_field = goal_distance_field(grid, goals) if distance_field is None else distance_field
+        self._last_success: tuple[tuple[float, float], bool] | None = None
 
     def distance_to_goal(self, xy: tuple[float, float]) -> float:
         """Geodesic distance (metres) from world ``xy`` to the nearest view point.
@@ -111,15 +112,25 @@ class ObjectNavTask:
 
     def is_success(self, xy: tuple[float, float]) -> bool:
         """Whether a found decision at world ``xy`` is correct: within the success distance
-        of a goal instance that is visible from the camera there."""
+        of a goal instance that is visible from the camera there.
+
+        The last answer is kept: a shared rollout asks once per method at the same position
+        (the scene is static, so the answer for a position never changes).
+        """
+        key = (float(xy[0]), float(xy[1]))
+        if self._last_success is not None and self._last_success[0] == key:
+            return self._last_success[1]
         eye = np.array([[xy[0], xy[1], self._eye_height]])
+        success = False
         for goal in self.goals:
             footprint = self._footprints[goal.instance_id]
             if distance_to_footprint(self.grid, footprint, xy) > self.config.success_distance:
                 continue
             if visible_from(self._first_hit, eye, self._targets[goal.instance_id], goal.instance_id)[0]:
-                return True
-        return False
+                success = True
+                break
+        self._last_success = (key, success)
+        return success
 
     def reward(self, previous_distance: float, distance: float, collided: bool, success: bool) -> dict[str, float]:
         """The reward terms of one step (sum them for the reward)."""
