@@ -1,39 +1,56 @@
-"""Frontier exploration: a classical, non-learned search policy (Yamauchi 1997).
+"""Frontier exploration: classical, non-learned search policies (Yamauchi 1997).
 
-It drives to the waypoints of :class:`objnav_env.mapping.frontier_planner.FrontierPlanner`, which
-plans on the env's own map only (never the navigation grid or the episode's goals), turning
-in place to look around where it has no waypoint.
+Both drive to the waypoints of a planner that reads the env's own map only (never the
+navigation grid or the episode's goals), turning in place to look around where there is
+no waypoint:
+
+- ``frontier``: :class:`~objnav_env.mapping.frontier_planner.FrontierPlanner`, which drives to
+  any cell the aggregator shows as the target (and, if the found rule refuses it, stays
+  there until the step limit);
+- ``frontier_verify``: :class:`~objnav_env.mapping.verifying_planner.VerifyingPlanner`, which
+  reads the aggregator's belief: it drives to accepted targets, verifies candidates from new
+  view points within a step budget, then gives up on those still refused and explores on.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Protocol
 
 import gymnasium as gym
 import numpy as np
+
 from objnav_env.agents import control
 from objnav_env.agents.base import POLICIES, unwrap
+from objnav_env.mapping.frontier_planner import FrontierConfig, FrontierPlanner, Plan, PlannerView
+from objnav_env.mapping.verifying_planner import VerifyConfig, VerifyingPlanner
 
-from objnav_env.mapping.frontier_planner import FrontierConfig, FrontierPlanner
+
+class WaypointPlanner(Protocol):
+    """A planner a :class:`FrontierExplorer` follows (called once per env step)."""
+
+    def reset(self) -> None: ...
+
+    def step(self, view: PlannerView) -> Plan: ...
 
 
-@POLICIES.register("frontier")
 class FrontierExplorer:
-    """Explores the nearest frontier until the target is mapped, then drives to it.
+    """Follows a planner's waypoints with the env's action type.
 
     Args:
         env: the env it acts in (wrappers allowed); any perception and aggregator.
+        planner: the planner to follow.
+        with_belief: give the planner the aggregator's belief (the verifying planner needs it).
         heading_tolerance_deg: drive forward only when the waypoint is within this angle.
-        **planner: :class:`~objnav_env.mapping.frontier_planner.FrontierConfig` fields
-            (``cell_size``, ``obstacle_margin``, ``lookahead``, ...).
     """
 
     perception_independent = False
 
-    def __init__(self, env: gym.Env, heading_tolerance_deg: float = 20.0, **planner: Any) -> None:
+    def __init__(self, env: gym.Env, planner: WaypointPlanner, with_belief: bool = False, heading_tolerance_deg: float = 20.0) -> None:
         self.env = unwrap(env)
+        self.planner = planner
+        self.with_belief = with_belief
         self.tolerance = np.deg2rad(heading_tolerance_deg)
-        self.planner = FrontierPlanner(FrontierConfig(**planner))
+        self.last_plan: Plan | None = None
 
     def reset(self) -> None:
         self.planner.reset()
@@ -43,12 +60,31 @@ class FrontierExplorer:
         env = self.env
         config = env.config.robot
         turn = np.deg2rad(config.max_angular_speed_deg * config.step_duration)
-        plan = self.planner.step(env.planner_view())
-        if plan.waypoint is None:  # the initial look-around, nothing reachable, or at the goal
-            return control.command(env.actions, config, turn, 0.0)
+        plan = self.last_plan = self.planner.step(env.planner_view(with_belief=self.with_belief))
         pose = env.pose
+        if plan.waypoint is None:
+            if plan.look_at is not None:  # face what is being verified
+                return control.command(env.actions, config, control.heading_error(pose, plan.look_at), 0.0)
+            return control.command(env.actions, config, turn, 0.0)  # look around / nothing reachable
         error = control.heading_error(pose, plan.waypoint)
         if abs(error) >= self.tolerance:
             return control.command(env.actions, config, error, 0.0)
         distance = float(np.hypot(plan.waypoint[0] - pose.x, plan.waypoint[1] - pose.y))
         return control.command(env.actions, config, error, distance)
+
+
+@POLICIES.register("frontier")
+def frontier_explorer(env: gym.Env, heading_tolerance_deg: float = 20.0, **planner: Any) -> FrontierExplorer:
+    """The plain frontier explorer; ``planner``: :class:`FrontierConfig` fields."""
+    return FrontierExplorer(env, FrontierPlanner(FrontierConfig(**planner)), heading_tolerance_deg=heading_tolerance_deg)
+
+
+@POLICIES.register("frontier_verify")
+def verifying_explorer(
+    env: gym.Env, heading_tolerance_deg: float = 20.0, verify: dict[str, Any] | None = None, **planner: Any
+) -> FrontierExplorer:
+    """The uncertainty-aware explorer; ``verify``: :class:`VerifyConfig` fields,
+    ``planner``: :class:`FrontierConfig` fields."""
+    return FrontierExplorer(
+        env, VerifyingPlanner(FrontierConfig(**planner), VerifyConfig(**(verify or {}))), with_belief=True, heading_tolerance_deg=heading_tolerance_deg
+    )

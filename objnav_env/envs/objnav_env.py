@@ -305,9 +305,10 @@ class ObjNavEnv(gym.Env, EzPickle):
         """The motion commanded by the last step and whether it collided."""
         return self._last_motion
 
-    def planner_view(self) -> PlannerView:
+    def planner_view(self, with_belief: bool = False) -> PlannerView:
         """What a planner without privileged information may read now: the env's own map
-        (geometry and the aggregator's target cells), the pose and the last collision."""
+        (geometry and the aggregator's target cells), the pose and the last collision; with
+        ``with_belief`` also the aggregator's accepted / candidate / rejected target cells."""
         return PlannerView(
             self.map_grid,
             self.geometry.occupied,
@@ -317,6 +318,7 @@ class ObjNavEnv(gym.Env, EzPickle):
             self.last_motion[1],
             self.config.robot,
             self.config.task.found_radius,
+            self.aggregator.belief() if with_belief else None,
         )
 
     @property

@@ -11,7 +11,11 @@
   values: initial look-around flag, has-waypoint flag, cos and sin of the waypoint's
   bearing from the heading, its distance as a fraction of the lookahead, and whether it
   leads to a mapped target): classical exploration as a hint a learned policy may follow
-  or overrule.
+  or overrule. With ``ego_maps.belief`` the crops show the aggregator's belief (accepted,
+  candidate and rejected target cells, uncertainty) and the hint is the plan of the
+  uncertainty-aware :class:`~objnav_env.mapping.verifying_planner.VerifyingPlanner`, with a
+  7th value: whether it is verifying a candidate (then, at a view point, the bearing values
+  point at the candidate and the has-waypoint flag is 0).
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ from objnav_env.mapping.egomaps import EgoMapConfig, EgoMaps
 from objnav_env.mapping.frontier_planner import FrontierPlanner, PlannerView
 from objnav_env.mapping.geometry import GeometryMap
 from objnav_env.mapping.grid import MapGrid
+from objnav_env.mapping.verifying_planner import VerifyingPlanner
 from objnav_env.sim.camera import CameraConfig
 from objnav_env.task.objectnav import ObjectNavTask
 from objnav_env.task.robot import Motion, Pose2D, RobotConfig, wrap_angle
@@ -39,6 +44,8 @@ GPS_RANGE = 100.0
 #: Length of the ``task`` vector of ``ego_maps`` (without / with the frontier hint).
 TASK_VECTOR_SIZE = len(TARGET_CATEGORIES) + 3
 HINT_SIZE = 6
+#: Length of the hint of the belief variant (adds the verifying flag).
+BELIEF_HINT_SIZE = 7
 
 
 class ObservationSettings(Protocol):
@@ -76,7 +83,7 @@ class ObservedEnv(Protocol):
     @property
     def steps(self) -> int: ...
 
-    def planner_view(self) -> PlannerView: ...
+    def planner_view(self, with_belief: bool = False) -> PlannerView: ...
 
 
 class ObservationType(Protocol):
@@ -132,11 +139,19 @@ class EgoMapObservation:
         self.config: EgoMapConfig = config.ego_maps
         self.robot = config.robot
         self._maps: EgoMaps | None = None
-        self.planner = FrontierPlanner() if self.config.frontier_hint else None
+        self.planner: FrontierPlanner | VerifyingPlanner | None = None
+        if self.config.frontier_hint:
+            self.planner = VerifyingPlanner() if self.config.belief else FrontierPlanner()
+
+    @property
+    def hint_size(self) -> int:
+        if self.planner is None:
+            return 0
+        return BELIEF_HINT_SIZE if self.config.belief else HINT_SIZE
 
     @property
     def task_size(self) -> int:
-        return TASK_VECTOR_SIZE + (HINT_SIZE if self.planner is not None else 0)
+        return TASK_VECTOR_SIZE + self.hint_size
 
     def space(self) -> spaces.Dict:
         shape = (len(self.config.channels), self.config.pixels, self.config.pixels)
@@ -152,12 +167,14 @@ class EgoMapObservation:
         if self._maps is None or self._maps.grid is not env.map_grid:
             self._maps = EgoMaps(self.config, env.map_grid)
         aggregator, geometry, pose = env.aggregator, env.geometry, env.pose
+        belief = self.config.belief
         crops = self._maps(
             (pose.x, pose.y, pose.yaw),
             geometry.explored,
             geometry.occupied,
-            aggregator.target_mask(),
+            None if belief else aggregator.target_mask(),
             aggregator.uncertainty() if self.config.uncertainty else None,
+            aggregator.belief() if belief else None,
         )
         task = np.zeros(self.task_size, dtype=np.float32)
         task[TARGET_CATEGORIES.index(env.task.episode.target)] = 1.0
@@ -173,17 +190,23 @@ class EgoMapObservation:
         return {"local": crops["local"], "global": crops["global"], "task": task}
 
     def _hint(self, env: ObservedEnv) -> np.ndarray:
-        """The frontier planner's plan for this step, as :data:`HINT_SIZE` values in [-1, 1]."""
+        """The planner's plan for this step, as :attr:`hint_size` values in [-1, 1]."""
         assert self.planner is not None
         if env.steps == 0:
             self.planner.reset()
-        plan = self.planner.step(env.planner_view())
-        hint = np.zeros(HINT_SIZE, dtype=np.float32)
+        plan = self.planner.step(env.planner_view(with_belief=self.config.belief))
+        hint = np.zeros(self.hint_size, dtype=np.float32)
         hint[0] = float(plan.look_around)
-        if plan.waypoint is not None:
-            pose = env.pose
-            dx, dy = plan.waypoint[0] - pose.x, plan.waypoint[1] - pose.y
+        pose = env.pose
+        point = plan.waypoint if plan.waypoint is not None else plan.look_at
+        if point is not None:
+            dx, dy = point[0] - pose.x, point[1] - pose.y
             bearing = wrap_angle(float(np.arctan2(dy, dx)) - pose.yaw)
-            hint[1:5] = (1.0, np.cos(bearing), np.sin(bearing), min(np.hypot(dx, dy) / self.planner.config.lookahead, 1.0))
-            hint[5] = float(plan.seeking_target)
+            hint[2:4] = (np.cos(bearing), np.sin(bearing))
+        if plan.waypoint is not None:
+            hint[1] = 1.0
+            hint[4] = min(np.hypot(dx, dy) / self.planner.config.lookahead, 1.0)
+            hint[5] = float(plan.seeking_target and not plan.verifying)
+        if self.config.belief:
+            hint[6] = float(plan.verifying)
         return hint

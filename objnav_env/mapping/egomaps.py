@@ -12,6 +12,14 @@ uint8 in {0, 255} (uncertainty scaled to 0..255):
 - ``target``: cells the aggregator shows as the episode's target;
 - ``uncertainty`` (optional): the aggregator's map uncertainty, 0 where it has none.
 
+With ``belief=True`` the crops show what the aggregator believes instead of one target
+layer (:class:`~objnav_env.mapping.aggregators.base.Belief`): ``free``, ``occupied``,
+``accepted`` (target cells the found rule accepts), ``candidate`` (target evidence it refuses
+so far: too uncertain, too few views, below a threshold), ``rejected`` (cells judged not the
+target, e.g. hits/views' blacklist) and ``uncertainty``. Methods without a notion fill what
+they have (``latest`` has no candidates, only hits/views rejects, label-only methods have
+uncertainty 0).
+
 Unexplored cells are 0 in every channel. The crops are a pure function of the map
 read-outs and the pose, so a policy trained on ground truth runs on any aggregator.
 """
@@ -22,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from objnav_env.mapping.aggregators.base import Belief
 from objnav_env.mapping.grid import MapGrid
 
 
@@ -32,6 +41,8 @@ class EgoMapConfig:
     global_size: side of the global crop, metres.
     pixels: side of each crop, pixels.
     uncertainty: add the uncertainty channel.
+    belief: show the aggregator's belief (accepted / candidate / rejected target cells and
+        the uncertainty) instead of one target channel.
     frontier_hint: append the frontier planner's plan to the ``task`` vector (see
         :mod:`objnav_env.envs.observations`).
     """
@@ -40,6 +51,7 @@ class EgoMapConfig:
     global_size: float = 15.0
     pixels: int = 64
     uncertainty: bool = False
+    belief: bool = False
     frontier_hint: bool = False
 
     def __post_init__(self) -> None:
@@ -49,10 +61,22 @@ class EgoMapConfig:
                 raise ValueError(f"EgoMapConfig.{name} must be in [0.5, 50] m, got {value!r}")
         if not (isinstance(self.pixels, int) and 8 <= self.pixels <= 256):
             raise ValueError(f"EgoMapConfig.pixels must be an int in [8, 256], got {self.pixels!r}")
+        if self.belief and self.uncertainty:
+            raise ValueError("EgoMapConfig: belief maps always carry the uncertainty; leave uncertainty=False")
 
     @property
     def channels(self) -> tuple[str, ...]:
+        if self.belief:
+            return BELIEF_CHANNELS
         return ("free", "occupied", "target") + (("uncertainty",) if self.uncertainty else ())
+
+    @property
+    def has_uncertainty(self) -> bool:
+        return self.channels[-1] == "uncertainty"
+
+
+#: Channels of the belief crops.
+BELIEF_CHANNELS = ("free", "occupied", "accepted", "candidate", "rejected", "uncertainty")
 
 
 class EgoMaps:
@@ -87,10 +111,18 @@ class EgoMaps:
         pose: tuple[float, float, float],
         explored: np.ndarray,
         occupied: np.ndarray,
-        target: np.ndarray,
+        target: np.ndarray | None,
         uncertainty: np.ndarray | None = None,
+        belief: Belief | None = None,
     ) -> dict[str, np.ndarray]:
         """The crops at world ``pose`` (x, y metres, yaw radians) from (H, W) map read-outs.
+
+        Args:
+            pose: the agent's pose, world frame.
+            explored, occupied: (H, W) bool geometry read-outs.
+            target: (H, W) bool cells shown as the target (unused with ``belief`` crops).
+            uncertainty: (H, W) float map uncertainty in [0, 1] (unused with ``belief`` crops).
+            belief: the aggregator's belief, required by ``belief`` crops.
 
         Returns:
             ``{"local": (C, n, n) uint8, "global": (C, n, n) uint8}``.
@@ -99,10 +131,17 @@ class EgoMaps:
         c, s = np.cos(yaw), np.sin(yaw)
         grid = self.grid
         n = self.config.pixels
-        layers = [explored & ~occupied, occupied, target]
+        if self.config.belief:
+            if belief is None:
+                raise ValueError("belief ego maps need the aggregator's belief")
+            layers = [explored & ~occupied, occupied, belief.accepted, belief.candidate, belief.rejected]
+            uncertainty = belief.uncertainty
+        else:
+            assert target is not None, "target layer missing"
+            layers = [explored & ~occupied, occupied, target]
         flat = [layer.ravel() for layer in layers]
         u_flat = None
-        if self.config.uncertainty:
+        if self.config.has_uncertainty:
             u_flat = np.zeros(grid.size, np.float32) if uncertainty is None else np.where(explored, uncertainty, 0.0).ravel()
         crops = {}
         for name, (forward, right, sub) in self._offsets.items():

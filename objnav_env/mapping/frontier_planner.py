@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from objnav_env.mapping.aggregators.base import Belief
 from objnav_env.mapping.grid import MapGrid
 from objnav_env.scene.navigation.navgrid import geodesic_field
 from objnav_env.task.robot import Pose2D, RobotConfig
@@ -81,6 +82,8 @@ class PlannerView:
         collided: the last move hit something.
         robot: the robot's settings (radius, turn speed, step duration).
         found_radius: the found rule's radius, metres.
+        belief: the aggregator's target belief (accepted / candidate / rejected cells), for
+            planners that tell them apart; None when not asked for.
     """
 
     grid: MapGrid
@@ -91,6 +94,7 @@ class PlannerView:
     collided: bool
     robot: RobotConfig
     found_radius: float
+    belief: Belief | None = None
 
 
 @dataclass(frozen=True)
@@ -102,11 +106,16 @@ class Plan:
         waypoint: world (x, y) metres to drive to, or None (nothing reachable, or at the
             goal: turn in place to look).
         seeking_target: the waypoint leads to a mapped target (not a frontier).
+        verifying: the waypoint leads to a candidate target to look at more closely.
+        look_at: world (x, y) metres to face when there is no waypoint (a candidate being
+            verified), or None (turn in place).
     """
 
     look_around: bool
     waypoint: np.ndarray | None
     seeking_target: bool = False
+    verifying: bool = False
+    look_at: np.ndarray | None = None
 
 
 class FrontierPlanner:
@@ -125,8 +134,15 @@ class FrontierPlanner:
         self._visited: list[tuple[float, float]] = []
         self._bumps: list[tuple[float, float]] = []
 
-    def step(self, view: PlannerView) -> Plan:
-        """Record the pose and last collision, and plan from the current map."""
+    def step(self, view: PlannerView, target: np.ndarray | None = None, avoid: np.ndarray | None = None) -> Plan:
+        """Record the pose and last collision, and plan from the current map.
+
+        Args:
+            view: the map, pose and collision flag of this step.
+            target: (H, W) bool cells to seek instead of ``view.target`` (a planner on top
+                chooses which target evidence to drive to).
+            avoid: (H, W) bool cells no target goal may lie in (view points already used).
+        """
         robot = view.robot
         pose = view.pose
         self._visited.append((pose.x, pose.y))
@@ -137,10 +153,10 @@ class FrontierPlanner:
         turn = np.deg2rad(robot.max_angular_speed_deg * robot.step_duration)
         if self._steps <= int(np.ceil(2 * np.pi / turn)):
             return Plan(look_around=True, waypoint=None)
-        return self._plan(view)
+        return self._plan(view, view.target if target is None else target, avoid)
 
     # ---------------------------------------------------------------- planning
-    def _plan(self, view: PlannerView) -> Plan:
+    def _plan(self, view: PlannerView, target_cells: np.ndarray, avoid: np.ndarray | None) -> Plan:
         grid = view.grid
         factor = max(round(self.config.cell_size / grid.cell_size), 1)
         cell = grid.cell_size * factor
@@ -151,7 +167,8 @@ class FrontierPlanner:
             r, c = self._cell(grid, x, y, cell, occupied.shape)
             occupied[r, c] = True
         explored = _block_any(view.explored, factor)
-        target = _block_any(view.target, factor)
+        target = _block_any(target_cells, factor)
+        avoid_coarse = None if avoid is None else _block_any(avoid, factor)
         here = self._cell(grid, view.pose.x, view.pose.y, cell, occupied.shape)
         # The camera first sees the floor ~0.7 m ahead: the robot's surroundings and the
         # cells it drove through are known free, though never seen.
@@ -168,7 +185,7 @@ class FrontierPlanner:
         for seek_target in (True, False) if target.any() else (False,):
             for radius in (inflate, inflate - 1):
                 field, traversable = self._field(
-                    view.found_radius, occupied, explored, target, around, trail, here, max(radius, 1), cell, seek_target
+                    view.found_radius, occupied, explored, target, around, trail, here, max(radius, 1), cell, seek_target, avoid_coarse
                 )
                 if field is not None:
                     return Plan(False, self._waypoint(view, field, traversable, here, cell), seek_target)
@@ -186,6 +203,7 @@ class FrontierPlanner:
         inflate: int,
         cell: float,
         seek_target: bool,
+        avoid: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray] | tuple[None, None]:
         """(cost-to-goal field, traversable cells) on the coarse grid, or (None, None)."""
         blocked = cv2.dilate(occupied.astype(np.uint8), _disc(inflate)).astype(bool)
@@ -196,6 +214,8 @@ class FrontierPlanner:
             near = cv2.dilate(target.astype(np.uint8), _disc(max(reach, 1))).astype(bool)
             traversable = ~blocked | free
             goals = near & traversable
+            if avoid is not None:
+                goals &= ~avoid
         else:
             unknown = ~(explored | around)
             goals = free & cv2.dilate(unknown.astype(np.uint8), _disc(1)).astype(bool)

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import gymnasium as gym
+import numpy as np
+import pytest
+
 from objnav_env.agents import POLICIES
 
 from objnav_env.envs import ObjNavEnv
@@ -31,14 +34,15 @@ class _MapOnlyView:
             raise AssertionError(f"the frontier explorer read env.{name}")
         return getattr(self._env, name)
 
-    def planner_view(self):
+    def planner_view(self, with_belief=False):
         # The env's own accessor, reading through this guarded view.
-        return ObjNavEnv.planner_view(self)
+        return ObjNavEnv.planner_view(self, with_belief)
 
 
-def test_frontier_explorer_never_reads_privileged_state():
+@pytest.mark.parametrize("name", ["frontier", "frontier_verify"])
+def test_frontier_explorers_never_read_privileged_state(name):
     env = gym.make("objnav_env:ObjNav-v0", split="val", task={"max_steps": 40})
-    policy = POLICIES.build("frontier", env=env)
+    policy = POLICIES.build(name, env=env)
     policy.env = _MapOnlyView(env.unwrapped)
     observation, _ = env.reset(seed=0, options={"episode_index": 0})
     policy.reset()
@@ -82,4 +86,42 @@ def test_frontier_hint_in_the_observation_is_the_explorers_plan():
         if terminated or truncated:
             break
     assert driven > 10
+    env.close()
+
+
+def test_with_ground_truth_the_verifying_explorer_acts_like_the_plain_one():
+    """Ground truth leaves no candidates: every shown target cell is accepted."""
+    env = gym.make("objnav_env:ObjNav-v0", split="val", task={"max_steps": 80})
+    plain, verifying = POLICIES.build("frontier", env=env), POLICIES.build("frontier_verify", env=env)
+    observation, _ = env.reset(seed=0, options={"episode_index": 1})
+    plain.reset(), verifying.reset()
+    for _ in range(80):
+        action = plain.act(observation)
+        np.testing.assert_allclose(verifying.act(observation), action)
+        observation, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            break
+    env.close()
+
+
+def test_belief_hint_follows_the_verifying_planner():
+    from objnav_env.envs.observations import BELIEF_HINT_SIZE, TASK_VECTOR_SIZE
+
+    env = gym.make(
+        "objnav_env:ObjNav-v0", split="val", perception="noisy", aggregator="weighted_averaging", observation="ego_maps",
+        ego_maps={"pixels": 32, "frontier_hint": True, "belief": True}, task={"max_steps": 60},
+    )
+    assert env.observation_space["task"].shape == (TASK_VECTOR_SIZE + BELIEF_HINT_SIZE,)
+    assert env.observation_space["local"].shape == (6, 32, 32)
+    teacher = POLICIES.build("frontier_verify", env=env)
+    observation, _ = env.reset(seed=0, options={"episode_index": 2})
+    teacher.reset()
+    for _ in range(60):
+        hint = observation["task"][TASK_VECTOR_SIZE:]
+        action = teacher.act(observation)
+        plan = teacher.last_plan
+        assert hint[0] == plan.look_around and hint[1] == (plan.waypoint is not None) and hint[6] == plan.verifying
+        observation, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            break
     env.close()

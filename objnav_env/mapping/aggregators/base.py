@@ -10,7 +10,7 @@ out-of-range parameters are rejected with a message that lists the allowed ones.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import fields, is_dataclass
+from dataclasses import dataclass, fields, is_dataclass
 from typing import Any, Protocol
 
 import numpy as np
@@ -56,6 +56,32 @@ class Aggregator(Protocol):
     def found(self, agent_xy: tuple[float, float], radius: float) -> bool:
         """The found decision: is a found-mask cell within ``radius`` m of world ``agent_xy`` (m)?"""
 
+    def belief(self) -> Belief:
+        """What the method believes about the target, per cell (see :class:`Belief`)."""
+
+
+@dataclass(frozen=True)
+class Belief:
+    """The aggregator's target belief as (H, W) map layers (map frame, row = y).
+
+    Attributes:
+        accepted: bool, target cells the found rule accepts (its found mask): arriving
+            within the found radius of one raises the found decision.
+        candidate: bool, target evidence the found rule refuses so far: cells shown as the
+            target but too uncertain or seen too few times, and evidence a method keeps
+            below its threshold (skill fusion's goal value, latest_filtered's uncertain
+            predictions). More or closer views may turn them into accepted cells.
+        rejected: bool, cells the method has judged *not* the target for the rest of the
+            episode (hits/views' blacklist); empty for methods without such a verdict.
+        uncertainty: float32 in [0, 1], the map uncertainty (1 where unseen), or None for
+            methods without one.
+    """
+
+    accepted: np.ndarray
+    candidate: np.ndarray
+    rejected: np.ndarray
+    uncertainty: np.ndarray | None
+
 
 AGGREGATORS: Registry[Aggregator] = Registry("aggregator")
 
@@ -72,6 +98,9 @@ class MapState:
         labels: (cells,) uint8 category shown per cell.
         target_cells: (cells,) bool shown as the target.
         found_cells: (cells,) bool target cells that raise the found decision.
+        held_back: (cells,) bool target evidence the method does not show as the target
+            (yet); with ``target_cells & ~found_cells`` it makes the belief's candidates.
+        rejected_cells: (cells,) bool cells judged not the target for the episode.
         uncertainty: (cells,) float32 in [0, 1], or None for methods without one.
     """
 
@@ -81,6 +110,8 @@ class MapState:
         self.labels = np.zeros(0, dtype=np.uint8)
         self.target_cells = np.zeros(0, dtype=bool)
         self.found_cells = np.zeros(0, dtype=bool)
+        self.held_back = np.zeros(0, dtype=bool)
+        self.rejected_cells = np.zeros(0, dtype=bool)
         self.uncertainty: np.ndarray | None = None
 
     def reset(self, grid: MapGrid, target: int, with_uncertainty: bool) -> None:
@@ -89,9 +120,11 @@ class MapState:
             self.labels = np.zeros(grid.size, dtype=np.uint8)
             self.target_cells = np.zeros(grid.size, dtype=bool)
             self.found_cells = np.zeros(grid.size, dtype=bool)
+            self.held_back = np.zeros(grid.size, dtype=bool)
+            self.rejected_cells = np.zeros(grid.size, dtype=bool)
+        for layer in (self.target_cells, self.found_cells, self.held_back, self.rejected_cells):
+            layer.fill(False)
         self.labels.fill(0)
-        self.target_cells.fill(False)
-        self.found_cells.fill(False)
         if with_uncertainty:
             if self.uncertainty is None or self.uncertainty.size != grid.size:
                 self.uncertainty = np.ones(grid.size, dtype=np.float32)
@@ -178,6 +211,16 @@ class MapAggregator:
     def found(self, agent_xy: tuple[float, float], radius: float) -> bool:
         assert self.state.grid is not None, "call reset() first"
         return self.state.grid.any_within(self.found_mask(), agent_xy, radius)
+
+    def belief(self) -> Belief:
+        shape, state = self._shape(), self.state
+        candidate = (state.target_cells & ~state.found_cells) | state.held_back
+        return Belief(
+            accepted=state.found_cells.reshape(shape).copy(),
+            candidate=(candidate & ~state.rejected_cells).reshape(shape),
+            rejected=state.rejected_cells.reshape(shape).copy(),
+            uncertainty=None if state.uncertainty is None else state.uncertainty.reshape(shape).copy(),
+        )
 
     def __repr__(self) -> str:
         return f"MapAggregator({self.name!r}, {self.params!r})"

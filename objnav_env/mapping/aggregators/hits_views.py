@@ -4,7 +4,7 @@ Every cell seen from closer than ``view_distance`` counts a view, and a hit if i
 predicted as the target. Once a target cell has ``min_views`` close views its hit ratio
 decides: at least ``min_ratio`` makes it a found-capable target; below, it is classified
 as a false detection and the target is no longer mapped there (blacklisted for the rest
-of the episode). Labels only: works with detectors.
+of the episode; the belief's *rejected* cells). Labels only: works with detectors.
 """
 
 from __future__ import annotations
@@ -71,6 +71,7 @@ class HitsViewsRule:
         state.labels[index] = labels
         state.target_cells[index] = shown
         state.found_cells[index] = shown & real
+        state.rejected_cells[index] = self.blacklisted[index]
 
 
 register_method("hits_views", HitsViewsParams, HitsViewsRule)

@@ -3,7 +3,8 @@
 ``latest`` overwrites a cell with the argmax label of the newest frame that sees it.
 ``latest_filtered`` does the same, but a target prediction whose uncertainty is not below
 ``max_uncertainty`` (the paper's ρ) is mapped as a plain obstacle (label 0; the geometry
-map still marks the cell occupied). Both raise the found decision on any target cell.
+map still marks the cell occupied; those cells are the belief's candidates, a more certain
+view may accept them). Both raise the found decision on any target cell.
 """
 
 from __future__ import annotations
@@ -69,6 +70,7 @@ class LatestFilteredRule:
         rejected = is_target & (cells.uncertainty >= self.params.max_uncertainty)
         labels[rejected] = 0
         is_target &= ~rejected
+        state.held_back[cells.cells] = rejected
         state.labels[cells.cells] = labels
         state.uncertainty[cells.cells] = cells.uncertainty  # type: ignore[index]
         state.target_cells[cells.cells] = is_target

@@ -4,7 +4,9 @@ Each frame's target cells are first eroded on the map (a square kernel of
 ``2 * erosion_radius + 1`` cells) to drop thin and isolated detections. A per-cell goal
 value G then grows by one on the surviving target cells and is multiplied by ``decay``
 (α) on every other cell the frame sees. A cell is the target while G > ``threshold``
-(T); the found decision fires on any such cell. Labels only: works with detectors.
+(T); the found decision fires on any such cell. Cells with evidence below the threshold
+(G ≥ :data:`CANDIDATE_VALUE`, about one eroded hit) are the belief's candidates. Labels
+only: works with detectors.
 """
 
 from __future__ import annotations
@@ -16,6 +18,10 @@ import numpy as np
 
 from objnav_env.mapping.aggregators.base import MapState, check_range, register_method
 from objnav_env.mapping.projection import CellObservation
+
+
+#: Goal value from which sub-threshold evidence counts as a candidate target cell.
+CANDIDATE_VALUE = 0.5
 
 
 @dataclass(frozen=True)
@@ -75,7 +81,9 @@ class SkillFusionRule:
         hit[hit] = erode_cells(index[hit], state.grid.shape, self.params.erosion_radius)
         self.value[index[hit]] += 1.0
         self.value[index[~hit]] *= self.params.decay
-        shown = self.value[index] > self.params.threshold
+        value = self.value[index]
+        shown = value > self.params.threshold
+        state.held_back[index] = ~shown & (value >= CANDIDATE_VALUE)
         labels = labels.copy()
         labels[(labels == state.target) & ~shown] = 0
         labels[shown] = state.target
