@@ -28,6 +28,7 @@ from objnav_env.evaluation import (
     write_results,
 )
 from objnav_env.mapping.aggregators.methods import PAPER_ROWS, MethodSpec
+from objnav_env.mapping.aggregators.tuned import TUNINGS
 from objnav_env.perception import PERCEPTION
 
 
@@ -47,6 +48,13 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description="Evaluate a policy on ObjNav episodes.")
     parser.add_argument("--env-id", default="ObjNav-v0", choices=objnav_env.ENV_IDS, help="registered env ID")
     parser.add_argument("--policy", default="shortest_path", help=f"one of {', '.join(POLICIES.names())}")
+    parser.add_argument(
+        "--tuning",
+        choices=TUNINGS,
+        default="shortest_path",
+        help="the methods' tuned parameters: shortest_path (the paper's, tuned with the expert; default) or search "
+        "(tuned with the uncertainty-aware frontier explorer, for searching policies)",
+    )
     parser.add_argument("--checkpoint", help="--policy ppo: shipped checkpoint name or .zip path (default ppo_gt)")
     parser.add_argument("--perception", default="gt", help="perception model name (default gt)")
     parser.add_argument("--aggregator", default="ground_truth", help="one method (default ground_truth)")
@@ -90,7 +98,9 @@ def main(argv: list[str] | None = None) -> None:
     if args.checkpoint and args.policy != "ppo":
         parser.error("--checkpoint goes with --policy ppo")
     task = {k: v for k, v in (("found_radius", args.found_radius), ("max_steps", args.max_steps)) if v is not None}
-    options = {"task": task} if task else {}
+    options: dict = {"task": task} if task else {}
+    if args.tuning != "shortest_path":
+        options["tuning"] = args.tuning
     if args.aggregators:
         specs = parse_methods(args.aggregators, perception.provides_probabilities)
     else:

@@ -86,6 +86,7 @@ class PPOPolicy:
     """
 
     perception_independent = False
+    default_checkpoint = DEFAULT_CHECKPOINT
 
     def __init__(self, env: gym.Env, checkpoint: str | Path = DEFAULT_CHECKPOINT, deterministic: bool = True) -> None:
         zip_path, _ = checkpoint_files(checkpoint)

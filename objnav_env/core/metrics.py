@@ -60,12 +60,20 @@ SUMMARY_COLUMNS: dict[str, tuple[str, float]] = {
 }
 
 
+#: Columns that also get their standard error over episodes (``SR_se``, ``SPL_se``).
+STANDARD_ERRORS = ("SR", "SPL")
+
+
 def summarize(episodes: Iterable[Mapping[str, float]]) -> dict[str, float]:
-    """Average per-episode metrics into a table row (rates and SPL in percent, DTG in metres)."""
+    """Average per-episode metrics into a table row (rates and SPL in percent, DTG in metres),
+    with the standard error of the mean of SR and SPL (``SR_se``, ``SPL_se``, same units)."""
     records = list(episodes)
     row: dict[str, float] = {"episodes": len(records)}
     for column, (key, scale) in SUMMARY_COLUMNS.items():
         values = np.array([r[key] for r in records if key in r], dtype=np.float64)
         values = values[np.isfinite(values)]
         row[column] = round(float(values.mean()) * scale, 2) if len(values) else float("nan")
+        if column in STANDARD_ERRORS:
+            se = float(values.std(ddof=1) / np.sqrt(len(values))) * scale if len(values) > 1 else float("nan")
+            row[f"{column}_se"] = round(se, 2)
     return row

@@ -10,6 +10,7 @@ from typing import Any
 from objnav_env.core.validation import did_you_mean
 from objnav_env.envs.observations import OBSERVATIONS
 from objnav_env.mapping.aggregators.methods import MethodSpec
+from objnav_env.mapping.aggregators.tuned import TUNINGS
 from objnav_env.mapping.egomaps import EgoMapConfig
 from objnav_env.perception import PERCEPTION
 from objnav_env.scene.dataset.library import SPLITS
@@ -42,6 +43,9 @@ class EnvConfig:
             method's default; only methods that have one accept a value).
         aggregator_params: parameter overrides for the aggregator (default: the values
             tuned for this perception model, see ``objnav_env.pipelines.tune_methods``).
+        tuning: which tuned parameters: "shortest_path" (the paper's, tuned with the
+            expert) or "search" (tuned with the uncertainty-aware frontier explorer; methods
+            not tuned for search use their shortest-path values).
         observation: observation type, "camera" (Habitat sensors) or "ego_maps" (map crops
             for learned policies; see ``objnav_env.envs.observations``).
         ego_maps: crop settings of the "ego_maps" observation.
@@ -62,6 +66,7 @@ class EnvConfig:
     calibrated: bool = True
     uncertainty_found: bool | None = None
     aggregator_params: Mapping[str, Any] | None = None
+    tuning: str = "shortest_path"
     observation: str = "camera"
     ego_maps: EgoMapConfig = field(default_factory=EgoMapConfig)
     dataset_dir: str | None = None
@@ -72,6 +77,7 @@ class EnvConfig:
     def __post_init__(self) -> None:
         _check_choice("split", self.split, SPLITS)
         _check_choice("renderer", self.renderer, RENDERER_NAMES)
+        _check_choice("tuning", self.tuning, TUNINGS)
         PERCEPTION.get(self.perception)
         if self.aggregator_params is not None and not isinstance(self.aggregator_params, Mapping):
             raise ValueError(f"aggregator_params must be a dict of parameter values, got {self.aggregator_params!r}")

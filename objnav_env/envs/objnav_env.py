@@ -126,7 +126,7 @@ class ObjNavEnv(gym.Env, EzPickle):
                 f"aggregator {config.aggregator!r} needs class probabilities, which perception "
                 f"{config.perception!r} does not provide (label-only methods: latest, hits_views, skill_fusion)"
             )
-        aggregator = build_aggregator(config.method, config.perception, config.aggregator_params)
+        aggregator = build_aggregator(config.method, config.perception, config.aggregator_params, tuning=config.tuning)
         if not aggregator.needs_probabilities:
             stream = "labels"
         else:

@@ -117,7 +117,7 @@ def run_job(
     if job.shared:
         env = shared_env(job.env_id, split=job.split, perception=job.perception, **job.env_options)
         try:
-            rows = [MethodMap.build(spec, job.perception) for spec in job.specs]
+            rows = [MethodMap.build(spec, job.perception, tuning=job.env_options.get("tuning", "shortest_path")) for spec in job.specs]
             policy = POLICIES.build(job.policy, env=env, **job.policy_kwargs)
             return evaluate_shared(env, policy, rows, job.episodes, progress, job.description, on_episode_end, job.protocol)
         finally:
@@ -208,8 +208,10 @@ def result_table(jobs: Sequence[EvalJob], records: dict[str, list[dict[str, Any]
     """One table row per method configuration, in the order the jobs list them."""
     specs = list(dict.fromkeys(spec for job in jobs for spec in job.specs))
     job = jobs[0]
+    checkpoint = str(job.policy_kwargs.get("checkpoint") or getattr(POLICIES.get(job.policy), "default_checkpoint", ""))
+    tuning = job.env_options.get("tuning", "shortest_path")
     return [
-        row_labels(job.policy, spec.perception_of(job.perception), spec, job.protocol) | summarize(records[spec.key])
+        row_labels(job.policy, spec.perception_of(job.perception), spec, job.protocol, checkpoint, tuning) | summarize(records[spec.key])
         for spec in specs
     ]
 

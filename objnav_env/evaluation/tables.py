@@ -14,14 +14,30 @@ from objnav_env.mapping.aggregators.methods import MethodSpec
 TABLE_COLUMNS = ("policy", "perception", "aggregator", "episodes", "SR", "FPR", "FNR", "FP", "FN", "SPL", "SoftSPL", "DTG")
 
 #: The paper's table layout (method, ablation switches, metrics).
-PAPER_COLUMNS = ("policy", "method", "perception", "calibrated", "uncertainty_found", "protocol", "episodes", "SR", "FPR", "FNR", "FP", "FN", "SPL")
+PAPER_COLUMNS = (
+    "policy", "checkpoint", "method", "perception", "calibrated", "uncertainty_found", "protocol", "episodes",
+    "SR", "SR_se", "FPR", "FNR", "FP", "FN", "SPL",
+)
 
 
-def row_labels(policy: str, perception: str, spec: MethodSpec, protocol: str = "until_found") -> dict[str, Any]:
+def row_labels(
+    policy: str,
+    perception: str,
+    spec: MethodSpec,
+    protocol: str = "until_found",
+    checkpoint: str = "",
+    tuning: str = "shortest_path",
+) -> dict[str, Any]:
     """The identifying columns of a result row for one method configuration scored by
-    ``protocol`` (rows of different protocols never mix)."""
+    ``protocol`` (rows of different protocols, checkpoints or tunings never mix).
+
+    Args:
+        checkpoint: the learned policy's checkpoint ("" for policies without one).
+        tuning: the aggregator's tuned-parameter profile.
+    """
     return {
         "policy": policy,
+        "checkpoint": checkpoint,
         "perception": perception,
         "aggregator": spec.aggregator,
         "method": spec.key,
@@ -29,6 +45,7 @@ def row_labels(policy: str, perception: str, spec: MethodSpec, protocol: str = "
         "uncertainty_found": bool(spec.uncertainty_found),
         "weighting": spec.weighting,
         "protocol": protocol,
+        "tuning": tuning,
     }
 
 

@@ -82,12 +82,17 @@ class MethodMap:
 
     @classmethod
     def build(
-        cls, spec: MethodSpec, perception: str, overrides: Mapping[str, Any] | None = None, key: str | None = None
+        cls,
+        spec: MethodSpec,
+        perception: str,
+        overrides: Mapping[str, Any] | None = None,
+        key: str | None = None,
+        tuning: str = "shortest_path",
     ) -> MethodMap:
-        """The map of ``spec`` driven by perception model ``perception`` (tuned parameters,
-        with ``overrides``)."""
+        """The map of ``spec`` driven by perception model ``perception`` (parameters of the
+        ``tuning`` profile, with ``overrides``)."""
         reported = spec.perception_of(perception)
-        aggregator = build_aggregator(spec, reported, overrides)
+        aggregator = build_aggregator(spec, reported, overrides, tuning=tuning)
         return cls(key or spec.key, aggregator, stream_of(spec), spec, reported)
 
     def reset(self, grid: MapGrid, target: int, boxes: Mapping[int, Box], task: ObjectNavTask) -> None:

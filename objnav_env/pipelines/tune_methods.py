@@ -11,8 +11,17 @@ TPE's random start-up; the rest are proposed with the constant-liar strategy.
 The best parameters are written to ``objnav_env/mapping/aggregators/tuned/<perception>.json``
 (with every trial), where the env and ``evaluate.py`` read them as defaults.
 
-Example:
+With ``--policy frontier_verify`` (any policy whose path depends on the map) the objective
+is that policy's SR on the training episodes instead: the ``search`` tuning profile, written
+to ``tuned/<perception>.search.json`` and used with ``tuning="search"`` (``evaluate.py
+--tuning search``). A searching policy sees far more of the apartment than the expert's
+short path to the goal, so it meets far more look-alikes; every trial is its own rollout
+(the trajectory depends on the map), so it costs ``episodes`` full episodes per trial.
+
+Examples:
     python -m objnav_env.pipelines.tune_methods --perception seg_rgbd
+    python -m objnav_env.pipelines.tune_methods --perception seg_rgbd --policy frontier_verify \
+        --methods weighted_averaging --trials 8 --episodes 16
 """
 
 from __future__ import annotations
@@ -27,7 +36,11 @@ from typing import Any
 
 import numpy as np
 
+import gymnasium as gym
+
 from objnav_env.agents import POLICIES
+from objnav_env.evaluation.jobs import method_env_kwargs
+from objnav_env.evaluation.rollout import run_episodes
 from objnav_env.evaluation.shared import evaluate_shared, shared_env
 from objnav_env.mapping.aggregators.methods import PAPER_ROWS, MethodSpec
 from objnav_env.mapping.aggregators.tuned import tuned_path
@@ -112,6 +125,43 @@ def tune(
     }
 
 
+def tune_for_policy(
+    perception: str,
+    specs: Sequence[MethodSpec],
+    policy: str,
+    trials: int = 8,
+    episodes: int = 16,
+    max_steps: int = 300,
+    seed: int = 0,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Tune for a policy whose path depends on the map: one rollout per trial and episode;
+    returns ``{spec.key: {"params", "SR", "history"}}``."""
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    results = {}
+    for number, spec in enumerate(specs):
+        sampler = optuna.samplers.TPESampler(seed=seed + number, n_startup_trials=min(10, max(trials // 2, 1)))
+        study = optuna.create_study(direction="maximize", sampler=sampler)
+        history = []
+        for index in range(trials):
+            trial = study.ask()
+            params = suggest(trial, search_space(spec))
+            kwargs = method_env_kwargs(spec, perception)
+            kwargs["aggregator_params"] = {**kwargs.get("aggregator_params", {}), **params}
+            env = gym.make("objnav_env:ObjNav-v0", split="train", task={"max_steps": max_steps}, **kwargs)
+            indices = spread(episodes, len(env.unwrapped.episodes.episodes), offset=0.5)
+            description = f"tune {perception} {spec.key} with {policy}, trial {index + 1}/{trials}"
+            records = run_episodes(env, POLICIES.build(policy, env=env), indices, description, progress)
+            env.close()
+            sr = 100.0 * float(np.mean([r["success"] for r in records]))
+            study.tell(trial, sr)
+            history.append({"params": params, "SR": round(sr, 2)})
+        results[spec.key] = {"params": study.best_params, "SR": round(study.best_value, 2), "history": history}
+    return results
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--perception", required=True, help="perception model to tune for")
@@ -121,7 +171,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--episodes", type=int, default=30, help="training episodes per trial (default 30)")
     parser.add_argument("--max-steps", type=int, default=300, help="step limit while tuning (default 300)")
     parser.add_argument("--seed", type=int, default=0, help="sampler seed (default 0)")
-    parser.add_argument("--out", type=Path, help="output file (default: the shipped tuned/<perception>.json)")
+    parser.add_argument(
+        "--policy", default="shortest_path",
+        help="whose success is the objective (default shortest_path; another policy, e.g. frontier_verify, tunes the "
+        "search profile: one rollout per trial)",
+    )
+    parser.add_argument(
+        "--out", type=Path,
+        help="output file (default: the shipped tuned/<perception>.json, tuned/<perception>.search.json for --policy)",
+    )
     parser.add_argument(
         "--until-found", action="store_true",
         help="score trials by the env's rule (first found decision) instead of the released arrival protocol",
@@ -133,17 +191,25 @@ def main(argv: list[str] | None = None) -> None:
     specs = [s for s in candidates if search_space(s) and not (labels_only and s.uses_probabilities)]
     if not specs:
         raise SystemExit(f"nothing to tune for {args.perception!r} among {[s.key for s in candidates]}")
+    POLICIES.get(args.policy)
     start = time.time()
-    protocol = "until_found" if args.until_found else "arrival"
-    results = tune(
-        args.perception, specs, args.trials, args.batch, args.episodes, args.max_steps, args.seed, not args.no_progress, protocol
-    )
-    out = args.out or tuned_path(args.perception)
+    expert = args.policy == "shortest_path"
+    protocol = ("until_found" if args.until_found else "arrival") if expert else "until_found"
+    if expert:
+        results = tune(
+            args.perception, specs, args.trials, args.batch, args.episodes, args.max_steps, args.seed, not args.no_progress, protocol
+        )
+    else:
+        results = tune_for_policy(
+            args.perception, specs, args.policy, args.trials, args.episodes, args.max_steps, args.seed, not args.no_progress
+        )
+    out = args.out or tuned_path(args.perception, tuning="shortest_path" if expert else "search")
     previous = json.loads(out.read_text()).get("rows", {}) if out.is_file() else {}
     document = {
         "perception": args.perception,
         "command": "python -m objnav_env.pipelines.tune_methods " + " ".join(argv if argv is not None else sys.argv[1:]),
-        "objective": f"SR (%) of the shortest-path expert on {args.episodes} training episodes, max {args.max_steps} steps",
+        "objective": f"SR (%) of the {args.policy} policy on {args.episodes} training episodes, max {args.max_steps} steps",
+        "policy": args.policy,
         "protocol": protocol,
         "trials": args.trials,
         "seconds": round(time.time() - start, 1),

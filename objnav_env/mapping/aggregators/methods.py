@@ -125,7 +125,9 @@ PAPER_ROWS: tuple[MethodSpec, ...] = (
 
 
 def _tuned_fix(path: Path) -> str:
-    return f"regenerate it with `python -m objnav_env.pipelines.tune_methods --perception {path.stem}`"
+    perception, _, tuning = path.stem.partition(".")
+    policy = " --policy frontier_verify" if tuning == "search" else ""
+    return f"regenerate it with `python -m objnav_env.pipelines.tune_methods --perception {perception}{policy}`"
 
 
 def _load_tuned(path: Path) -> Mapping[str, Any]:
@@ -149,11 +151,24 @@ def _load_tuned_version(path: Path, stamp: tuple[int, int]) -> Mapping[str, Any]
         raise ValueError(f"tuned parameters {path} are corrupt ({error}); {fix}") from None
 
 
-def tuned_params(perception: str, spec: MethodSpec, folder: Path | None = None) -> dict[str, Any]:
-    """The stored tuned parameters of ``spec`` for ``perception`` ({} when none are stored)."""
-    rows = _load_tuned(tuned_path(perception, folder))
-    entry = rows.get(spec.key)
+def tuned_params(perception: str, spec: MethodSpec, folder: Path | None = None, tuning: str = "shortest_path") -> dict[str, Any]:
+    """The stored tuned parameters of ``spec`` for ``perception`` ({} when none are stored).
+
+    A method without a row in the ``search`` profile's file falls back to its
+    ``shortest_path`` row.
+    """
+    entry = _load_tuned(tuned_path(perception, folder, tuning)).get(spec.key)
+    if entry is None and tuning != "shortest_path":
+        entry = _load_tuned(tuned_path(perception, folder)).get(spec.key)
     return dict(entry["params"]) if entry else {}
+
+
+def tuned_source(perception: str, spec: MethodSpec, folder: Path | None = None, tuning: str = "shortest_path") -> str:
+    """Which profile ``spec``'s parameters come from ("" when only defaults apply)."""
+    for profile in dict.fromkeys((tuning, "shortest_path")):
+        if spec.key in _load_tuned(tuned_path(perception, folder, profile)):
+            return profile
+    return ""
 
 
 def build_aggregator(
@@ -161,16 +176,18 @@ def build_aggregator(
     perception: str,
     overrides: Mapping[str, Any] | None = None,
     folder: Path | None = None,
+    tuning: str = "shortest_path",
 ) -> MapAggregator:
     """The aggregator of ``spec`` with the tuned parameters for ``perception``.
 
-    Parameters come from, in increasing priority: the method's defaults, the tuned file,
-    the spec's switches, ``overrides``.
+    Parameters come from, in increasing priority: the method's defaults, the tuned file of
+    the ``tuning`` profile (see :data:`~objnav_env.mapping.aggregators.tuned.TUNINGS`), the
+    spec's switches, ``overrides``.
 
     Raises:
         ValueError: unknown or out-of-range parameters, or Stubborn without a classifier.
     """
-    tuned = tuned_params(perception, spec, folder)
+    tuned = tuned_params(perception, spec, folder, tuning)
     own = {**spec.spec_params(), **dict(overrides or {})}
     params = {**tuned, **own}
     if spec.aggregator == "stubborn" and not params.get("classifier"):
@@ -186,7 +203,7 @@ def build_aggregator(
     except ValueError as error:
         without_tuned = {k: v for k, v in params.items() if k not in tuned or k in own}
         if tuned and _builds(spec.aggregator, without_tuned):  # the stored values are at fault
-            path = tuned_path(perception, folder)
+            path = tuned_path(perception, folder, tuned_source(perception, spec, folder, tuning) or tuning)
             raise ValueError(f"tuned parameters {path}, row {spec.key!r}: {error}; {_tuned_fix(path)}") from None
         raise
 

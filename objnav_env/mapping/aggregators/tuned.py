@@ -12,10 +12,19 @@ from pathlib import Path
 #: The folder of shipped tuned parameters and Stubborn classifiers.
 TUNED_DIR = Path(__file__).parent / "tuned"
 
+#: Tuning profiles: which policy's success the parameters were tuned for. ``shortest_path``
+#: (the paper's: the expert, released arrival protocol) in ``<perception>.json``;
+#: ``search`` (the uncertainty-aware frontier explorer, which searches the whole
+#: apartment and so passes many more look-alikes) in ``<perception>.search.json``.
+TUNINGS = ("shortest_path", "search")
 
-def tuned_path(perception: str, folder: Path | None = None) -> Path:
-    """The tuned-parameter file of a perception model."""
-    return (folder or TUNED_DIR) / f"{perception}.json"
+
+def tuned_path(perception: str, folder: Path | None = None, tuning: str = "shortest_path") -> Path:
+    """The tuned-parameter file of a perception model for a tuning profile."""
+    if tuning not in TUNINGS:
+        raise ValueError(f"unknown tuning {tuning!r}; known: {', '.join(TUNINGS)}")
+    suffix = "" if tuning == "shortest_path" else f".{tuning}"
+    return (folder or TUNED_DIR) / f"{perception}{suffix}.json"
 
 
 def classifier_path(name: str) -> Path:
