@@ -37,13 +37,13 @@ def row_labels(
     """
     return {
         "policy": policy,
-        "checkpoint": checkpoint,
         "perception": perception,
         "aggregator": spec.aggregator,
         "method": spec.key,
         "calibrated": spec.calibrated,
         "uncertainty_found": bool(spec.uncertainty_found),
         "weighting": spec.weighting,
+        "checkpoint": checkpoint,
         "protocol": protocol,
         "tuning": tuning,
     }

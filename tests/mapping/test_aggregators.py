@@ -293,3 +293,18 @@ def test_build_aggregator_layers_defaults_tuned_values_spec_and_overrides(tmp_pa
         build_aggregator(spec, "broken", folder=tmp_path)
     with pytest.raises(ValueError, match="no Stubborn classifier"):
         build_aggregator(MethodSpec("stubborn"), "no_such_model", folder=tmp_path)
+
+
+def test_search_tuning_profile_reads_its_own_file_and_falls_back_to_the_shortest_path_one(tmp_path):
+    rows = {"averaging": {"params": {"max_uncertainty": 0.6}}, "log_odds": {"params": {"max_uncertainty": 0.5}}}
+    (tmp_path / "mymodel.json").write_text(json.dumps({"rows": rows}))
+    (tmp_path / "mymodel.search.json").write_text(json.dumps({"rows": {"averaging": {"params": {"max_uncertainty": 0.2}}}}))
+    averaging, log_odds = MethodSpec("averaging"), MethodSpec("log_odds")
+    assert build_aggregator(averaging, "mymodel", folder=tmp_path).params.max_uncertainty == 0.6
+    assert build_aggregator(averaging, "mymodel", folder=tmp_path, tuning="search").params.max_uncertainty == 0.2
+    assert build_aggregator(log_odds, "mymodel", folder=tmp_path, tuning="search").params.max_uncertainty == 0.5
+    (tmp_path / "mymodel.search.json").write_text(json.dumps({"rows": {"averaging": {"params": {"max_uncertainty": 7}}}}))
+    with pytest.raises(ValueError, match=r"mymodel\.search\.json.*--policy frontier_verify"):
+        build_aggregator(averaging, "mymodel", folder=tmp_path, tuning="search")
+    with pytest.raises(ValueError, match="unknown tuning"):
+        build_aggregator(averaging, "mymodel", folder=tmp_path, tuning="greedy")
