@@ -1,7 +1,10 @@
 """Imitation warm start for PPO (the PIRLNav recipe: imitate first, then reinforce).
 
-The teacher is the frontier explorer (:mod:`objnav_env.agents.frontier_explorer`): not privileged, its action is
-a function of the same map the ego crops are made of, so a policy can learn it from them.
+The teacher is a frontier explorer (:mod:`objnav_env.agents.frontier_explorer`; ``--teacher``
+``frontier`` or the uncertainty-aware ``frontier_verify``): not privileged, its action is a
+function of the same map the ego crops are made of, so a policy can learn it from them.
+``collect --perception/--aggregator/--tuning`` collect where perception makes mistakes
+while the settings (the observation) stay those of the policy being trained.
 
 ``collect`` runs teacher episodes on training scenes and stores the ``ego_maps``
 observations, the teacher's actions and the discounted returns; with ``--student`` it is
@@ -13,6 +16,12 @@ and its value head to the returns, and saves it as an SB3 checkpoint that ``trai
 Examples:
     python -m objnav_env.pipelines.ppo_imitation collect --episodes 0:300 --out data/bc/teacher_0.npz
     python -m objnav_env.pipelines.ppo_imitation pretrain --data data/bc/*.npz --out runs/ppo/bc.zip
+
+``pretrain --widen CHECKPOINT`` starts from a trained policy with fewer input channels or
+task values (``ppo_gt`` for the belief observation): its weights are copied where the inputs
+match (channels by name, ``target`` onto ``accepted``; task values by position) and the new
+inputs start at zero weight, so the widened policy acts exactly like the old one until the
+new inputs carry something.
 """
 
 from __future__ import annotations
@@ -83,13 +92,20 @@ def collect(
     beta: float = 0.5,
     seed: int = 0,
     progress: bool = True,
+    teacher: str = "frontier",
+    env_overrides: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """Roll out teacher (or DAgger) episodes on the training split and save the samples."""
-    kwargs = settings.env_kwargs()
+    """Roll out teacher (or DAgger) episodes on the training split and save the samples.
+
+    Args:
+        env_overrides: ``gymnasium.make`` options replacing the settings' (perception,
+            aggregator, tuning) while collecting.
+    """
+    kwargs = {**settings.env_kwargs(), **dict(env_overrides or {})}
     kwargs["task"] = {**kwargs.get("task", {}), "max_steps": max_steps}
     env = gym.make(f"objnav_env:{settings.env_id}", split="train", **kwargs)
     model = load_ppo(student, device="cpu") if student is not None else None
-    policy = DaggerPolicy(POLICIES.build("frontier", env=env), model, beta, np.random.default_rng(seed))
+    policy = DaggerPolicy(POLICIES.build(teacher, env=env), model, beta, np.random.default_rng(seed))
     buffers: dict[str, list[np.ndarray]] = {k: [] for k in ("local", "global", "task", "action", "return", "episode")}
     gamma = settings.gamma
     successes = []
@@ -115,7 +131,8 @@ def collect(
     out.parent.mkdir(parents=True, exist_ok=True)
     np.savez_compressed(out, **arrays)
     summary = {"samples": len(arrays["action"]), "episodes": len(successes), "success_rate": float(np.mean(successes))}
-    out.with_suffix(".json").write_text(json.dumps({**summary, "student": str(student) if student else None, "beta": beta}))
+    labels = {"student": str(student) if student else None, "beta": beta, "teacher": teacher, "env_overrides": env_overrides or {}}
+    out.with_suffix(".json").write_text(json.dumps({**summary, **labels}))
     return summary
 
 
@@ -133,8 +150,10 @@ def pretrain(
     learning_rate: float = 1e-3,
     init: Path | None = None,
     progress: bool = True,
+    widen: str | Path | None = None,
 ) -> dict[str, float]:
-    """Fit a PPO policy's action mean and value to the samples; save it as an SB3 zip."""
+    """Fit a PPO policy's action mean and value to the samples; save it as an SB3 zip
+    (starting from ``init``, or from ``widen``'s weights on a wider observation)."""
     import torch
     from torch.nn import functional as F
 
@@ -145,6 +164,8 @@ def pretrain(
         model = load_ppo(init, env=env, device="cpu")
     else:
         model = make_model(settings, env)
+        if widen is not None:
+            widen_from(model, settings, widen)
     policy = model.policy
     parameters = [p for name, p in policy.named_parameters() if name != "log_std"]
     optimiser = torch.optim.Adam(parameters, lr=learning_rate)
@@ -176,7 +197,45 @@ def pretrain(
     out.parent.mkdir(parents=True, exist_ok=True)
     model.save(out)
     env.close()
-    return {"samples": count, **history[-1]}
+    return {"samples": count, **(history[-1] if history else {})}
+
+
+def widen_from(model: Any, settings: PPOSettings, checkpoint: str | Path) -> None:
+    """Copy a narrower checkpoint's weights into ``model`` (see the module docstring)."""
+    import torch
+
+    from objnav_env.agents.ppo.policy import checkpoint_files, required_env_options
+    from objnav_env.mapping.egomaps import EgoMapConfig
+
+    zip_path, _ = checkpoint_files(checkpoint)
+    old = load_ppo(zip_path, device="cpu")
+    old_channels = EgoMapConfig(**required_env_options(checkpoint).get("ego_maps", {})).channels
+    new_channels = EgoMapConfig(**settings.env_options.get("ego_maps", {})).channels
+    assert len(new_channels) == model.observation_space["local"].shape[0], new_channels
+    rename = {"target": "accepted"}
+    channel_map = [(new_channels.index(rename.get(name, name)), index) for index, name in enumerate(old_channels)]
+    source = old.policy.state_dict()
+    target = model.policy.state_dict()
+    copied = 0
+    with torch.no_grad():
+        for name, weights in target.items():
+            if name not in source:
+                continue
+            old_weights = source[name]
+            if old_weights.shape == weights.shape:
+                weights.copy_(old_weights)
+            elif weights.dim() == 4 and old_weights.shape[0] == weights.shape[0]:  # the first convolution: by channel
+                weights.zero_()
+                for new_index, old_index in channel_map:
+                    weights[:, new_index] = old_weights[:, old_index]
+            elif weights.dim() == 2 and old_weights.shape[0] == weights.shape[0] and old_weights.shape[1] < weights.shape[1]:
+                weights.zero_()  # the task MLP: the old values keep their positions, new ones start at zero
+                weights[:, : old_weights.shape[1]] = old_weights
+            else:
+                raise ValueError(f"cannot widen {name}: {tuple(old_weights.shape)} -> {tuple(weights.shape)}")
+            copied += 1
+    model.policy.load_state_dict(target)
+    print(f"widened {copied} tensors from {zip_path.name}: channels {old_channels} -> {new_channels}")
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -189,11 +248,16 @@ def main(argv: list[str] | None = None) -> None:
     c.add_argument("--student", type=Path, help="DAgger: a checkpoint that drives with probability 1 - beta")
     c.add_argument("--beta", type=float, default=0.5)
     c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--teacher", default="frontier", help="teacher policy: frontier (default) or frontier_verify")
+    c.add_argument("--perception", help="collect with this perception model instead of the settings'")
+    c.add_argument("--aggregator", help="collect with this aggregation method instead of the settings'")
+    c.add_argument("--tuning", help="collect with this tuning profile (shortest_path or search)")
     p = commands.add_parser("pretrain", help="fit a PPO policy to collected samples")
     p.add_argument("--data", type=Path, nargs="+", required=True)
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--epochs", type=int, default=8)
     p.add_argument("--init", type=Path, help="continue from this checkpoint")
+    p.add_argument("--widen", help="start from this narrower checkpoint's weights (e.g. ppo_gt for belief maps)")
     for sub in (c, p):
         sub.add_argument("--config", type=Path, help="PPO settings JSON (default: the built-in settings)")
         sub.add_argument("--threads", type=int, default=1)
@@ -205,9 +269,15 @@ def main(argv: list[str] | None = None) -> None:
     settings = PPOSettings.load(args.config) if args.config else PPOSettings()
     started = time.time()
     if args.command == "collect":
-        summary = collect(settings, args.episodes, args.out, args.max_steps, args.student, args.beta, args.seed, not args.no_progress)
+        overrides = {k: getattr(args, k) for k in ("perception", "aggregator", "tuning") if getattr(args, k)}
+        summary = collect(
+            settings, args.episodes, args.out, args.max_steps, args.student, args.beta, args.seed, not args.no_progress,
+            args.teacher, overrides,
+        )
     else:
-        summary = pretrain(settings, args.data, args.out, args.epochs, init=args.init, progress=not args.no_progress)
+        if args.init and args.widen:
+            parser.error("--init and --widen exclude each other")
+        summary = pretrain(settings, args.data, args.out, args.epochs, init=args.init, progress=not args.no_progress, widen=args.widen)
     print(json.dumps({**summary, "seconds": round(time.time() - started, 1)}))
     sys.stdout.flush()
 
