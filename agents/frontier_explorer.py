@@ -55,6 +55,11 @@ class FrontierExplorer:
     def reset(self) -> None:
         self.planner.reset()
 
+    def episode_summary(self) -> dict[str, int]:
+        """The planner's counts over the episode (the verifying planner's candidates), or {}."""
+        summary = getattr(self.planner, "summary", None)
+        return summary() if callable(summary) else {}
+
     def act(self, observation: dict[str, Any]) -> Any:
         del observation  # reads the env's map, which is what the observation is made from
         env = self.env

@@ -92,7 +92,8 @@ def episode_record(info: dict[str, Any]) -> dict[str, Any]:
 
 
 def run_episode(env: gym.Env, policy: Policy, episode_index: int, video: Path | None = None) -> dict[str, Any]:
-    """Run one episode by index to its end; returns :func:`episode_record`.
+    """Run one episode by index to its end; returns :func:`episode_record`, plus the
+    policy's ``episode_summary()`` where it has one.
 
     Args:
         env: an ObjNav env (wrappers allowed).
@@ -106,7 +107,11 @@ def run_episode(env: gym.Env, policy: Policy, episode_index: int, video: Path | 
             frames.append(env.render())
     if video is not None:
         write_video(frames, video)
-    return episode_record(step.info)
+    record = episode_record(step.info)
+    summary = getattr(policy, "episode_summary", None)
+    if callable(summary):  # what the policy itself knows about the episode (e.g. verified candidates)
+        record.update(summary())
+    return record
 
 
 def run_episodes(

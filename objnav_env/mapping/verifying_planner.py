@@ -132,6 +132,16 @@ class VerifyingPlanner:
         self._focus: _Focus | None = None
         self.log: list[CandidateRecord] = []
 
+    def summary(self) -> dict[str, int]:
+        """Counts over the episode: candidates verified, and how each verification ended
+        (``candidates``, ``verified_accepted``, ``verified_vanished``, ``gave_up_budget``,
+        ``gave_up_viewpoints``, ``verifying_at_end``) and the steps spent verifying."""
+        counts = {"candidates": len(self.log), "verify_steps": sum(record.steps for record in self.log)}
+        names = {"accepted": "verified_accepted", "vanished": "verified_vanished", "budget": "gave_up_budget", "viewpoints": "gave_up_viewpoints", "": "verifying_at_end"}
+        for outcome, name in names.items():
+            counts[name] = sum(record.outcome == outcome for record in self.log)
+        return counts
+
     @property
     def dismissed(self) -> np.ndarray | None:
         """(H, W) bool cells whose target evidence was given up (None before the first step)."""

@@ -105,3 +105,13 @@ def test_the_verifying_planner_needs_the_belief_and_valid_settings():
         planner.step(plain)
     with pytest.raises(ValueError, match="budget_steps"):
         VerifyConfig(budget_steps=0)
+
+
+def test_the_summary_counts_how_each_verification_ended():
+    planner = planner_after_look_around(budget_steps=2)
+    candidate = blob(6.0, 4.0)
+    for _ in range(4):
+        planner.step(view(Pose2D(2.0, 4.0, 0.0), candidate=candidate))
+    summary = planner.summary()
+    assert summary["candidates"] == 1 and summary["gave_up_budget"] == 1 and summary["verify_steps"] == 3
+    assert summary["verified_accepted"] == summary["verifying_at_end"] == 0
