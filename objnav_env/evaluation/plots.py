@@ -62,6 +62,45 @@ def plot_perception_gap(rows: Sequence[dict[str, Any]], path: Path, metric: str 
     plt.close(fig)
 
 
+def policy_label(row: dict[str, Any]) -> str:
+    """A result row's policy as a figure label: the policy, its checkpoint, its tuning."""
+    label = row.get("checkpoint") or row["policy"]
+    if row.get("tuning", "shortest_path") != "shortest_path":
+        label += f"\n({row['tuning']} tuning)"
+    return label
+
+
+def plot_policy_gap(rows: Sequence[dict[str, Any]], path: Path, perception: str, metric: str = "SR") -> None:
+    """Fig. 1 for searching policies: per policy (checkpoint, tuning), ``metric`` with
+    ground-truth semantics, the one-step map and the aggregated map of ``perception``, with
+    standard-error bars where the rows carry them (``<metric>_se``)."""
+    plt = _pyplot()
+    policies = list(dict.fromkeys(policy_label(r) for r in rows if r["perception"] == perception))
+    if not policies:
+        raise ValueError(f"no rows with perception {perception!r} to plot")
+    bars = [("ground-truth semantics", "gt", ("ground_truth",))] + [(label, perception, keys) for label, keys in GAP_BARS]
+    lookup = {(policy_label(r), r["perception"], r["method"]): r for r in rows}
+    fig, ax = plt.subplots(figsize=(2.5 + 1.6 * len(policies), 3.6))
+    width = 0.8 / len(bars)
+    x = np.arange(len(policies))
+    for i, (label, model, keys) in enumerate(bars):
+        found = [next((lookup[(p, model, k)] for k in keys if (p, model, k) in lookup), None) for p in policies]
+        values = [np.nan if r is None else r[metric] for r in found]
+        errors = [0.0 if r is None else r.get(f"{metric}_se", 0.0) for r in found]
+        color = "0.6" if model == "gt" else None
+        drawn = ax.bar(x + i * width, values, width, yerr=errors, capsize=2, label=label, color=color)
+        ax.bar_label(drawn, fmt="%.0f", fontsize=7, padding=2)
+    ax.set_xticks(x + width * (len(bars) - 1) / 2, policies, fontsize=8)
+    ax.set_ylabel(f"{metric} (%)")
+    ax.set_ylim(0, 118)
+    ax.legend(fontsize=7, loc="upper center", ncol=3, frameon=False)
+    ax.set_title(f"Searching policies with {perception}: ground truth, one-step and aggregated maps", fontsize=9)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def plot_map_triptych(
     truth_labels: np.ndarray,
     labels: np.ndarray,
@@ -115,9 +154,13 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("results", nargs="+", type=Path, help="evaluate.py --out JSON files")
     parser.add_argument("--out", type=Path, required=True, help="PNG to write")
     parser.add_argument("--metric", default="SR", help="column to plot (default SR)")
+    parser.add_argument("--policies", metavar="PERCEPTION", help="draw the searching policies' chart for this perception model instead")
     args = parser.parse_args(argv)
     rows = [row for path in args.results for row in json.loads(path.read_text())["rows"]]
-    plot_perception_gap(rows, args.out, args.metric)
+    if args.policies:
+        plot_policy_gap(rows, args.out, args.policies, args.metric)
+    else:
+        plot_perception_gap(rows, args.out, args.metric)
     print(f"wrote {args.out}")
 
 

@@ -1,0 +1,34 @@
+"""The figures drawn from result rows."""
+
+from __future__ import annotations
+
+import pytest
+
+from objnav_env.evaluation.plots import main, plot_policy_gap, policy_label
+
+
+def rows_for(policy: str, checkpoint: str = "", tuning: str = "shortest_path") -> list[dict]:
+    labels = {"policy": policy, "checkpoint": checkpoint, "tuning": tuning}
+    return [
+        {**labels, "perception": "gt", "method": "ground_truth", "SR": 90.0, "SR_se": 3.0},
+        {**labels, "perception": "seg_rgbd", "method": "latest", "SR": 5.0, "SR_se": 2.0},
+        {**labels, "perception": "seg_rgbd", "method": "weighted_averaging", "SR": 40.0, "SR_se": 5.0},
+    ]
+
+
+def test_policy_labels_name_the_checkpoint_and_a_non_default_tuning():
+    assert policy_label(rows_for("frontier")[0]) == "frontier"
+    assert policy_label(rows_for("ppo", "ppo_belief", "search")[0]) == "ppo_belief\n(search tuning)"
+
+
+def test_policy_gap_chart_is_written_from_rows_and_files(tmp_path):
+    import json
+
+    rows = rows_for("frontier") + rows_for("frontier_verify", tuning="search") + rows_for("ppo", "ppo_gt")
+    plot_policy_gap(rows, tmp_path / "gap.png", "seg_rgbd")
+    assert (tmp_path / "gap.png").stat().st_size > 10_000
+    with pytest.raises(ValueError, match="no rows with perception 'seg_rgb'"):
+        plot_policy_gap(rows, tmp_path / "none.png", "seg_rgb")
+    (tmp_path / "rows.json").write_text(json.dumps({"rows": rows}))
+    main([str(tmp_path / "rows.json"), "--out", str(tmp_path / "cli.png"), "--policies", "seg_rgbd"])
+    assert (tmp_path / "cli.png").is_file()
