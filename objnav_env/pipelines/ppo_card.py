@@ -52,16 +52,18 @@ def write_card(run: Path, name: str, which: str, history: dict[str, Any], final:
     shutil.copy(run / "settings.json", CHECKPOINT_DIR / f"{name}.json")
     curve = json.loads((run / "curve.json").read_text()) if (run / "curve.json").is_file() else []
     if curve:
-        plot_curve(curve, CHECKPOINT_DIR / f"{name}_curve.png", f"{name}: PPO fine-tuning on ground truth")
+        plot_curve(curve, CHECKPOINT_DIR / f"{name}_curve.png", history.get("curve_title", f"{name}: PPO fine-tuning on ground truth"))
     settings = json.loads((run / "settings.json").read_text())
-    hint = bool(settings.get("env_options", {}).get("ego_maps", {}).get("frontier_hint"))
+    ego_maps = settings.get("env_options", {}).get("ego_maps", {})
+    hint = bool(ego_maps.get("frontier_hint"))
     lines = [
         f"# PPO checkpoint `{name}`",
         "",
         "Search policy over ego-centric map crops (`observation=\"ego_maps\"`"
+        + (", showing the aggregator's belief: accepted / candidate / rejected target cells and uncertainty" if ego_maps.get("belief") else "")
         + (", with the frontier planner's waypoint as a hint in the task vector" if hint else "")
         + "), trained with",
-        "ground-truth semantics (`perception=\"gt\"`, `aggregator=\"ground_truth\"`).",
+        history.get("trained_with", "ground-truth semantics (`perception=\"gt\"`, `aggregator=\"ground_truth\"`)") + ".",
         "",
         "## Recipe",
         "",
@@ -77,8 +79,10 @@ def write_card(run: Path, name: str, which: str, history: dict[str, Any], final:
         lines += ["", f"## Learning curve (first {episodes} val episodes, step limit {limit}, deterministic actions)", "", f"![curve]({name}_curve.png)", ""]
         lines += ["| PPO steps | SR | SPL |", "|---|---|---|"] + [f"| {p['steps']} | {p['SR']:.1f} | {p['SPL']:.1f} |" for p in curve]
     if final:
-        lines += ["", "## Final val metrics", "", "| episodes | SR | FPR | FNR | SPL | SoftSPL |", "|---|---|---|---|---|---|"]
-        lines.append(" | ".join(["", str(final["episodes"]), *(f"{final[k]:.1f}" for k in ("SR", "FPR", "FNR", "SPL", "SoftSPL"))]).strip() + " |")
+        lines += ["", "## Final val metrics", "", "| perception | method | episodes | SR | FPR | FNR | SPL | SoftSPL |", "|---|---|---|---|---|---|---|---|"]
+        for row in final.get("rows", [final]):
+            values = (f"{row[k]:.1f}" for k in ("SR", "FPR", "FNR", "SPL", "SoftSPL"))
+            lines.append("| " + " | ".join([row.get("perception", ""), row.get("method", ""), str(row["episodes"]), *values]) + " |")
         lines.append(f"\nCommand: `{final.get('command', '')}`")
     card = CHECKPOINT_DIR / f"{name}.md"
     card.write_text("\n".join(lines) + "\n")
@@ -98,6 +102,8 @@ def main(argv: list[str] | None = None) -> None:
     if args.final:
         data = json.loads(args.final.read_text())
         final = {**data["rows"][0], "command": data.get("command", "")}
+        if len(data["rows"]) > 1:
+            final["rows"] = data["rows"]
     print(f"wrote {write_card(args.run, args.name, args.which, history, final)}")
 
 

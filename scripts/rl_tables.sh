@@ -1,0 +1,30 @@
+#!/bin/bash
+# The RL tables of the uncertainty-aware search (README "RL tables"): every searching policy
+# with seg_rgbd, rows ground_truth / latest / weighted_averaging, shortest-path and search
+# tuning (the paper's RL table keeps its ground-truth, one-step and best rows). Each (policy, tuning) is one evaluate.py call run as Ray tasks (identical results to
+# a local run); results in results/rl/. Set N (episodes, default 200), STEPS (default 500),
+# RAY (default "--ray"; "--ray auto" on a cluster, "" to run locally), PERCEPTION (seg_rgbd).
+# usage: scripts/rl_tables.sh [POLICY_CONFIG ...]   (default: all of them, see CONFIGS)
+set -e
+export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
+cd "$(dirname "$0")/.."
+N=${N:-200}; STEPS=${STEPS:-500}; RAY=${RAY---ray}; PERCEPTION=${PERCEPTION:-seg_rgbd}
+PY=${PY:-python}
+# Policies whose ground-truth row equals another's (no candidates with ground truth; the
+# ground_truth method has no parameters to tune) skip it.
+declare -A CONFIGS=(
+  [frontier]="--policy frontier --aggregators ground_truth,latest,weighted_averaging"
+  [frontier_search]="--policy frontier --tuning search --aggregators weighted_averaging"
+  [frontier_verify]="--policy frontier_verify --tuning search --aggregators weighted_averaging"
+  [ppo_gt]="--policy ppo --checkpoint ppo_gt --aggregators ground_truth,latest,weighted_averaging"
+  [ppo_gt_search]="--policy ppo --checkpoint ppo_gt --tuning search --aggregators weighted_averaging"
+  [ppo_belief]="--policy ppo --checkpoint ppo_belief --tuning search --aggregators ground_truth,latest,weighted_averaging"
+)
+names=("$@"); [ ${#names[@]} -eq 0 ] && names=(frontier frontier_search frontier_verify ppo_gt ppo_gt_search ppo_belief)
+mkdir -p results/rl
+for name in "${names[@]}"; do
+  [ -n "${CONFIGS[$name]}" ] || { echo "unknown config $name; known: ${!CONFIGS[*]}" >&2; exit 2; }
+  # shellcheck disable=SC2086
+  $PY evaluate.py ${CONFIGS[$name]} --perception "$PERCEPTION" \
+      --split val --episodes "$N" --max-steps "$STEPS" $RAY --no-progress --out "results/rl/${name}_${PERCEPTION}.json"
+done

@@ -1,0 +1,32 @@
+"""Shipping a run as a named checkpoint with its card."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+from objnav_env.pipelines import ppo_card
+
+SHIPPED = Path(ppo_card.CHECKPOINT_DIR)
+
+
+def test_card_names_the_belief_observation_the_training_regime_and_every_final_row(tmp_path, monkeypatch):
+    run, out = tmp_path / "run", tmp_path / "checkpoints"
+    run.mkdir()
+    shutil.copy(SHIPPED / "ppo_gt.zip", run / "best.zip")
+    settings = json.loads((SHIPPED / "ppo_gt.json").read_text())
+    settings["env_options"]["ego_maps"]["belief"] = True
+    (run / "settings.json").write_text(json.dumps(settings))
+    (run / "curve.json").write_text(json.dumps([{"steps": 0, "SR": 50.0, "SPL": 40.0}]))
+    monkeypatch.setattr(ppo_card, "CHECKPOINT_DIR", out)
+    history = {"stages": ["imitation"], "cost": {"data": "1 s"}, "trained_with": "learned perception (`seg_rgbd`)"}
+    rows = [
+        {"perception": "gt", "method": "ground_truth", "episodes": 4, "SR": 75.0, "FPR": 0.0, "FNR": 25.0, "SPL": 50.0, "SoftSPL": 60.0},
+        {"perception": "seg_rgbd", "method": "weighted_averaging", "episodes": 4, "SR": 25.0, "FPR": 50.0, "FNR": 25.0, "SPL": 20.0, "SoftSPL": 30.0},
+    ]
+    card = ppo_card.write_card(run, "demo", "best", history, {**rows[0], "rows": rows, "command": "evaluate.py ..."})
+    text = card.read_text()
+    assert "belief" in text and "learned perception (`seg_rgbd`)" in text and "ground-truth semantics" not in text
+    assert "| seg_rgbd | weighted_averaging | 4 | 25.0 |" in text and "| gt | ground_truth | 4 | 75.0 |" in text
+    assert (out / "demo.zip").is_file() and (out / "demo_curve.png").is_file()
