@@ -8,6 +8,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from objnav_env.agents import POLICIES
+from objnav_env.agents.ppo.policy import CHECKPOINT_DIR as SHIPPED_CHECKPOINTS
 from objnav_env.agents.ppo.settings import PPOSettings
 from helpers import TINY_PPO as TINY
 
@@ -129,3 +130,42 @@ def test_critic_warmup_keeps_the_warm_started_actor_fixed(trained, tmp_path):
     assert torch.equal(before.action_net.weight, after.action_net.weight)
     assert not torch.equal(before.value_net.weight, after.value_net.weight)
     assert torch.allclose(after.log_std, torch.full_like(after.log_std, -1.5))
+
+
+def test_widening_ppo_gt_onto_belief_maps_keeps_its_actions_on_ground_truth(tmp_path):
+    """``pretrain --widen``: new inputs start at zero weight, so with ground truth (no
+    candidates, rejected cells or uncertainty) the widened policy acts exactly like the old."""
+    from objnav_env.agents.ppo.policy import CHECKPOINT_DIR, load_ppo
+    from objnav_env.pipelines.ppo_imitation import collect, pretrain
+
+    old_settings = json.loads((CHECKPOINT_DIR / "ppo_gt.json").read_text())
+    ego_maps = {**old_settings["env_options"]["ego_maps"], "belief": True}
+    settings = PPOSettings.from_dict({**old_settings, "env_options": {**old_settings["env_options"], "ego_maps": ego_maps}, "n_envs": 1})
+    collect(settings, "0:1", tmp_path / "t.npz", max_steps=5, progress=False, teacher="frontier_verify")
+    pretrain(settings, [tmp_path / "t.npz"], tmp_path / "wide.zip", epochs=0, progress=False, widen="ppo_gt")
+    old, wide = load_ppo(CHECKPOINT_DIR / "ppo_gt.zip", device="cpu"), load_ppo(tmp_path / "wide.zip", device="cpu")
+    make = lambda maps: gym.make("objnav_env:ObjNav-v0", split="val", observation="ego_maps", ego_maps=maps, task={"max_steps": 30})  # noqa: E731
+    plain_env, belief_env = make(old_settings["env_options"]["ego_maps"]), make(ego_maps)
+    plain, _ = plain_env.reset(seed=0, options={"episode_index": 5})
+    belief, _ = belief_env.reset(seed=0, options={"episode_index": 5})
+    for _ in range(30):
+        action, _ = old.predict(plain, deterministic=True)
+        np.testing.assert_allclose(wide.predict(belief, deterministic=True)[0], action, atol=1e-6)
+        plain, *_ = plain_env.step(action)
+        belief, _, terminated, truncated, _ = belief_env.step(action)
+        if terminated or truncated:
+            break
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in SHIPPED_CHECKPOINTS.glob("*.zip")))
+def test_every_shipped_checkpoint_acts_in_an_env_made_with_its_options(name):
+    from objnav_env.agents.ppo.policy import required_env_options
+
+    env = gym.make("objnav_env:ObjNav-v0", split="val", perception="noisy", aggregator="weighted_averaging", task={"max_steps": 10}, **required_env_options(name))
+    policy = POLICIES.build("ppo", env=env, checkpoint=name)
+    observation, _ = env.reset(seed=0, options={"episode_index": 0})
+    for _ in range(10):
+        observation, _, terminated, truncated, _ = env.step(policy.act(observation))
+        if terminated or truncated:
+            break
+    env.close()
