@@ -1,5 +1,5 @@
 # Quick start: `make eval` (set up + evaluate the expert on val) and `make test`.
-.PHONY: setup eval test test-slow lint-imports dataset bench tables tune
+.PHONY: setup eval test test-slow lint-imports dataset bench tables tune rl-tables
 
 setup:
 	bash scripts/setup.sh
@@ -38,3 +38,8 @@ tables: setup
 tune: setup
 	for m in $(PROB_MODELS); do .venv/bin/python -m objnav_env.pipelines.fit_stubborn --perception $$m || exit 1; done
 	for m in $(PROB_MODELS) detector detector_indomain; do .venv/bin/python -m objnav_env.pipelines.tune_methods --perception $$m || exit 1; done
+
+# The uncertainty-aware search's RL tables (seg_rgbd; every searching policy, both tuning
+# profiles) as Ray tasks; N episodes per row (default 200). See scripts/rl_tables.sh.
+rl-tables: setup
+	PY=.venv/bin/python bash scripts/rl_tables.sh

@@ -257,6 +257,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--epochs", type=int, default=8)
     p.add_argument("--init", type=Path, help="continue from this checkpoint")
+    p.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate (default 1e-3; lower when warm-starting)")
     p.add_argument("--widen", help="start from this narrower checkpoint's weights (e.g. ppo_gt for belief maps)")
     for sub in (c, p):
         sub.add_argument("--config", type=Path, help="PPO settings JSON (default: the built-in settings)")
@@ -277,7 +278,9 @@ def main(argv: list[str] | None = None) -> None:
     else:
         if args.init and args.widen:
             parser.error("--init and --widen exclude each other")
-        summary = pretrain(settings, args.data, args.out, args.epochs, init=args.init, progress=not args.no_progress, widen=args.widen)
+        summary = pretrain(
+            settings, args.data, args.out, args.epochs, learning_rate=args.lr, init=args.init, progress=not args.no_progress, widen=args.widen
+        )
     print(json.dumps({**summary, "seconds": round(time.time() - started, 1)}))
     sys.stdout.flush()
 
