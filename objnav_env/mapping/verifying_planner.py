@@ -6,7 +6,9 @@ by the method's found rule (too uncertain, too few views), so it parks next to t
 the step limit. :class:`VerifyingPlanner` reads the aggregator's
 :class:`~objnav_env.mapping.aggregators.base.Belief` instead and, each step:
 
-1. if any target cell is *accepted*, seeks it (the found decision fires on arrival);
+1. if any target cell is *accepted*, seeks it (the found decision fires on arrival); an
+   accepted target it cannot reach on the current map is set aside for ``budget_steps``
+   steps, so it does not block the rest of the search;
 2. otherwise, if there is a *candidate* (connected target evidence the rule refuses so far,
    of at least ``min_cells`` cells, not given up), *verifies* the nearest one: it drives to
    view points within the found radius of it, faces it for ``dwell_steps`` at each, and
@@ -129,6 +131,8 @@ class VerifyingPlanner:
         self.frontier.reset()
         self._steps = 0
         self._dismissed: np.ndarray | None = None
+        self._unreachable = np.zeros((0, 0), dtype=bool)
+        self._unreachable_since = 0
         self._focus: _Focus | None = None
         self.log: list[CandidateRecord] = []
 
@@ -158,9 +162,20 @@ class VerifyingPlanner:
             return self.frontier.step(view)
         if self._dismissed is None or self._dismissed.shape != belief.accepted.shape:
             self._dismissed = np.zeros(belief.accepted.shape, dtype=bool)
-        if belief.accepted.any():
+            self._unreachable = np.zeros(belief.accepted.shape, dtype=bool)
+        accepted = belief.accepted & ~self._unreachable
+        if accepted.any():
             self._end_focus("accepted")
-            return self.frontier.step(view, target=belief.accepted)
+            plan = self.frontier.step(view, target=accepted)
+            if not plan.look_around and not plan.seeking_target:
+                # No way to within the found radius of it on the current map (boxed in by
+                # furniture, or seen through a gap): set it aside so candidates and frontiers
+                # are not blocked by it, and look again once the map has grown.
+                self._unreachable |= accepted
+                self._unreachable_since = self._steps
+            return plan
+        if self._unreachable.any() and self._steps - self._unreachable_since >= self.verify.budget_steps:
+            self._unreachable[:] = False
         nothing = np.zeros_like(belief.accepted)
         focus = self._choose_focus(view, belief.candidate & ~self._dismissed)
         if focus is None:

@@ -115,3 +115,30 @@ def test_the_summary_counts_how_each_verification_ended():
     summary = planner.summary()
     assert summary["candidates"] == 1 and summary["gave_up_budget"] == 1 and summary["verify_steps"] == 3
     assert summary["verified_accepted"] == summary["verifying_at_end"] == 0
+
+
+def test_an_unreachable_accepted_target_does_not_block_verification():
+    planner = planner_after_look_around(budget_steps=30)
+    occupied, explored = room()
+    boxed = blob(6.0, 6.0)
+    walls = _dilate_box(6.0, 6.0)  # a closed ring of furniture around it
+    candidate = blob(2.0, 6.0)
+    empty = np.zeros(GRID.shape, bool)
+
+    def boxed_view():
+        belief = Belief(boxed, candidate, empty, None)
+        return PlannerView(GRID, occupied | walls | boxed | candidate, explored, boxed | candidate, Pose2D(2.0, 4.0, 0.0), False, ROBOT, 0.9, belief)
+
+    first = planner.step(boxed_view())
+    assert not first.seeking_target  # cannot reach it: the plan explores this step
+    second = planner.step(boxed_view())
+    assert second.verifying and second.waypoint[1] > 4.0  # on to the candidate (+y) instead
+
+
+def _dilate_box(x: float, y: float) -> np.ndarray:
+    ring = np.zeros(GRID.shape, bool)
+    rows, cols = GRID.window((x, y), 1.3)
+    ring[rows, cols] = True
+    inner_rows, inner_cols = GRID.window((x, y), 1.0)
+    ring[inner_rows, inner_cols] = False
+    return ring
