@@ -1,0 +1,49 @@
+"""The README's RL table from evaluate.py result files: every row with its standard error,
+the share of its own ground-truth-to-latest gap a method closes, and the paper's PPO row.
+
+usage: python scripts/rl_table_md.py results/rl/*.json [--model emsanet]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+PAPER = Path(__file__).resolve().parents[2] / "shared/paper/results.json"
+#: Agents whose ground-truth and latest rows are another's: the verifying explorer acts exactly
+#: like the plain one when there are no candidates (ground truth, latest).
+SAME_ANCHORS = {("frontier_verify", ""): ("frontier", "")}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("results", nargs="+", type=Path)
+    parser.add_argument("--model", default="emsanet", help="the paper's model shown beside the rows")
+    parser.add_argument("--paper", type=Path, default=PAPER)
+    args = parser.parse_args()
+    rows = [row for path in args.results for row in json.loads(path.read_text())["rows"]]
+    paper = {}
+    if args.paper.is_file():
+        paper = {r[0]: r for r in json.loads(args.paper.read_text())["rl_policy"].get(args.model, []) if r[1] == r[2] or r[0] != "averaging"}
+    agent = lambda r: (r["policy"], r.get("checkpoint", ""))  # noqa: E731
+    anchors = {(agent(r), r["method"]): r["SR"] for r in rows if r["method"] in ("ground_truth", "latest")}
+    print("| policy | tuning | method | episodes | SR ± SE | FPR | FNR | #FP | #FN | SPL | gap closed | paper PPO SR / FPR / FNR |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        name = r.get("checkpoint") or r["policy"]
+        anchor = SAME_ANCHORS.get(agent(r), agent(r))
+        gt, latest = anchors.get((anchor, "ground_truth")), anchors.get((anchor, "latest"))
+        closed = ""
+        if r["method"] not in ("ground_truth", "latest") and gt is not None and latest is not None and gt > latest:
+            closed = f"{(r['SR'] - latest) / (gt - latest):.2f}"
+        p = paper.get(r["method"])
+        theirs = f"{p[3]:.1f} / {p[4]:.1f} / {p[5]:.1f}" if p else "–"
+        print(
+            f"| {name} | {r.get('tuning', 'shortest_path')} | `{r['method']}` | {r['episodes']} | {r['SR']:.1f} ± {r.get('SR_se', float('nan')):.1f} "
+            f"| {r['FPR']:.1f} | {r['FNR']:.1f} | {r['FP']:.2f} | {r['FN']:.2f} | {r['SPL']:.1f} | {closed} | {theirs} |"
+        )
+
+
+if __name__ == "__main__":
+    main()
