@@ -20,7 +20,8 @@ declare -A CONFIGS=(
   [ppo_gt_search]="--policy ppo --checkpoint ppo_gt --tuning search --aggregators weighted_averaging"
   [ppo_belief]="--policy ppo --checkpoint ppo_belief --tuning search --aggregators ground_truth,latest,weighted_averaging"
 )
-names=("$@"); [ ${#names[@]} -eq 0 ] && names=(frontier frontier_search frontier_verify ppo_gt ppo_gt_search ppo_belief)
+# ppo_belief runs once that checkpoint is trained (README, "RL tables"); name it explicitly.
+names=("$@"); [ ${#names[@]} -eq 0 ] && names=(frontier frontier_search frontier_verify ppo_gt ppo_gt_search)
 mkdir -p results/rl
 for name in "${names[@]}"; do
   [ -n "${CONFIGS[$name]}" ] || { echo "unknown config $name; known: ${!CONFIGS[*]}" >&2; exit 2; }

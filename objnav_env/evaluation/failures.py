@@ -58,7 +58,7 @@ def main(argv: list[str] | None = None) -> None:
     for path in args.results:
         for key, records in json.loads(path.read_text())["episodes"].items():
             breakdown = failure_breakdown(records)
-            print(f"| {key} | " + " | ".join(str(breakdown[c]) for c in ("episodes",) + FAILURE_CLASSES) + " |")
+            print(f"| {path.stem}: {key} | " + " | ".join(str(breakdown[c]) for c in ("episodes",) + FAILURE_CLASSES) + " |")
 
 
 if __name__ == "__main__":
