@@ -48,8 +48,21 @@ def _block_any(mask: np.ndarray, factor: int) -> np.ndarray:
 
 
 def _disc(radius_cells: int) -> np.ndarray:
-    size = 2 * radius_cells + 1
+    size = 2 * max(radius_cells, 0) + 1
     return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
+
+
+def dilate(mask: np.ndarray, radius_cells: int) -> np.ndarray:
+    """(H, W) bool: ``mask`` grown by a disc of ``radius_cells`` cells (a copy at radius <= 0)."""
+    return cv2.dilate(mask.astype(np.uint8), _disc(radius_cells)).astype(bool)
+
+
+def grid_cell(grid: MapGrid, x: float, y: float, cell: float, shape: tuple[int, int]) -> np.ndarray:
+    """(row, col) of world (x, y) metres on a grid with ``grid``'s origin and ``cell``-metre
+    cells of ``shape``, clipped to the grid."""
+    origin = grid.origin
+    rc = np.array([int((y - origin[1]) // cell), int((x - origin[0]) // cell)])
+    return np.clip(rc, 0, np.array(shape) - 1)
 
 
 @dataclass(frozen=True)
@@ -164,17 +177,17 @@ class FrontierPlanner:
         # What the robot bumped into is an obstacle the camera missed (too close or too low
         # to map): inflate it like the mapped ones, or the plan keeps grazing it.
         for x, y in self._bumps:
-            r, c = self._cell(grid, x, y, cell, occupied.shape)
+            r, c = grid_cell(grid, x, y, cell, occupied.shape)
             occupied[r, c] = True
         explored = _block_any(view.explored, factor)
         target = _block_any(target_cells, factor)
         avoid_coarse = None if avoid is None else _block_any(avoid, factor)
-        here = self._cell(grid, view.pose.x, view.pose.y, cell, occupied.shape)
+        here = grid_cell(grid, view.pose.x, view.pose.y, cell, occupied.shape)
         # The camera first sees the floor ~0.7 m ahead: the robot's surroundings and the
         # cells it drove through are known free, though never seen.
         trail = np.zeros_like(occupied)
         for x, y in self._visited[-300:]:
-            r, c = self._cell(grid, x, y, cell, occupied.shape)
+            r, c = grid_cell(grid, x, y, cell, occupied.shape)
             trail[r, c] = True
         around = trail.copy()
         cv2.circle(around.view(np.uint8), (int(here[1]), int(here[0])), int(self.config.blind_radius / cell), 1, -1)
@@ -206,24 +219,24 @@ class FrontierPlanner:
         avoid: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray] | tuple[None, None]:
         """(cost-to-goal field, traversable cells) on the coarse grid, or (None, None)."""
-        blocked = cv2.dilate(occupied.astype(np.uint8), _disc(inflate)).astype(bool)
+        blocked = dilate(occupied, inflate)
         free = explored & ~blocked
-        free |= around & ~cv2.dilate(occupied.astype(np.uint8), _disc(max(inflate - 1, 0))).astype(bool)
+        free |= around & ~dilate(occupied, max(inflate - 1, 0))
         if seek_target:
             reach = int(np.floor((found_radius - 0.3) / cell))
-            near = cv2.dilate(target.astype(np.uint8), _disc(max(reach, 1))).astype(bool)
+            near = dilate(target, max(reach, 1))
             traversable = ~blocked | free
             goals = near & traversable
             if avoid is not None:
                 goals &= ~avoid
         else:
             unknown = ~(explored | around)
-            goals = free & cv2.dilate(unknown.astype(np.uint8), _disc(1)).astype(bool)
+            goals = free & dilate(unknown, 1)
             # A frontier that stays one after we drove by it (unseeable floor) is no goal.
-            goals &= ~cv2.dilate(trail.astype(np.uint8), _disc(3)).astype(bool)
+            goals &= ~dilate(trail, 3)
             traversable = free
             if not goals.any():  # all explored, target unseen: look from where we have not been
-                goals = free & ~cv2.dilate(trail.astype(np.uint8), _disc(int(self.config.revisit_distance / cell))).astype(bool)
+                goals = free & ~dilate(trail, int(self.config.revisit_distance / cell))
         traversable[here[0], here[1]] = True
         if not goals.any():
             return None, None
@@ -231,12 +244,6 @@ class FrontierPlanner:
         if not np.isfinite(field[here[0], here[1]]):
             return None, None
         return field, traversable
-
-    @staticmethod
-    def _cell(grid: MapGrid, x: float, y: float, cell: float, shape: tuple[int, int]) -> np.ndarray:
-        origin = grid.origin
-        rc = np.array([int((y - origin[1]) // cell), int((x - origin[0]) // cell)])
-        return np.clip(rc, 0, np.array(shape) - 1)
 
     def _waypoint(self, view: PlannerView, field: np.ndarray, traversable: np.ndarray, here: np.ndarray, cell: float) -> np.ndarray | None:
         shape = np.array(field.shape)

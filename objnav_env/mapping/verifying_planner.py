@@ -32,7 +32,7 @@ from dataclasses import dataclass, replace
 import cv2
 import numpy as np
 
-from objnav_env.mapping.frontier_planner import FrontierConfig, FrontierPlanner, Plan, PlannerView
+from objnav_env.mapping.frontier_planner import FrontierConfig, FrontierPlanner, Plan, PlannerView, dilate, grid_cell
 from objnav_env.task.robot import wrap_angle
 
 #: Why verification of a candidate ended.
@@ -97,17 +97,6 @@ class _Focus:
     record: CandidateRecord
     used: np.ndarray  # (H, W) bool, cells near view points already used
     dwell: int = 0
-
-
-def _disc(radius_cells: int) -> np.ndarray:
-    size = 2 * max(radius_cells, 0) + 1
-    return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
-
-
-def _dilate(mask: np.ndarray, radius_cells: int) -> np.ndarray:
-    if radius_cells <= 0:
-        return mask.copy()
-    return cv2.dilate(mask.astype(np.uint8), _disc(radius_cells)).astype(bool)
 
 
 class VerifyingPlanner:
@@ -200,7 +189,7 @@ class VerifyingPlanner:
                 focus.dwell = 0
                 record.viewpoints += 1
                 used = np.zeros_like(focus.used)
-                row, col = self._cell(view, view.pose.x, view.pose.y)
+                row, col = (int(v) for v in grid_cell(view.grid, view.pose.x, view.pose.y, view.grid.cell_size, view.grid.shape))
                 cv2.circle(used.view(np.uint8), (col, row), int(round(self.verify.viewpoint_spacing / cell)), 1, -1)
                 focus.used |= used
         return Plan(False, None, seeking_target=True, verifying=True, look_at=np.array(centre))
@@ -210,7 +199,7 @@ class VerifyingPlanner:
     def _choose_focus(self, view: PlannerView, candidate: np.ndarray) -> _Focus | None:
         """The candidate being verified: the previous one as it is now, else the nearest."""
         cell = view.grid.cell_size
-        merged = _dilate(candidate, int(round(self.verify.merge_distance / cell)))
+        merged = dilate(candidate, int(round(self.verify.merge_distance / cell)))
         count, labels = cv2.connectedComponents(merged.view(np.uint8), connectivity=8)
         sizes = np.bincount(labels[candidate], minlength=count) if count > 1 else np.zeros(count, int)
         big = [k for k in range(1, count) if sizes[k] >= self.verify.min_cells]
@@ -241,7 +230,7 @@ class VerifyingPlanner:
 
     def _give_up(self, outcome: str, cell: float) -> None:
         assert self._focus is not None and self._dismissed is not None
-        self._dismissed |= _dilate(self._focus.cells, int(round(self.verify.dismiss_margin / cell)))
+        self._dismissed |= dilate(self._focus.cells, int(round(self.verify.dismiss_margin / cell)))
         self._end_focus(outcome)
 
     @staticmethod
@@ -249,10 +238,3 @@ class VerifyingPlanner:
         rows, cols = np.nonzero(cells)
         xs, ys = view.grid.cell_centres()
         return float(xs[cols].mean()), float(ys[rows].mean())
-
-    @staticmethod
-    def _cell(view: PlannerView, x: float, y: float) -> tuple[int, int]:
-        grid = view.grid
-        row = int(np.clip((y - grid.origin[1]) // grid.cell_size, 0, grid.shape[0] - 1))
-        col = int(np.clip((x - grid.origin[0]) // grid.cell_size, 0, grid.shape[1] - 1))
-        return row, col
