@@ -151,24 +151,24 @@ def _load_tuned_version(path: Path, stamp: tuple[int, int]) -> Mapping[str, Any]
         raise ValueError(f"tuned parameters {path} are corrupt ({error}); {fix}") from None
 
 
+def _tuned_entry(perception: str, spec: MethodSpec, folder: Path | None, tuning: str) -> tuple[Mapping[str, Any] | None, str]:
+    """``spec``'s stored row and the profile it comes from: the ``tuning`` profile's, else (a
+    method without a row there) its ``shortest_path`` row; (None, "") when neither has one."""
+    for profile in dict.fromkeys((tuning, "shortest_path")):
+        entry = _load_tuned(tuned_path(perception, folder, profile)).get(spec.key)
+        if entry is not None:
+            return entry, profile
+    return None, ""
+
+
 def tuned_params(perception: str, spec: MethodSpec, folder: Path | None = None, tuning: str = "shortest_path") -> dict[str, Any]:
     """The stored tuned parameters of ``spec`` for ``perception`` ({} when none are stored).
 
     A method without a row in the ``search`` profile's file falls back to its
     ``shortest_path`` row.
     """
-    entry = _load_tuned(tuned_path(perception, folder, tuning)).get(spec.key)
-    if entry is None and tuning != "shortest_path":
-        entry = _load_tuned(tuned_path(perception, folder)).get(spec.key)
+    entry, _ = _tuned_entry(perception, spec, folder, tuning)
     return dict(entry["params"]) if entry else {}
-
-
-def tuned_source(perception: str, spec: MethodSpec, folder: Path | None = None, tuning: str = "shortest_path") -> str:
-    """Which profile ``spec``'s parameters come from ("" when only defaults apply)."""
-    for profile in dict.fromkeys((tuning, "shortest_path")):
-        if spec.key in _load_tuned(tuned_path(perception, folder, profile)):
-            return profile
-    return ""
 
 
 def build_aggregator(
@@ -187,7 +187,8 @@ def build_aggregator(
     Raises:
         ValueError: unknown or out-of-range parameters, or Stubborn without a classifier.
     """
-    tuned = tuned_params(perception, spec, folder, tuning)
+    entry, source = _tuned_entry(perception, spec, folder, tuning)
+    tuned = dict(entry["params"]) if entry else {}
     own = {**spec.spec_params(), **dict(overrides or {})}
     params = {**tuned, **own}
     if spec.aggregator == "stubborn" and not params.get("classifier"):
@@ -203,7 +204,7 @@ def build_aggregator(
     except ValueError as error:
         without_tuned = {k: v for k, v in params.items() if k not in tuned or k in own}
         if tuned and _builds(spec.aggregator, without_tuned):  # the stored values are at fault
-            path = tuned_path(perception, folder, tuned_source(perception, spec, folder, tuning) or tuning)
+            path = tuned_path(perception, folder, source)
             raise ValueError(f"tuned parameters {path}, row {spec.key!r}: {error}; {_tuned_fix(path)}") from None
         raise
 
