@@ -20,6 +20,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any, Protocol
 
 import numpy as np
@@ -28,7 +29,7 @@ from gymnasium import spaces
 from objnav_env.core.categories import TARGET_CATEGORIES
 from objnav_env.core.frame import Frame
 from objnav_env.core.registry import Registry
-from objnav_env.mapping.aggregators.base import Aggregator
+from objnav_env.mapping.aggregators.base import Aggregator, Belief
 from objnav_env.mapping.egomaps import EgoMapConfig, EgoMaps
 from objnav_env.mapping.frontier_planner import FrontierPlanner, PlannerView
 from objnav_env.mapping.geometry import GeometryMap
@@ -167,14 +168,14 @@ class EgoMapObservation:
         if self._maps is None or self._maps.grid is not env.map_grid:
             self._maps = EgoMaps(self.config, env.map_grid)
         aggregator, geometry, pose = env.aggregator, env.geometry, env.pose
-        belief = self.config.belief
+        belief = aggregator.belief() if self.config.belief else None  # read once: the crops and the hint share it
         crops = self._maps(
             (pose.x, pose.y, pose.yaw),
             geometry.explored,
             geometry.occupied,
-            None if belief else aggregator.target_mask(),
+            None if belief is not None else aggregator.target_mask(),
             aggregator.uncertainty() if self.config.uncertainty else None,
-            aggregator.belief() if belief else None,
+            belief,
         )
         task = np.zeros(self.task_size, dtype=np.float32)
         task[TARGET_CATEGORIES.index(env.task.episode.target)] = 1.0
@@ -186,15 +187,16 @@ class EgoMapObservation:
         task[motion_at + 1] = np.clip(motion.rotation / largest_turn, -1.0, 1.0)
         task[motion_at + 2] = float(collided)
         if self.planner is not None:
-            task[TASK_VECTOR_SIZE:] = self._hint(env)
+            task[TASK_VECTOR_SIZE:] = self._hint(env, belief)
         return {"local": crops["local"], "global": crops["global"], "task": task}
 
-    def _hint(self, env: ObservedEnv) -> np.ndarray:
-        """The planner's plan for this step, as :attr:`hint_size` values in [-1, 1]."""
+    def _hint(self, env: ObservedEnv, belief: Belief | None) -> np.ndarray:
+        """The planner's plan for this step, as :attr:`hint_size` values in [-1, 1]
+        (the verifying planner reads ``belief``, this step's belief of the crops)."""
         assert self.planner is not None
         if env.steps == 0:
             self.planner.reset()
-        plan = self.planner.step(env.planner_view(with_belief=self.config.belief))
+        plan = self.planner.step(replace(env.planner_view(), belief=belief))
         hint = np.zeros(self.hint_size, dtype=np.float32)
         hint[0] = float(plan.look_around)
         pose = env.pose
