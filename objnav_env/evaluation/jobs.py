@@ -96,6 +96,11 @@ class EvalJob:
     protocol: str = "until_found"
 
     @property
+    def tuning(self) -> str:
+        """The aggregators' tuned-parameter profile (the ``tuning`` env option)."""
+        return self.env_options.get("tuning", "shortest_path")
+
+    @property
     def description(self) -> str:
         what = f"{len(self.specs)} methods" if self.shared else self.specs[0].key
         return f"{self.policy} / {self.perception} / {what}"
@@ -117,7 +122,7 @@ def run_job(
     if job.shared:
         env = shared_env(job.env_id, split=job.split, perception=job.perception, **job.env_options)
         try:
-            rows = [MethodMap.build(spec, job.perception, tuning=job.env_options.get("tuning", "shortest_path")) for spec in job.specs]
+            rows = [MethodMap.build(spec, job.perception, tuning=job.tuning) for spec in job.specs]
             policy = POLICIES.build(job.policy, env=env, **job.policy_kwargs)
             return evaluate_shared(env, policy, rows, job.episodes, progress, job.description, on_episode_end, job.protocol)
         finally:
@@ -209,9 +214,8 @@ def result_table(jobs: Sequence[EvalJob], records: dict[str, list[dict[str, Any]
     specs = list(dict.fromkeys(spec for job in jobs for spec in job.specs))
     job = jobs[0]
     checkpoint = str(job.policy_kwargs.get("checkpoint") or getattr(POLICIES.get(job.policy), "default_checkpoint", ""))
-    tuning = job.env_options.get("tuning", "shortest_path")
     return [
-        row_labels(job.policy, spec.perception_of(job.perception), spec, job.protocol, checkpoint, tuning) | summarize(records[spec.key])
+        row_labels(job.policy, spec.perception_of(job.perception), spec, job.protocol, checkpoint, job.tuning) | summarize(records[spec.key])
         for spec in specs
     ]
 
