@@ -39,9 +39,10 @@ from tqdm import tqdm
 
 from objnav_env.agents import POLICIES
 from objnav_env.agents.base import Policy
-from objnav_env.agents.ppo.policy import load_ppo
+from objnav_env.agents.ppo.policy import checkpoint_files, load_ppo, required_env_options
 from objnav_env.agents.ppo.settings import PPOSettings
 from objnav_env.evaluation.rollout import rollout
+from objnav_env.mapping.egomaps import EgoMapConfig
 from objnav_env.pipelines.train_ppo import make_model, make_vec_env
 
 
@@ -203,9 +204,6 @@ def pretrain(
 def widen_from(model: Any, settings: PPOSettings, checkpoint: str | Path) -> None:
     """Copy a narrower checkpoint's weights into ``model`` (see the module docstring)."""
     import torch
-
-    from objnav_env.agents.ppo.policy import checkpoint_files, required_env_options
-    from objnav_env.mapping.egomaps import EgoMapConfig
 
     zip_path, _ = checkpoint_files(checkpoint)
     old = load_ppo(zip_path, device="cpu")
