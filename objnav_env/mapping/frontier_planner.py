@@ -57,6 +57,12 @@ def dilate(mask: np.ndarray, radius_cells: int) -> np.ndarray:
     return cv2.dilate(mask.astype(np.uint8), _disc(radius_cells)).astype(bool)
 
 
+def look_around_steps(robot: RobotConfig) -> int:
+    """Steps of the initial full turn in place at the robot's largest turn per step."""
+    turn = np.deg2rad(robot.max_angular_speed_deg * robot.step_duration)
+    return int(np.ceil(2 * np.pi / turn))
+
+
 def grid_cell(grid: MapGrid, x: float, y: float, cell: float, shape: tuple[int, int]) -> np.ndarray:
     """(row, col) of world (x, y) metres on a grid with ``grid``'s origin and ``cell``-metre
     cells of ``shape``, clipped to the grid."""
@@ -163,8 +169,7 @@ class FrontierPlanner:
             reach = robot.radius + 0.08
             self._bumps.append((pose.x + reach * np.cos(pose.yaw), pose.y + reach * np.sin(pose.yaw)))
         self._steps += 1
-        turn = np.deg2rad(robot.max_angular_speed_deg * robot.step_duration)
-        if self._steps <= int(np.ceil(2 * np.pi / turn)):
+        if self._steps <= look_around_steps(robot):
             return Plan(look_around=True, waypoint=None)
         return self._plan(view, view.target if target is None else target, avoid)
 

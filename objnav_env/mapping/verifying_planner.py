@@ -32,7 +32,7 @@ from dataclasses import dataclass, replace
 import cv2
 import numpy as np
 
-from objnav_env.mapping.frontier_planner import FrontierConfig, FrontierPlanner, Plan, PlannerView, dilate, grid_cell
+from objnav_env.mapping.frontier_planner import FrontierConfig, FrontierPlanner, Plan, PlannerView, dilate, grid_cell, look_around_steps
 from objnav_env.task.robot import wrap_angle
 
 #: Why verification of a candidate ended.
@@ -146,8 +146,7 @@ class VerifyingPlanner:
         if belief is None:
             raise ValueError("VerifyingPlanner needs the aggregator's belief: use env.planner_view(with_belief=True)")
         self._steps += 1
-        turn = np.deg2rad(view.robot.max_angular_speed_deg * view.robot.step_duration)
-        if self._steps <= int(np.ceil(2 * np.pi / turn)):  # the initial look-around: no decisions yet
+        if self._steps <= look_around_steps(view.robot):  # the initial look-around: no decisions yet
             return self.frontier.step(view)
         if self._dismissed is None or self._dismissed.shape != belief.accepted.shape:
             self._dismissed = np.zeros(belief.accepted.shape, dtype=bool)
@@ -188,10 +187,8 @@ class VerifyingPlanner:
             if focus.dwell >= self.verify.dwell_steps:  # this view point is used: the next one lies elsewhere
                 focus.dwell = 0
                 record.viewpoints += 1
-                used = np.zeros_like(focus.used)
                 row, col = (int(v) for v in grid_cell(view.grid, view.pose.x, view.pose.y, view.grid.cell_size, view.grid.shape))
-                cv2.circle(used.view(np.uint8), (col, row), int(round(self.verify.viewpoint_spacing / cell)), 1, -1)
-                focus.used |= used
+                cv2.circle(focus.used.view(np.uint8), (col, row), int(round(self.verify.viewpoint_spacing / cell)), 1, -1)
         return Plan(False, None, seeking_target=True, verifying=True, look_at=np.array(centre))
 
     # ---------------------------------------------------------------- candidates
