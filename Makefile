@@ -1,5 +1,5 @@
 # Quick start: `make eval` (set up + evaluate the expert on val) and `make test`.
-.PHONY: setup eval test test-slow lint-imports dataset bench tables tune rl-tables
+.PHONY: setup eval test test-slow lint-imports docs dataset bench tables tune rl-tables
 
 setup:
 	bash scripts/setup.sh
@@ -15,6 +15,10 @@ lint-imports: setup
 
 test-slow: setup
 	.venv/bin/python -m pytest -q -m slow
+
+# The docs site (mkdocs.yml, docs/): fails on any warning; `mkdocs serve` previews it.
+docs: setup
+	.venv/bin/python -m mkdocs build --strict
 
 dataset: setup
 	.venv/bin/python -m objnav_env.pipelines.build_dataset --out scenes

@@ -1,5 +1,5 @@
 #!/bin/bash
-# The README's RL rows for one policy: ground truth on the first 100 val episodes, each
+# The RL rows (docs/training.md) for one policy: ground truth on the first 100 val episodes, each
 # learned perception model with its one-step and its best method on the first 30.
 # usage: scripts/rl_rows.sh POLICY [CHECKPOINT]      (results in results/POLICY_*.json)
 set -e

@@ -1,5 +1,5 @@
 #!/bin/bash
-# The RL tables of the uncertainty-aware search (README "RL tables"): every searching policy
+# The RL tables of the uncertainty-aware search (docs/training.md, "RL tables"): every searching policy
 # with seg_rgbd, rows ground_truth / latest / weighted_averaging, shortest-path and search
 # tuning (the paper's RL table keeps its ground-truth, one-step and best rows). Each (policy, tuning) is one evaluate.py call run as Ray tasks (identical results to
 # a local run); results in results/rl/. Set N (episodes, default 200), STEPS (default 500),
@@ -20,7 +20,7 @@ declare -A CONFIGS=(
   [ppo_gt_search]="--policy ppo --checkpoint ppo_gt --tuning search --aggregators weighted_averaging"
   [ppo_belief]="--policy ppo --checkpoint ppo_belief --tuning search --aggregators ground_truth,latest,weighted_averaging"
 )
-# ppo_belief runs once that checkpoint is trained (README, "RL tables"); name it explicitly.
+# ppo_belief runs once that checkpoint is trained (docs/training.md, "RL tables"); name it explicitly.
 names=("$@"); [ ${#names[@]} -eq 0 ] && names=(frontier frontier_search frontier_verify ppo_gt ppo_gt_search)
 mkdir -p results/rl
 for name in "${names[@]}"; do

@@ -15,5 +15,6 @@ if ! python -c "import torch" >/dev/null 2>&1; then
     python -m pip install --quiet "torch==2.13.0" \
         || python -m pip install --quiet torch --index-url https://download.pytorch.org/whl/cpu
 fi
-# Extras: the test tools and Ray (the suite checks the distributed runs on a local Ray).
-python -m pip install --quiet -e ".[${EXTRAS:-test,ray}]"
+# Extras: the test tools, Ray (the suite checks the distributed runs on a local Ray) and the
+# other RL libraries whose recipes the suite runs (torchrl, tianshou, rl_zoo3, RLlib).
+python -m pip install --quiet -e ".[${EXTRAS:-test,ray,integrations,rllib}]"

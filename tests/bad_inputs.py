@@ -1,7 +1,7 @@
 """The bad-input catalogue: how many malformed inputs of each kind the test suite tries.
 
-``python tests/bad_inputs.py`` prints the table the README shows under "Reliability";
-``tests/test_bad_inputs.py`` fails when the README's copy is out of date. Every count is
+``python tests/bad_inputs.py`` prints the table `docs/reliability.md` shows;
+``tests/test_bad_inputs.py`` fails when that copy is out of date. Every count is
 the length of the case table a parametrized test runs, so each case is a test that passes.
 """
 

@@ -21,7 +21,28 @@ RUNS: dict[str, tuple[list[str], list[str]]] = {
     "06_gymnasium_tools.py": (["--steps", "3", "--videos", "{tmp}/videos"], ["videos/rl-video-episode-0.mp4"]),
     "07_ray.py": (["--steps", "64", "--episodes", "1", "--out", "{tmp}/ray_ppo"], ["ray_ppo/latest.zip"]),
     "08_habitat_export.py": (["--out", "{tmp}/habitat"], ["habitat/val/val.json.gz"]),
+    "09_rl_zoo3.py": (["--small", "--steps", "64", "--out", "{tmp}/zoo"], ["zoo/ppo/ObjNav-v0_1/ObjNav-v0.zip"]),
+    "10_torchrl.py": (["--small", "--steps", "12"], []),
+    "11_tianshou.py": (["--small", "--episodes", "2"], []),
+    "12_rllib.py": (["--small", "--iterations", "2"], []),
     "play.py": (["--quit-after", "2"], []),
+}
+
+# script → modules it needs (an extra of pyproject.toml: ray, integrations, rllib)
+NEEDS: dict[str, tuple[str, ...]] = {
+    "07_ray.py": ("ray",),
+    "09_rl_zoo3.py": ("rl_zoo3",),
+    "10_torchrl.py": ("torchrl",),
+    "11_tianshou.py": ("tianshou",),
+    "12_rllib.py": ("ray.rllib",),
+}
+
+# script → what its output must say (the recipes' point: the env's numbers reach the library)
+PRINTS: dict[str, str] = {
+    "09_rl_zoo3.py": "success rate per evaluation",
+    "10_torchrl.py": "ParallelEnv(2)",
+    "11_tianshou.py": "2 episodes, 20 steps; success rate",
+    "12_rllib.py": "iteration 1: 64 env steps",
 }
 
 
@@ -38,13 +59,14 @@ def test_every_example_is_covered():
 
 @pytest.mark.parametrize("script", sorted(RUNS))
 def test_example_runs(script, tmp_path):
-    if script == "07_ray.py":
-        pytest.importorskip("ray")
+    for module in NEEDS.get(script, ()):
+        pytest.importorskip(module)
     if script == "play.py":
         pytest.importorskip("pygame")
     arguments, outputs = RUNS[script]
     done = _run(script, arguments, tmp_path)
     assert done.returncode == 0, done.stderr[-3000:]
+    assert PRINTS.get(script, "") in done.stdout, done.stdout[-3000:]
     for name in outputs:
         assert (tmp_path / name).is_file(), name
     if script == "04_evaluate.py":

@@ -59,7 +59,7 @@ def _policy_kwargs(path: Path) -> dict[str, Any]:
 def required_env_options(checkpoint: str | Path = DEFAULT_CHECKPOINT) -> dict[str, Any]:
     """The ``gymnasium.make`` options a checkpoint's observations need."""
     zip_path, settings_path = checkpoint_files(checkpoint)
-    fix = "train one with `python train.py --out DIR` (see README, Training)"
+    fix = "train one with `python train.py --out DIR` (see docs/training.md)"
     if not settings_path.is_file():
         raise FileNotFoundError(f"PPO settings {settings_path} for checkpoint {zip_path} not found; {fix}")
     try:

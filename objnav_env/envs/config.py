@@ -7,7 +7,7 @@ from dataclasses import dataclass, field, fields, replace
 from numbers import Integral, Real
 from typing import Any
 
-from objnav_env.core.validation import did_you_mean
+from objnav_env.core.validation import UnknownOptionError, did_you_mean, unknown_option
 from objnav_env.envs.observations import OBSERVATIONS
 from objnav_env.mapping.aggregators.methods import MethodSpec
 from objnav_env.mapping.aggregators.tuned import TUNINGS
@@ -117,7 +117,7 @@ class EnvConfig:
         values = {}
         for key, value in kwargs.items():
             if key not in known:
-                raise ValueError(f"unknown env option {key!r}{did_you_mean(key, known)}; known: {', '.join(known)}")
+                raise unknown_option("ObjNavEnv.__init__", key, known)
             if key in nested and isinstance(value, dict):
                 value = _nested(nested[key], key, value)
             values[key] = value
@@ -126,9 +126,11 @@ class EnvConfig:
 
 def _nested(kind: type, name: str, values: dict) -> object:
     allowed = {f.name for f in fields(kind)}
-    unknown = sorted(set(values) - allowed)
-    if unknown:
-        raise ValueError(f"unknown {name} option(s) {unknown}; known: {', '.join(sorted(allowed))}")
+    for key in values:
+        if key not in allowed:
+            raise UnknownOptionError(
+                f"unknown {name} option {key!r}{did_you_mean(key, allowed)}; known: {', '.join(sorted(allowed))}"
+            )
     return kind(**values)
 
 

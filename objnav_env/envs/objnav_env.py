@@ -14,6 +14,7 @@ from objnav_env.core.categories import category_index
 from objnav_env.core.frame import Frame
 from objnav_env.envs import rendering
 from objnav_env.envs.config import EnvConfig
+from objnav_env.envs.info import numpy_typed
 from objnav_env.envs.observations import OBSERVATIONS
 from objnav_env.mapping.aggregators.base import Aggregator
 from objnav_env.mapping.aggregators.methods import build_aggregator
@@ -95,10 +96,12 @@ class ObjNavEnv(gym.Env, EzPickle):
 
     ``terminated`` when the found decision is raised (right or wrong); ``truncated``
     after ``task.max_steps`` steps (1000, the IDs' registered ``max_episode_steps``: Gymnasium's
-    ``TimeLimit`` truncates at the same step; give both when changing it). At the end ``info`` holds ``success``,
-    ``spl``, ``soft_spl``, ``distance_to_goal``, ``found_false_positive``,
-    ``found_false_negative``, ``path_length`` and the detection counts ``false_detections``
-    (#FP) and ``missed_detections`` (#FN).
+    ``TimeLimit`` truncates at the same step; give both when raising it). Every ``info``
+    holds the episode's metrics so far, so the last step's are the episode's whoever
+    truncates it: ``success`` (and ``is_success``, SB3's key), ``spl``, ``soft_spl``,
+    ``distance_to_goal``, ``found_false_positive``, ``found_false_negative``, ``path_length``
+    and the detection counts ``false_detections`` (#FP) and ``missed_detections`` (#FN);
+    numbers are numpy scalars, ``pose`` a float32 array (:mod:`objnav_env.envs.info`).
 
     ## Arguments
 
@@ -353,17 +356,34 @@ class ObjNavEnv(gym.Env, EzPickle):
         self.mapper.update(self._frame, perceived)
         return self.observation_type.observe(self)
 
-    def _info(self) -> dict[str, Any]:
+    def _info(self, collided: bool = False, found: bool = False, reward_terms: dict[str, float] | None = None) -> dict[str, Any]:
+        """This step's ``info`` (the same keys at reset and at every step; see :mod:`objnav_env.envs.info`)."""
         episode = self._episode
         assert episode is not None
-        return {
+        if reward_terms is None:  # reset: no reward yet, the terms' names with zeros
+            reward_terms = dict.fromkeys(self.task.reward(self._distance, self._distance, False, False), 0.0)
+        metrics = self.episode_metrics()
+        info = {
             "episode_id": episode.episode_id,
             "scene": episode.scene,
             "target": episode.target,
-            "pose": (self._pose.x, self._pose.y, self._pose.yaw),
-            "distance_to_goal": self._distance,
+            "pose": np.array([self._pose.x, self._pose.y, self._pose.yaw], dtype=np.float32),
             "steps": self._steps,
+            "collided": collided,
+            "found": found,
+            "reward_terms": reward_terms,
+            **metrics,
+            "is_success": bool(metrics["success"]),
+            "metrics": metrics,
         }
+        return numpy_typed(info)
+
+    def episode_metrics(self) -> dict[str, float]:
+        """The episode's metrics so far (frozen at the first found decision): ``success``,
+        ``spl``, ``soft_spl``, ``distance_to_goal`` (m), ``found_false_positive``,
+        ``found_false_negative``, ``path_length`` (m), ``false_detections`` (#FP),
+        ``missed_detections`` (#FN); Python floats. Every ``info`` carries them too."""
+        return self.mapper.main.metrics((self._pose.x, self._pose.y), self._path_length)
 
     # --------------------------------------------------------------------- API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -414,12 +434,8 @@ class ObjNavEnv(gym.Env, EzPickle):
         terms = task.reward(previous, self._distance, collided, success)
         terminated = bool(found and self.config.task.end_on_found)
         truncated = bool(not terminated and self._steps >= self.config.task.max_steps)
-        info = self._info()
-        info.update(collided=bool(collided), found=bool(found), reward_terms=terms)
-        if terminated or truncated:
-            self._needs_reset = True
-            metrics = self.mapper.main.metrics(xy, self._path_length)
-            info.update(metrics, metrics=metrics)
+        info = self._info(bool(collided), bool(found), terms)
+        self._needs_reset = terminated or truncated
         return observation, float(sum(terms.values())), terminated, truncated, info
 
     def get_keys_to_action(self) -> dict[str, object]:

@@ -18,6 +18,7 @@ import numpy as np
 from tqdm import tqdm
 
 from objnav_env.agents.base import Policy
+from objnav_env.envs.info import plain
 
 
 def episode_seed(episode_index: int) -> int:
@@ -86,8 +87,8 @@ def rollout(env: gym.Env, policy: Policy, episode_index: int, seed: int | None =
 def episode_record(info: dict[str, Any]) -> dict[str, Any]:
     """An episode's result as evaluation stores it: its metrics, ids and step count
     (from the info of the step that ended it)."""
-    record = dict(info["metrics"])
-    record.update(episode_id=info["episode_id"], scene=info["scene"], target=info["target"], steps=info["steps"])
+    record = plain(info["metrics"])
+    record.update(episode_id=info["episode_id"], scene=info["scene"], target=info["target"], steps=int(info["steps"]))
     return record
 
 

@@ -15,8 +15,6 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-import pybullet
-from pybullet_utils.bullet_client import BulletClient
 
 from objnav_env.core.categories import CATEGORY_INDEX
 from objnav_env.core.frame import CameraPose, Frame, camera_axes
@@ -25,8 +23,13 @@ from objnav_env.scene.spec import Appearance, Lighting
 from objnav_env.sim.camera import RENDERER_NAMES, CameraConfig
 from objnav_env.sim.culling import Frustum, VisibilityCuller
 from objnav_env.sim.obj_files import box_uvs, write_obj
+from objnav_env.sim.quiet import native_output_silenced
 from objnav_env.sim.references import call_releasing_references
 from objnav_env.sim.textures import SEEDS_PER_TEXTURE, texture_file
+
+with native_output_silenced((1, 2)):  # pybullet prints its build time on import
+    import pybullet
+    from pybullet_utils.bullet_client import BulletClient
 
 #: pybullet's renderer of each name in :data:`~objnav_env.sim.camera.RENDERER_NAMES`.
 RENDERERS: dict[str, int] = {
@@ -92,10 +95,11 @@ class Simulator:
 
     # ----------------------------------------------------------------- lifecycle
     def _connect(self) -> None:
-        self._client = BulletClient(connection_mode=pybullet.DIRECT)
-        if self.renderer == "egl":
-            self._client.setPhysicsEngineParameter(enableFileCaching=0)
-            self._load_egl()
+        with native_output_silenced():  # pybullet prints argv[0]= per client (and EGL its device)
+            self._client = BulletClient(connection_mode=pybullet.DIRECT)
+            if self.renderer == "egl":
+                self._client.setPhysicsEngineParameter(enableFileCaching=0)
+                self._load_egl()
 
     def _load_egl(self) -> None:
         import pkgutil

@@ -1,0 +1,54 @@
+"""RLlib PPO throughput with 1 and 2 env runners, measured in one run on a local Ray.
+
+For each runner count: build the algorithm (``objnav_env.integrations.rllib.ppo_config``,
+default env config: ego maps, 160x120 camera, ground truth), one warm-up iteration, then
+``--iterations`` timed ones. Prints env steps/s of whole iterations (sampling + learning,
+wall clock) and the 2-runner/1-runner ratio. On an N-core machine the runners share the cores with the learner, which runs in
+the driver; on a cluster each runner has its own.
+
+    python benchmarks/rllib_throughput.py --iterations 3 --batch 1000
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import ray
+
+from objnav_env.integrations.rllib import DEFAULT_ENV_CONFIG, ppo_config
+
+
+def measure(runners: int, iterations: int, batch: int) -> dict[str, float]:
+    algo = ppo_config(DEFAULT_ENV_CONFIG, num_env_runners=runners, train_batch_size=batch, minibatch_size=256).build_algo()
+    before = algo.train()["env_runners"]["num_env_steps_sampled_lifetime"]  # warm-up: actors, scenes, first update
+    steps, seconds = 0, 0.0
+    for _ in range(iterations):
+        start = time.perf_counter()
+        result = algo.train()
+        seconds += time.perf_counter() - start
+        total = result["env_runners"]["num_env_steps_sampled_lifetime"]
+        steps, before = steps + int(total - before), total
+    algo.stop()
+    return {"runners": runners, "env_steps": steps, "seconds": seconds, "steps_per_s": steps / seconds}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--iterations", type=int, default=3)
+    parser.add_argument("--batch", type=int, default=1000, help="env steps per iteration")
+    parser.add_argument("--cpus", type=int, default=None, help="CPUs of the local Ray (default: all)")
+    args = parser.parse_args()
+    ray.init(num_cpus=args.cpus, include_dashboard=False, log_to_driver=False)
+    rows = [measure(runners, args.iterations, args.batch) for runners in (1, 2)]
+    ray.shutdown()
+    for row in rows:
+        print(f"{row['runners']} env runner(s): {row['env_steps']} env steps in {row['seconds']:.1f} s, "
+              f"{row['steps_per_s']:.1f} env steps/s")  # fmt: skip
+    print(f"2 / 1 runners: x{rows[1]['steps_per_s'] / rows[0]['steps_per_s']:.2f}")
+    print(json.dumps(rows))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,80 @@
+"""The ``info`` dict of :class:`~objnav_env.envs.objnav_env.ObjNavEnv` and its types.
+
+Every ``info`` (reset and step alike) holds the same keys, so vector envs and other
+libraries' info readers (torchrl's ``auto_register_info_dict``, SB3's ``EvalCallback``) can
+type it once:
+
+- strings: ``episode_id``, ``scene``, ``target`` (:data:`STRING_KEYS`);
+- ``pose``: ``float32`` array ``(x, y, yaw)``, metres and radians in the world frame;
+- ``steps``: ``int64``; ``collided``, ``found``, ``is_success``: ``bool_``;
+- every other number: ``float64`` scalars, in ``reward_terms`` (name → reward) and
+  ``metrics`` (name → value) as well.
+
+The metrics (``success``, ``spl``, ``soft_spl``, ``distance_to_goal``,
+``found_false_positive``, ``found_false_negative``, ``path_length``, ``false_detections``,
+``missed_detections``) are the episode's *so far* (frozen at the first found decision) on
+every step, so the step that ends an episode carries them whoever ends it: the env itself
+or a ``TimeLimit`` wrapper. They are also at the top level of ``info``, with
+``is_success`` (SB3's and rl_zoo3's success key) next to ``success``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from numbers import Integral, Real
+from typing import Any
+
+import numpy as np
+
+#: The keys whose values are strings.
+STRING_KEYS: tuple[str, ...] = ("episode_id", "scene", "target")
+
+#: The episode metrics (``float64``; rates are 0/1 per episode, distances in metres).
+METRIC_KEYS: tuple[str, ...] = (
+    "success",
+    "found_false_positive",
+    "found_false_negative",
+    "spl",
+    "soft_spl",
+    "distance_to_goal",
+    "path_length",
+    "false_detections",
+    "missed_detections",
+)
+
+#: Every numeric key → (shape, numpy dtype): what a spec for another library's info reader needs.
+NUMERIC_KEYS: dict[str, tuple[tuple[int, ...], type]] = {
+    "pose": ((3,), np.float32),
+    "steps": ((), np.int64),
+    "collided": ((), np.bool_),
+    "found": ((), np.bool_),
+    "is_success": ((), np.bool_),
+    **{key: ((), np.float64) for key in METRIC_KEYS},
+}
+
+#: The keys whose values are dicts of ``float64``: ``reward_terms`` (term → reward) and
+#: ``metrics`` (:data:`METRIC_KEYS` again, for code that wants them in one place).
+DICT_KEYS: tuple[str, ...] = ("reward_terms", "metrics")
+
+
+def numpy_typed(values: Mapping[str, Any]) -> dict[str, Any]:
+    """``values`` with Python numbers as numpy scalars (bool → ``bool_``, int → ``int64``,
+    float → ``float64``); strings, arrays and nested dicts (converted alike) pass."""
+    typed: dict[str, Any] = {}
+    for key, value in values.items():
+        if isinstance(value, Mapping):
+            typed[key] = numpy_typed(value)
+        elif isinstance(value, (bool, np.bool_)):
+            typed[key] = np.bool_(value)
+        elif isinstance(value, Integral):
+            typed[key] = np.int64(value)
+        elif isinstance(value, Real):
+            typed[key] = np.float64(value)
+        else:
+            typed[key] = value
+    return typed
+
+
+def plain(values: Mapping[str, Any]) -> dict[str, Any]:
+    """``values`` with numpy scalars back as Python numbers (for JSON)."""
+    return {key: value.item() if isinstance(value, np.generic) else value for key, value in values.items()}
