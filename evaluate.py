@@ -15,6 +15,7 @@ of the paper's tables the perception model can drive.
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
 from objnav_env.agents import POLICIES
@@ -24,6 +25,7 @@ from objnav_env.evaluation import (
     PAPER_COLUMNS,
     evaluate_methods,
     format_table,
+    read_records,
     supported_specs,
     write_results,
 )
@@ -71,6 +73,12 @@ def main(argv: list[str] | None = None) -> None:
         "the released protocol (the episode ends at arrival at the view point); a documented deviation",
     )
     parser.add_argument("--out", type=Path, help="write results JSON here (and a CSV beside it)")
+    parser.add_argument(
+        "--resume",
+        type=Path,
+        metavar="JSON",
+        help="extend an earlier --out of the same evaluation to --episodes: its per-episode records are kept, only later episodes run",
+    )
     parser.add_argument("--figures", type=Path, metavar="DIR", help="write the perception-gap chart and map pictures here")
     parser.add_argument("--figure-episodes", type=int, default=3, help="episodes to draw maps of (default 3)")
     parser.add_argument("--video", type=Path, metavar="DIR", help="single method: mp4 videos of the first episodes")
@@ -111,6 +119,8 @@ def main(argv: list[str] | None = None) -> None:
 
         runner = ray_runner(args.ray or None, progress=not args.no_progress)
     hook = _map_figures(args.figures, args.figure_episodes, args.perception) if args.figures else None
+    settings = {"env_id": args.env_id, "split": args.split, "env_options": options, "policy_kwargs": policy_kwargs}
+    previous = _previous_records(parser, args, settings) if args.resume else None
     try:
         rows, records = evaluate_methods(
             args.env_id,
@@ -129,13 +139,14 @@ def main(argv: list[str] | None = None) -> None:
             video_dir=args.video,
             video_episodes=args.video_episodes,
             protocol="until_found" if args.sp_until_found else None,
+            previous=previous,
         )
     except ValueError as error:
         parser.error(str(error))
     print(format_table(rows, PAPER_COLUMNS))
     if args.out:
         keyed = {f"{args.policy}/{r['perception']}/{r['method']}": records[r["method"]] for r in rows}
-        csv_path = write_results(args.out, rows, keyed)
+        csv_path = write_results(args.out, rows, keyed, settings)
         print(f"wrote {args.out} and {csv_path}")
     if args.figures and args.aggregators:
         from objnav_env.evaluation.plots import plot_perception_gap
@@ -143,6 +154,23 @@ def main(argv: list[str] | None = None) -> None:
         if any(r["perception"] != "gt" for r in rows):
             plot_perception_gap(rows, args.figures / "perception_gap.png")
             print(f"wrote figures to {args.figures}")
+
+
+def _previous_records(parser: argparse.ArgumentParser, args: argparse.Namespace, settings: dict) -> dict:
+    """The records of ``--resume``, refused where its rows or settings are not this evaluation's."""
+    if args.figures or args.video:
+        parser.error("--resume runs only the later episodes: no --figures or --video")
+    records, rows, earlier = read_records(args.resume)
+    for row in rows:
+        mine = {"policy": args.policy, "tuning": args.tuning, "checkpoint": args.checkpoint or row.get("checkpoint", "")}
+        theirs = {key: row.get(key, "") for key in mine}
+        if theirs != mine:
+            parser.error(f"--resume {args.resume} is another evaluation: {theirs} (this one: {mine})")
+    if earlier is None:
+        print(f"note: {args.resume} records no settings (written before they were); give the same --max-steps and --found-radius as its run")
+    elif earlier != json.loads(json.dumps(settings)):
+        parser.error(f"--resume {args.resume} was run with {earlier}, this evaluation has {settings}")
+    return records
 
 
 def _map_figures(folder: Path, episodes: int, perception: str):

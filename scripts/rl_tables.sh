@@ -3,7 +3,9 @@
 # with seg_rgbd, rows ground_truth / latest / weighted_averaging, shortest-path and search
 # tuning (the paper's RL table keeps its ground-truth, one-step and best rows). Each (policy, tuning) is one evaluate.py call run as Ray tasks (identical results to
 # a local run); results in results/rl/. Set N (episodes, default 200), STEPS (default 500),
-# RAY (default "--ray"; "--ray auto" on a cluster, "" to run locally), PERCEPTION (seg_rgbd).
+# RAY (default "--ray"; "--ray auto" on a cluster, "" to run locally), PERCEPTION (seg_rgbd),
+# RESUME_FROM (a folder of earlier results, e.g. docs/results/rl: each run extends its file to N
+# episodes with evaluate.py --resume, running only the episodes it lacks).
 # usage: scripts/rl_tables.sh [POLICY_CONFIG ...]   (default: all of them, see CONFIGS)
 set -e
 export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
@@ -25,7 +27,9 @@ names=("$@"); [ ${#names[@]} -eq 0 ] && names=(frontier frontier_search frontier
 mkdir -p results/rl
 for name in "${names[@]}"; do
   [ -n "${CONFIGS[$name]}" ] || { echo "unknown config $name; known: ${!CONFIGS[*]}" >&2; exit 2; }
+  resume=()
+  [ -n "${RESUME_FROM:-}" ] && resume=(--resume "$RESUME_FROM/${name}_${PERCEPTION}.json")
   # shellcheck disable=SC2086
-  $PY evaluate.py ${CONFIGS[$name]} --perception "$PERCEPTION" \
+  $PY evaluate.py ${CONFIGS[$name]} --perception "$PERCEPTION" "${resume[@]}" \
       --split val --episodes "$N" --max-steps "$STEPS" $RAY --no-progress --out "results/rl/${name}_${PERCEPTION}.json"
 done

@@ -84,3 +84,34 @@ def test_evaluate_all_with_a_detector_keeps_the_label_methods_and_refuses_the_ot
 
     with pytest.raises(SystemExit, match="need class probabilities"):
         evaluate.main(["--perception", "detector", "--aggregators", "latest,averaging", "--episodes", "1"])
+
+
+def test_resume_extends_a_table_to_what_one_run_gives(tmp_path):
+    """``--resume`` keeps the earlier records and runs only the later episodes: rows and
+    records equal one run of all of them (frontier explorer, noisy perception, two methods)."""
+    common = ["--policy", "frontier", "--perception", "noisy", "--aggregators", "latest,averaging", "--max-steps", "30", "--no-progress"]
+    evaluate.main([*common, "--episodes", "2", "--out", str(tmp_path / "first.json")])
+    evaluate.main([*common, "--episodes", "3", "--resume", str(tmp_path / "first.json"), "--out", str(tmp_path / "resumed.json")])
+    evaluate.main([*common, "--episodes", "3", "--out", str(tmp_path / "once.json")])
+    resumed, once = (json.loads((tmp_path / name).read_text()) for name in ("resumed.json", "once.json"))
+    assert resumed == once and resumed["rows"][0]["episodes"] == 3
+
+
+def test_resume_refuses_another_evaluation(tmp_path, capsys):
+    first = tmp_path / "first.json"
+    evaluate.main(["--episodes", "1", "--max-steps", "20", "--out", str(first), "--no-progress"])
+    cases = [
+        (["--max-steps", "40"], "was run with"),
+        (["--policy", "frontier", "--max-steps", "20"], "is another evaluation"),
+        (["--aggregator", "latest", "--max-steps", "20"], "the earlier results have methods"),
+        (["--max-steps", "20", "--episodes", "1"], "nothing to run"),
+    ]
+    for extra, message in cases:
+        arguments = ["--episodes", "2", *extra, "--resume", str(first), "--no-progress"]
+        try:
+            evaluate.main(arguments)
+        except SystemExit:
+            pass
+        else:
+            raise AssertionError(f"{extra} was accepted")
+        assert message in capsys.readouterr().err, extra

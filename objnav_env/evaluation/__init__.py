@@ -32,6 +32,7 @@ from objnav_env.evaluation.tables import (
     PAPER_COLUMNS,
     TABLE_COLUMNS,
     format_table,
+    read_records,
     row_labels,
     write_results,
 )
@@ -52,6 +53,7 @@ __all__ = [
     "method_env_kwargs",
     "plan_jobs",
     "result_table",
+    "read_records",
     "rollout",
     "row_labels",
     "run_episode",

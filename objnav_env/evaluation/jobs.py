@@ -164,9 +164,11 @@ def plan_jobs(
     policy_kwargs: dict[str, Any] | None = None,
     batch_size: int | None = None,
     protocol: str | None = None,
+    first_episode: int = 0,
 ) -> list[EvalJob]:
-    """Split (configurations × the first ``episodes`` episodes) into jobs of ``batch_size``
-    episodes (one job per configuration if None). Arguments as in :func:`evaluate_methods`.
+    """Split (configurations × episodes ``first_episode`` .. ``episodes`` − 1) into jobs of
+    ``batch_size`` episodes (one job per configuration if None). Arguments as in
+    :func:`evaluate_methods`.
 
     Raises:
         ValueError: an impossible request (episode count, a shared rollout for a policy
@@ -184,14 +186,16 @@ def plan_jobs(
     available = len(load_split(split, env_options.get("dataset_dir")).episodes)
     if not 1 <= episodes <= available:
         raise ValueError(f"episodes must be in [1, {available}] for this split, got {episodes}")
+    if not 0 <= first_episode < episodes:
+        raise ValueError(f"nothing to run: the first episode ({first_episode}) must be below episodes ({episodes})")
     if batch_size is not None and batch_size < 1:
         raise ValueError(f"batch_size must be >= 1, got {batch_size}")
     protocol = default_protocol(policy) if protocol is None else protocol
     PROTOCOLS.get(protocol)
     if protocol == "arrival" and not callable(getattr(policy_type, "arrived", None)):
         raise ValueError(f"the 'arrival' protocol needs a policy that knows when it has arrived, not {policy!r}")
-    step = batch_size or episodes
-    batches = [tuple(range(start, min(start + step, episodes))) for start in range(0, episodes, step)]
+    step = batch_size or episodes - first_episode
+    batches = [tuple(range(start, min(start + step, episodes))) for start in range(first_episode, episodes, step)]
     groups = [tuple(specs)] if shared else [(spec,) for spec in specs]
     return [
         EvalJob(env_id, policy, perception, group, shared, split, batch, env_options, policy_kwargs, protocol=protocol)
@@ -241,6 +245,7 @@ def evaluate_methods(
     video_dir: Path | None = None,
     video_episodes: int = 3,
     protocol: str | None = None,
+    previous: dict[str, list[dict[str, Any]]] | None = None,
 ) -> tuple[list[dict[str, Any]], dict[str, list[dict[str, Any]]]]:
     """Evaluate several method configurations of one perception model.
 
@@ -269,11 +274,20 @@ def evaluate_methods(
         protocol: the scoring protocol (:data:`~objnav_env.task.scoring.PROTOCOLS`); None: the
             policy's default (``"arrival"`` for the shortest-path expert, the released protocol;
             ``"until_found"``, the env's own rule, for the others).
+        previous: ``{method key: records}`` of an earlier run of the same evaluation on the
+            split's first episodes (a results JSON's ``episodes``, see :func:`~objnav_env.evaluation.tables.read_records`):
+            only the episodes after them run, and the rows cover all of them. Episodes are
+            deterministic, so this equals running all ``episodes`` at once.
 
     Returns:
         (table rows, ``{method key: [episode record, ...]}``).
     """
-    jobs = plan_jobs(env_id, policy, perception, specs, split, episodes, env_options, shared, policy_kwargs, batch_size, protocol)
+    done = len(next(iter(previous.values()))) if previous else 0
+    jobs = plan_jobs(
+        env_id, policy, perception, specs, split, episodes, env_options, shared, policy_kwargs, batch_size, protocol, done
+    )
+    if previous:
+        _check_previous(previous, jobs, split, env_options)
     if runner is None:
         if video_dir is not None:
             jobs = [replace(job, render=True) for job in jobs]
@@ -283,4 +297,21 @@ def evaluate_methods(
             raise ValueError("figures and videos need the local runner (they read the env after each episode)")
         results = runner(jobs)
     records = merge_results(jobs, results)
+    if previous:
+        records = {key: [*previous[key], *records[key]] for key in records}
     return result_table(jobs, records), records
+
+
+def _check_previous(previous: dict[str, list[dict[str, Any]]], jobs: Sequence[EvalJob], split: str, env_options: dict[str, Any] | None) -> None:
+    """Refuse earlier records that are not the first episodes of this evaluation's methods."""
+    keys = list(dict.fromkeys(spec.key for job in jobs for spec in job.specs))
+    if set(previous) != set(keys):
+        raise ValueError(f"the earlier results have methods {sorted(previous)}, this evaluation {sorted(keys)}")
+    counts = {len(records) for records in previous.values()}
+    if len(counts) != 1:
+        raise ValueError(f"the earlier results have different episode counts per method: {sorted(counts)}")
+    episodes = load_split(split, dict(env_options or {}).get("dataset_dir")).episodes
+    for key, records in previous.items():
+        expected = [episode.episode_id for episode in episodes[: len(records)]]
+        if [record["episode_id"] for record in records] != expected:
+            raise ValueError(f"the earlier records of {key!r} are not the first {len(records)} episodes of split {split!r}")

@@ -67,11 +67,27 @@ def _format(value: Any) -> str:
     return "" if value is None else str(value)
 
 
-def write_results(path: Path, rows: Sequence[dict[str, Any]], records: dict[str, list[dict[str, Any]]]) -> Path:
-    """Write ``{"rows": [...], "episodes": {...}}`` JSON (rates in percent) and the rows as
-    a CSV beside it (same name, ``.csv``); returns the CSV path."""
+def write_results(
+    path: Path,
+    rows: Sequence[dict[str, Any]],
+    records: dict[str, list[dict[str, Any]]],
+    settings: dict[str, Any] | None = None,
+) -> Path:
+    """Write ``{"rows": [...], "episodes": {...}, "settings": {...}}`` JSON (rates in percent)
+    and the rows as a CSV beside it (same name, ``.csv``); returns the CSV path.
+
+    Args:
+        path: the JSON file.
+        rows: table rows.
+        records: ``{"policy/perception/method": [episode record, ...]}``.
+        settings: what else the rows depend on (env ID, split, step limit, ...), checked when
+            a later run extends the file (``evaluate.py --resume``).
+    """
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps({"rows": list(rows), "episodes": records}, indent=1))
+    content: dict[str, Any] = {"rows": list(rows), "episodes": records}
+    if settings is not None:
+        content["settings"] = settings
+    path.write_text(json.dumps(content, indent=1))
     csv_path = path.with_suffix(".csv")
     columns = list(dict.fromkeys(key for row in rows for key in row))
     with csv_path.open("w", newline="") as stream:
@@ -79,3 +95,11 @@ def write_results(path: Path, rows: Sequence[dict[str, Any]], records: dict[str,
         writer.writeheader()
         writer.writerows(rows)
     return csv_path
+
+
+def read_records(path: Path) -> tuple[dict[str, list[dict[str, Any]]], list[dict[str, Any]], dict[str, Any] | None]:
+    """A results JSON of :func:`write_results` as (``{method key: records}``, rows, settings
+    or None for files written before settings were recorded)."""
+    content = json.loads(Path(path).read_text())
+    records = {key.split("/", 2)[2]: value for key, value in content["episodes"].items()}
+    return records, content["rows"], content.get("settings")
