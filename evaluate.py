@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
+import sys
 from pathlib import Path
 
 from objnav_env.agents import POLICIES
@@ -146,7 +148,8 @@ def main(argv: list[str] | None = None) -> None:
     print(format_table(rows, PAPER_COLUMNS))
     if args.out:
         keyed = {f"{args.policy}/{r['perception']}/{r['method']}": records[r["method"]] for r in rows}
-        csv_path = write_results(args.out, rows, keyed, settings)
+        command = " ".join(["python evaluate.py", *(shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv))])
+        csv_path = write_results(args.out, rows, keyed, settings, command)
         print(f"wrote {args.out} and {csv_path}")
     if args.figures and args.aggregators:
         from objnav_env.evaluation.plots import plot_perception_gap

@@ -28,7 +28,9 @@ def test_evaluate_is_deterministic(tmp_path):
     rows = []
     for name in ("a.json", "b.json"):
         evaluate.main(["--episodes", "2", "--out", str(tmp_path / name), "--no-progress"])
-        rows.append(json.loads((tmp_path / name).read_text()))
+        content = json.loads((tmp_path / name).read_text())
+        assert content.pop("command").endswith(f"--out {tmp_path / name} --no-progress")
+        rows.append(content)
     assert rows[0] == rows[1]
 
 
@@ -94,7 +96,10 @@ def test_resume_extends_a_table_to_what_one_run_gives(tmp_path):
     evaluate.main([*common, "--episodes", "3", "--resume", str(tmp_path / "first.json"), "--out", str(tmp_path / "resumed.json")])
     evaluate.main([*common, "--episodes", "3", "--out", str(tmp_path / "once.json")])
     resumed, once = (json.loads((tmp_path / name).read_text()) for name in ("resumed.json", "once.json"))
-    assert resumed == once and resumed["rows"][0]["episodes"] == 3
+    for key in ("rows", "episodes", "settings"):
+        assert resumed[key] == once[key], key
+    assert resumed["rows"][0]["episodes"] == 3
+    assert resumed["command"].startswith("python evaluate.py --policy frontier") and "--resume" in resumed["command"]
 
 
 def test_resume_refuses_another_evaluation(tmp_path, capsys):

@@ -72,6 +72,7 @@ def write_results(
     rows: Sequence[dict[str, Any]],
     records: dict[str, list[dict[str, Any]]],
     settings: dict[str, Any] | None = None,
+    command: str | None = None,
 ) -> Path:
     """Write ``{"rows": [...], "episodes": {...}, "settings": {...}}`` JSON (rates in percent)
     and the rows as a CSV beside it (same name, ``.csv``); returns the CSV path.
@@ -82,11 +83,14 @@ def write_results(
         records: ``{"policy/perception/method": [episode record, ...]}``.
         settings: what else the rows depend on (env ID, split, step limit, ...), checked when
             a later run extends the file (``evaluate.py --resume``).
+        command: the command line that wrote the file.
     """
     path.parent.mkdir(parents=True, exist_ok=True)
     content: dict[str, Any] = {"rows": list(rows), "episodes": records}
     if settings is not None:
         content["settings"] = settings
+    if command is not None:
+        content["command"] = command
     path.write_text(json.dumps(content, indent=1))
     csv_path = path.with_suffix(".csv")
     columns = list(dict.fromkeys(key for row in rows for key in row))

@@ -83,7 +83,8 @@ def write_card(run: Path, name: str, which: str, history: dict[str, Any], final:
         for row in final.get("rows", [final]):
             values = (f"{row[k]:.1f}" for k in ("SR", "FPR", "FNR", "SPL", "SoftSPL"))
             lines.append("| " + " | ".join([row.get("perception", ""), row.get("method", ""), str(row["episodes"]), *values]) + " |")
-        lines.append(f"\nCommand: `{final.get('command', '')}`")
+        if final.get("command"):
+            lines.append(f"\nCommand: `{final['command']}`")
     card = CHECKPOINT_DIR / f"{name}.md"
     card.write_text("\n".join(lines) + "\n")
     return card
