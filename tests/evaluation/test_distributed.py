@@ -77,6 +77,7 @@ def test_ray_run_writes_the_same_json_as_the_plain_run(local_ray, tmp_path, argu
     evaluate.main([*common, "--out", str(tmp_path / "plain.json")])
     evaluate.main([*common, "--ray", "--batch-size", "2", "--out", str(tmp_path / "ray.json")])
     plain, distributed = (json.loads((tmp_path / f"{name}.json").read_text()) for name in ("plain", "ray"))
+    assert "--ray" in distributed.pop("command") and "--ray" not in plain.pop("command")
     assert plain == distributed
     assert len(plain["rows"]) == 2 and all(len(v) == 3 for v in plain["episodes"].values())
 
