@@ -27,20 +27,22 @@ def main() -> None:
     if args.paper.is_file():
         paper = {r[0]: r for r in json.loads(args.paper.read_text())["rl_policy"].get(args.model, []) if r[1] == r[2] or r[0] != "averaging"}
     agent = lambda r: (r["policy"], r.get("checkpoint", ""))  # noqa: E731
-    anchors = {(agent(r), r["method"]): r["SR"] for r in rows if r["method"] in ("ground_truth", "latest")}
-    print("| policy | tuning | method | episodes | SR ± SE | FPR | FNR | #FP | #FN | SPL | gap closed | paper PPO SR / FPR / FNR |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    # The ground-truth row is one per agent (no perception); `latest` is per perception model.
+    gts = {agent(r): r["SR"] for r in rows if r["method"] == "ground_truth"}
+    latests = {(agent(r), r["perception"]): r["SR"] for r in rows if r["method"] == "latest"}
+    print("| policy | tuning | perception | method | episodes | SR ± SE | FPR | FNR | #FP | #FN | SPL | gap closed | paper PPO SR / FPR / FNR |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         name = r.get("checkpoint") or r["policy"]
         anchor = SAME_ANCHORS.get(agent(r), agent(r))
-        gt, latest = anchors.get((anchor, "ground_truth")), anchors.get((anchor, "latest"))
+        gt, latest = gts.get(anchor), latests.get((anchor, r["perception"]))
         closed = ""
         if r["method"] not in ("ground_truth", "latest") and gt is not None and latest is not None and gt > latest:
             closed = f"{(r['SR'] - latest) / (gt - latest):.2f}"
         p = paper.get(r["method"])
         theirs = f"{p[3]:.1f} / {p[4]:.1f} / {p[5]:.1f}" if p else "–"
         print(
-            f"| {name} | {r.get('tuning', 'shortest_path')} | `{r['method']}` | {r['episodes']} | {r['SR']:.1f} ± {r.get('SR_se', float('nan')):.1f} "
+            f"| {name} | {r.get('tuning', 'shortest_path')} | {r['perception']} | `{r['method']}` | {r['episodes']} | {r['SR']:.1f} ± {r.get('SR_se', float('nan')):.1f} "
             f"| {r['FPR']:.1f} | {r['FNR']:.1f} | {r['FP']:.2f} | {r['FN']:.2f} | {r['SPL']:.1f} | {closed} | {theirs} |"
         )
 

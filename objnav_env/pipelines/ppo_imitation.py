@@ -154,7 +154,8 @@ def pretrain(
     widen: str | Path | None = None,
 ) -> dict[str, float]:
     """Fit a PPO policy's action mean and value to the samples; save it as an SB3 zip
-    (starting from ``init``, or from ``widen``'s weights on a wider observation)."""
+    (starting from ``init``, or from ``widen``'s weights on a wider observation) and the
+    per-epoch losses beside it (``<out>.losses.json``, the imitation's learning curve)."""
     import torch
     from torch.nn import functional as F
 
@@ -197,6 +198,7 @@ def pretrain(
             print(f"epoch {epoch + 1}: action MSE {action_loss:.4f}, value MSE {value_loss:.3f}")
     out.parent.mkdir(parents=True, exist_ok=True)
     model.save(out)
+    out.with_suffix(".losses.json").write_text(json.dumps({"samples": count, "learning_rate": learning_rate, "epochs": history}, indent=1))
     env.close()
     return {"samples": count, **(history[-1] if history else {})}
 

@@ -103,6 +103,8 @@ def test_imitation_collect_and_pretrain_round_trip(tmp_path):
     assert data["local"].dtype == np.uint8 and data["action"].shape == (summary["samples"], 2)
     result = pretrain(settings, [tmp_path / "teacher.npz"], tmp_path / "bc.zip", epochs=2, progress=False)
     assert np.isfinite(result["action_mse"]) and (tmp_path / "bc.zip").is_file()
+    losses = json.loads((tmp_path / "bc.losses.json").read_text())
+    assert [e["epoch"] for e in losses["epochs"]] == [1, 2] and losses["epochs"][-1]["action_mse"] == result["action_mse"]
 
 
 def test_evaluate_runs_every_aggregator_as_its_own_rollout_for_ppo(trained, tmp_path):
