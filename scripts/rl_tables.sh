@@ -5,7 +5,9 @@
 # a local run); results in results/rl/. Set N (episodes, default 200), STEPS (default 500),
 # RAY (default "--ray"; "--ray auto" on a cluster, "" to run locally), PERCEPTION (seg_rgbd),
 # RESUME_FROM (a folder of earlier results, e.g. docs/results/rl: each run extends its file to N
-# episodes with evaluate.py --resume, running only the episodes it lacks).
+# episodes with evaluate.py --resume, running only the episodes it lacks), METHODS (replaces
+# each config's method list, e.g. METHODS=all for every method of the paper's RL table; the
+# file then ends in _all, or _methods for another list).
 # usage: scripts/rl_tables.sh [POLICY_CONFIG ...]   (default: all of them, see CONFIGS)
 set -e
 export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
@@ -22,14 +24,18 @@ declare -A CONFIGS=(
   [ppo_gt_search]="--policy ppo --checkpoint ppo_gt --tuning search --aggregators weighted_averaging"
   [ppo_belief]="--policy ppo --checkpoint ppo_belief --tuning search --aggregators ground_truth,latest,weighted_averaging"
 )
-# ppo_belief runs once that checkpoint is trained (docs/training.md, "RL tables"); name it explicitly.
-names=("$@"); [ ${#names[@]} -eq 0 ] && names=(frontier frontier_search frontier_verify ppo_gt ppo_gt_search)
+names=("$@"); [ ${#names[@]} -eq 0 ] && names=(frontier frontier_search frontier_verify ppo_gt ppo_gt_search ppo_belief)
 mkdir -p results/rl
 for name in "${names[@]}"; do
   [ -n "${CONFIGS[$name]}" ] || { echo "unknown config $name; known: ${!CONFIGS[*]}" >&2; exit 2; }
+  config=${CONFIGS[$name]}; file="${name}_${PERCEPTION}"
+  if [ -n "${METHODS:-}" ]; then
+    config="${config%%--aggregators *}--aggregators $METHODS"
+    [ "$METHODS" = all ] && file="${file}_all" || file="${file}_methods"
+  fi
   resume=()
-  [ -n "${RESUME_FROM:-}" ] && resume=(--resume "$RESUME_FROM/${name}_${PERCEPTION}.json")
+  [ -n "${RESUME_FROM:-}" ] && resume=(--resume "$RESUME_FROM/${file}.json")
   # shellcheck disable=SC2086
-  $PY evaluate.py ${CONFIGS[$name]} --perception "$PERCEPTION" "${resume[@]}" \
-      --split val --episodes "$N" --max-steps "$STEPS" $RAY --no-progress --out "results/rl/${name}_${PERCEPTION}.json"
+  $PY evaluate.py $config --perception "$PERCEPTION" "${resume[@]}" \
+      --split val --episodes "$N" --max-steps "$STEPS" $RAY --no-progress --out "results/rl/${file}.json"
 done
