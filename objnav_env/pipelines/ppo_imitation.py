@@ -39,7 +39,11 @@ from tqdm import tqdm
 
 from objnav_env.agents import POLICIES
 from objnav_env.agents.base import Policy
-from objnav_env.agents.ppo.policy import checkpoint_files, load_ppo, required_env_options
+from objnav_env.agents.ppo.policy import (
+    checkpoint_files,
+    load_ppo,
+    required_env_options,
+)
 from objnav_env.agents.ppo.settings import PPOSettings
 from objnav_env.evaluation.rollout import rollout
 from objnav_env.mapping.egomaps import EgoMapConfig
