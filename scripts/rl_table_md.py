@@ -2,6 +2,9 @@
 the share of its own ground-truth-to-latest gap a method closes, and the paper's PPO row.
 
 usage: python scripts/rl_table_md.py results/rl/*.json [--model emsanet]
+
+The paper's row is its PPO agent with each perception model's counterpart (EMSANet for the RGB-D
+models, SegFormer for RGB, Mask R-CNN for the detector; ``--model`` fixes one for every row).
 """
 
 from __future__ import annotations
@@ -9,6 +12,8 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+
+from compare_with_paper import COUNTERPARTS  # this folder is on sys.path when run as a script
 
 PAPER = Path(__file__).resolve().parents[2] / "shared/paper/results.json"
 #: Agents whose ground-truth and latest rows are another's: the verifying explorer acts exactly
@@ -19,18 +24,19 @@ SAME_ANCHORS = {("frontier_verify", ""): ("frontier", "")}
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("results", nargs="+", type=Path)
-    parser.add_argument("--model", default="emsanet", help="the paper's model shown beside the rows")
+    parser.add_argument("--model", help="the paper's model beside every row (default: each perception model's counterpart)")
     parser.add_argument("--paper", type=Path, default=PAPER)
     args = parser.parse_args()
     rows = [row for path in args.results for row in json.loads(path.read_text())["rows"]]
-    paper = {}
+    paper: dict[str, dict[str, list]] = {}
     if args.paper.is_file():
-        paper = {r[0]: r for r in json.loads(args.paper.read_text())["rl_policy"].get(args.model, []) if r[1] == r[2] or r[0] != "averaging"}
+        tables = json.loads(args.paper.read_text())["rl_policy"]
+        paper = {model: {r[0]: r for r in rows if r[1] == r[2] or r[0] != "averaging"} for model, rows in tables.items()}
     agent = lambda r: (r["policy"], r.get("checkpoint", ""))  # noqa: E731
     # The ground-truth row is one per agent (no perception); `latest` is per perception model.
     gts = {agent(r): r["SR"] for r in rows if r["method"] == "ground_truth"}
     latests = {(agent(r), r["perception"]): r["SR"] for r in rows if r["method"] == "latest"}
-    print("| policy | tuning | perception | method | episodes | SR ± SE | FPR | FNR | #FP | #FN | SPL | gap closed | paper PPO SR / FPR / FNR |")
+    print("| policy | tuning | perception | method | episodes | SR ± SE | FPR | FNR | #FP | #FN | SPL | gap closed | paper PPO SR / FPR / FNR (model) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         name = r.get("checkpoint") or r["policy"]
@@ -39,8 +45,9 @@ def main() -> None:
         closed = ""
         if r["method"] not in ("ground_truth", "latest") and gt is not None and latest is not None and gt > latest:
             closed = f"{(r['SR'] - latest) / (gt - latest):.2f}"
-        p = paper.get(r["method"])
-        theirs = f"{p[3]:.1f} / {p[4]:.1f} / {p[5]:.1f}" if p else "–"
+        p = paper.get(args.model or COUNTERPARTS.get(r["perception"], "emsanet"), {}).get(r["method"])
+        model = args.model or COUNTERPARTS.get(r["perception"], "emsanet")
+        theirs = f"{p[3]:.1f} / {p[4]:.1f} / {p[5]:.1f} ({model})" if p else "–"
         print(
             f"| {name} | {r.get('tuning', 'shortest_path')} | {r['perception']} | `{r['method']}` | {r['episodes']} | {r['SR']:.1f} ± {r.get('SR_se', float('nan')):.1f} "
             f"| {r['FPR']:.1f} | {r['FNR']:.1f} | {r['FP']:.2f} | {r['FN']:.2f} | {r['SPL']:.1f} | {closed} | {theirs} |"
