@@ -124,6 +124,13 @@ class EnvConfig:
         return cls(**values)  # type: ignore[arg-type]
 
 
+def horizon_option(task: dict[str, Any] | Any) -> dict[str, Any]:
+    """``gymnasium.make``'s ``max_episode_steps`` for a ``task`` setting with its own
+    ``max_steps`` (so a limit above the registered 1000 steps is not cut by ``TimeLimit``)."""
+    max_steps = task.get("max_steps") if isinstance(task, dict) else getattr(task, "max_steps", None)
+    return {"max_episode_steps": max_steps} if max_steps is not None else {}
+
+
 def _nested(kind: type, name: str, values: dict) -> object:
     allowed = {f.name for f in fields(kind)}
     for key in values:

@@ -18,8 +18,9 @@ import gymnasium as gym
 from objnav_env.agents import POLICIES
 from objnav_env.agents.base import Policy
 from objnav_env.core.metrics import summarize
+from objnav_env.envs.config import horizon_option
 from objnav_env.evaluation.rollout import run_episodes
-from objnav_env.evaluation.shared import evaluate_shared, horizon_option, shared_env
+from objnav_env.evaluation.shared import evaluate_shared, shared_env
 from objnav_env.evaluation.tables import row_labels
 from objnav_env.mapping.aggregators.methods import MethodSpec
 from objnav_env.mapping.pipeline import MethodMap

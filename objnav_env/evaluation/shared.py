@@ -25,6 +25,7 @@ import numpy as np
 from tqdm import tqdm
 
 from objnav_env.agents.base import Policy
+from objnav_env.envs.config import horizon_option
 from objnav_env.envs.objnav_env import ObjNavEnv
 from objnav_env.evaluation.rollout import rollout, write_video
 from objnav_env.mapping.pipeline import MethodMap
@@ -38,13 +39,6 @@ def shared_env(env_id: str = "ObjNav-v0", **kwargs: Any) -> gym.Env:
     task["end_on_found"] = False
     kwargs.setdefault("aggregator", "latest")
     return gym.make(f"objnav_env:{env_id}", task=task, **horizon_option(task), **kwargs)
-
-
-def horizon_option(task: dict[str, Any] | Any) -> dict[str, Any]:
-    """``gymnasium.make``'s ``max_episode_steps`` for a ``task`` setting with its own
-    ``max_steps`` (so a limit above the registered 1000 steps is not cut by ``TimeLimit``)."""
-    max_steps = task.get("max_steps") if isinstance(task, dict) else getattr(task, "max_steps", None)
-    return {"max_episode_steps": max_steps} if max_steps is not None else {}
 
 
 def _check_shared(base: ObjNavEnv) -> None:

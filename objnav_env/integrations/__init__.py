@@ -8,3 +8,11 @@
 Each imports its library only when used; none is needed by the env itself. Recipes:
 ``docs/integrations.md`` and ``examples/``.
 """
+
+from __future__ import annotations
+
+
+def registered_name(env_id: str) -> str:
+    """``gymnasium.make``'s name for a registered ID given with or without the
+    ``objnav_env:`` prefix (the prefix imports the package, which registers the IDs)."""
+    return env_id if ":" in env_id else f"objnav_env:{env_id}"

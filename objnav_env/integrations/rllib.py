@@ -24,6 +24,9 @@ from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 
+from objnav_env.envs.config import horizon_option
+from objnav_env.integrations import registered_name
+
 if TYPE_CHECKING:
     from ray.rllib.algorithms.ppo import PPOConfig
 
@@ -46,11 +49,8 @@ def make_env(env_config: Mapping[str, Any]) -> gym.Env:
     import objnav_env  # noqa: F401 - registers the IDs in this (env runner's) process
 
     options = {key: value for key, value in dict(env_config).items() if key != "env_id"}
-    env_id = str(env_config.get("env_id", "ObjNav-v0"))
-    name = env_id if ":" in env_id else f"objnav_env:{env_id}"
-    max_steps = dict(options.get("task") or {}).get("max_steps")
-    limit = {"max_episode_steps": max_steps} if max_steps is not None else {}
-    return gym.make(name, **options, **limit)
+    name = registered_name(str(env_config.get("env_id", "ObjNav-v0")))
+    return gym.make(name, **options, **horizon_option(dict(options.get("task") or {})))
 
 
 def register(name: str = ENV_NAME) -> str:

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from objnav_env.envs.info import NUMERIC_KEYS
+from objnav_env.integrations import registered_name
 
 if TYPE_CHECKING:
     from torchrl.envs import GymEnv, default_info_dict_reader
@@ -46,5 +47,4 @@ def make_env(env_id: str = "ObjNav-v0", **options: Any) -> GymEnv:
     """
     from torchrl.envs import GymEnv
 
-    name = env_id if ":" in env_id else f"objnav_env:{env_id}"
-    return GymEnv(name, **options).set_info_dict_reader(info_dict_reader())
+    return GymEnv(registered_name(env_id), **options).set_info_dict_reader(info_dict_reader())
