@@ -25,6 +25,7 @@ from objnav_env.agents import POLICIES
 import objnav_env
 from objnav_env.evaluation import (
     PAPER_COLUMNS,
+    checkpoint_label,
     evaluate_methods,
     format_table,
     read_records,
@@ -165,7 +166,8 @@ def _previous_records(parser: argparse.ArgumentParser, args: argparse.Namespace,
         parser.error("--resume runs only the later episodes: no --figures or --video")
     records, rows, earlier = read_records(args.resume)
     for row in rows:
-        mine = {"policy": args.policy, "tuning": args.tuning, "checkpoint": args.checkpoint or row.get("checkpoint", "")}
+        checkpoint = checkpoint_label(args.policy, {"checkpoint": args.checkpoint} if args.checkpoint else {})
+        mine = {"policy": args.policy, "tuning": args.tuning, "checkpoint": checkpoint}
         theirs = {key: row.get(key, "") for key in mine}
         if theirs != mine:
             parser.error(f"--resume {args.resume} is another evaluation: {theirs} (this one: {mine})")

@@ -120,3 +120,21 @@ def test_resume_refuses_another_evaluation(tmp_path, capsys):
         else:
             raise AssertionError(f"{extra} was accepted")
         assert message in capsys.readouterr().err, extra
+
+
+def test_resume_compares_the_default_checkpoint(tmp_path, capsys):
+    """An old file (no settings) of ``ppo_belief`` is not resumed by a run without
+    ``--checkpoint``, which would use the default ``ppo_gt``."""
+    first = tmp_path / "first.json"
+    evaluate.main(["--episodes", "1", "--max-steps", "20", "--out", str(first), "--no-progress"])
+    content = json.loads(first.read_text())
+    content.pop("settings")
+    content["rows"][0].update(policy="ppo", checkpoint="ppo_belief")
+    first.write_text(json.dumps(content))
+    try:
+        evaluate.main(["--policy", "ppo", "--episodes", "2", "--max-steps", "20", "--resume", str(first), "--no-progress"])
+    except SystemExit:
+        pass
+    else:
+        raise AssertionError("a ppo_belief file was resumed with the default checkpoint")
+    assert "'checkpoint': 'ppo_belief'" in capsys.readouterr().err

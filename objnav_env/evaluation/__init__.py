@@ -9,6 +9,7 @@ from __future__ import annotations
 from objnav_env.evaluation.jobs import (
     EvalJob,
     JobRunner,
+    checkpoint_label,
     evaluate,
     evaluate_methods,
     merge_results,
@@ -43,6 +44,7 @@ __all__ = [
     "EvalJob",
     "JobRunner",
     "Step",
+    "checkpoint_label",
     "episode_record",
     "episode_seed",
     "evaluate",

@@ -214,11 +214,17 @@ def merge_results(jobs: Sequence[EvalJob], results: Sequence[dict[str, list[dict
     return {key: [record for _, record in sorted(pairs, key=lambda pair: pair[0])] for key, pairs in merged.items()}
 
 
+def checkpoint_label(policy: str, policy_kwargs: dict[str, Any]) -> str:
+    """A row's ``checkpoint`` column: the policy's ``checkpoint`` argument, else the policy's
+    default checkpoint ("" for policies without one)."""
+    return str(policy_kwargs.get("checkpoint") or getattr(POLICIES.get(policy), "default_checkpoint", ""))
+
+
 def result_table(jobs: Sequence[EvalJob], records: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
     """One table row per method configuration, in the order the jobs list them."""
     specs = list(dict.fromkeys(spec for job in jobs for spec in job.specs))
     job = jobs[0]
-    checkpoint = str(job.policy_kwargs.get("checkpoint") or getattr(POLICIES.get(job.policy), "default_checkpoint", ""))
+    checkpoint = checkpoint_label(job.policy, job.policy_kwargs)
     return [
         row_labels(job.policy, spec.perception_of(job.perception), spec, job.protocol, checkpoint, job.tuning) | summarize(records[spec.key])
         for spec in specs
