@@ -22,6 +22,21 @@ COUNTERPARTS = {
 }
 
 
+def paper_rows(paper: dict, table: str, model: str) -> dict[tuple[str, bool, bool], dict]:
+    """The paper's rows of ``table`` ("shortest_path" or "rl_policy") for ``model``, keyed like
+    :func:`paper_key`."""
+    columns = paper["columns"]
+    return {(r[0], bool(r[1]), bool(r[2])): dict(zip(columns, r)) for r in paper[table].get(model, [])}
+
+
+def paper_key(row: dict) -> tuple[str, bool, bool] | None:
+    """The paper's key of one of our result rows: (aggregator, calibrated, uncertainty found
+    decision); None for our own variants the paper has no row for."""
+    if row["method"] == "weighted_averaging/complement":
+        return None
+    return row["aggregator"], bool(row["calibrated"]), bool(row["uncertainty_found"])
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("results", type=Path, help="evaluate.py --out JSON")
@@ -32,18 +47,13 @@ def main() -> None:
     rows = json.loads(args.results.read_text())["rows"]
     ours = next(r["perception"] for r in rows if r["perception"] != "gt")
     model = args.model or COUNTERPARTS.get(ours)
-    paper = json.loads(args.paper.read_text())
-    columns = paper["columns"]
-    theirs = {
-        (r[0], bool(r[1]), bool(r[2])): dict(zip(columns, r)) for r in paper[args.table].get(model, [])
-    }
+    theirs = paper_rows(json.loads(args.paper.read_text()), args.table, model)
     metrics = ("SR", "FPR", "FNR", "FP", "FN", "SPL")
     print(f"| method | cal. | unc. found | {' | '.join(metrics)} | paper ({model}) SR | FPR | FNR | #FP | #FN |")
     print("|---|---|---|" + "---|" * (len(metrics) + 5))
     for row in rows:
-        key = (row["aggregator"], bool(row["calibrated"]), bool(row["uncertainty_found"]))
         mine = " | ".join(f"{row[m]:.1f}" if m not in ("FP", "FN") else f"{row[m]:.2f}" for m in metrics)
-        reference = theirs.get(key) if row["method"] != "weighted_averaging/complement" else None
+        reference = theirs.get(paper_key(row))
         if reference:
             paper_cells = " | ".join(
                 f"{reference[m]:.1f}" if m not in ("FP", "FN") else f"{reference[m]:.2f}" for m in ("SR", "FPR", "FNR", "FP", "FN")

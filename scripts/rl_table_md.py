@@ -13,7 +13,7 @@ import argparse
 import json
 from pathlib import Path
 
-from compare_with_paper import COUNTERPARTS  # this folder is on sys.path when run as a script
+from compare_with_paper import COUNTERPARTS, paper_key, paper_rows  # this folder is on sys.path when run as a script
 
 PAPER = Path(__file__).resolve().parents[2] / "shared/paper/results.json"
 #: Agents whose ground-truth and latest rows are another's: the verifying explorer acts exactly
@@ -28,10 +28,7 @@ def main() -> None:
     parser.add_argument("--paper", type=Path, default=PAPER)
     args = parser.parse_args()
     rows = [row for path in args.results for row in json.loads(path.read_text())["rows"]]
-    paper: dict[str, dict[str, list]] = {}
-    if args.paper.is_file():
-        tables = json.loads(args.paper.read_text())["rl_policy"]
-        paper = {model: {r[0]: r for r in rows if r[1] == r[2] or r[0] != "averaging"} for model, rows in tables.items()}
+    paper = json.loads(args.paper.read_text()) if args.paper.is_file() else None
     agent = lambda r: (r["policy"], r.get("checkpoint", ""))  # noqa: E731
     # The ground-truth row is one per agent (no perception); `latest` is per perception model.
     gts = {agent(r): r["SR"] for r in rows if r["method"] == "ground_truth"}
@@ -45,11 +42,14 @@ def main() -> None:
         closed = ""
         if r["method"] not in ("ground_truth", "latest") and gt is not None and latest is not None and gt > latest:
             closed = f"{(r['SR'] - latest) / (gt - latest):.2f}"
-        p = paper.get(args.model or COUNTERPARTS.get(r["perception"], "emsanet"), {}).get(r["method"])
         model = args.model or COUNTERPARTS.get(r["perception"], "emsanet")
-        theirs = f"{p[3]:.1f} / {p[4]:.1f} / {p[5]:.1f} ({model})" if p else "–"
+        p = paper_rows(paper, "rl_policy", model).get(paper_key(r)) if paper else None
+        theirs = f"{p['SR']:.1f} / {p['FPR']:.1f} / {p['FNR']:.1f} ({model})" if p else "–"
+        tuning = r.get("tuning", "shortest_path")
+        if r.get("params_from", tuning) not in ("", tuning):  # a method the profile has no row for
+            tuning += f" ({r['params_from']} values)"
         print(
-            f"| {name} | {r.get('tuning', 'shortest_path')} | {r['perception']} | `{r['method']}` | {r['episodes']} | {r['SR']:.1f} ± {r.get('SR_se', float('nan')):.1f} "
+            f"| {name} | {tuning} | {r['perception']} | `{r['method']}` | {r['episodes']} | {r['SR']:.1f} ± {r.get('SR_se', float('nan')):.1f} "
             f"| {r['FPR']:.1f} | {r['FNR']:.1f} | {r['FP']:.2f} | {r['FN']:.2f} | {r['SPL']:.1f} | {closed} | {theirs} |"
         )
 

@@ -138,3 +138,15 @@ def test_resume_compares_the_default_checkpoint(tmp_path, capsys):
     else:
         raise AssertionError("a ppo_belief file was resumed with the default checkpoint")
     assert "'checkpoint': 'ppo_belief'" in capsys.readouterr().err
+
+
+def test_rows_name_the_profile_their_parameters_come_from(tmp_path):
+    out = tmp_path / "search.json"
+    evaluate.main(
+        ["--perception", "seg_rgbd", "--tuning", "search", "--aggregators", "latest,hits_views,weighted_averaging",
+         "--episodes", "1", "--max-steps", "5", "--out", str(out), "--no-progress"]
+    )
+    rows = {r["method"]: r for r in json.loads(out.read_text())["rows"]}
+    assert {m: r["tuning"] for m, r in rows.items()} == dict.fromkeys(rows, "search")
+    # hits_views has no search-tuned row, so it runs with (and says) the paper's values.
+    assert {m: r["params_from"] for m, r in rows.items()} == {"latest": "", "hits_views": "shortest_path", "weighted_averaging": "search"}

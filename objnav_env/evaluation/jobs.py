@@ -22,7 +22,7 @@ from objnav_env.envs.config import horizon_option
 from objnav_env.evaluation.rollout import run_episodes
 from objnav_env.evaluation.shared import evaluate_shared, shared_env
 from objnav_env.evaluation.tables import row_labels
-from objnav_env.mapping.aggregators.methods import MethodSpec
+from objnav_env.mapping.aggregators.methods import MethodSpec, tuned_profile
 from objnav_env.mapping.pipeline import MethodMap
 from objnav_env.scene.dataset.library import load_split
 from objnav_env.task.scoring import PROTOCOLS
@@ -226,7 +226,16 @@ def result_table(jobs: Sequence[EvalJob], records: dict[str, list[dict[str, Any]
     job = jobs[0]
     checkpoint = checkpoint_label(job.policy, job.policy_kwargs)
     return [
-        row_labels(job.policy, spec.perception_of(job.perception), spec, job.protocol, checkpoint, job.tuning) | summarize(records[spec.key])
+        row_labels(
+            job.policy,
+            spec.perception_of(job.perception),
+            spec,
+            job.protocol,
+            checkpoint,
+            job.tuning,
+            tuned_profile(job.perception, spec, tuning=job.tuning),
+        )
+        | summarize(records[spec.key])
         for spec in specs
     ]
 

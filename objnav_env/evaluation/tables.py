@@ -27,13 +27,17 @@ def row_labels(
     protocol: str = "until_found",
     checkpoint: str = "",
     tuning: str = "shortest_path",
+    params_from: str | None = None,
 ) -> dict[str, Any]:
     """The identifying columns of a result row for one method configuration scored by
     ``protocol`` (rows of different protocols, checkpoints or tunings never mix).
 
     Args:
         checkpoint: the learned policy's checkpoint ("" for policies without one).
-        tuning: the aggregator's tuned-parameter profile.
+        tuning: the aggregator's tuned-parameter profile asked for.
+        params_from: the profile the method's parameters came from (``tuning``, or
+            ``"shortest_path"`` for a method ``tuning`` has no row for; ``""`` for a method
+            without tuned parameters); defaults to ``tuning``.
     """
     return {
         "policy": policy,
@@ -46,6 +50,7 @@ def row_labels(
         "checkpoint": checkpoint,
         "protocol": protocol,
         "tuning": tuning,
+        "params_from": tuning if params_from is None else params_from,
     }
 
 

@@ -13,6 +13,7 @@ from objnav_env.mapping.aggregators.methods import (
     PAPER_ROWS,
     MethodSpec,
     build_aggregator,
+    tuned_profile,
 )
 from objnav_env.mapping.aggregators.skill_fusion import erode_cells
 from objnav_env.mapping.aggregators.stubborn import GaussianNaiveBayes
@@ -303,6 +304,9 @@ def test_search_tuning_profile_reads_its_own_file_and_falls_back_to_the_shortest
     assert build_aggregator(averaging, "mymodel", folder=tmp_path).params.max_uncertainty == 0.6
     assert build_aggregator(averaging, "mymodel", folder=tmp_path, tuning="search").params.max_uncertainty == 0.2
     assert build_aggregator(log_odds, "mymodel", folder=tmp_path, tuning="search").params.max_uncertainty == 0.5
+    assert tuned_profile("mymodel", averaging, tmp_path, "search") == "search"
+    assert tuned_profile("mymodel", log_odds, tmp_path, "search") == "shortest_path"
+    assert tuned_profile("mymodel", MethodSpec("latest"), tmp_path, "search") == ""
     (tmp_path / "mymodel.search.json").write_text(json.dumps({"rows": {"averaging": {"params": {"max_uncertainty": 7}}}}))
     with pytest.raises(ValueError, match=r"mymodel\.search\.json.*--policy frontier_verify"):
         build_aggregator(averaging, "mymodel", folder=tmp_path, tuning="search")

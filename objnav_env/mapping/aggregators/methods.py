@@ -161,6 +161,13 @@ def _tuned_entry(perception: str, spec: MethodSpec, folder: Path | None, tuning:
     return None, ""
 
 
+def tuned_profile(perception: str, spec: MethodSpec, folder: Path | None = None, tuning: str = "shortest_path") -> str:
+    """The profile ``spec``'s tuned parameters come from when ``tuning`` is asked for:
+    ``tuning`` itself, ``"shortest_path"`` for a method the profile has no row for, or ``""``
+    when neither has one (methods without parameters, e.g. ``latest``)."""
+    return _tuned_entry(perception, spec, folder, tuning)[1]
+
+
 def tuned_params(perception: str, spec: MethodSpec, folder: Path | None = None, tuning: str = "shortest_path") -> dict[str, Any]:
     """The stored tuned parameters of ``spec`` for ``perception`` ({} when none are stored).
 
