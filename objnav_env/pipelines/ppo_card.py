@@ -1,7 +1,8 @@
 """Ship a trained run as a named checkpoint with its training card.
 
 Copies ``RUN/<which>.zip`` to ``agents/ppo/checkpoints/<name>.zip`` with the run's settings
-(``<name>.json``), draws the learning curve (``<name>_curve.png``) and writes the card
+(``<name>.json``), draws the learning curve (``<name>_curve.png``: PPO's validation curve from
+``RUN/curve.json``, else the imitation's losses from ``RUN/<which>.losses.json``) and writes the card
 (``<name>.md``): recipe, steps, wall time, machine, final val metrics.
 
 Example:
@@ -42,6 +43,28 @@ def plot_curve(curve: list[dict[str, Any]], path: Path, title: str) -> None:
     plt.close(fig)
 
 
+def plot_imitation_curve(losses: dict[str, Any], path: Path, title: str) -> None:
+    """The imitation's learning curve: per-epoch mean action and value MSE on the teacher data
+    (``ppo_imitation pretrain``'s ``<out>.losses.json``)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    epochs = [e["epoch"] for e in losses["epochs"]]
+    fig, action_ax = plt.subplots(figsize=(5, 3))
+    action_ax.plot(epochs, [e["action_mse"] for e in losses["epochs"]], marker="o", color="tab:blue", label="action MSE")
+    action_ax.set_xlabel("imitation epoch")
+    action_ax.set_ylabel("action MSE", color="tab:blue")
+    value_ax = action_ax.twinx()
+    value_ax.plot(epochs, [e["value_mse"] for e in losses["epochs"]], marker="s", color="tab:orange", label="value MSE")
+    value_ax.set_ylabel("value MSE", color="tab:orange")
+    action_ax.set_title(f"{title}: imitation on {losses['samples']} teacher samples", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def machine() -> str:
     return f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, {platform.system()} (no GPU)"
 
@@ -53,6 +76,10 @@ def write_card(run: Path, name: str, which: str, history: dict[str, Any], final:
     curve = json.loads((run / "curve.json").read_text()) if (run / "curve.json").is_file() else []
     if curve:
         plot_curve(curve, CHECKPOINT_DIR / f"{name}_curve.png", history.get("curve_title", f"{name}: PPO fine-tuning on ground truth"))
+    losses_path = run / f"{which}.losses.json"
+    losses = json.loads(losses_path.read_text()) if losses_path.is_file() and not curve else None
+    if losses:
+        plot_imitation_curve(losses, CHECKPOINT_DIR / f"{name}_curve.png", history.get("curve_title", name))
     settings = json.loads((run / "settings.json").read_text())
     ego_maps = settings.get("env_options", {}).get("ego_maps", {})
     hint = bool(ego_maps.get("frontier_hint"))
@@ -78,6 +105,10 @@ def write_card(run: Path, name: str, which: str, history: dict[str, Any], final:
         episodes, limit = settings.get("eval_episodes"), settings.get("env_options", {}).get("task", {}).get("max_steps", 1000)
         lines += ["", f"## Learning curve (first {episodes} val episodes, step limit {limit}, deterministic actions)", "", f"![curve]({name}_curve.png)", ""]
         lines += ["| PPO steps | SR | SPL |", "|---|---|---|"] + [f"| {p['steps']} | {p['SR']:.1f} | {p['SPL']:.1f} |" for p in curve]
+    if losses:
+        lines += ["", f"## Learning curve (imitation, {losses['samples']} samples, learning rate {losses['learning_rate']:g})", "", f"![curve]({name}_curve.png)", ""]
+        lines += ["| epoch | action MSE | value MSE |", "|---|---|---|"]
+        lines += [f"| {e['epoch']} | {e['action_mse']:.4f} | {e['value_mse']:.2f} |" for e in losses["epochs"]]
     if final:
         lines += ["", "## Final val metrics", "", "| perception | method | episodes | SR | FPR | FNR | SPL | SoftSPL |", "|---|---|---|---|---|---|---|---|"]
         for row in final.get("rows", [final]):
@@ -94,10 +125,12 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("run", type=Path, help="train.py --out folder")
     parser.add_argument("--name", required=True, help="checkpoint name")
-    parser.add_argument("--which", default="best", choices=("best", "latest"))
+    parser.add_argument("--which", default="best", help="the run's checkpoint to ship: best, latest or an imitation output such as bc0")
     parser.add_argument("--history", type=Path, help="JSON with 'stages' (list of text) and 'cost' (dict)")
     parser.add_argument("--final", type=Path, help="evaluate.py --out JSON of the final evaluation")
     args = parser.parse_args(argv)
+    if not (args.run / f"{args.which}.zip").is_file():
+        parser.error(f"no checkpoint {args.run / f'{args.which}.zip'} (--which names a .zip in the run folder)")
     history = json.loads(args.history.read_text()) if args.history else {}
     final = None
     if args.final:

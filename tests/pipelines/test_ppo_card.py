@@ -6,6 +6,8 @@ import json
 import shutil
 from pathlib import Path
 
+import pytest
+
 from objnav_env.pipelines import ppo_card
 
 SHIPPED = Path(ppo_card.CHECKPOINT_DIR)
@@ -30,3 +32,22 @@ def test_card_names_the_belief_observation_the_training_regime_and_every_final_r
     assert "belief" in text and "learned perception (`seg_rgbd`)" in text and "ground-truth semantics" not in text
     assert "| seg_rgbd | weighted_averaging | 4 | 25.0 |" in text and "| gt | ground_truth | 4 | 75.0 |" in text
     assert (out / "demo.zip").is_file() and (out / "demo_curve.png").is_file()
+
+
+def test_an_imitation_run_ships_its_loss_curve(tmp_path, monkeypatch):
+    run, out = tmp_path / "run", tmp_path / "checkpoints"
+    run.mkdir()
+    shutil.copy(SHIPPED / "ppo_gt.zip", run / "bc0.zip")
+    shutil.copy(SHIPPED / "ppo_gt.json", run / "settings.json")
+    epochs = [{"epoch": 1, "action_mse": 0.0273, "value_mse": 14.5}, {"epoch": 2, "action_mse": 0.0216, "value_mse": 11.2}]
+    (run / "bc0.losses.json").write_text(json.dumps({"samples": 100, "learning_rate": 3e-4, "epochs": epochs}))
+    monkeypatch.setattr(ppo_card, "CHECKPOINT_DIR", out)
+    text = ppo_card.write_card(run, "demo", "bc0", {}, None).read_text()
+    assert "imitation, 100 samples, learning rate 0.0003" in text and "| 2 | 0.0216 | 11.20 |" in text
+    assert (out / "demo_curve.png").stat().st_size > 1000
+
+
+def test_a_missing_checkpoint_is_named(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        ppo_card.main([str(tmp_path), "--name", "demo", "--which", "bc9"])
+    assert "bc9.zip" in capsys.readouterr().err
