@@ -1,7 +1,7 @@
 """The RL table of docs/training.md from evaluate.py result files: every row with its standard error,
 the share of its own ground-truth-to-latest gap a method closes, and the paper's PPO row.
 
-usage: python scripts/rl_table_md.py results/rl/*.json [--model emsanet]
+usage: python scripts/rl_table_md.py results/rl/*.json [--model emsanet] [--figure docs/rl_methods.png]
 
 The paper's row is its PPO agent with each perception model's counterpart (EMSANet for the RGB-D
 models, SegFormer for RGB, Mask R-CNN for the detector; ``--model`` fixes one for every row).
@@ -26,9 +26,13 @@ def main() -> None:
     parser.add_argument("results", nargs="+", type=Path)
     parser.add_argument("--model", help="the paper's model beside every row (default: each perception model's counterpart)")
     parser.add_argument("--paper", type=Path, default=PAPER)
+    parser.add_argument("--figure", type=Path, help="also draw every method's SR per policy (with the paper's PPO SR as markers) to this PNG")
+    parser.add_argument("--perception", default="seg_rgbd", help="the perception model of --figure (default seg_rgbd)")
     args = parser.parse_args()
     rows = [row for path in args.results for row in json.loads(path.read_text())["rows"]]
     paper = json.loads(args.paper.read_text()) if args.paper.is_file() else None
+    if args.figure:
+        draw_figure(rows, args.figure, args.perception, paper, args.model)
     agent = lambda r: (r["policy"], r.get("checkpoint", ""))  # noqa: E731
     # The ground-truth row is one per agent (no perception); `latest` is per perception model.
     gts = {agent(r): r["SR"] for r in rows if r["method"] == "ground_truth"}
@@ -52,6 +56,20 @@ def main() -> None:
             f"| {name} | {tuning} | {r['perception']} | `{r['method']}` | {r['episodes']} | {r['SR']:.1f} ± {r.get('SR_se', float('nan')):.1f} "
             f"| {r['FPR']:.1f} | {r['FNR']:.1f} | {r['FP']:.2f} | {r['FN']:.2f} | {r['SPL']:.1f} | {closed} | {theirs} |"
         )
+
+
+def draw_figure(rows: list[dict], path: Path, perception: str, paper: dict | None, model: str | None) -> None:
+    from objnav_env.evaluation.plots import plot_method_bars
+
+    model = model or COUNTERPARTS.get(perception, "emsanet")
+    reference: dict[str, float] = {}
+    if paper:
+        theirs = paper_rows(paper, "rl_policy", model)
+        for r in rows:
+            if (p := theirs.get(paper_key(r))) is not None:
+                reference[r["method"]] = p["SR"]
+    plot_method_bars(rows, path, perception, reference=reference, reference_label=f"paper PPO ({model})")
+    print(f"wrote {path}")
 
 
 if __name__ == "__main__":

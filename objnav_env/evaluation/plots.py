@@ -1,4 +1,5 @@
-"""Figures of the paper: the perception gap bar chart (Fig. 1) and map triptychs (Fig. 4).
+"""Figures of the paper: the perception gap bar chart (Fig. 1), its RL table as bars and map
+triptychs (Fig. 4).
 
 Example (combine result files of several perception models):
     python -m objnav_env.evaluation.plots results/sp_*.json --out docs/perception_gap.png
@@ -8,13 +9,14 @@ from __future__ import annotations
 
 import argparse
 import json
-from collections.abc import Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from objnav_env.envs.rendering import PALETTE
+from objnav_env.mapping.aggregators.methods import PAPER_ROWS
 
 #: Bars per perception model: label → method keys, the first one a model has is drawn
 #: (label-only models have no weighted averaging; their best label method stands in).
@@ -101,6 +103,57 @@ def plot_policy_gap(rows: Sequence[dict[str, Any]], path: Path, perception: str,
     plt.close(fig)
 
 
+def in_paper_order(keys: Iterable[str]) -> list[str]:
+    """Distinct method keys in the order of the paper's table rows (keys it lacks last)."""
+    rank = {spec.key: i for i, spec in enumerate(PAPER_ROWS)}
+    return sorted(dict.fromkeys(keys), key=lambda key: rank.get(key, len(rank)))
+
+
+def plot_method_bars(
+    rows: Sequence[dict[str, Any]],
+    path: Path,
+    perception: str,
+    metric: str = "SR",
+    reference: Mapping[str, float] | None = None,
+    reference_label: str = "",
+) -> None:
+    """The RL table as a chart: per method (x, in the paper's row order), one bar per policy (checkpoint, tuning) with standard-error bars,
+    and optionally a reference value per method key (e.g. the paper's agent) as a marker.
+
+    Args:
+        rows: result rows; the ``gt`` rows and those of ``perception`` are drawn.
+        reference: method key → ``metric`` value; methods without one get no marker.
+    """
+    plt = _pyplot()
+    drawn_rows = [r for r in rows if r["perception"] in ("gt", perception)]
+    if not any(r["perception"] == perception for r in drawn_rows):
+        raise ValueError(f"no rows with perception {perception!r} to plot")
+    methods = in_paper_order(r["method"] for r in drawn_rows)
+    policies = list(dict.fromkeys(policy_label(r) for r in drawn_rows))
+    lookup = {(policy_label(r), r["method"]): r for r in drawn_rows}
+    fig, ax = plt.subplots(figsize=(2.0 + 0.75 * len(methods) * max(1, len(policies) / 2), 3.8))
+    width = 0.8 / len(policies)
+    x = np.arange(len(methods))
+    for i, policy in enumerate(policies):
+        found = [lookup.get((policy, m)) for m in methods]
+        values = [np.nan if r is None else r[metric] for r in found]
+        errors = [0.0 if r is None else r.get(f"{metric}_se", 0.0) for r in found]
+        ax.bar(x + i * width, values, width, yerr=errors, capsize=1.5, label=policy.replace("\n", " "))
+    if reference:
+        marks = [(j, reference[m]) for j, m in enumerate(methods) if m in reference]
+        ax.scatter([x[j] + width * (len(policies) - 1) / 2 for j, _ in marks], [v for _, v in marks], marker="_", s=300,
+                   linewidths=2.5, color="black", zorder=3, label=reference_label or "reference")
+    ax.set_xticks(x + width * (len(policies) - 1) / 2, methods, rotation=35, ha="right", fontsize=7)
+    ax.set_ylabel(f"{metric} (%)")
+    ax.set_ylim(0, 105)
+    ax.legend(fontsize=7, loc="upper right", frameon=False)
+    ax.set_title(f"Searching policies with {perception}: every aggregation method", fontsize=9)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def plot_map_triptych(
     truth_labels: np.ndarray,
     labels: np.ndarray,
@@ -154,11 +207,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("results", nargs="+", type=Path, help="evaluate.py --out JSON files")
     parser.add_argument("--out", type=Path, required=True, help="PNG to write")
     parser.add_argument("--metric", default="SR", help="column to plot (default SR)")
-    parser.add_argument("--policies", metavar="PERCEPTION", help="draw the searching policies' chart for this perception model instead")
+    figure = parser.add_mutually_exclusive_group()
+    figure.add_argument("--policies", metavar="PERCEPTION", help="draw the searching policies' chart for this perception model instead")
+    figure.add_argument("--methods", metavar="PERCEPTION", help="draw every method's bar per policy for this perception model (the RL table)")
     args = parser.parse_args(argv)
     rows = [row for path in args.results for row in json.loads(path.read_text())["rows"]]
     if args.policies:
         plot_policy_gap(rows, args.out, args.policies, args.metric)
+    elif args.methods:
+        plot_method_bars(rows, args.out, args.methods, args.metric)
     else:
         plot_perception_gap(rows, args.out, args.metric)
     print(f"wrote {args.out}")
