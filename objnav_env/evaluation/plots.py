@@ -37,7 +37,11 @@ def _pyplot():
 
 def plot_perception_gap(rows: Sequence[dict[str, Any]], path: Path, metric: str = "SR") -> None:
     """Fig. 1: per perception model, ``metric`` of the one-step map, the aggregated map, and
-    ground-truth semantics (the ground_truth row), from result rows."""
+    ground-truth semantics (the ground_truth row), from result rows of one policy (its name,
+    checkpoint and tuning are the title)."""
+    policies = list(dict.fromkeys(policy_label(r).replace("\n", " ") for r in rows))
+    if len(policies) > 1:
+        raise ValueError(f"rows of several policies ({', '.join(policies)}); draw one per chart, or all of one perception model with --policies")
     plt = _pyplot()
     by_method = {(r["perception"], r["method"]): r[metric] for r in rows}
     truth = [r[metric] for r in rows if r["method"] == "ground_truth"]
@@ -57,7 +61,8 @@ def plot_perception_gap(rows: Sequence[dict[str, Any]], path: Path, metric: str 
     ax.set_ylabel(f"{metric} (%)")
     ax.set_ylim(0, 118)
     ax.legend(fontsize=7, loc="upper center", ncol=3, frameon=False)
-    ax.set_title("Shortest-path policy: the perception gap", fontsize=10)
+    who = "Shortest-path policy" if policies == ["shortest_path"] else ", ".join(policies)
+    ax.set_title(f"{who}: the perception gap", fontsize=10)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)

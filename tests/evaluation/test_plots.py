@@ -46,3 +46,13 @@ def test_method_chart_draws_every_method_in_the_paper_order_with_a_reference(tmp
     (tmp_path / "rows.json").write_text(json.dumps({"rows": rows}))
     main([str(tmp_path / "rows.json"), "--out", str(tmp_path / "cli.png"), "--methods", "seg_rgbd"])
     assert (tmp_path / "cli.png").is_file()
+
+
+def test_perception_gap_chart_is_one_policy_across_perception_models(tmp_path):
+    from objnav_env.evaluation.plots import plot_perception_gap
+
+    rows = rows_for("ppo", "ppo_gt") + [{**rows_for("ppo", "ppo_gt")[2], "perception": "noisy"}]
+    plot_perception_gap(rows, tmp_path / "gap.png")
+    assert (tmp_path / "gap.png").stat().st_size > 10_000
+    with pytest.raises(ValueError, match="several policies"):
+        plot_perception_gap(rows + rows_for("frontier"), tmp_path / "mixed.png")
