@@ -7,7 +7,9 @@
 # RESUME_FROM (a folder of earlier results, e.g. docs/results/rl: each run extends its file to N
 # episodes with evaluate.py --resume, running only the episodes it lacks), METHODS (replaces
 # each config's method list, e.g. METHODS=all for every method of the paper's RL table; the
-# file then ends in _all, or _methods for another list).
+# file then ends in _all, or _methods for another list; METHODS=others runs the paper's rows
+# the config does not, into _methods, so the two files together are the whole table).
+# DRY_RUN=1 prints the evaluate.py commands instead of running them.
 # usage: scripts/rl_tables.sh [POLICY_CONFIG ...]   (default: all of them, see CONFIGS)
 set -e
 export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
@@ -30,12 +32,16 @@ for name in "${names[@]}"; do
   [ -n "${CONFIGS[$name]}" ] || { echo "unknown config $name; known: ${!CONFIGS[*]}" >&2; exit 2; }
   config=${CONFIGS[$name]}; file="${name}_${PERCEPTION}"
   if [ -n "${METHODS:-}" ]; then
-    config="${config%%--aggregators *}--aggregators $METHODS"
+    methods=$METHODS
+    if [ "$METHODS" = others ]; then  # the paper's RL rows this config does not run (nor skips: ground_truth, latest)
+      methods=$($PY -c "import sys; from objnav_env.mapping.aggregators.methods import PAPER_ROWS; own = {'ground_truth', 'latest', *sys.argv[1].split(',')}; print(','.join(s.key for s in PAPER_ROWS if s.key not in own))" "${config##*--aggregators }")
+    fi
+    config="${config%%--aggregators *}--aggregators $methods"
     [ "$METHODS" = all ] && file="${file}_all" || file="${file}_methods"
   fi
   resume=()
   [ -n "${RESUME_FROM:-}" ] && resume=(--resume "$RESUME_FROM/${file}.json")
   # shellcheck disable=SC2086
-  $PY evaluate.py $config --perception "$PERCEPTION" "${resume[@]}" \
+  ${DRY_RUN:+echo} $PY evaluate.py $config --perception "$PERCEPTION" "${resume[@]}" \
       --split val --episodes "$N" --max-steps "$STEPS" $RAY --no-progress --out "results/rl/${file}.json"
 done
