@@ -39,6 +39,7 @@ def main() -> None:
     latests = {(agent(r), r["perception"]): r["SR"] for r in rows if r["method"] == "latest"}
     print("| policy | tuning | perception | method | episodes | SR ± SE | FPR | FNR | #FP | #FN | SPL | gap closed | paper PPO SR / FPR / FNR (model) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    theirs: dict[str, dict] = {}  # the paper's rows per model, read once
     for r in rows:
         name = r.get("checkpoint") or r["policy"]
         anchor = SAME_ANCHORS.get(agent(r), agent(r))
@@ -47,14 +48,16 @@ def main() -> None:
         if r["method"] not in ("ground_truth", "latest") and gt is not None and latest is not None and gt > latest:
             closed = f"{(r['SR'] - latest) / (gt - latest):.2f}"
         model = args.model or COUNTERPARTS.get(r["perception"], "emsanet")
-        p = paper_rows(paper, "rl_policy", model).get(paper_key(r)) if paper else None
-        theirs = f"{p['SR']:.1f} / {p['FPR']:.1f} / {p['FNR']:.1f} ({model})" if p else "–"
+        if paper and model not in theirs:
+            theirs[model] = paper_rows(paper, "rl_policy", model)
+        p = theirs.get(model, {}).get(paper_key(r))
+        reference = f"{p['SR']:.1f} / {p['FPR']:.1f} / {p['FNR']:.1f} ({model})" if p else "–"
         tuning = r.get("tuning", "shortest_path")
         if r.get("params_from", tuning) not in ("", tuning):  # a method the profile has no row for
             tuning += f" ({r['params_from']} values)"
         print(
             f"| {name} | {tuning} | {r['perception']} | `{r['method']}` | {r['episodes']} | {r['SR']:.1f} ± {r.get('SR_se', float('nan')):.1f} "
-            f"| {r['FPR']:.1f} | {r['FNR']:.1f} | {r['FP']:.2f} | {r['FN']:.2f} | {r['SPL']:.1f} | {closed} | {theirs} |"
+            f"| {r['FPR']:.1f} | {r['FNR']:.1f} | {r['FP']:.2f} | {r['FN']:.2f} | {r['SPL']:.1f} | {closed} | {reference} |"
         )
 
 
