@@ -26,6 +26,7 @@ from objnav_env.task.robot import (
     Motion,
     Pose2D,
     integrate,
+    motion_type,
 )
 
 #: At its view point the expert faces the goal to within this angle before looking around, radians.
@@ -161,7 +162,7 @@ class ShortestPathExpert:
         if waypoint is None:  # at a view point: face the goal, then look around
             error = self._heading_error(self._face_goal(pose.x, pose.y))
             return self._command(error if abs(error) >= _FACING else np.deg2rad(30), 0.0)
-        if isinstance(self.env.actions, DiscreteAction):
+        if isinstance(motion_type(self.env.actions), DiscreteAction):
             return self._discrete_step(xy)
         error = self._heading_error(waypoint)
         if abs(error) >= self.tolerance:

@@ -16,7 +16,7 @@ from objnav_env.perception import PERCEPTION
 from objnav_env.scene.dataset.library import SPLITS
 from objnav_env.sim.camera import RENDERER_NAMES, CameraConfig
 from objnav_env.task.objectnav import TaskConfig
-from objnav_env.task.robot import ACTION_TYPES, RobotConfig
+from objnav_env.task.robot import ACTION_TYPES, FOUND_DECISIONS, RobotConfig
 
 #: Settings given as component dataclasses (or as dicts of their fields).
 NESTED: dict[str, type] = {"camera": CameraConfig, "robot": RobotConfig, "task": TaskConfig, "ego_maps": EgoMapConfig}
@@ -31,6 +31,10 @@ class EnvConfig:
         perception: perception model name (see ``objnav_env.perception.PERCEPTION``).
         aggregator: aggregation method name (see ``objnav_env.mapping.aggregators.AGGREGATORS``).
         action_type: "continuous" (paper) or "discrete" (Habitat).
+        found_decision: who raises the found decision: "rule" (the aggregator's found rule,
+            the paper's default) or "policy" (an extra found action, see
+            :class:`~objnav_env.task.robot.FoundAction`; the rule's verdict is then only
+            reported, as ``info["found_rule"]``).
         width: camera width, pixels.
         height: camera height, pixels.
         cell_size: semantic map cell size, metres.
@@ -57,6 +61,7 @@ class EnvConfig:
     perception: str = "gt"
     aggregator: str = "ground_truth"
     action_type: str = "continuous"
+    found_decision: str = "rule"
     width: int = 160
     height: int = 120
     cell_size: float = 0.05
@@ -78,6 +83,7 @@ class EnvConfig:
         _check_choice("split", self.split, SPLITS)
         _check_choice("renderer", self.renderer, RENDERER_NAMES)
         _check_choice("tuning", self.tuning, TUNINGS)
+        _check_choice("found_decision", self.found_decision, FOUND_DECISIONS)
         PERCEPTION.get(self.perception)
         if self.aggregator_params is not None and not isinstance(self.aggregator_params, Mapping):
             raise ValueError(f"aggregator_params must be a dict of parameter values, got {self.aggregator_params!r}")

@@ -6,7 +6,10 @@ type it once:
 
 - strings: ``episode_id``, ``scene``, ``target`` (:data:`STRING_KEYS`);
 - ``pose``: ``float32`` array ``(x, y, yaw)``, metres and radians in the world frame;
-- ``steps``: ``int64``; ``collided``, ``found``, ``is_success``: ``bool_``;
+- ``steps``: ``int64``; ``collided``, ``found``, ``found_rule``, ``is_success``: ``bool_``
+  (``found``: a found decision was raised this step; ``found_rule``: the aggregator's found
+  rule fires at the pose, which is the same as ``found`` unless the policy raises the
+  decisions, ``found_decision="policy"``);
 - every other number: ``float64`` scalars, in ``reward_terms`` (name → reward) and
   ``metrics`` (name → value) as well.
 
@@ -48,6 +51,7 @@ NUMERIC_KEYS: dict[str, tuple[tuple[int, ...], type]] = {
     "steps": ((), np.int64),
     "collided": ((), np.bool_),
     "found": ((), np.bool_),
+    "found_rule": ((), np.bool_),
     "is_success": ((), np.bool_),
     **{key: ((), np.float64) for key in METRIC_KEYS},
 }

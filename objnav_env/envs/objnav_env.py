@@ -37,7 +37,7 @@ from objnav_env.scene.dataset.verify import check_episode
 from objnav_env.scene.navigation.navgrid import NavGridConfig
 from objnav_env.sim.simulator import Simulator
 from objnav_env.task.objectnav import ObjectNavTask
-from objnav_env.task.robot import ACTION_TYPES, Motion, Pose2D, integrate
+from objnav_env.task.robot import ACTION_TYPES, FoundAction, Motion, Pose2D, integrate
 
 _FIELD_CACHE = 16
 #: Frames (and deterministic perception outputs) kept per scene for exactly repeated poses:
@@ -66,6 +66,9 @@ class ObjNavEnv(gym.Env, EzPickle):
     [-1, 1] are clipped; NaN/inf raise ``ValueError`` and leave the state unchanged.
     ``action_type="discrete"``: ``Discrete(3)``: 0 forward 0.25 m, 1 turn left 30°,
     2 turn right 30°. A move that would hit an obstacle stops just before it.
+    ``found_decision="policy"`` adds a found action (a third dimension, ``> 0`` raises it;
+    discrete ``3``): the policy, not the aggregator's rule, raises the found decision, and
+    ``info["found_rule"]`` reports what the rule would have said.
 
     ## Observation Space
 
@@ -138,6 +141,8 @@ class ObjNavEnv(gym.Env, EzPickle):
         #: perception → calibration → projection → aggregation → detections (one object, one temperature).
         self.mapper = MapPipeline(perception, main)
         self.actions = ACTION_TYPES.build(config.action_type, config=config.robot)
+        if config.found_decision == "policy":
+            self.actions = FoundAction(self.actions)
         self.action_space = self.actions.space()
         self.observation_type = OBSERVATIONS.build(config.observation, config=config)
         self.observation_space = self.observation_type.space()
@@ -356,7 +361,9 @@ class ObjNavEnv(gym.Env, EzPickle):
         self.mapper.update(self._frame, perceived)
         return self.observation_type.observe(self)
 
-    def _info(self, collided: bool = False, found: bool = False, reward_terms: dict[str, float] | None = None) -> dict[str, Any]:
+    def _info(
+        self, collided: bool = False, found: bool = False, reward_terms: dict[str, float] | None = None, found_rule: bool = False
+    ) -> dict[str, Any]:
         """This step's ``info`` (the same keys at reset and at every step; see :mod:`objnav_env.envs.info`)."""
         episode = self._episode
         assert episode is not None
@@ -371,6 +378,7 @@ class ObjNavEnv(gym.Env, EzPickle):
             "steps": self._steps,
             "collided": collided,
             "found": found,
+            "found_rule": found_rule,
             "reward_terms": reward_terms,
             **metrics,
             "is_success": bool(metrics["success"]),
@@ -415,12 +423,13 @@ class ObjNavEnv(gym.Env, EzPickle):
         self._last_motion = (Motion(0.0, 0.0), False)
         self._needs_reset = False
         observation = self._observe()
-        return observation, self._info()
+        return observation, self._info(found_rule=self.aggregator.found((self._pose.x, self._pose.y), self.config.task.found_radius))
 
     def step(self, action):
         if self._needs_reset:
             raise RuntimeError("the episode has ended (or never started): call reset() first")
         motion = self.actions.motion(action)  # raises before any state changes
+        raised = isinstance(self.actions, FoundAction) and self.actions.raises_found(action)
         task = self.task
         grid = self.assets.grid
         self._pose, collided, travelled = integrate(self._pose, motion, grid.is_free_xy)
@@ -430,11 +439,17 @@ class ObjNavEnv(gym.Env, EzPickle):
         observation = self._observe()
         previous, self._distance = self._distance, task.distance_to_goal((self._pose.x, self._pose.y))
         xy = (self._pose.x, self._pose.y)
-        found, success = self.mapper.main.check_found(self._steps, xy, self.config.task.found_radius, self._path_length)
+        if isinstance(self.actions, FoundAction):  # the policy decides; the rule is only reported
+            rule = self.aggregator.found(xy, self.config.task.found_radius)
+            found = raised
+            success = raised and self.mapper.main.raise_found(self._steps, xy, self._path_length)
+        else:
+            found, success = self.mapper.main.check_found(self._steps, xy, self.config.task.found_radius, self._path_length)
+            rule = found
         terms = task.reward(previous, self._distance, collided, success)
         terminated = bool(found and self.config.task.end_on_found)
         truncated = bool(not terminated and self._steps >= self.config.task.max_steps)
-        info = self._info(bool(collided), bool(found), terms)
+        info = self._info(bool(collided), bool(found), terms, bool(rule))
         self._needs_reset = terminated or truncated
         return observation, float(sum(terms.values())), terminated, truncated, info
 

@@ -119,6 +119,16 @@ class MethodMap:
             return found, False
         return True, self.score.decide(step, xy, path_length, self.detections.metrics())
 
+    def raise_found(self, step: int, xy: tuple[float, float], path_length: float) -> bool:
+        """Score a found decision the *policy* raised at world ``xy`` (metres), whatever the
+        found rule says there.
+
+        Returns:
+            Whether this was the first decision and it is correct.
+        """
+        assert self.score is not None, "reset() first"
+        return self.score.decide(step, xy, path_length, self.detections.metrics())
+
     def metrics(self, xy: tuple[float, float], path_length: float) -> dict[str, float]:
         """The episode's metrics so far (frozen at the first decision)."""
         assert self.score is not None, "reset() first"

@@ -169,6 +169,86 @@ class DiscreteAction(ActionType):
         return {"w": self.FORWARD, "a": self.TURN_LEFT, "d": self.TURN_RIGHT}
 
 
+#: Who raises the found decision: the aggregator's found rule, or the policy (an extra action).
+FOUND_DECISIONS: tuple[str, ...] = ("rule", "policy")
+
+
+class FoundAction(ActionType):
+    """An action type plus a *found* action: the policy raises the found decision itself.
+
+    The paper's released env has the same option (``auto_found_action=False`` adds a third,
+    stop dimension to the velocity action); Habitat's ``STOP`` is the discrete analogue.
+
+    - continuous: ``Box(-1, 1, (3,), float32)``; ``action[:2]`` as
+      :class:`ContinuousAction`, ``action[2] > 0`` raises the found decision;
+    - discrete: ``Discrete(4)``; 0-2 as :class:`DiscreteAction`, ``3`` (:attr:`FOUND`) raises it.
+
+    A found action does not move the robot: the decision is scored where it stands.
+
+    Args:
+        base: the motion action type (continuous or discrete).
+    """
+
+    FOUND = 3
+
+    def __init__(self, base: ActionType) -> None:
+        if not isinstance(base, (ContinuousAction, DiscreteAction)):
+            raise ValueError(f"FoundAction extends the continuous or discrete action type, got {type(base).__name__}")
+        self.base = base
+        self.name = f"{base.name}+found"
+
+    def space(self) -> spaces.Space:
+        if isinstance(self.base, DiscreteAction):
+            return spaces.Discrete(4)
+        return spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
+
+    def raises_found(self, action: object) -> bool:
+        """Whether ``action`` raises the found decision (raises ``ValueError`` on a malformed action)."""
+        if isinstance(self.base, DiscreteAction):
+            values = np.asarray(action)
+            if values.size == 1 and np.issubdtype(values.dtype, np.integer) and int(values.reshape(())) == self.FOUND:
+                return True
+            self.base.motion(action)  # validates, with the base type's message
+            return False
+        try:
+            values = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"continuous+found action must be three numbers in [-1, 1], got {action!r}") from None
+        if values.shape != (3,) or not np.all(np.isfinite(values)):
+            raise ValueError(f"continuous+found action must be three finite numbers, got {action!r}")
+        return bool(values[2] > 0.0)
+
+    def motion(self, action: object) -> Motion:
+        if self.raises_found(action):
+            return Motion(0.0, 0.0)
+        if isinstance(self.base, DiscreteAction):
+            return self.base.motion(action)
+        return self.base.motion(np.asarray(action, dtype=np.float64)[:2])
+
+    def with_found(self, base_action: object, found: bool) -> object:
+        """The action of this type for the base type's ``base_action``, raising the found
+        decision if ``found`` (which replaces the motion)."""
+        if isinstance(self.base, DiscreteAction):
+            return self.FOUND if found else base_action
+        values = np.asarray(base_action, dtype=np.float32).reshape(2)
+        return np.array([values[0], values[1], 1.0 if found else -1.0], dtype=np.float32)
+
+    def keys_to_action(self) -> dict[str, object]:
+        keys = {key: self.with_found(action, False) for key, action in self.base.keys_to_action().items()}
+        keys["f"] = self.with_found(self.base.noop if self.base.noop is not None else 0, True)
+        return keys
+
+    @property
+    def noop(self) -> object:  # type: ignore[override]
+        base = self.base.noop
+        return None if base is None else self.with_found(base, False)
+
+
+def motion_type(actions: ActionType) -> ActionType:
+    """The motion part of an action type (the base of a :class:`FoundAction`)."""
+    return actions.base if isinstance(actions, FoundAction) else actions
+
+
 def integrate(
     pose: Pose2D, motion: Motion, is_free: Callable[[float, float], bool]
 ) -> tuple[Pose2D, bool, float]:
