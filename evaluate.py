@@ -60,7 +60,10 @@ def main(argv: list[str] | None = None) -> None:
         help="the methods' tuned parameters: shortest_path (the paper's, tuned with the expert; default) or search "
         "(tuned with the uncertainty-aware frontier explorer, for searching policies)",
     )
-    parser.add_argument("--checkpoint", help="--policy ppo: shipped checkpoint name or .zip path (default ppo_gt)")
+    parser.add_argument(
+        "--checkpoint",
+        help="--policy ppo: shipped checkpoint name or .zip path (default ppo_gt); --policy frontier_found: found model name or .json",
+    )
     parser.add_argument("--perception", default="gt", help="perception model name (default gt)")
     parser.add_argument("--aggregator", default="ground_truth", help="one method (default ground_truth)")
     parser.add_argument("--aggregators", help="several methods: 'all' or comma-separated keys (the paper's tables)")
@@ -106,8 +109,8 @@ def main(argv: list[str] | None = None) -> None:
     except ValueError as error:
         parser.error(str(error))
     policy_kwargs = {"checkpoint": args.checkpoint} if args.checkpoint else {}
-    if args.checkpoint and args.policy != "ppo":
-        parser.error("--checkpoint goes with --policy ppo")
+    if args.checkpoint and args.policy not in ("ppo", "frontier_found"):
+        parser.error("--checkpoint goes with --policy ppo (a .zip) or frontier_found (a found model)")
     task = {k: v for k, v in (("found_radius", args.found_radius), ("max_steps", args.max_steps)) if v is not None}
     options: dict = {"task": task} if task else {}
     if args.tuning != "shortest_path":

@@ -9,7 +9,11 @@ no waypoint:
   there until the step limit);
 - ``frontier_verify``: :class:`~objnav_env.mapping.verifying_planner.VerifyingPlanner`, which
   reads the aggregator's belief: it drives to accepted targets, verifies candidates from new
-  view points within a step budget, then gives up on those still refused and explores on.
+  view points within a step budget, then gives up on those still refused and explores on;
+- ``frontier_found``: the verifying explorer with a learned found decision
+  (:class:`~objnav_env.agents.found_decision.LearnedFoundPlanner`): a model fitted on training
+  apartments decides which target clusters to accept, and the policy raises the found
+  decision itself (an env made with ``found_decision="policy"``).
 """
 
 from __future__ import annotations
@@ -21,8 +25,10 @@ import numpy as np
 
 from objnav_env.agents import control
 from objnav_env.agents.base import POLICIES, unwrap
+from objnav_env.agents.found_decision import FoundModel, LearnedFoundPlanner
 from objnav_env.mapping.frontier_planner import FrontierConfig, FrontierPlanner, Plan, PlannerView
 from objnav_env.mapping.verifying_planner import VerifyConfig, VerifyingPlanner
+from objnav_env.task.robot import FoundAction
 
 
 class WaypointPlanner(Protocol):
@@ -66,6 +72,8 @@ class FrontierExplorer:
         config = env.config.robot
         turn = np.deg2rad(config.max_angular_speed_deg * config.step_duration)
         plan = self.last_plan = self.planner.step(env.planner_view(with_belief=self.with_belief))
+        if isinstance(env.actions, FoundAction) and isinstance(self.planner, LearnedFoundPlanner) and self.planner.raises_found():
+            return env.actions.with_found(env.actions.base.noop if env.actions.base.noop is not None else 0, True)
         pose = env.pose
         if plan.waypoint is None:
             if plan.look_at is not None:  # face what is being verified
@@ -93,3 +101,42 @@ def verifying_explorer(
     return FrontierExplorer(
         env, VerifyingPlanner(FrontierConfig(**planner), VerifyConfig(**(verify or {}))), with_belief=True, heading_tolerance_deg=heading_tolerance_deg
     )
+
+
+def default_found_model(perception: str, method_key: str, tuning: str) -> str:
+    """The shipped found model's name for a perception model, method and tuning profile."""
+    return f"{perception}_{method_key.replace('/', '_')}" + ("" if tuning == "shortest_path" else f".{tuning}")
+
+
+@POLICIES.register("frontier_found")
+def learned_found_explorer(
+    env: gym.Env,
+    checkpoint: str | None = None,
+    heading_tolerance_deg: float = 20.0,
+    verify: dict[str, Any] | None = None,
+    **planner: Any,
+) -> FrontierExplorer:
+    """The verifying explorer with a learned found decision; ``checkpoint``: a shipped found
+    model's name or a JSON path (default: the one fitted for the env's perception, method and
+    tuning, ``agents/found/<perception>_<method>[.<tuning>].json``)."""
+    base = unwrap(env)
+    config = base.config
+    if config.found_decision != "policy":
+        raise ValueError(
+            "frontier_found raises the found decision itself: make the env with found_decision='policy' "
+            "(evaluate.py --found-decision policy)"
+        )
+    name = checkpoint or default_found_model(config.perception, config.method.key, config.tuning)
+    found = FoundModel.load(name)
+    if (found.method, found.perception) != (config.method.key, config.perception):
+        raise ValueError(
+            f"found model {name!r} reads {found.perception} / {found.method} maps; this env has {config.perception} / {config.method.key}"
+        )
+    verifying = VerifyingPlanner(FrontierConfig(**planner), VerifyConfig(**(verify or {})))
+    learned = LearnedFoundPlanner(verifying, found, merge_distance=verifying.verify.merge_distance)
+    return FrontierExplorer(env, learned, with_belief=True, heading_tolerance_deg=heading_tolerance_deg)
+
+
+#: What evaluation needs to know without building the policy (see ``evaluation.jobs``).
+learned_found_explorer.env_options = lambda **_: {"found_decision": "policy"}  # type: ignore[attr-defined]
+learned_found_explorer.default_checkpoint = "found/<perception>_<method>"  # type: ignore[attr-defined]

@@ -1,0 +1,218 @@
+"""A learned found decision: which target clusters of the map are worth raising found at.
+
+The aggregators' found rules decide per *cell* (e.g. weighted averaging: the cell's
+uncertainty below a threshold ξ). :class:`FoundModel` decides per *cluster* of target
+evidence (connected accepted or candidate cells), from what the aggregator's
+:class:`~objnav_env.mapping.aggregators.base.Belief` says about the whole cluster: how big
+it is, how much of it the rule accepts, and how uncertain it is. A small logistic
+regression, fitted by ``python -m objnav_env.pipelines train_found`` on training apartments
+seen through the same perception model, with the label "the cluster lies on a target
+instance" (the paper's #FP definition, GT boxes).
+
+:class:`LearnedFoundPlanner` puts it in front of the verifying planner: clusters the model
+accepts become the planner's accepted targets, the others its candidates (verified from
+new view points, then given up), and the policy raises the found decision itself
+(``found_decision="policy"``) once it is within the found radius of an accepted cluster.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from objnav_env.mapping.aggregators.base import Belief
+from objnav_env.mapping.frontier_planner import Plan, PlannerView, dilate
+from objnav_env.mapping.verifying_planner import VerifyingPlanner
+
+#: Shipped models, by name (``<name>.json``).
+MODEL_DIR = Path(__file__).parent / "found"
+
+#: The per-cluster features, in order.
+FEATURES: tuple[str, ...] = (
+    "log_cells",  # log(1 + target cells in the cluster)
+    "accepted_fraction",  # share of its cells the found rule accepts
+    "mean_uncertainty",  # mean map uncertainty over its cells (0 for methods without one)
+    "min_uncertainty",
+    "confident_fraction",  # share of its cells with uncertainty below 0.5
+)
+
+
+def target_clusters(belief: Belief, cell_size: float, merge_distance: float = 0.3) -> tuple[int, np.ndarray]:
+    """Connected clusters of target evidence (accepted or candidate cells).
+
+    Args:
+        belief: the aggregator's belief.
+        cell_size: map cell size, metres.
+        merge_distance: evidence this close forms one cluster, metres.
+
+    Returns:
+        (count, labels): ``labels`` (H, W) int32, 0 off the evidence, 1..count-1 per cluster
+        on the evidence cells (the merging gap cells stay 0).
+    """
+    evidence = belief.accepted | belief.candidate
+    if not evidence.any():
+        return 1, np.zeros(evidence.shape, dtype=np.int32)
+    merged = dilate(evidence, int(round(merge_distance / cell_size)))
+    count, labels = cv2.connectedComponents(merged.view(np.uint8), connectivity=8)
+    labels = labels.astype(np.int32)
+    labels[~evidence] = 0
+    return count, labels
+
+
+def cluster_features(belief: Belief, count: int, labels: np.ndarray) -> np.ndarray:
+    """(count - 1, len(FEATURES)) float64 features of clusters 1..count-1 (see :data:`FEATURES`)."""
+    flat = labels.ravel()
+    on = flat > 0
+    index = flat[on]
+    cells = np.bincount(index, minlength=count)[1:].astype(np.float64)
+    safe = np.maximum(cells, 1.0)
+    accepted = np.bincount(index, weights=belief.accepted.ravel()[on].astype(np.float64), minlength=count)[1:]
+    if belief.uncertainty is None:
+        mean_u = np.zeros_like(cells)
+        min_u = np.zeros_like(cells)
+        confident = np.ones_like(cells)
+    else:
+        u = belief.uncertainty.ravel()[on].astype(np.float64)
+        mean_u = np.bincount(index, weights=u, minlength=count)[1:] / safe
+        min_u = np.ones(count)
+        np.minimum.at(min_u, index, u)
+        min_u = min_u[1:]
+        confident = np.bincount(index, weights=(u < 0.5).astype(np.float64), minlength=count)[1:] / safe
+    return np.stack([np.log1p(cells), accepted / safe, mean_u, min_u, confident], axis=1)
+
+
+@dataclass(frozen=True)
+class FoundModel:
+    """A logistic regression over standardised :data:`FEATURES`: P(the cluster is a target).
+
+    Attributes:
+        method: the aggregation method (key) whose belief it reads.
+        perception: the perception model it was fitted with.
+        tuning: the parameter profile of the method.
+        mean, scale: feature standardisation.
+        weights: one per feature; bias: the intercept.
+        threshold: clusters with a probability at or above it are accepted.
+        fitted_on: what it was fitted on (episodes, rows), for the record.
+    """
+
+    method: str
+    perception: str
+    tuning: str
+    mean: tuple[float, ...]
+    scale: tuple[float, ...]
+    weights: tuple[float, ...]
+    bias: float
+    threshold: float = 0.5
+    fitted_on: dict | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("mean", "scale", "weights"):
+            if len(getattr(self, name)) != len(FEATURES):
+                raise ValueError(f"FoundModel.{name} needs {len(FEATURES)} values ({', '.join(FEATURES)}), got {len(getattr(self, name))}")
+        if not 0.0 < self.threshold < 1.0:
+            raise ValueError(f"FoundModel.threshold must be in (0, 1), got {self.threshold!r}")
+
+    def probabilities(self, features: np.ndarray) -> np.ndarray:
+        """(N,) P(target) of (N, len(FEATURES)) cluster features."""
+        z = (features - np.asarray(self.mean)) / np.asarray(self.scale)
+        return 1.0 / (1.0 + np.exp(-(z @ np.asarray(self.weights) + self.bias)))
+
+    def save(self, path: Path) -> None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(asdict(self) | {"features": list(FEATURES)}, indent=2) + "\n")
+
+    @classmethod
+    def load(cls, name_or_path: str | Path) -> FoundModel:
+        """A shipped model by name (``agents/found/<name>.json``) or a JSON path."""
+        path = Path(name_or_path)
+        if path.suffix != ".json":
+            path = MODEL_DIR / f"{name_or_path}.json"
+        if not path.exists():
+            shipped = sorted(p.stem for p in MODEL_DIR.glob("*.json"))
+            raise ValueError(f"no found model {str(name_or_path)!r}; shipped: {', '.join(shipped) or 'none'}")
+        values = json.loads(path.read_text())
+        if tuple(values.pop("features")) != FEATURES:
+            raise ValueError(f"{path} was fitted on other features: refit it with train_found")
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
+
+
+def fit_logistic(features: np.ndarray, labels: np.ndarray, l2: float = 1e-2, iterations: int = 50) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """L2-regularised logistic regression by Newton's method on standardised features.
+
+    Returns:
+        (mean, scale, weights, bias).
+    """
+    if features.ndim != 2 or len(features) != len(labels) or len(labels) == 0:
+        raise ValueError(f"need (N, F) features and N labels, got {features.shape} and {labels.shape}")
+    if labels.min() == labels.max():
+        raise ValueError("the labels are all one class: collect more episodes")
+    mean = features.mean(axis=0)
+    scale = features.std(axis=0)
+    scale[scale < 1e-9] = 1.0
+    x = np.hstack([(features - mean) / scale, np.ones((len(features), 1))])
+    y = labels.astype(np.float64)
+    w = np.zeros(x.shape[1])
+    penalty = l2 * len(y) * np.eye(x.shape[1])
+    penalty[-1, -1] = 0.0  # no penalty on the intercept
+    for _ in range(iterations):
+        p = 1.0 / (1.0 + np.exp(-x @ w))
+        gradient = x.T @ (p - y) + penalty @ w
+        hessian = (x * (p * (1 - p))[:, None]).T @ x + penalty
+        step = np.linalg.solve(hessian, gradient)
+        w -= step
+        if np.abs(step).max() < 1e-8:
+            break
+    return mean, scale, w[:-1], float(w[-1])
+
+
+class LearnedFoundPlanner:
+    """The verifying planner over the belief a :class:`FoundModel` relabels (see the module
+    docstring); :meth:`raises_found` is the learned found decision.
+
+    Args:
+        planner: the verifying planner it drives.
+        model: the found model.
+        merge_distance: evidence this close forms one cluster, metres.
+    """
+
+    def __init__(self, planner: VerifyingPlanner, model: FoundModel, merge_distance: float = 0.3) -> None:
+        self.planner = planner
+        self.model = model
+        self.merge_distance = merge_distance
+        self._accepted: np.ndarray | None = None
+
+    def reset(self) -> None:
+        self.planner.reset()
+        self._accepted = None
+
+    def summary(self) -> dict[str, int]:
+        return self.planner.summary()
+
+    def relabel(self, belief: Belief, cell_size: float) -> Belief:
+        """The belief with the model's verdict per cluster: accepted clusters' cells accepted,
+        the other clusters' cells candidates (rejected cells and uncertainty unchanged)."""
+        count, labels = target_clusters(belief, cell_size, self.merge_distance)
+        if count <= 1:
+            return belief
+        keep = np.concatenate([[False], self.model.probabilities(cluster_features(belief, count, labels)) >= self.model.threshold])
+        accepted = keep[labels]
+        return replace(belief, accepted=accepted, candidate=(labels > 0) & ~accepted)
+
+    def step(self, view: PlannerView) -> Plan:
+        if view.belief is None:
+            raise ValueError("LearnedFoundPlanner needs the aggregator's belief: use env.planner_view(with_belief=True)")
+        belief = self.relabel(view.belief, view.grid.cell_size)
+        self._accepted = belief.accepted
+        self._view = view
+        return self.planner.step(replace(view, belief=belief))
+
+    def raises_found(self) -> bool:
+        """Whether the last planned step is within the found radius of an accepted cluster."""
+        if self._accepted is None:
+            return False
+        view = self._view
+        return bool(view.grid.any_within(self._accepted, (view.pose.x, view.pose.y), view.found_radius))

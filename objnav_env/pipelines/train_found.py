@@ -1,0 +1,144 @@
+"""Fit a learned found decision (:class:`~objnav_env.agents.found_decision.FoundModel`) on training apartments.
+
+The verifying frontier explorer searches the training split with the given perception
+model and method (the aggregator's own rule ends its episodes, so the data covers the
+clusters that rule accepts and the candidates it verifies). At every step, each target
+cluster within the found radius of the agent becomes a row: its features (what a found
+decision there could read) and its label, whether it lies on a target instance (a GT box,
+the paper's #FP definition). A logistic regression is fitted on the first 80 % of the
+episodes and its precision and recall reported on the rest; the model written is refitted
+on all of them.
+
+Example:
+    python -m objnav_env.pipelines.train_found --perception seg_rgbd --aggregator weighted_averaging \\
+        --tuning search --episodes 300 --workers 2
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from tqdm import tqdm
+
+import objnav_env  # noqa: F401  (registers the env IDs)
+from objnav_env.agents import POLICIES
+from objnav_env.agents.found_decision import FEATURES, MODEL_DIR, FoundModel, cluster_features, fit_logistic, target_clusters
+from objnav_env.agents.frontier_explorer import default_found_model
+from objnav_env.evaluation.jobs import method_env_kwargs
+from objnav_env.evaluation.rollout import rollout
+from objnav_env.mapping.aggregators.methods import MethodSpec
+
+
+def cluster_rows(env: gym.Env) -> tuple[np.ndarray, np.ndarray]:
+    """Features and labels of the target clusters within the found radius of the agent now."""
+    base = env.unwrapped
+    belief = base.aggregator.belief()
+    grid = base.map_grid
+    count, labels = target_clusters(belief, grid.cell_size)
+    if count <= 1:
+        return np.zeros((0, len(FEATURES))), np.zeros(0, dtype=bool)
+    xs, ys = grid.cell_centres()
+    rows, cols = np.nonzero(labels)
+    index = labels[rows, cols]
+    near = np.full(count, np.inf)
+    np.minimum.at(near, index, np.hypot(xs[cols] - base.pose.x, ys[rows] - base.pose.y))
+    inside = np.zeros(count, dtype=bool)
+    flat = np.ravel_multi_index((rows, cols), grid.shape)
+    np.logical_or.at(inside, index, base.detections.inside_boxes(flat))
+    chosen = np.nonzero(near[1:] <= base.config.task.found_radius)[0]
+    return cluster_features(belief, count, labels)[chosen], inside[1:][chosen]
+
+
+def collect(job: tuple[dict, list[int]]) -> dict[str, np.ndarray]:
+    """Rows of the given training episodes (one worker's share)."""
+    env_kwargs, episodes = job
+    env = gym.make("objnav_env:ObjNav-v0", **env_kwargs)
+    policy = POLICIES.build("frontier_verify", env=env)
+    features, labels, owners = [], [], []
+    for episode in episodes:
+        for step in rollout(env, policy, episode):
+            if step.index == 0:
+                continue
+            x, y = cluster_rows(env)
+            features.append(x)
+            labels.append(y)
+            owners.append(np.full(len(y), episode))
+    env.close()
+    return {"features": np.concatenate(features), "labels": np.concatenate(labels), "episodes": np.concatenate(owners)}
+
+
+def precision_recall(model: FoundModel, features: np.ndarray, labels: np.ndarray) -> dict[str, float]:
+    accepted = model.probabilities(features) >= model.threshold
+    true = np.count_nonzero(accepted & labels)
+    return {
+        "precision": true / max(np.count_nonzero(accepted), 1),
+        "recall": true / max(np.count_nonzero(labels), 1),
+        "rows": int(len(labels)),
+        "positives": int(np.count_nonzero(labels)),
+    }
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--perception", default="seg_rgbd")
+    parser.add_argument("--aggregator", default="weighted_averaging", help="method key, e.g. weighted_averaging/complement")
+    parser.add_argument("--tuning", default="search", choices=("shortest_path", "search"))
+    parser.add_argument("--episodes", type=int, default=300, help="first N training episodes")
+    parser.add_argument("--max-steps", type=int, default=500)
+    parser.add_argument("--threshold", type=float, default=0.5, help="accept clusters at or above this probability")
+    parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--out", type=Path, help=f"model JSON (default {MODEL_DIR}/<perception>_<method>[.<tuning>].json)")
+    parser.add_argument("--no-progress", action="store_true")
+    args = parser.parse_args(argv)
+    if args.episodes < 5:
+        parser.error("--episodes must be >= 5 (a fifth is held out)")
+    spec = MethodSpec.parse(args.aggregator)
+    env_kwargs = {
+        "split": "train",
+        "perception": args.perception,
+        **method_env_kwargs(spec, args.perception),
+        "tuning": args.tuning,
+        "task": {"max_steps": args.max_steps},
+        "max_episode_steps": args.max_steps,
+    }
+    shares = [list(range(args.episodes))[k :: args.workers] for k in range(args.workers)]
+    start = time.time()
+    with ProcessPoolExecutor(args.workers) as pool:
+        parts = list(tqdm(pool.map(collect, [(env_kwargs, share) for share in shares]), total=len(shares), desc="found data", disable=args.no_progress))
+    features = np.concatenate([p["features"] for p in parts])
+    labels = np.concatenate([p["labels"] for p in parts])
+    episodes = np.concatenate([p["episodes"] for p in parts])
+    held_out = episodes >= int(0.8 * args.episodes)
+
+    def fitted(mask: np.ndarray, note: dict) -> FoundModel:
+        mean, scale, weights, bias = fit_logistic(features[mask], labels[mask])
+        return FoundModel(spec.key, args.perception, args.tuning, tuple(mean), tuple(scale), tuple(weights), bias, args.threshold, note)
+
+    check = precision_recall(fitted(~held_out, {}), features[held_out], labels[held_out])
+    rule = features[held_out][:, FEATURES.index("accepted_fraction")] > 0
+    rule_precision = np.count_nonzero(rule & labels[held_out]) / max(np.count_nonzero(rule), 1)
+    note = {
+        "split": "train",
+        "episodes": args.episodes,
+        "max_steps": args.max_steps,
+        "rows": int(len(labels)),
+        "positives": int(labels.sum()),
+        "held_out": check | {"rule_precision": rule_precision, "rule_recall": np.count_nonzero(rule & labels[held_out]) / max(int(labels[held_out].sum()), 1)},
+        "command": "python -m objnav_env.pipelines.train_found " + " ".join(argv if argv is not None else __import__("sys").argv[1:]),
+        "seconds": round(time.time() - start, 1),
+    }
+    model = fitted(np.ones(len(labels), dtype=bool), note)
+    out = args.out or MODEL_DIR / f"{default_found_model(args.perception, spec.key, args.tuning)}.json"
+    model.save(out)
+    print(json.dumps(note, indent=2, default=float))
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
