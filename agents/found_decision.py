@@ -134,10 +134,16 @@ class FoundModel:
         if not path.exists():
             shipped = sorted(p.stem for p in MODEL_DIR.glob("*.json"))
             raise ValueError(f"no found model {str(name_or_path)!r}; shipped: {', '.join(shipped) or 'none'}")
-        values = json.loads(path.read_text())
-        if tuple(values.pop("features")) != FEATURES:
-            raise ValueError(f"{path} was fitted on other features: refit it with train_found")
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
+        fix = "refit it with `python -m objnav_env.pipelines.train_found` (docs/training.md)"
+        try:
+            values = json.loads(path.read_text())
+            features = tuple(values.pop("features"))
+            model = cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
+        except (ValueError, TypeError, KeyError, AttributeError) as error:  # JSONDecodeError is a ValueError
+            raise ValueError(f"found model {path} is corrupt ({error}); {fix}") from None
+        if features != FEATURES:
+            raise ValueError(f"found model {path} was fitted on other features {features}; {fix}")
+        return model
 
 
 def fit_logistic(features: np.ndarray, labels: np.ndarray, l2: float = 1e-2, iterations: int = 50) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:

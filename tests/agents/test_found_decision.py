@@ -3,6 +3,8 @@ model file, the relabelled belief, and the ``frontier_found`` policy end to end.
 
 from __future__ import annotations
 
+import json
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -91,6 +93,12 @@ def test_found_model_round_trips_and_refuses_bad_files(tmp_path):
     assert FoundModel.load(tmp_path / "m.json") == model
     with pytest.raises(ValueError, match="no found model 'nope'; shipped"):
         FoundModel.load("nope")
+    (tmp_path / "bad.json").write_text('{"method": "m"')
+    with pytest.raises(ValueError, match="bad.json is corrupt.*train_found"):
+        FoundModel.load(tmp_path / "bad.json")
+    (tmp_path / "old.json").write_text(json.dumps({**json.loads((tmp_path / "m.json").read_text()), "features": ["size"]}))
+    with pytest.raises(ValueError, match="other features"):
+        FoundModel.load(tmp_path / "old.json")
     with pytest.raises(ValueError, match="needs 5 values"):
         FoundModel("m", "p", "search", (0.0,), (1.0,), (1.0,), 0.0)
     with pytest.raises(ValueError, match="threshold"):
@@ -138,3 +146,13 @@ def test_frontier_found_with_an_accept_all_model_decides_as_the_ground_truth_rul
     keys = ("episode_id", "success", "found_false_positive", "found_false_negative", "spl", "path_length")
     assert [{k: r[k] for k in keys} for r in learned] == [{k: r[k] for k in keys} for r in rule]
     assert [r["steps"] for r in learned] == [r["steps"] + (r["found_false_negative"] == 0.0) for r in rule]
+
+
+def test_the_shipped_model_is_the_default_of_its_env_and_records_how_it_was_fitted():
+    env = gym.make("objnav_env:ObjNav-v0", split="val", width=32, height=24, perception="seg_rgbd", aggregator="weighted_averaging",
+                   tuning="search", found_decision="policy")
+    policy = POLICIES.build("frontier_found", env=env)
+    model = policy.planner.model
+    assert (model.perception, model.method, model.tuning) == ("seg_rgbd", "weighted_averaging", "search")
+    assert model.fitted_on["split"] == "train" and model.fitted_on["command"].startswith("python -m objnav_env.pipelines.train_found")
+    env.close()
