@@ -169,7 +169,8 @@ def _previous_records(parser: argparse.ArgumentParser, args: argparse.Namespace,
         parser.error("--resume runs only the later episodes: no --figures or --video")
     records, rows, earlier = read_records(args.resume)
     for row in rows:
-        checkpoint = checkpoint_label(args.policy, {"checkpoint": args.checkpoint} if args.checkpoint else {})
+        kwargs = {"checkpoint": args.checkpoint} if args.checkpoint else {}
+        checkpoint = checkpoint_label(args.policy, kwargs, row.get("perception", ""), row.get("method", ""), args.tuning)
         mine = {"policy": args.policy, "tuning": args.tuning, "checkpoint": checkpoint}
         theirs = {key: row.get(key, "") for key in mine}
         if theirs != mine:

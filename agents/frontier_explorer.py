@@ -139,4 +139,4 @@ def learned_found_explorer(
 
 #: What evaluation needs to know without building the policy (see ``evaluation.jobs``).
 learned_found_explorer.env_options = lambda **_: {"found_decision": "policy"}  # type: ignore[attr-defined]
-learned_found_explorer.default_checkpoint = "found/<perception>_<method>"  # type: ignore[attr-defined]
+learned_found_explorer.checkpoint_for = default_found_model  # type: ignore[attr-defined]

@@ -16,9 +16,10 @@ from pathlib import Path
 from compare_with_paper import COUNTERPARTS, paper_key, paper_rows  # this folder is on sys.path when run as a script
 
 PAPER = Path(__file__).resolve().parents[2] / "shared/paper/results.json"
-#: Agents whose ground-truth and latest rows are another's: the verifying explorer acts exactly
-#: like the plain one when there are no candidates (ground truth, latest).
-SAME_ANCHORS = {("frontier_verify", ""): ("frontier", "")}
+#: Agents whose ground-truth and latest rows are another's: the verifying explorers act exactly
+#: like the plain one when there are no candidates (ground truth, latest; a test checks it for
+#: ``frontier_verify``, and ``frontier_found`` with an accept-all model is ``frontier_verify``).
+SAME_ANCHORS = {"frontier_verify": ("frontier", ""), "frontier_found": ("frontier", "")}
 
 
 def main() -> None:
@@ -41,8 +42,8 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     theirs: dict[str, dict] = {}  # the paper's rows per model, read once
     for r in rows:
-        name = r.get("checkpoint") or r["policy"]
-        anchor = SAME_ANCHORS.get(agent(r), agent(r))
+        name = (r.get("checkpoint") or r["policy"]) if r["policy"] == "ppo" else r["policy"]
+        anchor = SAME_ANCHORS.get(r["policy"], agent(r))
         gt, latest = gts.get(anchor), latests.get((anchor, r["perception"]))
         closed = ""
         if r["method"] not in ("ground_truth", "latest") and gt is not None and latest is not None and gt > latest:

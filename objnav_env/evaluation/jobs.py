@@ -214,24 +214,30 @@ def merge_results(jobs: Sequence[EvalJob], results: Sequence[dict[str, list[dict
     return {key: [record for _, record in sorted(pairs, key=lambda pair: pair[0])] for key, pairs in merged.items()}
 
 
-def checkpoint_label(policy: str, policy_kwargs: dict[str, Any]) -> str:
-    """A row's ``checkpoint`` column: the policy's ``checkpoint`` argument, else the policy's
-    default checkpoint ("" for policies without one)."""
-    return str(policy_kwargs.get("checkpoint") or getattr(POLICIES.get(policy), "default_checkpoint", ""))
+def checkpoint_label(policy: str, policy_kwargs: dict[str, Any], perception: str = "", method: str = "", tuning: str = "shortest_path") -> str:
+    """A row's ``checkpoint`` column: the policy's ``checkpoint`` argument, else its default
+    checkpoint for the row's perception model, method and tuning (policies whose default
+    depends on them have ``checkpoint_for``), else its fixed default ("" for policies without one)."""
+    if policy_kwargs.get("checkpoint"):
+        return str(policy_kwargs["checkpoint"])
+    factory = POLICIES.get(policy)
+    checkpoint_for = getattr(factory, "checkpoint_for", None)
+    if callable(checkpoint_for):
+        return str(checkpoint_for(perception, method, tuning))
+    return str(getattr(factory, "default_checkpoint", ""))
 
 
 def result_table(jobs: Sequence[EvalJob], records: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
     """One table row per method configuration, in the order the jobs list them."""
     specs = list(dict.fromkeys(spec for job in jobs for spec in job.specs))
     job = jobs[0]
-    checkpoint = checkpoint_label(job.policy, job.policy_kwargs)
     return [
         row_labels(
             job.policy,
             spec.perception_of(job.perception),
             spec,
             job.protocol,
-            checkpoint,
+            checkpoint_label(job.policy, job.policy_kwargs, spec.perception_of(job.perception), spec.key, job.tuning),
             job.tuning,
             tuned_profile(job.perception, spec, tuning=job.tuning),
         )
