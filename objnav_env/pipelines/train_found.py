@@ -1,8 +1,10 @@
 """Fit a learned found decision (:class:`~objnav_env.agents.found_decision.FoundModel`) on training apartments.
 
 The verifying frontier explorer searches the training split with the given perception
-model and method (the aggregator's own rule ends its episodes, so the data covers the
-clusters that rule accepts and the candidates it verifies). At every step, each target
+model and method. ``--collector rule``: the aggregator's own rule ends its episodes, so the
+data covers the candidates it verifies until the rule first accepts one (few rows for a
+loose rule). ``--collector verify_all``: every cluster is a candidate and no decision is
+raised, so the explorer verifies each one it meets and searches on to the step limit. At every step, each target
 cluster within the found radius of the agent becomes a row: its features (what a found
 decision there could read) and its label, whether it lies on a target instance (a GT box,
 the paper's #FP definition). A logistic regression is fitted on the first 80 % of the
@@ -28,8 +30,9 @@ from tqdm import tqdm
 
 import objnav_env  # noqa: F401  (registers the env IDs)
 from objnav_env.agents import POLICIES
-from objnav_env.agents.found_decision import FEATURES, MODEL_DIR, FoundModel, cluster_features, fit_logistic, target_clusters
-from objnav_env.agents.frontier_explorer import default_found_model
+from objnav_env.agents.found_decision import FEATURES, MODEL_DIR, FoundModel, LearnedFoundPlanner, cluster_features, fit_logistic, target_clusters
+from objnav_env.agents.frontier_explorer import FrontierExplorer, default_found_model
+from objnav_env.mapping.verifying_planner import VerifyingPlanner
 from objnav_env.evaluation.jobs import method_env_kwargs
 from objnav_env.evaluation.rollout import rollout
 from objnav_env.mapping.aggregators.methods import MethodSpec
@@ -55,11 +58,22 @@ def cluster_rows(env: gym.Env) -> tuple[np.ndarray, np.ndarray]:
     return cluster_features(belief, count, labels)[chosen], inside[1:][chosen]
 
 
-def collect(job: tuple[dict, list[int]]) -> dict[str, np.ndarray]:
+def collector_policy(env: gym.Env, collector: str):
+    """The data-collecting policy (see the module docstring)."""
+    if collector == "rule":
+        return POLICIES.build("frontier_verify", env=env)
+    n = len(FEATURES)
+    reject_all = FoundModel("", "", "", (0.0,) * n, (1.0,) * n, (0.0,) * n, -50.0)
+    return FrontierExplorer(env, LearnedFoundPlanner(VerifyingPlanner(), reject_all), with_belief=True)
+
+
+def collect(job: tuple[dict, list[int], str]) -> dict[str, np.ndarray]:
     """Rows of the given training episodes (one worker's share)."""
-    env_kwargs, episodes = job
+    env_kwargs, episodes, collector = job
+    if collector == "verify_all":
+        env_kwargs = {**env_kwargs, "found_decision": "policy"}
     env = gym.make("objnav_env:ObjNav-v0", **env_kwargs)
-    policy = POLICIES.build("frontier_verify", env=env)
+    policy = collector_policy(env, collector)
     features, labels, owners = [], [], []
     for episode in episodes:
         for step in rollout(env, policy, episode):
@@ -93,6 +107,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--max-steps", type=int, default=500)
     parser.add_argument("--threshold", type=float, default=0.5, help="accept clusters at or above this probability")
     parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--collector", default="rule", choices=("rule", "verify_all"), help="how the data are collected (see above)")
     parser.add_argument("--out", type=Path, help=f"model JSON (default {MODEL_DIR}/<perception>_<method>[.<tuning>].json)")
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
@@ -110,7 +125,7 @@ def main(argv: list[str] | None = None) -> None:
     shares = [list(range(args.episodes))[k :: args.workers] for k in range(args.workers)]
     start = time.time()
     with ProcessPoolExecutor(args.workers) as pool:
-        parts = list(tqdm(pool.map(collect, [(env_kwargs, share) for share in shares]), total=len(shares), desc="found data", disable=args.no_progress))
+        parts = list(tqdm(pool.map(collect, [(env_kwargs, share, args.collector) for share in shares]), total=len(shares), desc="found data", disable=args.no_progress))
     features = np.concatenate([p["features"] for p in parts])
     labels = np.concatenate([p["labels"] for p in parts])
     episodes = np.concatenate([p["episodes"] for p in parts])
@@ -125,6 +140,7 @@ def main(argv: list[str] | None = None) -> None:
     rule_precision = np.count_nonzero(rule & labels[held_out]) / max(np.count_nonzero(rule), 1)
     note = {
         "split": "train",
+        "collector": args.collector,
         "episodes": args.episodes,
         "max_steps": args.max_steps,
         "rows": int(len(labels)),

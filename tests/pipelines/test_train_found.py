@@ -16,13 +16,17 @@ from objnav_env.evaluation import evaluate
 from objnav_env.pipelines import train_found
 
 
-def test_train_found_fits_a_model_that_frontier_found_runs(tmp_path, capsys):
+@pytest.mark.parametrize("collector", ["rule", "verify_all"])
+def test_train_found_fits_a_model_that_frontier_found_runs(tmp_path, collector):
     out = tmp_path / "found.json"
-    train_found.main(["--perception", "seg_rgbd", "--aggregator", "weighted_averaging", "--episodes", "5", "--max-steps", "120", "--out", str(out), "--no-progress"])
+    train_found.main(
+        ["--perception", "seg_rgbd", "--aggregator", "weighted_averaging", "--episodes", "5", "--max-steps", "100",
+         "--collector", collector, "--out", str(out), "--no-progress"]
+    )
     model = FoundModel.load(out)
     assert (model.method, model.perception, model.tuning) == ("weighted_averaging", "seg_rgbd", "search")
     note = model.fitted_on
-    assert note["episodes"] == 5 and 0 < note["positives"] < note["rows"]
+    assert note["episodes"] == 5 and note["collector"] == collector and 0 < note["positives"] < note["rows"]
     assert 0.0 <= note["held_out"]["precision"] <= 1.0
     assert json.loads(out.read_text())["features"] == list(FEATURES)
     assert np.all(np.isfinite(model.weights))
