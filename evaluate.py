@@ -62,7 +62,7 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument(
         "--checkpoint",
-        help="--policy ppo: shipped checkpoint name or .zip path (default ppo_gt); --policy frontier_found: found model name or .json",
+        help="--policy ppo / ppo_found: shipped checkpoint name or .zip path (default ppo_gt); --policy frontier_found: found model name or .json",
     )
     parser.add_argument("--perception", default="gt", help="perception model name (default gt)")
     parser.add_argument("--aggregator", default="ground_truth", help="one method (default ground_truth)")
@@ -109,8 +109,8 @@ def main(argv: list[str] | None = None) -> None:
     except ValueError as error:
         parser.error(str(error))
     policy_kwargs = {"checkpoint": args.checkpoint} if args.checkpoint else {}
-    if args.checkpoint and args.policy not in ("ppo", "frontier_found"):
-        parser.error("--checkpoint goes with --policy ppo (a .zip) or frontier_found (a found model)")
+    if args.checkpoint and args.policy not in ("ppo", "ppo_found", "frontier_found"):
+        parser.error("--checkpoint goes with --policy ppo or ppo_found (a .zip) or frontier_found (a found model)")
     task = {k: v for k, v in (("found_radius", args.found_radius), ("max_steps", args.max_steps)) if v is not None}
     options: dict = {"task": task} if task else {}
     if args.tuning != "shortest_path":

@@ -24,9 +24,15 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from typing import Any
+
+import gymnasium as gym
+
+from objnav_env.agents.base import Policy, unwrap
 from objnav_env.mapping.aggregators.base import Belief
 from objnav_env.mapping.frontier_planner import Plan, PlannerView, dilate
 from objnav_env.mapping.verifying_planner import VerifyingPlanner
+from objnav_env.task.robot import FoundAction
 
 #: Shipped models, by name (``<name>.json``).
 MODEL_DIR = Path(__file__).parent / "found"
@@ -175,6 +181,40 @@ def fit_logistic(features: np.ndarray, labels: np.ndarray, l2: float = 1e-2, ite
     return mean, scale, w[:-1], float(w[-1])
 
 
+def default_found_model(perception: str, method_key: str, tuning: str) -> str:
+    """The shipped found model's name for a perception model, method and tuning profile."""
+    return f"{perception}_{method_key.replace('/', '_')}" + ("" if tuning == "shortest_path" else f".{tuning}")
+
+
+def env_found_model(env: gym.Env, checkpoint: str | None = None) -> FoundModel:
+    """The found model ``checkpoint`` (default: the one fitted for the env's perception, method
+    and tuning), checked against the env: it must raise found itself and map what the model reads."""
+    config = unwrap(env).config
+    if config.found_decision != "policy":
+        raise ValueError(
+            "a learned found decision raises found itself: make the env with found_decision='policy' "
+            "(evaluate.py does for frontier_found and ppo_found)"
+        )
+    name = checkpoint or default_found_model(config.perception, config.method.key, config.tuning)
+    found = FoundModel.load(name)
+    if (found.method, found.perception) != (config.method.key, config.perception):
+        raise ValueError(
+            f"found model {name!r} reads {found.perception} / {found.method} maps; this env has {config.perception} / {config.method.key}"
+        )
+    return found
+
+
+def relabel(belief: Belief, cell_size: float, model: FoundModel, merge_distance: float = 0.3) -> Belief:
+    """The belief with the model's verdict per cluster: accepted clusters' cells accepted, the
+    other clusters' cells candidates (rejected cells and uncertainty unchanged)."""
+    count, labels = target_clusters(belief, cell_size, merge_distance)
+    if count <= 1:
+        return belief
+    keep = np.concatenate([[False], model.probabilities(cluster_features(belief, count, labels)) >= model.threshold])
+    accepted = keep[labels]
+    return replace(belief, accepted=accepted, candidate=(labels > 0) & ~accepted)
+
+
 class LearnedFoundPlanner:
     """The verifying planner over the belief a :class:`FoundModel` relabels (see the module
     docstring); :meth:`raises_found` is the learned found decision.
@@ -199,14 +239,8 @@ class LearnedFoundPlanner:
         return self.planner.summary()
 
     def relabel(self, belief: Belief, cell_size: float) -> Belief:
-        """The belief with the model's verdict per cluster: accepted clusters' cells accepted,
-        the other clusters' cells candidates (rejected cells and uncertainty unchanged)."""
-        count, labels = target_clusters(belief, cell_size, self.merge_distance)
-        if count <= 1:
-            return belief
-        keep = np.concatenate([[False], self.model.probabilities(cluster_features(belief, count, labels)) >= self.model.threshold])
-        accepted = keep[labels]
-        return replace(belief, accepted=accepted, candidate=(labels > 0) & ~accepted)
+        """:func:`relabel` with this planner's model."""
+        return relabel(belief, cell_size, self.model, self.merge_distance)
 
     def step(self, view: PlannerView) -> Plan:
         if view.belief is None:
@@ -222,3 +256,38 @@ class LearnedFoundPlanner:
             return False
         view = self._view
         return bool(view.grid.any_within(self._accepted, (view.pose.x, view.pose.y), view.found_radius))
+
+
+class WithLearnedFound:
+    """Any policy's motion, with the found decision raised by a :class:`FoundModel`: found
+    when the agent is within the found radius of a cluster the model accepts.
+
+    The wrapped policy acts in the env's motion action space (e.g. a PPO checkpoint trained
+    with the rule); the env must be made with ``found_decision="policy"``.
+
+    Args:
+        env: the env it acts in (wrappers allowed).
+        policy: the policy whose actions drive the robot.
+        model: the found model.
+        merge_distance: evidence this close forms one cluster, metres.
+    """
+
+    perception_independent = False
+
+    def __init__(self, env: gym.Env, policy: Policy, model: FoundModel, merge_distance: float = 0.3) -> None:
+        self.env = unwrap(env)
+        if not isinstance(self.env.actions, FoundAction):
+            raise ValueError("WithLearnedFound raises found itself: make the env with found_decision='policy'")
+        self.policy = policy
+        self.model = model
+        self.merge_distance = merge_distance
+
+    def reset(self) -> None:
+        self.policy.reset()
+
+    def act(self, observation: Any) -> Any:
+        action = self.policy.act(observation)
+        env = self.env
+        belief = relabel(env.aggregator.belief(), env.map_grid.cell_size, self.model, self.merge_distance)
+        found = env.map_grid.any_within(belief.accepted, (env.pose.x, env.pose.y), env.config.task.found_radius)
+        return env.actions.with_found(action, bool(found))

@@ -25,7 +25,7 @@ import numpy as np
 
 from objnav_env.agents import control
 from objnav_env.agents.base import POLICIES, unwrap
-from objnav_env.agents.found_decision import FoundModel, LearnedFoundPlanner
+from objnav_env.agents.found_decision import LearnedFoundPlanner, default_found_model, env_found_model
 from objnav_env.mapping.frontier_planner import FrontierConfig, FrontierPlanner, Plan, PlannerView
 from objnav_env.mapping.verifying_planner import VerifyConfig, VerifyingPlanner
 from objnav_env.task.robot import FoundAction
@@ -103,11 +103,6 @@ def verifying_explorer(
     )
 
 
-def default_found_model(perception: str, method_key: str, tuning: str) -> str:
-    """The shipped found model's name for a perception model, method and tuning profile."""
-    return f"{perception}_{method_key.replace('/', '_')}" + ("" if tuning == "shortest_path" else f".{tuning}")
-
-
 @POLICIES.register("frontier_found")
 def learned_found_explorer(
     env: gym.Env,
@@ -119,19 +114,7 @@ def learned_found_explorer(
     """The verifying explorer with a learned found decision; ``checkpoint``: a shipped found
     model's name or a JSON path (default: the one fitted for the env's perception, method and
     tuning, ``agents/found/<perception>_<method>[.<tuning>].json``)."""
-    base = unwrap(env)
-    config = base.config
-    if config.found_decision != "policy":
-        raise ValueError(
-            "frontier_found raises the found decision itself: make the env with found_decision='policy' "
-            "(evaluate.py --found-decision policy)"
-        )
-    name = checkpoint or default_found_model(config.perception, config.method.key, config.tuning)
-    found = FoundModel.load(name)
-    if (found.method, found.perception) != (config.method.key, config.perception):
-        raise ValueError(
-            f"found model {name!r} reads {found.perception} / {found.method} maps; this env has {config.perception} / {config.method.key}"
-        )
+    found = env_found_model(env, checkpoint)
     verifying = VerifyingPlanner(FrontierConfig(**planner), VerifyConfig(**(verify or {})))
     learned = LearnedFoundPlanner(verifying, found, merge_distance=verifying.verify.merge_distance)
     return FrontierExplorer(env, learned, with_belief=True, heading_tolerance_deg=heading_tolerance_deg)

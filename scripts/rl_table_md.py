@@ -42,8 +42,9 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     theirs: dict[str, dict] = {}  # the paper's rows per model, read once
     for r in rows:
-        name = (r.get("checkpoint") or r["policy"]) if r["policy"] == "ppo" else r["policy"]
-        anchor = SAME_ANCHORS.get(r["policy"], agent(r))
+        name = {"ppo": r.get("checkpoint") or "ppo", "ppo_found": f"{r.get('checkpoint')} + learned found"}.get(r["policy"], r["policy"])
+        # ppo_found's motion is its checkpoint's: its gap is measured on that checkpoint's rows.
+        anchor = ("ppo", r.get("checkpoint", "")) if r["policy"] == "ppo_found" else SAME_ANCHORS.get(r["policy"], agent(r))
         gt, latest = gts.get(anchor), latests.get((anchor, r["perception"]))
         closed = ""
         if r["method"] not in ("ground_truth", "latest") and gt is not None and latest is not None and gt > latest:

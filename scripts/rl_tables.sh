@@ -26,8 +26,9 @@ declare -A CONFIGS=(
   [ppo_gt_search]="--policy ppo --checkpoint ppo_gt --tuning search --aggregators weighted_averaging"
   [ppo_belief]="--policy ppo --checkpoint ppo_belief --tuning search --aggregators ground_truth,latest,weighted_averaging"
   [frontier_found]="--policy frontier_found --tuning search --aggregators weighted_averaging"
+  [ppo_belief_found]="--policy ppo_found --checkpoint ppo_belief --tuning search --aggregators weighted_averaging"
 )
-names=("$@"); [ ${#names[@]} -eq 0 ] && names=(frontier frontier_search frontier_verify frontier_found ppo_gt ppo_gt_search ppo_belief)
+names=("$@"); [ ${#names[@]} -eq 0 ] && names=(frontier frontier_search frontier_verify frontier_found ppo_gt ppo_gt_search ppo_belief ppo_belief_found)
 mkdir -p results/rl
 for name in "${names[@]}"; do
   [ -n "${CONFIGS[$name]}" ] || { echo "unknown config $name; known: ${!CONFIGS[*]}" >&2; exit 2; }

@@ -44,7 +44,7 @@ def test_evaluate_rejects_bad_names():
     result = subprocess.run(
         [sys.executable, str(ROOT / "evaluate.py"), "--policy", "oracle", "--episodes", "1"], capture_output=True, text=True
     )
-    assert result.returncode != 0 and "unknown policy 'oracle'; known: frontier, frontier_found, frontier_verify, ppo, shortest_path" in result.stderr
+    assert result.returncode != 0 and "unknown policy 'oracle'; known: frontier, frontier_found, frontier_verify, ppo, ppo_found, shortest_path" in result.stderr
     assert "Traceback" not in result.stderr
 
 

@@ -10,6 +10,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from objnav_env.agents.base import POLICIES, unwrap
+from objnav_env.agents.found_decision import WithLearnedFound, env_found_model
 from objnav_env.agents.ppo.extractor import EgoMapExtractor
 
 #: Shipped checkpoints: ``<name>.zip`` (SB3), ``<name>.json`` (its PPOSettings), ``<name>.md`` (card).
@@ -121,3 +122,20 @@ class PPOPolicy:
     def act(self, observation: dict[str, Any]) -> np.ndarray:
         action, _ = self.model.predict(observation, deterministic=self.deterministic)
         return action
+
+
+@POLICIES.register("ppo_found")
+def ppo_with_learned_found(
+    env: gym.Env, checkpoint: str | Path = DEFAULT_CHECKPOINT, found_model: str | None = None, deterministic: bool = True
+) -> WithLearnedFound:
+    """A PPO checkpoint's motion with a learned found decision
+    (:class:`~objnav_env.agents.found_decision.WithLearnedFound`); ``found_model``: a found
+    model's name or JSON path (default: the one fitted for the env's perception, method and tuning)."""
+    return WithLearnedFound(env, PPOPolicy(env, checkpoint, deterministic), env_found_model(env, found_model))
+
+
+ppo_with_learned_found.env_options = lambda checkpoint=DEFAULT_CHECKPOINT, **_: {  # type: ignore[attr-defined]
+    **required_env_options(checkpoint),
+    "found_decision": "policy",
+}
+ppo_with_learned_found.default_checkpoint = DEFAULT_CHECKPOINT  # type: ignore[attr-defined]

@@ -30,8 +30,17 @@ from tqdm import tqdm
 
 import objnav_env  # noqa: F401  (registers the env IDs)
 from objnav_env.agents import POLICIES
-from objnav_env.agents.found_decision import FEATURES, MODEL_DIR, FoundModel, LearnedFoundPlanner, cluster_features, fit_logistic, target_clusters
-from objnav_env.agents.frontier_explorer import FrontierExplorer, default_found_model
+from objnav_env.agents.found_decision import (
+    FEATURES,
+    MODEL_DIR,
+    FoundModel,
+    LearnedFoundPlanner,
+    cluster_features,
+    default_found_model,
+    fit_logistic,
+    target_clusters,
+)
+from objnav_env.agents.frontier_explorer import FrontierExplorer
 from objnav_env.mapping.verifying_planner import VerifyingPlanner
 from objnav_env.evaluation.jobs import method_env_kwargs
 from objnav_env.evaluation.rollout import rollout

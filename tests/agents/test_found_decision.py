@@ -156,3 +156,22 @@ def test_the_shipped_model_is_the_default_of_its_env_and_records_how_it_was_fitt
     assert (model.perception, model.method, model.tuning) == ("seg_rgbd", "weighted_averaging", "search")
     assert model.fitted_on["split"] == "train" and model.fitted_on["command"].startswith("python -m objnav_env.pipelines.train_found")
     env.close()
+
+
+def test_ppo_found_with_an_accept_all_model_decides_as_the_ground_truth_rule(tmp_path):
+    """The same check for a PPO checkpoint's motion (``WithLearnedFound``)."""
+    from objnav_env.agents.ppo.policy import required_env_options
+
+    path = tmp_path / "gt.json"
+    _model([0] * 5, 10.0).save(path)
+    options = {"split": "val", "max_episode_steps": 200, "task": {"max_steps": 200}, **required_env_options("ppo_gt")}
+    env = gym.make("objnav_env:ObjNav-v0", found_decision="policy", **options)
+    policy = POLICIES.build("ppo_found", env=env, checkpoint="ppo_gt", found_model=str(path))
+    _, learned = evaluate(env, policy, 3, {"policy": "ppo_found"}, progress=False)
+    env.close()
+    env = gym.make("objnav_env:ObjNav-v0", **options)
+    _, rule = evaluate(env, POLICIES.build("ppo", env=env, checkpoint="ppo_gt"), 3, {"policy": "ppo"}, progress=False)
+    env.close()
+    keys = ("episode_id", "success", "found_false_positive", "found_false_negative", "spl", "path_length")
+    assert [{k: r[k] for k in keys} for r in learned] == [{k: r[k] for k in keys} for r in rule]
+    assert any(r["success"] for r in rule)
