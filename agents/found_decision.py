@@ -5,7 +5,7 @@ uncertainty below a threshold ξ). :class:`FoundModel` decides per *cluster* of 
 evidence (connected accepted or candidate cells), from what the aggregator's
 :class:`~objnav_env.mapping.aggregators.base.Belief` says about the whole cluster: how big
 it is, how much of it the rule accepts, and how uncertain it is. A small logistic
-regression, fitted by ``python -m objnav_env.pipelines train_found`` on training apartments
+regression, fitted by ``python -m objnav_env.pipelines.train_found`` on training apartments
 seen through the same perception model, with the label "the cluster lies on a target
 instance" (the paper's #FP definition, GT boxes).
 
@@ -13,6 +13,7 @@ instance" (the paper's #FP definition, GT boxes).
 accepts become the planner's accepted targets, the others its candidates (verified from
 new view points, then given up), and the policy raises the found decision itself
 (``found_decision="policy"``) once it is within the found radius of an accepted cluster.
+:class:`WithLearnedFound` gives any other policy (a PPO checkpoint) the same decision.
 """
 
 from __future__ import annotations
@@ -20,15 +21,13 @@ from __future__ import annotations
 import json
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
-
-import cv2
-import numpy as np
-
 from typing import Any
 
+import cv2
 import gymnasium as gym
-
+import numpy as np
 from objnav_env.agents.base import Policy, unwrap
+
 from objnav_env.mapping.aggregators.base import Belief
 from objnav_env.mapping.frontier_planner import Plan, PlannerView, dilate
 from objnav_env.mapping.verifying_planner import VerifyingPlanner

@@ -41,10 +41,10 @@ from objnav_env.agents.found_decision import (
     target_clusters,
 )
 from objnav_env.agents.frontier_explorer import FrontierExplorer
-from objnav_env.mapping.verifying_planner import VerifyingPlanner
 from objnav_env.evaluation.jobs import method_env_kwargs
 from objnav_env.evaluation.rollout import rollout
 from objnav_env.mapping.aggregators.methods import MethodSpec
+from objnav_env.mapping.verifying_planner import VerifyingPlanner
 
 
 def cluster_rows(env: gym.Env) -> tuple[np.ndarray, np.ndarray]:
@@ -102,7 +102,7 @@ def precision_recall(model: FoundModel, features: np.ndarray, labels: np.ndarray
     return {
         "precision": true / max(np.count_nonzero(accepted), 1),
         "recall": true / max(np.count_nonzero(labels), 1),
-        "rows": int(len(labels)),
+        "rows": len(labels),
         "positives": int(np.count_nonzero(labels)),
     }
 
@@ -152,7 +152,7 @@ def main(argv: list[str] | None = None) -> None:
         "collector": args.collector,
         "episodes": args.episodes,
         "max_steps": args.max_steps,
-        "rows": int(len(labels)),
+        "rows": len(labels),
         "positives": int(labels.sum()),
         "held_out": check | {"rule_precision": rule_precision, "rule_recall": np.count_nonzero(rule & labels[held_out]) / max(int(labels[held_out].sum()), 1)},
         "command": "python -m objnav_env.pipelines.train_found " + " ".join(argv if argv is not None else __import__("sys").argv[1:]),

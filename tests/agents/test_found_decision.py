@@ -8,8 +8,6 @@ import json
 import gymnasium as gym
 import numpy as np
 import pytest
-
-import objnav_env  # noqa: F401
 from objnav_env.agents import POLICIES
 from objnav_env.agents.found_decision import (
     FEATURES,
@@ -19,6 +17,8 @@ from objnav_env.agents.found_decision import (
     fit_logistic,
     target_clusters,
 )
+
+import objnav_env  # noqa: F401
 from objnav_env.evaluation import evaluate
 from objnav_env.mapping.aggregators.base import Belief
 from objnav_env.mapping.verifying_planner import VerifyingPlanner

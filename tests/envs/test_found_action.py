@@ -11,9 +11,9 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
+from objnav_env.agents import POLICIES
 
 import objnav_env  # noqa: F401
-from objnav_env.agents import POLICIES
 from objnav_env.task.robot import FoundAction
 
 SMALL = {"split": "val", "width": 32, "height": 24}

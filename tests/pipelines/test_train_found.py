@@ -8,10 +8,10 @@ import json
 import gymnasium as gym
 import numpy as np
 import pytest
-
-import objnav_env  # noqa: F401
 from objnav_env.agents import POLICIES
 from objnav_env.agents.found_decision import FEATURES, FoundModel
+
+import objnav_env  # noqa: F401
 from objnav_env.evaluation import evaluate
 from objnav_env.pipelines import train_found
 
@@ -32,7 +32,7 @@ def test_train_found_fits_a_model_that_frontier_found_runs(tmp_path, collector):
     assert np.all(np.isfinite(model.weights))
     env = gym.make("objnav_env:ObjNav-v0", split="val", perception="seg_rgbd", aggregator="weighted_averaging", tuning="search",
                    found_decision="policy", max_episode_steps=60, task={"max_steps": 60})
-    row, records = evaluate(env, POLICIES.build("frontier_found", env=env, checkpoint=str(out)), 1, {"policy": "frontier_found"}, progress=False)
+    _, records = evaluate(env, POLICIES.build("frontier_found", env=env, checkpoint=str(out)), 1, {"policy": "frontier_found"}, progress=False)
     env.close()
     assert records[0]["steps"] <= 60
 
