@@ -31,6 +31,7 @@ def test_wheel_ships_scenes_and_finds_them(tmp_path):
     names = zipfile.ZipFile(wheel).namelist()
     assert "objnav_env/scenes/val/episodes.json" in names
     assert "objnav_env/agents/ppo/checkpoints/ppo_gt.zip" in names
+    assert "objnav_env/agents/found/seg_rgbd_weighted_averaging.search.json" in names
     assert not [n for n in names if n.startswith("agents/")], "no top-level agents package"
     assert any(n.startswith("objnav_env/scenes/train/train_") for n in names)
     target = tmp_path / "site"
