@@ -61,7 +61,7 @@ def target_clusters(belief: Belief, cell_size: float, merge_distance: float = 0.
     evidence = belief.accepted | belief.candidate
     if not evidence.any():
         return 1, np.zeros(evidence.shape, dtype=np.int32)
-    merged = dilate(evidence, int(round(merge_distance / cell_size)))
+    merged = dilate(evidence, round(merge_distance / cell_size))
     count, labels = cv2.connectedComponents(merged.view(np.uint8), connectivity=8)
     labels = labels.astype(np.int32)
     labels[~evidence] = 0

@@ -47,7 +47,7 @@ def _drive_until_the_rule_fires(env, policy, limit: int = 400) -> dict:
     for _ in range(limit):
         action = policy.act(None)
         assert env.action_space.contains(action), action
-        _, _, terminated, truncated, info = env.step(action)
+        _, _, terminated, _, info = env.step(action)
         assert not terminated, "the rule must not end a policy-decided episode"
         if info["found_rule"]:
             return info
