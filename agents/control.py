@@ -8,9 +8,9 @@ from objnav_env.task.robot import (
     ActionType,
     ContinuousAction,
     DiscreteAction,
+    FoundAction,
     Pose2D,
     RobotConfig,
-    motion_type,
     wrap_angle,
 )
 
@@ -25,10 +25,8 @@ def command(actions: ActionType, config: RobotConfig, error: float, distance: fl
     points at the waypoint (an arc turning by 2e has its chord at e); discrete action
     types get the nearest of forward / left / right. With a found action type, the command
     is its motion part's (it never raises the found decision)."""
-    found_type = actions if actions is not motion_type(actions) else None
-    actions = motion_type(actions)
-    if found_type is not None:
-        return found_type.with_found(command(actions, config, error, distance), False)  # type: ignore[attr-defined]
+    if isinstance(actions, FoundAction):
+        return actions.with_found(command(actions.base, config, error, distance), False)
     if isinstance(actions, DiscreteAction):
         if distance > 0 and abs(error) < np.deg2rad(config.turn_angle_deg) / 2:
             return DiscreteAction.FORWARD

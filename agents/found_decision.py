@@ -214,9 +214,15 @@ def relabel(belief: Belief, cell_size: float, model: FoundModel, merge_distance:
     return replace(belief, accepted=accepted, candidate=(labels > 0) & ~accepted)
 
 
+def within_found_radius(view: PlannerView, cells: np.ndarray) -> bool:
+    """Whether any of the (H, W) bool ``cells`` lies within the found radius of the agent (the
+    aggregators' found rule, on other cells)."""
+    return bool(view.grid.any_within(cells, (view.pose.x, view.pose.y), view.found_radius))
+
+
 class LearnedFoundPlanner:
     """The verifying planner over the belief a :class:`FoundModel` relabels (see the module
-    docstring); :meth:`raises_found` is the learned found decision.
+    docstring); :attr:`found_now`, set by each :meth:`step`, is the learned found decision.
 
     Args:
         planner: the verifying planner it drives.
@@ -228,11 +234,12 @@ class LearnedFoundPlanner:
         self.planner = planner
         self.model = model
         self.merge_distance = merge_distance
-        self._accepted: np.ndarray | None = None
+        #: The last planned step is within the found radius of a cluster the model accepts.
+        self.found_now = False
 
     def reset(self) -> None:
         self.planner.reset()
-        self._accepted = None
+        self.found_now = False
 
     def summary(self) -> dict[str, int]:
         return self.planner.summary()
@@ -245,16 +252,8 @@ class LearnedFoundPlanner:
         if view.belief is None:
             raise ValueError("LearnedFoundPlanner needs the aggregator's belief: use env.planner_view(with_belief=True)")
         belief = self.relabel(view.belief, view.grid.cell_size)
-        self._accepted = belief.accepted
-        self._view = view
+        self.found_now = within_found_radius(view, belief.accepted)
         return self.planner.step(replace(view, belief=belief))
-
-    def raises_found(self) -> bool:
-        """Whether the last planned step is within the found radius of an accepted cluster."""
-        if self._accepted is None:
-            return False
-        view = self._view
-        return bool(view.grid.any_within(self._accepted, (view.pose.x, view.pose.y), view.found_radius))
 
 
 class WithLearnedFound:
@@ -286,7 +285,7 @@ class WithLearnedFound:
 
     def act(self, observation: Any) -> Any:
         action = self.policy.act(observation)
-        env = self.env
-        belief = relabel(env.aggregator.belief(), env.map_grid.cell_size, self.model, self.merge_distance)
-        found = env.map_grid.any_within(belief.accepted, (env.pose.x, env.pose.y), env.config.task.found_radius)
-        return env.actions.with_found(action, bool(found))
+        view = self.env.planner_view(with_belief=True)
+        assert view.belief is not None
+        belief = relabel(view.belief, view.grid.cell_size, self.model, self.merge_distance)
+        return self.env.actions.with_found(action, within_found_radius(view, belief.accepted))

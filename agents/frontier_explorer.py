@@ -72,8 +72,8 @@ class FrontierExplorer:
         config = env.config.robot
         turn = np.deg2rad(config.max_angular_speed_deg * config.step_duration)
         plan = self.last_plan = self.planner.step(env.planner_view(with_belief=self.with_belief))
-        if isinstance(env.actions, FoundAction) and isinstance(self.planner, LearnedFoundPlanner) and self.planner.raises_found():
-            return env.actions.with_found(env.actions.base.noop if env.actions.base.noop is not None else 0, True)
+        if isinstance(env.actions, FoundAction) and isinstance(self.planner, LearnedFoundPlanner) and self.planner.found_now:
+            return env.actions.found()
         pose = env.pose
         if plan.waypoint is None:
             if plan.look_at is not None:  # face what is being verified

@@ -428,8 +428,9 @@ class ObjNavEnv(gym.Env, EzPickle):
     def step(self, action):
         if self._needs_reset:
             raise RuntimeError("the episode has ended (or never started): call reset() first")
-        motion = self.actions.motion(action)  # raises before any state changes
-        raised = isinstance(self.actions, FoundAction) and self.actions.raises_found(action)
+        policy_decides = isinstance(self.actions, FoundAction)
+        # Both raise on a bad action before any state changes.
+        motion, raised = self.actions.decode(action) if policy_decides else (self.actions.motion(action), False)
         task = self.task
         grid = self.assets.grid
         self._pose, collided, travelled = integrate(self._pose, motion, grid.is_free_xy)
@@ -439,7 +440,7 @@ class ObjNavEnv(gym.Env, EzPickle):
         observation = self._observe()
         previous, self._distance = self._distance, task.distance_to_goal((self._pose.x, self._pose.y))
         xy = (self._pose.x, self._pose.y)
-        if isinstance(self.actions, FoundAction):  # the policy decides; the rule is only reported
+        if policy_decides:  # the rule is only reported
             rule = self.aggregator.found(xy, self.config.task.found_radius)
             found = raised
             success = raised and self.mapper.main.raise_found(self._steps, xy, self._path_length)

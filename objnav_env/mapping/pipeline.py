@@ -117,7 +117,7 @@ class MethodMap:
         found = self.aggregator.found(xy, radius)
         if not found or self.score.decided:
             return found, False
-        return True, self.score.decide(step, xy, path_length, self.detections.metrics())
+        return True, self.raise_found(step, xy, path_length)
 
     def raise_found(self, step: int, xy: tuple[float, float], path_length: float) -> bool:
         """Score a found decision the *policy* raised at world ``xy`` (metres), whatever the

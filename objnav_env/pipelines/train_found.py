@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -155,7 +156,7 @@ def main(argv: list[str] | None = None) -> None:
         "rows": len(labels),
         "positives": int(labels.sum()),
         "held_out": check | {"rule_precision": rule_precision, "rule_recall": np.count_nonzero(rule & labels[held_out]) / max(int(labels[held_out].sum()), 1)},
-        "command": "python -m objnav_env.pipelines.train_found " + " ".join(argv if argv is not None else __import__("sys").argv[1:]),
+        "command": "python -m objnav_env.pipelines.train_found " + " ".join(argv if argv is not None else sys.argv[1:]),
         "seconds": round(time.time() - start, 1),
     }
     model = fitted(np.ones(len(labels), dtype=bool), note)

@@ -202,28 +202,30 @@ class FoundAction(ActionType):
             return spaces.Discrete(4)
         return spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
 
-    def raises_found(self, action: object) -> bool:
-        """Whether ``action`` raises the found decision (raises ``ValueError`` on a malformed action)."""
+    def decode(self, action: object) -> tuple[Motion, bool]:
+        """The motion ``action`` asks for and whether it raises the found decision (which
+        stands still); raises ``ValueError`` on a malformed action."""
         if isinstance(self.base, DiscreteAction):
             values = np.asarray(action)
             if values.size == 1 and np.issubdtype(values.dtype, np.integer) and int(values.reshape(())) == self.FOUND:
-                return True
-            self.base.motion(action)  # validates, with the base type's message
-            return False
+                return Motion(0.0, 0.0), True
+            return self.base.motion(action), False  # validates, with the base type's message
         try:
             values = np.asarray(action, dtype=np.float64)
         except (TypeError, ValueError):
             raise ValueError(f"continuous+found action must be three numbers in [-1, 1], got {action!r}") from None
         if values.shape != (3,) or not np.all(np.isfinite(values)):
             raise ValueError(f"continuous+found action must be three finite numbers, got {action!r}")
-        return bool(values[2] > 0.0)
+        if values[2] > 0.0:
+            return Motion(0.0, 0.0), True
+        return self.base.motion(values[:2]), False
 
     def motion(self, action: object) -> Motion:
-        if self.raises_found(action):
-            return Motion(0.0, 0.0)
-        if isinstance(self.base, DiscreteAction):
-            return self.base.motion(action)
-        return self.base.motion(np.asarray(action, dtype=np.float64)[:2])
+        return self.decode(action)[0]
+
+    def found(self) -> object:
+        """The action that raises the found decision (standing still)."""
+        return self.with_found(0 if isinstance(self.base, DiscreteAction) else self.base.noop, True)
 
     def with_found(self, base_action: object, found: bool) -> object:
         """The action of this type for the base type's ``base_action``, raising the found
@@ -235,7 +237,7 @@ class FoundAction(ActionType):
 
     def keys_to_action(self) -> dict[str, object]:
         keys = {key: self.with_found(action, False) for key, action in self.base.keys_to_action().items()}
-        keys["f"] = self.with_found(self.base.noop if self.base.noop is not None else 0, True)
+        keys["f"] = self.found()
         return keys
 
     @property

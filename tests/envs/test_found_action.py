@@ -63,7 +63,8 @@ def test_the_found_action_ends_the_episode_and_is_scored_where_the_robot_stands(
     info = _drive_until_the_rule_fires(env, policy)
     assert not info["found"] and info["success"] == 0.0
     pose = env.unwrapped.pose
-    found = env.unwrapped.actions.with_found(env.unwrapped.actions.base.noop if kind == "continuous" else 0, True)
+    found = env.unwrapped.actions.found()
+    assert (found == 3) if kind == "discrete" else np.array_equal(found, [-1.0, 0.0, 1.0])
     _, reward, terminated, truncated, info = env.step(found)
     assert terminated and not truncated
     assert info["found"] and info["success"] == 1.0 and info["found_false_positive"] == 0.0
