@@ -35,6 +35,8 @@ from objnav_env.evaluation import (
 from objnav_env.mapping.aggregators.methods import PAPER_ROWS, MethodSpec
 from objnav_env.mapping.aggregators.tuned import TUNINGS
 from objnav_env.perception import PERCEPTION
+from objnav_env.sim.camera import RENDERER_NAMES
+from objnav_env.sim.gl_renderer import resolve_renderer
 
 
 def parse_methods(text: str, provides_probabilities: bool) -> list[MethodSpec]:
@@ -78,6 +80,11 @@ def main(argv: list[str] | None = None) -> None:
         help="score the expert by the env's rule (each method's first found decision ends its episode) instead of "
         "the released protocol (the episode ends at arrival at the view point); a documented deviation",
     )
+    parser.add_argument(
+        "--renderer", default="auto", choices=RENDERER_NAMES,
+        help="auto (default: gl where an OpenGL context can be made, else tiny), gl, tiny (TinyRenderer, the "
+        "reference; what results written before renderers were recorded used) or egl; the results record it",
+    )
     parser.add_argument("--out", type=Path, help="write results JSON here (and a CSV beside it)")
     parser.add_argument(
         "--resume",
@@ -113,6 +120,8 @@ def main(argv: list[str] | None = None) -> None:
         parser.error("--checkpoint goes with --policy ppo or ppo_found (a .zip) or frontier_found (a found model)")
     task = {k: v for k, v in (("found_radius", args.found_radius), ("max_steps", args.max_steps)) if v is not None}
     options: dict = {"task": task} if task else {}
+    # Resolved here, so that every worker (and a --resume) draws with the same renderer.
+    options["renderer"] = resolve_renderer(args.renderer)
     if args.tuning != "shortest_path":
         options["tuning"] = args.tuning
     if args.aggregators:
@@ -177,7 +186,10 @@ def _previous_records(parser: argparse.ArgumentParser, args: argparse.Namespace,
             parser.error(f"--resume {args.resume} is another evaluation: {theirs} (this one: {mine})")
     if earlier is None:
         print(f"note: {args.resume} records no settings (written before they were); give the same --max-steps and --found-radius as its run")
-    elif earlier != json.loads(json.dumps(settings)):
+        return records
+    # Results written before the renderer was recorded were drawn by TinyRenderer.
+    earlier.setdefault("env_options", {}).setdefault("renderer", "tiny")
+    if earlier != json.loads(json.dumps(settings)):
         parser.error(f"--resume {args.resume} was run with {earlier}, this evaluation has {settings}")
     return records
 

@@ -3,6 +3,7 @@
 ``python benchmarks/perception_speed.py`` renders frames along a random drive in a
 shipped val scene at the default resolution, then times each perception model on
 exactly those frames. Prints milliseconds and the ratio to the render time.
+``--quick`` times a few frames only (a smoke test; the same code paths).
 """
 
 from __future__ import annotations
@@ -16,18 +17,24 @@ import numpy as np
 import objnav_env  # noqa: F401
 from objnav_env.perception import PERCEPTION
 
+#: Frames of ``--quick``.
+QUICK_FRAMES = 4
+
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=100)
     parser.add_argument("--models", nargs="+", default=["gt", "noisy", "seg_rgb", "seg_rgbd", "detector"])
+    parser.add_argument("--renderer", default="auto", help="the env's renderer option (auto, gl, tiny, egl)")
+    parser.add_argument("--quick", action="store_true", help=f"{QUICK_FRAMES} frames (a smoke test)")
     args = parser.parse_args()
-    env = gym.make("objnav_env:ObjNav-v0", split="val")
+    count = QUICK_FRAMES if args.quick else args.frames
+    env = gym.make("objnav_env:ObjNav-v0", split="val", renderer=args.renderer)
     env.reset(seed=0, options={"episode_index": 0})
     env.action_space.seed(0)
     base = env.unwrapped
     poses, frames = [], []
-    for _ in range(args.frames):
+    for _ in range(count):
         _, _, terminated, truncated, info = env.step(env.action_space.sample())
         poses.append(info["pose"])
         if terminated or truncated:
@@ -37,7 +44,8 @@ def main() -> None:
         frames.append(base.sim.render(*pose))
     render = (time.perf_counter() - started) / len(poses)
     camera = base.config.camera
-    print(f"{len(frames)} frames at {camera.width}x{camera.height}, scene {base.assets.scene.name}")
+    print(f"{len(frames)} frames at {camera.width}x{camera.height}, renderer {base.renderer}, "
+          f"scene {base.assets.scene.name}")
     print(f"{'model':10s} {'ms/frame':>9s} {'ratio to render':>16s}")
     print(f"{'render':10s} {render * 1e3:9.2f} {1.0:16.2f}")
     for name in args.models:

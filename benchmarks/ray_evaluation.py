@@ -5,6 +5,9 @@ speed-up and whether the records are identical. On an N-core machine the speed-u
 by N (and by the slowest batch); on a cluster by its cores.
 
     python benchmarks/ray_evaluation.py --policy frontier --perception noisy --episodes 12 --cpus 2
+
+``--quick``: one method, 2 episodes of 10 steps in 2 Ray tasks on 2 CPUs (a smoke test; the
+same code paths, Ray's start-up included).
 """
 
 from __future__ import annotations
@@ -17,6 +20,9 @@ from objnav_env.evaluation import evaluate_methods
 from objnav_env.evaluation.distributed import init_ray, ray_runner
 from objnav_env.mapping.aggregators.methods import MethodSpec
 
+#: The options ``--quick`` sets.
+QUICK = {"methods": "latest", "episodes": 2, "max_steps": 10, "batch_size": 1, "cpus": 2}
+
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -27,9 +33,16 @@ def main() -> None:
     parser.add_argument("--max-steps", type=int, default=300)
     parser.add_argument("--batch-size", type=int, default=3)
     parser.add_argument("--cpus", type=int, default=None, help="CPUs of the local Ray (default: all)")
+    parser.add_argument("--renderer", default="auto", help="the envs' renderer option (auto, gl, tiny, egl)")
+    parser.add_argument("--quick", action="store_true", help="a tiny grid (a smoke test): " + ", ".join(
+        f"--{key.replace('_', '-')} {value}" for key, value in QUICK.items()))
     args = parser.parse_args()
+    if args.quick:
+        for key, value in QUICK.items():
+            setattr(args, key, value)
     specs = [MethodSpec.parse(key) for key in args.methods.split(",")]
-    common = ("ObjNav-v0", args.policy, args.perception, specs, "val", args.episodes, {"task": {"max_steps": args.max_steps}})
+    options = {"task": {"max_steps": args.max_steps}, "renderer": args.renderer}
+    common = ("ObjNav-v0", args.policy, args.perception, specs, "val", args.episodes, options)
 
     started = time.perf_counter()
     plain_rows, plain = evaluate_methods(*common, progress=False)

@@ -42,7 +42,11 @@ class PPOSettings:
         eval_every: environment steps between evaluations on val episodes.
         eval_episodes: val episodes per evaluation.
         seed: seed of the env draws and the network initialisation.
-        threads: torch threads in the learner process.
+        threads: torch threads in the learner process while the envs step (rollouts): 1, so
+            that the policy's forward passes leave the cores to the env workers.
+        update_threads: torch threads of the PPO update between rollouts, when the env workers
+            wait (on this 2-core machine 2 make the update about 1.6x faster; see
+            docs/performance.md).
     """
 
     env_id: str = "ObjNav-v0"
@@ -74,9 +78,11 @@ class PPOSettings:
     eval_episodes: int = 20
     seed: int = 0
     threads: int = 1
+    update_threads: int = 2
 
     def __post_init__(self) -> None:
-        for name in ("n_envs", "total_steps", "n_steps", "batch_size", "n_epochs", "checkpoint_every", "eval_every", "threads"):
+        for name in ("n_envs", "total_steps", "n_steps", "batch_size", "n_epochs", "checkpoint_every", "eval_every", "threads",
+                     "update_threads"):
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
                 raise ValueError(f"PPOSettings.{name} must be a positive int, got {value!r}")

@@ -39,7 +39,14 @@ class EnvConfig:
         height: camera height, pixels.
         cell_size: semantic map cell size, metres.
         nav_cell_size: navigation / collision grid cell size, metres.
-        renderer: "tiny" (CPU TinyRenderer) or "egl".
+        renderer: "auto" (default: "gl" where an OpenGL context can be made, else "tiny" with a
+            warning), "gl" (one OpenGL pass, ``objnav_env.sim.gl_renderer``; the same frames as
+            "tiny" at a quarter of the cost or less), "tiny" (pybullet's CPU TinyRenderer, the
+            reference) or "egl" (pybullet's eglRenderer plugin).
+        torch_threads: torch intra-op threads of a learned perception model's forward pass
+            (default 1, one per env worker, so that vector envs and Ray workers never
+            oversubscribe the cores; the process's own torch setting is restored after each
+            pass). Ignored by models without a network.
         culling: skip bodies the camera provably cannot see when rendering (identical
             frames, cheaper in large apartments; see ``objnav_env.sim.culling``).
         calibrated: use the perception model's fitted temperature (False: T = 1).
@@ -66,8 +73,9 @@ class EnvConfig:
     height: int = 120
     cell_size: float = 0.05
     nav_cell_size: float = 0.05
-    renderer: str = "tiny"
+    renderer: str = "auto"
     culling: bool = True
+    torch_threads: int = 1
     calibrated: bool = True
     uncertainty_found: bool | None = None
     aggregator_params: Mapping[str, Any] | None = None
@@ -96,6 +104,9 @@ class EnvConfig:
         for name in ("width", "height"):
             if isinstance(getattr(self, name), bool) or not isinstance(getattr(self, name), Integral):
                 raise ValueError(f"{name} must be an integer number of pixels, got {getattr(self, name)!r}")
+        threads = self.torch_threads
+        if isinstance(threads, bool) or not isinstance(threads, Integral) or not 1 <= threads <= 256:
+            raise ValueError(f"torch_threads must be an integer number of threads in [1, 256], got {threads!r}")
         _check_range("cell_size", self.cell_size, 0.005, 0.5)
         _check_range("nav_cell_size", self.nav_cell_size, 0.01, 0.2)
         for name, kind in NESTED.items():

@@ -4,7 +4,8 @@ Every ``info`` (reset and step alike) holds the same keys, so vector envs and ot
 libraries' info readers (torchrl's ``auto_register_info_dict``, SB3's ``EvalCallback``) can
 type it once:
 
-- strings: ``episode_id``, ``scene``, ``target`` (:data:`STRING_KEYS`);
+- strings: ``episode_id``, ``scene``, ``target``, ``renderer`` (the renderer drawing the
+  frames, ``"gl"`` or ``"tiny"`` once ``"auto"`` is resolved) (:data:`STRING_KEYS`);
 - ``pose``: ``float32`` array ``(x, y, yaw)``, metres and radians in the world frame;
 - ``steps``: ``int64``; ``collided``, ``found``, ``found_rule``, ``is_success``: ``bool_``
   (``found``: a found decision was raised this step; ``found_rule``: the aggregator's found
@@ -30,7 +31,7 @@ from typing import Any
 import numpy as np
 
 #: The keys whose values are strings.
-STRING_KEYS: tuple[str, ...] = ("episode_id", "scene", "target")
+STRING_KEYS: tuple[str, ...] = ("episode_id", "scene", "target", "renderer")
 
 #: The episode metrics (``float64``; rates are 0/1 per episode, distances in metres).
 METRIC_KEYS: tuple[str, ...] = (

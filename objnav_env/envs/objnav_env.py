@@ -24,7 +24,7 @@ from objnav_env.mapping.geometry import GeometryMap
 from objnav_env.mapping.grid import MapGrid
 from objnav_env.mapping.pipeline import MapPipeline, MethodMap, Perceived
 from objnav_env.mapping.projection import CellObservation
-from objnav_env.perception import PERCEPTION, Perception, PerceptionOutput
+from objnav_env.perception import PERCEPTION, TORCH_MODELS, Perception, PerceptionOutput
 from objnav_env.scene.dataset.episodes import Episode
 from objnav_env.scene.dataset.fields import goal_distance_field
 from objnav_env.scene.dataset.library import (
@@ -35,6 +35,7 @@ from objnav_env.scene.dataset.library import (
 )
 from objnav_env.scene.dataset.verify import check_episode
 from objnav_env.scene.navigation.navgrid import NavGridConfig
+from objnav_env.sim.gl_renderer import resolve_renderer
 from objnav_env.sim.simulator import Simulator
 from objnav_env.task.objectnav import ObjectNavTask
 from objnav_env.task.robot import ACTION_TYPES, FoundAction, Motion, Pose2D, integrate
@@ -110,7 +111,7 @@ class ObjNavEnv(gym.Env, EzPickle):
 
     ``gymnasium.make("objnav_env:ObjNav-v0", split="val", perception="gt",
     aggregator="ground_truth", action_type="continuous", width=160, height=120,
-    cell_size=0.05, renderer="tiny", render_mode="rgb_array")``; see
+    cell_size=0.05, renderer="auto", render_mode="rgb_array")``; see
     :class:`~objnav_env.envs.config.EnvConfig` for all options.
 
     ## Version History
@@ -126,7 +127,11 @@ class ObjNavEnv(gym.Env, EzPickle):
             raise ValueError(f"unknown render_mode {render_mode!r}; known: {self.metadata['render_modes']}")
         self.render_mode = render_mode
         self.config = config = EnvConfig.from_kwargs(**kwargs)
-        perception = PERCEPTION.build(config.perception)
+        #: The renderer drawing the frames: ``config.renderer`` with ``"auto"`` resolved
+        #: (``"gl"`` where an OpenGL context can be made, else ``"tiny"``); also ``info["renderer"]``.
+        self.renderer = resolve_renderer(config.renderer)
+        threads = {"threads": int(config.torch_threads)} if config.perception in TORCH_MODELS else {}
+        perception = PERCEPTION.build(config.perception, **threads)
         if config.method.uses_probabilities and not perception.provides_probabilities:
             raise ValueError(
                 f"aggregator {config.aggregator!r} needs class probabilities, which perception "
@@ -166,7 +171,7 @@ class ObjNavEnv(gym.Env, EzPickle):
     @property
     def sim(self) -> Simulator:
         if self._sim is None or self._sim.closed:
-            self._sim = Simulator(self.config.camera, self.config.renderer, self.config.culling)
+            self._sim = Simulator(self.config.camera, self.renderer, self.config.culling)
             self._assets = None
         return self._sim
 
@@ -374,6 +379,7 @@ class ObjNavEnv(gym.Env, EzPickle):
             "episode_id": episode.episode_id,
             "scene": episode.scene,
             "target": episode.target,
+            "renderer": self.renderer,
             "pose": np.array([self._pose.x, self._pose.y, self._pose.yaw], dtype=np.float32),
             "steps": self._steps,
             "collided": collided,

@@ -93,18 +93,13 @@ class EgoMaps:
         self._offsets = {name: self._lattice(size) for name, size in (("local", config.local_size), ("global", config.global_size))}
 
     def _lattice(self, size: float) -> tuple[np.ndarray, np.ndarray, int]:
-        """Agent-frame (forward, right) sample offsets, metres, (pixels² · s²,) each."""
+        """Agent-frame sample offsets, metres: forward (n·s,) down the rows (row 0 is ahead) and
+        right (n·s,) along the columns; each output pixel covers s × s samples of the lattice."""
         n = self.config.pixels
         pixel = size / n
         sub = max(int(np.ceil(pixel / self.grid.cell_size)), 1)
         fine = (np.arange(n * sub) + 0.5) * (pixel / sub) - size / 2  # centred on the agent
-        forward = -fine  # row 0 is ahead
-        right = fine
-        f, r = np.meshgrid(forward, right, indexing="ij")  # (n·s, n·s)
-        # Group the s×s sub-samples of each output pixel together: (n, n, s·s).
-        f = f.reshape(n, sub, n, sub).transpose(0, 2, 1, 3).reshape(-1)
-        r = r.reshape(n, sub, n, sub).transpose(0, 2, 1, 3).reshape(-1)
-        return f, r, sub
+        return -fine, fine, sub
 
     def __call__(
         self,
@@ -139,25 +134,37 @@ class EgoMaps:
         else:
             assert target is not None, "target layer missing"
             layers = [explored & ~occupied, occupied, target]
-        flat = [layer.ravel() for layer in layers]
+        # One gather per crop: the layers as bits of one uint8 per cell, OR-ed over each pixel's
+        # sub-samples; the extra last cell (all zero) stands for every sample off the map.
+        packed = np.zeros(grid.size + 1, np.uint8)
+        for bit, layer in enumerate(layers):
+            packed[:-1] |= layer.ravel().astype(np.uint8) << bit
         u_flat = None
         if self.config.has_uncertainty:
-            u_flat = np.zeros(grid.size, np.float32) if uncertainty is None else np.where(explored, uncertainty, 0.0).ravel()
+            u_flat = np.zeros(grid.size + 1, np.float32)
+            if uncertainty is not None:
+                u_flat[:-1] = np.where(explored, uncertainty, 0.0).ravel()
+        bits = np.arange(len(layers), dtype=np.uint8)[:, None, None]
+        height, width = grid.shape
         crops = {}
         for name, (forward, right, sub) in self._offsets.items():
-            wx = x + forward * c + right * s
-            wy = y + forward * s - right * c
-            col = np.floor((wx - grid.origin[0]) / grid.cell_size).astype(np.int64)
-            row = np.floor((wy - grid.origin[1]) / grid.cell_size).astype(np.int64)
-            inside = (row >= 0) & (row < grid.shape[0]) & (col >= 0) & (col < grid.shape[1])
-            index = np.where(inside, row * grid.shape[1] + col, 0)
-            channels = []
-            for layer in flat:
-                values = layer[index] & inside
-                channels.append(values.reshape(n, n, sub * sub).any(axis=2))
-            image = np.stack(channels).astype(np.uint8) * 255
+            # The lattice is separable: world x = (x + forward·c) + right·s over (rows, columns).
+            wx = (x + forward * c)[:, None] + (right * s)[None, :]
+            wy = (y + forward * s)[:, None] - (right * c)[None, :]
+            wx -= grid.origin[0]
+            wx /= grid.cell_size
+            wy -= grid.origin[1]
+            wy /= grid.cell_size
+            col = np.floor(wx, out=wx).astype(np.int64)
+            row = np.floor(wy, out=wy).astype(np.int64)
+            inside = (row >= 0) & (row < height) & (col >= 0) & (col < width)
+            row *= width
+            row += col
+            index = np.where(inside, row, grid.size)
+            pixels = np.bitwise_or.reduce(packed[index].reshape(n, sub, n, sub), axis=(1, 3))
+            image = ((pixels[None] >> bits) & 1) * np.uint8(255)
             if u_flat is not None:
-                u = np.where(inside, u_flat[index], 0.0).reshape(n, n, sub * sub).max(axis=2)
+                u = u_flat[index].reshape(n, sub, n, sub).max(axis=(1, 3))
                 image = np.concatenate([image, np.round(255 * u)[None].astype(np.uint8)])
             crops[name] = image
         return crops

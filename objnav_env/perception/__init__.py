@@ -15,12 +15,17 @@ from objnav_env.perception.base import (
 LEARNED_MODELS = ("seg_rgb", "seg_rgbd", "seg_rgb_indomain", "seg_rgbd_indomain")
 
 
+#: Models that run a torch network: their factories take ``threads`` (torch intra-op threads
+#: per forward pass, default 1; the env's ``torch_threads`` option).
+TORCH_MODELS = (*LEARNED_MODELS, "detector", "detector_indomain")
+
+
 def _learned(name: str):
-    def build():
+    def build(threads: int = 1):
         # torch is imported only when a learned model is asked for.
         from objnav_env.perception.learned import LearnedSegmentation
 
-        return LearnedSegmentation(name)
+        return LearnedSegmentation(name, threads=threads)
 
     build.__doc__ = f"The shipped {name!r} segmentation model (see perception/weights/{name}.md)."
     return build
@@ -31,18 +36,18 @@ for _name in LEARNED_MODELS:
 
 
 @PERCEPTION.register("detector")
-def _detector(calibrated: bool = True):
+def _detector(calibrated: bool = True, threads: int = 1):
     """Instance detections from the RGB model (the paper's Mask R-CNN role)."""
     from objnav_env.perception.detector import InstanceDetector
 
-    return InstanceDetector(calibrated=calibrated)
+    return InstanceDetector(calibrated=calibrated, threads=threads)
 
 
 @PERCEPTION.register("detector_indomain")
-def _detector_indomain(calibrated: bool = True):
+def _detector_indomain(calibrated: bool = True, threads: int = 1):
     """Instance detections from the in-domain RGB model (the no-shift regime)."""
     from objnav_env.perception.detector import InstanceDetector
 
-    return InstanceDetector("seg_rgb_indomain", calibrated=calibrated)
+    return InstanceDetector("seg_rgb_indomain", calibrated=calibrated, threads=threads)
 
-__all__ = ["LEARNED_MODELS", "PERCEPTION", "Detection", "Perception", "PerceptionOutput"]
+__all__ = ["LEARNED_MODELS", "TORCH_MODELS", "PERCEPTION", "Detection", "Perception", "PerceptionOutput"]

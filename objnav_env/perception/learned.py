@@ -8,6 +8,8 @@ by the map pipeline only when a method asks for calibrated probabilities, so
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -77,21 +79,42 @@ def load_temperature(name: str, folder: Path = WEIGHTS_DIR) -> float:
     return Calibration.from_json(path).temperature
 
 
+@contextmanager
+def torch_threads(threads: int) -> Iterator[None]:
+    """Run the block with ``threads`` torch intra-op threads, restoring the process's count
+    after (switching costs microseconds; torch keeps its thread pool)."""
+    previous = torch.get_num_threads()
+    if previous != threads:
+        torch.set_num_threads(threads)
+    try:
+        yield
+    finally:
+        if previous != threads:
+            torch.set_num_threads(previous)
+
+
 class LearnedSegmentation:
     """A shipped segmentation network as a perception model.
 
     Args:
         name: model name (a file stem in ``weights/``).
         folder: where the weights live (and its calibration record).
+        threads: torch intra-op threads of each forward pass. The default 1 is the safe
+            count for an env worker: with torch's default (one per core) two busy workers on
+            two cores slowed a step from 21 ms to 223 ms. Raise it for a single env on an
+            otherwise idle machine.
     """
 
     provides_probabilities = True
 
     deterministic = True
 
-    def __init__(self, name: str, folder: Path = WEIGHTS_DIR) -> None:
+    def __init__(self, name: str, folder: Path = WEIGHTS_DIR, threads: int = 1) -> None:
+        if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+            raise ValueError(f"threads must be a positive integer, got {threads!r}")
         self.name = name
         self.folder = folder
+        self.threads = threads
         model, self.class_to_category = load_model(name, folder)
         # Inference layout: BatchNorms folded into the convs, channels-last tensors (about
         # 1.4x faster on one CPU core than NCHW, and the class axis of the logits ends up
@@ -118,7 +141,9 @@ class LearnedSegmentation:
         (a channels-last view: the class axis is the innermost in memory)."""
         rgb_t, depth_t = to_tensors(rgb, depth)
         channels_last = torch.channels_last
-        return self.model(rgb_t.contiguous(memory_format=channels_last), depth_t.contiguous(memory_format=channels_last)).numpy()
+        with torch_threads(self.threads):
+            logits = self.model(rgb_t.contiguous(memory_format=channels_last), depth_t.contiguous(memory_format=channels_last))
+        return logits.numpy()
 
     def __call__(self, frame: Frame) -> PerceptionOutput:
         logits = self.logits(frame.rgb[None], frame.depth[None])[0]

@@ -33,6 +33,7 @@ from objnav_env.agents import POLICIES
 from objnav_env.evaluation.rollout import rollout
 from objnav_env.pipelines.build_dataset import BuildConfig, build_dataset
 from objnav_env.scene.generation.domain import DomainShift
+from objnav_env.sim.gl_renderer import resolve_renderer
 
 #: Generator seeds of the calibration apartments (disjoint from every split's seeds).
 CALIBRATION_SEED_BASE = 400_000
@@ -141,11 +142,15 @@ def render_set(
     seed: int,
     resolution: tuple[int, int],
     shift: DomainShift = DomainShift(),
+    renderer: str = "auto",
 ) -> FrameSet:
     """Render one frame set from a dataset split (expert trajectories + random poses),
-    through the camera of ``shift``'s domain (its scenes must already be in that domain)."""
+    through the camera of ``shift``'s domain (its scenes must already be in that domain).
+    The poses depend on ``seed`` only, so two renderers draw the same poses."""
     width, height = resolution
-    env = gym.make("objnav_env:ObjNav-v0", split=split, dataset_dir=dataset_dir, width=width, height=height)
+    env = gym.make(
+        "objnav_env:ObjNav-v0", split=split, dataset_dir=dataset_dir, width=width, height=height, renderer=renderer
+    )
     rng = np.random.default_rng(seed)
     count = len(env.unwrapped.episodes.episodes)
     indices = sorted(rng.choice(count, size=min(trajectory_episodes, count), replace=False).tolist())
@@ -183,6 +188,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--test-episodes", type=int, default=40)
     parser.add_argument("--test-random", type=int, default=800)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--renderer", default="auto", help="auto (gl where it works, else tiny), gl or tiny")
     parser.add_argument("--shift", type=float, default=1.0, help="source-domain strength of the train set (0: in-domain)")
     parser.add_argument("--shift-seed", type=int, default=0, help="seed of the domain shift's own choices")
     parser.add_argument("--source-scenes", type=int, default=60, help="source-domain apartments (with --shift > 0)")
@@ -202,8 +208,9 @@ def main(argv: list[str] | None = None) -> None:
         "test": ("val", None, args.test_episodes, args.test_random, DomainShift()),
     }
     summary["shift"] = {"strength": shift.strength, "seed": shift.seed}
+    summary["renderer"] = resolve_renderer(args.renderer)
     for name, (split, root, episodes, random_frames, domain) in plan.items():
-        frames = render_set(split, root, episodes, random_frames, args.seed, resolution, domain)
+        frames = render_set(split, root, episodes, random_frames, args.seed, resolution, domain, args.renderer)
         frames.save(args.out / f"{name}.npz")
         origin = "source-domain scenes" if root == str(source) and source else ("calibration scenes" if root else split)
         summary["sets"][name] = {"frames": len(frames), "source_split": origin, "domain_strength": domain.strength}

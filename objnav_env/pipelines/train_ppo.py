@@ -79,6 +79,32 @@ def evaluate_policy_on_val(model: PPO, env: gym.Env, episodes: int, deterministi
     return summarize(run_episodes(env, policy, range(episodes), "val", progress=False))
 
 
+class UpdateThreads(BaseCallback):
+    """Torch threads by phase: ``settings.threads`` while the envs step (the policy's forward
+    passes share the cores with the env workers), ``settings.update_threads`` for the PPO
+    update between rollouts (the workers wait then)."""
+
+    def __init__(self, settings: PPOSettings) -> None:
+        super().__init__()
+        self.rollout_threads, self.update_threads = settings.threads, settings.update_threads
+
+    def _on_rollout_start(self) -> None:
+        import torch
+
+        torch.set_num_threads(self.rollout_threads)
+
+    def _on_rollout_end(self) -> None:
+        import torch
+
+        torch.set_num_threads(self.update_threads)
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_training_end(self) -> None:
+        self._on_rollout_start()
+
+
 class TrainingCallback(BaseCallback):
     """Success rate of finished training episodes, periodic checkpoints and val evaluations.
 
@@ -182,7 +208,13 @@ def train(
     callback = TrainingCallback(settings, out, eval_env)
     remaining = settings.total_steps - (model.num_timesteps if resume else 0)
     if remaining > 0:
-        model.learn(remaining, callback=callback, progress_bar=progress, reset_num_timesteps=resume is None, tb_log_name="ppo")
+        model.learn(
+            remaining,
+            callback=[UpdateThreads(settings), callback],
+            progress_bar=progress,
+            reset_num_timesteps=resume is None,
+            tb_log_name="ppo",
+        )
     model.save(out / "latest.zip")
     if eval_env is not None:
         if not callback.curve or callback.curve[-1]["steps"] != model.num_timesteps:

@@ -8,8 +8,10 @@ import numpy as np
 
 from objnav_env.core.frame import CameraIntrinsics
 
-#: Renderer names (``EnvConfig.renderer``): CPU TinyRenderer or the eglRenderer plugin.
-RENDERER_NAMES: tuple[str, ...] = ("tiny", "egl")
+#: Renderer names (``EnvConfig.renderer``): ``"auto"`` (``"gl"`` where an OpenGL context can be
+#: made, else ``"tiny"`` with a warning), the one-pass OpenGL renderer, pybullet's CPU
+#: TinyRenderer (the reference) and pybullet's eglRenderer plugin.
+RENDERER_NAMES: tuple[str, ...] = ("auto", "gl", "tiny", "egl")
 
 
 @dataclass(frozen=True)

@@ -22,21 +22,23 @@ from objnav_env.scene.meshes import Part
 from objnav_env.scene.spec import Appearance, Lighting
 from objnav_env.sim.camera import RENDERER_NAMES, CameraConfig
 from objnav_env.sim.culling import Frustum, VisibilityCuller
+from objnav_env.sim.gl_renderer import GLMesh, GLRenderer
 from objnav_env.sim.obj_files import box_uvs, write_obj
 from objnav_env.sim.quiet import native_output_silenced
 from objnav_env.sim.references import call_releasing_references
-from objnav_env.sim.textures import SEEDS_PER_TEXTURE, texture_file
+from objnav_env.sim.textures import SEEDS_PER_TEXTURE, TEXTURE_SIZE, texture_file, texture_image
 
 with native_output_silenced((1, 2)):  # pybullet prints its build time on import
     import pybullet
     from pybullet_utils.bullet_client import BulletClient
 
-#: pybullet's renderer of each name in :data:`~objnav_env.sim.camera.RENDERER_NAMES`.
+#: pybullet's renderer of each pybullet-drawn name in :data:`~objnav_env.sim.camera.RENDERER_NAMES`
+#: (``"gl"`` is drawn by :mod:`objnav_env.sim.gl_renderer`, outside pybullet).
 RENDERERS: dict[str, int] = {
     "tiny": pybullet.ER_TINY_RENDERER,
     "egl": pybullet.ER_BULLET_HARDWARE_OPENGL,
 }
-assert tuple(RENDERERS) == RENDERER_NAMES
+assert set(RENDERERS) | {"auto", "gl"} == set(RENDERER_NAMES)
 
 
 #: Near and far planes of the render, metres (depth outside min/max_depth is dropped after).
@@ -55,16 +57,24 @@ class Simulator:
 
     Args:
         camera: camera settings.
-        renderer: ``"tiny"`` (TinyRenderer, CPU, default) or ``"egl"`` (eglRenderer plugin).
+        renderer: ``"gl"`` (one OpenGL pass, :mod:`objnav_env.sim.gl_renderer`; pybullet then
+            holds only collision shapes), ``"tiny"`` (pybullet's TinyRenderer, the reference)
+            or ``"egl"`` (pybullet's eglRenderer plugin). Resolve ``"auto"`` first with
+            :func:`objnav_env.sim.gl_renderer.resolve_renderer`.
         culling: before each TinyRenderer :meth:`render`, make the bodies the camera provably
             cannot see (outside the frustum or behind walls, :mod:`objnav_env.sim.culling`)
             fully transparent, which TinyRenderer skips. Frames are identical; ray and contact
-            queries are unaffected (they do not look at colours). Ignored by ``"egl"``.
+            queries are unaffected (they do not look at colours). Ignored by the others.
+
+    Raises:
+        objnav_env.sim.gl_renderer.GLUnavailableError: ``renderer="gl"`` where no OpenGL
+            context can be made (the message names what to install).
     """
 
     def __init__(self, camera: CameraConfig = CameraConfig(), renderer: str = "tiny", culling: bool = True) -> None:
-        if renderer not in RENDERERS:
-            raise ValueError(f"unknown renderer {renderer!r}; known: {', '.join(RENDERERS)}")
+        if renderer not in RENDERER_NAMES or renderer == "auto":
+            known = ", ".join(name for name in RENDERER_NAMES if name != "auto")
+            raise ValueError(f"unknown renderer {renderer!r}; known: {known}")
         self.camera = camera
         self.renderer = renderer
         self.intrinsics = camera.intrinsics
@@ -72,6 +82,7 @@ class Simulator:
         self._egl_plugin = -1
         self._mesh_folder: Path | None = None
         self._scene_folder = Path()
+        self._gl: GLRenderer | None = GLRenderer(camera.width, camera.height) if renderer == "gl" else None
         self._connect()
         if renderer == "egl":
             self._mesh_folder = Path(tempfile.mkdtemp(prefix="objnav_env_meshes_"))
@@ -123,6 +134,10 @@ class Simulator:
 
     def close(self) -> None:
         """Disconnect the client; safe to call twice."""
+        gl = getattr(self, "_gl", None)
+        if gl is not None:
+            gl.close()
+            self._gl = None
         folder = getattr(self, "_mesh_folder", None)
         if folder is not None:
             shutil.rmtree(folder, ignore_errors=True)
@@ -166,9 +181,11 @@ class Simulator:
             )
         categories, instances = [0], [0]
         bodies, boxes, colors = [], [], []
+        soup: list[tuple[np.ndarray, Appearance, int]] = []
         for (instance_id, category, appearance), triangle_sets in groups.items():
             triangles = np.concatenate(triangle_sets)
             body = self._create_body(triangles, appearance)
+            soup.append((triangles, appearance, body + 1))
             while len(categories) <= body + 1:
                 categories.append(0)
                 instances.append(0)
@@ -185,6 +202,8 @@ class Simulator:
         self._colors = colors
         self._hidden = np.zeros(len(bodies), dtype=bool)
         self._culler = VisibilityCuller.for_scene(parts, np.asarray(boxes).reshape(-1, 6))
+        if self._gl is not None:
+            self._gl.load(*_gl_scene(soup), lighting)
 
     def _texture(self, appearance: Appearance) -> int:
         key = (appearance.texture, appearance.texture_seed % SEEDS_PER_TEXTURE)
@@ -197,8 +216,12 @@ class Simulator:
         client = self.client
         vertices = triangles.reshape(-1, 3)
         indices = np.arange(len(vertices), dtype=np.int32)
-        normals = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
-        normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
+        collision = call_releasing_references(
+            client.createCollisionShape, pybullet.GEOM_MESH, vertices=vertices.tolist(), indices=indices.tolist()
+        )
+        if self._gl is not None:  # drawn by the GL renderer: pybullet needs only the collision shape
+            return client.createMultiBody(baseMass=0, baseCollisionShapeIndex=collision)
+        normals = _face_normals(triangles)
         rgba = [*appearance.color, 1.0]
         uvs = box_uvs(triangles, appearance.texture_scale)
         if self._mesh_folder is not None:
@@ -216,9 +239,6 @@ class Simulator:
                 normals=np.repeat(normals, 3, axis=0).tolist(),
                 rgbaColor=rgba,
             )
-        collision = call_releasing_references(
-            client.createCollisionShape, pybullet.GEOM_MESH, vertices=vertices.tolist(), indices=indices.tolist()
-        )
         body = client.createMultiBody(baseMass=0, baseCollisionShapeIndex=collision, baseVisualShapeIndex=visual)
         if appearance.texture != "plain":
             client.changeVisualShape(body, -1, textureUniqueId=self._texture(appearance), rgbaColor=rgba)
@@ -293,6 +313,9 @@ class Simulator:
 
     def render(self, x: float, y: float, yaw: float) -> Frame:
         """Render the camera of a robot at world (x, y) metres, heading ``yaw`` radians."""
+        if self._gl is not None:
+            rgb, depth, body = self._gl.render(self.view_matrix(x, y, yaw), self._projection)
+            return self._frame(rgb, depth, body, x, y, yaw)
         width, height = self.camera.width, self.camera.height
         if self.culling and self.renderer == "tiny":
             self._hide(self._culler.hidden(self.frustum(x, y, yaw)))
@@ -303,6 +326,11 @@ class Simulator:
         buffer = np.asarray(depth_buffer, dtype=np.float32).reshape(height, width)
         depth = (_FAR * _NEAR / (_FAR - (_FAR - _NEAR) * buffer)).astype(np.float32)
         body = self._lut_index(np.asarray(segmentation, dtype=np.int64).reshape(height, width))
+        return self._frame(rgb, depth, body, x, y, yaw)
+
+    def _frame(self, rgb: np.ndarray, depth: np.ndarray, body: np.ndarray, x: float, y: float, yaw: float) -> Frame:
+        """The frame of a render: depth invalid (0) off the scene and outside the camera's
+        depth range; categories and instances looked up from the body index."""
         depth[body == 0] = 0.0
         depth[(depth < self.camera.min_depth) | (depth > self.camera.max_depth)] = 0.0
         return Frame(
@@ -360,3 +388,36 @@ class Simulator:
         client.resetBasePositionAndOrientation(self._robot_probe, [0, 0, -100], [0, 0, 0, 1])
         return sorted(touching)
 
+
+
+def _face_normals(triangles: np.ndarray) -> np.ndarray:
+    """(T, 3) unit normals of (T, 3, 3) triangles (right-handed vertex order)."""
+    normals = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
+    return normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
+
+
+def _gl_scene(bodies: Sequence[tuple[np.ndarray, Appearance, int]]) -> tuple[GLMesh, np.ndarray]:
+    """The GL renderer's mesh and texture layers of ``(triangles, appearance, lut_index)``
+    bodies: the same triangles, UVs, colours and (pooled) textures pybullet is given."""
+    layers: dict[tuple[str, int], int] = {("plain", 0): 0}
+    images = [np.full((TEXTURE_SIZE, TEXTURE_SIZE, 3), 255, dtype=np.uint8)]
+    arrays: dict[str, list[np.ndarray]] = {key: [] for key in ("positions", "normals", "uvs", "colors", "layers", "bodies")}
+    for triangles, appearance, lut_index in bodies:
+        count = 3 * len(triangles)
+        layer = 0
+        if appearance.texture != "plain":
+            key = (appearance.texture, appearance.texture_seed % SEEDS_PER_TEXTURE)
+            if key not in layers:
+                layers[key] = len(images)
+                images.append(texture_image(*key)[::-1])  # TinyRenderer reads the rows bottom-up
+            layer = layers[key]
+        arrays["positions"].append(triangles.reshape(-1, 3))
+        arrays["normals"].append(np.repeat(_face_normals(triangles), 3, axis=0))
+        arrays["uvs"].append(box_uvs(triangles, appearance.texture_scale))
+        arrays["colors"].append(np.tile(np.asarray(appearance.color, dtype=np.float64), (count, 1)))
+        arrays["layers"].append(np.full(count, layer, dtype=np.float64))
+        arrays["bodies"].append(np.full(count, lut_index, dtype=np.int64))
+    mesh = GLMesh(
+        **{key: np.concatenate(values).astype(np.int32 if key == "bodies" else np.float32) for key, values in arrays.items()}
+    )
+    return mesh, np.stack(images)

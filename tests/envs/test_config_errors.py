@@ -22,7 +22,7 @@ BAD_CONFIGS: list[tuple[str, dict, str]] = [
     ("unknown_observation", {"observation": "maps"}, "known: camera, ego_maps"),
     ("unknown_action_type", {"action_type": "joystick"}, "known: continuous, discrete"),
     ("unknown_split", {"split": "holdout"}, "known: train, val, test"),
-    ("unknown_renderer", {"renderer": "opengl"}, "known: tiny, egl"),
+    ("unknown_renderer", {"renderer": "opengl"}, "known: auto, gl, tiny, egl"),
     ("tiny_resolution", {"width": 2}, "resolution"),
     ("huge_resolution", {"width": 10_000}, "resolution"),
     ("fractional_width", {"width": 64.5}, "width must be an integer"),

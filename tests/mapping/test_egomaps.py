@@ -66,3 +66,51 @@ def test_channels_and_out_of_map_pixels():
     assert crop[3].max() == 128
     with pytest.raises(ValueError, match="pixels"):
         EgoMapConfig(pixels=4)
+
+
+def _reference_crop(pose, layers, grid, size, pixels, uncertainty=None):
+    """The crop by its definition, one output pixel at a time: the maximum of every layer over
+    the pixel's s × s samples, each taken at the cell under it (0 off the map)."""
+    x, y, yaw = pose
+    pixel = size / pixels
+    sub = max(int(np.ceil(pixel / grid.cell_size)), 1)
+    channels = len(layers) + (uncertainty is not None)
+    image = np.zeros((channels, pixels, pixels), np.float64)
+    for i in range(pixels):
+        for j in range(pixels):
+            for a in range(sub):
+                for b in range(sub):
+                    forward = -((i * sub + a + 0.5) * (pixel / sub) - size / 2)
+                    right = (j * sub + b + 0.5) * (pixel / sub) - size / 2
+                    wx = x + forward * np.cos(yaw) + right * np.sin(yaw)
+                    wy = y + forward * np.sin(yaw) - right * np.cos(yaw)
+                    col = int(np.floor((wx - grid.origin[0]) / grid.cell_size))
+                    row = int(np.floor((wy - grid.origin[1]) / grid.cell_size))
+                    if not (0 <= row < grid.shape[0] and 0 <= col < grid.shape[1]):
+                        continue
+                    values = [255.0 * layer[row, col] for layer in layers]
+                    if uncertainty is not None:
+                        values.append(uncertainty[row, col])
+                    image[:, i, j] = np.maximum(image[:, i, j], values)
+    if uncertainty is not None:
+        image[-1] = np.round(255 * image[-1])
+    return image.astype(np.uint8)
+
+
+@pytest.mark.parametrize("uncertainty", [False, True])
+def test_crops_equal_their_definition_at_random_poses(uncertainty):
+    rng = np.random.default_rng(3)
+    grid = MapGrid.covering((0.0, 0.0), (4.0, 3.0), 0.05)
+    config = EgoMapConfig(local_size=1.2, global_size=3.5, pixels=9, uncertainty=uncertainty)
+    maps = EgoMaps(config, grid)
+    for _ in range(4):
+        explored = rng.random(grid.shape) < 0.7
+        occupied = rng.random(grid.shape) < 0.2
+        target = rng.random(grid.shape) < 0.05
+        values = rng.random(grid.shape).astype(np.float32)
+        pose = (rng.uniform(-0.5, 4.5), rng.uniform(-0.5, 3.5), rng.uniform(-np.pi, np.pi))
+        crops = maps(pose, explored, occupied, target, values if uncertainty else None)
+        layers = [explored & ~occupied, occupied, target]
+        shown = np.where(explored, values, 0.0) if uncertainty else None
+        for name, size in (("local", config.local_size), ("global", config.global_size)):
+            np.testing.assert_array_equal(crops[name], _reference_crop(pose, layers, grid, size, config.pixels, shown), err_msg=name)

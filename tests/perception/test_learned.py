@@ -143,3 +143,34 @@ def test_env_refuses_probability_aggregators_for_label_only_perception(aggregato
         with pytest.raises(ValueError, match=f"needs class probabilities.*'{perception}'"):
             gym.make("objnav_env:ObjNav-v0", perception=perception, aggregator=aggregator)
     gym.make("objnav_env:ObjNav-v0", perception="seg_rgb", aggregator=aggregator).close()
+
+
+def test_inference_runs_on_its_own_thread_count_and_restores_the_processs():
+    import torch
+
+    from objnav_env.perception.learned import LearnedSegmentation
+
+    seen = []
+    model = LearnedSegmentation("seg_rgbd")  # default: 1 thread, safe in any env worker
+    model.model.register_forward_pre_hook(lambda module, inputs: seen.append(torch.get_num_threads()))
+    before = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        rgb, depth = np.zeros((1, 120, 160, 3), np.uint8), np.ones((1, 120, 160), np.float32)
+        model.logits(rgb, depth)
+        model.threads = 2
+        model.logits(rgb, depth)
+        assert seen == [1, 2] and torch.get_num_threads() == 2
+    finally:
+        torch.set_num_threads(before)
+    with pytest.raises(ValueError, match="threads must be a positive integer"):
+        LearnedSegmentation("seg_rgbd", threads=0)
+
+
+def test_the_env_option_sets_the_models_threads():
+    import gymnasium as gym
+
+    env = gym.make("objnav_env:ObjNav-v0", split="val", perception="seg_rgbd", aggregator="weighted_averaging", torch_threads=2)
+    assert env.unwrapped.perception.threads == 2
+    env.close()
+    assert gym.make("objnav_env:ObjNav-v0", split="val", perception="detector", aggregator="hits_views").unwrapped.perception.segmentation.threads == 1
