@@ -189,6 +189,8 @@ class GLRenderer:
             # TinyRenderer samples each pixel at its corner, GL at its centre: shift by half a
             # pixel (1/W, 1/H in clip units; y is already flipped) so both draw the same pixels.
             self._program["pixel_offset"].value = (1.0 / self.width, -1.0 / self.height)
+            # The flip of y in clip space mirrors the image, so outward faces wind clockwise.
+            ctx.front_face = "cw"
         self._vao = None
         self._vbo = None
         self._textures = None
@@ -253,9 +255,10 @@ class GLRenderer:
         self._program["projection"].write(np.ascontiguousarray(flipped.T).tobytes())
         ctx = self._ctx
         self._fbo.use()
-        ctx.enable_only(ctx.DEPTH_TEST)
         self._fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         self._textures.use(0)
+        # Back faces culled, as TinyRenderer culls them (half the fragments of closed bodies).
+        ctx.enable_only(ctx.DEPTH_TEST | ctx.CULL_FACE)
         self._vao.render()
         shape = (self.height, self.width)
         rgba = np.frombuffer(self._fbo.read(components=4, attachment=0), dtype=np.uint8).reshape(*shape, 4)

@@ -219,3 +219,27 @@ def test_a_forked_child_renders_after_its_parent_did():
     assert not alive, "the forked child hung on its first frame"
     assert np.array_equal(queue.get(timeout=5), expected)
     sim.close()
+
+
+def test_back_faces_are_culled_as_tinyrenderer_culls_them():
+    import trimesh
+
+    from objnav_env.scene.meshes import Part
+    from objnav_env.scene.spec import Appearance
+
+    # A lone quad (an open mesh) in front of the camera, facing it and facing away.
+    corners = [[2.5, 1.5, 0.2], [2.5, 2.5, 0.2], [2.5, 2.5, 1.2], [2.5, 1.5, 1.2]]
+    for facing_away in (False, True):
+        quad = trimesh.Trimesh(vertices=corners, faces=[[0, 1, 2], [0, 2, 3]], process=False)
+        if (np.asarray(quad.face_normals)[0, 0] > 0) != facing_away:  # the camera at x = 1 looks along +x
+            quad.invert()
+        parts = [*two_room_parts(with_box=False), Part(quad, "sofa", 7, Appearance((0.8, 0.2, 0.2)))]
+        frames = {}
+        for renderer in ("tiny", "gl"):
+            sim = Simulator(CameraConfig(width=80, height=60), renderer=renderer)
+            sim.load(parts, two_room_scene().lighting)
+            frames[renderer] = sim.render(1.0, 2.0, 0.0)
+            sim.close()
+        seen = (frames["tiny"].instance == 7).sum()
+        assert (seen == 0) if facing_away else (seen > 1000)
+        assert np.array_equal(frames["gl"].instance, frames["tiny"].instance)
