@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 #: Ways to run the training envs.
-VEC_ENVS = ("subproc", "ray")
+VEC_ENVS = ("inline", "subproc", "ray")
 
 
 @dataclass(frozen=True)
@@ -23,9 +23,13 @@ class PPOSettings:
     Attributes:
         env_id: registered env ID (the ``ego_maps`` observation is added).
         env_options: further ``gymnasium.make`` options (perception, aggregator, ego_maps, task).
-        n_envs: parallel envs (``SubprocVecEnv`` when > 1).
-        vec_env: how the envs run: "subproc" (spawned processes on this machine; one env runs
-            in-process) or "ray" (Ray actors, ``objnav_env.pipelines.ray_vec_env``).
+        n_envs: parallel envs.
+        vec_env: how the envs run when there are several: "inline" (env 0 in the learner
+            process, stepping while spawned workers step the others:
+            ``objnav_env.integrations.sb3_vec_env``; the same transitions as "subproc", faster
+            when the envs fill the cores), "subproc" (every env in a spawned process, SB3's
+            ``SubprocVecEnv``) or "ray" (Ray actors, ``objnav_env.pipelines.ray_vec_env``).
+            One env always runs in-process.
         ray_address: with ``vec_env="ray"``: the cluster address ("" starts a local Ray).
         total_steps: environment steps to train for.
         n_steps: rollout length per env and update.
@@ -54,7 +58,7 @@ class PPOSettings:
         default_factory=lambda: {"perception": "gt", "aggregator": "ground_truth", "ego_maps": {"pixels": 32}}
     )
     n_envs: int = 2
-    vec_env: str = "subproc"
+    vec_env: str = "inline"
     ray_address: str = ""
     total_steps: int = 200_000
     n_steps: int = 256

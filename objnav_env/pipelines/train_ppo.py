@@ -18,12 +18,15 @@ from objnav_env.agents.ppo.extractor import EgoMapExtractor
 from objnav_env.agents.ppo.policy import PPOPolicy, load_ppo
 from objnav_env.agents.ppo.settings import PPOSettings
 from objnav_env.core.metrics import summarize
+from objnav_env.integrations.sb3_vec_env import InlineSubprocVecEnv
 from objnav_env.evaluation.rollout import run_episodes
 
 
 def make_vec_env(settings: PPOSettings, n_envs: int | None = None, split: str = "train") -> VecEnv:
-    """The training envs: Ray actors (``vec_env="ray"``), else ``SubprocVecEnv`` (spawned
-    workers) for more than one env."""
+    """The training envs: Ray actors (``vec_env="ray"``); for more than one env, env 0 in this
+    process and the rest in spawned workers (``"inline"``, the default,
+    :class:`~objnav_env.integrations.sb3_vec_env.InlineSubprocVecEnv`) or every env in a worker
+    (``"subproc"``, SB3's ``SubprocVecEnv``); one env alone runs in this process."""
 
     count = settings.n_envs if n_envs is None else n_envs
     if settings.vec_env == "ray":
@@ -36,7 +39,7 @@ def make_vec_env(settings: PPOSettings, n_envs: int | None = None, split: str = 
         n_envs=count,
         seed=settings.seed,
         env_kwargs={"split": split, **settings.env_kwargs()},
-        vec_env_cls=SubprocVecEnv if count > 1 else DummyVecEnv,
+        vec_env_cls=(InlineSubprocVecEnv if settings.vec_env == "inline" else SubprocVecEnv) if count > 1 else DummyVecEnv,
         vec_env_kwargs={"start_method": "spawn"} if count > 1 else None,
     )
 
@@ -80,9 +83,11 @@ def evaluate_policy_on_val(model: PPO, env: gym.Env, episodes: int, deterministi
 
 
 class UpdateThreads(BaseCallback):
-    """Torch threads by phase: ``settings.threads`` while the envs step (the policy's forward
+    """Torch settings by phase: ``settings.threads`` while the envs step (the policy's forward
     passes share the cores with the env workers), ``settings.update_threads`` for the PPO
-    update between rollouts (the workers wait then)."""
+    update between rollouts (the workers wait then). Rollouts also run the policy without
+    oneDNN (mkldnn), whose per-call overhead made a forward pass of the small ego-map CNN
+    on 2 observations 1.3 ms instead of 1.0 ms; the updates' large batches keep it."""
 
     def __init__(self, settings: PPOSettings) -> None:
         super().__init__()
@@ -92,11 +97,13 @@ class UpdateThreads(BaseCallback):
         import torch
 
         torch.set_num_threads(self.rollout_threads)
+        torch.backends.mkldnn.enabled = False
 
     def _on_rollout_end(self) -> None:
         import torch
 
         torch.set_num_threads(self.update_threads)
+        torch.backends.mkldnn.enabled = True
 
     def _on_step(self) -> bool:
         return True

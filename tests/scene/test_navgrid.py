@@ -58,3 +58,30 @@ def test_config_validation():
         NavGridConfig(cell_size=0.1, collision_margin=0.05)
     with pytest.raises(ValueError, match="cell_size"):
         NavGridConfig(cell_size=0.0)
+
+
+def _full_grid_footprint(triangles, origin, cell_size, shape):
+    """footprint_mask's definition on the whole grid at once (4x sub-cells, cv2 fill, dilation)."""
+    import cv2
+
+    sub = 4
+    fine = np.zeros((shape[0] * sub, shape[1] * sub), dtype=np.uint8)
+    polygons = list(np.round((triangles[:, :, :2] - np.asarray(origin)) * (sub / cell_size) * 16).astype(np.int32))
+    for polygon in polygons:
+        cv2.fillConvexPoly(fine, polygon, 1, lineType=cv2.LINE_8, shift=4)
+    cv2.polylines(fine, polygons, True, 1, lineType=cv2.LINE_8, shift=4)
+    fine = cv2.dilate(fine, np.ones((3, 3), np.uint8))
+    return fine.reshape(shape[0], sub, shape[1], sub).max(axis=(1, 3)).astype(bool)
+
+
+def test_footprint_window_equals_the_whole_grid_rasterisation():
+    from objnav_env.scene.navigation.navgrid import footprint_mask
+
+    rng = np.random.default_rng(5)
+    shape, cell = (40, 60), 0.05
+    for _ in range(60):
+        centre = rng.uniform(-0.5, 3.5, size=2)  # some triangles cross or leave the grid
+        count = int(rng.integers(1, 6))
+        xy = centre + rng.normal(0, 0.3, size=(count, 3, 2))
+        triangles = np.concatenate([xy, rng.uniform(0, 1, size=(count, 3, 1))], axis=2)
+        np.testing.assert_array_equal(footprint_mask(triangles, (0.0, 0.0), cell, shape), _full_grid_footprint(triangles, (0.0, 0.0), cell, shape))

@@ -204,18 +204,30 @@ def footprint_mask(
         shape: (rows, cols) of the grid.
     """
     sub = 4  # rasterise at 4x sub-resolution, then mark cells holding a covered sub-cell
-    fine = np.zeros((shape[0] * sub, shape[1] * sub), dtype=np.uint8)
-    if len(triangles):
-        pix = (triangles[:, :, :2] - np.asarray(origin)) * (sub / cell_size)
-        polygons = list(np.round(pix * 16).astype(np.int32))  # cv2 points are (x=col, y=row)
-        # One fill per triangle: fillPoly over many polygons cancels where they overlap.
-        for polygon in polygons:
-            cv2.fillConvexPoly(fine, polygon, 1, lineType=cv2.LINE_8, shift=4)
-        cv2.polylines(fine, polygons, True, 1, lineType=cv2.LINE_8, shift=4)
+    mask = np.zeros(shape, dtype=bool)
+    if not len(triangles):
+        return mask
+    pix = (triangles[:, :, :2] - np.asarray(origin)) * (sub / cell_size)
+    points = np.round(pix * 16).astype(np.int32)  # cv2 points are (x=col, y=row), 4 fraction bits
+    # Only the window of cells the triangles can touch (one cell of margin for the dilation
+    # below) is rasterised; shifting by whole sub-pixels leaves cv2's rasterisation unchanged.
+    low = np.floor(points.reshape(-1, 2).min(axis=0) / (16 * sub)).astype(int) - 1
+    high = np.floor(points.reshape(-1, 2).max(axis=0) / (16 * sub)).astype(int) + 2
+    c0, r0 = np.maximum(low, 0)
+    c1, r1 = min(high[0], shape[1]), min(high[1], shape[0])
+    if c0 >= c1 or r0 >= r1:
+        return mask
+    fine = np.zeros(((r1 - r0) * sub, (c1 - c0) * sub), dtype=np.uint8)
+    polygons = list(points - np.array([c0, r0], dtype=np.int32) * (16 * sub))
+    # One fill per triangle: fillPoly over many polygons cancels where they overlap.
+    for polygon in polygons:
+        cv2.fillConvexPoly(fine, polygon, 1, lineType=cv2.LINE_8, shift=4)
+    cv2.polylines(fine, polygons, True, 1, lineType=cv2.LINE_8, shift=4)
     # cv2 fills sub-pixels whose integer corner lies inside; growing by one sub-pixel marks
     # every sub-pixel a triangle touches at all.
     fine = cv2.dilate(fine, np.ones((3, 3), np.uint8))
-    return fine.reshape(shape[0], sub, shape[1], sub).max(axis=(1, 3)).astype(bool)
+    mask[r0:r1, c0:c1] = fine.reshape(r1 - r0, sub, c1 - c0, sub).max(axis=(1, 3)).astype(bool)
+    return mask
 
 
 def _triangles(meshes: Sequence) -> np.ndarray:
