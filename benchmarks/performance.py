@@ -344,13 +344,16 @@ def renderer_rows(table: Table, sizes: Sizes) -> None:
 
 
 def id_rows(table: Table, sizes: Sizes) -> None:
-    """The gt step with gl at each registered ID's resolution (the first ID of each)."""
+    """The gt step with gl at each registered ID's resolution (the first ID of each), one env
+    alone in the process at a time: the targets are a single env's, and envs of different
+    resolutions stepped in turn in one process slowed the 640x480 step from 22 to 47 ms (in the
+    map and projection work, not in the GL draw: two renderers drawing in turn measured the same
+    12.6 ms per 640x480 draw as one)."""
     groups = resolution_groups()
-    envs = {ids[0]: make_env(env_id=ids[0], renderer="gl", **GROUND_TRUTH) for ids in groups.values()}
-    timings = interleaved_steps(envs, sizes.steps)
-    close_all(envs)
     for (width, height), ids in groups.items():
-        step, raw = timings[ids[0]]
+        env = make_env(env_id=ids[0], renderer="gl", **GROUND_TRUTH)
+        step, raw = interleaved_steps({ids[0]: env}, sizes.steps)[ids[0]]
+        env.close()
         target = "; ".join(ID_TARGETS[i] for i in ids if i in ID_TARGETS)
         table.add(f"env.step, gt, gl, {width}x{height} ({', '.join(ids)}; ratio to draw)", step * 1e3, "ms",
                   step / raw, target)
@@ -368,6 +371,35 @@ def model_rows(table: Table, sizes: Sizes) -> None:
         step, own_raw = timings[perception]
         table.add(f"env.step, {perception} + {aggregator}, gl", step * 1e3, "ms", step / own_raw,
                   STEP_TARGETS.get(perception, ""))
+
+
+#: A second process that steps a seg_rgbd env until it is killed (the other core's load).
+_BUSY_WORKER = """
+import sys, gymnasium as gym, objnav_env
+env = gym.make("objnav_env:ObjNav-v0", split="val", perception="seg_rgbd", aggregator="weighted_averaging",
+               torch_threads=int(sys.argv[1]), task={"end_on_found": False, "max_steps": 10**9})
+env.reset(seed=1)
+print("ready", flush=True)
+while True:
+    env.step(env.action_space.sample())
+"""
+
+
+def busy_rows(table: Table, sizes: Sizes, renderer: str) -> None:
+    """The seg_rgbd + weighted_averaging step while a second process steps the same kind of env
+    on the other core, as in a 2-worker vector env: with one torch thread per forward pass
+    (``torch_threads=1``, the default) and with two (torch's own default on 2 cores)."""
+    for threads in (1, 2):
+        worker = subprocess.Popen([sys.executable, "-c", _BUSY_WORKER, str(threads)], stdout=subprocess.PIPE, text=True)
+        try:
+            assert worker.stdout is not None and worker.stdout.readline().strip() == "ready"
+            env = make_env(perception="seg_rgbd", aggregator="weighted_averaging", renderer=renderer, torch_threads=threads)
+            step, _ = interleaved_steps({"busy": env}, sizes.steps)["busy"]
+            env.close()
+        finally:
+            worker.kill()
+            worker.wait()
+        table.add(f"env.step, seg_rgbd + weighted_averaging, other core busy, torch_threads={threads}", step * 1e3, "ms")
 
 
 def peer_rows(table: Table, sizes: Sizes) -> None:
@@ -458,6 +490,7 @@ def main() -> None:
         table.add(f"resident memory, process with one {perception} env", process, "MB", None,
                   "<= 300" if perception == "gt" else "")
         table.add(f"resident memory, each further {perception} env", per_env, "MB")
+    busy_rows(table, sizes, renderer)
     ppo_rows(table, sizes, renderer)
 
     # --- apartment size and resolution

@@ -25,6 +25,7 @@ PRINTS: dict[str, str] = {
     "aggregators.py": "all methods / one method:",
     "miniworld_peer.py": "env steps per second",
     "perception_speed.py": "ratio to render",
+    "plot_performance.py": "wrote ",
     "performance.py": "PPO training (default PPOSettings), 2 envs",
     "ppo_throughput.py": "2 envs / 1 env:",
     "ray_evaluation.py": "identical results: True",

@@ -1,7 +1,8 @@
 """The same seed gives the same episode, frames and metrics in separate processes.
 
 Each perception kind that draws random numbers or runs a network (``noisy``, a learned
-``seg_rgbd`` net) is included; children are started with both ``fork`` and ``spawn``.
+``seg_rgbd`` net) is included, with the default renderer (``gl`` where it works) and with
+TinyRenderer; children are started with both ``fork`` and ``spawn``.
 """
 
 from __future__ import annotations
@@ -19,6 +20,8 @@ SETTINGS = {
     "gt": {"perception": "gt"},
     "noisy": {"perception": "noisy", "aggregator": "averaging"},
     "seg_rgbd": {"perception": "seg_rgbd", "aggregator": "weighted_averaging"},
+    "gt/tiny": {"perception": "gt", "renderer": "tiny"},
+    "seg_rgbd/tiny": {"perception": "seg_rgbd", "aggregator": "weighted_averaging", "renderer": "tiny"},
 }
 METRICS = ("success", "spl", "soft_spl", "distance_to_goal", "found_false_positive", "found_false_negative")
 
@@ -66,3 +69,21 @@ def test_the_noise_follows_the_seed():
     # Same episode (index 3) and actions: only the noisy model's draws depend on the seed.
     assert digest("gt", seeds=(5,)) == digest("gt", seeds=(8,))
     assert digest("noisy", seeds=(5,)) != digest("noisy", seeds=(8,))
+
+
+def test_ground_truth_episodes_are_the_same_whatever_the_renderer():
+    # gl and TinyRenderer draw the same ids and (to a micrometre) depths: a ground-truth
+    # episode takes the same poses, the same maps and the same metrics with either.
+    runs = {}
+    for renderer in ("tiny", "auto"):
+        env = gym.make("objnav_env:ObjNav-v0", split="val", renderer=renderer, task={"max_steps": 40}, observation="ego_maps")
+        observation, _ = env.reset(seed=5, options={"episode_index": 3})
+        rng = np.random.default_rng(7)
+        trace, done = [], False
+        while not done:
+            observation, reward, terminated, truncated, info = env.step(rng.uniform(-1.0, 1.0, size=2).astype(np.float32))
+            trace.append((info["pose"].tobytes(), observation["local"].tobytes(), observation["global"].tobytes(), reward))
+            done = terminated or truncated
+        runs[renderer] = (trace, [float(info[k]) for k in METRICS])
+        env.close()
+    assert runs["tiny"] == runs["auto"]
