@@ -27,7 +27,7 @@ STEP_BARS = (
     (r"^env\.step, seg_rgb \+ weighted_averaging, gl", "seg_rgb + WA, gl"),
     (r"^env\.step, seg_rgbd \+ weighted_averaging, gl", "seg_rgbd + WA, gl"),
     (r"^env\.step, detector \+ hits_views, gl", "detector + hits/views, gl"),
-    (r"^Miniworld", "Miniworld FourRooms 160x120"),
+    (r"^MiniWorld-FourRooms", "Miniworld FourRooms 160x120"),
 )
 #: Training rows.
 TRAIN_BARS = (
@@ -61,11 +61,11 @@ def plot(rows: list[dict], out: Path) -> Path:
         axis.set_title(title, fontsize=10)
         axis.tick_params(axis="y", labelsize=8)
         axis.set_xlim(0, max(rates, default=1) * 1.18)
-    targets = {"gt, gl, 160x120": 1000 / 3.0, "seg_rgbd + WA, gl": 1000 / 6.0}
-    for label, rate in targets.items():
-        left.axvline(rate, color="#c53030", linestyle="--", linewidth=0.8)
-        left.text(rate, -0.6, f"target {label.split(',')[0]}", color="#c53030", fontsize=7, rotation=90, va="top")
-    right.axvline(250, color="#c53030", linestyle="--", linewidth=0.8)
+    left.axvline(1000 / 3.0, color="#c53030", linestyle="--", linewidth=0.8, label="target: gt step <= 3 ms")
+    left.axvline(1000 / 6.0, color="#dd6b20", linestyle=":", linewidth=1.0, label="target: seg_rgbd + WA <= 6 ms")
+    left.legend(fontsize=7, loc="upper right")
+    right.axvline(250, color="#c53030", linestyle="--", linewidth=0.8, label="target: >= 250 steps/s")
+    right.legend(fontsize=7, loc="upper right")
     figure.suptitle("objnav_env on the 2-core CPU machine (grey: reference renderer and Miniworld)", fontsize=10)
     figure.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
