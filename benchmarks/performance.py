@@ -344,11 +344,9 @@ def renderer_rows(table: Table, sizes: Sizes) -> None:
 
 
 def id_rows(table: Table, sizes: Sizes) -> None:
-    """The gt step with gl at each registered ID's resolution (the first ID of each), one env
-    alone in the process at a time: the targets are a single env's, and envs of different
-    resolutions stepped in turn in one process slowed the 640x480 step from 22 to 47 ms (in the
-    map and projection work, not in the GL draw: two renderers drawing in turn measured the same
-    12.6 ms per 640x480 draw as one)."""
+    """The gt step with gl at each registered ID's resolution (the first ID of each, with its own
+    options: ObjNavHD-v0 also maps at 3 cm), one env alone in the process at a time, as the
+    targets are a single env's."""
     groups = resolution_groups()
     for (width, height), ids in groups.items():
         env = make_env(env_id=ids[0], renderer="gl", **GROUND_TRUTH)
@@ -425,7 +423,8 @@ def peer_rows(table: Table, sizes: Sizes) -> None:
 
 
 def ppo_rows(table: Table, sizes: Sizes, renderer: str) -> None:
-    """PPO training steps/s: the shipped settings with 1 and 2 envs, the defaults with 2."""
+    """PPO training steps/s: the shipped settings with 1 and 2 envs; the defaults with 2, also with
+    SB3's ``SubprocVecEnv`` and with 64- and 128-px crops."""
     from objnav_env.agents.ppo.settings import PPOSettings
     from ppo_throughput import steps_per_second
 
@@ -442,6 +441,13 @@ def ppo_rows(table: Table, sizes: Sizes, renderer: str) -> None:
         default = replace(default, n_steps=sizes.ppo_rollout // 2, batch_size=sizes.ppo_rollout)
     rate = steps_per_second(default, sizes.ppo_steps)
     table.add("PPO training (default PPOSettings), 2 envs", rate, "steps/s", None, PPO_TARGET)
+    subproc = steps_per_second(replace(default, vec_env="subproc"), sizes.ppo_steps)
+    table.add("PPO training (defaults, vec_env='subproc'), 2 envs (ratio inline / subproc)", subproc, "steps/s",
+              rate / subproc)
+    for pixels in (64, 128):  # the paper's crops are 128 px
+        ego_maps = {**default.env_options.get("ego_maps", {}), "pixels": pixels}
+        wider = replace(default, env_options={**default.env_options, "ego_maps": ego_maps})
+        table.add(f"PPO training (defaults, {pixels}-px crops), 2 envs", steps_per_second(wider, sizes.ppo_steps), "steps/s")
 
 
 def main() -> None:

@@ -34,6 +34,9 @@ TRAIN_BARS = (
     (r"^PPO training \(shipped settings\), 1 env", "PPO, shipped settings, 1 env"),
     (r"^PPO training \(shipped settings\), 2 env", "PPO, shipped settings, 2 envs"),
     (r"^PPO training \(default PPOSettings\), 2 envs", "PPO, default settings, 2 envs"),
+    (r"^PPO training \(defaults, vec_env='subproc'\)", "PPO, defaults, SubprocVecEnv"),
+    (r"^PPO training \(defaults, 64-px", "PPO, defaults, 64-px crops"),
+    (r"^PPO training \(defaults, 128-px", "PPO, defaults, 128-px crops"),
 )
 
 
