@@ -19,7 +19,7 @@ from objnav_env.agents import control
 from objnav_env.agents.base import POLICIES, unwrap
 
 from objnav_env.scene.dataset.episodes import Goal
-from objnav_env.scene.dataset.fields import goal_distance_field
+from objnav_env.scene.dataset.fields import clearance_cost, goal_distance_field
 from objnav_env.scene.navigation.goals import distance_to_footprint
 from objnav_env.task.robot import (
     DiscreteAction,
@@ -70,7 +70,7 @@ class ShortestPathExpert:
         if key != self._key:
             grid = env.assets.grid
             goals = tuple(self._approach_points(goal) for goal in env.task.goals)
-            self._field = goal_distance_field(grid, goals, cost=self._clearance_cost(grid))
+            self._field = goal_distance_field(grid, goals, cost=clearance_cost(grid, self.preferred_clearance))
             safe = grid.clearance >= grid.config.robot_radius + grid.config.collision_margin + self.safety_margin
             self._mask_ladder = (safe, grid.free)
             self._key = key
@@ -86,13 +86,6 @@ class ShortestPathExpert:
         points = np.asarray(goal.view_points).reshape(-1, 2)
         close = [p for p in points if distance_to_footprint(grid, footprint, p) <= limit]
         return replace(goal, view_points=tuple(map(tuple, close))) if close else goal
-
-    def _clearance_cost(self, grid) -> np.ndarray:
-        """Step cost multiplier: 1 in open space, up to 5 next to obstacles, so that
-        paths keep to the middle of passages."""
-        low = grid.config.robot_radius + grid.config.collision_margin
-        high = grid.config.robot_radius + self.preferred_clearance
-        return 1.0 + 4.0 * np.clip((high - grid.clearance) / (high - low), 0.0, 1.0)
 
     def _masks(self) -> tuple[np.ndarray, np.ndarray]:
         """(safe, free): cells with a small margin beyond collision-free, and all

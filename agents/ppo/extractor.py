@@ -20,9 +20,16 @@ def compact_cnn(channels: int, size: int, widths: tuple[int, ...], features: int
     return nn.Sequential(*layers)
 
 
+#: Output size of the ``direction`` input's encoder.
+DIRECTION_FEATURES = 16
+
+
 class EgoMapExtractor(BaseFeaturesExtractor):
     """Encodes the ``ego_maps`` observation: ``local`` and ``global`` (C, n, n) uint8 crops and
-    the ``task`` vector. SB3 scales the uint8 images to [0, 1] before this runs.
+    the ``task`` vector; SB3 scales the uint8 images to [0, 1] before this runs. With a
+    ``direction`` input (the paper's auxiliary direction, :mod:`objnav_env.agents.ppo.direction`)
+    its encoding comes last, after :attr:`direction_free_dim` features that do not depend on
+    it; the ``direction_target`` label is never read.
 
     Args:
         observation_space: the env's ``Dict`` space.
@@ -39,12 +46,19 @@ class EgoMapExtractor(BaseFeaturesExtractor):
         task_features: int = 32,
     ) -> None:
         local, global_, task = (observation_space[k] for k in ("local", "global", "task"))
-        super().__init__(observation_space, features_dim=2 * map_features + task_features)
+        direction = observation_space.spaces.get("direction")
+        free = 2 * map_features + task_features
+        super().__init__(observation_space, features_dim=free + (DIRECTION_FEATURES if direction is not None else 0))
+        self.direction_free_dim = free
         self.local = compact_cnn(local.shape[0], local.shape[1], tuple(widths), map_features)
         self.global_ = compact_cnn(global_.shape[0], global_.shape[1], tuple(widths), map_features)
         self.task = nn.Sequential(nn.Linear(task.shape[0], task_features), nn.ReLU())
+        self.direction = None
+        if direction is not None:
+            self.direction = nn.Sequential(nn.Linear(direction.shape[0], DIRECTION_FEATURES), nn.ReLU())
 
     def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
-        return torch.cat(
-            [self.local(observations["local"]), self.global_(observations["global"]), self.task(observations["task"])], dim=1
-        )
+        parts = [self.local(observations["local"]), self.global_(observations["global"]), self.task(observations["task"])]
+        if self.direction is not None:
+            parts.append(self.direction(observations["direction"]))
+        return torch.cat(parts, dim=1)

@@ -45,12 +45,25 @@ def load_ppo(path: str | Path, **kwargs: Any) -> Any:
 
     custom = dict(kwargs.pop("custom_objects", None) or {})
     custom.setdefault("policy_kwargs", _policy_kwargs(Path(path)))
-    return PPO.load(path, custom_objects=custom, **kwargs)
+    model_class = PPO
+    if _uses_direction_head(Path(path)):
+        from objnav_env.agents.ppo.direction import DirectionPPO
+
+        model_class = DirectionPPO
+    return model_class.load(path, custom_objects=custom, **kwargs)
+
+
+def _stored_data(path: Path) -> dict[str, Any]:
+    with zipfile.ZipFile(path) as archive:
+        return json.loads(archive.read("data"))
+
+
+def _uses_direction_head(path: Path) -> bool:
+    return "DirectionPolicy" in json.dumps(_stored_data(path).get("policy_class", ""))
 
 
 def _policy_kwargs(path: Path) -> dict[str, Any]:
-    with zipfile.ZipFile(path) as archive:
-        stored = json.loads(archive.read("data"))["policy_kwargs"]
+    stored = _stored_data(path)["policy_kwargs"]
     kwargs = {key: value for key, value in stored.items() if not key.startswith(":")}
     if "EgoMapExtractor" in str(kwargs.get("features_extractor_class", "")):
         kwargs["features_extractor_class"] = EgoMapExtractor
@@ -76,9 +89,22 @@ def required_env_options(checkpoint: str | Path = DEFAULT_CHECKPOINT) -> dict[st
     return options
 
 
+def _env_space(model: Any) -> gym.spaces.Space:
+    """The env observation space a model was trained on (without the label its training
+    wrapper added)."""
+    space = model.observation_space
+    if isinstance(space, gym.spaces.Dict) and "direction_target" in space.spaces:
+        return gym.spaces.Dict({k: v for k, v in space.spaces.items() if k != "direction_target"})
+    return space
+
+
 @POLICIES.register("ppo")
 class PPOPolicy:
     """Acts with a trained SB3 PPO model (deterministic: the Gaussian's mean).
+
+    A model with the paper's direction head (:mod:`objnav_env.agents.ppo.direction`) is shown
+    its own previous prediction as its ``direction`` input, uniform at the start of an
+    episode, never the env's ground truth.
 
     Args:
         env: an env made with the checkpoint's observation options (``required_env_options``).
@@ -98,30 +124,49 @@ class PPOPolicy:
         except Exception as error:  # noqa: BLE001 - SB3 raises many kinds on a corrupt zip
             raise ValueError(f"cannot load PPO checkpoint {zip_path} ({error}); retrain it with `python train.py`") from None
         space = unwrap(env).observation_space
-        if space != self.model.observation_space:
+        if space != _env_space(self.model):
             raise ValueError(
                 f"env observation space {space} does not match checkpoint {zip_path.name}'s "
                 f"{self.model.observation_space}; make the env with {required_env_options(checkpoint)}"
             )
         self.deterministic = deterministic
+        self.reset()
 
     @classmethod
     def from_model(cls, model: Any, deterministic: bool = True) -> PPOPolicy:
         """A policy acting with an already loaded (or training) SB3 model."""
         policy = cls.__new__(cls)
         policy.model, policy.deterministic = model, deterministic
+        policy.reset()
         return policy
+
+    @property
+    def direction_bins(self) -> int:
+        """Bins of the model's direction head (0: it has none)."""
+        head = getattr(self.model.policy, "direction_head", None)
+        return int(head[-1].out_features) if head is not None else 0
 
     @staticmethod
     def env_options(checkpoint: str | Path = DEFAULT_CHECKPOINT) -> dict[str, Any]:
         return required_env_options(checkpoint)
 
     def reset(self) -> None:
-        pass
+        bins = self.direction_bins
+        self._direction = np.full(bins, 1.0 / bins, dtype=np.float32) if bins else None
 
     def act(self, observation: dict[str, Any]) -> np.ndarray:
-        action, _ = self.model.predict(observation, deterministic=self.deterministic)
-        return action
+        if self._direction is None:
+            action, _ = self.model.predict(observation, deterministic=self.deterministic)
+            return action
+        from objnav_env.agents.ppo.direction import TARGET_KEY
+
+        shown = {**observation, "direction": self._direction, TARGET_KEY: np.zeros_like(self._direction)}
+        tensor, _ = self.model.policy.obs_to_tensor(shown)
+        actions, directions = self.model.policy.act_with_direction(tensor, self.deterministic)
+        self._direction = directions[0].astype(np.float32)
+        space = self.model.action_space
+        action = actions.cpu().numpy().reshape(space.shape)
+        return np.clip(action, space.low, space.high) if isinstance(space, gym.spaces.Box) else action
 
 
 @POLICIES.register("ppo_found")

@@ -40,6 +40,13 @@ class PPOSettings:
         critic_warmup_steps: environment steps at the start during which only the value
             function learns (actor and shared extractor frozen), so a warm-started actor is
             not pushed around by advantages from an untrained critic.
+        aux_coef: weight of the direction head's cross-entropy in the loss (the released 0.1);
+            used when ``env_options["ego_maps"]["direction_bins"]`` > 0, which turns on the
+            paper's auxiliary task (:mod:`objnav_env.agents.ppo.direction`).
+        direction_curriculum: overrides of
+            :class:`~objnav_env.agents.ppo.direction.DirectionCurriculum` (released values
+            by default).
+        direction_hidden: hidden units of the direction head.
         widths, map_features, task_features: the extractor (see ``EgoMapExtractor``).
         net_arch: policy / value MLP sizes after the extractor.
         checkpoint_every: environment steps between checkpoints.
@@ -73,6 +80,9 @@ class PPOSettings:
     max_grad_norm: float = 0.5
     log_std_init: float = -1.0
     critic_warmup_steps: int = 0
+    aux_coef: float = 0.1
+    direction_curriculum: dict[str, Any] = field(default_factory=dict)
+    direction_hidden: int = 64
     widths: tuple[int, ...] = (16, 32, 32)
     map_features: int = 128
     task_features: int = 32
@@ -92,6 +102,8 @@ class PPOSettings:
                 raise ValueError(f"PPOSettings.{name} must be a positive int, got {value!r}")
         if self.vec_env not in VEC_ENVS:
             raise ValueError(f"PPOSettings.vec_env must be one of {', '.join(VEC_ENVS)}, got {self.vec_env!r}")
+        if not (isinstance(self.aux_coef, (int, float)) and 0.0 <= self.aux_coef <= 100.0):
+            raise ValueError(f"PPOSettings.aux_coef must be in [0, 100], got {self.aux_coef!r}")
         if not 0 < self.learning_rate < 1:
             raise ValueError(f"PPOSettings.learning_rate must be in (0, 1), got {self.learning_rate!r}")
         object.__setattr__(self, "widths", tuple(self.widths))
@@ -117,6 +129,12 @@ class PPOSettings:
 
     def save(self, path: Path) -> None:
         Path(path).write_text(json.dumps(self.to_dict(), indent=1))
+
+    @property
+    def direction_bins(self) -> int:
+        """Bins of the auxiliary direction task (0: off)."""
+        ego_maps = self.env_options.get("ego_maps", {})
+        return int(ego_maps.get("direction_bins", 0)) if isinstance(ego_maps, dict) else 0
 
     def env_kwargs(self) -> dict[str, Any]:
         """``gymnasium.make`` options of the training env."""

@@ -57,6 +57,10 @@ class EnvConfig:
         tuning: which tuned parameters: "shortest_path" (the paper's, tuned with the
             expert) or "search" (tuned with the uncertainty-aware frontier explorer; methods
             not tuned for search use their shortest-path values).
+        scene_repeat: drawn episodes (resets without an episode option) stay in one apartment
+            for this many resets in a row, drawn uniformly among its episodes; 1 (default)
+            draws every episode from the whole split. Loading an apartment costs about 0.5 s
+            against 0.07 s for a reset in the loaded one, so training sets 4 or more.
         observation: observation type, "camera" (Habitat sensors) or "ego_maps" (map crops
             for learned policies; see ``objnav_env.envs.observations``).
         ego_maps: crop settings of the "ego_maps" observation.
@@ -80,6 +84,7 @@ class EnvConfig:
     uncertainty_found: bool | None = None
     aggregator_params: Mapping[str, Any] | None = None
     tuning: str = "shortest_path"
+    scene_repeat: int = 1
     observation: str = "camera"
     ego_maps: EgoMapConfig = field(default_factory=EgoMapConfig)
     dataset_dir: str | None = None
@@ -104,6 +109,9 @@ class EnvConfig:
         for name in ("width", "height"):
             if isinstance(getattr(self, name), bool) or not isinstance(getattr(self, name), Integral):
                 raise ValueError(f"{name} must be an integer number of pixels, got {getattr(self, name)!r}")
+        repeat = self.scene_repeat
+        if isinstance(repeat, bool) or not isinstance(repeat, Integral) or not 1 <= repeat <= 10_000:
+            raise ValueError(f"scene_repeat must be an integer number of episodes in [1, 10000], got {repeat!r}")
         threads = self.torch_threads
         if isinstance(threads, bool) or not isinstance(threads, Integral) or not 1 <= threads <= 256:
             raise ValueError(f"torch_threads must be an integer number of threads in [1, 256], got {threads!r}")

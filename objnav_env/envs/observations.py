@@ -15,7 +15,13 @@
   candidate and rejected target cells, uncertainty) and the hint is the plan of the
   uncertainty-aware :class:`~objnav_env.mapping.verifying_planner.VerifyingPlanner`, with a
   7th value: whether it is verifying a candidate (then, at a view point, the bearing values
-  point at the candidate and the has-waypoint flag is 0).
+  point at the candidate and the has-waypoint flag is 0). With ``ego_maps.direction_bins``
+  = B it also has ``direction``: a one-hot over B equal bearing bins (bin 0 centred
+  straight ahead, counting counter-clockwise) of the way the shortest path to the target
+  leaves the agent (:meth:`~objnav_env.task.objectnav.ObjectNavTask.bearing_to_goal`),
+  uniform at a view point. It is privileged, ground-truth information: the paper's agent
+  learns to predict it with an auxiliary head and is shown it in a curriculum of training
+  episodes (:mod:`objnav_env.agents.ppo.direction`), never at evaluation.
 """
 
 from __future__ import annotations
@@ -132,6 +138,24 @@ class CameraObservation:
         }
 
 
+def direction_bin(bearing: float, bins: int) -> int:
+    """The bin of a bearing (radians from the heading, counter-clockwise) among ``bins``
+    equal bins, bin 0 centred straight ahead."""
+    width = 2 * np.pi / bins
+    return int(np.floor((bearing + width / 2) / width)) % bins
+
+
+def direction_one_hot(task: ObjectNavTask, pose: Pose2D, bins: int) -> np.ndarray:
+    """One-hot (``bins``,) float32 of the shortest path's bearing from ``pose``; uniform where
+    the task has no bearing (at a view point, or no path)."""
+    world = task.bearing_to_goal((pose.x, pose.y))
+    if world is None:
+        return np.full(bins, 1.0 / bins, dtype=np.float32)
+    vector = np.zeros(bins, dtype=np.float32)
+    vector[direction_bin(wrap_angle(world - pose.yaw), bins)] = 1.0
+    return vector
+
+
 @OBSERVATIONS.register("ego_maps")
 class EgoMapObservation:
     """Ego-centric map crops plus a task vector (for SB3's ``MultiInputPolicy``)."""
@@ -156,13 +180,14 @@ class EgoMapObservation:
 
     def space(self) -> spaces.Dict:
         shape = (len(self.config.channels), self.config.pixels, self.config.pixels)
-        return spaces.Dict(
-            {
-                "local": spaces.Box(0, 255, shape, np.uint8),
-                "global": spaces.Box(0, 255, shape, np.uint8),
-                "task": spaces.Box(-1.0, 1.0, (self.task_size,), np.float32),
-            }
-        )
+        keys = {
+            "local": spaces.Box(0, 255, shape, np.uint8),
+            "global": spaces.Box(0, 255, shape, np.uint8),
+            "task": spaces.Box(-1.0, 1.0, (self.task_size,), np.float32),
+        }
+        if self.config.direction_bins:
+            keys["direction"] = spaces.Box(0.0, 1.0, (self.config.direction_bins,), np.float32)
+        return spaces.Dict(keys)
 
     def observe(self, env: ObservedEnv) -> dict[str, np.ndarray]:
         if self._maps is None or self._maps.grid is not env.map_grid:
@@ -188,7 +213,10 @@ class EgoMapObservation:
         task[motion_at + 2] = float(collided)
         if self.planner is not None:
             task[TASK_VECTOR_SIZE:] = self._hint(env, belief)
-        return {"local": crops["local"], "global": crops["global"], "task": task}
+        observation = {"local": crops["local"], "global": crops["global"], "task": task}
+        if self.config.direction_bins:
+            observation["direction"] = direction_one_hot(env.task, pose, self.config.direction_bins)
+        return observation
 
     def _hint(self, env: ObservedEnv, belief: Belief | None) -> np.ndarray:
         """The planner's plan for this step, as :attr:`hint_size` values in [-1, 1]

@@ -45,6 +45,10 @@ class EgoMapConfig:
         the uncertainty) instead of one target channel.
     frontier_hint: append the frontier planner's plan to the ``task`` vector (see
         :mod:`objnav_env.envs.observations`).
+    direction_bins: 0, or the number of bearing bins of a ``direction`` observation: the
+        ground-truth direction of the shortest path to the target, one-hot over equal
+        bins (privileged; a training signal, see :mod:`objnav_env.envs.observations`).
+        The paper's agent uses 12 (30-degree bins).
     """
 
     local_size: float = 3.0
@@ -53,6 +57,7 @@ class EgoMapConfig:
     uncertainty: bool = False
     belief: bool = False
     frontier_hint: bool = False
+    direction_bins: int = 0
 
     def __post_init__(self) -> None:
         for name in ("local_size", "global_size"):
@@ -61,6 +66,8 @@ class EgoMapConfig:
                 raise ValueError(f"EgoMapConfig.{name} must be in [0.5, 50] m, got {value!r}")
         if not (isinstance(self.pixels, int) and 8 <= self.pixels <= 256):
             raise ValueError(f"EgoMapConfig.pixels must be an int in [8, 256], got {self.pixels!r}")
+        if not (isinstance(self.direction_bins, int) and (self.direction_bins == 0 or 4 <= self.direction_bins <= 72)):
+            raise ValueError(f"EgoMapConfig.direction_bins must be 0 or an int in [4, 72], got {self.direction_bins!r}")
         if self.belief and self.uncertainty:
             raise ValueError("EgoMapConfig: belief maps always carry the uncertainty; leave uncertainty=False")
 

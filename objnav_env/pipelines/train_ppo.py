@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import time
 from pathlib import Path
 from typing import Any
@@ -14,6 +15,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
+from objnav_env.agents.ppo.direction import DirectionCurriculum, DirectionFeedback, DirectionPolicy, DirectionPPO
 from objnav_env.agents.ppo.extractor import EgoMapExtractor
 from objnav_env.agents.ppo.policy import PPOPolicy, load_ppo
 from objnav_env.agents.ppo.settings import PPOSettings
@@ -44,11 +46,32 @@ def make_vec_env(settings: PPOSettings, n_envs: int | None = None, split: str = 
     )
 
 
+def with_direction_feedback(settings: PPOSettings, env: VecEnv) -> VecEnv:
+    """``env`` wrapped in :class:`~objnav_env.agents.ppo.direction.DirectionFeedback` when the
+    settings turn on the auxiliary direction task (else ``env`` itself); the wrapper reads the
+    model's predictions once :func:`connect_direction_feedback` has linked them."""
+    if not settings.direction_bins:
+        return env
+    curriculum = DirectionCurriculum(**settings.direction_curriculum)
+    return DirectionFeedback(env, predictions=None, curriculum=curriculum, seed=settings.seed)
+
+
+def connect_direction_feedback(env: VecEnv, model: PPO) -> None:
+    if isinstance(env, DirectionFeedback):
+        env.predictions = lambda: model.policy.last_direction
+
+
 def make_model(settings: PPOSettings, env: VecEnv, tensorboard: Path | None = None) -> PPO:
-    """A fresh PPO model with the ego-map extractor."""
-    return PPO(
-        "MultiInputPolicy",
+    """A fresh PPO model with the ego-map extractor (and the direction head and loss when
+    ``settings.direction_bins`` > 0)."""
+    direction = settings.direction_bins > 0
+    model_class, extra, policy_extra = (PPO, {}, {})
+    if direction:
+        model_class, extra, policy_extra = DirectionPPO, {"aux_coef": settings.aux_coef}, {"direction_hidden": settings.direction_hidden}
+    model = model_class(
+        DirectionPolicy if direction else "MultiInputPolicy",
         env,
+        **extra,
         n_steps=settings.n_steps,
         batch_size=settings.batch_size,
         n_epochs=settings.n_epochs,
@@ -68,12 +91,35 @@ def make_model(settings: PPOSettings, env: VecEnv, tensorboard: Path | None = No
             },
             "net_arch": {"pi": list(settings.net_arch), "vf": list(settings.net_arch)},
             "log_std_init": settings.log_std_init,
+            **policy_extra,
         },
         tensorboard_log=str(tensorboard) if tensorboard else None,
         seed=settings.seed,
         device="cpu",
         verbose=0,
     )
+    connect_direction_feedback(env, model)
+    return model
+
+
+def save_atomically(model: PPO, path: Path) -> None:
+    """``model.save(path)`` through a temporary file and a rename, so that a kill at any moment
+    leaves either the previous file or the new one, never half of one."""
+    temporary = path.with_name(f".{path.stem}.partial.zip")
+    model.save(temporary)
+    os.replace(temporary, path)
+
+
+def state_path(checkpoint: Path) -> Path:
+    """The run state beside a checkpoint: ``<stem>.state.json`` (steps, wall time, curriculum)."""
+    return checkpoint.with_name(f"{checkpoint.stem}.state.json")
+
+
+def write_json_atomically(path: Path, value: Any) -> None:
+    """Write ``value`` as JSON through a temporary file and a rename."""
+    temporary = path.with_name(f".{path.name}.partial")
+    temporary.write_text(json.dumps(value, indent=1))
+    os.replace(temporary, path)
 
 
 def evaluate_policy_on_val(model: PPO, env: gym.Env, episodes: int, deterministic: bool = True) -> dict[str, float]:
@@ -116,17 +162,32 @@ class TrainingCallback(BaseCallback):
     """Success rate of finished training episodes, periodic checkpoints and val evaluations.
 
     Writes ``<out>/checkpoints/step_<N>.zip``, ``<out>/latest.zip``, ``<out>/best.zip`` (best
-    val SR) and ``<out>/curve.json`` (one entry per evaluation).
+    val SR), ``<out>/curve.json`` (one entry per evaluation; ``wall_s`` counts the training
+    time of every session of a resumed run) and ``<out>/curve.png``. Every file is replaced
+    atomically, so a run killed at any moment resumes from its last checkpoint.
     """
 
-    def __init__(self, settings: PPOSettings, out: Path, eval_env: gym.Env | None) -> None:
+    def __init__(
+        self, settings: PPOSettings, out: Path, eval_env: gym.Env | None, resumed: dict[str, Any] | None = None
+    ) -> None:
+        """``resumed``: the run state of the checkpoint a resumed run starts from (its curve
+        points past that checkpoint's step are dropped: the run repeats those steps)."""
         super().__init__()
         self.settings, self.out, self.eval_env = settings, out, eval_env
-        self.curve: list[dict[str, Any]] = json.loads((out / "curve.json").read_text()) if (out / "curve.json").is_file() else []
+        curve_file = out / "curve.json"
+        self.curve: list[dict[str, Any]] = json.loads(curve_file.read_text()) if resumed and curve_file.is_file() else []
+        if resumed:
+            self.curve = [point for point in self.curve if point["steps"] <= resumed["steps"]]
         self.best = max((p["SR"] for p in self.curve), default=-1.0)
         self._successes: list[float] = []
         self._last_checkpoint = self._last_eval = 0
         self._started = time.time()
+        self._wall_before = float(resumed["wall_s"]) if resumed else 0.0
+
+    @property
+    def wall_s(self) -> float:
+        """Training wall time so far, seconds, over every session of the run."""
+        return self._wall_before + time.time() - self._started
 
     def _on_training_start(self) -> None:
         self._last_checkpoint = self._last_eval = self.num_timesteps
@@ -153,28 +214,55 @@ class TrainingCallback(BaseCallback):
                 self.logger.record("rollout/success_rate", float(np.mean(self._successes[-50:])))
                 for term, value in info.get("reward_terms", {}).items():
                     self.logger.record_mean(f"reward/{term}", value)
+        feedback = self.training_env
+        if isinstance(feedback, DirectionFeedback):
+            self.logger.record("rollout/direction_prediction_probability", feedback.probability)
         if self.num_timesteps - self._last_checkpoint >= self.settings.checkpoint_every:
             self._last_checkpoint = self.num_timesteps
-            (self.out / "checkpoints").mkdir(parents=True, exist_ok=True)
-            self.model.save(self.out / "checkpoints" / f"step_{self.num_timesteps}.zip")
-            self.model.save(self.out / "latest.zip")
+            self.checkpoint()
         if self.eval_env is not None and self.num_timesteps - self._last_eval >= self.settings.eval_every:
             self._last_eval = self.num_timesteps
             self.evaluate()
         return True
 
+    def checkpoint(self) -> None:
+        """``checkpoints/step_<N>.zip`` and ``latest.zip`` (the one ``--resume`` reads, written
+        last), with the curriculum state and the wall time."""
+        (self.out / "checkpoints").mkdir(parents=True, exist_ok=True)
+        save_atomically(self.model, self.out / "checkpoints" / f"step_{self.num_timesteps}.zip")
+        self.save_latest()
+
+    def save_latest(self) -> None:
+        """``latest.zip`` and, just before it, its run state (``latest.state.json``)."""
+        feedback = self.training_env
+        state = {
+            "steps": int(self.num_timesteps),
+            "wall_s": round(self.wall_s, 1),
+            "direction": feedback.state_dict() if isinstance(feedback, DirectionFeedback) else None,
+        }
+        write_json_atomically(state_path(self.out / "latest.zip"), state)
+        save_atomically(self.model, self.out / "latest.zip")
+
     def evaluate(self) -> dict[str, float]:
         assert self.eval_env is not None
         row = evaluate_policy_on_val(self.model, self.eval_env, self.settings.eval_episodes)
-        point = {"steps": int(self.num_timesteps), "SR": row["SR"], "SPL": row["SPL"], "wall_s": round(time.time() - self._started, 1)}
+        point = {"steps": int(self.num_timesteps), "SR": row["SR"], "SPL": row["SPL"], "wall_s": round(self.wall_s, 1)}
         self.curve.append(point)
         self.logger.record("eval/SR", row["SR"])
         self.logger.record("eval/SPL", row["SPL"])
-        (self.out / "curve.json").write_text(json.dumps(self.curve, indent=1))
+        write_json_atomically(self.out / "curve.json", self.curve)
+        self.plot()
         if row["SR"] > self.best:
             self.best = row["SR"]
-            self.model.save(self.out / "best.zip")
+            save_atomically(self.model, self.out / "best.zip")
         return row
+
+    def plot(self) -> None:
+        from objnav_env.pipelines.ppo_card import plot_curve
+
+        temporary = self.out / ".curve.partial.png"
+        plot_curve(self.curve, temporary, f"{self.out.name}: val SR / SPL ({self.settings.eval_episodes} episodes)")
+        os.replace(temporary, self.out / "curve.png")
 
 
 def train(
@@ -189,30 +277,38 @@ def train(
 
     Args:
         init: start from this checkpoint's weights (e.g. the imitation warm start), new step count.
-        resume: continue this checkpoint's run (step count and curve kept).
+        resume: continue this checkpoint's run (usually ``out/latest.zip``): weights, optimiser
+            state, step count, the direction curriculum, the curve and the TensorBoard run go on
+            from it; only the steps since it are repeated.
     """
     import torch
 
     torch.set_num_threads(settings.threads)
     out.mkdir(parents=True, exist_ok=True)
+    if settings.direction_bins:
+        DirectionCurriculum(**settings.direction_curriculum)  # bad overrides fail before any env starts
+    env = with_direction_feedback(settings, make_vec_env(settings))
     settings.save(out / "settings.json")
-    env = make_vec_env(settings)
     source = resume or init
+    resumed: dict[str, Any] | None = None
     if source is not None:
         overrides = {"learning_rate": settings.learning_rate, "clip_range": settings.clip_range, "ent_coef": settings.ent_coef,
                      "n_epochs": settings.n_epochs, "n_steps": settings.n_steps, "batch_size": settings.batch_size}
         model = load_ppo(source, env=env, device="cpu", tensorboard_log=str(out / "tensorboard"), custom_objects=overrides)
+        connect_direction_feedback(env, model)
         if init is not None:
-            import torch
-
             with torch.no_grad():
                 model.policy.log_std.fill_(settings.log_std_init)
+        else:
+            resumed = read_state(Path(source), model.num_timesteps)
+            if isinstance(env, DirectionFeedback) and resumed.get("direction"):
+                env.load_state_dict(resumed["direction"])
     else:
         model = make_model(settings, env, out / "tensorboard")
     eval_env = None
     if evaluate:
         eval_env = gym.make(f"objnav_env:{settings.env_id}", split="val", **settings.env_kwargs())
-    callback = TrainingCallback(settings, out, eval_env)
+    callback = TrainingCallback(settings, out, eval_env, resumed)
     remaining = settings.total_steps - (model.num_timesteps if resume else 0)
     if remaining > 0:
         model.learn(
@@ -222,10 +318,21 @@ def train(
             reset_num_timesteps=resume is None,
             tb_log_name="ppo",
         )
-    model.save(out / "latest.zip")
+    callback.save_latest()
     if eval_env is not None:
         if not callback.curve or callback.curve[-1]["steps"] != model.num_timesteps:
             callback.evaluate()
         eval_env.close()
     env.close()
     return model
+
+
+def read_state(checkpoint: Path, steps: int) -> dict[str, Any]:
+    """The run state saved with ``checkpoint`` (a model at ``steps``); for checkpoints without
+    one (older runs), the steps alone."""
+    path = state_path(checkpoint)
+    if not path.is_file():
+        return {"steps": steps, "wall_s": 0.0, "direction": None}
+    state = json.loads(path.read_text())
+    state["steps"] = steps  # a kill between the state and the zip leaves the state one checkpoint ahead
+    return state

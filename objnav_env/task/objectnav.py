@@ -4,11 +4,12 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 from objnav_env.scene.dataset.episodes import Episode, Goal
-from objnav_env.scene.dataset.fields import goal_distance_field
+from objnav_env.scene.dataset.fields import clearance_cost, downhill_cell, goal_distance_field
 from objnav_env.scene.navigation.goals import (
     FirstHit,
     distance_to_footprint,
@@ -109,6 +110,26 @@ class ObjectNavTask:
             return float(self.distance_field[rc[0], rc[1]])
         window = self.distance_field[rows, cols]
         return float(window.min()) if window.size else float("inf")
+
+    @cached_property
+    def guidance_field(self) -> np.ndarray:
+        """(H, W) clearance-weighted cost-to-go to the nearest view point
+        (:func:`~objnav_env.scene.dataset.fields.clearance_cost`): its paths keep to the middle
+        of passages, as a robot can drive them; built on first use."""
+        return goal_distance_field(self.grid, self.goals, cost=clearance_cost(self.grid))
+
+    def bearing_to_goal(self, xy: tuple[float, float], lookahead: float = 0.5) -> float | None:
+        """World direction (radians, counter-clockwise from +x) in which the path to the nearest
+        view point leaves world ``xy``: towards the point ``lookahead`` metres down
+        :attr:`guidance_field`. ``None`` at a view point or where no path leads on.
+        """
+        start = self.grid.world_to_cell(np.asarray(xy))
+        steps = max(int(round(lookahead / self.grid.cell_size)), 1)
+        end = downhill_cell(self.guidance_field, (int(start[0]), int(start[1])), steps)
+        if end is None or end == (int(start[0]), int(start[1])):
+            return None
+        x, y = self.grid.cell_to_world(np.asarray(end))
+        return float(np.arctan2(y - xy[1], x - xy[0]))
 
     def is_success(self, xy: tuple[float, float]) -> bool:
         """Whether a found decision at world ``xy`` is correct: within the success distance

@@ -17,3 +17,44 @@ def goal_distance_field(grid: NavGrid, goals: Sequence[Goal], cost: np.ndarray |
     cells = grid.world_to_cell(np.concatenate(points)) if points else np.zeros((0, 2), np.int64)
     cells = cells[grid.in_bounds(cells)]
     return geodesic_field(grid.free, cells, grid.cell_size, cost)
+
+
+def clearance_cost(grid: NavGrid, preferred_clearance: float = 0.25) -> np.ndarray:
+    """(H, W) step-cost multiplier of :func:`goal_distance_field`: 1 where the clearance
+    (distance to the nearest obstacle) leaves ``preferred_clearance`` metres beyond the robot's
+    radius, rising linearly to 5 at the collision limit, so that paths keep to the middle of
+    passages."""
+    low = grid.config.robot_radius + grid.config.collision_margin
+    high = grid.config.robot_radius + preferred_clearance
+    return 1.0 + 4.0 * np.clip((high - grid.clearance) / (high - low), 0.0, 1.0)
+
+
+def downhill_cell(field: np.ndarray, start: tuple[int, int], steps: int) -> tuple[int, int] | None:
+    """The cell reached by ``steps`` greedy moves down ``field`` from ``start``.
+
+    Each move goes to the 8-neighbour with the smallest finite value, and stops early at a
+    cell no neighbour improves on (a goal). On a geodesic field this walks the shortest path
+    towards the nearest goal.
+
+    Args:
+        field: (H, W) distance field (``inf`` off the free space), e.g. :func:`goal_distance_field`.
+        start: (row, col) to start from.
+        steps: most moves.
+
+    Returns:
+        (row, col), or ``None`` if ``start`` is outside the grid or no finite cell is next to it.
+    """
+    height, width = field.shape
+    row, col = int(start[0]), int(start[1])
+    if not (0 <= row < height and 0 <= col < width):
+        return None
+    best = float(field[row, col])
+    for _ in range(steps):
+        window = field[max(row - 1, 0) : row + 2, max(col - 1, 0) : col + 2]
+        index = int(np.argmin(window))
+        value = float(window.flat[index])
+        if not value < best:
+            break
+        best = value
+        row, col = max(row - 1, 0) + index // window.shape[1], max(col - 1, 0) + index % window.shape[1]
+    return (row, col) if np.isfinite(best) else None
