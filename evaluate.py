@@ -6,6 +6,11 @@ Examples:
         --split val --episodes 200 --out results/sp_seg_rgbd.json --figures results/figures
     python evaluate.py --policy frontier --perception noisy --aggregators all --episodes 300 \\
         --ray                      # on a local Ray (or --ray ray://HEAD:10001 for a cluster)
+    python evaluate.py ... --out results/x.json --resume   # continue a killed run of the same command
+
+With ``--out``, every finished episode is appended to ``<out>.episodes.jsonl`` as it ends, and
+the JSON and CSV are written atomically at the end: a killed run loses only the episode it
+was in, and ``--resume`` finishes it with the same final file as an uninterrupted run.
 
 Method names are aggregator registry names plus ablation flags: ``averaging/uncalibrated``,
 ``averaging/no_uncertainty_found``, ``weighted_averaging/complement``; ``all`` is every row
@@ -32,6 +37,7 @@ from objnav_env.evaluation import (
     supported_specs,
     write_results,
 )
+from objnav_env.evaluation.episode_log import EpisodeLog, check_header, log_path, read_log
 from objnav_env.mapping.aggregators.methods import PAPER_ROWS, MethodSpec
 from objnav_env.mapping.aggregators.tuned import TUNINGS
 from objnav_env.perception import PERCEPTION
@@ -88,9 +94,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, help="write results JSON here (and a CSV beside it)")
     parser.add_argument(
         "--resume",
-        type=Path,
+        nargs="?",
+        const="",
         metavar="JSON",
-        help="extend an earlier --out of the same evaluation to --episodes: its per-episode records are kept, only later episodes run",
+        help="continue the same evaluation: bare, from --out and its episode log (a killed run loses only the "
+        "episode it was in); with JSON, extend that earlier --out to --episodes. Only missing episodes run",
     )
     parser.add_argument("--figures", type=Path, metavar="DIR", help="write the perception-gap chart and map pictures here")
     parser.add_argument("--figure-episodes", type=int, default=3, help="episodes to draw maps of (default 3)")
@@ -135,7 +143,10 @@ def main(argv: list[str] | None = None) -> None:
         runner = ray_runner(args.ray or None, progress=not args.no_progress)
     hook = _map_figures(args.figures, args.figure_episodes, args.perception) if args.figures else None
     settings = {"env_id": args.env_id, "split": args.split, "env_options": options, "policy_kwargs": policy_kwargs}
-    previous = _previous_records(parser, args, settings) if args.resume else None
+    header = {"settings": settings, "policy": args.policy, "perception": args.perception, "tuning": args.tuning,
+              "methods": [spec.key for spec in specs]}
+    previous = _previous_records(parser, args, settings, header) if args.resume is not None else None
+    log = EpisodeLog(log_path(args.out), header, append=args.resume is not None) if args.out else None
     try:
         rows, records = evaluate_methods(
             args.env_id,
@@ -155,9 +166,13 @@ def main(argv: list[str] | None = None) -> None:
             video_episodes=args.video_episodes,
             protocol="until_found" if args.sp_until_found else None,
             previous=previous,
+            on_records=log,
         )
     except ValueError as error:
         parser.error(str(error))
+    finally:
+        if log is not None:
+            log.close()
     print(format_table(rows, PAPER_COLUMNS))
     if args.out:
         keyed = {f"{args.policy}/{r['perception']}/{r['method']}": records[r["method"]] for r in rows}
@@ -172,25 +187,51 @@ def main(argv: list[str] | None = None) -> None:
             print(f"wrote figures to {args.figures}")
 
 
-def _previous_records(parser: argparse.ArgumentParser, args: argparse.Namespace, settings: dict) -> dict:
-    """The records of ``--resume``, refused where its rows or settings are not this evaluation's."""
+def _previous_records(parser: argparse.ArgumentParser, args: argparse.Namespace, settings: dict, header: dict) -> dict:
+    """The episodes ``--resume`` keeps, ``{method key: {episode index: record}}``: a results
+    JSON's (``--resume JSON``, else ``--out`` if it exists) and those of ``--out``'s episode
+    log; refused where they are not this evaluation's."""
     if args.figures or args.video:
-        parser.error("--resume runs only the later episodes: no --figures or --video")
-    records, rows, earlier = read_records(args.resume)
+        parser.error("--resume runs only the missing episodes: no --figures or --video")
+    if not args.resume and not args.out:
+        parser.error("a bare --resume continues --out: give --out (or --resume JSON)")
+    results = Path(args.resume) if args.resume else args.out
+    if args.resume and not results.is_file():
+        parser.error(f"--resume: no results file {results}")
+    done: dict = {}
+    if results.is_file():
+        done = {key: dict(enumerate(value)) for key, value in _finished_records(parser, results, args, settings).items()}
+    if args.out:
+        path = log_path(args.out)
+        try:
+            logged_header, logged = read_log(path)
+            check_header(path, logged_header, header)
+        except ValueError as error:
+            parser.error(str(error))
+        for key, records in logged.items():
+            done.setdefault(key, {}).update(records)
+    if not args.resume and not done:
+        parser.error(f"--resume: neither {args.out} nor its episode log {log_path(args.out)} exists")
+    return done
+
+
+def _finished_records(parser: argparse.ArgumentParser, path: Path, args: argparse.Namespace, settings: dict) -> dict:
+    """A finished results JSON's records, refused where its rows or settings are not this evaluation's."""
+    records, rows, earlier = read_records(path)
     for row in rows:
         kwargs = {"checkpoint": args.checkpoint} if args.checkpoint else {}
         checkpoint = checkpoint_label(args.policy, kwargs, row.get("perception", ""), row.get("method", ""), args.tuning)
         mine = {"policy": args.policy, "tuning": args.tuning, "checkpoint": checkpoint}
         theirs = {key: row.get(key, "") for key in mine}
         if theirs != mine:
-            parser.error(f"--resume {args.resume} is another evaluation: {theirs} (this one: {mine})")
+            parser.error(f"--resume {path} is another evaluation: {theirs} (this one: {mine})")
     if earlier is None:
-        print(f"note: {args.resume} records no settings (written before they were); give the same --max-steps and --found-radius as its run")
+        print(f"note: {path} records no settings (written before they were); give the same --max-steps and --found-radius as its run")
         return records
     # Results written before the renderer was recorded were drawn by TinyRenderer.
     earlier.setdefault("env_options", {}).setdefault("renderer", "tiny")
     if earlier != json.loads(json.dumps(settings)):
-        parser.error(f"--resume {args.resume} was run with {earlier}, this evaluation has {settings}")
+        parser.error(f"--resume {path} was run with {earlier}, this evaluation has {settings}")
     return records
 
 

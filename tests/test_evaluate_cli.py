@@ -109,7 +109,6 @@ def test_resume_refuses_another_evaluation(tmp_path, capsys):
         (["--max-steps", "40"], "was run with"),
         (["--policy", "frontier", "--max-steps", "20"], "is another evaluation"),
         (["--aggregator", "latest", "--max-steps", "20"], "the earlier results have methods"),
-        (["--max-steps", "20", "--episodes", "1"], "nothing to run"),
     ]
     for extra, message in cases:
         arguments = ["--episodes", "2", *extra, "--resume", str(first), "--no-progress"]
@@ -120,6 +119,18 @@ def test_resume_refuses_another_evaluation(tmp_path, capsys):
         else:
             raise AssertionError(f"{extra} was accepted")
         assert message in capsys.readouterr().err, extra
+
+
+def test_resuming_a_finished_run_runs_nothing_and_keeps_its_file(tmp_path):
+    out = tmp_path / "done.json"
+    common = ["--episodes", "2", "--max-steps", "20", "--out", str(out), "--no-progress"]
+    evaluate.main(common)
+    before = json.loads(out.read_text())
+    log_lines = (tmp_path / "done.episodes.jsonl").read_text().splitlines()
+    evaluate.main([*common, "--resume"])
+    after = json.loads(out.read_text())
+    assert {k: after[k] for k in ("rows", "episodes", "settings")} == {k: before[k] for k in ("rows", "episodes", "settings")}
+    assert (tmp_path / "done.episodes.jsonl").read_text().splitlines() == log_lines  # no episode ran again
 
 
 def test_resume_compares_the_default_checkpoint(tmp_path, capsys):

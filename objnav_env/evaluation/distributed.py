@@ -67,7 +67,9 @@ def ray_runner(
             whose nodes lack the package).
     """
 
-    def run(jobs: Sequence[EvalJob]) -> list[dict[str, list[dict[str, Any]]]]:
+    def run(jobs: Sequence[EvalJob], on_records: Any = None) -> list[dict[str, list[dict[str, Any]]]]:
+        """Run ``jobs``; ``on_records(index, {method key: record})`` is called here for each
+        episode of a job as the job returns."""
         ray = init_ray(address, num_cpus, runtime_env)
         task = ray.remote(num_cpus=cpus_per_task)(run_job)
         pending = {task.remote(job): index for index, job in enumerate(jobs)}
@@ -77,6 +79,9 @@ def ray_runner(
             done, _ = ray.wait(list(pending), num_returns=1)
             index = pending.pop(done[0])
             results[index] = ray.get(done[0])  # re-raises a task's exception here
+            if on_records is not None:
+                for position, episode in enumerate(jobs[index].episodes):
+                    on_records(episode, {key: records[position] for key, records in results[index].items()})
             bar.update(len(jobs[index].episodes))
         bar.close()
         return results  # type: ignore[return-value]

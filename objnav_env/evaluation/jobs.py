@@ -107,25 +107,32 @@ class EvalJob:
         return f"{self.policy} / {self.perception} / {what}"
 
 
+#: Called with an episode index and ``{method key: record}`` as each episode ends.
+RecordsCallback = Callable[[int, dict[str, dict[str, Any]]], None]
+
+
 def run_job(
     job: EvalJob,
     progress: bool = False,
     on_episode_end: Any = None,
     video_dir: Path | None = None,
     video_episodes: int = 0,
+    on_records: RecordsCallback | None = None,
 ) -> dict[str, list[dict[str, Any]]]:
     """Run one job; returns ``{method key: [episode record, ...]}`` in episode order.
 
     Every episode is reset by index with :func:`episode_seed`, so a record does not depend on
     which job, process or machine runs it. ``on_episode_end`` (shared jobs) and videos
-    (separate jobs, the first ``video_episodes`` of the split) are for local runs.
+    (separate jobs, the first ``video_episodes`` of the split) are for local runs;
+    ``on_records(index, {method key: record})`` is called as each episode ends.
     """
     if job.shared:
         env = shared_env(job.env_id, split=job.split, perception=job.perception, **job.env_options)
         try:
             rows = [MethodMap.build(spec, job.perception, tuning=job.tuning) for spec in job.specs]
             policy = POLICIES.build(job.policy, env=env, **job.policy_kwargs)
-            return evaluate_shared(env, policy, rows, job.episodes, progress, job.description, on_episode_end, job.protocol)
+            return evaluate_shared(env, policy, rows, job.episodes, progress, job.description, on_episode_end, job.protocol,
+                                   on_records=on_records)
         finally:
             env.close()
     (spec,) = job.specs
@@ -140,9 +147,12 @@ def run_job(
         if job.protocol != "until_found":
             own = env.unwrapped.mapper.main
             return evaluate_shared(
-                env, policy, [own], job.episodes, progress, job.description, None, job.protocol, video_dir, video_episodes
+                env, policy, [own], job.episodes, progress, job.description, None, job.protocol, video_dir, video_episodes,
+                on_records,
             )
-        return {spec.key: run_episodes(env, policy, job.episodes, job.description, progress, video_dir, video_episodes)}
+        on_record = None if on_records is None else (lambda index, record: on_records(index, {spec.key: record}))
+        return {spec.key: run_episodes(env, policy, job.episodes, job.description, progress, video_dir, video_episodes,
+                                       on_record)}
     finally:
         env.close()
 
@@ -205,12 +215,17 @@ def plan_jobs(
     ]
 
 
-def merge_results(jobs: Sequence[EvalJob], results: Sequence[dict[str, list[dict[str, Any]]]]) -> dict[str, list[dict[str, Any]]]:
-    """Concatenate job results per method key in episode order (whatever order they finished in)."""
+def merge_results(
+    jobs: Sequence[EvalJob], results: Sequence[dict[str, list[dict[str, Any]]]], indexed: bool = False
+) -> dict[str, Any]:
+    """Concatenate job results per method key in episode order (whatever order they finished
+    in); with ``indexed``, as ``{method key: {episode index: record}}``."""
     merged: dict[str, list[tuple[int, dict[str, Any]]]] = {}
     for job, result in zip(jobs, results, strict=True):
         for key, records in result.items():
             merged.setdefault(key, []).extend(zip(job.episodes, records, strict=True))
+    if indexed:
+        return {key: dict(pairs) for key, pairs in merged.items()}
     return {key: [record for _, record in sorted(pairs, key=lambda pair: pair[0])] for key, pairs in merged.items()}
 
 
@@ -267,7 +282,8 @@ def evaluate_methods(
     video_dir: Path | None = None,
     video_episodes: int = 3,
     protocol: str | None = None,
-    previous: dict[str, list[dict[str, Any]]] | None = None,
+    previous: dict[str, list[dict[str, Any]]] | dict[str, dict[int, dict[str, Any]]] | None = None,
+    on_records: RecordsCallback | None = None,
 ) -> tuple[list[dict[str, Any]], dict[str, list[dict[str, Any]]]]:
     """Evaluate several method configurations of one perception model.
 
@@ -296,44 +312,58 @@ def evaluate_methods(
         protocol: the scoring protocol (:data:`~objnav_env.task.scoring.PROTOCOLS`); None: the
             policy's default (``"arrival"`` for the shortest-path expert, the released protocol;
             ``"until_found"``, the env's own rule, for the others).
-        previous: ``{method key: records}`` of an earlier run of the same evaluation on the
-            split's first episodes (a results JSON's ``episodes``, see :func:`~objnav_env.evaluation.tables.read_records`):
-            only the episodes after them run, and the rows cover all of them. Episodes are
-            deterministic, so this equals running all ``episodes`` at once.
+        previous: the episodes an earlier run of the same evaluation finished, as
+            ``{method key: records}`` of the split's first episodes (a results JSON's
+            ``episodes``, see :func:`~objnav_env.evaluation.tables.read_records`) or
+            ``{method key: {episode index: record}}`` (an episode log, see
+            :mod:`objnav_env.evaluation.episode_log`): only the other episodes run, and the rows
+            cover all of them. Episodes are deterministic, so this equals running all
+            ``episodes`` at once.
+        on_records: called as ``f(index, {method key: record})`` as each episode ends, in
+            this process (with a ``runner``, when its job returns).
 
     Returns:
         (table rows, ``{method key: [episode record, ...]}``).
     """
-    done = len(next(iter(previous.values()))) if previous else 0
-    jobs = plan_jobs(
-        env_id, policy, perception, specs, split, episodes, env_options, shared, policy_kwargs, batch_size, protocol, done
-    )
-    if previous:
-        _check_previous(previous, jobs, split, env_options)
+    done = {key: dict(enumerate(value)) if isinstance(value, list) else dict(value) for key, value in (previous or {}).items()}
+    planned = plan_jobs(env_id, policy, perception, specs, split, episodes, env_options, shared, policy_kwargs, batch_size, protocol)
+    if done:
+        _check_previous(done, planned, split, env_options)
+    jobs = _still_to_run(planned, done)
     if runner is None:
         if video_dir is not None:
             jobs = [replace(job, render=True) for job in jobs]
-        results = [run_job(job, progress, on_episode_end, video_dir, video_episodes) for job in jobs]
+        results = [run_job(job, progress, on_episode_end, video_dir, video_episodes, on_records) for job in jobs]
     else:
         if on_episode_end is not None or video_dir is not None:
             raise ValueError("figures and videos need the local runner (they read the env after each episode)")
-        results = runner(jobs)
-    records = merge_results(jobs, results)
-    if previous:
-        records = {key: [*previous[key], *records[key]] for key in records}
-    return result_table(jobs, records), records
+        results = runner(jobs, on_records=on_records) if on_records is not None else runner(jobs)
+    for key, records in merge_results(jobs, results, indexed=True).items():
+        done.setdefault(key, {}).update(records)
+    ordered = {key: [done[key][index] for index in sorted(done[key])] for key in done}
+    return result_table(planned, ordered), ordered
 
 
-def _check_previous(previous: dict[str, list[dict[str, Any]]], jobs: Sequence[EvalJob], split: str, env_options: dict[str, Any] | None) -> None:
-    """Refuse earlier records that are not the first episodes of this evaluation's methods."""
+def _still_to_run(jobs: Sequence[EvalJob], done: dict[str, dict[int, dict[str, Any]]]) -> list[EvalJob]:
+    """The jobs without the episodes ``done`` has for every one of their methods."""
+    remaining = []
+    for job in jobs:
+        episodes = tuple(i for i in job.episodes if not all(i in done.get(spec.key, {}) for spec in job.specs))
+        if episodes:
+            remaining.append(replace(job, episodes=episodes))
+    return remaining
+
+
+def _check_previous(done: dict[str, dict[int, dict[str, Any]]], jobs: Sequence[EvalJob], split: str,
+                    env_options: dict[str, Any] | None) -> None:
+    """Refuse earlier records that are not episodes of this evaluation's methods and split."""
     keys = list(dict.fromkeys(spec.key for job in jobs for spec in job.specs))
-    if set(previous) != set(keys):
-        raise ValueError(f"the earlier results have methods {sorted(previous)}, this evaluation {sorted(keys)}")
-    counts = {len(records) for records in previous.values()}
-    if len(counts) != 1:
-        raise ValueError(f"the earlier results have different episode counts per method: {sorted(counts)}")
+    if not set(done) <= set(keys):
+        raise ValueError(f"the earlier results have methods {sorted(done)}, this evaluation {sorted(keys)}")
     episodes = load_split(split, dict(env_options or {}).get("dataset_dir")).episodes
-    for key, records in previous.items():
-        expected = [episode.episode_id for episode in episodes[: len(records)]]
-        if [record["episode_id"] for record in records] != expected:
-            raise ValueError(f"the earlier records of {key!r} are not the first {len(records)} episodes of split {split!r}")
+    wanted = {index for job in jobs for index in job.episodes}
+    for key, records in done.items():
+        for index, record in records.items():
+            if index not in wanted or record.get("episode_id") != episodes[index].episode_id:
+                raise ValueError(f"the earlier record of {key!r} for episode {index} is not episode {index} of split {split!r}"
+                                 f" among this evaluation's episodes")

@@ -7,7 +7,7 @@ process or machine runs it, nor on what ran before.
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -123,14 +123,18 @@ def run_episodes(
     progress: bool = True,
     video_dir: Path | None = None,
     video_episodes: int = 0,
+    on_record: Callable[[int, dict[str, Any]], None] | None = None,
 ) -> list[dict[str, Any]]:
     """:func:`run_episode` for each episode index, with a progress bar showing the running SR;
-    films the episodes with an index below ``video_episodes`` into ``video_dir``."""
+    films the episodes with an index below ``video_episodes`` into ``video_dir``.
+    ``on_record(index, record)`` is called as each episode ends (e.g. to log it)."""
     records: list[dict[str, Any]] = []
     bar = tqdm(indices, desc=description, disable=not progress)
     for index in bar:
         video = video_dir / f"episode_{index:04d}.mp4" if video_dir is not None and index < video_episodes else None
         records.append(run_episode(env, policy, index, video))
+        if on_record is not None:
+            on_record(int(index), records[-1])
         bar.set_postfix(SR=f"{100 * np.mean([r['success'] for r in records]):.1f}%")
     return records
 

@@ -118,13 +118,15 @@ def evaluate_shared(
     protocol: str = "until_found",
     video_dir: Path | None = None,
     video_episodes: int = 0,
+    on_records: Callable[[int, dict[str, dict[str, Any]]], None] | None = None,
 ) -> dict[str, list[dict[str, Any]]]:
     """Run ``episodes`` (indices into the env's split) once each and score every row
     by ``protocol`` (see :func:`run_shared_episode`).
 
     ``on_episode_end(index, rows, env)`` is called after each episode, while every row's
-    aggregator still holds the map it decided on (for figures). Episodes with an index
-    below ``video_episodes`` are filmed into ``video_dir``.
+    aggregator still holds the map it decided on (for figures), and ``on_records(index,
+    {row key: record})`` with the episode's records (e.g. to log them). Episodes with an
+    index below ``video_episodes`` are filmed into ``video_dir``.
 
     Returns:
         ``{row.key: [episode record, ...]}`` in episode order.
@@ -138,8 +140,11 @@ def evaluate_shared(
     try:
         for index in bar:
             video = video_dir / f"episode_{index:04d}.mp4" if video_dir is not None and index < video_episodes else None
-            for key, record in run_shared_episode(env, policy, rows, int(index), protocol, video).items():
+            episode_records = run_shared_episode(env, policy, rows, int(index), protocol, video)
+            for key, record in episode_records.items():
                 records[key].append(record)
+            if on_records is not None:
+                on_records(int(index), episode_records)
             if on_episode_end is not None:
                 on_episode_end(int(index), rows, env.unwrapped)
             best = max(np.mean([r["success"] for r in recs]) for recs in records.values())

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -80,7 +81,8 @@ def write_results(
     command: str | None = None,
 ) -> Path:
     """Write ``{"rows": [...], "episodes": {...}, "settings": {...}}`` JSON (rates in percent)
-    and the rows as a CSV beside it (same name, ``.csv``); returns the CSV path.
+    and the rows as a CSV beside it (same name, ``.csv``); returns the CSV path. Each file is
+    written to a temporary name and renamed, so a kill never leaves half a file.
 
     Args:
         path: the JSON file.
@@ -96,13 +98,17 @@ def write_results(
         content["settings"] = settings
     if command is not None:
         content["command"] = command
-    path.write_text(json.dumps(content, indent=1))
     csv_path = path.with_suffix(".csv")
     columns = list(dict.fromkeys(key for row in rows for key in row))
-    with csv_path.open("w", newline="") as stream:
+    partial_csv = csv_path.with_name(f".{csv_path.name}.partial")
+    with partial_csv.open("w", newline="") as stream:
         writer = csv.DictWriter(stream, columns)
         writer.writeheader()
         writer.writerows(rows)
+    os.replace(partial_csv, csv_path)
+    partial_json = path.with_name(f".{path.name}.partial")
+    partial_json.write_text(json.dumps(content, indent=1))
+    os.replace(partial_json, path)  # last: a complete JSON means a complete run
     return csv_path
 
 

@@ -1,0 +1,80 @@
+"""Crash-safe evaluation: the episode log, and evaluations killed with SIGKILL at random
+points that ``--resume`` finishes with the file of an uninterrupted run."""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from objnav_env.evaluation.episode_log import EpisodeLog, check_header, log_path, read_log
+
+ROOT = Path(__file__).resolve().parents[2]
+#: A perception-dependent policy: one rollout per method, so a kill can fall between methods.
+COMMAND = ["--policy", "frontier", "--perception", "noisy", "--aggregators", "latest,averaging", "--episodes", "4",
+           "--max-steps", "40"]
+
+
+def test_log_round_trips_and_ignores_a_line_cut_short(tmp_path):
+    path = tmp_path / "x.episodes.jsonl"
+    with EpisodeLog(path, {"policy": "p"}) as log:
+        log(0, {"a": {"success": 1.0}})
+        log(2, {"a": {"success": 0.0}, "b": {"success": 1.0}})
+    with path.open("a") as stream:
+        stream.write('{"index": 3, "reco')  # a kill in the middle of a write
+    header, records = read_log(path)
+    assert header == {"policy": "p"} and records == {"a": {0: {"success": 1.0}, 2: {"success": 0.0}}, "b": {2: {"success": 1.0}}}
+    with EpisodeLog(path, {"policy": "p"}, append=True) as log:
+        log(3, {"a": {"success": 1.0}})
+    assert read_log(path)[1]["a"][3] == {"success": 1.0}
+    assert log_path(tmp_path / "r.json") == tmp_path / "r.episodes.jsonl"
+    with pytest.raises(ValueError, match="its policy is 'p', this one's 'q'"):
+        check_header(path, header, {"policy": "q"})
+    (tmp_path / "bad.jsonl").write_text('{"index": 0}\n')
+    with pytest.raises(ValueError, match="not an episode log"):
+        read_log(tmp_path / "bad.jsonl")
+
+
+def _run(arguments: list[str]) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, str(ROOT / "evaluate.py"), *arguments, "--no-progress"], cwd=ROOT,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+
+
+def _episodes_logged(path: Path) -> int:
+    return len(path.read_text().splitlines()) - 1 if path.is_file() else 0
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory) -> dict:
+    out = tmp_path_factory.mktemp("once") / "once.json"
+    process = _run([*COMMAND, "--out", str(out)])
+    assert process.wait(timeout=300) == 0, process.stderr.read()[-2000:]
+    return json.loads(out.read_text())
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_an_evaluation_killed_at_a_random_point_resumes_to_the_same_file(tmp_path, uninterrupted, seed):
+    out = tmp_path / "killed.json"
+    chance = random.Random(seed)
+    logged_before_kill = chance.randint(1, 6)  # of 8 episode records (2 methods x 4 episodes)
+    process = _run([*COMMAND, "--out", str(out)])
+    deadline = time.time() + 300
+    while _episodes_logged(log_path(out)) < logged_before_kill and time.time() < deadline:
+        assert process.poll() is None, process.stderr.read()[-2000:]
+        time.sleep(0.05)
+    time.sleep(chance.uniform(0.0, 0.5))  # anywhere in the next episode
+    os.kill(process.pid, signal.SIGKILL)
+    process.wait()
+    assert not out.exists()  # the results file only ever appears complete
+    assert 1 <= _episodes_logged(log_path(out)) < 8
+    resumed = _run([*COMMAND, "--out", str(out), "--resume"])
+    assert resumed.wait(timeout=300) == 0, resumed.stderr.read()[-2000:]
+    final = json.loads(out.read_text())
+    for key in ("rows", "episodes", "settings"):
+        assert final[key] == uninterrupted[key], key
