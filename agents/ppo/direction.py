@@ -32,6 +32,8 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from torch import nn
 from torch.nn import functional as F
 
+from objnav_env.core.validation import check_int, check_number
+
 #: Observation key of the ground-truth label the wrapper adds.
 TARGET_KEY = "direction_target"
 
@@ -61,13 +63,9 @@ class DirectionCurriculum:
 
     def __post_init__(self) -> None:
         for name in ("start_probability", "max_probability", "step", "success_rate"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):
-                raise ValueError(f"DirectionCurriculum.{name} must be in [0, 1], got {value!r}")
+            check_number(f"DirectionCurriculum.{name}", getattr(self, name), 0.0, 1.0)
         for name in ("success_history", "min_episodes", "min_episodes_between"):
-            value = getattr(self, name)
-            if not (isinstance(value, int) and value >= 1):
-                raise ValueError(f"DirectionCurriculum.{name} must be a positive int, got {value!r}")
+            check_int(f"DirectionCurriculum.{name}", getattr(self, name), 1)
 
 
 def soften(one_hot: np.ndarray, rng: np.random.Generator) -> np.ndarray:

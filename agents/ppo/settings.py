@@ -12,6 +12,8 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+from objnav_env.core.validation import check_int, check_number
+
 #: Ways to run the training envs.
 VEC_ENVS = ("inline", "subproc", "ray")
 
@@ -96,16 +98,15 @@ class PPOSettings:
 
     def __post_init__(self) -> None:
         for name in ("n_envs", "total_steps", "n_steps", "batch_size", "n_epochs", "checkpoint_every", "eval_every", "threads",
-                     "update_threads"):
-            value = getattr(self, name)
-            if not (isinstance(value, int) and value >= 1):
-                raise ValueError(f"PPOSettings.{name} must be a positive int, got {value!r}")
+                     "update_threads", "eval_episodes", "direction_hidden"):
+            check_int(f"PPOSettings.{name}", getattr(self, name), 1)
+        for name in ("gamma", "gae_lambda", "clip_range"):
+            check_number(f"PPOSettings.{name}", getattr(self, name), 0.0, 1.0)
+        for name in ("ent_coef", "vf_coef", "max_grad_norm", "aux_coef"):
+            check_number(f"PPOSettings.{name}", getattr(self, name), 0.0, 100.0)
         if self.vec_env not in VEC_ENVS:
             raise ValueError(f"PPOSettings.vec_env must be one of {', '.join(VEC_ENVS)}, got {self.vec_env!r}")
-        if not (isinstance(self.aux_coef, (int, float)) and 0.0 <= self.aux_coef <= 100.0):
-            raise ValueError(f"PPOSettings.aux_coef must be in [0, 100], got {self.aux_coef!r}")
-        if not 0 < self.learning_rate < 1:
-            raise ValueError(f"PPOSettings.learning_rate must be in (0, 1), got {self.learning_rate!r}")
+        check_number("PPOSettings.learning_rate", self.learning_rate, 1e-9, 1.0)
         object.__setattr__(self, "widths", tuple(self.widths))
         object.__setattr__(self, "net_arch", tuple(self.net_arch))
 

@@ -7,7 +7,15 @@ from dataclasses import dataclass, field, fields, replace
 from numbers import Integral, Real
 from typing import Any
 
-from objnav_env.core.validation import UnknownOptionError, did_you_mean, unknown_option
+from objnav_env.core.validation import (
+    UnknownOptionError,
+    check_choice,
+    check_flag,
+    check_int,
+    check_number,
+    did_you_mean,
+    unknown_option,
+)
 from objnav_env.envs.observations import OBSERVATIONS
 from objnav_env.mapping.aggregators.methods import MethodSpec
 from objnav_env.mapping.aggregators.tuned import TUNINGS
@@ -93,10 +101,10 @@ class EnvConfig:
     task: TaskConfig = field(default_factory=TaskConfig)
 
     def __post_init__(self) -> None:
-        _check_choice("split", self.split, SPLITS)
-        _check_choice("renderer", self.renderer, RENDERER_NAMES)
-        _check_choice("tuning", self.tuning, TUNINGS)
-        _check_choice("found_decision", self.found_decision, FOUND_DECISIONS)
+        check_choice("split", self.split, SPLITS)
+        check_choice("renderer", self.renderer, RENDERER_NAMES)
+        check_choice("tuning", self.tuning, TUNINGS)
+        check_choice("found_decision", self.found_decision, FOUND_DECISIONS)
         PERCEPTION.get(self.perception)
         if self.aggregator_params is not None and not isinstance(self.aggregator_params, Mapping):
             raise ValueError(f"aggregator_params must be a dict of parameter values, got {self.aggregator_params!r}")
@@ -104,19 +112,14 @@ class EnvConfig:
         ACTION_TYPES.get(self.action_type)
         OBSERVATIONS.get(self.observation)
         for name in ("calibrated", "culling"):
-            if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"{name} must be True or False, got {getattr(self, name)!r}")
+            check_flag(name, getattr(self, name))
         for name in ("width", "height"):
             if isinstance(getattr(self, name), bool) or not isinstance(getattr(self, name), Integral):
                 raise ValueError(f"{name} must be an integer number of pixels, got {getattr(self, name)!r}")
-        repeat = self.scene_repeat
-        if isinstance(repeat, bool) or not isinstance(repeat, Integral) or not 1 <= repeat <= 10_000:
-            raise ValueError(f"scene_repeat must be an integer number of episodes in [1, 10000], got {repeat!r}")
-        threads = self.torch_threads
-        if isinstance(threads, bool) or not isinstance(threads, Integral) or not 1 <= threads <= 256:
-            raise ValueError(f"torch_threads must be an integer number of threads in [1, 256], got {threads!r}")
-        _check_range("cell_size", self.cell_size, 0.005, 0.5)
-        _check_range("nav_cell_size", self.nav_cell_size, 0.01, 0.2)
+        check_int("scene_repeat", self.scene_repeat, 1, 10_000)
+        check_int("torch_threads", self.torch_threads, 1, 256)
+        check_number("cell_size", self.cell_size, 0.005, 0.5, "m")
+        check_number("nav_cell_size", self.nav_cell_size, 0.01, 0.2, "m")
         for name, kind in NESTED.items():
             if not isinstance(getattr(self, name), kind):
                 raise ValueError(f"{name} must be a {kind.__name__} or a dict of its fields, got {getattr(self, name)!r}")
@@ -164,15 +167,3 @@ def _nested(kind: type, name: str, values: dict) -> object:
                 f"unknown {name} option {key!r}{did_you_mean(key, allowed)}; known: {', '.join(sorted(allowed))}"
             )
     return kind(**values)
-
-
-def _check_range(name: str, value: object, low: float, high: float) -> None:
-    if isinstance(value, bool) or not isinstance(value, Real):
-        raise ValueError(f"{name} must be a number of metres in [{low}, {high}], got {value!r}")
-    if not (low <= float(value) <= high):  # also refuses NaN
-        raise ValueError(f"{name} must be in [{low}, {high}] m, got {value!r}")
-
-
-def _check_choice(name: str, value: object, allowed: tuple[str, ...]) -> None:
-    if value not in allowed:
-        raise ValueError(f"unknown {name} {value!r}; known: {', '.join(allowed)}")

@@ -32,6 +32,7 @@ import numpy as np
 
 from objnav_env.mapping.aggregators.base import Belief
 from objnav_env.mapping.grid import MapGrid
+from objnav_env.core.validation import check_flag, check_int, check_number
 
 
 @dataclass(frozen=True)
@@ -61,13 +62,12 @@ class EgoMapConfig:
 
     def __post_init__(self) -> None:
         for name in ("local_size", "global_size"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and 0.5 <= value <= 50.0):
-                raise ValueError(f"EgoMapConfig.{name} must be in [0.5, 50] m, got {value!r}")
-        if not (isinstance(self.pixels, int) and 8 <= self.pixels <= 256):
-            raise ValueError(f"EgoMapConfig.pixels must be an int in [8, 256], got {self.pixels!r}")
-        if not (isinstance(self.direction_bins, int) and (self.direction_bins == 0 or 4 <= self.direction_bins <= 72)):
-            raise ValueError(f"EgoMapConfig.direction_bins must be 0 or an int in [4, 72], got {self.direction_bins!r}")
+            check_number(f"EgoMapConfig.{name}", getattr(self, name), 0.5, 50.0, "m")
+        check_int("EgoMapConfig.pixels", self.pixels, 8, 256)
+        for name in ("uncertainty", "belief", "frontier_hint"):
+            check_flag(f"EgoMapConfig.{name}", getattr(self, name))
+        if self.direction_bins != 0:
+            check_int("EgoMapConfig.direction_bins (0 for none)", self.direction_bins, 4, 72)
         if self.belief and self.uncertainty:
             raise ValueError("EgoMapConfig: belief maps always carry the uncertainty; leave uncertainty=False")
 

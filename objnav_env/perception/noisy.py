@@ -25,6 +25,7 @@ from types import MappingProxyType
 import numpy as np
 from scipy import ndimage
 
+from objnav_env.core.validation import check_int, check_number
 from objnav_env.core.categories import (
     CATEGORIES,
     STRUCTURE_CATEGORIES,
@@ -80,9 +81,7 @@ _LOOKALIKE_TABLE, _LOOKALIKE_COUNTS = _lookalike_table(LOOKALIKES)
 
 
 def _check_range(name: str, value: float, low: float, high: float) -> None:
-    number = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
-    if not (number and np.isfinite(value) and low <= value <= high):
-        raise ValueError(f"NoiseConfig.{name} must be in [{low}, {high}], got {value!r}")
+    check_number(f"NoiseConfig.{name}", value, low, high)
 
 
 @dataclass(frozen=True)
@@ -135,15 +134,14 @@ class NoiseConfig:
         _check_range("blob_radius_px[0]", radii[0], 1e-6, 1e4)
         _check_range("blob_radius_px[1]", radii[1], float(radii[0]), 1e4)
         object.__setattr__(self, "blob_radius_px", (float(radii[0]), float(radii[1])))
-        if not (np.isfinite(self.max_depth) and 0.0 <= self.miss_distance < self.max_depth):
+        check_number("NoiseConfig.max_depth", self.max_depth, 1e-6, 1e3, "m")
+        check_number("NoiseConfig.miss_distance", self.miss_distance, 0.0, 1e3, "m")
+        if not self.miss_distance < self.max_depth:
             raise ValueError(
                 f"NoiseConfig needs 0 <= miss_distance < max_depth, got {self.miss_distance!r}, {self.max_depth!r}"
             )
-        band = self.boundary_px
-        if isinstance(band, bool) or not isinstance(band, (int, np.integer)) or band < 0:
-            raise ValueError(f"NoiseConfig.boundary_px must be an int >= 0, got {self.boundary_px!r}")
-        if not (np.isfinite(self.logit_scale) and self.logit_scale > 0.0):
-            raise ValueError(f"NoiseConfig.logit_scale must be > 0, got {self.logit_scale!r}")
+        check_int("NoiseConfig.boundary_px", self.boundary_px, 0)
+        check_number("NoiseConfig.logit_scale", self.logit_scale, 1e-6, 1e3)
 
     @classmethod
     def disabled(cls) -> NoiseConfig:

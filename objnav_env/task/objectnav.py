@@ -16,6 +16,7 @@ from objnav_env.scene.navigation.goals import (
     visible_from,
 )
 from objnav_env.scene.navigation.navgrid import NavGrid
+from objnav_env.core.validation import check_flag, check_int, check_number
 
 
 @dataclass(frozen=True)
@@ -50,13 +51,9 @@ class TaskConfig:
 
     def __post_init__(self) -> None:
         for name in ("success_distance", "found_radius"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and 0 < value <= 5):
-                raise ValueError(f"TaskConfig.{name} must be in (0, 5] m, got {value!r}")
-        if not (isinstance(self.max_steps, int) and self.max_steps >= 1):
-            raise ValueError(f"TaskConfig.max_steps must be a positive int, got {self.max_steps!r}")
-        if not isinstance(self.end_on_found, bool):
-            raise ValueError(f"TaskConfig.end_on_found must be True or False, got {self.end_on_found!r}")
+            check_number(f"TaskConfig.{name}", getattr(self, name), 0.01, 5.0, "m")
+        check_int("TaskConfig.max_steps", self.max_steps, 1)
+        check_flag("TaskConfig.end_on_found", self.end_on_found)
 
 
 class ObjectNavTask:

@@ -15,6 +15,7 @@ import numpy as np
 from gymnasium import spaces
 
 from objnav_env.core.registry import Registry
+from objnav_env.core.validation import check_number
 
 #: Longest straight move between two collision checks, metres.
 _CHECK_SPACING = 0.02
@@ -44,9 +45,7 @@ class RobotConfig:
 
     def __post_init__(self) -> None:
         for name in ("radius", "height", "max_linear_speed", "max_angular_speed_deg", "step_duration"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0):
-                raise ValueError(f"RobotConfig.{name} must be a positive finite number, got {value!r}")
+            check_number(f"RobotConfig.{name}", getattr(self, name), 1e-6, 1e4)
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,7 @@ BAD_CONFIGS: list[tuple[str, dict, str]] = [
     ("perception_not_string", {"perception": 3}, "known: detector, detector_indomain, gt"),
     ("unknown_aggregator", {"aggregator": "median"}, "known: averaging, ground_truth, hits_views, latest"),
     ("aggregator_typo", {"aggregator": "log_odd"}, "did you mean 'log_odds'"),
-    ("unknown_observation", {"observation": "maps"}, "known: camera, ego_maps"),
+    ("unknown_observation", {"observation": "maps"}, "did you mean 'ego_maps'.*known: camera, .*ego_maps"),
     ("unknown_action_type", {"action_type": "joystick"}, "known: continuous, discrete"),
     ("unknown_split", {"split": "holdout"}, "known: train, val, test"),
     ("unknown_renderer", {"renderer": "opengl"}, "known: auto, gl, tiny, egl"),
@@ -53,6 +53,23 @@ BAD_CONFIGS: list[tuple[str, dict, str]] = [
     ("unknown_ego_maps_option", {"ego_maps": {"crop": 3}}, "unknown ego_maps option"),
     ("missing_dataset_dir", {"dataset_dir": "/nonexistent/scenes"}, "episode file not found"),
     ("unknown_render_mode", {"render_mode": "human3d"}, "render_mode"),
+    # Wrong types deep in the nested options: the option, what it expects and what it got.
+    ("string_max_steps", {"task": {"max_steps": "100"}}, r"TaskConfig.max_steps must be an int >= 1, got '100'"),
+    ("float_max_steps", {"task": {"max_steps": 10.5}}, r"TaskConfig.max_steps must be an int >= 1, got 10.5"),
+    ("string_found_radius", {"task": {"found_radius": "1m"}},
+     r"TaskConfig.found_radius must be a number of metres in \[0.01, 5.0\], got '1m'"),
+    ("none_success_distance", {"task": {"success_distance": None}}, r"TaskConfig.success_distance must be a number"),
+    ("end_on_found_not_bool", {"task": {"end_on_found": "no"}}, "TaskConfig.end_on_found must be True or False"),
+    ("string_robot_radius", {"robot": {"radius": "wide"}}, r"RobotConfig.radius must be a number in \[1e-06"),
+    ("infinite_robot_speed", {"robot": {"max_linear_speed": math.inf}}, r"RobotConfig.max_linear_speed must be in"),
+    ("fractional_crop_pixels", {"ego_maps": {"pixels": 32.5}}, r"EgoMapConfig.pixels must be an int in \[8, 256\]"),
+    ("string_crop_size", {"ego_maps": {"local_size": "3"}}, r"EgoMapConfig.local_size must be a number of metres"),
+    ("belief_not_bool", {"ego_maps": {"belief": "yes"}}, "EgoMapConfig.belief must be True or False"),
+    ("three_direction_bins", {"ego_maps": {"direction_bins": 3}}, r"direction_bins \(0 for none\) must be an int in \[4, 72\]"),
+    ("zero_scene_repeat", {"scene_repeat": 0}, r"scene_repeat must be an int in \[1, 10000\], got 0"),
+    ("bool_torch_threads", {"torch_threads": True}, r"torch_threads must be an int in \[1, 256\], got True"),
+    ("string_aggregator_parameter", {"aggregator": "hits_views", "aggregator_params": {"min_ratio": "high"}},
+     r"aggregator 'hits_views': min_ratio must be a number in .*got 'high'"),
 ]
 
 

@@ -16,6 +16,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from objnav_env.core.registry import Registry
+from objnav_env.core.validation import check_number
 from objnav_env.mapping.grid import MapGrid
 from objnav_env.mapping.projection import CellObservation
 
@@ -251,9 +252,9 @@ def params_type(name: str) -> type:
 
 
 def check_range(method: str, field: str, value: float, low: float, high: float) -> None:
-    """Raise a ValueError naming the method and field unless ``low <= value <= high`` (finite)."""
-    if not (isinstance(value, (int, float, np.integer, np.floating)) and np.isfinite(value) and low <= value <= high):
-        raise ValueError(f"aggregator {method!r}: {field} must be in [{low}, {high}], got {value!r}")
+    """Raise a ValueError naming the method and field unless ``low <= value <= high`` (finite;
+    :func:`~objnav_env.core.validation.check_number`)."""
+    check_number(f"aggregator {method!r}: {field}", value, low, high)
 
 
 def target_columns(cells: CellObservation, target: int) -> np.ndarray:
