@@ -1,8 +1,10 @@
-"""Export a split as Habitat ObjectNav-v1 episodes (JSON.gz) and read them back.
+"""Export a split as Habitat ObjectNav-v1 episodes (JSON.gz) with its apartments as meshes,
+and read the episodes back.
 
 Positions and rotations are converted to Habitat's frame (y up, agents facing -z); the
-episodes, goals, view points and distances can then be compared with Habitat tooling. The
-geometry stays ours: ``scene_id`` names our scene JSON files.
+episodes, goals, view points and distances can then be compared with Habitat tooling. Each
+apartment is written as a .glb mesh with its semantic objects (HM3D's layout, under
+``<out>/scene_datasets``), and each episode's ``scene_id`` names its mesh.
 
     python examples/08_habitat_export.py --split val --out runs/examples/habitat
 """
@@ -26,7 +28,9 @@ def main() -> None:
 
     ours = load_split(args.split)
     written = export_habitat(ours, args.out)
-    print(f"wrote {len(written)} files under {args.out / args.split} (split file + one content file per scene)")
+    scenes = len(ours.goals)
+    print(f"wrote {1 + scenes} episode files under {args.out / args.split} (split + content per scene)")
+    print(f"wrote {len(written) - 1 - scenes} scene files under {args.out / 'scene_datasets'}")
     with gzip.open(written[1], "rt") as stream:
         episode = json.load(stream)["episodes"][0]
     print("first Habitat episode:", json.dumps({k: episode[k] for k in ("episode_id", "scene_id", "start_position",

@@ -27,6 +27,7 @@ PRINTS: dict[str, str] = {
     "perception_speed.py": "ratio to render",
     "plot_performance.py": "wrote ",
     "performance.py": "PPO training (default PPOSettings), 2 envs",
+    "ppo_scaling.py": "hours for 20 M steps",
     "ppo_throughput.py": "2 envs / 1 env:",
     "ray_evaluation.py": "identical results: True",
     "rllib_throughput.py": "2 / 1 runners:",

@@ -20,7 +20,10 @@ RUNS: dict[str, tuple[list[str], list[str]]] = {
     "04_evaluate.py": (["--episodes", "1", "--max-steps", "20", "--out", "{tmp}/results.json"], ["results.json"]),
     "06_gymnasium_tools.py": (["--steps", "3", "--videos", "{tmp}/videos"], ["videos/rl-video-episode-0.mp4"]),
     "07_ray.py": (["--steps", "64", "--episodes", "1", "--out", "{tmp}/ray_ppo"], ["ray_ppo/latest.zip"]),
-    "08_habitat_export.py": (["--out", "{tmp}/habitat"], ["habitat/val/val.json.gz"]),
+    "08_habitat_export.py": (
+        ["--out", "{tmp}/habitat"],
+        ["habitat/val/val.json.gz", "habitat/scene_datasets/objnav_env/val/val_000/val_000.glb"],
+    ),
     "09_rl_zoo3.py": (["--small", "--steps", "64", "--out", "{tmp}/zoo"], ["zoo/ppo/ObjNav-v0_1/ObjNav-v0.zip"]),
     "10_torchrl.py": (["--small", "--steps", "12"], []),
     "11_tianshou.py": (["--small", "--episodes", "2"], []),

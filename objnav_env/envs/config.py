@@ -69,8 +69,9 @@ class EnvConfig:
             for this many resets in a row, drawn uniformly among its episodes; 1 (default)
             draws every episode from the whole split. Loading an apartment costs about 0.5 s
             against 0.07 s for a reset in the loaded one, so training sets 4 or more.
-        observation: observation type, "camera" (Habitat sensors) or "ego_maps" (map crops
-            for learned policies; see ``objnav_env.envs.observations``).
+        observation: observation type, "camera" (Habitat sensors), "camera_uint8_depth" (the
+            same with depth as a uint8 image SB3 feeds to a CNN) or "ego_maps" (map crops for
+            learned policies); see ``objnav_env.envs.observations``.
         ego_maps: crop settings of the "ego_maps" observation.
         dataset_dir: dataset folder; None for the shipped ``scenes/``.
         camera, robot, task: component settings (resolution fields above override the camera's).

@@ -8,6 +8,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.error import ClosedEnvironmentError
 from gymnasium.utils import EzPickle
 
 from objnav_env.core.categories import category_index
@@ -44,6 +45,15 @@ _FIELD_CACHE = 16
 #: Frames (and deterministic perception outputs) kept per scene for exactly repeated poses:
 #: a full turn in place in 30-degree steps revisits 12 poses.
 _POSE_MEMO = 12
+
+
+class EnvClosedError(ClosedEnvironmentError, RuntimeError):
+    """``step()`` or ``render()`` on an :class:`ObjNavEnv` after ``close()`` (until a ``reset()``).
+
+    Both a Gymnasium :class:`~gymnasium.error.ClosedEnvironmentError` (what its vector envs
+    raise when used after ``close()``) and a ``RuntimeError`` (what the env raises for a step
+    without a running episode), so handlers of either catch it.
+    """
 
 
 class ObjNavEnv(gym.Env, EzPickle):
@@ -84,6 +94,11 @@ class ObjNavEnv(gym.Env, EzPickle):
       (forward, left) in metres.
     - ``compass``: ``Box(-pi, pi, (1,), float32)`` heading relative to the start, radians.
     - ``objectgoal``: ``Discrete(6)`` index into ``TARGET_CATEGORIES``.
+
+    ``"camera_uint8_depth"``: the same, with ``depth`` as ``Box(0, 255, (H, W, 1), uint8)``:
+    channel-last, code = round(metres × 255 / ``camera.max_depth``) (5 m by default), 0 =
+    invalid; an image SB3's ``MultiInputPolicy`` feeds to a CNN
+    (:class:`~objnav_env.envs.observations.CameraUint8DepthObservation`).
 
     ## Rewards
 
@@ -167,6 +182,7 @@ class ObjNavEnv(gym.Env, EzPickle):
         self._scene_draws_left = 0
         self._scene_index: dict[str, list[int]] | None = None
         self._needs_reset = True
+        self._closed = False  # close() was called and no reset() since
         self._memo: OrderedDict[tuple[float, float, float], tuple] = OrderedDict()
 
     # ------------------------------------------------------------------ helpers
@@ -418,6 +434,7 @@ class ObjNavEnv(gym.Env, EzPickle):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         self._needs_reset = True  # until this reset has succeeded
+        self._closed = False  # a reset after close() reopens the simulator (see close())
         episode, assets, field = self._checked_episode(self._choose_episode(options))
         self._load_scene(assets)
         self._episode = episode
@@ -447,6 +464,10 @@ class ObjNavEnv(gym.Env, EzPickle):
         return observation, self._info(found_rule=self.aggregator.found((self._pose.x, self._pose.y), self.config.task.found_radius))
 
     def step(self, action):
+        if self._closed:
+            raise EnvClosedError(
+                "the env is closed: step() after close(); call reset() to start a new episode"
+            )
         if self._needs_reset:
             raise RuntimeError("the episode has ended (or never started): call reset() first")
         policy_decides = isinstance(self.actions, FoundAction)
@@ -481,7 +502,28 @@ class ObjNavEnv(gym.Env, EzPickle):
         return self.actions.keys_to_action()
 
     def render(self) -> np.ndarray | None:
-        if self.render_mode != "rgb_array" or self._episode is None:
+        """The camera, its semantic labels and the top-down map side by side (``rgb_array``).
+
+        Returns:
+            (H, 2W + H, 3) uint8 for ``render_mode="rgb_array"`` (None before the first
+            reset); None with a Gymnasium warning when the env was made without a render mode.
+
+        Raises:
+            EnvClosedError: ``render_mode="rgb_array"`` and the env is closed.
+        """
+        if self.render_mode is None:
+            env_id = "objnav_env:" + (self.spec.id if self.spec is not None else "ObjNav-v0")
+            gym.logger.warn(
+                "You are calling render method without specifying any render mode. "
+                "You can specify the render_mode at initialization, "
+                f'e.g. gymnasium.make("{env_id}", render_mode="rgb_array")'
+            )
+            return None
+        if self._closed:
+            raise EnvClosedError(
+                "the env is closed: render() after close(); call reset() to reopen it"
+            )
+        if self._episode is None:
             return None
         goal_ids = self._episode.goal_ids
         footprints = [self.assets.footprints[i] for i in goal_ids if i in self.assets.footprints]
@@ -501,6 +543,13 @@ class ObjNavEnv(gym.Env, EzPickle):
         return rendering.composite(self._frame.rgb, self._frame.semantic, map_image)
 
     def close(self) -> None:
+        """Disconnect the simulator; safe to call twice.
+
+        ``step()`` and ``render()`` then raise :class:`EnvClosedError`; a ``reset()`` reopens
+        the simulator and starts a new episode, as Gymnasium's own environments allow.
+        """
+        self._closed = True
+        self._needs_reset = True
         if self._sim is not None:
             self._sim.close()
             self._sim = None

@@ -1,7 +1,9 @@
 """Observation types: each owns its space and builds observations from the env's state.
 
 - ``camera`` (default): Habitat-style sensors: ``rgb``, ``depth``, ``gps``, ``compass``,
-  ``objectgoal``.
+  ``objectgoal``; ``depth`` is float32 metres.
+- ``camera_uint8_depth``: the same sensors with ``depth`` as an 8-bit image
+  (:func:`depth_to_uint8`), which SB3's ``MultiInputPolicy`` routes to a CNN as it does ``rgb``.
 - ``ego_maps``: what the learned search policy sees: ``local`` and ``global`` ego-centric
   map crops (uint8, channel-first, see :mod:`objnav_env.mapping.egomaps`) and ``task``, a
   float vector: the goal category one-hot (6), the last motion (forward distance as a
@@ -47,6 +49,8 @@ from objnav_env.task.robot import Motion, Pose2D, RobotConfig, wrap_angle
 
 #: |gps| bound, metres (apartments are far smaller).
 GPS_RANGE = 100.0
+#: Largest code of the 8-bit depth image (:func:`depth_to_uint8`): ``max_depth`` metres.
+DEPTH_UINT8_MAX = 255
 
 #: Length of the ``task`` vector of ``ego_maps`` (without / with the frontier hint).
 TASK_VECTOR_SIZE = len(TARGET_CATEGORIES) + 3
@@ -136,6 +140,51 @@ class CameraObservation:
             "compass": np.array([wrap_angle(pose.yaw - episode.start_yaw)], dtype=np.float32),
             "objectgoal": int(TARGET_CATEGORIES.index(episode.target)),
         }
+
+
+def depth_to_uint8(depth: np.ndarray, max_depth: float) -> np.ndarray:
+    """Metric depth as 8-bit codes: ``round(depth * 255 / max_depth)``, 0 = invalid.
+
+    Args:
+        depth: depth along the optical axis, metres, any shape; 0 where invalid (the
+            camera's convention: closer than ``min_depth``, farther than ``max_depth`` or
+            nothing hit).
+        max_depth: the depth that maps to 255, metres (:attr:`CameraConfig.max_depth`).
+
+    Returns:
+        uint8 array of the same shape. A valid depth d (> 0) becomes
+        ``clip(round(d * 255 / max_depth), 1, 255)``, so it never reads as invalid; decode
+        with ``code * max_depth / 255`` metres (steps of ``max_depth / 255``, about 2 cm at
+        the default 5 m).
+    """
+    depth = np.asarray(depth, dtype=np.float32)
+    codes = np.clip(np.rint(depth * (DEPTH_UINT8_MAX / float(max_depth))), 1, DEPTH_UINT8_MAX)
+    return np.where(depth > 0.0, codes, 0).astype(np.uint8)
+
+
+@OBSERVATIONS.register("camera_uint8_depth")
+class CameraUint8DepthObservation(CameraObservation):
+    """Habitat ObjectNav sensors with an 8-bit depth image, for SB3's image extractors.
+
+    The keys, spaces and frames of ``camera``, except ``depth``: ``Box(0, 255, (H, W, 1),
+    uint8)``, channel-last like ``rgb``: code = ``round(depth_m * 255 / max_depth)`` along the
+    optical axis (``max_depth`` of :class:`~objnav_env.sim.camera.CameraConfig`, 5 m by
+    default; codes step by ``max_depth / 255`` m), 0 = invalid (closer than ``min_depth``,
+    farther than ``max_depth`` or nothing hit); see :func:`depth_to_uint8`. SB3's
+    ``is_image_space`` accepts it, so ``MultiInputPolicy``'s ``CombinedExtractor`` gives it a
+    ``NatureCNN`` (which scales it by 1/255) instead of flattening it into an MLP.
+    """
+
+    def space(self) -> spaces.Dict:
+        space = super().space()
+        camera = self.camera
+        space["depth"] = spaces.Box(0, DEPTH_UINT8_MAX, (camera.height, camera.width, 1), np.uint8)
+        return space
+
+    def observe(self, env: ObservedEnv) -> dict[str, Any]:
+        observation = super().observe(env)
+        observation["depth"] = depth_to_uint8(observation["depth"], self.camera.max_depth)
+        return observation
 
 
 def direction_bin(bearing: float, bins: int) -> int:

@@ -22,17 +22,47 @@ Frames and units:
   (-sin φ, 0, -cos φ) = (cos θ, 0, -sin θ), which is our heading (cos θ, sin θ, 0)
   in Habitat's frame.
 
+Scene assets: :func:`export_habitat` also writes each apartment as a scene dataset in the
+layout of habitat-sim's HM3D (:func:`export_scene_assets`), under ``<out>/scene_datasets``
+(Habitat's ``dataset.scenes_dir``)::
+
+    scene_datasets/objnav_env/objnav_env.scene_dataset_config.json
+    scene_datasets/objnav_env/<split>/<scene>/<scene>.glb              render mesh
+    scene_datasets/objnav_env/<split>/<scene>/<scene>.semantic.glb     instance-coloured mesh
+    scene_datasets/objnav_env/<split>/<scene>/<scene>.semantic.txt     instance → category
+    scene_datasets/objnav_env/<split>/<scene>/<scene>.stage_config.json
+
+and an episode's ``scene_id`` is ``objnav_env/<split>/<scene>/<scene>.glb``, relative to that
+folder. The meshes are in Habitat's frame (y up, metres; a vertex (x, y, z) of ours is
+(x, z, -y)), so episode positions and goals sit where the meshes put them. Each object
+instance is one node (and mesh) named ``<category>_<semantic id>`` whose glTF ``extras``
+hold ``category``, ``category_index`` (into :data:`~objnav_env.core.categories.CATEGORIES`),
+``instance_id`` (ours; 0 for walls and floors), ``semantic_id`` and ``region``. An object's
+semantic id is its instance id, so a goal's ``object_id`` names its semantic object; the
+floors and the walls of a scene are one semantic object each, numbered after the largest
+instance id. ``<scene>.semantic.txt`` is HM3D's descriptor: a header line
+``HM3D Semantic Annotations``, then ``<semantic id>,<RRGGBB>,"<category>",<region>`` per
+object (region: the object's room index, -1 for none), the colour being that object's
+vertex colour in ``<scene>.semantic.glb``. Surfaces carry their base colour as vertex
+colours; procedural textures are not exported. The layout follows HM3D's files; it is not
+checked against habitat-sim here.
+
 What is and is not comparable: episode ids, targets, start poses, goal instances, their
-view points and the geodesic and Euclidean distances carry over. ``scene_id`` is a
-relative path to our scene JSON (``objnav_env/<split>/<scene>.json``), not a Habitat
-scene asset: Habitat tooling that loads geometry (a simulator, a navmesh) needs scene
-assets of its own. Fields we do not compute are written as Habitat's "unknown":
+view points and the geodesic and Euclidean distances carry over. Fields we do not compute
+are written as Habitat's "unknown":
 ``radius``, ``object_name_id``, ``room_id``, ``room_name``, ``start_room`` and
 ``shortest_paths`` are null, and every view point's ``iou`` is 1.0
 (:data:`VIEW_POINT_IOU`; our view points are positions the goal is visible from within
 the success distance, without a measured IoU). A view point's rotation faces the goal's
 centre. ``info.closest_goal_object_id`` is the goal with the view point nearest to the
 start in straight-line distance (our episodes store no per-goal geodesic distance).
+
+Episode ids: habitat-lab renumbers episodes ``"0"``, ``"1"``, ... within each content file
+when it loads a dataset, so a dataset it writes back (``ObjectNavDatasetV1.to_json``) has ids
+that are unique only within a scene. :func:`import_habitat` accepts that: ids must be
+unique within a scene, and if any id occurs in more than one scene every episode's id
+becomes ``<scene>:<id>`` (:data:`SCENE_ID_SEPARATOR`); ids unique over the whole dataset are
+kept as they are.
 
 Run ``python -m objnav_env.pipelines.habitat --help`` for the command line.
 """
@@ -44,14 +74,20 @@ import json
 import math
 import zlib
 from collections.abc import Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path, PurePosixPath, PureWindowsPath
 from typing import Any
 
+import numpy as np
+import trimesh
+
 from objnav_env.core.categories import CATEGORIES, TARGET_CATEGORIES
 from objnav_env.scene.dataset.episodes import Episode, EpisodeSet, Goal
+from objnav_env.scene.dataset.library import split_dir
 from objnav_env.scene.io import validate as V
-from objnav_env.scene.io.scenes import decode_json
-from objnav_env.scene.spec import SceneError
+from objnav_env.scene.io.scenes import decode_json, load_scene
+from objnav_env.scene.meshes import Part, scene_parts
+from objnav_env.scene.spec import Scene, SceneError
 
 #: First component of the ``scene_id`` of exported episodes.
 SCENE_ID_PREFIX = "objnav_env"
@@ -68,6 +104,24 @@ POSITION_DIGITS = 4
 ROTATION_DIGITS = 6
 #: Extensions stripped from a scene_id's basename to get our scene name (repeatedly).
 SCENE_EXTENSIONS = (".json", ".glb", ".gltf", ".basis", ".ply", ".obj", ".navmesh", ".gz")
+#: Folder of the scene datasets next to the episode splits (Habitat's ``dataset.scenes_dir``).
+SCENES_DIR = "scene_datasets"
+#: File names of one scene's assets, after the scene name.
+MESH_SUFFIX = ".glb"
+SEMANTIC_MESH_SUFFIX = ".semantic.glb"
+SEMANTIC_TEXT_SUFFIX = ".semantic.txt"
+STAGE_CONFIG_SUFFIX = ".stage_config.json"
+#: The scene dataset config, in ``<scenes dir>/objnav_env/``.
+SCENE_DATASET_CONFIG = f"{SCENE_ID_PREFIX}.scene_dataset_config.json"
+#: First line of an HM3D semantic descriptor (habitat-sim checks it).
+SEMANTIC_HEADER = "HM3D Semantic Annotations"
+#: Joins scene and episode id when ids clash across scenes (see :func:`import_habitat`).
+SCENE_ID_SEPARATOR = ":"
+#: Habitat's world axes: +y up, an unrotated agent (and a stage's front) faces -z.
+HABITAT_UP = (0.0, 1.0, 0.0)
+HABITAT_FRONT = (0.0, 0.0, -1.0)
+#: Our world frame (z up) to Habitat's (y up): (x, y, z) -> (x, z, -y), a rotation.
+TO_HABITAT = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
 
 
 # --------------------------------------------------------------------------- frames
@@ -126,8 +180,9 @@ def quaternion_to_yaw(rotation: Sequence[float], tolerance: float = QUATERNION_T
 
 
 def habitat_scene_id(split: str, scene: str) -> str:
-    """The ``scene_id`` written for one of our scenes: ``objnav_env/<split>/<scene>.json``."""
-    return f"{SCENE_ID_PREFIX}/{split}/{scene}.json"
+    """The ``scene_id`` written for one of our scenes: its render mesh relative to the scenes
+    folder, ``objnav_env/<split>/<scene>/<scene>.glb``."""
+    return f"{SCENE_ID_PREFIX}/{split}/{scene}/{scene}{MESH_SUFFIX}"
 
 
 def scene_name(scene_id: str) -> str:
@@ -162,29 +217,49 @@ def category_maps() -> dict[str, dict[str, int]]:
 
 
 # --------------------------------------------------------------------------- export
-def export_habitat(episodes: EpisodeSet, out: str | Path) -> list[Path]:
-    """Write an episode set as a Habitat ObjectNav-v1 dataset.
+def export_habitat(
+    episodes: EpisodeSet,
+    out: str | Path,
+    *,
+    dataset_dir: str | Path | None = None,
+    scenes_dir: str | Path | None = None,
+    meshes: bool = True,
+) -> list[Path]:
+    """Write an episode set as a Habitat ObjectNav-v1 dataset, with its scenes as meshes.
 
     Writes ``<out>/<split>/<split>.json.gz`` (no episodes inline, the category maps) and
-    ``<out>/<split>/content/<scene>.json.gz`` for every scene with goals. Files are
-    gzip-compressed compact JSON with a zero timestamp, so the same input gives
-    byte-identical files. Existing files of the same names are replaced, and other
+    ``<out>/<split>/content/<scene>.json.gz`` for every scene with goals; with ``meshes``,
+    also each of those scenes' assets (:func:`export_scene_assets`) under ``scenes_dir`` and
+    the scene dataset config (see the module docstring for the layout). Episode files are
+    gzip-compressed compact JSON with a zero timestamp, and the same input gives
+    byte-identical files throughout. Existing files of the same names are replaced, and other
     ``*.json.gz`` files in ``content/`` are removed (Habitat would read them as episodes of
-    this split).
+    this split). Every scene is loaded (and checked) before anything is written.
 
     Args:
         episodes: the episodes and goals (positions in our world frame, metres).
         out: dataset root folder.
+        dataset_dir: the dataset folder whose ``<split>/<scene>.json`` scene files are
+            exported (default: ``$OBJNAV_SCENES`` or the shipped ``scenes/``, as
+            :func:`~objnav_env.scene.dataset.library.load_split`).
+        scenes_dir: the scenes folder ``scene_id`` is relative to (Habitat's
+            ``dataset.scenes_dir``); default ``<out>/scene_datasets``.
+        meshes: write the scene assets; False writes only the episode files (whose
+            ``scene_id`` still names where the meshes would be).
 
     Returns:
-        The written paths: the split file first, then the content files by scene name.
+        The written paths: the split file first, then the content files by scene name;
+        with ``meshes`` then each scene's assets (by scene name; per scene the render mesh,
+        semantic mesh, semantic descriptor and stage config) and last the scene dataset
+        config.
 
     Raises:
-        ValueError: an episode's scene or target has no goals in ``episodes.goals``.
+        ValueError: an episode's scene or target has no goals in ``episodes.goals``, or a
+            goal's instance id is no object of its scene.
+        SceneError: a scene file is missing or invalid.
     """
     split = episodes.split
     folder = Path(out) / split
-    (folder / CONTENT_DIR).mkdir(parents=True, exist_ok=True)
     by_scene: dict[str, list[Episode]] = {}
     for episode in episodes.episodes:
         if not episodes.goals.get(episode.scene, {}).get(episode.target):
@@ -192,6 +267,8 @@ def export_habitat(episodes: EpisodeSet, out: str | Path) -> list[Path]:
                 f"episode {episode.episode_id!r}: scene {episode.scene!r} has no {episode.target} goals"
             )
         by_scene.setdefault(episode.scene, []).append(episode)
+    scenes = _load_scenes(episodes, dataset_dir) if meshes else {}
+    (folder / CONTENT_DIR).mkdir(parents=True, exist_ok=True)
     maps = category_maps()
     split_path = folder / f"{split}{HABITAT_SUFFIX}"
     _write_gzip_json(split_path, {"episodes": [], **maps})
@@ -217,7 +294,30 @@ def export_habitat(episodes: EpisodeSet, out: str | Path) -> list[Path]:
     for stale in (folder / CONTENT_DIR).glob(f"*{HABITAT_SUFFIX}"):
         if stale not in written:
             stale.unlink()
+    if meshes:
+        root = Path(scenes_dir) if scenes_dir is not None else Path(out) / SCENES_DIR
+        for name, scene in scenes.items():
+            target = root / Path(habitat_scene_id(split, name)).parent
+            written.extend(export_scene_assets(scene, target, name))
+        written.append(write_scene_dataset_config(root / SCENE_ID_PREFIX))
     return written
+
+
+def _load_scenes(episodes: EpisodeSet, dataset_dir: str | Path | None) -> dict[str, Scene]:
+    """The scenes with goals, by name, each checked to hold its goals' instances."""
+    root = Path(dataset_dir) if dataset_dir is not None else None
+    scenes = {}
+    for name in sorted(episodes.goals):
+        scene = load_scene(split_dir(episodes.split, root) / f"{name}.json")
+        ids = {obj.instance_id for obj in scene.objects}
+        for category, goals in episodes.goals[name].items():
+            missing = sorted(g.instance_id for g in goals if g.instance_id not in ids)
+            if missing:
+                raise ValueError(
+                    f"scene {name!r} has no object(s) {missing} of its {category} goals"
+                )
+        scenes[name] = scene
+    return scenes
 
 
 def _goal_to_habitat(goal: Goal) -> dict[str, Any]:
@@ -285,6 +385,174 @@ def _basename(scene_id: str) -> str:
     return PurePosixPath(PureWindowsPath(scene_id).as_posix()).name
 
 
+# --------------------------------------------------------------------------- scene assets
+@dataclass(frozen=True)
+class SemanticObject:
+    """One semantic object of an exported scene (a node of its meshes, a descriptor line).
+
+    Attributes:
+        semantic_id: its id in the semantic descriptor and mesh (>= 1).
+        category: its category name (:data:`~objnav_env.core.categories.CATEGORIES`).
+        instance_id: our instance id (equal to ``semantic_id``); 0 for the floors and walls
+            a scene describes as rooms and wall segments.
+        region: its room index, -1 for none.
+        color: its colour in the semantic mesh, RGB 0-255.
+    """
+
+    semantic_id: int
+    category: str
+    instance_id: int
+    region: int
+    color: tuple[int, int, int]
+
+    @property
+    def node(self) -> str:
+        """Its node and mesh name: ``<category>_<semantic id>``."""
+        return f"{self.category}_{self.semantic_id}"
+
+    @property
+    def hex_color(self) -> str:
+        """Its colour as HM3D writes it, ``RRGGBB`` (upper-case hex)."""
+        return "".join(f"{channel:02X}" for channel in self.color)
+
+
+def semantic_color(semantic_id: int) -> tuple[int, int, int]:
+    """A distinct, non-black RGB (0-255) for a semantic id in [1, 2**24).
+
+    Multiplying by an odd constant modulo 2**24 is a bijection, so different ids get
+    different colours, and only id 0 (unannotated) would be black.
+    """
+    code = (int(semantic_id) * 0x9E3779) & 0xFFFFFF
+    return ((code >> 16) & 0xFF, (code >> 8) & 0xFF, code & 0xFF)
+
+
+def scene_semantic_groups(scene: Scene) -> list[tuple[SemanticObject, list[Part]]]:
+    """The scene's parts grouped into semantic objects, by semantic id.
+
+    Objects keep their instance id; the structure (instance 0: floors, walls) becomes one
+    object per category, numbered after the largest instance id in order of appearance.
+    """
+    parts = scene_parts(scene)
+    rooms = {obj.instance_id: obj.room for obj in scene.objects}
+    next_id = max(rooms, default=0) + 1
+    groups: dict[tuple[str, int], tuple[SemanticObject, list[Part]]] = {}
+    for part in parts:
+        key = (part.category, part.instance_id)
+        if key not in groups:
+            if part.instance_id:
+                semantic_id, room = part.instance_id, rooms.get(part.instance_id)
+            else:
+                semantic_id, room, next_id = next_id, None, next_id + 1
+            region = -1 if room is None else int(room)
+            found = SemanticObject(
+                semantic_id, part.category, part.instance_id, region, semantic_color(semantic_id)
+            )
+            groups[key] = (found, [])
+        groups[key][1].append(part)
+    return sorted(groups.values(), key=lambda group: group[0].semantic_id)
+
+
+def _habitat_mesh(
+    parts: list[Part], color: tuple[int, int, int] | None, info: SemanticObject
+) -> trimesh.Trimesh:
+    """The parts as one mesh in Habitat's frame with vertex colours: each part's base colour,
+    or ``color`` for all (the semantic mesh). ``metadata`` becomes the glTF ``extras``."""
+    vertices, faces, colors, offset = [], [], [], 0
+    for part in parts:
+        vertices.append(np.asarray(part.mesh.vertices, dtype=np.float64) @ TO_HABITAT.T)
+        faces.append(np.asarray(part.mesh.faces, dtype=np.int64) + offset)
+        rgb = color if color is not None else [int(round(255 * c)) for c in part.appearance.color]
+        colors.append(np.tile([*rgb, 255], (len(part.mesh.vertices), 1)))
+        offset += len(part.mesh.vertices)
+    mesh = trimesh.Trimesh(
+        np.concatenate(vertices),
+        np.concatenate(faces),
+        vertex_colors=np.concatenate(colors).astype(np.uint8),
+        process=False,  # keep every vertex and face as built (no merging): deterministic output
+    )
+    mesh.metadata = {
+        "category": info.category,
+        "category_index": CATEGORIES.index(info.category),
+        "instance_id": info.instance_id,
+        "semantic_id": info.semantic_id,
+        "region": info.region,
+    }
+    return mesh
+
+
+def export_scene_assets(scene: Scene, folder: str | Path, name: str | None = None) -> list[Path]:
+    """Write one scene's Habitat assets (HM3D layout) into ``folder``.
+
+    Writes ``<name>.glb`` (render mesh), ``<name>.semantic.glb`` (each object in its
+    :func:`semantic_color`), ``<name>.semantic.txt`` (HM3D descriptor) and
+    ``<name>.stage_config.json`` (habitat-sim stage: those three files, y up, front -z).
+    Meshes are in Habitat's frame (y up, metres), one node per :class:`SemanticObject`;
+    see the module docstring.
+
+    Args:
+        scene: the scene (our world frame, z up, metres).
+        folder: the output folder, created if missing.
+        name: file name stem (default: ``scene.name``).
+
+    Returns:
+        The four paths, in the order above.
+    """
+    name = name or scene.name
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    groups = scene_semantic_groups(scene)
+    paths = []
+    for suffix, semantic in ((MESH_SUFFIX, False), (SEMANTIC_MESH_SUFFIX, True)):
+        bundle = trimesh.Scene()
+        for info, parts in groups:
+            mesh = _habitat_mesh(parts, info.color if semantic else None, info)
+            bundle.add_geometry(mesh, node_name=info.node, geom_name=info.node)
+        path = folder / f"{name}{suffix}"
+        path.write_bytes(bundle.export(file_type="glb"))
+        paths.append(path)
+    lines = [SEMANTIC_HEADER] + [
+        f'{info.semantic_id},{info.hex_color},"{info.category}",{info.region}' for info, _ in groups
+    ]
+    text_path = folder / f"{name}{SEMANTIC_TEXT_SUFFIX}"
+    text_path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    stage = {
+        "render_asset": f"{name}{MESH_SUFFIX}",
+        "semantic_asset": f"{name}{SEMANTIC_MESH_SUFFIX}",
+        "semantic_descriptor_filename": f"{name}{SEMANTIC_TEXT_SUFFIX}",
+        "up": list(HABITAT_UP),
+        "front": list(HABITAT_FRONT),
+        "semantic_up": list(HABITAT_UP),
+        "semantic_front": list(HABITAT_FRONT),
+        "origin": [0.0, 0.0, 0.0],
+        "units_to_meters": 1.0,
+    }
+    stage_path = folder / f"{name}{STAGE_CONFIG_SUFFIX}"
+    stage_path.write_text(json.dumps(stage, indent=2) + "\n", encoding="utf-8")
+    return [*paths, text_path, stage_path]
+
+
+def write_scene_dataset_config(folder: str | Path) -> Path:
+    """Write ``objnav_env.scene_dataset_config.json`` into ``folder`` (the scene dataset root).
+
+    It points habitat-sim at every ``<split>/<scene>/<scene>.stage_config.json`` below it
+    and sets the stages' frame (y up, front -z). Pass it as Habitat's
+    ``simulator.scene_dataset`` to get the semantic meshes and descriptors.
+    """
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    config = {
+        "stages": {
+            "default_attributes": {
+                "up": list(HABITAT_UP), "front": list(HABITAT_FRONT), "origin": [0.0, 0.0, 0.0],
+            },
+            "paths": {".json": [f"*/*/*{STAGE_CONFIG_SUFFIX}"]},
+        },
+    }
+    path = folder / SCENE_DATASET_CONFIG
+    path.write_text(json.dumps(config, indent=2) + "\n", encoding="utf-8")
+    return path
+
+
 # --------------------------------------------------------------------------- import
 def import_habitat(path: str | Path, split: str | None = None) -> EpisodeSet:
     """Read a Habitat ObjectNav-v1 dataset into an episode set.
@@ -295,6 +563,9 @@ def import_habitat(path: str | Path, split: str | None = None) -> EpisodeSet:
     height of agent positions (Habitat y, the floor) is dropped, as our floor is z = 0.
     Yaws (radians in [-π, π)) come from the start rotations; an episode's goal ids are
     all goals of its category in its scene; an integer ``episode_id`` becomes a string.
+    Episode ids need only be unique within a scene (habitat-lab renumbers them per scene):
+    if one occurs in more than one scene, every id becomes ``<scene>:<id>``, else the ids
+    are kept.
     View point rotations, ``iou`` and other fields we do not model are not kept (a view
     point's rotation need only be 4 finite numbers).
 
@@ -310,8 +581,8 @@ def import_habitat(path: str | Path, split: str | None = None) -> EpisodeSet:
         SceneError: naming the file and the field (e.g. ``episodes[3].start_rotation``)
             of the first problem: a missing key, a wrong type, a non-finite number, an
             unknown category, an episode whose category has no goals in its scene, a
-            rotation that is not a unit yaw-only quaternion, a duplicate episode id, or
-            no episodes at all.
+            rotation that is not a unit yaw-only quaternion, an episode id repeated within
+            a scene, or no episodes at all.
     """
     path = Path(path)
     document = _read_document(path)
@@ -341,7 +612,30 @@ def import_habitat(path: str | Path, split: str | None = None) -> EpisodeSet:
             raise SceneError(error.message, path=source, field=error.field) from None
     if not state.episodes:
         raise SceneError("the dataset holds no episodes", path=path, field="episodes")
-    return EpisodeSet(name, state.goals, tuple(state.episodes))
+    return EpisodeSet(name, state.goals, _unique_ids(state.episodes, path))
+
+
+def _unique_ids(episodes: list[Episode], path: Path) -> tuple[Episode, ...]:
+    """The episodes, their ids made ``<scene>:<id>`` if any id occurs in two scenes."""
+    scenes_of: dict[str, set[str]] = {}
+    for episode in episodes:
+        scenes_of.setdefault(episode.episode_id, set()).add(episode.scene)
+    if all(len(scenes) == 1 for scenes in scenes_of.values()):
+        return tuple(episodes)
+    renamed = tuple(
+        replace(e, episode_id=f"{e.scene}{SCENE_ID_SEPARATOR}{e.episode_id}") for e in episodes
+    )
+    seen: set[str] = set()
+    for index, episode in enumerate(renamed):
+        if episode.episode_id in seen:  # only if scene names or ids hold the separator
+            raise SceneError(
+                "episode ids clash across scenes and the scene-qualified id "
+                f"{episode.episode_id!r} is not unique either",
+                path=path,
+                field=V.join(V.join("episodes", index), "episode_id"),
+            )
+        seen.add(episode.episode_id)
+    return renamed
 
 
 class _ImportState:
@@ -352,7 +646,7 @@ class _ImportState:
         self.goals: dict[str, dict[str, tuple[Goal, ...]]] = {}  # scene -> category -> goals
         self.basenames: dict[str, str] = {}  # scene name -> scene_id basename
         self.episodes: list[Episode] = []
-        self.ids: set[str] = set()
+        self.ids: set[tuple[str, str]] = set()  # (scene, episode id): unique within a scene
 
     def add(self, document: Any) -> None:
         has_episodes = _check_top_level(document, V.ROOT)
@@ -401,9 +695,12 @@ class _ImportState:
             episode_id = str(raw_id)
         else:
             episode_id = V.string()(raw_id, V.join(where, "episode_id"))
-        if episode_id in self.ids:
-            raise V.FieldError(f"duplicate episode id {episode_id!r}", V.join(where, "episode_id"))
         scene_id = V.string()(_member(value, "scene_id", where), V.join(where, "scene_id"))
+        if (scene_name(scene_id), episode_id) in self.ids:
+            raise V.FieldError(
+                f"duplicate episode id {episode_id!r} in scene {scene_name(scene_id)!r}",
+                V.join(where, "episode_id"),
+            )
         hx, _, hz = _VECTOR3(_member(value, "start_position", where), V.join(where, "start_position"))
         yaw = _yaw(_member(value, "start_rotation", where), V.join(where, "start_rotation"))
         at_info = V.join(where, "info")
@@ -423,7 +720,7 @@ class _ImportState:
             closest = V.integer()(info["closest_goal_object_id"], at_closest)
             if closest not in {g.instance_id for g in goals}:
                 raise V.FieldError(f"object {closest} is not one of the episode's {category} goals", at_closest)
-        self.ids.add(episode_id)
+        self.ids.add((scene_name(scene_id), episode_id))
         self.episodes.append(
             Episode(
                 episode_id=episode_id,
