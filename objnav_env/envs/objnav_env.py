@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections import OrderedDict
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -18,7 +19,6 @@ from objnav_env.envs.config import EnvConfig
 from objnav_env.envs.info import numpy_typed
 from objnav_env.envs.observations import OBSERVATIONS
 from objnav_env.mapping.aggregators.base import Aggregator
-from objnav_env.mapping.aggregators.methods import build_aggregator
 from objnav_env.mapping.detections import DetectionCounter, footprint_box
 from objnav_env.mapping.frontier_planner import PlannerView
 from objnav_env.mapping.geometry import GeometryMap
@@ -152,12 +152,9 @@ class ObjNavEnv(gym.Env, EzPickle):
                 f"aggregator {config.aggregator!r} needs class probabilities, which perception "
                 f"{config.perception!r} does not provide (label-only methods: latest, hits_views, skill_fusion)"
             )
-        aggregator = build_aggregator(config.method, config.perception, config.aggregator_params, tuning=config.tuning)
-        if not aggregator.needs_probabilities:
-            stream = "labels"
-        else:
-            stream = "calibrated" if config.calibrated else "uncalibrated"
-        main = MethodMap(config.method.key, aggregator, stream, config.method, config.perception)
+        # The one map builder (evaluation builds its method maps the same way): ``ground_truth``
+        # maps the simulator's labels whatever the perception model is.
+        main = MethodMap.build(config.method, config.perception, config.aggregator_params, tuning=config.tuning)
         #: perception → calibration → projection → aggregation → detections (one object, one temperature).
         self.mapper = MapPipeline(perception, main)
         self.actions = ACTION_TYPES.build(config.action_type, config=config.robot)
@@ -202,6 +199,34 @@ class ObjNavEnv(gym.Env, EzPickle):
     def aggregator(self) -> Aggregator:
         """The env's aggregator (whose found decision ends its episodes)."""
         return self.mapper.main.aggregator
+
+    @property
+    def main_method(self) -> MethodMap:
+        """The env's own method map (its aggregator, detection counts and found decision)."""
+        return self.mapper.main
+
+    @property
+    def method_maps(self) -> list[MethodMap]:
+        """The env's own method map, then those attached with :meth:`attach_methods`."""
+        return self.mapper.methods
+
+    def attach_methods(self, maps: Sequence[MethodMap]) -> None:
+        """Ride further method maps along this env's frames (build them with
+        :meth:`MethodMap.build <objnav_env.mapping.pipeline.MethodMap.build>`, as the env builds
+        its own): each reads its cell stream of every step's perception and keeps its own map,
+        detections and found decision, from the next ``reset`` on. Replaces earlier ones."""
+        self.mapper.attach(list(maps))
+
+    def detach_methods(self) -> None:
+        """Drop the maps :meth:`attach_methods` added."""
+        self.mapper.detach()
+
+    def cells(self, stream: str) -> CellObservation:
+        """The last frame's perception gathered at its map cells for one cell stream
+        (:data:`~objnav_env.mapping.pipeline.STREAMS`: ``ground_truth``, ``labels``,
+        ``calibrated``, ``uncalibrated``)."""
+        self._check_started()
+        return self.mapper.cells(stream)
 
     @property
     def detections(self) -> DetectionCounter:

@@ -145,7 +145,7 @@ def run_job(
     try:
         policy = POLICIES.build(job.policy, env=env, **job.policy_kwargs)
         if job.protocol != "until_found":
-            own = env.unwrapped.mapper.main
+            own = env.unwrapped.main_method
             return evaluate_shared(
                 env, policy, [own], job.episodes, progress, job.description, None, job.protocol, video_dir, video_episodes,
                 on_records,

@@ -72,7 +72,7 @@ def run_shared_episode(
     uses_arrival = protocol == "arrival"
     if uses_arrival and not callable(getattr(policy, "arrived", None)):
         raise ValueError(f"the {protocol!r} protocol needs a policy that knows when it has arrived (e.g. shortest_path)")
-    base.mapper.attach([row for row in rows if row is not base.mapper.main])
+    base.attach_methods([row for row in rows if row is not base.main_method])
     radius = base.config.task.found_radius
     scorers: dict[str, EpisodeScorer] = {}
     last = 0
@@ -150,5 +150,5 @@ def evaluate_shared(
             best = max(np.mean([r["success"] for r in recs]) for recs in records.values())
             bar.set_postfix(best_SR=f"{100 * best:.1f}%")
     finally:
-        env.unwrapped.mapper.detach()
+        env.unwrapped.detach_methods()
     return records
