@@ -60,6 +60,9 @@ class EnvConfig:
         calibrated: use the perception model's fitted temperature (False: T = 1).
         uncertainty_found: the aggregator's uncertainty found rule on or off (None: the
             method's default; only methods that have one accept a value).
+        perception_params: options of the perception model (the fields of its ``params_type``;
+            ``noisy``: :class:`~objnav_env.perception.noisy.NoiseConfig`, e.g.
+            ``{"confusion": 0.3}``); None for its defaults.
         aggregator_params: parameter overrides for the aggregator (default: the values
             tuned for this perception model, see ``objnav_env.pipelines.tune_methods``).
         tuning: which tuned parameters: "shortest_path" (the paper's, tuned with the
@@ -91,6 +94,7 @@ class EnvConfig:
     torch_threads: int = 1
     calibrated: bool = True
     uncertainty_found: bool | None = None
+    perception_params: Mapping[str, Any] | None = None
     aggregator_params: Mapping[str, Any] | None = None
     tuning: str = "shortest_path"
     scene_repeat: int = 1
@@ -107,6 +111,8 @@ class EnvConfig:
         check_choice("tuning", self.tuning, TUNINGS)
         check_choice("found_decision", self.found_decision, FOUND_DECISIONS)
         PERCEPTION.get(self.perception)
+        if self.perception_params is not None and not isinstance(self.perception_params, Mapping):
+            raise ValueError(f"perception_params must be a dict of option values, got {self.perception_params!r}")
         if self.aggregator_params is not None and not isinstance(self.aggregator_params, Mapping):
             raise ValueError(f"aggregator_params must be a dict of parameter values, got {self.aggregator_params!r}")
         self.method  # noqa: B018  (validates the aggregator switches)

@@ -25,7 +25,8 @@ from objnav_env.mapping.geometry import GeometryMap
 from objnav_env.mapping.grid import MapGrid
 from objnav_env.mapping.pipeline import MapPipeline, MethodMap, Perceived
 from objnav_env.mapping.projection import CellObservation
-from objnav_env.perception import PERCEPTION, TORCH_MODELS, Perception, PerceptionOutput
+from objnav_env.perception import Perception, PerceptionOutput
+from objnav_env.perception.base import build_perception
 from objnav_env.scene.dataset.episodes import Episode
 from objnav_env.scene.dataset.fields import goal_distance_field
 from objnav_env.scene.dataset.library import (
@@ -145,8 +146,7 @@ class ObjNavEnv(gym.Env, EzPickle):
         #: The renderer drawing the frames: ``config.renderer`` with ``"auto"`` resolved
         #: (``"gl"`` where an OpenGL context can be made, else ``"tiny"``); also ``info["renderer"]``.
         self.renderer = resolve_renderer(config.renderer)
-        threads = {"threads": int(config.torch_threads)} if config.perception in TORCH_MODELS else {}
-        perception = PERCEPTION.build(config.perception, **threads)
+        perception = build_perception(config.perception, config.perception_params, int(config.torch_threads))
         if config.method.uses_probabilities and not perception.provides_probabilities:
             raise ValueError(
                 f"aggregator {config.aggregator!r} needs class probabilities, which perception "

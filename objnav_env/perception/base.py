@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Protocol
+import inspect
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -74,3 +76,32 @@ class Perception(Protocol):
 
 
 PERCEPTION: Registry[Perception] = Registry("perception")
+
+
+def build_perception(name: str, params: Mapping[str, Any] | None = None, threads: int | None = None) -> Perception:
+    """The registered perception model ``name`` with its options.
+
+    Args:
+        name: a :data:`PERCEPTION` name.
+        params: the model's own options (``gymnasium.make(..., perception_params=...)``): the
+            fields of its ``params_type`` dataclass (``noisy``: :class:`~objnav_env.perception.noisy.NoiseConfig`).
+        threads: torch threads of a learned model's forward pass (ignored by the others).
+
+    Raises:
+        ValueError: an unknown name, or options the model does not have (naming those it has).
+    """
+    factory = PERCEPTION.get(name)
+    params_type = getattr(factory, "params_type", None)  # the class attribute models with options declare
+    params = dict(params or {})
+    kwargs: dict[str, Any] = {}
+    if params:
+        if params_type is None:
+            raise ValueError(f"perception {name!r} takes no perception_params, got {sorted(params)}")
+        known = {f.name for f in fields(params_type)}
+        unknown = sorted(set(params) - known)
+        if unknown:
+            raise ValueError(f"perception {name!r}: unknown perception_params {unknown}; known: {', '.join(sorted(known))}")
+        kwargs["config"] = params_type(**params)
+    if threads is not None and "threads" in inspect.signature(factory).parameters:
+        kwargs["threads"] = threads
+    return factory(**kwargs)

@@ -178,6 +178,9 @@ class NoisyPerception:
 
     deterministic = False
 
+    #: The options ``perception_params`` sets (``gymnasium.make(..., perception_params={...})``).
+    params_type = NoiseConfig
+
     def __init__(self, config: NoiseConfig = NoiseConfig()) -> None:
         if not isinstance(config, NoiseConfig):
             raise ValueError(f"config must be a NoiseConfig, got {type(config).__name__}")

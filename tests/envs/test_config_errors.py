@@ -68,6 +68,13 @@ BAD_CONFIGS: list[tuple[str, dict, str]] = [
     ("three_direction_bins", {"ego_maps": {"direction_bins": 3}}, r"direction_bins \(0 for none\) must be an int in \[4, 72\]"),
     ("zero_scene_repeat", {"scene_repeat": 0}, r"scene_repeat must be an int in \[1, 10000\], got 0"),
     ("bool_torch_threads", {"torch_threads": True}, r"torch_threads must be an int in \[1, 256\], got True"),
+    ("unknown_perception_parameter", {"perception": "noisy", "perception_params": {"confusoin": 0.2}},
+     r"perception 'noisy': unknown perception_params \['confusoin'\]; known: .*confusion"),
+    ("perception_parameter_out_of_range", {"perception": "noisy", "perception_params": {"confusion": 2.0}},
+     r"NoiseConfig.confusion must be in \[0.0, 1.0\], got 2.0"),
+    ("parameters_for_a_model_without_any", {"perception": "gt", "perception_params": {"confusion": 0.1}},
+     "perception 'gt' takes no perception_params"),
+    ("perception_params_not_dict", {"perception_params": 0.3}, "perception_params must be a dict"),
     ("string_aggregator_parameter", {"aggregator": "hits_views", "aggregator_params": {"min_ratio": "high"}},
      r"aggregator 'hits_views': min_ratio must be a number in .*got 'high'"),
 ]
