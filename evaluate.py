@@ -124,8 +124,9 @@ def main(argv: list[str] | None = None) -> None:
     except ValueError as error:
         parser.error(str(error))
     policy_kwargs = {"checkpoint": args.checkpoint} if args.checkpoint else {}
-    if args.checkpoint and args.policy not in ("ppo", "ppo_found", "frontier_found"):
-        parser.error("--checkpoint goes with --policy ppo or ppo_found (a .zip) or frontier_found (a found model)")
+    if args.checkpoint and not POLICIES.get(args.policy).checkpoint_kind:
+        takers = [f"{name} ({POLICIES.get(name).checkpoint_kind})" for name in POLICIES.names() if POLICIES.get(name).checkpoint_kind]
+        parser.error(f"--policy {args.policy} takes no --checkpoint; policies that do: {', '.join(takers)}")
     task = {k: v for k, v in (("found_radius", args.found_radius), ("max_steps", args.max_steps)) if v is not None}
     options: dict = {"task": task} if task else {}
     # Resolved here, so that every worker (and a --resume) draws with the same renderer.

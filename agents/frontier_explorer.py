@@ -24,7 +24,7 @@ import gymnasium as gym
 import numpy as np
 
 from objnav_env.agents import control
-from objnav_env.agents.base import POLICIES, unwrap
+from objnav_env.agents.base import POLICIES, Policy, unwrap
 from objnav_env.agents.found_decision import LearnedFoundPlanner, default_found_model, env_found_model
 from objnav_env.mapping.frontier_planner import FrontierConfig, FrontierPlanner, Plan, PlannerView
 from objnav_env.mapping.verifying_planner import VerifyConfig, VerifyingPlanner
@@ -39,7 +39,7 @@ class WaypointPlanner(Protocol):
     def step(self, view: PlannerView) -> Plan: ...
 
 
-class FrontierExplorer:
+class FrontierExplorer(Policy):
     """Follows a planner's waypoints with the env's action type.
 
     Args:
@@ -48,8 +48,6 @@ class FrontierExplorer:
         with_belief: give the planner the aggregator's belief (the verifying planner needs it).
         heading_tolerance_deg: drive forward only when the waypoint is within this angle.
     """
-
-    perception_independent = False
 
     def __init__(self, env: gym.Env, planner: WaypointPlanner, with_belief: bool = False, heading_tolerance_deg: float = 20.0) -> None:
         self.env = unwrap(env)
@@ -87,39 +85,51 @@ class FrontierExplorer:
 
 
 @POLICIES.register("frontier")
-def frontier_explorer(env: gym.Env, heading_tolerance_deg: float = 20.0, **planner: Any) -> FrontierExplorer:
+class PlainFrontierExplorer(FrontierExplorer):
     """The plain frontier explorer; ``planner``: :class:`FrontierConfig` fields."""
-    return FrontierExplorer(env, FrontierPlanner(FrontierConfig(**planner)), heading_tolerance_deg=heading_tolerance_deg)
+
+    def __init__(self, env: gym.Env, heading_tolerance_deg: float = 20.0, **planner: Any) -> None:
+        super().__init__(env, FrontierPlanner(FrontierConfig(**planner)), heading_tolerance_deg=heading_tolerance_deg)
 
 
 @POLICIES.register("frontier_verify")
-def verifying_explorer(
-    env: gym.Env, heading_tolerance_deg: float = 20.0, verify: dict[str, Any] | None = None, **planner: Any
-) -> FrontierExplorer:
+class VerifyingFrontierExplorer(FrontierExplorer):
     """The uncertainty-aware explorer; ``verify``: :class:`VerifyConfig` fields,
     ``planner``: :class:`FrontierConfig` fields."""
-    return FrontierExplorer(
-        env, VerifyingPlanner(FrontierConfig(**planner), VerifyConfig(**(verify or {}))), with_belief=True, heading_tolerance_deg=heading_tolerance_deg
-    )
+
+    def __init__(
+        self, env: gym.Env, heading_tolerance_deg: float = 20.0, verify: dict[str, Any] | None = None, **planner: Any
+    ) -> None:
+        planner_ = VerifyingPlanner(FrontierConfig(**planner), VerifyConfig(**(verify or {})))
+        super().__init__(env, planner_, with_belief=True, heading_tolerance_deg=heading_tolerance_deg)
 
 
 @POLICIES.register("frontier_found")
-def learned_found_explorer(
-    env: gym.Env,
-    checkpoint: str | None = None,
-    heading_tolerance_deg: float = 20.0,
-    verify: dict[str, Any] | None = None,
-    **planner: Any,
-) -> FrontierExplorer:
+class LearnedFoundExplorer(FrontierExplorer):
     """The verifying explorer with a learned found decision; ``checkpoint``: a shipped found
     model's name or a JSON path (default: the one fitted for the env's perception, method and
     tuning, ``agents/found/<perception>_<method>[.<tuning>].json``)."""
-    found = env_found_model(env, checkpoint)
-    verifying = VerifyingPlanner(FrontierConfig(**planner), VerifyConfig(**(verify or {})))
-    learned = LearnedFoundPlanner(verifying, found, merge_distance=verifying.verify.merge_distance)
-    return FrontierExplorer(env, learned, with_belief=True, heading_tolerance_deg=heading_tolerance_deg)
 
+    checkpoint_kind = "found model (name or .json)"
 
-#: What evaluation needs to know without building the policy (see ``evaluation.jobs``).
-learned_found_explorer.env_options = lambda **_: {"found_decision": "policy"}  # type: ignore[attr-defined]
-learned_found_explorer.checkpoint_for = default_found_model  # type: ignore[attr-defined]
+    def __init__(
+        self,
+        env: gym.Env,
+        checkpoint: str | None = None,
+        heading_tolerance_deg: float = 20.0,
+        verify: dict[str, Any] | None = None,
+        **planner: Any,
+    ) -> None:
+        found = env_found_model(env, checkpoint)
+        verifying = VerifyingPlanner(FrontierConfig(**planner), VerifyConfig(**(verify or {})))
+        learned = LearnedFoundPlanner(verifying, found, merge_distance=verifying.verify.merge_distance)
+        super().__init__(env, learned, with_belief=True, heading_tolerance_deg=heading_tolerance_deg)
+
+    @classmethod
+    def env_options(cls, **policy_kwargs: Any) -> dict[str, Any]:
+        del policy_kwargs
+        return {"found_decision": "policy"}
+
+    @classmethod
+    def checkpoint_for(cls, perception: str, method: str, tuning: str) -> str:
+        return default_found_model(perception, method, tuning)

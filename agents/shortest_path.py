@@ -16,7 +16,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from objnav_env.agents import control
-from objnav_env.agents.base import POLICIES, unwrap
+from objnav_env.agents.base import POLICIES, Policy, unwrap
 
 from objnav_env.scene.dataset.episodes import Goal
 from objnav_env.scene.dataset.fields import clearance_cost, goal_distance_field
@@ -35,7 +35,7 @@ _OFFSETS = np.array([(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0
 
 
 @POLICIES.register("shortest_path")
-class ShortestPathExpert:
+class ShortestPathExpert(Policy):
     """Privileged geodesic path follower.
 
     Args:
@@ -53,6 +53,7 @@ class ShortestPathExpert:
     #: How evaluation scores it by default: the released protocol, which ends the episode
     #: when the expert has arrived at its view point (see :meth:`arrived`).
     protocol = "arrival"
+    knows_arrival = True
 
     def __init__(self, env: gym.Env, lookahead: float = 1.0, heading_tolerance_deg: float = 15.0) -> None:
         self.env = unwrap(env)

@@ -9,7 +9,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from objnav_env.agents.base import POLICIES, unwrap
+from objnav_env.agents.base import POLICIES, Policy, unwrap
 from objnav_env.agents.found_decision import WithLearnedFound, env_found_model
 from objnav_env.agents.ppo.extractor import EgoMapExtractor
 
@@ -99,7 +99,7 @@ def _env_space(model: Any) -> gym.spaces.Space:
 
 
 @POLICIES.register("ppo")
-class PPOPolicy:
+class PPOPolicy(Policy):
     """Acts with a trained SB3 PPO model (deterministic: the Gaussian's mean).
 
     A model with the paper's direction head (:mod:`objnav_env.agents.ppo.direction`) is shown
@@ -112,7 +112,7 @@ class PPOPolicy:
         deterministic: act with the mean action (True) or sample.
     """
 
-    perception_independent = False
+    checkpoint_kind = "PPO checkpoint (shipped name or .zip)"
     default_checkpoint = DEFAULT_CHECKPOINT
 
     def __init__(self, env: gym.Env, checkpoint: str | Path = DEFAULT_CHECKPOINT, deterministic: bool = True) -> None:
@@ -146,8 +146,8 @@ class PPOPolicy:
         head = getattr(self.model.policy, "direction_head", None)
         return int(head[-1].out_features) if head is not None else 0
 
-    @staticmethod
-    def env_options(checkpoint: str | Path = DEFAULT_CHECKPOINT) -> dict[str, Any]:
+    @classmethod
+    def env_options(cls, checkpoint: str | Path = DEFAULT_CHECKPOINT, **_: Any) -> dict[str, Any]:
         return required_env_options(checkpoint)
 
     def reset(self) -> None:
@@ -170,17 +170,19 @@ class PPOPolicy:
 
 
 @POLICIES.register("ppo_found")
-def ppo_with_learned_found(
-    env: gym.Env, checkpoint: str | Path = DEFAULT_CHECKPOINT, found_model: str | None = None, deterministic: bool = True
-) -> WithLearnedFound:
+class PPOWithLearnedFound(WithLearnedFound):
     """A PPO checkpoint's motion with a learned found decision
     (:class:`~objnav_env.agents.found_decision.WithLearnedFound`); ``found_model``: a found
     model's name or JSON path (default: the one fitted for the env's perception, method and tuning)."""
-    return WithLearnedFound(env, PPOPolicy(env, checkpoint, deterministic), env_found_model(env, found_model))
 
+    checkpoint_kind = PPOPolicy.checkpoint_kind
+    default_checkpoint = DEFAULT_CHECKPOINT
 
-ppo_with_learned_found.env_options = lambda checkpoint=DEFAULT_CHECKPOINT, **_: {  # type: ignore[attr-defined]
-    **required_env_options(checkpoint),
-    "found_decision": "policy",
-}
-ppo_with_learned_found.default_checkpoint = DEFAULT_CHECKPOINT  # type: ignore[attr-defined]
+    def __init__(
+        self, env: gym.Env, checkpoint: str | Path = DEFAULT_CHECKPOINT, found_model: str | None = None, deterministic: bool = True
+    ) -> None:
+        super().__init__(env, PPOPolicy(env, checkpoint, deterministic), env_found_model(env, found_model))
+
+    @classmethod
+    def env_options(cls, checkpoint: str | Path = DEFAULT_CHECKPOINT, **_: Any) -> dict[str, Any]:
+        return {**required_env_options(checkpoint), "found_decision": "policy"}

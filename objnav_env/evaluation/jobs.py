@@ -160,7 +160,7 @@ def run_job(
 def default_protocol(policy: str) -> str:
     """The scoring protocol a policy is evaluated with by default (its class attribute
     ``protocol``; ``"until_found"``, the env's own rule, for the others)."""
-    return getattr(POLICIES.get(policy), "protocol", "until_found")
+    return POLICIES.get(policy).protocol
 
 
 def plan_jobs(
@@ -187,9 +187,8 @@ def plan_jobs(
     """
     policy_kwargs = dict(policy_kwargs or {})
     policy_type = POLICIES.get(policy)
-    needed = getattr(policy_type, "env_options", None)
-    env_options = {**(needed(**policy_kwargs) if needed else {}), **dict(env_options or {})}
-    independent = bool(getattr(policy_type, "perception_independent", False))
+    env_options = {**policy_type.env_options(**policy_kwargs), **dict(env_options or {})}
+    independent = policy_type.perception_independent
     if shared is None:
         shared = independent and len(specs) > 1
     if shared and not independent:
@@ -203,7 +202,7 @@ def plan_jobs(
         raise ValueError(f"batch_size must be >= 1, got {batch_size}")
     protocol = default_protocol(policy) if protocol is None else protocol
     PROTOCOLS.get(protocol)
-    if protocol == "arrival" and not callable(getattr(policy_type, "arrived", None)):
+    if protocol == "arrival" and not policy_type.knows_arrival:
         raise ValueError(f"the 'arrival' protocol needs a policy that knows when it has arrived, not {policy!r}")
     step = batch_size or episodes - first_episode
     batches = [tuple(range(start, min(start + step, episodes))) for start in range(first_episode, episodes, step)]
@@ -231,15 +230,11 @@ def merge_results(
 
 def checkpoint_label(policy: str, policy_kwargs: dict[str, Any], perception: str = "", method: str = "", tuning: str = "shortest_path") -> str:
     """A row's ``checkpoint`` column: the policy's ``checkpoint`` argument, else its default
-    checkpoint for the row's perception model, method and tuning (policies whose default
-    depends on them have ``checkpoint_for``), else its fixed default ("" for policies without one)."""
+    for the row's perception model, method and tuning (:meth:`Policy.checkpoint_for
+    <objnav_env.agents.base.Policy.checkpoint_for>`; "" for policies without checkpoints)."""
     if policy_kwargs.get("checkpoint"):
         return str(policy_kwargs["checkpoint"])
-    factory = POLICIES.get(policy)
-    checkpoint_for = getattr(factory, "checkpoint_for", None)
-    if callable(checkpoint_for):
-        return str(checkpoint_for(perception, method, tuning))
-    return str(getattr(factory, "default_checkpoint", ""))
+    return str(POLICIES.get(policy).checkpoint_for(perception, method, tuning))
 
 
 def result_table(jobs: Sequence[EvalJob], records: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:

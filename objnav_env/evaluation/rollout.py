@@ -109,9 +109,7 @@ def run_episode(env: gym.Env, policy: Policy, episode_index: int, video: Path | 
     if video is not None:
         write_video(frames, video)
     record = episode_record(step.info)
-    summary = getattr(policy, "episode_summary", None)
-    if callable(summary):  # what the policy itself knows about the episode (e.g. verified candidates)
-        record.update(summary())
+    record.update(policy.episode_summary())  # what the policy knows of the episode (e.g. verified candidates)
     return record
 
 

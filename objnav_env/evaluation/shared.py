@@ -70,7 +70,7 @@ def run_shared_episode(
     _check_shared(base)
     PROTOCOLS.get(protocol)
     uses_arrival = protocol == "arrival"
-    if uses_arrival and not callable(getattr(policy, "arrived", None)):
+    if uses_arrival and not policy.knows_arrival:
         raise ValueError(f"the {protocol!r} protocol needs a policy that knows when it has arrived (e.g. shortest_path)")
     base.attach_methods([row for row in rows if row is not base.main_method])
     radius = base.config.task.found_radius

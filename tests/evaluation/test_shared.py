@@ -54,8 +54,10 @@ def test_row_keys_must_be_unique():
 
 def test_a_policy_that_depends_on_perception_cannot_share_a_rollout():
     from objnav_env.agents import POLICIES
+    from objnav_env.agents.base import Policy
+
     @POLICIES.register("_test_random")
-    class RandomWalk:
+    class RandomWalk(Policy):
         def __init__(self, env):
             self.env = env
 
