@@ -139,7 +139,8 @@ class FoundModel:
         if not path.exists():
             shipped = sorted(p.stem for p in MODEL_DIR.glob("*.json"))
             raise ValueError(f"no found model {str(name_or_path)!r}; shipped: {', '.join(shipped) or 'none'}")
-        fix = "refit it with `python -m objnav_env.pipelines.train_found` (docs/training.md)"
+        command = "python -m objnav_env.pipelines.train_found --update-shipped"
+        fix = f"refit it with `{command}` (docs/training.md)"
         try:
             values = json.loads(path.read_text())
             features = tuple(values.pop("features"))
@@ -256,7 +257,7 @@ class LearnedFoundPlanner:
         return self.planner.step(replace(view, belief=belief))
 
 
-class WithLearnedFound:
+class WithLearnedFound(Policy):
     """Any policy's motion, with the found decision raised by a :class:`FoundModel`: found
     when the agent is within the found radius of a cluster the model accepts.
 
@@ -269,8 +270,6 @@ class WithLearnedFound:
         model: the found model.
         merge_distance: evidence this close forms one cluster, metres.
     """
-
-    perception_independent = False
 
     def __init__(self, env: gym.Env, policy: Policy, model: FoundModel, merge_distance: float = 0.3) -> None:
         self.env = unwrap(env)
