@@ -1,10 +1,9 @@
 """Per-episode ObjectNav metrics and their averages.
 
-Per episode: ``success`` (the found decision was correct), ``found_false_positive``
-(a found decision was raised but wrong), ``found_false_negative`` (no found decision
-within the step limit), ``spl``, ``soft_spl``, ``distance_to_goal`` (geodesic, metres),
-and the detection counts ``false_detections`` (#FP) and ``missed_detections`` (#FN) of
-:mod:`objnav_env.mapping.detections` (averaged per episode, not percent).
+:data:`METRICS` is the one table of them: each metric's per-episode key (in records and the
+env's ``info``), its results-table column, scale, unit and meaning. The docs' metric table is
+:func:`metrics_markdown`. Rates are 0/1 per episode and percent in tables; the detection
+counts of :mod:`objnav_env.mapping.detections` are averaged per episode.
 """
 
 from __future__ import annotations
@@ -47,21 +46,58 @@ class EpisodeTracker:
         }
 
 
-#: Summary column → (per-episode key, scale). Rates are in percent.
-SUMMARY_COLUMNS: dict[str, tuple[str, float]] = {
-    "SR": ("success", 100.0),
-    "FPR": ("found_false_positive", 100.0),
-    "FNR": ("found_false_negative", 100.0),
-    "FP": ("false_detections", 1.0),
-    "FN": ("missed_detections", 1.0),
-    "SPL": ("spl", 100.0),
-    "SoftSPL": ("soft_spl", 100.0),
-    "DTG": ("distance_to_goal", 1.0),
-}
+@dataclass(frozen=True)
+class Metric:
+    """One episode metric: its key in episode records and ``info``, and its table column.
 
+    Attributes:
+        key: the per-episode key (``info[key]``, ``info["metrics"][key]``, results records).
+        column: the results-table column of its mean over episodes, or None (records only).
+        scale: factor from the per-episode value to the column (100 for rates in percent).
+        unit: unit of the column (of the per-episode value when there is no column).
+        description: what it measures, for the docs.
+        standard_error: the table also gets ``<column>_se``, the standard error of the mean.
+    """
+
+    key: str
+    column: str | None
+    scale: float
+    unit: str
+    description: str
+    standard_error: bool = False
+
+
+#: Every episode metric. Adding one here adds its info key, its table column and its docs row;
+#: its producer (the scorer, :class:`EpisodeTracker` or the detection counter) sets the value.
+METRICS: tuple[Metric, ...] = (
+    Metric("success", "SR", 100.0, "%", "the found decision was raised and correct", standard_error=True),
+    Metric("found_false_positive", "FPR", 100.0, "%", "a found decision was raised but wrong"),
+    Metric("found_false_negative", "FNR", 100.0, "%", "no found decision within the step limit"),
+    Metric("false_detections", "FP", 1.0, "per episode", "#FP: target clusters mapped where there is no target"),
+    Metric("missed_detections", "FN", 1.0, "per episode", "#FN: target instances seen but never mapped as the target"),
+    Metric("spl", "SPL", 100.0, "%", "success weighted by shortest path / path length", standard_error=True),
+    Metric("soft_spl", "SoftSPL", 100.0, "%", "SPL with progress towards the goal for success"),
+    Metric("distance_to_goal", "DTG", 1.0, "m", "geodesic distance to the nearest view point at the end"),
+    Metric("path_length", None, 1.0, "m", "distance travelled"),
+)
+
+#: The per-episode keys, in table order.
+METRIC_KEYS: tuple[str, ...] = tuple(metric.key for metric in METRICS)
+
+#: Summary column → (per-episode key, scale). Rates are in percent.
+SUMMARY_COLUMNS: dict[str, tuple[str, float]] = {m.column: (m.key, m.scale) for m in METRICS if m.column}
 
 #: Columns that also get their standard error over episodes (``SR_se``, ``SPL_se``).
-STANDARD_ERRORS = ("SR", "SPL")
+STANDARD_ERRORS: tuple[str, ...] = tuple(m.column for m in METRICS if m.column and m.standard_error)
+
+
+def metrics_markdown() -> str:
+    """The metric table of the docs (``docs/evaluation.md``), from :data:`METRICS`."""
+    lines = ["| Column | Episode key | Unit | Meaning |", "|---|---|---|---|"]
+    for metric in METRICS:
+        column = f"`{metric.column}`" + (f" (± `{metric.column}_se`)" if metric.standard_error else "") if metric.column else "—"
+        lines.append(f"| {column} | `{metric.key}` | {metric.unit} | {metric.description} |")
+    return "\n".join(lines)
 
 
 def summarize(episodes: Iterable[Mapping[str, float]]) -> dict[str, float]:

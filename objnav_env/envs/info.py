@@ -14,9 +14,8 @@ type it once:
 - every other number: ``float64`` scalars, in ``reward_terms`` (name → reward) and
   ``metrics`` (name → value) as well.
 
-The metrics (``success``, ``spl``, ``soft_spl``, ``distance_to_goal``,
-``found_false_positive``, ``found_false_negative``, ``path_length``, ``false_detections``,
-``missed_detections``) are the episode's *so far* (frozen at the first found decision) on
+The metrics (:data:`METRIC_KEYS`, the keys of :data:`objnav_env.core.metrics.METRICS`) are
+the episode's *so far* (frozen at the first found decision) on
 every step, so the step that ends an episode carries them whoever ends it: the env itself
 or a ``TimeLimit`` wrapper. They are also at the top level of ``info``, with
 ``is_success`` (SB3's and rl_zoo3's success key) next to ``success``.
@@ -29,22 +28,14 @@ from numbers import Integral, Real
 from typing import Any
 
 import numpy as np
+from objnav_env.core.metrics import METRIC_KEYS as CORE_METRIC_KEYS
 
 #: The keys whose values are strings.
 STRING_KEYS: tuple[str, ...] = ("episode_id", "scene", "target", "renderer")
 
-#: The episode metrics (``float64``; rates are 0/1 per episode, distances in metres).
-METRIC_KEYS: tuple[str, ...] = (
-    "success",
-    "found_false_positive",
-    "found_false_negative",
-    "spl",
-    "soft_spl",
-    "distance_to_goal",
-    "path_length",
-    "false_detections",
-    "missed_detections",
-)
+#: The episode metrics (``float64``; rates are 0/1 per episode, distances in metres): the keys
+#: of :data:`objnav_env.core.metrics.METRICS`.
+METRIC_KEYS: tuple[str, ...] = CORE_METRIC_KEYS
 
 #: Every numeric key → (shape, numpy dtype): what a spec for another library's info reader needs.
 NUMERIC_KEYS: dict[str, tuple[tuple[int, ...], type]] = {

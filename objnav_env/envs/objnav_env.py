@@ -118,10 +118,9 @@ class ObjNavEnv(gym.Env, EzPickle):
     after ``task.max_steps`` steps (1000, the IDs' registered ``max_episode_steps``: Gymnasium's
     ``TimeLimit`` truncates at the same step; give both when raising it). Every ``info``
     holds the episode's metrics so far, so the last step's are the episode's whoever
-    truncates it: ``success`` (and ``is_success``, SB3's key), ``spl``, ``soft_spl``,
-    ``distance_to_goal``, ``found_false_positive``, ``found_false_negative``, ``path_length``
-    and the detection counts ``false_detections`` (#FP) and ``missed_detections`` (#FN);
-    numbers are numpy scalars, ``pose`` a float32 array (:mod:`objnav_env.envs.info`).
+    truncates it: the keys of :data:`~objnav_env.core.metrics.METRICS` (``success``, ``spl``,
+    the detection counts #FP and #FN, ...) and ``is_success`` (SB3's key); numbers are numpy
+    scalars, ``pose`` a float32 array (:mod:`objnav_env.envs.info`).
 
     ## Arguments
 
