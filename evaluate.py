@@ -30,6 +30,7 @@ from objnav_env.agents import POLICIES
 import objnav_env
 from objnav_env.evaluation import (
     PAPER_COLUMNS,
+    EvaluationRequest,
     checkpoint_label,
     evaluate_methods,
     format_table,
@@ -57,7 +58,8 @@ def parse_methods(text: str, provides_probabilities: bool) -> list[MethodSpec]:
     return specs
 
 
-def main(argv: list[str] | None = None) -> None:
+def build_parser() -> argparse.ArgumentParser:
+    """The command line of ``evaluate.py``."""
     parser = argparse.ArgumentParser(description="Evaluate a policy on ObjNav episodes.")
     parser.add_argument("--env-id", default="ObjNav-v0", choices=objnav_env.ENV_IDS, help="registered env ID")
     parser.add_argument("--policy", default="shortest_path", help=f"one of {', '.join(POLICIES.names())}")
@@ -111,20 +113,22 @@ def main(argv: list[str] | None = None) -> None:
         "at ADDRESS (e.g. auto, or ray://HEAD:10001); the results equal a local run's",
     )
     parser.add_argument("--batch-size", type=int, help="episodes per task (default: 10 with --ray, else all)")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def request_from_args(parser: argparse.ArgumentParser, args: argparse.Namespace) -> EvaluationRequest:
+    """The :class:`~objnav_env.evaluation.jobs.EvaluationRequest` the flags ask for (errors
+    go through ``parser``, naming what is allowed)."""
     if args.ray is not None and (args.figures or args.video):
         parser.error("--figures and --video read the env after each episode: run them without --ray")
     if args.video and args.aggregators:
         parser.error("--video films one method: use --aggregator, not --aggregators")
-    if args.batch_size is not None and args.batch_size < 1:
-        parser.error("--batch-size must be >= 1")
     try:  # fail fast on unknown names, with the known ones
-        POLICIES.get(args.policy)
+        policy_type = POLICIES.get(args.policy)
         perception = PERCEPTION.build(args.perception)
     except ValueError as error:
         parser.error(str(error))
-    policy_kwargs = {"checkpoint": args.checkpoint} if args.checkpoint else {}
-    if args.checkpoint and not POLICIES.get(args.policy).checkpoint_kind:
+    if args.checkpoint and not policy_type.checkpoint_kind:
         takers = [f"{name} ({POLICIES.get(name).checkpoint_kind})" for name in POLICIES.names() if POLICIES.get(name).checkpoint_kind]
         parser.error(f"--policy {args.policy} takes no --checkpoint; policies that do: {', '.join(takers)}")
     task = {k: v for k, v in (("found_radius", args.found_radius), ("max_steps", args.max_steps)) if v is not None}
@@ -133,41 +137,42 @@ def main(argv: list[str] | None = None) -> None:
     options["renderer"] = resolve_renderer(args.renderer)
     if args.tuning != "shortest_path":
         options["tuning"] = args.tuning
-    if args.aggregators:
-        specs = parse_methods(args.aggregators, perception.provides_probabilities)
-    else:
-        specs = [MethodSpec.parse(args.aggregator)]
+    try:
+        if args.aggregators:
+            specs = parse_methods(args.aggregators, perception.provides_probabilities)
+        else:
+            specs = [MethodSpec.parse(args.aggregator)]
+        return EvaluationRequest(
+            args.env_id, args.policy, args.perception, tuple(specs), args.split, args.episodes, options,
+            shared=False if args.separate else None,
+            policy_kwargs={"checkpoint": args.checkpoint} if args.checkpoint else {},
+            batch_size=args.batch_size or (10 if args.ray is not None else None),
+            protocol="until_found" if args.sp_until_found else None,
+        )
+    except ValueError as error:
+        parser.error(str(error))
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    request = request_from_args(parser, args)
     runner = None
     if args.ray is not None:
         from objnav_env.evaluation.distributed import ray_runner
 
         runner = ray_runner(args.ray or None, progress=not args.no_progress)
     hook = _map_figures(args.figures, args.figure_episodes, args.perception) if args.figures else None
-    settings = {"env_id": args.env_id, "split": args.split, "env_options": options, "policy_kwargs": policy_kwargs}
+    settings = {"env_id": request.env_id, "split": request.split, "env_options": request.env_options,
+                "policy_kwargs": request.policy_kwargs}
     header = {"settings": settings, "policy": args.policy, "perception": args.perception, "tuning": args.tuning,
-              "methods": [spec.key for spec in specs]}
+              "methods": [spec.key for spec in request.specs]}
     previous = _previous_records(parser, args, settings, header) if args.resume is not None else None
     log = EpisodeLog(log_path(args.out), header, append=args.resume is not None) if args.out else None
     try:
         rows, records = evaluate_methods(
-            args.env_id,
-            args.policy,
-            args.perception,
-            specs,
-            args.split,
-            args.episodes,
-            options,
-            shared=False if args.separate else None,
-            progress=not args.no_progress,
-            on_episode_end=hook,
-            policy_kwargs=policy_kwargs,
-            runner=runner,
-            batch_size=args.batch_size or (10 if runner else None),
-            video_dir=args.video,
-            video_episodes=args.video_episodes,
-            protocol="until_found" if args.sp_until_found else None,
-            previous=previous,
-            on_records=log,
+            request, progress=not args.no_progress, on_episode_end=hook, runner=runner, video_dir=args.video,
+            video_episodes=args.video_episodes, previous=previous, on_records=log,
         )
     except ValueError as error:
         parser.error(str(error))
@@ -180,12 +185,11 @@ def main(argv: list[str] | None = None) -> None:
         command = " ".join(["python evaluate.py", *(shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv))])
         csv_path = write_results(args.out, rows, keyed, settings, command)
         print(f"wrote {args.out} and {csv_path}")
-    if args.figures and args.aggregators:
+    if args.figures and args.aggregators and any(r["perception"] != "gt" for r in rows):
         from objnav_env.evaluation.plots import plot_perception_gap
 
-        if any(r["perception"] != "gt" for r in rows):
-            plot_perception_gap(rows, args.figures / "perception_gap.png")
-            print(f"wrote figures to {args.figures}")
+        plot_perception_gap(rows, args.figures / "perception_gap.png")
+        print(f"wrote figures to {args.figures}")
 
 
 def _previous_records(parser: argparse.ArgumentParser, args: argparse.Namespace, settings: dict, header: dict) -> dict:

@@ -16,7 +16,7 @@ import argparse
 import json
 import time
 
-from objnav_env.evaluation import evaluate_methods
+from objnav_env.evaluation import EvaluationRequest, evaluate_methods
 from objnav_env.evaluation.distributed import init_ray, ray_runner
 from objnav_env.mapping.aggregators.methods import MethodSpec
 
@@ -45,13 +45,13 @@ def main() -> None:
     common = ("ObjNav-v0", args.policy, args.perception, specs, "val", args.episodes, options)
 
     started = time.perf_counter()
-    plain_rows, plain = evaluate_methods(*common, progress=False)
+    plain_rows, plain = evaluate_methods(EvaluationRequest(*common), progress=False)
     plain_seconds = time.perf_counter() - started
 
     init_ray(num_cpus=args.cpus)  # started outside the timing: a cluster is up before a run
     started = time.perf_counter()
-    ray_rows, distributed = evaluate_methods(*common, progress=False, runner=ray_runner(progress=False),
-                                             batch_size=args.batch_size)
+    ray_rows, distributed = evaluate_methods(EvaluationRequest(*common, batch_size=args.batch_size), progress=False,
+                                             runner=ray_runner(progress=False))
     ray_seconds = time.perf_counter() - started
 
     same = json.dumps([plain_rows, plain]) == json.dumps([ray_rows, distributed])

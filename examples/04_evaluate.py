@@ -14,6 +14,7 @@ from pathlib import Path
 
 from objnav_env.evaluation import (
     PAPER_COLUMNS,
+    EvaluationRequest,
     evaluate_methods,
     format_table,
     write_results,
@@ -38,9 +39,9 @@ def main() -> None:
         from objnav_env.evaluation.distributed import ray_runner
 
         runner = ray_runner(progress=False)
-    rows, records = evaluate_methods("ObjNav-v0", args.policy, args.perception, specs, "val", args.episodes,
-                                     {"task": {"max_steps": args.max_steps}}, progress=False, runner=runner,
-                                     batch_size=5 if args.ray else None)
+    request = EvaluationRequest("ObjNav-v0", args.policy, args.perception, specs, "val", args.episodes,
+                                {"task": {"max_steps": args.max_steps}}, batch_size=5 if args.ray else None)
+    rows, records = evaluate_methods(request, progress=False, runner=runner)
     print(format_table(rows, PAPER_COLUMNS))
     keyed = {f"{args.policy}/{row['perception']}/{row['method']}": records[row["method"]] for row in rows}
     write_results(args.out, rows, keyed)

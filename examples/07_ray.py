@@ -13,7 +13,7 @@ from pathlib import Path
 
 from objnav_env.agents.ppo.settings import PPOSettings
 
-from objnav_env.evaluation import PAPER_COLUMNS, evaluate_methods, format_table
+from objnav_env.evaluation import PAPER_COLUMNS, EvaluationRequest, evaluate_methods, format_table
 from objnav_env.evaluation.distributed import init_ray, ray_runner
 from objnav_env.mapping.aggregators.methods import MethodSpec
 from objnav_env.pipelines.train_ppo import train
@@ -39,9 +39,9 @@ def main() -> None:
 
     # 2. Evaluation: episode batches as Ray tasks; the table equals a local run's.
     specs = [MethodSpec.parse("latest"), MethodSpec.parse("weighted_averaging")]
-    rows, _ = evaluate_methods("ObjNav-v0", "frontier", "noisy", specs, "val", args.episodes,
-                               {"task": {"max_steps": 200}}, progress=False, runner=ray_runner(args.address, False),
-                               batch_size=2)
+    request = EvaluationRequest("ObjNav-v0", "frontier", "noisy", specs, "val", args.episodes,
+                                {"task": {"max_steps": 200}}, batch_size=2)
+    rows, _ = evaluate_methods(request, progress=False, runner=ray_runner(args.address, False))
     print(format_table(rows, PAPER_COLUMNS))
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from objnav_env.evaluation.jobs import (
     EvalJob,
+    EvaluationRequest,
     JobRunner,
     checkpoint_label,
     evaluate,
@@ -42,6 +43,7 @@ __all__ = [
     "PAPER_COLUMNS",
     "TABLE_COLUMNS",
     "EvalJob",
+    "EvaluationRequest",
     "JobRunner",
     "Step",
     "checkpoint_label",

@@ -8,7 +8,7 @@ process or machine produced it.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -18,6 +18,7 @@ import gymnasium as gym
 from objnav_env.agents import POLICIES
 from objnav_env.agents.base import Policy
 from objnav_env.core.metrics import summarize
+from objnav_env.core.validation import check_int
 from objnav_env.envs.config import horizon_option
 from objnav_env.evaluation.rollout import run_episodes
 from objnav_env.evaluation.shared import evaluate_shared, shared_env
@@ -163,52 +164,85 @@ def default_protocol(policy: str) -> str:
     return POLICIES.get(policy).protocol
 
 
-def plan_jobs(
-    env_id: str,
-    policy: str,
-    perception: str,
-    specs: Sequence[MethodSpec],
-    split: str,
-    episodes: int,
-    env_options: dict[str, Any] | None = None,
-    shared: bool | None = None,
-    policy_kwargs: dict[str, Any] | None = None,
-    batch_size: int | None = None,
-    protocol: str | None = None,
-    first_episode: int = 0,
-) -> list[EvalJob]:
-    """Split (configurations × episodes ``first_episode`` .. ``episodes`` − 1) into jobs of
-    ``batch_size`` episodes (one job per configuration if None). Arguments as in
-    :func:`evaluate_methods`.
+@dataclass(frozen=True)
+class EvaluationRequest:
+    """What to evaluate: one policy on the first ``episodes`` episodes of a split, with one
+    perception model and several method configurations (what ``evaluate.py`` builds from its
+    flags; :func:`evaluate_methods` runs it).
+
+    Attributes:
+        env_id: registered env ID (without the ``objnav_env:`` prefix).
+        policy: policy registry name.
+        perception: perception model name.
+        specs: the configurations (see ``PAPER_ROWS``).
+        split: episode split.
+        episodes: the first ``episodes`` episodes of the split.
+        env_options: further ``gymnasium.make`` options (e.g. ``task``); the policy's own
+            (:meth:`Policy.env_options <objnav_env.agents.base.Policy.env_options>`) are added.
+        shared: force (True) or forbid (False) one shared rollout for all configurations; None
+            decides by policy (shared for a ``perception_independent`` one).
+        policy_kwargs: further arguments of the policy (e.g. a PPO ``checkpoint``).
+        batch_size: episodes per job (None: one job per configuration).
+        protocol: the scoring protocol (:data:`~objnav_env.task.scoring.PROTOCOLS`); None: the
+            policy's default (``"arrival"`` for the shortest-path expert, the released
+            protocol; ``"until_found"``, the env's own rule, for the others).
+    """
+
+    env_id: str
+    policy: str
+    perception: str
+    specs: tuple[MethodSpec, ...]
+    split: str
+    episodes: int
+    env_options: Mapping[str, Any] = field(default_factory=dict)
+    shared: bool | None = None
+    policy_kwargs: Mapping[str, Any] = field(default_factory=dict)
+    batch_size: int | None = None
+    protocol: str | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "specs", tuple(self.specs))
+        object.__setattr__(self, "env_options", dict(self.env_options or {}))
+        object.__setattr__(self, "policy_kwargs", dict(self.policy_kwargs or {}))
+        POLICIES.get(self.policy)
+        check_int("episodes", self.episodes, 1)
+        if self.batch_size is not None:
+            check_int("batch_size", self.batch_size, 1)
+        if not self.specs:
+            raise ValueError("an evaluation needs at least one method configuration")
+
+
+def plan_jobs(request: EvaluationRequest) -> list[EvalJob]:
+    """Split (configurations × episodes) into jobs of ``request.batch_size`` episodes (one job
+    per configuration if None).
 
     Raises:
         ValueError: an impossible request (episode count, a shared rollout for a policy
-            that depends on perception, a bad batch size).
+            that depends on perception, a protocol the policy cannot be scored by).
     """
-    policy_kwargs = dict(policy_kwargs or {})
+    policy, specs, episodes = request.policy, request.specs, request.episodes
+    policy_kwargs = dict(request.policy_kwargs)
     policy_type = POLICIES.get(policy)
-    env_options = {**policy_type.env_options(**policy_kwargs), **dict(env_options or {})}
+    env_options = {**policy_type.env_options(**policy_kwargs), **dict(request.env_options)}
     independent = policy_type.perception_independent
+    shared = request.shared
     if shared is None:
         shared = independent and len(specs) > 1
     if shared and not independent:
         raise ValueError(f"policy {policy!r} depends on perception; its methods cannot share a rollout")
-    available = len(load_split(split, env_options.get("dataset_dir")).episodes)
+    available = len(load_split(request.split, env_options.get("dataset_dir")).episodes)
     if not 1 <= episodes <= available:
         raise ValueError(f"episodes must be in [1, {available}] for this split, got {episodes}")
-    if not 0 <= first_episode < episodes:
-        raise ValueError(f"nothing to run: the first episode ({first_episode}) must be below episodes ({episodes})")
-    if batch_size is not None and batch_size < 1:
-        raise ValueError(f"batch_size must be >= 1, got {batch_size}")
-    protocol = default_protocol(policy) if protocol is None else protocol
+    protocol = default_protocol(policy) if request.protocol is None else request.protocol
     PROTOCOLS.get(protocol)
     if protocol == "arrival" and not policy_type.knows_arrival:
         raise ValueError(f"the 'arrival' protocol needs a policy that knows when it has arrived, not {policy!r}")
-    step = batch_size or episodes - first_episode
-    batches = [tuple(range(start, min(start + step, episodes))) for start in range(first_episode, episodes, step)]
+    step = request.batch_size or episodes
+    batches = [tuple(range(start, min(start + step, episodes))) for start in range(0, episodes, step)]
     groups = [tuple(specs)] if shared else [(spec,) for spec in specs]
     return [
-        EvalJob(env_id, policy, perception, group, shared, split, batch, env_options, policy_kwargs, protocol=protocol)
+        EvalJob(request.env_id, policy, request.perception, group, shared, request.split, batch, env_options, policy_kwargs,
+                protocol=protocol)
         for group in groups
         for batch in batches
     ]
@@ -261,52 +295,30 @@ JobRunner = Callable[[Sequence[EvalJob]], Sequence[dict[str, list[dict[str, Any]
 
 
 def evaluate_methods(
-    env_id: str,
-    policy: str,
-    perception: str,
-    specs: Sequence[MethodSpec],
-    split: str,
-    episodes: int,
-    env_options: dict[str, Any] | None = None,
-    shared: bool | None = None,
+    request: EvaluationRequest,
+    *,
     progress: bool = True,
     on_episode_end: Any = None,
-    policy_kwargs: dict[str, Any] | None = None,
     runner: JobRunner | None = None,
-    batch_size: int | None = None,
     video_dir: Path | None = None,
     video_episodes: int = 3,
-    protocol: str | None = None,
     previous: dict[str, list[dict[str, Any]]] | dict[str, dict[int, dict[str, Any]]] | None = None,
     on_records: RecordsCallback | None = None,
 ) -> tuple[list[dict[str, Any]], dict[str, list[dict[str, Any]]]]:
-    """Evaluate several method configurations of one perception model.
+    """Run an :class:`EvaluationRequest`: several method configurations of one perception model.
 
     A policy with ``perception_independent = True`` (the expert) drives all of them along
     one shared rollout per episode (:mod:`objnav_env.evaluation.shared`); any other policy
     gets one rollout per configuration, since its trajectory depends on the map.
 
     Args:
-        env_id: registered env ID (without the ``objnav_env:`` prefix).
-        policy: policy registry name.
-        perception: perception model name.
-        specs: the configurations (see ``PAPER_ROWS``).
-        split: episode split.
-        episodes: the first ``episodes`` episodes of the split.
-        env_options: further ``gymnasium.make`` options (e.g. ``task``).
-        shared: force (True) or forbid (False) the shared rollout; None decides by policy.
+        request: what to evaluate.
         progress: show progress bars.
         on_episode_end: local shared rollouts only: called as ``f(index, rows, env)`` after
             each episode.
-        policy_kwargs: further arguments of the policy (e.g. a PPO ``checkpoint``); a policy
-            with an ``env_options(**policy_kwargs)`` static method adds the env options it needs.
         runner: runs the jobs elsewhere (e.g. :func:`objnav_env.evaluation.distributed.ray_runner`); None
             runs them here, one after the other. Either way the results are the same.
-        batch_size: episodes per job (default: one job per configuration).
         video_dir: local separate rollouts: mp4s of the first ``video_episodes`` episodes.
-        protocol: the scoring protocol (:data:`~objnav_env.task.scoring.PROTOCOLS`); None: the
-            policy's default (``"arrival"`` for the shortest-path expert, the released protocol;
-            ``"until_found"``, the env's own rule, for the others).
         previous: the episodes an earlier run of the same evaluation finished, as
             ``{method key: records}`` of the split's first episodes (a results JSON's
             ``episodes``, see :func:`~objnav_env.evaluation.tables.read_records`) or
@@ -320,8 +332,9 @@ def evaluate_methods(
     Returns:
         (table rows, ``{method key: [episode record, ...]}``).
     """
+    split, env_options = request.split, request.env_options
     done = {key: dict(enumerate(value)) if isinstance(value, list) else dict(value) for key, value in (previous or {}).items()}
-    planned = plan_jobs(env_id, policy, perception, specs, split, episodes, env_options, shared, policy_kwargs, batch_size, protocol)
+    planned = plan_jobs(request)
     if done:
         _check_previous(done, planned, split, env_options)
     jobs = _still_to_run(planned, done)

@@ -3,7 +3,7 @@ import pytest
 from objnav_env.agents import POLICIES
 
 import objnav_env  # noqa: F401
-from objnav_env.evaluation import evaluate, evaluate_methods
+from objnav_env.evaluation import EvaluationRequest, evaluate, evaluate_methods
 from objnav_env.mapping.aggregators.methods import MethodSpec
 
 
@@ -22,7 +22,8 @@ def test_expert_with_ground_truth_reaches_98_percent_on_50_val_episodes():
 
 
 def _expert_arrival_sr(episodes: int) -> dict:
-    rows, _ = evaluate_methods("ObjNav-v0", "shortest_path", "gt", [MethodSpec("ground_truth")], "val", episodes, progress=False)
+    request = EvaluationRequest("ObjNav-v0", "shortest_path", "gt", [MethodSpec("ground_truth")], "val", episodes)
+    rows, _ = evaluate_methods(request, progress=False)
     assert rows[0]["protocol"] == "arrival"  # the expert's default: the released protocol
     return rows[0]
 

@@ -9,24 +9,24 @@ import sys
 import pytest
 
 import evaluate
-from objnav_env.evaluation import EvalJob, merge_results, plan_jobs
+from objnav_env.evaluation import EvalJob, EvaluationRequest, merge_results, plan_jobs
 from objnav_env.mapping.aggregators.methods import MethodSpec
 
 SPECS = [MethodSpec.parse("latest"), MethodSpec.parse("averaging")]
 
 
 def test_jobs_cover_every_configuration_and_episode_once():
-    jobs = plan_jobs("ObjNav-v0", "frontier", "noisy", SPECS, "val", 5, batch_size=2)
+    jobs = plan_jobs(EvaluationRequest("ObjNav-v0", "frontier", "noisy", SPECS, "val", 5, batch_size=2))
     assert [(job.specs[0].key, job.episodes) for job in jobs] == [
         ("latest", (0, 1)), ("latest", (2, 3)), ("latest", (4,)),
         ("averaging", (0, 1)), ("averaging", (2, 3)), ("averaging", (4,)),
     ]
-    shared = plan_jobs("ObjNav-v0", "shortest_path", "noisy", SPECS, "val", 3, batch_size=2)
+    shared = plan_jobs(EvaluationRequest("ObjNav-v0", "shortest_path", "noisy", SPECS, "val", 3, batch_size=2))
     assert [(len(job.specs), job.shared, job.episodes) for job in shared] == [(2, True, (0, 1)), (2, True, (2,))]
     with pytest.raises(ValueError, match="depends on perception"):
-        plan_jobs("ObjNav-v0", "frontier", "noisy", SPECS, "val", 3, shared=True)
+        plan_jobs(EvaluationRequest("ObjNav-v0", "frontier", "noisy", SPECS, "val", 3, shared=True))
     with pytest.raises(ValueError, match="batch_size"):
-        plan_jobs("ObjNav-v0", "frontier", "noisy", SPECS, "val", 3, batch_size=0)
+        EvaluationRequest("ObjNav-v0", "frontier", "noisy", SPECS, "val", 3, batch_size=0)
 
 
 def test_merge_puts_records_in_episode_order_whatever_order_jobs_finish_in():
@@ -84,11 +84,11 @@ def test_ray_run_writes_the_same_json_as_the_plain_run(local_ray, tmp_path, argu
 
 def test_ray_tasks_match_with_learned_perception_and_a_ppo_policy(local_ray):
     # Ray workers run torch with one thread; the nets must still give the same actions and maps.
-    from objnav_env.evaluation import evaluate_methods
+    from objnav_env.evaluation import EvaluationRequest, evaluate_methods
     from objnav_env.evaluation.distributed import ray_runner
 
     for policy, perception, method in (("frontier", "seg_rgbd", "weighted_averaging"), ("ppo", "seg_rgb", "latest")):
         common = ("ObjNav-v0", policy, perception, [MethodSpec.parse(method)], "val", 2, {"task": {"max_steps": 60}})
-        plain = evaluate_methods(*common, progress=False)
-        distributed = evaluate_methods(*common, progress=False, runner=ray_runner(progress=False), batch_size=1)
+        plain = evaluate_methods(EvaluationRequest(*common), progress=False)
+        distributed = evaluate_methods(EvaluationRequest(*common, batch_size=1), progress=False, runner=ray_runner(progress=False))
         assert json.dumps(plain) == json.dumps(distributed), (policy, perception)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from objnav_env.evaluation import evaluate_methods
+from objnav_env.evaluation import EvaluationRequest, evaluate_methods
 from objnav_env.evaluation.shared import evaluate_shared, shared_env
 from objnav_env.mapping.aggregators.methods import MethodSpec
 from objnav_env.mapping.pipeline import MethodMap
@@ -17,10 +17,11 @@ OPTIONS = {"task": {"max_steps": 80}}
 def test_shared_rollout_equals_separate_rollouts(protocol):
     perception = "noisy"
     shared_rows, shared = evaluate_methods(
-        "ObjNav-v0", "shortest_path", perception, METHODS, "val", 3, OPTIONS, progress=False, protocol=protocol
+        EvaluationRequest("ObjNav-v0", "shortest_path", perception, METHODS, "val", 3, OPTIONS, protocol=protocol), progress=False
     )
     separate_rows, separate = evaluate_methods(
-        "ObjNav-v0", "shortest_path", perception, METHODS, "val", 3, OPTIONS, shared=False, progress=False, protocol=protocol
+        EvaluationRequest("ObjNav-v0", "shortest_path", perception, METHODS, "val", 3, OPTIONS, shared=False, protocol=protocol),
+        progress=False,
     )
     assert {row["protocol"] for row in shared_rows} == {protocol}
     assert [r["method"] for r in shared_rows] == [s.key for s in METHODS]
@@ -69,16 +70,16 @@ def test_a_policy_that_depends_on_perception_cannot_share_a_rollout():
 
     try:
         with pytest.raises(ValueError, match="depends on perception"):
-            evaluate_methods("ObjNav-v0", "_test_random", "gt", METHODS[:2], "val", 1, shared=True, progress=False)
+            evaluate_methods(EvaluationRequest("ObjNav-v0", "_test_random", "gt", METHODS[:2], "val", 1, shared=True), progress=False)
     finally:
         POLICIES._factories.pop("_test_random")
 
 
 def test_the_arrival_protocol_needs_a_policy_that_arrives():
     with pytest.raises(ValueError, match="arrived"):
-        evaluate_methods("ObjNav-v0", "frontier", "gt", METHODS[:1], "val", 1, protocol="arrival", progress=False)
+        evaluate_methods(EvaluationRequest("ObjNav-v0", "frontier", "gt", METHODS[:1], "val", 1, protocol="arrival"), progress=False)
     with pytest.raises(ValueError, match="unknown scoring protocol"):
-        evaluate_methods("ObjNav-v0", "shortest_path", "gt", METHODS[:1], "val", 1, protocol="whenever", progress=False)
+        evaluate_methods(EvaluationRequest("ObjNav-v0", "shortest_path", "gt", METHODS[:1], "val", 1, protocol="whenever"), progress=False)
 
 
 def test_the_arrival_protocol_ends_at_arrival_and_keeps_false_decisions_on_the_record():
@@ -86,7 +87,7 @@ def test_the_arrival_protocol_ends_at_arrival_and_keeps_false_decisions_on_the_r
     step for all), a false decision on the way fails it, and ``latest`` on noisy labels raises
     false decisions where ``ground_truth`` raises none."""
     specs = [MethodSpec("ground_truth"), MethodSpec("latest")]
-    rows, records = evaluate_methods("ObjNav-v0", "shortest_path", "noisy", specs, "val", 4, OPTIONS, progress=False)
+    rows, records = evaluate_methods(EvaluationRequest("ObjNav-v0", "shortest_path", "noisy", specs, "val", 4, OPTIONS), progress=False)
     for truth, latest in zip(records["ground_truth"], records["latest"]):
         assert truth["steps"] == latest["steps"] or truth["steps"] == OPTIONS["task"]["max_steps"]
     by_method = {row["method"]: row for row in rows}
