@@ -28,6 +28,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -45,6 +47,7 @@ from objnav_env.agents.ppo.policy import (
     required_env_options,
 )
 from objnav_env.agents.ppo.settings import PPOSettings
+from objnav_env.core.shards import EpisodeShards
 from objnav_env.evaluation.rollout import rollout
 from objnav_env.mapping.egomaps import EgoMapConfig
 from objnav_env.pipelines.train_ppo import make_model, make_vec_env
@@ -62,7 +65,7 @@ def _episode_range(text: str, total: int) -> list[int]:
     return indices
 
 
-class DaggerPolicy:
+class DaggerPolicy(Policy):
     """Acts like the teacher, or (DAgger) with probability ``1 - beta`` like the student;
     the teacher labels every state either way (:attr:`label`: the last label).
 
@@ -102,6 +105,11 @@ def collect(
 ) -> dict[str, Any]:
     """Roll out teacher (or DAgger) episodes on the training split and save the samples.
 
+    Each finished episode is kept in ``<out>.parts/`` as it ends
+    (:class:`~objnav_env.core.shards.EpisodeShards`), so the same command after a kill
+    collects only the episodes it lacks; every episode draws from its own seed, so the output
+    equals an uninterrupted run's. The folder is removed once ``out`` is written.
+
     Args:
         env_overrides: ``gymnasium.make`` options replacing the settings' (perception,
             aggregator, tuning) while collecting.
@@ -110,31 +118,44 @@ def collect(
     kwargs["task"] = {**kwargs.get("task", {}), "max_steps": max_steps}
     env = gym.make(f"objnav_env:{settings.env_id}", split="train", **kwargs)
     model = load_ppo(student, device="cpu") if student is not None else None
-    policy = DaggerPolicy(POLICIES.build(teacher, env=env), model, beta, np.random.default_rng(seed))
-    buffers: dict[str, list[np.ndarray]] = {k: [] for k in ("local", "global", "task", "action", "return", "episode")}
-    gamma = settings.gamma
-    successes = []
-    for index in tqdm(_episode_range(episodes, len(env.unwrapped.episodes.episodes)), desc="imitation data", disable=not progress):
+    teacher_policy = POLICIES.build(teacher, env=env)
+    identity = {"env": kwargs, "student": str(student) if student else None, "beta": beta, "seed": seed, "teacher": teacher,
+                "gamma": settings.gamma, "episodes": episodes}
+    shards = EpisodeShards(out.with_name(out.name + ".parts"), identity)
+    keys = ("local", "global", "task", "action", "return", "episode", "success")
+    indices = _episode_range(episodes, len(env.unwrapped.episodes.episodes))
+    for index in tqdm(indices, desc="imitation data", disable=not progress):
+        if shards.has(index):
+            continue
+        # One generator per episode: a resumed collection draws what an uninterrupted one does.
+        policy = DaggerPolicy(teacher_policy, model, beta, np.random.default_rng([seed, index]))
+        episode: dict[str, list] = {k: [] for k in keys}
         rewards = []
         for step in rollout(env, policy, index, seed=seed * 100_003 + index):
             if step.index == 0:
                 continue
             for key in ("local", "global", "task"):
-                buffers[key].append(step.previous_observation[key])
-            buffers["action"].append(np.asarray(policy.label, dtype=np.float32))
-            buffers["episode"].append(np.int32(index))
+                episode[key].append(step.previous_observation[key])
+            episode["action"].append(np.asarray(policy.label, dtype=np.float32))
+            episode["episode"].append(np.int32(index))
             rewards.append(step.reward)
-        successes.append(step.info["metrics"]["success"])
         returns = np.zeros(len(rewards), dtype=np.float32)
         running = 0.0
         for t in reversed(range(len(rewards))):
-            running = rewards[t] + gamma * running
+            running = rewards[t] + settings.gamma * running
             returns[t] = running
-        buffers["return"].extend(returns)
+        arrays = {k: np.stack(episode[k]) for k in ("local", "global", "task", "action", "episode")}
+        shards.save(index, {**arrays, "return": returns, "success": np.float64(step.info["metrics"]["success"])})
     env.close()
-    arrays = {k: np.stack(v) for k, v in buffers.items()}
+    parts = [shards.load(index) for index in indices]
+    successes = [float(part["success"]) for part in parts]
+    buffers = {k: [part[k] for part in parts] for k in ("local", "global", "task", "action", "return", "episode")}
+    arrays = {k: np.concatenate(v) for k, v in buffers.items()}
     out.parent.mkdir(parents=True, exist_ok=True)
-    np.savez_compressed(out, **arrays)
+    partial = out.with_name(f".{out.stem}.partial.npz")
+    np.savez_compressed(partial, **arrays)
+    os.replace(partial, out)
+    shutil.rmtree(shards.folder)
     summary = {"samples": len(arrays["action"]), "episodes": len(successes), "success_rate": float(np.mean(successes))}
     labels = {"student": str(student) if student else None, "beta": beta, "teacher": teacher, "env_overrides": env_overrides or {}}
     out.with_suffix(".json").write_text(json.dumps({**summary, **labels}))
