@@ -38,10 +38,10 @@ tables: setup
 	.venv/bin/python evaluate.py --policy shortest_path --perception seg_rgbd --aggregators all --split val \
 	  --episodes 300 --sp-until-found --out results/shortest_path_seg_rgbd_until_found.json --no-progress
 
-# Re-fit Stubborn's classifiers and re-tune every method (writes objnav_env/mapping/aggregators/tuned/).
+# Re-fit Stubborn's classifiers and re-tune every method (replaces objnav_env/mapping/aggregators/tuned/).
 tune: setup
-	for m in $(PROB_MODELS); do .venv/bin/python -m objnav_env.pipelines.fit_stubborn --perception $$m || exit 1; done
-	for m in $(PROB_MODELS) detector detector_indomain; do .venv/bin/python -m objnav_env.pipelines.tune_methods --perception $$m || exit 1; done
+	for m in $(PROB_MODELS); do .venv/bin/python -m objnav_env.pipelines.fit_stubborn --perception $$m --update-shipped || exit 1; done
+	for m in $(PROB_MODELS) detector detector_indomain; do .venv/bin/python -m objnav_env.pipelines.tune_methods --perception $$m --update-shipped || exit 1; done
 
 # The uncertainty-aware search's RL tables (seg_rgbd; every searching policy, both tuning
 # profiles) as Ray tasks; N episodes per row (default 200). See scripts/rl_tables.sh.

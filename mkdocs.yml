@@ -7,6 +7,7 @@ theme:
 
 nav:
   - Overview: index.md
+  - Design and architecture: design.md
   - Install and quick start: install.md
   - Using the env: env.md
   - Perception: perception.md

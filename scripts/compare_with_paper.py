@@ -2,6 +2,9 @@
 
 Example:
     python scripts/compare_with_paper.py results/shortest_path_seg_rgbd.json --model emsanet
+
+The paper's numbers ship with the package (:mod:`objnav_env.evaluation.paper`); ``--paper``
+reads another file in the same format.
 """
 
 from __future__ import annotations
@@ -26,7 +29,8 @@ def paper_rows(paper: dict, table: str, model: str) -> dict[tuple[str, bool, boo
     """The paper's rows of ``table`` ("shortest_path" or "rl_policy") for ``model``, keyed like
     :func:`paper_key`."""
     columns = paper["columns"]
-    return {(r[0], bool(r[1]), bool(r[2])): dict(zip(columns, r)) for r in paper[table].get(model, [])}
+    rows = paper.get(table, {}).get(model, [])
+    return {(r[0], bool(r[1]), bool(r[2])): dict(zip(columns, r)) for r in rows}
 
 
 def paper_key(row: dict) -> tuple[str, bool, bool] | None:
@@ -40,14 +44,19 @@ def paper_key(row: dict) -> tuple[str, bool, bool] | None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("results", type=Path, help="evaluate.py --out JSON")
-    parser.add_argument("--paper", type=Path, default=Path(__file__).resolve().parents[2] / "shared/paper/results.json")
+    parser.add_argument(
+        "--paper", type=Path, help="the paper's results (default: the shipped paper_results.json)"
+    )
     parser.add_argument("--model", help="paper model (default: the counterpart of our perception model)")
     parser.add_argument("--table", default="shortest_path", choices=("shortest_path", "rl_policy"))
     args = parser.parse_args()
+    # Imported here: objnav_env.evaluation loads the env stack (seconds); --help needs none of it.
+    from objnav_env.evaluation.paper import load_paper_results
+
     rows = json.loads(args.results.read_text())["rows"]
     ours = next(r["perception"] for r in rows if r["perception"] != "gt")
     model = args.model or COUNTERPARTS.get(ours)
-    theirs = paper_rows(json.loads(args.paper.read_text()), args.table, model)
+    theirs = paper_rows(load_paper_results(args.paper), args.table, model)
     metrics = ("SR", "FPR", "FNR", "FP", "FN", "SPL")
     print(f"| method | cal. | unc. found | {' | '.join(metrics)} | paper ({model}) SR | FPR | FNR | #FP | #FN |")
     print("|---|---|---|" + "---|" * (len(metrics) + 5))

@@ -12,6 +12,7 @@ Usage::
 
 from __future__ import annotations
 
+import argparse
 import os
 import shutil
 import subprocess
@@ -39,10 +40,20 @@ def run(staged: Path, capture: bool = False) -> subprocess.CompletedProcess:
     return subprocess.run(command, cwd=staged, env=env, capture_output=capture, text=True)
 
 
+def parse_arguments(argv: list[str] | None = None) -> argparse.Namespace:
+    """The command line: no options besides ``--help``."""
+    parser = argparse.ArgumentParser(
+        description="Check the import contracts of pyproject.toml on the layout a wheel installs.",
+        epilog="Exit status 0 when every contract is kept.",
+    )
+    return parser.parse_args(argv)
+
+
 def main(capture: bool = False) -> subprocess.CompletedProcess:
     with tempfile.TemporaryDirectory() as tmp:
         return run(stage(Path(tmp)), capture)
 
 
 if __name__ == "__main__":
+    parse_arguments()
     raise SystemExit(main().returncode)

@@ -15,7 +15,6 @@ from pathlib import Path
 
 from compare_with_paper import COUNTERPARTS, paper_key, paper_rows  # this folder is on sys.path when run as a script
 
-PAPER = Path(__file__).resolve().parents[2] / "shared/paper/results.json"
 #: Agents whose ground-truth and latest rows are another's: the verifying explorers act exactly
 #: like the plain one when there are no candidates (ground truth, latest; a test checks it for
 #: ``frontier_verify``, and ``frontier_found`` with an accept-all model is ``frontier_verify``).
@@ -26,12 +25,17 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("results", nargs="+", type=Path)
     parser.add_argument("--model", help="the paper's model beside every row (default: each perception model's counterpart)")
-    parser.add_argument("--paper", type=Path, default=PAPER)
+    parser.add_argument(
+        "--paper", type=Path, help="the paper's results (default: the shipped paper_results.json)"
+    )
     parser.add_argument("--figure", type=Path, help="also draw every method's SR per policy (with the paper's PPO SR as markers) to this PNG")
     parser.add_argument("--perception", default="seg_rgbd", help="the perception model of --figure (default seg_rgbd)")
     args = parser.parse_args()
+    # Imported here: objnav_env.evaluation loads the env stack (seconds); --help needs none of it.
+    from objnav_env.evaluation.paper import load_paper_results
+
     rows = [row for path in args.results for row in json.loads(path.read_text())["rows"]]
-    paper = json.loads(args.paper.read_text()) if args.paper.is_file() else None
+    paper = load_paper_results(args.paper)
     if args.figure:
         draw_figure(rows, args.figure, args.perception, paper, args.model)
     agent = lambda r: (r["policy"], r.get("checkpoint", ""))  # noqa: E731

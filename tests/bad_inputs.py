@@ -7,6 +7,7 @@ the length of the case table a parametrized test runs, so each case is a test th
 
 from __future__ import annotations
 
+import argparse
 import importlib.util
 import sys
 from pathlib import Path
@@ -25,7 +26,8 @@ ROWS: tuple[tuple[str, str, tuple[str, ...], str], ...] = (
     ("Habitat ObjectNav-v1 files (import)", "scene/test_habitat.py", ("BAD",),
      "`SceneError` naming the file (split or content file) and the field"),
     ("Env options at `gymnasium.make`", "envs/test_config_errors.py", ("BAD_CONFIGS",),
-     "`ValueError` that lists what is allowed"),
+     "`ValueError` that lists what is allowed; a wrong type or value at any depth of the nested options "
+     "names the option, what it expects and what it got (`objnav_env.core.validation`)"),
     ("Actions (continuous and discrete)", "envs/test_actions.py", ("CASES",),
      "`ValueError`, state untouched, the rollout goes on as if the call never happened"),
     ("Model weights, calibration, tuned parameters, classifiers, PPO checkpoints", "test_artifacts.py",
@@ -64,5 +66,15 @@ def report() -> str:
     return "\n".join(lines)
 
 
-if __name__ == "__main__":
+def main(argv: list[str] | None = None) -> None:
+    """Print the table (``--help`` says what it is and where it goes)."""
+    parser = argparse.ArgumentParser(
+        description="Print the bad-input table of docs/reliability.md (the case counts of the test suite).",
+        epilog="tests/test_bad_inputs.py fails when the page's copy differs from this output.",
+    )
+    parser.parse_args(argv)
     print(report())
+
+
+if __name__ == "__main__":
+    main()

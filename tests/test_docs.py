@@ -27,7 +27,6 @@ WILDCARDS = ("*", "{", "<")
 OUTPUT_PREFIXES = ("runs/", "data/", "results/", "/tmp", "~")
 # Paths the text names that are not in this repository, each with the reason.
 NOT_IN_REPO = {
-    "../shared/DESIGN.md": "the project's design notes, beside the repository",
     "sem_objnav/obj_nav/env.py": "the paper's released code, another repository",
     "checkpoints/step_N.zip": "train.py writes it under --out",
     "latest.zip": "train.py writes it under --out",

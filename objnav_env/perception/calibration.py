@@ -19,7 +19,7 @@ from scipy.optimize import minimize_scalar
 #: Rows processed at a time by the (N, C) functions, so millions of pixels fit in memory.
 CHUNK_ROWS = 1 << 18
 
-REGENERATE = "python -m objnav_env.pipelines.calibrate_perception --model {model}"
+REGENERATE = "python -m objnav_env.pipelines.calibrate_perception --model {model} --update-shipped"
 
 
 def softmax(logits: np.ndarray, temperature: float = 1.0, axis: int = 0) -> np.ndarray:

@@ -32,7 +32,7 @@ WEIGHTS_DIR = Path(__file__).parent / "weights"
 def _regenerate_hint(name: str) -> str:
     return (
         f"regenerate with `python -m objnav_env.pipelines.render_frames` then "
-        f"`python -m objnav_env.pipelines.train_perception --model {name}`"
+        f"`python -m objnav_env.pipelines.train_perception --model {name} --update-shipped`"
     )
 
 
@@ -74,7 +74,8 @@ def load_temperature(name: str, folder: Path = WEIGHTS_DIR) -> float:
     if not path.exists():
         raise FileNotFoundError(
             f"{path}: model {name!r} has not been calibrated; fit its temperature with "
-            f"`python -m objnav_env.pipelines.calibrate_perception --model {name}`, or use calibrated=False (T = 1)"
+            f"`python -m objnav_env.pipelines.calibrate_perception --model {name} "
+            "--update-shipped`, or use calibrated=False (T = 1)"
         )
     return Calibration.from_json(path).temperature
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import ast
 from pathlib import Path
 
@@ -21,7 +22,13 @@ def commands() -> dict[str, str]:
     return found
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    """Print every command with its summary."""
+    parser = argparse.ArgumentParser(
+        prog="python -m objnav_env.pipelines",
+        description="List the offline commands and what each does.",
+    )
+    parser.parse_args(argv)
     print("Offline commands (python -m objnav_env.pipelines.<name> --help):\n")
     for name, summary in commands().items():
         print(f"  {name:22s} {summary}")

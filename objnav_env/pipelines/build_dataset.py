@@ -209,7 +209,10 @@ def build_dataset(out: Path, config: BuildConfig, workers: int = 2, seed_base: d
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=Path("scenes"), help="dataset folder (default: scenes)")
+    # No default: `--out scenes` replaces the shipped dataset, which no command does unasked.
+    parser.add_argument(
+        "--out", type=Path, required=True, help="dataset folder (`scenes` is the shipped one)"
+    )
     for split, scenes, episodes in (("train", 60, 1200), ("val", 15, 300), ("test", 15, 300)):
         parser.add_argument(f"--{split}-scenes", type=int, default=scenes, help=f"apartments in {split} (default {scenes})")
         parser.add_argument(f"--{split}-episodes", type=int, default=episodes, help=f"episodes in {split} (default {episodes})")

@@ -5,9 +5,13 @@ Example:
 
 The temperature is fitted (NLL) on the calibration frames (apartments no policy uses);
 ECE / uECE before and after scaling, per-class IoU and target precision / recall are
-measured on the test frames (val scenes). Writes the temperature next to the weights
-(``weights/<model>.calibration.json``), the report JSON, and a reliability diagram PNG
-beside the report (the paper's Fig. 3).
+measured on the test frames (val scenes). Writes the report JSON with a reliability diagram
+PNG beside it (the paper's Fig. 3), and the temperature (``<model>.calibration.json``) and the
+model card (``<model>.md``) to ``--out`` (default: the report's folder). ``--update-shipped``
+writes those two beside the weights instead (``--weights``, the shipped ``weights/`` by
+default), which is how the shipped files are made:
+
+    python -m objnav_env.pipelines.calibrate_perception --model seg_rgbd --update-shipped
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ from objnav_env.perception.calibration import (
 )
 from objnav_env.perception.learned import WEIGHTS_DIR, LearnedSegmentation
 from objnav_env.perception.networks import MODELS
+from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
 from objnav_env.pipelines.render_frames import FrameSet
 
 #: Labelled pixels sampled per frame for the calibration statistics.
@@ -63,8 +68,24 @@ def sampled_logits(
     return np.concatenate(logits).astype(np.float32), class_labels, np.concatenate(predictions)
 
 
-def calibrate(model_name: str, frames_dir: Path, report_path: Path, weights: Path = WEIGHTS_DIR, seed: int = 0) -> dict:
-    """Fit, measure and write everything; returns the report."""
+def calibrate(
+    model_name: str,
+    frames_dir: Path,
+    report_path: Path,
+    weights: Path = WEIGHTS_DIR,
+    seed: int = 0,
+    out: Path | None = None,
+) -> dict:
+    """Fit, measure and write everything; returns the report.
+
+    Args:
+        model_name: the model to calibrate, read from ``weights``.
+        frames_dir: folder with ``calib.npz`` and ``test.npz`` (``render_frames``).
+        report_path: the report JSON; the reliability diagram goes beside it.
+        weights: folder of the model's weights.
+        seed: seed of the pixel sampling.
+        out: folder of ``<model>.calibration.json`` (default: ``weights``).
+    """
     model = LearnedSegmentation(model_name, folder=weights)  # raw logits: the fit needs no record
     rng = np.random.default_rng(seed)
     calib_logits, calib_labels, _ = sampled_logits(model, FrameSet.load(frames_dir / "calib.npz"), rng)
@@ -80,7 +101,8 @@ def calibrate(model_name: str, frames_dir: Path, report_path: Path, weights: Pat
         uece_after=uece(test_logits, test_labels, temperature),
         pixels=int(len(calib_labels)),
     )
-    calibration.to_json(weights / f"{model_name}.calibration.json")
+    (out or weights).mkdir(parents=True, exist_ok=True)
+    calibration.to_json((out or weights) / f"{model_name}.calibration.json")
     valid = test.depth > 0
     iou = per_class_iou(np.where(valid, predictions, 0), np.where(valid, test.semantic, 0), len(CATEGORIES))
     targets = {}
@@ -159,8 +181,14 @@ def _diagram(logits: np.ndarray, labels: np.ndarray, temperature: float, name: s
     plot_reliability(bins[0], bins[1], f"{name}: T = {temperature:.2f}", path)
 
 
-def write_model_card(report: dict, weights: Path = WEIGHTS_DIR, frames_dir: Path = Path("data/frames")) -> Path:
-    """Write ``weights/<model>.md`` from the training record and the calibration report."""
+def write_model_card(
+    report: dict,
+    weights: Path = WEIGHTS_DIR,
+    frames_dir: Path = Path("data/frames"),
+    out: Path | None = None,
+) -> Path:
+    """Write ``<model>.md`` to ``out`` (default: ``weights``) from the training record in
+    ``weights`` and the calibration report; returns its path."""
     name = report["model"]
     record = json.loads((weights / f"{name}.train.json").read_text())
     config = record["config"]
@@ -212,7 +240,8 @@ def write_model_card(report: dict, weights: Path = WEIGHTS_DIR, frames_dir: Path
         "Learning curve (epoch, mean loss, monitored test mIoU): "
         + "; ".join(f"{e['epoch']}: {e['loss']}, {e['test_miou']}" for e in record["epochs"]),
     ]
-    path = weights / f"{name}.md"
+    path = (out or weights) / f"{name}.md"
+    path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
     return path
 
@@ -248,14 +277,27 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--model", required=True, help="shipped model name, e.g. seg_rgbd")
     parser.add_argument("--frames", type=Path, default=Path("data/frames"))
     parser.add_argument("--report", type=Path, default=None, help="report JSON (default results/calibration_<model>.json)")
-    parser.add_argument("--weights", type=Path, default=WEIGHTS_DIR)
+    parser.add_argument(
+        "--weights", type=Path, default=WEIGHTS_DIR,
+        help="folder of the weights (default: the shipped one)",
+    )
+    parser.add_argument(
+        "--out", type=Path,
+        help="folder of <model>.calibration.json and the model card <model>.md "
+        "(default: the report's folder)",
+    )
+    add_update_shipped(parser, "<model>.calibration.json and <model>.md beside --weights")
     args = parser.parse_args(argv)
-    report_path = args.report or Path("results") / f"calibration_{args.model}.json"
-    report = calibrate(args.model, args.frames, report_path, args.weights)
-    card = write_model_card(report, args.weights, args.frames)
+    report_path = args.report or RESULTS_DIR / f"calibration_{args.model}.json"
+    out = output_path(
+        parser, args.out, args.update_shipped, shipped=args.weights, default=report_path.parent
+    )
+    report = calibrate(args.model, args.frames, report_path, args.weights, out=out)
+    card = write_model_card(report, args.weights, args.frames, out=out)
     print(format_report(report))
     print(f"model card: {card}")
-    print(f"wrote {report_path} and {report_path.with_suffix('.png')}")
+    calibration = out / f"{args.model}.calibration.json"
+    print(f"wrote {report_path}, {report_path.with_suffix('.png')} and {calibration}")
 
 
 if __name__ == "__main__":

@@ -4,13 +4,15 @@ The shortest-path expert drives 64 training episodes (spread over the training s
 at every step each cell shown as the target within the found radius of the agent is a
 sample: its four evidence features (see :mod:`objnav_env.mapping.aggregators.stubborn`)
 and whether it lies inside a GT box of a target instance. One Gaussian naive Bayes model
-per target category is fitted and written to ``tuned/stubborn_<perception>.json``.
+per target category is fitted and written to ``results/tuned/stubborn_<perception>.json``
+(``--out`` elsewhere; ``--update-shipped`` replaces the shipped
+``tuned/stubborn_<perception>.json``).
 Collection in an episode ends when the expert arrives at its view point (the released
 protocol's trajectory; ``--until-found``: two full look-arounds after ground truth would have
 decided), or at the step limit.
 
 Example:
-    python -m objnav_env.pipelines.fit_stubborn --perception seg_rgbd
+    python -m objnav_env.pipelines.fit_stubborn --perception seg_rgbd --update-shipped
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from objnav_env.mapping.aggregators import AGGREGATORS
 from objnav_env.mapping.aggregators.stubborn import FEATURES, GaussianNaiveBayes
 from objnav_env.mapping.aggregators.tuned import TUNED_DIR
 from objnav_env.mapping.pipeline import MethodMap
+from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
 
 #: Steps to keep collecting after ground truth would have decided (two 30-degree look-arounds).
 EXTRA_STEPS = 24
@@ -97,13 +100,21 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--perception", required=True, help="perception model (needs probabilities)")
     parser.add_argument("--episodes", type=int, default=64, help="training episodes to collect on (default 64)")
-    parser.add_argument("--out", type=Path, help="output file (default: the shipped tuned/stubborn_<perception>.json)")
+    parser.add_argument(
+        "--out", type=Path,
+        help=f"output file (default {RESULTS_DIR}/tuned/stubborn_<perception>.json)",
+    )
+    add_update_shipped(parser, "tuned/stubborn_<perception>.json")
     parser.add_argument(
         "--until-found", action="store_true",
         help="collect until 24 steps after ground truth's found decision (the old protocol) instead of until arrival",
     )
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
+    name = f"stubborn_{args.perception}.json"
+    default = RESULTS_DIR / "tuned" / name
+    shipped = TUNED_DIR / name
+    out = output_path(parser, args.out, args.update_shipped, shipped=shipped, default=default)
     start = time.time()
     protocol = "until_found" if args.until_found else "arrival"
     data = collect(args.perception, args.episodes, not args.no_progress, protocol)
@@ -115,7 +126,6 @@ def main(argv: list[str] | None = None) -> None:
     missing = sorted(set(TARGET_CATEGORIES) - set(models))
     if missing:
         print(f"warning: no classifier for {missing} (not enough samples of both kinds)", file=sys.stderr)
-    out = args.out or TUNED_DIR / f"stubborn_{args.perception}.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(
         json.dumps(

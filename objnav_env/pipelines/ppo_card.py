@@ -1,12 +1,19 @@
 """Ship a trained run as a named checkpoint with its training card.
 
-Copies ``RUN/<which>.zip`` to ``agents/ppo/checkpoints/<name>.zip`` with the run's settings
-(``<name>.json``), draws the learning curve (``<name>_curve.png``: PPO's validation curve from
-``RUN/curve.json``, else the imitation's losses from ``RUN/<which>.losses.json``) and writes the card
-(``<name>.md``): recipe, steps, wall time, machine, final val metrics.
+Copies ``RUN/<which>.zip`` to ``OUT/<name>.zip`` with the run's settings (``<name>.json``), draws
+the learning curve (``<name>_curve.png``: PPO's validation curve from ``RUN/curve.json``, else the
+imitation's losses from ``RUN/<which>.losses.json``) and writes the card (``<name>.md``): recipe,
+steps, wall time, machine, final val metrics. ``OUT`` is ``--out`` (default ``RUN/card``);
+``--update-shipped`` ships into ``agents/ppo/checkpoints/`` instead.
+
+The recipe and cost sections come from ``--history``, a JSON written by hand for the run
+(``{"stages": [text, ...], "cost": {what: how long}}``; ``curve_title`` and ``trained_with``
+are optional): no command writes it, since it tells the story of the whole recipe. The shipped
+checkpoints keep theirs beside them (``agents/ppo/checkpoints/<name>.history.json``).
 
 Example:
-    python -m objnav_env.pipelines.ppo_card runs/ppo/gt --name ppo_gt --history runs/ppo/history.json
+    python -m objnav_env.pipelines.ppo_card runs/ppo/hint --name ppo_gt \
+        --history agents/ppo/checkpoints/ppo_gt.history.json --update-shipped
 """
 
 from __future__ import annotations
@@ -20,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from objnav_env.agents.ppo.policy import CHECKPOINT_DIR
+from objnav_env.pipelines._outputs import add_update_shipped, output_path
 
 
 def plot_curve(curve: list[dict[str, Any]], path: Path, title: str) -> None:
@@ -69,17 +77,39 @@ def machine() -> str:
     return f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, {platform.system()} (no GPU)"
 
 
-def write_card(run: Path, name: str, which: str, history: dict[str, Any], final: dict[str, Any] | None) -> Path:
-    CHECKPOINT_DIR.mkdir(parents=True, exist_ok=True)
-    shutil.copy(run / f"{which}.zip", CHECKPOINT_DIR / f"{name}.zip")
-    shutil.copy(run / "settings.json", CHECKPOINT_DIR / f"{name}.json")
+def write_card(
+    run: Path,
+    name: str,
+    which: str,
+    history: dict[str, Any],
+    final: dict[str, Any] | None,
+    folder: Path | None = None,
+) -> Path:
+    """Ship ``run``'s checkpoint ``which`` as ``name`` into ``folder`` with its card.
+
+    Args:
+        run: a ``train.py --out`` folder (``settings.json``, ``<which>.zip``).
+        name: the checkpoint's name.
+        which: the run's checkpoint to ship (``best``, ``latest``, ``bc0``, ...).
+        history: the recipe text (``stages``, ``cost``; optional ``curve_title``, ``trained_with``).
+        final: the final evaluation's row (with ``rows`` and ``command``), or None.
+        folder: where to write (default: the shipped ``agents/ppo/checkpoints/``).
+
+    Returns:
+        The card's path.
+    """
+    folder = CHECKPOINT_DIR if folder is None else folder
+    folder.mkdir(parents=True, exist_ok=True)
+    shutil.copy(run / f"{which}.zip", folder / f"{name}.zip")
+    shutil.copy(run / "settings.json", folder / f"{name}.json")
     curve = json.loads((run / "curve.json").read_text()) if (run / "curve.json").is_file() else []
     if curve:
-        plot_curve(curve, CHECKPOINT_DIR / f"{name}_curve.png", history.get("curve_title", f"{name}: PPO fine-tuning on ground truth"))
+        title = history.get("curve_title", f"{name}: PPO fine-tuning on ground truth")
+        plot_curve(curve, folder / f"{name}_curve.png", title)
     losses_path = run / f"{which}.losses.json"
     losses = json.loads(losses_path.read_text()) if losses_path.is_file() and not curve else None
     if losses:
-        plot_imitation_curve(losses, CHECKPOINT_DIR / f"{name}_curve.png", history.get("curve_title", name))
+        plot_imitation_curve(losses, folder / f"{name}_curve.png", history.get("curve_title", name))
     settings = json.loads((run / "settings.json").read_text())
     ego_maps = settings.get("env_options", {}).get("ego_maps", {})
     hint = bool(ego_maps.get("frontier_hint"))
@@ -116,7 +146,7 @@ def write_card(run: Path, name: str, which: str, history: dict[str, Any], final:
             lines.append("| " + " | ".join([row.get("perception", ""), row.get("method", ""), str(row["episodes"]), *values]) + " |")
         if final.get("command"):
             lines.append(f"\nCommand: `{final['command']}`")
-    card = CHECKPOINT_DIR / f"{name}.md"
+    card = folder / f"{name}.md"
     card.write_text("\n".join(lines) + "\n")
     return card
 
@@ -126,11 +156,23 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("run", type=Path, help="train.py --out folder")
     parser.add_argument("--name", required=True, help="checkpoint name")
     parser.add_argument("--which", default="best", help="the run's checkpoint to ship: best, latest or an imitation output such as bc0")
-    parser.add_argument("--history", type=Path, help="JSON with 'stages' (list of text) and 'cost' (dict)")
+    parser.add_argument(
+        "--history", type=Path,
+        help="hand-written JSON with 'stages' (list of text) and 'cost' (dict), "
+        "e.g. agents/ppo/checkpoints/ppo_gt.history.json",
+    )
     parser.add_argument("--final", type=Path, help="evaluate.py --out JSON of the final evaluation")
+    parser.add_argument("--out", type=Path, help="folder to write to (default RUN/card)")
+    add_update_shipped(parser, "checkpoint and card in agents/ppo/checkpoints/")
     args = parser.parse_args(argv)
+    folder = output_path(
+        parser, args.out, args.update_shipped, shipped=CHECKPOINT_DIR, default=args.run / "card"
+    )
     if not (args.run / f"{args.which}.zip").is_file():
         parser.error(f"no checkpoint {args.run / f'{args.which}.zip'} (--which names a .zip in the run folder)")
+    for flag, path in (("--history", args.history), ("--final", args.final)):
+        if path is not None and not path.is_file():
+            parser.error(f"{flag}: no file {path}")
     history = json.loads(args.history.read_text()) if args.history else {}
     final = None
     if args.final:
@@ -138,7 +180,7 @@ def main(argv: list[str] | None = None) -> None:
         final = {**data["rows"][0], "command": data.get("command", "")}
         if len(data["rows"]) > 1:
             final["rows"] = data["rows"]
-    print(f"wrote {write_card(args.run, args.name, args.which, history, final)}")
+    print(f"wrote {write_card(args.run, args.name, args.which, history, final, folder)}")
 
 
 if __name__ == "__main__":

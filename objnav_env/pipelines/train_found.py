@@ -9,17 +9,20 @@ cluster within the found radius of the agent becomes a row: its features (what a
 decision there could read) and its label, whether it lies on a target instance (a GT box,
 the paper's #FP definition). A logistic regression is fitted on the first 80 % of the
 episodes and its precision and recall reported on the rest; the model written is refitted
-on all of them.
+on all of them. It goes to ``results/found/`` (``--out`` elsewhere); ``--update-shipped`` replaces
+the shipped model in ``agents/found/``.
 
 Example:
     python -m objnav_env.pipelines.train_found --perception seg_rgbd --aggregator weighted_averaging \\
-        --tuning search --episodes 300 --workers 2
+        --tuning search --episodes 300 --workers 2 --update-shipped
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
+import shutil
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -43,9 +46,11 @@ from objnav_env.agents.found_decision import (
 )
 from objnav_env.agents.frontier_explorer import FrontierExplorer
 from objnav_env.evaluation.jobs import method_env_kwargs
+from objnav_env.core.shards import EpisodeShards
 from objnav_env.evaluation.rollout import rollout
 from objnav_env.mapping.aggregators.methods import MethodSpec
 from objnav_env.mapping.verifying_planner import VerifyingPlanner
+from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
 
 
 def cluster_rows(env: gym.Env) -> tuple[np.ndarray, np.ndarray]:
@@ -77,24 +82,33 @@ def collector_policy(env: gym.Env, collector: str):
     return FrontierExplorer(env, LearnedFoundPlanner(VerifyingPlanner(), reject_all), with_belief=True)
 
 
-def collect(job: tuple[dict, list[int], str]) -> dict[str, np.ndarray]:
-    """Rows of the given training episodes (one worker's share)."""
-    env_kwargs, episodes, collector = job
+def collect(job: tuple[dict, list[int], str, Path]) -> None:
+    """Collect the rows of the given training episodes (one worker's share) into the shard
+    folder, one shard per episode as it ends; episodes already there are skipped."""
+    env_kwargs, episodes, collector, folder = job
+    shards = EpisodeShards(folder, shard_settings(env_kwargs, collector))
     if collector == "verify_all":
         env_kwargs = {**env_kwargs, "found_decision": "policy"}
     env = gym.make("objnav_env:ObjNav-v0", **env_kwargs)
     policy = collector_policy(env, collector)
-    features, labels, owners = [], [], []
     for episode in episodes:
+        if shards.has(episode):
+            continue
+        features, labels = [np.zeros((0, len(FEATURES)))], [np.zeros(0, dtype=bool)]
         for step in rollout(env, policy, episode):
             if step.index == 0:
                 continue
             x, y = cluster_rows(env)
             features.append(x)
             labels.append(y)
-            owners.append(np.full(len(y), episode))
+        rows = np.concatenate(features)
+        shards.save(episode, {"features": rows, "labels": np.concatenate(labels), "episodes": np.full(len(rows), episode)})
     env.close()
-    return {"features": np.concatenate(features), "labels": np.concatenate(labels), "episodes": np.concatenate(owners)}
+
+
+def shard_settings(env_kwargs: dict, collector: str) -> dict:
+    """What identifies a found-data collection's shards."""
+    return {"env": env_kwargs, "collector": collector, "features": list(FEATURES)}
 
 
 def precision_recall(model: FoundModel, features: np.ndarray, labels: np.ndarray) -> dict[str, float]:
@@ -118,12 +132,20 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--threshold", type=float, default=0.5, help="accept clusters at or above this probability")
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--collector", default="rule", choices=("rule", "verify_all"), help="how the data are collected (see above)")
-    parser.add_argument("--out", type=Path, help=f"model JSON (default {MODEL_DIR}/<perception>_<method>[.<tuning>].json)")
+    parser.add_argument(
+        "--out", type=Path,
+        help=f"model JSON (default {RESULTS_DIR}/found/<perception>_<method>[.<tuning>].json)",
+    )
+    add_update_shipped(parser, "agents/found/<perception>_<method>[.<tuning>].json")
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     if args.episodes < 5:
         parser.error("--episodes must be >= 5 (a fifth is held out)")
     spec = MethodSpec.parse(args.aggregator)
+    name = f"{default_found_model(args.perception, spec.key, args.tuning)}.json"
+    default = RESULTS_DIR / "found" / name
+    shipped = MODEL_DIR / name
+    out = output_path(parser, args.out, args.update_shipped, shipped=shipped, default=default)
     env_kwargs = {
         "split": "train",
         "perception": args.perception,
@@ -134,8 +156,15 @@ def main(argv: list[str] | None = None) -> None:
     }
     shares = [list(range(args.episodes))[k :: args.workers] for k in range(args.workers)]
     start = time.time()
-    with ProcessPoolExecutor(args.workers) as pool:
-        parts = list(tqdm(pool.map(collect, [(env_kwargs, share, args.collector) for share in shares]), total=len(shares), desc="found data", disable=args.no_progress))
+    # Each finished episode is kept as a shard: the same command after a kill collects only the rest.
+    folder = out.with_name(out.name + ".parts")
+    shards = EpisodeShards(folder, shard_settings(env_kwargs, args.collector))
+    jobs = [(env_kwargs, share, args.collector, folder) for share in shares]
+    # Spawned, not forked, workers: a child forked after this process ran torch can deadlock in
+    # its first OpenMP region (GNU OpenMP is not fork-safe).
+    with ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        list(tqdm(pool.map(collect, jobs), total=len(shares), desc="found data", disable=args.no_progress))
+    parts = [shards.load(episode) for episode in range(args.episodes)]
     features = np.concatenate([p["features"] for p in parts])
     labels = np.concatenate([p["labels"] for p in parts])
     episodes = np.concatenate([p["episodes"] for p in parts])
@@ -160,8 +189,8 @@ def main(argv: list[str] | None = None) -> None:
         "seconds": round(time.time() - start, 1),
     }
     model = fitted(np.ones(len(labels), dtype=bool), note)
-    out = args.out or MODEL_DIR / f"{default_found_model(args.perception, spec.key, args.tuning)}.json"
     model.save(out)
+    shutil.rmtree(folder)
     print(json.dumps(note, indent=2, default=float))
     print(f"wrote {out}")
 

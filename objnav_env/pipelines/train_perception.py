@@ -6,7 +6,10 @@ Example:
 Writes ``<out>/<model>.pt`` (weights + architecture, loadable by
 :class:`~objnav_env.perception.learned.LearnedSegmentation`), ``<out>/<model>.train.json``
 (settings, per-epoch loss and test mIoU, wall time) and a resumable checkpoint
-``runs/perception/<model>.ckpt`` after every epoch (``--resume`` continues from it).
+``<checkpoint-dir>/<model>.ckpt`` (default ``runs/perception``) after every epoch (``--resume``
+continues from it).
+``--out`` defaults to ``results/perception``; ``--update-shipped`` writes into the shipped
+``objnav_env/perception/weights/`` instead.
 """
 
 from __future__ import annotations
@@ -23,15 +26,15 @@ from torch.nn import functional as F
 from tqdm import tqdm
 
 from objnav_env.core.categories import CATEGORIES
+from objnav_env.perception.learned import WEIGHTS_DIR
 from objnav_env.perception.networks import (
     ARCHITECTURES,
     MODELS,
     parameter_count,
     to_tensors,
 )
+from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
 from objnav_env.pipelines.render_frames import FrameSet
-
-WEIGHTS_DIR = Path(__file__).parent / "weights"
 
 
 @dataclass(frozen=True)
@@ -65,6 +68,10 @@ class TrainConfig:
     def __post_init__(self) -> None:
         if self.model not in MODELS:
             raise ValueError(f"unknown model {self.model!r}; known: {', '.join(MODELS)}")
+        for name in ("epochs", "batch_size"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"TrainConfig.{name} must be a positive integer, got {value!r}")
 
 
 def class_weights(semantic: np.ndarray, classes: int) -> torch.Tensor:
@@ -118,8 +125,29 @@ def mean_iou(predicted: np.ndarray, target: np.ndarray, classes: int) -> float:
     return float((intersection[present] / union[present]).mean())
 
 
-def train(config: TrainConfig, frames_dir: Path, out: Path, resume: bool = False) -> dict:
-    """Train one model; returns the training record (also written next to the weights)."""
+#: Where the resumable per-epoch checkpoint goes by default (relative to the working directory).
+CHECKPOINT_DIR = Path("runs/perception")
+
+
+def train(
+    config: TrainConfig,
+    frames_dir: Path,
+    out: Path,
+    resume: bool = False,
+    checkpoint_dir: Path = CHECKPOINT_DIR,
+) -> dict:
+    """Train one model; returns the training record (also written next to the weights).
+
+    Args:
+        config: the training settings.
+        frames_dir: folder with ``train.npz`` and ``test.npz`` (``render_frames``).
+        out: folder of ``<model>.pt`` and ``<model>.train.json``.
+        resume: continue from the checkpoint in ``checkpoint_dir`` if there is one.
+        checkpoint_dir: folder of the resumable ``<model>.ckpt``, written after every epoch.
+
+    Raises:
+        ValueError: the training set holds fewer frames than one batch.
+    """
     torch.manual_seed(config.seed)
     rng = np.random.default_rng(config.seed)
     train_set = FrameSet.load(frames_dir / "train.npz")
@@ -128,9 +156,16 @@ def train(config: TrainConfig, frames_dir: Path, out: Path, resume: bool = False
     model = ARCHITECTURES.build(MODELS[config.model], classes=classes, widths=config.widths)
     optimizer = torch.optim.AdamW(model.parameters(), lr=config.learning_rate, weight_decay=config.weight_decay)
     steps_per_epoch = len(train_set) // config.batch_size
+    if steps_per_epoch == 0:
+        raise ValueError(
+            f"{frames_dir / 'train.npz'}: {len(train_set)} training frames make no batch of "
+            f"{config.batch_size}; render more frames "
+            f"(python -m objnav_env.pipelines.render_frames) "
+            f"or lower --batch-size to at most {max(len(train_set), 1)}"
+        )
     schedule = torch.optim.lr_scheduler.OneCycleLR(optimizer, config.learning_rate, total_steps=config.epochs * steps_per_epoch)
     weights = class_weights(train_set.semantic, classes) if config.class_weighting else None
-    checkpoint = Path("runs/perception") / f"{config.model}.ckpt"
+    checkpoint = checkpoint_dir / f"{config.model}.ckpt"
     record = {"config": asdict(config), "frames": {"train": len(train_set), "test": len(test_set)}, "epochs": [], "parameters": parameter_count(model)}
     first_epoch, elapsed = 0, 0.0
     if resume and checkpoint.exists():
@@ -179,21 +214,36 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description="Train a segmentation model on rendered frames.")
     parser.add_argument("--model", default="seg_rgbd", choices=sorted(MODELS))
     parser.add_argument("--frames", type=Path, default=Path("data/frames"))
-    parser.add_argument("--out", type=Path, default=WEIGHTS_DIR)
+    parser.add_argument(
+        "--out", type=Path, help=f"weights folder (default {RESULTS_DIR / 'perception'})"
+    )
+    add_update_shipped(parser, "weights/<model>.pt and <model>.train.json")
     parser.add_argument("--epochs", type=int, default=TrainConfig.epochs)
     parser.add_argument("--batch-size", type=int, default=TrainConfig.batch_size)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=2)
-    parser.add_argument("--resume", action="store_true", help="continue from runs/perception/<model>.ckpt")
+    parser.add_argument(
+        "--checkpoint-dir", type=Path, default=CHECKPOINT_DIR,
+        help=f"per-epoch checkpoint folder (default {CHECKPOINT_DIR})",
+    )
+    parser.add_argument(
+        "--resume", action="store_true", help="continue from <checkpoint-dir>/<model>.ckpt"
+    )
     parser.add_argument("--no-class-weights", action="store_true", help="plain cross-entropy")
     args = parser.parse_args(argv)
-    config = TrainConfig(
-        model=args.model, epochs=args.epochs, batch_size=args.batch_size, seed=args.seed, threads=args.threads,
-        class_weighting=not args.no_class_weights,
-    )
-    torch.set_num_threads(config.threads)
-    record = train(config, args.frames, args.out, args.resume)
+    default = RESULTS_DIR / "perception"
+    out = output_path(parser, args.out, args.update_shipped, shipped=WEIGHTS_DIR, default=default)
+    try:
+        config = TrainConfig(
+            model=args.model, epochs=args.epochs, batch_size=args.batch_size, seed=args.seed,
+            threads=args.threads, class_weighting=not args.no_class_weights,
+        )
+        torch.set_num_threads(config.threads)
+        record = train(config, args.frames, out, args.resume, args.checkpoint_dir)
+    except ValueError as error:  # settings or frames that cannot train: the message says which
+        parser.error(str(error))
     print(f"trained {args.model}: test mIoU {record['epochs'][-1]['test_miou']:.3f} in {record['train_seconds']:.0f} s")
+    print(f"wrote {out / f'{args.model}.pt'}")
 
 
 if __name__ == "__main__":

@@ -336,3 +336,11 @@ def read_state(checkpoint: Path, steps: int) -> dict[str, Any]:
     state = json.loads(path.read_text())
     state["steps"] = steps  # a kill between the state and the zip leaves the state one checkpoint ahead
     return state
+
+
+if __name__ == "__main__":
+    # A library module, not a command: say where the command is instead of exiting silently.
+    raise SystemExit(
+        "objnav_env.pipelines.train_ppo is train.py's engine, not a command: "
+        "run `python train.py --help` from the repository root"
+    )

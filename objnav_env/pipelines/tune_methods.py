@@ -8,26 +8,28 @@ episode (every trial is one more aggregator on the same frames), so 20 trials of
 methods cost 20 / batch passes over the episodes. The first 10 trials of each study are
 TPE's random start-up; the rest are proposed with the constant-liar strategy.
 
-The best parameters are written to ``objnav_env/mapping/aggregators/tuned/<perception>.json``
-(with every trial), where the env and ``evaluate.py`` read them as defaults.
+The best parameters are written (with every trial) to ``results/tuned/<perception>.json``, or
+with ``--update-shipped`` to the shipped ``objnav_env/mapping/aggregators/tuned/<perception>.json``,
+where the env and ``evaluate.py`` read them as defaults.
 
 With ``--policy frontier_verify`` (any policy whose path depends on the map) the objective
 is that policy's SR on the training episodes instead: the ``search`` tuning profile, written
-to ``tuned/<perception>.search.json`` and used with ``tuning="search"`` (``evaluate.py
+to ``[results/]tuned/<perception>.search.json`` and used with ``tuning="search"`` (``evaluate.py
 --tuning search``). A searching policy sees far more of the apartment than the expert's
 short path to the goal, so it meets far more look-alikes; every trial is its own rollout
 (the trajectory depends on the map), so it costs ``episodes`` full episodes per trial.
 
 Examples:
-    python -m objnav_env.pipelines.tune_methods --perception seg_rgbd
+    python -m objnav_env.pipelines.tune_methods --perception seg_rgbd --update-shipped
     python -m objnav_env.pipelines.tune_methods --perception seg_rgbd --policy frontier_verify \
-        --methods weighted_averaging --trials 8 --episodes 16
+        --methods weighted_averaging --trials 8 --episodes 16 --out results/seg_rgbd.search.json
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from collections.abc import Mapping, Sequence
@@ -46,6 +48,7 @@ from objnav_env.mapping.aggregators.methods import PAPER_ROWS, MethodSpec
 from objnav_env.mapping.aggregators.tuned import tuned_path
 from objnav_env.mapping.pipeline import MethodMap
 from objnav_env.perception import PERCEPTION
+from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
 from objnav_env.pipelines.fit_stubborn import spread
 
 #: Search space per method: parameter → (kind, low, high).
@@ -78,6 +81,50 @@ def suggest(trial: Any, space: Mapping[str, tuple[str, float, float]]) -> dict[s
     return params
 
 
+def _studies(specs: Sequence[MethodSpec], storage: str | None, prefix: str) -> dict[str, Any]:
+    """One study per configuration, kept in ``storage`` (an Optuna URL, e.g. ``sqlite:///x.db``)
+    and loaded from it when it already holds one; trials a killed run left running are failed,
+    so that only complete ones count."""
+    import optuna
+    from optuna.trial import TrialState
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    studies = {}
+    for spec in specs:
+        study = optuna.create_study(direction="maximize", storage=storage, study_name=f"{prefix}/{spec.key}",
+                                    load_if_exists=True)
+        for stale in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+            study.tell(stale.number, state=TrialState.FAIL)
+        studies[spec.key] = study
+    return studies
+
+
+def _complete(study: Any) -> list[Any]:
+    from optuna.trial import TrialState
+
+    return study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+
+
+def _ask(study: Any, seed: int, startup: int, constant_liar: bool) -> Any:
+    """The next trial, from a TPE sampler seeded by the study's seed and the number of trials
+    asked since its last complete one: a resumed study proposes what an uninterrupted one does."""
+    import optuna
+    from optuna.trial import TrialState
+
+    asked = len(_complete(study)) + len(study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)))
+    study.sampler = optuna.samplers.TPESampler(seed=seed * 10_007 + asked, n_startup_trials=startup, constant_liar=constant_liar)
+    return study.ask()
+
+
+def _results(studies: dict[str, Any]) -> dict[str, Any]:
+    """``{key: {"params", "SR", "history"}}`` from the studies' complete trials."""
+    results = {}
+    for key, study in studies.items():
+        history = [{"params": t.params, "SR": round(t.value, 2)} for t in _complete(study)]
+        results[key] = {"params": study.best_params, "SR": round(study.best_value, 2), "history": history}
+    return results
+
+
 def tune(
     perception: str,
     specs: Sequence[MethodSpec],
@@ -88,41 +135,39 @@ def tune(
     seed: int = 0,
     progress: bool = True,
     protocol: str = "arrival",
+    storage: str | None = None,
 ) -> dict[str, Any]:
-    """Run the searches; returns ``{spec.key: {"params", "SR", "history"}}``."""
-    import optuna
+    """Run the searches; returns ``{spec.key: {"params", "SR", "history"}}``.
 
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    Args:
+        storage: an Optuna storage URL (``sqlite:///tuning.db``) keeping every trial as it is
+            scored; run again after a kill, the search goes on from its complete trials (None:
+            in memory).
+    """
+    studies = _studies(specs, storage, f"{perception}/shortest_path/{protocol}/{episodes}x{max_steps}")
     env = shared_env(split="train", perception=perception, task={"max_steps": max_steps})
     policy = POLICIES.build("shortest_path", env=env)
     indices = spread(episodes, len(env.unwrapped.episodes.episodes), offset=0.5)
-    studies = {}
-    for number, spec in enumerate(specs):
-        sampler = optuna.samplers.TPESampler(seed=seed + number, n_startup_trials=10, constant_liar=True)
-        studies[spec.key] = (spec, optuna.create_study(direction="maximize", sampler=sampler))
-    history: dict[str, list[dict[str, Any]]] = {key: [] for key in studies}
     rounds = int(np.ceil(trials / batch))
     for round_index in range(rounds):
-        size = min(batch, trials - round_index * batch)
         pending, rows = [], []
-        for key, (spec, study) in studies.items():
-            for _ in range(size):
-                trial = study.ask()
+        for number, spec in enumerate(specs):
+            study = studies[spec.key]
+            size = min(batch, trials - round_index * batch, trials - len(_complete(study)))
+            for _ in range(max(size, 0)):
+                trial = _ask(study, seed + number, 10, constant_liar=True)
                 params = suggest(trial, search_space(spec))
-                row = MethodMap.build(spec, perception, params, key=f"{key}#{trial.number}")
-                pending.append((key, study, trial, params, row.key))
+                row = MethodMap.build(spec, perception, params, key=f"{spec.key}#{trial.number}")
+                pending.append((study, trial, row.key))
                 rows.append(row)
+        if not rows:
+            continue  # a resumed search had scored this round already
         description = f"tune {perception} round {round_index + 1}/{rounds}"
         records = evaluate_shared(env, policy, rows, indices, progress, description, protocol=protocol)
-        for key, study, trial, params, row_key in pending:
-            sr = 100.0 * float(np.mean([r["success"] for r in records[row_key]]))
-            study.tell(trial, sr)
-            history[key].append({"params": params, "SR": round(sr, 2)})
+        for study, trial, row_key in pending:
+            study.tell(trial, 100.0 * float(np.mean([r["success"] for r in records[row_key]])))
     env.close()
-    return {
-        key: {"params": study.best_params, "SR": round(study.best_value, 2), "history": history[key]}
-        for key, (spec, study) in studies.items()
-    }
+    return _results(studies)
 
 
 def tune_for_policy(
@@ -134,19 +179,16 @@ def tune_for_policy(
     max_steps: int = 300,
     seed: int = 0,
     progress: bool = True,
+    storage: str | None = None,
 ) -> dict[str, Any]:
     """Tune for a policy whose path depends on the map: one rollout per trial and episode;
-    returns ``{spec.key: {"params", "SR", "history"}}``."""
-    import optuna
-
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    results = {}
+    returns ``{spec.key: {"params", "SR", "history"}}`` (``storage`` as in :func:`tune`)."""
+    studies = _studies(specs, storage, f"{perception}/{policy}/{episodes}x{max_steps}")
     for number, spec in enumerate(specs):
-        sampler = optuna.samplers.TPESampler(seed=seed + number, n_startup_trials=min(10, max(trials // 2, 1)))
-        study = optuna.create_study(direction="maximize", sampler=sampler)
-        history = []
-        for index in range(trials):
-            trial = study.ask()
+        study = studies[spec.key]
+        while len(_complete(study)) < trials:
+            index = len(_complete(study))
+            trial = _ask(study, seed + number, min(10, max(trials // 2, 1)), constant_liar=False)
             params = suggest(trial, search_space(spec))
             kwargs = method_env_kwargs(spec, perception)
             kwargs["aggregator_params"] = {**kwargs.get("aggregator_params", {}), **params}
@@ -155,11 +197,8 @@ def tune_for_policy(
             description = f"tune {perception} {spec.key} with {policy}, trial {index + 1}/{trials}"
             records = run_episodes(env, POLICIES.build(policy, env=env), indices, description, progress)
             env.close()
-            sr = 100.0 * float(np.mean([r["success"] for r in records]))
-            study.tell(trial, sr)
-            history.append({"params": params, "SR": round(sr, 2)})
-        results[spec.key] = {"params": study.best_params, "SR": round(study.best_value, 2), "history": history}
-    return results
+            study.tell(trial, 100.0 * float(np.mean([r["success"] for r in records])))
+    return _results(studies)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -178,14 +217,31 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument(
         "--out", type=Path,
-        help="output file (default: the shipped tuned/<perception>.json, tuned/<perception>.search.json for --policy)",
+        help=f"output file (default {RESULTS_DIR}/tuned/<perception>.json, "
+        "<perception>.search.json for --policy)",
     )
+    add_update_shipped(parser, "tuned/<perception>[.search].json")
     parser.add_argument(
         "--until-found", action="store_true",
         help="score trials by the env's rule (first found decision) instead of the released arrival protocol",
     )
+    parser.add_argument(
+        "--storage", type=Path,
+        help="SQLite file keeping every trial as it is scored (default results/tuned/<output name>.optuna.db): "
+        "the same command after a kill goes on from the complete trials",
+    )
+    parser.add_argument("--fresh", action="store_true", help="start the search afresh (delete the --storage file)")
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
+    tuning = "shortest_path" if args.policy == "shortest_path" else "search"
+    shipped = tuned_path(args.perception, tuning=tuning)
+    default = RESULTS_DIR / "tuned" / shipped.name
+    out = output_path(parser, args.out, args.update_shipped, shipped=shipped, default=default)
+    database = args.storage or RESULTS_DIR / "tuned" / f"{out.stem}.optuna.db"
+    if args.fresh and database.exists():
+        database.unlink()
+    database.parent.mkdir(parents=True, exist_ok=True)
+    storage = f"sqlite:///{database.resolve()}"
     labels_only = not PERCEPTION.build(args.perception).provides_probabilities
     candidates = PAPER_ROWS if args.methods == "all" else tuple(MethodSpec.parse(k) for k in args.methods.split(","))
     specs = [s for s in candidates if search_space(s) and not (labels_only and s.uses_probabilities)]
@@ -197,13 +253,14 @@ def main(argv: list[str] | None = None) -> None:
     protocol = ("until_found" if args.until_found else "arrival") if expert else "until_found"
     if expert:
         results = tune(
-            args.perception, specs, args.trials, args.batch, args.episodes, args.max_steps, args.seed, not args.no_progress, protocol
+            args.perception, specs, args.trials, args.batch, args.episodes, args.max_steps, args.seed, not args.no_progress, protocol,
+            storage,
         )
     else:
         results = tune_for_policy(
-            args.perception, specs, args.policy, args.trials, args.episodes, args.max_steps, args.seed, not args.no_progress
+            args.perception, specs, args.policy, args.trials, args.episodes, args.max_steps, args.seed, not args.no_progress,
+            storage,
         )
-    out = args.out or tuned_path(args.perception, tuning="shortest_path" if expert else "search")
     previous = json.loads(out.read_text()).get("rows", {}) if out.is_file() else {}
     document = {
         "perception": args.perception,
@@ -216,7 +273,9 @@ def main(argv: list[str] | None = None) -> None:
         "rows": {**previous, **results},
     }
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(document, indent=1))
+    partial = out.with_name(f".{out.name}.partial")
+    partial.write_text(json.dumps(document, indent=1))
+    os.replace(partial, out)
     for key, result in results.items():
         print(f"{key:32s} SR {result['SR']:6.2f}  {result['params']}")
     print(f"wrote {out}")

@@ -127,7 +127,8 @@ PAPER_ROWS: tuple[MethodSpec, ...] = (
 def _tuned_fix(path: Path) -> str:
     perception, _, tuning = path.stem.partition(".")
     policy = " --policy frontier_verify" if tuning == "search" else ""
-    return f"regenerate it with `python -m objnav_env.pipelines.tune_methods --perception {perception}{policy}`"
+    options = f"--perception {perception}{policy} --update-shipped"
+    return f"regenerate it with `python -m objnav_env.pipelines.tune_methods {options}`"
 
 
 def _load_tuned(path: Path) -> Mapping[str, Any]:

@@ -6,9 +6,9 @@ class. Cells whose newest label is the target are shown as the target (as ``late
 a Gaussian naive Bayes classifier per target category decides from the features whether
 such a cell is a real target, and only those raise the found decision.
 
-The classifier is data: ``python -m objnav_env.pipelines.fit_stubborn --perception NAME``
-collects the features with the shortest-path expert on 64 training episodes and writes
-``objnav_env/mapping/aggregators/tuned/stubborn_NAME.json``.
+The classifier is data: ``python -m objnav_env.pipelines.fit_stubborn --perception NAME
+--update-shipped`` collects the features with the shortest-path expert on 64 training episodes
+and writes ``objnav_env/mapping/aggregators/tuned/stubborn_NAME.json``.
 """
 
 from __future__ import annotations
@@ -93,7 +93,8 @@ def load_classifiers(name: str) -> dict[str, GaussianNaiveBayes]:
         FileNotFoundError / ValueError: naming the file and the command that regenerates it.
     """
     path = classifier_path(name)
-    fix = "regenerate it with `python -m objnav_env.pipelines.fit_stubborn --perception NAME`"
+    command = "python -m objnav_env.pipelines.fit_stubborn --perception NAME --update-shipped"
+    fix = f"regenerate it with `{command}`"
     if not path.is_file():
         raise FileNotFoundError(f"Stubborn classifier {path} not found; {fix}")
     try:

@@ -1,7 +1,8 @@
 """Where the methods' data lives: tuned parameters and Stubborn classifiers (``tuned/``).
 
 The files are written by the offline pipelines (``python -m objnav_env.pipelines.tune_methods``,
-``python -m objnav_env.pipelines.fit_stubborn``) and read by the method specs
+``python -m objnav_env.pipelines.fit_stubborn``, each with ``--update-shipped``) and read by the
+method specs
 (:mod:`objnav_env.mapping.aggregators.methods`) and the Stubborn aggregator.
 """
 
