@@ -16,7 +16,7 @@ from dataclasses import replace
 
 from objnav_env.agents.ppo.settings import PPOSettings
 
-from objnav_env.pipelines.train_ppo import UpdateThreads, make_model, make_vec_env
+from objnav_env.pipelines.train_ppo import UpdateThreads, make_model, make_vec_env, with_direction_feedback
 
 #: ``--quick``: timed steps, rollout steps per update over all envs, minibatch size.
 QUICK_STEPS, QUICK_ROLLOUT, QUICK_BATCH = 32, 32, 16
@@ -36,7 +36,7 @@ def steps_per_second(settings: PPOSettings, steps: int) -> float:
     import torch
 
     torch.set_num_threads(settings.threads)
-    env = make_vec_env(settings)
+    env = with_direction_feedback(settings, make_vec_env(settings))  # the direction task's wrapper, if on
     model = make_model(settings, env)
     threads = UpdateThreads(settings)  # as train.py: settings.threads in rollouts, update_threads in updates
     model.learn(settings.n_steps * settings.n_envs, callback=threads)  # warm-up: spawn, first rollout
