@@ -19,6 +19,7 @@ from objnav_env.envs.config import EnvConfig
 from objnav_env.envs.info import numpy_typed
 from objnav_env.envs.observations import OBSERVATIONS
 from objnav_env.mapping.aggregators.base import Aggregator
+from objnav_env.mapping.aggregators.methods import label_only_methods
 from objnav_env.mapping.detections import DetectionCounter, footprint_box
 from objnav_env.mapping.frontier_planner import PlannerView
 from objnav_env.mapping.geometry import GeometryMap
@@ -149,7 +150,7 @@ class ObjNavEnv(gym.Env, EzPickle):
         if config.method.uses_probabilities and not perception.provides_probabilities:
             raise ValueError(
                 f"aggregator {config.aggregator!r} needs class probabilities, which perception "
-                f"{config.perception!r} does not provide (label-only methods: latest, hits_views, skill_fusion)"
+                f"{config.perception!r} does not provide (label-only methods: {', '.join(label_only_methods())})"
             )
         # The one map builder (evaluation builds its method maps the same way): ``ground_truth``
         # maps the simulator's labels whatever the perception model is.

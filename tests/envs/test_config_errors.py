@@ -34,7 +34,7 @@ BAD_CONFIGS: list[tuple[str, dict, str]] = [
     ("calibrated_not_bool", {"calibrated": "yes"}, "calibrated must be True or False"),
     ("culling_not_bool", {"culling": 1}, "culling must be True or False"),
     ("probabilities_for_label_only_perception", {"perception": "detector", "aggregator": "averaging"},
-     "needs class probabilities.*label-only methods: latest, hits_views, skill_fusion"),
+     "needs class probabilities.*label-only methods: hits_views, latest, skill_fusion"),
     ("uncertainty_switch_on_a_method_without_it", {"aggregator": "latest", "uncertainty_found": True},
      "uncertainty_found"),
     ("unknown_aggregator_parameter",

@@ -107,6 +107,15 @@ def _label_only() -> frozenset[type]:
 
 _LABEL_ONLY = _label_only()
 
+
+def label_only_methods() -> tuple[str, ...]:
+    """The registered aggregators that read labels only (drivable by a detector or ground
+    truth), in registry order, without ``ground_truth``."""
+    return tuple(
+        name for name in AGGREGATORS.names()
+        if name != "ground_truth" and AGGREGATORS.get(name).params_type in _LABEL_ONLY  # type: ignore[attr-defined]
+    )
+
 #: The rows of the paper's tables, in its order, plus the 1 − u weighting variant.
 PAPER_ROWS: tuple[MethodSpec, ...] = (
     MethodSpec("ground_truth"),
