@@ -44,6 +44,7 @@ from objnav_env.agents import POLICIES
 from objnav_env.evaluation.jobs import method_env_kwargs
 from objnav_env.evaluation.rollout import run_episodes
 from objnav_env.evaluation.shared import evaluate_shared, shared_env
+from objnav_env.mapping.aggregators.base import AGGREGATORS, search_space_of
 from objnav_env.mapping.aggregators.methods import PAPER_ROWS, MethodSpec
 from objnav_env.mapping.aggregators.tuned import tuned_path
 from objnav_env.mapping.pipeline import MethodMap
@@ -51,21 +52,11 @@ from objnav_env.perception import PERCEPTION
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
 from objnav_env.pipelines.fit_stubborn import spread
 
-#: Search space per method: parameter → (kind, low, high).
-SEARCH_SPACES: Mapping[str, Mapping[str, tuple[str, float, float]]] = {
-    "hits_views": {"view_distance": ("float", 1.0, 4.0), "min_views": ("int", 1, 15), "min_ratio": ("float", 0.1, 0.9)},
-    "skill_fusion": {"erosion_radius": ("int", 0, 2), "decay": ("float", 0.5, 0.99), "threshold": ("float", 0.5, 8.0)},
-    "stubborn": {"min_probability_real": ("float", 0.05, 0.99)},
-    "latest_filtered": {"max_uncertainty": ("float", 0.05, 0.95)},
-    "log_odds": {"max_uncertainty": ("float", 0.01, 0.95)},
-    "averaging": {"max_uncertainty": ("float", 0.05, 0.95)},
-    "weighted_averaging": {"max_uncertainty": ("float", 0.05, 0.95)},
-}
-
-
 def search_space(spec: MethodSpec) -> dict[str, tuple[str, float, float]]:
-    """The tunable parameters of one method configuration (none: nothing to tune)."""
-    space = dict(SEARCH_SPACES.get(spec.aggregator, {}))
+    """The tunable parameters of one method configuration: the :func:`tunable
+    <objnav_env.mapping.aggregators.base.tunable>` fields of its params dataclass (none:
+    nothing to tune)."""
+    space = search_space_of(AGGREGATORS.get(spec.aggregator).params_type)  # type: ignore[attr-defined]
     if spec.uncertainty_found is False:
         space.pop("max_uncertainty", None)
     return space

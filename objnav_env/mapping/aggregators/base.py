@@ -9,6 +9,8 @@ out-of-range parameters are rejected with a message that lists the allowed ones.
 
 from __future__ import annotations
 
+import dataclasses
+
 from collections.abc import Callable
 from dataclasses import dataclass, fields, is_dataclass
 from typing import Any, Protocol
@@ -249,6 +251,18 @@ def register_method(name: str, params_type: type, rule_type: Callable[[Any], Upd
 def params_type(name: str) -> type:
     """The parameter dataclass of registered method ``name``."""
     return AGGREGATORS.get(name).params_type  # type: ignore[attr-defined]
+
+
+def tunable(default: float, low: float, high: float) -> Any:
+    """A params field that the tuner searches over ``[low, high]`` (an int range for an int
+    default); its value is ``default`` unless tuned or given. Read by :func:`search_space_of`."""
+    kind = "int" if isinstance(default, int) and not isinstance(default, bool) else "float"
+    return dataclasses.field(default=default, metadata={"search": (kind, low, high)})
+
+
+def search_space_of(params_type: type) -> dict[str, tuple[str, float, float]]:
+    """``{field: (kind, low, high)}`` of a params dataclass's :func:`tunable` fields."""
+    return {f.name: f.metadata["search"] for f in dataclasses.fields(params_type) if "search" in f.metadata}
 
 
 def check_range(method: str, field: str, value: float, low: float, high: float) -> None:

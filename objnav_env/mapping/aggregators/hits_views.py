@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from objnav_env.mapping.aggregators.base import MapState, check_range, register_method
+from objnav_env.mapping.aggregators.base import MapState, check_range, register_method, tunable
 from objnav_env.mapping.projection import CellObservation
 
 
@@ -25,9 +25,9 @@ class HitsViewsParams:
     min_ratio: θ, the hits / views ratio a real target cell reaches.
     """
 
-    view_distance: float = 2.5
-    min_views: int = 3
-    min_ratio: float = 0.5
+    view_distance: float = tunable(2.5, 1.0, 4.0)
+    min_views: int = tunable(3, 1, 15)
+    min_ratio: float = tunable(0.5, 0.1, 0.9)
 
     def __post_init__(self) -> None:
         check_range("hits_views", "view_distance", self.view_distance, 0.1, 10.0)

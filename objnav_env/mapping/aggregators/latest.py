@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from objnav_env.mapping.aggregators.base import MapState, check_range, register_method
+from objnav_env.mapping.aggregators.base import MapState, check_range, register_method, tunable
 from objnav_env.mapping.projection import CellObservation
 
 
@@ -26,7 +26,7 @@ class LatestFilteredParams:
     max_uncertainty: ρ, a target prediction counts only below this normalised entropy.
     """
 
-    max_uncertainty: float = 0.5
+    max_uncertainty: float = tunable(0.5, 0.05, 0.95)
 
     def __post_init__(self) -> None:
         check_range("latest_filtered", "max_uncertainty", self.max_uncertainty, 0.0, 1.0)

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from objnav_env.mapping.aggregators.base import (
+    tunable,
     MapState,
     argmax_categories,
     check_range,
@@ -37,7 +38,7 @@ class UncertaintyFoundParams:
     uncertainty_found: apply that test (False: any target cell raises it).
     """
 
-    max_uncertainty: float = 0.4
+    max_uncertainty: float = tunable(0.4, 0.05, 0.95)
     uncertainty_found: bool = True
 
     def __post_init__(self) -> None:
@@ -55,6 +56,7 @@ class LogOddsParams(UncertaintyFoundParams):
         frame cannot veto a class forever.
     """
 
+    max_uncertainty: float = tunable(0.4, 0.01, 0.95)  # log-odds maps reach lower uncertainties
     min_probability: float = 1e-4
     _method = "log_odds"
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from objnav_env.mapping.aggregators.base import MapState, check_range, register_method
+from objnav_env.mapping.aggregators.base import MapState, check_range, register_method, tunable
 from objnav_env.mapping.projection import CellObservation
 
 
@@ -32,9 +32,9 @@ class SkillFusionParams:
     threshold: T, a cell is the target while G exceeds it.
     """
 
-    erosion_radius: int = 1
-    decay: float = 0.9
-    threshold: float = 1.5
+    erosion_radius: int = tunable(1, 0, 2)
+    decay: float = tunable(0.9, 0.5, 0.99)
+    threshold: float = tunable(1.5, 0.5, 8.0)
 
     def __post_init__(self) -> None:
         check_range("skill_fusion", "erosion_radius", self.erosion_radius, 0, 10)

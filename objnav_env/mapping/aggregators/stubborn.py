@@ -22,6 +22,7 @@ import numpy as np
 
 from objnav_env.core.categories import CATEGORIES
 from objnav_env.mapping.aggregators.base import (
+    tunable,
     MapState,
     check_range,
     register_method,
@@ -113,7 +114,7 @@ class StubbornParams:
     """
 
     classifier: str = ""
-    min_probability_real: float = 0.5
+    min_probability_real: float = tunable(0.5, 0.05, 0.99)
 
     def __post_init__(self) -> None:
         check_range("stubborn", "min_probability_real", self.min_probability_real, 0.0, 1.0)

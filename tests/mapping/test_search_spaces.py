@@ -1,0 +1,35 @@
+"""A method's search space lives on its params dataclass, and the tuner reads it there."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import pytest
+from objnav_env.mapping.aggregators.base import AGGREGATORS, search_space_of, tunable
+from objnav_env.mapping.aggregators.methods import MethodSpec
+from objnav_env.pipelines.tune_methods import search_space
+
+
+@pytest.mark.parametrize("name", AGGREGATORS.names())
+def test_every_bound_of_a_search_space_is_a_valid_value(name):
+    params_type = AGGREGATORS.get(name).params_type
+    default = params_type()
+    for field, (kind, low, high) in search_space_of(params_type).items():
+        assert kind in ("int", "float") and low < high and low <= getattr(default, field) <= high
+        for bound in (low, high):
+            replace(default, **{field: int(bound) if kind == "int" else float(bound)})  # validates
+
+
+def test_the_tuner_reads_the_params_and_drops_switched_off_parameters():
+    assert search_space(MethodSpec.parse("hits_views"))["min_views"] == ("int", 1, 15)
+    assert search_space(MethodSpec.parse("log_odds"))["max_uncertainty"] == ("float", 0.01, 0.95)
+    assert search_space(MethodSpec.parse("averaging/no_uncertainty_found")) == {}
+
+    @dataclass(frozen=True)
+    class NewParams:
+        radius: float = tunable(1.0, 0.5, 2.0)
+        steps: int = tunable(3, 1, 9)
+        fixed: float = 0.1
+
+    assert search_space_of(NewParams) == {"radius": ("float", 0.5, 2.0), "steps": ("int", 1, 9)}
+    assert NewParams().radius == 1.0
