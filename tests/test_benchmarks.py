@@ -43,6 +43,8 @@ NEEDS: dict[str, tuple[str, ...]] = {
 
 # script → why its quick mode is only run with `pytest -m slow`
 SLOW: dict[str, str] = {
+    "performance.py": "every row of the performance table, quick (~75 s on 2 cores); its --help runs by default "
+    "(tests/test_documented_commands.py)",
     "ray_evaluation.py": "starts a local Ray (~25 s on 2 cores) before its two tiny tasks",
     "rllib_throughput.py": "starts Ray and builds two RLlib PPO algorithms (~45 s on 2 cores)",
 }

@@ -55,12 +55,20 @@ def _run(script: str, arguments: list[str], tmp: Path) -> subprocess.CompletedPr
     return subprocess.run(command, cwd=ROOT, env=environment, check=False, capture_output=True, text=True, timeout=600)
 
 
+# script → why it runs only with `pytest -m slow` (Ray's start-up; the Ray paths run by default in
+# tests/pipelines/test_ray_vec_env.py and tests/evaluation/test_distributed.py)
+SLOW: dict[str, str] = {
+    "07_ray.py": "starts a local Ray (~26 s on 2 cores)",
+    "12_rllib.py": "starts Ray and builds an RLlib PPO algorithm (~27 s on 2 cores)",
+}
+
+
 def test_every_example_is_covered():
     scripts = {p.name for p in EXAMPLES.glob("*.py")}
     assert scripts == set(RUNS) | {"05_plot.py"}  # 05 plots 04's output, run below
 
 
-@pytest.mark.parametrize("script", sorted(RUNS))
+@pytest.mark.parametrize("script", [pytest.param(s, marks=pytest.mark.slow) if s in SLOW else s for s in sorted(RUNS)])
 def test_example_runs(script, tmp_path):
     for module in NEEDS.get(script, ()):
         pytest.importorskip(module)

@@ -58,7 +58,7 @@ def uninterrupted(tmp_path_factory) -> dict:
     return json.loads(out.read_text())
 
 
-@pytest.mark.parametrize("seed", [1, 2])
+@pytest.mark.parametrize("seed", [1, pytest.param(2, marks=pytest.mark.slow)])
 def test_an_evaluation_killed_at_a_random_point_resumes_to_the_same_file(tmp_path, uninterrupted, seed):
     out = tmp_path / "killed.json"
     chance = random.Random(seed)
