@@ -27,7 +27,6 @@ from dataclasses import replace
 from pathlib import Path
 
 import gymnasium as gym
-import numpy as np
 
 from objnav_env.agents.ppo.settings import PPOSettings
 
@@ -120,5 +119,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    np.set_printoptions(precision=3)
     main()
