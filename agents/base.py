@@ -52,6 +52,12 @@ class Policy:
         del perception, method, tuning
         return cls.default_checkpoint
 
+    def seed(self, seed: int) -> None:
+        """Called before every episode with its reset seed, so that a policy that draws
+        random numbers (e.g. a PPO checkpoint that samples its actions) draws the same ones
+        whenever the episode is run; nothing to seed by default."""
+        del seed
+
     def reset(self) -> None:
         """Called after every ``env.reset``; nothing to forget by default."""
 

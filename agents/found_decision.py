@@ -279,6 +279,9 @@ class WithLearnedFound(Policy):
         self.model = model
         self.merge_distance = merge_distance
 
+    def seed(self, seed: int) -> None:
+        self.policy.seed(seed)
+
     def reset(self) -> None:
         self.policy.reset()
 

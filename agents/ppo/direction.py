@@ -225,14 +225,6 @@ class DirectionPolicy(MultiInputActorCriticPolicy):
         self.last_direction = torch.softmax(self.direction_logits(features), dim=1).detach().cpu().numpy()
         return actions, values, log_prob
 
-    def act_with_direction(self, obs: Any, deterministic: bool = True) -> tuple[torch.Tensor, np.ndarray]:
-        """Actions and predicted direction distributions (n, bins) from one pass."""
-        with torch.no_grad():
-            features = self.extract_features(obs)
-            latent_pi, _ = self.mlp_extractor(features)
-            actions = self._get_action_dist_from_latent(latent_pi).get_actions(deterministic=deterministic)
-            return actions, torch.softmax(self.direction_logits(features), dim=1).cpu().numpy()
-
     def evaluate_with_direction(
         self, obs: Any, actions: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:

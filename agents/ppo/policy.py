@@ -100,7 +100,7 @@ def _env_space(model: Any) -> gym.spaces.Space:
 
 @POLICIES.register("ppo")
 class PPOPolicy(Policy):
-    """Acts with a trained SB3 PPO model (deterministic: the Gaussian's mean).
+    """Acts with a trained SB3 PPO model.
 
     A model with the paper's direction head (:mod:`objnav_env.agents.ppo.direction`) is shown
     its own previous prediction as its ``direction`` input, uniform at the start of an
@@ -109,13 +109,18 @@ class PPOPolicy(Policy):
     Args:
         env: an env made with the checkpoint's observation options (``required_env_options``).
         checkpoint: shipped name or path to a ``.zip``.
-        deterministic: act with the mean action (True) or sample.
+        deterministic: act with the mean action (True) or sample it (False); by default what
+            the checkpoint's settings say (``sample_actions``; the mean when they say nothing).
+            Samples come from a generator seeded with each episode's reset seed
+            (:meth:`seed`), so a sampled episode is as reproducible as a deterministic one.
     """
 
     checkpoint_kind = "PPO checkpoint (shipped name or .zip)"
     default_checkpoint = DEFAULT_CHECKPOINT
 
-    def __init__(self, env: gym.Env, checkpoint: str | Path = DEFAULT_CHECKPOINT, deterministic: bool = True) -> None:
+    def __init__(
+        self, env: gym.Env, checkpoint: str | Path = DEFAULT_CHECKPOINT, deterministic: bool | None = None
+    ) -> None:
         zip_path, _ = checkpoint_files(checkpoint)
         if not zip_path.is_file():
             raise FileNotFoundError(f"PPO checkpoint {zip_path} not found; train one with `python train.py --out DIR`")
@@ -129,7 +134,8 @@ class PPOPolicy(Policy):
                 f"env observation space {space} does not match checkpoint {zip_path.name}'s "
                 f"{self.model.observation_space}; make the env with {required_env_options(checkpoint)}"
             )
-        self.deterministic = deterministic
+        self.deterministic = not samples_actions(checkpoint) if deterministic is None else bool(deterministic)
+        self.rng = np.random.default_rng(0)
         self.reset()
 
     @classmethod
@@ -137,6 +143,7 @@ class PPOPolicy(Policy):
         """A policy acting with an already loaded (or training) SB3 model."""
         policy = cls.__new__(cls)
         policy.model, policy.deterministic = model, deterministic
+        policy.rng = np.random.default_rng(0)
         policy.reset()
         return policy
 
@@ -150,23 +157,55 @@ class PPOPolicy(Policy):
     def env_options(cls, checkpoint: str | Path = DEFAULT_CHECKPOINT, **_: Any) -> dict[str, Any]:
         return required_env_options(checkpoint)
 
+    def seed(self, seed: int) -> None:
+        self.rng = np.random.default_rng(seed)
+
     def reset(self) -> None:
         bins = self.direction_bins
         self._direction = np.full(bins, 1.0 / bins, dtype=np.float32) if bins else None
 
     def act(self, observation: dict[str, Any]) -> np.ndarray:
-        if self._direction is None:
-            action, _ = self.model.predict(observation, deterministic=self.deterministic)
-            return action
-        from objnav_env.agents.ppo.direction import TARGET_KEY
+        import torch
 
-        shown = {**observation, "direction": self._direction, TARGET_KEY: np.zeros_like(self._direction)}
-        tensor, _ = self.model.policy.obs_to_tensor(shown)
-        actions, directions = self.model.policy.act_with_direction(tensor, self.deterministic)
-        self._direction = directions[0].astype(np.float32)
+        policy = self.model.policy
+        shown = observation
+        if self._direction is not None:
+            from objnav_env.agents.ppo.direction import TARGET_KEY
+
+            shown = {**observation, "direction": self._direction, TARGET_KEY: np.zeros_like(self._direction)}
+        tensor, _ = policy.obs_to_tensor(shown)
+        policy.set_training_mode(False)
+        with torch.no_grad():
+            features = policy.extract_features(tensor)
+            latent_pi, _ = policy.mlp_extractor(features)
+            distribution = policy._get_action_dist_from_latent(latent_pi).distribution
+            if self._direction is not None:
+                self._direction = torch.softmax(policy.direction_logits(features), dim=1)[0].numpy().astype(np.float32)
+        return self._action(distribution)
+
+    def _action(self, distribution: Any) -> Any:
+        """The mean (or mode), or a draw from :attr:`rng`, of the action distribution."""
+        import torch
+
         space = self.model.action_space
-        action = actions.cpu().numpy().reshape(space.shape)
-        return np.clip(action, space.low, space.high) if isinstance(space, gym.spaces.Box) else action
+        if isinstance(distribution, torch.distributions.Categorical):
+            probs = distribution.probs[0].numpy().astype(np.float64)
+            return int(np.argmax(probs)) if self.deterministic else int(self.rng.choice(len(probs), p=probs / probs.sum()))
+        mean = distribution.mean[0].numpy()
+        action = mean if self.deterministic else mean + distribution.stddev[0].numpy() * self.rng.standard_normal(mean.shape)
+        action = action.astype(np.float32).reshape(space.shape)
+        return np.clip(action, space.low, space.high)
+
+
+def samples_actions(checkpoint: str | Path) -> bool:
+    """Whether a checkpoint's settings ask for sampled actions at evaluation (``sample_actions``)."""
+    _, settings_path = checkpoint_files(checkpoint)
+    if not settings_path.is_file():
+        return False
+    try:
+        return bool(json.loads(settings_path.read_text()).get("sample_actions", False))
+    except (ValueError, AttributeError):
+        return False
 
 
 @POLICIES.register("ppo_found")
@@ -179,7 +218,11 @@ class PPOWithLearnedFound(WithLearnedFound):
     default_checkpoint = DEFAULT_CHECKPOINT
 
     def __init__(
-        self, env: gym.Env, checkpoint: str | Path = DEFAULT_CHECKPOINT, found_model: str | None = None, deterministic: bool = True
+        self,
+        env: gym.Env,
+        checkpoint: str | Path = DEFAULT_CHECKPOINT,
+        found_model: str | None = None,
+        deterministic: bool | None = None,
     ) -> None:
         super().__init__(env, PPOPolicy(env, checkpoint, deterministic), env_found_model(env, found_model))
 

@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-from objnav_env.core.validation import check_int, check_number
+from objnav_env.core.validation import check_flag, check_int, check_number
 
 #: Ways to run the training envs.
 VEC_ENVS = ("inline", "subproc", "ray")
@@ -55,6 +55,10 @@ class PPOSettings:
         eval_every: environment steps between evaluations on val episodes.
         eval_episodes: val episodes per evaluation.
         seed: seed of the env draws and the network initialisation.
+        sample_actions: evaluate by sampling the policy's actions (seeded per episode)
+            instead of taking the Gaussian's mean. The paper's evaluation samples
+            (``eval_objnav.py`` calls ``model.predict(obs)``, whose default is
+            ``deterministic=False``); a checkpoint's setting is what ``--policy ppo`` uses.
         threads: torch threads in the learner process while the envs step (rollouts): 1, so
             that the policy's forward passes leave the cores to the env workers.
         update_threads: torch threads of the PPO update between rollouts, when the env workers
@@ -93,6 +97,7 @@ class PPOSettings:
     eval_every: int = 20_000
     eval_episodes: int = 20
     seed: int = 0
+    sample_actions: bool = False
     threads: int = 1
     update_threads: int = 2
 
@@ -107,6 +112,7 @@ class PPOSettings:
         if self.vec_env not in VEC_ENVS:
             raise ValueError(f"PPOSettings.vec_env must be one of {', '.join(VEC_ENVS)}, got {self.vec_env!r}")
         check_number("PPOSettings.learning_rate", self.learning_rate, 1e-9, 1.0)
+        check_flag("PPOSettings.sample_actions", self.sample_actions)
         object.__setattr__(self, "widths", tuple(self.widths))
         object.__setattr__(self, "net_arch", tuple(self.net_arch))
 

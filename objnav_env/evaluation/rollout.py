@@ -65,11 +65,13 @@ def rollout(env: gym.Env, policy: Policy, episode_index: int, seed: int | None =
 
     Args:
         env: an ObjNav env (wrappers allowed).
-        policy: has ``reset()`` (called after the env's reset) and ``act(observation)``.
+        policy: a :class:`~objnav_env.agents.base.Policy`: ``seed(seed)`` is called before
+            the env's reset, ``reset()`` after it, then ``act(observation)`` every step.
         episode_index: index into the env's split.
         seed: the reset seed (default :func:`episode_seed` of the index).
     """
     seed = episode_seed(episode_index) if seed is None else seed
+    policy.seed(seed)
     observation, info = env.reset(seed=seed, options={"episode_index": episode_index})
     policy.reset()
     yield Step(0, observation, info)

@@ -123,7 +123,8 @@ def write_json_atomically(path: Path, value: Any) -> None:
 
 
 def evaluate_policy_on_val(model: PPO, env: gym.Env, episodes: int, deterministic: bool = True) -> dict[str, float]:
-    """SR / SPL (%) of ``model`` on the first ``episodes`` val episodes of ``env``."""
+    """SR / SPL (%) of ``model`` on the first ``episodes`` val episodes of ``env`` (with the
+    mean action, or ``deterministic=False``: actions sampled with each episode's seed)."""
     policy = PPOPolicy.from_model(model, deterministic)
     return summarize(run_episodes(env, policy, range(episodes), "val", progress=False))
 
@@ -245,8 +246,16 @@ class TrainingCallback(BaseCallback):
 
     def evaluate(self) -> dict[str, float]:
         assert self.eval_env is not None
-        row = evaluate_policy_on_val(self.model, self.eval_env, self.settings.eval_episodes)
-        point = {"steps": int(self.num_timesteps), "SR": row["SR"], "SPL": row["SPL"], "wall_s": round(self.wall_s, 1)}
+        row = evaluate_policy_on_val(
+            self.model, self.eval_env, self.settings.eval_episodes, deterministic=not self.settings.sample_actions
+        )
+        point = {
+            "steps": int(self.num_timesteps),
+            "SR": row["SR"],
+            "SPL": row["SPL"],
+            "wall_s": round(self.wall_s, 1),
+            "actions": "sampled" if self.settings.sample_actions else "mean",
+        }
         self.curve.append(point)
         self.logger.record("eval/SR", row["SR"])
         self.logger.record("eval/SPL", row["SPL"])

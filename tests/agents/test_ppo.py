@@ -65,6 +65,33 @@ def test_resume_continues_the_step_count(trained):
     assert model.num_timesteps == 192
 
 
+def test_sampled_actions_are_seeded_per_episode_and_follow_the_checkpoint_settings(trained, tmp_path):
+    import shutil
+
+    from objnav_env.evaluation.rollout import rollout
+
+    folder = tmp_path / "sampling"
+    folder.mkdir()
+    shutil.copy(trained / "latest.zip", folder / "latest.zip")
+    settings = json.loads((trained / "settings.json").read_text())
+    (folder / "settings.json").write_text(json.dumps({**settings, "sample_actions": True}))
+    checkpoint = folder / "latest.zip"
+    env = gym.make("objnav_env:ObjNav-v0", split="val", width=64, height=48, **POLICIES.get("ppo").env_options(checkpoint))
+    sampling = POLICIES.build("ppo", env=env, checkpoint=checkpoint)
+    assert not sampling.deterministic and POLICIES.build("ppo", env=env, checkpoint=trained / "latest.zip").deterministic
+
+    def actions(policy, seed):
+        steps = rollout(env, policy, 0, seed=seed)
+        return [step.action for step, _ in zip(steps, range(12)) if step.action is not None]
+
+    first, again, other = actions(sampling, 5), actions(sampling, 5), actions(sampling, 6)
+    assert all(np.array_equal(a, b) for a, b in zip(first, again, strict=True))
+    assert not all(np.array_equal(a, b) for a, b in zip(first, other))
+    mean = POLICIES.build("ppo", env=env, checkpoint=checkpoint, deterministic=True)
+    assert not all(np.array_equal(a, b) for a, b in zip(first, actions(mean, 5)))
+    env.close()
+
+
 def test_checkpoint_loads_as_a_policy_and_acts_deterministically(trained):
     checkpoint = trained / "latest.zip"
     options = POLICIES.get("ppo").env_options(checkpoint)
