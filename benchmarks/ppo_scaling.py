@@ -58,7 +58,7 @@ def learner_costs(settings: PPOSettings, rollouts: int) -> tuple[float, float]:
     """(forward seconds per env step, update seconds per collected step) of the recipe's model,
     with ``settings.n_envs`` envs in this process (their stepping is not timed)."""
     import torch
-    from objnav_env.pipelines.train_ppo import UpdateThreads, make_model, make_vec_env, with_direction_feedback
+    from objnav_env.training.ppo import UpdateThreads, make_model, make_vec_env, with_direction_feedback
 
     torch.set_num_threads(settings.threads)
     env = with_direction_feedback(settings, make_vec_env(replace(settings, vec_env="inline")))

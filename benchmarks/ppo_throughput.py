@@ -16,7 +16,7 @@ from dataclasses import replace
 
 from objnav_env.agents.ppo.settings import PPOSettings
 
-from objnav_env.pipelines.train_ppo import UpdateThreads, make_model, make_vec_env, with_direction_feedback
+from objnav_env.training.ppo import UpdateThreads, make_model, make_vec_env, with_direction_feedback
 
 #: ``--quick``: timed steps, rollout steps per update over all envs, minibatch size.
 QUICK_STEPS, QUICK_ROLLOUT, QUICK_BATCH = 32, 32, 16

@@ -17,7 +17,7 @@ from objnav_env.agents import POLICIES
 from objnav_env.agents.ppo.settings import PPOSettings
 
 from objnav_env.evaluation import evaluate
-from objnav_env.pipelines.train_ppo import train
+from objnav_env.training.ppo import train
 
 
 def main() -> None:

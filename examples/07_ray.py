@@ -16,7 +16,7 @@ from objnav_env.agents.ppo.settings import PPOSettings
 from objnav_env.evaluation import PAPER_COLUMNS, EvaluationRequest, evaluate_methods, format_table
 from objnav_env.evaluation.distributed import init_ray, ray_runner
 from objnav_env.mapping.aggregators.methods import MethodSpec
-from objnav_env.pipelines.train_ppo import train
+from objnav_env.training.ppo import train
 
 
 def main() -> None:

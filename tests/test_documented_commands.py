@@ -137,7 +137,7 @@ def test_the_documents_quote_the_known_commands():
     for program in known:
         assert program in PROGRAMS, f"the extractor no longer finds {program}"
     assert ("-m", "objnav_env.scene.build") in removed_programs()
-    assert ("-m", "objnav_env.pipelines.train_ppo") not in PROGRAMS, "a module, not a command"
+    assert ("-m", "objnav_env.training.ppo") not in PROGRAMS, "a module, not a command"
 
 
 # --- Every program ---------------------------------------------------------------------------
@@ -191,14 +191,16 @@ def test_commands_the_docs_call_removed_are_gone(program):
     )
 
 
-def test_library_modules_under_pipelines_say_they_are_not_commands():
-    import runpy
+def test_pipelines_hold_only_command_line_entry_points():
+    import ast
 
-    modules = {"train_ppo": "train.py", "ray_vec_env": "--vec-env ray"}
-    for module, pointer in modules.items():
-        with pytest.raises(SystemExit) as done:
-            runpy.run_module(f"objnav_env.pipelines.{module}", run_name="__main__")
-        assert "not a command" in str(done.value.code) and pointer in str(done.value.code)
+    for path in sorted((ROOT / "objnav_env" / "pipelines").glob("*.py")):
+        if path.stem.startswith("_"):
+            continue
+        tree = ast.parse(path.read_text())
+        assert any(isinstance(n, ast.FunctionDef) and n.name == "main" for n in tree.body), (
+            f"objnav_env/pipelines/{path.name} has no main(): library code belongs in the layer that owns it"
+        )
 
 
 # --- Tiny real runs ----------------------------------------------------------------------------
@@ -220,8 +222,11 @@ def test_the_pipelines_list_names_every_command_and_no_library_module():
     printed = run_ok("-m", "objnav_env.pipelines")
     listed = {line.split()[0] for line in printed.splitlines()[1:] if line.strip()}
     assert {"calibrate_perception", "tune_methods", "ppo_card", "train_found"} <= listed
-    assert not listed & {"train_ppo", "ray_vec_env", "_outputs"}
-    undocumented = sorted(n for n in listed if ("-m", f"objnav_env.pipelines.{n}") not in PROGRAMS)
+    assert not listed & {"_outputs", "__main__"}
+    # evaluate and train are quoted as their top-level wrappers, evaluate.py and train.py.
+    undocumented = sorted(
+        n for n in listed if ("-m", f"objnav_env.pipelines.{n}") not in PROGRAMS and (f"{n}.py",) not in PROGRAMS
+    )
     assert not undocumented, f"offline commands no page quotes: {undocumented}"
 
 

@@ -21,6 +21,34 @@ def test_every_package_folder_is_in_pyproject():
     assert "objnav_env.scenes" in listed
 
 
+def test_every_pipelines_command_is_an_installed_script():
+    import ast
+
+    scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
+    commands = sorted(
+        path.stem
+        for path in (ROOT / "objnav_env" / "pipelines").glob("*.py")
+        if not path.stem.startswith("_")
+        and any(isinstance(n, ast.FunctionDef) and n.name == "main" for n in ast.parse(path.read_text()).body)
+    )
+    assert {"evaluate", "train", "tune_methods"} <= set(commands)
+    expected = {f"objnav-{name.replace('_', '-')}": f"objnav_env.pipelines.{name}:main" for name in commands}
+    assert {k: v for k, v in scripts.items() if k != "objnav-pipelines"} == expected
+    assert scripts["objnav-pipelines"] == "objnav_env.pipelines.__main__:main"
+
+
+def test_installed_scripts_run(tmp_path):
+    """The editable install's console scripts start (``pip install -e .`` wrote them)."""
+    bin_dir = Path(sys.executable).parent
+    for name in ("objnav-evaluate", "objnav-train", "objnav-pipelines"):
+        script = bin_dir / name
+        if not script.is_file():
+            subprocess.run([sys.executable, "-m", "pip", "install", "-e", str(ROOT), "--no-deps", "--no-build-isolation", "-q"],
+                           check=True)
+        result = subprocess.run([str(script), "--help"], capture_output=True, text=True, cwd=tmp_path)
+        assert result.returncode == 0 and "usage:" in result.stdout, (name, result.stderr[-500:])
+
+
 def test_wheel_ships_scenes_and_finds_them(tmp_path):
     """Build a wheel, unpack it somewhere else, and load a val episode from it."""
     subprocess.run(

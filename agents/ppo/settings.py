@@ -30,7 +30,7 @@ class PPOSettings:
             process, stepping while spawned workers step the others:
             ``objnav_env.integrations.sb3_vec_env``; the same transitions as "subproc", faster
             when the envs fill the cores), "subproc" (every env in a spawned process, SB3's
-            ``SubprocVecEnv``) or "ray" (Ray actors, ``objnav_env.pipelines.ray_vec_env``).
+            ``SubprocVecEnv``) or "ray" (Ray actors, ``objnav_env.training.ray_vec_env``).
             One env always runs in-process.
         ray_address: with ``vec_env="ray"``: the cluster address ("" starts a local Ray).
         total_steps: environment steps to train for.

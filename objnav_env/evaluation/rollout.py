@@ -150,3 +150,10 @@ def write_video(frames: Sequence[np.ndarray | None], path: Path, fps: int = 4) -
     for image in images:
         writer.write(np.ascontiguousarray(image[:, :, ::-1]))
     writer.release()
+
+
+def spread(count: int, total: int, offset: float = 0.0) -> list[int]:
+    """``count`` episode indices spread evenly over ``total`` (so over many scenes)."""
+    if not 1 <= count <= total:
+        raise ValueError(f"need 1 <= count <= {total}, got {count}")
+    return sorted({int((i + offset) * total / count) % total for i in range(count)})

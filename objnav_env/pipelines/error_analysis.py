@@ -51,8 +51,8 @@ def false_target_views(perception: str, episodes: int, split: str = "val", min_c
             if step.index == 0:
                 target = category_index(base.task.episode.target)
                 goals = set(base.task.episode.goal_ids)
-            labels = base.mapper.cells("labels").labels
-            instances = base.mapper.last_instances
+            labels = base.cells("labels").labels
+            instances = base.last_instances
             wrong = (labels == target) & (instances > 0) & ~np.isin(instances, list(goals))
             ids, counts = np.unique(instances[wrong], return_counts=True)
             views.update(int(i) for i, n in zip(ids, counts) if n >= min_cells)

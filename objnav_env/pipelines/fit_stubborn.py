@@ -28,7 +28,7 @@ from tqdm import tqdm
 
 from objnav_env.agents import POLICIES
 from objnav_env.core.categories import TARGET_CATEGORIES
-from objnav_env.evaluation.rollout import rollout
+from objnav_env.evaluation.rollout import rollout, spread
 from objnav_env.evaluation.shared import shared_env
 from objnav_env.mapping.aggregators import AGGREGATORS
 from objnav_env.mapping.aggregators.stubborn import FEATURES, GaussianNaiveBayes
@@ -38,13 +38,6 @@ from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, outpu
 
 #: Steps to keep collecting after ground truth would have decided (two 30-degree look-arounds).
 EXTRA_STEPS = 24
-
-
-def spread(count: int, total: int, offset: float = 0.0) -> list[int]:
-    """``count`` episode indices spread evenly over ``total`` (so over many scenes)."""
-    if not 1 <= count <= total:
-        raise ValueError(f"need 1 <= count <= {total}, got {count}")
-    return sorted({int((i + offset) * total / count) % total for i in range(count)})
 
 
 def collect(
@@ -62,7 +55,7 @@ def collect(
     # A Stubborn aggregator without a classifier computes the features only.
     collector = MethodMap("features", AGGREGATORS.build("stubborn"), "uncalibrated")
     truth = MethodMap("ground_truth", AGGREGATORS.build("ground_truth"), "ground_truth")
-    base.mapper.attach([collector, truth])
+    base.attach_methods([collector, truth])
     samples: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {name: [] for name in TARGET_CATEGORIES}
     radius = base.config.task.found_radius
     indices = spread(episodes, len(base.episodes.episodes))
@@ -87,7 +80,7 @@ def collect(
             r, c = np.nonzero(candidates)
             flat = (r + rows.start) * base.map_grid.shape[1] + (c + cols.start)
             inside = collector.detections.inside_boxes(flat)
-            samples[base.task.episode.target].append((collector.aggregator.rule.features[flat].copy(), inside.copy()))
+            samples[base.task.episode.target].append((collector.aggregator.features[flat].copy(), inside.copy()))
     env.close()
     return {
         name: (np.concatenate([f for f, _ in parts]), np.concatenate([y for _, y in parts]))

@@ -50,7 +50,7 @@ from objnav_env.agents.ppo.settings import PPOSettings
 from objnav_env.core.shards import EpisodeShards
 from objnav_env.evaluation.rollout import rollout
 from objnav_env.mapping.egomaps import EgoMapConfig
-from objnav_env.pipelines.train_ppo import make_model, make_vec_env
+from objnav_env.training.ppo import make_model, make_vec_env
 
 
 def _episode_range(text: str, total: int) -> list[int]:

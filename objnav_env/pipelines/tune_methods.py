@@ -42,7 +42,7 @@ import gymnasium as gym
 
 from objnav_env.agents import POLICIES
 from objnav_env.evaluation.jobs import method_env_kwargs
-from objnav_env.evaluation.rollout import run_episodes
+from objnav_env.evaluation.rollout import run_episodes, spread
 from objnav_env.evaluation.shared import evaluate_shared, shared_env
 from objnav_env.mapping.aggregators.base import AGGREGATORS, search_space_of
 from objnav_env.mapping.aggregators.methods import PAPER_ROWS, MethodSpec
@@ -50,7 +50,6 @@ from objnav_env.mapping.aggregators.tuned import tuned_path
 from objnav_env.mapping.pipeline import MethodMap
 from objnav_env.perception import PERCEPTION
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
-from objnav_env.pipelines.fit_stubborn import spread
 
 def search_space(spec: MethodSpec) -> dict[str, tuple[str, float, float]]:
     """The tunable parameters of one method configuration: the :func:`tunable

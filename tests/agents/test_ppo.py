@@ -41,7 +41,7 @@ def test_settings_reject_unknown_and_bad_values(tmp_path):
 
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
-    from objnav_env.pipelines.train_ppo import train
+    from objnav_env.training.ppo import train
 
     out = tmp_path_factory.mktemp("ppo")
     train(PPOSettings.from_dict(TINY), out, progress=False)
@@ -58,7 +58,7 @@ def test_smoke_training_writes_checkpoints_curve_and_settings(trained):
 
 
 def test_resume_continues_the_step_count(trained):
-    from objnav_env.pipelines.train_ppo import train
+    from objnav_env.training.ppo import train
 
     settings = PPOSettings.from_dict({**TINY, "total_steps": 192})
     model = train(settings, trained, resume=trained / "latest.zip", progress=False, evaluate=False)
@@ -151,7 +151,7 @@ def test_critic_warmup_keeps_the_warm_started_actor_fixed(trained, tmp_path):
     import torch
     from stable_baselines3 import PPO
 
-    from objnav_env.pipelines.train_ppo import train
+    from objnav_env.training.ppo import train
 
     before = PPO.load(trained / "latest.zip", device="cpu").policy
     settings = PPOSettings.from_dict({**TINY, "critic_warmup_steps": 10_000, "log_std_init": -1.5})

@@ -142,7 +142,7 @@ def test_curriculum_raises_the_prediction_probability_on_success_and_restores_it
 
 @pytest.fixture(scope="module")
 def direction_run(tmp_path_factory):
-    from objnav_env.pipelines.train_ppo import train
+    from objnav_env.training.ppo import train
 
     out = tmp_path_factory.mktemp("direction")
     model = train(PPOSettings.from_dict(TINY_DIRECTION), out, progress=False)

@@ -312,3 +312,17 @@ def test_search_tuning_profile_reads_its_own_file_and_falls_back_to_the_shortest
         build_aggregator(averaging, "mymodel", folder=tmp_path, tuning="search")
     with pytest.raises(ValueError, match="unknown tuning"):
         build_aggregator(averaging, "mymodel", folder=tmp_path, tuning="greedy")
+
+
+def test_data_files_come_from_the_rules_hook_and_features_from_the_aggregator():
+    from objnav_env.mapping.aggregators.base import perception_data
+
+    assert perception_data("stubborn", "seg_rgbd", {}) == {"classifier": "stubborn_seg_rgbd.json"}
+    assert perception_data("stubborn", "seg_rgbd", {"classifier": "mine.json"}) == {}
+    assert perception_data("averaging", "seg_rgbd", {}) == {}
+    stubborn = build_aggregator(MethodSpec("stubborn"), "seg_rgbd")
+    assert stubborn.params.classifier == "stubborn_seg_rgbd.json"
+    stubborn.reset(GRID, target=CATEGORY_INDEX["bed"])
+    assert stubborn.features.shape == (40 * 40, 4)
+    with pytest.raises(ValueError, match="keeps no per-cell features"):
+        _ = AGGREGATORS.build("averaging").features

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, fields, is_dataclass
 from typing import Any, Protocol
 
@@ -157,6 +157,13 @@ class UpdateRule(Protocol):
     def update(self, cells: CellObservation, state: MapState) -> None:
         """Fuse one frame: update the rule's memory and ``state`` at ``cells.cells``."""
 
+    # Optional hooks, read by :func:`perception_data` and :attr:`MapAggregator.features`:
+    #   perception_data(perception: str, params: Mapping[str, Any]) -> dict[str, Any]
+    #       (a staticmethod) the parameters that point the method at its data files for a
+    #       perception model, e.g. Stubborn's classifier; raises ValueError, naming the
+    #       command that makes the file, when it is missing.
+    #   features: (cells, F) array of per-cell evidence features the rule keeps.
+
 
 class MapAggregator:
     """An aggregation method: the shared :class:`MapState` read-outs plus one rule.
@@ -192,6 +199,19 @@ class MapAggregator:
         if cells.labels is None:
             raise ValueError(f"aggregator {self.name!r}: gather perception into the cells first (Projector.gather)")
         self.rule.update(cells, self.state)
+
+    @property
+    def features(self) -> np.ndarray:
+        """(cells, F) per-cell evidence features, for rules that keep them (Stubborn; rows in
+        the map grid's flat cell order).
+
+        Raises:
+            ValueError: the method keeps none.
+        """
+        features = getattr(self.rule, "features", None)
+        if features is None:
+            raise ValueError(f"aggregator {self.name!r} keeps no per-cell features")
+        return features
 
     def _shape(self) -> tuple[int, int]:
         if self.state.grid is None:
@@ -244,6 +264,7 @@ def register_method(name: str, params_type: type, rule_type: Callable[[Any], Upd
         return MapAggregator(name, rule_type(settings), settings)
 
     build.params_type = params_type  # type: ignore[attr-defined]
+    build.rule_type = rule_type  # type: ignore[attr-defined]
     build.__doc__ = f"Build the {name!r} aggregator from {params_type.__name__} fields."
     AGGREGATORS.register(name)(build)
 
@@ -251,6 +272,17 @@ def register_method(name: str, params_type: type, rule_type: Callable[[Any], Upd
 def params_type(name: str) -> type:
     """The parameter dataclass of registered method ``name``."""
     return AGGREGATORS.get(name).params_type  # type: ignore[attr-defined]
+
+
+def perception_data(name: str, perception: str, params: Mapping[str, Any]) -> dict[str, Any]:
+    """Parameters that point method ``name`` at its data files for ``perception`` (its rule's
+    ``perception_data`` hook; nothing for methods without data files).
+
+    Raises:
+        ValueError: the method needs a file that is missing (the message names the command).
+    """
+    hook = getattr(AGGREGATORS.get(name).rule_type, "perception_data", None)  # type: ignore[attr-defined]
+    return dict(hook(perception, params)) if hook is not None else {}
 
 
 def tunable(default: float, low: float, high: float) -> Any:

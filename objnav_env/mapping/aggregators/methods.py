@@ -15,8 +15,8 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-from objnav_env.mapping.aggregators.base import AGGREGATORS, MapAggregator, params_type
-from objnav_env.mapping.aggregators.tuned import classifier_path, tuned_path
+from objnav_env.mapping.aggregators.base import AGGREGATORS, MapAggregator, params_type, perception_data
+from objnav_env.mapping.aggregators.tuned import tuned_path
 
 
 @dataclass(frozen=True)
@@ -202,20 +202,14 @@ def build_aggregator(
     spec's switches, ``overrides``.
 
     Raises:
-        ValueError: unknown or out-of-range parameters, or Stubborn without a classifier.
+        ValueError: unknown or out-of-range parameters, or a data file the method needs for
+            ``perception`` is missing (e.g. Stubborn's classifier).
     """
     entry, source = _tuned_entry(perception, spec, folder, tuning)
     tuned = dict(entry["params"]) if entry else {}
     own = {**spec.spec_params(), **dict(overrides or {})}
     params = {**tuned, **own}
-    if spec.aggregator == "stubborn" and not params.get("classifier"):
-        default = f"stubborn_{perception}.json"
-        if not classifier_path(default).is_file():
-            raise ValueError(
-                f"no Stubborn classifier for perception {perception!r} ({classifier_path(default)}); fit one with "
-                f"`python -m objnav_env.pipelines.fit_stubborn --perception {perception}`"
-            )
-        params["classifier"] = default
+    params.update(perception_data(spec.aggregator, perception, params))
     try:
         return AGGREGATORS.build(spec.aggregator, **params)  # type: ignore[return-value]
     except ValueError as error:

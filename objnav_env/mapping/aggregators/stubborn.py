@@ -14,6 +14,7 @@ and writes ``objnav_env/mapping/aggregators/tuned/stubborn_NAME.json``.
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
@@ -125,6 +126,20 @@ class StubbornRule:
 
     needs_probabilities = True
     has_uncertainty = False
+
+    @staticmethod
+    def perception_data(perception: str, params: Mapping[str, Any]) -> dict[str, Any]:
+        """The classifier fitted for ``perception`` (``stubborn_<perception>.json`` in the shipped
+        ``tuned/`` folder) unless ``params`` name one."""
+        if params.get("classifier"):
+            return {}
+        default = f"stubborn_{perception}.json"
+        if not classifier_path(default).is_file():
+            raise ValueError(
+                f"no Stubborn classifier for perception {perception!r} ({classifier_path(default)}); fit one with "
+                f"`python -m objnav_env.pipelines.fit_stubborn --perception {perception}`"
+            )
+        return {"classifier": default}
 
     def __init__(self, params: StubbornParams) -> None:
         self.params = params

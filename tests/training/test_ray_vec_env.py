@@ -25,7 +25,7 @@ def test_transitions_match_sb3_make_vec_env(local_ray):
     from stable_baselines3.common.env_util import make_vec_env
 
     import objnav_env  # noqa: F401
-    from objnav_env.pipelines.ray_vec_env import RayVecEnv
+    from objnav_env.training.ray_vec_env import RayVecEnv
 
     reference = make_vec_env("objnav_env:ObjNav-v0", n_envs=2, seed=5, env_kwargs=ENV_KWARGS)
     actors = RayVecEnv("objnav_env:ObjNav-v0", 2, ENV_KWARGS, seed=5)
@@ -64,7 +64,7 @@ def test_transitions_match_sb3_make_vec_env(local_ray):
 def test_ppo_trains_with_ray_env_workers(local_ray, tmp_path):
     from helpers import TINY_PPO as TINY
 
-    from objnav_env.pipelines.train_ppo import train
+    from objnav_env.training.ppo import train
 
     TINY_RAY = {**TINY, "n_envs": 2, "vec_env": "ray", "total_steps": 64, "n_steps": 32}
 

@@ -165,11 +165,3 @@ class RayVecEnv(VecEnv):
 
     def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
         return self._ray.get([self.workers[i].is_wrapped.remote(wrapper_class) for i in self._get_indices(indices)])
-
-
-if __name__ == "__main__":
-    # A library module, not a command: say where the command is instead of exiting silently.
-    raise SystemExit(
-        "objnav_env.pipelines.ray_vec_env defines RayVecEnv and is not a command: "
-        "train with Ray env workers through `python train.py --vec-env ray [--ray-address ADDR]`"
-    )

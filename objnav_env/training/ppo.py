@@ -32,7 +32,7 @@ def make_vec_env(settings: PPOSettings, n_envs: int | None = None, split: str = 
 
     count = settings.n_envs if n_envs is None else n_envs
     if settings.vec_env == "ray":
-        from objnav_env.pipelines.ray_vec_env import RayVecEnv
+        from objnav_env.training.ray_vec_env import RayVecEnv
 
         return RayVecEnv(f"objnav_env:{settings.env_id}", count, {"split": split, **settings.env_kwargs()},
                          seed=settings.seed, address=settings.ray_address or None)
@@ -267,7 +267,7 @@ class TrainingCallback(BaseCallback):
         return row
 
     def plot(self) -> None:
-        from objnav_env.pipelines.ppo_card import plot_curve
+        from objnav_env.training.curves import plot_curve
 
         temporary = self.out / ".curve.partial.png"
         plot_curve(self.curve, temporary, f"{self.out.name}: val SR / SPL ({self.settings.eval_episodes} episodes)")
@@ -345,11 +345,3 @@ def read_state(checkpoint: Path, steps: int) -> dict[str, Any]:
     state = json.loads(path.read_text())
     state["steps"] = steps  # a kill between the state and the zip leaves the state one checkpoint ahead
     return state
-
-
-if __name__ == "__main__":
-    # A library module, not a command: say where the command is instead of exiting silently.
-    raise SystemExit(
-        "objnav_env.pipelines.train_ppo is train.py's engine, not a command: "
-        "run `python train.py --help` from the repository root"
-    )
