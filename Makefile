@@ -1,16 +1,26 @@
 # Quick start: `make eval` (set up + evaluate the expert on val) and `make test`.
-.PHONY: setup eval test test-slow lint-imports docs dataset bench tables tune rl-tables
+.PHONY: setup setup-eval eval test test-slow lint lint-imports docs dataset bench tables tune rl-tables
 
 setup:
 	bash scripts/setup.sh
 
-eval: setup
+# Only what evaluation needs (no test tools, Ray or other RL libraries): `make test` adds them.
+setup-eval:
+	EXTRAS= bash scripts/setup.sh
+
+eval: setup-eval
 	.venv/bin/python evaluate.py --policy shortest_path --perception gt --split val --episodes 50 --out results/expert_gt_val.json
 
 test: setup
 	.venv/bin/python -m pytest -q
 
 lint-imports: setup
+	.venv/bin/python scripts/lint_imports.py
+
+# ruff (pyproject.toml [tool.ruff]: line length 100) and the import contracts, as .ci/run runs them.
+lint: setup
+	.venv/bin/ruff check .
+	.venv/bin/ruff format --check .
 	.venv/bin/python scripts/lint_imports.py
 
 test-slow: setup

@@ -83,7 +83,9 @@ class PolicyRegistry(Registry[Policy]):
 
         def decorator(factory: type[Policy]) -> type[Policy]:
             if not (isinstance(factory, type) and issubclass(factory, Policy)):
-                raise TypeError(f"policy {name!r} must be a subclass of objnav_env.agents.base.Policy, got {factory!r}")
+                raise TypeError(
+                    f"policy {name!r} must be a subclass of objnav_env.agents.base.Policy, got {factory!r}"
+                )
             return register(factory)  # type: ignore[return-value]
 
         return decorator

@@ -26,8 +26,8 @@ from typing import Any
 import cv2
 import gymnasium as gym
 import numpy as np
-from objnav_env.agents.base import Policy, unwrap
 
+from objnav_env.agents.base import Policy, unwrap
 from objnav_env.mapping.aggregators.base import Belief
 from objnav_env.mapping.frontier_planner import Plan, PlannerView, dilate
 from objnav_env.mapping.verifying_planner import VerifyingPlanner
@@ -46,7 +46,9 @@ FEATURES: tuple[str, ...] = (
 )
 
 
-def target_clusters(belief: Belief, cell_size: float, merge_distance: float = 0.3) -> tuple[int, np.ndarray]:
+def target_clusters(
+    belief: Belief, cell_size: float, merge_distance: float = 0.3
+) -> tuple[int, np.ndarray]:
     """Connected clusters of target evidence (accepted or candidate cells).
 
     Args:
@@ -75,7 +77,9 @@ def cluster_features(belief: Belief, count: int, labels: np.ndarray) -> np.ndarr
     index = flat[on]
     cells = np.bincount(index, minlength=count)[1:].astype(np.float64)
     safe = np.maximum(cells, 1.0)
-    accepted = np.bincount(index, weights=belief.accepted.ravel()[on].astype(np.float64), minlength=count)[1:]
+    accepted = np.bincount(
+        index, weights=belief.accepted.ravel()[on].astype(np.float64), minlength=count
+    )[1:]
     if belief.uncertainty is None:
         mean_u = np.zeros_like(cells)
         min_u = np.zeros_like(cells)
@@ -86,7 +90,9 @@ def cluster_features(belief: Belief, count: int, labels: np.ndarray) -> np.ndarr
         min_u = np.ones(count)
         np.minimum.at(min_u, index, u)
         min_u = min_u[1:]
-        confident = np.bincount(index, weights=(u < 0.5).astype(np.float64), minlength=count)[1:] / safe
+        confident = (
+            np.bincount(index, weights=(u < 0.5).astype(np.float64), minlength=count)[1:] / safe
+        )
     return np.stack([np.log1p(cells), accepted / safe, mean_u, min_u, confident], axis=1)
 
 
@@ -117,7 +123,9 @@ class FoundModel:
     def __post_init__(self) -> None:
         for name in ("mean", "scale", "weights"):
             if len(getattr(self, name)) != len(FEATURES):
-                raise ValueError(f"FoundModel.{name} needs {len(FEATURES)} values ({', '.join(FEATURES)}), got {len(getattr(self, name))}")
+                raise ValueError(
+                    f"FoundModel.{name} needs {len(FEATURES)} values ({', '.join(FEATURES)}), got {len(getattr(self, name))}"
+                )
         if not 0.0 < self.threshold < 1.0:
             raise ValueError(f"FoundModel.threshold must be in (0, 1), got {self.threshold!r}")
 
@@ -138,28 +146,39 @@ class FoundModel:
             path = MODEL_DIR / f"{name_or_path}.json"
         if not path.exists():
             shipped = sorted(p.stem for p in MODEL_DIR.glob("*.json"))
-            raise ValueError(f"no found model {str(name_or_path)!r}; shipped: {', '.join(shipped) or 'none'}")
+            raise ValueError(
+                f"no found model {str(name_or_path)!r}; shipped: {', '.join(shipped) or 'none'}"
+            )
         command = "python -m objnav_env.pipelines.train_found --update-shipped"
         fix = f"refit it with `{command}` (docs/training.md)"
         try:
             values = json.loads(path.read_text())
             features = tuple(values.pop("features"))
             model = cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
-        except (ValueError, TypeError, KeyError, AttributeError) as error:  # JSONDecodeError is a ValueError
+        except (
+            ValueError,
+            TypeError,
+            KeyError,
+            AttributeError,
+        ) as error:  # JSONDecodeError is a ValueError
             raise ValueError(f"found model {path} is corrupt ({error}); {fix}") from None
         if features != FEATURES:
             raise ValueError(f"found model {path} was fitted on other features {features}; {fix}")
         return model
 
 
-def fit_logistic(features: np.ndarray, labels: np.ndarray, l2: float = 1e-2, iterations: int = 50) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+def fit_logistic(
+    features: np.ndarray, labels: np.ndarray, l2: float = 1e-2, iterations: int = 50
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """L2-regularised logistic regression by Newton's method on standardised features.
 
     Returns:
         (mean, scale, weights, bias).
     """
     if features.ndim != 2 or len(features) != len(labels) or len(labels) == 0:
-        raise ValueError(f"need (N, F) features and N labels, got {features.shape} and {labels.shape}")
+        raise ValueError(
+            f"need (N, F) features and N labels, got {features.shape} and {labels.shape}"
+        )
     if labels.min() == labels.max():
         raise ValueError("the labels are all one class: collect more episodes")
     mean = features.mean(axis=0)
@@ -183,7 +202,9 @@ def fit_logistic(features: np.ndarray, labels: np.ndarray, l2: float = 1e-2, ite
 
 def default_found_model(perception: str, method_key: str, tuning: str) -> str:
     """The shipped found model's name for a perception model, method and tuning profile."""
-    return f"{perception}_{method_key.replace('/', '_')}" + ("" if tuning == "shortest_path" else f".{tuning}")
+    return f"{perception}_{method_key.replace('/', '_')}" + (
+        "" if tuning == "shortest_path" else f".{tuning}"
+    )
 
 
 def env_found_model(env: gym.Env, checkpoint: str | None = None) -> FoundModel:
@@ -204,13 +225,17 @@ def env_found_model(env: gym.Env, checkpoint: str | None = None) -> FoundModel:
     return found
 
 
-def relabel(belief: Belief, cell_size: float, model: FoundModel, merge_distance: float = 0.3) -> Belief:
+def relabel(
+    belief: Belief, cell_size: float, model: FoundModel, merge_distance: float = 0.3
+) -> Belief:
     """The belief with the model's verdict per cluster: accepted clusters' cells accepted, the
     other clusters' cells candidates (rejected cells and uncertainty unchanged)."""
     count, labels = target_clusters(belief, cell_size, merge_distance)
     if count <= 1:
         return belief
-    keep = np.concatenate([[False], model.probabilities(cluster_features(belief, count, labels)) >= model.threshold])
+    keep = np.concatenate(
+        [[False], model.probabilities(cluster_features(belief, count, labels)) >= model.threshold]
+    )
     accepted = keep[labels]
     return replace(belief, accepted=accepted, candidate=(labels > 0) & ~accepted)
 
@@ -231,7 +256,9 @@ class LearnedFoundPlanner:
         merge_distance: evidence this close forms one cluster, metres.
     """
 
-    def __init__(self, planner: VerifyingPlanner, model: FoundModel, merge_distance: float = 0.3) -> None:
+    def __init__(
+        self, planner: VerifyingPlanner, model: FoundModel, merge_distance: float = 0.3
+    ) -> None:
         self.planner = planner
         self.model = model
         self.merge_distance = merge_distance
@@ -251,7 +278,9 @@ class LearnedFoundPlanner:
 
     def step(self, view: PlannerView) -> Plan:
         if view.belief is None:
-            raise ValueError("LearnedFoundPlanner needs the aggregator's belief: use env.planner_view(with_belief=True)")
+            raise ValueError(
+                "LearnedFoundPlanner needs the aggregator's belief: use env.planner_view(with_belief=True)"
+            )
         belief = self.relabel(view.belief, view.grid.cell_size)
         self.found_now = within_found_radius(view, belief.accepted)
         return self.planner.step(replace(view, belief=belief))
@@ -271,10 +300,14 @@ class WithLearnedFound(Policy):
         merge_distance: evidence this close forms one cluster, metres.
     """
 
-    def __init__(self, env: gym.Env, policy: Policy, model: FoundModel, merge_distance: float = 0.3) -> None:
+    def __init__(
+        self, env: gym.Env, policy: Policy, model: FoundModel, merge_distance: float = 0.3
+    ) -> None:
         self.env = unwrap(env)
         if not isinstance(self.env.actions, FoundAction):
-            raise ValueError("WithLearnedFound raises found itself: make the env with found_decision='policy'")
+            raise ValueError(
+                "WithLearnedFound raises found itself: make the env with found_decision='policy'"
+            )
         self.policy = policy
         self.model = model
         self.merge_distance = merge_distance

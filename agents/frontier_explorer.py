@@ -25,7 +25,11 @@ import numpy as np
 
 from objnav_env.agents import control
 from objnav_env.agents.base import POLICIES, Policy, unwrap
-from objnav_env.agents.found_decision import LearnedFoundPlanner, default_found_model, env_found_model
+from objnav_env.agents.found_decision import (
+    LearnedFoundPlanner,
+    default_found_model,
+    env_found_model,
+)
 from objnav_env.mapping.frontier_planner import FrontierConfig, FrontierPlanner, Plan, PlannerView
 from objnav_env.mapping.verifying_planner import VerifyConfig, VerifyingPlanner
 from objnav_env.task.robot import FoundAction
@@ -49,7 +53,13 @@ class FrontierExplorer(Policy):
         heading_tolerance_deg: drive forward only when the waypoint is within this angle.
     """
 
-    def __init__(self, env: gym.Env, planner: WaypointPlanner, with_belief: bool = False, heading_tolerance_deg: float = 20.0) -> None:
+    def __init__(
+        self,
+        env: gym.Env,
+        planner: WaypointPlanner,
+        with_belief: bool = False,
+        heading_tolerance_deg: float = 20.0,
+    ) -> None:
         self.env = unwrap(env)
         self.planner = planner
         self.with_belief = with_belief
@@ -70,13 +80,21 @@ class FrontierExplorer(Policy):
         config = env.config.robot
         turn = np.deg2rad(config.max_angular_speed_deg * config.step_duration)
         plan = self.last_plan = self.planner.step(env.planner_view(with_belief=self.with_belief))
-        if isinstance(env.actions, FoundAction) and isinstance(self.planner, LearnedFoundPlanner) and self.planner.found_now:
+        if (
+            isinstance(env.actions, FoundAction)
+            and isinstance(self.planner, LearnedFoundPlanner)
+            and self.planner.found_now
+        ):
             return env.actions.found()
         pose = env.pose
         if plan.waypoint is None:
             if plan.look_at is not None:  # face what is being verified
-                return control.command(env.actions, config, control.heading_error(pose, plan.look_at), 0.0)
-            return control.command(env.actions, config, turn, 0.0)  # look around / nothing reachable
+                return control.command(
+                    env.actions, config, control.heading_error(pose, plan.look_at), 0.0
+                )
+            return control.command(
+                env.actions, config, turn, 0.0
+            )  # look around / nothing reachable
         error = control.heading_error(pose, plan.waypoint)
         if abs(error) >= self.tolerance:
             return control.command(env.actions, config, error, 0.0)
@@ -89,7 +107,11 @@ class PlainFrontierExplorer(FrontierExplorer):
     """The plain frontier explorer; ``planner``: :class:`FrontierConfig` fields."""
 
     def __init__(self, env: gym.Env, heading_tolerance_deg: float = 20.0, **planner: Any) -> None:
-        super().__init__(env, FrontierPlanner(FrontierConfig(**planner)), heading_tolerance_deg=heading_tolerance_deg)
+        super().__init__(
+            env,
+            FrontierPlanner(FrontierConfig(**planner)),
+            heading_tolerance_deg=heading_tolerance_deg,
+        )
 
 
 @POLICIES.register("frontier_verify")
@@ -98,10 +120,16 @@ class VerifyingFrontierExplorer(FrontierExplorer):
     ``planner``: :class:`FrontierConfig` fields."""
 
     def __init__(
-        self, env: gym.Env, heading_tolerance_deg: float = 20.0, verify: dict[str, Any] | None = None, **planner: Any
+        self,
+        env: gym.Env,
+        heading_tolerance_deg: float = 20.0,
+        verify: dict[str, Any] | None = None,
+        **planner: Any,
     ) -> None:
         planner_ = VerifyingPlanner(FrontierConfig(**planner), VerifyConfig(**(verify or {})))
-        super().__init__(env, planner_, with_belief=True, heading_tolerance_deg=heading_tolerance_deg)
+        super().__init__(
+            env, planner_, with_belief=True, heading_tolerance_deg=heading_tolerance_deg
+        )
 
 
 @POLICIES.register("frontier_found")
@@ -122,8 +150,12 @@ class LearnedFoundExplorer(FrontierExplorer):
     ) -> None:
         found = env_found_model(env, checkpoint)
         verifying = VerifyingPlanner(FrontierConfig(**planner), VerifyConfig(**(verify or {})))
-        learned = LearnedFoundPlanner(verifying, found, merge_distance=verifying.verify.merge_distance)
-        super().__init__(env, learned, with_belief=True, heading_tolerance_deg=heading_tolerance_deg)
+        learned = LearnedFoundPlanner(
+            verifying, found, merge_distance=verifying.verify.merge_distance
+        )
+        super().__init__(
+            env, learned, with_belief=True, heading_tolerance_deg=heading_tolerance_deg
+        )
 
     @classmethod
     def env_options(cls, **policy_kwargs: Any) -> dict[str, Any]:

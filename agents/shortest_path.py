@@ -15,9 +15,9 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+
 from objnav_env.agents import control
 from objnav_env.agents.base import POLICIES, Policy, unwrap
-
 from objnav_env.scene.dataset.episodes import Goal
 from objnav_env.scene.dataset.fields import clearance_cost, goal_distance_field
 from objnav_env.scene.navigation.goals import distance_to_footprint
@@ -55,7 +55,9 @@ class ShortestPathExpert(Policy):
     protocol = "arrival"
     knows_arrival = True
 
-    def __init__(self, env: gym.Env, lookahead: float = 1.0, heading_tolerance_deg: float = 15.0) -> None:
+    def __init__(
+        self, env: gym.Env, lookahead: float = 1.0, heading_tolerance_deg: float = 15.0
+    ) -> None:
         self.env = unwrap(env)
         self.lookahead = lookahead
         self.preferred_clearance = 0.25
@@ -71,8 +73,13 @@ class ShortestPathExpert(Policy):
         if key != self._key:
             grid = env.assets.grid
             goals = tuple(self._approach_points(goal) for goal in env.task.goals)
-            self._field = goal_distance_field(grid, goals, cost=clearance_cost(grid, self.preferred_clearance))
-            safe = grid.clearance >= grid.config.robot_radius + grid.config.collision_margin + self.safety_margin
+            self._field = goal_distance_field(
+                grid, goals, cost=clearance_cost(grid, self.preferred_clearance)
+            )
+            safe = (
+                grid.clearance
+                >= grid.config.robot_radius + grid.config.collision_margin + self.safety_margin
+            )
             self._mask_ladder = (safe, grid.free)
             self._key = key
 
@@ -194,8 +201,16 @@ class ShortestPathExpert(Policy):
             # No full step fits (a passage the 30-degree headings cannot line up with): accept
             # a step the env will cut short just before the obstacle, if it still makes progress.
             for k in headings:
-                end, _, travelled = integrate(Pose2D(pose.x, pose.y, pose.yaw + k * turn), Motion(config.forward_step, 0.0), grid.is_free_xy)
-                value = self._field[tuple(grid.world_to_cell(np.array([end.x, end.y])))] + 0.05 * abs(k) + 0.3
+                end, _, travelled = integrate(
+                    Pose2D(pose.x, pose.y, pose.yaw + k * turn),
+                    Motion(config.forward_step, 0.0),
+                    grid.is_free_xy,
+                )
+                value = (
+                    self._field[tuple(grid.world_to_cell(np.array([end.x, end.y])))]
+                    + 0.05 * abs(k)
+                    + 0.3
+                )
                 if travelled > 0.02 and value < best_value - 1e-6:
                     best, best_value = k, value
         if best is None:  # nothing makes progress: look around

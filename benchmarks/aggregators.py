@@ -46,7 +46,9 @@ def per_frame_costs(
         ``gather`` (mean over the cell streams the env had not gathered already) and each paper
         row's update (keyed by the row's key), ms per frame.
     """
-    env = shared_env(split="val", perception=perception, task={"max_steps": steps}, renderer=renderer)
+    env = shared_env(
+        split="val", perception=perception, task={"max_steps": steps}, renderer=renderer
+    )
     base = env.unwrapped
     policy = POLICIES.build("shortest_path", env=env)
     views = []  # (episode index, target index, gathered streams, projection s, render s, gather s per stream)
@@ -66,17 +68,23 @@ def per_frame_costs(
                 if stream != main_stream:
                     streams[stream] = base.mapper.cells(stream)
             gather = (time.perf_counter() - started) / (len(STREAMS) - 1)
-            views.append((index, category_index(base.task.episode.target), streams, project, render, gather))
+            views.append(
+                (index, category_index(base.task.episode.target), streams, project, render, gather)
+            )
     costs = {
         "render": 1e3 * float(np.mean([v[4] for v in views])),
         "projection": 1e3 * float(np.mean([v[3] for v in views])),
         "gather": 1e3 * float(np.mean([v[5] for v in views])),
     }
     if verbose:
-        print(f"{len(views)} frames, {episodes} val episodes, perception {perception}, renderer {base.renderer}, "
-              f"map {base.map_grid.shape} cells")
-        print(f"render {costs['render']:.2f} ms/frame, projection {costs['projection']:.2f} ms, "
-              f"gather (per stream) {costs['gather']:.2f} ms")
+        print(
+            f"{len(views)} frames, {episodes} val episodes, perception {perception}, renderer {base.renderer}, "
+            f"map {base.map_grid.shape} cells"
+        )
+        print(
+            f"render {costs['render']:.2f} ms/frame, projection {costs['projection']:.2f} ms, "
+            f"gather (per stream) {costs['gather']:.2f} ms"
+        )
         print(f"{'method':32s} update ms/frame")
     for spec in PAPER_ROWS:
         row = MethodMap.build(spec, perception)
@@ -117,11 +125,20 @@ def shared_ratio(
         ``one`` and ``all``: milliseconds per step with one row (``latest``) and with every row;
         ``ratio``: all / one.
     """
-    specs = {"one method (latest)": [s for s in PAPER_ROWS if s.key == "latest"], "all methods": list(PAPER_ROWS)}
+    specs = {
+        "one method (latest)": [s for s in PAPER_ROWS if s.key == "latest"],
+        "all methods": list(PAPER_ROWS),
+    }
     task = {"max_steps": steps, "found_radius": 0.01}
-    envs = {label: shared_env(split="val", perception=perception, task=task, renderer=renderer) for label in specs}
+    envs = {
+        label: shared_env(split="val", perception=perception, task=task, renderer=renderer)
+        for label in specs
+    }
     policies = {label: POLICIES.build("shortest_path", env=env) for label, env in envs.items()}
-    rows = {label: [MethodMap.build(s, perception) for s in row_specs] for label, row_specs in specs.items()}
+    rows = {
+        label: [MethodMap.build(s, perception) for s in row_specs]
+        for label, row_specs in specs.items()
+    }
     elapsed, taken = dict.fromkeys(specs, 0.0), dict.fromkeys(specs, 0)
     for index in range(episodes):
         for label, env in envs.items():
@@ -138,7 +155,11 @@ def shared_ratio(
     ratio = timings["all methods"] / timings["one method (latest)"]
     if verbose:
         print(f"all methods / one method: {ratio:.2f}")
-    return {"one": 1e3 * timings["one method (latest)"], "all": 1e3 * timings["all methods"], "ratio": ratio}
+    return {
+        "one": 1e3 * timings["one method (latest)"],
+        "all": 1e3 * timings["all methods"],
+        "ratio": ratio,
+    }
 
 
 def main() -> None:
@@ -146,8 +167,14 @@ def main() -> None:
     parser.add_argument("--perception", default="seg_rgbd")
     parser.add_argument("--episodes", type=int, default=4)
     parser.add_argument("--steps", type=int, default=60, help="step limit per episode")
-    parser.add_argument("--renderer", default="auto", help="the env's renderer option (auto, gl, tiny, egl)")
-    parser.add_argument("--quick", action="store_true", help=f"{QUICK[0]} episode of {QUICK[1]} steps (a smoke test)")
+    parser.add_argument(
+        "--renderer", default="auto", help="the env's renderer option (auto, gl, tiny, egl)"
+    )
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help=f"{QUICK[0]} episode of {QUICK[1]} steps (a smoke test)",
+    )
     args = parser.parse_args()
     episodes, steps = QUICK if args.quick else (args.episodes, args.steps)
     per_frame_costs(args.perception, episodes, steps, renderer=args.renderer)

@@ -98,7 +98,9 @@ class StepTimer:
         return elapsed
 
 
-def steps_per_second(steps: int = 500, width: int = WIDTH, height: int = HEIGHT, seed: int = 0) -> float:
+def steps_per_second(
+    steps: int = 500, width: int = WIDTH, height: int = HEIGHT, seed: int = 0
+) -> float:
     """Miniworld ``FourRooms`` env steps per second, in this process.
 
     Args:
@@ -134,17 +136,34 @@ class PeerProcess:
             its output).
     """
 
-    def __init__(self, width: int = WIDTH, height: int = HEIGHT, seed: int = 0, timeout: float = 120.0) -> None:
+    def __init__(
+        self, width: int = WIDTH, height: int = HEIGHT, seed: int = 0, timeout: float = 120.0
+    ) -> None:
         reason = problem()
         if reason is not None:
             raise PeerError(reason)
         self.timeout = timeout
         self._tail: list[str] = []
         self._lines: queue.Queue[str | None] = queue.Queue()
-        command = [sys.executable, str(Path(__file__).resolve()), "--worker",
-                   "--width", str(width), "--height", str(height), "--seed", str(seed)]
-        self._process = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                         stderr=subprocess.STDOUT, text=True, bufsize=1)
+        command = [
+            sys.executable,
+            str(Path(__file__).resolve()),
+            "--worker",
+            "--width",
+            str(width),
+            "--height",
+            str(height),
+            "--seed",
+            str(seed),
+        ]
+        self._process = subprocess.Popen(
+            command,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            bufsize=1,
+        )
         threading.Thread(target=self._read, daemon=True).start()
         try:
             self._answer()  # "ready"
@@ -170,7 +189,7 @@ class PeerProcess:
             if line is None:
                 raise PeerError(f"the Miniworld worker exited: {self._said()}")
             if line.startswith(_MARK + " "):
-                return line[len(_MARK) + 1:]
+                return line[len(_MARK) + 1 :]
             self._tail = [*self._tail[-19:], line]
 
     def _said(self) -> str:
@@ -231,7 +250,9 @@ def main() -> None:
         rate = steps_per_second(steps, args.width, args.height, args.seed)
     except PeerError as error:
         sys.exit(f"miniworld_peer: {error}")
-    print(f"{PEER_ID} at {args.width}x{args.height}, headless (pyglet over EGL), {steps} random steps")
+    print(
+        f"{PEER_ID} at {args.width}x{args.height}, headless (pyglet over EGL), {steps} random steps"
+    )
     print(f"{'measure':24s} {'value':>9s} unit")
     print(f"{'env.step':24s} {1e3 / rate:9.3f} ms")
     print(f"{'env steps per second':24s} {rate:9.1f} steps/s")

@@ -24,9 +24,15 @@ QUICK_FRAMES = 4
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=100)
-    parser.add_argument("--models", nargs="+", default=["gt", "noisy", "seg_rgb", "seg_rgbd", "detector"])
-    parser.add_argument("--renderer", default="auto", help="the env's renderer option (auto, gl, tiny, egl)")
-    parser.add_argument("--quick", action="store_true", help=f"{QUICK_FRAMES} frames (a smoke test)")
+    parser.add_argument(
+        "--models", nargs="+", default=["gt", "noisy", "seg_rgb", "seg_rgbd", "detector"]
+    )
+    parser.add_argument(
+        "--renderer", default="auto", help="the env's renderer option (auto, gl, tiny, egl)"
+    )
+    parser.add_argument(
+        "--quick", action="store_true", help=f"{QUICK_FRAMES} frames (a smoke test)"
+    )
     args = parser.parse_args()
     count = QUICK_FRAMES if args.quick else args.frames
     env = gym.make("objnav_env:ObjNav-v0", split="val", renderer=args.renderer)
@@ -44,8 +50,10 @@ def main() -> None:
         frames.append(base.sim.render(*pose))
     render = (time.perf_counter() - started) / len(poses)
     camera = base.config.camera
-    print(f"{len(frames)} frames at {camera.width}x{camera.height}, renderer {base.renderer}, "
-          f"scene {base.assets.scene.name}")
+    print(
+        f"{len(frames)} frames at {camera.width}x{camera.height}, renderer {base.renderer}, "
+        f"scene {base.assets.scene.name}"
+    )
     print(f"{'model':10s} {'ms/frame':>9s} {'ratio to render':>16s}")
     print(f"{'render':10s} {render * 1e3:9.2f} {1.0:16.2f}")
     for name in args.models:

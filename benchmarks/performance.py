@@ -72,7 +72,10 @@ GROUND_TRUTH = {"perception": "gt", "aggregator": "ground_truth"}
 
 #: Targets, milliseconds or ratios as the strings say.
 STEP_TARGETS = {"seg_rgbd": "<= 6 ms"}  # env.step with gl, per perception model
-ID_TARGETS = {"ObjNav-v0": "<= 3 ms (aim 2 ms)", "ObjNavHD-v0": "<= 25 ms"}  # gt env.step with gl, per env ID
+ID_TARGETS = {
+    "ObjNav-v0": "<= 3 ms (aim 2 ms)",
+    "ObjNavHD-v0": "<= 25 ms",
+}  # gt env.step with gl, per env ID
 PPO_TARGET = ">= 250 steps/s"
 PEER_TARGET = ">= 0.7 (aim 1.0)"
 
@@ -101,7 +104,9 @@ class Sizes:
 
 
 #: ``--quick``: every row, a few steps each.
-QUICK = Sizes(steps=4, ppo_steps=16, episodes=1, episode_steps=4, probe_steps=2, chunk=4, ppo_rollout=16)
+QUICK = Sizes(
+    steps=4, ppo_steps=16, episodes=1, episode_steps=4, probe_steps=2, chunk=4, ppo_rollout=16
+)
 
 
 class Table:
@@ -111,17 +116,34 @@ class Table:
         self.rows: list[dict[str, Any]] = []
         print(f"{'measure':72s} {'value':>9s} {'unit':9s} {'ratio':>7s}  target")
 
-    def add(self, measure: str, value: float, unit: str, ratio: float | None = None, target: str = "") -> None:
+    def add(
+        self, measure: str, value: float, unit: str, ratio: float | None = None, target: str = ""
+    ) -> None:
         """Record and print a row (``ratio``: dimensionless, its meaning in ``measure``)."""
-        self.rows.append({"measure": measure, "value": round(value, 3), "unit": unit,
-                          "ratio": None if ratio is None else round(ratio, 3), "target": target})
+        self.rows.append(
+            {
+                "measure": measure,
+                "value": round(value, 3),
+                "unit": unit,
+                "ratio": None if ratio is None else round(ratio, 3),
+                "target": target,
+            }
+        )
         ratio_text = "" if ratio is None else f"{ratio:7.2f}"
         print(f"{measure:72s} {value:9.2f} {unit:9s} {ratio_text:>7s}  {target}", flush=True)
 
     def skip(self, measure: str, reason: str, target: str = "") -> None:
         """Record and print a row that could not be measured, and why (``value`` None)."""
-        self.rows.append({"measure": measure, "value": None, "unit": "", "ratio": None, "target": target,
-                          "skipped": reason})
+        self.rows.append(
+            {
+                "measure": measure,
+                "value": None,
+                "unit": "",
+                "ratio": None,
+                "target": target,
+                "skipped": reason,
+            }
+        )
         print(f"{measure:72s} skipped: {reason}", flush=True)
 
 
@@ -142,7 +164,9 @@ def raw_render_seconds(sim: Simulator, pose: Any) -> float:
     view = sim.view_matrix(*pose)
     if sim.renderer == "gl":
         started = time.perf_counter()
-        sim._gl.render(view, sim._projection)  # the bare draw (Simulator.raw_render is pybullet's only)
+        sim._gl.render(
+            view, sim._projection
+        )  # the bare draw (Simulator.raw_render is pybullet's only)
         return time.perf_counter() - started
     culled = sim.hidden
     sim.show_all()
@@ -191,7 +215,9 @@ def interleaved_steps(
             raw_time[name] += raw_render_seconds(env.unwrapped.sim, pose)
             poses.append(pose)
         if same_poses and any(not np.array_equal(poses[0], pose) for pose in poses):
-            raise RuntimeError(f"the envs {list(envs)} took different poses at step {index}: {poses}")
+            raise RuntimeError(
+                f"the envs {list(envs)} took different poses at step {index}: {poses}"
+            )
     return {name: (step_time[name] / steps, raw_time[name] / steps) for name in envs}
 
 
@@ -201,7 +227,9 @@ def close_all(envs: dict[str, gym.Env]) -> None:
         env.close()
 
 
-def peer_rates(env: gym.Env, peer: miniworld_peer.PeerProcess, steps: int, chunk: int) -> tuple[float, float]:
+def peer_rates(
+    env: gym.Env, peer: miniworld_peer.PeerProcess, steps: int, chunk: int
+) -> tuple[float, float]:
     """Steps per second of ``env.step`` (this process) and of the Miniworld ``peer`` (its own
     process), timed in alternating chunks of ``chunk`` steps under random actions.
 
@@ -262,12 +290,16 @@ def env_memory_mb(perception: str, renderer: str = "auto", steps: int = 100) -> 
     """Resident memory, MB, of a fresh process hosting one env (after ``steps`` steps), and
     the growth per further env (different scenes) in that process, MB."""
     script = _MEMORY_PROBE.format(perception=perception, renderer=renderer, steps=steps)
-    output = subprocess.run([sys.executable, "-c", script], check=True, capture_output=True, text=True).stdout.split()
+    output = subprocess.run(
+        [sys.executable, "-c", script], check=True, capture_output=True, text=True
+    ).stdout.split()
     _, first, _, third = map(float, output[-4:])
     return first, (third - first) / 2
 
 
-def vec_env_rates(steps: int, chunk: int = 50, renderer: str = "auto") -> tuple[dict[int, float], float]:
+def vec_env_rates(
+    steps: int, chunk: int = 50, renderer: str = "auto"
+) -> tuple[dict[int, float], float]:
     """Env steps per second of ``SubprocVecEnv`` with 1 and with 2 envs (random actions),
     run in alternating chunks of ``chunk`` steps, and the resident memory of a worker, MB
     (SB3's worker imports torch)."""
@@ -276,8 +308,14 @@ def vec_env_rates(steps: int, chunk: int = 50, renderer: str = "auto") -> tuple[
 
     options = {"split": "val", "renderer": renderer, **FREE_RUN}
     vecs = {
-        n: make_vec_env("objnav_env:ObjNav-v0", n_envs=n, seed=0, env_kwargs=options,
-                        vec_env_cls=SubprocVecEnv, vec_env_kwargs={"start_method": "spawn"})
+        n: make_vec_env(
+            "objnav_env:ObjNav-v0",
+            n_envs=n,
+            seed=0,
+            env_kwargs=options,
+            vec_env_cls=SubprocVecEnv,
+            vec_env_kwargs={"start_method": "spawn"},
+        )
         for n in (1, 2)
     }
     rng = np.random.default_rng(0)
@@ -313,7 +351,9 @@ def apartment_extremes() -> tuple[tuple[str, str, float], tuple[str, str, float]
     for split in SPLITS:
         for name in sorted({e.scene for e in load_split(split).episodes}):
             scene = load_scene(split_dir(split) / f"{name}.json")
-            area = sum((r.bounds[2] - r.bounds[0]) * (r.bounds[3] - r.bounds[1]) for r in scene.rooms)
+            area = sum(
+                (r.bounds[2] - r.bounds[0]) * (r.bounds[3] - r.bounds[1]) for r in scene.rooms
+            )
             areas.append((split, name, area))
     areas.sort(key=lambda a: a[2])
     return areas[0], areas[-1]
@@ -332,15 +372,27 @@ def resolution_groups() -> dict[tuple[int, int], list[str]]:
 # ----------------------------------------------------------------------------- sections
 def renderer_rows(table: Table, sizes: Sizes) -> None:
     """The bare draw at 160x120 with gl and with tiny at the same poses, and the gt step with each."""
-    envs = {name: make_env(renderer=name, width=160, height=120, **GROUND_TRUTH) for name in ("gl", "tiny")}
+    envs = {
+        name: make_env(renderer=name, width=160, height=120, **GROUND_TRUTH)
+        for name in ("gl", "tiny")
+    }
     timings = interleaved_steps(envs, sizes.steps, same_poses=True)
     scene = envs["gl"].unwrapped.assets.scene.name
     close_all(envs)
     (gl_step, gl_raw), (tiny_step, tiny_raw) = timings["gl"], timings["tiny"]
-    table.add(f"raw render 160x120, tiny (getCameraImage, whole scene {scene})", tiny_raw * 1e3, "ms", 1.0)
-    table.add("raw render 160x120, gl (one draw + readback; ratio tiny / gl)", gl_raw * 1e3, "ms", tiny_raw / gl_raw)
+    table.add(
+        f"raw render 160x120, tiny (getCameraImage, whole scene {scene})", tiny_raw * 1e3, "ms", 1.0
+    )
+    table.add(
+        "raw render 160x120, gl (one draw + readback; ratio tiny / gl)",
+        gl_raw * 1e3,
+        "ms",
+        tiny_raw / gl_raw,
+    )
     table.add("env.step 160x120, gt, tiny", tiny_step * 1e3, "ms", 1.0)
-    table.add("env.step 160x120, gt, gl (ratio tiny / gl)", gl_step * 1e3, "ms", tiny_step / gl_step)
+    table.add(
+        "env.step 160x120, gt, gl (ratio tiny / gl)", gl_step * 1e3, "ms", tiny_step / gl_step
+    )
 
 
 def id_rows(table: Table, sizes: Sizes) -> None:
@@ -353,8 +405,13 @@ def id_rows(table: Table, sizes: Sizes) -> None:
         step, raw = interleaved_steps({ids[0]: env}, sizes.steps)[ids[0]]
         env.close()
         target = "; ".join(ID_TARGETS[i] for i in ids if i in ID_TARGETS)
-        table.add(f"env.step, gt, gl, {width}x{height} ({', '.join(ids)}; ratio to draw)", step * 1e3, "ms",
-                  step / raw, target)
+        table.add(
+            f"env.step, gt, gl, {width}x{height} ({', '.join(ids)}; ratio to draw)",
+            step * 1e3,
+            "ms",
+            step / raw,
+            target,
+        )
 
 
 def model_rows(table: Table, sizes: Sizes) -> None:
@@ -367,8 +424,13 @@ def model_rows(table: Table, sizes: Sizes) -> None:
     table.add(f"raw render, gl, whole scene ({scene}, reference)", raw * 1e3, "ms", 1.0)
     for perception, aggregator in STEP_ROWS:
         step, own_raw = timings[perception]
-        table.add(f"env.step, {perception} + {aggregator}, gl", step * 1e3, "ms", step / own_raw,
-                  STEP_TARGETS.get(perception, ""))
+        table.add(
+            f"env.step, {perception} + {aggregator}, gl",
+            step * 1e3,
+            "ms",
+            step / own_raw,
+            STEP_TARGETS.get(perception, ""),
+        )
 
 
 #: A second process that steps a seg_rgbd env until it is killed (the other core's load).
@@ -388,16 +450,27 @@ def busy_rows(table: Table, sizes: Sizes, renderer: str) -> None:
     on the other core, as in a 2-worker vector env: with one torch thread per forward pass
     (``torch_threads=1``, the default) and with two (torch's own default on 2 cores)."""
     for threads in (1, 2):
-        worker = subprocess.Popen([sys.executable, "-c", _BUSY_WORKER, str(threads)], stdout=subprocess.PIPE, text=True)
+        worker = subprocess.Popen(
+            [sys.executable, "-c", _BUSY_WORKER, str(threads)], stdout=subprocess.PIPE, text=True
+        )
         try:
             assert worker.stdout is not None and worker.stdout.readline().strip() == "ready"
-            env = make_env(perception="seg_rgbd", aggregator="weighted_averaging", renderer=renderer, torch_threads=threads)
+            env = make_env(
+                perception="seg_rgbd",
+                aggregator="weighted_averaging",
+                renderer=renderer,
+                torch_threads=threads,
+            )
             step, _ = interleaved_steps({"busy": env}, sizes.steps)["busy"]
             env.close()
         finally:
             worker.kill()
             worker.wait()
-        table.add(f"env.step, seg_rgbd + weighted_averaging, other core busy, torch_threads={threads}", step * 1e3, "ms")
+        table.add(
+            f"env.step, seg_rgbd + weighted_averaging, other core busy, torch_threads={threads}",
+            step * 1e3,
+            "ms",
+        )
 
 
 def peer_rows(table: Table, sizes: Sizes) -> None:
@@ -425,16 +498,23 @@ def peer_rows(table: Table, sizes: Sizes) -> None:
 def ppo_rows(table: Table, sizes: Sizes, renderer: str) -> None:
     """PPO training steps/s: the shipped settings with 1 and 2 envs; the defaults with 2, also with
     SB3's ``SubprocVecEnv`` and with 64- and 128-px crops."""
-    from objnav_env.agents.ppo.settings import PPOSettings
     from ppo_throughput import steps_per_second
+
+    from objnav_env.agents.ppo.settings import PPOSettings
 
     def with_renderer(settings: PPOSettings) -> PPOSettings:
         return replace(settings, env_options={**settings.env_options, "renderer": renderer})
 
-    shipped = with_renderer(PPOSettings.load(ROOT / "agents" / "ppo" / "checkpoints" / "ppo_gt.json"))
+    shipped = with_renderer(
+        PPOSettings.load(ROOT / "agents" / "ppo" / "checkpoints" / "ppo_gt.json")
+    )
     for n in (1, 2):
-        rollout, batch = (512, 256) if sizes.ppo_rollout is None else (sizes.ppo_rollout, sizes.ppo_rollout)
-        rate = steps_per_second(replace(shipped, n_envs=n, n_steps=rollout // n, batch_size=batch), sizes.ppo_steps)
+        rollout, batch = (
+            (512, 256) if sizes.ppo_rollout is None else (sizes.ppo_rollout, sizes.ppo_rollout)
+        )
+        rate = steps_per_second(
+            replace(shipped, n_envs=n, n_steps=rollout // n, batch_size=batch), sizes.ppo_steps
+        )
         table.add(f"PPO training (shipped settings), {n} env(s)", rate, "steps/s")
     default = replace(with_renderer(PPOSettings()), n_envs=2)
     if sizes.ppo_rollout is not None:
@@ -442,28 +522,50 @@ def ppo_rows(table: Table, sizes: Sizes, renderer: str) -> None:
     rate = steps_per_second(default, sizes.ppo_steps)
     table.add("PPO training (default PPOSettings), 2 envs", rate, "steps/s", None, PPO_TARGET)
     subproc = steps_per_second(replace(default, vec_env="subproc"), sizes.ppo_steps)
-    table.add("PPO training (defaults, vec_env='subproc'), 2 envs (ratio inline / subproc)", subproc, "steps/s",
-              rate / subproc)
+    table.add(
+        "PPO training (defaults, vec_env='subproc'), 2 envs (ratio inline / subproc)",
+        subproc,
+        "steps/s",
+        rate / subproc,
+    )
     for pixels in (64, 128):  # the paper's crops are 128 px
         ego_maps = {**default.env_options.get("ego_maps", {}), "pixels": pixels}
         wider = replace(default, env_options={**default.env_options, "ego_maps": ego_maps})
-        table.add(f"PPO training (defaults, {pixels}-px crops), 2 envs", steps_per_second(wider, sizes.ppo_steps), "steps/s")
+        table.add(
+            f"PPO training (defaults, {pixels}-px crops), 2 envs",
+            steps_per_second(wider, sizes.ppo_steps),
+            "steps/s",
+        )
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, help=f"env steps per timing (default {Sizes.steps})")
-    parser.add_argument("--ppo-steps", type=int, help=f"timed PPO steps per row (default {Sizes.ppo_steps})")
-    parser.add_argument("--renderer", default="auto",
-                        help="renderer of the rows that do not name one (auto, gl, tiny, egl; default auto)")
-    parser.add_argument("--quick", action="store_true", help="every row with a few steps (a smoke test)")
+    parser.add_argument(
+        "--ppo-steps", type=int, help=f"timed PPO steps per row (default {Sizes.ppo_steps})"
+    )
+    parser.add_argument(
+        "--renderer",
+        default="auto",
+        help="renderer of the rows that do not name one (auto, gl, tiny, egl; default auto)",
+    )
+    parser.add_argument(
+        "--quick", action="store_true", help="every row with a few steps (a smoke test)"
+    )
     parser.add_argument("--out", type=Path, help="also write the rows as JSON")
     args = parser.parse_args()
     sizes = QUICK if args.quick else Sizes()
-    sizes = replace(sizes, **{k: v for k, v in (("steps", args.steps), ("ppo_steps", args.ppo_steps)) if v is not None})
+    sizes = replace(
+        sizes,
+        **{
+            k: v for k, v in (("steps", args.steps), ("ppo_steps", args.ppo_steps)) if v is not None
+        },
+    )
     renderer = resolve_renderer(args.renderer)
-    print(f"renderer of the rows that name none: {renderer} (--renderer {args.renderer})"
-          + (" -- quick run: the numbers mean nothing" if args.quick else ""))
+    print(
+        f"renderer of the rows that name none: {renderer} (--renderer {args.renderer})"
+        + (" -- quick run: the numbers mean nothing" if args.quick else "")
+    )
     table = Table()
 
     # --- renderers, registered resolutions, perception models, the peer (all with gl)
@@ -477,14 +579,32 @@ def main() -> None:
         table.skip("every renderer='gl' row", f"no OpenGL context can be made: {problem}")
 
     # --- aggregation, ego maps, shared trajectories
-    costs = per_frame_costs("seg_rgbd", sizes.episodes, sizes.episode_steps, verbose=False, renderer=renderer)
+    costs = per_frame_costs(
+        "seg_rgbd", sizes.episodes, sizes.episode_steps, verbose=False, renderer=renderer
+    )
     for key, value in costs.items():
         if key in ("render", "projection", "gather"):
             continue
-        table.add(f"projection + gather + update, {key}", costs["projection"] + costs["gather"] + value, "ms/frame")
-    table.add("ego-map extraction (local + global crops, 64 px)", ego_map_ms(max(sizes.steps // 2, 1), renderer), "ms")
-    shared = shared_ratio("seg_rgbd", sizes.episodes, sizes.episode_steps, verbose=False, renderer=renderer)
-    table.add("shared trajectory, all 12 rows vs one row", shared["all"], "ms/step", shared["ratio"], "<= 1.5")
+        table.add(
+            f"projection + gather + update, {key}",
+            costs["projection"] + costs["gather"] + value,
+            "ms/frame",
+        )
+    table.add(
+        "ego-map extraction (local + global crops, 64 px)",
+        ego_map_ms(max(sizes.steps // 2, 1), renderer),
+        "ms",
+    )
+    shared = shared_ratio(
+        "seg_rgbd", sizes.episodes, sizes.episode_steps, verbose=False, renderer=renderer
+    )
+    table.add(
+        "shared trajectory, all 12 rows vs one row",
+        shared["all"],
+        "ms/step",
+        shared["ratio"],
+        "<= 1.5",
+    )
 
     # --- workers, memory, PPO
     rates, memory = vec_env_rates(2 * sizes.steps, sizes.chunk, renderer)
@@ -493,8 +613,13 @@ def main() -> None:
     table.add("resident memory, SB3 SubprocVecEnv worker (imports torch)", memory, "MB")
     for perception in ("gt", "seg_rgbd"):
         process, per_env = env_memory_mb(perception, renderer, sizes.probe_steps)
-        table.add(f"resident memory, process with one {perception} env", process, "MB", None,
-                  "<= 300" if perception == "gt" else "")
+        table.add(
+            f"resident memory, process with one {perception} env",
+            process,
+            "MB",
+            None,
+            "<= 300" if perception == "gt" else "",
+        )
         table.add(f"resident memory, each further {perception} env", per_env, "MB")
     busy_rows(table, sizes, renderer)
     ppo_rows(table, sizes, renderer)
@@ -502,24 +627,45 @@ def main() -> None:
     # --- apartment size and resolution
     extremes = apartment_extremes()
     envs = {name: make_env(split=split, renderer=renderer) for split, name, _ in extremes}
-    timings = interleaved_steps(envs, sizes.steps, {name: episode_index_of(split, name) for split, name, _ in extremes})
+    timings = interleaved_steps(
+        envs, sizes.steps, {name: episode_index_of(split, name) for split, name, _ in extremes}
+    )
     close_all(envs)
     for _, name, area in extremes:
         step, raw_here = timings[name]
-        table.add(f"env.step, gt, {renderer}, {name} ({area:.0f} m2; ratio to its raw render)", step * 1e3, "ms",
-                  step / raw_here)
+        table.add(
+            f"env.step, gt, {renderer}, {name} ({area:.0f} m2; ratio to its raw render)",
+            step * 1e3,
+            "ms",
+            step / raw_here,
+        )
         table.add(f"raw render, {renderer}, whole scene, {name}", raw_here * 1e3, "ms")
     (_, small, _), (_, large, _) = extremes
-    table.add("env.step largest / smallest apartment", timings[large][0] * 1e3, "ms",
-              timings[large][0] / timings[small][0], "<= 1.2")
-    table.add("raw render largest / smallest apartment", timings[large][1] * 1e3, "ms",
-              timings[large][1] / timings[small][1])
+    table.add(
+        "env.step largest / smallest apartment",
+        timings[large][0] * 1e3,
+        "ms",
+        timings[large][0] / timings[small][0],
+        "<= 1.2",
+    )
+    table.add(
+        "raw render largest / smallest apartment",
+        timings[large][1] * 1e3,
+        "ms",
+        timings[large][1] / timings[small][1],
+    )
     for width, height in ((80, 60), (320, 240), (640, 480)):
         env = make_env(width=width, height=height, renderer=renderer)
-        step, raw_here = interleaved_steps({"env": env}, max(sizes.steps // 4, min(20, sizes.steps)))["env"]
+        step, raw_here = interleaved_steps(
+            {"env": env}, max(sizes.steps // 4, min(20, sizes.steps))
+        )["env"]
         env.close()
-        table.add(f"env.step, gt, {renderer}, {width}x{height} (ratio to its raw render)", step * 1e3, "ms",
-                  step / raw_here)
+        table.add(
+            f"env.step, gt, {renderer}, {width}x{height} (ratio to its raw render)",
+            step * 1e3,
+            "ms",
+            step / raw_here,
+        )
 
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)

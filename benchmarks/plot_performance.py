@@ -41,7 +41,14 @@ TRAIN_BARS = (
 
 
 def _find(rows: list[dict], pattern: str) -> dict | None:
-    return next((row for row in rows if re.search(pattern, row["measure"]) and row.get("value") is not None), None)
+    return next(
+        (
+            row
+            for row in rows
+            if re.search(pattern, row["measure"]) and row.get("value") is not None
+        ),
+        None,
+    )
 
 
 def _rate(row: dict) -> float:
@@ -51,25 +58,44 @@ def _rate(row: dict) -> float:
 
 def plot(rows: list[dict], out: Path) -> Path:
     """Draw both panels from the benchmark rows into ``out`` (PNG)."""
-    figure, (left, right) = plt.subplots(1, 2, figsize=(12, 4.8), gridspec_kw={"width_ratios": [2.2, 1]})
-    for axis, bars, title in ((left, STEP_BARS, "env.step, one env (steps/s)"), (right, TRAIN_BARS, "training (env steps/s)")):
+    figure, (left, right) = plt.subplots(
+        1, 2, figsize=(12, 4.8), gridspec_kw={"width_ratios": [2.2, 1]}
+    )
+    for axis, bars, title in (
+        (left, STEP_BARS, "env.step, one env (steps/s)"),
+        (right, TRAIN_BARS, "training (env steps/s)"),
+    ):
         found = [(label, _find(rows, pattern)) for pattern, label in bars]
         found = [(label, row) for label, row in found if row is not None]
         labels = [label for label, _ in found]
         rates = [_rate(row) for _, row in found]
-        colours = ["#888888" if "tiny" in label or "Miniworld" in label else "#2b6cb0" for label in labels]
+        colours = [
+            "#888888" if "tiny" in label or "Miniworld" in label else "#2b6cb0" for label in labels
+        ]
         bars_drawn = axis.barh(labels, rates, color=colours)
         axis.bar_label(bars_drawn, labels=[f"{r:.0f}" for r in rates], padding=3, fontsize=8)
         axis.invert_yaxis()
         axis.set_title(title, fontsize=10)
         axis.tick_params(axis="y", labelsize=8)
         axis.set_xlim(0, max(rates, default=1) * 1.18)
-    left.axvline(1000 / 3.0, color="#c53030", linestyle="--", linewidth=0.8, label="target: gt step <= 3 ms")
-    left.axvline(1000 / 6.0, color="#dd6b20", linestyle=":", linewidth=1.0, label="target: seg_rgbd + WA <= 6 ms")
+    left.axvline(
+        1000 / 3.0, color="#c53030", linestyle="--", linewidth=0.8, label="target: gt step <= 3 ms"
+    )
+    left.axvline(
+        1000 / 6.0,
+        color="#dd6b20",
+        linestyle=":",
+        linewidth=1.0,
+        label="target: seg_rgbd + WA <= 6 ms",
+    )
     left.legend(fontsize=7, loc="upper right")
-    right.axvline(250, color="#c53030", linestyle="--", linewidth=0.8, label="target: >= 250 steps/s")
+    right.axvline(
+        250, color="#c53030", linestyle="--", linewidth=0.8, label="target: >= 250 steps/s"
+    )
     right.legend(fontsize=7, loc="upper right")
-    figure.suptitle("objnav_env on the 2-core CPU machine (grey: reference renderer and Miniworld)", fontsize=10)
+    figure.suptitle(
+        "objnav_env on the 2-core CPU machine (grey: reference renderer and Miniworld)", fontsize=10
+    )
     figure.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(out, dpi=120)
@@ -80,10 +106,21 @@ def plot(rows: list[dict], out: Path) -> Path:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     root = Path(__file__).resolve().parents[1]
-    parser.add_argument("results", type=Path, nargs="?", default=root / "docs/results/performance.json",
-                        help="JSON written by benchmarks/performance.py --out")
-    parser.add_argument("out", type=Path, nargs="?", default=root / "docs/performance.png", help="PNG to write")
-    parser.add_argument("--quick", action="store_true", help="draw into a temporary file (the benchmark tests' smoke run)")
+    parser.add_argument(
+        "results",
+        type=Path,
+        nargs="?",
+        default=root / "docs/results/performance.json",
+        help="JSON written by benchmarks/performance.py --out",
+    )
+    parser.add_argument(
+        "out", type=Path, nargs="?", default=root / "docs/performance.png", help="PNG to write"
+    )
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="draw into a temporary file (the benchmark tests' smoke run)",
+    )
     args = parser.parse_args()
     rows = json.loads(args.results.read_text())
     if args.quick:

@@ -58,7 +58,13 @@ def learner_costs(settings: PPOSettings, rollouts: int) -> tuple[float, float]:
     """(forward seconds per env step, update seconds per collected step) of the recipe's model,
     with ``settings.n_envs`` envs in this process (their stepping is not timed)."""
     import torch
-    from objnav_env.training.ppo import UpdateThreads, make_model, make_vec_env, with_direction_feedback
+
+    from objnav_env.training.ppo import (
+        UpdateThreads,
+        make_model,
+        make_vec_env,
+        with_direction_feedback,
+    )
 
     torch.set_num_threads(settings.threads)
     env = with_direction_feedback(settings, make_vec_env(replace(settings, vec_env="inline")))
@@ -85,17 +91,28 @@ def learner_costs(settings: PPOSettings, rollouts: int) -> tuple[float, float]:
     return forward, update
 
 
-def planned_rate(workers: int, worker_steps_per_s: float, forward_s: float, update_s: float) -> float:
+def planned_rate(
+    workers: int, worker_steps_per_s: float, forward_s: float, update_s: float
+) -> float:
     """Modelled steps/s of ``workers`` parallel workers and one serial learner."""
     return 1.0 / (1.0 / (workers * worker_steps_per_s) + forward_s / workers + update_s)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--config", type=Path, default=ROOT / "agents" / "ppo" / "scratch.json", help="PPO settings JSON")
-    parser.add_argument("--steps", type=int, default=2000, help="timed env steps of the worker (default 2000)")
+    parser.add_argument(
+        "--config",
+        type=Path,
+        default=ROOT / "agents" / "ppo" / "scratch.json",
+        help="PPO settings JSON",
+    )
+    parser.add_argument(
+        "--steps", type=int, default=2000, help="timed env steps of the worker (default 2000)"
+    )
     parser.add_argument("--rollouts", type=int, default=3, help="timed PPO updates (default 3)")
-    parser.add_argument("--quick", action="store_true", help="a few dozen steps and one small update (a smoke test)")
+    parser.add_argument(
+        "--quick", action="store_true", help="a few dozen steps and one small update (a smoke test)"
+    )
     args = parser.parse_args()
     settings = PPOSettings.load(args.config)
     steps, rollouts = args.steps, args.rollouts
@@ -104,17 +121,25 @@ def main() -> None:
         steps, rollouts = 32, 1
     per_worker = worker_rate(settings, steps)
     forward, update = learner_costs(settings, rollouts)
-    print(f"recipe: {args.config.name} ({settings.n_envs} envs, n_steps {settings.n_steps}, batch {settings.batch_size}, "
-          f"{settings.n_epochs} epochs)")
+    print(
+        f"recipe: {args.config.name} ({settings.n_envs} envs, n_steps {settings.n_steps}, batch {settings.batch_size}, "
+        f"{settings.n_epochs} epochs)"
+    )
     print(f"one worker: {per_worker:.1f} env steps/s (random actions, resets included)")
-    print(f"learner: forward {1e3 * forward:.2f} ms per env step ({settings.n_envs} observations), "
-          f"update {1e3 * update:.3f} ms per collected step")
-    print(f"\n| workers | modelled steps/s | ratio to 1 worker | hours for {PLANNED_STEPS / 1e6:.0f} M steps |")
+    print(
+        f"learner: forward {1e3 * forward:.2f} ms per env step ({settings.n_envs} observations), "
+        f"update {1e3 * update:.3f} ms per collected step"
+    )
+    print(
+        f"\n| workers | modelled steps/s | ratio to 1 worker | hours for {PLANNED_STEPS / 1e6:.0f} M steps |"
+    )
     print("|---:|---:|---:|---:|")
     single = planned_rate(1, per_worker, forward, update)
     for workers in WORKERS:
         rate = planned_rate(workers, per_worker, forward, update)
-        print(f"| {workers} | {rate:.0f} | {rate / single:.2f} | {PLANNED_STEPS / rate / 3600:.1f} |")
+        print(
+            f"| {workers} | {rate:.0f} | {rate / single:.2f} | {PLANNED_STEPS / rate / 3600:.1f} |"
+        )
     print(f"\nthe learner alone caps the rate at {1 / update:.0f} steps/s (update) on this machine")
 
 

@@ -15,7 +15,6 @@ import time
 from dataclasses import replace
 
 from objnav_env.agents.ppo.settings import PPOSettings
-
 from objnav_env.training.ppo import UpdateThreads, make_model, make_vec_env, with_direction_feedback
 
 #: ``--quick``: timed steps, rollout steps per update over all envs, minibatch size.
@@ -36,10 +35,16 @@ def steps_per_second(settings: PPOSettings, steps: int) -> float:
     import torch
 
     torch.set_num_threads(settings.threads)
-    env = with_direction_feedback(settings, make_vec_env(settings))  # the direction task's wrapper, if on
+    env = with_direction_feedback(
+        settings, make_vec_env(settings)
+    )  # the direction task's wrapper, if on
     model = make_model(settings, env)
-    threads = UpdateThreads(settings)  # as train.py: settings.threads in rollouts, update_threads in updates
-    model.learn(settings.n_steps * settings.n_envs, callback=threads)  # warm-up: spawn, first rollout
+    threads = UpdateThreads(
+        settings
+    )  # as train.py: settings.threads in rollouts, update_threads in updates
+    model.learn(
+        settings.n_steps * settings.n_envs, callback=threads
+    )  # warm-up: spawn, first rollout
     before = model.num_timesteps
     started = time.perf_counter()
     model.learn(steps, reset_num_timesteps=False, callback=threads)
@@ -53,8 +58,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=2048)
     parser.add_argument("--ray", action="store_true", help="also measure 2 envs as Ray actors")
-    parser.add_argument("--renderer", default="auto", help="the envs' renderer option (auto, gl, tiny, egl)")
-    parser.add_argument("--quick", action="store_true", help=f"{QUICK_STEPS} timed steps per setting (a smoke test)")
+    parser.add_argument(
+        "--renderer", default="auto", help="the envs' renderer option (auto, gl, tiny, egl)"
+    )
+    parser.add_argument(
+        "--quick", action="store_true", help=f"{QUICK_STEPS} timed steps per setting (a smoke test)"
+    )
     args = parser.parse_args()
     base = PPOSettings()
     base = replace(base, env_options={**base.env_options, "renderer": args.renderer})
@@ -71,8 +80,12 @@ def main() -> None:
         from objnav_env.evaluation.distributed import init_ray
 
         init_ray(num_cpus=2)
-        ray_rate = steps_per_second(replace(base, n_envs=2, n_steps=rollout // 2, vec_env="ray"), steps)
-        print(f"2 Ray env actors: {ray_rate:.1f} PPO steps/s ({ray_rate / rates[2]:.2f}x the 2-process SubprocVecEnv)")
+        ray_rate = steps_per_second(
+            replace(base, n_envs=2, n_steps=rollout // 2, vec_env="ray"), steps
+        )
+        print(
+            f"2 Ray env actors: {ray_rate:.1f} PPO steps/s ({ray_rate / rates[2]:.2f}x the 2-process SubprocVecEnv)"
+        )
 
 
 if __name__ == "__main__":

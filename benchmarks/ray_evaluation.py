@@ -32,10 +32,18 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=12)
     parser.add_argument("--max-steps", type=int, default=300)
     parser.add_argument("--batch-size", type=int, default=3)
-    parser.add_argument("--cpus", type=int, default=None, help="CPUs of the local Ray (default: all)")
-    parser.add_argument("--renderer", default="auto", help="the envs' renderer option (auto, gl, tiny, egl)")
-    parser.add_argument("--quick", action="store_true", help="a tiny grid (a smoke test): " + ", ".join(
-        f"--{key.replace('_', '-')} {value}" for key, value in QUICK.items()))
+    parser.add_argument(
+        "--cpus", type=int, default=None, help="CPUs of the local Ray (default: all)"
+    )
+    parser.add_argument(
+        "--renderer", default="auto", help="the envs' renderer option (auto, gl, tiny, egl)"
+    )
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="a tiny grid (a smoke test): "
+        + ", ".join(f"--{key.replace('_', '-')} {value}" for key, value in QUICK.items()),
+    )
     args = parser.parse_args()
     if args.quick:
         for key, value in QUICK.items():
@@ -50,13 +58,18 @@ def main() -> None:
 
     init_ray(num_cpus=args.cpus)  # started outside the timing: a cluster is up before a run
     started = time.perf_counter()
-    ray_rows, distributed = evaluate_methods(EvaluationRequest(*common, batch_size=args.batch_size), progress=False,
-                                             runner=ray_runner(progress=False))
+    ray_rows, distributed = evaluate_methods(
+        EvaluationRequest(*common, batch_size=args.batch_size),
+        progress=False,
+        runner=ray_runner(progress=False),
+    )
     ray_seconds = time.perf_counter() - started
 
     same = json.dumps([plain_rows, plain]) == json.dumps([ray_rows, distributed])
     jobs = len(specs) * -(-args.episodes // args.batch_size)
-    print(f"{args.policy} / {args.perception} / {len(specs)} methods x {args.episodes} episodes, {jobs} Ray tasks")
+    print(
+        f"{args.policy} / {args.perception} / {len(specs)} methods x {args.episodes} episodes, {jobs} Ray tasks"
+    )
     print(f"plain run      {plain_seconds:7.1f} s")
     print(f"local Ray      {ray_seconds:7.1f} s   (speed-up {plain_seconds / ray_seconds:.2f}x)")
     print(f"identical results: {same}")

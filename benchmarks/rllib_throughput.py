@@ -40,9 +40,12 @@ def measure(runners: int, iterations: int, batch: int, renderer: str = "auto") -
         ``steps_per_s`` (env steps per second).
     """
     config = {**DEFAULT_ENV_CONFIG, "renderer": renderer}
-    algo = ppo_config(config, num_env_runners=runners, train_batch_size=batch,
-                      minibatch_size=min(256, batch)).build_algo()
-    before = algo.train()["env_runners"]["num_env_steps_sampled_lifetime"]  # warm-up: actors, scenes, first update
+    algo = ppo_config(
+        config, num_env_runners=runners, train_batch_size=batch, minibatch_size=min(256, batch)
+    ).build_algo()
+    before = algo.train()["env_runners"][
+        "num_env_steps_sampled_lifetime"
+    ]  # warm-up: actors, scenes, first update
     steps, seconds = 0, 0.0
     for _ in range(iterations):
         start = time.perf_counter()
@@ -51,17 +54,30 @@ def measure(runners: int, iterations: int, batch: int, renderer: str = "auto") -
         total = result["env_runners"]["num_env_steps_sampled_lifetime"]
         steps, before = steps + int(total - before), total
     algo.stop()
-    return {"runners": runners, "env_steps": steps, "seconds": seconds, "steps_per_s": steps / seconds}
+    return {
+        "runners": runners,
+        "env_steps": steps,
+        "seconds": seconds,
+        "steps_per_s": steps / seconds,
+    }
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--iterations", type=int, default=3)
     parser.add_argument("--batch", type=int, default=1000, help="env steps per iteration")
-    parser.add_argument("--cpus", type=int, default=None, help="CPUs of the local Ray (default: all)")
-    parser.add_argument("--renderer", default="auto", help="the envs' renderer option (auto, gl, tiny, egl)")
-    parser.add_argument("--quick", action="store_true", help="a tiny run (a smoke test): " + ", ".join(
-        f"--{key} {value}" for key, value in QUICK.items()))
+    parser.add_argument(
+        "--cpus", type=int, default=None, help="CPUs of the local Ray (default: all)"
+    )
+    parser.add_argument(
+        "--renderer", default="auto", help="the envs' renderer option (auto, gl, tiny, egl)"
+    )
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="a tiny run (a smoke test): "
+        + ", ".join(f"--{key} {value}" for key, value in QUICK.items()),
+    )
     args = parser.parse_args()
     if args.quick:
         for key, value in QUICK.items():

@@ -25,15 +25,19 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--env-id", default="ObjNav-v0")
     parser.add_argument("--steps", type=int, default=300)
-    parser.add_argument("--renderer", default="auto", help="the env's renderer option (auto, gl, tiny, egl)")
+    parser.add_argument(
+        "--renderer", default="auto", help="the env's renderer option (auto, gl, tiny, egl)"
+    )
     parser.add_argument("--quick", action="store_true", help=f"{QUICK_STEPS} steps (a smoke test)")
     args = parser.parse_args()
     env = make_env(env_id=args.env_id, renderer=args.renderer)
     step, raw = interleaved_steps({"env": env}, QUICK_STEPS if args.quick else args.steps)["env"]
     base = env.unwrapped
     camera = base.config.camera
-    print(f"env {args.env_id}, camera {camera.width}x{camera.height}, renderer {base.renderer}, "
-          f"scene {base.assets.scene.name}")
+    print(
+        f"env {args.env_id}, camera {camera.width}x{camera.height}, renderer {base.renderer}, "
+        f"scene {base.assets.scene.name}"
+    )
     print(f"{'measure':38s} {'ms':>8s} {'ratio':>7s}")
     print(f"{'raw render (reference)':38s} {raw * 1e3:8.2f} {1.0:7.2f}")
     print(f"{'env.step, gt perception':38s} {step * 1e3:8.2f} {step / raw:7.2f}")

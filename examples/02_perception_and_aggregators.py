@@ -11,14 +11,21 @@ from __future__ import annotations
 import argparse
 
 import gymnasium as gym
-from objnav_env.agents import POLICIES
 
+from objnav_env.agents import POLICIES
 from objnav_env.evaluation import run_episode
 from objnav_env.mapping.aggregators import AGGREGATORS
 from objnav_env.perception import PERCEPTION
 
-PAIRS = [("gt", "ground_truth"), ("noisy", "latest"), ("noisy", "averaging"), ("noisy", "weighted_averaging"),
-         ("seg_rgbd", "latest"), ("seg_rgbd", "weighted_averaging"), ("detector", "skill_fusion")]
+PAIRS = [
+    ("gt", "ground_truth"),
+    ("noisy", "latest"),
+    ("noisy", "averaging"),
+    ("noisy", "weighted_averaging"),
+    ("seg_rgbd", "latest"),
+    ("seg_rgbd", "weighted_averaging"),
+    ("detector", "skill_fusion"),
+]
 
 
 def main() -> None:
@@ -29,16 +36,23 @@ def main() -> None:
     print("perception models:", ", ".join(PERCEPTION.names()))
     print("aggregators:", ", ".join(AGGREGATORS.names()))
     for perception, aggregator in PAIRS:
-        env = gym.make("objnav_env:ObjNav-v0", split="val", perception=perception, aggregator=aggregator,
-                       task={"max_steps": args.max_steps})
+        env = gym.make(
+            "objnav_env:ObjNav-v0",
+            split="val",
+            perception=perception,
+            aggregator=aggregator,
+            task={"max_steps": args.max_steps},
+        )
         expert = POLICIES.build("shortest_path", env=env)
         records = [run_episode(env, expert, index) for index in range(args.episodes)]
         env.close()
         successes = int(sum(r["success"] for r in records))
         false_positives = int(sum(r["found_false_positive"] for r in records))
-        print(f"{perception:>9} + {aggregator:<19} success {successes}/{len(records)}, "
-              f"false-positive decisions {false_positives}, "
-              f"mean #FP objects on the map {sum(r['false_detections'] for r in records) / len(records):.1f}")
+        print(
+            f"{perception:>9} + {aggregator:<19} success {successes}/{len(records)}, "
+            f"false-positive decisions {false_positives}, "
+            f"mean #FP objects on the map {sum(r['false_detections'] for r in records) / len(records):.1f}"
+        )
 
 
 if __name__ == "__main__":

@@ -13,9 +13,9 @@ import argparse
 from pathlib import Path
 
 import gymnasium as gym
+
 from objnav_env.agents import POLICIES
 from objnav_env.agents.ppo.settings import PPOSettings
-
 from objnav_env.evaluation import evaluate
 from objnav_env.training.ppo import train
 
@@ -34,19 +34,34 @@ def main() -> None:
         n_steps=max(32, min(256, args.steps // args.envs)),
         batch_size=64,
         checkpoint_every=args.steps,
-        env_options={"perception": "gt", "aggregator": "ground_truth", "ego_maps": {"pixels": 32},
-                     "task": {"max_steps": 200}},
+        env_options={
+            "perception": "gt",
+            "aggregator": "ground_truth",
+            "ego_maps": {"pixels": 32},
+            "task": {"max_steps": 200},
+        },
     )
-    train(settings, args.out, progress=False, evaluate=False)  # writes latest.zip, settings.json, TensorBoard
+    train(
+        settings, args.out, progress=False, evaluate=False
+    )  # writes latest.zip, settings.json, TensorBoard
 
     checkpoint = args.out / "latest.zip"
-    options = POLICIES.get("ppo").env_options(checkpoint)  # the observation the checkpoint was trained on
+    options = POLICIES.get("ppo").env_options(
+        checkpoint
+    )  # the observation the checkpoint was trained on
     env = gym.make("objnav_env:ObjNav-v0", split="val", task={"max_steps": 200}, **options)
-    row, _ = evaluate(env, POLICIES.build("ppo", env=env, checkpoint=checkpoint), args.episodes,
-                      {"policy": "ppo"}, progress=False)
+    row, _ = evaluate(
+        env,
+        POLICIES.build("ppo", env=env, checkpoint=checkpoint),
+        args.episodes,
+        {"policy": "ppo"},
+        progress=False,
+    )
     env.close()
-    print(f"trained {args.steps} steps into {checkpoint}; val SR {row['SR']:.1f} %, SPL {row['SPL']:.1f} % "
-          f"on {args.episodes} episodes")
+    print(
+        f"trained {args.steps} steps into {checkpoint}; val SR {row['SR']:.1f} %, SPL {row['SPL']:.1f} % "
+        f"on {args.episodes} episodes"
+    )
 
 
 if __name__ == "__main__":

@@ -39,11 +39,21 @@ def main() -> None:
         from objnav_env.evaluation.distributed import ray_runner
 
         runner = ray_runner(progress=False)
-    request = EvaluationRequest("ObjNav-v0", args.policy, args.perception, specs, "val", args.episodes,
-                                {"task": {"max_steps": args.max_steps}}, batch_size=5 if args.ray else None)
+    request = EvaluationRequest(
+        "ObjNav-v0",
+        args.policy,
+        args.perception,
+        specs,
+        "val",
+        args.episodes,
+        {"task": {"max_steps": args.max_steps}},
+        batch_size=5 if args.ray else None,
+    )
     rows, records = evaluate_methods(request, progress=False, runner=runner)
     print(format_table(rows, PAPER_COLUMNS))
-    keyed = {f"{args.policy}/{row['perception']}/{row['method']}": records[row["method"]] for row in rows}
+    keyed = {
+        f"{args.policy}/{row['perception']}/{row['method']}": records[row["method"]] for row in rows
+    }
     write_results(args.out, rows, keyed)
     print(f"wrote {args.out}")
 

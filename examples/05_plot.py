@@ -1,6 +1,6 @@
 """Plot results: success rate and false-positive rate per method, from an evaluation JSON.
 
-    python examples/05_plot.py runs/examples/results.json --out runs/examples/results.png
+python examples/05_plot.py runs/examples/results.json --out runs/examples/results.png
 """
 
 from __future__ import annotations
@@ -18,7 +18,9 @@ import numpy as np
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("results", type=Path, help="a JSON written by evaluate.py --out or 04_evaluate.py")
+    parser.add_argument(
+        "results", type=Path, help="a JSON written by evaluate.py --out or 04_evaluate.py"
+    )
     parser.add_argument("--out", type=Path, default=Path("runs/examples/results.png"))
     args = parser.parse_args()
 

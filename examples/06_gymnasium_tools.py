@@ -1,6 +1,6 @@
 """The env with Gymnasium's own tools: vector envs, statistics, time limits, videos.
 
-    python examples/06_gymnasium_tools.py --envs 2 --steps 30 --videos runs/examples/videos
+python examples/06_gymnasium_tools.py --envs 2 --steps 30 --videos runs/examples/videos
 """
 
 from __future__ import annotations
@@ -22,20 +22,35 @@ def main() -> None:
     args = parser.parse_args()
 
     # One process per env, batched observations; RecordEpisodeStatistics adds info["episode"].
-    vec = gym.make_vec("objnav_env:ObjNav-v0", num_envs=args.envs, vectorization_mode="async",
-                       wrappers=[gym.wrappers.RecordEpisodeStatistics], split="val", max_episode_steps=10)
+    vec = gym.make_vec(
+        "objnav_env:ObjNav-v0",
+        num_envs=args.envs,
+        vectorization_mode="async",
+        wrappers=[gym.wrappers.RecordEpisodeStatistics],
+        split="val",
+        max_episode_steps=10,
+    )
     observations, _ = vec.reset(seed=0)
     print("batched rgb:", observations["rgb"].shape)
     for _ in range(args.steps):
         observations, _, terminated, truncated, infos = vec.step(vec.action_space.sample())
         if "episode" in infos:
             ended = infos["_episode"]
-            print("episodes ended: lengths", infos["episode"]["l"][ended], "returns", np.round(infos["episode"]["r"][ended], 2))
+            print(
+                "episodes ended: lengths",
+                infos["episode"]["l"][ended],
+                "returns",
+                np.round(infos["episode"]["r"][ended], 2),
+            )
     vec.close()
 
     # TimeLimit (max_episode_steps) and RecordVideo (needs moviepy) on one env.
-    env = gym.make("objnav_env:ObjNav-v0", split="val", render_mode="rgb_array", max_episode_steps=8)
-    env = gym.wrappers.RecordVideo(env, str(args.videos), episode_trigger=lambda episode: episode < 2)
+    env = gym.make(
+        "objnav_env:ObjNav-v0", split="val", render_mode="rgb_array", max_episode_steps=8
+    )
+    env = gym.wrappers.RecordVideo(
+        env, str(args.videos), episode_trigger=lambda episode: episode < 2
+    )
     for seed in (0, 1):
         env.reset(seed=seed)
         done = False

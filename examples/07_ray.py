@@ -12,7 +12,6 @@ import argparse
 from pathlib import Path
 
 from objnav_env.agents.ppo.settings import PPOSettings
-
 from objnav_env.evaluation import PAPER_COLUMNS, EvaluationRequest, evaluate_methods, format_table
 from objnav_env.evaluation.distributed import init_ray, ray_runner
 from objnav_env.mapping.aggregators.methods import MethodSpec
@@ -21,7 +20,9 @@ from objnav_env.training.ppo import train
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--address", default=None, help="Ray cluster address (default: a local Ray)")
+    parser.add_argument(
+        "--address", default=None, help="Ray cluster address (default: a local Ray)"
+    )
     parser.add_argument("--envs", type=int, default=2, help="env actors for PPO")
     parser.add_argument("--steps", type=int, default=256)
     parser.add_argument("--episodes", type=int, default=4)
@@ -30,17 +31,38 @@ def main() -> None:
     init_ray(args.address)
 
     # 1. PPO: the learner here, the envs in Ray actors (what `train.py --vec-env ray` does).
-    settings = PPOSettings(n_envs=args.envs, vec_env="ray", ray_address=args.address or "", total_steps=args.steps,
-                           n_steps=max(32, args.steps // args.envs), batch_size=64, checkpoint_every=args.steps,
-                           env_options={"perception": "gt", "aggregator": "ground_truth", "ego_maps": {"pixels": 32},
-                                        "task": {"max_steps": 200}})
+    settings = PPOSettings(
+        n_envs=args.envs,
+        vec_env="ray",
+        ray_address=args.address or "",
+        total_steps=args.steps,
+        n_steps=max(32, args.steps // args.envs),
+        batch_size=64,
+        checkpoint_every=args.steps,
+        env_options={
+            "perception": "gt",
+            "aggregator": "ground_truth",
+            "ego_maps": {"pixels": 32},
+            "task": {"max_steps": 200},
+        },
+    )
     model = train(settings, args.out, progress=False, evaluate=False)
-    print(f"PPO: {model.num_timesteps} steps with {args.envs} Ray env actors -> {args.out / 'latest.zip'}")
+    print(
+        f"PPO: {model.num_timesteps} steps with {args.envs} Ray env actors -> {args.out / 'latest.zip'}"
+    )
 
     # 2. Evaluation: episode batches as Ray tasks; the table equals a local run's.
     specs = [MethodSpec.parse("latest"), MethodSpec.parse("weighted_averaging")]
-    request = EvaluationRequest("ObjNav-v0", "frontier", "noisy", specs, "val", args.episodes,
-                                {"task": {"max_steps": 200}}, batch_size=2)
+    request = EvaluationRequest(
+        "ObjNav-v0",
+        "frontier",
+        "noisy",
+        specs,
+        "val",
+        args.episodes,
+        {"task": {"max_steps": 200}},
+        batch_size=2,
+    )
     rows, _ = evaluate_methods(request, progress=False, runner=ray_runner(args.address, False))
     print(format_table(rows, PAPER_COLUMNS))
 

@@ -29,12 +29,28 @@ def main() -> None:
     ours = load_split(args.split)
     written = export_habitat(ours, args.out)
     scenes = len(ours.goals)
-    print(f"wrote {1 + scenes} episode files under {args.out / args.split} (split + content per scene)")
+    print(
+        f"wrote {1 + scenes} episode files under {args.out / args.split} (split + content per scene)"
+    )
     print(f"wrote {len(written) - 1 - scenes} scene files under {args.out / 'scene_datasets'}")
     with gzip.open(written[1], "rt") as stream:
         episode = json.load(stream)["episodes"][0]
-    print("first Habitat episode:", json.dumps({k: episode[k] for k in ("episode_id", "scene_id", "start_position",
-                                                                       "start_rotation", "object_category", "info")}))
+    print(
+        "first Habitat episode:",
+        json.dumps(
+            {
+                k: episode[k]
+                for k in (
+                    "episode_id",
+                    "scene_id",
+                    "start_position",
+                    "start_rotation",
+                    "object_category",
+                    "info",
+                )
+            }
+        ),
+    )
 
     back = import_habitat(written[0])
     same = [(e.episode_id, e.target, e.goal_ids) for e in back.episodes] == [

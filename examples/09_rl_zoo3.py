@@ -24,7 +24,11 @@ def main() -> None:
     parser.add_argument("--env", default="ObjNav-v0", choices=["ObjNav-v0", "ObjNavDiscrete-v0"])
     parser.add_argument("--steps", type=int, default=256)
     parser.add_argument("--out", type=Path, default=Path("runs/examples/zoo"))
-    parser.add_argument("--small", action="store_true", help="64x48 camera, one env, 20-step episodes (a smoke test)")
+    parser.add_argument(
+        "--small",
+        action="store_true",
+        help="64x48 camera, one env, 20-step episodes (a smoke test)",
+    )
     args = parser.parse_args()
 
     command = [
@@ -41,7 +45,9 @@ def main() -> None:
 
     for evaluations in sorted(args.out.glob(f"ppo/{args.env}_*/evaluations.npz")):
         successes = np.load(evaluations)["successes"]
-        print(f"{evaluations.parent.name}: success rate per evaluation {successes.mean(axis=1).round(2).tolist()}")
+        print(
+            f"{evaluations.parent.name}: success rate per evaluation {successes.mean(axis=1).round(2).tolist()}"
+        )
 
 
 if __name__ == "__main__":

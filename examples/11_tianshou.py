@@ -24,9 +24,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--envs", type=int, default=2)
     parser.add_argument("--episodes", type=int, default=4)
-    parser.add_argument("--small", action="store_true", help="32x24 camera, 10-step episodes (a smoke test)")
+    parser.add_argument(
+        "--small", action="store_true", help="32x24 camera, 10-step episodes (a smoke test)"
+    )
     args = parser.parse_args()
-    options = {"width": 32, "height": 24, "task": {"max_steps": 10}, "max_episode_steps": 10} if args.small else {}
+    options = (
+        {"width": 32, "height": 24, "task": {"max_steps": 10}, "max_episode_steps": 10}
+        if args.small
+        else {}
+    )
 
     make = partial(gym.make, "objnav_env:ObjNav-v0", **options)
     envs = SubprocVectorEnv([make] * args.envs)
@@ -38,7 +44,9 @@ def main() -> None:
     buffer = collector.buffer
     ends = buffer.sample_indices(0)[buffer.done[buffer.sample_indices(0)]]
     success = np.array([buffer.info[i]["is_success"] for i in ends])
-    print(f"{stats.n_collected_episodes} episodes, {stats.n_collected_steps} steps; success rate {success.mean():.2f}")
+    print(
+        f"{stats.n_collected_episodes} episodes, {stats.n_collected_steps} steps; success rate {success.mean():.2f}"
+    )
     envs.close()
 
 

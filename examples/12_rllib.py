@@ -20,11 +20,17 @@ from objnav_env.integrations.rllib import DEFAULT_ENV_CONFIG, ppo_config
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--address", help="a running Ray cluster (auto, HOST:PORT); default: start a local one")
-    parser.add_argument("--runners", type=int, default=1, help="env runners (Ray actors stepping envs)")
+    parser.add_argument(
+        "--address", help="a running Ray cluster (auto, HOST:PORT); default: start a local one"
+    )
+    parser.add_argument(
+        "--runners", type=int, default=1, help="env runners (Ray actors stepping envs)"
+    )
     parser.add_argument("--iterations", type=int, default=5)
     parser.add_argument("--batch", type=int, default=1000, help="env steps per iteration")
-    parser.add_argument("--small", action="store_true", help="32x24 camera, 20-step episodes, 64-step batches")
+    parser.add_argument(
+        "--small", action="store_true", help="32x24 camera, 20-step episodes, 64-step batches"
+    )
     args = parser.parse_args()
     env_config = dict(DEFAULT_ENV_CONFIG)
     batch, minibatch = args.batch, min(256, args.batch)
@@ -33,7 +39,9 @@ def main() -> None:
         batch, minibatch = 64, 32
 
     ray.init(address=args.address, include_dashboard=False, log_to_driver=False)
-    algo = ppo_config(env_config, num_env_runners=args.runners, train_batch_size=batch, minibatch_size=minibatch).build_algo()
+    algo = ppo_config(
+        env_config, num_env_runners=args.runners, train_batch_size=batch, minibatch_size=minibatch
+    ).build_algo()
     sampled = 0
     for iteration in range(args.iterations):
         start = time.perf_counter()

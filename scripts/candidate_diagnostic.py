@@ -27,24 +27,37 @@ def main() -> None:
     parser.add_argument("--max-steps", type=int, default=500)
     args = parser.parse_args()
     env = gym.make(
-        "objnav_env:ObjNav-v0", split="val", perception=args.perception, aggregator=args.aggregator,
-        tuning=args.tuning, task={"max_steps": args.max_steps},
+        "objnav_env:ObjNav-v0",
+        split="val",
+        perception=args.perception,
+        aggregator=args.aggregator,
+        tuning=args.tuning,
+        task={"max_steps": args.max_steps},
     )
     policy = POLICIES.build("frontier_verify", env=env)
     base = env.unwrapped
     tally: Counter = Counter()
     for index in range(args.episodes):
-        for step in rollout(env, policy, index):
+        for step in rollout(env, policy, index):  # noqa: B007 - the last step is read below
             pass
         metrics, target = step.info["metrics"], base.task.episode.target
         parts = []
         for record in policy.planner.log:
-            nearest = min(base.assets.scene.objects, key=lambda o: np.hypot(o.position[0] - record.centre[0], o.position[1] - record.centre[1]))
+            nearest = min(
+                base.assets.scene.objects,
+                key=lambda o: np.hypot(
+                    o.position[0] - record.centre[0], o.position[1] - record.centre[1]
+                ),
+            )
             real = nearest.category == target
             outcome = record.outcome or "open"
-            parts.append(f"{outcome}:{'REAL' if real else nearest.category}:{record.steps}/{record.viewpoints}")
+            parts.append(
+                f"{outcome}:{'REAL' if real else nearest.category}:{record.steps}/{record.viewpoints}"
+            )
             tally[(outcome, "real" if real else "look-alike")] += 1
-        print(f"episode {index} {target}: success {metrics['success']:.0f}, false decision {metrics['found_false_positive']:.0f} | {' '.join(parts)}")
+        print(
+            f"episode {index} {target}: success {metrics['success']:.0f}, false decision {metrics['found_false_positive']:.0f} | {' '.join(parts)}"
+        )
     print("outcome × candidate:", dict(sorted(tally.items())))
     env.close()
 

@@ -37,9 +37,13 @@ def compare(old: Path, new: Path) -> int:
         fields = sorted({f for a, b in changed for f in set(a) | set(b) if a.get(f) != b.get(f)})
         differing += len(changed)
         metrics = "  ".join(
-            f"{old_rows[key].get(m, float('nan')):6.2f}>{new_rows[key].get(m, float('nan')):6.2f}" for m in METRICS
+            f"{old_rows[key].get(m, float('nan')):6.2f}>{new_rows[key].get(m, float('nan')):6.2f}"
+            for m in METRICS
         )
-        print(f"{key:52s} {len(pairs) - len(changed):5d} {len(changed):6d}  {metrics}" + (f"  ({', '.join(fields)})" if fields else ""))
+        print(
+            f"{key:52s} {len(pairs) - len(changed):5d} {len(changed):6d}  {metrics}"
+            + (f"  ({', '.join(fields)})" if fields else "")
+        )
     return differing
 
 

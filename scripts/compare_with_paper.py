@@ -25,6 +25,11 @@ COUNTERPARTS = {
 }
 
 
+def flag(value: bool) -> str:
+    """A table cell for a yes/no setting."""
+    return "✓" if value else "✗"
+
+
 def paper_rows(paper: dict, table: str, model: str) -> dict[tuple[str, bool, bool], dict]:
     """The paper's rows of ``table`` ("shortest_path" or "rl_policy") for ``model``, keyed like
     :func:`paper_key`."""
@@ -47,7 +52,9 @@ def main() -> None:
     parser.add_argument(
         "--paper", type=Path, help="the paper's results (default: the shipped paper_results.json)"
     )
-    parser.add_argument("--model", help="paper model (default: the counterpart of our perception model)")
+    parser.add_argument(
+        "--model", help="paper model (default: the counterpart of our perception model)"
+    )
     parser.add_argument("--table", default="shortest_path", choices=("shortest_path", "rl_policy"))
     args = parser.parse_args()
     # Imported here: objnav_env.evaluation loads the env stack (seconds); --help needs none of it.
@@ -58,19 +65,25 @@ def main() -> None:
     model = args.model or COUNTERPARTS.get(ours)
     theirs = paper_rows(load_paper_results(args.paper), args.table, model)
     metrics = ("SR", "FPR", "FNR", "FP", "FN", "SPL")
-    print(f"| method | cal. | unc. found | {' | '.join(metrics)} | paper ({model}) SR | FPR | FNR | #FP | #FN |")
+    print(
+        f"| method | cal. | unc. found | {' | '.join(metrics)} | paper ({model}) SR | FPR | FNR | #FP | #FN |"
+    )
     print("|---|---|---|" + "---|" * (len(metrics) + 5))
     for row in rows:
-        mine = " | ".join(f"{row[m]:.1f}" if m not in ("FP", "FN") else f"{row[m]:.2f}" for m in metrics)
+        mine = " | ".join(
+            f"{row[m]:.1f}" if m not in ("FP", "FN") else f"{row[m]:.2f}" for m in metrics
+        )
         reference = theirs.get(paper_key(row))
         if reference:
             paper_cells = " | ".join(
-                f"{reference[m]:.1f}" if m not in ("FP", "FN") else f"{reference[m]:.2f}" for m in ("SR", "FPR", "FNR", "FP", "FN")
+                f"{reference[m]:.1f}" if m not in ("FP", "FN") else f"{reference[m]:.2f}"
+                for m in ("SR", "FPR", "FNR", "FP", "FN")
             )
         else:
             paper_cells = " | ".join(["–"] * 5)
-        flag = lambda b: "✓" if b else "✗"
-        print(f"| `{row['method']}` | {flag(row['calibrated'])} | {flag(row['uncertainty_found'])} | {mine} | {paper_cells} |")
+        print(
+            f"| `{row['method']}` | {flag(row['calibrated'])} | {flag(row['uncertainty_found'])} | {mine} | {paper_cells} |"
+        )
 
 
 if __name__ == "__main__":

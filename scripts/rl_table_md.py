@@ -13,7 +13,11 @@ import argparse
 import json
 from pathlib import Path
 
-from compare_with_paper import COUNTERPARTS, paper_key, paper_rows  # this folder is on sys.path when run as a script
+from compare_with_paper import (  # this folder is on sys.path when run as a script
+    COUNTERPARTS,
+    paper_key,
+    paper_rows,
+)
 
 #: Agents whose ground-truth and latest rows are another's: the verifying explorers act exactly
 #: like the plain one when there are no candidates (ground truth, latest; a test checks it for
@@ -24,12 +28,23 @@ SAME_ANCHORS = {"frontier_verify": ("frontier", ""), "frontier_found": ("frontie
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("results", nargs="+", type=Path)
-    parser.add_argument("--model", help="the paper's model beside every row (default: each perception model's counterpart)")
+    parser.add_argument(
+        "--model",
+        help="the paper's model beside every row (default: each perception model's counterpart)",
+    )
     parser.add_argument(
         "--paper", type=Path, help="the paper's results (default: the shipped paper_results.json)"
     )
-    parser.add_argument("--figure", type=Path, help="also draw every method's SR per policy (with the paper's PPO SR as markers) to this PNG")
-    parser.add_argument("--perception", default="seg_rgbd", help="the perception model of --figure (default seg_rgbd)")
+    parser.add_argument(
+        "--figure",
+        type=Path,
+        help="also draw every method's SR per policy (with the paper's PPO SR as markers) to this PNG",
+    )
+    parser.add_argument(
+        "--perception",
+        default="seg_rgbd",
+        help="the perception model of --figure (default seg_rgbd)",
+    )
     args = parser.parse_args()
     # Imported here: objnav_env.evaluation loads the env stack (seconds); --help needs none of it.
     from objnav_env.evaluation.paper import load_paper_results
@@ -42,16 +57,30 @@ def main() -> None:
     # The ground-truth row is one per agent (no perception); `latest` is per perception model.
     gts = {agent(r): r["SR"] for r in rows if r["method"] == "ground_truth"}
     latests = {(agent(r), r["perception"]): r["SR"] for r in rows if r["method"] == "latest"}
-    print("| policy | tuning | perception | method | episodes | SR ± SE | FPR | FNR | #FP | #FN | SPL | gap closed | paper PPO SR / FPR / FNR (model) |")
+    print(
+        "| policy | tuning | perception | method | episodes | SR ± SE | FPR | FNR | #FP | #FN | SPL | gap closed | paper PPO SR / FPR / FNR (model) |"
+    )
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     theirs: dict[str, dict] = {}  # the paper's rows per model, read once
     for r in rows:
-        name = {"ppo": r.get("checkpoint") or "ppo", "ppo_found": f"{r.get('checkpoint')} + learned found"}.get(r["policy"], r["policy"])
+        name = {
+            "ppo": r.get("checkpoint") or "ppo",
+            "ppo_found": f"{r.get('checkpoint')} + learned found",
+        }.get(r["policy"], r["policy"])
         # ppo_found's motion is its checkpoint's: its gap is measured on that checkpoint's rows.
-        anchor = ("ppo", r.get("checkpoint", "")) if r["policy"] == "ppo_found" else SAME_ANCHORS.get(r["policy"], agent(r))
+        anchor = (
+            ("ppo", r.get("checkpoint", ""))
+            if r["policy"] == "ppo_found"
+            else SAME_ANCHORS.get(r["policy"], agent(r))
+        )
         gt, latest = gts.get(anchor), latests.get((anchor, r["perception"]))
         closed = ""
-        if r["method"] not in ("ground_truth", "latest") and gt is not None and latest is not None and gt > latest:
+        if (
+            r["method"] not in ("ground_truth", "latest")
+            and gt is not None
+            and latest is not None
+            and gt > latest
+        ):
             closed = f"{(r['SR'] - latest) / (gt - latest):.2f}"
         model = args.model or COUNTERPARTS.get(r["perception"], "emsanet")
         if paper and model not in theirs:
@@ -67,7 +96,9 @@ def main() -> None:
         )
 
 
-def draw_figure(rows: list[dict], path: Path, perception: str, paper: dict | None, model: str | None) -> None:
+def draw_figure(
+    rows: list[dict], path: Path, perception: str, paper: dict | None, model: str | None
+) -> None:
     from objnav_env.evaluation.plots import plot_method_bars
 
     model = model or COUNTERPARTS.get(perception, "emsanet")
@@ -77,7 +108,9 @@ def draw_figure(rows: list[dict], path: Path, perception: str, paper: dict | Non
         for r in rows:
             if (p := theirs.get(paper_key(r))) is not None:
                 reference[r["method"]] = p["SR"]
-    plot_method_bars(rows, path, perception, reference=reference, reference_label=f"paper PPO ({model})")
+    plot_method_bars(
+        rows, path, perception, reference=reference, reference_label=f"paper PPO ({model})"
+    )
     print(f"wrote {path}")
 
 

@@ -17,7 +17,13 @@ if ! python -c "import torch" >/dev/null 2>&1; then
 fi
 # Extras: the test tools, Ray (the suite checks the distributed runs on a local Ray) and the
 # other RL libraries whose recipes the suite runs (torchrl, tianshou, rl_zoo3, RLlib).
-python -m pip install --quiet -e ".[${EXTRAS:-test,ray,integrations,rllib}]"
+# EXTRAS= (empty, as `make eval` sets it) installs the package alone: enough to evaluate.
+EXTRAS=${EXTRAS-test,ray,integrations,rllib}
+if [ -n "$EXTRAS" ]; then
+    python -m pip install --quiet -e ".[$EXTRAS]"
+else
+    python -m pip install --quiet -e .
+fi
 # renderer="gl" needs an EGL driver (Mesa's llvmpipe renders on the CPU). Without one the envs
 # fall back to TinyRenderer (about 4x slower); install it where we can, else say what is missing.
 gl_problem() { python -c "from objnav_env.sim.gl_renderer import gl_problem; p = gl_problem(); print(p or '')"; }

@@ -17,21 +17,55 @@ TESTS = Path(__file__).parent
 
 # (kind, test file, case tables in it, how each case is handled)
 ROWS: tuple[tuple[str, str, tuple[str, ...], str], ...] = (
-    ("Scene files", "scene/test_io.py", ("BROKEN",),
-     "`SceneError` naming the file and the JSON path of the field; no scene is returned"),
-    ("Mesh manifests", "scene/test_io_mesh.py", ("BAD_MANIFESTS",), "`SceneError` naming the file and the field"),
-    ("Episode files", "scene/test_episodes.py", ("BROKEN_FILES",), "`SceneError` naming the file and the field"),
-    ("Episodes their scene cannot run (and broken scene files) at `reset`", "scene/test_episodes.py",
-     ("BROKEN_AGAINST_SCENE",), "`SceneError` before anything changes; the next good `reset` works"),
-    ("Habitat ObjectNav-v1 files (import)", "scene/test_habitat.py", ("BAD",),
-     "`SceneError` naming the file (split or content file) and the field"),
-    ("Env options at `gymnasium.make`", "envs/test_config_errors.py", ("BAD_CONFIGS",),
-     "`ValueError` that lists what is allowed; a wrong type or value at any depth of the nested options "
-     "names the option, what it expects and what it got (`objnav_env.core.validation`)"),
-    ("Actions (continuous and discrete)", "envs/test_actions.py", ("CASES",),
-     "`ValueError`, state untouched, the rollout goes on as if the call never happened"),
-    ("Model weights, calibration, tuned parameters, classifiers, PPO checkpoints", "test_artifacts.py",
-     ("ARTIFACT_CASES",), "`FileNotFoundError` / `ValueError` naming the file and the command that regenerates it"),
+    (
+        "Scene files",
+        "scene/test_io.py",
+        ("BROKEN",),
+        "`SceneError` naming the file and the JSON path of the field; no scene is returned",
+    ),
+    (
+        "Mesh manifests",
+        "scene/test_io_mesh.py",
+        ("BAD_MANIFESTS",),
+        "`SceneError` naming the file and the field",
+    ),
+    (
+        "Episode files",
+        "scene/test_episodes.py",
+        ("BROKEN_FILES",),
+        "`SceneError` naming the file and the field",
+    ),
+    (
+        "Episodes their scene cannot run (and broken scene files) at `reset`",
+        "scene/test_episodes.py",
+        ("BROKEN_AGAINST_SCENE",),
+        "`SceneError` before anything changes; the next good `reset` works",
+    ),
+    (
+        "Habitat ObjectNav-v1 files (import)",
+        "scene/test_habitat.py",
+        ("BAD",),
+        "`SceneError` naming the file (split or content file) and the field",
+    ),
+    (
+        "Env options at `gymnasium.make`",
+        "envs/test_config_errors.py",
+        ("BAD_CONFIGS",),
+        "`ValueError` that lists what is allowed; a wrong type or value at any depth of the nested options "
+        "names the option, what it expects and what it got (`objnav_env.core.validation`)",
+    ),
+    (
+        "Actions (continuous and discrete)",
+        "envs/test_actions.py",
+        ("CASES",),
+        "`ValueError`, state untouched, the rollout goes on as if the call never happened",
+    ),
+    (
+        "Model weights, calibration, tuned parameters, classifiers, PPO checkpoints",
+        "test_artifacts.py",
+        ("ARTIFACT_CASES",),
+        "`FileNotFoundError` / `ValueError` naming the file and the command that regenerates it",
+    ),
 )
 
 
@@ -62,7 +96,9 @@ def report() -> str:
     rows = counts()
     lines = ["| Bad input | Cases | Handled as | Test |", "|---|---:|---|---|"]
     lines += [f"| {kind} | {n} | {handled} | `{file}` |" for kind, n, file, handled in rows]
-    lines.append(f"| **Total** | **{sum(n for _, n, _, _ in rows)}** | all handled (each case is a passing test) | |")
+    lines.append(
+        f"| **Total** | **{sum(n for _, n, _, _ in rows)}** | all handled (each case is a passing test) | |"
+    )
     return "\n".join(lines)
 
 

@@ -231,8 +231,17 @@ def programs() -> dict[tuple[str, ...], list[Command]]:
 
 #: Imported once before the forked runs: what nearly every command imports.
 SHARED_IMPORTS = (
-    "numpy", "scipy.optimize", "scipy.ndimage", "torch", "gymnasium", "stable_baselines3",
-    "matplotlib", "trimesh", "objnav_env", "objnav_env.agents", "objnav_env.evaluation",
+    "numpy",
+    "scipy.optimize",
+    "scipy.ndimage",
+    "torch",
+    "gymnasium",
+    "stable_baselines3",
+    "matplotlib",
+    "trimesh",
+    "objnav_env",
+    "objnav_env.agents",
+    "objnav_env.evaluation",
 )
 
 
@@ -299,12 +308,14 @@ def run_forked(argvs: list[list[str]], timeout: float = 120.0) -> list[dict]:
                 os.kill(child, signal.SIGKILL)
                 done = os.waitpid(child, 0)
             log.seek(0)
-            results.append({
-                "argv": argv,
-                "returncode": os.waitstatus_to_exitcode(done[1]),
-                "output": log.read().decode(errors="replace"),
-                "seconds": round(time.perf_counter() - started, 2),
-            })
+            results.append(
+                {
+                    "argv": argv,
+                    "returncode": os.waitstatus_to_exitcode(done[1]),
+                    "output": log.read().decode(errors="replace"),
+                    "seconds": round(time.perf_counter() - started, 2),
+                }
+            )
     return results
 
 
@@ -317,7 +328,8 @@ def main(argv: list[str] | None = None) -> None:
         "--programs", action="store_true", help="one line per program, with how often it is quoted"
     )
     parser.add_argument(
-        "--run-forked", action="store_true",
+        "--run-forked",
+        action="store_true",
         help="read a JSON list of argument lists on stdin, run each (see run_forked), "
         "print the results as JSON",
     )

@@ -99,5 +99,11 @@ TINY_PPO = {
     "checkpoint_every": 64,
     "eval_every": 128,
     "eval_episodes": 1,
-    "env_options": {"perception": "gt", "ego_maps": {"pixels": 16}, "task": {"max_steps": 20}, "width": 64, "height": 48},
+    "env_options": {
+        "perception": "gt",
+        "ego_maps": {"pixels": 16},
+        "task": {"max_steps": 20},
+        "width": 64,
+        "height": 48,
+    },
 }

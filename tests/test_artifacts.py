@@ -69,7 +69,9 @@ def _calibration(**changes) -> Callable[[Path], None]:
 
 
 def _load_segmentation(write: Callable[[Path], None]) -> Callable[[Path], object]:
-    return lambda tmp: LearnedSegmentation("seg_rgbd", folder=_weights(tmp, write)).fitted_temperature()
+    return lambda tmp: LearnedSegmentation(
+        "seg_rgbd", folder=_weights(tmp, write)
+    ).fitted_temperature()
 
 
 def _tuned(text: str) -> Callable[[Path], object]:
@@ -84,12 +86,16 @@ def _stubborn(text: str | None) -> Callable[[Path], object]:
     def load(tmp: Path) -> object:
         if text is not None:
             (tmp / "classifier.json").write_text(text)
-        return build_aggregator(MethodSpec("stubborn"), "noisy", {"classifier": str(tmp / "classifier.json")})
+        return build_aggregator(
+            MethodSpec("stubborn"), "noisy", {"classifier": str(tmp / "classifier.json")}
+        )
 
     return load
 
 
-def _ppo(write: Callable[[Path], None] | None, settings_only: bool = False) -> Callable[[Path], object]:
+def _ppo(
+    write: Callable[[Path], None] | None, settings_only: bool = False
+) -> Callable[[Path], object]:
     def load(tmp: Path) -> object:
         from objnav_env.agents.ppo.policy import (
             CHECKPOINT_DIR,
@@ -117,45 +123,158 @@ def _ppo(write: Callable[[Path], None] | None, settings_only: bool = False) -> C
 
 # (case id, loader given a temporary folder, error type, the file named, the fix named)
 ARTIFACT_CASES: list[tuple[str, Callable[[Path], object], type, str, str]] = [
-    ("weights_missing", _load_segmentation(_write("seg_rgbd.pt", None)), FileNotFoundError, "seg_rgbd.pt", TRAIN),
-    ("weights_empty", _load_segmentation(_write("seg_rgbd.pt", b"")), ValueError, "seg_rgbd.pt", TRAIN),
-    ("weights_garbage", _load_segmentation(_write("seg_rgbd.pt", b"not a checkpoint")), ValueError, "seg_rgbd.pt", TRAIN),
-    ("weights_truncated", _load_segmentation(_truncate("seg_rgbd.pt")), ValueError, "seg_rgbd.pt", TRAIN),
-    ("weights_of_another_model", _load_segmentation(_state(architecture="rgb_segnet")), ValueError, "seg_rgbd.pt", TRAIN),
-    ("weights_unknown_architecture", _load_segmentation(_state(architecture="resnet")), ValueError, "seg_rgbd.pt", TRAIN),
-    ("weights_unknown_classes", _load_segmentation(_state(classes=["chair", "unicorn"])), ValueError, "seg_rgbd.pt", TRAIN),
-    ("weights_wrong_shapes", _load_segmentation(_state(widths=[4, 8, 8, 8])), ValueError, "seg_rgbd.pt", TRAIN),
-    ("calibration_missing", _load_segmentation(_write("seg_rgbd.calibration.json", None)), FileNotFoundError,
-     "seg_rgbd.calibration.json", CALIBRATE),
-    ("calibration_not_json", _load_segmentation(_write("seg_rgbd.calibration.json", "{")), ValueError,
-     "seg_rgbd.calibration.json", CALIBRATE),
-    ("calibration_without_temperature", _load_segmentation(_write("seg_rgbd.calibration.json", "{}")), ValueError,
-     "seg_rgbd.calibration.json", CALIBRATE),
-    ("calibration_negative_temperature", _load_segmentation(_calibration(temperature=-2.0)), ValueError,
-     "seg_rgbd.calibration.json", "finite number > 0"),
-    ("calibration_nan_temperature", _load_segmentation(_calibration(temperature=float("nan"))),
-     ValueError, "seg_rgbd.calibration.json", "finite number > 0"),
+    (
+        "weights_missing",
+        _load_segmentation(_write("seg_rgbd.pt", None)),
+        FileNotFoundError,
+        "seg_rgbd.pt",
+        TRAIN,
+    ),
+    (
+        "weights_empty",
+        _load_segmentation(_write("seg_rgbd.pt", b"")),
+        ValueError,
+        "seg_rgbd.pt",
+        TRAIN,
+    ),
+    (
+        "weights_garbage",
+        _load_segmentation(_write("seg_rgbd.pt", b"not a checkpoint")),
+        ValueError,
+        "seg_rgbd.pt",
+        TRAIN,
+    ),
+    (
+        "weights_truncated",
+        _load_segmentation(_truncate("seg_rgbd.pt")),
+        ValueError,
+        "seg_rgbd.pt",
+        TRAIN,
+    ),
+    (
+        "weights_of_another_model",
+        _load_segmentation(_state(architecture="rgb_segnet")),
+        ValueError,
+        "seg_rgbd.pt",
+        TRAIN,
+    ),
+    (
+        "weights_unknown_architecture",
+        _load_segmentation(_state(architecture="resnet")),
+        ValueError,
+        "seg_rgbd.pt",
+        TRAIN,
+    ),
+    (
+        "weights_unknown_classes",
+        _load_segmentation(_state(classes=["chair", "unicorn"])),
+        ValueError,
+        "seg_rgbd.pt",
+        TRAIN,
+    ),
+    (
+        "weights_wrong_shapes",
+        _load_segmentation(_state(widths=[4, 8, 8, 8])),
+        ValueError,
+        "seg_rgbd.pt",
+        TRAIN,
+    ),
+    (
+        "calibration_missing",
+        _load_segmentation(_write("seg_rgbd.calibration.json", None)),
+        FileNotFoundError,
+        "seg_rgbd.calibration.json",
+        CALIBRATE,
+    ),
+    (
+        "calibration_not_json",
+        _load_segmentation(_write("seg_rgbd.calibration.json", "{")),
+        ValueError,
+        "seg_rgbd.calibration.json",
+        CALIBRATE,
+    ),
+    (
+        "calibration_without_temperature",
+        _load_segmentation(_write("seg_rgbd.calibration.json", "{}")),
+        ValueError,
+        "seg_rgbd.calibration.json",
+        CALIBRATE,
+    ),
+    (
+        "calibration_negative_temperature",
+        _load_segmentation(_calibration(temperature=-2.0)),
+        ValueError,
+        "seg_rgbd.calibration.json",
+        "finite number > 0",
+    ),
+    (
+        "calibration_nan_temperature",
+        _load_segmentation(_calibration(temperature=float("nan"))),
+        ValueError,
+        "seg_rgbd.calibration.json",
+        "finite number > 0",
+    ),
     ("tuned_not_json", _tuned("{rows"), ValueError, "noisy.json", TUNE),
     ("tuned_rows_not_object", _tuned('{"rows": [1]}'), ValueError, "noisy.json", TUNE),
-    ("tuned_unknown_parameter", _tuned('{"rows": {"averaging": {"params": {"bogus": 1}}}}'), ValueError,
-     "noisy.json", TUNE),
-    ("tuned_out_of_range", _tuned('{"rows": {"averaging": {"params": {"max_uncertainty": -4}}}}'), ValueError,
-     "noisy.json", TUNE),
+    (
+        "tuned_unknown_parameter",
+        _tuned('{"rows": {"averaging": {"params": {"bogus": 1}}}}'),
+        ValueError,
+        "noisy.json",
+        TUNE,
+    ),
+    (
+        "tuned_out_of_range",
+        _tuned('{"rows": {"averaging": {"params": {"max_uncertainty": -4}}}}'),
+        ValueError,
+        "noisy.json",
+        TUNE,
+    ),
     ("stubborn_classifier_missing", _stubborn(None), FileNotFoundError, "classifier.json", FIT),
     ("stubborn_classifier_not_json", _stubborn("{"), ValueError, "classifier.json", FIT),
-    ("ppo_checkpoint_missing", _ppo(_write("ppo_gt.zip", None)), FileNotFoundError, "ppo_gt.zip", RETRAIN),
-    ("ppo_checkpoint_garbage", _ppo(_write("ppo_gt.zip", b"not a zip")), ValueError, "ppo_gt.zip", RETRAIN),
+    (
+        "ppo_checkpoint_missing",
+        _ppo(_write("ppo_gt.zip", None)),
+        FileNotFoundError,
+        "ppo_gt.zip",
+        RETRAIN,
+    ),
+    (
+        "ppo_checkpoint_garbage",
+        _ppo(_write("ppo_gt.zip", b"not a zip")),
+        ValueError,
+        "ppo_gt.zip",
+        RETRAIN,
+    ),
     ("ppo_checkpoint_truncated", _ppo(_truncate("ppo_gt.zip")), ValueError, "ppo_gt.zip", RETRAIN),
-    ("ppo_settings_missing", _ppo(_write("ppo_gt.json", None), settings_only=True), FileNotFoundError,
-     "ppo_gt.json", RETRAIN),
-    ("ppo_settings_not_json", _ppo(_write("ppo_gt.json", "{"), settings_only=True), ValueError, "ppo_gt.json", RETRAIN),
-    ("ppo_settings_bad_env_options", _ppo(_write("ppo_gt.json", '{"env_options": 3}'), settings_only=True),
-     ValueError, "ppo_gt.json", RETRAIN),
+    (
+        "ppo_settings_missing",
+        _ppo(_write("ppo_gt.json", None), settings_only=True),
+        FileNotFoundError,
+        "ppo_gt.json",
+        RETRAIN,
+    ),
+    (
+        "ppo_settings_not_json",
+        _ppo(_write("ppo_gt.json", "{"), settings_only=True),
+        ValueError,
+        "ppo_gt.json",
+        RETRAIN,
+    ),
+    (
+        "ppo_settings_bad_env_options",
+        _ppo(_write("ppo_gt.json", '{"env_options": 3}'), settings_only=True),
+        ValueError,
+        "ppo_gt.json",
+        RETRAIN,
+    ),
 ]
 
 
 @pytest.mark.parametrize(
-    ("load", "error", "file", "fix"), [c[1:] for c in ARTIFACT_CASES], ids=[c[0] for c in ARTIFACT_CASES]
+    ("load", "error", "file", "fix"),
+    [c[1:] for c in ARTIFACT_CASES],
+    ids=[c[0] for c in ARTIFACT_CASES],
 )
 def test_broken_artifact_names_the_file_and_the_fix(tmp_path, load, error, file, fix):
     with pytest.raises(error) as info:

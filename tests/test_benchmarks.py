@@ -51,7 +51,9 @@ SLOW: dict[str, str] = {
 
 
 def _params() -> list:
-    return [pytest.param(name, marks=pytest.mark.slow) if name in SLOW else name for name in SCRIPTS]
+    return [
+        pytest.param(name, marks=pytest.mark.slow) if name in SLOW else name for name in SCRIPTS
+    ]
 
 
 def _missing(module: str) -> bool:
@@ -72,14 +74,27 @@ def test_quick_mode_runs(script):
         if _missing(module):
             pytest.skip(f"{script} needs {module}")
     environment = {**os.environ, "OMP_NUM_THREADS": "1"}
-    done = subprocess.run([sys.executable, str(BENCHMARKS / script), "--quick"], cwd=ROOT, env=environment,
-                          check=False, capture_output=True, text=True, timeout=600)
+    done = subprocess.run(
+        [sys.executable, str(BENCHMARKS / script), "--quick"],
+        cwd=ROOT,
+        env=environment,
+        check=False,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert done.returncode == 0, done.stderr[-3000:]
     lines = [line for line in done.stdout.splitlines() if line.strip()]
     if script in PRINTS:
         assert PRINTS[script] in done.stdout, done.stdout[-3000:]
     else:
-        assert len(lines) >= 2 and any(ch.isdigit() for line in lines for ch in line), done.stdout[-3000:]
-    if script == "performance.py" and not _missing("miniworld") and "every renderer='gl' row" not in done.stdout:
+        assert len(lines) >= 2 and any(ch.isdigit() for line in lines for ch in line), done.stdout[
+            -3000:
+        ]
+    if (
+        script == "performance.py"
+        and not _missing("miniworld")
+        and "every renderer='gl' row" not in done.stdout
+    ):
         (peer,) = [line for line in lines if "ratio to Miniworld's" in line]
         assert "skipped" not in peer, peer

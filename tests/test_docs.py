@@ -45,8 +45,12 @@ def _code_spans(text: str) -> list[str]:
 
 def _repo_file_names() -> set[str]:
     names: set[str] = set()
-    for folder, dirs, files in os.walk(ROOT):
-        dirs[:] = [d for d in dirs if not d.startswith(".") and d not in SKIPPED_DIRS and not d.endswith(".egg-info")]
+    for _folder, dirs, files in os.walk(ROOT):
+        dirs[:] = [
+            d
+            for d in dirs
+            if not d.startswith(".") and d not in SKIPPED_DIRS and not d.endswith(".egg-info")
+        ]
         names.update(files)
     return names
 
@@ -58,7 +62,11 @@ def _named_paths(text: str) -> list[str]:
             token = token.strip("()[],;:'\"")
             if not token.endswith(SUFFIXES) or any(c in token for c in WILDCARDS):
                 continue
-            if not PATH_CHARS.match(token) or token.startswith(OUTPUT_PREFIXES) or token in NOT_IN_REPO:
+            if (
+                not PATH_CHARS.match(token)
+                or token.startswith(OUTPUT_PREFIXES)
+                or token in NOT_IN_REPO
+            ):
                 continue
             paths.append(token)
     return paths
@@ -68,14 +76,20 @@ def test_mkdocs_build_is_strict_clean(tmp_path):
     pytest.importorskip("mkdocs")
     done = subprocess.run(
         [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(tmp_path / "site")],
-        cwd=ROOT, capture_output=True, text=True, check=False, timeout=300,
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=300,
     )
     assert done.returncode == 0, f"mkdocs build --strict failed:\n{done.stdout}\n{done.stderr}"
 
 
 def test_readme_is_a_landing_page():
     lines = len(README.read_text().splitlines())
-    assert lines <= README_MAX_LINES, f"README.md has {lines} lines (at most {README_MAX_LINES}); move details to docs/"
+    assert lines <= README_MAX_LINES, (
+        f"README.md has {lines} lines (at most {README_MAX_LINES}); move details to docs/"
+    )
 
 
 def test_readme_links_every_page():
@@ -100,7 +114,9 @@ def test_named_repo_paths_exist(document):
         names = _repo_file_names() if names is None else names
         if path not in names:
             missing.append(path)
-    assert not missing, f"{document.relative_to(ROOT)} names files that are not in the repo: {sorted(set(missing))}"
+    assert not missing, (
+        f"{document.relative_to(ROOT)} names files that are not in the repo: {sorted(set(missing))}"
+    )
 
 
 def _nav_pages(entry) -> list[str]:

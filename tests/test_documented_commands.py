@@ -27,6 +27,7 @@ import sys
 from pathlib import Path
 
 import pytest
+
 from documented_commands import (
     ROOT,
     documented_commands,
@@ -38,8 +39,15 @@ from documented_commands import (
 
 #: Optional dependencies (top-level module → the extra of pyproject.toml that installs it).
 OPTIONAL = {
-    "ray": "ray", "rl_zoo3": "integrations", "torchrl": "integrations", "tianshou": "integrations",
-    "miniworld": "peer", "mkdocs": "test", "pytest": "test", "pygame": "test", "moviepy": "test",
+    "ray": "ray",
+    "rl_zoo3": "integrations",
+    "torchrl": "integrations",
+    "tianshou": "integrations",
+    "miniworld": "peer",
+    "mkdocs": "test",
+    "pytest": "test",
+    "pygame": "test",
+    "moviepy": "test",
 }
 #: Seconds a command may take (``--help`` or a tiny run) before it counts as hung.
 TIMEOUT = 300
@@ -80,7 +88,11 @@ def _check_help(program: tuple[str, ...], returncode: int, output: str) -> None:
 def run(*argv: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
     """Run ``python *argv`` with this interpreter in a fresh process."""
     return subprocess.run(
-        [sys.executable, *argv], cwd=cwd, capture_output=True, text=True, timeout=TIMEOUT,
+        [sys.executable, *argv],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=TIMEOUT,
         check=False,
     )
 
@@ -130,9 +142,13 @@ def test_the_extractor_reads_blocks_spans_continuations_and_comments(tmp_path, m
 def test_the_documents_quote_the_known_commands():
     assert len(documented_commands()) > 100
     known = [
-        ("evaluate.py",), ("train.py",), ("-m", "objnav_env.pipelines.ppo_card"),
+        ("evaluate.py",),
+        ("train.py",),
+        ("-m", "objnav_env.pipelines.ppo_card"),
         ("make", "tables"),
-        ("scripts/compare_with_paper.py",), ("scripts/lint_imports.py",), ("tests/bad_inputs.py",),
+        ("scripts/compare_with_paper.py",),
+        ("scripts/lint_imports.py",),
+        ("tests/bad_inputs.py",),
     ]
     for program in known:
         assert program in PROGRAMS, f"the extractor no longer finds {program}"
@@ -148,8 +164,13 @@ def help_results() -> dict[tuple[str, ...], dict]:
     """``--help`` of every documented Python program, each in a forked child of one process."""
     argvs = [[*program, "--help"] for program in PYTHON_PROGRAMS]
     done = subprocess.run(
-        [sys.executable, "tests/documented_commands.py", "--run-forked"], input=json.dumps(argvs),
-        cwd=ROOT, capture_output=True, text=True, timeout=TIMEOUT * 2, check=False,
+        [sys.executable, "tests/documented_commands.py", "--run-forked"],
+        input=json.dumps(argvs),
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=TIMEOUT * 2,
+        check=False,
     )
     assert done.returncode == 0, f"the forked runner failed:\n{done.stderr[-3000:]}"
     return {tuple(result["argv"][:-1]): result for result in json.loads(done.stdout)}
@@ -225,15 +246,30 @@ def test_the_pipelines_list_names_every_command_and_no_library_module():
     assert not listed & {"_outputs", "__main__"}
     # evaluate and train are quoted as their top-level wrappers, evaluate.py and train.py.
     undocumented = sorted(
-        n for n in listed if ("-m", f"objnav_env.pipelines.{n}") not in PROGRAMS and (f"{n}.py",) not in PROGRAMS
+        n
+        for n in listed
+        if ("-m", f"objnav_env.pipelines.{n}") not in PROGRAMS and (f"{n}.py",) not in PROGRAMS
     )
     assert not undocumented, f"offline commands no page quotes: {undocumented}"
 
 
 def test_evaluate_runs_one_episode(tmp_path):
     out = tmp_path / "expert.json"
-    run_ok(str(ROOT / "evaluate.py"), "--policy", "shortest_path", "--perception", "gt",
-           "--split", "val", "--episodes", "1", "--out", str(out), "--no-progress", cwd=tmp_path)
+    run_ok(
+        str(ROOT / "evaluate.py"),
+        "--policy",
+        "shortest_path",
+        "--perception",
+        "gt",
+        "--split",
+        "val",
+        "--episodes",
+        "1",
+        "--out",
+        str(out),
+        "--no-progress",
+        cwd=tmp_path,
+    )
     (row,) = json.loads(out.read_text())["rows"]
     assert row["episodes"] == 1 and row["SR"] == 100.0
 
@@ -246,8 +282,16 @@ def test_ppo_card_writes_into_the_run_folder_by_default(tmp_path):
     shutil.copy(CHECKPOINT_DIR / "ppo_gt.zip", run_folder / "best.zip")
     shutil.copy(CHECKPOINT_DIR / "ppo_gt.json", run_folder / "settings.json")
     shipped = {path.name: path.stat().st_mtime_ns for path in CHECKPOINT_DIR.iterdir()}
-    run_ok("-m", "objnav_env.pipelines.ppo_card", str(run_folder), "--name", "demo",
-           "--history", str(CHECKPOINT_DIR / "ppo_gt.history.json"), cwd=tmp_path)
+    run_ok(
+        "-m",
+        "objnav_env.pipelines.ppo_card",
+        str(run_folder),
+        "--name",
+        "demo",
+        "--history",
+        str(CHECKPOINT_DIR / "ppo_gt.history.json"),
+        cwd=tmp_path,
+    )
     card = run_folder / "card"
     assert (card / "demo.zip").is_file() and "## Recipe" in (card / "demo.md").read_text()
     assert {path.name: path.stat().st_mtime_ns for path in CHECKPOINT_DIR.iterdir()} == shipped
@@ -267,13 +311,40 @@ def test_evaluation_plots_and_failures_run_on_the_shipped_results(tmp_path):
 @pytest.mark.slow
 def test_tune_methods_and_fit_stubborn_tiny(tmp_path):
     tuned = tmp_path / "noisy.json"
-    run_ok("-m", "objnav_env.pipelines.tune_methods", "--perception", "noisy",
-           "--methods", "latest_filtered", "--trials", "2", "--batch", "2", "--episodes", "1",
-           "--max-steps", "30", "--out", str(tuned), "--no-progress", cwd=tmp_path)
+    run_ok(
+        "-m",
+        "objnav_env.pipelines.tune_methods",
+        "--perception",
+        "noisy",
+        "--methods",
+        "latest_filtered",
+        "--trials",
+        "2",
+        "--batch",
+        "2",
+        "--episodes",
+        "1",
+        "--max-steps",
+        "30",
+        "--out",
+        str(tuned),
+        "--no-progress",
+        cwd=tmp_path,
+    )
     assert "latest_filtered" in json.loads(tuned.read_text())["rows"]
     classifier = tmp_path / "stubborn_noisy.json"
-    run_ok("-m", "objnav_env.pipelines.fit_stubborn", "--perception", "noisy", "--episodes", "1",
-           "--out", str(classifier), "--no-progress", cwd=tmp_path)
+    run_ok(
+        "-m",
+        "objnav_env.pipelines.fit_stubborn",
+        "--perception",
+        "noisy",
+        "--episodes",
+        "1",
+        "--out",
+        str(classifier),
+        "--no-progress",
+        cwd=tmp_path,
+    )
     assert json.loads(classifier.read_text())["episodes"] == 1
 
 
@@ -281,26 +352,79 @@ def test_tune_methods_and_fit_stubborn_tiny(tmp_path):
 def test_imitation_then_ppo_tiny(tmp_path):
     data, warm = tmp_path / "bc.npz", tmp_path / "run" / "bc0.zip"
     imitation = ("-m", "objnav_env.pipelines.ppo_imitation")
-    run_ok(*imitation, "collect", "--episodes", "0:1", "--max-steps", "20", "--out", str(data),
-           "--no-progress", cwd=tmp_path)
-    run_ok(*imitation, "pretrain", "--data", str(data), "--out", str(warm), "--epochs", "1",
-           "--no-progress", cwd=tmp_path)
-    run_ok(str(ROOT / "train.py"), "--out", str(tmp_path / "run"), "--init", str(warm),
-           "--total-steps", "32", "--n-steps", "32", "--batch-size", "32", "--n-envs", "1",
-           "--no-eval", "--no-progress", cwd=tmp_path)
+    run_ok(
+        *imitation,
+        "collect",
+        "--episodes",
+        "0:1",
+        "--max-steps",
+        "20",
+        "--out",
+        str(data),
+        "--no-progress",
+        cwd=tmp_path,
+    )
+    run_ok(
+        *imitation,
+        "pretrain",
+        "--data",
+        str(data),
+        "--out",
+        str(warm),
+        "--epochs",
+        "1",
+        "--no-progress",
+        cwd=tmp_path,
+    )
+    run_ok(
+        str(ROOT / "train.py"),
+        "--out",
+        str(tmp_path / "run"),
+        "--init",
+        str(warm),
+        "--total-steps",
+        "32",
+        "--n-steps",
+        "32",
+        "--batch-size",
+        "32",
+        "--n-envs",
+        "1",
+        "--no-eval",
+        "--no-progress",
+        cwd=tmp_path,
+    )
     assert (tmp_path / "run" / "latest.zip").is_file()
 
 
 @pytest.mark.slow
 def test_dataset_recipe_tiny(tmp_path):
     dataset = tmp_path / "dataset"
-    sizes = [f"--{split}-{what}={count}" for split in ("train", "val", "test")
-             for what, count in (("scenes", 1), ("episodes", 2))]
-    run_ok("-m", "objnav_env.pipelines.build_dataset", "--out", str(dataset), "--workers", "1",
-           *sizes, cwd=tmp_path)
+    sizes = [
+        f"--{split}-{what}={count}"
+        for split in ("train", "val", "test")
+        for what, count in (("scenes", 1), ("episodes", 2))
+    ]
+    run_ok(
+        "-m",
+        "objnav_env.pipelines.build_dataset",
+        "--out",
+        str(dataset),
+        "--workers",
+        "1",
+        *sizes,
+        cwd=tmp_path,
+    )
     run_ok("-m", "objnav_env.pipelines.verify_dataset", "--dataset-dir", str(dataset), cwd=tmp_path)
-    run_ok("-m", "objnav_env.pipelines.draw_apartment", "--seed", "3", "--out",
-           str(tmp_path / "apt.png"), cwd=tmp_path)
+    run_ok(
+        "-m",
+        "objnav_env.pipelines.draw_apartment",
+        "--seed",
+        "3",
+        "--out",
+        str(tmp_path / "apt.png"),
+        cwd=tmp_path,
+    )
     assert (tmp_path / "apt.png").stat().st_size > 1000
 
 
@@ -310,15 +434,56 @@ def test_perception_recipe_tiny_leaves_the_shipped_weights_alone(tmp_path):
 
     shipped = {path.name: path.stat().st_mtime_ns for path in WEIGHTS_DIR.iterdir()}
     frames, weights = tmp_path / "frames", tmp_path / "weights"
-    counts = [f"--{name}-{kind}={count}" for name in ("train", "calib", "test")
-              for kind, count in (("episodes", 0), ("random", 4))]
-    run_ok("-m", "objnav_env.pipelines.render_frames", "--out", str(frames), "--width", "128",
-           "--height", "96", "--shift", "0", *counts, cwd=tmp_path)
-    run_ok("-m", "objnav_env.pipelines.train_perception", "--model", "seg_rgbd",
-           "--frames", str(frames), "--epochs", "1", "--batch-size", "4", "--threads", "1",
-           "--out", str(weights), cwd=tmp_path)
-    run_ok("-m", "objnav_env.pipelines.calibrate_perception", "--model", "seg_rgbd",
-           "--frames", str(frames), "--weights", str(weights), "--out", str(weights),
-           "--report", str(tmp_path / "calibration.json"), cwd=tmp_path)
+    counts = [
+        f"--{name}-{kind}={count}"
+        for name in ("train", "calib", "test")
+        for kind, count in (("episodes", 0), ("random", 4))
+    ]
+    run_ok(
+        "-m",
+        "objnav_env.pipelines.render_frames",
+        "--out",
+        str(frames),
+        "--width",
+        "128",
+        "--height",
+        "96",
+        "--shift",
+        "0",
+        *counts,
+        cwd=tmp_path,
+    )
+    run_ok(
+        "-m",
+        "objnav_env.pipelines.train_perception",
+        "--model",
+        "seg_rgbd",
+        "--frames",
+        str(frames),
+        "--epochs",
+        "1",
+        "--batch-size",
+        "4",
+        "--threads",
+        "1",
+        "--out",
+        str(weights),
+        cwd=tmp_path,
+    )
+    run_ok(
+        "-m",
+        "objnav_env.pipelines.calibrate_perception",
+        "--model",
+        "seg_rgbd",
+        "--frames",
+        str(frames),
+        "--weights",
+        str(weights),
+        "--out",
+        str(weights),
+        "--report",
+        str(tmp_path / "calibration.json"),
+        cwd=tmp_path,
+    )
     assert (weights / "seg_rgbd.calibration.json").is_file() and (weights / "seg_rgbd.md").is_file()
     assert {path.name: path.stat().st_mtime_ns for path in WEIGHTS_DIR.iterdir()} == shipped

@@ -11,7 +11,21 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def test_evaluate_writes_rows_and_prints_table(tmp_path, capsys):
     out = tmp_path / "results.json"
-    evaluate.main(["--policy", "shortest_path", "--perception", "gt", "--split", "val", "--episodes", "3", "--out", str(out), "--no-progress"])
+    evaluate.main(
+        [
+            "--policy",
+            "shortest_path",
+            "--perception",
+            "gt",
+            "--split",
+            "val",
+            "--episodes",
+            "3",
+            "--out",
+            str(out),
+            "--no-progress",
+        ]
+    )
     printed = capsys.readouterr().out
     assert "SR" in printed and "shortest_path" in printed
     data = json.loads(out.read_text())
@@ -42,9 +56,15 @@ def test_evaluate_video(tmp_path):
 
 def test_evaluate_rejects_bad_names():
     result = subprocess.run(
-        [sys.executable, str(ROOT / "evaluate.py"), "--policy", "oracle", "--episodes", "1"], capture_output=True, text=True
+        [sys.executable, str(ROOT / "evaluate.py"), "--policy", "oracle", "--episodes", "1"],
+        capture_output=True,
+        text=True,
     )
-    assert result.returncode != 0 and "unknown policy 'oracle'; known: frontier, frontier_found, frontier_verify, ppo, ppo_found, shortest_path" in result.stderr
+    assert (
+        result.returncode != 0
+        and "unknown policy 'oracle'; known: frontier, frontier_found, frontier_verify, ppo, ppo_found, shortest_path"
+        in result.stderr
+    )
     assert "Traceback" not in result.stderr
 
 
@@ -57,8 +77,23 @@ def test_evaluate_all_methods_writes_the_paper_table_json_csv_and_figures(tmp_pa
     out = tmp_path / "table.json"
     figures = tmp_path / "figures"
     evaluate.main(
-        ["--perception", "seg_rgb", "--aggregators", "all", "--episodes", "2", "--max-steps", "60",
-         "--out", str(out), "--figures", str(figures), "--figure-episodes", "1", "--no-progress"]
+        [
+            "--perception",
+            "seg_rgb",
+            "--aggregators",
+            "all",
+            "--episodes",
+            "2",
+            "--max-steps",
+            "60",
+            "--out",
+            str(out),
+            "--figures",
+            str(figures),
+            "--figure-episodes",
+            "1",
+            "--no-progress",
+        ]
     )
     printed = capsys.readouterr().out
     assert "weighted_averaging/complement" in printed and "uncertainty_found" in printed
@@ -66,40 +101,101 @@ def test_evaluate_all_methods_writes_the_paper_table_json_csv_and_figures(tmp_pa
     from objnav_env.mapping.aggregators.methods import PAPER_ROWS
 
     assert [r["method"] for r in rows] == [s.key for s in PAPER_ROWS]
-    required = {"policy", "perception", "aggregator", "calibrated", "uncertainty_found", "episodes", "SR", "FPR", "FNR", "FP", "FN", "SPL"}
+    required = {
+        "policy",
+        "perception",
+        "aggregator",
+        "calibrated",
+        "uncertainty_found",
+        "episodes",
+        "SR",
+        "FPR",
+        "FNR",
+        "FP",
+        "FN",
+        "SPL",
+    }
     for row in rows:
         assert required <= set(row)
         assert row["SR"] + row["FPR"] + row["FNR"] == 100.0
     assert rows[0]["perception"] == "gt" and rows[1]["perception"] == "seg_rgb"
     assert {r["aggregator"] for r in rows} == {s.aggregator for s in PAPER_ROWS}
     csv_lines = out.with_suffix(".csv").read_text().splitlines()
-    assert len(csv_lines) == len(rows) + 1 and csv_lines[0].startswith("policy,perception,aggregator")
+    assert len(csv_lines) == len(rows) + 1 and csv_lines[0].startswith(
+        "policy,perception,aggregator"
+    )
     assert (figures / "perception_gap.png").stat().st_size > 1000
     assert len(list(figures.glob("map_seg_rgb_episode_*.png"))) == 1
 
 
 def test_evaluate_all_with_a_detector_keeps_the_label_methods_and_refuses_the_others(tmp_path):
     out = tmp_path / "detector.json"
-    evaluate.main(["--perception", "detector", "--aggregators", "all", "--episodes", "1", "--max-steps", "30", "--out", str(out), "--no-progress"])
-    assert [r["method"] for r in json.loads(out.read_text())["rows"]] == ["ground_truth", "latest", "hits_views", "skill_fusion"]
+    evaluate.main(
+        [
+            "--perception",
+            "detector",
+            "--aggregators",
+            "all",
+            "--episodes",
+            "1",
+            "--max-steps",
+            "30",
+            "--out",
+            str(out),
+            "--no-progress",
+        ]
+    )
+    assert [r["method"] for r in json.loads(out.read_text())["rows"]] == [
+        "ground_truth",
+        "latest",
+        "hits_views",
+        "skill_fusion",
+    ]
     import pytest
 
     with pytest.raises(SystemExit, match="need class probabilities"):
-        evaluate.main(["--perception", "detector", "--aggregators", "latest,averaging", "--episodes", "1"])
+        evaluate.main(
+            ["--perception", "detector", "--aggregators", "latest,averaging", "--episodes", "1"]
+        )
 
 
 def test_resume_extends_a_table_to_what_one_run_gives(tmp_path):
     """``--resume`` keeps the earlier records and runs only the later episodes: rows and
     records equal one run of all of them (frontier explorer, noisy perception, two methods)."""
-    common = ["--policy", "frontier", "--perception", "noisy", "--aggregators", "latest,averaging", "--max-steps", "30", "--no-progress"]
+    common = [
+        "--policy",
+        "frontier",
+        "--perception",
+        "noisy",
+        "--aggregators",
+        "latest,averaging",
+        "--max-steps",
+        "30",
+        "--no-progress",
+    ]
     evaluate.main([*common, "--episodes", "2", "--out", str(tmp_path / "first.json")])
-    evaluate.main([*common, "--episodes", "3", "--resume", str(tmp_path / "first.json"), "--out", str(tmp_path / "resumed.json")])
+    evaluate.main(
+        [
+            *common,
+            "--episodes",
+            "3",
+            "--resume",
+            str(tmp_path / "first.json"),
+            "--out",
+            str(tmp_path / "resumed.json"),
+        ]
+    )
     evaluate.main([*common, "--episodes", "3", "--out", str(tmp_path / "once.json")])
-    resumed, once = (json.loads((tmp_path / name).read_text()) for name in ("resumed.json", "once.json"))
+    resumed, once = (
+        json.loads((tmp_path / name).read_text()) for name in ("resumed.json", "once.json")
+    )
     for key in ("rows", "episodes", "settings"):
         assert resumed[key] == once[key], key
     assert resumed["rows"][0]["episodes"] == 3
-    assert resumed["command"].startswith("python evaluate.py --policy frontier") and "--resume" in resumed["command"]
+    assert (
+        resumed["command"].startswith("python evaluate.py --policy frontier")
+        and "--resume" in resumed["command"]
+    )
 
 
 def test_resume_refuses_another_evaluation(tmp_path, capsys):
@@ -129,8 +225,12 @@ def test_resuming_a_finished_run_runs_nothing_and_keeps_its_file(tmp_path):
     log_lines = (tmp_path / "done.episodes.jsonl").read_text().splitlines()
     evaluate.main([*common, "--resume"])
     after = json.loads(out.read_text())
-    assert {k: after[k] for k in ("rows", "episodes", "settings")} == {k: before[k] for k in ("rows", "episodes", "settings")}
-    assert (tmp_path / "done.episodes.jsonl").read_text().splitlines() == log_lines  # no episode ran again
+    assert {k: after[k] for k in ("rows", "episodes", "settings")} == {
+        k: before[k] for k in ("rows", "episodes", "settings")
+    }
+    assert (
+        tmp_path / "done.episodes.jsonl"
+    ).read_text().splitlines() == log_lines  # no episode ran again
 
 
 def test_resume_compares_the_default_checkpoint(tmp_path, capsys):
@@ -143,7 +243,19 @@ def test_resume_compares_the_default_checkpoint(tmp_path, capsys):
     content["rows"][0].update(policy="ppo", checkpoint="ppo_belief")
     first.write_text(json.dumps(content))
     try:
-        evaluate.main(["--policy", "ppo", "--episodes", "2", "--max-steps", "20", "--resume", str(first), "--no-progress"])
+        evaluate.main(
+            [
+                "--policy",
+                "ppo",
+                "--episodes",
+                "2",
+                "--max-steps",
+                "20",
+                "--resume",
+                str(first),
+                "--no-progress",
+            ]
+        )
     except SystemExit:
         pass
     else:
@@ -154,10 +266,27 @@ def test_resume_compares_the_default_checkpoint(tmp_path, capsys):
 def test_rows_name_the_profile_their_parameters_come_from(tmp_path):
     out = tmp_path / "search.json"
     evaluate.main(
-        ["--perception", "seg_rgbd", "--tuning", "search", "--aggregators", "latest,hits_views,weighted_averaging",
-         "--episodes", "1", "--max-steps", "5", "--out", str(out), "--no-progress"]
+        [
+            "--perception",
+            "seg_rgbd",
+            "--tuning",
+            "search",
+            "--aggregators",
+            "latest,hits_views,weighted_averaging",
+            "--episodes",
+            "1",
+            "--max-steps",
+            "5",
+            "--out",
+            str(out),
+            "--no-progress",
+        ]
     )
     rows = {r["method"]: r for r in json.loads(out.read_text())["rows"]}
     assert {m: r["tuning"] for m, r in rows.items()} == dict.fromkeys(rows, "search")
     # hits_views has no search-tuned row, so it runs with (and says) the paper's values.
-    assert {m: r["params_from"] for m, r in rows.items()} == {"latest": "", "hits_views": "shortest_path", "weighted_averaging": "search"}
+    assert {m: r["params_from"] for m, r in rows.items()} == {
+        "latest": "",
+        "hits_views": "shortest_path",
+        "weighted_averaging": "search",
+    }

@@ -16,15 +16,30 @@ EXAMPLES = ROOT / "examples"
 RUNS: dict[str, tuple[list[str], list[str]]] = {
     "01_make_env.py": (["--steps", "3", "--out", "{tmp}/frame.png"], ["frame.png"]),
     "02_perception_and_aggregators.py": (["--episodes", "1", "--max-steps", "15"], []),
-    "03_train_ppo.py": (["--steps", "64", "--envs", "1", "--episodes", "1", "--out", "{tmp}/ppo"], ["ppo/latest.zip"]),
-    "04_evaluate.py": (["--episodes", "1", "--max-steps", "20", "--out", "{tmp}/results.json"], ["results.json"]),
-    "06_gymnasium_tools.py": (["--steps", "3", "--videos", "{tmp}/videos"], ["videos/rl-video-episode-0.mp4"]),
-    "07_ray.py": (["--steps", "64", "--episodes", "1", "--out", "{tmp}/ray_ppo"], ["ray_ppo/latest.zip"]),
+    "03_train_ppo.py": (
+        ["--steps", "64", "--envs", "1", "--episodes", "1", "--out", "{tmp}/ppo"],
+        ["ppo/latest.zip"],
+    ),
+    "04_evaluate.py": (
+        ["--episodes", "1", "--max-steps", "20", "--out", "{tmp}/results.json"],
+        ["results.json"],
+    ),
+    "06_gymnasium_tools.py": (
+        ["--steps", "3", "--videos", "{tmp}/videos"],
+        ["videos/rl-video-episode-0.mp4"],
+    ),
+    "07_ray.py": (
+        ["--steps", "64", "--episodes", "1", "--out", "{tmp}/ray_ppo"],
+        ["ray_ppo/latest.zip"],
+    ),
     "08_habitat_export.py": (
         ["--out", "{tmp}/habitat"],
         ["habitat/val/val.json.gz", "habitat/scene_datasets/objnav_env/val/val_000/val_000.glb"],
     ),
-    "09_rl_zoo3.py": (["--small", "--steps", "64", "--out", "{tmp}/zoo"], ["zoo/ppo/ObjNav-v0_1/ObjNav-v0.zip"]),
+    "09_rl_zoo3.py": (
+        ["--small", "--steps", "64", "--out", "{tmp}/zoo"],
+        ["zoo/ppo/ObjNav-v0_1/ObjNav-v0.zip"],
+    ),
     "10_torchrl.py": (["--small", "--steps", "12"], []),
     "11_tianshou.py": (["--small", "--episodes", "2"], []),
     "12_rllib.py": (["--small", "--iterations", "2"], []),
@@ -52,7 +67,9 @@ PRINTS: dict[str, str] = {
 def _run(script: str, arguments: list[str], tmp: Path) -> subprocess.CompletedProcess:
     environment = {**os.environ, "SDL_VIDEODRIVER": "dummy", "OMP_NUM_THREADS": "1"}
     command = [sys.executable, str(EXAMPLES / script), *(a.format(tmp=tmp) for a in arguments)]
-    return subprocess.run(command, cwd=ROOT, env=environment, check=False, capture_output=True, text=True, timeout=600)
+    return subprocess.run(
+        command, cwd=ROOT, env=environment, check=False, capture_output=True, text=True, timeout=600
+    )
 
 
 # script → why it runs only with `pytest -m slow` (Ray's start-up; the Ray paths run by default in
@@ -68,7 +85,9 @@ def test_every_example_is_covered():
     assert scripts == set(RUNS) | {"05_plot.py"}  # 05 plots 04's output, run below
 
 
-@pytest.mark.parametrize("script", [pytest.param(s, marks=pytest.mark.slow) if s in SLOW else s for s in sorted(RUNS)])
+@pytest.mark.parametrize(
+    "script", [pytest.param(s, marks=pytest.mark.slow) if s in SLOW else s for s in sorted(RUNS)]
+)
 def test_example_runs(script, tmp_path):
     for module in NEEDS.get(script, ()):
         pytest.importorskip(module)
@@ -81,6 +100,10 @@ def test_example_runs(script, tmp_path):
     for name in outputs:
         assert (tmp_path / name).is_file(), name
     if script == "04_evaluate.py":
-        plotted = _run("05_plot.py", [str(tmp_path / "results.json"), "--out", str(tmp_path / "results.png")], tmp_path)
+        plotted = _run(
+            "05_plot.py",
+            [str(tmp_path / "results.json"), "--out", str(tmp_path / "results.png")],
+            tmp_path,
+        )
         assert plotted.returncode == 0, plotted.stderr[-3000:]
         assert (tmp_path / "results.png").stat().st_size > 1000

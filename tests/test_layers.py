@@ -25,10 +25,16 @@ def test_layers_are_kept():
 def test_an_upward_import_inside_a_function_breaks_the_contract(tmp_path):
     staged = lint_imports.stage(tmp_path)
     registry = staged / "objnav_env" / "core" / "registry.py"
-    registry.write_text(registry.read_text() + "\n\ndef _sneaky():\n    from objnav_env.pipelines import tune_methods\n")
+    registry.write_text(
+        registry.read_text()
+        + "\n\ndef _sneaky():\n    from objnav_env.pipelines import tune_methods\n"
+    )
     result = _lint(staged)
     assert result.returncode != 0
-    assert "objnav_env.core.registry" in result.stdout and "objnav_env.pipelines.tune_methods" in result.stdout
+    assert (
+        "objnav_env.core.registry" in result.stdout
+        and "objnav_env.pipelines.tune_methods" in result.stdout
+    )
 
 
 def test_a_cycle_inside_a_package_breaks_the_contract(tmp_path):

@@ -13,9 +13,15 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_every_package_folder_is_in_pyproject():
     config = tomllib.loads((ROOT / "pyproject.toml").read_text())
     listed = set(config["tool"]["setuptools"]["packages"])
-    found = {".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "objnav_env").rglob("__init__.py")}
+    found = {
+        ".".join(p.parent.relative_to(ROOT).parts)
+        for p in (ROOT / "objnav_env").rglob("__init__.py")
+    }
     # agents/ ships as objnav_env.agents ([tool.setuptools.package-dir])
-    found |= {".".join(("objnav_env", *p.parent.relative_to(ROOT).parts)) for p in (ROOT / "agents").rglob("__init__.py")}
+    found |= {
+        ".".join(("objnav_env", *p.parent.relative_to(ROOT).parts))
+        for p in (ROOT / "agents").rglob("__init__.py")
+    }
     found = {name for name in found if "__pycache__" not in name}
     assert found <= listed, f"add these packages to pyproject.toml: {sorted(found - listed)}"
     assert "objnav_env.scenes" in listed
@@ -29,10 +35,15 @@ def test_every_pipelines_command_is_an_installed_script():
         path.stem
         for path in (ROOT / "objnav_env" / "pipelines").glob("*.py")
         if not path.stem.startswith("_")
-        and any(isinstance(n, ast.FunctionDef) and n.name == "main" for n in ast.parse(path.read_text()).body)
+        and any(
+            isinstance(n, ast.FunctionDef) and n.name == "main"
+            for n in ast.parse(path.read_text()).body
+        )
     )
     assert {"evaluate", "train", "tune_methods"} <= set(commands)
-    expected = {f"objnav-{name.replace('_', '-')}": f"objnav_env.pipelines.{name}:main" for name in commands}
+    expected = {
+        f"objnav-{name.replace('_', '-')}": f"objnav_env.pipelines.{name}:main" for name in commands
+    }
     assert {k: v for k, v in scripts.items() if k != "objnav-pipelines"} == expected
     assert scripts["objnav-pipelines"] == "objnav_env.pipelines.__main__:main"
 
@@ -43,16 +54,41 @@ def test_installed_scripts_run(tmp_path):
     for name in ("objnav-evaluate", "objnav-train", "objnav-pipelines"):
         script = bin_dir / name
         if not script.is_file():
-            subprocess.run([sys.executable, "-m", "pip", "install", "-e", str(ROOT), "--no-deps", "--no-build-isolation", "-q"],
-                           check=True)
-        result = subprocess.run([str(script), "--help"], capture_output=True, text=True, cwd=tmp_path)
+            subprocess.run(
+                [
+                    sys.executable,
+                    "-m",
+                    "pip",
+                    "install",
+                    "-e",
+                    str(ROOT),
+                    "--no-deps",
+                    "--no-build-isolation",
+                    "-q",
+                ],
+                check=True,
+            )
+        result = subprocess.run(
+            [str(script), "--help"], capture_output=True, text=True, cwd=tmp_path
+        )
         assert result.returncode == 0 and "usage:" in result.stdout, (name, result.stderr[-500:])
 
 
 def test_wheel_ships_scenes_and_finds_them(tmp_path):
     """Build a wheel, unpack it somewhere else, and load a val episode from it."""
     subprocess.run(
-        [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(tmp_path), str(ROOT)],
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "--no-deps",
+            "--no-build-isolation",
+            "-q",
+            "-w",
+            str(tmp_path),
+            str(ROOT),
+        ],
         check=True,
     )
     wheel = next(tmp_path.glob("objnav_env-*.whl"))
@@ -71,9 +107,15 @@ def test_wheel_ships_scenes_and_finds_them(tmp_path):
         "assert importlib.util.find_spec('agents') is None; "
         "from objnav_env.evaluation.paper import load_paper_results; "
         "assert load_paper_results()['citation']['title'].startswith('Perception Matters'); "
-        "d = l.dataset_dir(); print(d); assert str(d).startswith(%r), d; "
-        "print(len(l.load_split('val').episodes))" % str(target)
+        f"d = l.dataset_dir(); print(d); assert str(d).startswith({str(target)!r}), d; "
+        "print(len(l.load_split('val').episodes))"
     )
-    result = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, env={"PYTHONPATH": str(target)}, capture_output=True, text=True)
+    result = subprocess.run(
+        [sys.executable, "-c", script],
+        cwd=tmp_path,
+        env={"PYTHONPATH": str(target)},
+        capture_output=True,
+        text=True,
+    )
     assert result.returncode == 0, result.stderr
     assert int(result.stdout.split()[-1]) >= 300

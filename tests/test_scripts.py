@@ -13,11 +13,19 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def test_rl_tables_others_runs_the_papers_rows_a_config_lacks(tmp_path):
     env = {**os.environ, "DRY_RUN": "1", "METHODS": "others", "PY": sys.executable}
-    printed = subprocess.run(["bash", "scripts/rl_tables.sh", "ppo_gt", "frontier_verify"], cwd=ROOT, env=env,
-                             capture_output=True, text=True, check=True).stdout.splitlines()
+    printed = subprocess.run(
+        ["bash", "scripts/rl_tables.sh", "ppo_gt", "frontier_verify"],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.splitlines()
     from objnav_env.mapping.aggregators.methods import PAPER_ROWS
 
-    others = [s.key for s in PAPER_ROWS if s.key not in ("ground_truth", "latest", "weighted_averaging")]
+    others = [
+        s.key for s in PAPER_ROWS if s.key not in ("ground_truth", "latest", "weighted_averaging")
+    ]
     assert len(printed) == 2
     for line, name in zip(printed, ("ppo_gt", "frontier_verify")):
         assert f"--aggregators {','.join(others)} " in line
@@ -25,23 +33,78 @@ def test_rl_tables_others_runs_the_papers_rows_a_config_lacks(tmp_path):
 
 
 def test_rl_table_md_finds_the_papers_row_of_every_variant(tmp_path):
-    row = {"policy": "ppo", "checkpoint": "ppo_gt", "tuning": "search", "params_from": "shortest_path", "episodes": 2,
-           "SR": 50.0, "SR_se": 5.0, "FPR": 25.0, "FNR": 25.0, "FP": 1.0, "FN": 0.0, "SPL": 40.0}
+    row = {
+        "policy": "ppo",
+        "checkpoint": "ppo_gt",
+        "tuning": "search",
+        "params_from": "shortest_path",
+        "episodes": 2,
+        "SR": 50.0,
+        "SR_se": 5.0,
+        "FPR": 25.0,
+        "FNR": 25.0,
+        "FP": 1.0,
+        "FN": 0.0,
+        "SPL": 40.0,
+    }
     rows = [
-        {**row, "perception": "gt", "method": "ground_truth", "aggregator": "ground_truth", "calibrated": False, "uncertainty_found": False, "SR": 90.0},
-        {**row, "perception": "seg_rgbd", "method": "latest", "aggregator": "latest", "calibrated": False, "uncertainty_found": False, "SR": 10.0},
-        {**row, "perception": "seg_rgbd", "method": "averaging/uncalibrated", "aggregator": "averaging", "calibrated": False, "uncertainty_found": True},
+        {
+            **row,
+            "perception": "gt",
+            "method": "ground_truth",
+            "aggregator": "ground_truth",
+            "calibrated": False,
+            "uncertainty_found": False,
+            "SR": 90.0,
+        },
+        {
+            **row,
+            "perception": "seg_rgbd",
+            "method": "latest",
+            "aggregator": "latest",
+            "calibrated": False,
+            "uncertainty_found": False,
+            "SR": 10.0,
+        },
+        {
+            **row,
+            "perception": "seg_rgbd",
+            "method": "averaging/uncalibrated",
+            "aggregator": "averaging",
+            "calibrated": False,
+            "uncertainty_found": True,
+        },
     ]
     (tmp_path / "rows.json").write_text(json.dumps({"rows": rows}))
     columns = ["method", "calibrated", "uncertainty_found", "SR", "FPR", "FNR", "FP", "FN", "SPL"]
-    paper = {"columns": columns, "rl_policy": {"emsanet": [
-        ["averaging", True, True, 60.0, 10.0, 30.0, 1.0, 0.1, 20.0],
-        ["averaging", False, True, 32.2, 54.5, 13.3, 3.7, 0.2, 12.0],
-    ]}}
+    paper = {
+        "columns": columns,
+        "rl_policy": {
+            "emsanet": [
+                ["averaging", True, True, 60.0, 10.0, 30.0, 1.0, 0.1, 20.0],
+                ["averaging", False, True, 32.2, 54.5, 13.3, 3.7, 0.2, 12.0],
+            ]
+        },
+    }
     (tmp_path / "paper.json").write_text(json.dumps(paper))
-    printed = subprocess.run([sys.executable, "scripts/rl_table_md.py", str(tmp_path / "rows.json"), "--paper", str(tmp_path / "paper.json"),
-                              "--figure", str(tmp_path / "methods.png")], cwd=ROOT, capture_output=True, text=True, check=True).stdout
+    printed = subprocess.run(
+        [
+            sys.executable,
+            "scripts/rl_table_md.py",
+            str(tmp_path / "rows.json"),
+            "--paper",
+            str(tmp_path / "paper.json"),
+            "--figure",
+            str(tmp_path / "methods.png"),
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
     (line,) = [x for x in printed.splitlines() if "averaging/uncalibrated" in x]
     assert "32.2 / 54.5 / 13.3 (emsanet)" in line  # the uncalibrated row, not the calibrated one
-    assert "| search (shortest_path values) |" in line and "| 0.50 |" in line  # (50 - 10) / (90 - 10)
+    assert (
+        "| search (shortest_path values) |" in line and "| 0.50 |" in line
+    )  # (50 - 10) / (90 - 10)
     assert (tmp_path / "methods.png").stat().st_size > 10_000

@@ -89,10 +89,14 @@ class DirectionFeedback(VecEnvWrapper):
         seed: seed of the episode draws and the softening.
     """
 
-    def __init__(self, venv: VecEnv, predictions: Any, curriculum: DirectionCurriculum, seed: int = 0) -> None:
+    def __init__(
+        self, venv: VecEnv, predictions: Any, curriculum: DirectionCurriculum, seed: int = 0
+    ) -> None:
         space = venv.observation_space
         if not isinstance(space, spaces.Dict) or "direction" not in space.spaces:
-            raise ValueError("DirectionFeedback needs envs with a 'direction' observation (ego_maps.direction_bins > 0)")
+            raise ValueError(
+                "DirectionFeedback needs envs with a 'direction' observation (ego_maps.direction_bins > 0)"
+            )
         direction = space["direction"]
         observation_space = spaces.Dict({**space.spaces, TARGET_KEY: direction})
         super().__init__(venv, observation_space=observation_space)
@@ -146,7 +150,11 @@ class DirectionFeedback(VecEnvWrapper):
         return self._convert(observation)
 
     def step_async(self, actions: np.ndarray) -> None:
-        self._sent = np.asarray(self.predictions(), dtype=np.float32).reshape(self.num_envs, self.bins).copy()
+        self._sent = (
+            np.asarray(self.predictions(), dtype=np.float32)
+            .reshape(self.num_envs, self.bins)
+            .copy()
+        )
         self.venv.step_async(actions)
 
     def step_wait(self) -> Any:
@@ -205,15 +213,21 @@ class DirectionPolicy(MultiInputActorCriticPolicy):
         super().__init__(*args, **kwargs)
         bins = int(self.observation_space["direction"].shape[0])
         free = int(self.features_extractor.direction_free_dim)
-        self.direction_head = nn.Sequential(nn.Linear(free, direction_hidden), nn.ReLU(), nn.Linear(direction_hidden, bins))
+        self.direction_head = nn.Sequential(
+            nn.Linear(free, direction_hidden), nn.ReLU(), nn.Linear(direction_hidden, bins)
+        )
         self.last_direction = np.full((1, bins), 1.0 / bins, dtype=np.float32)
         # The optimiser was built before the head existed: rebuild it over every parameter.
-        self.optimizer = self.optimizer_class(self.parameters(), lr=self.optimizer.param_groups[0]["lr"], **self.optimizer_kwargs)
+        self.optimizer = self.optimizer_class(
+            self.parameters(), lr=self.optimizer.param_groups[0]["lr"], **self.optimizer_kwargs
+        )
 
     def direction_logits(self, features: torch.Tensor) -> torch.Tensor:
         return self.direction_head(features[:, : self.features_extractor.direction_free_dim])
 
-    def forward(self, obs: Any, deterministic: bool = False) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    def forward(
+        self, obs: Any, deterministic: bool = False
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """PPO's rollout pass; also keeps the predicted direction distributions in
         :attr:`last_direction` (read by :class:`DirectionFeedback`)."""
         features = self.extract_features(obs)
@@ -222,7 +236,9 @@ class DirectionPolicy(MultiInputActorCriticPolicy):
         actions = distribution.get_actions(deterministic=deterministic)
         log_prob = distribution.log_prob(actions)
         values = self.value_net(latent_vf)
-        self.last_direction = torch.softmax(self.direction_logits(features), dim=1).detach().cpu().numpy()
+        self.last_direction = (
+            torch.softmax(self.direction_logits(features), dim=1).detach().cpu().numpy()
+        )
         return actions, values, log_prob
 
     def evaluate_with_direction(
@@ -232,7 +248,12 @@ class DirectionPolicy(MultiInputActorCriticPolicy):
         features = self.extract_features(obs)
         latent_pi, latent_vf = self.mlp_extractor(features)
         distribution = self._get_action_dist_from_latent(latent_pi)
-        return self.value_net(latent_vf), distribution.log_prob(actions), distribution.entropy(), self.direction_logits(features)
+        return (
+            self.value_net(latent_vf),
+            distribution.log_prob(actions),
+            distribution.entropy(),
+            self.direction_logits(features),
+        )
 
 
 class DirectionPPO(PPO):
@@ -249,20 +270,31 @@ class DirectionPPO(PPO):
         policy.set_training_mode(True)
         self._update_learning_rate(policy.optimizer)
         clip = self.clip_range(self._current_progress_remaining)  # type: ignore[operator]
-        logs: dict[str, list[float]] = {k: [] for k in ("pg", "value", "entropy", "aux", "aux_accuracy", "clip", "kl")}
+        logs: dict[str, list[float]] = {
+            k: [] for k in ("pg", "value", "entropy", "aux", "aux_accuracy", "clip", "kl")
+        }
         for _ in range(self.n_epochs):
             for batch in self.rollout_buffer.get(self.batch_size):
-                values, log_prob, entropy, logits = policy.evaluate_with_direction(batch.observations, batch.actions)
+                values, log_prob, entropy, logits = policy.evaluate_with_direction(
+                    batch.observations, batch.actions
+                )
                 advantages = batch.advantages
                 if self.normalize_advantage and len(advantages) > 1:
                     advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
                 ratio = torch.exp(log_prob - batch.old_log_prob)
-                pg_loss = -torch.min(advantages * ratio, advantages * torch.clamp(ratio, 1 - clip, 1 + clip)).mean()
+                pg_loss = -torch.min(
+                    advantages * ratio, advantages * torch.clamp(ratio, 1 - clip, 1 + clip)
+                ).mean()
                 value_loss = F.mse_loss(batch.returns, values.flatten())
                 entropy_loss = -entropy.mean()
                 target = batch.observations[TARGET_KEY]
                 aux_loss = -(target * F.log_softmax(logits, dim=1)).sum(dim=1).mean()
-                loss = pg_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss + self.aux_coef * aux_loss
+                loss = (
+                    pg_loss
+                    + self.ent_coef * entropy_loss
+                    + self.vf_coef * value_loss
+                    + self.aux_coef * aux_loss
+                )
                 policy.optimizer.zero_grad()
                 loss.backward()
                 nn.utils.clip_grad_norm_(policy.parameters(), self.max_grad_norm)
@@ -275,15 +307,33 @@ class DirectionPPO(PPO):
                     if labelled.any():
                         hits = logits[labelled].argmax(1) == target[labelled].argmax(1)
                         logs["aux_accuracy"].append(float(hits.float().mean()))
-                for key, value in (("pg", pg_loss), ("value", value_loss), ("entropy", entropy_loss), ("aux", aux_loss)):
+                for key, value in (
+                    ("pg", pg_loss),
+                    ("value", value_loss),
+                    ("entropy", entropy_loss),
+                    ("aux", aux_loss),
+                ):
                     logs[key].append(value.item())
             self._n_updates += 1
-        names = {"pg": "policy_gradient_loss", "value": "value_loss", "entropy": "entropy_loss", "aux": "aux_loss",
-                 "aux_accuracy": "aux_accuracy", "clip": "clip_fraction", "kl": "approx_kl"}
+        names = {
+            "pg": "policy_gradient_loss",
+            "value": "value_loss",
+            "entropy": "entropy_loss",
+            "aux": "aux_loss",
+            "aux_accuracy": "aux_accuracy",
+            "clip": "clip_fraction",
+            "kl": "approx_kl",
+        }
         for key, name in names.items():
             if logs[key]:
                 self.logger.record(f"train/{name}", float(np.mean(logs[key])))
-        self.logger.record("train/explained_variance",
-                           float(explained_variance(self.rollout_buffer.values.flatten(), self.rollout_buffer.returns.flatten())))
+        self.logger.record(
+            "train/explained_variance",
+            float(
+                explained_variance(
+                    self.rollout_buffer.values.flatten(), self.rollout_buffer.returns.flatten()
+                )
+            ),
+        )
         self.logger.record("train/clip_range", clip)
         self.logger.record("train/n_updates", self._n_updates)

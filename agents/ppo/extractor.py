@@ -48,17 +48,26 @@ class EgoMapExtractor(BaseFeaturesExtractor):
         local, global_, task = (observation_space[k] for k in ("local", "global", "task"))
         direction = observation_space.spaces.get("direction")
         free = 2 * map_features + task_features
-        super().__init__(observation_space, features_dim=free + (DIRECTION_FEATURES if direction is not None else 0))
+        super().__init__(
+            observation_space,
+            features_dim=free + (DIRECTION_FEATURES if direction is not None else 0),
+        )
         self.direction_free_dim = free
         self.local = compact_cnn(local.shape[0], local.shape[1], tuple(widths), map_features)
         self.global_ = compact_cnn(global_.shape[0], global_.shape[1], tuple(widths), map_features)
         self.task = nn.Sequential(nn.Linear(task.shape[0], task_features), nn.ReLU())
         self.direction = None
         if direction is not None:
-            self.direction = nn.Sequential(nn.Linear(direction.shape[0], DIRECTION_FEATURES), nn.ReLU())
+            self.direction = nn.Sequential(
+                nn.Linear(direction.shape[0], DIRECTION_FEATURES), nn.ReLU()
+            )
 
     def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
-        parts = [self.local(observations["local"]), self.global_(observations["global"]), self.task(observations["task"])]
+        parts = [
+            self.local(observations["local"]),
+            self.global_(observations["global"]),
+            self.task(observations["task"]),
+        ]
         if self.direction is not None:
             parts.append(self.direction(observations["direction"]))
         return torch.cat(parts, dim=1)

@@ -9,6 +9,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+
 from objnav_env.agents.base import POLICIES, Policy, unwrap
 from objnav_env.agents.found_decision import WithLearnedFound, env_found_model
 from objnav_env.agents.ppo.extractor import EgoMapExtractor
@@ -75,7 +76,9 @@ def required_env_options(checkpoint: str | Path = DEFAULT_CHECKPOINT) -> dict[st
     zip_path, settings_path = checkpoint_files(checkpoint)
     fix = "train one with `python train.py --out DIR` (see docs/training.md)"
     if not settings_path.is_file():
-        raise FileNotFoundError(f"PPO settings {settings_path} for checkpoint {zip_path} not found; {fix}")
+        raise FileNotFoundError(
+            f"PPO settings {settings_path} for checkpoint {zip_path} not found; {fix}"
+        )
     try:
         settings = json.loads(settings_path.read_text())
         env_options = settings.get("env_options", {})
@@ -119,22 +122,31 @@ class PPOPolicy(Policy):
     default_checkpoint = DEFAULT_CHECKPOINT
 
     def __init__(
-        self, env: gym.Env, checkpoint: str | Path = DEFAULT_CHECKPOINT, deterministic: bool | None = None
+        self,
+        env: gym.Env,
+        checkpoint: str | Path = DEFAULT_CHECKPOINT,
+        deterministic: bool | None = None,
     ) -> None:
         zip_path, _ = checkpoint_files(checkpoint)
         if not zip_path.is_file():
-            raise FileNotFoundError(f"PPO checkpoint {zip_path} not found; train one with `python train.py --out DIR`")
+            raise FileNotFoundError(
+                f"PPO checkpoint {zip_path} not found; train one with `python train.py --out DIR`"
+            )
         try:
             self.model = load_ppo(zip_path, device="cpu")
         except Exception as error:  # noqa: BLE001 - SB3 raises many kinds on a corrupt zip
-            raise ValueError(f"cannot load PPO checkpoint {zip_path} ({error}); retrain it with `python train.py`") from None
+            raise ValueError(
+                f"cannot load PPO checkpoint {zip_path} ({error}); retrain it with `python train.py`"
+            ) from None
         space = unwrap(env).observation_space
         if space != _env_space(self.model):
             raise ValueError(
                 f"env observation space {space} does not match checkpoint {zip_path.name}'s "
                 f"{self.model.observation_space}; make the env with {required_env_options(checkpoint)}"
             )
-        self.deterministic = not samples_actions(checkpoint) if deterministic is None else bool(deterministic)
+        self.deterministic = (
+            not samples_actions(checkpoint) if deterministic is None else bool(deterministic)
+        )
         self.rng = np.random.default_rng(0)
         self.reset()
 
@@ -172,7 +184,11 @@ class PPOPolicy(Policy):
         if self._direction is not None:
             from objnav_env.agents.ppo.direction import TARGET_KEY
 
-            shown = {**observation, "direction": self._direction, TARGET_KEY: np.zeros_like(self._direction)}
+            shown = {
+                **observation,
+                "direction": self._direction,
+                TARGET_KEY: np.zeros_like(self._direction),
+            }
         tensor, _ = policy.obs_to_tensor(shown)
         policy.set_training_mode(False)
         with torch.no_grad():
@@ -180,7 +196,11 @@ class PPOPolicy(Policy):
             latent_pi, _ = policy.mlp_extractor(features)
             distribution = policy._get_action_dist_from_latent(latent_pi).distribution
             if self._direction is not None:
-                self._direction = torch.softmax(policy.direction_logits(features), dim=1)[0].numpy().astype(np.float32)
+                self._direction = (
+                    torch.softmax(policy.direction_logits(features), dim=1)[0]
+                    .numpy()
+                    .astype(np.float32)
+                )
         return self._action(distribution)
 
     def _action(self, distribution: Any) -> Any:
@@ -190,9 +210,17 @@ class PPOPolicy(Policy):
         space = self.model.action_space
         if isinstance(distribution, torch.distributions.Categorical):
             probs = distribution.probs[0].numpy().astype(np.float64)
-            return int(np.argmax(probs)) if self.deterministic else int(self.rng.choice(len(probs), p=probs / probs.sum()))
+            return (
+                int(np.argmax(probs))
+                if self.deterministic
+                else int(self.rng.choice(len(probs), p=probs / probs.sum()))
+            )
         mean = distribution.mean[0].numpy()
-        action = mean if self.deterministic else mean + distribution.stddev[0].numpy() * self.rng.standard_normal(mean.shape)
+        action = (
+            mean
+            if self.deterministic
+            else mean + distribution.stddev[0].numpy() * self.rng.standard_normal(mean.shape)
+        )
         action = action.astype(np.float32).reshape(space.shape)
         return np.clip(action, space.low, space.high)
 
@@ -224,7 +252,9 @@ class PPOWithLearnedFound(WithLearnedFound):
         found_model: str | None = None,
         deterministic: bool | None = None,
     ) -> None:
-        super().__init__(env, PPOPolicy(env, checkpoint, deterministic), env_found_model(env, found_model))
+        super().__init__(
+            env, PPOPolicy(env, checkpoint, deterministic), env_found_model(env, found_model)
+        )
 
     @classmethod
     def env_options(cls, checkpoint: str | Path = DEFAULT_CHECKPOINT, **_: Any) -> dict[str, Any]:

@@ -68,7 +68,11 @@ class PPOSettings:
 
     env_id: str = "ObjNav-v0"
     env_options: dict[str, Any] = field(
-        default_factory=lambda: {"perception": "gt", "aggregator": "ground_truth", "ego_maps": {"pixels": 32}}
+        default_factory=lambda: {
+            "perception": "gt",
+            "aggregator": "ground_truth",
+            "ego_maps": {"pixels": 32},
+        }
     )
     n_envs: int = 2
     vec_env: str = "inline"
@@ -102,15 +106,28 @@ class PPOSettings:
     update_threads: int = 2
 
     def __post_init__(self) -> None:
-        for name in ("n_envs", "total_steps", "n_steps", "batch_size", "n_epochs", "checkpoint_every", "eval_every", "threads",
-                     "update_threads", "eval_episodes", "direction_hidden"):
+        for name in (
+            "n_envs",
+            "total_steps",
+            "n_steps",
+            "batch_size",
+            "n_epochs",
+            "checkpoint_every",
+            "eval_every",
+            "threads",
+            "update_threads",
+            "eval_episodes",
+            "direction_hidden",
+        ):
             check_int(f"PPOSettings.{name}", getattr(self, name), 1)
         for name in ("gamma", "gae_lambda", "clip_range"):
             check_number(f"PPOSettings.{name}", getattr(self, name), 0.0, 1.0)
         for name in ("ent_coef", "vf_coef", "max_grad_norm", "aux_coef"):
             check_number(f"PPOSettings.{name}", getattr(self, name), 0.0, 100.0)
         if self.vec_env not in VEC_ENVS:
-            raise ValueError(f"PPOSettings.vec_env must be one of {', '.join(VEC_ENVS)}, got {self.vec_env!r}")
+            raise ValueError(
+                f"PPOSettings.vec_env must be one of {', '.join(VEC_ENVS)}, got {self.vec_env!r}"
+            )
         check_number("PPOSettings.learning_rate", self.learning_rate, 1e-9, 1.0)
         check_flag("PPOSettings.sample_actions", self.sample_actions)
         object.__setattr__(self, "widths", tuple(self.widths))

@@ -28,7 +28,12 @@ DISTRACTOR_CATEGORIES: tuple[str, ...] = (
 STRUCTURE_CATEGORIES: tuple[str, ...] = ("wall", "floor", "door_frame")
 
 #: Every category, in class-index order.
-CATEGORIES: tuple[str, ...] = (VOID, *STRUCTURE_CATEGORIES, *TARGET_CATEGORIES, *DISTRACTOR_CATEGORIES)
+CATEGORIES: tuple[str, ...] = (
+    VOID,
+    *STRUCTURE_CATEGORIES,
+    *TARGET_CATEGORIES,
+    *DISTRACTOR_CATEGORIES,
+)
 
 CATEGORY_INDEX: dict[str, int] = {name: index for index, name in enumerate(CATEGORIES)}
 

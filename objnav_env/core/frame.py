@@ -57,7 +57,11 @@ def camera_axes(yaw: float, pitch: float) -> tuple[np.ndarray, np.ndarray, np.nd
     """
     cy, sy = np.cos(yaw), np.sin(yaw)
     cp, sp = np.cos(pitch), np.sin(pitch)
-    return np.array([sy, -cy, 0.0]), np.array([cy * sp, sy * sp, -cp]), np.array([cy * cp, sy * cp, sp])
+    return (
+        np.array([sy, -cy, 0.0]),
+        np.array([cy * sp, sy * sp, -cp]),
+        np.array([cy * cp, sy * cp, sp]),
+    )
 
 
 @dataclass(frozen=True)

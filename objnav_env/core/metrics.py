@@ -34,7 +34,9 @@ class EpisodeTracker:
         """The episode's metrics, given the final geodesic distance to the goal (metres)."""
         ell = max(self.shortest_path, 1e-6)
         efficiency = ell / max(ell, self.path_length)
-        soft_success = max(0.0, 1.0 - distance_to_goal / ell) if np.isfinite(distance_to_goal) else 0.0
+        soft_success = (
+            max(0.0, 1.0 - distance_to_goal / ell) if np.isfinite(distance_to_goal) else 0.0
+        )
         return {
             "success": float(self.success),
             "found_false_positive": float(self.found and not self.success),
@@ -70,14 +72,46 @@ class Metric:
 #: Every episode metric. Adding one here adds its info key, its table column and its docs row;
 #: its producer (the scorer, :class:`EpisodeTracker` or the detection counter) sets the value.
 METRICS: tuple[Metric, ...] = (
-    Metric("success", "SR", 100.0, "%", "the found decision was raised and correct", standard_error=True),
+    Metric(
+        "success",
+        "SR",
+        100.0,
+        "%",
+        "the found decision was raised and correct",
+        standard_error=True,
+    ),
     Metric("found_false_positive", "FPR", 100.0, "%", "a found decision was raised but wrong"),
     Metric("found_false_negative", "FNR", 100.0, "%", "no found decision within the step limit"),
-    Metric("false_detections", "FP", 1.0, "per episode", "#FP: target clusters mapped where there is no target"),
-    Metric("missed_detections", "FN", 1.0, "per episode", "#FN: target instances seen but never mapped as the target"),
-    Metric("spl", "SPL", 100.0, "%", "success weighted by shortest path / path length", standard_error=True),
+    Metric(
+        "false_detections",
+        "FP",
+        1.0,
+        "per episode",
+        "#FP: target clusters mapped where there is no target",
+    ),
+    Metric(
+        "missed_detections",
+        "FN",
+        1.0,
+        "per episode",
+        "#FN: target instances seen but never mapped as the target",
+    ),
+    Metric(
+        "spl",
+        "SPL",
+        100.0,
+        "%",
+        "success weighted by shortest path / path length",
+        standard_error=True,
+    ),
     Metric("soft_spl", "SoftSPL", 100.0, "%", "SPL with progress towards the goal for success"),
-    Metric("distance_to_goal", "DTG", 1.0, "m", "geodesic distance to the nearest view point at the end"),
+    Metric(
+        "distance_to_goal",
+        "DTG",
+        1.0,
+        "m",
+        "geodesic distance to the nearest view point at the end",
+    ),
     Metric("path_length", None, 1.0, "m", "distance travelled"),
 )
 
@@ -85,7 +119,9 @@ METRICS: tuple[Metric, ...] = (
 METRIC_KEYS: tuple[str, ...] = tuple(metric.key for metric in METRICS)
 
 #: Summary column → (per-episode key, scale). Rates are in percent.
-SUMMARY_COLUMNS: dict[str, tuple[str, float]] = {m.column: (m.key, m.scale) for m in METRICS if m.column}
+SUMMARY_COLUMNS: dict[str, tuple[str, float]] = {
+    m.column: (m.key, m.scale) for m in METRICS if m.column
+}
 
 #: Columns that also get their standard error over episodes (``SR_se``, ``SPL_se``).
 STANDARD_ERRORS: tuple[str, ...] = tuple(m.column for m in METRICS if m.column and m.standard_error)
@@ -95,7 +131,11 @@ def metrics_markdown() -> str:
     """The metric table of the docs (``docs/evaluation.md``), from :data:`METRICS`."""
     lines = ["| Column | Episode key | Unit | Meaning |", "|---|---|---|---|"]
     for metric in METRICS:
-        column = f"`{metric.column}`" + (f" (± `{metric.column}_se`)" if metric.standard_error else "") if metric.column else "—"
+        column = (
+            f"`{metric.column}`" + (f" (± `{metric.column}_se`)" if metric.standard_error else "")
+            if metric.column
+            else "—"
+        )
         lines.append(f"| {column} | `{metric.key}` | {metric.unit} | {metric.description} |")
     return "\n".join(lines)
 
@@ -110,6 +150,10 @@ def summarize(episodes: Iterable[Mapping[str, float]]) -> dict[str, float]:
         values = values[np.isfinite(values)]
         row[column] = round(float(values.mean()) * scale, 2) if len(values) else float("nan")
         if column in STANDARD_ERRORS:
-            se = float(values.std(ddof=1) / np.sqrt(len(values))) * scale if len(values) > 1 else float("nan")
+            se = (
+                float(values.std(ddof=1) / np.sqrt(len(values))) * scale
+                if len(values) > 1
+                else float("nan")
+            )
             row[f"{column}_se"] = round(se, 2)
     return row

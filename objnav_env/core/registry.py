@@ -45,7 +45,9 @@ class Registry(Generic[T]):
             return self._factories[name]
         except (KeyError, TypeError):
             hint = did_you_mean(name, self.names())
-            raise ValueError(f"unknown {self.kind} {name!r}{hint}; known: {', '.join(self.names())}") from None
+            raise ValueError(
+                f"unknown {self.kind} {name!r}{hint}; known: {', '.join(self.names())}"
+            ) from None
 
     def build(self, name: str, **kwargs: object) -> T:
         """Instantiate the part registered under ``name`` with ``kwargs``."""

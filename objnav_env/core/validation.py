@@ -61,7 +61,9 @@ def check_number(label: str, value: object, low: float, high: float, unit: str =
         kind = f"a number of {units.get(unit, unit)}" if unit else "a number"
         raise ValueError(f"{label} must be {kind} in [{low}, {high}], got {value!r}")
     if not (math.isfinite(float(value)) and low <= float(value) <= high):  # type: ignore[arg-type]
-        raise ValueError(f"{label} must be in [{low}, {high}]{' ' + unit if unit else ''}, got {value!r}")
+        raise ValueError(
+            f"{label} must be in [{low}, {high}]{' ' + unit if unit else ''}, got {value!r}"
+        )
 
 
 def check_int(label: str, value: object, low: int, high: int | None = None) -> None:
@@ -71,7 +73,12 @@ def check_int(label: str, value: object, low: int, high: int | None = None) -> N
         ValueError: ``"<label> must be an int >= low"`` / ``"... an int in [low, high], got <value>"``.
     """
     wanted = f"an int in [{low}, {high}]" if high is not None else f"an int >= {low}"
-    if isinstance(value, bool) or not isinstance(value, Integral) or value < low or (high is not None and value > high):
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, Integral)
+        or value < low
+        or (high is not None and value > high)
+    ):
         raise ValueError(f"{label} must be {wanted}, got {value!r}")
 
 
@@ -93,4 +100,6 @@ def check_choice(label: str, value: object, allowed: Iterable[str]) -> None:
     """
     allowed = list(allowed)
     if value not in allowed:
-        raise ValueError(f"unknown {label} {value!r}{did_you_mean(value, allowed)}; known: {', '.join(allowed)}")
+        raise ValueError(
+            f"unknown {label} {value!r}{did_you_mean(value, allowed)}; known: {', '.join(allowed)}"
+        )

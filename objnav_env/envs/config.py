@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
-from numbers import Integral, Real
+from numbers import Integral
 from typing import Any
 
 from objnav_env.core.validation import (
@@ -27,7 +27,12 @@ from objnav_env.task.objectnav import TaskConfig
 from objnav_env.task.robot import ACTION_TYPES, FOUND_DECISIONS, RobotConfig
 
 #: Settings given as component dataclasses (or as dicts of their fields).
-NESTED: dict[str, type] = {"camera": CameraConfig, "robot": RobotConfig, "task": TaskConfig, "ego_maps": EgoMapConfig}
+NESTED: dict[str, type] = {
+    "camera": CameraConfig,
+    "robot": RobotConfig,
+    "task": TaskConfig,
+    "ego_maps": EgoMapConfig,
+}
 
 
 @dataclass(frozen=True)
@@ -112,24 +117,34 @@ class EnvConfig:
         check_choice("found_decision", self.found_decision, FOUND_DECISIONS)
         PERCEPTION.get(self.perception)
         if self.perception_params is not None and not isinstance(self.perception_params, Mapping):
-            raise ValueError(f"perception_params must be a dict of option values, got {self.perception_params!r}")
+            raise ValueError(
+                f"perception_params must be a dict of option values, got {self.perception_params!r}"
+            )
         if self.aggregator_params is not None and not isinstance(self.aggregator_params, Mapping):
-            raise ValueError(f"aggregator_params must be a dict of parameter values, got {self.aggregator_params!r}")
+            raise ValueError(
+                f"aggregator_params must be a dict of parameter values, got {self.aggregator_params!r}"
+            )
         self.method  # noqa: B018  (validates the aggregator switches)
         ACTION_TYPES.get(self.action_type)
         OBSERVATIONS.get(self.observation)
         for name in ("calibrated", "culling"):
             check_flag(name, getattr(self, name))
         for name in ("width", "height"):
-            if isinstance(getattr(self, name), bool) or not isinstance(getattr(self, name), Integral):
-                raise ValueError(f"{name} must be an integer number of pixels, got {getattr(self, name)!r}")
+            if isinstance(getattr(self, name), bool) or not isinstance(
+                getattr(self, name), Integral
+            ):
+                raise ValueError(
+                    f"{name} must be an integer number of pixels, got {getattr(self, name)!r}"
+                )
         check_int("scene_repeat", self.scene_repeat, 1, 10_000)
         check_int("torch_threads", self.torch_threads, 1, 256)
         check_number("cell_size", self.cell_size, 0.005, 0.5, "m")
         check_number("nav_cell_size", self.nav_cell_size, 0.01, 0.2, "m")
         for name, kind in NESTED.items():
             if not isinstance(getattr(self, name), kind):
-                raise ValueError(f"{name} must be a {kind.__name__} or a dict of its fields, got {getattr(self, name)!r}")
+                raise ValueError(
+                    f"{name} must be a {kind.__name__} or a dict of its fields, got {getattr(self, name)!r}"
+                )
         # Validates the resolution through CameraConfig's own checks.
         object.__setattr__(self, "camera", self.camera_config)
 
@@ -162,7 +177,9 @@ class EnvConfig:
 def horizon_option(task: dict[str, Any] | Any) -> dict[str, Any]:
     """``gymnasium.make``'s ``max_episode_steps`` for a ``task`` setting with its own
     ``max_steps`` (so a limit above the registered 1000 steps is not cut by ``TimeLimit``)."""
-    max_steps = task.get("max_steps") if isinstance(task, dict) else getattr(task, "max_steps", None)
+    max_steps = (
+        task.get("max_steps") if isinstance(task, dict) else getattr(task, "max_steps", None)
+    )
     return {"max_episode_steps": max_steps} if max_steps is not None else {}
 
 

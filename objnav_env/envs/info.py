@@ -28,6 +28,7 @@ from numbers import Integral, Real
 from typing import Any
 
 import numpy as np
+
 from objnav_env.core.metrics import METRIC_KEYS as CORE_METRIC_KEYS
 
 #: The keys whose values are strings.
@@ -73,4 +74,7 @@ def numpy_typed(values: Mapping[str, Any]) -> dict[str, Any]:
 
 def plain(values: Mapping[str, Any]) -> dict[str, Any]:
     """``values`` with numpy scalars back as Python numbers (for JSON)."""
-    return {key: value.item() if isinstance(value, np.generic) else value for key, value in values.items()}
+    return {
+        key: value.item() if isinstance(value, np.generic) else value
+        for key, value in values.items()
+    }

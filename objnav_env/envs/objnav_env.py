@@ -140,13 +140,17 @@ class ObjNavEnv(gym.Env, EzPickle):
     def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
         EzPickle.__init__(self, render_mode=render_mode, **kwargs)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"unknown render_mode {render_mode!r}; known: {self.metadata['render_modes']}")
+            raise ValueError(
+                f"unknown render_mode {render_mode!r}; known: {self.metadata['render_modes']}"
+            )
         self.render_mode = render_mode
         self.config = config = EnvConfig.from_kwargs(**kwargs)
         #: The renderer drawing the frames: ``config.renderer`` with ``"auto"`` resolved
         #: (``"gl"`` where an OpenGL context can be made, else ``"tiny"``); also ``info["renderer"]``.
         self.renderer = resolve_renderer(config.renderer)
-        perception = build_perception(config.perception, config.perception_params, int(config.torch_threads))
+        perception = build_perception(
+            config.perception, config.perception_params, int(config.torch_threads)
+        )
         if config.method.uses_probabilities and not perception.provides_probabilities:
             raise ValueError(
                 f"aggregator {config.aggregator!r} needs class probabilities, which perception "
@@ -154,7 +158,9 @@ class ObjNavEnv(gym.Env, EzPickle):
             )
         # The one map builder (evaluation builds its method maps the same way): ``ground_truth``
         # maps the simulator's labels whatever the perception model is.
-        main = MethodMap.build(config.method, config.perception, config.aggregator_params, tuning=config.tuning)
+        main = MethodMap.build(
+            config.method, config.perception, config.aggregator_params, tuning=config.tuning
+        )
         #: perception → calibration → projection → aggregation → detections (one object, one temperature).
         self.mapper = MapPipeline(perception, main)
         self.actions = ACTION_TYPES.build(config.action_type, config=config.robot)
@@ -169,7 +175,11 @@ class ObjNavEnv(gym.Env, EzPickle):
         self._checked: set[int] = set()
         if not self.episodes.episodes:
             raise ValueError(f"split {config.split!r} has no episodes")
-        nav = NavGridConfig(cell_size=config.nav_cell_size, robot_radius=config.robot.radius, robot_height=config.robot.height)
+        nav = NavGridConfig(
+            cell_size=config.nav_cell_size,
+            robot_radius=config.robot.radius,
+            robot_height=config.robot.height,
+        )
         self.library = SceneLibrary(root, nav)
         self._sim: Simulator | None = None
         self._assets: SceneAssets | None = None
@@ -275,16 +285,22 @@ class ObjNavEnv(gym.Env, EzPickle):
         options = options or {}
         unknown = set(options) - {"episode_index", "episode_id"}
         if unknown:
-            raise ValueError(f"unknown reset option(s) {sorted(unknown)}; known: episode_index, episode_id")
+            raise ValueError(
+                f"unknown reset option(s) {sorted(unknown)}; known: episode_index, episode_id"
+            )
         if "episode_id" in options:
             for index, episode in enumerate(episodes):
                 if episode.episode_id == options["episode_id"]:
                     return index
-            raise ValueError(f"no episode with id {options['episode_id']!r} in split {self.config.split!r}")
+            raise ValueError(
+                f"no episode with id {options['episode_id']!r} in split {self.config.split!r}"
+            )
         if "episode_index" in options:
             index = options["episode_index"]
             if not isinstance(index, (int, np.integer)) or not 0 <= index < len(episodes):
-                raise ValueError(f"episode_index must be an int in [0, {len(episodes)}), got {index!r}")
+                raise ValueError(
+                    f"episode_index must be an int in [0, {len(episodes)}), got {index!r}"
+                )
             return int(index)
         repeat = self.config.scene_repeat
         if repeat > 1 and self._scene_draws_left > 0 and self._assets is not None:
@@ -312,8 +328,12 @@ class ObjNavEnv(gym.Env, EzPickle):
         assets = self.library.get(self.config.split, episode.scene)
         field = self._distance_field(episode, assets)
         if index not in self._checked:
-            on_build_grid = self.library.nav_config == NavGridConfig()  # the grid episodes were made on
-            check_episode(episode, index, self.episodes, assets, field, self._episodes_path, on_build_grid)
+            on_build_grid = (
+                self.library.nav_config == NavGridConfig()
+            )  # the grid episodes were made on
+            check_episode(
+                episode, index, self.episodes, assets, field, self._episodes_path, on_build_grid
+            )
             self._checked.add(index)
         return episode, assets, field
 
@@ -324,8 +344,13 @@ class ObjNavEnv(gym.Env, EzPickle):
         sim.load(assets.parts, assets.scene.lighting)
         self._assets = assets
         grid = assets.grid
-        hi = (grid.origin[0] + grid.shape[1] * grid.cell_size, grid.origin[1] + grid.shape[0] * grid.cell_size)
-        self.mapper.set_scene(MapGrid.covering(grid.origin, hi, self.config.cell_size), sim.intrinsics)
+        hi = (
+            grid.origin[0] + grid.shape[1] * grid.cell_size,
+            grid.origin[1] + grid.shape[0] * grid.cell_size,
+        )
+        self.mapper.set_scene(
+            MapGrid.covering(grid.origin, hi, self.config.cell_size), sim.intrinsics
+        )
         self._memo.clear()
 
     def _distance_field(self, episode: Episode, assets: SceneAssets) -> np.ndarray:
@@ -339,7 +364,11 @@ class ObjNavEnv(gym.Env, EzPickle):
     def _target_boxes(self, episode: Episode) -> dict[int, tuple[int, int, int, int]]:
         footprints = self.assets.footprints
         cell = self.assets.grid.cell_size
-        return {i: footprint_box(footprints[i], cell, self.map_grid, 0.1) for i in episode.goal_ids if i in footprints}
+        return {
+            i: footprint_box(footprints[i], cell, self.map_grid, 0.1)
+            for i in episode.goal_ids
+            if i in footprints
+        }
 
     @property
     def last_cells(self) -> CellObservation:
@@ -412,7 +441,11 @@ class ObjNavEnv(gym.Env, EzPickle):
             return frame, perceived or self.mapper.perceive(frame, projected)
         frame = self.sim.render(pose.x, pose.y, pose.yaw)
         perceived = self.mapper.perceive(frame)
-        self._memo[key] = (frame, perceived.projected, perceived if self.perception.deterministic else None)
+        self._memo[key] = (
+            frame,
+            perceived.projected,
+            perceived if self.perception.deterministic else None,
+        )
         while len(self._memo) > _POSE_MEMO:
             self._memo.popitem(last=False)
         return frame, perceived
@@ -423,13 +456,19 @@ class ObjNavEnv(gym.Env, EzPickle):
         return self.observation_type.observe(self)
 
     def _info(
-        self, collided: bool = False, found: bool = False, reward_terms: dict[str, float] | None = None, found_rule: bool = False
+        self,
+        collided: bool = False,
+        found: bool = False,
+        reward_terms: dict[str, float] | None = None,
+        found_rule: bool = False,
     ) -> dict[str, Any]:
         """This step's ``info`` (the same keys at reset and at every step; see :mod:`objnav_env.envs.info`)."""
         episode = self._episode
         assert episode is not None
         if reward_terms is None:  # reset: no reward yet, the terms' names with zeros
-            reward_terms = dict.fromkeys(self.task.reward(self._distance, self._distance, False, False), 0.0)
+            reward_terms = dict.fromkeys(
+                self.task.reward(self._distance, self._distance, False, False), 0.0
+            )
         metrics = self.episode_metrics()
         info = {
             "episode_id": episode.episode_id,
@@ -481,12 +520,18 @@ class ObjNavEnv(gym.Env, EzPickle):
         # A child generator: stochastic perception must not shift the env's own draws
         # (episode choice), so the same seed gives the same episodes with any perception.
         rng = np.random.default_rng(self.np_random.integers(2**63))
-        self.mapper.reset(category_index(episode.target), self._target_boxes(episode), self._task, rng)
+        self.mapper.reset(
+            category_index(episode.target), self._target_boxes(episode), self._task, rng
+        )
         self._distance = self._task.distance_to_goal((self._pose.x, self._pose.y))
         self._last_motion = (Motion(0.0, 0.0), False)
         self._needs_reset = False
         observation = self._observe()
-        return observation, self._info(found_rule=self.aggregator.found((self._pose.x, self._pose.y), self.config.task.found_radius))
+        return observation, self._info(
+            found_rule=self.aggregator.found(
+                (self._pose.x, self._pose.y), self.config.task.found_radius
+            )
+        )
 
     def step(self, action):
         if self._closed:
@@ -497,7 +542,9 @@ class ObjNavEnv(gym.Env, EzPickle):
             raise RuntimeError("the episode has ended (or never started): call reset() first")
         policy_decides = isinstance(self.actions, FoundAction)
         # Both raise on a bad action before any state changes.
-        motion, raised = self.actions.decode(action) if policy_decides else (self.actions.motion(action), False)
+        motion, raised = (
+            self.actions.decode(action) if policy_decides else (self.actions.motion(action), False)
+        )
         task = self.task
         grid = self.assets.grid
         self._pose, collided, travelled = integrate(self._pose, motion, grid.is_free_xy)
@@ -505,14 +552,19 @@ class ObjNavEnv(gym.Env, EzPickle):
         self._steps += 1
         self._path_length += travelled
         observation = self._observe()
-        previous, self._distance = self._distance, task.distance_to_goal((self._pose.x, self._pose.y))
+        previous, self._distance = (
+            self._distance,
+            task.distance_to_goal((self._pose.x, self._pose.y)),
+        )
         xy = (self._pose.x, self._pose.y)
         if policy_decides:  # the rule is only reported
             rule = self.aggregator.found(xy, self.config.task.found_radius)
             found = raised
             success = raised and self.mapper.main.raise_found(self._steps, xy, self._path_length)
         else:
-            found, success = self.mapper.main.check_found(self._steps, xy, self.config.task.found_radius, self._path_length)
+            found, success = self.mapper.main.check_found(
+                self._steps, xy, self.config.task.found_radius, self._path_length
+            )
             rule = found
         terms = task.reward(previous, self._distance, collided, success)
         terminated = bool(found and self.config.task.end_on_found)
@@ -555,7 +607,9 @@ class ObjNavEnv(gym.Env, EzPickle):
         goal_cells = np.concatenate(footprints) if footprints else np.zeros((0, 2), np.int64)
         # Footprints live on the navigation grid; rescale to the map grid.
         scale = self.assets.grid.cell_size / self.map_grid.cell_size
-        goal_cells = np.clip((goal_cells * scale).astype(np.int64), 0, np.array(self.map_grid.shape) - 1)
+        goal_cells = np.clip(
+            (goal_cells * scale).astype(np.int64), 0, np.array(self.map_grid.shape) - 1
+        )
         map_image = rendering.top_down(
             self.map_grid,
             self.aggregator.labels(),

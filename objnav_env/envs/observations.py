@@ -122,7 +122,9 @@ class CameraObservation:
         return spaces.Dict(
             {
                 "rgb": spaces.Box(0, 255, (camera.height, camera.width, 3), np.uint8),
-                "depth": spaces.Box(0.0, camera.max_depth, (camera.height, camera.width, 1), np.float32),
+                "depth": spaces.Box(
+                    0.0, camera.max_depth, (camera.height, camera.width, 1), np.float32
+                ),
                 "gps": spaces.Box(-GPS_RANGE, GPS_RANGE, (2,), np.float32),
                 "compass": spaces.Box(-np.pi, np.pi, (1,), np.float32),
                 "objectgoal": spaces.Discrete(len(TARGET_CATEGORIES)),
@@ -242,7 +244,9 @@ class EgoMapObservation:
         if self._maps is None or self._maps.grid is not env.map_grid:
             self._maps = EgoMaps(self.config, env.map_grid)
         aggregator, geometry, pose = env.aggregator, env.geometry, env.pose
-        belief = aggregator.belief() if self.config.belief else None  # read once: the crops and the hint share it
+        belief = (
+            aggregator.belief() if self.config.belief else None
+        )  # read once: the crops and the hint share it
         crops = self._maps(
             (pose.x, pose.y, pose.yaw),
             geometry.explored,
@@ -254,8 +258,15 @@ class EgoMapObservation:
         task = np.zeros(self.task_size, dtype=np.float32)
         task[TARGET_CATEGORIES.index(env.task.episode.target)] = 1.0
         motion, collided = env.last_motion
-        largest_step = max(self.robot.max_linear_speed * self.robot.step_duration, self.robot.forward_step)
-        largest_turn = np.deg2rad(max(self.robot.max_angular_speed_deg * self.robot.step_duration, self.robot.turn_angle_deg))
+        largest_step = max(
+            self.robot.max_linear_speed * self.robot.step_duration, self.robot.forward_step
+        )
+        largest_turn = np.deg2rad(
+            max(
+                self.robot.max_angular_speed_deg * self.robot.step_duration,
+                self.robot.turn_angle_deg,
+            )
+        )
         motion_at = TASK_VECTOR_SIZE - 3
         task[motion_at] = np.clip(motion.distance / largest_step, 0.0, 1.0)
         task[motion_at + 1] = np.clip(motion.rotation / largest_turn, -1.0, 1.0)

@@ -65,7 +65,11 @@ def top_down(
     cv2.line(image, (int(col), int(row)), tip, (0, 200, 255), 1)
     image = image[::-1]  # rows grow with y: flip so +y points up
     scale = size / max(image.shape[:2])
-    resized = cv2.resize(image, (max(1, int(image.shape[1] * scale)), max(1, int(image.shape[0] * scale))), interpolation=cv2.INTER_NEAREST)
+    resized = cv2.resize(
+        image,
+        (max(1, int(image.shape[1] * scale)), max(1, int(image.shape[0] * scale))),
+        interpolation=cv2.INTER_NEAREST,
+    )
     canvas = np.zeros((size, size, 3), dtype=np.uint8)
     canvas[: resized.shape[0], : resized.shape[1]] = resized
     return canvas

@@ -33,12 +33,18 @@ def import_ray() -> Any:
     return ray
 
 
-def init_ray(address: str | None = None, num_cpus: int | None = None, runtime_env: dict | None = None) -> Any:
+def init_ray(
+    address: str | None = None, num_cpus: int | None = None, runtime_env: dict | None = None
+) -> Any:
     """Connect to the Ray cluster at ``address`` (``"auto"``, ``"ray://HEAD:10001"``), or start
     a local one when None; a no-op when Ray is already initialised. Returns the ``ray`` module."""
     ray = import_ray()
     if not ray.is_initialized():
-        options: dict[str, Any] = {"ignore_reinit_error": True, "include_dashboard": False, "log_to_driver": False}
+        options: dict[str, Any] = {
+            "ignore_reinit_error": True,
+            "include_dashboard": False,
+            "log_to_driver": False,
+        }
         if address:
             options["address"] = address
         elif num_cpus is not None:
@@ -67,21 +73,30 @@ def ray_runner(
             whose nodes lack the package).
     """
 
-    def run(jobs: Sequence[EvalJob], on_records: Any = None) -> list[dict[str, list[dict[str, Any]]]]:
+    def run(
+        jobs: Sequence[EvalJob], on_records: Any = None
+    ) -> list[dict[str, list[dict[str, Any]]]]:
         """Run ``jobs``; ``on_records(index, {method key: record})`` is called here for each
         episode of a job as the job returns."""
         ray = init_ray(address, num_cpus, runtime_env)
         task = ray.remote(num_cpus=cpus_per_task)(run_job)
         pending = {task.remote(job): index for index, job in enumerate(jobs)}
         results: list[dict[str, list[dict[str, Any]]] | None] = [None] * len(jobs)
-        bar = tqdm(total=sum(len(job.episodes) for job in jobs), desc="ray", unit="episode", disable=not progress)
+        bar = tqdm(
+            total=sum(len(job.episodes) for job in jobs),
+            desc="ray",
+            unit="episode",
+            disable=not progress,
+        )
         while pending:
             done, _ = ray.wait(list(pending), num_returns=1)
             index = pending.pop(done[0])
             results[index] = ray.get(done[0])  # re-raises a task's exception here
             if on_records is not None:
                 for position, episode in enumerate(jobs[index].episodes):
-                    on_records(episode, {key: records[position] for key, records in results[index].items()})
+                    on_records(
+                        episode, {key: records[position] for key, records in results[index].items()}
+                    )
             bar.update(len(jobs[index].episodes))
         bar.close()
         return results  # type: ignore[return-value]

@@ -101,7 +101,9 @@ def check_header(path: Path, header: dict[str, Any] | None, expected: dict[str, 
     mine = json.loads(json.dumps(expected))
     for key in sorted(set(theirs) | set(mine)):
         if theirs.get(key) != mine.get(key):
-            raise ValueError(f"{path} logs another evaluation: its {key} is {theirs.get(key)!r}, this one's {mine.get(key)!r}")
+            raise ValueError(
+                f"{path} logs another evaluation: its {key} is {theirs.get(key)!r}, this one's {mine.get(key)!r}"
+            )
 
 
 def _drop_cut_line(path: Path) -> None:

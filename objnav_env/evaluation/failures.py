@@ -24,7 +24,13 @@ from pathlib import Path
 from typing import Any
 
 #: The classes, in the order tables show them.
-FAILURE_CLASSES = ("success", "false_decision", "no_decision_gave_up", "no_decision_verifying", "no_decision_unseen")
+FAILURE_CLASSES = (
+    "success",
+    "false_decision",
+    "no_decision_gave_up",
+    "no_decision_verifying",
+    "no_decision_unseen",
+)
 
 
 def failure_class(record: Mapping[str, Any]) -> str:
@@ -50,7 +56,9 @@ def failure_breakdown(records: Iterable[Mapping[str, Any]]) -> dict[str, float]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description="Why episodes failed, per result row of evaluate.py --out files.")
+    parser = argparse.ArgumentParser(
+        description="Why episodes failed, per result row of evaluate.py --out files."
+    )
     parser.add_argument("results", nargs="+", type=Path)
     args = parser.parse_args(argv)
     print("| result | " + " | ".join(("episodes",) + FAILURE_CLASSES) + " |")
@@ -58,7 +66,11 @@ def main(argv: list[str] | None = None) -> None:
     for path in args.results:
         for key, records in json.loads(path.read_text())["episodes"].items():
             breakdown = failure_breakdown(records)
-            print(f"| {path.stem}: {key} | " + " | ".join(str(breakdown[c]) for c in ("episodes",) + FAILURE_CLASSES) + " |")
+            print(
+                f"| {path.stem}: {key} | "
+                + " | ".join(str(breakdown[c]) for c in ("episodes",) + FAILURE_CLASSES)
+                + " |"
+            )
 
 
 if __name__ == "__main__":

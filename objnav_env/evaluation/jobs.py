@@ -42,7 +42,15 @@ def evaluate(
     available = len(env.unwrapped.episodes.episodes)
     if not 1 <= episodes <= available:
         raise ValueError(f"episodes must be in [1, {available}] for this split, got {episodes}")
-    records = run_episodes(env, policy, range(episodes), " / ".join(labels.values()), progress, video_dir, video_episodes)
+    records = run_episodes(
+        env,
+        policy,
+        range(episodes),
+        " / ".join(labels.values()),
+        progress,
+        video_dir,
+        video_episodes,
+    )
     row = {**labels, **summarize(records)}
     return row, records
 
@@ -132,8 +140,17 @@ def run_job(
         try:
             rows = [MethodMap.build(spec, job.perception, tuning=job.tuning) for spec in job.specs]
             policy = POLICIES.build(job.policy, env=env, **job.policy_kwargs)
-            return evaluate_shared(env, policy, rows, job.episodes, progress, job.description, on_episode_end, job.protocol,
-                                   on_records=on_records)
+            return evaluate_shared(
+                env,
+                policy,
+                rows,
+                job.episodes,
+                progress,
+                job.description,
+                on_episode_end,
+                job.protocol,
+                on_records=on_records,
+            )
         finally:
             env.close()
     (spec,) = job.specs
@@ -141,19 +158,48 @@ def run_job(
     options = dict(job.env_options)
     if job.protocol != "until_found":  # the protocol decides when an episode ends, not the env
         options["task"] = {**dict(options.get("task", {}) or {}), "end_on_found": False}
-    env = gym.make(f"objnav_env:{job.env_id}", split=job.split, render_mode=render_mode,
-                   **method_env_kwargs(spec, job.perception), **horizon_option(options.get("task", {})), **options)
+    env = gym.make(
+        f"objnav_env:{job.env_id}",
+        split=job.split,
+        render_mode=render_mode,
+        **method_env_kwargs(spec, job.perception),
+        **horizon_option(options.get("task", {})),
+        **options,
+    )
     try:
         policy = POLICIES.build(job.policy, env=env, **job.policy_kwargs)
         if job.protocol != "until_found":
             own = env.unwrapped.main_method
             return evaluate_shared(
-                env, policy, [own], job.episodes, progress, job.description, None, job.protocol, video_dir, video_episodes,
+                env,
+                policy,
+                [own],
+                job.episodes,
+                progress,
+                job.description,
+                None,
+                job.protocol,
+                video_dir,
+                video_episodes,
                 on_records,
             )
-        on_record = None if on_records is None else (lambda index, record: on_records(index, {spec.key: record}))
-        return {spec.key: run_episodes(env, policy, job.episodes, job.description, progress, video_dir, video_episodes,
-                                       on_record)}
+        on_record = (
+            None
+            if on_records is None
+            else (lambda index, record: on_records(index, {spec.key: record}))
+        )
+        return {
+            spec.key: run_episodes(
+                env,
+                policy,
+                job.episodes,
+                job.description,
+                progress,
+                video_dir,
+                video_episodes,
+                on_record,
+            )
+        }
     finally:
         env.close()
 
@@ -229,27 +275,45 @@ def plan_jobs(request: EvaluationRequest) -> list[EvalJob]:
     if shared is None:
         shared = independent and len(specs) > 1
     if shared and not independent:
-        raise ValueError(f"policy {policy!r} depends on perception; its methods cannot share a rollout")
+        raise ValueError(
+            f"policy {policy!r} depends on perception; its methods cannot share a rollout"
+        )
     available = len(load_split(request.split, env_options.get("dataset_dir")).episodes)
     if not 1 <= episodes <= available:
         raise ValueError(f"episodes must be in [1, {available}] for this split, got {episodes}")
     protocol = default_protocol(policy) if request.protocol is None else request.protocol
     PROTOCOLS.get(protocol)
     if protocol == "arrival" and not policy_type.knows_arrival:
-        raise ValueError(f"the 'arrival' protocol needs a policy that knows when it has arrived, not {policy!r}")
+        raise ValueError(
+            f"the 'arrival' protocol needs a policy that knows when it has arrived, not {policy!r}"
+        )
     step = request.batch_size or episodes
-    batches = [tuple(range(start, min(start + step, episodes))) for start in range(0, episodes, step)]
+    batches = [
+        tuple(range(start, min(start + step, episodes))) for start in range(0, episodes, step)
+    ]
     groups = [tuple(specs)] if shared else [(spec,) for spec in specs]
     return [
-        EvalJob(request.env_id, policy, request.perception, group, shared, request.split, batch, env_options, policy_kwargs,
-                protocol=protocol)
+        EvalJob(
+            request.env_id,
+            policy,
+            request.perception,
+            group,
+            shared,
+            request.split,
+            batch,
+            env_options,
+            policy_kwargs,
+            protocol=protocol,
+        )
         for group in groups
         for batch in batches
     ]
 
 
 def merge_results(
-    jobs: Sequence[EvalJob], results: Sequence[dict[str, list[dict[str, Any]]]], indexed: bool = False
+    jobs: Sequence[EvalJob],
+    results: Sequence[dict[str, list[dict[str, Any]]]],
+    indexed: bool = False,
 ) -> dict[str, Any]:
     """Concatenate job results per method key in episode order (whatever order they finished
     in); with ``indexed``, as ``{method key: {episode index: record}}``."""
@@ -259,10 +323,19 @@ def merge_results(
             merged.setdefault(key, []).extend(zip(job.episodes, records, strict=True))
     if indexed:
         return {key: dict(pairs) for key, pairs in merged.items()}
-    return {key: [record for _, record in sorted(pairs, key=lambda pair: pair[0])] for key, pairs in merged.items()}
+    return {
+        key: [record for _, record in sorted(pairs, key=lambda pair: pair[0])]
+        for key, pairs in merged.items()
+    }
 
 
-def checkpoint_label(policy: str, policy_kwargs: dict[str, Any], perception: str = "", method: str = "", tuning: str = "shortest_path") -> str:
+def checkpoint_label(
+    policy: str,
+    policy_kwargs: dict[str, Any],
+    perception: str = "",
+    method: str = "",
+    tuning: str = "shortest_path",
+) -> str:
     """A row's ``checkpoint`` column: the policy's ``checkpoint`` argument, else its default
     for the row's perception model, method and tuning (:meth:`Policy.checkpoint_for
     <objnav_env.agents.base.Policy.checkpoint_for>`; "" for policies without checkpoints)."""
@@ -271,7 +344,9 @@ def checkpoint_label(policy: str, policy_kwargs: dict[str, Any], perception: str
     return str(POLICIES.get(policy).checkpoint_for(perception, method, tuning))
 
 
-def result_table(jobs: Sequence[EvalJob], records: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
+def result_table(
+    jobs: Sequence[EvalJob], records: dict[str, list[dict[str, Any]]]
+) -> list[dict[str, Any]]:
     """One table row per method configuration, in the order the jobs list them."""
     specs = list(dict.fromkeys(spec for job in jobs for spec in job.specs))
     job = jobs[0]
@@ -281,7 +356,13 @@ def result_table(jobs: Sequence[EvalJob], records: dict[str, list[dict[str, Any]
             spec.perception_of(job.perception),
             spec,
             job.protocol,
-            checkpoint_label(job.policy, job.policy_kwargs, spec.perception_of(job.perception), spec.key, job.tuning),
+            checkpoint_label(
+                job.policy,
+                job.policy_kwargs,
+                spec.perception_of(job.perception),
+                spec.key,
+                job.tuning,
+            ),
             job.tuning,
             tuned_profile(job.perception, spec, tuning=job.tuning),
         )
@@ -333,7 +414,10 @@ def evaluate_methods(
         (table rows, ``{method key: [episode record, ...]}``).
     """
     split, env_options = request.split, request.env_options
-    done = {key: dict(enumerate(value)) if isinstance(value, list) else dict(value) for key, value in (previous or {}).items()}
+    done = {
+        key: dict(enumerate(value)) if isinstance(value, list) else dict(value)
+        for key, value in (previous or {}).items()
+    }
     planned = plan_jobs(request)
     if done:
         _check_previous(done, planned, split, env_options)
@@ -341,10 +425,15 @@ def evaluate_methods(
     if runner is None:
         if video_dir is not None:
             jobs = [replace(job, render=True) for job in jobs]
-        results = [run_job(job, progress, on_episode_end, video_dir, video_episodes, on_records) for job in jobs]
+        results = [
+            run_job(job, progress, on_episode_end, video_dir, video_episodes, on_records)
+            for job in jobs
+        ]
     else:
         if on_episode_end is not None or video_dir is not None:
-            raise ValueError("figures and videos need the local runner (they read the env after each episode)")
+            raise ValueError(
+                "figures and videos need the local runner (they read the env after each episode)"
+            )
         results = runner(jobs, on_records=on_records) if on_records is not None else runner(jobs)
     for key, records in merge_results(jobs, results, indexed=True).items():
         done.setdefault(key, {}).update(records)
@@ -352,26 +441,38 @@ def evaluate_methods(
     return result_table(planned, ordered), ordered
 
 
-def _still_to_run(jobs: Sequence[EvalJob], done: dict[str, dict[int, dict[str, Any]]]) -> list[EvalJob]:
+def _still_to_run(
+    jobs: Sequence[EvalJob], done: dict[str, dict[int, dict[str, Any]]]
+) -> list[EvalJob]:
     """The jobs without the episodes ``done`` has for every one of their methods."""
     remaining = []
     for job in jobs:
-        episodes = tuple(i for i in job.episodes if not all(i in done.get(spec.key, {}) for spec in job.specs))
+        episodes = tuple(
+            i for i in job.episodes if not all(i in done.get(spec.key, {}) for spec in job.specs)
+        )
         if episodes:
             remaining.append(replace(job, episodes=episodes))
     return remaining
 
 
-def _check_previous(done: dict[str, dict[int, dict[str, Any]]], jobs: Sequence[EvalJob], split: str,
-                    env_options: dict[str, Any] | None) -> None:
+def _check_previous(
+    done: dict[str, dict[int, dict[str, Any]]],
+    jobs: Sequence[EvalJob],
+    split: str,
+    env_options: dict[str, Any] | None,
+) -> None:
     """Refuse earlier records that are not episodes of this evaluation's methods and split."""
     keys = list(dict.fromkeys(spec.key for job in jobs for spec in job.specs))
     if not set(done) <= set(keys):
-        raise ValueError(f"the earlier results have methods {sorted(done)}, this evaluation {sorted(keys)}")
+        raise ValueError(
+            f"the earlier results have methods {sorted(done)}, this evaluation {sorted(keys)}"
+        )
     episodes = load_split(split, dict(env_options or {}).get("dataset_dir")).episodes
     wanted = {index for job in jobs for index in job.episodes}
     for key, records in done.items():
         for index, record in records.items():
             if index not in wanted or record.get("episode_id") != episodes[index].episode_id:
-                raise ValueError(f"the earlier record of {key!r} for episode {index} is not episode {index} of split {split!r}"
-                                 f" among this evaluation's episodes")
+                raise ValueError(
+                    f"the earlier record of {key!r} for episode {index} is not episode {index} of split {split!r}"
+                    f" among this evaluation's episodes"
+                )

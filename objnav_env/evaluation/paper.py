@@ -41,8 +41,10 @@ def load_paper_results(path: Path | None = None) -> dict[str, Any]:
         document = json.loads(path.read_text())
     except ValueError as error:
         raise ValueError(f"paper results file {path} is not JSON ({error})") from None
-    if not isinstance(document, dict) or "columns" not in document or not (
-        "shortest_path" in document or "rl_policy" in document
+    if (
+        not isinstance(document, dict)
+        or "columns" not in document
+        or not ("shortest_path" in document or "rl_policy" in document)
     ):
         raise ValueError(
             f"paper results file {path} needs 'columns' and a 'shortest_path' or 'rl_policy' table"

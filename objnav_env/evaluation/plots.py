@@ -22,7 +22,10 @@ from objnav_env.mapping.aggregators.methods import PAPER_ROWS
 #: (label-only models have no weighted averaging; their best label method stands in).
 GAP_BARS = (
     ("one-step (latest)", ("latest",)),
-    ("aggregated (weighted averaging; skill fusion for label-only models)", ("weighted_averaging", "skill_fusion")),
+    (
+        "aggregated (weighted averaging; skill fusion for label-only models)",
+        ("weighted_averaging", "skill_fusion"),
+    ),
 )
 
 
@@ -41,7 +44,9 @@ def plot_perception_gap(rows: Sequence[dict[str, Any]], path: Path, metric: str 
     checkpoint and tuning are the title)."""
     policies = list(dict.fromkeys(policy_label(r).replace("\n", " ") for r in rows))
     if len(policies) > 1:
-        raise ValueError(f"rows of several policies ({', '.join(policies)}); draw one per chart, or all of one perception model with --policies")
+        raise ValueError(
+            f"rows of several policies ({', '.join(policies)}); draw one per chart, or all of one perception model with --policies"
+        )
     plt = _pyplot()
     by_method = {(r["perception"], r["method"]): r[metric] for r in rows}
     truth = [r[metric] for r in rows if r["method"] == "ground_truth"]
@@ -52,11 +57,19 @@ def plot_perception_gap(rows: Sequence[dict[str, Any]], path: Path, metric: str 
     width = 0.8 / (len(GAP_BARS) + 1)
     x = np.arange(len(models))
     for i, (label, keys) in enumerate(GAP_BARS):
-        values = [next((by_method[(m, k)] for k in keys if (m, k) in by_method), np.nan) for m in models]
+        values = [
+            next((by_method[(m, k)] for k in keys if (m, k) in by_method), np.nan) for m in models
+        ]
         bars = ax.bar(x + i * width, values, width, label=label)
         ax.bar_label(bars, fmt="%.0f", fontsize=7)
     if truth:
-        ax.bar(x + len(GAP_BARS) * width, [truth[0]] * len(models), width, label="ground-truth semantics", color="0.6")
+        ax.bar(
+            x + len(GAP_BARS) * width,
+            [truth[0]] * len(models),
+            width,
+            label="ground-truth semantics",
+            color="0.6",
+        )
     ax.set_xticks(x + width * len(GAP_BARS) / 2, models)
     ax.set_ylabel(f"{metric} (%)")
     ax.set_ylim(0, 118)
@@ -77,7 +90,9 @@ def policy_label(row: dict[str, Any]) -> str:
     return label
 
 
-def plot_policy_gap(rows: Sequence[dict[str, Any]], path: Path, perception: str, metric: str = "SR") -> None:
+def plot_policy_gap(
+    rows: Sequence[dict[str, Any]], path: Path, perception: str, metric: str = "SR"
+) -> None:
     """Fig. 1 for searching policies: per policy (checkpoint, tuning), ``metric`` with
     ground-truth semantics, the one-step map and the aggregated map of ``perception``, with
     standard-error bars where the rows carry them (``<metric>_se``)."""
@@ -85,23 +100,33 @@ def plot_policy_gap(rows: Sequence[dict[str, Any]], path: Path, perception: str,
     policies = list(dict.fromkeys(policy_label(r) for r in rows if r["perception"] == perception))
     if not policies:
         raise ValueError(f"no rows with perception {perception!r} to plot")
-    bars = [("ground-truth semantics", "gt", ("ground_truth",))] + [(label, perception, keys) for label, keys in GAP_BARS]
+    bars = [("ground-truth semantics", "gt", ("ground_truth",))] + [
+        (label, perception, keys) for label, keys in GAP_BARS
+    ]
     lookup = {(policy_label(r), r["perception"], r["method"]): r for r in rows}
     fig, ax = plt.subplots(figsize=(2.5 + 1.6 * len(policies), 3.6))
     width = 0.8 / len(bars)
     x = np.arange(len(policies))
     for i, (label, model, keys) in enumerate(bars):
-        found = [next((lookup[(p, model, k)] for k in keys if (p, model, k) in lookup), None) for p in policies]
+        found = [
+            next((lookup[(p, model, k)] for k in keys if (p, model, k) in lookup), None)
+            for p in policies
+        ]
         values = [np.nan if r is None else r[metric] for r in found]
         errors = [0.0 if r is None else r.get(f"{metric}_se", 0.0) for r in found]
         color = "0.6" if model == "gt" else None
-        drawn = ax.bar(x + i * width, values, width, yerr=errors, capsize=2, label=label, color=color)
+        drawn = ax.bar(
+            x + i * width, values, width, yerr=errors, capsize=2, label=label, color=color
+        )
         ax.bar_label(drawn, fmt="%.0f", fontsize=7, padding=2)
     ax.set_xticks(x + width * (len(bars) - 1) / 2, policies, fontsize=8)
     ax.set_ylabel(f"{metric} (%)")
     ax.set_ylim(0, 118)
     ax.legend(fontsize=7, loc="upper center", ncol=3, frameon=False)
-    ax.set_title(f"Searching policies with {perception}: ground truth, one-step and aggregated maps", fontsize=9)
+    ax.set_title(
+        f"Searching policies with {perception}: ground truth, one-step and aggregated maps",
+        fontsize=9,
+    )
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
@@ -143,11 +168,21 @@ def plot_method_bars(
         found = [lookup.get((policy, m)) for m in methods]
         values = [np.nan if r is None else r[metric] for r in found]
         errors = [0.0 if r is None else r.get(f"{metric}_se", 0.0) for r in found]
-        ax.bar(x + i * width, values, width, yerr=errors, capsize=1.5, label=policy.replace("\n", " "))
+        ax.bar(
+            x + i * width, values, width, yerr=errors, capsize=1.5, label=policy.replace("\n", " ")
+        )
     if reference:
         marks = [(j, reference[m]) for j, m in enumerate(methods) if m in reference]
-        ax.scatter([x[j] + width * (len(policies) - 1) / 2 for j, _ in marks], [v for _, v in marks], marker="_", s=300,
-                   linewidths=2.5, color="black", zorder=3, label=reference_label or "reference")
+        ax.scatter(
+            [x[j] + width * (len(policies) - 1) / 2 for j, _ in marks],
+            [v for _, v in marks],
+            marker="_",
+            s=300,
+            linewidths=2.5,
+            color="black",
+            zorder=3,
+            label=reference_label or "reference",
+        )
     ax.set_xticks(x + width * (len(policies) - 1) / 2, methods, rotation=35, ha="right", fontsize=7)
     ax.set_ylabel(f"{metric} (%)")
     ax.set_ylim(0, 105)
@@ -175,7 +210,10 @@ def plot_map_triptych(
     fig, axes = plt.subplots(1, panels, figsize=(3.3 * panels, 3.4))
     rows, cols = np.nonzero(explored)
     if rows.size:
-        window = (slice(max(rows.min() - 5, 0), rows.max() + 6), slice(max(cols.min() - 5, 0), cols.max() + 6))
+        window = (
+            slice(max(rows.min() - 5, 0), rows.max() + 6),
+            slice(max(cols.min() - 5, 0), cols.max() + 6),
+        )
     else:
         window = (slice(None), slice(None))
     offset = np.array([window[0].start or 0, window[1].start or 0])
@@ -208,13 +246,23 @@ def plot_map_triptych(
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description="Plot the perception-gap bar chart from evaluate.py result files.")
+    parser = argparse.ArgumentParser(
+        description="Plot the perception-gap bar chart from evaluate.py result files."
+    )
     parser.add_argument("results", nargs="+", type=Path, help="evaluate.py --out JSON files")
     parser.add_argument("--out", type=Path, required=True, help="PNG to write")
     parser.add_argument("--metric", default="SR", help="column to plot (default SR)")
     figure = parser.add_mutually_exclusive_group()
-    figure.add_argument("--policies", metavar="PERCEPTION", help="draw the searching policies' chart for this perception model instead")
-    figure.add_argument("--methods", metavar="PERCEPTION", help="draw every method's bar per policy for this perception model (the RL table)")
+    figure.add_argument(
+        "--policies",
+        metavar="PERCEPTION",
+        help="draw the searching policies' chart for this perception model instead",
+    )
+    figure.add_argument(
+        "--methods",
+        metavar="PERCEPTION",
+        help="draw every method's bar per policy for this perception model (the RL table)",
+    )
     args = parser.parse_args(argv)
     rows = [row for path in args.results for row in json.loads(path.read_text())["rows"]]
     if args.policies:

@@ -57,7 +57,9 @@ class Step:
         return self.terminated or self.truncated
 
 
-def rollout(env: gym.Env, policy: Policy, episode_index: int, seed: int | None = None) -> Iterator[Step]:
+def rollout(
+    env: gym.Env, policy: Policy, episode_index: int, seed: int | None = None
+) -> Iterator[Step]:
     """Run one episode of the env's split, chosen by index; yield the reset and every step.
 
     Consumers may stop early (``break``); otherwise the generator ends with the step that
@@ -80,7 +82,16 @@ def rollout(env: gym.Env, policy: Policy, episode_index: int, seed: int | None =
         action = policy.act(observation)
         next_observation, reward, terminated, truncated, info = env.step(action)
         index += 1
-        yield Step(index, next_observation, info, action, observation, float(reward), bool(terminated), bool(truncated))
+        yield Step(
+            index,
+            next_observation,
+            info,
+            action,
+            observation,
+            float(reward),
+            bool(terminated),
+            bool(truncated),
+        )
         if terminated or truncated:
             return
         observation = next_observation
@@ -90,11 +101,18 @@ def episode_record(info: dict[str, Any]) -> dict[str, Any]:
     """An episode's result as evaluation stores it: its metrics, ids and step count
     (from the info of the step that ended it)."""
     record = plain(info["metrics"])
-    record.update(episode_id=info["episode_id"], scene=info["scene"], target=info["target"], steps=int(info["steps"]))
+    record.update(
+        episode_id=info["episode_id"],
+        scene=info["scene"],
+        target=info["target"],
+        steps=int(info["steps"]),
+    )
     return record
 
 
-def run_episode(env: gym.Env, policy: Policy, episode_index: int, video: Path | None = None) -> dict[str, Any]:
+def run_episode(
+    env: gym.Env, policy: Policy, episode_index: int, video: Path | None = None
+) -> dict[str, Any]:
     """Run one episode by index to its end; returns :func:`episode_record`, plus the
     policy's ``episode_summary()`` where it has one.
 
@@ -105,13 +123,15 @@ def run_episode(env: gym.Env, policy: Policy, episode_index: int, video: Path | 
         video: write an mp4 of ``env.render()`` frames here (needs ``render_mode="rgb_array"``).
     """
     frames = []
-    for step in rollout(env, policy, episode_index):
+    for step in rollout(env, policy, episode_index):  # noqa: B007 - the last step is read below
         if video is not None:
             frames.append(env.render())
     if video is not None:
         write_video(frames, video)
     record = episode_record(step.info)
-    record.update(policy.episode_summary())  # what the policy knows of the episode (e.g. verified candidates)
+    record.update(
+        policy.episode_summary()
+    )  # what the policy knows of the episode (e.g. verified candidates)
     return record
 
 
@@ -131,7 +151,11 @@ def run_episodes(
     records: list[dict[str, Any]] = []
     bar = tqdm(indices, desc=description, disable=not progress)
     for index in bar:
-        video = video_dir / f"episode_{index:04d}.mp4" if video_dir is not None and index < video_episodes else None
+        video = (
+            video_dir / f"episode_{index:04d}.mp4"
+            if video_dir is not None and index < video_episodes
+            else None
+        )
         records.append(run_episode(env, policy, index, video))
         if on_record is not None:
             on_record(int(index), records[-1])

@@ -43,7 +43,9 @@ def shared_env(env_id: str = "ObjNav-v0", **kwargs: Any) -> gym.Env:
 
 def _check_shared(base: ObjNavEnv) -> None:
     if base.config.task.end_on_found:
-        raise ValueError("shared rollouts need an env made with task={'end_on_found': False} (see shared_env)")
+        raise ValueError(
+            "shared rollouts need an env made with task={'end_on_found': False} (see shared_env)"
+        )
 
 
 def run_shared_episode(
@@ -71,7 +73,9 @@ def run_shared_episode(
     PROTOCOLS.get(protocol)
     uses_arrival = protocol == "arrival"
     if uses_arrival and not policy.knows_arrival:
-        raise ValueError(f"the {protocol!r} protocol needs a policy that knows when it has arrived (e.g. shortest_path)")
+        raise ValueError(
+            f"the {protocol!r} protocol needs a policy that knows when it has arrived (e.g. shortest_path)"
+        )
     base.attach_methods([row for row in rows if row is not base.main_method])
     radius = base.config.task.found_radius
     scorers: dict[str, EpisodeScorer] = {}
@@ -89,7 +93,14 @@ def run_shared_episode(
         for row in rows:
             scorer = scorers[row.key]
             if not scorer.done:
-                scorer.observe(step.index, xy, base.path_length, row.aggregator.found(xy, radius), row.detections.metrics, arrived)
+                scorer.observe(
+                    step.index,
+                    xy,
+                    base.path_length,
+                    row.aggregator.found(xy, radius),
+                    row.detections.metrics,
+                    arrived,
+                )
                 row.frozen = scorer.done
         if all(scorer.done for scorer in scorers.values()):
             break
@@ -102,7 +113,9 @@ def run_shared_episode(
         scorer = scorers[row.key]
         record: dict[str, Any] = scorer.metrics(xy, base.path_length, row.detections.metrics())
         steps = scorer.step if scorer.done else last
-        record.update(episode_id=episode.episode_id, scene=episode.scene, target=episode.target, steps=steps)
+        record.update(
+            episode_id=episode.episode_id, scene=episode.scene, target=episode.target, steps=steps
+        )
         records[row.key] = record
     return records
 
@@ -139,7 +152,11 @@ def evaluate_shared(
     bar = tqdm(list(episodes), desc=description, disable=not progress)
     try:
         for index in bar:
-            video = video_dir / f"episode_{index:04d}.mp4" if video_dir is not None and index < video_episodes else None
+            video = (
+                video_dir / f"episode_{index:04d}.mp4"
+                if video_dir is not None and index < video_episodes
+                else None
+            )
             episode_records = run_shared_episode(env, policy, rows, int(index), protocol, video)
             for key, record in episode_records.items():
                 records[key].append(record)

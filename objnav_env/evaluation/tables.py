@@ -12,12 +12,38 @@ from typing import Any
 from objnav_env.mapping.aggregators.methods import MethodSpec
 
 #: Columns of the printed results table, in order.
-TABLE_COLUMNS = ("policy", "perception", "aggregator", "episodes", "SR", "FPR", "FNR", "FP", "FN", "SPL", "SoftSPL", "DTG")
+TABLE_COLUMNS = (
+    "policy",
+    "perception",
+    "aggregator",
+    "episodes",
+    "SR",
+    "FPR",
+    "FNR",
+    "FP",
+    "FN",
+    "SPL",
+    "SoftSPL",
+    "DTG",
+)
 
 #: The paper's table layout (method, ablation switches, metrics).
 PAPER_COLUMNS = (
-    "policy", "checkpoint", "method", "perception", "calibrated", "uncertainty_found", "protocol", "episodes",
-    "SR", "SR_se", "FPR", "FNR", "FP", "FN", "SPL",
+    "policy",
+    "checkpoint",
+    "method",
+    "perception",
+    "calibrated",
+    "uncertainty_found",
+    "protocol",
+    "episodes",
+    "SR",
+    "SR_se",
+    "FPR",
+    "FNR",
+    "FP",
+    "FN",
+    "SPL",
 )
 
 
@@ -112,7 +138,9 @@ def write_results(
     return csv_path
 
 
-def read_records(path: Path) -> tuple[dict[str, list[dict[str, Any]]], list[dict[str, Any]], dict[str, Any] | None]:
+def read_records(
+    path: Path,
+) -> tuple[dict[str, list[dict[str, Any]]], list[dict[str, Any]], dict[str, Any] | None]:
     """A results JSON of :func:`write_results` as (``{method key: records}``, rows, settings
     or None for files written before settings were recorded)."""
     content = json.loads(Path(path).read_text())

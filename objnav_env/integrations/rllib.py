@@ -86,12 +86,16 @@ def ppo_config(
 
     return (
         PPOConfig()
-        .environment(register(), env_config=dict(DEFAULT_ENV_CONFIG if env_config is None else env_config))
+        .environment(
+            register(), env_config=dict(DEFAULT_ENV_CONFIG if env_config is None else env_config)
+        )
         .env_runners(
             num_env_runners=num_env_runners,
             num_envs_per_env_runner=envs_per_env_runner,
             env_to_module_connector=lambda env, spaces=None, device=None: FlattenObservations(),
         )
-        .training(train_batch_size=train_batch_size, minibatch_size=minibatch_size, num_epochs=num_epochs)
+        .training(
+            train_batch_size=train_batch_size, minibatch_size=minibatch_size, num_epochs=num_epochs
+        )
         .debugging(seed=seed)
     )

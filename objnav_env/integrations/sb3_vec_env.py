@@ -32,10 +32,16 @@ class InlineSubprocVecEnv(VecEnv):
             and OpenGL in the parent).
     """
 
-    def __init__(self, env_fns: Sequence[Callable[[], gym.Env]], start_method: str | None = "spawn") -> None:
+    def __init__(
+        self, env_fns: Sequence[Callable[[], gym.Env]], start_method: str | None = "spawn"
+    ) -> None:
         if not env_fns:
             raise ValueError("InlineSubprocVecEnv needs at least one env function")
-        self.workers = SubprocVecEnv(list(env_fns[1:]), start_method=start_method) if len(env_fns) > 1 else None
+        self.workers = (
+            SubprocVecEnv(list(env_fns[1:]), start_method=start_method)
+            if len(env_fns) > 1
+            else None
+        )
         self.inline = DummyVecEnv([env_fns[0]])
         super().__init__(len(env_fns), self.inline.observation_space, self.inline.action_space)
 
@@ -93,21 +99,37 @@ class InlineSubprocVecEnv(VecEnv):
         return split
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        return [value for part, local in self._split(indices) for value in part.get_attr(attr_name, local)]
+        return [
+            value
+            for part, local in self._split(indices)
+            for value in part.get_attr(attr_name, local)
+        ]
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
         for part, local in self._split(indices):
             part.set_attr(attr_name, value, local)
 
-    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any) -> list[Any]:
+    def env_method(
+        self,
+        method_name: str,
+        *method_args: Any,
+        indices: VecEnvIndices = None,
+        **method_kwargs: Any,
+    ) -> list[Any]:
         return [
             result
             for part, local in self._split(indices)
             for result in part.env_method(method_name, *method_args, indices=local, **method_kwargs)
         ]
 
-    def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
-        return [flag for part, local in self._split(indices) for flag in part.env_is_wrapped(wrapper_class, local)]
+    def env_is_wrapped(
+        self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None
+    ) -> list[bool]:
+        return [
+            flag
+            for part, local in self._split(indices)
+            for flag in part.env_is_wrapped(wrapper_class, local)
+        ]
 
 
 def _concatenate(observations: list[VecEnvObs]) -> VecEnvObs:

@@ -112,4 +112,7 @@ class DetectionCounter:
 
     def metrics(self) -> dict[str, float]:
         """``{"false_detections": #FP, "missed_detections": #FN}`` for the episode."""
-        return {"false_detections": float(self.false_positives()), "missed_detections": float(self.false_negatives())}
+        return {
+            "false_detections": float(self.false_positives()),
+            "missed_detections": float(self.false_negatives()),
+        }

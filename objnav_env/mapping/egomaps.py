@@ -30,9 +30,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from objnav_env.core.validation import check_flag, check_int, check_number
 from objnav_env.mapping.aggregators.base import Belief
 from objnav_env.mapping.grid import MapGrid
-from objnav_env.core.validation import check_flag, check_int, check_number
 
 
 @dataclass(frozen=True)
@@ -69,7 +69,9 @@ class EgoMapConfig:
         if self.direction_bins != 0:
             check_int("EgoMapConfig.direction_bins (0 for none)", self.direction_bins, 4, 72)
         if self.belief and self.uncertainty:
-            raise ValueError("EgoMapConfig: belief maps always carry the uncertainty; leave uncertainty=False")
+            raise ValueError(
+                "EgoMapConfig: belief maps always carry the uncertainty; leave uncertainty=False"
+            )
 
     @property
     def channels(self) -> tuple[str, ...]:
@@ -97,7 +99,10 @@ class EgoMaps:
     def __init__(self, config: EgoMapConfig, grid: MapGrid) -> None:
         self.config = config
         self.grid = grid
-        self._offsets = {name: self._lattice(size) for name, size in (("local", config.local_size), ("global", config.global_size))}
+        self._offsets = {
+            name: self._lattice(size)
+            for name, size in (("local", config.local_size), ("global", config.global_size))
+        }
 
     def _lattice(self, size: float) -> tuple[np.ndarray, np.ndarray, int]:
         """Agent-frame sample offsets, metres: forward (n·s,) down the rows (row 0 is ahead) and
@@ -136,7 +141,13 @@ class EgoMaps:
         if self.config.belief:
             if belief is None:
                 raise ValueError("belief ego maps need the aggregator's belief")
-            layers = [explored & ~occupied, occupied, belief.accepted, belief.candidate, belief.rejected]
+            layers = [
+                explored & ~occupied,
+                occupied,
+                belief.accepted,
+                belief.candidate,
+                belief.rejected,
+            ]
             uncertainty = belief.uncertainty
         else:
             assert target is not None, "target layer missing"

@@ -44,7 +44,9 @@ def _block_any(mask: np.ndarray, factor: int) -> np.ndarray:
     h, w = mask.shape
     padded = np.zeros((-(-h // factor) * factor, -(-w // factor) * factor), dtype=bool)
     padded[:h, :w] = mask
-    return padded.reshape(padded.shape[0] // factor, factor, padded.shape[1] // factor, factor).any(axis=(1, 3))
+    return padded.reshape(padded.shape[0] // factor, factor, padded.shape[1] // factor, factor).any(
+        axis=(1, 3)
+    )
 
 
 def _disc(radius_cells: int) -> np.ndarray:
@@ -153,7 +155,9 @@ class FrontierPlanner:
         self._visited: list[tuple[float, float]] = []
         self._bumps: list[tuple[float, float]] = []
 
-    def step(self, view: PlannerView, target: np.ndarray | None = None, avoid: np.ndarray | None = None) -> Plan:
+    def step(
+        self, view: PlannerView, target: np.ndarray | None = None, avoid: np.ndarray | None = None
+    ) -> Plan:
         """Record the pose and last collision, and plan from the current map.
 
         Args:
@@ -167,7 +171,9 @@ class FrontierPlanner:
         self._visited.append((pose.x, pose.y))
         if view.collided:  # the last move hit something just ahead: remember it
             reach = robot.radius + 0.08
-            self._bumps.append((pose.x + reach * np.cos(pose.yaw), pose.y + reach * np.sin(pose.yaw)))
+            self._bumps.append(
+                (pose.x + reach * np.cos(pose.yaw), pose.y + reach * np.sin(pose.yaw))
+            )
         self._steps += 1
         if self._steps <= look_around_steps(robot):
             return Plan(look_around=True, waypoint=None)
@@ -195,7 +201,13 @@ class FrontierPlanner:
             r, c = grid_cell(grid, x, y, cell, occupied.shape)
             trail[r, c] = True
         around = trail.copy()
-        cv2.circle(around.view(np.uint8), (int(here[1]), int(here[0])), int(self.config.blind_radius / cell), 1, -1)
+        cv2.circle(
+            around.view(np.uint8),
+            (int(here[1]), int(here[0])),
+            int(self.config.blind_radius / cell),
+            1,
+            -1,
+        )
         # Inflate obstacles by the robot radius plus margin; where that closes every way to a
         # goal (a narrow door on the coarse grid), try once more with one cell less.
         inflate = int(np.ceil((view.robot.radius + self.config.obstacle_margin) / cell))
@@ -203,10 +215,22 @@ class FrontierPlanner:
         for seek_target in (True, False) if target.any() else (False,):
             for radius in (inflate, inflate - 1):
                 field, traversable = self._field(
-                    view.found_radius, occupied, explored, target, around, trail, here, max(radius, 1), cell, seek_target, avoid_coarse
+                    view.found_radius,
+                    occupied,
+                    explored,
+                    target,
+                    around,
+                    trail,
+                    here,
+                    max(radius, 1),
+                    cell,
+                    seek_target,
+                    avoid_coarse,
                 )
                 if field is not None:
-                    return Plan(False, self._waypoint(view, field, traversable, here, cell), seek_target)
+                    return Plan(
+                        False, self._waypoint(view, field, traversable, here, cell), seek_target
+                    )
         return Plan(False, None)
 
     def _field(
@@ -250,7 +274,14 @@ class FrontierPlanner:
             return None, None
         return field, traversable
 
-    def _waypoint(self, view: PlannerView, field: np.ndarray, traversable: np.ndarray, here: np.ndarray, cell: float) -> np.ndarray | None:
+    def _waypoint(
+        self,
+        view: PlannerView,
+        field: np.ndarray,
+        traversable: np.ndarray,
+        here: np.ndarray,
+        cell: float,
+    ) -> np.ndarray | None:
         shape = np.array(field.shape)
         path = [here]
         for _ in range(max(1, int(self.config.lookahead / cell))):
@@ -273,7 +304,9 @@ class FrontierPlanner:
         return origin + (path[1][::-1] + 0.5) * cell
 
     @staticmethod
-    def _segment_free(grid: MapGrid, start: np.ndarray, end: np.ndarray, traversable: np.ndarray, cell: float) -> bool:
+    def _segment_free(
+        grid: MapGrid, start: np.ndarray, end: np.ndarray, traversable: np.ndarray, cell: float
+    ) -> bool:
         samples = max(2, int(np.ceil(np.hypot(*(end - start)) / (cell / 4))) + 1)
         points = start + np.linspace(0.0, 1.0, samples)[:, None] * (end - start)
         origin = np.array(grid.origin)

@@ -23,7 +23,9 @@ class MapGrid:
     shape: tuple[int, int]
 
     @classmethod
-    def covering(cls, lo: tuple[float, float], hi: tuple[float, float], cell_size: float) -> MapGrid:
+    def covering(
+        cls, lo: tuple[float, float], hi: tuple[float, float], cell_size: float
+    ) -> MapGrid:
         """The grid of ``cell_size`` cells covering the world box ``lo``..``hi`` (metres)."""
         if not (np.isfinite(cell_size) and 0.005 <= cell_size <= 1.0):
             raise ValueError(f"map cell size must be in [0.005, 1.0] m, got {cell_size}")

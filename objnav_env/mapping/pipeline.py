@@ -95,7 +95,9 @@ class MethodMap:
         aggregator = build_aggregator(spec, reported, overrides, tuning=tuning)
         return cls(key or spec.key, aggregator, stream_of(spec), spec, reported)
 
-    def reset(self, grid: MapGrid, target: int, boxes: Mapping[int, Box], task: ObjectNavTask) -> None:
+    def reset(
+        self, grid: MapGrid, target: int, boxes: Mapping[int, Box], task: ObjectNavTask
+    ) -> None:
         """Start an episode: empty map for category index ``target``, GT boxes of its instances."""
         self.aggregator.reset(grid, target)
         self.detections.reset(grid, boxes)
@@ -107,7 +109,9 @@ class MethodMap:
         self.aggregator.update(cells)
         self.detections.update(cells.cells, instances, self.aggregator.state.target_cells)
 
-    def check_found(self, step: int, xy: tuple[float, float], radius: float, path_length: float) -> tuple[bool, bool]:
+    def check_found(
+        self, step: int, xy: tuple[float, float], radius: float, path_length: float
+    ) -> tuple[bool, bool]:
         """Ask the found rule at world ``xy`` (metres) and score a first decision.
 
         Returns:
@@ -185,7 +189,9 @@ class MapPipeline:
     def _check_stream(self, stream: str) -> None:
         if stream in ("calibrated", "uncalibrated"):
             if not self.perception.provides_probabilities:
-                raise ValueError(f"the {stream!r} cell stream needs a perception model with class probabilities")
+                raise ValueError(
+                    f"the {stream!r} cell stream needs a perception model with class probabilities"
+                )
             self.temperature(stream)  # a missing calibration record fails now, not mid-episode
 
     @property
@@ -210,7 +216,9 @@ class MapPipeline:
         self.geometry = GeometryMap(grid)
 
     # --------------------------------------------------------------------- episodes
-    def reset(self, target: int, boxes: Mapping[int, Box], task: ObjectNavTask, rng: np.random.Generator) -> None:
+    def reset(
+        self, target: int, boxes: Mapping[int, Box], task: ObjectNavTask, rng: np.random.Generator
+    ) -> None:
         """Start an episode: the perception model draws from ``rng``; every map is emptied."""
         if self.grid is None or self.geometry is None:
             raise RuntimeError("set_scene() first")
@@ -245,11 +253,15 @@ class MapPipeline:
         if stream not in self._cells:
             projected, output = self._perceived.projected, self._perceived.output
             if stream == "ground_truth":
-                gathered = Projector.gather(projected, PerceptionOutput(labels=self._frame.semantic))
+                gathered = Projector.gather(
+                    projected, PerceptionOutput(labels=self._frame.semantic)
+                )
             elif stream == "labels":
                 gathered = Projector.gather(projected, output, probabilities=False)
             elif output.logits is None:
-                raise ValueError(f"the perception model gives no probabilities ({stream!r} methods need them)")
+                raise ValueError(
+                    f"the perception model gives no probabilities ({stream!r} methods need them)"
+                )
             else:
                 gathered = Projector.gather(projected, output, self.temperature(stream))
             self._cells[stream] = gathered

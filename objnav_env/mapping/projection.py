@@ -64,7 +64,12 @@ class Projector:
         config: point filter settings.
     """
 
-    def __init__(self, grid: MapGrid, intrinsics: CameraIntrinsics, config: ProjectionConfig = ProjectionConfig()):
+    def __init__(
+        self,
+        grid: MapGrid,
+        intrinsics: CameraIntrinsics,
+        config: ProjectionConfig = ProjectionConfig(),
+    ):
         self.grid = grid
         self.intrinsics = intrinsics
         self.config = config
@@ -97,7 +102,9 @@ class Projector:
         pixel = valid[keep]
         return self._top_most(cells, height, pixel, np.hypot(dx[keep], dy[keep]).astype(np.float32))
 
-    def _top_most(self, cells: np.ndarray, height: np.ndarray, pixel: np.ndarray, distance: np.ndarray) -> CellObservation:
+    def _top_most(
+        self, cells: np.ndarray, height: np.ndarray, pixel: np.ndarray, distance: np.ndarray
+    ) -> CellObservation:
         """Keep each cell's highest point (ties: the largest pixel index), cells ascending.
 
         A scatter-max into a scratch map costs O(points) whatever the map's size; the
@@ -114,7 +121,12 @@ class Projector:
         top[cells] = -np.inf
         winner[cells] = -1
         chosen = chosen[np.argsort(cells[chosen])]
-        return CellObservation(cells=cells[chosen], height=height[chosen], distance=distance[chosen], pixel=pixel[chosen])
+        return CellObservation(
+            cells=cells[chosen],
+            height=height[chosen],
+            distance=distance[chosen],
+            pixel=pixel[chosen],
+        )
 
     @staticmethod
     def gather(
@@ -137,7 +149,9 @@ class Projector:
         if output.logits is None or not probabilities:
             return CellObservation(cells.cells, cells.height, cells.distance, cells.pixel, labels)
         classes = output.logits.shape[0]
-        probabilities = softmax(output.logits.reshape(classes, -1)[:, cells.pixel].T, temperature, axis=1)
+        probabilities = softmax(
+            output.logits.reshape(classes, -1)[:, cells.pixel].T, temperature, axis=1
+        )
         uncertainty = normalized_entropy(probabilities, axis=1).astype(np.float32)
         return CellObservation(
             cells.cells,

@@ -32,7 +32,15 @@ from dataclasses import dataclass, replace
 import cv2
 import numpy as np
 
-from objnav_env.mapping.frontier_planner import FrontierConfig, FrontierPlanner, Plan, PlannerView, dilate, grid_cell, look_around_steps
+from objnav_env.mapping.frontier_planner import (
+    FrontierConfig,
+    FrontierPlanner,
+    Plan,
+    PlannerView,
+    dilate,
+    grid_cell,
+    look_around_steps,
+)
 from objnav_env.task.robot import wrap_angle
 
 #: Why verification of a candidate ended.
@@ -66,7 +74,12 @@ class VerifyConfig:
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
                 raise ValueError(f"VerifyConfig.{name} must be a positive int, got {value!r}")
-        for name in ("viewpoint_spacing", "facing_tolerance_deg", "merge_distance", "dismiss_margin"):
+        for name in (
+            "viewpoint_spacing",
+            "facing_tolerance_deg",
+            "merge_distance",
+            "dismiss_margin",
+        ):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):
                 raise ValueError(f"VerifyConfig.{name} must be a finite number >= 0, got {value!r}")
@@ -110,7 +123,9 @@ class VerifyingPlanner:
         verify: settings of candidate verification.
     """
 
-    def __init__(self, frontier: FrontierConfig = FrontierConfig(), verify: VerifyConfig = VerifyConfig()) -> None:
+    def __init__(
+        self, frontier: FrontierConfig = FrontierConfig(), verify: VerifyConfig = VerifyConfig()
+    ) -> None:
         self.config = frontier
         self.verify = verify
         self.frontier = FrontierPlanner(frontier)
@@ -129,8 +144,17 @@ class VerifyingPlanner:
         """Counts over the episode: candidates verified, and how each verification ended
         (``candidates``, ``verified_accepted``, ``verified_vanished``, ``gave_up_budget``,
         ``gave_up_viewpoints``, ``verifying_at_end``) and the steps spent verifying."""
-        counts = {"candidates": len(self.log), "verify_steps": sum(record.steps for record in self.log)}
-        names = {"accepted": "verified_accepted", "vanished": "verified_vanished", "budget": "gave_up_budget", "viewpoints": "gave_up_viewpoints", "": "verifying_at_end"}
+        counts = {
+            "candidates": len(self.log),
+            "verify_steps": sum(record.steps for record in self.log),
+        }
+        names = {
+            "accepted": "verified_accepted",
+            "vanished": "verified_vanished",
+            "budget": "gave_up_budget",
+            "viewpoints": "gave_up_viewpoints",
+            "": "verifying_at_end",
+        }
         for outcome, name in names.items():
             counts[name] = sum(record.outcome == outcome for record in self.log)
         return counts
@@ -144,9 +168,13 @@ class VerifyingPlanner:
         """Record the pose and last collision, and plan from the current belief."""
         belief = view.belief
         if belief is None:
-            raise ValueError("VerifyingPlanner needs the aggregator's belief: use env.planner_view(with_belief=True)")
+            raise ValueError(
+                "VerifyingPlanner needs the aggregator's belief: use env.planner_view(with_belief=True)"
+            )
         self._steps += 1
-        if self._steps <= look_around_steps(view.robot):  # the initial look-around: no decisions yet
+        if self._steps <= look_around_steps(
+            view.robot
+        ):  # the initial look-around: no decisions yet
             return self.frontier.step(view)
         if self._dismissed is None or self._dismissed.shape != belief.accepted.shape:
             self._dismissed = np.zeros(belief.accepted.shape, dtype=bool)
@@ -162,7 +190,10 @@ class VerifyingPlanner:
                 self._unreachable |= accepted
                 self._unreachable_since = self._steps
             return plan
-        if self._unreachable.any() and self._steps - self._unreachable_since >= self.verify.budget_steps:
+        if (
+            self._unreachable.any()
+            and self._steps - self._unreachable_since >= self.verify.budget_steps
+        ):
             self._unreachable[:] = False
         nothing = np.zeros_like(belief.accepted)
         focus = self._choose_focus(view, belief.candidate & ~self._dismissed)
@@ -172,7 +203,9 @@ class VerifyingPlanner:
         record.steps += 1
         cell = view.grid.cell_size
         if record.steps > self.verify.budget_steps or record.viewpoints >= self.verify.viewpoints:
-            self._give_up("budget" if record.steps > self.verify.budget_steps else "viewpoints", cell)
+            self._give_up(
+                "budget" if record.steps > self.verify.budget_steps else "viewpoints", cell
+            )
             return self.frontier.step(view, target=nothing)
         plan = self.frontier.step(view, target=focus.cells, avoid=focus.used)
         if not plan.seeking_target:  # no view point left to reach: the plan explores instead
@@ -181,14 +214,31 @@ class VerifyingPlanner:
         if plan.waypoint is not None:
             return replace(plan, verifying=True)
         centre = self._centre(view, focus.cells)
-        facing = abs(wrap_angle(float(np.arctan2(centre[1] - view.pose.y, centre[0] - view.pose.x)) - view.pose.yaw))
+        facing = abs(
+            wrap_angle(
+                float(np.arctan2(centre[1] - view.pose.y, centre[0] - view.pose.x)) - view.pose.yaw
+            )
+        )
         if facing <= np.deg2rad(self.verify.facing_tolerance_deg):
             focus.dwell += 1
-            if focus.dwell >= self.verify.dwell_steps:  # this view point is used: the next one lies elsewhere
+            if (
+                focus.dwell >= self.verify.dwell_steps
+            ):  # this view point is used: the next one lies elsewhere
                 focus.dwell = 0
                 record.viewpoints += 1
-                row, col = (int(v) for v in grid_cell(view.grid, view.pose.x, view.pose.y, view.grid.cell_size, view.grid.shape))
-                cv2.circle(focus.used.view(np.uint8), (col, row), int(round(self.verify.viewpoint_spacing / cell)), 1, -1)
+                row, col = (
+                    int(v)
+                    for v in grid_cell(
+                        view.grid, view.pose.x, view.pose.y, view.grid.cell_size, view.grid.shape
+                    )
+                )
+                cv2.circle(
+                    focus.used.view(np.uint8),
+                    (col, row),
+                    int(round(self.verify.viewpoint_spacing / cell)),
+                    1,
+                    -1,
+                )
         return Plan(False, None, seeking_target=True, verifying=True, look_at=np.array(centre))
 
     # ---------------------------------------------------------------- candidates
@@ -198,7 +248,9 @@ class VerifyingPlanner:
         cell = view.grid.cell_size
         merged = dilate(candidate, int(round(self.verify.merge_distance / cell)))
         count, labels = cv2.connectedComponents(merged.view(np.uint8), connectivity=8)
-        sizes = np.bincount(labels[candidate], minlength=count) if count > 1 else np.zeros(count, int)
+        sizes = (
+            np.bincount(labels[candidate], minlength=count) if count > 1 else np.zeros(count, int)
+        )
         big = [k for k in range(1, count) if sizes[k] >= self.verify.min_cells]
         focus = self._focus
         if focus is not None:

@@ -50,4 +50,12 @@ def _detector_indomain(calibrated: bool = True, threads: int = 1):
 
     return InstanceDetector("seg_rgb_indomain", calibrated=calibrated, threads=threads)
 
-__all__ = ["LEARNED_MODELS", "TORCH_MODELS", "PERCEPTION", "Detection", "Perception", "PerceptionOutput"]
+
+__all__ = [
+    "LEARNED_MODELS",
+    "TORCH_MODELS",
+    "PERCEPTION",
+    "Detection",
+    "Perception",
+    "PerceptionOutput",
+]

@@ -78,7 +78,9 @@ class Perception(Protocol):
 PERCEPTION: Registry[Perception] = Registry("perception")
 
 
-def build_perception(name: str, params: Mapping[str, Any] | None = None, threads: int | None = None) -> Perception:
+def build_perception(
+    name: str, params: Mapping[str, Any] | None = None, threads: int | None = None
+) -> Perception:
     """The registered perception model ``name`` with its options.
 
     Args:
@@ -91,16 +93,22 @@ def build_perception(name: str, params: Mapping[str, Any] | None = None, threads
         ValueError: an unknown name, or options the model does not have (naming those it has).
     """
     factory = PERCEPTION.get(name)
-    params_type = getattr(factory, "params_type", None)  # the class attribute models with options declare
+    params_type = getattr(
+        factory, "params_type", None
+    )  # the class attribute models with options declare
     params = dict(params or {})
     kwargs: dict[str, Any] = {}
     if params:
         if params_type is None:
-            raise ValueError(f"perception {name!r} takes no perception_params, got {sorted(params)}")
+            raise ValueError(
+                f"perception {name!r} takes no perception_params, got {sorted(params)}"
+            )
         known = {f.name for f in fields(params_type)}
         unknown = sorted(set(params) - known)
         if unknown:
-            raise ValueError(f"perception {name!r}: unknown perception_params {unknown}; known: {', '.join(sorted(known))}")
+            raise ValueError(
+                f"perception {name!r}: unknown perception_params {unknown}; known: {', '.join(sorted(known))}"
+            )
         kwargs["config"] = params_type(**params)
     if threads is not None and "threads" in inspect.signature(factory).parameters:
         kwargs["threads"] = threads

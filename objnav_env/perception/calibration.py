@@ -80,7 +80,9 @@ class ReliabilityBins:
         return float(np.sum(weights * np.abs(self.accuracy[seen] - self.confidence[seen])))
 
 
-def reliability_bins(confidence: np.ndarray, correct: np.ndarray, bins: int = 10) -> ReliabilityBins:
+def reliability_bins(
+    confidence: np.ndarray, correct: np.ndarray, bins: int = 10
+) -> ReliabilityBins:
     """Bin predictions by confidence (bin b holds [b/B, (b+1)/B), the last one includes 1).
 
     Args:
@@ -93,7 +95,9 @@ def reliability_bins(confidence: np.ndarray, correct: np.ndarray, bins: int = 10
     if isinstance(bins, bool) or not isinstance(bins, (int, np.integer)) or bins < 1:
         raise ValueError(f"bins must be a positive int, got {bins!r}")
     if confidence.shape != correct.shape or confidence.size == 0:
-        raise ValueError(f"need as many confidences as correct flags (> 0), got {confidence.size}, {correct.size}")
+        raise ValueError(
+            f"need as many confidences as correct flags (> 0), got {confidence.size}, {correct.size}"
+        )
     if not np.all((confidence >= 0.0) & (confidence <= 1.0)):
         raise ValueError("confidence must lie in [0, 1] (NaN is not allowed)")
     index = np.minimum((confidence * bins).astype(np.int64), bins - 1)
@@ -104,7 +108,9 @@ def reliability_bins(confidence: np.ndarray, correct: np.ndarray, bins: int = 10
     return ReliabilityBins(np.linspace(0.0, 1.0, bins + 1), mean_confidence, accuracy, counts)
 
 
-def expected_calibration_error(confidence: np.ndarray, correct: np.ndarray, bins: int = 10) -> float:
+def expected_calibration_error(
+    confidence: np.ndarray, correct: np.ndarray, bins: int = 10
+) -> float:
     """ECE of (N,) confidences in [0, 1] against (N,) bool correctness, in [0, 1]."""
     return reliability_bins(confidence, correct, bins).ece
 
@@ -112,8 +118,14 @@ def expected_calibration_error(confidence: np.ndarray, correct: np.ndarray, bins
 def _checked(logits: np.ndarray, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     logits, labels = np.asarray(logits), np.asarray(labels)
     if logits.ndim != 2 or labels.shape != (logits.shape[0],) or logits.shape[0] == 0:
-        raise ValueError(f"need logits (N, C) and labels (N,) with N > 0, got {logits.shape}, {labels.shape}")
-    if not np.issubdtype(labels.dtype, np.integer) or labels.min() < 0 or labels.max() >= logits.shape[1]:
+        raise ValueError(
+            f"need logits (N, C) and labels (N,) with N > 0, got {logits.shape}, {labels.shape}"
+        )
+    if (
+        not np.issubdtype(labels.dtype, np.integer)
+        or labels.min() < 0
+        or labels.max() >= logits.shape[1]
+    ):
         raise ValueError(f"labels must be integer class indices in [0, {logits.shape[1]})")
     return logits, labels
 
@@ -153,7 +165,9 @@ def uece(logits: np.ndarray, labels: np.ndarray, temperature: float = 1.0, bins:
     return expected_calibration_error(*_confidences(logits, labels, temperature, "entropy"), bins)
 
 
-def negative_log_likelihood(logits: np.ndarray, labels: np.ndarray, temperature: float = 1.0) -> float:
+def negative_log_likelihood(
+    logits: np.ndarray, labels: np.ndarray, temperature: float = 1.0
+) -> float:
     """Mean NLL (nats) of the labels under softmax(logits / T); logits (N, C), labels (N,)."""
     logits, labels = _checked(logits, labels)
     _check_temperature(temperature)
@@ -167,7 +181,10 @@ def negative_log_likelihood(logits: np.ndarray, labels: np.ndarray, temperature:
 
 
 def fit_temperature(
-    logits: np.ndarray, labels: np.ndarray, bounds: tuple[float, float] = (0.05, 20.0), max_samples: int = 1_000_000
+    logits: np.ndarray,
+    labels: np.ndarray,
+    bounds: tuple[float, float] = (0.05, 20.0),
+    max_samples: int = 1_000_000,
 ) -> float:
     """Temperature T minimising the NLL of softmax(logits / T) (Guo et al. 2017).
 
@@ -199,22 +216,37 @@ def fit_temperature(
     return float(math.exp(result.x))
 
 
-def plot_reliability(bins_before: ReliabilityBins, bins_after: ReliabilityBins, title: str, path: str | Path) -> None:
+def plot_reliability(
+    bins_before: ReliabilityBins, bins_after: ReliabilityBins, title: str, path: str | Path
+) -> None:
     """Write a PNG reliability diagram: accuracy per confidence bin, before vs after calibration."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     figure = Figure(figsize=(8.0, 4.0))
     FigureCanvasAgg(figure)
-    for axes, bins, name in zip(figure.subplots(1, 2, sharey=True), (bins_before, bins_after), ("before", "after")):
+    for axes, bins, name in zip(
+        figure.subplots(1, 2, sharey=True), (bins_before, bins_after), ("before", "after")
+    ):
         centres = (bins.edges[:-1] + bins.edges[1:]) / 2
         width = np.diff(bins.edges)
         accuracy = np.nan_to_num(bins.accuracy)
-        axes.bar(centres, accuracy, width=width, edgecolor="black", color="tab:blue", label=f"ECE {bins.ece:.3f}")
+        axes.bar(
+            centres,
+            accuracy,
+            width=width,
+            edgecolor="black",
+            color="tab:blue",
+            label=f"ECE {bins.ece:.3f}",
+        )
         gap = np.nan_to_num(bins.confidence - bins.accuracy)
-        axes.bar(centres, gap, bottom=accuracy, width=width, color="tab:red", alpha=0.35, label="gap")
+        axes.bar(
+            centres, gap, bottom=accuracy, width=width, color="tab:red", alpha=0.35, label="gap"
+        )
         axes.plot([0, 1], [0, 1], "k--", linewidth=1)
-        axes.set(xlim=(0, 1), ylim=(0, 1), xlabel="confidence", title=f"{title}: {name} calibration")
+        axes.set(
+            xlim=(0, 1), ylim=(0, 1), xlabel="confidence", title=f"{title}: {name} calibration"
+        )
         axes.legend(loc="upper left")
     figure.axes[0].set_ylabel("accuracy")
     figure.tight_layout()
@@ -253,7 +285,11 @@ class Calibration:
             if not (_is_number(value) and 0.0 <= value <= 1.0):
                 raise ValueError(f"Calibration.{name} must be a number in [0, 1], got {value!r}")
             object.__setattr__(self, name, float(value))
-        if not (isinstance(self.pixels, (int, np.integer)) and not isinstance(self.pixels, bool) and self.pixels >= 0):
+        if not (
+            isinstance(self.pixels, (int, np.integer))
+            and not isinstance(self.pixels, bool)
+            and self.pixels >= 0
+        ):
             raise ValueError(f"Calibration.pixels must be an int >= 0, got {self.pixels!r}")
         object.__setattr__(self, "pixels", int(self.pixels))
 
@@ -273,7 +309,11 @@ class Calibration:
         """
         path = Path(path)
         # A shipped file is named <model>.calibration.json; its "model" field says so too.
-        model = path.name.removesuffix(".calibration.json") if path.name.endswith(".calibration.json") else "NAME"
+        model = (
+            path.name.removesuffix(".calibration.json")
+            if path.name.endswith(".calibration.json")
+            else "NAME"
+        )
         hint = f"regenerate it with `{REGENERATE.format(model=model)}`"
         if not path.is_file():
             raise FileNotFoundError(f"calibration file {path} not found; {hint}")
@@ -300,14 +340,18 @@ def per_class_iou(
     predicted = np.asarray(predicted).ravel().astype(np.int64)
     target = np.asarray(target).ravel().astype(np.int64)
     if predicted.shape != target.shape:
-        raise ValueError(f"predicted and target must have the same size, got {predicted.size}, {target.size}")
+        raise ValueError(
+            f"predicted and target must have the same size, got {predicted.size}, {target.size}"
+        )
     for name, values in (("predicted", predicted), ("target", target)):
         if values.size and (values.min() < 0 or values.max() >= num_classes):
             raise ValueError(f"{name} labels must lie in [0, {num_classes})")
     if ignore_index is not None:
         keep = target != ignore_index
         predicted, target = predicted[keep], target[keep]
-    matrix = np.bincount(target * num_classes + predicted, minlength=num_classes**2).reshape(num_classes, num_classes)
+    matrix = np.bincount(target * num_classes + predicted, minlength=num_classes**2).reshape(
+        num_classes, num_classes
+    )
     intersection = np.diag(matrix).astype(np.float64)
     union = matrix.sum(axis=0) + matrix.sum(axis=1) - intersection
     iou = np.full(num_classes, np.nan)
@@ -317,11 +361,15 @@ def per_class_iou(
     return iou
 
 
-def precision_recall(predicted: np.ndarray, target: np.ndarray, category: int) -> tuple[float, float]:
+def precision_recall(
+    predicted: np.ndarray, target: np.ndarray, category: int
+) -> tuple[float, float]:
     """Pixel precision and recall of one category (NaN where never predicted / never present)."""
     predicted, target = np.asarray(predicted), np.asarray(target)
     if predicted.shape != target.shape:
-        raise ValueError(f"predicted and target must have the same shape, got {predicted.shape}, {target.shape}")
+        raise ValueError(
+            f"predicted and target must have the same shape, got {predicted.shape}, {target.shape}"
+        )
     hit_predicted, hit_target = predicted == category, target == category
     true_positive = float(np.sum(hit_predicted & hit_target))
     predicted_count, target_count = float(hit_predicted.sum()), float(hit_target.sum())

@@ -68,7 +68,9 @@ class InstanceDetector:
     ) -> None:
         from objnav_env.perception.learned import WEIGHTS_DIR, LearnedSegmentation
 
-        self.segmentation = LearnedSegmentation(model, folder=folder or WEIGHTS_DIR, threads=threads)
+        self.segmentation = LearnedSegmentation(
+            model, folder=folder or WEIGHTS_DIR, threads=threads
+        )
         # The scores are part of the detector's output (a model-internal calibration),
         # so the detector reads its segmenter's temperature itself.
         self.temperature = self.segmentation.fitted_temperature() if calibrated else 1.0

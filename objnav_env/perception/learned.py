@@ -44,13 +44,19 @@ def load_model(name: str, folder: Path = WEIGHTS_DIR) -> tuple[torch.nn.Module, 
     """
     path = folder / f"{name}.pt"
     if not path.exists():
-        raise FileNotFoundError(f"{path}: weights of perception model {name!r} not found; {_regenerate_hint(name)}")
+        raise FileNotFoundError(
+            f"{path}: weights of perception model {name!r} not found; {_regenerate_hint(name)}"
+        )
     try:
         state = torch.load(path, map_location="cpu", weights_only=True)
-        model = ARCHITECTURES.build(state["architecture"], classes=len(state["classes"]), widths=tuple(state["widths"]))
+        model = ARCHITECTURES.build(
+            state["architecture"], classes=len(state["classes"]), widths=tuple(state["widths"])
+        )
         model.load_state_dict(state["state_dict"])
     except Exception as error:  # torch raises many types for corrupt files
-        raise ValueError(f"{path}: cannot load weights ({type(error).__name__}: {error}); {_regenerate_hint(name)}") from None
+        raise ValueError(
+            f"{path}: cannot load weights ({type(error).__name__}: {error}); {_regenerate_hint(name)}"
+        ) from None
     expected = MODELS.get(name)
     if expected is not None and state["architecture"] != expected:
         raise ValueError(
@@ -59,7 +65,9 @@ def load_model(name: str, folder: Path = WEIGHTS_DIR) -> tuple[torch.nn.Module, 
         )
     unknown = [c for c in state["classes"] if c not in CATEGORY_INDEX]
     if unknown:
-        raise ValueError(f"{path}: model classes {unknown} are not env categories; {_regenerate_hint(name)}")
+        raise ValueError(
+            f"{path}: model classes {unknown} are not env categories; {_regenerate_hint(name)}"
+        )
     return model.eval(), np.array([CATEGORY_INDEX[c] for c in state["classes"]], dtype=np.int64)
 
 
@@ -143,7 +151,10 @@ class LearnedSegmentation:
         rgb_t, depth_t = to_tensors(rgb, depth)
         channels_last = torch.channels_last
         with torch_threads(self.threads):
-            logits = self.model(rgb_t.contiguous(memory_format=channels_last), depth_t.contiguous(memory_format=channels_last))
+            logits = self.model(
+                rgb_t.contiguous(memory_format=channels_last),
+                depth_t.contiguous(memory_format=channels_last),
+            )
         return logits.numpy()
 
     def __call__(self, frame: Frame) -> PerceptionOutput:

@@ -27,7 +27,9 @@ DEPTH_SCALE = 5.0
 
 
 def conv_bn(cin: int, cout: int, stride: int = 1) -> nn.Sequential:
-    return nn.Sequential(nn.Conv2d(cin, cout, 3, stride, 1, bias=False), nn.BatchNorm2d(cout), nn.ReLU(inplace=True))
+    return nn.Sequential(
+        nn.Conv2d(cin, cout, 3, stride, 1, bias=False), nn.BatchNorm2d(cout), nn.ReLU(inplace=True)
+    )
 
 
 class Encoder(nn.Module):
@@ -99,7 +101,9 @@ class RGBDSegNet(nn.Module):
         assert depth is not None, "RGBDSegNet needs depth"
         x, d = rgb - 0.5, depth / DEPTH_SCALE
         features = []
-        for rgb_stage, depth_stage, fuse in zip(self.rgb_encoder.stages, self.depth_stages, self.fuse):
+        for rgb_stage, depth_stage, fuse in zip(
+            self.rgb_encoder.stages, self.depth_stages, self.fuse
+        ):
             d = depth_stage(d)
             x = rgb_stage(x) + fuse(d)
             features.append(x)
@@ -127,7 +131,11 @@ def fold_batch_norms(model: nn.Module) -> nn.Module:
 
     model.eval()
     for module in model.modules():
-        if isinstance(module, nn.Sequential) and len(module) == 3 and isinstance(module[1], nn.BatchNorm2d):
+        if (
+            isinstance(module, nn.Sequential)
+            and len(module) == 3
+            and isinstance(module[1], nn.BatchNorm2d)
+        ):
             module[0] = fuse_conv_bn_eval(module[0], module[1])
             module[1] = nn.Identity()
     return model
@@ -142,5 +150,3 @@ def to_tensors(rgb, depth) -> tuple[torch.Tensor, torch.Tensor]:
     rgb_t = torch.as_tensor(rgb).permute(0, 3, 1, 2).float().div_(255.0)
     depth_t = torch.as_tensor(depth).float().unsqueeze(1)
     return rgb_t, depth_t
-
-

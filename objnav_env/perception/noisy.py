@@ -25,7 +25,6 @@ from types import MappingProxyType
 import numpy as np
 from scipy import ndimage
 
-from objnav_env.core.validation import check_int, check_number
 from objnav_env.core.categories import (
     CATEGORIES,
     STRUCTURE_CATEGORIES,
@@ -34,6 +33,7 @@ from objnav_env.core.categories import (
     category_index,
 )
 from objnav_env.core.frame import Frame
+from objnav_env.core.validation import check_int, check_number
 from objnav_env.perception.base import PERCEPTION, PerceptionOutput
 
 #: Categories a segmenter mistakes each furniture category for (targets ↔ distractors).
@@ -130,7 +130,9 @@ class NoiseConfig:
         _check_range("error_hint", self.error_hint, 0.0, 0.99)
         radii = np.asarray(self.blob_radius_px, dtype=object).ravel()
         if radii.size != 2:
-            raise ValueError(f"NoiseConfig.blob_radius_px must be (min, max), got {self.blob_radius_px!r}")
+            raise ValueError(
+                f"NoiseConfig.blob_radius_px must be (min, max), got {self.blob_radius_px!r}"
+            )
         _check_range("blob_radius_px[0]", radii[0], 1e-6, 1e4)
         _check_range("blob_radius_px[1]", radii[1], float(radii[0]), 1e4)
         object.__setattr__(self, "blob_radius_px", (float(radii[0]), float(radii[1])))
@@ -146,10 +148,18 @@ class NoiseConfig:
     @classmethod
     def disabled(cls) -> NoiseConfig:
         """No corruption at all: labels equal ground truth (logits are scaled one-hots)."""
-        return cls(confusion=0.0, false_positive_blobs=0.0, miss_rate_far=0.0, boundary_px=0, logit_noise=0.0)
+        return cls(
+            confusion=0.0,
+            false_positive_blobs=0.0,
+            miss_rate_far=0.0,
+            boundary_px=0,
+            logit_noise=0.0,
+        )
 
 
-def _median_depth(inverse: np.ndarray, depth: np.ndarray, count: int, fallback: float) -> np.ndarray:
+def _median_depth(
+    inverse: np.ndarray, depth: np.ndarray, count: int, fallback: float
+) -> np.ndarray:
     """(count,) lower median of the valid (> 0) depth of each compact instance index, metres."""
     valid = depth > 0
     index, values = inverse[valid], depth[valid]
@@ -213,7 +223,9 @@ class NoisyPerception:
                 f"{semantic.shape}, {depth.shape}, {instance.shape}"
             )
         if semantic.size and int(semantic.max()) >= NUM_CLASSES:
-            raise ValueError(f"frame.semantic has category {int(semantic.max())}; known: 0..{NUM_CLASSES - 1}")
+            raise ValueError(
+                f"frame.semantic has category {int(semantic.max())}; known: 0..{NUM_CLASSES - 1}"
+            )
         semantic = semantic.astype(np.int64)
         labels = self._corrupt_instances(semantic, depth, instance, rng)
         labels = self._bleed_boundaries(labels, instance, rng)
@@ -227,7 +239,11 @@ class NoisyPerception:
 
     # ------------------------------------------------------------------ stages
     def _corrupt_instances(
-        self, semantic: np.ndarray, depth: np.ndarray, instance: np.ndarray, rng: np.random.Generator
+        self,
+        semantic: np.ndarray,
+        depth: np.ndarray,
+        instance: np.ndarray,
+        rng: np.random.Generator,
     ) -> np.ndarray:
         """Per-instance misses and confusions, decided by lookup tables over instances."""
         config = self.config
@@ -237,7 +253,9 @@ class NoisyPerception:
         category = semantic.ravel()[first]
         draws = rng.random((count, 5))  # miss, confuse, which look-alike, whole or part, angle
         median = _median_depth(inverse, depth.ravel(), count, config.max_depth)
-        ramp = np.clip((median - config.miss_distance) / (config.max_depth - config.miss_distance), 0.0, 1.0)
+        ramp = np.clip(
+            (median - config.miss_distance) / (config.max_depth - config.miss_distance), 0.0, 1.0
+        )
         is_object = ids != 0
         missed = is_object & (draws[:, 0] < config.miss_rate_far * ramp)
         options = _LOOKALIKE_COUNTS[category]
@@ -251,7 +269,9 @@ class NoisyPerception:
             cu = np.bincount(inverse, weights=u, minlength=count) / sizes
             cv = np.bincount(inverse, weights=v, minlength=count) / sizes
             angle = 2.0 * np.pi * draws[:, 4]
-            side = (u - cu[inverse]) * np.cos(angle)[inverse] + (v - cv[inverse]) * np.sin(angle)[inverse] > 0
+            side = (u - cu[inverse]) * np.cos(angle)[inverse] + (v - cv[inverse]) * np.sin(angle)[
+                inverse
+            ] > 0
             pixels = confused[inverse] & ((draws[:, 3] < 0.5)[inverse] | side)
             labels[pixels] = alike[inverse[pixels]]
         pixels = missed[inverse]
@@ -265,16 +285,22 @@ class NoisyPerception:
         structure = np.isin(semantic, _CONTEXT)
         if not structure.any():
             return np.full_like(semantic, _FLOOR)
-        nearest = ndimage.distance_transform_edt(~structure, return_distances=False, return_indices=True)
+        nearest = ndimage.distance_transform_edt(
+            ~structure, return_distances=False, return_indices=True
+        )
         return semantic[nearest[0], nearest[1]]
 
-    def _bleed_boundaries(self, labels: np.ndarray, instance: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    def _bleed_boundaries(
+        self, labels: np.ndarray, instance: np.ndarray, rng: np.random.Generator
+    ) -> np.ndarray:
         """Pixels within ``boundary_px`` of an instance edge copy a random neighbour's label."""
         band = self.config.boundary_px
         if band == 0:
             return labels
         size = 2 * band + 1
-        edge = ndimage.maximum_filter(instance, size=size) != ndimage.minimum_filter(instance, size=size)
+        edge = ndimage.maximum_filter(instance, size=size) != ndimage.minimum_filter(
+            instance, size=size
+        )
         rows, cols = np.nonzero(edge)
         offsets = rng.integers(-band, band + 1, size=(2, len(rows)))
         source_rows = np.clip(rows + offsets[0], 0, labels.shape[0] - 1)
@@ -304,7 +330,9 @@ class NoisyPerception:
             disc = ((rr - row) ** 2 + (cc - col) ** 2 <= radius**2) & valid[r0:r1, c0:c1]
             labels[r0:r1, c0:c1][disc] = category
 
-    def _logits(self, labels: np.ndarray, semantic: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    def _logits(
+        self, labels: np.ndarray, semantic: np.ndarray, rng: np.random.Generator
+    ) -> np.ndarray:
         """(C, H, W) float32: noise, plus L = logit_scale + log(C - 1) at the label and
         ``error_hint * L`` at the true category where the label is wrong."""
         config = self.config

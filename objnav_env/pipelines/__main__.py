@@ -16,7 +16,9 @@ def commands() -> dict[str, str]:
         if path.stem.startswith("_"):
             continue
         tree = ast.parse(path.read_text())
-        defines_main = any(isinstance(node, ast.FunctionDef) and node.name == "main" for node in tree.body)
+        defines_main = any(
+            isinstance(node, ast.FunctionDef) and node.name == "main" for node in tree.body
+        )
         if defines_main:
             found[path.stem] = (ast.get_docstring(tree) or "").strip().splitlines()[0]
     return found

@@ -27,7 +27,8 @@ def add_update_shipped(parser: argparse.ArgumentParser, shipped: str) -> None:
         shipped: what the flag replaces, for the help text (e.g. "tuned/<perception>.json").
     """
     parser.add_argument(
-        UPDATE_SHIPPED, action="store_true",
+        UPDATE_SHIPPED,
+        action="store_true",
         help=f"replace the shipped {shipped} (default: write to --out or its default)",
     )
 

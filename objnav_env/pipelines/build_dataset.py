@@ -101,7 +101,9 @@ def scene_episodes(
             )
             if len(points):
                 centre = (obj.position[0], obj.position[1], obj.position[2] + obj.size[2] / 2)
-                found.append(Goal(obj.instance_id, category, centre, tuple(map(tuple, np.round(points, 2)))))
+                found.append(
+                    Goal(obj.instance_id, category, centre, tuple(map(tuple, np.round(points, 2))))
+                )
         if found:
             goals[category] = tuple(found)
     simulator.close()
@@ -110,7 +112,12 @@ def scene_episodes(
     fields = {c: goal_distance_field(grid, g) for c, g in goals.items()}
     start_cells = np.argwhere(grid.navigable)
     attempts = 0
-    while len(episodes) < episode_count and goals and len(start_cells) and attempts < 200 * max(episode_count, 1):
+    while (
+        len(episodes) < episode_count
+        and goals
+        and len(start_cells)
+        and attempts < 200 * max(episode_count, 1)
+    ):
         attempts += 1
         category = str(rng.choice(sorted(goals)))
         row, col = start_cells[rng.integers(len(start_cells))]
@@ -119,7 +126,8 @@ def scene_episodes(
             continue
         xy = grid.cell_to_world(np.array([row, col]))
         if any(
-            distance_to_footprint(grid, assets.footprints[g.instance_id], xy) <= success_distance + 0.5
+            distance_to_footprint(grid, assets.footprints[g.instance_id], xy)
+            <= success_distance + 0.5
             for g in goals[category]
         ):
             continue
@@ -139,7 +147,9 @@ def scene_episodes(
     return goals, episodes
 
 
-def build_scene(args: tuple[str, int, int, int, str, BuildConfig]) -> tuple[str, dict[str, tuple[Goal, ...]], list[Episode], float]:
+def build_scene(
+    args: tuple[str, int, int, int, str, BuildConfig],
+) -> tuple[str, dict[str, tuple[Goal, ...]], list[Episode], float]:
     """Generate one apartment, save it, and sample its goals and episodes (a pool task)."""
     split, index, seed, episode_count, out, config = args
     name = _scene_name(split, index)
@@ -151,7 +161,9 @@ def build_scene(args: tuple[str, int, int, int, str, BuildConfig]) -> tuple[str,
     return name, goals, episodes, generate_seconds
 
 
-def import_scenes(paths: list[Path], out: Path, split: str, episodes_per_scene: int, config: BuildConfig) -> EpisodeSet:
+def import_scenes(
+    paths: list[Path], out: Path, split: str, episodes_per_scene: int, config: BuildConfig
+) -> EpisodeSet:
     """Turn the user's own scenes (any file :func:`~objnav_env.scene.io.scenes.load_scene` reads)
     into a dataset split at ``out/<split>`` that the env can use (``dataset_dir=out``)."""
     folder = split_dir(split, out)
@@ -163,14 +175,18 @@ def import_scenes(paths: list[Path], out: Path, split: str, episodes_per_scene: 
         scene = load_scene(folder / f"{scene.name}.json")
         goals[scene.name], scene_list = scene_episodes(scene, episodes_per_scene, index, config)
         if not scene_list:
-            raise SceneError("no target category of this scene is reachable: no episodes", path=path)
+            raise SceneError(
+                "no target category of this scene is reachable: no episodes", path=path
+            )
         episodes.extend(scene_list)
     episode_set = EpisodeSet(split, goals, tuple(episodes))
     save_episodes(episode_set, folder / "episodes.json")
     return episode_set
 
 
-def build_dataset(out: Path, config: BuildConfig, workers: int = 2, seed_base: dict[str, int] | None = None) -> dict:
+def build_dataset(
+    out: Path, config: BuildConfig, workers: int = 2, seed_base: dict[str, int] | None = None
+) -> dict:
     """Build every split into ``out``; returns a summary (also written to ``out/summary.json``).
 
     Args:
@@ -186,8 +202,13 @@ def build_dataset(out: Path, config: BuildConfig, workers: int = 2, seed_base: d
         if count == 0:
             continue
         (out / split).mkdir(parents=True, exist_ok=True)
-        per_scene = np.diff(np.linspace(0, config.episodes.get(split, 0), count + 1).round().astype(int))
-        tasks = [(split, i, seed_base[split] + i, int(per_scene[i]), str(out), config) for i in range(count)]
+        per_scene = np.diff(
+            np.linspace(0, config.episodes.get(split, 0), count + 1).round().astype(int)
+        )
+        tasks = [
+            (split, i, seed_base[split] + i, int(per_scene[i]), str(out), config)
+            for i in range(count)
+        ]
         goals, episodes, seconds = {}, [], []
         with multiprocessing.get_context("spawn").Pool(workers) as pool:
             for name, scene_goals, scene_episodes, generate_seconds in tqdm(
@@ -214,24 +235,51 @@ def main(argv: list[str] | None = None) -> None:
         "--out", type=Path, required=True, help="dataset folder (`scenes` is the shipped one)"
     )
     for split, scenes, episodes in (("train", 60, 1200), ("val", 15, 300), ("test", 15, 300)):
-        parser.add_argument(f"--{split}-scenes", type=int, default=scenes, help=f"apartments in {split} (default {scenes})")
-        parser.add_argument(f"--{split}-episodes", type=int, default=episodes, help=f"episodes in {split} (default {episodes})")
+        parser.add_argument(
+            f"--{split}-scenes",
+            type=int,
+            default=scenes,
+            help=f"apartments in {split} (default {scenes})",
+        )
+        parser.add_argument(
+            f"--{split}-episodes",
+            type=int,
+            default=episodes,
+            help=f"episodes in {split} (default {episodes})",
+        )
     parser.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     parser.add_argument(
-        "--import", dest="imports", nargs="+", type=Path, metavar="FILE",
+        "--import",
+        dest="imports",
+        nargs="+",
+        type=Path,
+        metavar="FILE",
         help="instead of generating, import these scene files (scene JSON, mesh manifest or glb) into --split",
     )
-    parser.add_argument("--split", default="val", choices=SPLITS, help="split to import into (with --import)")
-    parser.add_argument("--episodes-per-scene", type=int, default=20, help="episodes per imported scene (default 20)")
+    parser.add_argument(
+        "--split", default="val", choices=SPLITS, help="split to import into (with --import)"
+    )
+    parser.add_argument(
+        "--episodes-per-scene",
+        type=int,
+        default=20,
+        help="episodes per imported scene (default 20)",
+    )
     args = parser.parse_args(argv)
     config = BuildConfig(
         scenes={s: getattr(args, f"{s}_scenes") for s in SPLITS},
         episodes={s: getattr(args, f"{s}_episodes") for s in SPLITS},
     )
     if args.imports:
-        imported = import_scenes(args.imports, args.out, args.split, args.episodes_per_scene, config)
-        print(f"wrote {len(imported.episodes)} episodes of {len(imported.goals)} scenes to {args.out / args.split}")
-        print(f"use them with gymnasium.make('objnav_env:ObjNav-v0', split={args.split!r}, dataset_dir={str(args.out)!r})")
+        imported = import_scenes(
+            args.imports, args.out, args.split, args.episodes_per_scene, config
+        )
+        print(
+            f"wrote {len(imported.episodes)} episodes of {len(imported.goals)} scenes to {args.out / args.split}"
+        )
+        print(
+            f"use them with gymnasium.make('objnav_env:ObjNav-v0', split={args.split!r}, dataset_dir={str(args.out)!r})"
+        )
         return
     summary = build_dataset(args.out, config, args.workers)
     print(json.dumps(summary, indent=1))

@@ -88,7 +88,9 @@ def calibrate(
     """
     model = LearnedSegmentation(model_name, folder=weights)  # raw logits: the fit needs no record
     rng = np.random.default_rng(seed)
-    calib_logits, calib_labels, _ = sampled_logits(model, FrameSet.load(frames_dir / "calib.npz"), rng)
+    calib_logits, calib_labels, _ = sampled_logits(
+        model, FrameSet.load(frames_dir / "calib.npz"), rng
+    )
     temperature = fit_temperature(calib_logits, calib_labels)
     test = FrameSet.load(frames_dir / "test.npz")
     test_logits, test_labels, predictions = sampled_logits(model, test, rng)
@@ -104,10 +106,14 @@ def calibrate(
     (out or weights).mkdir(parents=True, exist_ok=True)
     calibration.to_json((out or weights) / f"{model_name}.calibration.json")
     valid = test.depth > 0
-    iou = per_class_iou(np.where(valid, predictions, 0), np.where(valid, test.semantic, 0), len(CATEGORIES))
+    iou = per_class_iou(
+        np.where(valid, predictions, 0), np.where(valid, test.semantic, 0), len(CATEGORIES)
+    )
     targets = {}
     for name in TARGET_CATEGORIES:
-        precision, recall = precision_recall(predictions[valid], test.semantic[valid], category_index(name))
+        precision, recall = precision_recall(
+            predictions[valid], test.semantic[valid], category_index(name)
+        )
         targets[name] = {"precision": _round(precision), "recall": _round(recall)}
     report = {
         "model": model_name,
@@ -134,7 +140,11 @@ DEPTH_BINS = (0.5, 2.0, 3.5, 5.0)
 
 
 def error_profile(
-    frames: FrameSet, predictions: np.ndarray, logits: np.ndarray, labels: np.ndarray, temperature: float
+    frames: FrameSet,
+    predictions: np.ndarray,
+    logits: np.ndarray,
+    labels: np.ndarray,
+    temperature: float,
 ) -> dict:
     """The kinds of errors the paper describes, measured on the test frames.
 
@@ -156,15 +166,23 @@ def error_profile(
     for low, high in zip(DEPTH_BINS[:-1], DEPTH_BINS[1:]):
         in_depth = (depth >= low) & (depth < high)
         in_bin = is_target & in_depth
-        recall[f"{low}-{high} m"] = _round(float((predictions[in_bin] == truth[in_bin]).mean()) if in_bin.any() else float("nan"))
+        recall[f"{low}-{high} m"] = _round(
+            float((predictions[in_bin] == truth[in_bin]).mean()) if in_bin.any() else float("nan")
+        )
         claimed = predicted_target & in_depth
-        precision[f"{low}-{high} m"] = _round(float((predictions[claimed] == truth[claimed]).mean()) if claimed.any() else float("nan"))
+        precision[f"{low}-{high} m"] = _round(
+            float((predictions[claimed] == truth[claimed]).mean())
+            if claimed.any()
+            else float("nan")
+        )
     others = (~np.isin(truth, targets)) & (depth > 0)
     overconfident = {}
     for key, t in (("before", 1.0), ("after", temperature)):
         p = softmax(logits.astype(np.float64), t, axis=1)
         wrong = p.argmax(axis=1) != labels
-        overconfident[key] = _round(float((p.max(axis=1)[wrong] > 0.9).mean()) if wrong.any() else 0.0)
+        overconfident[key] = _round(
+            float((p.max(axis=1)[wrong] > 0.9).mean()) if wrong.any() else 0.0
+        )
     return {
         "target_recall_by_depth": recall,
         "target_precision_by_depth": precision,
@@ -173,7 +191,9 @@ def error_profile(
     }
 
 
-def _diagram(logits: np.ndarray, labels: np.ndarray, temperature: float, name: str, path: Path) -> None:
+def _diagram(
+    logits: np.ndarray, labels: np.ndarray, temperature: float, name: str, path: Path
+) -> None:
     bins = []
     for t in (1.0, temperature):
         p = softmax(logits.astype(np.float64), t, axis=1)
@@ -195,7 +215,9 @@ def write_model_card(
     summary_path = frames_dir / "summary.json"
     summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
     frames = summary.get("sets", {})
-    sets = ", ".join(f"{v['frames']} {k}" for k, v in frames.items()) or "see data/frames/summary.json"
+    sets = (
+        ", ".join(f"{v['frames']} {k}" for k, v in frames.items()) or "see data/frames/summary.json"
+    )
     shift = summary.get("shift", {"strength": 0.0, "seed": 0})
     if shift["strength"] > 0:
         origin = (
@@ -231,7 +253,10 @@ def write_model_card(
         "",
         "| class | IoU |",
         "|---|---|",
-        *(f"| {c} | {'' if v is None else f'{v:.3f}'} |" for c, v in report["per_class_iou"].items()),
+        *(
+            f"| {c} | {'' if v is None else f'{v:.3f}'} |"
+            for c, v in report["per_class_iou"].items()
+        ),
         "",
         "| target | precision | recall |",
         "|---|---|---|",
@@ -258,31 +283,53 @@ def format_report(report: dict) -> str:
         f"{100 * report['uece_before']:6.1f}→{100 * report['uece_after']:5.1f}% "
         f"{report['mean_iou'] or 0:6.3f} {report['pixels']:9d}"
     )
-    lines.append("per-class IoU: " + ", ".join(f"{c} {v:.2f}" for c, v in report["per_class_iou"].items() if v is not None))
-    lines.append("target recall by depth: " + ", ".join(f"{k} {v}" for k, v in report["target_recall_by_depth"].items()))
-    lines.append("target precision by depth: " + ", ".join(f"{k} {v}" for k, v in report["target_precision_by_depth"].items()))
+    lines.append(
+        "per-class IoU: "
+        + ", ".join(f"{c} {v:.2f}" for c, v in report["per_class_iou"].items() if v is not None)
+    )
+    lines.append(
+        "target recall by depth: "
+        + ", ".join(f"{k} {v}" for k, v in report["target_recall_by_depth"].items())
+    )
+    lines.append(
+        "target precision by depth: "
+        + ", ".join(f"{k} {v}" for k, v in report["target_precision_by_depth"].items())
+    )
     lines.append(
         f"non-target pixels predicted as a target: {report['false_target_pixels']}; wrong pixels with p > 0.9: "
         f"{report['overconfident_errors']['before']} before, {report['overconfident_errors']['after']} after scaling"
     )
     lines.append(
         "targets (precision/recall): "
-        + ", ".join(f"{c} {v['precision'] or 0:.2f}/{v['recall'] or 0:.2f}" for c, v in report["targets"].items())
+        + ", ".join(
+            f"{c} {v['precision'] or 0:.2f}/{v['recall'] or 0:.2f}"
+            for c, v in report["targets"].items()
+        )
     )
     return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description="Fit a perception model's temperature and report calibration.")
+    parser = argparse.ArgumentParser(
+        description="Fit a perception model's temperature and report calibration."
+    )
     parser.add_argument("--model", required=True, help="shipped model name, e.g. seg_rgbd")
     parser.add_argument("--frames", type=Path, default=Path("data/frames"))
-    parser.add_argument("--report", type=Path, default=None, help="report JSON (default results/calibration_<model>.json)")
     parser.add_argument(
-        "--weights", type=Path, default=WEIGHTS_DIR,
+        "--report",
+        type=Path,
+        default=None,
+        help="report JSON (default results/calibration_<model>.json)",
+    )
+    parser.add_argument(
+        "--weights",
+        type=Path,
+        default=WEIGHTS_DIR,
         help="folder of the weights (default: the shipped one)",
     )
     parser.add_argument(
-        "--out", type=Path,
+        "--out",
+        type=Path,
         help="folder of <model>.calibration.json and the model card <model>.md "
         "(default: the report's folder)",
     )

@@ -25,9 +25,16 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--free", action="store_true", help="overlay the walkable grid")
     args = parser.parse_args(argv)
     scene = generate_apartment(args.seed)
-    cv2.imwrite(args.out, draw_topdown(scene, args.px_per_m, show_free=args.free, robot_radius=GeneratorConfig().robot_radius))
+    cv2.imwrite(
+        args.out,
+        draw_topdown(
+            scene, args.px_per_m, show_free=args.free, robot_radius=GeneratorConfig().robot_radius
+        ),
+    )
     n_rooms, n_obj = len(scene.rooms), sum(o.category != "door_frame" for o in scene.objects)
-    print(f"{scene.name}: {scene.area:.1f} m^2, {n_rooms} rooms, {len(scene.doorways)} doorways, {n_obj} furniture -> {args.out}")
+    print(
+        f"{scene.name}: {scene.area:.1f} m^2, {n_rooms} rooms, {len(scene.doorways)} doorways, {n_obj} furniture -> {args.out}"
+    )
 
 
 if __name__ == "__main__":

@@ -37,7 +37,13 @@ SYSTEMATIC_VIEWS = 3
 MIN_CELLS = 3
 
 
-def false_target_views(perception: str, episodes: int, split: str = "val", min_cells: int = MIN_CELLS, progress: bool = True) -> list[Counter]:
+def false_target_views(
+    perception: str,
+    episodes: int,
+    split: str = "val",
+    min_cells: int = MIN_CELLS,
+    progress: bool = True,
+) -> list[Counter]:
     """Per episode: instance id → frames in which the model labelled at least ``min_cells``
     of its map cells as the target (goal instances and unlabelled structure excluded)."""
     env = shared_env(split=split, perception=perception)
@@ -74,8 +80,12 @@ def systematic_share(per_episode: list[Counter], views: int = SYSTEMATIC_VIEWS) 
         "false_target_frames": frames,
         "false_target_instances": instances,
         "systematic_frame_share": round(systematic_frames / frames, 4) if frames else None,
-        "systematic_instance_share": round(systematic_instances / instances, 4) if instances else None,
-        "one_frame_instance_share": round(sum(1 for c in per_episode for n in c.values() if n == 1) / instances, 4)
+        "systematic_instance_share": round(systematic_instances / instances, 4)
+        if instances
+        else None,
+        "one_frame_instance_share": round(
+            sum(1 for c in per_episode for n in c.values() if n == 1) / instances, 4
+        )
         if instances
         else None,
         "views_threshold": views,
@@ -85,15 +95,30 @@ def systematic_share(per_episode: list[Counter], views: int = SYSTEMATIC_VIEWS) 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--perception", required=True, help="perception model name")
-    parser.add_argument("--episodes", type=int, default=60, help="first N val episodes (default 60)")
-    parser.add_argument("--views", type=int, default=SYSTEMATIC_VIEWS, help="frames that make an error systematic (default 3)")
+    parser.add_argument(
+        "--episodes", type=int, default=60, help="first N val episodes (default 60)"
+    )
+    parser.add_argument(
+        "--views",
+        type=int,
+        default=SYSTEMATIC_VIEWS,
+        help="frames that make an error systematic (default 3)",
+    )
     parser.add_argument("--out", type=Path, help="write the report JSON here")
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     if args.episodes < 1 or args.views < 1:
         parser.error("--episodes and --views must be >= 1")
-    report = {"perception": args.perception, **systematic_share(false_target_views(args.perception, args.episodes, progress=not args.no_progress), args.views)}
-    report["command"] = "python -m objnav_env.pipelines.error_analysis " + " ".join(sys.argv[1:] if argv is None else argv)
+    report = {
+        "perception": args.perception,
+        **systematic_share(
+            false_target_views(args.perception, args.episodes, progress=not args.no_progress),
+            args.views,
+        ),
+    }
+    report["command"] = "python -m objnav_env.pipelines.error_analysis " + " ".join(
+        sys.argv[1:] if argv is None else argv
+    )
     print(json.dumps(report, indent=1))
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)

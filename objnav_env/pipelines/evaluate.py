@@ -25,9 +25,8 @@ import shlex
 import sys
 from pathlib import Path
 
-from objnav_env.agents import POLICIES
-
 import objnav_env
+from objnav_env.agents import POLICIES
 from objnav_env.evaluation import (
     PAPER_COLUMNS,
     EvaluationRequest,
@@ -54,15 +53,21 @@ def parse_methods(text: str, provides_probabilities: bool) -> list[MethodSpec]:
     specs = [MethodSpec.parse(key.strip()) for key in text.split(",") if key.strip()]
     refused = [s.key for s in specs if s not in supported_specs(specs, provides_probabilities)]
     if refused:
-        raise SystemExit(f"methods {refused} need class probabilities, which this perception model does not provide")
+        raise SystemExit(
+            f"methods {refused} need class probabilities, which this perception model does not provide"
+        )
     return specs
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The command line of ``evaluate.py``."""
     parser = argparse.ArgumentParser(description="Evaluate a policy on ObjNav episodes.")
-    parser.add_argument("--env-id", default="ObjNav-v0", choices=objnav_env.ENV_IDS, help="registered env ID")
-    parser.add_argument("--policy", default="shortest_path", help=f"one of {', '.join(POLICIES.names())}")
+    parser.add_argument(
+        "--env-id", default="ObjNav-v0", choices=objnav_env.ENV_IDS, help="registered env ID"
+    )
+    parser.add_argument(
+        "--policy", default="shortest_path", help=f"one of {', '.join(POLICIES.names())}"
+    )
     parser.add_argument(
         "--tuning",
         choices=TUNINGS,
@@ -75,13 +80,23 @@ def build_parser() -> argparse.ArgumentParser:
         help="--policy ppo / ppo_found: shipped checkpoint name or .zip path (default ppo_gt); --policy frontier_found: found model name or .json",
     )
     parser.add_argument("--perception", default="gt", help="perception model name (default gt)")
-    parser.add_argument("--aggregator", default="ground_truth", help="one method (default ground_truth)")
-    parser.add_argument("--aggregators", help="several methods: 'all' or comma-separated keys (the paper's tables)")
+    parser.add_argument(
+        "--aggregator", default="ground_truth", help="one method (default ground_truth)"
+    )
+    parser.add_argument(
+        "--aggregators", help="several methods: 'all' or comma-separated keys (the paper's tables)"
+    )
     parser.add_argument("--split", default="val", choices=("train", "val", "test"))
     parser.add_argument("--episodes", type=int, default=50, help="first N episodes of the split")
-    parser.add_argument("--found-radius", type=float, help="found radius, metres (default 0.9; the paper defines 1.0)")
+    parser.add_argument(
+        "--found-radius",
+        type=float,
+        help="found radius, metres (default 0.9; the paper defines 1.0)",
+    )
     parser.add_argument("--max-steps", type=int, help="episode step limit (default 1000)")
-    parser.add_argument("--separate", action="store_true", help="one rollout per method even for the expert")
+    parser.add_argument(
+        "--separate", action="store_true", help="one rollout per method even for the expert"
+    )
     parser.add_argument(
         "--sp-until-found",
         action="store_true",
@@ -89,7 +104,9 @@ def build_parser() -> argparse.ArgumentParser:
         "the released protocol (the episode ends at arrival at the view point); a documented deviation",
     )
     parser.add_argument(
-        "--renderer", default="auto", choices=RENDERER_NAMES,
+        "--renderer",
+        default="auto",
+        choices=RENDERER_NAMES,
         help="auto (default: gl where an OpenGL context can be made, else tiny), gl, tiny (TinyRenderer, the "
         "reference; what results written before renderers were recorded used) or egl; the results record it",
     )
@@ -102,25 +119,45 @@ def build_parser() -> argparse.ArgumentParser:
         help="continue the same evaluation: bare, from --out and its episode log (a killed run loses only the "
         "episode it was in); with JSON, extend that earlier --out to --episodes. Only missing episodes run",
     )
-    parser.add_argument("--figures", type=Path, metavar="DIR", help="write the perception-gap chart and map pictures here")
-    parser.add_argument("--figure-episodes", type=int, default=3, help="episodes to draw maps of (default 3)")
-    parser.add_argument("--video", type=Path, metavar="DIR", help="single method: mp4 videos of the first episodes")
-    parser.add_argument("--video-episodes", type=int, default=3, help="how many episodes to film (default 3)")
+    parser.add_argument(
+        "--figures",
+        type=Path,
+        metavar="DIR",
+        help="write the perception-gap chart and map pictures here",
+    )
+    parser.add_argument(
+        "--figure-episodes", type=int, default=3, help="episodes to draw maps of (default 3)"
+    )
+    parser.add_argument(
+        "--video", type=Path, metavar="DIR", help="single method: mp4 videos of the first episodes"
+    )
+    parser.add_argument(
+        "--video-episodes", type=int, default=3, help="how many episodes to film (default 3)"
+    )
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     parser.add_argument(
-        "--ray", nargs="?", const="", metavar="ADDRESS",
+        "--ray",
+        nargs="?",
+        const="",
+        metavar="ADDRESS",
         help="run episode batches as Ray tasks: on a new local Ray without ADDRESS, else on the cluster "
         "at ADDRESS (e.g. auto, or ray://HEAD:10001); the results equal a local run's",
     )
-    parser.add_argument("--batch-size", type=int, help="episodes per task (default: 10 with --ray, else all)")
+    parser.add_argument(
+        "--batch-size", type=int, help="episodes per task (default: 10 with --ray, else all)"
+    )
     return parser
 
 
-def request_from_args(parser: argparse.ArgumentParser, args: argparse.Namespace) -> EvaluationRequest:
+def request_from_args(
+    parser: argparse.ArgumentParser, args: argparse.Namespace
+) -> EvaluationRequest:
     """The :class:`~objnav_env.evaluation.jobs.EvaluationRequest` the flags ask for (errors
     go through ``parser``, naming what is allowed)."""
     if args.ray is not None and (args.figures or args.video):
-        parser.error("--figures and --video read the env after each episode: run them without --ray")
+        parser.error(
+            "--figures and --video read the env after each episode: run them without --ray"
+        )
     if args.video and args.aggregators:
         parser.error("--video films one method: use --aggregator, not --aggregators")
     try:  # fail fast on unknown names, with the known ones
@@ -129,9 +166,19 @@ def request_from_args(parser: argparse.ArgumentParser, args: argparse.Namespace)
     except ValueError as error:
         parser.error(str(error))
     if args.checkpoint and not policy_type.checkpoint_kind:
-        takers = [f"{name} ({POLICIES.get(name).checkpoint_kind})" for name in POLICIES.names() if POLICIES.get(name).checkpoint_kind]
-        parser.error(f"--policy {args.policy} takes no --checkpoint; policies that do: {', '.join(takers)}")
-    task = {k: v for k, v in (("found_radius", args.found_radius), ("max_steps", args.max_steps)) if v is not None}
+        takers = [
+            f"{name} ({POLICIES.get(name).checkpoint_kind})"
+            for name in POLICIES.names()
+            if POLICIES.get(name).checkpoint_kind
+        ]
+        parser.error(
+            f"--policy {args.policy} takes no --checkpoint; policies that do: {', '.join(takers)}"
+        )
+    task = {
+        k: v
+        for k, v in (("found_radius", args.found_radius), ("max_steps", args.max_steps))
+        if v is not None
+    }
     options: dict = {"task": task} if task else {}
     # Resolved here, so that every worker (and a --resume) draws with the same renderer.
     options["renderer"] = resolve_renderer(args.renderer)
@@ -143,7 +190,13 @@ def request_from_args(parser: argparse.ArgumentParser, args: argparse.Namespace)
         else:
             specs = [MethodSpec.parse(args.aggregator)]
         return EvaluationRequest(
-            args.env_id, args.policy, args.perception, tuple(specs), args.split, args.episodes, options,
+            args.env_id,
+            args.policy,
+            args.perception,
+            tuple(specs),
+            args.split,
+            args.episodes,
+            options,
             shared=False if args.separate else None,
             policy_kwargs={"checkpoint": args.checkpoint} if args.checkpoint else {},
             batch_size=args.batch_size or (10 if args.ray is not None else None),
@@ -162,17 +215,38 @@ def main(argv: list[str] | None = None) -> None:
         from objnav_env.evaluation.distributed import ray_runner
 
         runner = ray_runner(args.ray or None, progress=not args.no_progress)
-    hook = _map_figures(args.figures, args.figure_episodes, args.perception) if args.figures else None
-    settings = {"env_id": request.env_id, "split": request.split, "env_options": request.env_options,
-                "policy_kwargs": request.policy_kwargs}
-    header = {"settings": settings, "policy": args.policy, "perception": args.perception, "tuning": args.tuning,
-              "methods": [spec.key for spec in request.specs]}
-    previous = _previous_records(parser, args, settings, header) if args.resume is not None else None
-    log = EpisodeLog(log_path(args.out), header, append=args.resume is not None) if args.out else None
+    hook = (
+        _map_figures(args.figures, args.figure_episodes, args.perception) if args.figures else None
+    )
+    settings = {
+        "env_id": request.env_id,
+        "split": request.split,
+        "env_options": request.env_options,
+        "policy_kwargs": request.policy_kwargs,
+    }
+    header = {
+        "settings": settings,
+        "policy": args.policy,
+        "perception": args.perception,
+        "tuning": args.tuning,
+        "methods": [spec.key for spec in request.specs],
+    }
+    previous = (
+        _previous_records(parser, args, settings, header) if args.resume is not None else None
+    )
+    log = (
+        EpisodeLog(log_path(args.out), header, append=args.resume is not None) if args.out else None
+    )
     try:
         rows, records = evaluate_methods(
-            request, progress=not args.no_progress, on_episode_end=hook, runner=runner, video_dir=args.video,
-            video_episodes=args.video_episodes, previous=previous, on_records=log,
+            request,
+            progress=not args.no_progress,
+            on_episode_end=hook,
+            runner=runner,
+            video_dir=args.video,
+            video_episodes=args.video_episodes,
+            previous=previous,
+            on_records=log,
         )
     except ValueError as error:
         parser.error(str(error))
@@ -181,8 +255,15 @@ def main(argv: list[str] | None = None) -> None:
             log.close()
     print(format_table(rows, PAPER_COLUMNS))
     if args.out:
-        keyed = {f"{args.policy}/{r['perception']}/{r['method']}": records[r["method"]] for r in rows}
-        command = " ".join(["python evaluate.py", *(shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv))])
+        keyed = {
+            f"{args.policy}/{r['perception']}/{r['method']}": records[r["method"]] for r in rows
+        }
+        command = " ".join(
+            [
+                "python evaluate.py",
+                *(shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv)),
+            ]
+        )
         csv_path = write_results(args.out, rows, keyed, settings, command)
         print(f"wrote {args.out} and {csv_path}")
     if args.figures and args.aggregators and any(r["perception"] != "gt" for r in rows):
@@ -192,7 +273,9 @@ def main(argv: list[str] | None = None) -> None:
         print(f"wrote figures to {args.figures}")
 
 
-def _previous_records(parser: argparse.ArgumentParser, args: argparse.Namespace, settings: dict, header: dict) -> dict:
+def _previous_records(
+    parser: argparse.ArgumentParser, args: argparse.Namespace, settings: dict, header: dict
+) -> dict:
     """The episodes ``--resume`` keeps, ``{method key: {episode index: record}}``: a results
     JSON's (``--resume JSON``, else ``--out`` if it exists) and those of ``--out``'s episode
     log; refused where they are not this evaluation's."""
@@ -205,7 +288,10 @@ def _previous_records(parser: argparse.ArgumentParser, args: argparse.Namespace,
         parser.error(f"--resume: no results file {results}")
     done: dict = {}
     if results.is_file():
-        done = {key: dict(enumerate(value)) for key, value in _finished_records(parser, results, args, settings).items()}
+        done = {
+            key: dict(enumerate(value))
+            for key, value in _finished_records(parser, results, args, settings).items()
+        }
     if args.out:
         path = log_path(args.out)
         try:
@@ -216,22 +302,30 @@ def _previous_records(parser: argparse.ArgumentParser, args: argparse.Namespace,
         for key, records in logged.items():
             done.setdefault(key, {}).update(records)
     if not args.resume and not done:
-        parser.error(f"--resume: neither {args.out} nor its episode log {log_path(args.out)} exists")
+        parser.error(
+            f"--resume: neither {args.out} nor its episode log {log_path(args.out)} exists"
+        )
     return done
 
 
-def _finished_records(parser: argparse.ArgumentParser, path: Path, args: argparse.Namespace, settings: dict) -> dict:
+def _finished_records(
+    parser: argparse.ArgumentParser, path: Path, args: argparse.Namespace, settings: dict
+) -> dict:
     """A finished results JSON's records, refused where its rows or settings are not this evaluation's."""
     records, rows, earlier = read_records(path)
     for row in rows:
         kwargs = {"checkpoint": args.checkpoint} if args.checkpoint else {}
-        checkpoint = checkpoint_label(args.policy, kwargs, row.get("perception", ""), row.get("method", ""), args.tuning)
+        checkpoint = checkpoint_label(
+            args.policy, kwargs, row.get("perception", ""), row.get("method", ""), args.tuning
+        )
         mine = {"policy": args.policy, "tuning": args.tuning, "checkpoint": checkpoint}
         theirs = {key: row.get(key, "") for key in mine}
         if theirs != mine:
             parser.error(f"--resume {path} is another evaluation: {theirs} (this one: {mine})")
     if earlier is None:
-        print(f"note: {path} records no settings (written before they were); give the same --max-steps and --found-radius as its run")
+        print(
+            f"note: {path} records no settings (written before they were); give the same --max-steps and --found-radius as its run"
+        )
         return records
     # Results written before the renderer was recorded were drawn by TinyRenderer.
     earlier.setdefault("env_options", {}).setdefault("renderer", "tiny")
@@ -245,7 +339,15 @@ def _map_figures(folder: Path, episodes: int, perception: str):
     best uncertainty-aware method's map (weighted averaging if run) and its uncertainty."""
     from objnav_env.evaluation.plots import plot_map_triptych
 
-    preference = ("weighted_averaging", "averaging", "log_odds", "latest_filtered", "latest", "hits_views", "skill_fusion")
+    preference = (
+        "weighted_averaging",
+        "averaging",
+        "log_odds",
+        "latest_filtered",
+        "latest",
+        "hits_views",
+        "skill_fusion",
+    )
 
     def hook(index: int, rows, env) -> None:
         if index >= episodes:

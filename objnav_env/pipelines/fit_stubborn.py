@@ -56,7 +56,9 @@ def collect(
     collector = MethodMap("features", AGGREGATORS.build("stubborn"), "uncalibrated")
     truth = MethodMap("ground_truth", AGGREGATORS.build("ground_truth"), "ground_truth")
     base.attach_methods([collector, truth])
-    samples: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {name: [] for name in TARGET_CATEGORIES}
+    samples: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {
+        name: [] for name in TARGET_CATEGORIES
+    }
     radius = base.config.task.found_radius
     indices = spread(episodes, len(base.episodes.episodes))
     for index in tqdm(indices, desc=f"stubborn features ({perception})", disable=not progress):
@@ -80,7 +82,9 @@ def collect(
             r, c = np.nonzero(candidates)
             flat = (r + rows.start) * base.map_grid.shape[1] + (c + cols.start)
             inside = collector.detections.inside_boxes(flat)
-            samples[base.task.episode.target].append((collector.aggregator.features[flat].copy(), inside.copy()))
+            samples[base.task.episode.target].append(
+                (collector.aggregator.features[flat].copy(), inside.copy())
+            )
     env.close()
     return {
         name: (np.concatenate([f for f, _ in parts]), np.concatenate([y for _, y in parts]))
@@ -91,15 +95,21 @@ def collect(
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--perception", required=True, help="perception model (needs probabilities)")
-    parser.add_argument("--episodes", type=int, default=64, help="training episodes to collect on (default 64)")
     parser.add_argument(
-        "--out", type=Path,
+        "--perception", required=True, help="perception model (needs probabilities)"
+    )
+    parser.add_argument(
+        "--episodes", type=int, default=64, help="training episodes to collect on (default 64)"
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
         help=f"output file (default {RESULTS_DIR}/tuned/stubborn_<perception>.json)",
     )
     add_update_shipped(parser, "tuned/stubborn_<perception>.json")
     parser.add_argument(
-        "--until-found", action="store_true",
+        "--until-found",
+        action="store_true",
         help="collect until 24 steps after ground truth's found decision (the old protocol) instead of until arrival",
     )
     parser.add_argument("--no-progress", action="store_true")
@@ -118,14 +128,18 @@ def main(argv: list[str] | None = None) -> None:
             models[name] = GaussianNaiveBayes.fit(features, real).to_dict()
     missing = sorted(set(TARGET_CATEGORIES) - set(models))
     if missing:
-        print(f"warning: no classifier for {missing} (not enough samples of both kinds)", file=sys.stderr)
+        print(
+            f"warning: no classifier for {missing} (not enough samples of both kinds)",
+            file=sys.stderr,
+        )
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(
         json.dumps(
             {
                 "perception": args.perception,
                 "features": list(FEATURES),
-                "command": "python -m objnav_env.pipelines.fit_stubborn " + " ".join(argv if argv is not None else sys.argv[1:]),
+                "command": "python -m objnav_env.pipelines.fit_stubborn "
+                + " ".join(argv if argv is not None else sys.argv[1:]),
                 "episodes": args.episodes,
                 "protocol": protocol,
                 "samples": counts,
@@ -135,7 +149,10 @@ def main(argv: list[str] | None = None) -> None:
             indent=1,
         )
     )
-    print(f"wrote {out}: " + ", ".join(f"{k} {v['real']}/{v['samples']} real" for k, v in counts.items()))
+    print(
+        f"wrote {out}: "
+        + ", ".join(f"{k} {v['real']}/{v['samples']} real" for k, v in counts.items())
+    )
 
 
 if __name__ == "__main__":

@@ -34,15 +34,24 @@ def main(argv: list[str] | None = None) -> int:
         ".glb meshes",
     )
     export.add_argument("--split", choices=SPLITS, required=True, help="split to export")
-    export.add_argument("--dataset-dir", type=Path, default=None, help="dataset folder (default: the shipped scenes/)")
+    export.add_argument(
+        "--dataset-dir",
+        type=Path,
+        default=None,
+        help="dataset folder (default: the shipped scenes/)",
+    )
     export.add_argument("--out", type=Path, required=True, help="output dataset root")
     export.add_argument(
-        "--scenes-dir", type=Path, default=None,
+        "--scenes-dir",
+        type=Path,
+        default=None,
         help="where the scene meshes go, the folder scene_id is relative to "
         "(default: <out>/scene_datasets)",
     )
     export.add_argument("--no-meshes", action="store_true", help="write the episode files only")
-    load = commands.add_parser("import", help="write <out>/<split>/episodes.json from a Habitat split file")
+    load = commands.add_parser(
+        "import", help="write <out>/<split>/episodes.json from a Habitat split file"
+    )
     load.add_argument("file", type=Path, help="the split file, e.g. data/objectnav/val/val.json.gz")
     load.add_argument("--out", type=Path, required=True, help="output dataset root")
     load.add_argument("--split", default=None, help="split name (default: from the file name)")
@@ -51,12 +60,17 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "export":
             episodes = load_split(args.split, str(args.dataset_dir) if args.dataset_dir else None)
             paths = export_habitat(
-                episodes, args.out, dataset_dir=args.dataset_dir, scenes_dir=args.scenes_dir,
+                episodes,
+                args.out,
+                dataset_dir=args.dataset_dir,
+                scenes_dir=args.scenes_dir,
                 meshes=not args.no_meshes,
             )
             for path in paths:
                 print(f"wrote {path}")
-            print(f"{len(episodes.episodes)} episodes of {len(episodes.goals)} scenes (split {episodes.split})")
+            print(
+                f"{len(episodes.episodes)} episodes of {len(episodes.goals)} scenes (split {episodes.split})"
+            )
             if not args.no_meshes:
                 scenes_dir = args.scenes_dir or args.out / SCENES_DIR
                 print(f"scene_id is relative to {scenes_dir} (Habitat's dataset.scenes_dir)")
@@ -66,7 +80,9 @@ def main(argv: list[str] | None = None) -> int:
             folder.mkdir(parents=True, exist_ok=True)
             target = folder / "episodes.json"
             save_episodes(episodes, target)
-            print(f"wrote {target}: {len(episodes.episodes)} episodes of {len(episodes.goals)} scenes")
+            print(
+                f"wrote {target}: {len(episodes.episodes)} episodes of {len(episodes.goals)} scenes"
+            )
             print(
                 f"scene files were not copied: the env needs <scene>.json in {folder} for each of "
                 f"{', '.join(episodes.scenes)}"

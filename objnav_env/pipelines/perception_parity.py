@@ -37,7 +37,9 @@ def model_quality(name: str, frames: FrameSet, seed: int = 0) -> dict[str, float
     model = LearnedSegmentation(name)
     logits, labels, predictions = sampled_logits(model, frames, np.random.default_rng(seed))
     valid = frames.depth > 0
-    iou = per_class_iou(np.where(valid, predictions, 0), np.where(valid, frames.semantic, 0), len(CATEGORIES))
+    iou = per_class_iou(
+        np.where(valid, predictions, 0), np.where(valid, frames.semantic, 0), len(CATEGORIES)
+    )
     temperature = model.fitted_temperature()
     return {
         "mIoU": 100 * float(np.nanmean(iou[1:])),
@@ -48,7 +50,10 @@ def model_quality(name: str, frames: FrameSet, seed: int = 0) -> dict[str, float
 
 def compare(models: list[str], episodes: int, random_frames: int, seed: int) -> dict:
     """Render the test frames with both renderers and measure every model on each."""
-    sets = {r: render_set("val", None, episodes, random_frames, seed, (160, 120), renderer=r) for r in RENDERERS}
+    sets = {
+        r: render_set("val", None, episodes, random_frames, seed, (160, 120), renderer=r)
+        for r in RENDERERS
+    }
     reference, other = RENDERERS
     same_ids = float((sets[reference].semantic == sets[other].semantic).mean())
     rows = []
@@ -63,20 +68,33 @@ def compare(models: list[str], episodes: int, random_frames: int, seed: int) -> 
                 "within_tolerance": bool(all(abs(v) <= TOLERANCE for v in difference.values())),
             }
         )
-    return {"frames": len(sets[reference]), "semantic_pixels_equal": round(same_ids, 6), "tolerance_points": TOLERANCE, "rows": rows}
+    return {
+        "frames": len(sets[reference]),
+        "semantic_pixels_equal": round(same_ids, 6),
+        "tolerance_points": TOLERANCE,
+        "rows": rows,
+    }
 
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--models", nargs="+", default=list(LEARNED_MODELS), choices=LEARNED_MODELS)
-    parser.add_argument("--episodes", type=int, default=40, help="expert trajectories (render_frames' test set: 40)")
-    parser.add_argument("--random", type=int, default=800, help="random-pose frames (render_frames' test set: 800)")
+    parser.add_argument(
+        "--episodes", type=int, default=40, help="expert trajectories (render_frames' test set: 40)"
+    )
+    parser.add_argument(
+        "--random", type=int, default=800, help="random-pose frames (render_frames' test set: 800)"
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, help="write the table as JSON")
     args = parser.parse_args(argv)
     result = compare(args.models, args.episodes, args.random, args.seed)
-    print(f"{result['frames']} frames; semantic pixels equal: {result['semantic_pixels_equal']:.4%}")
-    print(f"{'model':20s} {'mIoU tiny':>9s} {'mIoU gl':>8s} {'ECE tiny':>9s} {'ECE gl':>7s} {'ECE(T) tiny':>11s} {'ECE(T) gl':>9s}  ok")
+    print(
+        f"{result['frames']} frames; semantic pixels equal: {result['semantic_pixels_equal']:.4%}"
+    )
+    print(
+        f"{'model':20s} {'mIoU tiny':>9s} {'mIoU gl':>8s} {'ECE tiny':>9s} {'ECE gl':>7s} {'ECE(T) tiny':>11s} {'ECE(T) gl':>9s}  ok"
+    )
     for row in result["rows"]:
         print(
             f"{row['model']:20s} {row['mIoU_tiny']:9.2f} {row['mIoU_gl']:8.2f} {row['ECE_tiny']:9.2f} {row['ECE_gl']:7.2f} "

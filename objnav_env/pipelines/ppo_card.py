@@ -41,11 +41,23 @@ def plot_imitation_curve(losses: dict[str, Any], path: Path, title: str) -> None
 
     epochs = [e["epoch"] for e in losses["epochs"]]
     fig, action_ax = plt.subplots(figsize=(5, 3))
-    action_ax.plot(epochs, [e["action_mse"] for e in losses["epochs"]], marker="o", color="tab:blue", label="action MSE")
+    action_ax.plot(
+        epochs,
+        [e["action_mse"] for e in losses["epochs"]],
+        marker="o",
+        color="tab:blue",
+        label="action MSE",
+    )
     action_ax.set_xlabel("imitation epoch")
     action_ax.set_ylabel("action MSE", color="tab:blue")
     value_ax = action_ax.twinx()
-    value_ax.plot(epochs, [e["value_mse"] for e in losses["epochs"]], marker="s", color="tab:orange", label="value MSE")
+    value_ax.plot(
+        epochs,
+        [e["value_mse"] for e in losses["epochs"]],
+        marker="s",
+        color="tab:orange",
+        label="value MSE",
+    )
     value_ax.set_ylabel("value MSE", color="tab:orange")
     action_ax.set_title(f"{title}: imitation on {losses['samples']} teacher samples", fontsize=9)
     fig.tight_layout()
@@ -96,11 +108,19 @@ def write_card(
     lines = [
         f"# PPO checkpoint `{name}`",
         "",
-        "Search policy over ego-centric map crops (`observation=\"ego_maps\"`"
-        + (", showing the aggregator's belief: accepted / candidate / rejected target cells and uncertainty" if ego_maps.get("belief") else "")
+        'Search policy over ego-centric map crops (`observation="ego_maps"`'
+        + (
+            ", showing the aggregator's belief: accepted / candidate / rejected target cells and uncertainty"
+            if ego_maps.get("belief")
+            else ""
+        )
         + (", with the frontier planner's waypoint as a hint in the task vector" if hint else "")
         + "), trained with",
-        history.get("trained_with", "ground-truth semantics (`perception=\"gt\"`, `aggregator=\"ground_truth\"`)") + ".",
+        history.get(
+            "trained_with",
+            'ground-truth semantics (`perception="gt"`, `aggregator="ground_truth"`)',
+        )
+        + ".",
         "",
         "## Recipe",
         "",
@@ -112,18 +132,55 @@ def write_card(
     for key, value in history.get("cost", {}).items():
         lines.append(f"- {key}: {value}")
     if curve:
-        episodes, limit = settings.get("eval_episodes"), settings.get("env_options", {}).get("task", {}).get("max_steps", 1000)
-        lines += ["", f"## Learning curve (first {episodes} val episodes, step limit {limit}, deterministic actions)", "", f"![curve]({name}_curve.png)", ""]
-        lines += ["| PPO steps | SR | SPL |", "|---|---|---|"] + [f"| {p['steps']} | {p['SR']:.1f} | {p['SPL']:.1f} |" for p in curve]
+        episodes, limit = (
+            settings.get("eval_episodes"),
+            settings.get("env_options", {}).get("task", {}).get("max_steps", 1000),
+        )
+        lines += [
+            "",
+            f"## Learning curve (first {episodes} val episodes, step limit {limit}, deterministic actions)",
+            "",
+            f"![curve]({name}_curve.png)",
+            "",
+        ]
+        lines += ["| PPO steps | SR | SPL |", "|---|---|---|"] + [
+            f"| {p['steps']} | {p['SR']:.1f} | {p['SPL']:.1f} |" for p in curve
+        ]
     if losses:
-        lines += ["", f"## Learning curve (imitation, {losses['samples']} samples, learning rate {losses['learning_rate']:g})", "", f"![curve]({name}_curve.png)", ""]
+        lines += [
+            "",
+            f"## Learning curve (imitation, {losses['samples']} samples, learning rate {losses['learning_rate']:g})",
+            "",
+            f"![curve]({name}_curve.png)",
+            "",
+        ]
         lines += ["| epoch | action MSE | value MSE |", "|---|---|---|"]
-        lines += [f"| {e['epoch']} | {e['action_mse']:.4f} | {e['value_mse']:.2f} |" for e in losses["epochs"]]
+        lines += [
+            f"| {e['epoch']} | {e['action_mse']:.4f} | {e['value_mse']:.2f} |"
+            for e in losses["epochs"]
+        ]
     if final:
-        lines += ["", "## Final val metrics", "", "| perception | method | episodes | SR | FPR | FNR | SPL | SoftSPL |", "|---|---|---|---|---|---|---|---|"]
+        lines += [
+            "",
+            "## Final val metrics",
+            "",
+            "| perception | method | episodes | SR | FPR | FNR | SPL | SoftSPL |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
         for row in final.get("rows", [final]):
             values = (f"{row[k]:.1f}" for k in ("SR", "FPR", "FNR", "SPL", "SoftSPL"))
-            lines.append("| " + " | ".join([row.get("perception", ""), row.get("method", ""), str(row["episodes"]), *values]) + " |")
+            lines.append(
+                "| "
+                + " | ".join(
+                    [
+                        row.get("perception", ""),
+                        row.get("method", ""),
+                        str(row["episodes"]),
+                        *values,
+                    ]
+                )
+                + " |"
+            )
         if final.get("command"):
             lines.append(f"\nCommand: `{final['command']}`")
     card = folder / f"{name}.md"
@@ -135,9 +192,14 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("run", type=Path, help="train.py --out folder")
     parser.add_argument("--name", required=True, help="checkpoint name")
-    parser.add_argument("--which", default="best", help="the run's checkpoint to ship: best, latest or an imitation output such as bc0")
     parser.add_argument(
-        "--history", type=Path,
+        "--which",
+        default="best",
+        help="the run's checkpoint to ship: best, latest or an imitation output such as bc0",
+    )
+    parser.add_argument(
+        "--history",
+        type=Path,
         help="hand-written JSON with 'stages' (list of text) and 'cost' (dict), "
         "e.g. agents/ppo/checkpoints/ppo_gt.history.json",
     )
@@ -149,7 +211,9 @@ def main(argv: list[str] | None = None) -> None:
         parser, args.out, args.update_shipped, shipped=CHECKPOINT_DIR, default=args.run / "card"
     )
     if not (args.run / f"{args.which}.zip").is_file():
-        parser.error(f"no checkpoint {args.run / f'{args.which}.zip'} (--which names a .zip in the run folder)")
+        parser.error(
+            f"no checkpoint {args.run / f'{args.which}.zip'} (--which names a .zip in the run folder)"
+        )
     for flag, path in (("--history", args.history), ("--final", args.final)):
         if path is not None and not path.is_file():
             parser.error(f"{flag}: no file {path}")

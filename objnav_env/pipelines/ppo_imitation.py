@@ -76,7 +76,9 @@ class DaggerPolicy(Policy):
         rng: draws the teacher/student choice.
     """
 
-    def __init__(self, teacher: Policy, student: Any | None, beta: float, rng: np.random.Generator) -> None:
+    def __init__(
+        self, teacher: Policy, student: Any | None, beta: float, rng: np.random.Generator
+    ) -> None:
         self.teacher, self.student, self.beta, self.rng = teacher, student, beta, rng
         self.label: Any = None
 
@@ -119,8 +121,15 @@ def collect(
     env = gym.make(f"objnav_env:{settings.env_id}", split="train", **kwargs)
     model = load_ppo(student, device="cpu") if student is not None else None
     teacher_policy = POLICIES.build(teacher, env=env)
-    identity = {"env": kwargs, "student": str(student) if student else None, "beta": beta, "seed": seed, "teacher": teacher,
-                "gamma": settings.gamma, "episodes": episodes}
+    identity = {
+        "env": kwargs,
+        "student": str(student) if student else None,
+        "beta": beta,
+        "seed": seed,
+        "teacher": teacher,
+        "gamma": settings.gamma,
+        "episodes": episodes,
+    }
     shards = EpisodeShards(out.with_name(out.name + ".parts"), identity)
     keys = ("local", "global", "task", "action", "return", "episode", "success")
     indices = _episode_range(episodes, len(env.unwrapped.episodes.episodes))
@@ -145,26 +154,44 @@ def collect(
             running = rewards[t] + settings.gamma * running
             returns[t] = running
         arrays = {k: np.stack(episode[k]) for k in ("local", "global", "task", "action", "episode")}
-        shards.save(index, {**arrays, "return": returns, "success": np.float64(step.info["metrics"]["success"])})
+        shards.save(
+            index,
+            {**arrays, "return": returns, "success": np.float64(step.info["metrics"]["success"])},
+        )
     env.close()
     parts = [shards.load(index) for index in indices]
     successes = [float(part["success"]) for part in parts]
-    buffers = {k: [part[k] for part in parts] for k in ("local", "global", "task", "action", "return", "episode")}
+    buffers = {
+        k: [part[k] for part in parts]
+        for k in ("local", "global", "task", "action", "return", "episode")
+    }
     arrays = {k: np.concatenate(v) for k, v in buffers.items()}
     out.parent.mkdir(parents=True, exist_ok=True)
     partial = out.with_name(f".{out.stem}.partial.npz")
     np.savez_compressed(partial, **arrays)
     os.replace(partial, out)
     shutil.rmtree(shards.folder)
-    summary = {"samples": len(arrays["action"]), "episodes": len(successes), "success_rate": float(np.mean(successes))}
-    labels = {"student": str(student) if student else None, "beta": beta, "teacher": teacher, "env_overrides": env_overrides or {}}
+    summary = {
+        "samples": len(arrays["action"]),
+        "episodes": len(successes),
+        "success_rate": float(np.mean(successes)),
+    }
+    labels = {
+        "student": str(student) if student else None,
+        "beta": beta,
+        "teacher": teacher,
+        "env_overrides": env_overrides or {},
+    }
     out.with_suffix(".json").write_text(json.dumps({**summary, **labels}))
     return summary
 
 
 def load_samples(paths: list[Path]) -> dict[str, np.ndarray]:
     parts = [np.load(p) for p in paths]
-    return {k: np.concatenate([p[k] for p in parts]) for k in ("local", "global", "task", "action", "return")}
+    return {
+        k: np.concatenate([p[k] for p in parts])
+        for k in ("local", "global", "task", "action", "return")
+    }
 
 
 def pretrain(
@@ -205,7 +232,9 @@ def pretrain(
         losses = []
         for start in range(0, count, batch_size):
             batch = order[start : start + batch_size]
-            observation = {k: torch.as_tensor(samples[k][batch]) for k in ("local", "global", "task")}
+            observation = {
+                k: torch.as_tensor(samples[k][batch]) for k in ("local", "global", "task")
+            }
             observation = policy.obs_to_tensor({k: v.numpy() for k, v in observation.items()})[0]
             target = torch.as_tensor(samples["action"][batch])
             distribution = policy.get_distribution(observation)
@@ -218,12 +247,16 @@ def pretrain(
             optimiser.step()
             losses.append((action_loss.item(), value_loss.item()))
         action_loss, value_loss = np.mean(losses, axis=0)
-        history.append({"epoch": epoch + 1, "action_mse": float(action_loss), "value_mse": float(value_loss)})
+        history.append(
+            {"epoch": epoch + 1, "action_mse": float(action_loss), "value_mse": float(value_loss)}
+        )
         if progress:
             print(f"epoch {epoch + 1}: action MSE {action_loss:.4f}, value MSE {value_loss:.3f}")
     out.parent.mkdir(parents=True, exist_ok=True)
     model.save(out)
-    out.with_suffix(".losses.json").write_text(json.dumps({"samples": count, "learning_rate": learning_rate, "epochs": history}, indent=1))
+    out.with_suffix(".losses.json").write_text(
+        json.dumps({"samples": count, "learning_rate": learning_rate, "epochs": history}, indent=1)
+    )
     env.close()
     return {"samples": count, **(history[-1] if history else {})}
 
@@ -238,7 +271,10 @@ def widen_from(model: Any, settings: PPOSettings, checkpoint: str | Path) -> Non
     new_channels = EgoMapConfig(**settings.env_options.get("ego_maps", {})).channels
     assert len(new_channels) == model.observation_space["local"].shape[0], new_channels
     rename = {"target": "accepted"}
-    channel_map = [(new_channels.index(rename.get(name, name)), index) for index, name in enumerate(old_channels)]
+    channel_map = [
+        (new_channels.index(rename.get(name, name)), index)
+        for index, name in enumerate(old_channels)
+    ]
     source = old.policy.state_dict()
     target = model.policy.state_dict()
     copied = 0
@@ -249,18 +285,28 @@ def widen_from(model: Any, settings: PPOSettings, checkpoint: str | Path) -> Non
             old_weights = source[name]
             if old_weights.shape == weights.shape:
                 weights.copy_(old_weights)
-            elif weights.dim() == 4 and old_weights.shape[0] == weights.shape[0]:  # the first convolution: by channel
+            elif (
+                weights.dim() == 4 and old_weights.shape[0] == weights.shape[0]
+            ):  # the first convolution: by channel
                 weights.zero_()
                 for new_index, old_index in channel_map:
                     weights[:, new_index] = old_weights[:, old_index]
-            elif weights.dim() == 2 and old_weights.shape[0] == weights.shape[0] and old_weights.shape[1] < weights.shape[1]:
+            elif (
+                weights.dim() == 2
+                and old_weights.shape[0] == weights.shape[0]
+                and old_weights.shape[1] < weights.shape[1]
+            ):
                 weights.zero_()  # the task MLP: the old values keep their positions, new ones start at zero
                 weights[:, : old_weights.shape[1]] = old_weights
             else:
-                raise ValueError(f"cannot widen {name}: {tuple(old_weights.shape)} -> {tuple(weights.shape)}")
+                raise ValueError(
+                    f"cannot widen {name}: {tuple(old_weights.shape)} -> {tuple(weights.shape)}"
+                )
             copied += 1
     model.policy.load_state_dict(target)
-    print(f"widened {copied} tensors from {zip_path.name}: channels {old_channels} -> {new_channels}")
+    print(
+        f"widened {copied} tensors from {zip_path.name}: channels {old_channels} -> {new_channels}"
+    )
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -270,22 +316,42 @@ def main(argv: list[str] | None = None) -> None:
     c.add_argument("--episodes", default="0:300", help="train episode indices START:STOP[:STEP]")
     c.add_argument("--out", type=Path, required=True)
     c.add_argument("--max-steps", type=int, default=500)
-    c.add_argument("--student", type=Path, help="DAgger: a checkpoint that drives with probability 1 - beta")
+    c.add_argument(
+        "--student", type=Path, help="DAgger: a checkpoint that drives with probability 1 - beta"
+    )
     c.add_argument("--beta", type=float, default=0.5)
     c.add_argument("--seed", type=int, default=0)
-    c.add_argument("--teacher", default="frontier", help="teacher policy: frontier (default) or frontier_verify")
-    c.add_argument("--perception", help="collect with this perception model instead of the settings'")
-    c.add_argument("--aggregator", help="collect with this aggregation method instead of the settings'")
+    c.add_argument(
+        "--teacher",
+        default="frontier",
+        help="teacher policy: frontier (default) or frontier_verify",
+    )
+    c.add_argument(
+        "--perception", help="collect with this perception model instead of the settings'"
+    )
+    c.add_argument(
+        "--aggregator", help="collect with this aggregation method instead of the settings'"
+    )
     c.add_argument("--tuning", help="collect with this tuning profile (shortest_path or search)")
     p = commands.add_parser("pretrain", help="fit a PPO policy to collected samples")
     p.add_argument("--data", type=Path, nargs="+", required=True)
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--epochs", type=int, default=8)
     p.add_argument("--init", type=Path, help="continue from this checkpoint")
-    p.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate (default 1e-3; lower when warm-starting)")
-    p.add_argument("--widen", help="start from this narrower checkpoint's weights (e.g. ppo_gt for belief maps)")
+    p.add_argument(
+        "--lr",
+        type=float,
+        default=1e-3,
+        help="Adam learning rate (default 1e-3; lower when warm-starting)",
+    )
+    p.add_argument(
+        "--widen",
+        help="start from this narrower checkpoint's weights (e.g. ppo_gt for belief maps)",
+    )
     for sub in (c, p):
-        sub.add_argument("--config", type=Path, help="PPO settings JSON (default: the built-in settings)")
+        sub.add_argument(
+            "--config", type=Path, help="PPO settings JSON (default: the built-in settings)"
+        )
         sub.add_argument("--threads", type=int, default=1)
         sub.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
@@ -295,16 +361,33 @@ def main(argv: list[str] | None = None) -> None:
     settings = PPOSettings.load(args.config) if args.config else PPOSettings()
     started = time.time()
     if args.command == "collect":
-        overrides = {k: getattr(args, k) for k in ("perception", "aggregator", "tuning") if getattr(args, k)}
+        overrides = {
+            k: getattr(args, k) for k in ("perception", "aggregator", "tuning") if getattr(args, k)
+        }
         summary = collect(
-            settings, args.episodes, args.out, args.max_steps, args.student, args.beta, args.seed, not args.no_progress,
-            args.teacher, overrides,
+            settings,
+            args.episodes,
+            args.out,
+            args.max_steps,
+            args.student,
+            args.beta,
+            args.seed,
+            not args.no_progress,
+            args.teacher,
+            overrides,
         )
     else:
         if args.init and args.widen:
             parser.error("--init and --widen exclude each other")
         summary = pretrain(
-            settings, args.data, args.out, args.epochs, learning_rate=args.lr, init=args.init, progress=not args.no_progress, widen=args.widen
+            settings,
+            args.data,
+            args.out,
+            args.epochs,
+            learning_rate=args.lr,
+            init=args.init,
+            progress=not args.no_progress,
+            widen=args.widen,
         )
     print(json.dumps({**summary, "seconds": round(time.time() - started, 1)}))
     sys.stdout.flush()

@@ -41,7 +41,9 @@ CALIBRATION_SEED_BASE = 400_000
 SOURCE_SEED_BASE = 500_000
 
 
-def shift_camera(rgb: np.ndarray, depth: np.ndarray, strength: float, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+def shift_camera(
+    rgb: np.ndarray, depth: np.ndarray, strength: float, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
     """One frame through the source domain's camera: exposure gain (up to ±0.6 stops at
     strength 1), gamma, Gaussian sensor noise on RGB, multiplicative noise on depth.
 
@@ -88,7 +90,11 @@ class FrameSet:
         """Load a frame set; a missing or corrupt file raises ``FileNotFoundError`` /
         ``ValueError`` naming it and the command that makes it."""
         path = Path(path)
-        hint = "make it with `python -m objnav_env.pipelines.render_frames --out " + str(path.parent) + "`"
+        hint = (
+            "make it with `python -m objnav_env.pipelines.render_frames --out "
+            + str(path.parent)
+            + "`"
+        )
         if not path.exists():
             raise FileNotFoundError(f"{path}: frame set not found; {hint}")
         try:
@@ -98,7 +104,9 @@ class FrameSet:
             raise ValueError(f"{path}: corrupt frame set ({error}); {hint}") from None
 
 
-def _collect(env, episode_indices: list[int], random_frames: int, rng: np.random.Generator, bar) -> list:
+def _collect(
+    env, episode_indices: list[int], random_frames: int, rng: np.random.Generator, bar
+) -> list:
     """Frames along expert trajectories of the given episodes, plus random-pose frames."""
     base = env.unwrapped
     policy = POLICIES.build("shortest_path", env=env)
@@ -149,11 +157,18 @@ def render_set(
     The poses depend on ``seed`` only, so two renderers draw the same poses."""
     width, height = resolution
     env = gym.make(
-        "objnav_env:ObjNav-v0", split=split, dataset_dir=dataset_dir, width=width, height=height, renderer=renderer
+        "objnav_env:ObjNav-v0",
+        split=split,
+        dataset_dir=dataset_dir,
+        width=width,
+        height=height,
+        renderer=renderer,
     )
     rng = np.random.default_rng(seed)
     count = len(env.unwrapped.episodes.episodes)
-    indices = sorted(rng.choice(count, size=min(trajectory_episodes, count), replace=False).tolist())
+    indices = sorted(
+        rng.choice(count, size=min(trajectory_episodes, count), replace=False).tolist()
+    )
     with tqdm(desc=f"rendering {split} frames", unit="frame", mininterval=5.0) as bar:
         frames = _collect(env, indices, random_frames, rng, bar)
     env.close()
@@ -177,21 +192,38 @@ def build_source_scenes(out: Path, scenes: int, episodes: int, shift: DomainShif
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description="Render labelled frame sets for perception training.")
+    parser = argparse.ArgumentParser(
+        description="Render labelled frame sets for perception training."
+    )
     parser.add_argument("--out", type=Path, default=Path("data/frames"))
     parser.add_argument("--width", type=int, default=160)
     parser.add_argument("--height", type=int, default=120)
-    parser.add_argument("--train-episodes", type=int, default=150, help="expert trajectories in train scenes")
-    parser.add_argument("--train-random", type=int, default=3000, help="random-pose frames in train scenes")
+    parser.add_argument(
+        "--train-episodes", type=int, default=150, help="expert trajectories in train scenes"
+    )
+    parser.add_argument(
+        "--train-random", type=int, default=3000, help="random-pose frames in train scenes"
+    )
     parser.add_argument("--calib-episodes", type=int, default=40)
     parser.add_argument("--calib-random", type=int, default=800)
     parser.add_argument("--test-episodes", type=int, default=40)
     parser.add_argument("--test-random", type=int, default=800)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--renderer", default="auto", help="auto (gl where it works, else tiny), gl or tiny")
-    parser.add_argument("--shift", type=float, default=1.0, help="source-domain strength of the train set (0: in-domain)")
-    parser.add_argument("--shift-seed", type=int, default=0, help="seed of the domain shift's own choices")
-    parser.add_argument("--source-scenes", type=int, default=60, help="source-domain apartments (with --shift > 0)")
+    parser.add_argument(
+        "--renderer", default="auto", help="auto (gl where it works, else tiny), gl or tiny"
+    )
+    parser.add_argument(
+        "--shift",
+        type=float,
+        default=1.0,
+        help="source-domain strength of the train set (0: in-domain)",
+    )
+    parser.add_argument(
+        "--shift-seed", type=int, default=0, help="seed of the domain shift's own choices"
+    )
+    parser.add_argument(
+        "--source-scenes", type=int, default=60, help="source-domain apartments (with --shift > 0)"
+    )
     args = parser.parse_args(argv)
     try:
         shift = DomainShift(args.shift, args.shift_seed)
@@ -200,20 +232,44 @@ def main(argv: list[str] | None = None) -> None:
     resolution = (args.width, args.height)
     started = time.perf_counter()
     calibration = build_calibration_scenes(args.out, scenes=10, episodes=100)
-    summary = {"command": "python -m objnav_env.pipelines.render_frames " + " ".join(sys.argv[1:] if argv is None else argv), "sets": {}}
-    source = build_source_scenes(args.out, args.source_scenes, 3 * args.train_episodes, shift) if shift.active else None
+    summary = {
+        "command": "python -m objnav_env.pipelines.render_frames "
+        + " ".join(sys.argv[1:] if argv is None else argv),
+        "sets": {},
+    }
+    source = (
+        build_source_scenes(args.out, args.source_scenes, 3 * args.train_episodes, shift)
+        if shift.active
+        else None
+    )
     plan = {
-        "train": ("train", str(source) if source else None, args.train_episodes, args.train_random, shift),
+        "train": (
+            "train",
+            str(source) if source else None,
+            args.train_episodes,
+            args.train_random,
+            shift,
+        ),
         "calib": ("test", str(calibration), args.calib_episodes, args.calib_random, DomainShift()),
         "test": ("val", None, args.test_episodes, args.test_random, DomainShift()),
     }
     summary["shift"] = {"strength": shift.strength, "seed": shift.seed}
     summary["renderer"] = resolve_renderer(args.renderer)
     for name, (split, root, episodes, random_frames, domain) in plan.items():
-        frames = render_set(split, root, episodes, random_frames, args.seed, resolution, domain, args.renderer)
+        frames = render_set(
+            split, root, episodes, random_frames, args.seed, resolution, domain, args.renderer
+        )
         frames.save(args.out / f"{name}.npz")
-        origin = "source-domain scenes" if root == str(source) and source else ("calibration scenes" if root else split)
-        summary["sets"][name] = {"frames": len(frames), "source_split": origin, "domain_strength": domain.strength}
+        origin = (
+            "source-domain scenes"
+            if root == str(source) and source
+            else ("calibration scenes" if root else split)
+        )
+        summary["sets"][name] = {
+            "frames": len(frames),
+            "source_split": origin,
+            "domain_strength": domain.strength,
+        }
     summary["seconds"] = round(time.perf_counter() - started, 1)
     (args.out / "summary.json").write_text(json.dumps(summary, indent=1))
     print(json.dumps(summary, indent=1))

@@ -27,12 +27,20 @@ from objnav_env.agents.ppo.settings import PPOSettings
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description="Train the PPO agent (ground-truth perception by default).")
-    parser.add_argument("--out", type=Path, required=True, help="run folder (checkpoints, curve, TensorBoard)")
+    parser = argparse.ArgumentParser(
+        description="Train the PPO agent (ground-truth perception by default)."
+    )
+    parser.add_argument(
+        "--out", type=Path, required=True, help="run folder (checkpoints, curve, TensorBoard)"
+    )
     parser.add_argument("--config", type=Path, help="PPO settings JSON")
     parser.add_argument("--init", type=Path, help="start from this checkpoint's weights")
-    parser.add_argument("--resume", nargs="?", const="",
-                        help="continue the run from this checkpoint (default OUT/latest.zip)")
+    parser.add_argument(
+        "--resume",
+        nargs="?",
+        const="",
+        help="continue the run from this checkpoint (default OUT/latest.zip)",
+    )
     parser.add_argument("--no-eval", action="store_true", help="skip the periodic val evaluations")
     parser.add_argument("--no-progress", action="store_true")
     defaults = PPOSettings()
@@ -53,14 +61,27 @@ def main(argv: list[str] | None = None) -> None:
     values = PPOSettings.load(args.config).to_dict() if args.config else {}
     if args.resume is not None and not args.config and (args.out / "settings.json").is_file():
         values = PPOSettings.load(args.out / "settings.json").to_dict()  # the run's own settings
-    values.update({f.name: getattr(args, f.name) for f in fields(PPOSettings) if getattr(args, f.name) is not None})
+    values.update(
+        {
+            f.name: getattr(args, f.name)
+            for f in fields(PPOSettings)
+            if getattr(args, f.name) is not None
+        }
+    )
     try:
         settings = PPOSettings.from_dict(values)
     except ValueError as error:
         parser.error(str(error))
     from objnav_env.training.ppo import train
 
-    train(settings, args.out, init=args.init, resume=args.resume, progress=not args.no_progress, evaluate=not args.no_eval)
+    train(
+        settings,
+        args.out,
+        init=args.init,
+        resume=args.resume,
+        progress=not args.no_progress,
+        evaluate=not args.no_eval,
+    )
     print(f"wrote {args.out}/latest.zip")
 
 

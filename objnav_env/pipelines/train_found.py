@@ -45,8 +45,8 @@ from objnav_env.agents.found_decision import (
     target_clusters,
 )
 from objnav_env.agents.frontier_explorer import FrontierExplorer
-from objnav_env.evaluation.jobs import method_env_kwargs
 from objnav_env.core.shards import EpisodeShards
+from objnav_env.evaluation.jobs import method_env_kwargs
 from objnav_env.evaluation.rollout import rollout
 from objnav_env.mapping.aggregators.methods import MethodSpec
 from objnav_env.mapping.verifying_planner import VerifyingPlanner
@@ -79,7 +79,9 @@ def collector_policy(env: gym.Env, collector: str):
         return POLICIES.build("frontier_verify", env=env)
     n = len(FEATURES)
     reject_all = FoundModel("", "", "", (0.0,) * n, (1.0,) * n, (0.0,) * n, -50.0)
-    return FrontierExplorer(env, LearnedFoundPlanner(VerifyingPlanner(), reject_all), with_belief=True)
+    return FrontierExplorer(
+        env, LearnedFoundPlanner(VerifyingPlanner(), reject_all), with_belief=True
+    )
 
 
 def collect(job: tuple[dict, list[int], str, Path]) -> None:
@@ -102,7 +104,14 @@ def collect(job: tuple[dict, list[int], str, Path]) -> None:
             features.append(x)
             labels.append(y)
         rows = np.concatenate(features)
-        shards.save(episode, {"features": rows, "labels": np.concatenate(labels), "episodes": np.full(len(rows), episode)})
+        shards.save(
+            episode,
+            {
+                "features": rows,
+                "labels": np.concatenate(labels),
+                "episodes": np.full(len(rows), episode),
+            },
+        )
     env.close()
 
 
@@ -111,7 +120,9 @@ def shard_settings(env_kwargs: dict, collector: str) -> dict:
     return {"env": env_kwargs, "collector": collector, "features": list(FEATURES)}
 
 
-def precision_recall(model: FoundModel, features: np.ndarray, labels: np.ndarray) -> dict[str, float]:
+def precision_recall(
+    model: FoundModel, features: np.ndarray, labels: np.ndarray
+) -> dict[str, float]:
     accepted = model.probabilities(features) >= model.threshold
     true = np.count_nonzero(accepted & labels)
     return {
@@ -125,15 +136,27 @@ def precision_recall(model: FoundModel, features: np.ndarray, labels: np.ndarray
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--perception", default="seg_rgbd")
-    parser.add_argument("--aggregator", default="weighted_averaging", help="method key, e.g. weighted_averaging/complement")
+    parser.add_argument(
+        "--aggregator",
+        default="weighted_averaging",
+        help="method key, e.g. weighted_averaging/complement",
+    )
     parser.add_argument("--tuning", default="search", choices=("shortest_path", "search"))
     parser.add_argument("--episodes", type=int, default=300, help="first N training episodes")
     parser.add_argument("--max-steps", type=int, default=500)
-    parser.add_argument("--threshold", type=float, default=0.5, help="accept clusters at or above this probability")
-    parser.add_argument("--workers", type=int, default=1)
-    parser.add_argument("--collector", default="rule", choices=("rule", "verify_all"), help="how the data are collected (see above)")
     parser.add_argument(
-        "--out", type=Path,
+        "--threshold", type=float, default=0.5, help="accept clusters at or above this probability"
+    )
+    parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument(
+        "--collector",
+        default="rule",
+        choices=("rule", "verify_all"),
+        help="how the data are collected (see above)",
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
         help=f"model JSON (default {RESULTS_DIR}/found/<perception>_<method>[.<tuning>].json)",
     )
     add_update_shipped(parser, "agents/found/<perception>_<method>[.<tuning>].json")
@@ -163,7 +186,14 @@ def main(argv: list[str] | None = None) -> None:
     # Spawned, not forked, workers: a child forked after this process ran torch can deadlock in
     # its first OpenMP region (GNU OpenMP is not fork-safe).
     with ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        list(tqdm(pool.map(collect, jobs), total=len(shares), desc="found data", disable=args.no_progress))
+        list(
+            tqdm(
+                pool.map(collect, jobs),
+                total=len(shares),
+                desc="found data",
+                disable=args.no_progress,
+            )
+        )
     parts = [shards.load(episode) for episode in range(args.episodes)]
     features = np.concatenate([p["features"] for p in parts])
     labels = np.concatenate([p["labels"] for p in parts])
@@ -172,7 +202,17 @@ def main(argv: list[str] | None = None) -> None:
 
     def fitted(mask: np.ndarray, note: dict) -> FoundModel:
         mean, scale, weights, bias = fit_logistic(features[mask], labels[mask])
-        return FoundModel(spec.key, args.perception, args.tuning, tuple(mean), tuple(scale), tuple(weights), bias, args.threshold, note)
+        return FoundModel(
+            spec.key,
+            args.perception,
+            args.tuning,
+            tuple(mean),
+            tuple(scale),
+            tuple(weights),
+            bias,
+            args.threshold,
+            note,
+        )
 
     check = precision_recall(fitted(~held_out, {}), features[held_out], labels[held_out])
     rule = features[held_out][:, FEATURES.index("accepted_fraction")] > 0
@@ -184,8 +224,14 @@ def main(argv: list[str] | None = None) -> None:
         "max_steps": args.max_steps,
         "rows": len(labels),
         "positives": int(labels.sum()),
-        "held_out": check | {"rule_precision": rule_precision, "rule_recall": np.count_nonzero(rule & labels[held_out]) / max(int(labels[held_out].sum()), 1)},
-        "command": "python -m objnav_env.pipelines.train_found " + " ".join(argv if argv is not None else sys.argv[1:]),
+        "held_out": check
+        | {
+            "rule_precision": rule_precision,
+            "rule_recall": np.count_nonzero(rule & labels[held_out])
+            / max(int(labels[held_out].sum()), 1),
+        },
+        "command": "python -m objnav_env.pipelines.train_found "
+        + " ".join(argv if argv is not None else sys.argv[1:]),
         "seconds": round(time.time() - start, 1),
     }
     model = fitted(np.ones(len(labels), dtype=bool), note)

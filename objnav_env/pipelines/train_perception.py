@@ -110,7 +110,9 @@ def predict(model: torch.nn.Module, frames: FrameSet, batch_size: int = 32) -> n
     model.eval()
     out = []
     for start in range(0, len(frames), batch_size):
-        rgb, depth = to_tensors(frames.rgb[start : start + batch_size], frames.depth_metres[start : start + batch_size])
+        rgb, depth = to_tensors(
+            frames.rgb[start : start + batch_size], frames.depth_metres[start : start + batch_size]
+        )
         out.append(model(rgb, depth).argmax(1).to(torch.uint8).numpy())
     return np.concatenate(out)
 
@@ -154,7 +156,9 @@ def train(
     test_set = FrameSet.load(frames_dir / "test.npz")
     classes = len(CATEGORIES)
     model = ARCHITECTURES.build(MODELS[config.model], classes=classes, widths=config.widths)
-    optimizer = torch.optim.AdamW(model.parameters(), lr=config.learning_rate, weight_decay=config.weight_decay)
+    optimizer = torch.optim.AdamW(
+        model.parameters(), lr=config.learning_rate, weight_decay=config.weight_decay
+    )
     steps_per_epoch = len(train_set) // config.batch_size
     if steps_per_epoch == 0:
         raise ValueError(
@@ -163,10 +167,17 @@ def train(
             f"(python -m objnav_env.pipelines.render_frames) "
             f"or lower --batch-size to at most {max(len(train_set), 1)}"
         )
-    schedule = torch.optim.lr_scheduler.OneCycleLR(optimizer, config.learning_rate, total_steps=config.epochs * steps_per_epoch)
+    schedule = torch.optim.lr_scheduler.OneCycleLR(
+        optimizer, config.learning_rate, total_steps=config.epochs * steps_per_epoch
+    )
     weights = class_weights(train_set.semantic, classes) if config.class_weighting else None
     checkpoint = checkpoint_dir / f"{config.model}.ckpt"
-    record = {"config": asdict(config), "frames": {"train": len(train_set), "test": len(test_set)}, "epochs": [], "parameters": parameter_count(model)}
+    record = {
+        "config": asdict(config),
+        "frames": {"train": len(train_set), "test": len(test_set)},
+        "epochs": [],
+        "parameters": parameter_count(model),
+    }
     first_epoch, elapsed = 0, 0.0
     if resume and checkpoint.exists():
         state = torch.load(checkpoint, weights_only=False)
@@ -179,7 +190,11 @@ def train(
         started = time.perf_counter()
         model.train()
         losses = []
-        bar = tqdm(_batches(train_set, config, rng), total=steps_per_epoch, desc=f"{config.model} epoch {epoch + 1}/{config.epochs}")
+        bar = tqdm(
+            _batches(train_set, config, rng),
+            total=steps_per_epoch,
+            desc=f"{config.model} epoch {epoch + 1}/{config.epochs}",
+        )
         for rgb, depth, labels in bar:
             loss = F.cross_entropy(model(rgb, depth), labels, weight=weights)
             optimizer.zero_grad()
@@ -190,20 +205,44 @@ def train(
             bar.set_postfix(loss=f"{np.mean(losses[-20:]):.3f}")
         elapsed += time.perf_counter() - started
         # Monitor on an evenly spaced subset of the test frames (the full set is reported by calibrate).
-        monitor = FrameSet(*(a[:: max(1, len(test_set) // 400)] for a in (test_set.rgb, test_set.depth, test_set.semantic)))
+        monitor = FrameSet(
+            *(
+                a[:: max(1, len(test_set) // 400)]
+                for a in (test_set.rgb, test_set.depth, test_set.semantic)
+            )
+        )
         miou = mean_iou(predict(model, monitor), monitor.semantic, classes)
-        record["epochs"].append({"epoch": epoch + 1, "loss": round(float(np.mean(losses)), 4), "test_miou": round(miou, 4), "seconds": round(elapsed, 1)})
+        record["epochs"].append(
+            {
+                "epoch": epoch + 1,
+                "loss": round(float(np.mean(losses)), 4),
+                "test_miou": round(miou, 4),
+                "seconds": round(elapsed, 1),
+            }
+        )
         print(json.dumps(record["epochs"][-1]))
         checkpoint.parent.mkdir(parents=True, exist_ok=True)
         torch.save(
-            {"model": model.state_dict(), "optimizer": optimizer.state_dict(), "schedule": schedule.state_dict(),
-             "rng": rng, "record": record, "epoch": epoch, "elapsed": elapsed},
+            {
+                "model": model.state_dict(),
+                "optimizer": optimizer.state_dict(),
+                "schedule": schedule.state_dict(),
+                "rng": rng,
+                "record": record,
+                "epoch": epoch,
+                "elapsed": elapsed,
+            },
             checkpoint,
         )
     record["train_seconds"] = round(elapsed, 1)
     out.mkdir(parents=True, exist_ok=True)
     torch.save(
-        {"architecture": MODELS[config.model], "widths": list(config.widths), "classes": list(CATEGORIES), "state_dict": model.state_dict()},
+        {
+            "architecture": MODELS[config.model],
+            "widths": list(config.widths),
+            "classes": list(CATEGORIES),
+            "state_dict": model.state_dict(),
+        },
         out / f"{config.model}.pt",
     )
     (out / f"{config.model}.train.json").write_text(json.dumps(record, indent=1))
@@ -223,7 +262,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument(
-        "--checkpoint-dir", type=Path, default=CHECKPOINT_DIR,
+        "--checkpoint-dir",
+        type=Path,
+        default=CHECKPOINT_DIR,
         help=f"per-epoch checkpoint folder (default {CHECKPOINT_DIR})",
     )
     parser.add_argument(
@@ -235,14 +276,20 @@ def main(argv: list[str] | None = None) -> None:
     out = output_path(parser, args.out, args.update_shipped, shipped=WEIGHTS_DIR, default=default)
     try:
         config = TrainConfig(
-            model=args.model, epochs=args.epochs, batch_size=args.batch_size, seed=args.seed,
-            threads=args.threads, class_weighting=not args.no_class_weights,
+            model=args.model,
+            epochs=args.epochs,
+            batch_size=args.batch_size,
+            seed=args.seed,
+            threads=args.threads,
+            class_weighting=not args.no_class_weights,
         )
         torch.set_num_threads(config.threads)
         record = train(config, args.frames, out, args.resume, args.checkpoint_dir)
     except ValueError as error:  # settings or frames that cannot train: the message says which
         parser.error(str(error))
-    print(f"trained {args.model}: test mIoU {record['epochs'][-1]['test_miou']:.3f} in {record['train_seconds']:.0f} s")
+    print(
+        f"trained {args.model}: test mIoU {record['epochs'][-1]['test_miou']:.3f} in {record['train_seconds']:.0f} s"
+    )
     print(f"wrote {out / f'{args.model}.pt'}")
 
 

@@ -36,9 +36,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 import gymnasium as gym
+import numpy as np
 
 from objnav_env.agents import POLICIES
 from objnav_env.evaluation.jobs import method_env_kwargs
@@ -50,6 +49,7 @@ from objnav_env.mapping.aggregators.tuned import tuned_path
 from objnav_env.mapping.pipeline import MethodMap
 from objnav_env.perception import PERCEPTION
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
+
 
 def search_space(spec: MethodSpec) -> dict[str, tuple[str, float, float]]:
     """The tunable parameters of one method configuration: the :func:`tunable
@@ -81,8 +81,12 @@ def _studies(specs: Sequence[MethodSpec], storage: str | None, prefix: str) -> d
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     studies = {}
     for spec in specs:
-        study = optuna.create_study(direction="maximize", storage=storage, study_name=f"{prefix}/{spec.key}",
-                                    load_if_exists=True)
+        study = optuna.create_study(
+            direction="maximize",
+            storage=storage,
+            study_name=f"{prefix}/{spec.key}",
+            load_if_exists=True,
+        )
         for stale in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
             study.tell(stale.number, state=TrialState.FAIL)
         studies[spec.key] = study
@@ -101,8 +105,12 @@ def _ask(study: Any, seed: int, startup: int, constant_liar: bool) -> Any:
     import optuna
     from optuna.trial import TrialState
 
-    asked = len(_complete(study)) + len(study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)))
-    study.sampler = optuna.samplers.TPESampler(seed=seed * 10_007 + asked, n_startup_trials=startup, constant_liar=constant_liar)
+    asked = len(_complete(study)) + len(
+        study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))
+    )
+    study.sampler = optuna.samplers.TPESampler(
+        seed=seed * 10_007 + asked, n_startup_trials=startup, constant_liar=constant_liar
+    )
     return study.ask()
 
 
@@ -111,7 +119,11 @@ def _results(studies: dict[str, Any]) -> dict[str, Any]:
     results = {}
     for key, study in studies.items():
         history = [{"params": t.params, "SR": round(t.value, 2)} for t in _complete(study)]
-        results[key] = {"params": study.best_params, "SR": round(study.best_value, 2), "history": history}
+        results[key] = {
+            "params": study.best_params,
+            "SR": round(study.best_value, 2),
+            "history": history,
+        }
     return results
 
 
@@ -134,7 +146,9 @@ def tune(
             scored; run again after a kill, the search goes on from its complete trials (None:
             in memory).
     """
-    studies = _studies(specs, storage, f"{perception}/shortest_path/{protocol}/{episodes}x{max_steps}")
+    studies = _studies(
+        specs, storage, f"{perception}/shortest_path/{protocol}/{episodes}x{max_steps}"
+    )
     env = shared_env(split="train", perception=perception, task={"max_steps": max_steps})
     policy = POLICIES.build("shortest_path", env=env)
     indices = spread(episodes, len(env.unwrapped.episodes.episodes), offset=0.5)
@@ -153,7 +167,9 @@ def tune(
         if not rows:
             continue  # a resumed search had scored this round already
         description = f"tune {perception} round {round_index + 1}/{rounds}"
-        records = evaluate_shared(env, policy, rows, indices, progress, description, protocol=protocol)
+        records = evaluate_shared(
+            env, policy, rows, indices, progress, description, protocol=protocol
+        )
         for study, trial, row_key in pending:
             study.tell(trial, 100.0 * float(np.mean([r["success"] for r in records[row_key]])))
     env.close()
@@ -182,10 +198,14 @@ def tune_for_policy(
             params = suggest(trial, search_space(spec))
             kwargs = method_env_kwargs(spec, perception)
             kwargs["aggregator_params"] = {**kwargs.get("aggregator_params", {}), **params}
-            env = gym.make("objnav_env:ObjNav-v0", split="train", task={"max_steps": max_steps}, **kwargs)
+            env = gym.make(
+                "objnav_env:ObjNav-v0", split="train", task={"max_steps": max_steps}, **kwargs
+            )
             indices = spread(episodes, len(env.unwrapped.episodes.episodes), offset=0.5)
             description = f"tune {perception} {spec.key} with {policy}, trial {index + 1}/{trials}"
-            records = run_episodes(env, POLICIES.build(policy, env=env), indices, description, progress)
+            records = run_episodes(
+                env, POLICIES.build(policy, env=env), indices, description, progress
+            )
             env.close()
             study.tell(trial, 100.0 * float(np.mean([r["success"] for r in records])))
     return _results(studies)
@@ -194,33 +214,49 @@ def tune_for_policy(
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--perception", required=True, help="perception model to tune for")
-    parser.add_argument("--methods", default="all", help="comma-separated method keys (default: every tunable paper row)")
+    parser.add_argument(
+        "--methods",
+        default="all",
+        help="comma-separated method keys (default: every tunable paper row)",
+    )
     parser.add_argument("--trials", type=int, default=20, help="trials per method (default 20)")
-    parser.add_argument("--batch", type=int, default=5, help="trials per method scored on one rollout (default 5)")
-    parser.add_argument("--episodes", type=int, default=30, help="training episodes per trial (default 30)")
-    parser.add_argument("--max-steps", type=int, default=300, help="step limit while tuning (default 300)")
+    parser.add_argument(
+        "--batch", type=int, default=5, help="trials per method scored on one rollout (default 5)"
+    )
+    parser.add_argument(
+        "--episodes", type=int, default=30, help="training episodes per trial (default 30)"
+    )
+    parser.add_argument(
+        "--max-steps", type=int, default=300, help="step limit while tuning (default 300)"
+    )
     parser.add_argument("--seed", type=int, default=0, help="sampler seed (default 0)")
     parser.add_argument(
-        "--policy", default="shortest_path",
+        "--policy",
+        default="shortest_path",
         help="whose success is the objective (default shortest_path; another policy, e.g. frontier_verify, tunes the "
         "search profile: one rollout per trial)",
     )
     parser.add_argument(
-        "--out", type=Path,
+        "--out",
+        type=Path,
         help=f"output file (default {RESULTS_DIR}/tuned/<perception>.json, "
         "<perception>.search.json for --policy)",
     )
     add_update_shipped(parser, "tuned/<perception>[.search].json")
     parser.add_argument(
-        "--until-found", action="store_true",
+        "--until-found",
+        action="store_true",
         help="score trials by the env's rule (first found decision) instead of the released arrival protocol",
     )
     parser.add_argument(
-        "--storage", type=Path,
+        "--storage",
+        type=Path,
         help="SQLite file keeping every trial as it is scored (default results/tuned/<output name>.optuna.db): "
         "the same command after a kill goes on from the complete trials",
     )
-    parser.add_argument("--fresh", action="store_true", help="start the search afresh (delete the --storage file)")
+    parser.add_argument(
+        "--fresh", action="store_true", help="start the search afresh (delete the --storage file)"
+    )
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     tuning = "shortest_path" if args.policy == "shortest_path" else "search"
@@ -233,28 +269,52 @@ def main(argv: list[str] | None = None) -> None:
     database.parent.mkdir(parents=True, exist_ok=True)
     storage = f"sqlite:///{database.resolve()}"
     labels_only = not PERCEPTION.build(args.perception).provides_probabilities
-    candidates = PAPER_ROWS if args.methods == "all" else tuple(MethodSpec.parse(k) for k in args.methods.split(","))
-    specs = [s for s in candidates if search_space(s) and not (labels_only and s.uses_probabilities)]
+    candidates = (
+        PAPER_ROWS
+        if args.methods == "all"
+        else tuple(MethodSpec.parse(k) for k in args.methods.split(","))
+    )
+    specs = [
+        s for s in candidates if search_space(s) and not (labels_only and s.uses_probabilities)
+    ]
     if not specs:
-        raise SystemExit(f"nothing to tune for {args.perception!r} among {[s.key for s in candidates]}")
+        raise SystemExit(
+            f"nothing to tune for {args.perception!r} among {[s.key for s in candidates]}"
+        )
     POLICIES.get(args.policy)
     start = time.time()
     expert = args.policy == "shortest_path"
     protocol = ("until_found" if args.until_found else "arrival") if expert else "until_found"
     if expert:
         results = tune(
-            args.perception, specs, args.trials, args.batch, args.episodes, args.max_steps, args.seed, not args.no_progress, protocol,
+            args.perception,
+            specs,
+            args.trials,
+            args.batch,
+            args.episodes,
+            args.max_steps,
+            args.seed,
+            not args.no_progress,
+            protocol,
             storage,
         )
     else:
         results = tune_for_policy(
-            args.perception, specs, args.policy, args.trials, args.episodes, args.max_steps, args.seed, not args.no_progress,
+            args.perception,
+            specs,
+            args.policy,
+            args.trials,
+            args.episodes,
+            args.max_steps,
+            args.seed,
+            not args.no_progress,
             storage,
         )
     previous = json.loads(out.read_text()).get("rows", {}) if out.is_file() else {}
     document = {
         "perception": args.perception,
-        "command": "python -m objnav_env.pipelines.tune_methods " + " ".join(argv if argv is not None else sys.argv[1:]),
+        "command": "python -m objnav_env.pipelines.tune_methods "
+        + " ".join(argv if argv is not None else sys.argv[1:]),
         "objective": f"SR (%) of the {args.policy} policy on {args.episodes} training episodes, max {args.max_steps} steps",
         "policy": args.policy,
         "protocol": protocol,

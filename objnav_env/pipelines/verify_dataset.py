@@ -19,9 +19,18 @@ from objnav_env.scene.spec import SceneError
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m objnav_env.pipelines.verify_dataset", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--dataset-dir", type=Path, default=None, help="dataset folder (default: the shipped scenes/)")
-    parser.add_argument("--split", choices=SPLITS, action="append", help="split to check (repeatable; default: all)")
+    parser = argparse.ArgumentParser(
+        prog="python -m objnav_env.pipelines.verify_dataset", description=__doc__.split("\n\n")[0]
+    )
+    parser.add_argument(
+        "--dataset-dir",
+        type=Path,
+        default=None,
+        help="dataset folder (default: the shipped scenes/)",
+    )
+    parser.add_argument(
+        "--split", choices=SPLITS, action="append", help="split to check (repeatable; default: all)"
+    )
     args = parser.parse_args(argv)
     root = args.dataset_dir
     failures = 0

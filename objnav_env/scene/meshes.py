@@ -72,7 +72,9 @@ def object_parts(scene: Scene, obj: ObjectSpec) -> list[Part]:
         for piece in pieces:
             mesh = piece.mesh.copy()
             mesh.apply_transform(transform)
-            parts.append(Part(mesh, obj.category, obj.instance_id, _shaded(obj.appearance, piece.shade)))
+            parts.append(
+                Part(mesh, obj.category, obj.instance_id, _shaded(obj.appearance, piece.shade))
+            )
         return parts
     mesh = load_object_mesh(scene, obj).copy()
     mesh.apply_transform(transform)

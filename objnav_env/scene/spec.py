@@ -222,4 +222,6 @@ class Scene:
     @property
     def area(self) -> float:
         """Total room floor area, square metres."""
-        return float(sum((r.bounds[2] - r.bounds[0]) * (r.bounds[3] - r.bounds[1]) for r in self.rooms))
+        return float(
+            sum((r.bounds[2] - r.bounds[0]) * (r.bounds[3] - r.bounds[1]) for r in self.rooms)
+        )

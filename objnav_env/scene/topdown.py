@@ -25,15 +25,29 @@ ROOM_COLORS: dict[str, tuple[int, int, int]] = {
 }
 #: Short labels for furniture.
 ABBREV: dict[str, str] = {
-    "chair": "ch", "bed": "BED", "plant": "pl", "toilet": "WC", "tv_monitor": "TV", "sofa": "SOFA",
-    "table": "tab", "cabinet": "cab", "shelf": "shf", "sink": "snk", "bathtub": "tub", "counter": "cnt",
-    "desk": "desk", "lamp": "lmp", "door_frame": "",
+    "chair": "ch",
+    "bed": "BED",
+    "plant": "pl",
+    "toilet": "WC",
+    "tv_monitor": "TV",
+    "sofa": "SOFA",
+    "table": "tab",
+    "cabinet": "cab",
+    "shelf": "shf",
+    "sink": "snk",
+    "bathtub": "tub",
+    "counter": "cnt",
+    "desk": "desk",
+    "lamp": "lmp",
+    "door_frame": "",
 }
 TARGETS_BGR = (40, 40, 200)
 OTHER_BGR = (90, 90, 90)
 
 
-def draw_topdown(scene: Scene, px_per_m: float = 60.0, show_free: bool = False, robot_radius: float = 0.18) -> np.ndarray:
+def draw_topdown(
+    scene: Scene, px_per_m: float = 60.0, show_free: bool = False, robot_radius: float = 0.18
+) -> np.ndarray:
     """Draw the scene from above.
 
     Args:
@@ -54,8 +68,22 @@ def draw_topdown(scene: Scene, px_per_m: float = 60.0, show_free: bool = False, 
 
     for i, room in enumerate(scene.rooms):
         b = room.bounds
-        cv2.rectangle(img, px(b[0], b[3]), px(b[2], b[1]), ROOM_COLORS.get(room.room_type, (230, 230, 230)), -1)
-        cv2.putText(img, f"{i}:{room.room_type}", (px(b[0], b[3])[0] + 4, px(b[0], b[3])[1] + 14), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (60, 60, 60), 1)
+        cv2.rectangle(
+            img,
+            px(b[0], b[3]),
+            px(b[2], b[1]),
+            ROOM_COLORS.get(room.room_type, (230, 230, 230)),
+            -1,
+        )
+        cv2.putText(
+            img,
+            f"{i}:{room.room_type}",
+            (px(b[0], b[3])[0] + 4, px(b[0], b[3])[1] + 14),
+            cv2.FONT_HERSHEY_SIMPLEX,
+            0.4,
+            (60, 60, 60),
+            1,
+        )
     if show_free:
         grid = free_space_grid(scene, robot_radius=robot_radius)
         rows, cols = np.nonzero(grid.free)
@@ -71,7 +99,9 @@ def draw_topdown(scene: Scene, px_per_m: float = 60.0, show_free: bool = False, 
     for obj in scene.objects:
         c, s = np.cos(obj.yaw), np.sin(obj.yaw)
         hx, hy = obj.size[0] / 2, obj.size[1] / 2
-        corners = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]]) @ np.array([[c, s], [-s, c]])
+        corners = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]]) @ np.array(
+            [[c, s], [-s, c]]
+        )
         corners += obj.position[:2]
         poly = np.array([px(*p) for p in corners], np.int32)
         if obj.category == "door_frame":

@@ -40,11 +40,15 @@ class CameraConfig:
 
     def __post_init__(self) -> None:
         if not (8 <= self.width <= 4096 and 8 <= self.height <= 4096):
-            raise ValueError(f"camera resolution must be within 8..4096 pixels, got {self.width}x{self.height}")
+            raise ValueError(
+                f"camera resolution must be within 8..4096 pixels, got {self.width}x{self.height}"
+            )
         if not (1.0 <= self.hfov_deg <= 170.0):
             raise ValueError(f"hfov_deg must be in [1, 170], got {self.hfov_deg}")
         if not (0.0 < self.min_depth < self.max_depth):
-            raise ValueError(f"need 0 < min_depth < max_depth, got {self.min_depth}, {self.max_depth}")
+            raise ValueError(
+                f"need 0 < min_depth < max_depth, got {self.min_depth}, {self.max_depth}"
+            )
 
     @property
     def intrinsics(self) -> CameraIntrinsics:

@@ -130,7 +130,9 @@ class VisibilityCuller:
         # ever be seen.)
         self._occludable = self.boxes[:, 5] <= self.wall_top + 1e-9
         bits = np.array([[(i >> k) & 1 for k in range(3)] for i in range(8)], dtype=bool)  # (8, 3)
-        self._corners = np.where(bits[None], self.boxes[:, None, 3:], self.boxes[:, None, :3])  # (B, 8, 3)
+        self._corners = np.where(
+            bits[None], self.boxes[:, None, 3:], self.boxes[:, None, :3]
+        )  # (B, 8, 3)
 
     @classmethod
     def for_scene(cls, parts: Sequence[Part], body_boxes: np.ndarray) -> VisibilityCuller:
@@ -152,7 +154,9 @@ class VisibilityCuller:
             candidates = np.flatnonzero(~hidden & self._occludable)
             wedge = _view_wedge(frustum)
             if len(candidates) and wedge is not None:
-                hidden[candidates] = self._behind_walls(np.asarray(frustum.position[:2]), candidates, *wedge)
+                hidden[candidates] = self._behind_walls(
+                    np.asarray(frustum.position[:2]), candidates, *wedge
+                )
         return hidden
 
     # ------------------------------------------------------------------ tests
@@ -169,7 +173,9 @@ class VisibilityCuller:
             | (y < -f.tan_half_v * z).all(1)
         )
 
-    def _behind_walls(self, camera: np.ndarray, bodies: np.ndarray, heading: float, low: float, high: float) -> np.ndarray:
+    def _behind_walls(
+        self, camera: np.ndarray, bodies: np.ndarray, heading: float, low: float, high: float
+    ) -> np.ndarray:
         """Which ``bodies`` no ray of the view wedge (``heading`` + [``low``, ``high``] rad, top
         view) reaches before a wall."""
         lo = self.boxes[bodies, :2] - MARGIN
@@ -177,8 +183,13 @@ class VisibilityCuller:
         inside = np.all((camera >= lo) & (camera <= hi), axis=1)
         # Angles relative to the heading; each box spans less than π seen from outside it.
         centre = _wrap(np.arctan2(*((lo + hi) / 2 - camera)[:, ::-1].T) - heading)
-        corners = np.stack([lo, np.c_[hi[:, 0], lo[:, 1]], hi, np.c_[lo[:, 0], hi[:, 1]]], axis=1) - camera
-        corner = centre[:, None] + _wrap(np.arctan2(corners[..., 1], corners[..., 0]) - heading - centre[:, None])
+        corners = (
+            np.stack([lo, np.c_[hi[:, 0], lo[:, 1]], hi, np.c_[lo[:, 0], hi[:, 1]]], axis=1)
+            - camera
+        )
+        corner = centre[:, None] + _wrap(
+            np.arctan2(corners[..., 1], corners[..., 0]) - heading - centre[:, None]
+        )
         # The box's interval, shifted by whole turns so that its middle lies in [-π, π], where
         # the wedge is (the centre alone can be behind the camera while one end is in view).
         middle = (corner.min(axis=1) + corner.max(axis=1)) / 2
@@ -194,42 +205,69 @@ class VisibilityCuller:
         critical = self._critical - camera
         critical = _wrap(np.arctan2(critical[:, 1], critical[:, 0]) - heading)
         critical = critical[(critical > low) & (critical < high)]
-        within = (critical[None, :] > start[:, None]) & (critical[None, :] < stop[:, None])  # (B, K)
+        within = (critical[None, :] > start[:, None]) & (
+            critical[None, :] < stop[:, None]
+        )  # (B, K)
         used = within.any(axis=0)
         critical, within = critical[used], within[:, used]
         shared = np.concatenate([critical - _EPSILON, critical + _EPSILON])  # (S,)
-        own = np.concatenate([corner - _EPSILON, corner + _EPSILON, (start + _EPSILON)[:, None], (stop - _EPSILON)[:, None]], axis=1)
+        own = np.concatenate(
+            [
+                corner - _EPSILON,
+                corner + _EPSILON,
+                (start + _EPSILON)[:, None],
+                (stop - _EPSILON)[:, None],
+            ],
+            axis=1,
+        )
         own_mask = (own >= start[:, None]) & (own <= stop[:, None])  # (B, 10)
         edges = self._edges_in_wedge(camera, heading, low, high)
-        reach = self._first_wall_distance(camera, heading + np.concatenate([shared, own.ravel()]), edges)
+        reach = self._first_wall_distance(
+            camera, heading + np.concatenate([shared, own.ravel()]), edges
+        )
         own_reach = reach[len(shared) :].reshape(own.shape)
         seen = (_seen(camera, lo, hi, heading + own, own_reach) & own_mask).any(axis=1)
         if len(critical):
             angles = np.broadcast_to(heading + shared, (len(bodies), len(shared)))
             shared_reach = np.broadcast_to(reach[: len(shared)], angles.shape)
-            seen |= (_seen(camera, lo, hi, angles, shared_reach) & np.concatenate([within, within], axis=1)).any(axis=1)
+            seen |= (
+                _seen(camera, lo, hi, angles, shared_reach)
+                & np.concatenate([within, within], axis=1)
+            ).any(axis=1)
         return ~inside & (~open_ | ~seen)
 
-    def _edges_in_wedge(self, camera: np.ndarray, heading: float, low: float, high: float) -> np.ndarray:
+    def _edges_in_wedge(
+        self, camera: np.ndarray, heading: float, low: float, high: float
+    ) -> np.ndarray:
         """Indices of the wall edges a ray of the wedge can meet: an end inside it, or
         crossing one of its two boundary rays."""
         ends = np.stack([self._edge_start, self._edge_end]) - camera  # (2, E, 2)
         azimuth = _wrap(np.arctan2(ends[..., 1], ends[..., 0]) - heading)
         inside = ((azimuth > low) & (azimuth < high)).any(axis=0)
-        crossing = np.isfinite(self._wall_distances(camera, heading + np.array([low, high]), None)).any(axis=0)
+        crossing = np.isfinite(
+            self._wall_distances(camera, heading + np.array([low, high]), None)
+        ).any(axis=0)
         return np.flatnonzero(inside | crossing)
 
-    def _first_wall_distance(self, camera: np.ndarray, angles: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    def _first_wall_distance(
+        self, camera: np.ndarray, angles: np.ndarray, edges: np.ndarray
+    ) -> np.ndarray:
         """(A,) distance from ``camera`` along each ray angle to the first of the wall
         ``edges`` (indices), inf if none."""
         distance = self._wall_distances(camera, angles, edges)
         return distance.min(axis=1) if distance.shape[1] else np.full(len(angles), np.inf)
 
-    def _wall_distances(self, camera: np.ndarray, angles: np.ndarray, edges: np.ndarray | None) -> np.ndarray:
+    def _wall_distances(
+        self, camera: np.ndarray, angles: np.ndarray, edges: np.ndarray | None
+    ) -> np.ndarray:
         """(A, E) distance from ``camera`` along each ray angle to each wall edge of ``edges``
         (indices; None: all), inf where the ray misses it."""
         direction = np.stack([np.cos(angles), np.sin(angles)], axis=1)  # (A, 2)
-        starts, ends = (self._edge_start, self._edge_end) if edges is None else (self._edge_start[edges], self._edge_end[edges])
+        starts, ends = (
+            (self._edge_start, self._edge_end)
+            if edges is None
+            else (self._edge_start[edges], self._edge_end[edges])
+        )
         edge = ends - starts  # (E, 2)
         offset = starts - camera  # (E, 2)
         denominator = _cross(direction[:, None, :], edge[None, :, :])  # (A, E)
@@ -240,7 +278,9 @@ class VisibilityCuller:
         return np.where(hit, t, np.inf)
 
 
-def _seen(camera: np.ndarray, lo: np.ndarray, hi: np.ndarray, angles: np.ndarray, reach: np.ndarray) -> np.ndarray:
+def _seen(
+    camera: np.ndarray, lo: np.ndarray, hi: np.ndarray, angles: np.ndarray, reach: np.ndarray
+) -> np.ndarray:
     """(B, A) bool: the ray from ``camera`` at ``angles[b, a]`` enters box ``b`` (``lo[b]``..
     ``hi[b]``, (B, 2)) before it meets a wall (``reach[b, a]`` away), with the safety margin."""
     dx, dy = np.cos(angles), np.sin(angles)

@@ -180,7 +180,9 @@ class GLRenderer:
         self._ctx = ctx = create_context()
         size = (self.width, self.height)
         with ctx:
-            self._program = ctx.program(vertex_shader=_VERTEX_SHADER, fragment_shader=_FRAGMENT_SHADER)
+            self._program = ctx.program(
+                vertex_shader=_VERTEX_SHADER, fragment_shader=_FRAGMENT_SHADER
+            )
             self._color = ctx.renderbuffer(size, components=4)
             self._depth = ctx.renderbuffer(size, components=1, dtype="f4")
             self._body = ctx.renderbuffer(size, components=1, dtype="i4")
@@ -214,24 +216,41 @@ class GLRenderer:
         self._vbo = ctx.buffer(mesh.interleaved())
         self._vao = ctx.vertex_array(
             self._program,
-            [(self._vbo, "3f 3f 2f 3f 1f 1i", "in_position", "in_normal", "in_uv", "in_color", "in_layer", "in_body")],
+            [
+                (
+                    self._vbo,
+                    "3f 3f 2f 3f 1f 1i",
+                    "in_position",
+                    "in_normal",
+                    "in_uv",
+                    "in_color",
+                    "in_layer",
+                    "in_body",
+                )
+            ],
         )
         layers = np.ascontiguousarray(texture_layers, dtype=np.uint8)
-        self._textures = ctx.texture_array((TEXTURE_SIZE, TEXTURE_SIZE, len(layers)), 3, layers.tobytes())
+        self._textures = ctx.texture_array(
+            (TEXTURE_SIZE, TEXTURE_SIZE, len(layers)), 3, layers.tobytes()
+        )
         import moderngl
 
         self._textures.filter = (moderngl.NEAREST, moderngl.NEAREST)
         self._textures.repeat_x = self._textures.repeat_y = True
         program = self._program
         direction = np.asarray(lighting.direction, dtype=np.float64)
-        program["light_direction"].value = tuple((direction / max(np.linalg.norm(direction), 1e-12)).tolist())
+        program["light_direction"].value = tuple(
+            (direction / max(np.linalg.norm(direction), 1e-12)).tolist()
+        )
         program["light_color"].value = tuple(float(c) for c in lighting.color)
         program["ambient"].value = float(lighting.ambient)
         program["diffuse_coefficient"].value = float(lighting.diffuse)
         program["specular_coefficient"].value = float(lighting.specular)
         program["textures"].value = 0
 
-    def render(self, view: np.ndarray, projection: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def render(
+        self, view: np.ndarray, projection: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Draw the scene once.
 
         Args:
@@ -248,7 +267,9 @@ class GLRenderer:
         with self._ctx:  # current on this thread: a process may hold several renderers
             return self._draw(view, projection)
 
-    def _draw(self, view: np.ndarray, projection: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _draw(
+        self, view: np.ndarray, projection: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         projection_matrix = np.asarray(projection, dtype=np.float32).reshape(4, 4).T  # row-major
         flipped = self._flip @ projection_matrix
         self._program["view"].write(np.asarray(view, dtype=np.float32).tobytes())
@@ -261,9 +282,15 @@ class GLRenderer:
         ctx.enable_only(ctx.DEPTH_TEST | ctx.CULL_FACE)
         self._vao.render()
         shape = (self.height, self.width)
-        rgba = np.frombuffer(self._fbo.read(components=4, attachment=0), dtype=np.uint8).reshape(*shape, 4)
-        depth = np.frombuffer(self._fbo.read(components=1, attachment=1, dtype="f4"), dtype=np.float32).reshape(shape)
-        body = np.frombuffer(self._fbo.read(components=1, attachment=2, dtype="i4"), dtype=np.int32).reshape(shape)
+        rgba = np.frombuffer(self._fbo.read(components=4, attachment=0), dtype=np.uint8).reshape(
+            *shape, 4
+        )
+        depth = np.frombuffer(
+            self._fbo.read(components=1, attachment=1, dtype="f4"), dtype=np.float32
+        ).reshape(shape)
+        body = np.frombuffer(
+            self._fbo.read(components=1, attachment=2, dtype="i4"), dtype=np.int32
+        ).reshape(shape)
         return rgba[:, :, :3].copy(), depth.copy(), body.copy()
 
     def _release_scene(self) -> None:
@@ -279,7 +306,14 @@ class GLRenderer:
             return
         with ctx:
             self._release_scene()
-            for resource in (self._fbo, self._color, self._depth, self._body, self._zbuffer, self._program):
+            for resource in (
+                self._fbo,
+                self._color,
+                self._depth,
+                self._body,
+                self._zbuffer,
+                self._program,
+            ):
                 resource.release()
         ctx.release()
         self._ctx = None

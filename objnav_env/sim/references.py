@@ -40,7 +40,9 @@ def _lists_in(arguments: dict[str, Any]) -> list[list]:
     return outer + [row for value in outer for row in value if isinstance(row, list)]
 
 
-def _call_counting(function: Callable[..., Any], args: tuple, arguments: dict[str, Any]) -> tuple[Any, list[list], int]:
+def _call_counting(
+    function: Callable[..., Any], args: tuple, arguments: dict[str, Any]
+) -> tuple[Any, list[list], int]:
     """Call ``function``; return its result, the mesh lists and the references it added to each
     (-1 if it added different numbers to different lists, or a list was passed twice)."""
     lists = _lists_in(arguments)

@@ -47,7 +47,10 @@ _RAY_BATCH = 8192
 
 
 def _texture_folder() -> Path:
-    folder = Path(tempfile.gettempdir()) / f"objnav_env_textures_{os.getuid() if hasattr(os, 'getuid') else 0}"
+    folder = (
+        Path(tempfile.gettempdir())
+        / f"objnav_env_textures_{os.getuid() if hasattr(os, 'getuid') else 0}"
+    )
     folder.mkdir(parents=True, exist_ok=True)
     return folder
 
@@ -71,7 +74,9 @@ class Simulator:
             context can be made (the message names what to install).
     """
 
-    def __init__(self, camera: CameraConfig = CameraConfig(), renderer: str = "tiny", culling: bool = True) -> None:
+    def __init__(
+        self, camera: CameraConfig = CameraConfig(), renderer: str = "tiny", culling: bool = True
+    ) -> None:
         if renderer not in RENDERER_NAMES or renderer == "auto":
             known = ", ".join(name for name in RENDERER_NAMES if name != "auto")
             raise ValueError(f"unknown renderer {renderer!r}; known: {known}")
@@ -82,7 +87,9 @@ class Simulator:
         self._egl_plugin = -1
         self._mesh_folder: Path | None = None
         self._scene_folder = Path()
-        self._gl: GLRenderer | None = GLRenderer(camera.width, camera.height) if renderer == "gl" else None
+        self._gl: GLRenderer | None = (
+            GLRenderer(camera.width, camera.height) if renderer == "gl" else None
+        )
         self._connect()
         if renderer == "egl":
             self._mesh_folder = Path(tempfile.mkdtemp(prefix="objnav_env_meshes_"))
@@ -117,10 +124,14 @@ class Simulator:
 
         loader = pkgutil.get_loader("eglRenderer")
         if loader is None:
-            raise RuntimeError("renderer='egl' needs pybullet's eglRenderer plugin, which was not found")
+            raise RuntimeError(
+                "renderer='egl' needs pybullet's eglRenderer plugin, which was not found"
+            )
         self._egl_plugin = self.client.loadPlugin(loader.get_filename(), "_eglRendererPlugin")
         if self._egl_plugin < 0:
-            raise RuntimeError("pybullet could not load the eglRenderer plugin (is EGL/Mesa installed?)")
+            raise RuntimeError(
+                "pybullet could not load the eglRenderer plugin (is EGL/Mesa installed?)"
+            )
 
     @property
     def client(self) -> BulletClient:
@@ -217,9 +228,14 @@ class Simulator:
         vertices = triangles.reshape(-1, 3)
         indices = np.arange(len(vertices), dtype=np.int32)
         collision = call_releasing_references(
-            client.createCollisionShape, pybullet.GEOM_MESH, vertices=vertices.tolist(), indices=indices.tolist()
+            client.createCollisionShape,
+            pybullet.GEOM_MESH,
+            vertices=vertices.tolist(),
+            indices=indices.tolist(),
         )
-        if self._gl is not None:  # drawn by the GL renderer: pybullet needs only the collision shape
+        if (
+            self._gl is not None
+        ):  # drawn by the GL renderer: pybullet needs only the collision shape
             return client.createMultiBody(baseMass=0, baseCollisionShapeIndex=collision)
         normals = _face_normals(triangles)
         rgba = [*appearance.color, 1.0]
@@ -228,7 +244,9 @@ class Simulator:
             # The eglRenderer plugin only draws meshes it can read from a file.
             path = self._scene_folder / f"body_{len(os.listdir(self._scene_folder))}.obj"
             write_obj(path, vertices, uvs, np.repeat(normals, 3, axis=0))
-            visual = client.createVisualShape(pybullet.GEOM_MESH, fileName=str(path), rgbaColor=rgba)
+            visual = client.createVisualShape(
+                pybullet.GEOM_MESH, fileName=str(path), rgbaColor=rgba
+            )
         else:
             visual = call_releasing_references(
                 client.createVisualShape,
@@ -239,22 +257,32 @@ class Simulator:
                 normals=np.repeat(normals, 3, axis=0).tolist(),
                 rgbaColor=rgba,
             )
-        body = client.createMultiBody(baseMass=0, baseCollisionShapeIndex=collision, baseVisualShapeIndex=visual)
+        body = client.createMultiBody(
+            baseMass=0, baseCollisionShapeIndex=collision, baseVisualShapeIndex=visual
+        )
         if appearance.texture != "plain":
-            client.changeVisualShape(body, -1, textureUniqueId=self._texture(appearance), rgbaColor=rgba)
+            client.changeVisualShape(
+                body, -1, textureUniqueId=self._texture(appearance), rgbaColor=rgba
+            )
         return body
 
     # -------------------------------------------------------------------- camera
     def camera_pose(self, x: float, y: float, yaw: float) -> CameraPose:
         """Camera pose of a robot at world (x, y) metres heading ``yaw`` radians."""
-        return CameraPose((float(x), float(y), self.camera.mount_height), float(yaw), np.deg2rad(self.camera.pitch_deg))
+        return CameraPose(
+            (float(x), float(y), self.camera.mount_height),
+            float(yaw),
+            np.deg2rad(self.camera.pitch_deg),
+        )
 
     def view_matrix(self, x: float, y: float, yaw: float) -> tuple[float, ...]:
         """The pybullet view matrix of the camera of a robot at world (x, y) m, heading ``yaw`` rad."""
         pose = self.camera_pose(x, y, yaw)
         eye = np.asarray(pose.position)
         _, down, forward = camera_axes(pose.yaw, pose.pitch)
-        return self.client.computeViewMatrix(eye.tolist(), (eye + forward).tolist(), (-down).tolist())
+        return self.client.computeViewMatrix(
+            eye.tolist(), (eye + forward).tolist(), (-down).tolist()
+        )
 
     def frustum(self, x: float, y: float, yaw: float) -> Frustum:
         """The view volume of the camera of a robot at world (x, y) metres, heading ``yaw`` rad."""
@@ -328,7 +356,9 @@ class Simulator:
         body = self._lut_index(np.asarray(segmentation, dtype=np.int64).reshape(height, width))
         return self._frame(rgb, depth, body, x, y, yaw)
 
-    def _frame(self, rgb: np.ndarray, depth: np.ndarray, body: np.ndarray, x: float, y: float, yaw: float) -> Frame:
+    def _frame(
+        self, rgb: np.ndarray, depth: np.ndarray, body: np.ndarray, x: float, y: float, yaw: float
+    ) -> Frame:
         """The frame of a render: depth invalid (0) off the scene and outside the camera's
         depth range; categories and instances looked up from the body index."""
         depth[body == 0] = 0.0
@@ -355,7 +385,9 @@ class Simulator:
         hits = np.zeros(len(origins), dtype=np.int32)
         for start in range(0, len(origins), _RAY_BATCH):
             stop = start + _RAY_BATCH
-            results = self.client.rayTestBatch(origins[start:stop].tolist(), targets[start:stop].tolist())
+            results = self.client.rayTestBatch(
+                origins[start:stop].tolist(), targets[start:stop].tolist()
+            )
             bodies = self._lut_index(np.array([r[0] for r in results], dtype=np.int64))
             hits[start:stop] = self._instance_lut[bodies]
         return hits
@@ -366,7 +398,9 @@ class Simulator:
         index[(index < 0) | (index >= len(self._category_lut))] = 0
         return index
 
-    def robot_contacts(self, x: float, y: float, radius: float, height: float, lift: float = 0.03) -> list[int]:
+    def robot_contacts(
+        self, x: float, y: float, radius: float, height: float, lift: float = 0.03
+    ) -> list[int]:
         """Body ids a robot cylinder at world (x, y) would touch (a test oracle).
 
         The cylinder spans z in ``[lift, height]`` metres so that it does not touch the floor.
@@ -374,9 +408,15 @@ class Simulator:
         client = self.client
         length = height - lift
         if self._robot_probe < 0:
-            shape = client.createCollisionShape(pybullet.GEOM_CYLINDER, radius=radius, height=length)
-            self._robot_probe = client.createMultiBody(0, shape, -1, basePosition=[x, y, lift + length / 2])
-        client.resetBasePositionAndOrientation(self._robot_probe, [x, y, lift + length / 2], [0, 0, 0, 1])
+            shape = client.createCollisionShape(
+                pybullet.GEOM_CYLINDER, radius=radius, height=length
+            )
+            self._robot_probe = client.createMultiBody(
+                0, shape, -1, basePosition=[x, y, lift + length / 2]
+            )
+        client.resetBasePositionAndOrientation(
+            self._robot_probe, [x, y, lift + length / 2], [0, 0, 0, 1]
+        )
         touching = set()
         for body in range(client.getNumBodies()):
             uid = client.getBodyUniqueId(body)
@@ -387,7 +427,6 @@ class Simulator:
         # Park the probe far below the floor so rays and renders never meet it.
         client.resetBasePositionAndOrientation(self._robot_probe, [0, 0, -100], [0, 0, 0, 1])
         return sorted(touching)
-
 
 
 def _face_normals(triangles: np.ndarray) -> np.ndarray:
@@ -401,7 +440,9 @@ def _gl_scene(bodies: Sequence[tuple[np.ndarray, Appearance, int]]) -> tuple[GLM
     bodies: the same triangles, UVs, colours and (pooled) textures pybullet is given."""
     layers: dict[tuple[str, int], int] = {("plain", 0): 0}
     images = [np.full((TEXTURE_SIZE, TEXTURE_SIZE, 3), 255, dtype=np.uint8)]
-    arrays: dict[str, list[np.ndarray]] = {key: [] for key in ("positions", "normals", "uvs", "colors", "layers", "bodies")}
+    arrays: dict[str, list[np.ndarray]] = {
+        key: [] for key in ("positions", "normals", "uvs", "colors", "layers", "bodies")
+    }
     for triangles, appearance, lut_index in bodies:
         count = 3 * len(triangles)
         layer = 0
@@ -418,6 +459,9 @@ def _gl_scene(bodies: Sequence[tuple[np.ndarray, Appearance, int]]) -> tuple[GLM
         arrays["layers"].append(np.full(count, layer, dtype=np.float64))
         arrays["bodies"].append(np.full(count, lut_index, dtype=np.int64))
     mesh = GLMesh(
-        **{key: np.concatenate(values).astype(np.int32 if key == "bodies" else np.float32) for key, values in arrays.items()}
+        **{
+            key: np.concatenate(values).astype(np.int32 if key == "bodies" else np.float32)
+            for key, values in arrays.items()
+        }
     )
     return mesh, np.stack(images)

@@ -8,6 +8,7 @@ from functools import cached_property
 
 import numpy as np
 
+from objnav_env.core.validation import check_flag, check_int, check_number
 from objnav_env.scene.dataset.episodes import Episode, Goal
 from objnav_env.scene.dataset.fields import clearance_cost, downhill_cell, goal_distance_field
 from objnav_env.scene.navigation.goals import (
@@ -16,7 +17,6 @@ from objnav_env.scene.navigation.goals import (
     visible_from,
 )
 from objnav_env.scene.navigation.navgrid import NavGrid
-from objnav_env.core.validation import check_flag, check_int, check_number
 
 
 @dataclass(frozen=True)
@@ -92,7 +92,9 @@ class ObjectNavTask:
         self._targets = visibility_targets
         self._first_hit = first_hit
         self._eye_height = eye_height
-        self.distance_field = goal_distance_field(grid, goals) if distance_field is None else distance_field
+        self.distance_field = (
+            goal_distance_field(grid, goals) if distance_field is None else distance_field
+        )
         self._last_success: tuple[tuple[float, float], bool] | None = None
 
     def distance_to_goal(self, xy: tuple[float, float]) -> float:
@@ -144,15 +146,23 @@ class ObjectNavTask:
             footprint = self._footprints[goal.instance_id]
             if distance_to_footprint(self.grid, footprint, xy) > self.config.success_distance:
                 continue
-            if visible_from(self._first_hit, eye, self._targets[goal.instance_id], goal.instance_id)[0]:
+            if visible_from(
+                self._first_hit, eye, self._targets[goal.instance_id], goal.instance_id
+            )[0]:
                 success = True
                 break
         self._last_success = (key, success)
         return success
 
-    def reward(self, previous_distance: float, distance: float, collided: bool, success: bool) -> dict[str, float]:
+    def reward(
+        self, previous_distance: float, distance: float, collided: bool, success: bool
+    ) -> dict[str, float]:
         """The reward terms of one step (sum them for the reward)."""
-        progress = previous_distance - distance if np.isfinite(previous_distance) and np.isfinite(distance) else 0.0
+        progress = (
+            previous_distance - distance
+            if np.isfinite(previous_distance) and np.isfinite(distance)
+            else 0.0
+        )
         return {
             "progress": self.config.reward_progress * float(progress),
             "collision": self.config.reward_collision * float(collided),

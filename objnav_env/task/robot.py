@@ -44,7 +44,13 @@ class RobotConfig:
     turn_angle_deg: float = 30.0
 
     def __post_init__(self) -> None:
-        for name in ("radius", "height", "max_linear_speed", "max_angular_speed_deg", "step_duration"):
+        for name in (
+            "radius",
+            "height",
+            "max_linear_speed",
+            "max_angular_speed_deg",
+            "step_duration",
+        ):
             check_number(f"RobotConfig.{name}", getattr(self, name), 1e-6, 1e4)
 
 
@@ -111,7 +117,9 @@ class ContinuousAction(ActionType):
         try:
             values = np.asarray(action, dtype=np.float64)
         except (TypeError, ValueError):
-            raise ValueError(f"continuous action must be two numbers in [-1, 1], got {action!r}") from None
+            raise ValueError(
+                f"continuous action must be two numbers in [-1, 1], got {action!r}"
+            ) from None
         if values.shape != (2,):
             raise ValueError(f"continuous action must have shape (2,), got {values.shape}")
         if not np.all(np.isfinite(values)):
@@ -119,14 +127,21 @@ class ContinuousAction(ActionType):
         linear, angular = np.clip(values, -1.0, 1.0)
         speed = (linear + 1.0) / 2.0 * self.config.max_linear_speed
         turn_rate = angular * np.deg2rad(self.config.max_angular_speed_deg)
-        return Motion(float(speed * self.config.step_duration), float(turn_rate * self.config.step_duration))
+        return Motion(
+            float(speed * self.config.step_duration), float(turn_rate * self.config.step_duration)
+        )
 
     def keys_to_action(self) -> dict[str, object]:
         def action(linear: float, angular: float) -> np.ndarray:
             return np.array([linear, angular], dtype=np.float32)
 
-        return {"w": action(1.0, 0.0), "a": action(-1.0, 1.0), "d": action(-1.0, -1.0),
-                "aw": action(1.0, 0.5), "dw": action(1.0, -0.5)}
+        return {
+            "w": action(1.0, 0.0),
+            "a": action(-1.0, 1.0),
+            "d": action(-1.0, -1.0),
+            "aw": action(1.0, 0.5),
+            "dw": action(1.0, -0.5),
+        }
 
     @property
     def noop(self) -> np.ndarray:  # type: ignore[override]
@@ -156,7 +171,9 @@ class DiscreteAction(ActionType):
         try:
             values = np.asarray(action)
         except (TypeError, ValueError):  # e.g. ragged sequences
-            raise ValueError(f"discrete action must be one integer in {{0, 1, 2}}, got {action!r}") from None
+            raise ValueError(
+                f"discrete action must be one integer in {{0, 1, 2}}, got {action!r}"
+            ) from None
         if values.size != 1 or not np.issubdtype(values.dtype, np.integer):
             raise ValueError(f"discrete action must be one integer in {{0, 1, 2}}, got {action!r}")
         key = int(values.reshape(()))
@@ -192,7 +209,9 @@ class FoundAction(ActionType):
 
     def __init__(self, base: ActionType) -> None:
         if not isinstance(base, (ContinuousAction, DiscreteAction)):
-            raise ValueError(f"FoundAction extends the continuous or discrete action type, got {type(base).__name__}")
+            raise ValueError(
+                f"FoundAction extends the continuous or discrete action type, got {type(base).__name__}"
+            )
         self.base = base
         self.name = f"{base.name}+found"
 
@@ -206,15 +225,23 @@ class FoundAction(ActionType):
         stands still); raises ``ValueError`` on a malformed action."""
         if isinstance(self.base, DiscreteAction):
             values = np.asarray(action)
-            if values.size == 1 and np.issubdtype(values.dtype, np.integer) and int(values.reshape(())) == self.FOUND:
+            if (
+                values.size == 1
+                and np.issubdtype(values.dtype, np.integer)
+                and int(values.reshape(())) == self.FOUND
+            ):
                 return Motion(0.0, 0.0), True
             return self.base.motion(action), False  # validates, with the base type's message
         try:
             values = np.asarray(action, dtype=np.float64)
         except (TypeError, ValueError):
-            raise ValueError(f"continuous+found action must be three numbers in [-1, 1], got {action!r}") from None
+            raise ValueError(
+                f"continuous+found action must be three numbers in [-1, 1], got {action!r}"
+            ) from None
         if values.shape != (3,) or not np.all(np.isfinite(values)):
-            raise ValueError(f"continuous+found action must be three finite numbers, got {action!r}")
+            raise ValueError(
+                f"continuous+found action must be three finite numbers, got {action!r}"
+            )
         if values[2] > 0.0:
             return Motion(0.0, 0.0), True
         return self.base.motion(values[:2]), False
@@ -235,7 +262,10 @@ class FoundAction(ActionType):
         return np.array([values[0], values[1], 1.0 if found else -1.0], dtype=np.float32)
 
     def keys_to_action(self) -> dict[str, object]:
-        keys = {key: self.with_found(action, False) for key, action in self.base.keys_to_action().items()}
+        keys = {
+            key: self.with_found(action, False)
+            for key, action in self.base.keys_to_action().items()
+        }
         keys["f"] = self.found()
         return keys
 
@@ -275,7 +305,11 @@ def integrate(
         nx, ny = x + step_distance * np.cos(heading), y + step_distance * np.sin(heading)
         if step_distance != 0.0 and not is_free(nx, ny):
             # Blocked: keep the rotation the action asked for, stop translating.
-            return Pose2D(float(x), float(y), wrap_angle(pose.yaw + motion.rotation)), True, travelled
+            return (
+                Pose2D(float(x), float(y), wrap_angle(pose.yaw + motion.rotation)),
+                True,
+                travelled,
+            )
         x, y, yaw = nx, ny, yaw + step_rotation
         travelled += abs(step_distance)
     return Pose2D(float(x), float(y), wrap_angle(yaw)), False, travelled

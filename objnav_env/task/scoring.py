@@ -43,12 +43,20 @@ class EpisodeScorer(Protocol):
     step: int | None
 
     def observe(
-        self, step: int, xy: tuple[float, float], path_length: float, found: bool, detections: DetectionCounts, arrived: bool = False
+        self,
+        step: int,
+        xy: tuple[float, float],
+        path_length: float,
+        found: bool,
+        detections: DetectionCounts,
+        arrived: bool = False,
     ) -> None:
         """One step: the agent at world ``xy`` (metres) after ``path_length`` metres; ``found``:
         the method's found rule fires here; ``arrived``: the expert has reached its view point."""
 
-    def metrics(self, xy: tuple[float, float], path_length: float, detections: Mapping[str, float]) -> dict[str, float]:
+    def metrics(
+        self, xy: tuple[float, float], path_length: float, detections: Mapping[str, float]
+    ) -> dict[str, float]:
         """The episode's metrics (those fixed when done, else as of ``xy`` now)."""
 
 
@@ -89,14 +97,26 @@ class FoundDecisionScorer:
         return bool(self._decision and self._decision["success"])
 
     def observe(
-        self, step: int, xy: tuple[float, float], path_length: float, found: bool, detections: DetectionCounts, arrived: bool = False
+        self,
+        step: int,
+        xy: tuple[float, float],
+        path_length: float,
+        found: bool,
+        detections: DetectionCounts,
+        arrived: bool = False,
     ) -> None:
         """Score the first found decision (``arrived`` plays no part here)."""
         del arrived
         if found and not self.decided:
             self.decide(step, xy, path_length, detections())
 
-    def decide(self, step: int, xy: tuple[float, float], path_length: float, detections: Mapping[str, float]) -> bool:
+    def decide(
+        self,
+        step: int,
+        xy: tuple[float, float],
+        path_length: float,
+        detections: Mapping[str, float],
+    ) -> bool:
         """Record a found decision raised at step ``step`` at world ``xy`` (metres) after
         ``path_length`` metres, with the method's detection counts ``detections`` so far.
 
@@ -111,14 +131,21 @@ class FoundDecisionScorer:
         self.step = step
         return success
 
-    def metrics(self, xy: tuple[float, float], path_length: float, detections: Mapping[str, float]) -> dict[str, float]:
+    def metrics(
+        self, xy: tuple[float, float], path_length: float, detections: Mapping[str, float]
+    ) -> dict[str, float]:
         """The episode's metrics: the first decision's, else those at ``xy`` now (no decision)."""
         if self._decision is not None:
             return dict(self._decision)
         return self._metrics(xy, path_length, detections, found=False, success=False)
 
     def _metrics(
-        self, xy: tuple[float, float], path_length: float, detections: Mapping[str, float], found: bool, success: bool
+        self,
+        xy: tuple[float, float],
+        path_length: float,
+        detections: Mapping[str, float],
+        found: bool,
+        success: bool,
     ) -> dict[str, float]:
         tracker = EpisodeTracker(self.task.episode.geodesic_distance, path_length, found, success)
         return tracker.metrics(self.task.distance_to_goal(xy)) | dict(detections)
@@ -144,7 +171,13 @@ class ArrivalScorer:
         return self._final is not None
 
     def observe(
-        self, step: int, xy: tuple[float, float], path_length: float, found: bool, detections: DetectionCounts, arrived: bool = False
+        self,
+        step: int,
+        xy: tuple[float, float],
+        path_length: float,
+        found: bool,
+        detections: DetectionCounts,
+        arrived: bool = False,
     ) -> None:
         if self.done:
             return
@@ -152,10 +185,14 @@ class ArrivalScorer:
         if found and not correct_here and self.false_decision_step is None:
             self.false_decision_step = step
         if arrived:
-            self._final = self._metrics(xy, path_length, detections(), found_at_arrival=correct_here)
+            self._final = self._metrics(
+                xy, path_length, detections(), found_at_arrival=correct_here
+            )
             self.step = step
 
-    def metrics(self, xy: tuple[float, float], path_length: float, detections: Mapping[str, float]) -> dict[str, float]:
+    def metrics(
+        self, xy: tuple[float, float], path_length: float, detections: Mapping[str, float]
+    ) -> dict[str, float]:
         """The metrics at arrival; an episode that never arrived ends as a false negative
         (or a false positive, if it raised a false decision on the way)."""
         if self._final is not None:
@@ -163,9 +200,18 @@ class ArrivalScorer:
         return self._metrics(xy, path_length, detections, found_at_arrival=False)
 
     def _metrics(
-        self, xy: tuple[float, float], path_length: float, detections: Mapping[str, float], found_at_arrival: bool
+        self,
+        xy: tuple[float, float],
+        path_length: float,
+        detections: Mapping[str, float],
+        found_at_arrival: bool,
     ) -> dict[str, float]:
         false_decision = self.false_decision_step is not None
         success = found_at_arrival and not false_decision
-        tracker = EpisodeTracker(self.task.episode.geodesic_distance, path_length, false_decision or found_at_arrival, success)
+        tracker = EpisodeTracker(
+            self.task.episode.geodesic_distance,
+            path_length,
+            false_decision or found_at_arrival,
+            success,
+        )
         return tracker.metrics(self.task.distance_to_goal(xy)) | dict(detections)

@@ -23,8 +23,17 @@ def plot_curve(curve: list[dict[str, Any]], path: Path, title: str) -> None:
         style = "--" if both and mode == "mean" else "-"
         steps = [p["steps"] for p in points]
         suffix = (" (sampled actions)" if mode == "sampled" else " (mean action)") if both else ""
-        ax.plot(steps, [p["SR"] for p in points], style, marker="o", color="C0", label=f"val SR{suffix}")
-        ax.plot(steps, [p["SPL"] for p in points], style, marker="s", color="C1", label=f"val SPL{suffix}")
+        ax.plot(
+            steps, [p["SR"] for p in points], style, marker="o", color="C0", label=f"val SR{suffix}"
+        )
+        ax.plot(
+            steps,
+            [p["SPL"] for p in points],
+            style,
+            marker="s",
+            color="C1",
+            label=f"val SPL{suffix}",
+        )
     ax.xaxis.set_major_formatter(plt.FuncFormatter(lambda value, _: f"{value / 1000:.0f}k"))
     ax.set_xlabel("PPO environment steps")
     ax.set_ylabel("%")

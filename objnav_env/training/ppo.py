@@ -15,13 +15,18 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
-from objnav_env.agents.ppo.direction import DirectionCurriculum, DirectionFeedback, DirectionPolicy, DirectionPPO
+from objnav_env.agents.ppo.direction import (
+    DirectionCurriculum,
+    DirectionFeedback,
+    DirectionPolicy,
+    DirectionPPO,
+)
 from objnav_env.agents.ppo.extractor import EgoMapExtractor
 from objnav_env.agents.ppo.policy import PPOPolicy, load_ppo
 from objnav_env.agents.ppo.settings import PPOSettings
 from objnav_env.core.metrics import summarize
-from objnav_env.integrations.sb3_vec_env import InlineSubprocVecEnv
 from objnav_env.evaluation.rollout import run_episodes
+from objnav_env.integrations.sb3_vec_env import InlineSubprocVecEnv
 
 
 def make_vec_env(settings: PPOSettings, n_envs: int | None = None, split: str = "train") -> VecEnv:
@@ -34,14 +39,21 @@ def make_vec_env(settings: PPOSettings, n_envs: int | None = None, split: str = 
     if settings.vec_env == "ray":
         from objnav_env.training.ray_vec_env import RayVecEnv
 
-        return RayVecEnv(f"objnav_env:{settings.env_id}", count, {"split": split, **settings.env_kwargs()},
-                         seed=settings.seed, address=settings.ray_address or None)
+        return RayVecEnv(
+            f"objnav_env:{settings.env_id}",
+            count,
+            {"split": split, **settings.env_kwargs()},
+            seed=settings.seed,
+            address=settings.ray_address or None,
+        )
     return sb3_make_vec_env(
         f"objnav_env:{settings.env_id}",
         n_envs=count,
         seed=settings.seed,
         env_kwargs={"split": split, **settings.env_kwargs()},
-        vec_env_cls=(InlineSubprocVecEnv if settings.vec_env == "inline" else SubprocVecEnv) if count > 1 else DummyVecEnv,
+        vec_env_cls=(InlineSubprocVecEnv if settings.vec_env == "inline" else SubprocVecEnv)
+        if count > 1
+        else DummyVecEnv,
         vec_env_kwargs={"start_method": "spawn"} if count > 1 else None,
     )
 
@@ -67,7 +79,11 @@ def make_model(settings: PPOSettings, env: VecEnv, tensorboard: Path | None = No
     direction = settings.direction_bins > 0
     model_class, extra, policy_extra = (PPO, {}, {})
     if direction:
-        model_class, extra, policy_extra = DirectionPPO, {"aux_coef": settings.aux_coef}, {"direction_hidden": settings.direction_hidden}
+        model_class, extra, policy_extra = (
+            DirectionPPO,
+            {"aux_coef": settings.aux_coef},
+            {"direction_hidden": settings.direction_hidden},
+        )
     model = model_class(
         DirectionPolicy if direction else "MultiInputPolicy",
         env,
@@ -122,7 +138,9 @@ def write_json_atomically(path: Path, value: Any) -> None:
     os.replace(temporary, path)
 
 
-def evaluate_policy_on_val(model: PPO, env: gym.Env, episodes: int, deterministic: bool = True) -> dict[str, float]:
+def evaluate_policy_on_val(
+    model: PPO, env: gym.Env, episodes: int, deterministic: bool = True
+) -> dict[str, float]:
     """SR / SPL (%) of ``model`` on the first ``episodes`` val episodes of ``env`` (with the
     mean action, or ``deterministic=False``: actions sampled with each episode's seed)."""
     policy = PPOPolicy.from_model(model, deterministic)
@@ -169,14 +187,20 @@ class TrainingCallback(BaseCallback):
     """
 
     def __init__(
-        self, settings: PPOSettings, out: Path, eval_env: gym.Env | None, resumed: dict[str, Any] | None = None
+        self,
+        settings: PPOSettings,
+        out: Path,
+        eval_env: gym.Env | None,
+        resumed: dict[str, Any] | None = None,
     ) -> None:
         """``resumed``: the run state of the checkpoint a resumed run starts from (its curve
         points past that checkpoint's step are dropped: the run repeats those steps)."""
         super().__init__()
         self.settings, self.out, self.eval_env = settings, out, eval_env
         curve_file = out / "curve.json"
-        self.curve: list[dict[str, Any]] = json.loads(curve_file.read_text()) if resumed and curve_file.is_file() else []
+        self.curve: list[dict[str, Any]] = (
+            json.loads(curve_file.read_text()) if resumed and curve_file.is_file() else []
+        )
         if resumed:
             self.curve = [point for point in self.curve if point["steps"] <= resumed["steps"]]
         self.best = max((p["SR"] for p in self.curve), default=-1.0)
@@ -221,7 +245,10 @@ class TrainingCallback(BaseCallback):
         if self.num_timesteps - self._last_checkpoint >= self.settings.checkpoint_every:
             self._last_checkpoint = self.num_timesteps
             self.checkpoint()
-        if self.eval_env is not None and self.num_timesteps - self._last_eval >= self.settings.eval_every:
+        if (
+            self.eval_env is not None
+            and self.num_timesteps - self._last_eval >= self.settings.eval_every
+        ):
             self._last_eval = self.num_timesteps
             self.evaluate()
         return True
@@ -247,7 +274,10 @@ class TrainingCallback(BaseCallback):
     def evaluate(self) -> dict[str, float]:
         assert self.eval_env is not None
         row = evaluate_policy_on_val(
-            self.model, self.eval_env, self.settings.eval_episodes, deterministic=not self.settings.sample_actions
+            self.model,
+            self.eval_env,
+            self.settings.eval_episodes,
+            deterministic=not self.settings.sample_actions,
         )
         point = {
             "steps": int(self.num_timesteps),
@@ -270,7 +300,11 @@ class TrainingCallback(BaseCallback):
         from objnav_env.training.curves import plot_curve
 
         temporary = self.out / ".curve.partial.png"
-        plot_curve(self.curve, temporary, f"{self.out.name}: val SR / SPL ({self.settings.eval_episodes} episodes)")
+        plot_curve(
+            self.curve,
+            temporary,
+            f"{self.out.name}: val SR / SPL ({self.settings.eval_episodes} episodes)",
+        )
         os.replace(temporary, self.out / "curve.png")
 
 
@@ -295,15 +329,29 @@ def train(
     torch.set_num_threads(settings.threads)
     out.mkdir(parents=True, exist_ok=True)
     if settings.direction_bins:
-        DirectionCurriculum(**settings.direction_curriculum)  # bad overrides fail before any env starts
+        DirectionCurriculum(
+            **settings.direction_curriculum
+        )  # bad overrides fail before any env starts
     env = with_direction_feedback(settings, make_vec_env(settings))
     settings.save(out / "settings.json")
     source = resume or init
     resumed: dict[str, Any] | None = None
     if source is not None:
-        overrides = {"learning_rate": settings.learning_rate, "clip_range": settings.clip_range, "ent_coef": settings.ent_coef,
-                     "n_epochs": settings.n_epochs, "n_steps": settings.n_steps, "batch_size": settings.batch_size}
-        model = load_ppo(source, env=env, device="cpu", tensorboard_log=str(out / "tensorboard"), custom_objects=overrides)
+        overrides = {
+            "learning_rate": settings.learning_rate,
+            "clip_range": settings.clip_range,
+            "ent_coef": settings.ent_coef,
+            "n_epochs": settings.n_epochs,
+            "n_steps": settings.n_steps,
+            "batch_size": settings.batch_size,
+        }
+        model = load_ppo(
+            source,
+            env=env,
+            device="cpu",
+            tensorboard_log=str(out / "tensorboard"),
+            custom_objects=overrides,
+        )
         connect_direction_feedback(env, model)
         if init is not None:
             with torch.no_grad():
@@ -343,5 +391,7 @@ def read_state(checkpoint: Path, steps: int) -> dict[str, Any]:
     if not path.is_file():
         return {"steps": steps, "wall_s": 0.0, "direction": None}
     state = json.loads(path.read_text())
-    state["steps"] = steps  # a kill between the state and the zip leaves the state one checkpoint ahead
+    state["steps"] = (
+        steps  # a kill between the state and the zip leaves the state one checkpoint ahead
+    )
     return state

@@ -35,7 +35,9 @@ from objnav_env.evaluation.distributed import init_ray
 class EnvWorker:
     """One env in a Ray actor (also usable in-process, which the tests use to compare)."""
 
-    def __init__(self, env_id: str, env_kwargs: dict[str, Any], rank: int, seed: int | None) -> None:
+    def __init__(
+        self, env_id: str, env_kwargs: dict[str, Any], rank: int, seed: int | None
+    ) -> None:
         from stable_baselines3.common.monitor import Monitor
 
         import objnav_env  # noqa: F401  (registers the IDs in this worker)
@@ -117,7 +119,9 @@ class RayVecEnv(VecEnv):
             raise ValueError(f"n_envs must be >= 1, got {n_envs}")
         self._ray = init_ray(address)
         actor = self._ray.remote(num_cpus=cpus_per_env)(EnvWorker)
-        self.workers = [actor.remote(env_id, dict(env_kwargs or {}), rank, seed) for rank in range(n_envs)]
+        self.workers = [
+            actor.remote(env_id, dict(env_kwargs or {}), rank, seed) for rank in range(n_envs)
+        ]
         observation_space, action_space = self._ray.get(self.workers[0].spaces.remote())
         super().__init__(n_envs, observation_space, action_space)
         if seed is not None:
@@ -126,7 +130,9 @@ class RayVecEnv(VecEnv):
         self.closed = False
 
     def reset(self) -> VecEnvObs:
-        calls = [w.reset.remote(self._seeds[i], self._options[i]) for i, w in enumerate(self.workers)]
+        calls = [
+            w.reset.remote(self._seeds[i], self._options[i]) for i, w in enumerate(self.workers)
+        ]
         observations, infos = zip(*self._ray.get(calls))
         self.reset_infos = list(infos)
         self._reset_seeds()
@@ -140,7 +146,12 @@ class RayVecEnv(VecEnv):
         observations, rewards, dones, infos, reset_infos = zip(*self._ray.get(self._pending))
         self._pending = []
         self.reset_infos = list(reset_infos)
-        return _stack(observations, self.observation_space), np.array(rewards, np.float32), np.array(dones), list(infos)
+        return (
+            _stack(observations, self.observation_space),
+            np.array(rewards, np.float32),
+            np.array(dones),
+            list(infos),
+        )
 
     def close(self) -> None:
         if self.closed:
@@ -154,14 +165,31 @@ class RayVecEnv(VecEnv):
         return self._ray.get([w.render.remote() for w in self.workers])
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        return self._ray.get([self.workers[i].get_attr.remote(attr_name) for i in self._get_indices(indices)])
+        return self._ray.get(
+            [self.workers[i].get_attr.remote(attr_name) for i in self._get_indices(indices)]
+        )
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        self._ray.get([self.workers[i].set_attr.remote(attr_name, value) for i in self._get_indices(indices)])
+        self._ray.get(
+            [self.workers[i].set_attr.remote(attr_name, value) for i in self._get_indices(indices)]
+        )
 
-    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any) -> list[Any]:
-        calls = [self.workers[i].call.remote(method_name, method_args, method_kwargs) for i in self._get_indices(indices)]
+    def env_method(
+        self,
+        method_name: str,
+        *method_args: Any,
+        indices: VecEnvIndices = None,
+        **method_kwargs: Any,
+    ) -> list[Any]:
+        calls = [
+            self.workers[i].call.remote(method_name, method_args, method_kwargs)
+            for i in self._get_indices(indices)
+        ]
         return self._ray.get(calls)
 
-    def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
-        return self._ray.get([self.workers[i].is_wrapped.remote(wrapper_class) for i in self._get_indices(indices)])
+    def env_is_wrapped(
+        self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None
+    ) -> list[bool]:
+        return self._ray.get(
+            [self.workers[i].is_wrapped.remote(wrapper_class) for i in self._get_indices(indices)]
+        )

@@ -8,6 +8,8 @@ import json
 import gymnasium as gym
 import numpy as np
 import pytest
+
+import objnav_env  # noqa: F401
 from objnav_env.agents import POLICIES
 from objnav_env.agents.found_decision import (
     FEATURES,
@@ -17,8 +19,6 @@ from objnav_env.agents.found_decision import (
     fit_logistic,
     target_clusters,
 )
-
-import objnav_env  # noqa: F401
 from objnav_env.evaluation import evaluate
 from objnav_env.mapping.aggregators.base import Belief
 from objnav_env.mapping.verifying_planner import VerifyingPlanner
@@ -40,7 +40,9 @@ def _belief(shape=(40, 40), uncertainty=True) -> Belief:
 
 def _model(weights, bias, method="ground_truth", perception="gt", threshold=0.5) -> FoundModel:
     n = len(FEATURES)
-    return FoundModel(method, perception, "shortest_path", (0.0,) * n, (1.0,) * n, tuple(weights), bias, threshold)
+    return FoundModel(
+        method, perception, "shortest_path", (0.0,) * n, (1.0,) * n, tuple(weights), bias, threshold
+    )
 
 
 def test_target_clusters_join_accepted_and_candidate_evidence_and_keep_far_evidence_apart():
@@ -71,7 +73,9 @@ def test_cluster_features_count_cells_acceptance_and_uncertainty():
     assert features[b, column["min_uncertainty"]] == pytest.approx(0.8)
     assert features[b, column["confident_fraction"]] == 0.0
     no_u = cluster_features(_belief(uncertainty=False), count, labels)
-    assert (no_u[:, column["mean_uncertainty"]] == 0).all() and (no_u[:, column["confident_fraction"]] == 1).all()
+    assert (no_u[:, column["mean_uncertainty"]] == 0).all() and (
+        no_u[:, column["confident_fraction"]] == 1
+    ).all()
 
 
 def test_fit_logistic_separates_a_separable_feature_and_refuses_one_class():
@@ -96,7 +100,9 @@ def test_found_model_round_trips_and_refuses_bad_files(tmp_path):
     (tmp_path / "bad.json").write_text('{"method": "m"')
     with pytest.raises(ValueError, match="bad.json is corrupt.*train_found"):
         FoundModel.load(tmp_path / "bad.json")
-    (tmp_path / "old.json").write_text(json.dumps({**json.loads((tmp_path / "m.json").read_text()), "features": ["size"]}))
+    (tmp_path / "old.json").write_text(
+        json.dumps({**json.loads((tmp_path / "m.json").read_text()), "features": ["size"]})
+    )
     with pytest.raises(ValueError, match="other features"):
         FoundModel.load(tmp_path / "old.json")
     with pytest.raises(ValueError, match="needs 5 values"):
@@ -110,10 +116,14 @@ def test_relabel_accepts_the_clusters_the_model_accepts_whatever_the_rule_said()
     # Accept big clusters only: log_cells weighs in, everything else ignored.
     planner = LearnedFoundPlanner(VerifyingPlanner(), _model([4, 0, 0, 0, 0], -4 * np.log1p(10)))
     relabelled = planner.relabel(belief, CELL)
-    assert relabelled.accepted[5:10, 5:12].all(), "cluster A (35 cells) is accepted, its candidate cells too"
+    assert relabelled.accepted[5:10, 5:12].all(), (
+        "cluster A (35 cells) is accepted, its candidate cells too"
+    )
     assert not relabelled.accepted[30:32, 30:32].any() and relabelled.candidate[30:32, 30:32].all()
     assert not (relabelled.accepted & relabelled.candidate).any()
-    rejecting = LearnedFoundPlanner(VerifyingPlanner(), _model([0] * 5, -10.0)).relabel(belief, CELL)
+    rejecting = LearnedFoundPlanner(VerifyingPlanner(), _model([0] * 5, -10.0)).relabel(
+        belief, CELL
+    )
     assert not rejecting.accepted.any() and rejecting.candidate[5:10, 5:10].all()
 
 
@@ -123,7 +133,15 @@ def test_frontier_found_needs_the_found_action_and_a_model_for_the_env_method(tm
     rule_env = gym.make("objnav_env:ObjNav-v0", split="val", width=32, height=24)
     with pytest.raises(ValueError, match="found_decision='policy'"):
         POLICIES.build("frontier_found", env=rule_env, checkpoint=str(path))
-    other = gym.make("objnav_env:ObjNav-v0", split="val", width=32, height=24, found_decision="policy", perception="noisy", aggregator="latest")
+    other = gym.make(
+        "objnav_env:ObjNav-v0",
+        split="val",
+        width=32,
+        height=24,
+        found_decision="policy",
+        perception="noisy",
+        aggregator="latest",
+    )
     with pytest.raises(ValueError, match="reads gt / ground_truth maps"):
         POLICIES.build("frontier_found", env=other, checkpoint=str(path))
 
@@ -137,24 +155,59 @@ def test_frontier_found_with_an_accept_all_model_decides_as_the_ground_truth_rul
     _model([0] * 5, 10.0).save(path)
     options = {"split": "val", "max_episode_steps": 300, "task": {"max_steps": 300}}
     env = gym.make("objnav_env:ObjNav-v0", found_decision="policy", **options)
-    row, learned = evaluate(env, POLICIES.build("frontier_found", env=env, checkpoint=str(path)), 6, {"policy": "frontier_found"}, progress=False)
+    row, learned = evaluate(
+        env,
+        POLICIES.build("frontier_found", env=env, checkpoint=str(path)),
+        6,
+        {"policy": "frontier_found"},
+        progress=False,
+    )
     env.close()
     env = gym.make("objnav_env:ObjNav-v0", **options)
-    _, rule = evaluate(env, POLICIES.build("frontier_verify", env=env), 6, {"policy": "frontier_verify"}, progress=False)
+    _, rule = evaluate(
+        env,
+        POLICIES.build("frontier_verify", env=env),
+        6,
+        {"policy": "frontier_verify"},
+        progress=False,
+    )
     env.close()
     assert row["SR"] >= 50.0, row
-    keys = ("episode_id", "success", "found_false_positive", "found_false_negative", "spl", "path_length")
+    keys = (
+        "episode_id",
+        "success",
+        "found_false_positive",
+        "found_false_negative",
+        "spl",
+        "path_length",
+    )
     assert [{k: r[k] for k in keys} for r in learned] == [{k: r[k] for k in keys} for r in rule]
-    assert [r["steps"] for r in learned] == [r["steps"] + (r["found_false_negative"] == 0.0) for r in rule]
+    assert [r["steps"] for r in learned] == [
+        r["steps"] + (r["found_false_negative"] == 0.0) for r in rule
+    ]
 
 
 def test_the_shipped_model_is_the_default_of_its_env_and_records_how_it_was_fitted():
-    env = gym.make("objnav_env:ObjNav-v0", split="val", width=32, height=24, perception="seg_rgbd", aggregator="weighted_averaging",
-                   tuning="search", found_decision="policy")
+    env = gym.make(
+        "objnav_env:ObjNav-v0",
+        split="val",
+        width=32,
+        height=24,
+        perception="seg_rgbd",
+        aggregator="weighted_averaging",
+        tuning="search",
+        found_decision="policy",
+    )
     policy = POLICIES.build("frontier_found", env=env)
     model = policy.planner.model
-    assert (model.perception, model.method, model.tuning) == ("seg_rgbd", "weighted_averaging", "search")
-    assert model.fitted_on["split"] == "train" and model.fitted_on["command"].startswith("python -m objnav_env.pipelines.train_found")
+    assert (model.perception, model.method, model.tuning) == (
+        "seg_rgbd",
+        "weighted_averaging",
+        "search",
+    )
+    assert model.fitted_on["split"] == "train" and model.fitted_on["command"].startswith(
+        "python -m objnav_env.pipelines.train_found"
+    )
     env.close()
 
 
@@ -164,14 +217,32 @@ def test_ppo_found_with_an_accept_all_model_decides_as_the_ground_truth_rule(tmp
 
     path = tmp_path / "gt.json"
     _model([0] * 5, 10.0).save(path)
-    options = {"split": "val", "max_episode_steps": 200, "task": {"max_steps": 200}, **required_env_options("ppo_gt")}
+    options = {
+        "split": "val",
+        "max_episode_steps": 200,
+        "task": {"max_steps": 200},
+        **required_env_options("ppo_gt"),
+    }
     env = gym.make("objnav_env:ObjNav-v0", found_decision="policy", **options)
     policy = POLICIES.build("ppo_found", env=env, checkpoint="ppo_gt", found_model=str(path))
     _, learned = evaluate(env, policy, 3, {"policy": "ppo_found"}, progress=False)
     env.close()
     env = gym.make("objnav_env:ObjNav-v0", **options)
-    _, rule = evaluate(env, POLICIES.build("ppo", env=env, checkpoint="ppo_gt"), 3, {"policy": "ppo"}, progress=False)
+    _, rule = evaluate(
+        env,
+        POLICIES.build("ppo", env=env, checkpoint="ppo_gt"),
+        3,
+        {"policy": "ppo"},
+        progress=False,
+    )
     env.close()
-    keys = ("episode_id", "success", "found_false_positive", "found_false_negative", "spl", "path_length")
+    keys = (
+        "episode_id",
+        "success",
+        "found_false_positive",
+        "found_false_negative",
+        "spl",
+        "path_length",
+    )
     assert [{k: r[k] for k in keys} for r in learned] == [{k: r[k] for k in keys} for r in rule]
     assert any(r["success"] for r in rule)

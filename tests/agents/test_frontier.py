@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 from objnav_env.agents import POLICIES
-
 from objnav_env.envs import ObjNavEnv
 from objnav_env.evaluation import evaluate
 
@@ -57,11 +56,16 @@ def test_frontier_explorers_never_read_privileged_state(name):
 def test_frontier_hint_in_the_observation_is_the_explorers_plan():
     """A policy that reads only the ``task`` vector's hint reproduces the explorer's actions."""
     import numpy as np
-    from objnav_env.agents import control
 
+    from objnav_env.agents import control
     from objnav_env.envs.observations import TASK_VECTOR_SIZE
 
-    env = gym.make("objnav_env:ObjNav-v0", split="val", observation="ego_maps", ego_maps={"pixels": 32, "frontier_hint": True})
+    env = gym.make(
+        "objnav_env:ObjNav-v0",
+        split="val",
+        observation="ego_maps",
+        ego_maps={"pixels": 32, "frontier_hint": True},
+    )
     assert env.observation_space["task"].shape == (TASK_VECTOR_SIZE + 6,)
     teacher = POLICIES.build("frontier", env=env)
     base = env.unwrapped
@@ -92,7 +96,10 @@ def test_frontier_hint_in_the_observation_is_the_explorers_plan():
 def test_with_ground_truth_the_verifying_explorer_acts_like_the_plain_one():
     """Ground truth leaves no candidates: every shown target cell is accepted."""
     env = gym.make("objnav_env:ObjNav-v0", split="val", task={"max_steps": 80})
-    plain, verifying = POLICIES.build("frontier", env=env), POLICIES.build("frontier_verify", env=env)
+    plain, verifying = (
+        POLICIES.build("frontier", env=env),
+        POLICIES.build("frontier_verify", env=env),
+    )
     observation, _ = env.reset(seed=0, options={"episode_index": 1})
     plain.reset(), verifying.reset()
     for _ in range(80):
@@ -108,8 +115,13 @@ def test_belief_hint_follows_the_verifying_planner():
     from objnav_env.envs.observations import BELIEF_HINT_SIZE, TASK_VECTOR_SIZE
 
     env = gym.make(
-        "objnav_env:ObjNav-v0", split="val", perception="noisy", aggregator="weighted_averaging", observation="ego_maps",
-        ego_maps={"pixels": 32, "frontier_hint": True, "belief": True}, task={"max_steps": 60},
+        "objnav_env:ObjNav-v0",
+        split="val",
+        perception="noisy",
+        aggregator="weighted_averaging",
+        observation="ego_maps",
+        ego_maps={"pixels": 32, "frontier_hint": True, "belief": True},
+        task={"max_steps": 60},
     )
     assert env.observation_space["task"].shape == (TASK_VECTOR_SIZE + BELIEF_HINT_SIZE,)
     assert env.observation_space["local"].shape == (6, 32, 32)
@@ -120,7 +132,11 @@ def test_belief_hint_follows_the_verifying_planner():
         hint = observation["task"][TASK_VECTOR_SIZE:]
         action = teacher.act(observation)
         plan = teacher.last_plan
-        assert hint[0] == plan.look_around and hint[1] == (plan.waypoint is not None) and hint[6] == plan.verifying
+        assert (
+            hint[0] == plan.look_around
+            and hint[1] == (plan.waypoint is not None)
+            and hint[6] == plan.verifying
+        )
         observation, _, terminated, truncated, _ = env.step(action)
         if terminated or truncated:
             break

@@ -4,9 +4,9 @@ without building the policy."""
 from __future__ import annotations
 
 import pytest
-from objnav_env.agents import POLICIES, Policy
 
 import evaluate
+from objnav_env.agents import POLICIES, Policy
 
 
 @pytest.mark.parametrize("name", POLICIES.names())
@@ -15,8 +15,12 @@ def test_every_registered_policy_has_the_documented_hooks(name):
     assert isinstance(policy, type) and issubclass(policy, Policy)
     assert isinstance(policy.env_options(), dict)
     assert isinstance(policy.checkpoint_for("seg_rgbd", "weighted_averaging", "shortest_path"), str)
-    assert policy.protocol in ("until_found", "arrival") and (policy.protocol != "arrival" or policy.knows_arrival)
-    assert bool(policy.checkpoint_kind) == bool(policy.checkpoint_for("gt", "ground_truth", "shortest_path"))
+    assert policy.protocol in ("until_found", "arrival") and (
+        policy.protocol != "arrival" or policy.knows_arrival
+    )
+    assert bool(policy.checkpoint_kind) == bool(
+        policy.checkpoint_for("gt", "ground_truth", "shortest_path")
+    )
 
 
 def test_only_policy_subclasses_register():
@@ -31,7 +35,11 @@ def test_the_defaults_of_a_minimal_policy():
             return None
 
     still = Still()
-    assert still.episode_summary() == {} and Still.env_options(checkpoint="x") == {} and still.reset() is None
+    assert (
+        still.episode_summary() == {}
+        and Still.env_options(checkpoint="x") == {}
+        and still.reset() is None
+    )
     with pytest.raises(NotImplementedError, match="arrived"):
         still.arrived()
     with pytest.raises(NotImplementedError, match="act"):

@@ -7,11 +7,11 @@ import json
 import gymnasium as gym
 import numpy as np
 import pytest
+
+from helpers import TINY_PPO as TINY
 from objnav_env.agents import POLICIES
 from objnav_env.agents.ppo.policy import CHECKPOINT_DIR as SHIPPED_CHECKPOINTS
 from objnav_env.agents.ppo.settings import PPOSettings
-from helpers import TINY_PPO as TINY
-
 
 
 def test_ego_map_observation_passes_both_checkers():
@@ -22,7 +22,9 @@ def test_ego_map_observation_passes_both_checkers():
     env = gym.make("objnav_env:ObjNav-v0", split="val", observation="ego_maps", width=64, height=48)
     gym_check(env.unwrapped, skip_render_check=True)
     sb3_check(env, warn=True)
-    assert is_image_space(env.observation_space["local"]) and is_image_space(env.observation_space["global"])
+    assert is_image_space(env.observation_space["local"]) and is_image_space(
+        env.observation_space["global"]
+    )
     env.close()
 
 
@@ -50,7 +52,10 @@ def trained(tmp_path_factory):
 
 def test_smoke_training_writes_checkpoints_curve_and_settings(trained):
     assert (trained / "latest.zip").is_file() and (trained / "best.zip").is_file()
-    assert sorted(p.name for p in (trained / "checkpoints").glob("*.zip")) == ["step_128.zip", "step_64.zip"]
+    assert sorted(p.name for p in (trained / "checkpoints").glob("*.zip")) == [
+        "step_128.zip",
+        "step_64.zip",
+    ]
     curve = json.loads((trained / "curve.json").read_text())
     assert [p["steps"] for p in curve] == [128] and 0 <= curve[0]["SR"] <= 100
     assert PPOSettings.load(trained / "settings.json").total_steps == 128
@@ -65,7 +70,9 @@ def test_resume_continues_the_step_count(trained):
     assert model.num_timesteps == 192
 
 
-def test_sampled_actions_are_seeded_per_episode_and_follow_the_checkpoint_settings(trained, tmp_path):
+def test_sampled_actions_are_seeded_per_episode_and_follow_the_checkpoint_settings(
+    trained, tmp_path
+):
     import shutil
 
     from objnav_env.evaluation.rollout import rollout
@@ -76,9 +83,18 @@ def test_sampled_actions_are_seeded_per_episode_and_follow_the_checkpoint_settin
     settings = json.loads((trained / "settings.json").read_text())
     (folder / "settings.json").write_text(json.dumps({**settings, "sample_actions": True}))
     checkpoint = folder / "latest.zip"
-    env = gym.make("objnav_env:ObjNav-v0", split="val", width=64, height=48, **POLICIES.get("ppo").env_options(checkpoint))
+    env = gym.make(
+        "objnav_env:ObjNav-v0",
+        split="val",
+        width=64,
+        height=48,
+        **POLICIES.get("ppo").env_options(checkpoint),
+    )
     sampling = POLICIES.build("ppo", env=env, checkpoint=checkpoint)
-    assert not sampling.deterministic and POLICIES.build("ppo", env=env, checkpoint=trained / "latest.zip").deterministic
+    assert (
+        not sampling.deterministic
+        and POLICIES.build("ppo", env=env, checkpoint=trained / "latest.zip").deterministic
+    )
 
     def actions(policy, seed):
         steps = rollout(env, policy, 0, seed=seed)
@@ -128,10 +144,14 @@ def test_imitation_collect_and_pretrain_round_trip(tmp_path):
     assert summary["episodes"] == 2 and summary["samples"] > 10
     data = np.load(tmp_path / "teacher.npz")
     assert data["local"].dtype == np.uint8 and data["action"].shape == (summary["samples"], 2)
-    result = pretrain(settings, [tmp_path / "teacher.npz"], tmp_path / "bc.zip", epochs=2, progress=False)
+    result = pretrain(
+        settings, [tmp_path / "teacher.npz"], tmp_path / "bc.zip", epochs=2, progress=False
+    )
     assert np.isfinite(result["action_mse"]) and (tmp_path / "bc.zip").is_file()
     losses = json.loads((tmp_path / "bc.losses.json").read_text())
-    assert [e["epoch"] for e in losses["epochs"]] == [1, 2] and losses["epochs"][-1]["action_mse"] == result["action_mse"]
+    assert [e["epoch"] for e in losses["epochs"]] == [1, 2] and losses["epochs"][-1][
+        "action_mse"
+    ] == result["action_mse"]
 
 
 def test_evaluate_runs_every_aggregator_as_its_own_rollout_for_ppo(trained, tmp_path):
@@ -139,11 +159,29 @@ def test_evaluate_runs_every_aggregator_as_its_own_rollout_for_ppo(trained, tmp_
 
     out = tmp_path / "rl.json"
     evaluate.main(
-        ["--policy", "ppo", "--checkpoint", str(trained / "latest.zip"), "--perception", "seg_rgb",
-         "--aggregators", "latest,weighted_averaging", "--episodes", "1", "--max-steps", "10", "--out", str(out), "--no-progress"]
+        [
+            "--policy",
+            "ppo",
+            "--checkpoint",
+            str(trained / "latest.zip"),
+            "--perception",
+            "seg_rgb",
+            "--aggregators",
+            "latest,weighted_averaging",
+            "--episodes",
+            "1",
+            "--max-steps",
+            "10",
+            "--out",
+            str(out),
+            "--no-progress",
+        ]
     )
     rows = json.loads(out.read_text())["rows"]
-    assert [(r["policy"], r["method"]) for r in rows] == [("ppo", "latest"), ("ppo", "weighted_averaging")]
+    assert [(r["policy"], r["method"]) for r in rows] == [
+        ("ppo", "latest"),
+        ("ppo", "weighted_averaging"),
+    ]
     assert all("SPL" in r for r in rows)
 
 
@@ -155,7 +193,9 @@ def test_critic_warmup_keeps_the_warm_started_actor_fixed(trained, tmp_path):
 
     before = PPO.load(trained / "latest.zip", device="cpu").policy
     settings = PPOSettings.from_dict({**TINY, "critic_warmup_steps": 10_000, "log_std_init": -1.5})
-    after = train(settings, tmp_path / "warm", init=trained / "latest.zip", progress=False, evaluate=False).policy
+    after = train(
+        settings, tmp_path / "warm", init=trained / "latest.zip", progress=False, evaluate=False
+    ).policy
     assert torch.equal(before.action_net.weight, after.action_net.weight)
     assert not torch.equal(before.value_net.weight, after.value_net.weight)
     assert torch.allclose(after.log_std, torch.full_like(after.log_std, -1.5))
@@ -169,11 +209,38 @@ def test_widening_ppo_gt_onto_belief_maps_keeps_its_actions_on_ground_truth(tmp_
 
     old_settings = json.loads((CHECKPOINT_DIR / "ppo_gt.json").read_text())
     ego_maps = {**old_settings["env_options"]["ego_maps"], "belief": True}
-    settings = PPOSettings.from_dict({**old_settings, "env_options": {**old_settings["env_options"], "ego_maps": ego_maps}, "n_envs": 1})
-    collect(settings, "0:1", tmp_path / "t.npz", max_steps=5, progress=False, teacher="frontier_verify")
-    pretrain(settings, [tmp_path / "t.npz"], tmp_path / "wide.zip", epochs=0, progress=False, widen="ppo_gt")
-    old, wide = load_ppo(CHECKPOINT_DIR / "ppo_gt.zip", device="cpu"), load_ppo(tmp_path / "wide.zip", device="cpu")
-    make = lambda maps: gym.make("objnav_env:ObjNav-v0", split="val", observation="ego_maps", ego_maps=maps, task={"max_steps": 30})  # noqa: E731
+    settings = PPOSettings.from_dict(
+        {
+            **old_settings,
+            "env_options": {**old_settings["env_options"], "ego_maps": ego_maps},
+            "n_envs": 1,
+        }
+    )
+    collect(
+        settings, "0:1", tmp_path / "t.npz", max_steps=5, progress=False, teacher="frontier_verify"
+    )
+    pretrain(
+        settings,
+        [tmp_path / "t.npz"],
+        tmp_path / "wide.zip",
+        epochs=0,
+        progress=False,
+        widen="ppo_gt",
+    )
+    old, wide = (
+        load_ppo(CHECKPOINT_DIR / "ppo_gt.zip", device="cpu"),
+        load_ppo(tmp_path / "wide.zip", device="cpu"),
+    )
+
+    def make(maps):
+        return gym.make(
+            "objnav_env:ObjNav-v0",
+            split="val",
+            observation="ego_maps",
+            ego_maps=maps,
+            task={"max_steps": 30},
+        )
+
     plain_env, belief_env = make(old_settings["env_options"]["ego_maps"]), make(ego_maps)
     plain, _ = plain_env.reset(seed=0, options={"episode_index": 5})
     belief, _ = belief_env.reset(seed=0, options={"episode_index": 5})
@@ -190,7 +257,14 @@ def test_widening_ppo_gt_onto_belief_maps_keeps_its_actions_on_ground_truth(tmp_
 def test_every_shipped_checkpoint_acts_in_an_env_made_with_its_options(name):
     from objnav_env.agents.ppo.policy import required_env_options
 
-    env = gym.make("objnav_env:ObjNav-v0", split="val", perception="noisy", aggregator="weighted_averaging", task={"max_steps": 10}, **required_env_options(name))
+    env = gym.make(
+        "objnav_env:ObjNav-v0",
+        split="val",
+        perception="noisy",
+        aggregator="weighted_averaging",
+        task={"max_steps": 10},
+        **required_env_options(name),
+    )
     policy = POLICIES.build("ppo", env=env, checkpoint=name)
     observation, _ = env.reset(seed=0, options={"episode_index": 0})
     for _ in range(10):

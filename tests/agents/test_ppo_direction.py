@@ -14,19 +14,35 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+from stable_baselines3.common.vec_env import DummyVecEnv
+
 from helpers import TINY_PPO
-from objnav_env.agents.ppo.direction import TARGET_KEY, DirectionCurriculum, DirectionFeedback, soften
+from objnav_env.agents.ppo.direction import (
+    TARGET_KEY,
+    DirectionCurriculum,
+    DirectionFeedback,
+    soften,
+)
 from objnav_env.agents.ppo.settings import PPOSettings
 from objnav_env.envs.observations import direction_bin
 from objnav_env.scene.dataset.fields import downhill_cell
 from objnav_env.task.robot import wrap_angle
-from stable_baselines3.common.vec_env import DummyVecEnv
 
 ROOT = Path(__file__).resolve().parents[2]
-DIRECTION_OPTIONS = {"perception": "gt", "ego_maps": {"pixels": 16, "direction_bins": 12}, "task": {"max_steps": 40},
-                     "width": 64, "height": 48, "scene_repeat": 4}
-TINY_DIRECTION = {**TINY_PPO, "env_options": DIRECTION_OPTIONS, "aux_coef": 0.1,
-                  "direction_curriculum": {"min_episodes": 1, "min_episodes_between": 1, "success_rate": 0.0}}
+DIRECTION_OPTIONS = {
+    "perception": "gt",
+    "ego_maps": {"pixels": 16, "direction_bins": 12},
+    "task": {"max_steps": 40},
+    "width": 64,
+    "height": 48,
+    "scene_repeat": 4,
+}
+TINY_DIRECTION = {
+    **TINY_PPO,
+    "env_options": DIRECTION_OPTIONS,
+    "aux_coef": 0.1,
+    "direction_curriculum": {"min_episodes": 1, "min_episodes_between": 1, "success_rate": 0.0},
+}
 
 
 def test_downhill_cell_walks_down_and_stops_at_the_goal():
@@ -47,20 +63,32 @@ def test_direction_bins_are_centred_ahead_and_count_counter_clockwise():
 
 
 def test_driving_along_the_ground_truth_bearing_reaches_the_target():
-    env = gym.make("objnav_env:ObjNav-v0", split="val", observation="ego_maps", ego_maps={"pixels": 16, "direction_bins": 12},
-                   width=64, height=48, task={"max_steps": 400})
+    env = gym.make(
+        "objnav_env:ObjNav-v0",
+        split="val",
+        observation="ego_maps",
+        ego_maps={"pixels": 16, "direction_bins": 12},
+        width=64,
+        height=48,
+        task={"max_steps": 400},
+    )
     successes = 0
     for index in range(4):
         observation, _ = env.reset(options={"episode_index": index})
         task, env_ = env.unwrapped.task, env.unwrapped
-        assert observation["direction"].shape == (12,) and np.isclose(observation["direction"].sum(), 1.0)
+        assert observation["direction"].shape == (12,) and np.isclose(
+            observation["direction"].sum(), 1.0
+        )
         for _ in range(400):
             world = task.bearing_to_goal((env_.pose.x, env_.pose.y))
             if world is None:
                 action = np.array([-1.0, 1.0], np.float32)
             else:
                 bearing = wrap_angle(world - env_.pose.yaw)
-                action = np.array([1.0 if abs(bearing) < 0.3 else -1.0, np.clip(np.rad2deg(bearing) / 30, -1, 1)], np.float32)
+                action = np.array(
+                    [1.0 if abs(bearing) < 0.3 else -1.0, np.clip(np.rad2deg(bearing) / 30, -1, 1)],
+                    np.float32,
+                )
                 assert observation["direction"][direction_bin(bearing, 12)] == 1.0
             observation, _, terminated, truncated, info = env.step(action)
             if terminated or truncated:
@@ -94,7 +122,9 @@ def test_soften_keeps_the_true_bin_on_top_and_uniform_stays_uniform():
 
 def make_feedback(predictions, curriculum=DirectionCurriculum(), seed=0):
     def make():
-        return gym.make("objnav_env:ObjNav-v0", split="val", observation="ego_maps", **DIRECTION_OPTIONS)
+        return gym.make(
+            "objnav_env:ObjNav-v0", split="val", observation="ego_maps", **DIRECTION_OPTIONS
+        )
 
     venv = DummyVecEnv([make, make])
     venv.seed(0)
@@ -115,12 +145,17 @@ def test_feedback_shows_prediction_or_soft_truth_and_keeps_the_label():
             break
         truth = observation[TARGET_KEY]
         assert np.array_equal(observation["direction"][0], sent[0])  # its own last prediction
-        assert observation["direction"][1].argmax() == truth[1].argmax() and observation["direction"][1].max() < 1.0
+        assert (
+            observation["direction"][1].argmax() == truth[1].argmax()
+            and observation["direction"][1].max() < 1.0
+        )
     feedback.close()
 
 
 def test_curriculum_raises_the_prediction_probability_on_success_and_restores_its_state():
-    curriculum = DirectionCurriculum(min_episodes=2, min_episodes_between=1, success_history=4, success_rate=0.5)
+    curriculum = DirectionCurriculum(
+        min_episodes=2, min_episodes_between=1, success_history=4, success_rate=0.5
+    )
     feedback = make_feedback(lambda: np.full((2, 12), 1 / 12), curriculum)
     for _ in range(6):
         feedback._finish_episode({"metrics": {"success": 1.0}})
@@ -164,7 +199,9 @@ def test_direction_head_trains_with_its_loss_and_is_never_fed_the_truth(directio
     assert np.array_equal(policy.act(scrambled), first)  # the env's ground truth is ignored
     before = policy._direction.copy()
     policy.act(observation)
-    assert not np.array_equal(policy._direction, np.full(12, 1 / 12, np.float32)) and np.isclose(before.sum(), 1.0)
+    assert not np.array_equal(policy._direction, np.full(12, 1 / 12, np.float32)) and np.isclose(
+        before.sum(), 1.0
+    )
     env.close()
 
 
@@ -174,12 +211,17 @@ def test_direction_free_features_do_not_depend_on_the_direction_input(direction_
     _, model = direction_run
     extractor = model.policy.features_extractor
     space = model.observation_space
-    sample = {k: torch.as_tensor(np.stack([v.sample(), v.sample()])).float() for k, v in space.spaces.items()}
+    sample = {
+        k: torch.as_tensor(np.stack([v.sample(), v.sample()])).float()
+        for k, v in space.spaces.items()
+    }
     features = extractor(sample)
     sample["direction"] = torch.rand_like(sample["direction"])
     changed = extractor(sample)
     free = extractor.direction_free_dim
-    assert torch.equal(features[:, :free], changed[:, :free]) and not torch.equal(features[:, free:], changed[:, free:])
+    assert torch.equal(features[:, :free], changed[:, :free]) and not torch.equal(
+        features[:, free:], changed[:, free:]
+    )
 
 
 def _state(out: Path) -> dict | None:
@@ -195,18 +237,29 @@ def test_a_run_killed_with_sigkill_resumes_from_its_last_checkpoint(tmp_path):
     config.write_text(json.dumps(settings))
     out = tmp_path / "run"
     command = [sys.executable, str(ROOT / "train.py"), "--out", str(out), "--no-progress"]
-    process = subprocess.Popen([*command, "--config", str(config)], cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    process = subprocess.Popen(
+        [*command, "--config", str(config)],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
     deadline = time.time() + 240
-    while time.time() < deadline and ((_state(out) or {}).get("steps", 0) < 256 or not (out / "curve.json").is_file()):
+    while time.time() < deadline and (
+        (_state(out) or {}).get("steps", 0) < 256 or not (out / "curve.json").is_file()
+    ):
         assert process.poll() is None, process.stderr.read().decode()[-2000:]
         time.sleep(0.2)
     os.kill(process.pid, signal.SIGKILL)
     process.wait()
     killed_at = _state(out)
     assert killed_at is not None and 256 <= killed_at["steps"] < 640
-    assert not list(out.glob(".*partial*")) or all(p.name.startswith(".") for p in out.glob(".*partial*"))
+    assert not list(out.glob(".*partial*")) or all(
+        p.name.startswith(".") for p in out.glob(".*partial*")
+    )
 
-    resumed = subprocess.run([*command, "--resume"], cwd=ROOT, capture_output=True, text=True, timeout=240)
+    resumed = subprocess.run(
+        [*command, "--resume"], cwd=ROOT, capture_output=True, text=True, timeout=240
+    )
     assert resumed.returncode == 0, resumed.stderr[-2000:]
     final = _state(out)
     assert final["steps"] == 640 and final["wall_s"] >= killed_at["wall_s"]
@@ -216,9 +269,13 @@ def test_a_run_killed_with_sigkill_resumes_from_its_last_checkpoint(tmp_path):
     assert steps == sorted(set(steps)) and steps[-1] == 640 and steps[0] <= killed_at["steps"]
     assert (out / "curve.png").is_file()
     runs = [p for p in (out / "tensorboard").iterdir() if p.is_dir()]
-    assert len(runs) == 1 and len(list(runs[0].glob("events.out.tfevents*"))) == 2  # one TensorBoard run, continued
+    assert (
+        len(runs) == 1 and len(list(runs[0].glob("events.out.tfevents*"))) == 2
+    )  # one TensorBoard run, continued
 
     from objnav_env.agents.ppo.policy import load_ppo
 
     model = load_ppo(out / "latest.zip", device="cpu")
-    assert model.num_timesteps == 640 and model.policy.optimizer.state_dict()["state"]  # Adam's moments came along
+    assert (
+        model.num_timesteps == 640 and model.policy.optimizer.state_dict()["state"]
+    )  # Adam's moments came along

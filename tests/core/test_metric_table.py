@@ -4,7 +4,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from objnav_env.core.metrics import METRICS, STANDARD_ERRORS, SUMMARY_COLUMNS, metrics_markdown, summarize
+from objnav_env.core.metrics import (
+    METRICS,
+    STANDARD_ERRORS,
+    SUMMARY_COLUMNS,
+    metrics_markdown,
+    summarize,
+)
 from objnav_env.envs.info import METRIC_KEYS, NUMERIC_KEYS
 
 DOCS = Path(__file__).resolve().parents[2] / "docs" / "evaluation.md"
@@ -19,4 +25,6 @@ def test_info_keys_and_columns_come_from_the_table():
 
 
 def test_the_docs_show_the_current_table():
-    assert metrics_markdown() in DOCS.read_text(), "docs/evaluation.md's metric table is stale: paste metrics_markdown()"
+    assert metrics_markdown() in DOCS.read_text(), (
+        "docs/evaluation.md's metric table is stale: paste metrics_markdown()"
+    )

@@ -20,7 +20,10 @@ def test_false_positive_and_negative():
 
 
 def test_summarize_percent():
-    records = [EpisodeTracker(2.0, 2.0, True, True).metrics(0.0), EpisodeTracker(2.0, 2.0).metrics(1.0)]
+    records = [
+        EpisodeTracker(2.0, 2.0, True, True).metrics(0.0),
+        EpisodeTracker(2.0, 2.0).metrics(1.0),
+    ]
     row = summarize(records)
     assert row["episodes"] == 2 and row["SR"] == 50.0 and row["FNR"] == 50.0 and row["FPR"] == 0.0
     assert row["SPL"] == 50.0 and row["DTG"] == 0.5

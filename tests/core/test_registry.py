@@ -1,6 +1,6 @@
 import pytest
-from objnav_env.agents import POLICIES
 
+from objnav_env.agents import POLICIES
 from objnav_env.core.registry import Registry
 from objnav_env.mapping.aggregators import AGGREGATORS
 from objnav_env.perception import PERCEPTION

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from objnav_env.core.shards import EpisodeShards
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -22,20 +23,50 @@ def test_shards_round_trip_and_refuse_another_collection(tmp_path):
     assert not shards.has(3)
     shards.save(3, {"x": np.arange(4), "flag": np.float64(1.0)})
     again = EpisodeShards(tmp_path / "parts", {"seed": 1})
-    assert again.has(3) and np.array_equal(again.load(3)["x"], np.arange(4)) and not list((tmp_path / "parts").glob(".*"))
+    assert (
+        again.has(3)
+        and np.array_equal(again.load(3)["x"], np.arange(4))
+        and not list((tmp_path / "parts").glob(".*"))
+    )
     with pytest.raises(ValueError, match="holds shards of another collection"):
         EpisodeShards(tmp_path / "parts", {"seed": 2})
 
 
 def _collect(out: Path, config: Path) -> subprocess.Popen:
-    command = [sys.executable, "-m", "objnav_env.pipelines.ppo_imitation", "collect", "--episodes", "0:4", "--max-steps", "25",
-               "--out", str(out), "--config", str(config), "--no-progress"]
-    return subprocess.Popen(command, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    command = [
+        sys.executable,
+        "-m",
+        "objnav_env.pipelines.ppo_imitation",
+        "collect",
+        "--episodes",
+        "0:4",
+        "--max-steps",
+        "25",
+        "--out",
+        str(out),
+        "--config",
+        str(config),
+        "--no-progress",
+    ]
+    return subprocess.Popen(
+        command, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
+    )
 
 
 def test_imitation_collection_killed_midway_resumes_to_the_same_samples(tmp_path):
     config = tmp_path / "settings.json"
-    config.write_text(json.dumps({"env_options": {"perception": "gt", "ego_maps": {"pixels": 16}, "width": 64, "height": 48}}))
+    config.write_text(
+        json.dumps(
+            {
+                "env_options": {
+                    "perception": "gt",
+                    "ego_maps": {"pixels": 16},
+                    "width": 64,
+                    "height": 48,
+                }
+            }
+        )
+    )
     once = tmp_path / "once.npz"
     assert _collect(once, config).wait(timeout=300) == 0
     killed = tmp_path / "killed.npz"

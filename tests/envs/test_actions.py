@@ -45,7 +45,10 @@ BAD_ACTIONS: dict[str, list[tuple[str, object]]] = {
         ("ragged", [[0], [1, 2]]),
     ],
 }
-GOOD = {"continuous": [np.array([0.6, 0.3], np.float32), np.array([1.0, -0.4], np.float32)], "discrete": [0, 1]}
+GOOD = {
+    "continuous": [np.array([0.6, 0.3], np.float32), np.array([1.0, -0.4], np.float32)],
+    "discrete": [0, 1],
+}
 CASES = [(kind, name, action) for kind, cases in BAD_ACTIONS.items() for name, action in cases]
 
 
@@ -54,7 +57,9 @@ def _state(env) -> tuple:
     return base.pose, base.steps, base.path_length
 
 
-@pytest.mark.parametrize(("kind", "action"), [c[::2] for c in CASES], ids=[f"{c[0]}-{c[1]}" for c in CASES])
+@pytest.mark.parametrize(
+    ("kind", "action"), [c[::2] for c in CASES], ids=[f"{c[0]}-{c[1]}" for c in CASES]
+)
 def test_bad_action_is_refused_and_changes_nothing(kind, action):
     env = gym.make("objnav_env:ObjNav-v0", **SMALL, action_type=kind)
     reference = gym.make("objnav_env:ObjNav-v0", **SMALL, action_type=kind)

@@ -15,11 +15,23 @@ SMALL = {"split": "val", "width": 32, "height": 24}
 # (case id, make kwargs, a regex the message must match)
 BAD_CONFIGS: list[tuple[str, dict, str]] = [
     ("option_typo", {"perceptoin": "gt"}, "did you mean 'perception'.*known: split, perception"),
-    ("unknown_perception", {"perception": "segformer"}, "known: detector, detector_indomain, gt, noisy, seg_rgb, seg_rgb_indomain, seg_rgbd, seg_rgbd_indomain"),
+    (
+        "unknown_perception",
+        {"perception": "segformer"},
+        "known: detector, detector_indomain, gt, noisy, seg_rgb, seg_rgb_indomain, seg_rgbd, seg_rgbd_indomain",
+    ),
     ("perception_not_string", {"perception": 3}, "known: detector, detector_indomain, gt"),
-    ("unknown_aggregator", {"aggregator": "median"}, "known: averaging, ground_truth, hits_views, latest"),
+    (
+        "unknown_aggregator",
+        {"aggregator": "median"},
+        "known: averaging, ground_truth, hits_views, latest",
+    ),
     ("aggregator_typo", {"aggregator": "log_odd"}, "did you mean 'log_odds'"),
-    ("unknown_observation", {"observation": "maps"}, "did you mean 'ego_maps'.*known: camera, .*ego_maps"),
+    (
+        "unknown_observation",
+        {"observation": "maps"},
+        "did you mean 'ego_maps'.*known: camera, .*ego_maps",
+    ),
     ("unknown_action_type", {"action_type": "joystick"}, "known: continuous, discrete"),
     ("unknown_split", {"split": "holdout"}, "known: train, val, test"),
     ("unknown_renderer", {"renderer": "opengl"}, "known: auto, gl, tiny, egl"),
@@ -33,18 +45,41 @@ BAD_CONFIGS: list[tuple[str, dict, str]] = [
     ("huge_nav_cell_size", {"nav_cell_size": 1.0}, r"nav_cell_size must be in \[0.01, 0.2\]"),
     ("calibrated_not_bool", {"calibrated": "yes"}, "calibrated must be True or False"),
     ("culling_not_bool", {"culling": 1}, "culling must be True or False"),
-    ("probabilities_for_label_only_perception", {"perception": "detector", "aggregator": "averaging"},
-     "needs class probabilities.*label-only methods: hits_views, latest, skill_fusion"),
-    ("uncertainty_switch_on_a_method_without_it", {"aggregator": "latest", "uncertainty_found": True},
-     "uncertainty_found"),
-    ("unknown_aggregator_parameter",
-     {"perception": "noisy", "aggregator": "averaging", "aggregator_params": {"treshold": 0.5}}, "known"),
-    ("out_of_range_aggregator_parameter", {"aggregator": "hits_views", "aggregator_params": {"min_ratio": 7.0}},
-     "min_ratio"),
-    ("aggregator_params_not_dict", {"aggregator_params": [0.5]}, "aggregator_params must be a dict"),
-    ("unknown_tuning", {"tuning": "greedy"}, "unknown tuning 'greedy'; known: shortest_path, search"),
-    ("belief_with_uncertainty", {"observation": "ego_maps", "ego_maps": {"belief": True, "uncertainty": True}},
-     "belief maps always carry the uncertainty"),
+    (
+        "probabilities_for_label_only_perception",
+        {"perception": "detector", "aggregator": "averaging"},
+        "needs class probabilities.*label-only methods: hits_views, latest, skill_fusion",
+    ),
+    (
+        "uncertainty_switch_on_a_method_without_it",
+        {"aggregator": "latest", "uncertainty_found": True},
+        "uncertainty_found",
+    ),
+    (
+        "unknown_aggregator_parameter",
+        {"perception": "noisy", "aggregator": "averaging", "aggregator_params": {"treshold": 0.5}},
+        "known",
+    ),
+    (
+        "out_of_range_aggregator_parameter",
+        {"aggregator": "hits_views", "aggregator_params": {"min_ratio": 7.0}},
+        "min_ratio",
+    ),
+    (
+        "aggregator_params_not_dict",
+        {"aggregator_params": [0.5]},
+        "aggregator_params must be a dict",
+    ),
+    (
+        "unknown_tuning",
+        {"tuning": "greedy"},
+        "unknown tuning 'greedy'; known: shortest_path, search",
+    ),
+    (
+        "belief_with_uncertainty",
+        {"observation": "ego_maps", "ego_maps": {"belief": True, "uncertainty": True}},
+        "belief maps always carry the uncertainty",
+    ),
     ("unknown_task_option", {"task": {"max_step": 10}}, "unknown task option.*max_steps"),
     ("zero_max_steps", {"task": {"max_steps": 0}}, "max_steps"),
     ("task_not_dict", {"task": "fast"}, "task must be a TaskConfig or a dict"),
@@ -54,34 +89,101 @@ BAD_CONFIGS: list[tuple[str, dict, str]] = [
     ("missing_dataset_dir", {"dataset_dir": "/nonexistent/scenes"}, "episode file not found"),
     ("unknown_render_mode", {"render_mode": "human3d"}, "render_mode"),
     # Wrong types deep in the nested options: the option, what it expects and what it got.
-    ("string_max_steps", {"task": {"max_steps": "100"}}, r"TaskConfig.max_steps must be an int >= 1, got '100'"),
-    ("float_max_steps", {"task": {"max_steps": 10.5}}, r"TaskConfig.max_steps must be an int >= 1, got 10.5"),
-    ("string_found_radius", {"task": {"found_radius": "1m"}},
-     r"TaskConfig.found_radius must be a number of metres in \[0.01, 5.0\], got '1m'"),
-    ("none_success_distance", {"task": {"success_distance": None}}, r"TaskConfig.success_distance must be a number"),
-    ("end_on_found_not_bool", {"task": {"end_on_found": "no"}}, "TaskConfig.end_on_found must be True or False"),
-    ("string_robot_radius", {"robot": {"radius": "wide"}}, r"RobotConfig.radius must be a number in \[1e-06"),
-    ("infinite_robot_speed", {"robot": {"max_linear_speed": math.inf}}, r"RobotConfig.max_linear_speed must be in"),
-    ("fractional_crop_pixels", {"ego_maps": {"pixels": 32.5}}, r"EgoMapConfig.pixels must be an int in \[8, 256\]"),
-    ("string_crop_size", {"ego_maps": {"local_size": "3"}}, r"EgoMapConfig.local_size must be a number of metres"),
-    ("belief_not_bool", {"ego_maps": {"belief": "yes"}}, "EgoMapConfig.belief must be True or False"),
-    ("three_direction_bins", {"ego_maps": {"direction_bins": 3}}, r"direction_bins \(0 for none\) must be an int in \[4, 72\]"),
-    ("zero_scene_repeat", {"scene_repeat": 0}, r"scene_repeat must be an int in \[1, 10000\], got 0"),
-    ("bool_torch_threads", {"torch_threads": True}, r"torch_threads must be an int in \[1, 256\], got True"),
-    ("unknown_perception_parameter", {"perception": "noisy", "perception_params": {"confusoin": 0.2}},
-     r"perception 'noisy': unknown perception_params \['confusoin'\]; known: .*confusion"),
-    ("perception_parameter_out_of_range", {"perception": "noisy", "perception_params": {"confusion": 2.0}},
-     r"NoiseConfig.confusion must be in \[0.0, 1.0\], got 2.0"),
-    ("parameters_for_a_model_without_any", {"perception": "gt", "perception_params": {"confusion": 0.1}},
-     "perception 'gt' takes no perception_params"),
+    (
+        "string_max_steps",
+        {"task": {"max_steps": "100"}},
+        r"TaskConfig.max_steps must be an int >= 1, got '100'",
+    ),
+    (
+        "float_max_steps",
+        {"task": {"max_steps": 10.5}},
+        r"TaskConfig.max_steps must be an int >= 1, got 10.5",
+    ),
+    (
+        "string_found_radius",
+        {"task": {"found_radius": "1m"}},
+        r"TaskConfig.found_radius must be a number of metres in \[0.01, 5.0\], got '1m'",
+    ),
+    (
+        "none_success_distance",
+        {"task": {"success_distance": None}},
+        r"TaskConfig.success_distance must be a number",
+    ),
+    (
+        "end_on_found_not_bool",
+        {"task": {"end_on_found": "no"}},
+        "TaskConfig.end_on_found must be True or False",
+    ),
+    (
+        "string_robot_radius",
+        {"robot": {"radius": "wide"}},
+        r"RobotConfig.radius must be a number in \[1e-06",
+    ),
+    (
+        "infinite_robot_speed",
+        {"robot": {"max_linear_speed": math.inf}},
+        r"RobotConfig.max_linear_speed must be in",
+    ),
+    (
+        "fractional_crop_pixels",
+        {"ego_maps": {"pixels": 32.5}},
+        r"EgoMapConfig.pixels must be an int in \[8, 256\]",
+    ),
+    (
+        "string_crop_size",
+        {"ego_maps": {"local_size": "3"}},
+        r"EgoMapConfig.local_size must be a number of metres",
+    ),
+    (
+        "belief_not_bool",
+        {"ego_maps": {"belief": "yes"}},
+        "EgoMapConfig.belief must be True or False",
+    ),
+    (
+        "three_direction_bins",
+        {"ego_maps": {"direction_bins": 3}},
+        r"direction_bins \(0 for none\) must be an int in \[4, 72\]",
+    ),
+    (
+        "zero_scene_repeat",
+        {"scene_repeat": 0},
+        r"scene_repeat must be an int in \[1, 10000\], got 0",
+    ),
+    (
+        "bool_torch_threads",
+        {"torch_threads": True},
+        r"torch_threads must be an int in \[1, 256\], got True",
+    ),
+    (
+        "unknown_perception_parameter",
+        {"perception": "noisy", "perception_params": {"confusoin": 0.2}},
+        r"perception 'noisy': unknown perception_params \['confusoin'\]; known: .*confusion",
+    ),
+    (
+        "perception_parameter_out_of_range",
+        {"perception": "noisy", "perception_params": {"confusion": 2.0}},
+        r"NoiseConfig.confusion must be in \[0.0, 1.0\], got 2.0",
+    ),
+    (
+        "parameters_for_a_model_without_any",
+        {"perception": "gt", "perception_params": {"confusion": 0.1}},
+        "perception 'gt' takes no perception_params",
+    ),
     ("perception_params_not_dict", {"perception_params": 0.3}, "perception_params must be a dict"),
-    ("string_aggregator_parameter", {"aggregator": "hits_views", "aggregator_params": {"min_ratio": "high"}},
-     r"aggregator 'hits_views': min_ratio must be a number in .*got 'high'"),
+    (
+        "string_aggregator_parameter",
+        {"aggregator": "hits_views", "aggregator_params": {"min_ratio": "high"}},
+        r"aggregator 'hits_views': min_ratio must be a number in .*got 'high'",
+    ),
 ]
 
 
-@pytest.mark.filterwarnings("ignore:.*not in the possible render_modes")  # gymnasium warns, then we refuse
-@pytest.mark.parametrize(("kwargs", "message"), [c[1:] for c in BAD_CONFIGS], ids=[c[0] for c in BAD_CONFIGS])
+@pytest.mark.filterwarnings(
+    "ignore:.*not in the possible render_modes"
+)  # gymnasium warns, then we refuse
+@pytest.mark.parametrize(
+    ("kwargs", "message"), [c[1:] for c in BAD_CONFIGS], ids=[c[0] for c in BAD_CONFIGS]
+)
 def test_bad_config_is_rejected_at_make(kwargs, message):
     with pytest.raises(ValueError, match=message):
         gym.make("objnav_env:ObjNav-v0", **{**SMALL, **kwargs})

@@ -21,15 +21,32 @@ SETTINGS = {
     "noisy": {"perception": "noisy", "aggregator": "averaging"},
     "seg_rgbd": {"perception": "seg_rgbd", "aggregator": "weighted_averaging"},
     "gt/tiny": {"perception": "gt", "renderer": "tiny"},
-    "seg_rgbd/tiny": {"perception": "seg_rgbd", "aggregator": "weighted_averaging", "renderer": "tiny"},
+    "seg_rgbd/tiny": {
+        "perception": "seg_rgbd",
+        "aggregator": "weighted_averaging",
+        "renderer": "tiny",
+    },
 }
-METRICS = ("success", "spl", "soft_spl", "distance_to_goal", "found_false_positive", "found_false_negative")
+METRICS = (
+    "success",
+    "spl",
+    "soft_spl",
+    "distance_to_goal",
+    "found_false_positive",
+    "found_false_negative",
+)
 
 
 def digest(settings: str, seeds: tuple[int, ...] = (5, 6)) -> str:
     """SHA-256 of every observation, reward and end-of-episode metric of a seeded two-episode run."""
-    env = gym.make("objnav_env:ObjNav-v0", split="val", width=48, height=36, task={"max_steps": 12},
-                   **SETTINGS[settings])
+    env = gym.make(
+        "objnav_env:ObjNav-v0",
+        split="val",
+        width=48,
+        height=36,
+        task={"max_steps": 12},
+        **SETTINGS[settings],
+    )
     rng = np.random.default_rng(7)
     sha = hashlib.sha256()
     for seed in seeds:
@@ -76,13 +93,28 @@ def test_ground_truth_episodes_are_the_same_whatever_the_renderer():
     # episode takes the same poses, the same maps and the same metrics with either.
     runs = {}
     for renderer in ("tiny", "auto"):
-        env = gym.make("objnav_env:ObjNav-v0", split="val", renderer=renderer, task={"max_steps": 40}, observation="ego_maps")
+        env = gym.make(
+            "objnav_env:ObjNav-v0",
+            split="val",
+            renderer=renderer,
+            task={"max_steps": 40},
+            observation="ego_maps",
+        )
         observation, _ = env.reset(seed=5, options={"episode_index": 3})
         rng = np.random.default_rng(7)
         trace, done = [], False
         while not done:
-            observation, reward, terminated, truncated, info = env.step(rng.uniform(-1.0, 1.0, size=2).astype(np.float32))
-            trace.append((info["pose"].tobytes(), observation["local"].tobytes(), observation["global"].tobytes(), reward))
+            observation, reward, terminated, truncated, info = env.step(
+                rng.uniform(-1.0, 1.0, size=2).astype(np.float32)
+            )
+            trace.append(
+                (
+                    info["pose"].tobytes(),
+                    observation["local"].tobytes(),
+                    observation["global"].tobytes(),
+                    reward,
+                )
+            )
             done = terminated or truncated
         runs[renderer] = (trace, [float(info[k]) for k in METRICS])
         env.close()

@@ -11,15 +11,18 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
-from objnav_env.agents import POLICIES
 
 import objnav_env  # noqa: F401
+from objnav_env.agents import POLICIES
 from objnav_env.task.robot import FoundAction
 
 SMALL = {"split": "val", "width": 32, "height": 24}
 
 
-@pytest.mark.parametrize(("kind", "space"), [("continuous", gym.spaces.Box(-1, 1, (3,), np.float32)), ("discrete", gym.spaces.Discrete(4))])
+@pytest.mark.parametrize(
+    ("kind", "space"),
+    [("continuous", gym.spaces.Box(-1, 1, (3,), np.float32)), ("discrete", gym.spaces.Discrete(4))],
+)
 def test_policy_found_decision_adds_a_found_action(kind, space):
     env = gym.make("objnav_env:ObjNav-v0", **SMALL, action_type=kind, found_decision="policy")
     assert env.action_space == space
@@ -29,7 +32,9 @@ def test_policy_found_decision_adds_a_found_action(kind, space):
 
 
 def test_rule_found_decision_keeps_the_action_space_and_reports_the_rule_as_found():
-    env = gym.make("objnav_env:ObjNav-v0", split="val", max_episode_steps=400, task={"max_steps": 400})
+    env = gym.make(
+        "objnav_env:ObjNav-v0", split="val", max_episode_steps=400, task={"max_steps": 400}
+    )
     assert env.action_space.shape == (2,)
     policy = POLICIES.build("shortest_path", env=env)
     _, info = env.reset(seed=0, options={"episode_index": 0})
@@ -84,7 +89,13 @@ def test_a_found_action_far_from_the_target_is_a_false_decision():
 
 
 def test_never_raising_found_is_a_false_negative_at_the_step_limit():
-    env = gym.make("objnav_env:ObjNav-v0", **SMALL, found_decision="policy", max_episode_steps=5, task={"max_steps": 5})
+    env = gym.make(
+        "objnav_env:ObjNav-v0",
+        **SMALL,
+        found_decision="policy",
+        max_episode_steps=5,
+        task={"max_steps": 5},
+    )
     env.reset(seed=0, options={"episode_index": 0})
     for _ in range(5):
         _, _, terminated, truncated, info = env.step(np.array([-1.0, 1.0, -1.0], np.float32))
@@ -95,7 +106,14 @@ def test_never_raising_found_is_a_false_negative_at_the_step_limit():
 
 @pytest.mark.parametrize(
     ("kind", "action"),
-    [("continuous", [0.5, 0.0]), ("continuous", [0.0, 0.0, np.nan]), ("continuous", "stop"), ("discrete", 4), ("discrete", -1), ("discrete", 1.5)],
+    [
+        ("continuous", [0.5, 0.0]),
+        ("continuous", [0.0, 0.0, np.nan]),
+        ("continuous", "stop"),
+        ("discrete", 4),
+        ("discrete", -1),
+        ("discrete", 1.5),
+    ],
 )
 def test_a_bad_action_is_refused_and_changes_nothing(kind, action):
     env = gym.make("objnav_env:ObjNav-v0", **SMALL, action_type=kind, found_decision="policy")

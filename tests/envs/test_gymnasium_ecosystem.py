@@ -32,11 +32,15 @@ def test_make_vec_steps_like_separate_envs(mode):
 
 
 def test_time_limit_and_episode_statistics_wrappers():
-    env = gym.wrappers.RecordEpisodeStatistics(gym.make("objnav_env:ObjNav-v0", max_episode_steps=4, **SMALL))
+    env = gym.wrappers.RecordEpisodeStatistics(
+        gym.make("objnav_env:ObjNav-v0", max_episode_steps=4, **SMALL)
+    )
     env.reset(seed=2)
     total = 0.0
-    for step in range(1, 5):
-        _, reward, terminated, truncated, info = env.step(np.array([-1.0, 0.5], np.float32))  # turn on the spot
+    for step in range(1, 5):  # noqa: B007 - the last step is checked below
+        _, reward, terminated, truncated, info = env.step(
+            np.array([-1.0, 0.5], np.float32)
+        )  # turn on the spot
         total += reward
     assert truncated and not terminated and step == 4
     assert info["episode"]["l"] == 4 and info["episode"]["r"] == pytest.approx(total, abs=1e-5)
@@ -46,7 +50,9 @@ def test_time_limit_and_episode_statistics_wrappers():
 def test_record_video_writes_one_file_per_episode(tmp_path):
     pytest.importorskip("moviepy")
     env = gym.make("objnav_env:ObjNav-v0", render_mode="rgb_array", max_episode_steps=3, **SMALL)
-    env = gym.wrappers.RecordVideo(env, str(tmp_path / "videos"), episode_trigger=lambda episode: True, disable_logger=True)
+    env = gym.wrappers.RecordVideo(
+        env, str(tmp_path / "videos"), episode_trigger=lambda episode: True, disable_logger=True
+    )
     for seed in (0, 1):
         env.reset(seed=seed)
         done = False
@@ -83,5 +89,7 @@ def test_gymnasium_play_drives_the_env(monkeypatch):
 
     play(env, fps=60, seed=4, noop=env.unwrapped.actions.noop, callback=callback)
     assert [steps for _, steps in seen] == [1, 2, 3]
-    assert all(np.array_equal(action, [-1.0, 0.0]) for action, _ in seen)  # no key pressed: stand still
+    assert all(
+        np.array_equal(action, [-1.0, 0.0]) for action, _ in seen
+    )  # no key pressed: stand still
     env.close()

@@ -35,7 +35,11 @@ def _check_types(info: dict) -> None:
         assert isinstance(info[key], str), key
     for key, (shape, dtype) in NUMERIC_KEYS.items():
         value = np.asarray(info[key])
-        assert isinstance(info[key], (np.ndarray, np.generic)) and value.dtype == dtype and value.shape == shape, key
+        assert (
+            isinstance(info[key], (np.ndarray, np.generic))
+            and value.dtype == dtype
+            and value.shape == shape
+        ), key
     for key in DICT_KEYS:
         assert all(isinstance(v, np.float64) for v in info[key].values()), key
     assert set(info["metrics"]) == set(METRIC_KEYS)
@@ -54,15 +58,21 @@ def test_every_info_has_the_same_typed_keys():
 def test_truncation_carries_the_metrics_whoever_truncates(limit):
     """``gymnasium.make(max_episode_steps=3)`` (TimeLimit truncates, the env's limit is 1000)
     and ``task.max_steps=3`` (the env truncates) end the same episode with the same metrics."""
-    options = {"max_episode_steps": 3} if limit == "time_limit_wrapper" else {"task": {"max_steps": 3}}
+    options = (
+        {"max_episode_steps": 3} if limit == "time_limit_wrapper" else {"task": {"max_steps": 3}}
+    )
     env = gym.make("objnav_env:ObjNav-v0", **SMALL, **options)
     last = _drive(env, 10)[-1]
     assert last["steps"] == 3
     assert {key: last[key] for key in METRIC_KEYS} == env.unwrapped.episode_metrics()
     assert last["found_false_negative"] == 1.0 and last["is_success"] == np.False_
     env.close()
-    reference = gym.make("objnav_env:ObjNav-v0", **SMALL, max_episode_steps=3, task={"max_steps": 3})
-    assert {key: last[key] for key in METRIC_KEYS} == {key: _drive(reference, 10)[-1][key] for key in METRIC_KEYS}
+    reference = gym.make(
+        "objnav_env:ObjNav-v0", **SMALL, max_episode_steps=3, task={"max_steps": 3}
+    )
+    assert {key: last[key] for key in METRIC_KEYS} == {
+        key: _drive(reference, 10)[-1][key] for key in METRIC_KEYS
+    }
     reference.close()
 
 
@@ -86,7 +96,9 @@ def test_is_success_matches_success_at_a_found_decision():
 
 @pytest.mark.parametrize("env_id", objnav_env.ENV_IDS)
 def test_unknown_option_is_a_type_error_worded_like_python(env_id):
-    with pytest.raises(TypeError, match=r"got an unexpected keyword argument 'frameskip'") as caught:
+    with pytest.raises(
+        TypeError, match=r"got an unexpected keyword argument 'frameskip'"
+    ) as caught:
         gym.make(f"objnav_env:{env_id}", frameskip=4)
     assert isinstance(caught.value, ValueError)
     with pytest.raises(TypeError, match=r"'widht' \(did you mean 'width'\?\)"):
@@ -100,6 +112,8 @@ def test_creating_envs_prints_nothing_on_stdout():
         "[env.reset(seed=i) for i, env in enumerate(envs)]\n"
         "print('made', len(envs))\n"
     )
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=300)
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=300
+    )
     assert done.stdout == "made 8\n"
     assert "argv[0]" not in done.stderr and "pybullet build time" not in done.stderr

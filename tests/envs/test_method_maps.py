@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
+
 from objnav_env.mapping.aggregators.methods import MethodSpec
 from objnav_env.mapping.pipeline import MethodMap
 
@@ -39,7 +40,9 @@ def test_attached_methods_ride_along_and_match_their_own_env():
     alone = gym.make("objnav_env:ObjNav-v0", perception="noisy", aggregator="averaging", **SMALL)
     _drive(alone)
     assert np.array_equal(averaging.aggregator.labels(), alone.unwrapped.aggregator.labels())
-    assert env.unwrapped.cells("labels").labels.shape == env.unwrapped.cells("calibrated").labels.shape
+    assert (
+        env.unwrapped.cells("labels").labels.shape == env.unwrapped.cells("calibrated").labels.shape
+    )
     env.unwrapped.detach_methods()
     assert [m.key for m in env.unwrapped.method_maps] == ["latest"]
     env.close()

@@ -86,7 +86,11 @@ def test_noisy_perception_is_seeded_and_keeps_episode_choice():
 
 def test_different_seeds_differ():
     a, b = _rollout("ObjNav-v0", 1, steps=2), _rollout("ObjNav-v0", 2, steps=2)
-    assert not np.array_equal(a[0]["gps"], b[0]["gps"]) or a[0]["objectgoal"] != b[0]["objectgoal"] or not np.array_equal(a[0]["rgb"], b[0]["rgb"])
+    assert (
+        not np.array_equal(a[0]["gps"], b[0]["gps"])
+        or a[0]["objectgoal"] != b[0]["objectgoal"]
+        or not np.array_equal(a[0]["rgb"], b[0]["rgb"])
+    )
 
 
 def _make_in_subprocess(queue):
@@ -174,7 +178,9 @@ def test_subproc_vec_env_spawn():
     observations = vec.reset()
     assert observations["rgb"].shape == (2, 48, 64, 3)
     for _ in range(3):
-        observations, rewards, dones, infos = vec.step(np.array([vec.action_space.sample() for _ in range(2)]))
+        observations, rewards, dones, infos = vec.step(
+            np.array([vec.action_space.sample() for _ in range(2)])
+        )
     assert rewards.shape == (2,)
     vec.close()
 
@@ -187,7 +193,14 @@ def test_step_before_reset_and_after_end():
     env.step(np.array([-1.0, 1.0], np.float32))
     _, _, terminated, truncated, info = env.step(np.array([-1.0, 1.0], np.float32))
     assert terminated or truncated
-    for key in ("success", "spl", "soft_spl", "distance_to_goal", "found_false_positive", "found_false_negative"):
+    for key in (
+        "success",
+        "spl",
+        "soft_spl",
+        "distance_to_goal",
+        "found_false_positive",
+        "found_false_negative",
+    ):
         assert key in info
     with pytest.raises(RuntimeError, match="reset"):
         env.unwrapped.step(np.zeros(2, np.float32))
@@ -228,7 +241,10 @@ def test_robot_never_ends_a_step_inside_an_obstacle():
             _, _, terminated, truncated, info = env.step(action)
             collisions += info["collided"]
             pose = env.unwrapped.pose
-            assert not sim.robot_contacts(pose.x, pose.y, robot.radius, robot.height), (episode, pose)
+            assert not sim.robot_contacts(pose.x, pose.y, robot.radius, robot.height), (
+                episode,
+                pose,
+            )
             if terminated or truncated:
                 break
     assert collisions > 0  # the drive really pushed into obstacles
@@ -251,7 +267,13 @@ def test_calibrated_flag_switches_the_temperature():
     assert mapper.main.stream == "calibrated"
     assert mapper.temperature(mapper.main.stream) != 1.0  # the shipped fitted temperature
     env.close()
-    env = gym.make("objnav_env:ObjNav-v0", **FAST, perception="seg_rgb", aggregator="averaging", calibrated=False)
+    env = gym.make(
+        "objnav_env:ObjNav-v0",
+        **FAST,
+        perception="seg_rgb",
+        aggregator="averaging",
+        calibrated=False,
+    )
     mapper = env.unwrapped.mapper
     assert mapper.main.stream == "uncalibrated" and mapper.temperature(mapper.main.stream) == 1.0
     env.close()
@@ -272,17 +294,32 @@ def test_aggregator_switches_and_parameters_are_validated_at_make():
     with pytest.raises(ValueError, match="no uncertainty found rule"):
         gym.make("objnav_env:ObjNav-v0", aggregator="hits_views", uncertainty_found=True)
     with pytest.raises(ValueError, match="unknown parameter"):
-        gym.make("objnav_env:ObjNav-v0", perception="seg_rgb", aggregator="averaging", aggregator_params={"xi": 0.3})
+        gym.make(
+            "objnav_env:ObjNav-v0",
+            perception="seg_rgb",
+            aggregator="averaging",
+            aggregator_params={"xi": 0.3},
+        )
     with pytest.raises(ValueError, match="needs class probabilities"):
         gym.make("objnav_env:ObjNav-v0", perception="detector", aggregator="weighted_averaging")
     env = gym.make(
-        "objnav_env:ObjNav-v0", **FAST, perception="seg_rgb", aggregator="weighted_averaging",
-        uncertainty_found=False, aggregator_params={"weighting": "complement", "max_uncertainty": 0.3},
+        "objnav_env:ObjNav-v0",
+        **FAST,
+        perception="seg_rgb",
+        aggregator="weighted_averaging",
+        uncertainty_found=False,
+        aggregator_params={"weighting": "complement", "max_uncertainty": 0.3},
     )
     params = env.unwrapped.aggregator.params
-    assert (params.weighting, params.max_uncertainty, params.uncertainty_found) == ("complement", 0.3, False)
+    assert (params.weighting, params.max_uncertainty, params.uncertainty_found) == (
+        "complement",
+        0.3,
+        False,
+    )
     env.close()
-    detector = gym.make("objnav_env:ObjNav-v0", **FAST, perception="detector", aggregator="skill_fusion")
+    detector = gym.make(
+        "objnav_env:ObjNav-v0", **FAST, perception="detector", aggregator="skill_fusion"
+    )
     detector.reset(seed=0)
     detector.step(detector.action_space.sample())
     detector.close()
@@ -290,7 +327,13 @@ def test_aggregator_switches_and_parameters_are_validated_at_make():
 
 @pytest.mark.parametrize("aggregator", ["latest", "hits_views", "averaging"])
 def test_episode_metrics_include_detection_counts(aggregator):
-    env = gym.make("objnav_env:ObjNav-v0", **FAST, perception="noisy", aggregator=aggregator, task={"max_steps": 5})
+    env = gym.make(
+        "objnav_env:ObjNav-v0",
+        **FAST,
+        perception="noisy",
+        aggregator=aggregator,
+        task={"max_steps": 5},
+    )
     env.reset(seed=3)
     for _ in range(5):
         *_, terminated, truncated, info = env.step(np.array([0.0, 1.0], np.float32))
@@ -307,7 +350,9 @@ def test_without_end_on_found_the_first_decision_is_scored_and_the_episode_runs_
     from objnav_env.agents import POLICIES
 
     ended = gym.make("objnav_env:ObjNav-v0", split="val", task={"max_steps": 60})
-    running = gym.make("objnav_env:ObjNav-v0", split="val", task={"max_steps": 60, "end_on_found": False})
+    running = gym.make(
+        "objnav_env:ObjNav-v0", split="val", task={"max_steps": 60, "end_on_found": False}
+    )
     results = []
     for env in (ended, running):
         policy = POLICIES.build("shortest_path", env=env)
@@ -329,10 +374,19 @@ def test_without_end_on_found_the_first_decision_is_scored_and_the_episode_runs_
 @pytest.mark.parametrize("env_id", objnav_env.ENV_IDS)
 def test_registered_horizon_is_the_task_step_limit(env_id):
     env = gym.make(f"objnav_env:{env_id}", **FAST)
-    assert env.spec.max_episode_steps == objnav_env.MAX_EPISODE_STEPS == env.unwrapped.config.task.max_steps
+    assert (
+        env.spec.max_episode_steps
+        == objnav_env.MAX_EPISODE_STEPS
+        == env.unwrapped.config.task.max_steps
+    )
     env.close()
     # Both limits moved together: the truncating step carries the metrics.
-    env = gym.make(f"objnav_env:{env_id}", **FAST, max_episode_steps=3, task={"end_on_found": False, "max_steps": 3})
+    env = gym.make(
+        f"objnav_env:{env_id}",
+        **FAST,
+        max_episode_steps=3,
+        task={"end_on_found": False, "max_steps": 3},
+    )
     env.reset(seed=0, options={"episode_index": 0})
     ends = [env.step(env.action_space.sample())[3:] for _ in range(3)]
     assert [truncated for truncated, _ in ends] == [False, False, True]

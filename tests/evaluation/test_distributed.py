@@ -16,13 +16,24 @@ SPECS = [MethodSpec.parse("latest"), MethodSpec.parse("averaging")]
 
 
 def test_jobs_cover_every_configuration_and_episode_once():
-    jobs = plan_jobs(EvaluationRequest("ObjNav-v0", "frontier", "noisy", SPECS, "val", 5, batch_size=2))
+    jobs = plan_jobs(
+        EvaluationRequest("ObjNav-v0", "frontier", "noisy", SPECS, "val", 5, batch_size=2)
+    )
     assert [(job.specs[0].key, job.episodes) for job in jobs] == [
-        ("latest", (0, 1)), ("latest", (2, 3)), ("latest", (4,)),
-        ("averaging", (0, 1)), ("averaging", (2, 3)), ("averaging", (4,)),
+        ("latest", (0, 1)),
+        ("latest", (2, 3)),
+        ("latest", (4,)),
+        ("averaging", (0, 1)),
+        ("averaging", (2, 3)),
+        ("averaging", (4,)),
     ]
-    shared = plan_jobs(EvaluationRequest("ObjNav-v0", "shortest_path", "noisy", SPECS, "val", 3, batch_size=2))
-    assert [(len(job.specs), job.shared, job.episodes) for job in shared] == [(2, True, (0, 1)), (2, True, (2,))]
+    shared = plan_jobs(
+        EvaluationRequest("ObjNav-v0", "shortest_path", "noisy", SPECS, "val", 3, batch_size=2)
+    )
+    assert [(len(job.specs), job.shared, job.episodes) for job in shared] == [
+        (2, True, (0, 1)),
+        (2, True, (2,)),
+    ]
     with pytest.raises(ValueError, match="depends on perception"):
         plan_jobs(EvaluationRequest("ObjNav-v0", "frontier", "noisy", SPECS, "val", 3, shared=True))
     with pytest.raises(ValueError, match="batch_size"):
@@ -31,7 +42,10 @@ def test_jobs_cover_every_configuration_and_episode_once():
 
 def test_merge_puts_records_in_episode_order_whatever_order_jobs_finish_in():
     spec = (SPECS[0],)
-    jobs = [EvalJob("ObjNav-v0", "p", "gt", spec, False, "val", (2, 3)), EvalJob("ObjNav-v0", "p", "gt", spec, False, "val", (0, 1))]
+    jobs = [
+        EvalJob("ObjNav-v0", "p", "gt", spec, False, "val", (2, 3)),
+        EvalJob("ObjNav-v0", "p", "gt", spec, False, "val", (0, 1)),
+    ]
     results = [{"latest": [{"i": 2}, {"i": 3}]}, {"latest": [{"i": 0}, {"i": 1}]}]
     assert [r["i"] for r in merge_results(jobs, results)["latest"]] == [0, 1, 2, 3]
 
@@ -42,7 +56,9 @@ def test_without_ray_nothing_imports_it():
         "evaluate.main(['--policy', 'shortest_path', '--episodes', '1', '--max-steps', '20', '--no-progress']); "
         "assert 'ray' not in sys.modules, 'ray was imported'"
     )
-    done = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True, timeout=300)
+    done = subprocess.run(
+        [sys.executable, "-c", code], check=False, capture_output=True, text=True, timeout=300
+    )
     assert done.returncode == 0, done.stderr[-2000:]
 
 
@@ -67,8 +83,26 @@ def local_ray():
 @pytest.mark.parametrize(
     "arguments",
     [
-        ["--policy", "frontier", "--perception", "noisy", "--aggregators", "latest,averaging", "--episodes", "3"],
-        ["--policy", "shortest_path", "--perception", "noisy", "--aggregators", "latest,averaging", "--episodes", "3"],
+        [
+            "--policy",
+            "frontier",
+            "--perception",
+            "noisy",
+            "--aggregators",
+            "latest,averaging",
+            "--episodes",
+            "3",
+        ],
+        [
+            "--policy",
+            "shortest_path",
+            "--perception",
+            "noisy",
+            "--aggregators",
+            "latest,averaging",
+            "--episodes",
+            "3",
+        ],
     ],
     ids=["separate_rollouts", "shared_rollout"],
 )
@@ -76,7 +110,9 @@ def test_ray_run_writes_the_same_json_as_the_plain_run(local_ray, tmp_path, argu
     common = [*arguments, "--max-steps", "40", "--no-progress"]
     evaluate.main([*common, "--out", str(tmp_path / "plain.json")])
     evaluate.main([*common, "--ray", "--batch-size", "2", "--out", str(tmp_path / "ray.json")])
-    plain, distributed = (json.loads((tmp_path / f"{name}.json").read_text()) for name in ("plain", "ray"))
+    plain, distributed = (
+        json.loads((tmp_path / f"{name}.json").read_text()) for name in ("plain", "ray")
+    )
     assert "--ray" in distributed.pop("command") and "--ray" not in plain.pop("command")
     assert plain == distributed
     assert len(plain["rows"]) == 2 and all(len(v) == 3 for v in plain["episodes"].values())
@@ -87,8 +123,23 @@ def test_ray_tasks_match_with_learned_perception_and_a_ppo_policy(local_ray):
     from objnav_env.evaluation import EvaluationRequest, evaluate_methods
     from objnav_env.evaluation.distributed import ray_runner
 
-    for policy, perception, method in (("frontier", "seg_rgbd", "weighted_averaging"), ("ppo", "seg_rgb", "latest")):
-        common = ("ObjNav-v0", policy, perception, [MethodSpec.parse(method)], "val", 2, {"task": {"max_steps": 60}})
+    for policy, perception, method in (
+        ("frontier", "seg_rgbd", "weighted_averaging"),
+        ("ppo", "seg_rgb", "latest"),
+    ):
+        common = (
+            "ObjNav-v0",
+            policy,
+            perception,
+            [MethodSpec.parse(method)],
+            "val",
+            2,
+            {"task": {"max_steps": 60}},
+        )
         plain = evaluate_methods(EvaluationRequest(*common), progress=False)
-        distributed = evaluate_methods(EvaluationRequest(*common, batch_size=1), progress=False, runner=ray_runner(progress=False))
+        distributed = evaluate_methods(
+            EvaluationRequest(*common, batch_size=1),
+            progress=False,
+            runner=ray_runner(progress=False),
+        )
         assert json.dumps(plain) == json.dumps(distributed), (policy, perception)

@@ -13,12 +13,23 @@ import time
 from pathlib import Path
 
 import pytest
+
 from objnav_env.evaluation.episode_log import EpisodeLog, check_header, log_path, read_log
 
 ROOT = Path(__file__).resolve().parents[2]
 #: A perception-dependent policy: one rollout per method, so a kill can fall between methods.
-COMMAND = ["--policy", "frontier", "--perception", "noisy", "--aggregators", "latest,averaging", "--episodes", "4",
-           "--max-steps", "40"]
+COMMAND = [
+    "--policy",
+    "frontier",
+    "--perception",
+    "noisy",
+    "--aggregators",
+    "latest,averaging",
+    "--episodes",
+    "4",
+    "--max-steps",
+    "40",
+]
 
 
 def test_log_round_trips_and_ignores_a_line_cut_short(tmp_path):
@@ -29,7 +40,10 @@ def test_log_round_trips_and_ignores_a_line_cut_short(tmp_path):
     with path.open("a") as stream:
         stream.write('{"index": 3, "reco')  # a kill in the middle of a write
     header, records = read_log(path)
-    assert header == {"policy": "p"} and records == {"a": {0: {"success": 1.0}, 2: {"success": 0.0}}, "b": {2: {"success": 1.0}}}
+    assert header == {"policy": "p"} and records == {
+        "a": {0: {"success": 1.0}, 2: {"success": 0.0}},
+        "b": {2: {"success": 1.0}},
+    }
     with EpisodeLog(path, {"policy": "p"}, append=True) as log:
         log(3, {"a": {"success": 1.0}})
     assert read_log(path)[1]["a"][3] == {"success": 1.0}
@@ -42,8 +56,13 @@ def test_log_round_trips_and_ignores_a_line_cut_short(tmp_path):
 
 
 def _run(arguments: list[str]) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, str(ROOT / "evaluate.py"), *arguments, "--no-progress"], cwd=ROOT,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [sys.executable, str(ROOT / "evaluate.py"), *arguments, "--no-progress"],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def _episodes_logged(path: Path) -> int:
@@ -59,7 +78,9 @@ def uninterrupted(tmp_path_factory) -> dict:
 
 
 @pytest.mark.parametrize("seed", [1, pytest.param(2, marks=pytest.mark.slow)])
-def test_an_evaluation_killed_at_a_random_point_resumes_to_the_same_file(tmp_path, uninterrupted, seed):
+def test_an_evaluation_killed_at_a_random_point_resumes_to_the_same_file(
+    tmp_path, uninterrupted, seed
+):
     out = tmp_path / "killed.json"
     chance = random.Random(seed)
     logged_before_kill = chance.randint(1, 6)  # of 8 episode records (2 methods x 4 episodes)

@@ -36,6 +36,13 @@ def test_breakdown_sums_to_100_and_the_cli_prints_a_row_per_result(tmp_path, cap
     assert sum(v for k, v in breakdown.items() if k != "episodes") == 100.0
     with pytest.raises(ValueError, match="no episode records"):
         failure_breakdown([])
-    (tmp_path / "r.json").write_text(json.dumps({"rows": [], "episodes": {"frontier_verify/seg_rgbd/weighted_averaging": records}}))
+    (tmp_path / "r.json").write_text(
+        json.dumps(
+            {"rows": [], "episodes": {"frontier_verify/seg_rgbd/weighted_averaging": records}}
+        )
+    )
     main([str(tmp_path / "r.json")])
-    assert "| r: frontier_verify/seg_rgbd/weighted_averaging | 4 | 25.0 | 25.0 | 25.0 | 0.0 | 25.0 |" in capsys.readouterr().out
+    assert (
+        "| r: frontier_verify/seg_rgbd/weighted_averaging | 4 | 25.0 | 25.0 | 25.0 | 0.0 | 25.0 |"
+        in capsys.readouterr().out
+    )

@@ -4,14 +4,21 @@ from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
-from objnav_env.agents import POLICIES
 
+from objnav_env.agents import POLICIES
 from objnav_env.evaluation import episode_record, episode_seed, rollout, run_episode
 
 
 def _env():
-    return gym.make("objnav_env:ObjNav-v0", split="val", width=64, height=48, perception="noisy",
-                    aggregator="latest", task={"max_steps": 40})
+    return gym.make(
+        "objnav_env:ObjNav-v0",
+        split="val",
+        width=64,
+        height=48,
+        perception="noisy",
+        aggregator="latest",
+        task={"max_steps": 40},
+    )
 
 
 def test_rollout_yields_the_reset_then_every_step():

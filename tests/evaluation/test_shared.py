@@ -9,7 +9,17 @@ from objnav_env.evaluation.shared import evaluate_shared, shared_env
 from objnav_env.mapping.aggregators.methods import MethodSpec
 from objnav_env.mapping.pipeline import MethodMap
 
-METHODS = [MethodSpec.parse(k) for k in ("ground_truth", "latest", "hits_views", "skill_fusion", "averaging", "weighted_averaging/complement")]
+METHODS = [
+    MethodSpec.parse(k)
+    for k in (
+        "ground_truth",
+        "latest",
+        "hits_views",
+        "skill_fusion",
+        "averaging",
+        "weighted_averaging/complement",
+    )
+]
 OPTIONS = {"task": {"max_steps": 80}}
 
 
@@ -17,10 +27,23 @@ OPTIONS = {"task": {"max_steps": 80}}
 def test_shared_rollout_equals_separate_rollouts(protocol):
     perception = "noisy"
     shared_rows, shared = evaluate_methods(
-        EvaluationRequest("ObjNav-v0", "shortest_path", perception, METHODS, "val", 3, OPTIONS, protocol=protocol), progress=False
+        EvaluationRequest(
+            "ObjNav-v0", "shortest_path", perception, METHODS, "val", 3, OPTIONS, protocol=protocol
+        ),
+        progress=False,
     )
     separate_rows, separate = evaluate_methods(
-        EvaluationRequest("ObjNav-v0", "shortest_path", perception, METHODS, "val", 3, OPTIONS, shared=False, protocol=protocol),
+        EvaluationRequest(
+            "ObjNav-v0",
+            "shortest_path",
+            perception,
+            METHODS,
+            "val",
+            3,
+            OPTIONS,
+            shared=False,
+            protocol=protocol,
+        ),
         progress=False,
     )
     assert {row["protocol"] for row in shared_rows} == {protocol}
@@ -35,11 +58,17 @@ def test_shared_rollout_equals_separate_rollouts(protocol):
 
 def test_shared_rollout_needs_an_env_that_does_not_end_on_found():
     import gymnasium as gym
+
     from objnav_env.agents import POLICIES
 
     env = gym.make("objnav_env:ObjNav-v0", split="val")
     with pytest.raises(ValueError, match="end_on_found"):
-        evaluate_shared(env, POLICIES.build("shortest_path", env=env), [MethodMap.build(MethodSpec("latest"), "gt")], [0])
+        evaluate_shared(
+            env,
+            POLICIES.build("shortest_path", env=env),
+            [MethodMap.build(MethodSpec("latest"), "gt")],
+            [0],
+        )
     env.close()
 
 
@@ -47,7 +76,10 @@ def test_row_keys_must_be_unique():
     env = shared_env(split="val", task={"max_steps": 5})
     from objnav_env.agents import POLICIES
 
-    rows = [MethodMap.build(MethodSpec("latest"), "gt"), MethodMap.build(MethodSpec("latest"), "gt")]
+    rows = [
+        MethodMap.build(MethodSpec("latest"), "gt"),
+        MethodMap.build(MethodSpec("latest"), "gt"),
+    ]
     with pytest.raises(ValueError, match="unique"):
         evaluate_shared(env, POLICIES.build("shortest_path", env=env), rows, [0], progress=False)
     env.close()
@@ -70,16 +102,31 @@ def test_a_policy_that_depends_on_perception_cannot_share_a_rollout():
 
     try:
         with pytest.raises(ValueError, match="depends on perception"):
-            evaluate_methods(EvaluationRequest("ObjNav-v0", "_test_random", "gt", METHODS[:2], "val", 1, shared=True), progress=False)
+            evaluate_methods(
+                EvaluationRequest(
+                    "ObjNav-v0", "_test_random", "gt", METHODS[:2], "val", 1, shared=True
+                ),
+                progress=False,
+            )
     finally:
         POLICIES._factories.pop("_test_random")
 
 
 def test_the_arrival_protocol_needs_a_policy_that_arrives():
     with pytest.raises(ValueError, match="arrived"):
-        evaluate_methods(EvaluationRequest("ObjNav-v0", "frontier", "gt", METHODS[:1], "val", 1, protocol="arrival"), progress=False)
+        evaluate_methods(
+            EvaluationRequest(
+                "ObjNav-v0", "frontier", "gt", METHODS[:1], "val", 1, protocol="arrival"
+            ),
+            progress=False,
+        )
     with pytest.raises(ValueError, match="unknown scoring protocol"):
-        evaluate_methods(EvaluationRequest("ObjNav-v0", "shortest_path", "gt", METHODS[:1], "val", 1, protocol="whenever"), progress=False)
+        evaluate_methods(
+            EvaluationRequest(
+                "ObjNav-v0", "shortest_path", "gt", METHODS[:1], "val", 1, protocol="whenever"
+            ),
+            progress=False,
+        )
 
 
 def test_the_arrival_protocol_ends_at_arrival_and_keeps_false_decisions_on_the_record():
@@ -87,7 +134,10 @@ def test_the_arrival_protocol_ends_at_arrival_and_keeps_false_decisions_on_the_r
     step for all), a false decision on the way fails it, and ``latest`` on noisy labels raises
     false decisions where ``ground_truth`` raises none."""
     specs = [MethodSpec("ground_truth"), MethodSpec("latest")]
-    rows, records = evaluate_methods(EvaluationRequest("ObjNav-v0", "shortest_path", "noisy", specs, "val", 4, OPTIONS), progress=False)
+    rows, records = evaluate_methods(
+        EvaluationRequest("ObjNav-v0", "shortest_path", "noisy", specs, "val", 4, OPTIONS),
+        progress=False,
+    )
     for truth, latest in zip(records["ground_truth"], records["latest"]):
         assert truth["steps"] == latest["steps"] or truth["steps"] == OPTIONS["task"]["max_steps"]
     by_method = {row["method"]: row for row in rows}

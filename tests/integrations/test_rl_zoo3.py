@@ -11,7 +11,15 @@ import objnav_env
 from objnav_env.integrations.rl_zoo3 import hyperparams
 
 # rl_zoo3 reads these itself; every other key must be a PPO argument
-ZOO_KEYS = {"policy", "n_timesteps", "n_envs", "normalize", "env_wrapper", "frame_stack", "callback"}
+ZOO_KEYS = {
+    "policy",
+    "n_timesteps",
+    "n_envs",
+    "normalize",
+    "env_wrapper",
+    "frame_stack",
+    "callback",
+}
 
 
 @pytest.mark.parametrize("env_id", objnav_env.ENV_IDS)

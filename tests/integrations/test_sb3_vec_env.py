@@ -12,12 +12,24 @@ from objnav_env.integrations.sb3_vec_env import InlineSubprocVecEnv
 from objnav_env.sim.gl_renderer import resolve_renderer
 
 # Episodes of 6 steps, so that a few steps cross every env's automatic reset.
-ENV_KWARGS = {"split": "val", "width": 32, "height": 24, "observation": "ego_maps", "ego_maps": {"pixels": 16}, "task": {"max_steps": 6}}
+ENV_KWARGS = {
+    "split": "val",
+    "width": 32,
+    "height": 24,
+    "observation": "ego_maps",
+    "ego_maps": {"pixels": 16},
+    "task": {"max_steps": 6},
+}
 
 
 def _vec(cls, n_envs: int = 3):
     return make_vec_env(
-        "objnav_env:ObjNav-v0", n_envs=n_envs, seed=11, env_kwargs=ENV_KWARGS, vec_env_cls=cls, vec_env_kwargs={"start_method": "spawn"}
+        "objnav_env:ObjNav-v0",
+        n_envs=n_envs,
+        seed=11,
+        env_kwargs=ENV_KWARGS,
+        vec_env_cls=cls,
+        vec_env_kwargs={"start_method": "spawn"},
     )
 
 
@@ -37,12 +49,20 @@ def test_transitions_equal_subproc_vec_envs_including_auto_resets():
             np.testing.assert_allclose(rewards, their_rewards)
             np.testing.assert_array_equal(dones, their_dones)
             for info, their_info in zip(infos, their_infos):
-                assert info["episode_id"] == their_info["episode_id"] and info["steps"] == their_info["steps"]
+                assert (
+                    info["episode_id"] == their_info["episode_id"]
+                    and info["steps"] == their_info["steps"]
+                )
                 if "terminal_observation" in their_info:
                     ended += 1
-                    np.testing.assert_array_equal(info["terminal_observation"]["local"], their_info["terminal_observation"]["local"])
+                    np.testing.assert_array_equal(
+                        info["terminal_observation"]["local"],
+                        their_info["terminal_observation"]["local"],
+                    )
         assert ended == 3
-        assert inline.env_method("get_wrapper_attr", "renderer") == reference.env_method("get_wrapper_attr", "renderer")
+        assert inline.env_method("get_wrapper_attr", "renderer") == reference.env_method(
+            "get_wrapper_attr", "renderer"
+        )
     finally:
         inline.close()
         reference.close()
@@ -60,6 +80,9 @@ def test_attribute_access_is_routed_to_the_right_env():
         with pytest.raises(AttributeError):
             vec.get_attr("marker", indices=[0])  # set on env 2 only
         assert vec.env_is_wrapped(Monitor) == [True, True, True]
-        assert vec.env_method("get_wrapper_attr", "renderer", indices=[1, 2]) == [resolve_renderer("auto")] * 2
+        assert (
+            vec.env_method("get_wrapper_attr", "renderer", indices=[1, 2])
+            == [resolve_renderer("auto")] * 2
+        )
     finally:
         vec.close()

@@ -12,11 +12,19 @@ from torchrl.envs.utils import check_env_specs
 from objnav_env.envs.info import NUMERIC_KEYS
 from objnav_env.integrations.torchrl import make_env
 
-SMALL = {"split": "val", "width": 32, "height": 24, "task": {"max_steps": 4}, "max_episode_steps": 4}
+SMALL = {
+    "split": "val",
+    "width": 32,
+    "height": 24,
+    "task": {"max_steps": 4},
+    "max_episode_steps": 4,
+}
 
 
 def test_gym_env_by_id_passes_check_env_specs():
-    env = GymEnv("objnav_env:ObjNav-v0", **SMALL)  # torchrl passes frameskip and drops it on TypeError
+    env = GymEnv(
+        "objnav_env:ObjNav-v0", **SMALL
+    )  # torchrl passes frameskip and drops it on TypeError
     check_env_specs(env)
     env.close()
 

@@ -46,7 +46,9 @@ def distribution(category: int, confidence: float) -> np.ndarray:
     return p
 
 
-def observe(cells: list[int], probabilities: list[np.ndarray], distance: float = 1.0) -> CellObservation:
+def observe(
+    cells: list[int], probabilities: list[np.ndarray], distance: float = 1.0
+) -> CellObservation:
     p = np.stack(probabilities).astype(np.float32)
     index = np.asarray(cells, dtype=np.int64)
     return CellObservation(
@@ -87,8 +89,13 @@ def test_unknown_parameters_are_rejected_with_the_known_ones(name):
 
 @pytest.mark.parametrize(
     "name, params",
-    [("hits_views", {"min_ratio": 1.5}), ("skill_fusion", {"decay": -0.1}), ("averaging", {"max_uncertainty": float("nan")}),
-     ("weighted_averaging", {"weighting": "median"}), ("latest_filtered", {"max_uncertainty": 2.0})],
+    [
+        ("hits_views", {"min_ratio": 1.5}),
+        ("skill_fusion", {"decay": -0.1}),
+        ("averaging", {"max_uncertainty": float("nan")}),
+        ("weighted_averaging", {"weighting": "median"}),
+        ("latest_filtered", {"max_uncertainty": 2.0}),
+    ],
 )
 def test_out_of_range_parameters_are_rejected(name, params):
     with pytest.raises(ValueError, match=name):
@@ -98,7 +105,9 @@ def test_out_of_range_parameters_are_rejected(name, params):
 def test_probability_methods_refuse_label_only_cells():
     aggregator = build("averaging")
     cells = observe([cell(1, 1)], [distribution(FLOOR, 0.9)])
-    label_only = CellObservation(cells.cells, cells.height, cells.distance, cells.pixel, cells.labels)
+    label_only = CellObservation(
+        cells.cells, cells.height, cells.distance, cells.pixel, cells.labels
+    )
     with pytest.raises(ValueError, match="needs class probabilities"):
         aggregator.update(label_only)
     assert build("latest").needs_probabilities is False
@@ -141,7 +150,9 @@ def test_hits_views_blacklists_a_cell_whose_ratio_is_too_low():
     aggregator = build("hits_views", view_distance=2.0, min_views=4, min_ratio=0.5)
     c = cell(20, 24)
     aggregator.update(observe([c], [distribution(CHAIR, 0.9)]))
-    assert aggregator.target_mask()[20, 24] and not aggregator.found(AGENT, 1.0)  # 1 view: not judged yet
+    assert aggregator.target_mask()[20, 24] and not aggregator.found(
+        AGENT, 1.0
+    )  # 1 view: not judged yet
     for _ in range(3):
         aggregator.update(observe([c], [distribution(FLOOR, 0.9)]))
     aggregator.update(observe([c], [distribution(CHAIR, 0.9)]))  # 2 hits / 5 views < 0.5
@@ -155,7 +166,9 @@ def test_hits_views_confirms_a_consistent_cell_and_ignores_far_views():
     aggregator = build("hits_views", view_distance=2.0, min_views=3, min_ratio=0.6)
     c = cell(20, 24)
     for _ in range(5):
-        aggregator.update(observe([c], [distribution(CHAIR, 0.9)], distance=3.0))  # too far to count
+        aggregator.update(
+            observe([c], [distribution(CHAIR, 0.9)], distance=3.0)
+        )  # too far to count
     assert aggregator.target_mask()[20, 24] and not aggregator.found(AGENT, 1.0)
     for _ in range(3):
         aggregator.update(observe([c], [distribution(CHAIR, 0.9)], distance=1.0))
@@ -202,19 +215,29 @@ def test_log_odds_and_averaging_match_hand_computed_posteriors():
     for aggregator in (log_odds, mean, weighted):
         posterior = expected[aggregator.name]
         assert aggregator.labels()[20, 24] == np.argmax(posterior)
-        assert aggregator.uncertainty()[20, 24] == pytest.approx(normalized_entropy(posterior[None], axis=1)[0], abs=1e-5)
+        assert aggregator.uncertainty()[20, 24] == pytest.approx(
+            normalized_entropy(posterior[None], axis=1)[0], abs=1e-5
+        )
     complement = build("weighted_averaging", weighting="complement")
     for p in (p1, p2):
         complement.update(observe([c], [p]))
     posterior = (p1 * (1 - u1) + p2 * (1 - u2)) / ((1 - u1) + (1 - u2))
-    assert complement.uncertainty()[20, 24] == pytest.approx(normalized_entropy(posterior[None], axis=1)[0], abs=1e-5)
+    assert complement.uncertainty()[20, 24] == pytest.approx(
+        normalized_entropy(posterior[None], axis=1)[0], abs=1e-5
+    )
 
 
 def test_latest_overwrites_and_ground_truth_keeps_the_highest_point():
     latest, truth = build("latest"), build("ground_truth")
     c = cell(20, 24)
     high = observe([c], [distribution(CHAIR, 0.9)])
-    low = CellObservation(**{**high.__dict__, "height": np.array([0.0], np.float32), "labels": np.array([FLOOR], np.uint8)})
+    low = CellObservation(
+        **{
+            **high.__dict__,
+            "height": np.array([0.0], np.float32),
+            "labels": np.array([FLOOR], np.uint8),
+        }
+    )
     for aggregator in (latest, truth):
         aggregator.update(high)
         aggregator.update(low)
@@ -226,8 +249,12 @@ def test_gaussian_naive_bayes_separates_two_clusters_and_round_trips():
     rng = np.random.default_rng(0)
     real = rng.normal([20, 15, 0.9, 0.3], 1.0, size=(200, 4))
     false = rng.normal([3, 1, 0.5, 0.9], 1.0, size=(200, 4))
-    model = GaussianNaiveBayes.fit(np.vstack([real, false]), np.r_[np.ones(200, bool), np.zeros(200, bool)])
-    assert model.probability_real(real).mean() > 0.95 and model.probability_real(false).mean() < 0.05
+    model = GaussianNaiveBayes.fit(
+        np.vstack([real, false]), np.r_[np.ones(200, bool), np.zeros(200, bool)]
+    )
+    assert (
+        model.probability_real(real).mean() > 0.95 and model.probability_real(false).mean() < 0.05
+    )
     again = GaussianNaiveBayes.from_dict(json.loads(json.dumps(model.to_dict())))
     np.testing.assert_allclose(again.probability_real(real), model.probability_real(real))
     with pytest.raises(ValueError, match="both"):
@@ -239,7 +266,9 @@ def _classifier_file(tmp_path):
     rng = np.random.default_rng(1)
     real = rng.normal([8, 7, 0.95, 0.05], [1, 1, 0.02, 0.02], size=(100, 4))
     false = rng.normal([1, 0.3, 0.3, 0.7], [0.5, 0.1, 0.05, 0.05], size=(100, 4))
-    model = GaussianNaiveBayes.fit(np.vstack([real, false]), np.r_[np.ones(100, bool), np.zeros(100, bool)])
+    model = GaussianNaiveBayes.fit(
+        np.vstack([real, false]), np.r_[np.ones(100, bool), np.zeros(100, bool)]
+    )
     path = tmp_path / "stubborn_test.json"
     path.write_text(json.dumps({"categories": {"chair": model.to_dict()}}))
     return path
@@ -283,11 +312,22 @@ def test_method_spec_keys_round_trip_and_reject_impossible_switches():
 
 def test_build_aggregator_layers_defaults_tuned_values_spec_and_overrides(tmp_path):
     spec = MethodSpec("averaging", uncertainty_found=True)
-    (tmp_path / "mymodel.json").write_text(json.dumps({"rows": {"averaging": {"params": {"max_uncertainty": 0.25}}}}))
+    (tmp_path / "mymodel.json").write_text(
+        json.dumps({"rows": {"averaging": {"params": {"max_uncertainty": 0.25}}}})
+    )
     assert build_aggregator(spec, "mymodel", folder=tmp_path).params.max_uncertainty == 0.25
-    assert build_aggregator(spec, "mymodel", {"max_uncertainty": 0.6}, folder=tmp_path).params.max_uncertainty == 0.6
-    assert build_aggregator(spec, "other", folder=tmp_path).params.max_uncertainty == 0.4  # the default
-    off = build_aggregator(MethodSpec("averaging", uncertainty_found=False), "mymodel", folder=tmp_path)
+    assert (
+        build_aggregator(
+            spec, "mymodel", {"max_uncertainty": 0.6}, folder=tmp_path
+        ).params.max_uncertainty
+        == 0.6
+    )
+    assert (
+        build_aggregator(spec, "other", folder=tmp_path).params.max_uncertainty == 0.4
+    )  # the default
+    off = build_aggregator(
+        MethodSpec("averaging", uncertainty_found=False), "mymodel", folder=tmp_path
+    )
     assert off.params.uncertainty_found is False
     (tmp_path / "broken.json").write_text(json.dumps({"rows": {"averaging": {"nope": 1}}}))
     with pytest.raises(ValueError, match="corrupt"):
@@ -297,17 +337,34 @@ def test_build_aggregator_layers_defaults_tuned_values_spec_and_overrides(tmp_pa
 
 
 def test_search_tuning_profile_reads_its_own_file_and_falls_back_to_the_shortest_path_one(tmp_path):
-    rows = {"averaging": {"params": {"max_uncertainty": 0.6}}, "log_odds": {"params": {"max_uncertainty": 0.5}}}
+    rows = {
+        "averaging": {"params": {"max_uncertainty": 0.6}},
+        "log_odds": {"params": {"max_uncertainty": 0.5}},
+    }
     (tmp_path / "mymodel.json").write_text(json.dumps({"rows": rows}))
-    (tmp_path / "mymodel.search.json").write_text(json.dumps({"rows": {"averaging": {"params": {"max_uncertainty": 0.2}}}}))
+    (tmp_path / "mymodel.search.json").write_text(
+        json.dumps({"rows": {"averaging": {"params": {"max_uncertainty": 0.2}}}})
+    )
     averaging, log_odds = MethodSpec("averaging"), MethodSpec("log_odds")
     assert build_aggregator(averaging, "mymodel", folder=tmp_path).params.max_uncertainty == 0.6
-    assert build_aggregator(averaging, "mymodel", folder=tmp_path, tuning="search").params.max_uncertainty == 0.2
-    assert build_aggregator(log_odds, "mymodel", folder=tmp_path, tuning="search").params.max_uncertainty == 0.5
+    assert (
+        build_aggregator(
+            averaging, "mymodel", folder=tmp_path, tuning="search"
+        ).params.max_uncertainty
+        == 0.2
+    )
+    assert (
+        build_aggregator(
+            log_odds, "mymodel", folder=tmp_path, tuning="search"
+        ).params.max_uncertainty
+        == 0.5
+    )
     assert tuned_profile("mymodel", averaging, tmp_path, "search") == "search"
     assert tuned_profile("mymodel", log_odds, tmp_path, "search") == "shortest_path"
     assert tuned_profile("mymodel", MethodSpec("latest"), tmp_path, "search") == ""
-    (tmp_path / "mymodel.search.json").write_text(json.dumps({"rows": {"averaging": {"params": {"max_uncertainty": 7}}}}))
+    (tmp_path / "mymodel.search.json").write_text(
+        json.dumps({"rows": {"averaging": {"params": {"max_uncertainty": 7}}}})
+    )
     with pytest.raises(ValueError, match=r"mymodel\.search\.json.*--policy frontier_verify"):
         build_aggregator(averaging, "mymodel", folder=tmp_path, tuning="search")
     with pytest.raises(ValueError, match="unknown tuning"):

@@ -16,7 +16,11 @@ HERE = cell(20, 24)
 
 def layers(aggregator) -> tuple[bool, bool, bool]:
     belief = aggregator.belief()
-    return bool(belief.accepted[20, 24]), bool(belief.candidate[20, 24]), bool(belief.rejected[20, 24])
+    return (
+        bool(belief.accepted[20, 24]),
+        bool(belief.candidate[20, 24]),
+        bool(belief.rejected[20, 24]),
+    )
 
 
 @pytest.mark.parametrize("name", AGGREGATORS.names())
@@ -32,7 +36,9 @@ def test_every_method_has_a_belief_of_map_shape_that_starts_empty(name):
 def test_accepted_cells_are_the_found_mask_and_the_layers_are_disjoint(name):
     aggregator = build(name)
     for confidence in (0.95, 0.3, 0.95, 0.95):
-        aggregator.update(observe([HERE, cell(5, 5)], [distribution(CHAIR, confidence), distribution(CHAIR, 0.3)]))
+        aggregator.update(
+            observe([HERE, cell(5, 5)], [distribution(CHAIR, confidence), distribution(CHAIR, 0.3)])
+        )
     belief = aggregator.belief()
     np.testing.assert_array_equal(belief.accepted, aggregator.found_mask())
     assert not (belief.accepted & belief.candidate).any()
@@ -46,10 +52,14 @@ def test_methods_that_accept_every_target_cell_have_no_candidates(name):
     assert layers(aggregator) == (True, False, False)
 
 
-@pytest.mark.parametrize("name, params", [("averaging", {}), ("weighted_averaging", {}), ("log_odds", {})])
+@pytest.mark.parametrize(
+    "name, params", [("averaging", {}), ("weighted_averaging", {}), ("log_odds", {})]
+)
 def test_uncertain_target_cells_are_candidates_until_certain(name, params):
     aggregator = build(name, max_uncertainty=0.4, **params)
-    aggregator.update(observe([HERE], [distribution(CHAIR, 0.3)]))  # shown as the target, too uncertain
+    aggregator.update(
+        observe([HERE], [distribution(CHAIR, 0.3)])
+    )  # shown as the target, too uncertain
     assert layers(aggregator) == (False, True, False)
     assert aggregator.belief().uncertainty[20, 24] > 0.4
     for _ in range(6):
@@ -117,17 +127,27 @@ def test_belief_crops_have_one_channel_per_layer():
     explored = np.ones(GRID.shape, bool)
     occupied = np.zeros(GRID.shape, bool)
     belief = Belief(
-        accepted=np.zeros(GRID.shape, bool), candidate=np.zeros(GRID.shape, bool),
-        rejected=np.zeros(GRID.shape, bool), uncertainty=np.full(GRID.shape, 0.5, np.float32),
+        accepted=np.zeros(GRID.shape, bool),
+        candidate=np.zeros(GRID.shape, bool),
+        rejected=np.zeros(GRID.shape, bool),
+        uncertainty=np.full(GRID.shape, 0.5, np.float32),
     )
-    belief.accepted[20, 28] = belief.candidate[20, 32] = belief.rejected[20, 36] = True  # 0.4, 0.6, 0.8 m ahead
+    belief.accepted[20, 28] = belief.candidate[20, 32] = belief.rejected[20, 36] = (
+        True  # 0.4, 0.6, 0.8 m ahead
+    )
     crops = big((1.0, 1.0, 0.0), explored, occupied, None, belief=belief)
     local = crops["local"]
     assert local.shape == (6, 32, 32)
-    ahead = {name: np.nonzero(local[index, :, 16] | local[index, :, 15])[0] for index, name in enumerate(BELIEF_CHANNELS)}
+    ahead = {
+        name: np.nonzero(local[index, :, 16] | local[index, :, 15])[0]
+        for index, name in enumerate(BELIEF_CHANNELS)
+    }
     # Row 0 is ahead: farther cells are at smaller rows.
     assert ahead["accepted"].mean() > ahead["candidate"].mean() > ahead["rejected"].mean()
-    assert set(np.unique(local[5])) <= {0, 128}  # uncertainty 0.5 where explored (inside the grid), 0 outside
+    assert set(np.unique(local[5])) <= {
+        0,
+        128,
+    }  # uncertainty 0.5 where explored (inside the grid), 0 outside
     with pytest.raises(ValueError, match="belief"):
         big((1.0, 1.0, 0.0), explored, occupied, None)
     with pytest.raises(ValueError, match="uncertainty"):

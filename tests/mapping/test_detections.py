@@ -18,7 +18,9 @@ def flat(rows, cols) -> np.ndarray:
 def show(counter: DetectionCounter, cells: np.ndarray, instances: np.ndarray | None = None) -> None:
     target = np.zeros(GRID.size, dtype=bool)
     target[cells] = True
-    counter.update(cells, np.zeros(len(cells), np.int64) if instances is None else instances, target)
+    counter.update(
+        cells, np.zeros(len(cells), np.int64) if instances is None else instances, target
+    )
 
 
 def test_false_detections_are_dilated_components_outside_the_boxes():

@@ -42,7 +42,9 @@ def test_crops_translate_with_the_agent():
     maps = maps_with_target_at(6.0, 5.0)
     near = target_centre(egomaps((5.5, 5.0, 0.0), *maps)["local"])
     far = target_centre(egomaps((5.0, 5.0, 0.0), *maps)["local"])
-    assert near[0] - far[0] == pytest.approx(0.5 * 20, abs=1.0)  # 20 px per metre, moved 0.5 m closer
+    assert near[0] - far[0] == pytest.approx(
+        0.5 * 20, abs=1.0
+    )  # 20 px per metre, moved 0.5 m closer
 
 
 def test_global_crop_max_pools_so_small_targets_survive():
@@ -56,7 +58,9 @@ def test_channels_and_out_of_map_pixels():
     egomaps = EgoMaps(config, GRID)
     explored, occupied, target = maps_with_target_at(1.0, 1.0)
     uncertainty = np.full(GRID.shape, 0.5, np.float32)
-    crops = egomaps((0.2, 0.2, np.pi), explored, occupied, target, uncertainty)  # facing out of the map
+    crops = egomaps(
+        (0.2, 0.2, np.pi), explored, occupied, target, uncertainty
+    )  # facing out of the map
     crop = crops["global"]
     assert crop.shape == (4, 32, 32) and crop.dtype == np.uint8
     assert config.channels == ("free", "occupied", "target", "uncertainty")
@@ -113,4 +117,8 @@ def test_crops_equal_their_definition_at_random_poses(uncertainty):
         layers = [explored & ~occupied, occupied, target]
         shown = np.where(explored, values, 0.0) if uncertainty else None
         for name, size in (("local", config.local_size), ("global", config.global_size)):
-            np.testing.assert_array_equal(crops[name], _reference_crop(pose, layers, grid, size, config.pixels, shown), err_msg=name)
+            np.testing.assert_array_equal(
+                crops[name],
+                _reference_crop(pose, layers, grid, size, config.pixels, shown),
+                err_msg=name,
+            )

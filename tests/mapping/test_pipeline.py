@@ -28,7 +28,9 @@ def test_every_paper_row_reads_a_known_stream():
     assert set(streams.values()) <= set(STREAMS)
     assert streams["ground_truth"] == "ground_truth"
     assert streams["latest"] == "labels"
-    assert streams["averaging"] == "calibrated" and streams["averaging/uncalibrated"] == "uncalibrated"
+    assert (
+        streams["averaging"] == "calibrated" and streams["averaging/uncalibrated"] == "uncalibrated"
+    )
 
 
 def test_the_pipeline_decides_each_streams_temperature():
@@ -61,7 +63,9 @@ def test_gathered_probabilities_are_the_calibration_softmax():
     expected = softmax(logits, temperature, axis=1)
     np.testing.assert_array_equal(cells.probabilities, expected)
     np.testing.assert_array_equal(cells.uncertainty, normalized_entropy(expected, axis=1))
-    np.testing.assert_array_equal(base.last_cells.probabilities, cells.probabilities)  # what the env's map saw
+    np.testing.assert_array_equal(
+        base.last_cells.probabilities, cells.probabilities
+    )  # what the env's map saw
     env.close()
 
 
@@ -69,27 +73,45 @@ def test_gathered_probabilities_are_the_calibration_softmax():
 def uncalibrated_model(tmp_path):
     """A perception model whose calibration record does not exist yet."""
     shutil.copy(WEIGHTS_DIR / "seg_rgbd.pt", tmp_path / "seg_rgbd.pt")
-    PERCEPTION.register("_seg_rgbd_uncalibrated")(lambda: LearnedSegmentation("seg_rgbd", folder=tmp_path))
+    PERCEPTION.register("_seg_rgbd_uncalibrated")(
+        lambda: LearnedSegmentation("seg_rgbd", folder=tmp_path)
+    )
     yield "_seg_rgbd_uncalibrated"
     PERCEPTION._factories.pop("_seg_rgbd_uncalibrated")
 
 
 def test_calibrated_false_runs_a_model_without_a_calibration_record(uncalibrated_model):
-    env = gym.make("objnav_env:ObjNav-v0", **FAST, perception=uncalibrated_model, aggregator="averaging", calibrated=False)
+    env = gym.make(
+        "objnav_env:ObjNav-v0",
+        **FAST,
+        perception=uncalibrated_model,
+        aggregator="averaging",
+        calibrated=False,
+    )
     env.reset(seed=0, options={"episode_index": 0})
     env.step(env.action_space.sample())
     assert env.unwrapped.mapper.main.stream == "uncalibrated"
     env.close()
     with pytest.raises(FileNotFoundError, match="seg_rgbd.calibration.json.*calibrated=False"):
-        gym.make("objnav_env:ObjNav-v0", **FAST, perception=uncalibrated_model, aggregator="averaging")
+        gym.make(
+            "objnav_env:ObjNav-v0", **FAST, perception=uncalibrated_model, aggregator="averaging"
+        )
     # Label-only methods never need the temperature either.
-    env = gym.make("objnav_env:ObjNav-v0", **FAST, perception=uncalibrated_model, aggregator="latest")
+    env = gym.make(
+        "objnav_env:ObjNav-v0", **FAST, perception=uncalibrated_model, aggregator="latest"
+    )
     env.reset(seed=0, options={"episode_index": 0})
     env.close()
 
 
 def test_attached_maps_ride_along_and_frozen_ones_stop():
-    env = gym.make("objnav_env:ObjNav-v0", **FAST, perception="noisy", aggregator="latest", task={"end_on_found": False})
+    env = gym.make(
+        "objnav_env:ObjNav-v0",
+        **FAST,
+        perception="noisy",
+        aggregator="latest",
+        task={"end_on_found": False},
+    )
     mapper = env.unwrapped.mapper
     twin = MethodMap.build(MethodSpec("latest"), "noisy", key="twin")
     frozen = MethodMap.build(MethodSpec("latest"), "noisy", key="frozen")

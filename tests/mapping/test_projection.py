@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
-from helpers import two_room_parts, two_room_scene
 
+from helpers import two_room_parts, two_room_scene
 from objnav_env.core.categories import CATEGORY_INDEX
 from objnav_env.mapping.aggregators import AGGREGATORS
 from objnav_env.mapping.geometry import GeometryMap
@@ -25,7 +25,9 @@ def test_projected_box_lands_on_its_footprint(world):
     sim, grid = world
     projector = Projector(grid, sim.intrinsics)
     frame = sim.render(1.0, 2.0, 0.0)
-    cells = projector.gather(projector.project(frame.depth, frame.pose), PERCEPTION.build("gt")(frame))
+    cells = projector.gather(
+        projector.project(frame.depth, frame.pose), PERCEPTION.build("gt")(frame)
+    )
     assert len(np.unique(cells.cells)) == len(cells.cells)
     rows, cols = np.divmod(cells.cells, grid.shape[1])
     x = grid.origin[0] + (cols + 0.5) * grid.cell_size
@@ -58,7 +60,9 @@ def test_ground_truth_aggregator_and_geometry(world):
     assert not aggregator.found((2.0, 2.0), 1.0)
     for x in (1.0, 1.5):
         frame = sim.render(x, 2.0, 0.0)
-        cells = projector.gather(projector.project(frame.depth, frame.pose), PERCEPTION.build("gt")(frame))
+        cells = projector.gather(
+            projector.project(frame.depth, frame.pose), PERCEPTION.build("gt")(frame)
+        )
         aggregator.update(cells)
         geometry.update(cells)
     assert aggregator.target_mask().sum() > 20

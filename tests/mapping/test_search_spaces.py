@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import pytest
+
 from objnav_env.mapping.aggregators.base import AGGREGATORS, search_space_of, tunable
 from objnav_env.mapping.aggregators.methods import MethodSpec
 from objnav_env.pipelines.tune_methods import search_space

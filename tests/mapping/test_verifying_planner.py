@@ -36,7 +36,9 @@ def view(pose: Pose2D, accepted=None, candidate=None, rejected=None) -> PlannerV
     candidate = empty if candidate is None else candidate
     belief = Belief(accepted, candidate, empty if rejected is None else rejected, None)
     occupied = occupied | accepted | candidate
-    return PlannerView(GRID, occupied, explored, accepted | candidate, pose, False, ROBOT, 0.9, belief)
+    return PlannerView(
+        GRID, occupied, explored, accepted | candidate, pose, False, ROBOT, 0.9, belief
+    )
 
 
 def planner_after_look_around(**verify) -> VerifyingPlanner:
@@ -100,7 +102,16 @@ def test_tiny_candidates_and_rejected_cells_are_not_verified():
 def test_the_verifying_planner_needs_the_belief_and_valid_settings():
     planner = VerifyingPlanner()
     occupied, explored = room()
-    plain = PlannerView(GRID, occupied, explored, np.zeros(GRID.shape, bool), Pose2D(2.0, 4.0, 0.0), False, ROBOT, 0.9)
+    plain = PlannerView(
+        GRID,
+        occupied,
+        explored,
+        np.zeros(GRID.shape, bool),
+        Pose2D(2.0, 4.0, 0.0),
+        False,
+        ROBOT,
+        0.9,
+    )
     with pytest.raises(ValueError, match="with_belief=True"):
         planner.step(plain)
     with pytest.raises(ValueError, match="budget_steps"):
@@ -113,7 +124,11 @@ def test_the_summary_counts_how_each_verification_ended():
     for _ in range(4):
         planner.step(view(Pose2D(2.0, 4.0, 0.0), candidate=candidate))
     summary = planner.summary()
-    assert summary["candidates"] == 1 and summary["gave_up_budget"] == 1 and summary["verify_steps"] == 3
+    assert (
+        summary["candidates"] == 1
+        and summary["gave_up_budget"] == 1
+        and summary["verify_steps"] == 3
+    )
     assert summary["verified_accepted"] == summary["verifying_at_end"] == 0
 
 
@@ -127,7 +142,17 @@ def test_an_unreachable_accepted_target_does_not_block_verification():
 
     def boxed_view():
         belief = Belief(boxed, candidate, empty, None)
-        return PlannerView(GRID, occupied | walls | boxed | candidate, explored, boxed | candidate, Pose2D(2.0, 4.0, 0.0), False, ROBOT, 0.9, belief)
+        return PlannerView(
+            GRID,
+            occupied | walls | boxed | candidate,
+            explored,
+            boxed | candidate,
+            Pose2D(2.0, 4.0, 0.0),
+            False,
+            ROBOT,
+            0.9,
+            belief,
+        )
 
     first = planner.step(boxed_view())
     assert not first.seeking_target  # cannot reach it: the plan explores this step

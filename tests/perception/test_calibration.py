@@ -125,15 +125,29 @@ def test_calibration_json_round_trip(tmp_path):
 
 def test_calibration_json_errors(tmp_path):
     missing = tmp_path / "missing.json"
-    with pytest.raises(FileNotFoundError, match="missing.json.*objnav_env.pipelines.calibrate_perception --model"):
+    with pytest.raises(
+        FileNotFoundError, match="missing.json.*objnav_env.pipelines.calibrate_perception --model"
+    ):
         Calibration.from_json(missing)
     corrupt = tmp_path / "corrupt.json"
     corrupt.write_text("{not json")
     with pytest.raises(ValueError, match="corrupt.json.*calibrate_perception --model NAME"):
         Calibration.from_json(corrupt)
-    good = {"model": "unet", "temperature": 1.5, "ece_before": 0.1, "ece_after": 0.05,
-            "uece_before": 0.2, "uece_after": 0.1, "pixels": 10}
-    for broken in ({**good, "temperature": math.nan}, {**good, "ece_after": 2.0}, {"model": "unet"}, [1, 2]):
+    good = {
+        "model": "unet",
+        "temperature": 1.5,
+        "ece_before": 0.1,
+        "ece_after": 0.05,
+        "uece_before": 0.2,
+        "uece_after": 0.1,
+        "pixels": 10,
+    }
+    for broken in (
+        {**good, "temperature": math.nan},
+        {**good, "ece_after": 2.0},
+        {"model": "unet"},
+        [1, 2],
+    ):
         path = tmp_path / "broken.json"
         path.write_text(json.dumps(broken))
         with pytest.raises(ValueError, match="broken.json"):

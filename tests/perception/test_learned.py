@@ -18,7 +18,9 @@ from objnav_env.pipelines.train_perception import TrainConfig, mean_iou, train
 @pytest.fixture(scope="module")
 def tiny_frames(tmp_path_factory):
     folder = tmp_path_factory.mktemp("frames")
-    frames = render_set("val", None, trajectory_episodes=1, random_frames=12, seed=0, resolution=(64, 48))
+    frames = render_set(
+        "val", None, trajectory_episodes=1, random_frames=12, seed=0, resolution=(64, 48)
+    )
     for name in ("train", "calib", "test"):
         frames.save(folder / f"{name}.npz")
     return folder, frames
@@ -71,23 +73,39 @@ def test_folding_batch_norms_keeps_the_outputs(architecture):
 def test_train_smoke_then_load_as_perception(tiny_frames, tmp_path, model_name, monkeypatch):
     folder, frames = tiny_frames
     monkeypatch.chdir(tmp_path)  # checkpoints go to ./runs
-    config = TrainConfig(model=model_name, widths=(4, 8, 8, 8), epochs=2, batch_size=4, crop=(32, 24))
+    config = TrainConfig(
+        model=model_name, widths=(4, 8, 8, 8), epochs=2, batch_size=4, crop=(32, 24)
+    )
     record = train(config, folder, tmp_path / "weights")
     assert [e["epoch"] for e in record["epochs"]] == [1, 2]
     assert record["epochs"][-1]["loss"] < record["epochs"][0]["loss"] * 1.05
-    assert json.loads((tmp_path / "weights" / f"{model_name}.train.json").read_text())["parameters"] > 0
+    assert (
+        json.loads((tmp_path / "weights" / f"{model_name}.train.json").read_text())["parameters"]
+        > 0
+    )
     perception = LearnedSegmentation(model_name, folder=tmp_path / "weights")  # not calibrated yet
-    with pytest.raises(FileNotFoundError, match=f"calibration.json.*calibrate_perception --model {model_name}.*calibrated=False"):
+    with pytest.raises(
+        FileNotFoundError,
+        match=f"calibration.json.*calibrate_perception --model {model_name}.*calibrated=False",
+    ):
         perception.fitted_temperature()
-    uncalibrated = MapPipeline(perception, MethodMap("averaging", AGGREGATORS.build("averaging"), "uncalibrated"))
+    uncalibrated = MapPipeline(
+        perception, MethodMap("averaging", AGGREGATORS.build("averaging"), "uncalibrated")
+    )
     assert uncalibrated.temperature("uncalibrated") == 1.0  # needs no calibration record
     with pytest.raises(FileNotFoundError, match="calibration.json"):
-        MapPipeline(perception, MethodMap("averaging", AGGREGATORS.build("averaging"), "calibrated"))
+        MapPipeline(
+            perception, MethodMap("averaging", AGGREGATORS.build("averaging"), "calibrated")
+        )
     from objnav_env.core.frame import CameraIntrinsics, CameraPose, Frame
 
     frame = Frame(
-        frames.rgb[0], frames.depth_metres[0], frames.semantic[0], np.zeros((48, 64), np.int32),
-        CameraPose((0, 0, 0.88), 0.0, -0.35), CameraIntrinsics.from_hfov(64, 48, np.deg2rad(79)),
+        frames.rgb[0],
+        frames.depth_metres[0],
+        frames.semantic[0],
+        np.zeros((48, 64), np.int32),
+        CameraPose((0, 0, 0.88), 0.0, -0.35),
+        CameraIntrinsics.from_hfov(64, 48, np.deg2rad(79)),
     )
     a, b = perception(frame), perception(frame)
     assert a.logits.shape == (len(CATEGORIES), 48, 64) and a.logits.dtype == np.float32
@@ -98,7 +116,16 @@ def test_train_smoke_then_load_as_perception(tiny_frames, tmp_path, model_name, 
     from objnav_env.pipelines.calibrate_perception import calibrate, format_report
 
     report = calibrate(model_name, folder, tmp_path / "report.json", weights=tmp_path / "weights")
-    for key in ("model", "temperature", "ece_before", "ece_after", "uece_before", "uece_after", "pixels", "per_class_iou"):
+    for key in (
+        "model",
+        "temperature",
+        "ece_before",
+        "ece_after",
+        "uece_before",
+        "uece_after",
+        "pixels",
+        "per_class_iou",
+    ):
         assert key in json.loads((tmp_path / "report.json").read_text())
     assert (tmp_path / "report.png").stat().st_size > 1000
     assert "per-class IoU" in format_report(report)
@@ -108,14 +135,18 @@ def test_train_smoke_then_load_as_perception(tiny_frames, tmp_path, model_name, 
     assert f"# {model_name}" in card and "ECE" in card and "| chair |" in card
     calibrated = LearnedSegmentation(model_name, folder=tmp_path / "weights")
     assert calibrated.fitted_temperature() == pytest.approx(report["temperature"], abs=1e-3)
-    pipeline = MapPipeline(calibrated, MethodMap("averaging", AGGREGATORS.build("averaging"), "calibrated"))
+    pipeline = MapPipeline(
+        calibrated, MethodMap("averaging", AGGREGATORS.build("averaging"), "calibrated")
+    )
     assert pipeline.temperature("calibrated") == calibrated.fitted_temperature()
     assert pipeline.temperature("uncalibrated") == 1.0
 
     if model_name == "seg_rgb":
         from objnav_env.perception.detector import DetectorConfig, InstanceDetector
 
-        detector = InstanceDetector(config=DetectorConfig(score_threshold=0.0, min_area=0.0), folder=tmp_path / "weights")
+        detector = InstanceDetector(
+            config=DetectorConfig(score_threshold=0.0, min_area=0.0), folder=tmp_path / "weights"
+        )
         output = detector(frame)
         assert not detector.provides_probabilities and output.logits is None
         assert output.detections, "a zero threshold keeps every predicted furniture region"
@@ -128,14 +159,19 @@ def test_train_smoke_then_load_as_perception(tiny_frames, tmp_path, model_name, 
 
 
 def test_missing_and_corrupt_weights_say_how_to_regenerate(tmp_path):
-    with pytest.raises(FileNotFoundError, match="seg_rgbd.pt.*objnav_env.pipelines.train_perception --model seg_rgbd"):
+    with pytest.raises(
+        FileNotFoundError,
+        match="seg_rgbd.pt.*objnav_env.pipelines.train_perception --model seg_rgbd",
+    ):
         load_model("seg_rgbd", tmp_path)
     (tmp_path / "seg_rgbd.pt").write_bytes(b"garbage")
     with pytest.raises(ValueError, match="cannot load weights"):
         load_model("seg_rgbd", tmp_path)
 
 
-@pytest.mark.parametrize("aggregator", ["stubborn", "latest_filtered", "log_odds", "averaging", "weighted_averaging"])
+@pytest.mark.parametrize(
+    "aggregator", ["stubborn", "latest_filtered", "log_odds", "averaging", "weighted_averaging"]
+)
 def test_env_refuses_probability_aggregators_for_label_only_perception(aggregator):
     import gymnasium as gym
 
@@ -152,7 +188,9 @@ def test_inference_runs_on_its_own_thread_count_and_restores_the_processs():
 
     seen = []
     model = LearnedSegmentation("seg_rgbd")  # default: 1 thread, safe in any env worker
-    model.model.register_forward_pre_hook(lambda module, inputs: seen.append(torch.get_num_threads()))
+    model.model.register_forward_pre_hook(
+        lambda module, inputs: seen.append(torch.get_num_threads())
+    )
     before = torch.get_num_threads()
     torch.set_num_threads(2)
     try:
@@ -170,7 +208,18 @@ def test_inference_runs_on_its_own_thread_count_and_restores_the_processs():
 def test_the_env_option_sets_the_models_threads():
     import gymnasium as gym
 
-    env = gym.make("objnav_env:ObjNav-v0", split="val", perception="seg_rgbd", aggregator="weighted_averaging", torch_threads=2)
+    env = gym.make(
+        "objnav_env:ObjNav-v0",
+        split="val",
+        perception="seg_rgbd",
+        aggregator="weighted_averaging",
+        torch_threads=2,
+    )
     assert env.unwrapped.perception.threads == 2
     env.close()
-    assert gym.make("objnav_env:ObjNav-v0", split="val", perception="detector", aggregator="hits_views").unwrapped.perception.segmentation.threads == 1
+    assert (
+        gym.make(
+            "objnav_env:ObjNav-v0", split="val", perception="detector", aggregator="hits_views"
+        ).unwrapped.perception.segmentation.threads
+        == 1
+    )

@@ -19,7 +19,9 @@ from objnav_env.perception.noisy import LOOKALIKES, NoiseConfig, NoisyPerception
 W, H = 160, 120
 CHAIR, SOFA = category_index("chair"), category_index("sofa")
 STRUCTURE = [category_index(name) for name in ("void", "wall", "floor", "door_frame")]
-OFF = NoiseConfig(confusion=0.0, false_positive_blobs=0.0, miss_rate_far=0.0, boundary_px=0, logit_noise=0.0)
+OFF = NoiseConfig(
+    confusion=0.0, false_positive_blobs=0.0, miss_rate_far=0.0, boundary_px=0, logit_noise=0.0
+)
 
 
 def make_frame(near: float = 1.0, far: float = 4.8, width: int = W, height: int = H) -> Frame:
@@ -32,13 +34,26 @@ def make_frame(near: float = 1.0, far: float = 4.8, width: int = W, height: int 
     instance = np.zeros((height, width), np.int32)
     boxes = (
         (7, CHAIR, near, slice(height // 3, 2 * height // 3), slice(width // 8, 3 * width // 8)),
-        (1_000_003, SOFA, far, slice(height // 3, 2 * height // 3), slice(5 * width // 8, 7 * width // 8)),
+        (
+            1_000_003,
+            SOFA,
+            far,
+            slice(height // 3, 2 * height // 3),
+            slice(5 * width // 8, 7 * width // 8),
+        ),
     )
     for ident, category, distance, rows, cols in boxes:
         semantic[rows, cols], instance[rows, cols], depth[rows, cols] = category, ident, distance
     rgb = np.zeros((height, width, 3), np.uint8)
     pose = CameraPose((0.0, 0.0, 0.88), 0.0, -0.35)
-    return Frame(rgb, depth, semantic, instance, pose, CameraIntrinsics.from_hfov(width, height, np.deg2rad(79)))
+    return Frame(
+        rgb,
+        depth,
+        semantic,
+        instance,
+        pose,
+        CameraIntrinsics.from_hfov(width, height, np.deg2rad(79)),
+    )
 
 
 def perceive(config: NoiseConfig, seed: int, frames: int = 1, frame: Frame | None = None) -> list:
@@ -73,7 +88,9 @@ def test_reproducible_under_seed():
 
 def test_disabled_noise_is_ground_truth():
     frame = make_frame()
-    for out in perceive(NoiseConfig.disabled(), 0, frames=3, frame=frame) + perceive(OFF, 1, frame=frame):
+    for out in perceive(NoiseConfig.disabled(), 0, frames=3, frame=frame) + perceive(
+        OFF, 1, frame=frame
+    ):
         np.testing.assert_array_equal(out.labels, frame.semantic)
 
 
@@ -94,7 +111,9 @@ def test_blob_radius_scales_with_width():
     config = replace(OFF, false_positive_blobs=3.0, blob_radius_px=(6.0, 6.0))
     small = sum(int((o.labels != make_frame().semantic).sum()) for o in perceive(config, 3, 20))
     big_frame = make_frame(width=4 * W, height=4 * H)
-    big = sum(int((o.labels != big_frame.semantic).sum()) for o in perceive(config, 3, 20, big_frame))
+    big = sum(
+        int((o.labels != big_frame.semantic).sum()) for o in perceive(config, 3, 20, big_frame)
+    )
     assert 8 < big / max(small, 1) < 24  # area grows ~16x (edges and overlaps blur it)
 
 
@@ -116,7 +135,9 @@ def test_confusion_is_coherent_and_uses_lookalikes():
     outs = perceive(replace(OFF, confusion=1.0), 5, frames=40, frame=frame)
     partial = 0
     for out in outs:
-        np.testing.assert_array_equal(out.labels[frame.instance == 0], frame.semantic[frame.instance == 0])
+        np.testing.assert_array_equal(
+            out.labels[frame.instance == 0], frame.semantic[frame.instance == 0]
+        )
         for ident, category in ((7, CHAIR), (1_000_003, SOFA)):
             seen = out.labels[frame.instance == ident]
             wrong = np.unique(seen[seen != category])
@@ -138,7 +159,9 @@ def test_boundary_noise_stays_near_edges():
     outs = perceive(replace(OFF, boundary_px=2), 7, frames=5, frame=frame)
     from scipy import ndimage
 
-    near_edge = ndimage.maximum_filter(frame.instance, 5) != ndimage.minimum_filter(frame.instance, 5)
+    near_edge = ndimage.maximum_filter(frame.instance, 5) != ndimage.minimum_filter(
+        frame.instance, 5
+    )
     changed = np.any([o.labels != frame.semantic for o in outs], axis=0)
     assert changed.any() and not np.any(changed & ~near_edge)
 

@@ -6,6 +6,7 @@ from dataclasses import asdict
 
 import gymnasium as gym
 import numpy as np
+
 from objnav_env.perception.noisy import NoiseConfig
 
 
@@ -20,4 +21,6 @@ def _labels(**options) -> np.ndarray:
 def test_noisy_with_its_noise_switched_off_sees_ground_truth():
     quiet = _labels(perception="noisy", perception_params=asdict(NoiseConfig.disabled()))
     assert np.array_equal(quiet, _labels(perception="gt"))
-    assert not np.array_equal(_labels(perception="noisy", perception_params={"confusion": 1.0}), quiet)
+    assert not np.array_equal(
+        _labels(perception="noisy", perception_params={"confusion": 1.0}), quiet
+    )

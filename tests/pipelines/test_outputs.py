@@ -76,8 +76,19 @@ def test_calibrate_update_shipped_writes_beside_the_weights(tmp_path, shipped_we
     weights.mkdir()
     for name in ("seg_rgbd.pt", "seg_rgbd.train.json"):
         shutil.copy(WEIGHTS_DIR / name, weights / name)
-    main(["--model", "seg_rgbd", "--frames", str(_frames(tmp_path / "frames", 4)), "--report",
-          str(tmp_path / "report.json"), "--weights", str(weights), "--update-shipped"])
+    main(
+        [
+            "--model",
+            "seg_rgbd",
+            "--frames",
+            str(_frames(tmp_path / "frames", 4)),
+            "--report",
+            str(tmp_path / "report.json"),
+            "--weights",
+            str(weights),
+            "--update-shipped",
+        ]
+    )
     assert (weights / "seg_rgbd.calibration.json").is_file() and (weights / "seg_rgbd.md").is_file()
     assert not (tmp_path / "seg_rgbd.calibration.json").exists()
 

@@ -13,7 +13,9 @@ from objnav_env.pipelines import ppo_card
 SHIPPED = Path(ppo_card.CHECKPOINT_DIR)
 
 
-def test_card_names_the_belief_observation_the_training_regime_and_every_final_row(tmp_path, monkeypatch):
+def test_card_names_the_belief_observation_the_training_regime_and_every_final_row(
+    tmp_path, monkeypatch
+):
     run, out = tmp_path / "run", tmp_path / "checkpoints"
     run.mkdir()
     shutil.copy(SHIPPED / "ppo_gt.zip", run / "best.zip")
@@ -22,15 +24,46 @@ def test_card_names_the_belief_observation_the_training_regime_and_every_final_r
     (run / "settings.json").write_text(json.dumps(settings))
     (run / "curve.json").write_text(json.dumps([{"steps": 0, "SR": 50.0, "SPL": 40.0}]))
     monkeypatch.setattr(ppo_card, "CHECKPOINT_DIR", out)
-    history = {"stages": ["imitation"], "cost": {"data": "1 s"}, "trained_with": "learned perception (`seg_rgbd`)"}
+    history = {
+        "stages": ["imitation"],
+        "cost": {"data": "1 s"},
+        "trained_with": "learned perception (`seg_rgbd`)",
+    }
     rows = [
-        {"perception": "gt", "method": "ground_truth", "episodes": 4, "SR": 75.0, "FPR": 0.0, "FNR": 25.0, "SPL": 50.0, "SoftSPL": 60.0},
-        {"perception": "seg_rgbd", "method": "weighted_averaging", "episodes": 4, "SR": 25.0, "FPR": 50.0, "FNR": 25.0, "SPL": 20.0, "SoftSPL": 30.0},
+        {
+            "perception": "gt",
+            "method": "ground_truth",
+            "episodes": 4,
+            "SR": 75.0,
+            "FPR": 0.0,
+            "FNR": 25.0,
+            "SPL": 50.0,
+            "SoftSPL": 60.0,
+        },
+        {
+            "perception": "seg_rgbd",
+            "method": "weighted_averaging",
+            "episodes": 4,
+            "SR": 25.0,
+            "FPR": 50.0,
+            "FNR": 25.0,
+            "SPL": 20.0,
+            "SoftSPL": 30.0,
+        },
     ]
-    card = ppo_card.write_card(run, "demo", "best", history, {**rows[0], "rows": rows, "command": "evaluate.py ..."})
+    card = ppo_card.write_card(
+        run, "demo", "best", history, {**rows[0], "rows": rows, "command": "evaluate.py ..."}
+    )
     text = card.read_text()
-    assert "belief" in text and "learned perception (`seg_rgbd`)" in text and "ground-truth semantics" not in text
-    assert "| seg_rgbd | weighted_averaging | 4 | 25.0 |" in text and "| gt | ground_truth | 4 | 75.0 |" in text
+    assert (
+        "belief" in text
+        and "learned perception (`seg_rgbd`)" in text
+        and "ground-truth semantics" not in text
+    )
+    assert (
+        "| seg_rgbd | weighted_averaging | 4 | 25.0 |" in text
+        and "| gt | ground_truth | 4 | 75.0 |" in text
+    )
     assert (out / "demo.zip").is_file() and (out / "demo_curve.png").is_file()
 
 
@@ -39,11 +72,18 @@ def test_an_imitation_run_ships_its_loss_curve(tmp_path, monkeypatch):
     run.mkdir()
     shutil.copy(SHIPPED / "ppo_gt.zip", run / "bc0.zip")
     shutil.copy(SHIPPED / "ppo_gt.json", run / "settings.json")
-    epochs = [{"epoch": 1, "action_mse": 0.0273, "value_mse": 14.5}, {"epoch": 2, "action_mse": 0.0216, "value_mse": 11.2}]
-    (run / "bc0.losses.json").write_text(json.dumps({"samples": 100, "learning_rate": 3e-4, "epochs": epochs}))
+    epochs = [
+        {"epoch": 1, "action_mse": 0.0273, "value_mse": 14.5},
+        {"epoch": 2, "action_mse": 0.0216, "value_mse": 11.2},
+    ]
+    (run / "bc0.losses.json").write_text(
+        json.dumps({"samples": 100, "learning_rate": 3e-4, "epochs": epochs})
+    )
     monkeypatch.setattr(ppo_card, "CHECKPOINT_DIR", out)
     text = ppo_card.write_card(run, "demo", "bc0", {}, None).read_text()
-    assert "imitation, 100 samples, learning rate 0.0003" in text and "| 2 | 0.0216 | 11.20 |" in text
+    assert (
+        "imitation, 100 samples, learning rate 0.0003" in text and "| 2 | 0.0216 | 11.20 |" in text
+    )
     assert (out / "demo_curve.png").stat().st_size > 1000
 
 

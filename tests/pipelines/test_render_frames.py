@@ -20,8 +20,14 @@ def test_the_source_camera_changes_images_and_keeps_invalid_depth():
     depth = rng.uniform(0.5, 5.0, (24, 32)).astype(np.float32)
     depth[:4] = 0.0
     out_rgb, out_depth = shift_camera(rgb, depth, 1.0, np.random.default_rng(1))
-    assert out_rgb.dtype == np.uint8 and out_rgb.shape == rgb.shape and not np.array_equal(out_rgb, rgb)
-    assert out_depth.dtype == np.float32 and (out_depth[:4] == 0).all() and (out_depth[4:] > 0).all()
+    assert (
+        out_rgb.dtype == np.uint8
+        and out_rgb.shape == rgb.shape
+        and not np.array_equal(out_rgb, rgb)
+    )
+    assert (
+        out_depth.dtype == np.float32 and (out_depth[:4] == 0).all() and (out_depth[4:] > 0).all()
+    )
     assert np.abs(out_depth[4:] / depth[4:] - 1.0).max() < 0.1
     again = shift_camera(rgb, depth, 1.0, np.random.default_rng(1))
     np.testing.assert_array_equal(again[0], out_rgb)

@@ -13,13 +13,37 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-ARGUMENTS = ["--perception", "gt", "--methods", "hits_views", "--trials", "4", "--batch", "2", "--episodes", "2",
-             "--max-steps", "40", "--no-progress"]
+ARGUMENTS = [
+    "--perception",
+    "gt",
+    "--methods",
+    "hits_views",
+    "--trials",
+    "4",
+    "--batch",
+    "2",
+    "--episodes",
+    "2",
+    "--max-steps",
+    "40",
+    "--no-progress",
+]
 
 
 def _tune(out: Path, storage: Path) -> subprocess.Popen:
-    command = [sys.executable, "-m", "objnav_env.pipelines.tune_methods", *ARGUMENTS, "--out", str(out), "--storage", str(storage)]
-    return subprocess.Popen(command, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    command = [
+        sys.executable,
+        "-m",
+        "objnav_env.pipelines.tune_methods",
+        *ARGUMENTS,
+        "--out",
+        str(out),
+        "--storage",
+        str(storage),
+    ]
+    return subprocess.Popen(
+        command, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
+    )
 
 
 def _complete_trials(storage: Path) -> int:
@@ -27,7 +51,9 @@ def _complete_trials(storage: Path) -> int:
         return 0
     try:
         with sqlite3.connect(storage) as connection:
-            return connection.execute("SELECT count(*) FROM trials WHERE state = 'COMPLETE'").fetchone()[0]
+            return connection.execute(
+                "SELECT count(*) FROM trials WHERE state = 'COMPLETE'"
+            ).fetchone()[0]
     except sqlite3.OperationalError:  # the tables are being created
         return 0
 
@@ -42,8 +68,13 @@ def test_a_search_killed_after_its_first_round_resumes_to_the_same_result(tmp_pa
         time.sleep(0.05)
     os.kill(process.pid, signal.SIGKILL)
     process.wait()
-    assert not (tmp_path / "killed.json").exists() and 2 <= _complete_trials(tmp_path / "killed.db") < 4
+    assert (
+        not (tmp_path / "killed.json").exists()
+        and 2 <= _complete_trials(tmp_path / "killed.db") < 4
+    )
     resumed = _tune(tmp_path / "killed.json", tmp_path / "killed.db")
     assert resumed.wait(timeout=300) == 0, resumed.stderr.read()[-2000:]
-    expected, got = (json.loads((tmp_path / name).read_text())["rows"] for name in ("once.json", "killed.json"))
+    expected, got = (
+        json.loads((tmp_path / name).read_text())["rows"] for name in ("once.json", "killed.json")
+    )
     assert got == expected and len(got["hits_views"]["history"]) == 4

@@ -46,4 +46,8 @@ def test_every_episode_is_solvable(split):
         assert assets.grid.free[row, col], episode.episode_id
         goal_ids = {g.instance_id for g in episodes.goals_of(episode)}
         assert set(episode.goal_ids) == goal_ids
-        assert all(episode.target == obj.category for obj in assets.scene.objects if obj.instance_id in goal_ids)
+        assert all(
+            episode.target == obj.category
+            for obj in assets.scene.objects
+            if obj.instance_id in goal_ids
+        )

@@ -24,16 +24,27 @@ def test_strength_zero_is_the_target_domain(scene):
 
 def test_the_source_domain_keeps_layout_and_moves_appearance(scene):
     source = DomainShift(1.0).apply(scene)
-    assert source.rooms[0].bounds == scene.rooms[0].bounds and source.walls[0].start == scene.walls[0].start
-    furniture = [(a, b) for a, b in zip(scene.objects, source.objects) if a.category != "door_frame"]
+    assert (
+        source.rooms[0].bounds == scene.rooms[0].bounds
+        and source.walls[0].start == scene.walls[0].start
+    )
+    furniture = [
+        (a, b) for a, b in zip(scene.objects, source.objects) if a.category != "door_frame"
+    ]
     for before, after in furniture:
-        assert (after.position, after.yaw, after.size[:2]) == (before.position, before.yaw, before.size[:2])
+        assert (after.position, after.yaw, after.size[:2]) == (
+            before.position,
+            before.yaw,
+            before.size[:2],
+        )
         assert after.mesh.variant == 0  # the target's other shape variants are never shown
         assert abs(after.size[2] / before.size[2] - 1.0) <= 0.35 + 1e-3
         assert after.appearance.color != before.appearance.color
     assert any(a.size[2] != b.size[2] for b, a in furniture)
     assert source.lighting.ambient < scene.lighting.ambient
-    saturation = [colorsys.rgb_to_hls(*o.appearance.color)[2] for o in (source, scene) for o in o.objects]
+    saturation = [
+        colorsys.rgb_to_hls(*o.appearance.color)[2] for o in (source, scene) for o in o.objects
+    ]
     half = len(saturation) // 2
     assert np.mean(saturation[:half]) > np.mean(saturation[half:])
 
@@ -50,7 +61,9 @@ def test_the_shift_is_seeded_and_graded(scene, tmp_path):
     assert load_scene(tmp_path / "source.json") == a
 
 
-@pytest.mark.parametrize(("strength", "seed"), [(-0.1, 0), (2.5, 0), (True, 0), (1.0, -1), (1.0, 1.5)])
+@pytest.mark.parametrize(
+    ("strength", "seed"), [(-0.1, 0), (2.5, 0), (True, 0), (1.0, -1), (1.0, 1.5)]
+)
 def test_bad_shifts_are_refused(strength, seed):
     with pytest.raises(ValueError, match="DomainShift"):
         DomainShift(strength, seed)

@@ -14,9 +14,9 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import pytest
-from helpers import delete_at, rename_at, set_at
 
 import objnav_env  # noqa: F401
+from helpers import delete_at, rename_at, set_at
 from objnav_env.pipelines.verify_dataset import main
 from objnav_env.scene.dataset.episodes import load_episodes
 from objnav_env.scene.dataset.library import dataset_dir
@@ -90,11 +90,27 @@ BROKEN_FILES: list[tuple[str, Callable[..., Any], str]] = [
     ("episode_not_object", _set("episodes.0", 7), "episodes[0]"),
     ("missing_target", _delete("episodes.0.target"), "episodes[0].target"),
     ("unknown_episode_field", _rename("episodes.1.goal_ids", "goal_id"), "episodes[1].goal_id"),
-    ("string_coordinate", _set("episodes.0.start_position.0", "0.4"), "episodes[0].start_position[0]"),
-    ("three_coordinates", _set("episodes.0.start_position", [0.4, 4.8, 0.0]), "episodes[0].start_position"),
+    (
+        "string_coordinate",
+        _set("episodes.0.start_position.0", "0.4"),
+        "episodes[0].start_position[0]",
+    ),
+    (
+        "three_coordinates",
+        _set("episodes.0.start_position", [0.4, 4.8, 0.0]),
+        "episodes[0].start_position",
+    ),
     ("nan_yaw", _set("episodes.0.start_yaw", math.nan), "episodes[0].start_yaw"),
-    ("infinite_distance", _set("episodes.2.geodesic_distance", math.inf), "episodes[2].geodesic_distance"),
-    ("negative_distance", _set("episodes.2.euclidean_distance", -1.0), "episodes[2].euclidean_distance"),
+    (
+        "infinite_distance",
+        _set("episodes.2.geodesic_distance", math.inf),
+        "episodes[2].geodesic_distance",
+    ),
+    (
+        "negative_distance",
+        _set("episodes.2.euclidean_distance", -1.0),
+        "episodes[2].euclidean_distance",
+    ),
     ("bool_yaw", _set("episodes.0.start_yaw", True), "episodes[0].start_yaw"),
     ("unknown_target", _set("episodes.0.target", "sofaa"), "episodes[0].target"),
     ("unknown_scene", _set("episodes.0.scene", "val_999"), "episodes[0].scene"),
@@ -104,15 +120,33 @@ BROKEN_FILES: list[tuple[str, Callable[..., Any], str]] = [
     ("duplicate_episode_id", _duplicate_first_episode_id, "episodes[1].episode_id"),
     ("unknown_goal_category", _rename("goals.val_000.bed", "bedd"), "goals.val_000.bedd"),
     ("empty_goal_list", _set("goals.val_000.bed", []), "goals.val_000.bed"),
-    ("goal_without_view_points", _set("goals.val_000.bed.0.view_points", []), "goals.val_000.bed[0].view_points"),
-    ("zero_instance_id", _set("goals.val_000.bed.0.instance_id", 0), "goals.val_000.bed[0].instance_id"),
-    ("nan_view_point", _set("goals.val_000.bed.0.view_points.0.1", math.nan), "goals.val_000.bed[0].view_points[0][1]"),
+    (
+        "goal_without_view_points",
+        _set("goals.val_000.bed.0.view_points", []),
+        "goals.val_000.bed[0].view_points",
+    ),
+    (
+        "zero_instance_id",
+        _set("goals.val_000.bed.0.instance_id", 0),
+        "goals.val_000.bed[0].instance_id",
+    ),
+    (
+        "nan_view_point",
+        _set("goals.val_000.bed.0.view_points.0.1", math.nan),
+        "goals.val_000.bed[0].view_points[0][1]",
+    ),
     ("goals_not_object", _set("goals", []), "goals"),
-    ("duplicate_key", _text(lambda text: text.replace('"split": "val"', '"split": "val", "split": "test"', 1)), "split"),
+    (
+        "duplicate_key",
+        _text(lambda text: text.replace('"split": "val"', '"split": "val", "split": "test"', 1)),
+        "split",
+    ),
 ]
 
 
-@pytest.mark.parametrize(("mutation", "field"), [c[1:] for c in BROKEN_FILES], ids=[c[0] for c in BROKEN_FILES])
+@pytest.mark.parametrize(
+    ("mutation", "field"), [c[1:] for c in BROKEN_FILES], ids=[c[0] for c in BROKEN_FILES]
+)
 def test_broken_episode_file(document, tmp_path, mutation, field):
     doc = copy.deepcopy(document)
     if getattr(mutation, "on_text", False):
@@ -129,7 +163,10 @@ def test_broken_episode_file(document, tmp_path, mutation, field):
 
 
 def test_missing_and_unreadable_files_name_the_file(tmp_path):
-    with pytest.raises(SceneError, match="not found; regenerate with `python -m objnav_env.pipelines.build_dataset`"):
+    with pytest.raises(
+        SceneError,
+        match="not found; regenerate with `python -m objnav_env.pipelines.build_dataset`",
+    ):
         load_episodes(tmp_path / "episodes.json")
     (tmp_path / "episodes.json").write_bytes(b"\xff\xfe{")
     with pytest.raises(SceneError, match="episodes.json"):
@@ -166,16 +203,51 @@ def _remove_scene_file(root: Path) -> None:
 
 
 # (case id, mutation of the episode dict, mutation of the dataset folder, file named, field)
-BROKEN_AGAINST_SCENE: list[tuple[str, Callable[[Doc], None] | None, Callable[[Path], None] | None, str, str]] = [
-    ("start_inside_furniture", _start_in_the_bed, None, "episodes.json", "episodes[0].start_position"),
-    ("start_outside_apartment", _set("episodes.0.start_position", [-40.0, 3.0]), None, "episodes.json",
-     "episodes[0].start_position"),
-    ("goal_of_another_category", _renumber_sofa_goal(4), None, "episodes.json", "goals.val_000.sofa[0].instance_id"),
-    ("goal_not_in_scene", _renumber_sofa_goal(99), None, "episodes.json", "goals.val_000.sofa[0].instance_id"),
-    ("unreachable_target", _set("goals.val_000.sofa.0.view_points", [[-40.0, 3.0]]), None, "episodes.json",
-     "episodes[0].target"),
-    ("wrong_geodesic_distance", _set("episodes.0.geodesic_distance", 0.5), None, "episodes.json",
-     "episodes[0].geodesic_distance"),
+BROKEN_AGAINST_SCENE: list[
+    tuple[str, Callable[[Doc], None] | None, Callable[[Path], None] | None, str, str]
+] = [
+    (
+        "start_inside_furniture",
+        _start_in_the_bed,
+        None,
+        "episodes.json",
+        "episodes[0].start_position",
+    ),
+    (
+        "start_outside_apartment",
+        _set("episodes.0.start_position", [-40.0, 3.0]),
+        None,
+        "episodes.json",
+        "episodes[0].start_position",
+    ),
+    (
+        "goal_of_another_category",
+        _renumber_sofa_goal(4),
+        None,
+        "episodes.json",
+        "goals.val_000.sofa[0].instance_id",
+    ),
+    (
+        "goal_not_in_scene",
+        _renumber_sofa_goal(99),
+        None,
+        "episodes.json",
+        "goals.val_000.sofa[0].instance_id",
+    ),
+    (
+        "unreachable_target",
+        _set("goals.val_000.sofa.0.view_points", [[-40.0, 3.0]]),
+        None,
+        "episodes.json",
+        "episodes[0].target",
+    ),
+    (
+        "wrong_geodesic_distance",
+        _set("episodes.0.geodesic_distance", 0.5),
+        None,
+        "episodes.json",
+        "episodes[0].geodesic_distance",
+    ),
     ("corrupt_scene_file", None, _corrupt_scene_file, "val_000.json", "name"),
     ("missing_scene_file", None, _remove_scene_file, "val_000.json", None),
 ]
@@ -186,14 +258,18 @@ BROKEN_AGAINST_SCENE: list[tuple[str, Callable[[Doc], None] | None, Callable[[Pa
     [c[1:] for c in BROKEN_AGAINST_SCENE],
     ids=[c[0] for c in BROKEN_AGAINST_SCENE],
 )
-def test_env_refuses_a_bad_episode_and_stays_usable(document, tmp_path, mutation, folder_mutation, file, field):
+def test_env_refuses_a_bad_episode_and_stays_usable(
+    document, tmp_path, mutation, folder_mutation, file, field
+):
     doc = copy.deepcopy(document)
     if mutation is not None:
         mutation(doc)
     _write(tmp_path, doc)
     if folder_mutation is not None:
         folder_mutation(tmp_path)
-    env = gym.make("objnav_env:ObjNav-v0", split="val", width=32, height=24, dataset_dir=str(tmp_path))
+    env = gym.make(
+        "objnav_env:ObjNav-v0", split="val", width=32, height=24, dataset_dir=str(tmp_path)
+    )
     good = len(doc["episodes"]) - 1  # the val_001 episode
     first, _ = env.reset(seed=1, options={"episode_index": good})
     with pytest.raises(SceneError) as info:
@@ -220,4 +296,6 @@ def test_verify_command_checks_a_whole_dataset(document, tmp_path, capsys):
 
 def test_broken_cases_are_many():
     assert len(BROKEN_FILES) + len(BROKEN_AGAINST_SCENE) >= 35
-    assert len({c[0] for c in BROKEN_FILES + BROKEN_AGAINST_SCENE}) == len(BROKEN_FILES) + len(BROKEN_AGAINST_SCENE)
+    assert len({c[0] for c in BROKEN_FILES + BROKEN_AGAINST_SCENE}) == len(BROKEN_FILES) + len(
+        BROKEN_AGAINST_SCENE
+    )

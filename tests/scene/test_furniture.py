@@ -34,7 +34,11 @@ def test_parts_stay_in_size_box(category: str, variant: int) -> None:
         assert (verts >= lo - 1e-6).all() and (verts <= hi + 1e-6).all(), (category, variant, size)
         # The object stands on the floor and fills most of its box.
         assert verts[:, 2].min() < 0.01
-        assert np.all(verts.max(axis=0) - verts.min(axis=0) >= 0.8 * (hi - lo)), (category, variant, size)
+        assert np.all(verts.max(axis=0) - verts.min(axis=0) >= 0.8 * (hi - lo)), (
+            category,
+            variant,
+            size,
+        )
 
 
 @pytest.mark.parametrize(("category", "variant"), CASES)
@@ -62,7 +66,17 @@ def test_build_is_deterministic(category: str, variant: int) -> None:
 
 def test_seed_jitters_details() -> None:
     size = (0.45, 0.5, 0.9)
-    builds = {tuple(np.round(np.vstack([p.mesh.vertices for p in F.build_parts("chair", 0, size, s)]).sum(axis=0), 6)) for s in range(6)}
+    builds = {
+        tuple(
+            np.round(
+                np.vstack([p.mesh.vertices for p in F.build_parts("chair", 0, size, s)]).sum(
+                    axis=0
+                ),
+                6,
+            )
+        )
+        for s in range(6)
+    }
     assert len(builds) > 1
 
 
@@ -75,7 +89,9 @@ def test_targets_have_geometry_below_mapper_height(category: str) -> None:
             area_low = area_all = 0.0
             for p in parts:
                 tri = p.mesh.vertices[p.mesh.faces]
-                a = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+                a = 0.5 * np.linalg.norm(
+                    np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1
+                )
                 area_all += a.sum()
                 area_low += a[tri[:, :, 2].mean(axis=1) < 0.95].sum()
             assert area_low / area_all > 0.3, (category, variant, size, area_low / area_all)
@@ -92,7 +108,13 @@ def test_tv_screen_reaches_low() -> None:
 
 @pytest.mark.parametrize(
     ("category", "axis", "lo", "hi"),
-    [("bed", 1, 1.9, 2.2), ("sofa", 0, 1.6, 2.4), ("toilet", 2, 0.68, 0.95), ("chair", 2, 0.75, 1.05), ("tv_monitor", 2, 0.5, 1.2)],
+    [
+        ("bed", 1, 1.9, 2.2),
+        ("sofa", 0, 1.6, 2.4),
+        ("toilet", 2, 0.68, 0.95),
+        ("chair", 2, 0.75, 1.05),
+        ("tv_monitor", 2, 0.5, 1.2),
+    ],
 )
 def test_sample_size_is_realistic(category: str, axis: int, lo: float, hi: float) -> None:
     rng = np.random.default_rng(0)
@@ -106,9 +128,16 @@ def test_sample_size_is_realistic(category: str, axis: int, lo: float, hi: float
 def test_door_frame_leaves_clear_opening() -> None:
     width, depth, height = 0.9 + 2 * F.DOOR_JAMB_WIDTH, 0.14, 2.1
     for variant in range(F.variant_count("door_frame")):
-        verts = np.vstack([p.mesh.vertices for p in F.build_parts("door_frame", variant, (width, depth, height), 0)])
+        verts = np.vstack(
+            [
+                p.mesh.vertices
+                for p in F.build_parts("door_frame", variant, (width, depth, height), 0)
+            ]
+        )
         # No geometry inside the opening below the header.
-        inside = (np.abs(verts[:, 0]) < 0.45 - 1e-6) & (verts[:, 2] < height - F.DOOR_HEADER_HEIGHT - 1e-6)
+        inside = (np.abs(verts[:, 0]) < 0.45 - 1e-6) & (
+            verts[:, 2] < height - F.DOOR_HEADER_HEIGHT - 1e-6
+        )
         assert not inside.any()
 
 

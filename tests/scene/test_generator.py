@@ -81,7 +81,11 @@ def check_doors(scene: Scene, cfg: GeneratorConfig) -> None:
         for k in (i, j):
             assert _rect_distance(scene.rooms[k].bounds, d.center) <= cfg.wall_thickness / 2 + TOL
         assert not any(_rect_distance(w, d.center) < d.width / 2 - TOL for w in walls)
-        frame = [f for f in frames if np.hypot(f.position[0] - d.center[0], f.position[1] - d.center[1]) < 1e-6]
+        frame = [
+            f
+            for f in frames
+            if np.hypot(f.position[0] - d.center[0], f.position[1] - d.center[1]) < 1e-6
+        ]
         assert len(frame) == 1
         assert frame[0].size[0] - 2 * DOOR_JAMB_WIDTH >= d.width - TOL
         assert frame[0].size[2] <= scene.wall_height
@@ -106,10 +110,19 @@ def check_objects(scene: Scene, cfg: GeneratorConfig) -> None:
         assert all(0.0 <= c <= 1.0 for c in o.appearance.color) and o.appearance.texture in TEXTURES
     for o in furniture:
         (w0, w1), (d0, d1), (h0, h1) = size_bounds(o.category, o.mesh.variant)
-        assert w0 - TOL <= o.size[0] <= w1 + TOL and d0 - TOL <= o.size[1] <= d1 + TOL and h0 - TOL <= o.size[2] <= h1 + TOL
+        assert (
+            w0 - TOL <= o.size[0] <= w1 + TOL
+            and d0 - TOL <= o.size[1] <= d1 + TOL
+            and h0 - TOL <= o.size[2] <= h1 + TOL
+        )
         rect = footprint(o.position, o.yaw, o.size)
         b = scene.rooms[o.room].bounds
-        assert b[0] - TOL <= rect[0] and rect[2] <= b[2] + TOL and b[1] - TOL <= rect[1] and rect[3] <= b[3] + TOL
+        assert (
+            b[0] - TOL <= rect[0]
+            and rect[2] <= b[2] + TOL
+            and b[1] - TOL <= rect[1]
+            and rect[3] <= b[3] + TOL
+        )
         assert not any(_overlap(rect, w, -TOL) for w in walls)
         for d in scene.doorways:
             assert _rect_distance(rect, d.center) >= cfg.door_clear_radius - TOL
@@ -134,7 +147,12 @@ def check_facing(scene: Scene) -> None:
         back = np.array(o.position[:2]) - front * o.size[1] / 2
         b = scene.rooms[o.room].bounds
         # distance from the back edge's midpoint to each wall, and that wall's inward normal
-        walls = [(back[1] - b[1], (0, 1)), (b[2] - back[0], (-1, 0)), (b[3] - back[1], (0, -1)), (back[0] - b[0], (1, 0))]
+        walls = [
+            (back[1] - b[1], (0, 1)),
+            (b[2] - back[0], (-1, 0)),
+            (b[3] - back[1], (0, -1)),
+            (back[0] - b[0], (1, 0)),
+        ]
         dist, inward = min(walls, key=lambda w: w[0])
         assert dist < 0.06, (o.category, o.position, o.yaw)
         assert np.dot(front, inward) > 0.99, (o.category, o.position, o.yaw)
@@ -185,7 +203,11 @@ def test_appearance_varies(scenes: list[Scene]) -> None:
     lights = {s.lighting for s in scenes}
     assert len(lights) == len(scenes)
     for s in scenes:
-        assert 0.4 <= s.lighting.ambient <= 0.8 and 0.2 <= s.lighting.diffuse <= 0.5 and 0 <= s.lighting.specular <= 0.2
+        assert (
+            0.4 <= s.lighting.ambient <= 0.8
+            and 0.2 <= s.lighting.diffuse <= 0.5
+            and 0 <= s.lighting.specular <= 0.2
+        )
 
 
 def test_deterministic() -> None:

@@ -20,8 +20,8 @@ from typing import Any
 import numpy as np
 import pytest
 import trimesh
-from helpers import delete_at, set_at
 
+from helpers import delete_at, set_at
 from objnav_env.core.categories import CATEGORIES, TARGET_CATEGORIES
 from objnav_env.pipelines.habitat import main
 from objnav_env.scene.dataset.episodes import (
@@ -102,7 +102,11 @@ def test_round_trip_of_the_val_split(val, exported):
     assert back.split == "val"
     assert [e.episode_id for e in back.episodes] == [e.episode_id for e in val.episodes]
     for ours, theirs in zip(val.episodes, back.episodes):
-        assert (theirs.scene, theirs.target, theirs.goal_ids) == (ours.scene, ours.target, ours.goal_ids)
+        assert (theirs.scene, theirs.target, theirs.goal_ids) == (
+            ours.scene,
+            ours.target,
+            ours.goal_ids,
+        )
         assert theirs.geodesic_distance == pytest.approx(ours.geodesic_distance, abs=TOL)
         assert theirs.euclidean_distance == pytest.approx(ours.euclidean_distance, abs=TOL)
         assert theirs.start_position == pytest.approx(ours.start_position, abs=TOL)
@@ -127,7 +131,8 @@ def _tiny() -> EpisodeSet:
     goal = Goal(5, "chair", (3.0, 4.0, 0.5), ((3.0, 2.0), (1.0, 4.0)))
     yaws = (0.0, math.pi / 2, -math.pi / 2, 3.0)
     episodes = tuple(
-        Episode(f"tiny_{i}", "tiny", (1.0, 2.0), yaw, "chair", (5,), 2.5, 2.0) for i, yaw in enumerate(yaws)
+        Episode(f"tiny_{i}", "tiny", (1.0, 2.0), yaw, "chair", (5,), 2.5, 2.0)
+        for i, yaw in enumerate(yaws)
     )
     return EpisodeSet("val", {"tiny": {"chair": (goal,)}}, episodes)
 
@@ -162,7 +167,12 @@ def test_frame_conversion_by_hand(tmp_path):
 
 
 def test_quaternion_helpers():
-    assert yaw_to_quaternion(math.pi / 2) == [0.0, 0.0, 0.0, 1.0]  # facing +y ours = habitat's identity
+    assert yaw_to_quaternion(math.pi / 2) == [
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+    ]  # facing +y ours = habitat's identity
     for yaw in (-3.1, -1.0, 0.0, 0.7, 2.0, 3.14):
         assert _angle_gap(quaternion_to_yaw(yaw_to_quaternion(yaw)), yaw) < 1e-5
         q = yaw_to_quaternion(yaw)
@@ -181,7 +191,9 @@ def test_file_structure_and_determinism(val, exported, tmp_path):
     assert sorted(p.name for p in contents) == [f"{s}.json.gz" for s in val.scenes]
     maps = {
         "category_to_task_category_id": {c: TARGET_CATEGORIES.index(c) for c in TARGET_CATEGORIES},
-        "category_to_scene_annotation_category_id": {c: CATEGORIES.index(c) for c in TARGET_CATEGORIES},
+        "category_to_scene_annotation_category_id": {
+            c: CATEGORIES.index(c) for c in TARGET_CATEGORIES
+        },
     }
     assert split_path.read_bytes()[:2] == b"\x1f\x8b"
     assert _read(split_path) == {"episodes": [], **maps}
@@ -195,14 +207,28 @@ def test_file_structure_and_determinism(val, exported, tmp_path):
         for goals in doc["goals_by_category"].values():
             for goal in goals:
                 assert set(goal) == {
-                    "position", "radius", "object_id", "object_name", "object_name_id",
-                    "object_category", "room_id", "room_name", "view_points",
+                    "position",
+                    "radius",
+                    "object_id",
+                    "object_name",
+                    "object_name_id",
+                    "object_category",
+                    "room_id",
+                    "room_name",
+                    "view_points",
                 }
                 assert all(set(v) == {"agent_state", "iou"} for v in goal["view_points"])
         for episode in doc["episodes"]:
             assert set(episode) == {
-                "episode_id", "scene_id", "start_position", "start_rotation", "info", "goals",
-                "start_room", "shortest_paths", "object_category",
+                "episode_id",
+                "scene_id",
+                "start_position",
+                "start_rotation",
+                "info",
+                "goals",
+                "start_room",
+                "shortest_paths",
+                "object_category",
             }
             assert episode["scene_id"] == f"objnav_env/val/{scene}/{scene}.glb"
             key = f"{Path(episode['scene_id']).name}_{episode['object_category']}"  # habitat's goals key
@@ -381,17 +407,34 @@ def test_semantic_colors_are_distinct_and_never_black():
 def _valid() -> Doc:
     """A split file with its episodes inline: the tiny set's content plus the category maps."""
     goal = {
-        "position": [3.0, 0.5, -4.0], "radius": None, "object_id": 5, "object_name": "chair_5",
-        "object_name_id": None, "object_category": "chair", "room_id": None, "room_name": None,
-        "view_points": [{"agent_state": {"position": [3.0, 0.0, -2.0], "rotation": [0, 0, 0, 1]}, "iou": 1.0}],
+        "position": [3.0, 0.5, -4.0],
+        "radius": None,
+        "object_id": 5,
+        "object_name": "chair_5",
+        "object_name_id": None,
+        "object_category": "chair",
+        "room_id": None,
+        "room_name": None,
+        "view_points": [
+            {"agent_state": {"position": [3.0, 0.0, -2.0], "rotation": [0, 0, 0, 1]}, "iou": 1.0}
+        ],
     }
 
     def episode(index: int) -> Doc:
         return {
-            "episode_id": str(index), "scene_id": "objnav_env/val/tiny.json",
-            "start_position": [1.0, 0.0, -2.0], "start_rotation": [0.0, 0.0, 0.0, 1.0],
-            "info": {"geodesic_distance": 2.5, "euclidean_distance": 2.0, "closest_goal_object_id": 5},
-            "goals": [], "start_room": None, "shortest_paths": None, "object_category": "chair",
+            "episode_id": str(index),
+            "scene_id": "objnav_env/val/tiny.json",
+            "start_position": [1.0, 0.0, -2.0],
+            "start_rotation": [0.0, 0.0, 0.0, 1.0],
+            "info": {
+                "geodesic_distance": 2.5,
+                "euclidean_distance": 2.0,
+                "closest_goal_object_id": 5,
+            },
+            "goals": [],
+            "start_room": None,
+            "shortest_paths": None,
+            "object_category": "chair",
         }
 
     return {"goals_by_category": {"tiny.json_chair": [goal]}, "episodes": [episode(0), episode(1)]}
@@ -405,25 +448,58 @@ _set, _delete = set_at, delete_at
 GOAL = ("goals_by_category", "tiny.json_chair", 0)
 BAD = {
     "missing rotation": (_delete(("episodes", 0, "start_rotation")), "episodes[0].start_rotation"),
-    "position not an array": (_set(("episodes", 1, "start_position"), "here"), "episodes[1].start_position"),
-    "NaN coordinate": (_set(("episodes", 0, "start_position", 2), math.nan), "episodes[0].start_position[2]"),
-    "unknown category": (_set(("episodes", 0, "object_category"), "cushion"), "episodes[0].object_category"),
-    "category without goals": (_set(("episodes", 1, "object_category"), "bed"), "episodes[1].object_category"),
-    "tilted rotation": (_set(("episodes", 0, "start_rotation"), [0.2, 0.0, 0.0, 0.98]), "episodes[0].start_rotation"),
-    "non-unit rotation": (_set(("episodes", 1, "start_rotation"), [0.0, 0.5, 0.0, 0.5]), "episodes[1].start_rotation"),
-    "missing distance": (_delete(("episodes", 0, "info", "geodesic_distance")), "episodes[0].info.geodesic_distance"),
-    "negative distance": (_set(("episodes", 0, "info", "euclidean_distance"), -1.0), "episodes[0].info.euclidean_distance"),
+    "position not an array": (
+        _set(("episodes", 1, "start_position"), "here"),
+        "episodes[1].start_position",
+    ),
+    "NaN coordinate": (
+        _set(("episodes", 0, "start_position", 2), math.nan),
+        "episodes[0].start_position[2]",
+    ),
+    "unknown category": (
+        _set(("episodes", 0, "object_category"), "cushion"),
+        "episodes[0].object_category",
+    ),
+    "category without goals": (
+        _set(("episodes", 1, "object_category"), "bed"),
+        "episodes[1].object_category",
+    ),
+    "tilted rotation": (
+        _set(("episodes", 0, "start_rotation"), [0.2, 0.0, 0.0, 0.98]),
+        "episodes[0].start_rotation",
+    ),
+    "non-unit rotation": (
+        _set(("episodes", 1, "start_rotation"), [0.0, 0.5, 0.0, 0.5]),
+        "episodes[1].start_rotation",
+    ),
+    "missing distance": (
+        _delete(("episodes", 0, "info", "geodesic_distance")),
+        "episodes[0].info.geodesic_distance",
+    ),
+    "negative distance": (
+        _set(("episodes", 0, "info", "euclidean_distance"), -1.0),
+        "episodes[0].info.euclidean_distance",
+    ),
     "duplicate episode id": (_set(("episodes", 1, "episode_id"), "0"), "episodes[1].episode_id"),
     "bad view point": (
         _set((*GOAL, "view_points", 0, "agent_state", "position"), [1.0, 2.0]),
         "goals_by_category.tiny.json_chair[0].view_points[0].agent_state.position",
     ),
-    "goal category mismatch": (_set((*GOAL, "object_category"), "sofa"), "goals_by_category.tiny.json_chair[0].object_category"),
-    "object id a string": (_set((*GOAL, "object_id"), "5"), "goals_by_category.tiny.json_chair[0].object_id"),
+    "goal category mismatch": (
+        _set((*GOAL, "object_category"), "sofa"),
+        "goals_by_category.tiny.json_chair[0].object_category",
+    ),
+    "object id a string": (
+        _set((*GOAL, "object_id"), "5"),
+        "goals_by_category.tiny.json_chair[0].object_id",
+    ),
     "unknown goals category": (_rename_goals, "goals_by_category.tiny.json_cushion"),
     "missing goals": (_delete(("goals_by_category",)), "goals_by_category"),
     "missing episodes": (_delete(("episodes",)), "episodes"),
-    "closest goal not a goal": (_set(("episodes", 0, "info", "closest_goal_object_id"), 9), "episodes[0].info.closest_goal_object_id"),
+    "closest goal not a goal": (
+        _set(("episodes", 0, "info", "closest_goal_object_id"), 9),
+        "episodes[0].info.closest_goal_object_id",
+    ),
 }
 
 
@@ -519,7 +595,9 @@ def test_clashing_ids_in_one_inline_file_like_habitat_to_json(tmp_path):
     }
     back = import_habitat(_write_gzip(tmp_path / "val" / "val.json.gz", inline))
     assert [(e.episode_id, e.scene) for e in back.episodes] == [
-        ("alpha:0", "alpha"), ("alpha:1", "alpha"), ("beta:0", "beta"),
+        ("alpha:0", "alpha"),
+        ("alpha:1", "alpha"),
+        ("beta:0", "beta"),
     ]
 
 
@@ -618,7 +696,19 @@ def test_cli_export_then_import(val, tmp_path, capsys):
     printed = capsys.readouterr().out
     assert str(ours / "val" / "episodes.json") in printed and "not copied" in printed
     assert load_episodes(ours / "val" / "episodes.json") == val
-    assert main(["import", str(habitat / "val" / "val.json.gz"), "--out", str(ours), "--split", "val_copy"]) == 0
+    assert (
+        main(
+            [
+                "import",
+                str(habitat / "val" / "val.json.gz"),
+                "--out",
+                str(ours),
+                "--split",
+                "val_copy",
+            ]
+        )
+        == 0
+    )
     assert load_episodes(ours / "val_copy" / "episodes.json").split == "val_copy"
 
 
@@ -652,7 +742,15 @@ def test_cli_export_writes_the_meshes(val, tmp_path, capsys):
 def test_cli_runs_as_a_module_and_reports_errors(tmp_path):
     bad = _write_gzip(tmp_path / "val" / "val.json.gz", {"episodes": "none"})
     result = subprocess.run(
-        [sys.executable, "-m", "objnav_env.pipelines.habitat", "import", str(bad), "--out", str(tmp_path / "out")],
+        [
+            sys.executable,
+            "-m",
+            "objnav_env.pipelines.habitat",
+            "import",
+            str(bad),
+            "--out",
+            str(tmp_path / "out"),
+        ],
         check=False,
         capture_output=True,
         text=True,
@@ -667,7 +765,11 @@ def test_export_removes_content_files_of_scenes_no_longer_exported(tmp_path):
     episodes = load_split("val")
     export_habitat(episodes, tmp_path, meshes=False)
     first = next(iter(sorted(episodes.goals)))
-    kept = EpisodeSet("val", {first: episodes.goals[first]}, tuple(e for e in episodes.episodes if e.scene == first))
+    kept = EpisodeSet(
+        "val",
+        {first: episodes.goals[first]},
+        tuple(e for e in episodes.episodes if e.scene == first),
+    )
     export_habitat(kept, tmp_path, meshes=False)
     assert [p.name for p in (tmp_path / "val" / "content").iterdir()] == [f"{first}.json.gz"]
     assert len(import_habitat(tmp_path / "val" / "val.json.gz").episodes) == len(kept.episodes)

@@ -13,8 +13,8 @@ from typing import Any
 import numpy as np
 import pytest
 import trimesh
-from helpers import delete_at, rename_at, set_at
 
+from helpers import delete_at, rename_at, set_at
 from objnav_env.scene.io.scenes import (
     load_scene,
     save_scene,
@@ -40,12 +40,25 @@ def _wall(x0: float, y0: float, x1: float, y1: float) -> Wall:
     return Wall(start=(x0, y0), end=(x1, y1), thickness=0.1, height=2.5, appearance=WHITE)
 
 
-def _obj(iid: int, category: str, xyz: tuple[float, float, float], size: tuple[float, float, float],
-         room: int | None, yaw: float = 0.0, texture: str = "plain") -> ObjectSpec:
+def _obj(
+    iid: int,
+    category: str,
+    xyz: tuple[float, float, float],
+    size: tuple[float, float, float],
+    room: int | None,
+    yaw: float = 0.0,
+    texture: str = "plain",
+) -> ObjectSpec:
     return ObjectSpec(
-        instance_id=iid, category=category, position=xyz, yaw=yaw, size=size,
+        instance_id=iid,
+        category=category,
+        position=xyz,
+        yaw=yaw,
+        size=size,
         mesh=MeshRef(kind="procedural", variant=iid % 3, seed=100 + iid),
-        appearance=Appearance(color=(0.5, 0.25, 0.125), texture=texture, texture_seed=iid, texture_scale=0.5),
+        appearance=Appearance(
+            color=(0.5, 0.25, 0.125), texture=texture, texture_seed=iid, texture_scale=0.5
+        ),
         room=room,
     )
 
@@ -56,8 +69,12 @@ def make_scene() -> Scene:
     objects: 0 bed, 1 chair, 2 sofa, 3 table, 4 tv on the table, 5 turned plant, 6 door frame.
     """
     walls = (
-        _wall(-0.05, -0.05, 8.05, -0.05), _wall(8.05, -0.05, 8.05, 3.05), _wall(8.05, 3.05, -0.05, 3.05),
-        _wall(-0.05, 3.05, -0.05, -0.05), _wall(4.05, 0.0, 4.05, 1.05), _wall(4.05, 1.95, 4.05, 3.0),
+        _wall(-0.05, -0.05, 8.05, -0.05),
+        _wall(8.05, -0.05, 8.05, 3.05),
+        _wall(8.05, 3.05, -0.05, 3.05),
+        _wall(-0.05, 3.05, -0.05, -0.05),
+        _wall(4.05, 0.0, 4.05, 1.05),
+        _wall(4.05, 1.95, 4.05, 3.0),
     )
     objects = (
         _obj(1, "bed", (2.0, 1.5, 0.0), (2.0, 1.6, 0.6), 0, texture="stripes"),
@@ -69,14 +86,23 @@ def make_scene() -> Scene:
         _obj(7, "door_frame", (4.05, 1.5, 0.0), (0.1, 1.0, 2.1), None),
     )
     return Scene(
-        name="two_rooms", seed=7, wall_height=2.5,
-        rooms=(Room("bedroom", (0.0, 0.0, 4.0, 3.0), Appearance((0.6, 0.5, 0.4), "wood", 3, 0.8)),
-               Room("living_room", (4.1, 0.0, 8.0, 3.0), Appearance((0.7, 0.7, 0.7), "tiles", 4, 0.5))),
+        name="two_rooms",
+        seed=7,
+        wall_height=2.5,
+        rooms=(
+            Room("bedroom", (0.0, 0.0, 4.0, 3.0), Appearance((0.6, 0.5, 0.4), "wood", 3, 0.8)),
+            Room("living_room", (4.1, 0.0, 8.0, 3.0), Appearance((0.7, 0.7, 0.7), "tiles", 4, 0.5)),
+        ),
         walls=walls,
         doorways=(Doorway(rooms=(0, 1), center=(4.05, 1.5), width=0.9, axis="y"),),
         objects=objects,
-        lighting=Lighting(direction=(0.5, 0.25, 1.0), color=(1.0, 0.95, 0.9), ambient=0.5, diffuse=0.4,
-                          specular=0.1),
+        lighting=Lighting(
+            direction=(0.5, 0.25, 1.0),
+            color=(1.0, 0.95, 0.9),
+            ambient=0.5,
+            diffuse=0.4,
+            specular=0.1,
+        ),
     )
 
 
@@ -110,7 +136,9 @@ def test_save_load_round_trip(scene: Scene, tmp_path: Path) -> None:
 
 def test_save_rounds_floats(scene: Scene, tmp_path: Path) -> None:
     bed = scene.objects[0]
-    moved = dataclasses.replace(scene, objects=(dataclasses.replace(bed, yaw=0.123456789), *scene.objects[1:]))
+    moved = dataclasses.replace(
+        scene, objects=(dataclasses.replace(bed, yaw=0.123456789), *scene.objects[1:])
+    )
     save_scene(moved, tmp_path / "r.json")
     assert load_scene(tmp_path / "r.json").objects[0].yaw == 0.1235
 
@@ -175,8 +203,15 @@ def _truncate(text: str) -> str:
 
 
 def _append_wall_through_bed(doc: Doc) -> None:
-    doc["walls"].append({"start": [2.0, 0.0], "end": [2.0, 1.0], "thickness": 0.1, "height": 2.5,
-                         "appearance": {"color": [1.0, 1.0, 1.0]}})
+    doc["walls"].append(
+        {
+            "start": [2.0, 0.0],
+            "end": [2.0, 1.0],
+            "thickness": 0.1,
+            "height": 2.5,
+            "appearance": {"color": [1.0, 1.0, 1.0]},
+        }
+    )
 
 
 def _no_floor(doc: Doc) -> None:
@@ -209,12 +244,19 @@ BROKEN: list[tuple[str, Callable[..., Any], str]] = [
     ("infinity", _set("rooms.0.bounds.2", math.inf), "rooms[0].bounds[2]"),
     ("overflowing_number", _text('"wall_height": 2.5', '"wall_height": 1e999'), "wall_height"),
     ("duplicate_key", _text('"seed": 7', '"seed": 7, "seed": 8'), "seed"),
-    ("duplicate_nested_key", _text('"texture": "stripes"', '"texture": "stripes", "texture": "wood"'),
-     "objects[0].appearance.texture"),
+    (
+        "duplicate_nested_key",
+        _text('"texture": "stripes"', '"texture": "stripes", "texture": "wood"'),
+        "objects[0].appearance.texture",
+    ),
     ("vector_too_short", _set("objects.0.position", [1.0, 2.0]), "objects[0].position"),
     ("negative_size", _set("objects.1.size.0", -0.5), "objects[1].size[0]"),
     ("zero_size_procedural", _set("objects.1.size.2", 0.0), "objects[1].size"),
-    ("colour_out_of_range", _set("objects.3.appearance.color.1", 1.5), "objects[3].appearance.color[1]"),
+    (
+        "colour_out_of_range",
+        _set("objects.3.appearance.color.1", 1.5),
+        "objects[3].appearance.color[1]",
+    ),
     ("negative_colour", _set("walls.2.appearance.color.0", -0.1), "walls[2].appearance.color[0]"),
     ("ambient_out_of_range", _set("lighting.ambient", 1.5), "lighting.ambient"),
     ("zero_light_direction", _set("lighting.direction", [0, 0, 0]), "lighting.direction"),
@@ -236,21 +278,35 @@ BROKEN: list[tuple[str, Callable[..., Any], str]] = [
     ("doorway_room_out_of_range", _set("doorways.0.rooms", [0, 5]), "doorways[0].rooms[1]"),
     ("doorway_same_room", _set("doorways.0.rooms", [1, 1]), "doorways[0].rooms"),
     ("doorway_bad_axis", _set("doorways.0.axis", "z"), "doorways[0].axis"),
-    ("object_outside_apartment", _set("objects.5.position", [8.3, 1.5, 0.0]), "objects[5].position"),
+    (
+        "object_outside_apartment",
+        _set("objects.5.position", [8.3, 1.5, 0.0]),
+        "objects[5].position",
+    ),
     ("object_in_doorway_gap", _set("objects.1.position", [4.05, 2.5, 0.0]), "objects[1].position"),
     ("overlapping_objects", _set("objects.1.position", [2.5, 1.2, 0.0]), "objects[1]"),
     ("object_in_wall", _append_wall_through_bed, "objects[0]"),
-    ("missing_mesh_file", _set("objects.0.mesh", {"kind": "file", "path": "missing.glb"}), "objects[0].mesh.path"),
+    (
+        "missing_mesh_file",
+        _set("objects.0.mesh", {"kind": "file", "path": "missing.glb"}),
+        "objects[0].mesh.path",
+    ),
     ("file_mesh_without_path", _set("objects.0.mesh", {"kind": "file"}), "objects[0].mesh.path"),
     ("procedural_with_path", _set("objects.0.mesh.path", "bed.obj"), "objects[0].mesh.path"),
-    ("bad_up_axis", _set("objects.0.mesh", {"kind": "file", "path": "a.obj", "up": "x"}), "objects[0].mesh.up"),
+    (
+        "bad_up_axis",
+        _set("objects.0.mesh", {"kind": "file", "path": "a.obj", "up": "x"}),
+        "objects[0].mesh.up",
+    ),
     ("empty_scene", _set("objects", []), "objects"),
     ("no_rooms_no_floor", _no_floor, "rooms"),
 ]
 
 
 @pytest.mark.parametrize(("mutation", "field"), [c[1:] for c in BROKEN], ids=[c[0] for c in BROKEN])
-def test_broken_document(scene: Scene, tmp_path: Path, mutation: Callable[..., Any], field: str) -> None:
+def test_broken_document(
+    scene: Scene, tmp_path: Path, mutation: Callable[..., Any], field: str
+) -> None:
     doc = copy.deepcopy(scene_to_dict(scene))
     if getattr(mutation, "on_text", False):
         text = mutation(json.dumps(doc, indent=1))
@@ -305,9 +361,13 @@ def test_load_scene_rejects_unknown_files(tmp_path: Path) -> None:
 
 def test_numpy_values_are_written_as_plain_numbers(scene: Scene, tmp_path: Path) -> None:
     bed = scene.objects[0]
-    numpy_bed = dataclasses.replace(bed, instance_id=np.int64(1), position=tuple(np.float32(v) for v in bed.position))
-    save_scene(dataclasses.replace(scene, seed=np.int64(7), objects=(numpy_bed, *scene.objects[1:])),
-               tmp_path / "np.json")
+    numpy_bed = dataclasses.replace(
+        bed, instance_id=np.int64(1), position=tuple(np.float32(v) for v in bed.position)
+    )
+    save_scene(
+        dataclasses.replace(scene, seed=np.int64(7), objects=(numpy_bed, *scene.objects[1:])),
+        tmp_path / "np.json",
+    )
     assert load_scene(tmp_path / "np.json") == scene
 
 
@@ -319,4 +379,6 @@ def test_schema_example_loads(tmp_path: Path) -> None:
     (tmp_path / "studio.json").write_text(example)
     scene = load_scene(tmp_path / "studio.json")
     assert [o.category for o in scene.objects] == ["sofa", "plant"]
-    assert scene.objects[1].mesh == MeshRef(kind="file", path="meshes/ficus.glb", scale=0.01, up="y")
+    assert scene.objects[1].mesh == MeshRef(
+        kind="file", path="meshes/ficus.glb", scale=0.01, up="y"
+    )

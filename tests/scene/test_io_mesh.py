@@ -16,7 +16,9 @@ from objnav_env.scene.io.scenes import load_object_mesh, load_scene, save_scene
 from objnav_env.scene.spec import Appearance, MeshRef, SceneError
 
 
-def _box(extents: tuple[float, float, float], center: tuple[float, float, float]) -> trimesh.Trimesh:
+def _box(
+    extents: tuple[float, float, float], center: tuple[float, float, float]
+) -> trimesh.Trimesh:
     box = trimesh.creation.box(extents=extents)
     box.apply_translation(center)
     return box
@@ -46,10 +48,19 @@ def apartment(tmp_path: Path) -> Path:
         "name": "my_flat",
         "meshes": [
             {"file": "floor.obj", "category": "floor"},
-            {"file": "sofa.ply", "category": "sofa", "position": [3.0, 2.0, 0.0],
-             "appearance": {"color": [0.2, 0.3, 0.4], "texture": "noise"}},
+            {
+                "file": "sofa.ply",
+                "category": "sofa",
+                "position": [3.0, 2.0, 0.0],
+                "appearance": {"color": [0.2, 0.3, 0.4], "texture": "noise"},
+            },
             {"file": "chair.glb", "category": "chair", "position": [6.0, 4.0, 0.0], "up": "y"},
-            {"file": "table.obj", "category": "table", "position": [4.0, 3.0, 0.0], "yaw": math.pi / 2},
+            {
+                "file": "table.obj",
+                "category": "table",
+                "position": [4.0, 3.0, 0.0],
+                "yaw": math.pi / 2,
+            },
             {"file": "sofa.ply", "category": "sofa", "position": [1.5, 5.0, 0.0], "scale": 0.5},
         ],
     }
@@ -89,7 +100,9 @@ def test_object_meshes_match_their_files(apartment: Path) -> None:
     expected.apply_transform(trimesh.transformations.rotation_matrix(math.pi / 2, (0, 0, 1)))
     expected.apply_translation((4.0, 3.0, 0.0))
     np.testing.assert_allclose(_world(scene, table).bounds, expected.bounds, atol=1e-6)
-    np.testing.assert_allclose(_world(scene, small).bounds, [[1.0, 4.775, 0.0], [2.0, 5.225, 0.4]], atol=1e-6)
+    np.testing.assert_allclose(
+        _world(scene, small).bounds, [[1.0, 4.775, 0.0], [2.0, 5.225, 0.4]], atol=1e-6
+    )
     # the caller owns the returned mesh
     local.apply_translation((10.0, 0.0, 0.0))
     assert load_object_mesh(scene, chair).bounds[0][0] == pytest.approx(-0.25)
@@ -106,7 +119,9 @@ def test_manifest_scene_saves_and_loads(apartment: Path, tmp_path: Path) -> None
     for a, b in zip(scene.objects, again.objects):
         assert (a.category, a.mesh.scale, a.mesh.up) == (b.category, b.mesh.scale, b.mesh.up)
         np.testing.assert_allclose(a.position, b.position, atol=1e-4)
-        np.testing.assert_allclose(load_object_mesh(scene, a).bounds, load_object_mesh(again, b).bounds)
+        np.testing.assert_allclose(
+            load_object_mesh(scene, a).bounds, load_object_mesh(again, b).bounds
+        )
 
 
 def _edit(path: Path, **changes: Any) -> Path:
@@ -169,30 +184,47 @@ def _named_glb(path: Path, names: dict[str, trimesh.Trimesh]) -> Path:
 
 
 def test_single_glb_with_named_nodes(tmp_path: Path) -> None:
-    path = _named_glb(tmp_path / "flat.glb", {
-        "floor": _box((6.0, 4.0, 0.02), (3.0, 2.0, -0.01)),
-        "Chair_01": _box((0.5, 0.5, 0.9), (1.0, 1.0, 0.45)),
-        "chair_02": _box((0.5, 0.5, 0.9), (2.0, 1.0, 0.45)),
-        "wall.003": _box((6.0, 0.1, 2.6), (3.0, 4.05, 1.3)),
-        "tv_monitor": _box((1.0, 0.1, 0.6), (5.0, 3.5, 1.5)),
-    })
+    path = _named_glb(
+        tmp_path / "flat.glb",
+        {
+            "floor": _box((6.0, 4.0, 0.02), (3.0, 2.0, -0.01)),
+            "Chair_01": _box((0.5, 0.5, 0.9), (1.0, 1.0, 0.45)),
+            "chair_02": _box((0.5, 0.5, 0.9), (2.0, 1.0, 0.45)),
+            "wall.003": _box((6.0, 0.1, 2.6), (3.0, 4.05, 1.3)),
+            "tv_monitor": _box((1.0, 0.1, 0.6), (5.0, 3.5, 1.5)),
+        },
+    )
     scene = load_scene(path)
     assert scene.name == "flat" and scene.source == str(path)
     by_node = {o.mesh.node: o for o in scene.objects}
     assert {n: o.category for n, o in by_node.items()} == {
-        "floor": "floor", "Chair_01": "chair", "chair_02": "chair", "wall.003": "wall", "tv_monitor": "tv_monitor"}
+        "floor": "floor",
+        "Chair_01": "chair",
+        "chair_02": "chair",
+        "wall.003": "wall",
+        "tv_monitor": "tv_monitor",
+    }
     assert sorted(o.instance_id for o in scene.objects) == [1, 2, 3, 4, 5]
     assert scene.wall_height == pytest.approx(2.6)
     tv = by_node["tv_monitor"]
     np.testing.assert_allclose(tv.position, (5.0, 3.5, 1.2), atol=1e-6)
     np.testing.assert_allclose(tv.size, (1.0, 0.1, 0.6), atol=1e-6)
-    np.testing.assert_allclose(_world(scene, tv).bounds, [[4.5, 3.45, 1.2], [5.5, 3.55, 1.8]], atol=1e-6)
-    assert all(o.mesh == MeshRef(kind="file", path="flat.glb", node=o.mesh.node) for o in scene.objects)
+    np.testing.assert_allclose(
+        _world(scene, tv).bounds, [[4.5, 3.45, 1.2], [5.5, 3.55, 1.8]], atol=1e-6
+    )
+    assert all(
+        o.mesh == MeshRef(kind="file", path="flat.glb", node=o.mesh.node) for o in scene.objects
+    )
 
 
 def test_single_glb_y_up(tmp_path: Path) -> None:
-    path = _named_glb(tmp_path / "up.glb", {"floor": _box((6.0, 0.02, 4.0), (0.0, -0.01, 0.0)),
-                                             "sofa": _box((2.0, 0.8, 0.9), (0.0, 0.4, 0.0))})
+    path = _named_glb(
+        tmp_path / "up.glb",
+        {
+            "floor": _box((6.0, 0.02, 4.0), (0.0, -0.01, 0.0)),
+            "sofa": _box((2.0, 0.8, 0.9), (0.0, 0.4, 0.0)),
+        },
+    )
     scene = load_scene(path, up="y")
     sofa = scene.objects_of("sofa")[0]
     np.testing.assert_allclose(sofa.size, (2.0, 0.9, 0.8), atol=1e-6)
@@ -200,8 +232,13 @@ def test_single_glb_y_up(tmp_path: Path) -> None:
 
 
 def test_single_glb_unknown_names(tmp_path: Path) -> None:
-    path = _named_glb(tmp_path / "odd.glb", {"floor": _box((6.0, 4.0, 0.02), (3.0, 2.0, -0.01)),
-                                              "Cube.001": _box((1.0, 1.0, 1.0), (1.0, 1.0, 0.5))})
+    path = _named_glb(
+        tmp_path / "odd.glb",
+        {
+            "floor": _box((6.0, 4.0, 0.02), (3.0, 2.0, -0.01)),
+            "Cube.001": _box((1.0, 1.0, 1.0), (1.0, 1.0, 0.5)),
+        },
+    )
     with pytest.raises(SceneError) as info:
         load_scene(path)
     message = str(info.value)

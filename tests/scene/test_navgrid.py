@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
-from helpers import box_part, two_room_parts
 
+from helpers import box_part, two_room_parts
 from objnav_env.scene.navigation.navgrid import (
     NavGridConfig,
     build_navgrid,
@@ -39,7 +39,9 @@ def test_geodesic_field_on_a_small_grid():
     assert field[2, 0] == 0
     assert field[2, 1] == 1
     assert not np.isfinite(field[2, 2])
-    assert field[2, 4] == pytest.approx(2 * np.sqrt(2) + 4, abs=1e-5)  # around the wall, no corner cutting
+    assert field[2, 4] == pytest.approx(
+        2 * np.sqrt(2) + 4, abs=1e-5
+    )  # around the wall, no corner cutting
     weighted = geodesic_field(free, np.array([[2, 0]]), 1.0, cost=np.full((5, 5), 2.0))
     assert weighted[2, 4] == pytest.approx(2 * field[2, 4])
 
@@ -66,7 +68,11 @@ def _full_grid_footprint(triangles, origin, cell_size, shape):
 
     sub = 4
     fine = np.zeros((shape[0] * sub, shape[1] * sub), dtype=np.uint8)
-    polygons = list(np.round((triangles[:, :, :2] - np.asarray(origin)) * (sub / cell_size) * 16).astype(np.int32))
+    polygons = list(
+        np.round((triangles[:, :, :2] - np.asarray(origin)) * (sub / cell_size) * 16).astype(
+            np.int32
+        )
+    )
     for polygon in polygons:
         cv2.fillConvexPoly(fine, polygon, 1, lineType=cv2.LINE_8, shift=4)
     cv2.polylines(fine, polygons, True, 1, lineType=cv2.LINE_8, shift=4)
@@ -84,4 +90,7 @@ def test_footprint_window_equals_the_whole_grid_rasterisation():
         count = int(rng.integers(1, 6))
         xy = centre + rng.normal(0, 0.3, size=(count, 3, 2))
         triangles = np.concatenate([xy, rng.uniform(0, 1, size=(count, 3, 1))], axis=2)
-        np.testing.assert_array_equal(footprint_mask(triangles, (0.0, 0.0), cell, shape), _full_grid_footprint(triangles, (0.0, 0.0), cell, shape))
+        np.testing.assert_array_equal(
+            footprint_mask(triangles, (0.0, 0.0), cell, shape),
+            _full_grid_footprint(triangles, (0.0, 0.0), cell, shape),
+        )

@@ -17,7 +17,9 @@ def box(x0, y0, x1, y1, top=1.0):
 
 def looking_east(x=0.0, y=0.0, z=0.88):
     # A wide horizontal field of view so that only the wall test can hide bodies.
-    return Frustum((x, y, z), yaw=0.0, pitch=0.0, tan_half_h=5.0, tan_half_v=5.0, near=0.05, far=np.inf)
+    return Frustum(
+        (x, y, z), yaw=0.0, pitch=0.0, tan_half_h=5.0, tan_half_v=5.0, near=0.05, far=np.inf
+    )
 
 
 def test_convex_hull_of_box_vertices():
@@ -48,14 +50,18 @@ def test_a_gap_between_walls_keeps_bodies_seen_through_it():
 
 def test_crossing_walls_are_handled():
     # Two walls cross in an X in front of the camera; a body right behind the crossing.
-    walls = [convex_hull(np.array([[1.0, -2.0], [1.1, -2.0], [3.1, 2.0], [3.0, 2.0]])),
-             convex_hull(np.array([[1.0, 2.0], [1.1, 2.0], [3.1, -2.0], [3.0, -2.0]]))]
+    walls = [
+        convex_hull(np.array([[1.0, -2.0], [1.1, -2.0], [3.1, 2.0], [3.0, 2.0]])),
+        convex_hull(np.array([[1.0, 2.0], [1.1, 2.0], [3.1, -2.0], [3.0, -2.0]])),
+    ]
     culler = VisibilityCuller(np.array([box(3.0, -0.2, 3.3, 0.2)]), walls, wall_top=2.5)
     assert culler.hidden(looking_east()).tolist() == [True]
 
 
 def test_frustum_hides_bodies_behind_the_camera():
-    culler = VisibilityCuller(np.array([box(-3, -0.5, -2, 0.5), box(2, -0.5, 3, 0.5)]), [], wall_top=0.0)
+    culler = VisibilityCuller(
+        np.array([box(-3, -0.5, -2, 0.5), box(2, -0.5, 3, 0.5)]), [], wall_top=0.0
+    )
     narrow = Frustum((0.0, 0.0, 0.88), 0.0, 0.0, 0.5, 0.4, 0.05, np.inf)
     assert culler.hidden(narrow).tolist() == [True, False]
 

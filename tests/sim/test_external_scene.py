@@ -16,7 +16,12 @@ def _write_apartment(path):
     floor.apply_translation((3.0, 2.0, -0.025))
     scene.add_geometry(floor, node_name="floor", geom_name="floor")
     for index, (size, centre) in enumerate(
-        [((6.2, 0.1, 2.5), (3.0, -0.05)), ((6.2, 0.1, 2.5), (3.0, 4.05)), ((0.1, 4.0, 2.5), (-0.05, 2.0)), ((0.1, 4.0, 2.5), (6.05, 2.0))]
+        [
+            ((6.2, 0.1, 2.5), (3.0, -0.05)),
+            ((6.2, 0.1, 2.5), (3.0, 4.05)),
+            ((0.1, 4.0, 2.5), (-0.05, 2.0)),
+            ((0.1, 4.0, 2.5), (6.05, 2.0)),
+        ]
     ):
         wall = trimesh.creation.box(size)
         wall.apply_translation((*centre, 1.25))
@@ -48,14 +53,27 @@ def test_glb_apartment_renders_and_navigates(tmp_path):
 
 def test_imported_apartment_gives_a_playable_split(tmp_path):
     import gymnasium as gym
-    from objnav_env.agents import POLICIES
 
+    from objnav_env.agents import POLICIES
     from objnav_env.pipelines.build_dataset import main
 
     path = tmp_path / "my_flat.glb"
     _write_apartment(path)
-    main(["--import", str(path), "--out", str(tmp_path / "data"), "--split", "val", "--episodes-per-scene", "3"])
-    env = gym.make("objnav_env:ObjNav-v0", split="val", dataset_dir=str(tmp_path / "data"), width=64, height=48)
+    main(
+        [
+            "--import",
+            str(path),
+            "--out",
+            str(tmp_path / "data"),
+            "--split",
+            "val",
+            "--episodes-per-scene",
+            "3",
+        ]
+    )
+    env = gym.make(
+        "objnav_env:ObjNav-v0", split="val", dataset_dir=str(tmp_path / "data"), width=64, height=48
+    )
     policy = POLICIES.build("shortest_path", env=env)
     assert len(env.unwrapped.episodes.episodes) == 3
     observation, info = env.reset(options={"episode_index": 0})

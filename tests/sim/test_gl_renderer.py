@@ -12,10 +12,10 @@ import warnings
 
 import numpy as np
 import pytest
-from helpers import two_room_parts, two_room_scene
 from scipy import ndimage
 
 import objnav_env
+from helpers import two_room_parts, two_room_scene
 from objnav_env.envs.config import EnvConfig
 from objnav_env.scene.dataset.library import SceneLibrary
 from objnav_env.sim import gl_renderer
@@ -23,7 +23,9 @@ from objnav_env.sim.camera import CameraConfig
 from objnav_env.sim.gl_renderer import GLUnavailableError, gl_problem, resolve_renderer
 from objnav_env.sim.simulator import Simulator
 
-pytestmark = pytest.mark.skipif(gl_problem() is not None, reason=f"no OpenGL context: {gl_problem()}")
+pytestmark = pytest.mark.skipif(
+    gl_problem() is not None, reason=f"no OpenGL context: {gl_problem()}"
+)
 
 SCENES = ("val_000", "val_004", "val_007", "val_012", "val_014")
 
@@ -61,10 +63,14 @@ def parity(width: int, height: int, poses_per_scene: int, seed: int = 0) -> dict
             for pose in _poses(assets, poses_per_scene, rng):
                 tiny, gl = sims["tiny"].render(*pose), sims["gl"].render(*pose)
                 inner = _away_from_edges(tiny)
-                ids.append((tiny.instance == gl.instance)[inner] & (tiny.semantic == gl.semantic)[inner])
+                ids.append(
+                    (tiny.instance == gl.instance)[inner] & (tiny.semantic == gl.semantic)[inner]
+                )
                 both = (tiny.depth > 0) & (gl.depth > 0)
                 depth_errors.append(np.abs(tiny.depth - gl.depth)[both])
-                rgb_errors.append(np.abs(tiny.rgb.astype(np.int16) - gl.rgb.astype(np.int16)).ravel())
+                rgb_errors.append(
+                    np.abs(tiny.rgb.astype(np.int16) - gl.rgb.astype(np.int16)).ravel()
+                )
                 frames += 1
     finally:
         for sim in sims.values():
@@ -119,7 +125,11 @@ def test_gl_frames_are_deterministic_and_scene_switches_leave_nothing_behind():
     x, y = second.grid.origin[0] + 2.0, second.grid.origin[1] + 2.0
     for yaw in (0.0, 1.5, 3.0):
         a, b = switched.render(x, y, yaw), fresh.render(x, y, yaw)
-        assert np.array_equal(a.rgb, b.rgb) and np.array_equal(a.depth, b.depth) and np.array_equal(a.instance, b.instance)
+        assert (
+            np.array_equal(a.rgb, b.rgb)
+            and np.array_equal(a.depth, b.depth)
+            and np.array_equal(a.instance, b.instance)
+        )
     switched.close()
     fresh.close()
     fresh.close()  # idempotent
@@ -128,11 +138,17 @@ def test_gl_frames_are_deterministic_and_scene_switches_leave_nothing_behind():
 def test_gl_simulator_still_answers_ray_and_contact_queries():
     sim = Simulator(CameraConfig(width=80, height=60), renderer="gl")
     sim.load(two_room_parts(), two_room_scene().lighting)
-    hits = sim.first_hit_instances(np.array([[1.0, 2.0, 0.88]] * 2), np.array([[3.0, 2.0, 0.3], [1.0, 0.5, 0.3]]))
+    hits = sim.first_hit_instances(
+        np.array([[1.0, 2.0, 0.88]] * 2), np.array([[3.0, 2.0, 0.3], [1.0, 0.5, 0.3]])
+    )
     assert hits.tolist() == [1, 0]
     assert sim.robot_contacts(3.0, 2.0, 0.18, 0.9) and not sim.robot_contacts(1.0, 1.0, 0.18, 0.9)
     frame = sim.render(1.0, 2.0, 0.0)
-    assert frame.rgb.dtype == np.uint8 and frame.depth.dtype == np.float32 and frame.instance.dtype == np.int32
+    assert (
+        frame.rgb.dtype == np.uint8
+        and frame.depth.dtype == np.float32
+        and frame.instance.dtype == np.int32
+    )
     assert set(np.unique(frame.instance).tolist()) == {0, 1}
     sim.close()
     with pytest.raises(RuntimeError, match="closed"):
@@ -187,7 +203,9 @@ def test_several_renderers_in_one_process_each_draw_their_own_scene():
     for _ in range(2):  # interleaved: each must make its own context current
         for sim, assets, frame in zip(sims, scenes, alone):
             again = sim.render(assets.grid.origin[0] + 2.0, assets.grid.origin[1] + 2.0, 0.5)
-            assert np.array_equal(again.rgb, frame.rgb) and np.array_equal(again.instance, frame.instance)
+            assert np.array_equal(again.rgb, frame.rgb) and np.array_equal(
+                again.instance, frame.instance
+            )
     for sim in sims:
         sim.close()
 
@@ -231,9 +249,14 @@ def test_back_faces_are_culled_as_tinyrenderer_culls_them():
     corners = [[2.5, 1.5, 0.2], [2.5, 2.5, 0.2], [2.5, 2.5, 1.2], [2.5, 1.5, 1.2]]
     for facing_away in (False, True):
         quad = trimesh.Trimesh(vertices=corners, faces=[[0, 1, 2], [0, 2, 3]], process=False)
-        if (np.asarray(quad.face_normals)[0, 0] > 0) != facing_away:  # the camera at x = 1 looks along +x
+        if (
+            np.asarray(quad.face_normals)[0, 0] > 0
+        ) != facing_away:  # the camera at x = 1 looks along +x
             quad.invert()
-        parts = [*two_room_parts(with_box=False), Part(quad, "sofa", 7, Appearance((0.8, 0.2, 0.2)))]
+        parts = [
+            *two_room_parts(with_box=False),
+            Part(quad, "sofa", 7, Appearance((0.8, 0.2, 0.2))),
+        ]
         frames = {}
         for renderer in ("tiny", "gl"):
             sim = Simulator(CameraConfig(width=80, height=60), renderer=renderer)

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
-from helpers import two_room_parts, two_room_scene
 
+from helpers import two_room_parts, two_room_scene
 from objnav_env.core.categories import CATEGORY_INDEX
 from objnav_env.scene.dataset.library import SceneLibrary
 from objnav_env.sim.camera import CameraConfig
@@ -36,7 +36,9 @@ def test_render_is_deterministic(sim):
 
 
 def test_ray_and_contact_queries(sim):
-    hits = sim.first_hit_instances(np.array([[1.0, 2.0, 0.88], [1.0, 2.0, 0.88]]), np.array([[3.0, 2.0, 0.3], [1.0, 0.5, 0.3]]))
+    hits = sim.first_hit_instances(
+        np.array([[1.0, 2.0, 0.88], [1.0, 2.0, 0.88]]), np.array([[3.0, 2.0, 0.3], [1.0, 0.5, 0.3]])
+    )
     assert hits.tolist() == [1, 0]
     assert sim.robot_contacts(3.0, 2.0, 0.18, 0.9)  # inside the box
     assert not sim.robot_contacts(1.0, 1.0, 0.18, 0.9)
@@ -72,7 +74,9 @@ def test_egl_renderer_agrees_with_tiny_renderer():
     assert agree > 0.97
     both = (frames["tiny"].depth > 0) & (frames["egl"].depth > 0)
     relative = np.abs(frames["tiny"].depth[both] / frames["egl"].depth[both] - 1.0)
-    assert np.median(relative) < 0.02  # the two rasterisers differ by ~1 % (pixel-centre conventions)
+    assert (
+        np.median(relative) < 0.02
+    )  # the two rasterisers differ by ~1 % (pixel-centre conventions)
 
 
 @pytest.mark.parametrize("renderer", ["tiny", "egl"])

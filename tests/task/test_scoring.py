@@ -30,10 +30,16 @@ def test_a_wrong_decision_is_frozen(task):
     scorer = FoundDecisionScorer(task)
     start = tuple(task.episode.start_position[:2])
     assert not task.is_success(start)
-    assert scorer.decide(5, start, 1.0, {"false_detections": 1.0, "missed_detections": 0.0}) is False
+    assert (
+        scorer.decide(5, start, 1.0, {"false_detections": 1.0, "missed_detections": 0.0}) is False
+    )
     assert scorer.decided and scorer.step == 5
     later = scorer.metrics(start, 9.0, {"false_detections": 7.0, "missed_detections": 3.0})
-    assert later["found_false_positive"] == 1.0 and later["path_length"] == 1.0 and later["false_detections"] == 1.0
+    assert (
+        later["found_false_positive"] == 1.0
+        and later["path_length"] == 1.0
+        and later["false_detections"] == 1.0
+    )
     goal = tuple(task.goals[0].view_points[0])
     assert scorer.decide(9, goal, 2.0, {}) is False  # only the first decision counts
     assert scorer.step == 5
@@ -43,7 +49,9 @@ def test_a_right_decision_succeeds_with_spl(task):
     goal = next(tuple(p) for g in task.goals for p in g.view_points if task.is_success(tuple(p)))
     scorer = FoundDecisionScorer(task)
     length = task.episode.geodesic_distance * 2
-    assert scorer.decide(3, goal, length, {"false_detections": 0.0, "missed_detections": 0.0}) is True
+    assert (
+        scorer.decide(3, goal, length, {"false_detections": 0.0, "missed_detections": 0.0}) is True
+    )
     metrics = scorer.metrics(goal, length, {})
     assert scorer.success and metrics["success"] == 1.0 and metrics["spl"] == pytest.approx(0.5)
 
@@ -70,7 +78,11 @@ def test_arrival_a_decision_only_after_arrival_is_a_false_negative(task):
     assert scorer.done and scorer.step == 5
     scorer.observe(6, goal, 3.0, True, _none)  # after arrival: changes nothing
     metrics = scorer.metrics(goal, 9.0, _none())
-    assert metrics["found_false_negative"] == 1.0 and metrics["success"] == 0.0 and metrics["found_false_positive"] == 0.0
+    assert (
+        metrics["found_false_negative"] == 1.0
+        and metrics["success"] == 0.0
+        and metrics["found_false_positive"] == 0.0
+    )
     assert metrics["path_length"] == 3.0 and metrics["false_detections"] == 1.0
 
 
@@ -78,11 +90,17 @@ def test_arrival_a_false_decision_fails_the_episode_even_if_a_correct_one_follow
     scorer = ArrivalScorer(task)
     start, goal = tuple(task.episode.start_position[:2]), _success_point(task)
     assert not task.is_success(start)
-    scorer.observe(1, start, 0.2, True, _none)  # wrong here: a false positive, but the episode goes on
+    scorer.observe(
+        1, start, 0.2, True, _none
+    )  # wrong here: a false positive, but the episode goes on
     assert not scorer.done and scorer.false_decision_step == 1
     scorer.observe(2, goal, 2.0, True, _none, arrived=True)
     metrics = scorer.metrics(goal, 2.0, _none())
-    assert metrics["found_false_positive"] == 1.0 and metrics["success"] == 0.0 and metrics["spl"] == 0.0
+    assert (
+        metrics["found_false_positive"] == 1.0
+        and metrics["success"] == 0.0
+        and metrics["spl"] == 0.0
+    )
 
 
 def test_arrival_a_decision_holding_at_arrival_succeeds_with_the_path_up_to_arrival(task):

@@ -4,12 +4,19 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from objnav_env.agents.ppo.settings import PPOSettings
 
 ray = pytest.importorskip("ray")
 
-ENV_KWARGS = {"split": "val", "observation": "ego_maps", "ego_maps": {"pixels": 16}, "task": {"max_steps": 6},
-              "width": 32, "height": 24}
+ENV_KWARGS = {
+    "split": "val",
+    "observation": "ego_maps",
+    "ego_maps": {"pixels": 16},
+    "task": {"max_steps": 6},
+    "width": 32,
+    "height": 24,
+}
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +36,10 @@ def test_transitions_match_sb3_make_vec_env(local_ray):
 
     reference = make_vec_env("objnav_env:ObjNav-v0", n_envs=2, seed=5, env_kwargs=ENV_KWARGS)
     actors = RayVecEnv("objnav_env:ObjNav-v0", 2, ENV_KWARGS, seed=5)
-    assert actors.observation_space == reference.observation_space and actors.action_space == reference.action_space
+    assert (
+        actors.observation_space == reference.observation_space
+        and actors.action_space == reference.action_space
+    )
     ours, theirs = actors.reset(), reference.reset()
     rng = np.random.default_rng(0)
     ended = 0
@@ -47,11 +57,15 @@ def test_transitions_match_sb3_make_vec_env(local_ray):
             if "terminal_observation" in b:
                 ended += 1
                 for key in b["terminal_observation"]:
-                    np.testing.assert_array_equal(a["terminal_observation"][key], b["terminal_observation"][key])
+                    np.testing.assert_array_equal(
+                        a["terminal_observation"][key], b["terminal_observation"][key]
+                    )
                 assert a["episode"]["l"] == b["episode"]["l"]  # Monitor statistics
     assert ended >= 2
     assert actors.get_attr("steps") == reference.get_attr("steps")
-    assert actors.env_method("get_wrapper_attr", "steps") == reference.env_method("get_wrapper_attr", "steps")
+    assert actors.env_method("get_wrapper_attr", "steps") == reference.env_method(
+        "get_wrapper_attr", "steps"
+    )
     from stable_baselines3.common.monitor import Monitor
 
     assert actors.env_is_wrapped(Monitor) == [True, True]
@@ -63,7 +77,6 @@ def test_transitions_match_sb3_make_vec_env(local_ray):
 
 def test_ppo_trains_with_ray_env_workers(local_ray, tmp_path):
     from helpers import TINY_PPO as TINY
-
     from objnav_env.training.ppo import train
 
     TINY_RAY = {**TINY, "n_envs": 2, "vec_env": "ray", "total_steps": 64, "n_steps": 32}

@@ -10,7 +10,6 @@ out-of-range parameters are rejected with a message that lists the allowed ones.
 from __future__ import annotations
 
 import dataclasses
-
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, fields, is_dataclass
 from typing import Any, Protocol
@@ -197,7 +196,9 @@ class MapAggregator:
                 "(use a perception model that outputs logits)"
             )
         if cells.labels is None:
-            raise ValueError(f"aggregator {self.name!r}: gather perception into the cells first (Projector.gather)")
+            raise ValueError(
+                f"aggregator {self.name!r}: gather perception into the cells first (Projector.gather)"
+            )
         self.rule.update(cells, self.state)
 
     @property
@@ -242,7 +243,9 @@ class MapAggregator:
             accepted=state.found_cells.reshape(shape).copy(),
             candidate=(candidate & ~state.rejected_cells).reshape(shape),
             rejected=state.rejected_cells.reshape(shape).copy(),
-            uncertainty=None if state.uncertainty is None else state.uncertainty.reshape(shape).copy(),
+            uncertainty=None
+            if state.uncertainty is None
+            else state.uncertainty.reshape(shape).copy(),
         )
 
     def __repr__(self) -> str:
@@ -294,7 +297,11 @@ def tunable(default: float, low: float, high: float) -> Any:
 
 def search_space_of(params_type: type) -> dict[str, tuple[str, float, float]]:
     """``{field: (kind, low, high)}`` of a params dataclass's :func:`tunable` fields."""
-    return {f.name: f.metadata["search"] for f in dataclasses.fields(params_type) if "search" in f.metadata}
+    return {
+        f.name: f.metadata["search"]
+        for f in dataclasses.fields(params_type)
+        if "search" in f.metadata
+    }
 
 
 def check_range(method: str, field: str, value: float, low: float, high: float) -> None:

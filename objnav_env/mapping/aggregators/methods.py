@@ -15,7 +15,12 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-from objnav_env.mapping.aggregators.base import AGGREGATORS, MapAggregator, params_type, perception_data
+from objnav_env.mapping.aggregators.base import (
+    AGGREGATORS,
+    MapAggregator,
+    params_type,
+    perception_data,
+)
 from objnav_env.mapping.aggregators.tuned import tuned_path
 
 
@@ -40,7 +45,9 @@ class MethodSpec:
     def __post_init__(self) -> None:
         names = {f.name for f in fields(params_type(self.aggregator))}  # validates the name
         if self.uncertainty_found is not None and "uncertainty_found" not in names:
-            raise ValueError(f"aggregator {self.aggregator!r} has no uncertainty found rule; leave uncertainty_found unset")
+            raise ValueError(
+                f"aggregator {self.aggregator!r} has no uncertainty found rule; leave uncertainty_found unset"
+            )
         if self.uncertainty_found is None and "uncertainty_found" in names:
             object.__setattr__(self, "uncertainty_found", True)
         if self.weighting is not None and "weighting" not in names:
@@ -88,7 +95,9 @@ class MethodSpec:
         name, *flags = key.split("/")
         known = {"uncalibrated", "no_uncertainty_found", "complement"}
         if set(flags) - known:
-            raise ValueError(f"unknown flag(s) {sorted(set(flags) - known)} in method {key!r}; known: {sorted(known)}")
+            raise ValueError(
+                f"unknown flag(s) {sorted(set(flags) - known)} in method {key!r}; known: {sorted(known)}"
+            )
         return cls(
             name,
             calibrated="uncalibrated" not in flags,
@@ -112,9 +121,11 @@ def label_only_methods() -> tuple[str, ...]:
     """The registered aggregators that read labels only (drivable by a detector or ground
     truth), in registry order, without ``ground_truth``."""
     return tuple(
-        name for name in AGGREGATORS.names()
+        name
+        for name in AGGREGATORS.names()
         if name != "ground_truth" and AGGREGATORS.get(name).params_type in _LABEL_ONLY  # type: ignore[attr-defined]
     )
+
 
 #: The rows of the paper's tables, in its order, plus the 1 − u weighting variant.
 PAPER_ROWS: tuple[MethodSpec, ...] = (
@@ -154,14 +165,18 @@ def _load_tuned_version(path: Path, stamp: tuple[int, int]) -> Mapping[str, Any]
     try:
         data = json.loads(path.read_text())
         rows = data["rows"]
-        if not isinstance(rows, dict) or not all(isinstance(r.get("params"), dict) for r in rows.values()):
+        if not isinstance(rows, dict) or not all(
+            isinstance(r.get("params"), dict) for r in rows.values()
+        ):
             raise ValueError("every row needs a params object")
         return rows
     except (ValueError, KeyError, TypeError, AttributeError) as error:
         raise ValueError(f"tuned parameters {path} are corrupt ({error}); {fix}") from None
 
 
-def _tuned_entry(perception: str, spec: MethodSpec, folder: Path | None, tuning: str) -> tuple[Mapping[str, Any] | None, str]:
+def _tuned_entry(
+    perception: str, spec: MethodSpec, folder: Path | None, tuning: str
+) -> tuple[Mapping[str, Any] | None, str]:
     """``spec``'s stored row and the profile it comes from: the ``tuning`` profile's, else (a
     method without a row there) its ``shortest_path`` row; (None, "") when neither has one."""
     for profile in dict.fromkeys((tuning, "shortest_path")):
@@ -171,14 +186,18 @@ def _tuned_entry(perception: str, spec: MethodSpec, folder: Path | None, tuning:
     return None, ""
 
 
-def tuned_profile(perception: str, spec: MethodSpec, folder: Path | None = None, tuning: str = "shortest_path") -> str:
+def tuned_profile(
+    perception: str, spec: MethodSpec, folder: Path | None = None, tuning: str = "shortest_path"
+) -> str:
     """The profile ``spec``'s tuned parameters come from when ``tuning`` is asked for:
     ``tuning`` itself, ``"shortest_path"`` for a method the profile has no row for, or ``""``
     when neither has one (methods without parameters, e.g. ``latest``)."""
     return _tuned_entry(perception, spec, folder, tuning)[1]
 
 
-def tuned_params(perception: str, spec: MethodSpec, folder: Path | None = None, tuning: str = "shortest_path") -> dict[str, Any]:
+def tuned_params(
+    perception: str, spec: MethodSpec, folder: Path | None = None, tuning: str = "shortest_path"
+) -> dict[str, Any]:
     """The stored tuned parameters of ``spec`` for ``perception`` ({} when none are stored).
 
     A method without a row in the ``search`` profile's file falls back to its
@@ -216,7 +235,9 @@ def build_aggregator(
         without_tuned = {k: v for k, v in params.items() if k not in tuned or k in own}
         if tuned and _builds(spec.aggregator, without_tuned):  # the stored values are at fault
             path = tuned_path(perception, folder, source)
-            raise ValueError(f"tuned parameters {path}, row {spec.key!r}: {error}; {_tuned_fix(path)}") from None
+            raise ValueError(
+                f"tuned parameters {path}, row {spec.key!r}: {error}; {_tuned_fix(path)}"
+            ) from None
         raise
 
 

@@ -18,11 +18,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from objnav_env.mapping.aggregators.base import (
-    tunable,
     MapState,
     argmax_categories,
     check_range,
     register_method,
+    tunable,
 )
 from objnav_env.mapping.projection import CellObservation
 from objnav_env.perception.calibration import normalized_entropy
@@ -44,7 +44,9 @@ class UncertaintyFoundParams:
     def __post_init__(self) -> None:
         check_range(self._method, "max_uncertainty", self.max_uncertainty, 0.0, 1.0)
         if not isinstance(self.uncertainty_found, (bool, np.bool_)):
-            raise ValueError(f"aggregator {self._method!r}: uncertainty_found must be True or False")  # noqa: TRY004
+            raise ValueError(
+                f"aggregator {self._method!r}: uncertainty_found must be True or False"
+            )  # noqa: TRY004
 
     _method = "averaging"
 
@@ -85,8 +87,12 @@ class WeightedAveragingParams(UncertaintyFoundParams):
     def __post_init__(self) -> None:
         super().__post_init__()
         if self.weighting not in WEIGHTINGS[1:]:
-            raise ValueError(f"aggregator 'weighted_averaging': weighting must be one of {WEIGHTINGS[1:]}, got {self.weighting!r}")
-        check_range("weighted_averaging", "min_weight_uncertainty", self.min_weight_uncertainty, 1e-9, 0.5)
+            raise ValueError(
+                f"aggregator 'weighted_averaging': weighting must be one of {WEIGHTINGS[1:]}, got {self.weighting!r}"
+            )
+        check_range(
+            "weighted_averaging", "min_weight_uncertainty", self.min_weight_uncertainty, 1e-9, 0.5
+        )
 
 
 class _ClassMemory:
@@ -108,7 +114,9 @@ class _ClassMemory:
         return self.values
 
 
-def _write(state: MapState, cells: CellObservation, fused: np.ndarray, params: UncertaintyFoundParams) -> None:
+def _write(
+    state: MapState, cells: CellObservation, fused: np.ndarray, params: UncertaintyFoundParams
+) -> None:
     """Show the fused distribution's argmax and apply the (uncertainty) found rule."""
     index = cells.cells
     labels = argmax_categories(fused, cells.class_to_category)  # type: ignore[arg-type]
@@ -117,7 +125,11 @@ def _write(state: MapState, cells: CellObservation, fused: np.ndarray, params: U
     state.labels[index] = labels
     state.uncertainty[index] = uncertainty  # type: ignore[index]
     state.target_cells[index] = is_target
-    state.found_cells[index] = is_target & (uncertainty < params.max_uncertainty) if params.uncertainty_found else is_target
+    state.found_cells[index] = (
+        is_target & (uncertainty < params.max_uncertainty)
+        if params.uncertainty_found
+        else is_target
+    )
 
 
 class LogOddsRule:
@@ -137,11 +149,13 @@ class LogOddsRule:
         p = cells.probabilities
         memory = self.log_odds.ensure(state.size, p.shape[1])  # type: ignore[union-attr]
         index = cells.cells
-        l = np.take(memory, index, axis=0)
-        l += np.log(np.maximum(p, self.params.min_probability))
-        l -= l.max(axis=1, keepdims=True)  # softmax-invariant, keeps the values bounded
-        memory[index] = l
-        posterior = np.exp(l)
+        log_odds = np.take(memory, index, axis=0)
+        log_odds += np.log(np.maximum(p, self.params.min_probability))
+        log_odds -= log_odds.max(
+            axis=1, keepdims=True
+        )  # softmax-invariant, keeps the values bounded
+        memory[index] = log_odds
+        posterior = np.exp(log_odds)
         posterior /= posterior.sum(axis=1, keepdims=True)
         _write(state, cells, posterior, self.params)
 

@@ -19,7 +19,6 @@ import numpy as np
 from objnav_env.mapping.aggregators.base import MapState, check_range, register_method, tunable
 from objnav_env.mapping.projection import CellObservation
 
-
 #: Goal value from which sub-threshold evidence counts as a candidate target cell.
 CANDIDATE_VALUE = 0.5
 

@@ -23,11 +23,11 @@ import numpy as np
 
 from objnav_env.core.categories import CATEGORIES
 from objnav_env.mapping.aggregators.base import (
-    tunable,
     MapState,
     check_range,
     register_method,
     target_columns,
+    tunable,
 )
 from objnav_env.mapping.aggregators.tuned import classifier_path
 from objnav_env.mapping.projection import CellObservation
@@ -51,7 +51,9 @@ class GaussianNaiveBayes:
     log_priors: np.ndarray
 
     @classmethod
-    def fit(cls, features: np.ndarray, real: np.ndarray, var_smoothing: float = 1e-3) -> GaussianNaiveBayes:
+    def fit(
+        cls, features: np.ndarray, real: np.ndarray, var_smoothing: float = 1e-3
+    ) -> GaussianNaiveBayes:
         """Fit on (N, F) features and (N,) bool labels; both classes must occur."""
         features = np.asarray(features, dtype=np.float64)
         real = np.asarray(real, dtype=bool)
@@ -68,21 +70,37 @@ class GaussianNaiveBayes:
     def probability_real(self, features: np.ndarray) -> np.ndarray:
         """(N,) posterior probability that each row of (N, F) features is a real target."""
         x = np.asarray(features, dtype=np.float64)[:, None, :]
-        log_likelihood = -0.5 * (np.log(2 * np.pi * self.variances) + (x - self.means) ** 2 / self.variances).sum(axis=2)
+        log_likelihood = -0.5 * (
+            np.log(2 * np.pi * self.variances) + (x - self.means) ** 2 / self.variances
+        ).sum(axis=2)
         joint = log_likelihood + self.log_priors
         joint -= joint.max(axis=1, keepdims=True)
         p = np.exp(joint)
         return p[:, 1] / p.sum(axis=1)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"means": self.means.tolist(), "variances": self.variances.tolist(), "log_priors": self.log_priors.tolist()}
+        return {
+            "means": self.means.tolist(),
+            "variances": self.variances.tolist(),
+            "log_priors": self.log_priors.tolist(),
+        }
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> GaussianNaiveBayes:
-        model = cls(*(np.asarray(data[k], dtype=np.float64) for k in ("means", "variances", "log_priors")))
-        if model.means.shape != (2, len(FEATURES)) or model.variances.shape != model.means.shape or model.log_priors.shape != (2,):
+        model = cls(
+            *(np.asarray(data[k], dtype=np.float64) for k in ("means", "variances", "log_priors"))
+        )
+        if (
+            model.means.shape != (2, len(FEATURES))
+            or model.variances.shape != model.means.shape
+            or model.log_priors.shape != (2,)
+        ):
             raise ValueError("naive Bayes arrays have the wrong shapes")
-        if not (np.all(np.isfinite(model.means)) and np.all(model.variances > 0) and np.all(np.isfinite(model.log_priors))):
+        if not (
+            np.all(np.isfinite(model.means))
+            and np.all(model.variances > 0)
+            and np.all(np.isfinite(model.log_priors))
+        ):
             raise ValueError("naive Bayes arrays must be finite with positive variances")
         return model
 
@@ -101,7 +119,10 @@ def load_classifiers(name: str) -> dict[str, GaussianNaiveBayes]:
         raise FileNotFoundError(f"Stubborn classifier {path} not found; {fix}")
     try:
         data = json.loads(path.read_text())
-        return {category: GaussianNaiveBayes.from_dict(model) for category, model in data["categories"].items()}
+        return {
+            category: GaussianNaiveBayes.from_dict(model)
+            for category, model in data["categories"].items()
+        }
     except (ValueError, KeyError, TypeError) as error:
         raise ValueError(f"Stubborn classifier {path} is corrupt ({error}); {fix}") from None
 
@@ -146,7 +167,9 @@ class StubbornRule:
         self.features = np.zeros((0, len(FEATURES)), dtype=np.float32)
         self._model: GaussianNaiveBayes | None = None
         if params.classifier:
-            load_classifiers(params.classifier)  # a missing or corrupt file fails here, at make time
+            load_classifiers(
+                params.classifier
+            )  # a missing or corrupt file fails here, at make time
 
     def reset(self, state: MapState) -> None:
         if self.features.shape[0] != state.size:
@@ -157,7 +180,9 @@ class StubbornRule:
             models = load_classifiers(self.params.classifier)
             category = CATEGORIES[state.target]
             if category not in models:
-                raise ValueError(f"Stubborn classifier {self.params.classifier} has no model for target {category!r}")
+                raise ValueError(
+                    f"Stubborn classifier {self.params.classifier} has no model for target {category!r}"
+                )
             self._model = models[category]
 
     def update(self, cells: CellObservation, state: MapState) -> None:
@@ -179,7 +204,9 @@ class StubbornRule:
             return
         real = np.zeros(index.size, dtype=bool)
         if is_target.any():
-            real[is_target] = self._model.probability_real(f[is_target]) >= self.params.min_probability_real
+            real[is_target] = (
+                self._model.probability_real(f[is_target]) >= self.params.min_probability_real
+            )
         state.found_cells[index] = real
 
 

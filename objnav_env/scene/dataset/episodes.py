@@ -176,11 +176,15 @@ def _goals_of_category(entries: object, where: str) -> list[dict]:
         raise V.FieldError("a category listed under goals needs at least one goal", where)
     for index, goal in enumerate(goals):
         if not goal["view_points"]:
-            raise V.FieldError("a goal needs at least one view point", V.join(V.join(where, index), "view_points"))
+            raise V.FieldError(
+                "a goal needs at least one view point", V.join(V.join(where, index), "view_points")
+            )
     return list(goals)
 
 
-_GOALS = V.mapping(V.string(), V.mapping(V.choice(TARGET_CATEGORIES, "target category"), _goals_of_category))
+_GOALS = V.mapping(
+    V.string(), V.mapping(V.choice(TARGET_CATEGORIES, "target category"), _goals_of_category)
+)
 _EPISODE = V.record(
     (
         V.Field("episode_id", V.string()),
@@ -218,15 +222,22 @@ def _check_document(values: dict, where: str) -> None:
             )
         listed = sorted(g["instance_id"] for g in goals[episode.scene][episode.target])
         if sorted(episode.goal_ids) != listed:
-            raise V.FieldError(f"expected the ids of the scene's {episode.target} goals, {listed}", f"{at}.goal_ids")
+            raise V.FieldError(
+                f"expected the ids of the scene's {episode.target} goals, {listed}",
+                f"{at}.goal_ids",
+            )
 
 
-def _episode_set(format: str, version: int, split: str, goals: dict, episodes: tuple[Episode, ...]) -> EpisodeSet:
+def _episode_set(
+    format: str, version: int, split: str, goals: dict, episodes: tuple[Episode, ...]
+) -> EpisodeSet:
     """The checked document as an :class:`EpisodeSet` (goals become :class:`Goal` tuples)."""
     del format, version  # checked by the header fields
     by_scene = {
         scene: {
-            category: tuple(Goal(g["instance_id"], category, g["position"], g["view_points"]) for g in entries)
+            category: tuple(
+                Goal(g["instance_id"], category, g["position"], g["view_points"]) for g in entries
+            )
             for category, entries in by_category.items()
         }
         for scene, by_category in goals.items()

@@ -10,7 +10,9 @@ from objnav_env.scene.dataset.episodes import Goal
 from objnav_env.scene.navigation.navgrid import NavGrid, geodesic_field
 
 
-def goal_distance_field(grid: NavGrid, goals: Sequence[Goal], cost: np.ndarray | None = None) -> np.ndarray:
+def goal_distance_field(
+    grid: NavGrid, goals: Sequence[Goal], cost: np.ndarray | None = None
+) -> np.ndarray:
     """(H, W) geodesic distance (metres) over free cells to the nearest view point of any goal
     (a cost-to-go if a per-cell ``cost`` multiplier is given)."""
     points = [np.asarray(g.view_points, dtype=np.float64).reshape(-1, 2) for g in goals]
@@ -56,5 +58,8 @@ def downhill_cell(field: np.ndarray, start: tuple[int, int], steps: int) -> tupl
         if not value < best:
             break
         best = value
-        row, col = max(row - 1, 0) + index // window.shape[1], max(col - 1, 0) + index % window.shape[1]
+        row, col = (
+            max(row - 1, 0) + index // window.shape[1],
+            max(col - 1, 0) + index % window.shape[1],
+        )
     return (row, col) if np.isfinite(best) else None

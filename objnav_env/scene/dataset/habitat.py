@@ -152,7 +152,12 @@ def yaw_to_quaternion(yaw: float) -> list[float]:
         components rounded to :data:`ROTATION_DIGITS` decimals.
     """
     half = (float(yaw) - math.pi / 2.0) / 2.0
-    return [0.0, _number(math.sin(half), ROTATION_DIGITS), 0.0, _number(math.cos(half), ROTATION_DIGITS)]
+    return [
+        0.0,
+        _number(math.sin(half), ROTATION_DIGITS),
+        0.0,
+        _number(math.cos(half), ROTATION_DIGITS),
+    ]
 
 
 def quaternion_to_yaw(rotation: Sequence[float], tolerance: float = QUATERNION_TOLERANCE) -> float:
@@ -211,8 +216,12 @@ def category_maps() -> dict[str, dict[str, int]]:
     in :data:`~objnav_env.core.categories.CATEGORIES`).
     """
     return {
-        "category_to_task_category_id": {name: index for index, name in enumerate(TARGET_CATEGORIES)},
-        "category_to_scene_annotation_category_id": {name: CATEGORIES.index(name) for name in TARGET_CATEGORIES},
+        "category_to_task_category_id": {
+            name: index for index, name in enumerate(TARGET_CATEGORIES)
+        },
+        "category_to_scene_annotation_category_id": {
+            name: CATEGORIES.index(name) for name in TARGET_CATEGORIES
+        },
     }
 
 
@@ -277,14 +286,17 @@ def export_habitat(
         scene_id = habitat_scene_id(split, scene)
         key = _basename(scene_id)
         goals = {
-            f"{key}_{category}": [_goal_to_habitat(goal) for goal in episodes.goals[scene][category]]
+            f"{key}_{category}": [
+                _goal_to_habitat(goal) for goal in episodes.goals[scene][category]
+            ]
             for category in TARGET_CATEGORIES
             if category in episodes.goals[scene]
         }
         document = {
             "goals_by_category": goals,
             "episodes": [
-                _episode_to_habitat(e, scene_id, episodes.goals[scene][e.target]) for e in by_scene.get(scene, [])
+                _episode_to_habitat(e, scene_id, episodes.goals[scene][e.target])
+                for e in by_scene.get(scene, [])
             ],
             **maps,
         }
@@ -543,7 +555,9 @@ def write_scene_dataset_config(folder: str | Path) -> Path:
     config = {
         "stages": {
             "default_attributes": {
-                "up": list(HABITAT_UP), "front": list(HABITAT_FRONT), "origin": [0.0, 0.0, 0.0],
+                "up": list(HABITAT_UP),
+                "front": list(HABITAT_FRONT),
+                "origin": [0.0, 0.0, 0.0],
             },
             "paths": {".json": [f"*/*/*{STAGE_CONFIG_SUFFIX}"]},
         },
@@ -589,7 +603,9 @@ def import_habitat(path: str | Path, split: str | None = None) -> EpisodeSet:
     name = split if split is not None else _split_name(path)
     try:
         if not name.strip() or "/" in name or "\\" in name:
-            raise V.FieldError(f"split name {name!r} must be non-empty and hold no path separator", V.ROOT)
+            raise V.FieldError(
+                f"split name {name!r} must be non-empty and hold no path separator", V.ROOT
+            )
         inline = _check_top_level(document, V.ROOT)
     except V.FieldError as error:
         raise SceneError(error.message, path=path, field=error.field) from None
@@ -674,7 +690,8 @@ class _ImportState:
             scene = scene_name(basename)
             if self.basenames.setdefault(scene, basename) != basename:
                 raise V.FieldError(
-                    f"scene basenames {self.basenames[scene]!r} and {basename!r} both give scene name {scene!r}", at
+                    f"scene basenames {self.basenames[scene]!r} and {basename!r} both give scene name {scene!r}",
+                    at,
                 )
             goals = _parse_goals(entries, at, category)
             known = {g.instance_id for gs in self.goals.get(scene, {}).values() for g in gs}
@@ -701,25 +718,34 @@ class _ImportState:
                 f"duplicate episode id {episode_id!r} in scene {scene_name(scene_id)!r}",
                 V.join(where, "episode_id"),
             )
-        hx, _, hz = _VECTOR3(_member(value, "start_position", where), V.join(where, "start_position"))
+        hx, _, hz = _VECTOR3(
+            _member(value, "start_position", where), V.join(where, "start_position")
+        )
         yaw = _yaw(_member(value, "start_rotation", where), V.join(where, "start_rotation"))
         at_info = V.join(where, "info")
         info = V.json_object(_member(value, "info", where), at_info)
-        geodesic = _DISTANCE(_member(info, "geodesic_distance", at_info), V.join(at_info, "geodesic_distance"))
-        euclidean = _DISTANCE(_member(info, "euclidean_distance", at_info), V.join(at_info, "euclidean_distance"))
+        geodesic = _DISTANCE(
+            _member(info, "geodesic_distance", at_info), V.join(at_info, "geodesic_distance")
+        )
+        euclidean = _DISTANCE(
+            _member(info, "euclidean_distance", at_info), V.join(at_info, "euclidean_distance")
+        )
         at_category = V.join(where, "object_category")
         category = _TARGET(_member(value, "object_category", where), at_category)
         key = f"{_basename(scene_id)}_{category}"
         if key not in self.by_key:
             raise V.FieldError(
-                f"no {category} goals for scene_id {scene_id!r}: goals_by_category has no key {key!r}", at_category
+                f"no {category} goals for scene_id {scene_id!r}: goals_by_category has no key {key!r}",
+                at_category,
             )
         goals = self.by_key[key][1]
         if "closest_goal_object_id" in info and info["closest_goal_object_id"] is not None:
             at_closest = V.join(at_info, "closest_goal_object_id")
             closest = V.integer()(info["closest_goal_object_id"], at_closest)
             if closest not in {g.instance_id for g in goals}:
-                raise V.FieldError(f"object {closest} is not one of the episode's {category} goals", at_closest)
+                raise V.FieldError(
+                    f"object {closest} is not one of the episode's {category} goals", at_closest
+                )
         self.ids.add((scene_name(scene_id), episode_id))
         self.episodes.append(
             Episode(
@@ -762,7 +788,9 @@ def _parse_goals(entries: Any, where: str, category: str) -> tuple[Goal, ...]:
     for index, entry in enumerate(entries):
         at = V.join(where, index)
         V.json_object(entry, at)
-        position = from_habitat_position(_VECTOR3(_member(entry, "position", at), V.join(at, "position")))
+        position = from_habitat_position(
+            _VECTOR3(_member(entry, "position", at), V.join(at, "position"))
+        )
         object_id = V.integer(low=1)(_member(entry, "object_id", at), V.join(at, "object_id"))
         at_category = V.join(at, "object_category")
         found = _TARGET(_member(entry, "object_category", at), at_category)
@@ -792,11 +820,15 @@ def _parse_goals(entries: Any, where: str, category: str) -> tuple[Goal, ...]:
 def _check_top_level(document: Any, where: str) -> bool:
     """Check the shape every split and content file shares; True if it lists episodes."""
     if not isinstance(document, dict):
-        raise V.FieldError(f"expected a JSON object at the top level, got {V.describe(document)}", where)
+        raise V.FieldError(
+            f"expected a JSON object at the top level, got {V.describe(document)}", where
+        )
     V.json_object(document, where)
     episodes = _member(document, "episodes", where)
     if not isinstance(episodes, list):
-        raise V.FieldError(f"expected an array, got {V.describe(episodes)}", V.join(where, "episodes"))
+        raise V.FieldError(
+            f"expected an array, got {V.describe(episodes)}", V.join(where, "episodes")
+        )
     for name in ("category_to_task_category_id", "category_to_scene_annotation_category_id"):
         if name in document:
             _CATEGORY_MAP(document[name], V.join(where, name))
@@ -812,7 +844,9 @@ def _member(value: dict[str, Any], key: str, where: str) -> Any:
 def _read_document(path: Path) -> Any:
     """Decode a (gzip-compressed or plain) JSON file strictly; errors name the file."""
     if not path.is_file():
-        raise SceneError("file not found" if not path.exists() else "not a file", path=path, field=V.ROOT)
+        raise SceneError(
+            "file not found" if not path.exists() else "not a file", path=path, field=V.ROOT
+        )
     try:
         raw = path.read_bytes()
     except OSError as error:
@@ -825,7 +859,9 @@ def _read_document(path: Path) -> Any:
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as error:
-        raise SceneError(f"not UTF-8 JSON ({error.reason} at byte {error.start})", path=path, field=V.ROOT) from None
+        raise SceneError(
+            f"not UTF-8 JSON ({error.reason} at byte {error.start})", path=path, field=V.ROOT
+        ) from None
     return decode_json(text, path)
 
 

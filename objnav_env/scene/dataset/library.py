@@ -100,7 +100,12 @@ class SceneLibrary:
         capacity: how many scenes to keep.
     """
 
-    def __init__(self, root: Path | None = None, nav_config: NavGridConfig = NavGridConfig(), capacity: int = 4):
+    def __init__(
+        self,
+        root: Path | None = None,
+        nav_config: NavGridConfig = NavGridConfig(),
+        capacity: int = 4,
+    ):
         self.root = root or dataset_dir()
         self.nav_config = nav_config
         self.capacity = capacity
@@ -113,7 +118,10 @@ class SceneLibrary:
             return self._cache[key]
         path = split_dir(split, self.root) / f"{name}.json"
         if not path.exists():
-            raise SceneError("scene file not found; regenerate with `python -m objnav_env.pipelines.build_dataset`", path=path)
+            raise SceneError(
+                "scene file not found; regenerate with `python -m objnav_env.pipelines.build_dataset`",
+                path=path,
+            )
         assets = build_assets(load_scene(path), self.nav_config)
         self._cache[key] = assets
         while len(self._cache) > self.capacity:

@@ -63,33 +63,47 @@ def check_episode(
         where = f"goals.{episode.scene}.{episode.target}[{k}].instance_id"
         obj = objects.get(goal.instance_id)
         if obj is None:
-            raise SceneError(f"no object with instance id {goal.instance_id} in {source}", path=path, field=where)
+            raise SceneError(
+                f"no object with instance id {goal.instance_id} in {source}", path=path, field=where
+            )
         if obj.category != episode.target:
             raise SceneError(
                 f"object {goal.instance_id} in {source} is a {obj.category}, not a {episode.target}",
-                path=path, field=where,
+                path=path,
+                field=where,
             )
         if not len(assets.footprints.get(goal.instance_id, ())):
-            raise SceneError(f"object {goal.instance_id} has no footprint on the floor of {source}", path=path, field=where)
+            raise SceneError(
+                f"object {goal.instance_id} has no footprint on the floor of {source}",
+                path=path,
+                field=where,
+            )
     grid = assets.grid
     cell = grid.world_to_cell(np.asarray(episode.start_position))
     start = f"({episode.start_position[0]:g}, {episode.start_position[1]:g})"
     if not grid.in_bounds(cell):
-        raise SceneError(f"start {start} is outside the apartment", path=path, field=f"{at}.start_position")
+        raise SceneError(
+            f"start {start} is outside the apartment", path=path, field=f"{at}.start_position"
+        )
     if not grid.free[cell[0], cell[1]]:
         raise SceneError(
             f"start {start} is not free space (inside or too close to furniture or a wall)",
-            path=path, field=f"{at}.start_position",
+            path=path,
+            field=f"{at}.start_position",
         )
     distance = float(distance_field[cell[0], cell[1]])
     if not np.isfinite(distance):
-        raise SceneError(f"no view point of a {episode.target} is reachable from the start {start}",
-                         path=path, field=f"{at}.target")
+        raise SceneError(
+            f"no view point of a {episode.target} is reachable from the start {start}",
+            path=path,
+            field=f"{at}.target",
+        )
     if check_geodesic and abs(distance - episode.geodesic_distance) > GEODESIC_TOLERANCE:
         raise SceneError(
             f"stored {episode.geodesic_distance:g} m but the shortest path from the start is {distance:.3f} m "
             "(SPL divides by it; regenerate the episodes)",
-            path=path, field=f"{at}.geodesic_distance",
+            path=path,
+            field=f"{at}.geodesic_distance",
         )
 
 

@@ -158,7 +158,9 @@ _REGISTRY: dict[str, tuple[_Variant, ...]] = {
 #: Every category :func:`build_parts` understands, furniture first.
 PROCEDURAL_CATEGORIES: tuple[str, ...] = (*FURNITURE_CATEGORIES, "door_frame")
 
-assert set(_REGISTRY) == set(PROCEDURAL_CATEGORIES), "furniture registry out of sync with categories"
+assert set(_REGISTRY) == set(PROCEDURAL_CATEGORIES), (
+    "furniture registry out of sync with categories"
+)
 
 
 def _variant(category: str, variant: int) -> _Variant:
@@ -168,7 +170,11 @@ def _variant(category: str, variant: int) -> _Variant:
         raise ValueError(
             f"unknown furniture category {category!r}; known: {', '.join(PROCEDURAL_CATEGORIES)}"
         ) from None
-    if isinstance(variant, bool) or not isinstance(variant, (int, np.integer)) or not 0 <= variant < len(variants):
+    if (
+        isinstance(variant, bool)
+        or not isinstance(variant, (int, np.integer))
+        or not 0 <= variant < len(variants)
+    ):
         raise ValueError(
             f"variant {variant!r} out of range for {category!r}; allowed: 0..{len(variants) - 1}"
         )
@@ -208,17 +214,23 @@ def sample_size(category: str, variant: int, rng: np.random.Generator) -> Size:
     return (round(float(w), 3), round(float(d), 3), round(float(h), 3))
 
 
-def _build_raw(category: str, variant: int, size: tuple[float, float, float], seed: int) -> list[tuple[trimesh.Trimesh, float]]:
+def _build_raw(
+    category: str, variant: int, size: tuple[float, float, float], seed: int
+) -> list[tuple[trimesh.Trimesh, float]]:
     """Validate the inputs and run the shape builder (unclipped parts, for tests)."""
     v = _variant(category, variant)
     s = tuple(float(x) for x in size)
     if len(s) != 3 or not all(np.isfinite(s)) or min(s) <= 0:
         raise ValueError(f"size must be 3 positive finite numbers (metres), got {size!r}")
-    rng = np.random.default_rng([int(seed) & 0xFFFFFFFF, PROCEDURAL_CATEGORIES.index(category), int(variant)])
+    rng = np.random.default_rng(
+        [int(seed) & 0xFFFFFFFF, PROCEDURAL_CATEGORIES.index(category), int(variant)]
+    )
     return v.build(s, rng)  # type: ignore[arg-type]
 
 
-def build_parts(category: str, variant: int, size: tuple[float, float, float], seed: int) -> list[FurniturePart]:
+def build_parts(
+    category: str, variant: int, size: tuple[float, float, float], seed: int
+) -> list[FurniturePart]:
     """Build an object's parts in its local frame (see the module docstring).
 
     Args:

@@ -32,14 +32,18 @@ POT, FOLIAGE, STEM, SCREEN, BODY, FRAME, ACCENT, SHADE = 0.75, 1.1, 0.5, 0.3, 1.
 
 
 # ----------------------------------------------------------------------------- plants
-def _pot(s: Size, rng: np.random.Generator, frac: tuple[float, float]) -> tuple[Parts, float, float]:
+def _pot(
+    s: Size, rng: np.random.Generator, frac: tuple[float, float]
+) -> tuple[Parts, float, float]:
     """A pot (round or square) and its soil; returns parts, pot height and pot radius."""
     r = min(s[0], s[1]) / 2 * rng.uniform(0.5, 0.7)
     h = s[2] * rng.uniform(*frac)
     if rng.random() < 0.7:
         pot = vessel(0, 0, (r * 0.72, r * 0.72), (r, r), 0.0, h, 0.02, h - 0.04, sections=10)
     else:
-        pot = vessel(0, 0, (r * 0.85, r * 0.85), (r, r), 0.0, h, 0.02, h - 0.04, sections=8, squareness=0.9)
+        pot = vessel(
+            0, 0, (r * 0.85, r * 0.85), (r, r), 0.0, h, 0.02, h - 0.04, sections=8, squareness=0.9
+        )
     soil = cyl_z(0, 0, r - 0.025, h - 0.045, h - 0.03, sections=8)
     return [(pot, POT), (soil, STEM)], h, r
 
@@ -51,7 +55,14 @@ def plant_ball(s: Size, rng: np.random.Generator) -> Parts:
     f0 = h + (sz - h) * rng.uniform(0.05, 0.25)
     rz = (sz - f0) / 2
     parts.append((cyl_z(0, 0, 0.015, h - 0.04, f0 + rz * 0.5, sections=6), STEM))
-    parts.append((ellipsoid((0, 0, f0 + rz), (hx * rng.uniform(0.85, 1.0), hy * rng.uniform(0.85, 1.0), rz)), FOLIAGE))
+    parts.append(
+        (
+            ellipsoid(
+                (0, 0, f0 + rz), (hx * rng.uniform(0.85, 1.0), hy * rng.uniform(0.85, 1.0), rz)
+            ),
+            FOLIAGE,
+        )
+    )
     return parts
 
 
@@ -83,7 +94,9 @@ def plant_leaves(s: Size, rng: np.random.Generator) -> Parts:
         reach = np.sin(tilt) * length / 2
         c = np.array([reach * np.sin(yaw), -reach * np.cos(yaw), h + np.cos(tilt) * length / 2])
         leaves.append(rotated_box_z(c, (rng.uniform(0.06, 0.12), 0.012, length), yaw, tilt))
-    leaves = fill_xy_top(fit_group(leaves, (-hx, -hy, h - 0.05), (hx, hy, sz)), hx, hy, h - 0.05, sz)
+    leaves = fill_xy_top(
+        fit_group(leaves, (-hx, -hy, h - 0.05), (hx, hy, sz)), hx, hy, h - 0.05, sz
+    )
     return parts + [(m, FOLIAGE) for m in leaves]
 
 
@@ -98,7 +111,9 @@ def plant_bush(s: Size, rng: np.random.Generator) -> Parts:
         a = phase + 2 * np.pi * k / 3
         zc = h + rad * rng.uniform(0.6, 1.4)
         centre = (0.45 * rad * np.cos(a), 0.45 * rad * np.sin(a), zc)
-        blobs.append(ellipsoid(centre, (rad, rad, rad * rng.uniform(0.8, 1.1)), subdivisions=int(k < 2)))
+        blobs.append(
+            ellipsoid(centre, (rad, rad, rad * rng.uniform(0.8, 1.1)), subdivisions=int(k < 2))
+        )
     blobs = fill_xy_top(fit_group(blobs, (-hx, -hy, h - 0.05), (hx, hy, sz)), hx, hy, h - 0.05, sz)
     return parts + [(m, FOLIAGE) for m in blobs]
 
@@ -148,7 +163,12 @@ def lamp_arc(s: Size, rng: np.random.Generator) -> Parts:
         (cyl_z(bx, 0, 0.02, 0.05, sz, sections=6), FRAME),
         (box((bx, -0.015, top), (sx, 0.015, sz)), FRAME),
         (cyl_z(sx, 0, 0.01, top - 0.15, top, sections=6), FRAME),
-        (frustum_z(sx, 0, shade_r, shade_r * 0.35, top - 0.15 - rng.uniform(0.15, 0.22), top - 0.15), SHADE),
+        (
+            frustum_z(
+                sx, 0, shade_r, shade_r * 0.35, top - 0.15 - rng.uniform(0.15, 0.22), top - 0.15
+            ),
+            SHADE,
+        ),
     ]
 
 
@@ -157,7 +177,13 @@ def _screen(x: float, y_back: float, depth: float, z0: float, z1: float) -> Part
     """A screen: a body box with a dark face on its +y side."""
     return [
         (box((-x, y_back, z0), (x, y_back + depth - 0.008, z1)), BODY),
-        (box((-x + 0.015, y_back + depth - 0.008, z0 + 0.015), (x - 0.015, y_back + depth, z1 - 0.015)), SCREEN),
+        (
+            box(
+                (-x + 0.015, y_back + depth - 0.008, z0 + 0.015),
+                (x - 0.015, y_back + depth, z1 - 0.015),
+            ),
+            SCREEN,
+        ),
     ]
 
 
@@ -170,7 +196,9 @@ def tv_feet(s: Size, rng: np.random.Generator) -> Parts:
     parts: Parts = []
     for sxn in (-1.0, 1.0):
         parts.append((box((sxn * fx - 0.03, -hy, 0.0), (sxn * fx + 0.03, hy, 0.025)), FRAME))
-        parts.append((box((sxn * fx - 0.015, -0.02, 0.025), (sxn * fx + 0.015, 0.02, bottom + 0.05)), FRAME))
+        parts.append(
+            (box((sxn * fx - 0.015, -0.02, 0.025), (sxn * fx + 0.015, 0.02, bottom + 0.05)), FRAME)
+        )
     return parts + _screen(hx, -depth / 2, depth, bottom, sz)
 
 
@@ -221,7 +249,16 @@ def tv_console(s: Size, rng: np.random.Generator) -> Parts:
 
 
 # ---------------------------------------------------------------------------- shelves
-def _books(x0: float, x1: float, y0: float, y1: float, z0: float, z_max: float, rng: np.random.Generator, n: int) -> Parts:
+def _books(
+    x0: float,
+    x1: float,
+    y0: float,
+    y1: float,
+    z0: float,
+    z_max: float,
+    rng: np.random.Generator,
+    n: int,
+) -> Parts:
     """A row of up to ``n`` upright books standing on a board at z0."""
     parts: Parts = []
     x = x0 + rng.uniform(0.0, 0.1)
@@ -231,7 +268,9 @@ def _books(x0: float, x1: float, y0: float, y1: float, z0: float, z_max: float, 
             break
         h = min(rng.uniform(0.15, 0.28), z_max - z0)
         d = (y1 - y0) * rng.uniform(0.6, 0.95)
-        parts.append((box((x, y1 - d, z0), (x + w, y1, z0 + h)), float(rng.choice([0.6, 0.9, 1.2]))))
+        parts.append(
+            (box((x, y1 - d, z0), (x + w, y1, z0 + h)), float(rng.choice([0.6, 0.9, 1.2])))
+        )
         x += w + rng.uniform(0.0, 0.05)
     return parts
 
@@ -257,7 +296,16 @@ def shelf_bookcase(s: Size, rng: np.random.Generator) -> Parts:
         if budget <= 0 or rng.random() < 0.35:
             continue
         z0 = 0.08 + k * pitch + (t / 2 if k else 0.0)
-        row = _books(-hx + t, hx - t, -hy + 0.01, hy - 0.01, z0, 0.08 + (k + 1) * pitch - t / 2 - 0.01, rng, min(budget, 4))
+        row = _books(
+            -hx + t,
+            hx - t,
+            -hy + 0.01,
+            hy - 0.01,
+            z0,
+            0.08 + (k + 1) * pitch - t / 2 - 0.01,
+            rng,
+            min(budget, 4),
+        )
         parts += row
         budget -= len(row)
     return parts
@@ -281,7 +329,9 @@ def shelf_open(s: Size, rng: np.random.Generator) -> Parts:
             w, d = rng.uniform(0.1, min(0.3, hx)), rng.uniform(0.1, hy)
             cx = rng.uniform(-hx + p + w / 2, hx - p - w / 2)
             h = min(rng.uniform(0.08, 0.25), (sz - 0.07) / (n - 1) - 0.04)
-            parts.append((box_c((cx, 0.0, z + 0.02 + h / 2), (w, d, h)), float(rng.choice([0.6, 1.2]))))
+            parts.append(
+                (box_c((cx, 0.0, z + 0.02 + h / 2), (w, d, h)), float(rng.choice([0.6, 1.2])))
+            )
     return parts
 
 
@@ -310,12 +360,22 @@ def shelf_cubes(s: Size, rng: np.random.Generator) -> Parts:
             if rng.random() < 0.4:
                 x0 = -hx + c * cw + t + 0.01
                 z0 = r * ch + t
-                parts.append((box((x0, -hy + 0.03, z0), (x0 + cw - t - 0.02, hy - 0.01, z0 + (ch - t) * 0.85)), ACCENT))
+                parts.append(
+                    (
+                        box(
+                            (x0, -hy + 0.03, z0),
+                            (x0 + cw - t - 0.02, hy - 0.01, z0 + (ch - t) * 0.85),
+                        ),
+                        ACCENT,
+                    )
+                )
     return parts
 
 
 # --------------------------------------------------------------------------- cabinets
-def _fronts(hx: float, hy: float, z0: float, z1: float, cols: int, rows: int, vertical_handles: bool) -> Parts:
+def _fronts(
+    hx: float, hy: float, z0: float, z1: float, cols: int, rows: int, vertical_handles: bool
+) -> Parts:
     """Door or drawer fronts on the +y face, each with a small handle."""
     parts: Parts = []
     w = (2 * hx - 0.02) / cols
@@ -324,13 +384,31 @@ def _fronts(hx: float, hy: float, z0: float, z1: float, cols: int, rows: int, ve
         for r in range(rows):
             x0 = -hx + 0.01 + c * w
             zb = z0 + r * h
-            parts.append((box((x0 + 0.004, hy - 0.035, zb + 0.004), (x0 + w - 0.004, hy - 0.015, zb + h - 0.004)), ACCENT))
+            parts.append(
+                (
+                    box(
+                        (x0 + 0.004, hy - 0.035, zb + 0.004),
+                        (x0 + w - 0.004, hy - 0.015, zb + h - 0.004),
+                    ),
+                    ACCENT,
+                )
+            )
             if vertical_handles:
                 hxc = x0 + (w - 0.04 if c % 2 == 0 else 0.04)
                 hzc = zb + h * 0.5
-                parts.append((box_c((hxc, hy - 0.0075, hzc), (0.015, 0.015, min(0.14, h * 0.4))), 0.5))
+                parts.append(
+                    (box_c((hxc, hy - 0.0075, hzc), (0.015, 0.015, min(0.14, h * 0.4))), 0.5)
+                )
             else:
-                parts.append((box_c((x0 + w / 2, hy - 0.0075, zb + h * 0.75), (min(0.12, w * 0.4), 0.015, 0.015)), 0.5))
+                parts.append(
+                    (
+                        box_c(
+                            (x0 + w / 2, hy - 0.0075, zb + h * 0.75),
+                            (min(0.12, w * 0.4), 0.015, 0.015),
+                        ),
+                        0.5,
+                    )
+                )
     return parts
 
 

@@ -36,7 +36,12 @@ def _faucet(x: float, y_back: float, z0: float, z_top: float, reach: float) -> P
     """A faucet: a vertical post at the back and a spout pointing to +y."""
     return [
         (cyl_z(x, y_back + 0.02, 0.015, z0, z_top, sections=6), METAL),
-        (box((x - 0.012, y_back + 0.02, z_top - 0.025), (x + 0.012, y_back + 0.02 + reach, z_top)), METAL),
+        (
+            box(
+                (x - 0.012, y_back + 0.02, z_top - 0.025), (x + 0.012, y_back + 0.02 + reach, z_top)
+            ),
+            METAL,
+        ),
     ]
 
 
@@ -50,8 +55,18 @@ def toilet_tank(s: Size, rng: np.random.Generator) -> Parts:
     cy = -hy + tank_d + ry - 0.04
     rx = hx * rng.uniform(0.85, 0.95)
     parts: Parts = [
-        (oval_frustum(0, cy - 0.03, (rx * 0.55, ry * 0.6), (rx * 0.7, ry * 0.75), 0.0, bowl_h * 0.55), CERAMIC),
-        (vessel(0, cy, (rx * 0.7, ry * 0.75), (rx, ry), bowl_h * 0.55, bowl_h, 0.04, bowl_h * 0.6), CERAMIC),
+        (
+            oval_frustum(
+                0, cy - 0.03, (rx * 0.55, ry * 0.6), (rx * 0.7, ry * 0.75), 0.0, bowl_h * 0.55
+            ),
+            CERAMIC,
+        ),
+        (
+            vessel(
+                0, cy, (rx * 0.7, ry * 0.75), (rx, ry), bowl_h * 0.55, bowl_h, 0.04, bowl_h * 0.6
+            ),
+            CERAMIC,
+        ),
         (vessel(0, cy, (rx, ry), (rx, ry), bowl_h, bowl_h + 0.025, 0.06, bowl_h + 0.01), DARK),
         (box((-hx, -hy, bowl_h - 0.05), (hx, -hy + tank_d, sz - 0.03)), CERAMIC),
         (box((-hx, -hy, sz - 0.03), (hx, -hy + tank_d, sz)), BODY),
@@ -71,8 +86,34 @@ def toilet_wall_hung(s: Size, rng: np.random.Generator) -> Parts:
     return [
         (box((-hx, -hy, 0.0), (hx, -hy + panel_d, sz)), BODY),
         (box_c((0.0, -hy + panel_d + 0.005, sz - 0.2), (0.18, 0.01, 0.12)), METAL),
-        (vessel(0, cy, (rx * 0.6, ry * 0.7), (rx, ry), bowl_h - 0.26, bowl_h, 0.04, bowl_h - 0.15, squareness=0.3), CERAMIC),
-        (vessel(0, cy, (rx, ry), (rx, ry), bowl_h, bowl_h + 0.02, 0.06, bowl_h + 0.008, squareness=0.3), DARK),
+        (
+            vessel(
+                0,
+                cy,
+                (rx * 0.6, ry * 0.7),
+                (rx, ry),
+                bowl_h - 0.26,
+                bowl_h,
+                0.04,
+                bowl_h - 0.15,
+                squareness=0.3,
+            ),
+            CERAMIC,
+        ),
+        (
+            vessel(
+                0,
+                cy,
+                (rx, ry),
+                (rx, ry),
+                bowl_h,
+                bowl_h + 0.02,
+                0.06,
+                bowl_h + 0.008,
+                squareness=0.3,
+            ),
+            DARK,
+        ),
     ]
 
 
@@ -85,8 +126,34 @@ def toilet_square(s: Size, rng: np.random.Generator) -> Parts:
     cy = -hy + tank_d + ry
     return [
         (box((-hx * 0.6, -hy + 0.03, 0.0), (hx * 0.6, hy - 0.1, bowl_h * 0.6)), CERAMIC),
-        (vessel(0, cy, (hx * 0.85, ry * 0.85), (hx, ry), bowl_h * 0.6, bowl_h, 0.04, bowl_h * 0.7, squareness=0.8), CERAMIC),
-        (vessel(0, cy, (hx, ry), (hx, ry), bowl_h, bowl_h + 0.02, 0.05, bowl_h + 0.008, squareness=0.8), DARK),
+        (
+            vessel(
+                0,
+                cy,
+                (hx * 0.85, ry * 0.85),
+                (hx, ry),
+                bowl_h * 0.6,
+                bowl_h,
+                0.04,
+                bowl_h * 0.7,
+                squareness=0.8,
+            ),
+            CERAMIC,
+        ),
+        (
+            vessel(
+                0,
+                cy,
+                (hx, ry),
+                (hx, ry),
+                bowl_h,
+                bowl_h + 0.02,
+                0.05,
+                bowl_h + 0.008,
+                squareness=0.8,
+            ),
+            DARK,
+        ),
         (box((-hx * 0.9, -hy, bowl_h * 0.6), (hx * 0.9, -hy + tank_d, sz)), CERAMIC),
         (box_c((0.0, -hy + tank_d / 2, sz - 0.004), (0.05, 0.05, 0.008)), METAL),
     ]
@@ -99,8 +166,24 @@ def sink_pedestal(s: Size, rng: np.random.Generator) -> Parts:
     rim = sz - rng.uniform(0.1, 0.16)
     col_r = min(hx, hy) * rng.uniform(0.3, 0.45)
     return [
-        (oval_frustum(0, -hy * 0.3, (col_r, col_r), (col_r * 0.7, col_r * 0.7), 0.0, rim - 0.12), CERAMIC),
-        (vessel(0, 0, (hx * 0.6, hy * 0.6), (hx, hy), rim - 0.18, rim, 0.03, rim - 0.13, squareness=0.4), CERAMIC),
+        (
+            oval_frustum(0, -hy * 0.3, (col_r, col_r), (col_r * 0.7, col_r * 0.7), 0.0, rim - 0.12),
+            CERAMIC,
+        ),
+        (
+            vessel(
+                0,
+                0,
+                (hx * 0.6, hy * 0.6),
+                (hx, hy),
+                rim - 0.18,
+                rim,
+                0.03,
+                rim - 0.13,
+                squareness=0.4,
+            ),
+            CERAMIC,
+        ),
         *_faucet(0.0, -hy + 0.01, rim, sz, 0.12),
     ]
 
@@ -115,13 +198,28 @@ def sink_vanity(s: Size, rng: np.random.Generator) -> Parts:
         (box((-hx + 0.01, -hy, 0.08), (hx - 0.01, hy - 0.04, top - 0.03)), BODY),
         (box((-hx + 0.03, -hy + 0.02, 0.0), (hx - 0.03, hy - 0.08, 0.08)), FRAME),
         (box((-hx, -hy, top - 0.03), (hx, hy, top)), FRAME),
-        (vessel(0, 0.02, (br * 0.6, br * 0.6), (br, br * 0.85), top, top + bh, 0.02, top + 0.02, squareness=float(rng.uniform(0, 0.8))), CERAMIC),
+        (
+            vessel(
+                0,
+                0.02,
+                (br * 0.6, br * 0.6),
+                (br, br * 0.85),
+                top,
+                top + bh,
+                0.02,
+                top + 0.02,
+                squareness=float(rng.uniform(0, 0.8)),
+            ),
+            CERAMIC,
+        ),
     ]
     cols = 2 if s[0] > 0.7 else 1
     w = (2 * hx - 0.04) / cols
     for c in range(cols):
         x0 = -hx + 0.02 + c * w
-        parts.append((box((x0 + 0.005, hy - 0.04, 0.1), (x0 + w - 0.005, hy - 0.02, top - 0.05)), DARK))
+        parts.append(
+            (box((x0 + 0.005, hy - 0.04, 0.1), (x0 + w - 0.005, hy - 0.02, top - 0.05)), DARK)
+        )
         parts.append((box_c((x0 + w / 2, hy - 0.01, top - 0.1), (0.1, 0.02, 0.015)), METAL))
     return parts + _faucet(0.0, -hy + 0.01, top, sz, min(0.14, hy * 0.5))
 
@@ -131,7 +229,23 @@ def sink_legs(s: Size, rng: np.random.Generator) -> Parts:
     hx, hy, sz = s[0] / 2, s[1] / 2, s[2]
     rim = sz - rng.uniform(0.1, 0.15)
     parts: Parts = [(m, METAL) for m in legs4(hx, hy, 0.03, 0.035, rim - 0.22)]
-    parts.append((vessel(0, 0, (hx * 0.95, hy * 0.95), (hx, hy), rim - 0.22, rim, 0.03, rim - 0.18, sections=12, squareness=0.9), CERAMIC))
+    parts.append(
+        (
+            vessel(
+                0,
+                0,
+                (hx * 0.95, hy * 0.95),
+                (hx, hy),
+                rim - 0.22,
+                rim,
+                0.03,
+                rim - 0.18,
+                sections=12,
+                squareness=0.9,
+            ),
+            CERAMIC,
+        )
+    )
     parts.append((box((-hx + 0.04, -hy + 0.04, 0.12), (hx - 0.04, hy - 0.04, 0.14)), FRAME))
     return parts + _faucet(0.0, -hy + 0.005, rim, sz, 0.15)
 
@@ -159,11 +273,30 @@ def bathtub_freestanding(s: Size, rng: np.random.Generator) -> Parts:
     hx, hy, sz = s[0] / 2, s[1] / 2, s[2]
     foot_h = rng.uniform(0.08, 0.14)
     parts: Parts = [
-        (vessel(0, 0, (hx * 0.82, hy * 0.8), (hx, hy), foot_h, sz, 0.04, foot_h + 0.08, sections=16, squareness=float(rng.uniform(0, 0.4))), CERAMIC)
+        (
+            vessel(
+                0,
+                0,
+                (hx * 0.82, hy * 0.8),
+                (hx, hy),
+                foot_h,
+                sz,
+                0.04,
+                foot_h + 0.08,
+                sections=16,
+                squareness=float(rng.uniform(0, 0.4)),
+            ),
+            CERAMIC,
+        )
     ]
     for sxn in (-1.0, 1.0):
         for syn in (-1.0, 1.0):
-            parts.append((cyl_z(sxn * hx * 0.6, syn * hy * 0.45, 0.035, 0.0, foot_h + 0.02, sections=6), METAL))
+            parts.append(
+                (
+                    cyl_z(sxn * hx * 0.6, syn * hy * 0.45, 0.035, 0.0, foot_h + 0.02, sections=6),
+                    METAL,
+                )
+            )
     return parts
 
 
@@ -176,7 +309,21 @@ def bathtub_plinth(s: Size, rng: np.random.Generator) -> Parts:
     cy = ledge / 2
     return [
         (box((-hx + 0.04, -hy + 0.04, 0.0), (hx - 0.04, hy - 0.04, plinth)), FRAME),
-        (vessel(0, cy, (hx * 0.95, ry * 0.9), (hx, ry), plinth, sz, 0.05, plinth + 0.08, sections=16, squareness=0.85), CERAMIC),
+        (
+            vessel(
+                0,
+                cy,
+                (hx * 0.95, ry * 0.9),
+                (hx, ry),
+                plinth,
+                sz,
+                0.05,
+                plinth + 0.08,
+                sections=16,
+                squareness=0.85,
+            ),
+            CERAMIC,
+        ),
         (box((-hx, -hy, plinth), (hx, -hy + ledge, sz - 0.02)), BODY),
     ]
 
@@ -195,8 +342,20 @@ def counter_base(s: Size, rng: np.random.Generator) -> Parts:
     w = (2 * hx - 0.04) / cols
     for c in range(cols):
         x0 = -hx + 0.02 + c * w
-        parts.append((box((x0 + 0.004, hy - 0.06, 0.11), (x0 + w - 0.004, hy - 0.04, sz - top_t - 0.01)), BODY))
-        parts.append((box_c((x0 + w / 2, hy - 0.03, sz - top_t - 0.06), (min(0.14, w * 0.4), 0.02, 0.015)), METAL))
+        parts.append(
+            (
+                box((x0 + 0.004, hy - 0.06, 0.11), (x0 + w - 0.004, hy - 0.04, sz - top_t - 0.01)),
+                BODY,
+            )
+        )
+        parts.append(
+            (
+                box_c(
+                    (x0 + w / 2, hy - 0.03, sz - top_t - 0.06), (min(0.14, w * 0.4), 0.02, 0.015)
+                ),
+                METAL,
+            )
+        )
     return parts
 
 
@@ -215,7 +374,9 @@ def counter_island(s: Size, rng: np.random.Generator) -> Parts:
     h = (sz - 0.12) / n
     for k in range(n):
         z0 = 0.05 + k * h
-        parts.append((box((-hx + 0.04, -hy, z0 + 0.005), (hx - 0.04, -hy + 0.015, z0 + h - 0.005)), DARK))
+        parts.append(
+            (box((-hx + 0.04, -hy, z0 + 0.005), (hx - 0.04, -hy + 0.015, z0 + h - 0.005)), DARK)
+        )
     return parts
 
 
@@ -233,9 +394,15 @@ def counter_backsplash(s: Size, rng: np.random.Generator) -> Parts:
     w = (2 * hx - 0.02) / cols
     for c in range(cols):
         x0 = -hx + 0.01 + c * w
-        parts.append((box((x0 + 0.004, hy - 0.05, top - 0.2), (x0 + w - 0.004, hy - 0.03, top - 0.05)), BODY))
-        parts.append((box((x0 + 0.004, hy - 0.05, 0.09), (x0 + w - 0.004, hy - 0.03, top - 0.21)), BODY))
-        parts.append((box_c((x0 + w / 2, hy - 0.015, top - 0.1), (min(0.12, w * 0.4), 0.03, 0.015)), METAL))
+        parts.append(
+            (box((x0 + 0.004, hy - 0.05, top - 0.2), (x0 + w - 0.004, hy - 0.03, top - 0.05)), BODY)
+        )
+        parts.append(
+            (box((x0 + 0.004, hy - 0.05, 0.09), (x0 + w - 0.004, hy - 0.03, top - 0.21)), BODY)
+        )
+        parts.append(
+            (box_c((x0 + w / 2, hy - 0.015, top - 0.1), (min(0.12, w * 0.4), 0.03, 0.015)), METAL)
+        )
     return parts
 
 

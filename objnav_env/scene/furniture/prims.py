@@ -85,16 +85,16 @@ def frustum_z(
     return trimesh.Trimesh(vertices=v + (cx, cy, 0.0), faces=mesh.faces, process=False)
 
 
-def ellipsoid(center: Sequence[float], radii: Sequence[float], subdivisions: int = 1) -> trimesh.Trimesh:
+def ellipsoid(
+    center: Sequence[float], radii: Sequence[float], subdivisions: int = 1
+) -> trimesh.Trimesh:
     """A low-poly ellipsoid (80 triangles, 20 with ``subdivisions=0``), semi-axes ``radii`` (m)."""
     mesh = trimesh.creation.icosphere(subdivisions=subdivisions)
     v = mesh.vertices * np.asarray(radii, dtype=float) + np.asarray(center, dtype=float)
     return trimesh.Trimesh(vertices=v, faces=mesh.faces, process=False)
 
 
-def capsule_y(
-    cx: float, y0: float, y1: float, cz: float, radius: float
-) -> trimesh.Trimesh:
+def capsule_y(cx: float, y0: float, y1: float, cz: float, radius: float) -> trimesh.Trimesh:
     """A capsule lying along y: total extent y0..y1, centred at (cx, cz), metres."""
     length = max(y1 - y0 - 2.0 * radius, 1e-4)
     mesh = trimesh.creation.capsule(height=length, radius=radius, count=[6, 6])
@@ -229,7 +229,10 @@ def vessel(
 
     def band(a: int, b: int) -> np.ndarray:
         return np.concatenate(
-            [np.column_stack([a * n + i, a * n + j, b * n + j]), np.column_stack([a * n + i, b * n + j, b * n + i])]
+            [
+                np.column_stack([a * n + i, a * n + j, b * n + j]),
+                np.column_stack([a * n + i, b * n + j, b * n + i]),
+            ]
         )
 
     faces = np.vstack(
@@ -244,7 +247,9 @@ def vessel(
     return trimesh.Trimesh(vertices=verts, faces=faces, process=False)
 
 
-def fill_xy_top(meshes: list[trimesh.Trimesh], hx: float, hy: float, z0: float, z1: float) -> list[trimesh.Trimesh]:
+def fill_xy_top(
+    meshes: list[trimesh.Trimesh], hx: float, hy: float, z0: float, z1: float
+) -> list[trimesh.Trimesh]:
     """Scale a group (per axis) so it reaches exactly ``|x| = hx``, ``|y| = hy`` and z = z1.
 
     x and y scale about the vertical axis through the origin, z about height ``z0``
@@ -289,5 +294,7 @@ def fit_group(
         shift[axis] = new_lo - vlo[axis] * s
     out = []
     for m in meshes:
-        out.append(trimesh.Trimesh(vertices=m.vertices * scale + shift, faces=m.faces, process=False))
+        out.append(
+            trimesh.Trimesh(vertices=m.vertices * scale + shift, faces=m.faces, process=False)
+        )
     return out

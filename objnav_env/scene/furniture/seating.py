@@ -26,7 +26,10 @@ def chair_four_leg(s: Size, rng: np.random.Generator) -> Parts:
     seat_h = min(rng.uniform(0.42, 0.48), sz * 0.55)
     t = rng.uniform(0.03, 0.045)
     inset = rng.uniform(0.0, 0.02)
-    parts: Parts = [(m, LEG) for m in legs4(hx, hy, inset, t, seat_h - 0.04, round_legs=bool(rng.random() < 0.4))]
+    parts: Parts = [
+        (m, LEG)
+        for m in legs4(hx, hy, inset, t, seat_h - 0.04, round_legs=bool(rng.random() < 0.4))
+    ]
     parts.append((box((-hx, -hy, seat_h - 0.04), (hx, hy, seat_h)), SOFT))
     y0 = -hy + inset
     for sxn in (-1.0, 1.0):
@@ -37,7 +40,9 @@ def chair_four_leg(s: Size, rng: np.random.Generator) -> Parts:
     slat_h = (z_hi - z_lo) / (2 * n_slats - 1) if n_slats > 1 else (z_hi - z_lo) * 0.5
     for k in range(n_slats):
         top = z_hi - k * 2 * slat_h
-        parts.append((box((-hx + inset + t, y0, top - slat_h), (hx - inset - t, y0 + 0.025, top)), FRAME))
+        parts.append(
+            (box((-hx + inset + t, y0, top - slat_h), (hx - inset - t, y0 + 0.025, top)), FRAME)
+        )
     return parts
 
 
@@ -67,7 +72,12 @@ def chair_armchair(s: Size, rng: np.random.Generator) -> Parts:
     back_d = rng.uniform(0.14, 0.2)
     parts: Parts = [(m, LEG) for m in legs4(hx, hy, 0.03, 0.04, leg_h)]
     parts.append((box((-hx, -hy, leg_h), (hx, hy, seat_h - 0.1)), BODY))
-    parts.append((box((-hx + arm_w + 0.01, -hy + back_d, seat_h - 0.1), (hx - arm_w - 0.01, hy, seat_h)), SOFT))
+    parts.append(
+        (
+            box((-hx + arm_w + 0.01, -hy + back_d, seat_h - 0.1), (hx - arm_w - 0.01, hy, seat_h)),
+            SOFT,
+        )
+    )
     for sxn in (-1.0, 1.0):
         x0, x1 = sorted((sxn * hx, sxn * (hx - arm_w)))
         parts.append((box((x0, -hy + back_d * 0.5, seat_h - 0.1), (x1, hy, arm_h)), BODY))
@@ -84,21 +94,32 @@ def chair_office(s: Size, rng: np.random.Generator) -> Parts:
     parts: Parts = []
     for k in range(5):
         a = phase + 2 * np.pi * k / 5
-        parts.append((rotated_box_z((0.5 * r * np.cos(a), 0.5 * r * np.sin(a), 0.02), (r, 0.04, 0.04), a), LEG))
+        parts.append(
+            (
+                rotated_box_z((0.5 * r * np.cos(a), 0.5 * r * np.sin(a), 0.02), (r, 0.04, 0.04), a),
+                LEG,
+            )
+        )
     parts.append((cyl_z(0, 0, 0.03, 0.04, seat_h - 0.07, sections=8), LEG))
     parts.append((box((-hx + 0.02, -hy + 0.05, seat_h - 0.07), (hx - 0.02, hy, seat_h)), SOFT))
-    parts.append((box((-0.025, -hy + 0.01, seat_h - 0.07), (0.025, -hy + 0.05, seat_h + 0.15)), LEG))
+    parts.append(
+        (box((-0.025, -hy + 0.01, seat_h - 0.07), (0.025, -hy + 0.05, seat_h + 0.15)), LEG)
+    )
     parts.append((box((-hx * 0.85, -hy, seat_h + 0.12), (hx * 0.85, -hy + 0.06, sz)), SOFT))
     if rng.random() < 0.6:
         for sxn in (-1.0, 1.0):
             x0, x1 = sorted((sxn * (hx - 0.01), sxn * (hx - 0.05)))
             parts.append((box((x0, -hy + 0.15, seat_h), (x1, -hy + 0.19, seat_h + 0.2)), LEG))
-            parts.append((box((x0, -hy + 0.1, seat_h + 0.2), (x1, hy - 0.08, seat_h + 0.23)), ACCENT))
+            parts.append(
+                (box((x0, -hy + 0.1, seat_h + 0.2), (x1, hy - 0.08, seat_h + 0.23)), ACCENT)
+            )
     return parts
 
 
 # ------------------------------------------------------------------------------ sofas
-def _sofa_cushions(x0: float, x1: float, y0: float, y1: float, z0: float, z1: float, n: int) -> list[trimesh.Trimesh]:
+def _sofa_cushions(
+    x0: float, x1: float, y0: float, y1: float, z0: float, z1: float, n: int
+) -> list[trimesh.Trimesh]:
     gap = 0.012
     w = (x1 - x0 - gap * (n - 1)) / n
     return [box((x0 + k * (w + gap), y0, z0), (x0 + k * (w + gap) + w, y1, z1)) for k in range(n)]
@@ -120,9 +141,15 @@ def sofa_armed(s: Size, rng: np.random.Generator) -> Parts:
         parts.append((box((x0, -hy, seat_h - 0.12), (x1, hy, arm_h)), BODY))
     parts.append((box((-hx + arm_w, -hy, seat_h - 0.12), (hx - arm_w, -hy + back_d, sz)), BODY))
     xi0, xi1 = -hx + arm_w + 0.005, hx - arm_w - 0.005
-    parts += [(m, SOFT) for m in _sofa_cushions(xi0, xi1, -hy + back_d, hy - 0.01, seat_h - 0.12, seat_h, n)]
+    parts += [
+        (m, SOFT)
+        for m in _sofa_cushions(xi0, xi1, -hy + back_d, hy - 0.01, seat_h - 0.12, seat_h, n)
+    ]
     back_top = min(sz - 0.04, seat_h + rng.uniform(0.3, 0.4))
-    parts += [(m, SOFT) for m in _sofa_cushions(xi0, xi1, -hy + back_d, -hy + back_d + 0.13, seat_h, back_top, n)]
+    parts += [
+        (m, SOFT)
+        for m in _sofa_cushions(xi0, xi1, -hy + back_d, -hy + back_d + 0.13, seat_h, back_top, n)
+    ]
     return parts
 
 
@@ -141,7 +168,9 @@ def sofa_armless(s: Size, rng: np.random.Generator) -> Parts:
     for sxn in (-1.0, 1.0):
         if rng.random() < 0.75:
             cx = sxn * (hx - 0.19 - rng.uniform(0.0, 0.1))
-            parts.append((box_c((cx, -hy + back_d + 0.06, seat_h + ph / 2), (0.36, 0.1, ph)), ACCENT))
+            parts.append(
+                (box_c((cx, -hy + back_d + 0.06, seat_h + ph / 2), (0.36, 0.1, ph)), ACCENT)
+            )
     return parts
 
 
@@ -165,13 +194,20 @@ def sofa_sectional(s: Size, rng: np.random.Generator) -> Parts:
     parts.append((box((-hx, -hy, seat_h - 0.12), (hx, -hy + back_d, sz)), BODY))
     main_x0, main_x1 = sorted((-side * (hx - arm_w), side * (hx - cw)))
     n = int(np.clip(round((main_x1 - main_x0) / 0.7), 1, 3))
-    parts += [(m, SOFT) for m in _sofa_cushions(main_x0, main_x1, -hy + back_d, -hy + d_main, seat_h - 0.12, seat_h, n)]
+    parts += [
+        (m, SOFT)
+        for m in _sofa_cushions(
+            main_x0, main_x1, -hy + back_d, -hy + d_main, seat_h - 0.12, seat_h, n
+        )
+    ]
     parts.append((box((cx0, -hy + back_d, seat_h - 0.12), (cx1, hy, seat_h)), SOFT))
     return parts
 
 
 # ------------------------------------------------------------------------------- beds
-def _mattress(hx: float, hy: float, y_head: float, z0: float, z1: float, rng: np.random.Generator) -> Parts:
+def _mattress(
+    hx: float, hy: float, y_head: float, z0: float, z1: float, rng: np.random.Generator
+) -> Parts:
     """Mattress, pillows at the head (-y) and a blanket over the foot half."""
     parts: Parts = [(box((-hx + 0.02, y_head, z0), (hx - 0.02, hy - 0.02, z1)), SOFT)]
     n_pillows = 2 if hx > 0.6 else 1
@@ -181,7 +217,9 @@ def _mattress(hx: float, hy: float, y_head: float, z0: float, z1: float, rng: np
         parts.append((box((x0, y_head + 0.04, z1), (x0 + pw, y_head + 0.4, z1 + 0.1)), SOFT))
     if rng.random() < 0.8:
         y0 = y_head + (hy - y_head) * rng.uniform(0.3, 0.5)
-        parts.append((box((-hx + 0.005, y0, z1 - 0.12), (hx - 0.005, hy - 0.005, z1 + 0.03)), ACCENT))
+        parts.append(
+            (box((-hx + 0.005, y0, z1 - 0.12), (hx - 0.005, hy - 0.005, z1 + 0.03)), ACCENT)
+        )
     return parts
 
 
@@ -239,11 +277,20 @@ def table_four_leg(s: Size, rng: np.random.Generator) -> Parts:
     inset = rng.uniform(0.02, 0.08)
     t = rng.uniform(0.04, 0.07)
     parts: Parts = [(box((-hx, -hy, sz - top_t), (hx, hy, sz)), BODY)]
-    parts += [(m, LEG) for m in legs4(hx, hy, inset, t, sz - top_t, round_legs=bool(rng.random() < 0.3))]
+    parts += [
+        (m, LEG) for m in legs4(hx, hy, inset, t, sz - top_t, round_legs=bool(rng.random() < 0.3))
+    ]
     if rng.random() < 0.6:
         a = inset + t / 2
-        parts.append((box((-hx + a, -hy + a, sz - top_t - 0.08), (hx - a, -hy + a + 0.02, sz - top_t)), FRAME))
-        parts.append((box((-hx + a, hy - a - 0.02, sz - top_t - 0.08), (hx - a, hy - a, sz - top_t)), FRAME))
+        parts.append(
+            (
+                box((-hx + a, -hy + a, sz - top_t - 0.08), (hx - a, -hy + a + 0.02, sz - top_t)),
+                FRAME,
+            )
+        )
+        parts.append(
+            (box((-hx + a, hy - a - 0.02, sz - top_t - 0.08), (hx - a, hy - a, sz - top_t)), FRAME)
+        )
     return parts
 
 
@@ -278,7 +325,12 @@ def table_coffee(s: Size, rng: np.random.Generator) -> Parts:
     parts: Parts = [(box((-hx, -hy, sz - 0.035), (hx, hy, sz)), BODY)]
     parts += [(m, LEG) for m in legs4(hx, hy, 0.02, t, sz - 0.035)]
     shelf_z = rng.uniform(0.06, 0.14)
-    parts.append((box((-hx + 0.02 + t, -hy + 0.02, shelf_z), (hx - 0.02 - t, hy - 0.02, shelf_z + 0.02)), ACCENT))
+    parts.append(
+        (
+            box((-hx + 0.02 + t, -hy + 0.02, shelf_z), (hx - 0.02 - t, hy - 0.02, shelf_z + 0.02)),
+            ACCENT,
+        )
+    )
     return parts
 
 
@@ -289,7 +341,9 @@ def desk_legs(s: Size, rng: np.random.Generator) -> Parts:
     parts: Parts = [(box((-hx, -hy, sz - 0.03), (hx, hy, sz)), BODY)]
     parts += [(m, LEG) for m in legs4(hx, hy, 0.02, 0.045, sz - 0.03)]
     if rng.random() < 0.6:
-        parts.append((box((-hx + 0.07, -hy + 0.03, sz * 0.45), (hx - 0.07, -hy + 0.05, sz - 0.03)), FRAME))
+        parts.append(
+            (box((-hx + 0.07, -hy + 0.03, sz * 0.45), (hx - 0.07, -hy + 0.05, sz - 0.03)), FRAME)
+        )
     return parts
 
 
@@ -305,7 +359,9 @@ def desk_pedestal(s: Size, rng: np.random.Generator) -> Parts:
     dh = (sz - 0.08) / n
     for k in range(n):
         z0 = 0.03 + k * dh
-        parts.append((box((x0 + 0.02, hy - 0.02, z0 + 0.01), (x1 - 0.02, hy, z0 + dh - 0.01)), ACCENT))
+        parts.append(
+            (box((x0 + 0.02, hy - 0.02, z0 + 0.01), (x1 - 0.02, hy, z0 + dh - 0.01)), ACCENT)
+        )
     px0, px1 = sorted((-side * hx, -side * (hx - 0.04)))
     parts.append((box((px0, -hy + 0.02, 0.0), (px1, hy - 0.02, sz - 0.03)), FRAME))
     return parts

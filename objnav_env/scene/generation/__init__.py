@@ -1,2 +1,1 @@
-"""The seeded apartment generator: settings, floor plans, furniture placement, priors, appearance.
-"""
+"""The seeded apartment generator: settings, floor plans, furniture placement, priors, appearance."""

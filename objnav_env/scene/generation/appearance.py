@@ -15,20 +15,41 @@ RGB = tuple[float, float, float]
 
 PALETTES: dict[str, tuple[RGB, ...]] = {
     "woods": (
-        (0.55, 0.38, 0.22), (0.70, 0.52, 0.33), (0.40, 0.27, 0.16), (0.82, 0.66, 0.46),
-        (0.60, 0.45, 0.30), (0.30, 0.20, 0.13), (0.75, 0.60, 0.45),
+        (0.55, 0.38, 0.22),
+        (0.70, 0.52, 0.33),
+        (0.40, 0.27, 0.16),
+        (0.82, 0.66, 0.46),
+        (0.60, 0.45, 0.30),
+        (0.30, 0.20, 0.13),
+        (0.75, 0.60, 0.45),
     ),
     "neutrals": (
-        (0.95, 0.95, 0.93), (0.85, 0.84, 0.80), (0.62, 0.62, 0.62), (0.36, 0.36, 0.38),
-        (0.16, 0.16, 0.17), (0.78, 0.72, 0.62), (0.55, 0.52, 0.47),
+        (0.95, 0.95, 0.93),
+        (0.85, 0.84, 0.80),
+        (0.62, 0.62, 0.62),
+        (0.36, 0.36, 0.38),
+        (0.16, 0.16, 0.17),
+        (0.78, 0.72, 0.62),
+        (0.55, 0.52, 0.47),
     ),
     "pastels": (
-        (0.75, 0.85, 0.95), (0.95, 0.80, 0.80), (0.80, 0.92, 0.80), (0.95, 0.92, 0.75),
-        (0.85, 0.80, 0.95), (0.80, 0.93, 0.93), (0.93, 0.85, 0.75),
+        (0.75, 0.85, 0.95),
+        (0.95, 0.80, 0.80),
+        (0.80, 0.92, 0.80),
+        (0.95, 0.92, 0.75),
+        (0.85, 0.80, 0.95),
+        (0.80, 0.93, 0.93),
+        (0.93, 0.85, 0.75),
     ),
     "saturated": (
-        (0.80, 0.15, 0.15), (0.15, 0.35, 0.75), (0.15, 0.60, 0.30), (0.90, 0.60, 0.10),
-        (0.55, 0.20, 0.60), (0.10, 0.55, 0.60), (0.85, 0.35, 0.50), (0.35, 0.50, 0.15),
+        (0.80, 0.15, 0.15),
+        (0.15, 0.35, 0.75),
+        (0.15, 0.60, 0.30),
+        (0.90, 0.60, 0.10),
+        (0.55, 0.20, 0.60),
+        (0.10, 0.55, 0.60),
+        (0.85, 0.35, 0.50),
+        (0.35, 0.50, 0.15),
     ),
 }
 PALETTE_NAMES: tuple[str, ...] = tuple(PALETTES)
@@ -48,12 +69,29 @@ CATEGORY_PALETTE_BIAS: dict[str, tuple[float, float, float, float]] = {
 
 #: Texture weights (same for every object category so textures carry no class cue).
 OBJECT_TEXTURES: dict[str, float] = {
-    "plain": 0.3, "noise": 0.2, "wood": 0.15, "stripes": 0.08, "checker": 0.07, "speckle": 0.14, "tiles": 0.06,
+    "plain": 0.3,
+    "noise": 0.2,
+    "wood": 0.15,
+    "stripes": 0.08,
+    "checker": 0.07,
+    "speckle": 0.14,
+    "tiles": 0.06,
 }
 FLOOR_TEXTURES: dict[str, float] = {
-    "wood": 0.3, "tiles": 0.25, "noise": 0.15, "plain": 0.1, "checker": 0.08, "speckle": 0.12,
+    "wood": 0.3,
+    "tiles": 0.25,
+    "noise": 0.15,
+    "plain": 0.1,
+    "checker": 0.08,
+    "speckle": 0.12,
 }
-WALL_TEXTURES: dict[str, float] = {"plain": 0.45, "noise": 0.2, "speckle": 0.15, "stripes": 0.12, "tiles": 0.08}
+WALL_TEXTURES: dict[str, float] = {
+    "plain": 0.45,
+    "noise": 0.2,
+    "speckle": 0.15,
+    "stripes": 0.12,
+    "tiles": 0.08,
+}
 FLOOR_PALETTES = (0.4, 0.35, 0.15, 0.1)
 WALL_PALETTES = (0.08, 0.5, 0.32, 0.1)
 
@@ -68,14 +106,23 @@ def _choice(rng: np.random.Generator, table: dict[str, float]) -> str:
 
 def sample_color(rng: np.random.Generator, palette_weights: tuple[float, ...] | None = None) -> RGB:
     """A jittered colour from one of the palettes (RGB in [0, 1], 3-decimal rounded)."""
-    w = np.ones(len(PALETTE_NAMES)) if palette_weights is None else np.asarray(palette_weights, dtype=float)
+    w = (
+        np.ones(len(PALETTE_NAMES))
+        if palette_weights is None
+        else np.asarray(palette_weights, dtype=float)
+    )
     palette = PALETTES[PALETTE_NAMES[int(rng.choice(len(w), p=w / w.sum()))]]
     base = np.asarray(palette[int(rng.integers(len(palette)))])
     color = base * rng.uniform(0.85, 1.15) + rng.normal(0.0, 0.03, 3)
     return tuple(round(float(c), 3) for c in np.clip(color, 0.03, 1.0))  # type: ignore[return-value]
 
 
-def _appearance(rng: np.random.Generator, palette_weights: tuple[float, ...] | None, textures: dict[str, float], scale: tuple[float, float]) -> Appearance:
+def _appearance(
+    rng: np.random.Generator,
+    palette_weights: tuple[float, ...] | None,
+    textures: dict[str, float],
+    scale: tuple[float, float],
+) -> Appearance:
     return Appearance(
         color=sample_color(rng, palette_weights),
         texture=_choice(rng, textures),

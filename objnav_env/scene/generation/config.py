@@ -64,7 +64,10 @@ class GeneratorConfig:
     placement_tries: int = 36
     max_layout_attempts: int = 200
     extra_room_types: tuple[tuple[str, float], ...] = (
-        ("bedroom", 0.4), ("office", 0.25), ("dining_room", 0.2), ("bathroom", 0.15),
+        ("bedroom", 0.4),
+        ("office", 0.25),
+        ("dining_room", 0.2),
+        ("bathroom", 0.15),
     )
 
     def __post_init__(self) -> None:
@@ -72,27 +75,64 @@ class GeneratorConfig:
             if not ok:
                 raise ValueError(f"GeneratorConfig: {msg}")
 
-        positive = ("min_area", "max_area", "wall_height", "wall_thickness", "robot_radius", "grid_cell", "min_room_side")
+        positive = (
+            "min_area",
+            "max_area",
+            "wall_height",
+            "wall_thickness",
+            "robot_radius",
+            "grid_cell",
+            "min_room_side",
+        )
         for name in positive:
             need(float(getattr(self, name)) > 0, f"{name} must be > 0, got {getattr(self, name)!r}")
-        need(self.min_area <= self.max_area, f"min_area ({self.min_area}) must be <= max_area ({self.max_area})")
-        need(1 <= self.min_rooms <= self.max_rooms, f"need 1 <= min_rooms ({self.min_rooms}) <= max_rooms ({self.max_rooms})")
+        need(
+            self.min_area <= self.max_area,
+            f"min_area ({self.min_area}) must be <= max_area ({self.max_area})",
+        )
+        need(
+            1 <= self.min_rooms <= self.max_rooms,
+            f"need 1 <= min_rooms ({self.min_rooms}) <= max_rooms ({self.max_rooms})",
+        )
         for name in ("door_width", "hallway_width", "door_height"):
             lo, hi = getattr(self, name)
             need(0 < lo <= hi, f"{name} must be (min, max) with 0 < min <= max, got {(lo, hi)!r}")
         passage = 2 * (self.robot_radius + self.clearance_margin) + 2 * self.grid_cell
-        need(self.door_width[0] >= max(0.8, passage), f"door_width min {self.door_width[0]} m must be >= {max(0.8, passage):.2f} m so the robot passes")
-        span = self.door_width[1] + 2 * DOOR_JAMB_WIDTH + 2 * self.door_corner_margin + self.wall_thickness
-        need(self.min_room_side >= span, f"min_room_side {self.min_room_side} m must fit a door plus margins ({span:.2f} m)")
+        need(
+            self.door_width[0] >= max(0.8, passage),
+            f"door_width min {self.door_width[0]} m must be >= {max(0.8, passage):.2f} m so the robot passes",
+        )
+        span = (
+            self.door_width[1]
+            + 2 * DOOR_JAMB_WIDTH
+            + 2 * self.door_corner_margin
+            + self.wall_thickness
+        )
+        need(
+            self.min_room_side >= span,
+            f"min_room_side {self.min_room_side} m must fit a door plus margins ({span:.2f} m)",
+        )
         need(self.hallway_width[0] >= passage, f"hallway_width min must be >= {passage:.2f} m")
         need(self.door_height[1] <= self.wall_height, "door_height max must not exceed wall_height")
         for name in ("hallway_prob", "extra_door_prob"):
             need(0.0 <= getattr(self, name) <= 1.0, f"{name} must be in [0, 1]")
         need(self.furniture_gap >= 0 and self.tucked_gap >= 0, "furniture gaps must be >= 0")
-        need(self.placement_tries >= 1 and self.max_layout_attempts >= 1, "tries/attempts must be >= 1")
+        need(
+            self.placement_tries >= 1 and self.max_layout_attempts >= 1,
+            "tries/attempts must be >= 1",
+        )
         cell_min = (self.min_room_side + self.wall_thickness) ** 2
-        need(self.max_area >= self.min_rooms * cell_min, f"max_area {self.max_area} m^2 cannot hold {self.min_rooms} rooms of side {self.min_room_side} m")
+        need(
+            self.max_area >= self.min_rooms * cell_min,
+            f"max_area {self.max_area} m^2 cannot hold {self.min_rooms} rooms of side {self.min_room_side} m",
+        )
         need(bool(self.extra_room_types), "extra_room_types must not be empty")
         for k, v in self.extra_room_types:
-            need(k in ROOM_TYPES and v >= 0, f"extra_room_types: bad entry {k!r}: {v!r}; room types: {', '.join(ROOM_TYPES)}")
-        need(sum(v for _, v in self.extra_room_types) > 0, "extra_room_types weights must not all be 0")
+            need(
+                k in ROOM_TYPES and v >= 0,
+                f"extra_room_types: bad entry {k!r}: {v!r}; room types: {', '.join(ROOM_TYPES)}",
+            )
+        need(
+            sum(v for _, v in self.extra_room_types) > 0,
+            "extra_room_types weights must not all be 0",
+        )

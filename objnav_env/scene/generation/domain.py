@@ -53,7 +53,11 @@ class DomainShift:
     def __post_init__(self) -> None:
         if isinstance(self.strength, bool) or not 0.0 <= float(self.strength) <= 2.0:
             raise ValueError(f"DomainShift strength must be in [0, 2], got {self.strength!r}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
+        if (
+            isinstance(self.seed, bool)
+            or not isinstance(self.seed, (int, np.integer))
+            or self.seed < 0
+        ):
             raise ValueError(f"DomainShift seed must be a non-negative integer, got {self.seed!r}")
 
     @property
@@ -70,15 +74,21 @@ class DomainShift:
         shuffled = [str(name) for name in self.rng(1).permutation(order)]
         return dict(zip(order, shuffled))
 
-    def color(self, color: tuple[float, float, float], hue_sign: float) -> tuple[float, float, float]:
+    def color(
+        self, color: tuple[float, float, float], hue_sign: float
+    ) -> tuple[float, float, float]:
         """A colour moved into the source palette (RGB in [0, 1])."""
-        h, l, s = colorsys.rgb_to_hls(*color)
+        h, lightness, s = colorsys.rgb_to_hls(*color)
         h = (h + hue_sign * self.strength * HUE_ROTATION_DEG / 360.0) % 1.0
         s = min(1.0, s * (1.0 + 0.6 * self.strength))
-        l = min(1.0, max(0.0, 0.5 + (l - 0.5) * (1.0 + 0.3 * self.strength)))
-        return tuple(round(float(c), 3) for c in np.clip(colorsys.hls_to_rgb(h, l, s), 0.03, 1.0))  # type: ignore[return-value]
+        lightness = min(1.0, max(0.0, 0.5 + (lightness - 0.5) * (1.0 + 0.3 * self.strength)))
+        return tuple(
+            round(float(c), 3) for c in np.clip(colorsys.hls_to_rgb(h, lightness, s), 0.03, 1.0)
+        )  # type: ignore[return-value]
 
-    def appearance(self, appearance: Appearance, hue_sign: float, rng: np.random.Generator) -> Appearance:
+    def appearance(
+        self, appearance: Appearance, hue_sign: float, rng: np.random.Generator
+    ) -> Appearance:
         texture = appearance.texture
         if rng.random() < min(1.0, self.strength / 2.0):
             texture = self._texture_map()[texture]
@@ -112,11 +122,24 @@ class DomainShift:
             appearance = self.appearance(obj.appearance, hue_sign, rng)
             size, mesh = obj.size, obj.mesh
             if obj.category != "door_frame" and mesh.kind == "procedural":
-                stretch = 1.0 + HEIGHT_STRETCH * min(self.strength, 1.5) * float(rng.uniform(-1.0, 1.0))
+                stretch = 1.0 + HEIGHT_STRETCH * min(self.strength, 1.5) * float(
+                    rng.uniform(-1.0, 1.0)
+                )
                 size = (size[0], size[1], round(size[2] * stretch, 3))
                 if rng.random() < min(1.0, self.strength):
                     mesh = replace(mesh, variant=0)
             objects.append(replace(obj, appearance=appearance, size=size, mesh=mesh))
-        rooms = tuple(replace(room, floor=self.appearance(room.floor, hue_sign, rng)) for room in scene.rooms)
-        walls = tuple(replace(wall, appearance=self.appearance(wall.appearance, hue_sign, rng)) for wall in scene.walls)
-        return replace(scene, objects=tuple(objects), rooms=rooms, walls=walls, lighting=self.lighting(scene.lighting))
+        rooms = tuple(
+            replace(room, floor=self.appearance(room.floor, hue_sign, rng)) for room in scene.rooms
+        )
+        walls = tuple(
+            replace(wall, appearance=self.appearance(wall.appearance, hue_sign, rng))
+            for wall in scene.walls
+        )
+        return replace(
+            scene,
+            objects=tuple(objects),
+            rooms=rooms,
+            walls=walls,
+            lighting=self.lighting(scene.lighting),
+        )

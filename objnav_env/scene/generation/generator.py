@@ -47,18 +47,40 @@ def _door_frames(plan: Plan, cfg: GeneratorConfig, rng: np.random.Generator) -> 
         variant = int(rng.integers(variant_count("door_frame")))
         mesh = MeshRef("procedural", variant=variant, seed=int(rng.integers(0, 2**31 - 1)))
         yaw = 0.0 if d.adj.axis == "x" else 1.5708  # pi/2 to the 4 decimals of scene files
-        out.append(ObjectSpec(0, "door_frame", (d.center[0], d.center[1], 0.0), yaw, size, mesh, app.object_appearance("door_frame", rng), d.adj.a))
+        out.append(
+            ObjectSpec(
+                0,
+                "door_frame",
+                (d.center[0], d.center[1], 0.0),
+                yaw,
+                size,
+                mesh,
+                app.object_appearance("door_frame", rng),
+                d.adj.a,
+            )
+        )
     return out
 
 
 def _furniture(placements: list[Placement], rng: np.random.Generator) -> list[ObjectSpec]:
     return [
-        ObjectSpec(0, p.category, (p.x, p.y, 0.0), p.yaw, p.size, MeshRef("procedural", p.variant, p.seed), app.object_appearance(p.category, rng), p.room)
+        ObjectSpec(
+            0,
+            p.category,
+            (p.x, p.y, 0.0),
+            p.yaw,
+            p.size,
+            MeshRef("procedural", p.variant, p.seed),
+            app.object_appearance(p.category, rng),
+            p.room,
+        )
         for p in placements
     ]
 
 
-def generate_apartment(seed: int, name: str | None = None, config: GeneratorConfig = GeneratorConfig()) -> Scene:
+def generate_apartment(
+    seed: int, name: str | None = None, config: GeneratorConfig = GeneratorConfig()
+) -> Scene:
     """Generate one apartment.
 
     Args:
@@ -78,9 +100,16 @@ def generate_apartment(seed: int, name: str | None = None, config: GeneratorConf
     plan = make_plan(cfg, plan_rng)
     t = cfg.wall_thickness
     bounds = [room_bounds(c, t) for c in plan.cells]
-    walls = tuple(Wall(s, e, t, cfg.wall_height, app.wall_appearance(look_rng)) for s, e in wall_segments(plan, t))
+    walls = tuple(
+        Wall(s, e, t, cfg.wall_height, app.wall_appearance(look_rng))
+        for s, e in wall_segments(plan, t)
+    )
     frames = _door_frames(plan, cfg, look_rng)
-    grid = FreeSpaceGrid.empty((-t / 2, -t / 2, plan.width + t / 2, plan.height + t / 2), cfg.grid_cell, cfg.robot_radius + cfg.clearance_margin)
+    grid = FreeSpaceGrid.empty(
+        (-t / 2, -t / 2, plan.width + t / 2, plan.height + t / 2),
+        cfg.grid_cell,
+        cfg.robot_radius + cfg.clearance_margin,
+    )
     for w in walls:
         grid.add(wall_rect(w))
     for f in frames:
@@ -88,7 +117,10 @@ def generate_apartment(seed: int, name: str | None = None, config: GeneratorConf
             grid.add(rect)
     placements = place_furniture(plan, bounds, grid, cfg, place_rng)
     objects = [*frames, *_furniture(placements, look_rng)]
-    objects = [ObjectSpec(i + 1, o.category, o.position, o.yaw, o.size, o.mesh, o.appearance, o.room) for i, o in enumerate(objects)]
+    objects = [
+        ObjectSpec(i + 1, o.category, o.position, o.yaw, o.size, o.mesh, o.appearance, o.room)
+        for i, o in enumerate(objects)
+    ]
     rooms = tuple(Room(rt, b, app.floor_appearance(look_rng)) for rt, b in zip(plan.types, bounds))
     return Scene(
         name=name if name is not None else f"apt_{seed}",

@@ -74,7 +74,9 @@ def _aspect(cell: Rect) -> float:
     return max(w, h) / max(min(w, h), 1e-9)
 
 
-def _partition(cfg: GeneratorConfig, rng: np.random.Generator, area: float, n_rooms: int) -> tuple[list[Rect], set[int]] | None:
+def _partition(
+    cfg: GeneratorConfig, rng: np.random.Generator, area: float, n_rooms: int
+) -> tuple[list[Rect], set[int]] | None:
     """Binary space partition of a random rectangle; returns (cells, hallway cell ids)."""
     t = cfg.wall_thickness
     side = cfg.min_room_side + t  # minimal cell side on centre lines
@@ -98,7 +100,9 @@ def _partition(cfg: GeneratorConfig, rng: np.random.Generator, area: float, n_ro
         hallways = {1}
     while len(cells) < n_rooms:
         dims = np.array([[c[2] - c[0], c[3] - c[1]] for c in cells])
-        ok = (dims.max(axis=1) >= 2 * side) & np.array([i not in hallways for i in range(len(cells))])
+        ok = (dims.max(axis=1) >= 2 * side) & np.array(
+            [i not in hallways for i in range(len(cells))]
+        )
         if not ok.any():
             break
         weight = np.where(ok, (dims[:, 0] * dims[:, 1]) ** 2, 0.0)
@@ -106,7 +110,11 @@ def _partition(cfg: GeneratorConfig, rng: np.random.Generator, area: float, n_ro
         dw, dh = dims[i]
         can = [ax for ax, d in ((0, dw), (1, dh)) if d >= 2 * side]
         longer = 0 if dw >= dh else 1
-        axis = longer if (longer in can and (max(dw, dh) / min(dw, dh) > 1.3 or len(can) == 1)) else int(rng.choice(can))
+        axis = (
+            longer
+            if (longer in can and (max(dw, dh) / min(dw, dh) > 1.3 or len(can) == 1))
+            else int(rng.choice(can))
+        )
         c = cells[i]
         lo_c, length = (c[0], dw) if axis == 0 else (c[1], dh)
         lo, hi = max(side, 0.3 * length), min(length - side, 0.7 * length)
@@ -114,7 +122,10 @@ def _partition(cfg: GeneratorConfig, rng: np.random.Generator, area: float, n_ro
             lo, hi = side, length - side
         # Of a few random cut positions keep the one giving the least elongated children.
         cuts = lo_c + rng.uniform(lo, hi, size=3)
-        a, b = min((_split(c, axis, float(x)) for x in cuts), key=lambda ab: max(_aspect(ab[0]), _aspect(ab[1])))
+        a, b = min(
+            (_split(c, axis, float(x)) for x in cuts),
+            key=lambda ab: max(_aspect(ab[0]), _aspect(ab[1])),
+        )
         cells[i] = a
         cells.append(b)
     return cells, hallways
@@ -150,14 +161,20 @@ def adjacencies(cells: list[Rect] | tuple[Rect, ...]) -> list[Adjacency]:
 
 
 # ------------------------------------------------------------------------ room types
-def _assign_types(cfg: GeneratorConfig, cells: list[Rect], hallways: set[int], rng: np.random.Generator) -> list[str]:
+def _assign_types(
+    cfg: GeneratorConfig, cells: list[Rect], hallways: set[int], rng: np.random.Generator
+) -> list[str]:
     t = cfg.wall_thickness
     dims = np.array([[c[2] - c[0] - t, c[3] - c[1] - t] for c in cells])
     area = dims[:, 0] * dims[:, 1]
     types: list[str | None] = [("hallway" if i in hallways else None) for i in range(len(cells))]
     essentials = min(len(cells) - len(hallways), 4)
     # At most one hallway per apartment: the central strip, or else the thinnest long room.
-    thin = [i for i in np.argsort(dims.min(axis=1)) if dims[i].max() / dims[i].min() >= 2.3 and dims[i].min() <= 2.6]
+    thin = [
+        i
+        for i in np.argsort(dims.min(axis=1))
+        if dims[i].max() / dims[i].min() >= 2.3 and dims[i].min() <= 2.6
+    ]
     if thin and not hallways and len(cells) - 1 >= essentials and area[thin[0]] <= 14.0:
         types[thin[0]] = "hallway"
 
@@ -198,7 +215,9 @@ def _find(parent: list[int], i: int) -> int:
     return i
 
 
-def _choose_doors(cfg: GeneratorConfig, cells: list[Rect], types: list[str], rng: np.random.Generator) -> list[Door] | None:
+def _choose_doors(
+    cfg: GeneratorConfig, cells: list[Rect], types: list[str], rng: np.random.Generator
+) -> list[Door] | None:
     """Spanning tree over door-capable adjacencies (+ maybe one loop); None if impossible."""
     edges = [a for a in adjacencies(cells) if _door_fits(cfg, a)]
     hub = {"hallway": -0.6, "living_room": -0.4}
@@ -228,7 +247,11 @@ def _choose_doors(cfg: GeneratorConfig, cells: list[Rect], types: list[str], rng
                 degree[[e.a, e.b]] += 1
     if len({_find(parent, i) for i in range(len(cells))}) > 1:
         return None
-    loops = [edges[k] for k in order if edges[k] not in chosen and "bathroom" not in (types[edges[k].a], types[edges[k].b])]
+    loops = [
+        edges[k]
+        for k in order
+        if edges[k] not in chosen and "bathroom" not in (types[edges[k].a], types[edges[k].b])
+    ]
     if loops and rng.random() < cfg.extra_door_prob:
         chosen.append(loops[int(rng.integers(len(loops)))])
     doors = []
@@ -267,7 +290,12 @@ def make_plan(cfg: GeneratorConfig, rng: np.random.Generator) -> Plan:
         cells = [tuple(round(v, 4) for v in c) for c in _rescale(part[0], t, area)]
         hallways = part[1]
         inner = np.array([[c[2] - c[0] - t, c[3] - c[1] - t] for c in cells])
-        need = np.array([cfg.hallway_width[0] - 1e-6 if i in hallways else cfg.min_room_side - 1e-6 for i in range(len(cells))])
+        need = np.array(
+            [
+                cfg.hallway_width[0] - 1e-6 if i in hallways else cfg.min_room_side - 1e-6
+                for i in range(len(cells))
+            ]
+        )
         if (inner.min(axis=1) < need).any():
             continue
         types = _assign_types(cfg, cells, hallways, rng)
@@ -277,12 +305,19 @@ def make_plan(cfg: GeneratorConfig, rng: np.random.Generator) -> Plan:
         w = max(c[2] for c in cells)
         h = max(c[3] for c in cells)
         return Plan(float(w), float(h), tuple(cells), tuple(types), tuple(doors))
-    raise RuntimeError(f"no valid floor plan after {cfg.max_layout_attempts} attempts; relax the GeneratorConfig")
+    raise RuntimeError(
+        f"no valid floor plan after {cfg.max_layout_attempts} attempts; relax the GeneratorConfig"
+    )
 
 
 def room_bounds(cell: Rect, t: float) -> Rect:
     """Floor rectangle of a cell: shrunk by half a wall thickness on each side."""
-    return (round(cell[0] + t / 2, 4), round(cell[1] + t / 2, 4), round(cell[2] - t / 2, 4), round(cell[3] - t / 2, 4))
+    return (
+        round(cell[0] + t / 2, 4),
+        round(cell[1] + t / 2, 4),
+        round(cell[2] - t / 2, 4),
+        round(cell[3] - t / 2, 4),
+    )
 
 
 def wall_segments(plan: Plan, t: float) -> list[tuple[tuple[float, float], tuple[float, float]]]:
@@ -290,13 +325,19 @@ def wall_segments(plan: Plan, t: float) -> list[tuple[tuple[float, float], tuple
     lines: dict[tuple[str, float], list[tuple[float, float]]] = {}
     for adj in adjacencies(plan.cells):
         lines.setdefault((adj.axis, round(adj.coord, 6)), []).append((adj.lo, adj.hi))
-    outer = {("x", 0.0): (-t / 2, plan.width + t / 2), ("x", round(plan.height, 6)): (-t / 2, plan.width + t / 2),
-             ("y", 0.0): (-t / 2, plan.height + t / 2), ("y", round(plan.width, 6)): (-t / 2, plan.height + t / 2)}
+    outer = {
+        ("x", 0.0): (-t / 2, plan.width + t / 2),
+        ("x", round(plan.height, 6)): (-t / 2, plan.width + t / 2),
+        ("y", 0.0): (-t / 2, plan.height + t / 2),
+        ("y", round(plan.width, 6)): (-t / 2, plan.height + t / 2),
+    }
     for key, span in outer.items():
         lines[key] = [span]
     gaps: dict[tuple[str, float], list[tuple[float, float]]] = {}
     for d in plan.doors:
-        gaps.setdefault((d.adj.axis, round(d.adj.coord, 6)), []).append((d.pos - d.gap / 2, d.pos + d.gap / 2))
+        gaps.setdefault((d.adj.axis, round(d.adj.coord, 6)), []).append(
+            (d.pos - d.gap / 2, d.pos + d.gap / 2)
+        )
     out = []
     for (axis, coord), spans in sorted(lines.items()):
         merged: list[list[float]] = []

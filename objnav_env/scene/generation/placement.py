@@ -82,7 +82,15 @@ class _Room:
 Size3 = tuple[float, float, float]
 Candidate = tuple[float, float, int, float]  # x, y, q, yaw jitter
 Style = Callable[
-    ["GeneratorConfig", _Room, tuple[float, float, float], np.random.Generator, "Placement | None", str], "Candidate | None"
+    [
+        "GeneratorConfig",
+        _Room,
+        tuple[float, float, float],
+        np.random.Generator,
+        "Placement | None",
+        str,
+    ],
+    "Candidate | None",
 ]
 
 
@@ -90,7 +98,9 @@ def _half(size: tuple[float, float, float], q: int) -> tuple[float, float]:
     return (size[0] / 2, size[1] / 2) if q % 2 == 0 else (size[1] / 2, size[0] / 2)
 
 
-def _against(cfg: GeneratorConfig, b: Rect, side: str, size: tuple[float, float, float], along: float | None) -> Candidate | None:
+def _against(
+    cfg: GeneratorConfig, b: Rect, side: str, size: tuple[float, float, float], along: float | None
+) -> Candidate | None:
     """Back to wall ``side``; ``along`` in [0, 1] picks the position along the wall."""
     q = SIDE_Q[side]
     hx, hy = _half(size, q)
@@ -112,21 +122,36 @@ def _random_side(b: Rect, rng: np.random.Generator) -> str:
 
 
 def _style_wall(
-    cfg: GeneratorConfig, room: _Room, size: Size3, rng: np.random.Generator, anchor: Placement | None, category: str
+    cfg: GeneratorConfig,
+    room: _Room,
+    size: Size3,
+    rng: np.random.Generator,
+    anchor: Placement | None,
+    category: str,
 ) -> Candidate | None:
     """Back against a random wall (chosen by length), anywhere along it."""
     return _against(cfg, room.bounds, _random_side(room.bounds, rng), size, float(rng.uniform()))
 
 
 def _style_corner(
-    cfg: GeneratorConfig, room: _Room, size: Size3, rng: np.random.Generator, anchor: Placement | None, category: str
+    cfg: GeneratorConfig,
+    room: _Room,
+    size: Size3,
+    rng: np.random.Generator,
+    anchor: Placement | None,
+    category: str,
 ) -> Candidate | None:
     """Back against a random wall, pushed to one of its ends."""
     return _against(cfg, room.bounds, _random_side(room.bounds, rng), size, float(rng.integers(2)))
 
 
 def _style_center(
-    cfg: GeneratorConfig, room: _Room, size: Size3, rng: np.random.Generator, anchor: Placement | None, category: str
+    cfg: GeneratorConfig,
+    room: _Room,
+    size: Size3,
+    rng: np.random.Generator,
+    anchor: Placement | None,
+    category: str,
 ) -> Candidate | None:
     """Near the room centre, long side along the room's long side."""
     b = room.bounds
@@ -138,7 +163,12 @@ def _style_center(
 
 
 def _style_around(
-    cfg: GeneratorConfig, room: _Room, size: Size3, rng: np.random.Generator, anchor: Placement | None, category: str
+    cfg: GeneratorConfig,
+    room: _Room,
+    size: Size3,
+    rng: np.random.Generator,
+    anchor: Placement | None,
+    category: str,
 ) -> Candidate | None:
     """Beside one side of the anchor table, in a seat slot, facing the table."""
     assert anchor is not None
@@ -162,7 +192,12 @@ def _style_around(
 
 
 def _style_front(
-    cfg: GeneratorConfig, room: _Room, size: Size3, rng: np.random.Generator, anchor: Placement | None, category: str
+    cfg: GeneratorConfig,
+    room: _Room,
+    size: Size3,
+    rng: np.random.Generator,
+    anchor: Placement | None,
+    category: str,
 ) -> Candidate | None:
     """In front of the anchor: a chair facing a desk, a coffee table before a sofa."""
     assert anchor is not None
@@ -180,7 +215,12 @@ def _style_front(
 
 
 def _style_opposite(
-    cfg: GeneratorConfig, room: _Room, size: Size3, rng: np.random.Generator, anchor: Placement | None, category: str
+    cfg: GeneratorConfig,
+    room: _Room,
+    size: Size3,
+    rng: np.random.Generator,
+    anchor: Placement | None,
+    category: str,
 ) -> Candidate | None:
     """Against the wall the anchor faces, roughly in line with it, facing back."""
     assert anchor is not None
@@ -196,7 +236,12 @@ def _style_opposite(
 
 
 def _style_beside(
-    cfg: GeneratorConfig, room: _Room, size: Size3, rng: np.random.Generator, anchor: Placement | None, category: str
+    cfg: GeneratorConfig,
+    room: _Room,
+    size: Size3,
+    rng: np.random.Generator,
+    anchor: Placement | None,
+    category: str,
 ) -> Candidate | None:
     """Next to the anchor, same orientation, backs aligned on the same wall."""
     assert anchor is not None
@@ -233,7 +278,13 @@ def _overlaps(a: Rect, b: Rect, gap: float) -> bool:
 class _Checker:
     """Validity checks of a candidate footprint against the plan and the grid."""
 
-    def __init__(self, cfg: GeneratorConfig, grid: FreeSpaceGrid, rooms: list[_Room], door_cells: list[tuple[int, int]]):
+    def __init__(
+        self,
+        cfg: GeneratorConfig,
+        grid: FreeSpaceGrid,
+        rooms: list[_Room],
+        door_cells: list[tuple[int, int]],
+    ):
         self.cfg = cfg
         self.grid = grid
         self.room_windows = [grid.window(r.bounds) for r in rooms]
@@ -257,7 +308,10 @@ class _Checker:
             return False
         if self.grid.labels(blocked)[1] != 1:
             return False
-        return all(self.grid.free_near(r, cfg.approach_distance, blocked) for r in (*self.placed_rects, rect))
+        return all(
+            self.grid.free_near(r, cfg.approach_distance, blocked)
+            for r in (*self.placed_rects, rect)
+        )
 
     def commit(self, rect: Rect) -> None:
         self.grid.add(rect)
@@ -278,7 +332,13 @@ def door_zones(plan: Plan, cfg: GeneratorConfig) -> list[Rect]:
     return zones
 
 
-def place_furniture(plan: Plan, rooms_bounds: list[Rect], grid: FreeSpaceGrid, cfg: GeneratorConfig, rng: np.random.Generator) -> list[Placement]:
+def place_furniture(
+    plan: Plan,
+    rooms_bounds: list[Rect],
+    grid: FreeSpaceGrid,
+    cfg: GeneratorConfig,
+    rng: np.random.Generator,
+) -> list[Placement]:
     """Place furniture room by room following the priors table.
 
     Args:
@@ -293,13 +353,18 @@ def place_furniture(plan: Plan, rooms_bounds: list[Rect], grid: FreeSpaceGrid, c
         The placements, in placement order.
     """
     zones = door_zones(plan, cfg)
-    rooms = [_Room(i, b, [z for z in zones if _overlaps(z, b, 0.0)], []) for i, b in enumerate(rooms_bounds)]
+    rooms = [
+        _Room(i, b, [z for z in zones if _overlaps(z, b, 0.0)], [])
+        for i, b in enumerate(rooms_bounds)
+    ]
     door_cells = [grid.cell_of(*d.center) for d in plan.doors]
     checker = _Checker(cfg, grid, rooms, door_cells)
     has_kitchen = "kitchen" in plan.types
     out: list[Placement] = []
     for room, rtype in zip(rooms, plan.types):
-        rows = ROOM_PRIORS[rtype] + (OPEN_KITCHEN if rtype == "living_room" and not has_kitchen else ())
+        rows = ROOM_PRIORS[rtype] + (
+            OPEN_KITCHEN if rtype == "living_room" and not has_kitchen else ()
+        )
         b = room.bounds
         area = (b[2] - b[0]) * (b[3] - b[1])
         for prior in rows:
@@ -321,7 +386,9 @@ def _latest(room: _Room, category: str | None) -> Placement | None:
     return None
 
 
-def _place_one(cfg: GeneratorConfig, room: _Room, prior: Prior, checker: _Checker, rng: np.random.Generator) -> Placement | None:
+def _place_one(
+    cfg: GeneratorConfig, room: _Room, prior: Prior, checker: _Checker, rng: np.random.Generator
+) -> Placement | None:
     anchor = _latest(room, prior.anchor) if prior.anchor else None
     style = prior.style
     if prior.anchor and anchor is None:
@@ -339,9 +406,17 @@ def _place_one(cfg: GeneratorConfig, room: _Room, prior: Prior, checker: _Checke
             base = sample_size(prior.category, variant, rng)
         shrink = 1.0 - (1.0 - MIN_SHRINK) * k / max(tries - 1, 1)
         # Shrink to fit, but never below the category's realistic size range.
-        size = (round(max(base[0] * shrink, wmin), 3), round(max(base[1] * shrink, dmin), 3), base[2])
+        size = (
+            round(max(base[0] * shrink, wmin), 3),
+            round(max(base[1] * shrink, dmin), 3),
+            base[2],
+        )
         # Soft-anchored styles give up on their anchor for the last third of the tries.
-        kstyle = "wall" if (anchor is not None and style not in _ANCHOR_REQUIRED and 3 * k >= 2 * tries) else style
+        kstyle = (
+            "wall"
+            if (anchor is not None and style not in _ANCHOR_REQUIRED and 3 * k >= 2 * tries)
+            else style
+        )
         cand = STYLES[kstyle](cfg, room, size, rng, anchor, prior.category)
         if cand is None:
             continue
@@ -349,7 +424,17 @@ def _place_one(cfg: GeneratorConfig, room: _Room, prior: Prior, checker: _Checke
         yaw = _QUARTER_YAW[q]
         if jitter:
             yaw = round(float(np.arctan2(np.sin(yaw + jitter), np.cos(yaw + jitter))), 4)
-        p = Placement(prior.category, variant, size, round(float(x), 4), round(float(y), 4), yaw, q, room.index, seed)
+        p = Placement(
+            prior.category,
+            variant,
+            size,
+            round(float(x), 4),
+            round(float(y), 4),
+            yaw,
+            q,
+            room.index,
+            seed,
+        )
         if checker.ok(room, p.rect, anchor, style in _ANCHOR_REQUIRED):
             return p
     return None

@@ -1,2 +1,1 @@
-"""Scene files: the JSON schema, mesh manifests, validation machinery and whole-scene checks.
-"""
+"""Scene files: the JSON schema, mesh manifests, validation machinery and whole-scene checks."""

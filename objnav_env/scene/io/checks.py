@@ -72,7 +72,10 @@ class Box2D:
         """Whether (x, y) lies inside the rectangle grown by ``margin``."""
         (ux, uy), (vx, vy) = self.axes()
         dx, dy = x - self.cx, y - self.cy
-        return abs(dx * ux + dy * uy) <= self.hx + margin and abs(dx * vx + dy * vy) <= self.hy + margin
+        return (
+            abs(dx * ux + dy * uy) <= self.hx + margin
+            and abs(dx * vx + dy * vy) <= self.hy + margin
+        )
 
     def samples(self, inset: float) -> list[tuple[float, float]]:
         """A grid of points covering the rectangle shrunk by ``inset`` (corners included)."""
@@ -98,8 +101,12 @@ def penetration(a: Box2D, b: Box2D) -> float:
     depth = math.inf
     a_axes, b_axes = a.axes(), b.axes()
     for nx, ny in (*a_axes, *b_axes):
-        ra = a.hx * abs(a_axes[0][0] * nx + a_axes[0][1] * ny) + a.hy * abs(a_axes[1][0] * nx + a_axes[1][1] * ny)
-        rb = b.hx * abs(b_axes[0][0] * nx + b_axes[0][1] * ny) + b.hy * abs(b_axes[1][0] * nx + b_axes[1][1] * ny)
+        ra = a.hx * abs(a_axes[0][0] * nx + a_axes[0][1] * ny) + a.hy * abs(
+            a_axes[1][0] * nx + a_axes[1][1] * ny
+        )
+        rb = b.hx * abs(b_axes[0][0] * nx + b_axes[0][1] * ny) + b.hy * abs(
+            b_axes[1][0] * nx + b_axes[1][1] * ny
+        )
         depth = min(depth, ra + rb - abs(dx * nx + dy * ny))
     return depth
 
@@ -125,7 +132,9 @@ def _label(obj: ObjectSpec) -> str:
 def check_not_empty(scene: Scene, ctx: CheckContext) -> None:
     """A scene needs objects and a walkable floor (rooms or floor objects)."""
     if not scene.objects:
-        raise FieldError("the scene has no objects; an ObjectNav scene needs at least one", ctx.objects_field)
+        raise FieldError(
+            "the scene has no objects; an ObjectNav scene needs at least one", ctx.objects_field
+        )
     if not scene.rooms and not scene.objects_of("floor"):
         raise FieldError(
             "the scene has no rooms and no 'floor' objects, so nothing is walkable; add rooms or a floor object",
@@ -151,7 +160,8 @@ def check_room_refs(scene: Scene, ctx: CheckContext) -> None:
     for i, obj in enumerate(scene.objects):
         if obj.room is not None and obj.room >= count:
             raise FieldError(
-                f"room index {obj.room} is out of range; the scene has {count} room(s)", join(ctx.obj(i), "room")
+                f"room index {obj.room} is out of range; the scene has {count} room(s)",
+                join(ctx.obj(i), "room"),
             )
     for i, door in enumerate(scene.doorways):
         for k, room in enumerate(door.rooms):
@@ -166,7 +176,9 @@ def check_mesh_files(scene: Scene, ctx: CheckContext) -> None:
     """Every file-backed object's mesh file exists (relative to ``ctx.base_dir``)."""
     for i, obj in enumerate(scene.objects):
         if obj.mesh.kind == "file" and obj.mesh.path is not None:
-            resolved = Path(os.path.normpath(ctx.base_dir / obj.mesh.path))  # lexical: base may not exist yet
+            resolved = Path(
+                os.path.normpath(ctx.base_dir / obj.mesh.path)
+            )  # lexical: base may not exist yet
             if not resolved.is_file():
                 raise FieldError(
                     f"mesh file {obj.mesh.path!r} not found (looked for {resolved}); paths are relative to the "
@@ -178,8 +190,12 @@ def check_mesh_files(scene: Scene, ctx: CheckContext) -> None:
 def check_inside(scene: Scene, ctx: CheckContext) -> None:
     """Non-structure footprints lie within the rooms and floor objects (± tolerance)."""
     areas = [
-        Box2D((r.bounds[0] + r.bounds[2]) / 2, (r.bounds[1] + r.bounds[3]) / 2,
-              (r.bounds[2] - r.bounds[0]) / 2, (r.bounds[3] - r.bounds[1]) / 2)
+        Box2D(
+            (r.bounds[0] + r.bounds[2]) / 2,
+            (r.bounds[1] + r.bounds[3]) / 2,
+            (r.bounds[2] - r.bounds[0]) / 2,
+            (r.bounds[3] - r.bounds[1]) / 2,
+        )
         for r in scene.rooms
     ] + [footprint(obj) for obj in scene.objects_of("floor")]
     for i, obj in enumerate(scene.objects):
@@ -208,10 +224,15 @@ def check_furniture_overlaps(scene: Scene, ctx: CheckContext) -> None:
     """Procedural furniture boxes do not interpenetrate by more than the tolerance."""
     placed = _placed(scene)
     for k, (i, a, box_a) in enumerate(placed):
-        for j, b, box_b in placed[k + 1:]:
-            dz = _z_overlap(a.position[2], a.position[2] + a.size[2], b.position[2], b.position[2] + b.size[2])
+        for j, b, box_b in placed[k + 1 :]:
+            dz = _z_overlap(
+                a.position[2], a.position[2] + a.size[2], b.position[2], b.position[2] + b.size[2]
+            )
             reach = math.hypot(box_a.hx, box_a.hy) + math.hypot(box_b.hx, box_b.hy)
-            if dz <= OVERLAP_TOLERANCE or math.hypot(box_a.cx - box_b.cx, box_a.cy - box_b.cy) >= reach:
+            if (
+                dz <= OVERLAP_TOLERANCE
+                or math.hypot(box_a.cx - box_b.cx, box_a.cy - box_b.cy) >= reach
+            ):
                 continue
             depth = penetration(box_a, box_b)
             if depth > OVERLAP_TOLERANCE:
@@ -227,10 +248,18 @@ def check_wall_overlaps(scene: Scene, ctx: CheckContext) -> None:
     placed = _placed(scene)
     for w, wall in enumerate(scene.walls):
         (x0, y0), (x1, y1) = wall.start, wall.end
-        box = Box2D((x0 + x1) / 2, (y0 + y1) / 2, math.hypot(x1 - x0, y1 - y0) / 2, wall.thickness / 2,
-                    math.atan2(y1 - y0, x1 - x0))
+        box = Box2D(
+            (x0 + x1) / 2,
+            (y0 + y1) / 2,
+            math.hypot(x1 - x0, y1 - y0) / 2,
+            wall.thickness / 2,
+            math.atan2(y1 - y0, x1 - x0),
+        )
         for i, obj, obj_box in placed:
-            if _z_overlap(obj.position[2], obj.position[2] + obj.size[2], 0.0, wall.height) <= OVERLAP_TOLERANCE:
+            if (
+                _z_overlap(obj.position[2], obj.position[2] + obj.size[2], 0.0, wall.height)
+                <= OVERLAP_TOLERANCE
+            ):
                 continue
             depth = penetration(box, obj_box)
             if depth > OVERLAP_TOLERANCE:
@@ -255,7 +284,9 @@ SCENE_CHECKS: tuple[SceneCheck, ...] = (
 )
 
 
-def run_checks(scene: Scene, ctx: CheckContext, checks: tuple[SceneCheck, ...] = SCENE_CHECKS) -> None:
+def run_checks(
+    scene: Scene, ctx: CheckContext, checks: tuple[SceneCheck, ...] = SCENE_CHECKS
+) -> None:
     """Run ``checks`` in order; the first failure raises :class:`FieldError`."""
     for check in checks:
         check(scene, ctx)

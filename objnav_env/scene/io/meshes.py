@@ -48,7 +48,9 @@ DEFAULT_COLOR = (0.7, 0.7, 0.7)
 #: Rotations that take a file's up axis to +z (4×4 homogeneous).
 UP_TRANSFORMS: dict[str, np.ndarray] = {
     "z": np.eye(4),
-    "y": trimesh.transformations.rotation_matrix(np.pi / 2, (1.0, 0.0, 0.0)),  # (x, y, z) -> (x, -z, y)
+    "y": trimesh.transformations.rotation_matrix(
+        np.pi / 2, (1.0, 0.0, 0.0)
+    ),  # (x, y, z) -> (x, -z, y)
 }
 
 
@@ -120,7 +122,9 @@ def node_geometries(loaded: trimesh.Scene) -> list[tuple[str, str, trimesh.Trime
         transform, geometry_name = loaded.graph[node]
         geometry = loaded.geometry.get(geometry_name)
         if isinstance(geometry, trimesh.Trimesh) and len(geometry.faces):
-            result.append((str(node), str(geometry_name), geometry.copy().apply_transform(transform)))
+            result.append(
+                (str(node), str(geometry_name), geometry.copy().apply_transform(transform))
+            )
     return sorted(result, key=lambda item: item[0])
 
 
@@ -131,18 +135,24 @@ def _pieces(path: str, stamp: tuple[int, int]) -> tuple[tuple[str, str, trimesh.
 
 
 @lru_cache(maxsize=512)
-def _local_mesh(path: str, stamp: tuple[int, int], node: str | None, scale: float, up: str) -> LocalMesh:
+def _local_mesh(
+    path: str, stamp: tuple[int, int], node: str | None, scale: float, up: str
+) -> LocalMesh:
     everything = _pieces(path, stamp)
     if node is None:
         pieces = list(everything)
     else:  # a node name wins over a geometry name
-        pieces = ([p for p in everything if p[0] == node] or [p for p in everything if p[1] == node])[:1]
+        pieces = (
+            [p for p in everything if p[0] == node] or [p for p in everything if p[1] == node]
+        )[:1]
     if node is not None and not pieces:
         names = ", ".join(p[0] for p in everything) or "none"
         raise MissingNodeError(f"mesh file {path} has no node {node!r}; its nodes: {names}")
     if not pieces:
         raise MeshFileError(f"mesh file {path} contains no triangles")
-    mesh = trimesh.util.concatenate([p[2] for p in pieces]) if len(pieces) > 1 else pieces[0][2].copy()
+    mesh = (
+        trimesh.util.concatenate([p[2] for p in pieces]) if len(pieces) > 1 else pieces[0][2].copy()
+    )
     mesh.apply_scale(scale)
     mesh.apply_transform(UP_TRANSFORMS[up])
     (xmin, ymin, zmin), (xmax, ymax, _) = mesh.bounds
@@ -151,7 +161,9 @@ def _local_mesh(path: str, stamp: tuple[int, int], node: str | None, scale: floa
     return LocalMesh(mesh, tuple(float(c) for c in offset), _color_of(pieces[0][2]))  # type: ignore[arg-type]
 
 
-def read_local_mesh(path: Path, *, node: str | None = None, scale: float = 1.0, up: str = "z") -> LocalMesh:
+def read_local_mesh(
+    path: Path, *, node: str | None = None, scale: float = 1.0, up: str = "z"
+) -> LocalMesh:
     """Read a mesh file into its object's local frame.
 
     Args:
@@ -165,7 +177,9 @@ def read_local_mesh(path: Path, *, node: str | None = None, scale: float = 1.0, 
     """
     _scene_of(path)  # existence check and error message
     info = path.stat()
-    cached = _local_mesh(str(path.resolve()), (info.st_mtime_ns, info.st_size), node, float(scale), up)
+    cached = _local_mesh(
+        str(path.resolve()), (info.st_mtime_ns, info.st_size), node, float(scale), up
+    )
     return LocalMesh(cached.mesh.copy(), cached.offset, cached.color)
 
 
@@ -192,11 +206,17 @@ def load_object_mesh(scene: Scene, obj: ObjectSpec) -> trimesh.Trimesh:
     if obj.mesh.kind != "file" or obj.mesh.path is None:
         raise SceneError(
             f"mesh kind is {obj.mesh.kind!r}; only kind 'file' has a mesh file (procedural objects are built by "
-            "objnav_env.scene.furniture.catalog.build_parts)", path=scene.source, field=where,
+            "objnav_env.scene.furniture.catalog.build_parts)",
+            path=scene.source,
+            field=where,
         )
     try:
-        return read_local_mesh(_base_dir(scene) / obj.mesh.path, node=obj.mesh.node, scale=obj.mesh.scale,
-                               up=obj.mesh.up).mesh
+        return read_local_mesh(
+            _base_dir(scene) / obj.mesh.path,
+            node=obj.mesh.node,
+            scale=obj.mesh.scale,
+            up=obj.mesh.up,
+        ).mesh
     except MeshFileError as exc:
         raise SceneError(str(exc), path=scene.source, field=S.join(where, exc.field)) from None
 
@@ -228,14 +248,26 @@ MANIFEST = S.record(
 )
 
 
-def _require_floor(objects: list[ObjectSpec] | tuple[ObjectSpec, ...], where: str, how: str) -> None:
+def _require_floor(
+    objects: list[ObjectSpec] | tuple[ObjectSpec, ...], where: str, how: str
+) -> None:
     if not any(obj.category == "floor" for obj in objects):
-        raise S.FieldError(f"no mesh has category 'floor'; the floor's footprint is the walkable area. {how}", where)
+        raise S.FieldError(
+            f"no mesh has category 'floor'; the floor's footprint is the walkable area. {how}",
+            where,
+        )
 
 
-def _placed_object(instance_id: int, category: str, ref: MeshRef, local: LocalMesh,
-                   position: tuple[float, float, float], yaw: float, appearance: Appearance | None,
-                   room: int | None) -> ObjectSpec:
+def _placed_object(
+    instance_id: int,
+    category: str,
+    ref: MeshRef,
+    local: LocalMesh,
+    position: tuple[float, float, float],
+    yaw: float,
+    appearance: Appearance | None,
+    room: int | None,
+) -> ObjectSpec:
     """An ObjectSpec whose pose puts the local mesh where the file frame put it."""
     c, s = np.cos(yaw), np.sin(yaw)
     ox, oy, oz = local.offset
@@ -268,18 +300,47 @@ def scene_from_manifest(data: Any, *, path: Path) -> Scene:
     objects = []
     for i, entry in enumerate(entries):
         where = S.join("meshes", i)
-        ref = MeshRef(kind="file", path=entry["file"], scale=entry["scale"], up=entry["up"], node=entry["node"])
+        ref = MeshRef(
+            kind="file",
+            path=entry["file"],
+            scale=entry["scale"],
+            up=entry["up"],
+            node=entry["node"],
+        )
         try:
-            local = read_local_mesh(path.parent / entry["file"], node=entry["node"], scale=entry["scale"],
-                                    up=entry["up"])
+            local = read_local_mesh(
+                path.parent / entry["file"],
+                node=entry["node"],
+                scale=entry["scale"],
+                up=entry["up"],
+            )
         except MeshFileError as exc:
-            raise S.FieldError(str(exc), S.join(where, "file" if exc.field == "path" else exc.field)) from None
-        objects.append(_placed_object(i + 1, entry["category"], ref, local, entry["position"], entry["yaw"],
-                                      entry["appearance"], entry["room"]))
-    _require_floor(objects, "meshes", "Add an entry with \"category\": \"floor\".")
+            raise S.FieldError(
+                str(exc), S.join(where, "file" if exc.field == "path" else exc.field)
+            ) from None
+        objects.append(
+            _placed_object(
+                i + 1,
+                entry["category"],
+                ref,
+                local,
+                entry["position"],
+                entry["yaw"],
+                entry["appearance"],
+                entry["room"],
+            )
+        )
+    _require_floor(objects, "meshes", 'Add an entry with "category": "floor".')
     scene = Scene(
-        name=doc["name"], seed=0, wall_height=doc["wall_height"], rooms=doc["rooms"], walls=(), doorways=(),
-        objects=tuple(objects), lighting=doc["lighting"], source=str(path),
+        name=doc["name"],
+        seed=0,
+        wall_height=doc["wall_height"],
+        rooms=doc["rooms"],
+        walls=(),
+        doorways=(),
+        objects=tuple(objects),
+        lighting=doc["lighting"],
+        source=str(path),
     )
     run_checks(scene, CheckContext(base_dir=path.parent, objects_field="meshes"))
     return scene
@@ -294,7 +355,9 @@ def category_from_name(name: str) -> str | None:
     """
     lowered = name.lower()
     for category in sorted(S.OBJECT_CATEGORIES, key=len, reverse=True):
-        if lowered == category or (lowered.startswith(category) and not lowered[len(category)].isalpha()):
+        if lowered == category or (
+            lowered.startswith(category) and not lowered[len(category)].isalpha()
+        ):
             return category
     return None
 
@@ -314,7 +377,9 @@ def scene_from_mesh_file(path: Path, *, up: str = "z") -> Scene:
         SceneError: unreadable file, unknown names, no floor, failed checks.
     """
     if up not in UP_TRANSFORMS:
-        raise SceneError(f"unknown up axis {up!r}; use one of {', '.join(UP_TRANSFORMS)}", path=path, field="up")
+        raise SceneError(
+            f"unknown up axis {up!r}; use one of {', '.join(UP_TRANSFORMS)}", path=path, field="up"
+        )
     try:
         _scene_of(path)
         info = path.stat()
@@ -324,16 +389,19 @@ def scene_from_mesh_file(path: Path, *, up: str = "z") -> Scene:
     if not pieces:
         raise SceneError(f"mesh file {path} contains no triangles", path=path, field=S.ROOT)
     split = path.suffix.lower() in SPLIT_SUFFIXES
-    named = [(p[0], category_from_name(p[0]) or category_from_name(p[1])) for p in pieces] if split else [
-        (None, category_from_name(path.stem))
-    ]
+    named = (
+        [(p[0], category_from_name(p[0]) or category_from_name(p[1])) for p in pieces]
+        if split
+        else [(None, category_from_name(path.stem))]
+    )
     unknown = [name if split else path.name for name, category in named if category is None]
     if unknown:
         what = "node names" if split else "the file name"
         raise SceneError(
             f"cannot tell the category of {', '.join(map(repr, unknown))}: {what} must start with a category "
             f"name (e.g. 'chair_01', 'floor', 'wall.003'); known categories: {', '.join(S.OBJECT_CATEGORIES)}",
-            path=path, field=S.ROOT,
+            path=path,
+            field=S.ROOT,
         )
     objects, fields = [], []
     for i, (node, category) in enumerate(named):
@@ -342,12 +410,20 @@ def scene_from_mesh_file(path: Path, *, up: str = "z") -> Scene:
         except MeshFileError as exc:
             raise SceneError(str(exc), path=path, field=S.ROOT) from None
         ref = MeshRef(kind="file", path=path.name, up=up, node=node)
-        objects.append(_placed_object(i + 1, category, ref, local, (0.0, 0.0, 0.0), 0.0, None, None))
+        objects.append(
+            _placed_object(i + 1, category, ref, local, (0.0, 0.0, 0.0), 0.0, None, None)
+        )
         fields.append(f"node {node!r}" if node is not None else path.name)
     tops = [o.position[2] + o.size[2] for o in objects if o.category == "wall"]
     scene = Scene(
-        name=path.stem, seed=0, wall_height=max(tops) if tops else DEFAULT_WALL_HEIGHT, rooms=(), walls=(),
-        doorways=(), objects=tuple(objects), source=str(path),
+        name=path.stem,
+        seed=0,
+        wall_height=max(tops) if tops else DEFAULT_WALL_HEIGHT,
+        rooms=(),
+        walls=(),
+        doorways=(),
+        objects=tuple(objects),
+        source=str(path),
     )
     try:
         _require_floor(objects, S.ROOT, "Name the floor geometry 'floor' (or 'floor_...').")

@@ -72,7 +72,10 @@ SCENE_DOCUMENT = S.record(
 def _encode(value: Any) -> Any:
     """Dataclasses → dicts in field order, tuples → lists, floats rounded."""
     if isinstance(value, MeshRef):
-        names = ("kind", *S.MESH_KIND_FIELDS.get(value.kind, ("variant", "seed", "path", "scale", "up", "node")))
+        names = (
+            "kind",
+            *S.MESH_KIND_FIELDS.get(value.kind, ("variant", "seed", "path", "scale", "up", "node")),
+        )
         return {name: _encode(getattr(value, name)) for name in names}
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return {f.name: _encode(getattr(value, f.name)) for f in dataclasses.fields(value)}
@@ -148,7 +151,10 @@ def _render(value: Any, level: int) -> str:
         return inline
     pad, inner = " " * level, " " * (level + 1)
     if isinstance(value, dict):
-        items = [f"{inner}{json.dumps(k, ensure_ascii=False)}: {_render(v, level + 1)}" for k, v in value.items()]
+        items = [
+            f"{inner}{json.dumps(k, ensure_ascii=False)}: {_render(v, level + 1)}"
+            for k, v in value.items()
+        ]
         return "{\n" + ",\n".join(items) + "\n" + pad + "}"
     return "[\n" + ",\n".join(inner + _render(v, level + 1) for v in value) + "\n" + pad + "]"
 
@@ -164,7 +170,9 @@ def decode_json(text: str, path: str | Path | None) -> Any:
         return json.loads(text, object_pairs_hook=S.JsonObject, parse_constant=S.NonFinite)
     except json.JSONDecodeError as exc:
         raise SceneError(
-            f"invalid JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}", path=path, field=S.ROOT
+            f"invalid JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}",
+            path=path,
+            field=S.ROOT,
         ) from None
     except RecursionError:
         raise SceneError("JSON is nested too deeply", path=path, field=S.ROOT) from None
@@ -177,11 +185,15 @@ def read_text(path: Path) -> str:
         SceneError: missing, not a file, not UTF-8 or unreadable (naming the file).
     """
     if not path.is_file():
-        raise SceneError("file not found" if not path.exists() else "not a file", path=path, field=S.ROOT)
+        raise SceneError(
+            "file not found" if not path.exists() else "not a file", path=path, field=S.ROOT
+        )
     try:
         return path.read_text(encoding="utf-8")
     except UnicodeDecodeError as exc:
-        raise SceneError(f"not UTF-8 text ({exc.reason} at byte {exc.start})", path=path, field=S.ROOT) from None
+        raise SceneError(
+            f"not UTF-8 text ({exc.reason} at byte {exc.start})", path=path, field=S.ROOT
+        ) from None
     except OSError as exc:
         raise SceneError(f"cannot read file: {exc.strerror}", path=path, field=S.ROOT) from None
 
@@ -192,7 +204,9 @@ def _rebase(scene: Scene, folder: Path) -> Scene:
     if old.resolve() == folder.resolve():
         return scene
     objects = tuple(
-        dataclasses.replace(obj, mesh=dataclasses.replace(obj.mesh, path=relative_path(old / obj.mesh.path, folder)))
+        dataclasses.replace(
+            obj, mesh=dataclasses.replace(obj.mesh, path=relative_path(old / obj.mesh.path, folder))
+        )
         if obj.mesh.kind == "file" and obj.mesh.path and not Path(obj.mesh.path).is_absolute()
         else obj
         for obj in scene.objects
@@ -213,7 +227,9 @@ def save_scene(scene: Scene, path: str | Path) -> None:
     """
     target = Path(path)
     if target.suffix.lower() != ".json":
-        raise SceneError("scene files must end in '.json' so that load_scene can read them", path=target)
+        raise SceneError(
+            "scene files must end in '.json' so that load_scene can read them", path=target
+        )
     data = scene_to_dict(_rebase(scene, target.parent))
     scene_from_dict(data, path=target)
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -262,14 +278,20 @@ def load_scene(path: str | Path, *, up: str | None = None) -> Scene:
         return scene_from_mesh_file(file, up=up or "z")
     if suffix != ".json":
         raise SceneError(
-            f"unsupported file type {file.suffix!r}; load_scene reads .json, {', '.join(MESH_SUFFIXES)}", path=file
+            f"unsupported file type {file.suffix!r}; load_scene reads .json, {', '.join(MESH_SUFFIXES)}",
+            path=file,
         )
     if up is not None:
-        raise SceneError("'up' is only for single mesh files; in a manifest set \"up\" per mesh", path=file)
+        raise SceneError(
+            "'up' is only for single mesh files; in a manifest set \"up\" per mesh", path=file
+        )
     data = decode_json(read_text(file), file)
     fmt = data.get("format") if isinstance(data, dict) else None
     if isinstance(data, dict) and fmt not in JSON_LOADERS:
         problem = "missing field 'format'" if fmt is None else f"unknown format {fmt!r}"
-        raise SceneError(f"{problem}; expected one of {', '.join(map(repr, JSON_LOADERS))}", path=file,
-                         field="format")
+        raise SceneError(
+            f"{problem}; expected one of {', '.join(map(repr, JSON_LOADERS))}",
+            path=file,
+            field="format",
+        )
     return JSON_LOADERS.get(fmt, JSON_LOADERS[SCENE_FORMAT])(data, file)

@@ -47,10 +47,38 @@ _opt = optional_field
 
 # The validation machinery is re-exported so that loaders need one import.
 __all__ = [
-    "ROOT", "Field", "FieldError", "JsonObject", "NonFinite", "array", "check_header", "choice", "header",
-    "integer", "join", "nullable", "number", "record", "string", "vector",
-    "OBJECT_CATEGORIES", "MESH_KIND_FIELDS", "MESH_KIND_REQUIRED", "UP_AXES", "DOORWAY_AXES",
-    "UNIT", "RGB", "XY", "XYZ", "APPEARANCE", "MESH", "OBJECT", "ROOM", "WALL", "DOORWAY", "LIGHTING",
+    "ROOT",
+    "Field",
+    "FieldError",
+    "JsonObject",
+    "NonFinite",
+    "array",
+    "check_header",
+    "choice",
+    "header",
+    "integer",
+    "join",
+    "nullable",
+    "number",
+    "record",
+    "string",
+    "vector",
+    "OBJECT_CATEGORIES",
+    "MESH_KIND_FIELDS",
+    "MESH_KIND_REQUIRED",
+    "UP_AXES",
+    "DOORWAY_AXES",
+    "UNIT",
+    "RGB",
+    "XY",
+    "XYZ",
+    "APPEARANCE",
+    "MESH",
+    "OBJECT",
+    "ROOM",
+    "WALL",
+    "DOORWAY",
+    "LIGHTING",
 ]
 
 #: Categories an object may have (every category but ``void``).
@@ -89,7 +117,11 @@ def _check_mesh(values: dict[str, Any], where: str) -> None:
         if values[name] is None:
             raise FieldError(f"a mesh of kind {kind!r} needs {name!r}", join(where, name))
     for name, value in values.items():
-        if name != "kind" and name not in MESH_KIND_FIELDS[kind] and value != dataclass_default(MeshRef, name):
+        if (
+            name != "kind"
+            and name not in MESH_KIND_FIELDS[kind]
+            and value != dataclass_default(MeshRef, name)
+        ):
             users = [k for k, used in MESH_KIND_FIELDS.items() if name in used]
             raise FieldError(
                 f"{name!r} only applies to mesh kind {' or '.join(map(repr, users))}, not {kind!r}; remove it",
@@ -115,7 +147,8 @@ MESH = record(
 def _check_object(values: dict[str, Any], where: str) -> None:
     if values["mesh"].kind == "procedural" and min(values["size"]) <= 0:
         raise FieldError(
-            f"a procedural object needs 3 positive extents, got {list(values['size'])}", join(where, "size")
+            f"a procedural object needs 3 positive extents, got {list(values['size'])}",
+            join(where, "size"),
         )
 
 
@@ -157,7 +190,9 @@ ROOM = record(
 
 def _check_wall(values: dict[str, Any], where: str) -> None:
     if values["start"] == values["end"]:
-        raise FieldError(f"wall has zero length (start == end == {list(values['start'])})", join(where, "end"))
+        raise FieldError(
+            f"wall has zero length (start == end == {list(values['start'])})", join(where, "end")
+        )
 
 
 WALL = record(
@@ -176,7 +211,9 @@ WALL = record(
 def _check_doorway(values: dict[str, Any], where: str) -> None:
     a, b = values["rooms"]
     if a == b:
-        raise FieldError(f"a doorway connects two different rooms, got [{a}, {b}]", join(where, "rooms"))
+        raise FieldError(
+            f"a doorway connects two different rooms, got [{a}, {b}]", join(where, "rooms")
+        )
 
 
 DOORWAY = record(
@@ -207,4 +244,3 @@ LIGHTING = record(
     Lighting,
     _check_lighting,
 )
-

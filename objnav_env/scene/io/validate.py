@@ -83,7 +83,9 @@ def describe(value: Any) -> str:
 
 
 # --------------------------------------------------------------------------- scalars
-def number(*, low: float | None = None, high: float | None = None, positive: bool = False) -> Parser:
+def number(
+    *, low: float | None = None, high: float | None = None, positive: bool = False
+) -> Parser:
     """A finite JSON number (not a boolean) in ``[low, high]`` (``> 0`` if ``positive``)."""
     bounds = []
     if positive:
@@ -104,7 +106,11 @@ def number(*, low: float | None = None, high: float | None = None, positive: boo
         result = float(value)
         if not math.isfinite(result):
             raise FieldError(f"expected a finite number, got {value!r}", where)
-        if (positive and result <= 0) or (low is not None and result < low) or (high is not None and result > high):
+        if (
+            (positive and result <= 0)
+            or (low is not None and result < low)
+            or (high is not None and result > high)
+        ):
             raise FieldError(f"expected {wanted}, got {value!r}", where)
         return result
 
@@ -146,7 +152,8 @@ def choice(options: tuple[str, ...], what: str) -> Parser:
             raise FieldError(f"expected a {what} name (string), got {describe(value)}", where)
         if value not in options:
             raise FieldError(
-                f"unknown {what} {value!r}{did_you_mean(value, options)}; known: {', '.join(options)}", where
+                f"unknown {what} {value!r}{did_you_mean(value, options)}; known: {', '.join(options)}",
+                where,
             )
         return value
 
@@ -204,7 +211,10 @@ def mapping(key: Parser, value: Parser) -> Parser:
 
     def parse(data: Any, where: str) -> dict:
         json_object(data, where)
-        return {key(name, join(where, name)): value(item, join(where, name)) for name, item in data.items()}
+        return {
+            key(name, join(where, name)): value(item, join(where, name))
+            for name, item in data.items()
+        }
 
     return parse
 
@@ -235,7 +245,9 @@ def dataclass_default(cls: type, name: str) -> Any:
 Check = Callable[[dict[str, Any], str], None]
 
 
-def record(fields: tuple[Field, ...], build: Callable[..., Any] | None = None, check: Check | None = None) -> Parser:
+def record(
+    fields: tuple[Field, ...], build: Callable[..., Any] | None = None, check: Check | None = None
+) -> Parser:
     """A JSON object with exactly the members in ``fields``.
 
     Rejects non-objects, duplicate keys, unknown keys (with a suggestion) and
@@ -246,7 +258,9 @@ def record(fields: tuple[Field, ...], build: Callable[..., Any] | None = None, c
 
     def parse(value: Any, where: str) -> Any:
         if not isinstance(value, dict):
-            raise FieldError(f"expected an object with fields {', '.join(names)}; got {describe(value)}", where)
+            raise FieldError(
+                f"expected an object with fields {', '.join(names)}; got {describe(value)}", where
+            )
         no_duplicate_keys(value, where)
         for key in value:
             if key not in names:
@@ -305,6 +319,9 @@ def check_header(data: Any, fmt: str, versions: tuple[int, ...]) -> None:
         raise FieldError(f"expected a JSON object at the top level, got {describe(data)}", ROOT)
     for f in header(fmt, versions):
         if f.name not in data:
-            raise FieldError(f"missing required field {f.name!r} (a {fmt} document starts with "
-                             f'"format": "{fmt}", "version": {versions[-1]})', f.name)
+            raise FieldError(
+                f"missing required field {f.name!r} (a {fmt} document starts with "
+                f'"format": "{fmt}", "version": {versions[-1]})',
+                f.name,
+            )
         f.parse(data[f.name], f.name)

@@ -1,2 +1,1 @@
-"""Walkable space: the navigation grid, free-space rasters and goal view points.
-"""
+"""Walkable space: the navigation grid, free-space rasters and goal view points."""

@@ -38,7 +38,14 @@ def object_obstacles(obj: ObjectSpec) -> list[Rect]:
     half = obj.size[0] / 2 - DOOR_JAMB_WIDTH / 2
     along = np.array([np.cos(obj.yaw), np.sin(obj.yaw)])
     jamb = (DOOR_JAMB_WIDTH, obj.size[1], obj.size[2])
-    return [footprint((obj.position[0] + k * half * along[0], obj.position[1] + k * half * along[1]), obj.yaw, jamb) for k in (-1.0, 1.0)]
+    return [
+        footprint(
+            (obj.position[0] + k * half * along[0], obj.position[1] + k * half * along[1]),
+            obj.yaw,
+            jamb,
+        )
+        for k in (-1.0, 1.0)
+    ]
 
 
 def wall_rect(wall: Wall) -> Rect:
@@ -132,10 +139,17 @@ def scene_bounds(scene: Scene, margin: float = 0.1) -> Rect:
     if not rects:
         rects = [footprint(o.position, o.yaw, o.size) for o in scene.objects]
     a = np.asarray(rects, dtype=float)
-    return (a[:, 0].min() - margin, a[:, 1].min() - margin, a[:, 2].max() + margin, a[:, 3].max() + margin)
+    return (
+        a[:, 0].min() - margin,
+        a[:, 1].min() - margin,
+        a[:, 2].max() + margin,
+        a[:, 3].max() + margin,
+    )
 
 
-def free_space_grid(scene: Scene, robot_radius: float = 0.18, margin: float = 0.05, cell: float = 0.05) -> FreeSpaceGrid:
+def free_space_grid(
+    scene: Scene, robot_radius: float = 0.18, margin: float = 0.05, cell: float = 0.05
+) -> FreeSpaceGrid:
     """Coarse free-space grid of a scene.
 
     Args:

@@ -112,7 +112,12 @@ class NavGrid:
 
     def in_bounds(self, rc: np.ndarray) -> np.ndarray:
         rc = np.asarray(rc)
-        return (rc[..., 0] >= 0) & (rc[..., 0] < self.shape[0]) & (rc[..., 1] >= 0) & (rc[..., 1] < self.shape[1])
+        return (
+            (rc[..., 0] >= 0)
+            & (rc[..., 0] < self.shape[0])
+            & (rc[..., 1] >= 0)
+            & (rc[..., 1] < self.shape[1])
+        )
 
     def is_free(self, xy: Sequence[float]) -> bool:
         """Whether a robot centred at world (x, y) metres touches no obstacle."""
@@ -126,7 +131,9 @@ class NavGrid:
         """:meth:`is_free` with separate coordinates (the signature motion checks take)."""
         return self.is_free((x, y))
 
-    def geodesic_distances(self, goal_cells: np.ndarray, traversable: np.ndarray | None = None) -> np.ndarray:
+    def geodesic_distances(
+        self, goal_cells: np.ndarray, traversable: np.ndarray | None = None
+    ) -> np.ndarray:
         """Geodesic distance (metres) from every cell to the nearest goal cell.
 
         Args:
@@ -143,7 +150,10 @@ class NavGrid:
 
 
 def geodesic_field(
-    traversable: np.ndarray, goal_cells: np.ndarray, cell_size: float, cost: np.ndarray | None = None
+    traversable: np.ndarray,
+    goal_cells: np.ndarray,
+    cell_size: float,
+    cost: np.ndarray | None = None,
 ) -> np.ndarray:
     """Multi-source Dijkstra over an 8-connected boolean grid (see :meth:`NavGrid.geodesic_distances`).
 
@@ -254,7 +264,9 @@ def build_navgrid(parts: Sequence[Part], config: NavGridConfig = NavGridConfig()
     shape = tuple(int(n) for n in np.ceil((hi - lo) / config.cell_size)[::-1])
     origin = (float(lo[0]), float(lo[1]))
     # Floor cells must be fully covered: erode the conservative floor raster by one cell.
-    floor = ndimage.binary_erosion(footprint_mask(floors, origin, config.cell_size, shape), iterations=1)
+    floor = ndimage.binary_erosion(
+        footprint_mask(floors, origin, config.cell_size, shape), iterations=1
+    )
     obstacle = footprint_mask(obstacles, origin, config.cell_size, shape)
     blocked = obstacle | ~floor
     clearance = ndimage.distance_transform_edt(~blocked) * config.cell_size
