@@ -21,6 +21,7 @@ nav:
   - Reliability: reliability.md
   - Performance: performance.md
   - Layout: layout.md
+  - Extending the suite: extending.md
   - "Model card: seg_rgbd at --shift 2": results/seg_rgbd_shift2_card.md
 
 validation:

@@ -104,7 +104,11 @@ def test_named_repo_paths_exist(document):
     names a file somewhere in the repo (`ppo_gt.md` beside its checkpoint, `episodes.json`)."""
     names = None
     missing = []
-    for path in _named_paths(document.read_text()):
+    text = document.read_text()
+    written_by_the_page = set(re.findall(r"<!-- file: ([\w.]+) -->", text))  # docs/extending.md
+    for path in _named_paths(text):
+        if path in written_by_the_page:
+            continue
         if "/" in path:
             if not (ROOT / path).exists():
                 missing.append(path)

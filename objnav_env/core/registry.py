@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+import importlib
+import importlib.util
+import sys
 from collections.abc import Callable
+from pathlib import Path
+from types import ModuleType
 from typing import Generic, TypeVar
 
 from objnav_env.core.validation import did_you_mean
@@ -59,3 +64,39 @@ class Registry(Generic[T]):
 
     def __contains__(self, name: object) -> bool:
         return name in self._factories
+
+
+def import_plugin(name: str) -> ModuleType:
+    """Import a module that registers its own parts (a method, perception model, policy, ...),
+    so that they can be chosen by name; ``evaluate.py --plugin`` calls this.
+
+    Args:
+        name: a module name on ``sys.path`` (``my_package.my_method``) or the path of a
+            ``.py`` file (imported once, as a module named after the file).
+
+    Raises:
+        ValueError: the module or file does not exist.
+    """
+    path = Path(name)
+    if path.suffix == ".py":
+        if not path.is_file():
+            raise ValueError(f"plugin file {path} not found")
+        module_name = path.stem
+        if module_name in sys.modules:
+            return sys.modules[module_name]
+        spec = importlib.util.spec_from_file_location(module_name, path)
+        assert spec is not None and spec.loader is not None
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[module_name] = module
+        try:
+            spec.loader.exec_module(module)
+        except BaseException:
+            del sys.modules[module_name]
+            raise
+        return module
+    try:
+        return importlib.import_module(name)
+    except ModuleNotFoundError as error:
+        if error.name != name.split(".")[0] and error.name != name:
+            raise  # the plugin itself imports something missing: show that
+        raise ValueError(f"plugin module {name!r} not found on sys.path ({error})") from None

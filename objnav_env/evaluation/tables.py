@@ -9,23 +9,12 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from objnav_env.core.metrics import SUMMARY_COLUMNS
 from objnav_env.mapping.aggregators.methods import MethodSpec
 
-#: Columns of the printed results table, in order.
-TABLE_COLUMNS = (
-    "policy",
-    "perception",
-    "aggregator",
-    "episodes",
-    "SR",
-    "FPR",
-    "FNR",
-    "FP",
-    "FN",
-    "SPL",
-    "SoftSPL",
-    "DTG",
-)
+#: Columns of the printed results table, in order: a row's identity, then every metric column
+#: of :data:`~objnav_env.core.metrics.METRICS`.
+TABLE_COLUMNS = ("policy", "perception", "aggregator", "episodes", *SUMMARY_COLUMNS)
 
 #: The paper's table layout (method, ablation switches, metrics).
 PAPER_COLUMNS = (

@@ -27,6 +27,7 @@ from pathlib import Path
 
 import objnav_env
 from objnav_env.agents import POLICIES
+from objnav_env.core.registry import import_plugin
 from objnav_env.evaluation import (
     PAPER_COLUMNS,
     EvaluationRequest,
@@ -62,6 +63,14 @@ def parse_methods(text: str, provides_probabilities: bool) -> list[MethodSpec]:
 def build_parser() -> argparse.ArgumentParser:
     """The command line of ``evaluate.py``."""
     parser = argparse.ArgumentParser(description="Evaluate a policy on ObjNav episodes.")
+    parser.add_argument(
+        "--plugin",
+        action="append",
+        default=[],
+        metavar="MODULE",
+        help="import this module or .py file first, so that the methods, perception models and "
+        "policies it registers can be named (repeatable; docs/extending.md)",
+    )
     parser.add_argument(
         "--env-id", default="ObjNav-v0", choices=objnav_env.ENV_IDS, help="registered env ID"
     )
@@ -154,6 +163,8 @@ def request_from_args(
 ) -> EvaluationRequest:
     """The :class:`~objnav_env.evaluation.jobs.EvaluationRequest` the flags ask for (errors
     go through ``parser``, naming what is allowed)."""
+    if args.ray is not None and args.plugin:
+        parser.error("--plugin parts are registered in this process only: run them without --ray")
     if args.ray is not None and (args.figures or args.video):
         parser.error(
             "--figures and --video read the env after each episode: run them without --ray"
@@ -206,7 +217,19 @@ def request_from_args(
         parser.error(str(error))
 
 
+def import_plugins(argv: list[str] | None) -> None:
+    """Import the ``--plugin`` modules before the parser lists the registered names."""
+    early = argparse.ArgumentParser(add_help=False)
+    early.add_argument("--plugin", action="append", default=[])
+    for name in early.parse_known_args(argv)[0].plugin:
+        try:
+            import_plugin(name)
+        except ValueError as error:
+            raise SystemExit(f"evaluate.py: error: --plugin: {error}") from None
+
+
 def main(argv: list[str] | None = None) -> None:
+    import_plugins(argv)
     parser = build_parser()
     args = parser.parse_args(argv)
     request = request_from_args(parser, args)
@@ -218,19 +241,7 @@ def main(argv: list[str] | None = None) -> None:
     hook = (
         _map_figures(args.figures, args.figure_episodes, args.perception) if args.figures else None
     )
-    settings = {
-        "env_id": request.env_id,
-        "split": request.split,
-        "env_options": request.env_options,
-        "policy_kwargs": request.policy_kwargs,
-    }
-    header = {
-        "settings": settings,
-        "policy": args.policy,
-        "perception": args.perception,
-        "tuning": args.tuning,
-        "methods": [spec.key for spec in request.specs],
-    }
+    settings, header = _run_identity(request, args)
     previous = (
         _previous_records(parser, args, settings, header) if args.resume is not None else None
     )
@@ -255,22 +266,38 @@ def main(argv: list[str] | None = None) -> None:
             log.close()
     print(format_table(rows, PAPER_COLUMNS))
     if args.out:
-        keyed = {
-            f"{args.policy}/{r['perception']}/{r['method']}": records[r["method"]] for r in rows
-        }
-        command = " ".join(
-            [
-                "python evaluate.py",
-                *(shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv)),
-            ]
-        )
-        csv_path = write_results(args.out, rows, keyed, settings, command)
-        print(f"wrote {args.out} and {csv_path}")
+        _write(args, rows, records, settings, sys.argv[1:] if argv is None else argv)
     if args.figures and args.aggregators and any(r["perception"] != "gt" for r in rows):
         from objnav_env.evaluation.plots import plot_perception_gap
 
         plot_perception_gap(rows, args.figures / "perception_gap.png")
         print(f"wrote figures to {args.figures}")
+
+
+def _run_identity(request: EvaluationRequest, args: argparse.Namespace) -> tuple[dict, dict]:
+    """The results file's ``settings`` and the episode log's header (what a resume must match)."""
+    settings = {
+        "env_id": request.env_id,
+        "split": request.split,
+        "env_options": request.env_options,
+        "policy_kwargs": request.policy_kwargs,
+    }
+    header = {
+        "settings": settings,
+        "policy": args.policy,
+        "perception": args.perception,
+        "tuning": args.tuning,
+        "methods": [spec.key for spec in request.specs],
+    }
+    return settings, header
+
+
+def _write(args: argparse.Namespace, rows: list, records: dict, settings: dict, argv: list) -> None:
+    """The results JSON and CSV, with the command that made them."""
+    keyed = {f"{args.policy}/{r['perception']}/{r['method']}": records[r["method"]] for r in rows}
+    command = " ".join(["python evaluate.py", *(shlex.quote(a) for a in argv)])
+    csv_path = write_results(args.out, rows, keyed, settings, command)
+    print(f"wrote {args.out} and {csv_path}")
 
 
 def _previous_records(
