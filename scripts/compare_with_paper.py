@@ -13,37 +13,14 @@ import argparse
 import json
 from pathlib import Path
 
-#: Our perception models and the paper's closest counterparts.
-COUNTERPARTS = {
-    "seg_rgbd": "emsanet",
-    "seg_rgb": "segformer",
-    "detector": "maskrcnn",
-    "seg_rgbd_indomain": "emsanet",
-    "seg_rgb_indomain": "segformer",
-    "detector_indomain": "maskrcnn",
-    "noisy": "emsanet",
-}
+from objnav_env.evaluation.paper import COUNTERPARTS, paper_key, paper_rows
+
+__all__ = ["COUNTERPARTS", "paper_key", "paper_rows"]  # rl_table_md.py imports them from here
 
 
 def flag(value: bool) -> str:
     """A table cell for a yes/no setting."""
     return "✓" if value else "✗"
-
-
-def paper_rows(paper: dict, table: str, model: str) -> dict[tuple[str, bool, bool], dict]:
-    """The paper's rows of ``table`` ("shortest_path" or "rl_policy") for ``model``, keyed like
-    :func:`paper_key`."""
-    columns = paper["columns"]
-    rows = paper.get(table, {}).get(model, [])
-    return {(r[0], bool(r[1]), bool(r[2])): dict(zip(columns, r)) for r in rows}
-
-
-def paper_key(row: dict) -> tuple[str, bool, bool] | None:
-    """The paper's key of one of our result rows: (aggregator, calibrated, uncertainty found
-    decision); None for our own variants the paper has no row for."""
-    if row["method"] == "weighted_averaging/complement":
-        return None
-    return row["aggregator"], bool(row["calibrated"]), bool(row["uncertainty_found"])
 
 
 def main() -> None:
@@ -57,7 +34,6 @@ def main() -> None:
     )
     parser.add_argument("--table", default="shortest_path", choices=("shortest_path", "rl_policy"))
     args = parser.parse_args()
-    # Imported here: objnav_env.evaluation loads the env stack (seconds); --help needs none of it.
     from objnav_env.evaluation.paper import load_paper_results
 
     rows = json.loads(args.results.read_text())["rows"]

@@ -19,6 +19,20 @@ from typing import Any
 #: The shipped file (package data of ``objnav_env.evaluation``).
 PAPER_RESULTS = Path(__file__).with_name("paper_results.json")
 
+#: Our perception models and the paper's closest counterparts.
+COUNTERPARTS = {
+    "seg_rgbd": "emsanet",
+    "seg_rgb": "segformer",
+    "detector": "maskrcnn",
+    "seg_rgbd_indomain": "emsanet",
+    "seg_rgb_indomain": "segformer",
+    "detector_indomain": "maskrcnn",
+    "noisy": "emsanet",
+}
+
+#: A results row's key in the paper's tables: (aggregator, calibrated, uncertainty found).
+PaperKey = tuple[str, bool, bool]
+
 
 def load_paper_results(path: Path | None = None) -> dict[str, Any]:
     """Read the paper's published results.
@@ -50,3 +64,19 @@ def load_paper_results(path: Path | None = None) -> dict[str, Any]:
             f"paper results file {path} needs 'columns' and a 'shortest_path' or 'rl_policy' table"
         )
     return document
+
+
+def paper_rows(paper: dict[str, Any], table: str, model: str) -> dict[PaperKey, dict[str, Any]]:
+    """The paper's rows of ``table`` ("shortest_path" or "rl_policy") for ``model``, keyed like
+    :func:`paper_key`."""
+    columns = paper["columns"]
+    rows = paper.get(table, {}).get(model, [])
+    return {(r[0], bool(r[1]), bool(r[2])): dict(zip(columns, r)) for r in rows}
+
+
+def paper_key(row: dict[str, Any]) -> PaperKey | None:
+    """The paper's key of one of our result rows: (aggregator, calibrated, uncertainty found
+    decision); None for our own variants the paper has no row for."""
+    if row["method"] == "weighted_averaging/complement":
+        return None
+    return row["aggregator"], bool(row["calibrated"]), bool(row["uncertainty_found"])
