@@ -108,3 +108,21 @@ def test_rl_table_md_finds_the_papers_row_of_every_variant(tmp_path):
         "| search (shortest_path values) |" in line and "| 0.50 |" in line
     )  # (50 - 10) / (90 - 10)
     assert (tmp_path / "methods.png").stat().st_size > 10_000
+
+
+def test_ppo_action_modes_runs_the_committed_scratch_run():
+    checkpoint = ROOT / "training_runs/ppo_scratch/latest.zip"
+    command = [
+        sys.executable,
+        str(ROOT / "scripts/ppo_action_modes.py"),
+        str(checkpoint),
+        "--episodes",
+        "1",
+        "--modes",
+        "val_sampled,val_mean_true_direction",
+    ]
+    done = subprocess.run(command, capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    rows = [line for line in done.stdout.splitlines() if line.startswith("| val_")]
+    assert [r.split("|")[1].strip() for r in rows] == ["val_sampled", "val_mean_true_direction"]
+    assert all(0.0 <= float(r.split("|")[2]) <= 100.0 for r in rows)
