@@ -4,6 +4,7 @@ parts it registers stay out of this process's registries)."""
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import shutil
@@ -91,6 +92,39 @@ def test_method_perception_and_policy_recipes_run(tmp_path):
     )
     assert result.returncode == 0, result.stderr[-2000:]
     assert re.search(r"random_walk .* majority .* noisy", result.stdout), result.stdout
+    tuned = tmp_path / "tuned.json"
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "objnav_env.pipelines.tune_methods",
+            "--plugin",
+            "majority.py",
+            "--perception",
+            "noisy",
+            "--methods",
+            "majority",
+            "--trials",
+            "2",
+            "--batch",
+            "2",
+            "--episodes",
+            "2",
+            "--max-steps",
+            "30",
+            "--out",
+            str(tuned),
+            "--storage",
+            str(tmp_path / "t.db"),
+            "--no-progress",
+        ],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert "min_votes" in json.loads(tuned.read_text())["rows"]["majority"]["params"]
 
 
 def test_metric_recipe_runs_on_a_patched_copy_of_the_package(tmp_path):

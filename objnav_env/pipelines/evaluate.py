@@ -27,7 +27,6 @@ from pathlib import Path
 
 import objnav_env
 from objnav_env.agents import POLICIES
-from objnav_env.core.registry import import_plugin
 from objnav_env.evaluation import (
     PAPER_COLUMNS,
     EvaluationRequest,
@@ -42,6 +41,7 @@ from objnav_env.evaluation.episode_log import EpisodeLog, check_header, log_path
 from objnav_env.mapping.aggregators.methods import PAPER_ROWS, MethodSpec
 from objnav_env.mapping.aggregators.tuned import TUNINGS
 from objnav_env.perception import PERCEPTION
+from objnav_env.pipelines._plugins import add_plugin_option, import_plugins
 from objnav_env.sim.camera import RENDERER_NAMES
 from objnav_env.sim.gl_renderer import resolve_renderer
 
@@ -63,14 +63,7 @@ def parse_methods(text: str, provides_probabilities: bool) -> list[MethodSpec]:
 def build_parser() -> argparse.ArgumentParser:
     """The command line of ``evaluate.py``."""
     parser = argparse.ArgumentParser(description="Evaluate a policy on ObjNav episodes.")
-    parser.add_argument(
-        "--plugin",
-        action="append",
-        default=[],
-        metavar="MODULE",
-        help="import this module or .py file first, so that the methods, perception models and "
-        "policies it registers can be named (repeatable; docs/extending.md)",
-    )
+    add_plugin_option(parser)
     parser.add_argument(
         "--env-id", default="ObjNav-v0", choices=objnav_env.ENV_IDS, help="registered env ID"
     )
@@ -217,19 +210,8 @@ def request_from_args(
         parser.error(str(error))
 
 
-def import_plugins(argv: list[str] | None) -> None:
-    """Import the ``--plugin`` modules before the parser lists the registered names."""
-    early = argparse.ArgumentParser(add_help=False)
-    early.add_argument("--plugin", action="append", default=[])
-    for name in early.parse_known_args(argv)[0].plugin:
-        try:
-            import_plugin(name)
-        except ValueError as error:
-            raise SystemExit(f"evaluate.py: error: --plugin: {error}") from None
-
-
 def main(argv: list[str] | None = None) -> None:
-    import_plugins(argv)
+    import_plugins(argv, "evaluate.py")
     parser = build_parser()
     args = parser.parse_args(argv)
     request = request_from_args(parser, args)

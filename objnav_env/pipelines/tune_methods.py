@@ -49,6 +49,7 @@ from objnav_env.mapping.aggregators.tuned import tuned_path
 from objnav_env.mapping.pipeline import MethodMap
 from objnav_env.perception import PERCEPTION
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
+from objnav_env.pipelines._plugins import add_plugin_option, import_plugins
 
 
 def search_space(spec: MethodSpec) -> dict[str, tuple[str, float, float]]:
@@ -212,7 +213,9 @@ def tune_for_policy(
 
 
 def main(argv: list[str] | None = None) -> None:
+    import_plugins(argv, "tune_methods")
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    add_plugin_option(parser)
     parser.add_argument("--perception", required=True, help="perception model to tune for")
     parser.add_argument(
         "--methods",
