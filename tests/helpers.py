@@ -107,3 +107,16 @@ TINY_PPO = {
         "height": 48,
     },
 }
+
+
+def render_tiny_frames(folder):
+    """A tiny labelled frame set (one val trajectory plus 12 random poses at 64×48) saved as
+    ``train``, ``calib`` and ``test`` in ``folder``; returns the frames."""
+    from objnav_env.pipelines.render_frames import render_set
+
+    frames = render_set(
+        "val", None, trajectory_episodes=1, random_frames=12, seed=0, resolution=(64, 48)
+    )
+    for name in ("train", "calib", "test"):
+        frames.save(folder / f"{name}.npz")
+    return frames

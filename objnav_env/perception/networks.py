@@ -6,7 +6,10 @@ Two architectures play the roles the paper's models play:
   and a U-Net style decoder with skip connections;
 - :class:`RGBDSegNet` (RGB-D, the role of EMSANet): the same RGB encoder plus a narrower
   depth encoder whose features are added to the RGB features at every stage, as
-  EMSANet fuses its two branches.
+  EMSANet fuses its two branches;
+- :class:`ResidualRGBDSegNet` (RGB-D, closer to EMSANet's shape): two full-width ResNet-style
+  encoders (two residual blocks per stage), the depth branch fused into the RGB branch after
+  every stage through squeeze-and-excitation, for the perception sweep's capacity axis.
 
 Both map ``(B, 3, H, W)`` rgb in [0, 1] (and ``(B, 1, H, W)`` depth in metres, 0 =
 invalid) to ``(B, C, H, W)`` logits. H and W must be multiples of 8 (the default 160×120
@@ -110,9 +113,95 @@ class RGBDSegNet(nn.Module):
         return self.decoder(features, rgb.shape[-2:])
 
 
+class ResidualBlock(nn.Module):
+    """ResNet's basic block: two 3×3 conv-BN layers and an identity shortcut, or where the
+    block downsamples, ResNet-D's (2×2 average pooling, then a 1×1 conv-BN). ResNet-D's
+    shortcut also sidesteps a heap corruption of torch 2.13's CPU build: the backward pass of a
+    strided 1×1 conv (oneDNN) on channels-last input at one thread corrupts memory."""
+
+    def __init__(self, cin: int, cout: int, stride: int = 1) -> None:
+        super().__init__()
+        self.body = nn.Sequential(
+            conv_bn(cin, cout, stride),
+            nn.Conv2d(cout, cout, 3, 1, 1, bias=False),
+            nn.BatchNorm2d(cout),
+        )
+        if stride == 1 and cin == cout:
+            self.shortcut: nn.Module = nn.Identity()
+        else:
+            pool = nn.AvgPool2d(stride, stride, ceil_mode=True) if stride > 1 else nn.Identity()
+            self.shortcut = nn.Sequential(
+                pool, nn.Conv2d(cin, cout, 1, bias=False), nn.BatchNorm2d(cout)
+            )
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return F.relu(self.body(x) + self.shortcut(x))
+
+
+class SqueezeExcitation(nn.Module):
+    """Channel attention (Hu et al.): scale each channel by a gate from its global mean."""
+
+    def __init__(self, channels: int, reduction: int = 4) -> None:
+        super().__init__()
+        hidden = max(4, channels // reduction)
+        self.gate = nn.Sequential(
+            nn.AdaptiveAvgPool2d(1),
+            nn.Conv2d(channels, hidden, 1),
+            nn.ReLU(inplace=True),
+            nn.Conv2d(hidden, channels, 1),
+            nn.Sigmoid(),
+        )
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return x * self.gate(x)
+
+
+class ResidualEncoder(nn.Module):
+    """Four stages of residual blocks (the first strided); the features of every stage."""
+
+    def __init__(self, channels_in: int, widths: tuple[int, ...], blocks: int = 2) -> None:
+        super().__init__()
+        stages, previous = [], channels_in
+        for width in widths:
+            layers = [ResidualBlock(previous, width, 2)]
+            layers += [ResidualBlock(width, width) for _ in range(blocks - 1)]
+            stages.append(nn.Sequential(*layers))
+            previous = width
+        self.stages = nn.ModuleList(stages)
+
+
+class ResidualRGBDSegNet(nn.Module):
+    """RGB-D segmentation network in EMSANet's shape: an RGB and a depth ResNet-style encoder of
+    the same widths, the depth features fused into the RGB branch after every stage as
+    SE(rgb) + SE(depth), and :class:`Decoder` on the fused features."""
+
+    uses_depth = True
+
+    def __init__(self, classes: int, widths: tuple[int, ...] = (32, 64, 128, 192)) -> None:
+        super().__init__()
+        self.rgb_stages = ResidualEncoder(3, widths).stages
+        self.depth_stages = ResidualEncoder(1, widths).stages
+        self.rgb_gates = nn.ModuleList(SqueezeExcitation(w) for w in widths)
+        self.depth_gates = nn.ModuleList(SqueezeExcitation(w) for w in widths)
+        self.decoder = Decoder(widths, classes)
+
+    def forward(self, rgb: torch.Tensor, depth: torch.Tensor | None = None) -> torch.Tensor:
+        assert depth is not None, "ResidualRGBDSegNet needs depth"
+        x, d = rgb - 0.5, depth / DEPTH_SCALE
+        features = []
+        for rgb_stage, depth_stage, rgb_gate, depth_gate in zip(
+            self.rgb_stages, self.depth_stages, self.rgb_gates, self.depth_gates
+        ):
+            x, d = rgb_stage(x), depth_stage(d)
+            x = rgb_gate(x) + depth_gate(d)
+            features.append(x)
+        return self.decoder(features, rgb.shape[-2:])
+
+
 ARCHITECTURES: Registry[nn.Module] = Registry("architecture")
 ARCHITECTURES.register("rgb_segnet")(RGBSegNet)
 ARCHITECTURES.register("rgbd_segnet")(RGBDSegNet)
+ARCHITECTURES.register("rgbd_resnet")(ResidualRGBDSegNet)
 
 #: Shipped model name → architecture.
 MODELS: dict[str, str] = {

@@ -26,6 +26,7 @@ from torch.nn import functional as F
 from tqdm import tqdm
 
 from objnav_env.core.categories import CATEGORIES
+from objnav_env.core.validation import check_int, check_number
 from objnav_env.perception.learned import WEIGHTS_DIR
 from objnav_env.perception.networks import (
     ARCHITECTURES,
@@ -52,6 +53,13 @@ class TrainConfig:
         seed: torch and numpy seed of the run.
         threads: torch CPU threads (set by the command line, not by :func:`train`).
         class_weighting: weight the loss by inverse square-root class frequency.
+        architecture: the network (an ``ARCHITECTURES`` name); "" is the model's own
+            (``MODELS[model]``).
+        name: the output name (``<name>.pt``, ``<name>.train.json``); "" is ``model``.
+        label_smoothing: cross-entropy label smoothing (fraction of the target mass spread
+            over the classes; 0 is none).
+        snapshots: epochs after which the weights are also written as ``<name>_e<epoch>.pt``
+            (the perception sweep evaluates a model along its schedule).
     """
 
     model: str = "seg_rgbd"
@@ -64,14 +72,37 @@ class TrainConfig:
     seed: int = 0
     threads: int = 2
     class_weighting: bool = True
+    architecture: str = ""
+    name: str = ""
+    label_smoothing: float = 0.0
+    snapshots: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
         if self.model not in MODELS:
             raise ValueError(f"unknown model {self.model!r}; known: {', '.join(MODELS)}")
+        if self.architecture and self.architecture not in ARCHITECTURES:
+            known = ", ".join(ARCHITECTURES.names())
+            raise ValueError(f"unknown architecture {self.architecture!r}; known: {known}")
+        check_number("TrainConfig.label_smoothing", self.label_smoothing, 0.0, 0.5)
+        object.__setattr__(self, "snapshots", tuple(self.snapshots))
+        object.__setattr__(self, "widths", tuple(self.widths))
+        object.__setattr__(self, "crop", tuple(self.crop))
         for name in ("epochs", "batch_size"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"TrainConfig.{name} must be a positive integer, got {value!r}")
+        for epoch in self.snapshots:
+            check_int("TrainConfig.snapshots[]", epoch, 1, self.epochs)
+
+    @property
+    def network(self) -> str:
+        """The architecture trained."""
+        return self.architecture or MODELS[self.model]
+
+    @property
+    def output_name(self) -> str:
+        """The name of the written weights and record."""
+        return self.name or self.model
 
 
 def class_weights(semantic: np.ndarray, classes: int) -> torch.Tensor:
@@ -155,7 +186,7 @@ def train(
     train_set = FrameSet.load(frames_dir / "train.npz")
     test_set = FrameSet.load(frames_dir / "test.npz")
     classes = len(CATEGORIES)
-    model = ARCHITECTURES.build(MODELS[config.model], classes=classes, widths=config.widths)
+    model = ARCHITECTURES.build(config.network, classes=classes, widths=config.widths)
     optimizer = torch.optim.AdamW(
         model.parameters(), lr=config.learning_rate, weight_decay=config.weight_decay
     )
@@ -171,7 +202,7 @@ def train(
         optimizer, config.learning_rate, total_steps=config.epochs * steps_per_epoch
     )
     weights = class_weights(train_set.semantic, classes) if config.class_weighting else None
-    checkpoint = checkpoint_dir / f"{config.model}.ckpt"
+    checkpoint = checkpoint_dir / f"{config.output_name}.ckpt"
     record = {
         "config": asdict(config),
         "frames": {"train": len(train_set), "test": len(test_set)},
@@ -196,7 +227,9 @@ def train(
             desc=f"{config.model} epoch {epoch + 1}/{config.epochs}",
         )
         for rgb, depth, labels in bar:
-            loss = F.cross_entropy(model(rgb, depth), labels, weight=weights)
+            loss = F.cross_entropy(
+                model(rgb, depth), labels, weight=weights, label_smoothing=config.label_smoothing
+            )
             optimizer.zero_grad()
             loss.backward()
             optimizer.step()
@@ -221,6 +254,8 @@ def train(
             }
         )
         print(json.dumps(record["epochs"][-1]))
+        if epoch + 1 in config.snapshots:
+            save_weights(model, config, out / f"{config.output_name}_e{epoch + 1}.pt")
         checkpoint.parent.mkdir(parents=True, exist_ok=True)
         torch.save(
             {
@@ -235,18 +270,23 @@ def train(
             checkpoint,
         )
     record["train_seconds"] = round(elapsed, 1)
-    out.mkdir(parents=True, exist_ok=True)
+    save_weights(model, config, out / f"{config.output_name}.pt")
+    (out / f"{config.output_name}.train.json").write_text(json.dumps(record, indent=1))
+    return record
+
+
+def save_weights(model: torch.nn.Module, config: TrainConfig, path: Path) -> None:
+    """Weights with their architecture, widths and classes (what ``load_model`` reads)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
     torch.save(
         {
-            "architecture": MODELS[config.model],
+            "architecture": config.network,
             "widths": list(config.widths),
             "classes": list(CATEGORIES),
             "state_dict": model.state_dict(),
         },
-        out / f"{config.model}.pt",
+        path,
     )
-    (out / f"{config.model}.train.json").write_text(json.dumps(record, indent=1))
-    return record
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -6,24 +6,20 @@ import numpy as np
 import pytest
 import torch
 
+from helpers import render_tiny_frames
 from objnav_env.core.categories import CATEGORIES
 from objnav_env.mapping.aggregators import AGGREGATORS
 from objnav_env.mapping.pipeline import MapPipeline, MethodMap
 from objnav_env.perception.learned import LearnedSegmentation, load_model
 from objnav_env.perception.networks import ARCHITECTURES, fold_batch_norms
-from objnav_env.pipelines.render_frames import FrameSet, render_set
+from objnav_env.pipelines.render_frames import FrameSet
 from objnav_env.pipelines.train_perception import TrainConfig, mean_iou, train
 
 
 @pytest.fixture(scope="module")
 def tiny_frames(tmp_path_factory):
     folder = tmp_path_factory.mktemp("frames")
-    frames = render_set(
-        "val", None, trajectory_episodes=1, random_frames=12, seed=0, resolution=(64, 48)
-    )
-    for name in ("train", "calib", "test"):
-        frames.save(folder / f"{name}.npz")
-    return folder, frames
+    return folder, render_tiny_frames(folder)
 
 
 def test_frame_set_round_trip_and_content(tiny_frames):

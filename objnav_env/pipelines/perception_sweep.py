@@ -1,0 +1,235 @@
+"""Sweep how overconfident a segmentation model gets: capacity, training length, regularisation, data.
+
+Example:
+    python -m objnav_env.pipelines.perception_sweep --spec objnav_env/perception/sweeps/overconfidence.json \\
+        --out results/perception_sweep
+
+A spec is a JSON object: ``frames`` (the default frame folder, ``render_frames``' output) and
+``variants``, a list of :class:`~objnav_env.pipelines.train_perception.TrainConfig` fields plus
+``name`` and, optionally, ``frames`` (e.g. a folder rendered with fewer ``--source-scenes``).
+Each variant is trained once (``<out>/<name>.pt``; resumable per epoch from
+``<out>/checkpoints``), and every snapshot along its schedule (``snapshots``, plus the last
+epoch) is calibrated as ``calibrate_perception`` does: the temperature is fitted on the
+target-domain calibration frames, and T, ECE and uECE before and after scaling, mIoU and the
+target categories' precision and recall are measured on the target-domain test frames.
+
+Writes ``<out>/sweep.json`` (one row per snapshot), ``<out>/sweep.md`` (the table) and
+``<out>/ece_vs_miou.png``. The same command after a kill goes on where it stopped: trained
+variants and calibrated snapshots are not redone.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from objnav_env.core.categories import TARGET_CATEGORIES
+from objnav_env.pipelines._outputs import RESULTS_DIR
+from objnav_env.pipelines.calibrate_perception import calibrate
+from objnav_env.pipelines.train_perception import TrainConfig, train
+
+#: The regime of the paper's EMSANet that issue-level targets ask for (T, ECE in fractions).
+PAPER_REGIME = {
+    "temperature": 2.5,
+    "ece_before": 0.20,
+    "ece_after": 0.06,
+    "uece_drop": 0.10,
+    "mean_iou": 0.376,
+}
+
+
+def load_spec(path: Path) -> tuple[Path, list[tuple[TrainConfig, Path]]]:
+    """The spec's default frame folder and its variants as (config, frames folder).
+
+    Raises:
+        ValueError: the spec is not valid JSON, lacks ``variants``, repeats a name, or a
+            variant's settings are invalid (the message names the variant).
+    """
+    try:
+        spec = json.loads(Path(path).read_text())
+    except (OSError, ValueError) as error:
+        raise ValueError(f"sweep spec {path}: {error}") from None
+    if not isinstance(spec, dict) or not isinstance(spec.get("variants"), list):
+        raise ValueError(f"sweep spec {path}: needs a 'variants' list")
+    default_frames = Path(spec.get("frames", "data/frames"))
+    variants, names = [], set()
+    for index, entry in enumerate(spec["variants"]):
+        if not isinstance(entry, dict):
+            raise ValueError(f"sweep spec {path}: variant {index} must be an object")
+        entry = dict(entry)
+        name = entry.get("name")
+        if not isinstance(name, str) or not name or name in names:
+            raise ValueError(f"sweep spec {path}: variant {index} needs a new, non-empty 'name'")
+        names.add(name)
+        frames = Path(entry.pop("frames", default_frames))
+        try:
+            variants.append((TrainConfig(**entry), frames))
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"sweep spec {path}: variant {name!r}: {error}") from None
+    return default_frames, variants
+
+
+def snapshot_names(config: TrainConfig) -> list[tuple[int, str]]:
+    """(epoch, weights name) of every model a variant leaves: its snapshots and the last epoch."""
+    epochs = sorted(set(config.snapshots) - {config.epochs})
+    return [(e, f"{config.output_name}_e{e}") for e in epochs] + [
+        (config.epochs, config.output_name)
+    ]
+
+
+def sweep_row(config: TrainConfig, epoch: int, frames: Path, report: dict, record: dict) -> dict:
+    """One table row from a snapshot's calibration report and its variant's training record."""
+    targets = report["targets"]
+    precision = [
+        targets[c]["precision"] for c in TARGET_CATEGORIES if targets[c]["precision"] is not None
+    ]
+    recall = [targets[c]["recall"] for c in TARGET_CATEGORIES if targets[c]["recall"] is not None]
+    seconds = next((e["seconds"] for e in record["epochs"] if e["epoch"] == epoch), None)
+    row = {
+        "variant": config.output_name,
+        "architecture": config.network,
+        "widths": list(config.widths),
+        "parameters": record["parameters"],
+        "epoch": epoch,
+        "weight_decay": config.weight_decay,
+        "label_smoothing": config.label_smoothing,
+        "class_weighting": config.class_weighting,
+        "frames": str(frames),
+        "train_frames": record["frames"]["train"],
+        "temperature": report["temperature"],
+        "ece_before": report["ece_before"],
+        "ece_after": report["ece_after"],
+        "uece_before": report["uece_before"],
+        "uece_after": report["uece_after"],
+        "mean_iou": report["mean_iou"],
+        "target_precision": round(float(np.mean(precision)), 4) if precision else None,
+        "target_recall": round(float(np.mean(recall)), 4) if recall else None,
+        "train_seconds": seconds,
+    }
+    row["paper_regime"] = in_paper_regime(row)
+    return row
+
+
+def in_paper_regime(row: dict[str, Any]) -> bool:
+    """T ≥ 2.5, ECE ≥ 20 % before and ≤ 6 % after scaling, uECE down ≥ 10 points, mIoU ≥ 0.376."""
+    r = PAPER_REGIME
+    return bool(
+        row["temperature"] >= r["temperature"]
+        and row["ece_before"] >= r["ece_before"]
+        and row["ece_after"] <= r["ece_after"]
+        and row["uece_before"] - row["uece_after"] >= r["uece_drop"]
+        and (row["mean_iou"] or 0.0) >= r["mean_iou"]
+    )
+
+
+def sweep_markdown(rows: list[dict[str, Any]]) -> str:
+    """The sweep table (percent for ECE, uECE, precision and recall)."""
+
+    def pct(value: float | None) -> str:
+        return "–" if value is None else f"{100 * value:.1f}"
+
+    lines = [
+        "| variant | architecture | params | epoch | wd | ls | train frames | T | ECE before → after "
+        "| uECE before → after | mIoU | target P / R | paper regime |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---|---|---:|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['variant']} | {r['architecture']} | {r['parameters'] / 1e6:.2f} M | {r['epoch']} "
+            f"| {r['weight_decay']:g} | {r['label_smoothing']:g} | {r['train_frames']} "
+            f"| {r['temperature']:.2f} | {pct(r['ece_before'])} → {pct(r['ece_after'])} "
+            f"| {pct(r['uece_before'])} → {pct(r['uece_after'])} | {r['mean_iou']:.3f} "
+            f"| {pct(r['target_precision'])} / {pct(r['target_recall'])} "
+            f"| {'yes' if r['paper_regime'] else 'no'} |"
+        )
+    return "\n".join(lines)
+
+
+def plot_sweep(rows: list[dict[str, Any]], path: Path) -> None:
+    """ECE before scaling against mIoU, one line per variant along its snapshots, with the
+    paper's regime (ECE ≥ 20 %, mIoU ≥ 0.376) shaded."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.axhspan(100 * PAPER_REGIME["ece_before"], 100, xmin=0, xmax=1, color="0.92", zorder=0)
+    ax.axvline(PAPER_REGIME["mean_iou"], color="0.6", linestyle=":", linewidth=1)
+    for variant in dict.fromkeys(r["variant"] for r in rows):
+        points = sorted((r for r in rows if r["variant"] == variant), key=lambda r: r["epoch"])
+        x = [r["mean_iou"] for r in points]
+        y = [100 * r["ece_before"] for r in points]
+        ax.plot(x, y, marker="o", label=variant)
+        ax.annotate(
+            f"e{points[-1]['epoch']}",
+            (x[-1], y[-1]),
+            fontsize=7,
+            xytext=(3, 3),
+            textcoords="offset points",
+        )
+    ax.set_xlabel("mIoU (target-domain test frames)")
+    ax.set_ylabel("ECE before temperature scaling (%)")
+    ax.set_ylim(0, max(35.0, max(100 * r["ece_before"] for r in rows) + 5))
+    ax.set_title("Perception sweep: shaded = the paper's EMSANet regime (ECE ≥ 20 %)", fontsize=9)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def run_sweep(spec: Path, out: Path, threads: int = 2) -> list[dict[str, Any]]:
+    """Train and calibrate every variant of ``spec`` not done yet; returns every row."""
+    _, variants = load_spec(spec)
+    torch.set_num_threads(threads)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for config, frames in variants:
+        record_path = out / f"{config.output_name}.train.json"
+        if not record_path.is_file():
+            started = time.perf_counter()
+            train(config, frames, out, resume=True, checkpoint_dir=out / "checkpoints")
+            print(f"trained {config.output_name} in {time.perf_counter() - started:.0f} s")
+        record = json.loads(record_path.read_text())
+        for epoch, name in snapshot_names(config):
+            report_path = out / "reports" / f"{name}.json"
+            if not report_path.is_file():
+                calibrate(name, frames, report_path, weights=out, out=out / "reports")
+            rows.append(
+                sweep_row(config, epoch, frames, json.loads(report_path.read_text()), record)
+            )
+        (out / "sweep.json").write_text(json.dumps(rows, indent=1) + "\n")
+    (out / "sweep.md").write_text(sweep_markdown(rows) + "\n")
+    if rows:
+        plot_sweep(rows, out / "ece_vs_miou.png")
+    return rows
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--spec", type=Path, required=True, help="sweep spec JSON")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=RESULTS_DIR / "perception_sweep",
+        help=f"output folder (default {RESULTS_DIR / 'perception_sweep'})",
+    )
+    parser.add_argument("--threads", type=int, default=2, help="torch threads (default 2)")
+    args = parser.parse_args(argv)
+    try:
+        load_spec(args.spec)
+        rows = run_sweep(args.spec, args.out, args.threads)
+    except (ValueError, FileNotFoundError) as error:
+        parser.error(str(error))
+    print(sweep_markdown(rows))
+    print(f"wrote {args.out / 'sweep.json'}, sweep.md and ece_vs_miou.png")
+
+
+if __name__ == "__main__":
+    main()

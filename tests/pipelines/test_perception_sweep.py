@@ -1,0 +1,90 @@
+"""The perception sweep on tiny frames: every snapshot calibrated, a rerun redoes nothing, bad specs
+are named."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from helpers import render_tiny_frames
+from objnav_env.pipelines.perception_sweep import load_spec, run_sweep, snapshot_names
+
+SHIPPED_SPEC = "objnav_env/perception/sweeps/overconfidence.json"
+
+
+@pytest.fixture(scope="module")
+def tiny_frames(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("frames")
+    render_tiny_frames(folder)
+    return folder
+
+
+def test_a_tiny_sweep_calibrates_every_snapshot_and_resumes(tiny_frames, tmp_path):
+    spec = tmp_path / "spec.json"
+    common = {
+        "model": "seg_rgbd",
+        "widths": [4, 8, 8, 8],
+        "batch_size": 4,
+        "crop": [32, 24],
+        "threads": 1,
+    }
+    spec.write_text(
+        json.dumps(
+            {
+                "frames": str(tiny_frames),
+                "variants": [
+                    {"name": "compact", "epochs": 2, "snapshots": [1], **common},
+                    {
+                        "name": "resnet",
+                        "architecture": "rgbd_resnet",
+                        "epochs": 1,
+                        "label_smoothing": 0.1,
+                        **common,
+                    },
+                ],
+            }
+        )
+    )
+    out = tmp_path / "sweep"
+    rows = run_sweep(spec, out, threads=1)
+    assert [(r["variant"], r["epoch"]) for r in rows] == [
+        ("compact", 1),
+        ("compact", 2),
+        ("resnet", 1),
+    ]
+    assert (
+        rows[2]["architecture"] == "rgbd_resnet" and rows[2]["parameters"] > rows[0]["parameters"]
+    )
+    for row in rows:
+        assert row["temperature"] > 0 and 0 <= row["ece_before"] <= 1 and 0 <= row["ece_after"] <= 1
+        assert isinstance(row["paper_regime"], bool)
+    assert (out / "compact_e1.pt").is_file() and (out / "reports" / "compact_e1.json").is_file()
+    assert json.loads((out / "sweep.json").read_text()) == rows
+    assert (
+        "| compact | rgbd_segnet |" in (out / "sweep.md").read_text()
+        and (out / "ece_vs_miou.png").is_file()
+    )
+    stamps = {p.name: p.stat().st_mtime_ns for p in out.rglob("*.pt")}
+    assert run_sweep(spec, out, threads=1) == rows  # nothing retrained or recalibrated
+    assert {p.name: p.stat().st_mtime_ns for p in out.rglob("*.pt")} == stamps
+
+
+def test_bad_specs_name_the_variant(tmp_path):
+    spec = tmp_path / "spec.json"
+    for body, match in (
+        ({"variants": [{"name": "a", "epochs": 0}]}, "variant 'a'.*epochs"),
+        ({"variants": [{"name": "a"}, {"name": "a"}]}, "variant 1 needs a new"),
+        ({"variants": [{"name": "a", "architecture": "nope"}]}, "unknown architecture 'nope'"),
+        ({"variants": [{"name": "a", "epochs": 3, "snapshots": [4]}]}, "snapshots"),
+        ({"frames": "x"}, "needs a 'variants' list"),
+    ):
+        spec.write_text(json.dumps(body))
+        with pytest.raises(ValueError, match=match):
+            load_spec(spec)
+
+
+def test_the_shipped_spec_is_valid():
+    frames, variants = load_spec(SHIPPED_SPEC)
+    assert len(variants) >= 5 and {c.network for c, _ in variants} == {"rgbd_segnet", "rgbd_resnet"}
+    assert all(snapshot_names(c)[-1] == (c.epochs, c.output_name) for c, _ in variants)
