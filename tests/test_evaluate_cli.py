@@ -290,3 +290,13 @@ def test_rows_name_the_profile_their_parameters_come_from(tmp_path):
         "hits_views": "shortest_path",
         "weighted_averaging": "search",
     }
+
+
+def test_the_figures_method_preference_comes_from_the_registry():
+    from objnav_env.mapping.aggregators import AGGREGATORS
+    from objnav_env.pipelines.evaluate import figure_preference
+
+    preference = figure_preference()
+    assert preference[0] == "weighted_averaging" and "ground_truth" not in preference
+    uncertain = [AGGREGATORS.build(k).rule.has_uncertainty for k in preference]
+    assert uncertain == sorted(uncertain, reverse=True)  # maps with uncertainty first

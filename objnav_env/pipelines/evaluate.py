@@ -38,6 +38,7 @@ from objnav_env.evaluation import (
     write_results,
 )
 from objnav_env.evaluation.episode_log import EpisodeLog, check_header, log_path, read_log
+from objnav_env.mapping.aggregators import AGGREGATORS
 from objnav_env.mapping.aggregators.methods import PAPER_ROWS, MethodSpec
 from objnav_env.mapping.aggregators.tuned import TUNINGS
 from objnav_env.perception import PERCEPTION
@@ -343,20 +344,20 @@ def _finished_records(
     return records
 
 
+def figure_preference() -> list[str]:
+    """The methods whose map the figures draw, best first, from the registry: the paper's plain
+    rows that keep an uncertainty map, the later (the more refined) first, then the others."""
+    plain = [s for s in reversed(PAPER_ROWS) if "/" not in s.key and s.key != "ground_truth"]
+    keeps = {s.key: AGGREGATORS.build(s.aggregator).rule.has_uncertainty for s in plain}
+    return [s.key for s in plain if keeps[s.key]] + [s.key for s in plain if not keeps[s.key]]
+
+
 def _map_figures(folder: Path, episodes: int, perception: str):
     """An ``on_episode_end`` hook drawing Fig. 4 for the first episodes: GT semantics, the
     best uncertainty-aware method's map (weighted averaging if run) and its uncertainty."""
     from objnav_env.evaluation.plots import plot_map_triptych
 
-    preference = (
-        "weighted_averaging",
-        "averaging",
-        "log_odds",
-        "latest_filtered",
-        "latest",
-        "hits_views",
-        "skill_fusion",
-    )
+    preference = figure_preference()
 
     def hook(index: int, rows, env) -> None:
         if index >= episodes:
