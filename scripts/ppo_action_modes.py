@@ -21,6 +21,9 @@ def main() -> None:
     )
     parser.add_argument("--episodes", type=int, default=20, help="episodes per mode (default 20)")
     parser.add_argument(
+        "--max-steps", type=int, default=500, help="step limit (default 500, the run's)"
+    )
+    parser.add_argument(
         "--modes", default=",".join(MODES), help=f"comma-separated, of {', '.join(MODES)}"
     )
     args = parser.parse_args()
@@ -49,7 +52,9 @@ def main() -> None:
     print("| mode | SR | SPL | seconds |\n|---|---:|---:|---:|")
     for mode in modes:
         split = mode.split("_")[0]
-        env = gym.make("objnav_env:ObjNav-v0", split=split, task={"max_steps": 500}, **options)
+        env = gym.make(
+            "objnav_env:ObjNav-v0", split=split, task={"max_steps": args.max_steps}, **options
+        )
         kind = TrueDirection if mode.endswith("true_direction") else PPOPolicy
         policy = kind.from_model(model, deterministic="sampled" not in mode)
         start = time.time()

@@ -118,6 +118,8 @@ def test_ppo_action_modes_runs_the_committed_scratch_run():
         str(checkpoint),
         "--episodes",
         "1",
+        "--max-steps",
+        "60",
         "--modes",
         "val_sampled,val_mean_true_direction",
     ]
