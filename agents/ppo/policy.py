@@ -192,15 +192,14 @@ class PPOPolicy(Policy):
         tensor, _ = policy.obs_to_tensor(shown)
         policy.set_training_mode(False)
         with torch.no_grad():
-            features = policy.extract_features(tensor)
-            latent_pi, _ = policy.mlp_extractor(features)
-            distribution = policy._get_action_dist_from_latent(latent_pi).distribution
-            if self._direction is not None:
-                self._direction = (
-                    torch.softmax(policy.direction_logits(features), dim=1)[0]
-                    .numpy()
-                    .astype(np.float32)
-                )
+            if self._direction is None:  # any SB3 actor-critic policy
+                distribution = policy.get_distribution(tensor).distribution
+            else:  # DirectionPolicy: one pass gives the actions and the direction
+                features = policy.extract_features(tensor)
+                latent_pi, _ = policy.mlp_extractor(features)
+                distribution = policy._get_action_dist_from_latent(latent_pi).distribution
+                logits = policy.direction_logits(features)
+                self._direction = torch.softmax(logits, dim=1)[0].numpy().astype(np.float32)
         return self._action(distribution)
 
     def _action(self, distribution: Any) -> Any:
