@@ -71,21 +71,38 @@ def _policy_kwargs(path: Path) -> dict[str, Any]:
     return kwargs
 
 
-def required_env_options(checkpoint: str | Path = DEFAULT_CHECKPOINT) -> dict[str, Any]:
-    """The ``gymnasium.make`` options a checkpoint's observations need."""
-    zip_path, settings_path = checkpoint_files(checkpoint)
-    fix = "train one with `python train.py --out DIR` (see docs/training.md)"
+_SETTINGS_FIX = "train one with `python train.py --out DIR` (see docs/training.md)"
+
+
+def _checkpoint_settings(checkpoint: str | Path) -> dict[str, Any] | None:
+    """The settings JSON of a checkpoint as a dict, or None when it has none.
+
+    Raises:
+        ValueError: the file is not a JSON object with an ``env_options`` object.
+    """
+    _, settings_path = checkpoint_files(checkpoint)
     if not settings_path.is_file():
-        raise FileNotFoundError(
-            f"PPO settings {settings_path} for checkpoint {zip_path} not found; {fix}"
-        )
+        return None
     try:
         settings = json.loads(settings_path.read_text())
-        env_options = settings.get("env_options", {})
-        if not isinstance(env_options, dict):
+        if not isinstance(settings.get("env_options", {}), dict):
             raise TypeError("env_options must be an object")
     except (ValueError, TypeError, AttributeError) as error:  # JSONDecodeError is a ValueError
-        raise ValueError(f"PPO settings {settings_path} are corrupt ({error}); {fix}") from None
+        raise ValueError(
+            f"PPO settings {settings_path} are corrupt ({error}); {_SETTINGS_FIX}"
+        ) from None
+    return settings
+
+
+def required_env_options(checkpoint: str | Path = DEFAULT_CHECKPOINT) -> dict[str, Any]:
+    """The ``gymnasium.make`` options a checkpoint's observations need."""
+    settings = _checkpoint_settings(checkpoint)
+    if settings is None:
+        zip_path, settings_path = checkpoint_files(checkpoint)
+        raise FileNotFoundError(
+            f"PPO settings {settings_path} for checkpoint {zip_path} not found; {_SETTINGS_FIX}"
+        )
+    env_options = settings.get("env_options", {})
     options = {"observation": "ego_maps"}
     if "ego_maps" in env_options:
         options["ego_maps"] = env_options["ego_maps"]
@@ -225,14 +242,10 @@ class PPOPolicy(Policy):
 
 
 def samples_actions(checkpoint: str | Path) -> bool:
-    """Whether a checkpoint's settings ask for sampled actions at evaluation (``sample_actions``)."""
-    _, settings_path = checkpoint_files(checkpoint)
-    if not settings_path.is_file():
-        return False
-    try:
-        return bool(json.loads(settings_path.read_text()).get("sample_actions", False))
-    except (ValueError, AttributeError):
-        return False
+    """Whether a checkpoint's settings ask for sampled actions at evaluation (``sample_actions``;
+    False without settings)."""
+    settings = _checkpoint_settings(checkpoint)
+    return bool(settings.get("sample_actions", False)) if settings is not None else False
 
 
 @POLICIES.register("ppo_found")
