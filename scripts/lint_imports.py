@@ -24,12 +24,28 @@ ROOT = Path(__file__).resolve().parents[1]
 _LINT = "import sys; from importlinter.cli import lint_imports_command; sys.exit(lint_imports_command())"
 
 
-def stage(target: Path) -> Path:
-    """Copy ``objnav_env/`` with ``agents/`` as ``objnav_env/agents/`` under ``target``; returns it."""
-    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "weights", "tuned", "checkpoints")
+#: Data folders the import contracts do not need (left out of the staged copy, or linked).
+DATA_FOLDERS = ("weights", "tuned", "checkpoints")
+
+
+def stage(target: Path, link_data: bool = False) -> Path:
+    """Copy ``objnav_env/`` with ``agents/`` as ``objnav_env/agents/`` under ``target``; returns it.
+
+    Args:
+        target: the folder to stage into.
+        link_data: also symlink the data folders (:data:`DATA_FOLDERS`) and ``scenes/`` into
+            the copy, so that the staged package runs, not only imports.
+    """
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", *DATA_FOLDERS)
     package = target / "objnav_env"
     shutil.copytree(ROOT / "objnav_env", package, ignore=ignore)
     shutil.copytree(ROOT / "agents", package / "agents", ignore=ignore)
+    if link_data:
+        (package / "scenes").symlink_to(ROOT / "scenes")
+        for top, staged in ((ROOT / "objnav_env", package), (ROOT / "agents", package / "agents")):
+            for source in top.rglob("*"):
+                if source.is_dir() and source.name in DATA_FOLDERS:
+                    (staged / source.relative_to(top)).symlink_to(source)
     return target
 
 

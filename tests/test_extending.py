@@ -14,6 +14,9 @@ from pathlib import Path
 
 import pytest
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
+import lint_imports  # noqa: E402 - scripts/ is not a package
+
 ROOT = Path(__file__).resolve().parents[1]
 GUIDE = ROOT / "docs" / "extending.md"
 BLOCK = re.compile(r"<!-- file: (?P<name>[\w.]+) -->\n```python\n(?P<code>.*?)```", re.S)
@@ -129,25 +132,8 @@ def test_method_perception_and_policy_recipes_run(tmp_path):
 
 def test_metric_recipe_runs_on_a_patched_copy_of_the_package(tmp_path):
     files = guide_files()
-    staged = tmp_path / "site"
-    package = staged / "objnav_env"
-    data = ("weights", "tuned", "checkpoints", "found")
-    shutil.copytree(
-        ROOT / "objnav_env", package, ignore=shutil.ignore_patterns("__pycache__", *data)
-    )
-    shutil.copytree(
-        ROOT / "agents", package / "agents", ignore=shutil.ignore_patterns("__pycache__", *data)
-    )
-    (package / "scenes").symlink_to(ROOT / "scenes")
-    for source in [*(ROOT / "objnav_env").rglob("*"), *(ROOT / "agents").rglob("*")]:
-        if source.name in data and source.is_dir():
-            relative = source.relative_to(ROOT)
-            inside = (
-                relative
-                if relative.parts[0] == "objnav_env"
-                else Path("objnav_env", *relative.parts)
-            )
-            (staged / inside).symlink_to(source)
+    package = lint_imports.stage(tmp_path / "site", link_data=True) / "objnav_env"
+    staged = package.parent
     metrics = package / "core" / "metrics.py"
     text = metrics.read_text()
     row_anchor = re.search(r"\n    Metric\(\"soft_spl\".*?\),\n", text, re.S)
