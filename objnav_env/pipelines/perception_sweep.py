@@ -223,7 +223,6 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--threads", type=int, default=2, help="torch threads (default 2)")
     args = parser.parse_args(argv)
     try:
-        load_spec(args.spec)
         rows = run_sweep(args.spec, args.out, args.threads)
     except (ValueError, FileNotFoundError) as error:
         parser.error(str(error))
