@@ -15,8 +15,6 @@ from pathlib import Path
 
 from objnav_env.evaluation.paper import COUNTERPARTS, paper_key, paper_rows
 
-__all__ = ["COUNTERPARTS", "paper_key", "paper_rows"]  # rl_table_md.py imports them from here
-
 
 def flag(value: bool) -> str:
     """A table cell for a yes/no setting."""

@@ -13,11 +13,7 @@ import argparse
 import json
 from pathlib import Path
 
-from compare_with_paper import (  # this folder is on sys.path when run as a script
-    COUNTERPARTS,
-    paper_key,
-    paper_rows,
-)
+from objnav_env.evaluation.paper import COUNTERPARTS, paper_key, paper_rows
 
 #: Agents whose ground-truth and latest rows are another's: the verifying explorers act exactly
 #: like the plain one when there are no candidates (ground truth, latest; a test checks it for
