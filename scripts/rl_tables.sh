@@ -24,6 +24,7 @@ declare -A CONFIGS=(
   [frontier_verify]="--policy frontier_verify --tuning search --aggregators weighted_averaging"
   [ppo_gt]="--policy ppo --checkpoint ppo_gt --aggregators ground_truth,latest,weighted_averaging"
   [ppo_gt_search]="--policy ppo --checkpoint ppo_gt --tuning search --aggregators weighted_averaging"
+  [ppo_scratch]="--policy ppo --checkpoint ppo_scratch --aggregators ground_truth,latest,weighted_averaging"
   [ppo_belief]="--policy ppo --checkpoint ppo_belief --tuning search --aggregators ground_truth,latest,weighted_averaging"
   [frontier_found]="--policy frontier_found --tuning search --aggregators weighted_averaging"
   [ppo_belief_found]="--policy ppo_found --checkpoint ppo_belief --tuning search --aggregators weighted_averaging"

@@ -184,14 +184,34 @@ def plot_sweep(rows: list[dict[str, Any]], path: Path) -> None:
     plt.close(fig)
 
 
-def run_sweep(spec: Path, out: Path, threads: int = 2) -> list[dict[str, Any]]:
-    """Train and calibrate every variant of ``spec`` not done yet; returns every row."""
+def run_sweep(
+    spec: Path, out: Path, threads: int = 2, only: tuple[str, ...] = ()
+) -> list[dict[str, Any]]:
+    """Train and calibrate the variants of ``spec`` not done yet; returns every finished row.
+
+    Args:
+        spec: the sweep spec (see the module docstring).
+        out: the output folder.
+        threads: torch CPU threads.
+        only: names of the variants to train now (empty: all). Variants left out are not
+            trained, but their rows are reported if an earlier run finished them, so a sweep
+            can be spread over sessions or processes.
+
+    Raises:
+        ValueError: the spec is invalid, or ``only`` names a variant it lacks.
+    """
     _, variants = load_spec(spec)
+    unknown = set(only) - {config.output_name for config, _ in variants}
+    if unknown:
+        known = ", ".join(config.output_name for config, _ in variants)
+        raise ValueError(f"unknown variant(s) {', '.join(sorted(unknown))}; the spec has {known}")
     torch.set_num_threads(threads)
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     for config, frames in variants:
         record_path = out / f"{config.output_name}.train.json"
+        if only and config.output_name not in only and not record_path.is_file():
+            continue
         if not record_path.is_file():
             started = time.perf_counter()
             train(config, frames, out, resume=True, checkpoint_dir=out / "checkpoints")
@@ -221,9 +241,16 @@ def main(argv: list[str] | None = None) -> None:
         help=f"output folder (default {RESULTS_DIR / 'perception_sweep'})",
     )
     parser.add_argument("--threads", type=int, default=2, help="torch threads (default 2)")
+    parser.add_argument(
+        "--only",
+        default="",
+        help="comma-separated variant names to train now (default: all); finished rows of "
+        "the others are still reported",
+    )
     args = parser.parse_args(argv)
+    only = tuple(name for name in args.only.split(",") if name)
     try:
-        rows = run_sweep(args.spec, args.out, args.threads)
+        rows = run_sweep(args.spec, args.out, args.threads, only)
     except (ValueError, FileNotFoundError) as error:
         parser.error(str(error))
     print(sweep_markdown(rows))

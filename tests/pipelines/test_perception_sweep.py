@@ -47,6 +47,12 @@ def test_a_tiny_sweep_calibrates_every_snapshot_and_resumes(tiny_frames, tmp_pat
         )
     )
     out = tmp_path / "sweep"
+    # --only trains the named variant; the unfinished other one is left out of the rows
+    first = run_sweep(spec, out, threads=1, only=("resnet",))
+    assert [(r["variant"], r["epoch"]) for r in first] == [("resnet", 1)]
+    assert not (out / "compact.pt").exists()
+    with pytest.raises(ValueError, match="unknown variant.*nope.*compact, resnet"):
+        run_sweep(spec, out, threads=1, only=("nope",))
     rows = run_sweep(spec, out, threads=1)
     assert [(r["variant"], r["epoch"]) for r in rows] == [
         ("compact", 1),
