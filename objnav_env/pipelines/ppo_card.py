@@ -138,13 +138,15 @@ def write_card(
         )
         lines += [
             "",
-            f"## Learning curve (first {episodes} val episodes, step limit {limit}, deterministic actions)",
+            f"## Learning curve (first {episodes} val episodes, step limit {limit})",
             "",
             f"![curve]({name}_curve.png)",
             "",
         ]
-        lines += ["| PPO steps | SR | SPL |", "|---|---|---|"] + [
-            f"| {p['steps']} | {p['SR']:.1f} | {p['SPL']:.1f} |" for p in curve
+        # a point without "actions" predates sampled evaluation: its actions were the mean
+        lines += ["| PPO steps | SR | SPL | actions |", "|---|---|---|---|"] + [
+            f"| {p['steps']} | {p['SR']:.1f} | {p['SPL']:.1f} | {p.get('actions', 'mean')} |"
+            for p in curve
         ]
     if losses:
         lines += [

@@ -22,7 +22,11 @@ def test_card_names_the_belief_observation_the_training_regime_and_every_final_r
     settings = json.loads((SHIPPED / "ppo_gt.json").read_text())
     settings["env_options"]["ego_maps"]["belief"] = True
     (run / "settings.json").write_text(json.dumps(settings))
-    (run / "curve.json").write_text(json.dumps([{"steps": 0, "SR": 50.0, "SPL": 40.0}]))
+    curve = [
+        {"steps": 0, "SR": 50.0, "SPL": 40.0},
+        {"steps": 10, "SR": 60.0, "SPL": 45.0, "actions": "sampled"},
+    ]
+    (run / "curve.json").write_text(json.dumps(curve))
     monkeypatch.setattr(ppo_card, "CHECKPOINT_DIR", out)
     history = {
         "stages": ["imitation"],
@@ -64,6 +68,7 @@ def test_card_names_the_belief_observation_the_training_regime_and_every_final_r
         "| seg_rgbd | weighted_averaging | 4 | 25.0 |" in text
         and "| gt | ground_truth | 4 | 75.0 |" in text
     )
+    assert "| 0 | 50.0 | 40.0 | mean |" in text and "| 10 | 60.0 | 45.0 | sampled |" in text
     assert (out / "demo.zip").is_file() and (out / "demo_curve.png").is_file()
 
 
