@@ -109,6 +109,24 @@ TINY_PPO = {
 }
 
 
+#: The from-scratch recipe in miniature: ego maps with the 12-bin direction input, its
+#: auxiliary head and a curriculum that moves after every episode.
+DIRECTION_OPTIONS = {
+    "perception": "gt",
+    "ego_maps": {"pixels": 16, "direction_bins": 12},
+    "task": {"max_steps": 40},
+    "width": 64,
+    "height": 48,
+    "scene_repeat": 4,
+}
+TINY_DIRECTION = {
+    **TINY_PPO,
+    "env_options": DIRECTION_OPTIONS,
+    "aux_coef": 0.1,
+    "direction_curriculum": {"min_episodes": 1, "min_episodes_between": 1, "success_rate": 0.0},
+}
+
+
 def render_tiny_frames(folder):
     """A tiny labelled frame set (one val trajectory plus 12 random poses at 64×48) saved as
     ``train``, ``calib`` and ``test`` in ``folder``; returns the frames."""

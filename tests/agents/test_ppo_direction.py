@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from helpers import TINY_PPO
+from helpers import DIRECTION_OPTIONS, TINY_DIRECTION
 from objnav_env.agents.ppo.direction import (
     TARGET_KEY,
     DirectionCurriculum,
@@ -29,20 +29,6 @@ from objnav_env.scene.dataset.fields import downhill_cell
 from objnav_env.task.robot import wrap_angle
 
 ROOT = Path(__file__).resolve().parents[2]
-DIRECTION_OPTIONS = {
-    "perception": "gt",
-    "ego_maps": {"pixels": 16, "direction_bins": 12},
-    "task": {"max_steps": 40},
-    "width": 64,
-    "height": 48,
-    "scene_repeat": 4,
-}
-TINY_DIRECTION = {
-    **TINY_PPO,
-    "env_options": DIRECTION_OPTIONS,
-    "aux_coef": 0.1,
-    "direction_curriculum": {"min_episodes": 1, "min_episodes_between": 1, "success_rate": 0.0},
-}
 
 
 def test_downhill_cell_walks_down_and_stops_at_the_goal():

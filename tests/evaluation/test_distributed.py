@@ -70,16 +70,6 @@ def test_a_missing_ray_says_how_to_install_it(monkeypatch):
         distributed.import_ray()
 
 
-@pytest.fixture(scope="module")
-def local_ray():
-    ray = pytest.importorskip("ray")
-    from objnav_env.evaluation.distributed import init_ray
-
-    init_ray(num_cpus=2)
-    yield ray
-    ray.shutdown()
-
-
 @pytest.mark.parametrize(
     "arguments",
     [

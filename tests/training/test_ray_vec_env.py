@@ -19,15 +19,6 @@ ENV_KWARGS = {
 }
 
 
-@pytest.fixture(scope="module")
-def local_ray():
-    from objnav_env.evaluation.distributed import init_ray
-
-    init_ray(num_cpus=2)
-    yield
-    ray.shutdown()
-
-
 def test_transitions_match_sb3_make_vec_env(local_ray):
     from stable_baselines3.common.env_util import make_vec_env
 

@@ -7,43 +7,32 @@ import json
 
 import pytest
 
+from helpers import DIRECTION_OPTIONS, TINY_DIRECTION
 from objnav_env.agents.ppo.settings import PPOSettings
 
+# Two workers and episodes of 12 steps, so that every worker ends episodes in 128 steps.
 TINY_SCRATCH = {
+    **TINY_DIRECTION,
     "n_envs": 2,
-    "total_steps": 128,
     "n_steps": 32,
-    "batch_size": 32,
-    "n_epochs": 1,
-    "checkpoint_every": 64,
     "eval_every": 1000,
     "env_options": {
-        "perception": "gt",
+        **DIRECTION_OPTIONS,
         "aggregator": "ground_truth",
-        "ego_maps": {"pixels": 16, "direction_bins": 12},
         "task": {"max_steps": 12},
         "width": 32,
         "height": 24,
         "scene_repeat": 2,
     },
-    "aux_coef": 0.1,
-    "direction_curriculum": {"min_episodes": 1, "min_episodes_between": 1, "success_rate": 0.0},
 }
 
 
 @pytest.fixture
 def vec_env_kind(request):
-    """The vec env under test; Ray gets a local two-CPU cluster for the test's length."""
-    kind = request.param
-    if kind != "ray":
-        yield kind
-        return
-    ray = pytest.importorskip("ray")
-    from objnav_env.evaluation.distributed import init_ray
-
-    init_ray(num_cpus=2)
-    yield kind
-    ray.shutdown()
+    """The vec env under test; the Ray case starts the local two-CPU cluster (`local_ray`)."""
+    if request.param == "ray":
+        request.getfixturevalue("local_ray")
+    return request.param
 
 
 @pytest.mark.parametrize(
