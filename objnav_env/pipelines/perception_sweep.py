@@ -99,6 +99,7 @@ def sweep_row(config: TrainConfig, epoch: int, frames: Path, report: dict, recor
         "epoch": epoch,
         "weight_decay": config.weight_decay,
         "label_smoothing": config.label_smoothing,
+        "augment": config.augment,
         "class_weighting": config.class_weighting,
         "frames": str(frames),
         "train_frames": record["frames"]["train"],
@@ -135,14 +136,15 @@ def sweep_markdown(rows: list[dict[str, Any]]) -> str:
         return "–" if value is None else f"{100 * value:.1f}"
 
     lines = [
-        "| variant | architecture | params | epoch | wd | ls | train frames | T | ECE before → after "
-        "| uECE before → after | mIoU | target P / R | paper regime |",
-        "|---|---|---:|---:|---:|---:|---:|---:|---|---|---:|---|---|",
+        "| variant | architecture | params | epoch | wd | ls | aug | train frames | T "
+        "| ECE before → after | uECE before → after | mIoU | target P / R | paper regime |",
+        "|---|---|---:|---:|---:|---:|---|---:|---:|---|---|---:|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['variant']} | {r['architecture']} | {r['parameters'] / 1e6:.2f} M | {r['epoch']} "
-            f"| {r['weight_decay']:g} | {r['label_smoothing']:g} | {r['train_frames']} "
+            f"| {r['weight_decay']:g} | {r['label_smoothing']:g} "
+            f"| {'yes' if r.get('augment', True) else 'no'} | {r['train_frames']} "
             f"| {r['temperature']:.2f} | {pct(r['ece_before'])} → {pct(r['ece_after'])} "
             f"| {pct(r['uece_before'])} → {pct(r['uece_after'])} | {r['mean_iou']:.3f} "
             f"| {pct(r['target_precision'])} / {pct(r['target_recall'])} "

@@ -60,6 +60,8 @@ class TrainConfig:
             over the classes; 0 is none).
         snapshots: epochs after which the weights are also written as ``<name>_e<epoch>.pt``
             (the perception sweep evaluates a model along its schedule).
+        augment: jitter brightness and contrast and flip half the batches (the random crops
+            stay either way); False lets a long schedule memorise the training frames.
     """
 
     model: str = "seg_rgbd"
@@ -76,6 +78,7 @@ class TrainConfig:
     name: str = ""
     label_smoothing: float = 0.0
     snapshots: tuple[int, ...] = ()
+    augment: bool = True
 
     def __post_init__(self) -> None:
         if self.model not in MODELS:
@@ -114,7 +117,7 @@ def class_weights(semantic: np.ndarray, classes: int) -> torch.Tensor:
 
 
 def _batches(frames: FrameSet, config: TrainConfig, rng: np.random.Generator):
-    """Random crops with horizontal flips and brightness/contrast jitter."""
+    """Random crops, with horizontal flips and brightness/contrast jitter if ``config.augment``."""
     order = rng.permutation(len(frames))
     width, height = config.crop
     full_h, full_w = frames.semantic.shape[1:]
@@ -126,6 +129,9 @@ def _batches(frames: FrameSet, config: TrainConfig, rng: np.random.Generator):
         rgb = frames.rgb[window].astype(np.float32)
         depth = frames.depth[window].astype(np.float32) / 1000.0
         labels = frames.semantic[window].astype(np.int64)
+        if not config.augment:
+            yield (*to_tensors(rgb, depth), torch.as_tensor(labels))
+            continue
         gain = rng.uniform(0.7, 1.3, size=(len(index), 1, 1, 1))
         bias = rng.uniform(-25, 25, size=(len(index), 1, 1, 1))
         rgb = np.clip(rgb * gain + bias, 0, 255)

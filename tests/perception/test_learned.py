@@ -13,7 +13,7 @@ from objnav_env.mapping.pipeline import MapPipeline, MethodMap
 from objnav_env.perception.learned import LearnedSegmentation, load_model
 from objnav_env.perception.networks import ARCHITECTURES, fold_batch_norms
 from objnav_env.pipelines.render_frames import FrameSet
-from objnav_env.pipelines.train_perception import TrainConfig, mean_iou, train
+from objnav_env.pipelines.train_perception import TrainConfig, _batches, mean_iou, train
 
 
 @pytest.fixture(scope="module")
@@ -30,6 +30,29 @@ def test_frame_set_round_trip_and_content(tiny_frames):
     assert loaded.depth.dtype == np.uint16 and loaded.semantic.dtype == np.uint8
     assert loaded.depth_metres.max() <= 5.0
     assert len(np.unique(loaded.semantic)) > 3
+
+
+@pytest.mark.parametrize("augment", [True, False])
+def test_training_batches_are_crops_of_the_frames_jittered_only_when_augmenting(
+    tiny_frames, augment
+):
+    _, frames = tiny_frames
+    config = TrainConfig(batch_size=4, crop=(32, 24), augment=augment)
+    rng = np.random.default_rng(0)
+    order = np.random.default_rng(0).permutation(len(frames))
+    exact = []
+    for start, (rgb, depth, labels) in zip(range(0, len(frames), 4), _batches(frames, config, rng)):
+        assert rgb.shape == (4, 3, 24, 32) and depth.shape == (4, 1, 24, 32)
+        assert labels.shape == (4, 24, 32)
+        index = order[start : start + 4]
+        windows = [  # every crop offset of the batch's first frame, unflipped
+            frames.semantic[index[0], y : y + 24, x : x + 32]
+            for y in range(frames.semantic.shape[1] - 23)
+            for x in range(frames.semantic.shape[2] - 31)
+        ]
+        exact.append(any(np.array_equal(labels[0].numpy(), w) for w in windows))
+    # without augmenting every batch is a plain crop; with it, half are flipped (and jittered)
+    assert all(exact) if not augment else not all(exact)
 
 
 def test_frame_set_errors_name_the_file(tmp_path):
