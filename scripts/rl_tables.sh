@@ -29,7 +29,7 @@ declare -A CONFIGS=(
   [frontier_found]="--policy frontier_found --tuning search --aggregators weighted_averaging"
   [ppo_belief_found]="--policy ppo_found --checkpoint ppo_belief --tuning search --aggregators weighted_averaging"
 )
-names=("$@"); [ ${#names[@]} -eq 0 ] && names=(frontier frontier_search frontier_verify frontier_found ppo_gt ppo_gt_search ppo_belief ppo_belief_found)
+names=("$@"); [ ${#names[@]} -eq 0 ] && names=(frontier frontier_search frontier_verify frontier_found ppo_gt ppo_gt_search ppo_scratch ppo_belief ppo_belief_found)
 mkdir -p results/rl
 for name in "${names[@]}"; do
   [ -n "${CONFIGS[$name]}" ] || { echo "unknown config $name; known: ${!CONFIGS[*]}" >&2; exit 2; }
