@@ -144,7 +144,7 @@ def sweep_markdown(rows: list[dict[str, Any]]) -> str:
         lines.append(
             f"| {r['variant']} | {r['architecture']} | {r['parameters'] / 1e6:.2f} M | {r['epoch']} "
             f"| {r['weight_decay']:g} | {r['label_smoothing']:g} "
-            f"| {'yes' if r.get('augment', True) else 'no'} | {r['train_frames']} "
+            f"| {'yes' if r['augment'] else 'no'} | {r['train_frames']} "
             f"| {r['temperature']:.2f} | {pct(r['ece_before'])} → {pct(r['ece_after'])} "
             f"| {pct(r['uece_before'])} → {pct(r['uece_after'])} | {r['mean_iou']:.3f} "
             f"| {pct(r['target_precision'])} / {pct(r['target_recall'])} "

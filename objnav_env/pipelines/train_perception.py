@@ -129,14 +129,12 @@ def _batches(frames: FrameSet, config: TrainConfig, rng: np.random.Generator):
         rgb = frames.rgb[window].astype(np.float32)
         depth = frames.depth[window].astype(np.float32) / 1000.0
         labels = frames.semantic[window].astype(np.int64)
-        if not config.augment:
-            yield (*to_tensors(rgb, depth), torch.as_tensor(labels))
-            continue
-        gain = rng.uniform(0.7, 1.3, size=(len(index), 1, 1, 1))
-        bias = rng.uniform(-25, 25, size=(len(index), 1, 1, 1))
-        rgb = np.clip(rgb * gain + bias, 0, 255)
-        if rng.random() < 0.5:
-            rgb, depth, labels = rgb[:, :, ::-1], depth[:, :, ::-1], labels[:, :, ::-1]
+        if config.augment:
+            gain = rng.uniform(0.7, 1.3, size=(len(index), 1, 1, 1))
+            bias = rng.uniform(-25, 25, size=(len(index), 1, 1, 1))
+            rgb = np.clip(rgb * gain + bias, 0, 255)
+            if rng.random() < 0.5:
+                rgb, depth, labels = rgb[:, :, ::-1], depth[:, :, ::-1], labels[:, :, ::-1]
         rgb_t, depth_t = to_tensors(np.ascontiguousarray(rgb), np.ascontiguousarray(depth))
         yield rgb_t, depth_t, torch.as_tensor(np.ascontiguousarray(labels))
 
