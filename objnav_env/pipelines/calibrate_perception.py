@@ -201,6 +201,22 @@ def _diagram(
     plot_reliability(bins[0], bins[1], f"{name}: T = {temperature:.2f}", path)
 
 
+#: The ``train_perception`` flag of each class weighting (the default needs none).
+_WEIGHTING_FLAGS = {
+    "inverse_sqrt": "",
+    "none": " --no-class-weights",
+    "median_frequency": " --class-weighting median_frequency",
+}
+
+
+def _weighting(config: dict) -> str:
+    """A training record's class weighting (older records hold a bool)."""
+    value = config.get("class_weighting", True)
+    if isinstance(value, bool):
+        return "inverse_sqrt" if value else "none"
+    return str(value)
+
+
 def write_model_card(
     report: dict,
     weights: Path = WEIGHTS_DIR,
@@ -221,7 +237,8 @@ def write_model_card(
     shift = summary.get("shift", {"strength": 0.0, "seed": 0})
     if shift["strength"] > 0:
         origin = (
-            f"**source domain**: `DomainShift(strength={shift['strength']:g}, seed={shift['seed']})` apartments that no split"
+            f"**source domain**: `DomainShift(strength={shift['strength']:g}, seed={shift['seed']}"
+            f"{', systematic=True' if shift.get('systematic') else ''})` apartments that no split"
             " uses, through the source camera; the agent's apartments (target domain) never appear in training"
         )
     else:
@@ -233,12 +250,12 @@ def write_model_card(
         f" stage widths {config['widths']}, {record['parameters']:,} parameters.",
         f"- Classes: the env's {len(CATEGORIES)} categories (void included).",
         f"- Data: {record['frames']['train']} training frames ({origin}), monitored on val-scene frames;"
-        f" frame sets from `python -m objnav_env.pipelines.render_frames --out data/frames --shift {shift['strength']:g}`"
+        f" frame sets from `python -m objnav_env.pipelines.render_frames --out data/frames --shift {shift['strength']:g}{' --systematic' if shift.get('systematic') else ''}`"
         f" ({sets} frames).",
         f"- Training: `python -m objnav_env.pipelines.train_perception --model {name} --epochs {config['epochs']}"
-        f"{'' if config.get('class_weighting', True) else ' --no-class-weights'}`,"
+        f"{_WEIGHTING_FLAGS[_weighting(config)]}`,"
         f" seed {config['seed']}, batch {config['batch_size']}, random {config['crop'][0]}×{config['crop'][1]} crops,"
-        f" AdamW lr {config['learning_rate']} one-cycle, class-weighted loss {config.get('class_weighting', True)},"
+        f" AdamW lr {config['learning_rate']} one-cycle, class weighting {_weighting(config)},"
         f" {config['threads']} CPU thread(s):"
         f" {record['train_seconds'] / 60:.1f} min on the 2-core development machine.",
         f"- Calibration: T = {report['temperature']:.3f} (NLL on {report['pixels']:,} pixels of target-domain"

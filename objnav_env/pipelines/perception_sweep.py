@@ -129,6 +129,10 @@ def in_paper_regime(row: dict[str, Any]) -> bool:
     )
 
 
+#: Class weightings as the table writes them.
+_WEIGHTS_SHORT = {"none": "none", "inverse_sqrt": "1/√f", "median_frequency": "median freq."}
+
+
 def sweep_markdown(rows: list[dict[str, Any]]) -> str:
     """The sweep table (percent for ECE, uECE, precision and recall)."""
 
@@ -136,15 +140,16 @@ def sweep_markdown(rows: list[dict[str, Any]]) -> str:
         return "–" if value is None else f"{100 * value:.1f}"
 
     lines = [
-        "| variant | architecture | params | epoch | wd | ls | aug | train frames | T "
-        "| ECE before → after | uECE before → after | mIoU | target P / R | paper regime |",
-        "|---|---|---:|---:|---:|---:|---|---:|---:|---|---|---:|---|---|",
+        "| variant | architecture | params | epoch | wd | ls | aug | class weights | train frames "
+        "| T | ECE before → after | uECE before → after | mIoU | target P / R | paper regime |",
+        "|---|---|---:|---:|---:|---:|---|---|---:|---:|---|---|---:|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['variant']} | {r['architecture']} | {r['parameters'] / 1e6:.2f} M | {r['epoch']} "
             f"| {r['weight_decay']:g} | {r['label_smoothing']:g} "
-            f"| {'yes' if r['augment'] else 'no'} | {r['train_frames']} "
+            f"| {'yes' if r['augment'] else 'no'} | {_WEIGHTS_SHORT[r['class_weighting']]} "
+            f"| {r['train_frames']} "
             f"| {r['temperature']:.2f} | {pct(r['ece_before'])} → {pct(r['ece_after'])} "
             f"| {pct(r['uece_before'])} → {pct(r['uece_after'])} | {r['mean_iou']:.3f} "
             f"| {pct(r['target_precision'])} / {pct(r['target_recall'])} "

@@ -42,7 +42,11 @@ SOURCE_SEED_BASE = 500_000
 
 
 def shift_camera(
-    rgb: np.ndarray, depth: np.ndarray, strength: float, rng: np.random.Generator
+    rgb: np.ndarray,
+    depth: np.ndarray,
+    strength: float,
+    rng: np.random.Generator,
+    camera: tuple[float, float] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """One frame through the source domain's camera: exposure gain (up to ±0.6 stops at
     strength 1), gamma, Gaussian sensor noise on RGB, multiplicative noise on depth.
@@ -52,11 +56,17 @@ def shift_camera(
         depth: (H, W) float32 metres, 0 = invalid (stays 0).
         strength: the shift's strength (0: unchanged, no draws).
         rng: draws the frame's camera.
+        camera: fixed (exposure, gamma) draws in [-1, 1] in place of the frame's own
+            (``DomainShift.camera`` of a systematic shift); the draws are still taken, so
+            the noise after them is the same.
     """
     if strength <= 0.0:
         return rgb, depth
-    gain = 2.0 ** (0.6 * strength * rng.uniform(-1.0, 1.0))
-    gamma = 1.0 + 0.25 * strength * rng.uniform(-1.0, 1.0)
+    exposure, contrast = rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)
+    if camera is not None:
+        exposure, contrast = camera
+    gain = 2.0 ** (0.6 * strength * exposure)
+    gamma = 1.0 + 0.25 * strength * contrast
     image = np.clip((rgb.astype(np.float32) / 255.0 * gain), 0.0, 1.0) ** gamma
     image = image + rng.normal(0.0, 0.02 * strength, image.shape)
     shifted_rgb = np.round(np.clip(image, 0.0, 1.0) * 255.0).astype(np.uint8)
@@ -134,7 +144,7 @@ def _collect(
 
 def _to_set(frames: list, shift: DomainShift = DomainShift()) -> FrameSet:
     rng = shift.rng(3)
-    pairs = [shift_camera(f.rgb, f.depth, shift.strength, rng) for f in frames]
+    pairs = [shift_camera(f.rgb, f.depth, shift.strength, rng, shift.camera) for f in frames]
     return FrameSet(
         rgb=np.stack([rgb for rgb, _ in pairs]),
         depth=np.stack([np.round(depth * 1000).astype(np.uint16) for _, depth in pairs]),
@@ -224,9 +234,14 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--source-scenes", type=int, default=60, help="source-domain apartments (with --shift > 0)"
     )
+    parser.add_argument(
+        "--systematic",
+        action="store_true",
+        help="one hue direction and one camera for the whole source domain (see DomainShift)",
+    )
     args = parser.parse_args(argv)
     try:
-        shift = DomainShift(args.shift, args.shift_seed)
+        shift = DomainShift(args.shift, args.shift_seed, args.systematic)
     except ValueError as error:
         parser.error(str(error))
     resolution = (args.width, args.height)
@@ -253,7 +268,11 @@ def main(argv: list[str] | None = None) -> None:
         "calib": ("test", str(calibration), args.calib_episodes, args.calib_random, DomainShift()),
         "test": ("val", None, args.test_episodes, args.test_random, DomainShift()),
     }
-    summary["shift"] = {"strength": shift.strength, "seed": shift.seed}
+    summary["shift"] = {
+        "strength": shift.strength,
+        "seed": shift.seed,
+        "systematic": shift.systematic,
+    }
     summary["renderer"] = resolve_renderer(args.renderer)
     for name, (split, root, episodes, random_frames, domain) in plan.items():
         frames = render_set(

@@ -26,7 +26,7 @@ from torch.nn import functional as F
 from tqdm import tqdm
 
 from objnav_env.core.categories import CATEGORIES
-from objnav_env.core.validation import check_int, check_number
+from objnav_env.core.validation import check_choice, check_int, check_number
 from objnav_env.perception.learned import WEIGHTS_DIR
 from objnav_env.perception.networks import (
     ARCHITECTURES,
@@ -36,6 +36,9 @@ from objnav_env.perception.networks import (
 )
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
 from objnav_env.pipelines.render_frames import FrameSet
+
+#: The loss's class weightings (``TrainConfig.class_weighting``).
+CLASS_WEIGHTINGS = ("none", "inverse_sqrt", "median_frequency")
 
 
 @dataclass(frozen=True)
@@ -52,7 +55,11 @@ class TrainConfig:
         weight_decay: AdamW weight decay.
         seed: torch and numpy seed of the run.
         threads: torch CPU threads (set by the command line, not by :func:`train`).
-        class_weighting: weight the loss by inverse square-root class frequency.
+        class_weighting: how the loss weights the classes (a ``CLASS_WEIGHTINGS`` name):
+            "inverse_sqrt" (inverse square-root pixel frequency, clipped to [0.2, 5]),
+            "median_frequency" (median-frequency balancing, the default of ESANet's training
+            script, the EMSANet lineage the paper uses) or "none". ``True`` and ``False``
+            (older records) read as "inverse_sqrt" and "none".
         architecture: the network (an ``ARCHITECTURES`` name); "" is the model's own
             (``MODELS[model]``).
         name: the output name (``<name>.pt``, ``<name>.train.json``); "" is ``model``.
@@ -73,7 +80,7 @@ class TrainConfig:
     weight_decay: float = 1e-4
     seed: int = 0
     threads: int = 2
-    class_weighting: bool = True
+    class_weighting: str = "inverse_sqrt"
     architecture: str = ""
     name: str = ""
     label_smoothing: float = 0.0
@@ -87,6 +94,11 @@ class TrainConfig:
             known = ", ".join(ARCHITECTURES.names())
             raise ValueError(f"unknown architecture {self.architecture!r}; known: {known}")
         check_number("TrainConfig.label_smoothing", self.label_smoothing, 0.0, 0.5)
+        if isinstance(self.class_weighting, bool):
+            object.__setattr__(
+                self, "class_weighting", "inverse_sqrt" if self.class_weighting else "none"
+            )
+        check_choice("TrainConfig.class_weighting", self.class_weighting, CLASS_WEIGHTINGS)
         object.__setattr__(self, "snapshots", tuple(self.snapshots))
         object.__setattr__(self, "widths", tuple(self.widths))
         object.__setattr__(self, "crop", tuple(self.crop))
@@ -108,12 +120,35 @@ class TrainConfig:
         return self.name or self.model
 
 
-def class_weights(semantic: np.ndarray, classes: int) -> torch.Tensor:
-    """Inverse square-root frequency weights, mean 1, clipped to [0.2, 5]."""
-    counts = np.bincount(semantic.ravel(), minlength=classes).astype(np.float64) + 1.0
-    weights = 1.0 / np.sqrt(counts / counts.sum())
-    weights /= weights.mean()
-    return torch.as_tensor(np.clip(weights, 0.2, 5.0), dtype=torch.float32)
+def class_weights(semantic: np.ndarray, classes: int, mode: str = "inverse_sqrt") -> torch.Tensor:
+    """Per-class loss weights from the training labels.
+
+    Args:
+        semantic: (N, H, W) class indices of the training frames.
+        classes: number of classes.
+        mode: "inverse_sqrt": 1 / sqrt(pixel frequency), mean 1, clipped to [0.2, 5];
+            "median_frequency": median(f) / f_c, where f_c is class c's pixel count over the
+            pixels of the frames that show c (Eigen & Fergus 2015). Void (index 0, the
+            absence of a label) and classes no frame shows keep weight 1 and stay out of
+            the median.
+    """
+    if mode == "inverse_sqrt":
+        counts = np.bincount(semantic.ravel(), minlength=classes).astype(np.float64) + 1.0
+        weights = 1.0 / np.sqrt(counts / counts.sum())
+        weights /= weights.mean()
+        return torch.as_tensor(np.clip(weights, 0.2, 5.0), dtype=torch.float32)
+    if mode != "median_frequency":
+        raise ValueError(f"unknown class weighting {mode!r}; known: {', '.join(CLASS_WEIGHTINGS)}")
+    per_frame = np.stack(
+        [np.bincount(frame.ravel(), minlength=classes) for frame in semantic]
+    ).astype(np.float64)
+    shown_in = (per_frame > 0) * float(semantic[0].size)
+    seen = shown_in.sum(axis=0) > 0
+    seen[0] = False
+    frequency = np.where(seen, per_frame.sum(axis=0) / np.maximum(shown_in.sum(axis=0), 1.0), 0.0)
+    weights = np.ones(classes)
+    weights[seen] = np.median(frequency[seen]) / frequency[seen]
+    return torch.as_tensor(weights, dtype=torch.float32)
 
 
 def _batches(frames: FrameSet, config: TrainConfig, rng: np.random.Generator):
@@ -205,7 +240,11 @@ def train(
     schedule = torch.optim.lr_scheduler.OneCycleLR(
         optimizer, config.learning_rate, total_steps=config.epochs * steps_per_epoch
     )
-    weights = class_weights(train_set.semantic, classes) if config.class_weighting else None
+    weights = (
+        None
+        if config.class_weighting == "none"
+        else class_weights(train_set.semantic, classes, config.class_weighting)
+    )
     checkpoint = checkpoint_dir / f"{config.output_name}.ckpt"
     record = {
         "config": asdict(config),
@@ -314,7 +353,17 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--resume", action="store_true", help="continue from <checkpoint-dir>/<model>.ckpt"
     )
-    parser.add_argument("--no-class-weights", action="store_true", help="plain cross-entropy")
+    parser.add_argument(
+        "--class-weighting",
+        choices=CLASS_WEIGHTINGS,
+        default=TrainConfig.class_weighting,
+        help="loss weights per class (default %(default)s)",
+    )
+    parser.add_argument(
+        "--no-class-weights",
+        action="store_true",
+        help="plain cross-entropy (= --class-weighting none)",
+    )
     args = parser.parse_args(argv)
     default = RESULTS_DIR / "perception"
     out = output_path(parser, args.out, args.update_shipped, shipped=WEIGHTS_DIR, default=default)
@@ -325,7 +374,7 @@ def main(argv: list[str] | None = None) -> None:
             batch_size=args.batch_size,
             seed=args.seed,
             threads=args.threads,
-            class_weighting=not args.no_class_weights,
+            class_weighting="none" if args.no_class_weights else args.class_weighting,
         )
         torch.set_num_threads(config.threads)
         record = train(config, args.frames, out, args.resume, args.checkpoint_dir)

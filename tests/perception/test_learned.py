@@ -13,7 +13,13 @@ from objnav_env.mapping.pipeline import MapPipeline, MethodMap
 from objnav_env.perception.learned import LearnedSegmentation, load_model
 from objnav_env.perception.networks import ARCHITECTURES, fold_batch_norms
 from objnav_env.pipelines.render_frames import FrameSet
-from objnav_env.pipelines.train_perception import TrainConfig, _batches, mean_iou, train
+from objnav_env.pipelines.train_perception import (
+    TrainConfig,
+    _batches,
+    class_weights,
+    mean_iou,
+    train,
+)
 
 
 @pytest.fixture(scope="module")
@@ -242,3 +248,20 @@ def test_the_env_option_sets_the_models_threads():
         ).unwrapped.perception.segmentation.threads
         == 1
     )
+
+
+def test_median_frequency_weights_balance_by_the_frames_that_show_a_class():
+    """Class 1 covers 6 of the 8 pixels of the frames that show it, class 2 covers 2 of 4:
+    the median frequency 0.625 over each; void and the unseen class 3 keep weight 1."""
+    semantic = np.array([[[1, 1], [1, 1]], [[1, 1], [2, 2]]], np.uint8)
+    weights = class_weights(semantic, 4, "median_frequency")
+    np.testing.assert_allclose(weights.numpy(), [1.0, 0.625 / 0.75, 0.625 / 0.5, 1.0], rtol=1e-6)
+    square_root = class_weights(semantic, 4, "inverse_sqrt").numpy()
+    assert square_root[2] > square_root[1] and square_root.min() >= 0.2
+
+
+def test_class_weighting_reads_older_records_and_refuses_unknown_names():
+    assert TrainConfig(class_weighting=True).class_weighting == "inverse_sqrt"
+    assert TrainConfig(class_weighting=False).class_weighting == "none"
+    with pytest.raises(ValueError, match="median_frequency"):
+        TrainConfig(class_weighting="median")

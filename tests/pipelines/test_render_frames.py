@@ -31,3 +31,20 @@ def test_the_source_camera_changes_images_and_keeps_invalid_depth():
     assert np.abs(out_depth[4:] / depth[4:] - 1.0).max() < 0.1
     again = shift_camera(rgb, depth, 1.0, np.random.default_rng(1))
     np.testing.assert_array_equal(again[0], out_rgb)
+
+
+def test_a_systematic_camera_is_the_same_for_every_frame():
+    """Fixed exposure and gamma: frames drawn with different generators differ only by noise,
+    and the diverse camera's own draws spread far wider."""
+    rgb = np.full((24, 32, 3), 100, np.uint8)
+    depth = np.ones((24, 32), np.float32)
+    bright = [
+        shift_camera(rgb, depth, 1.0, np.random.default_rng(seed), camera=(1.0, -1.0))[0].mean()
+        for seed in range(6)
+    ]
+    diverse = [
+        shift_camera(rgb, depth, 1.0, np.random.default_rng(seed))[0].mean() for seed in range(6)
+    ]
+    expected = 255.0 * (100 / 255.0 * 2.0**0.6) ** 0.75  # +0.6 stops, gamma 0.75
+    assert np.abs(np.asarray(bright) - expected).max() < 2.0
+    assert np.ptp(diverse) > 10 * np.ptp(bright)

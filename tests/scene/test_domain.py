@@ -67,3 +67,25 @@ def test_the_shift_is_seeded_and_graded(scene, tmp_path):
 def test_bad_shifts_are_refused(strength, seed):
     with pytest.raises(ValueError, match="DomainShift"):
         DomainShift(strength, seed)
+
+
+def test_a_systematic_shift_turns_every_apartment_one_way(scene):
+    """The diverse shift draws the hue direction per apartment; the systematic one takes its
+    seed's direction everywhere and keeps every other draw (textures, stretches, variants)."""
+    scenes = [generate_apartment(500_000 + k) for k in range(6)]
+
+    def direction(shift: DomainShift, apartment) -> float:
+        moved = shift.apply(apartment)
+        before = np.array([colorsys.rgb_to_hls(*w.appearance.color)[0] for w in apartment.walls])
+        after = np.array([colorsys.rgb_to_hls(*w.appearance.color)[0] for w in moved.walls])
+        return float(np.sign(np.median((after - before + 0.5) % 1.0 - 0.5)))
+
+    diverse, systematic = DomainShift(1.0, seed=3), DomainShift(1.0, seed=3, systematic=True)
+    assert len({direction(diverse, s) for s in scenes}) == 2
+    assert len({direction(systematic, s) for s in scenes}) == 1
+    a, b = diverse.apply(scene), systematic.apply(scene)
+    assert [o.size for o in a.objects] == [o.size for o in b.objects]
+    assert [o.appearance.texture for o in a.objects] == [o.appearance.texture for o in b.objects]
+    assert diverse.camera is None and systematic.camera in ((1.0, -1.0), (-1.0, 1.0))
+    with pytest.raises(ValueError, match="systematic"):
+        DomainShift(1.0, systematic=1)

@@ -21,6 +21,13 @@ interpolate over:
 regime), 1 is the shipped source domain, up to 2 for sweeps. ``seed`` draws the shift's own
 choices (hue direction, texture permutation, per-object stretches) from a generator of its
 own, so the apartment generator's random streams are untouched.
+
+By default the hue direction is drawn per apartment and the camera's exposure and gamma per
+frame, so the source domain is *diverse*: a network trained on it sees the target's colours
+bracketed on both sides. ``systematic=True`` makes it one consistent other dataset, as a real
+one is (one camera response, one colour cast): the hue turns one way in every apartment and
+every frame has the same exposure and gamma, both at their full size for the strength (sensor
+noise stays per frame). Every other draw is the same as the diverse shift's.
 """
 
 from __future__ import annotations
@@ -45,10 +52,13 @@ class DomainShift:
     Attributes:
         strength: 0 (the target domain itself) to 2; 1 is the shipped source domain.
         seed: seed of the shift's own random choices.
+        systematic: one hue direction for every apartment and one exposure and gamma for
+            every frame, instead of drawn per apartment and per frame.
     """
 
     strength: float = 0.0
     seed: int = 0
+    systematic: bool = False
 
     def __post_init__(self) -> None:
         if isinstance(self.strength, bool) or not 0.0 <= float(self.strength) <= 2.0:
@@ -59,6 +69,8 @@ class DomainShift:
             or self.seed < 0
         ):
             raise ValueError(f"DomainShift seed must be a non-negative integer, got {self.seed!r}")
+        if not isinstance(self.systematic, bool):
+            raise ValueError(f"DomainShift systematic must be a bool, got {self.systematic!r}")
 
     @property
     def active(self) -> bool:
@@ -67,6 +79,20 @@ class DomainShift:
     def rng(self, *keys: int) -> np.random.Generator:
         """The shift's generator for one purpose (``keys``: e.g. a scene seed)."""
         return np.random.default_rng([int(self.seed), 911, *map(int, keys)])
+
+    @property
+    def _direction(self) -> float:
+        """The systematic shift's one sign (±1), drawn from the seed."""
+        return 1.0 if self.rng(0).random() < 0.5 else -1.0
+
+    @property
+    def camera(self) -> tuple[float, float] | None:
+        """The systematic shift's one camera as (exposure, gamma) draws in [-1, 1]: full
+        offsets in the seed's direction (darker and a higher gamma, or brighter and a lower
+        one); None for the diverse shift, whose camera is drawn per frame."""
+        if not self.systematic:
+            return None
+        return (self._direction, -self._direction)
 
     # ------------------------------------------------------------------ appearance
     def _texture_map(self) -> dict[str, str]:
@@ -117,6 +143,8 @@ class DomainShift:
             return scene
         rng = self.rng(2, scene.seed)
         hue_sign = 1.0 if rng.random() < 0.5 else -1.0
+        if self.systematic:
+            hue_sign = self._direction
         objects = []
         for obj in scene.objects:
             appearance = self.appearance(obj.appearance, hue_sign, rng)
