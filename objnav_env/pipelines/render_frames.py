@@ -161,11 +161,14 @@ def render_set(
     resolution: tuple[int, int],
     shift: DomainShift = DomainShift(),
     renderer: str = "auto",
+    hfov_deg: float | None = None,
 ) -> FrameSet:
     """Render one frame set from a dataset split (expert trajectories + random poses),
     through the camera of ``shift``'s domain (its scenes must already be in that domain).
-    The poses depend on ``seed`` only, so two renderers draw the same poses."""
+    The poses depend on ``seed`` only, so two renderers draw the same poses. ``hfov_deg``
+    sets the camera's horizontal field of view, degrees (None: the env's, 79°)."""
     width, height = resolution
+    camera = {} if hfov_deg is None else {"camera": {"hfov_deg": float(hfov_deg)}}
     env = gym.make(
         "objnav_env:ObjNav-v0",
         split=split,
@@ -173,6 +176,7 @@ def render_set(
         width=width,
         height=height,
         renderer=renderer,
+        **camera,
     )
     rng = np.random.default_rng(seed)
     count = len(env.unwrapped.episodes.episodes)
@@ -235,6 +239,13 @@ def main(argv: list[str] | None = None) -> None:
         "--source-scenes", type=int, default=60, help="source-domain apartments (with --shift > 0)"
     )
     parser.add_argument(
+        "--source-hfov",
+        type=float,
+        default=None,
+        help="horizontal field of view of the train set's camera, degrees (default: the env's"
+        " 79; e.g. 58 for a Kinect-like source camera, so objects are larger than in the target)",
+    )
+    parser.add_argument(
         "--systematic",
         action="store_true",
         help="one hue direction and one camera for the whole source domain (see DomainShift)",
@@ -276,7 +287,15 @@ def main(argv: list[str] | None = None) -> None:
     summary["renderer"] = resolve_renderer(args.renderer)
     for name, (split, root, episodes, random_frames, domain) in plan.items():
         frames = render_set(
-            split, root, episodes, random_frames, args.seed, resolution, domain, args.renderer
+            split,
+            root,
+            episodes,
+            random_frames,
+            args.seed,
+            resolution,
+            domain,
+            args.renderer,
+            hfov_deg=args.source_hfov if name == "train" else None,
         )
         frames.save(args.out / f"{name}.npz")
         origin = (
@@ -289,6 +308,8 @@ def main(argv: list[str] | None = None) -> None:
             "source_split": origin,
             "domain_strength": domain.strength,
         }
+        if name == "train" and args.source_hfov is not None:
+            summary["sets"][name]["hfov_deg"] = args.source_hfov
     summary["seconds"] = round(time.perf_counter() - started, 1)
     (args.out / "summary.json").write_text(json.dumps(summary, indent=1))
     print(json.dumps(summary, indent=1))

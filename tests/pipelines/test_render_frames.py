@@ -48,3 +48,22 @@ def test_a_systematic_camera_is_the_same_for_every_frame():
     expected = 255.0 * (100 / 255.0 * 2.0**0.6) ** 0.75  # +0.6 stops, gamma 0.75
     assert np.abs(np.asarray(bright) - expected).max() < 2.0
     assert np.ptp(diverse) > 10 * np.ptp(bright)
+
+
+def test_a_narrower_source_camera_sees_the_same_poses():
+    """``hfov_deg`` changes only the camera: the same poses, so the optical axis hits the same
+    surface (equal depth at the image centre), while the images differ."""
+    from objnav_env.pipelines.render_frames import render_set
+
+    kwargs = dict(trajectory_episodes=0, random_frames=4, seed=3, resolution=(64, 48))
+    wide = render_set("val", None, **kwargs)
+    narrow = render_set("val", None, hfov_deg=40.0, **kwargs)
+    centre = (slice(23, 25), slice(31, 33))
+    valid = (wide.depth[(slice(None), *centre)] > 0).all(axis=(1, 2))
+    assert valid.any()
+    np.testing.assert_allclose(
+        narrow.depth[(slice(None), *centre)][valid].astype(float),
+        wide.depth[(slice(None), *centre)][valid].astype(float),
+        rtol=0.05,
+    )
+    assert not np.array_equal(narrow.rgb, wide.rgb)
