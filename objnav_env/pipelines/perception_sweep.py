@@ -166,14 +166,16 @@ def plot_sweep(rows: list[dict[str, Any]], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6, 4))
-    ax.axhspan(100 * PAPER_REGIME["ece_before"], 100, xmin=0, xmax=1, color="0.92", zorder=0)
+    fig, ax = plt.subplots(figsize=(8, 4))
+    ax.axhspan(100 * PAPER_REGIME["ece_before"], 100, color="0.95", zorder=0)
     ax.axvline(PAPER_REGIME["mean_iou"], color="0.6", linestyle=":", linewidth=1)
-    for variant in dict.fromkeys(r["variant"] for r in rows):
+    variants = list(dict.fromkeys(r["variant"] for r in rows))
+    colours = plt.get_cmap("tab20")
+    for index, variant in enumerate(variants):
         points = sorted((r for r in rows if r["variant"] == variant), key=lambda r: r["epoch"])
         x = [r["mean_iou"] for r in points]
         y = [100 * r["ece_before"] for r in points]
-        ax.plot(x, y, marker="o", label=variant)
+        ax.plot(x, y, marker="os^D"[index // 10 % 4], color=colours(index % 20), label=variant)
         ax.annotate(
             f"e{points[-1]['epoch']}",
             (x[-1], y[-1]),
@@ -181,11 +183,23 @@ def plot_sweep(rows: list[dict[str, Any]], path: Path) -> None:
             xytext=(3, 3),
             textcoords="offset points",
         )
+    low, high = ax.get_xlim()
+    ax.fill_between(
+        [PAPER_REGIME["mean_iou"], max(high, PAPER_REGIME["mean_iou"] + 0.01)],
+        100 * PAPER_REGIME["ece_before"],
+        100,
+        color="0.85",
+        zorder=0,
+    )
+    ax.set_xlim(low, high)
     ax.set_xlabel("mIoU (target-domain test frames)")
     ax.set_ylabel("ECE before temperature scaling (%)")
     ax.set_ylim(0, max(35.0, max(100 * r["ece_before"] for r in rows) + 5))
-    ax.set_title("Perception sweep: shaded = the paper's EMSANet regime (ECE ≥ 20 %)", fontsize=9)
-    ax.legend(fontsize=7)
+    ax.set_title(
+        "Perception sweep: dark = the paper's EMSANet regime (ECE ≥ 20 %, mIoU ≥ 0.376)",
+        fontsize=9,
+    )
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
