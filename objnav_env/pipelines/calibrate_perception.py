@@ -38,6 +38,7 @@ from objnav_env.perception.learned import WEIGHTS_DIR, LearnedSegmentation
 from objnav_env.perception.networks import MODELS
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
 from objnav_env.pipelines.render_frames import FrameSet
+from objnav_env.pipelines.train_perception import class_weighting_name
 
 #: Labelled pixels sampled per frame for the calibration statistics.
 PIXELS_PER_FRAME = 1500
@@ -209,14 +210,6 @@ _WEIGHTING_FLAGS = {
 }
 
 
-def _weighting(config: dict) -> str:
-    """A training record's class weighting (older records hold a bool)."""
-    value = config.get("class_weighting", True)
-    if isinstance(value, bool):
-        return "inverse_sqrt" if value else "none"
-    return str(value)
-
-
 def write_model_card(
     report: dict,
     weights: Path = WEIGHTS_DIR,
@@ -235,6 +228,11 @@ def write_model_card(
         ", ".join(f"{v['frames']} {k}" for k, v in frames.items()) or "see data/frames/summary.json"
     )
     shift = summary.get("shift", {"strength": 0.0, "seed": 0})
+    render_command = summary.get(
+        "command",
+        f"python -m objnav_env.pipelines.render_frames --out data/frames --shift {shift['strength']:g}",
+    )
+    weighting = class_weighting_name(config.get("class_weighting", True))
     if shift["strength"] > 0:
         origin = (
             f"**source domain**: `DomainShift(strength={shift['strength']:g}, seed={shift['seed']}"
@@ -250,12 +248,12 @@ def write_model_card(
         f" stage widths {config['widths']}, {record['parameters']:,} parameters.",
         f"- Classes: the env's {len(CATEGORIES)} categories (void included).",
         f"- Data: {record['frames']['train']} training frames ({origin}), monitored on val-scene frames;"
-        f" frame sets from `python -m objnav_env.pipelines.render_frames --out data/frames --shift {shift['strength']:g}{' --systematic' if shift.get('systematic') else ''}`"
+        f" frame sets from `{render_command}`"
         f" ({sets} frames).",
         f"- Training: `python -m objnav_env.pipelines.train_perception --model {name} --epochs {config['epochs']}"
-        f"{_WEIGHTING_FLAGS[_weighting(config)]}`,"
+        f"{_WEIGHTING_FLAGS[weighting]}`,"
         f" seed {config['seed']}, batch {config['batch_size']}, random {config['crop'][0]}×{config['crop'][1]} crops,"
-        f" AdamW lr {config['learning_rate']} one-cycle, class weighting {_weighting(config)},"
+        f" AdamW lr {config['learning_rate']} one-cycle, class weighting {weighting},"
         f" {config['threads']} CPU thread(s):"
         f" {record['train_seconds'] / 60:.1f} min on the 2-core development machine.",
         f"- Calibration: T = {report['temperature']:.3f} (NLL on {report['pixels']:,} pixels of target-domain"

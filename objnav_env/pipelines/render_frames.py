@@ -275,9 +275,17 @@ def main(argv: list[str] | None = None) -> None:
             args.train_episodes,
             args.train_random,
             shift,
+            args.source_hfov,
         ),
-        "calib": ("test", str(calibration), args.calib_episodes, args.calib_random, DomainShift()),
-        "test": ("val", None, args.test_episodes, args.test_random, DomainShift()),
+        "calib": (
+            "test",
+            str(calibration),
+            args.calib_episodes,
+            args.calib_random,
+            DomainShift(),
+            None,
+        ),
+        "test": ("val", None, args.test_episodes, args.test_random, DomainShift(), None),
     }
     summary["shift"] = {
         "strength": shift.strength,
@@ -285,7 +293,7 @@ def main(argv: list[str] | None = None) -> None:
         "systematic": shift.systematic,
     }
     summary["renderer"] = resolve_renderer(args.renderer)
-    for name, (split, root, episodes, random_frames, domain) in plan.items():
+    for name, (split, root, episodes, random_frames, domain, hfov_deg) in plan.items():
         frames = render_set(
             split,
             root,
@@ -295,7 +303,7 @@ def main(argv: list[str] | None = None) -> None:
             resolution,
             domain,
             args.renderer,
-            hfov_deg=args.source_hfov if name == "train" else None,
+            hfov_deg=hfov_deg,
         )
         frames.save(args.out / f"{name}.npz")
         origin = (
@@ -308,8 +316,8 @@ def main(argv: list[str] | None = None) -> None:
             "source_split": origin,
             "domain_strength": domain.strength,
         }
-        if name == "train" and args.source_hfov is not None:
-            summary["sets"][name]["hfov_deg"] = args.source_hfov
+        if hfov_deg is not None:
+            summary["sets"][name]["hfov_deg"] = hfov_deg
     summary["seconds"] = round(time.perf_counter() - started, 1)
     (args.out / "summary.json").write_text(json.dumps(summary, indent=1))
     print(json.dumps(summary, indent=1))

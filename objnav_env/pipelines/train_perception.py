@@ -41,6 +41,19 @@ from objnav_env.pipelines.render_frames import FrameSet
 CLASS_WEIGHTINGS = ("none", "inverse_sqrt", "median_frequency")
 
 
+def class_weighting_name(value: bool | str, label: str = "class weighting") -> str:
+    """A class weighting as a ``CLASS_WEIGHTINGS`` name; the bools of older records read as
+    "inverse_sqrt" (True) and "none" (False).
+
+    Raises:
+        ValueError: an unknown name.
+    """
+    if isinstance(value, bool):
+        return "inverse_sqrt" if value else "none"
+    check_choice(label, value, CLASS_WEIGHTINGS)
+    return value
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     """Training settings (all stored in the training record).
@@ -94,11 +107,11 @@ class TrainConfig:
             known = ", ".join(ARCHITECTURES.names())
             raise ValueError(f"unknown architecture {self.architecture!r}; known: {known}")
         check_number("TrainConfig.label_smoothing", self.label_smoothing, 0.0, 0.5)
-        if isinstance(self.class_weighting, bool):
-            object.__setattr__(
-                self, "class_weighting", "inverse_sqrt" if self.class_weighting else "none"
-            )
-        check_choice("TrainConfig.class_weighting", self.class_weighting, CLASS_WEIGHTINGS)
+        object.__setattr__(
+            self,
+            "class_weighting",
+            class_weighting_name(self.class_weighting, "TrainConfig.class_weighting"),
+        )
         object.__setattr__(self, "snapshots", tuple(self.snapshots))
         object.__setattr__(self, "widths", tuple(self.widths))
         object.__setattr__(self, "crop", tuple(self.crop))
@@ -137,8 +150,7 @@ def class_weights(semantic: np.ndarray, classes: int, mode: str = "inverse_sqrt"
         weights = 1.0 / np.sqrt(counts / counts.sum())
         weights /= weights.mean()
         return torch.as_tensor(np.clip(weights, 0.2, 5.0), dtype=torch.float32)
-    if mode != "median_frequency":
-        raise ValueError(f"unknown class weighting {mode!r}; known: {', '.join(CLASS_WEIGHTINGS)}")
+    check_choice("class weighting", mode, ("inverse_sqrt", "median_frequency"))
     per_frame = np.stack(
         [np.bincount(frame.ravel(), minlength=classes) for frame in semantic]
     ).astype(np.float64)
