@@ -22,6 +22,7 @@ import argparse
 import json
 import sys
 import time
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -33,6 +34,7 @@ from objnav_env.agents import POLICIES
 from objnav_env.evaluation.rollout import rollout
 from objnav_env.pipelines.build_dataset import BuildConfig, build_dataset
 from objnav_env.scene.generation.domain import DomainShift
+from objnav_env.sim.camera import CameraConfig
 from objnav_env.sim.gl_renderer import resolve_renderer
 
 #: Generator seeds of the calibration apartments (disjoint from every split's seeds).
@@ -161,32 +163,70 @@ def render_set(
     resolution: tuple[int, int],
     shift: DomainShift = DomainShift(),
     renderer: str = "auto",
-    hfov_deg: float | None = None,
+    cameras: Sequence[Mapping[str, float]] = ({},),
 ) -> FrameSet:
     """Render one frame set from a dataset split (expert trajectories + random poses),
     through the camera of ``shift``'s domain (its scenes must already be in that domain).
-    The poses depend on ``seed`` only, so two renderers draw the same poses. ``hfov_deg``
-    sets the camera's horizontal field of view, degrees (None: the env's, 79°)."""
+
+    The poses depend on ``seed`` only, so two renderers draw the same poses.
+
+    Args:
+        cameras: the sensors that take the set, each a dict of
+            :class:`~objnav_env.sim.camera.CameraConfig` options (``hfov_deg`` degrees,
+            ``mount_height`` metres, ``pitch_deg`` degrees; ``{}``: the env's camera). With
+            several, the expert episodes are dealt out in contiguous runs (each sensor takes
+            its own apartments, as each of SUN RGB-D's sensors took its own buildings) and the
+            random poses evenly, every sensor spreading its share over all apartments.
+    """
+    if not cameras:
+        raise ValueError("render_set needs at least one camera ({} is the env's own)")
     width, height = resolution
-    camera = {} if hfov_deg is None else {"camera": {"hfov_deg": float(hfov_deg)}}
-    env = gym.make(
-        "objnav_env:ObjNav-v0",
-        split=split,
-        dataset_dir=dataset_dir,
-        width=width,
-        height=height,
-        renderer=renderer,
-        **camera,
-    )
     rng = np.random.default_rng(seed)
-    count = len(env.unwrapped.episodes.episodes)
-    indices = sorted(
-        rng.choice(count, size=min(trajectory_episodes, count), replace=False).tolist()
-    )
+    frames: list = []
     with tqdm(desc=f"rendering {split} frames", unit="frame", mininterval=5.0) as bar:
-        frames = _collect(env, indices, random_frames, rng, bar)
-    env.close()
+        for number, camera in enumerate(cameras):
+            env = gym.make(
+                "objnav_env:ObjNav-v0",
+                split=split,
+                dataset_dir=dataset_dir,
+                width=width,
+                height=height,
+                renderer=renderer,
+                **({"camera": dict(camera)} if camera else {}),
+            )
+            if number == 0:
+                count = len(env.unwrapped.episodes.episodes)
+                indices = sorted(
+                    rng.choice(count, size=min(trajectory_episodes, count), replace=False).tolist()
+                )
+                episode_runs = np.array_split(np.asarray(indices, dtype=int), len(cameras))
+                random_counts = [
+                    len(part) for part in np.array_split(np.arange(random_frames), len(cameras))
+                ]
+            frames += _collect(env, episode_runs[number].tolist(), random_counts[number], rng, bar)
+            env.close()
     return _to_set(frames, shift)
+
+
+def parse_camera(text: str) -> dict[str, float]:
+    """A source sensor from ``HFOV[:HEIGHT[:PITCH]]`` (degrees, metres, degrees; e.g.
+    ``58:1.2:-10``), checked by :class:`~objnav_env.sim.camera.CameraConfig`.
+
+    Raises:
+        ValueError: a malformed spec or an option out of its range.
+    """
+    parts = text.split(":")
+    if not 1 <= len(parts) <= 3:
+        raise ValueError(f"camera {text!r}: expected HFOV[:HEIGHT[:PITCH]], e.g. 58:1.2:-10")
+    try:
+        values = [float(part) for part in parts]
+    except ValueError:
+        raise ValueError(
+            f"camera {text!r}: expected numbers HFOV[:HEIGHT[:PITCH]], e.g. 58:1.2:-10"
+        ) from None
+    options = dict(zip(("hfov_deg", "mount_height", "pitch_deg"), values))
+    CameraConfig(**options)
+    return options
 
 
 def build_calibration_scenes(out: Path, scenes: int, episodes: int) -> Path:
@@ -238,12 +278,19 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--source-scenes", type=int, default=60, help="source-domain apartments (with --shift > 0)"
     )
-    parser.add_argument(
+    cameras = parser.add_mutually_exclusive_group()
+    cameras.add_argument(
         "--source-hfov",
         type=float,
         default=None,
         help="horizontal field of view of the train set's camera, degrees (default: the env's"
         " 79; e.g. 58 for a Kinect-like source camera, so objects are larger than in the target)",
+    )
+    cameras.add_argument(
+        "--source-cameras",
+        default=None,
+        help="the train set's sensors, comma-separated HFOV[:HEIGHT[:PITCH]] (degrees, metres,"
+        " degrees), e.g. 57:1.2:-20,70:1.4:-25; each takes its own share of the frames",
     )
     parser.add_argument(
         "--systematic",
@@ -253,6 +300,12 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     try:
         shift = DomainShift(args.shift, args.shift_seed, args.systematic)
+        if args.source_cameras is not None:
+            source_cameras = tuple(parse_camera(t) for t in args.source_cameras.split(","))
+        elif args.source_hfov is not None:
+            source_cameras = (parse_camera(str(args.source_hfov)),)
+        else:
+            source_cameras = ({},)
     except ValueError as error:
         parser.error(str(error))
     resolution = (args.width, args.height)
@@ -275,7 +328,7 @@ def main(argv: list[str] | None = None) -> None:
             args.train_episodes,
             args.train_random,
             shift,
-            args.source_hfov,
+            source_cameras,
         ),
         "calib": (
             "test",
@@ -283,9 +336,9 @@ def main(argv: list[str] | None = None) -> None:
             args.calib_episodes,
             args.calib_random,
             DomainShift(),
-            None,
+            ({},),
         ),
-        "test": ("val", None, args.test_episodes, args.test_random, DomainShift(), None),
+        "test": ("val", None, args.test_episodes, args.test_random, DomainShift(), ({},)),
     }
     summary["shift"] = {
         "strength": shift.strength,
@@ -293,7 +346,7 @@ def main(argv: list[str] | None = None) -> None:
         "systematic": shift.systematic,
     }
     summary["renderer"] = resolve_renderer(args.renderer)
-    for name, (split, root, episodes, random_frames, domain, hfov_deg) in plan.items():
+    for name, (split, root, episodes, random_frames, domain, set_cameras) in plan.items():
         frames = render_set(
             split,
             root,
@@ -303,7 +356,7 @@ def main(argv: list[str] | None = None) -> None:
             resolution,
             domain,
             args.renderer,
-            hfov_deg=hfov_deg,
+            cameras=set_cameras,
         )
         frames.save(args.out / f"{name}.npz")
         origin = (
@@ -316,8 +369,8 @@ def main(argv: list[str] | None = None) -> None:
             "source_split": origin,
             "domain_strength": domain.strength,
         }
-        if hfov_deg is not None:
-            summary["sets"][name]["hfov_deg"] = hfov_deg
+        if set_cameras != ({},):
+            summary["sets"][name]["cameras"] = list(set_cameras)
     summary["seconds"] = round(time.perf_counter() - started, 1)
     (args.out / "summary.json").write_text(json.dumps(summary, indent=1))
     print(json.dumps(summary, indent=1))

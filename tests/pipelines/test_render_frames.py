@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from objnav_env.pipelines.render_frames import shift_camera
 
@@ -51,13 +52,13 @@ def test_a_systematic_camera_is_the_same_for_every_frame():
 
 
 def test_a_narrower_source_camera_sees_the_same_poses():
-    """``hfov_deg`` changes only the camera: the same poses, so the optical axis hits the same
-    surface (equal depth at the image centre), while the images differ."""
+    """A camera's ``hfov_deg`` changes only the camera: the same poses, so the optical axis hits
+    the same surface (equal depth at the image centre), while the images differ."""
     from objnav_env.pipelines.render_frames import render_set
 
     kwargs = dict(trajectory_episodes=0, random_frames=4, seed=3, resolution=(64, 48))
     wide = render_set("val", None, **kwargs)
-    narrow = render_set("val", None, hfov_deg=40.0, **kwargs)
+    narrow = render_set("val", None, cameras=[{"hfov_deg": 40.0}], **kwargs)
     centre = (slice(23, 25), slice(31, 33))
     valid = (wide.depth[(slice(None), *centre)] > 0).all(axis=(1, 2))
     assert valid.any()
@@ -67,3 +68,41 @@ def test_a_narrower_source_camera_sees_the_same_poses():
         rtol=0.05,
     )
     assert not np.array_equal(narrow.rgb, wide.rgb)
+
+
+def test_several_sensors_share_the_frames_in_turn():
+    """The first sensor's share is the frames one camera alone would render first; the next
+    sensor (mounted higher) takes the rest with the same generator."""
+    from objnav_env.pipelines.render_frames import render_set
+
+    kwargs = dict(trajectory_episodes=0, seed=5, resolution=(32, 24))
+    both = render_set("val", None, random_frames=4, cameras=[{}, {"mount_height": 1.4}], **kwargs)
+    alone = render_set("val", None, random_frames=2, **kwargs)
+    assert len(both) == 4
+    np.testing.assert_array_equal(both.rgb[:2], alone.rgb)
+    np.testing.assert_array_equal(both.depth[:2], alone.depth)
+
+
+@pytest.mark.parametrize(
+    ("text", "options"),
+    [
+        ("58", {"hfov_deg": 58.0}),
+        ("57:1.2", {"hfov_deg": 57.0, "mount_height": 1.2}),
+        ("70:1.4:-25", {"hfov_deg": 70.0, "mount_height": 1.4, "pitch_deg": -25.0}),
+    ],
+)
+def test_camera_specs_read(text, options):
+    from objnav_env.pipelines.render_frames import parse_camera
+
+    assert parse_camera(text) == options
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [("58:1:2:3", "HFOV\\[:HEIGHT"), ("wide", "expected numbers"), ("200", "hfov_deg")],
+)
+def test_bad_camera_specs_are_refused(text, message):
+    from objnav_env.pipelines.render_frames import parse_camera
+
+    with pytest.raises(ValueError, match=message):
+        parse_camera(text)
