@@ -250,10 +250,16 @@ def write_model_card(
         f"- Data: {record['frames']['train']} training frames ({origin}), monitored on val-scene frames;"
         f" frame sets from `{render_command}`"
         f" ({sets} frames).",
-        f"- Training: `python -m objnav_env.pipelines.train_perception --model {name} --epochs {config['epochs']}"
-        f"{_WEIGHTING_FLAGS[weighting]}`,"
+        "- Training: `"
+        + record.get(
+            "command",
+            f"python -m objnav_env.pipelines.train_perception --model {name} --epochs {config['epochs']}"
+            f"{_WEIGHTING_FLAGS[weighting]}",
+        )
+        + "`,"
         f" seed {config['seed']}, batch {config['batch_size']}, random {config['crop'][0]}×{config['crop'][1]} crops,"
-        f" AdamW lr {config['learning_rate']} one-cycle, class weighting {weighting},"
+        f" AdamW lr {config['learning_rate']} one-cycle, weight decay {config['weight_decay']:g},"
+        f" class weighting {weighting},"
         f" {config['threads']} CPU thread(s):"
         f" {record['train_seconds'] / 60:.1f} min on the 2-core development machine.",
         f"- Calibration: T = {report['temperature']:.3f} (NLL on {report['pixels']:,} pixels of target-domain"

@@ -16,12 +16,19 @@ target categories' precision and recall are measured on the target-domain test f
 Writes ``<out>/sweep.json`` (one row per snapshot), ``<out>/sweep.md`` (the table) and
 ``<out>/ece_vs_miou.png``. The same command after a kill goes on where it stopped: trained
 variants and calibrated snapshots are not redone.
+
+``--ship VARIANT=MODEL`` makes a finished variant a shipped perception model: its weights and
+training record go to ``perception/weights/<MODEL>.*`` (the record names the sweep command
+that trains it), and it is calibrated there on the variant's frames, with its model card, as
+``calibrate_perception --update-shipped`` does. ``MODEL`` must be registered
+(:data:`~objnav_env.perception.networks.MODELS`, for its architecture).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import time
 from pathlib import Path
 from typing import Any
@@ -30,8 +37,10 @@ import numpy as np
 import torch
 
 from objnav_env.core.categories import TARGET_CATEGORIES
+from objnav_env.perception.learned import WEIGHTS_DIR
+from objnav_env.perception.networks import MODELS
 from objnav_env.pipelines._outputs import RESULTS_DIR
-from objnav_env.pipelines.calibrate_perception import calibrate
+from objnav_env.pipelines.calibrate_perception import calibrate, write_model_card
 from objnav_env.pipelines.train_perception import TrainConfig, train
 
 #: The regime of the paper's EMSANet that issue-level targets ask for (T, ECE in fractions).
@@ -252,6 +261,60 @@ def run_sweep(
     return rows
 
 
+def ship_variant(
+    spec: Path,
+    out: Path,
+    variant: str,
+    model: str,
+    weights: Path = WEIGHTS_DIR,
+    report_path: Path | None = None,
+) -> dict[str, Any]:
+    """Make the finished ``variant`` of ``spec`` (trained into ``out``) the shipped ``model``.
+
+    Copies its weights, writes its training record with the command that trains it, and
+    calibrates it on the variant's own frames into ``weights`` with the model card; returns
+    the calibration report (also written to ``report_path``, default
+    ``results/calibration_<model>.json``).
+
+    Raises:
+        ValueError: ``model`` is not registered, its architecture differs from the variant's,
+            or ``variant`` is not in the spec.
+        FileNotFoundError: the variant has not finished training in ``out``.
+    """
+    _, variants = load_spec(spec)
+    found = {config.output_name: (config, frames) for config, frames in variants}
+    if variant not in found:
+        raise ValueError(f"unknown variant {variant!r}; the spec has {', '.join(found)}")
+    config, frames = found[variant]
+    if model not in MODELS:
+        raise ValueError(
+            f"model {model!r} is not registered; add it to MODELS in "
+            "objnav_env/perception/networks.py (and LEARNED_MODELS) first"
+        )
+    if MODELS[model] != config.network:
+        raise ValueError(
+            f"model {model!r} is a {MODELS[model]}, but variant {variant!r} trains a {config.network}"
+        )
+    record_path = out / f"{variant}.train.json"
+    if not record_path.is_file() or not (out / f"{variant}.pt").is_file():
+        raise FileNotFoundError(
+            f"{record_path}: variant {variant!r} has not finished; train it with "
+            f"`python -m objnav_env.pipelines.perception_sweep --spec {spec} --out {out} --only {variant}`"
+        )
+    record = json.loads(record_path.read_text())
+    record["command"] = (
+        f"python -m objnav_env.pipelines.perception_sweep --spec {spec} --threads 1"
+        f" --out {out} --only {variant}"
+    )
+    weights.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(out / f"{variant}.pt", weights / f"{model}.pt")
+    (weights / f"{model}.train.json").write_text(json.dumps(record, indent=1) + "\n")
+    report_path = report_path or RESULTS_DIR / f"calibration_{model}.json"
+    report = calibrate(model, frames, report_path, weights=weights, out=weights)
+    write_model_card(report, weights, frames, out=weights)
+    return report
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--spec", type=Path, required=True, help="sweep spec JSON")
@@ -268,9 +331,27 @@ def main(argv: list[str] | None = None) -> None:
         help="comma-separated variant names to train now (default: all); finished rows of "
         "the others are still reported",
     )
+    parser.add_argument(
+        "--ship",
+        metavar="VARIANT=MODEL",
+        help="instead of sweeping, make the finished VARIANT the shipped perception MODEL"
+        " (weights, record, calibration and card in perception/weights/)",
+    )
     args = parser.parse_args(argv)
     only = tuple(name for name in args.only.split(",") if name)
     try:
+        if args.ship:
+            variant, equals, model = args.ship.partition("=")
+            if not (variant and equals and model):
+                raise ValueError(f"--ship wants VARIANT=MODEL, got {args.ship!r}")
+            torch.set_num_threads(args.threads)
+            report = ship_variant(args.spec, args.out, variant, model)
+            print(
+                f"shipped {variant} as {model}: T {report['temperature']:.2f}, ECE"
+                f" {100 * report['ece_before']:.1f}% -> {100 * report['ece_after']:.1f}%,"
+                f" mIoU {report['mean_iou']:.3f}; weights, calibration and card in {WEIGHTS_DIR}"
+            )
+            return
         rows = run_sweep(args.spec, args.out, args.threads, only)
     except (ValueError, FileNotFoundError) as error:
         parser.error(str(error))

@@ -94,3 +94,46 @@ def test_the_shipped_spec_is_valid():
     frames, variants = load_spec(SHIPPED_SPEC)
     assert len(variants) >= 5 and {c.network for c, _ in variants} == {"rgbd_segnet", "rgbd_resnet"}
     assert all(snapshot_names(c)[-1] == (c.epochs, c.output_name) for c, _ in variants)
+
+
+def test_a_finished_variant_ships_as_a_model_with_its_card(tiny_frames, tmp_path):
+    from objnav_env.perception.learned import LearnedSegmentation, load_temperature
+    from objnav_env.pipelines.perception_sweep import ship_variant
+
+    spec = tmp_path / "spec.json"
+    common = {"widths": [4, 8, 8, 8], "batch_size": 4, "crop": [32, 24], "threads": 1, "epochs": 1}
+    spec.write_text(
+        json.dumps(
+            {
+                "frames": str(tiny_frames),
+                "variants": [
+                    {"name": "small", "model": "seg_rgbd", **common},
+                    {"name": "deep", "model": "seg_rgbd", "architecture": "rgbd_resnet", **common},
+                ],
+            }
+        )
+    )
+    out, weights = tmp_path / "sweep", tmp_path / "weights"
+    with pytest.raises(FileNotFoundError, match="has not finished.*--only small"):
+        ship_variant(spec, out, "small", "seg_rgbd", weights=weights)
+    run_sweep(spec, out, threads=1)
+    with pytest.raises(ValueError, match="not registered"):
+        ship_variant(spec, out, "small", "seg_rgbd_unknown", weights=weights)
+    with pytest.raises(
+        ValueError, match="is a rgbd_segnet, but variant 'deep' trains a rgbd_resnet"
+    ):
+        ship_variant(spec, out, "deep", "seg_rgbd", weights=weights)
+    with pytest.raises(ValueError, match="unknown variant 'nope'"):
+        ship_variant(spec, out, "nope", "seg_rgbd", weights=weights)
+
+    report = ship_variant(
+        spec, out, "small", "seg_rgbd", weights=weights, report_path=tmp_path / "report.json"
+    )
+    assert load_temperature("seg_rgbd", weights) == pytest.approx(report["temperature"], abs=1e-4)
+    sweep_report = json.loads((out / "reports" / "small.json").read_text())
+    assert report["temperature"] == pytest.approx(sweep_report["temperature"])  # same model
+    LearnedSegmentation("seg_rgbd", folder=weights)  # loads as the registered model
+    record = json.loads((weights / "seg_rgbd.train.json").read_text())
+    assert record["command"].endswith(f"--out {out} --only small")
+    card = (weights / "seg_rgbd.md").read_text()
+    assert f"- Training: `{record['command']}`" in card
