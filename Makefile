@@ -38,8 +38,8 @@ bench: setup
 
 # The paper's shortest-path tables for every shipped perception model (all 300 val episodes,
 # the released arrival protocol), plus seg_rgbd under the old until-found protocol for comparison.
-MODELS ?= noisy seg_rgb seg_rgbd detector seg_rgbd_indomain
-PROB_MODELS ?= noisy seg_rgb seg_rgbd seg_rgb_indomain seg_rgbd_indomain
+MODELS ?= noisy seg_rgb seg_rgbd detector seg_rgbd_indomain seg_rgbd_fov58
+PROB_MODELS ?= noisy seg_rgb seg_rgbd seg_rgb_indomain seg_rgbd_indomain seg_rgbd_fov58
 tables: setup
 	for m in $(MODELS); do \
 	  .venv/bin/python evaluate.py --policy shortest_path --perception $$m --aggregators all --split val \

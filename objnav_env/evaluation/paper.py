@@ -25,6 +25,7 @@ COUNTERPARTS = {
     "seg_rgb": "segformer",
     "detector": "maskrcnn",
     "seg_rgbd_indomain": "emsanet",
+    "seg_rgbd_fov58": "emsanet",
     "seg_rgb_indomain": "segformer",
     "detector_indomain": "maskrcnn",
     "noisy": "emsanet",

@@ -12,7 +12,7 @@ from objnav_env.perception.base import (
 )
 
 #: Shipped learned segmentation models (weights in ``perception/weights/``).
-LEARNED_MODELS = ("seg_rgb", "seg_rgbd", "seg_rgb_indomain", "seg_rgbd_indomain")
+LEARNED_MODELS = ("seg_rgb", "seg_rgbd", "seg_rgb_indomain", "seg_rgbd_indomain", "seg_rgbd_fov58")
 
 
 #: Models that run a torch network: their factories take ``threads`` (torch intra-op threads

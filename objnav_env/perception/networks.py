@@ -210,6 +210,7 @@ MODELS: dict[str, str] = {
     # The no-shift regime: trained on frames of the evaluation domain itself.
     "seg_rgb_indomain": "rgb_segnet",
     "seg_rgbd_indomain": "rgbd_segnet",
+    "seg_rgbd_fov58": "rgbd_segnet",
 }
 
 

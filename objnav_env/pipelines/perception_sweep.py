@@ -30,6 +30,7 @@ import argparse
 import json
 import shutil
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -244,7 +245,9 @@ def run_sweep(
             continue
         if not record_path.is_file():
             started = time.perf_counter()
-            train(config, frames, out, resume=True, checkpoint_dir=out / "checkpoints")
+            # The record states the threads it trained with (the spec's variants leave them out).
+            trained = replace(config, threads=threads)
+            train(trained, frames, out, resume=True, checkpoint_dir=out / "checkpoints")
             print(f"trained {config.output_name} in {time.perf_counter() - started:.0f} s")
         record = json.loads(record_path.read_text())
         for epoch, name in snapshot_names(config):

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import objnav_env
+from objnav_env.perception import PERCEPTION
 
 # Small cameras keep the checks fast; the IDs' own defaults are exercised in test_registered_defaults.
 FAST = {"split": "val", "width": 64, "height": 48}
@@ -251,11 +252,8 @@ def test_robot_never_ends_a_step_inside_an_obstacle():
     env.close()
 
 
-@pytest.mark.parametrize("perception", ["gt", "noisy", "seg_rgb", "seg_rgbd", "detector"])
+@pytest.mark.parametrize("perception", sorted(PERCEPTION.names()))
 def test_every_shipped_perception_runs_deterministically(perception):
-    from objnav_env.perception import PERCEPTION
-
-    assert perception in PERCEPTION.names()
     a = _rollout("ObjNav-v0", 6, steps=4, perception=perception)
     b = _rollout("ObjNav-v0", 6, steps=4, perception=perception)
     _assert_same(a, b)
