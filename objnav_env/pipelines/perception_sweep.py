@@ -238,17 +238,21 @@ def run_sweep(
         raise ValueError(f"unknown variant(s) {', '.join(sorted(unknown))}; the spec has {known}")
     torch.set_num_threads(threads)
     out.mkdir(parents=True, exist_ok=True)
-    rows = []
     for config, frames in variants:
         record_path = out / f"{config.output_name}.train.json"
-        if only and config.output_name not in only and not record_path.is_file():
-            continue
-        if not record_path.is_file():
+        if (not only or config.output_name in only) and not record_path.is_file():
             started = time.perf_counter()
             # The record states the threads it trained with (the spec's variants leave them out).
             trained = replace(config, threads=threads)
             train(trained, frames, out, resume=True, checkpoint_dir=out / "checkpoints")
             print(f"trained {config.output_name} in {time.perf_counter() - started:.0f} s")
+    # Rows are collected after training, so that variants another process finished meanwhile
+    # are reported too.
+    rows = []
+    for config, frames in variants:
+        record_path = out / f"{config.output_name}.train.json"
+        if not record_path.is_file():
+            continue
         record = json.loads(record_path.read_text())
         for epoch, name in snapshot_names(config):
             report_path = out / "reports" / f"{name}.json"
