@@ -210,6 +210,7 @@ MODELS: dict[str, str] = {
     # The no-shift regime: trained on frames of the evaluation domain itself.
     "seg_rgb_indomain": "rgb_segnet",
     "seg_rgbd_indomain": "rgbd_segnet",
+    # As overconfident as EMSANet: trained through a 58° source camera (the sweep's compact_fov58).
     "seg_rgbd_fov58": "rgbd_segnet",
 }
 
