@@ -181,28 +181,31 @@ def render_set(
     if not cameras:
         raise ValueError("render_set needs at least one camera ({} is the env's own)")
     width, height = resolution
+
+    def make_env(camera: Mapping[str, float]) -> gym.Env:
+        return gym.make(
+            "objnav_env:ObjNav-v0",
+            split=split,
+            dataset_dir=dataset_dir,
+            width=width,
+            height=height,
+            renderer=renderer,
+            **({"camera": dict(camera)} if camera else {}),
+        )
+
     rng = np.random.default_rng(seed)
+    env = make_env(cameras[0])
+    count = len(env.unwrapped.episodes.episodes)
+    indices = sorted(
+        rng.choice(count, size=min(trajectory_episodes, count), replace=False).tolist()
+    )
+    episode_runs = np.array_split(np.asarray(indices, dtype=int), len(cameras))
+    random_counts = [len(part) for part in np.array_split(np.arange(random_frames), len(cameras))]
     frames: list = []
     with tqdm(desc=f"rendering {split} frames", unit="frame", mininterval=5.0) as bar:
         for number, camera in enumerate(cameras):
-            env = gym.make(
-                "objnav_env:ObjNav-v0",
-                split=split,
-                dataset_dir=dataset_dir,
-                width=width,
-                height=height,
-                renderer=renderer,
-                **({"camera": dict(camera)} if camera else {}),
-            )
-            if number == 0:
-                count = len(env.unwrapped.episodes.episodes)
-                indices = sorted(
-                    rng.choice(count, size=min(trajectory_episodes, count), replace=False).tolist()
-                )
-                episode_runs = np.array_split(np.asarray(indices, dtype=int), len(cameras))
-                random_counts = [
-                    len(part) for part in np.array_split(np.arange(random_frames), len(cameras))
-                ]
+            if number > 0:
+                env = make_env(camera)
             frames += _collect(env, episode_runs[number].tolist(), random_counts[number], rng, bar)
             env.close()
     return _to_set(frames, shift)
