@@ -1,5 +1,5 @@
 # Quick start: `make eval` (set up + evaluate the expert on val) and `make test`.
-.PHONY: setup setup-eval eval test test-slow lint lint-imports docs dataset bench tables tune rl-tables
+.PHONY: setup setup-eval eval test test-slow lint lint-imports docs dataset bench tables tune rl-tables stubborn-released
 
 setup:
 	bash scripts/setup.sh
@@ -47,6 +47,16 @@ tables: setup
 	done
 	.venv/bin/python evaluate.py --policy shortest_path --perception seg_rgbd --aggregators all --split val \
 	  --episodes 300 --sp-until-found --out results/shortest_path_seg_rgbd_until_found.json --no-progress
+
+# Stubborn two ways (ours, and as the paper's released code fits it: on every observed cell,
+# not tuned) beside each other in the shortest-path table, for the models compared with the paper.
+STUBBORN_MODELS ?= seg_rgb seg_rgbd seg_rgbd_fov58
+stubborn-released: setup
+	for m in $(STUBBORN_MODELS); do \
+	  .venv/bin/python -m objnav_env.pipelines.fit_stubborn --perception $$m --negatives observed --update-shipped --no-progress || exit 1; \
+	  .venv/bin/python evaluate.py --policy shortest_path --perception $$m --aggregators stubborn/uncalibrated,stubborn_released/uncalibrated \
+	    --split val --episodes 300 --out results/shortest_path_$${m}_stubborn.json --no-progress || exit 1; \
+	done
 
 # Re-fit Stubborn's classifiers and re-tune every method (replaces objnav_env/mapping/aggregators/tuned/).
 tune: setup

@@ -28,6 +28,8 @@ OUTPUT_PREFIXES = ("runs/", "data/", "results/", "/tmp", "~")
 # Paths the text names that are not in this repository, each with the reason.
 NOT_IN_REPO = {
     "sem_objnav/obj_nav/env.py": "the paper's released code, another repository",
+    "sem_objnav/obj_nav/mapper.py": "the paper's released code, another repository",
+    "sem_objnav/train_stubborn_nb_models.py": "the paper's released code, another repository",
     "checkpoints/step_N.zip": "train.py writes it under --out",
     "latest.zip": "train.py writes it under --out",
     "best.zip": "train.py writes it under --out",

@@ -102,6 +102,7 @@ def fidelity(
     table: str,
     model: str,
     min_gap: float = 5.0,
+    stand_ins: Mapping[str, str] | None = None,
 ) -> Fidelity:
     """The paper's findings in our results ``rows`` of one policy and perception model.
 
@@ -113,10 +114,13 @@ def fidelity(
         table: the paper's table, "shortest_path" or "rl_policy".
         model: the paper's perception model ("emsanet", "segformer", "maskrcnn").
         min_gap: SR points that make one of the paper's orderings clear.
+        stand_ins: {paper's aggregator: our aggregator} whose rows stand in for the paper's
+            instead of our rows of the same name (e.g. ``{"stubborn": "stubborn_released"}``:
+            Stubborn as the released code fits it).
 
     Raises:
-        ValueError: the paper has no such table or model, or the rows hold more than one
-            perception model besides ground truth.
+        ValueError: the paper has no such table or model, the rows hold more than one
+            perception model besides ground truth, or none of a stand-in's rows.
     """
     theirs = paper_rows(dict(paper), table, model)
     if not theirs:
@@ -125,10 +129,21 @@ def fidelity(
     perceptions = sorted({r["perception"] for r in rows if r["perception"] != "gt"})
     if len(perceptions) != 1:
         raise ValueError(f"need rows of one perception model besides gt, got {perceptions}")
+    stand_ins = dict(stand_ins or {})
+    replaced_by = {ours: paper_name for paper_name, ours in stand_ins.items()}
+    for ours in replaced_by:
+        if not any(r["aggregator"] == ours for r in rows):
+            raise ValueError(
+                f"the {perceptions[0]} {table} rows have no {ours!r} rows to stand in for the paper's"
+            )
     ours_sr: dict[PaperKey, float] = {}
     names: dict[PaperKey, str] = {}
     for row in rows:
         key = paper_key(row)
+        if key is not None and key[0] in stand_ins:
+            continue
+        if key is not None and key[0] in replaced_by:
+            key = (replaced_by[key[0]], *key[1:])
         if key is not None and key in theirs:
             ours_sr[key], names[key] = float(row["SR"]), row["method"]
     paper_sr = {key: float(theirs[key]["SR"]) for key in theirs}

@@ -5,6 +5,8 @@ Examples:
     python -m objnav_env.pipelines.fidelity docs/results/rl/ppo_gt_seg_rgbd*.json    # rows merged
     python -m objnav_env.pipelines.fidelity docs/results/shortest_path_*.json docs/results/rl/ppo_gt_*.json \\
         --markdown docs/results/fidelity.md
+    python -m objnav_env.pipelines.fidelity docs/results/shortest_path_seg_rgbd_fov58*.json \\
+        --stand-in stubborn=stubborn_released    # Stubborn as the released code fits it
 
 Rows of every file are grouped by policy, checkpoint, protocol, tuning and perception model
 (the ground-truth rows join every group of theirs); each group with at least two of the
@@ -57,9 +59,14 @@ def groups(files: list[Path]) -> dict[GroupKey, list[dict[str, Any]]]:
 
 
 def compare(
-    files: list[Path], model: str | None, paper_file: Path | None, min_gap: float
+    files: list[Path],
+    model: str | None,
+    paper_file: Path | None,
+    min_gap: float,
+    stand_ins: dict[str, str] | None = None,
 ) -> list[tuple[str, Fidelity]]:
-    """The findings of every group of rows in ``files``, labelled by policy/checkpoint."""
+    """The findings of every group of rows in ``files``, labelled by policy/checkpoint
+    (``stand_ins``: see :func:`~objnav_env.evaluation.fidelity.fidelity`)."""
     paper = load_paper_results(paper_file)
     results = []
     for (policy, checkpoint, protocol, tuning, perception), rows in sorted(groups(files).items()):
@@ -67,7 +74,7 @@ def compare(
         counterpart = model or COUNTERPARTS.get(perception)
         if counterpart is None:
             raise ValueError(f"no paper counterpart for perception {perception!r}: pass --paper")
-        found = fidelity(rows, paper, table, counterpart, min_gap)
+        found = fidelity(rows, paper, table, counterpart, min_gap, stand_ins)
         if len(found.methods) < 2:
             continue  # nothing to compare (e.g. a learned found decision's single row)
         details = [
@@ -99,14 +106,28 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--min-gap", type=float, default=5.0, help="SR points that make an ordering clear (5)"
     )
+    parser.add_argument(
+        "--stand-in",
+        action="append",
+        default=[],
+        metavar="PAPER=OURS",
+        help="compare the paper's rows of aggregator PAPER with our rows of aggregator OURS "
+        "instead of ours of the same name (e.g. stubborn=stubborn_released; repeatable)",
+    )
     parser.add_argument("--json", type=Path, help="also write the findings as JSON here")
     parser.add_argument("--markdown", type=Path, help="also write the markdown table here")
     args = parser.parse_args(argv)
     missing = [str(p) for p in args.results if not p.is_file()]
     if missing:
         parser.error(f"no such results file: {', '.join(missing)}")
+    stand_ins = {}
+    for spec in args.stand_in:
+        paper_name, equals, ours = spec.partition("=")
+        if not (paper_name and equals and ours):
+            parser.error(f"--stand-in needs PAPER=OURS (aggregator names), got {spec!r}")
+        stand_ins[paper_name] = ours
     try:
-        results = compare(args.results, args.paper, args.paper_file, args.min_gap)
+        results = compare(args.results, args.paper, args.paper_file, args.min_gap, stand_ins)
     except ValueError as error:
         parser.error(str(error))
     table = fidelity_markdown(results)
@@ -116,7 +137,9 @@ def main(argv: list[str] | None = None) -> None:
             json.dumps([{"label": label, **f.to_dict()} for label, f in results], indent=1) + "\n"
         )
     if args.markdown:
-        sources = " ".join(str(p) for p in args.results)
+        sources = " ".join(
+            [str(p) for p in args.results] + [f"--stand-in {spec}" for spec in args.stand_in]
+        )
         command = f"python -m objnav_env.pipelines.fidelity {sources} --markdown {args.markdown}"
         args.markdown.write_text(f"<!-- written by: {command} -->\n\n{table}\n")
     if not results:

@@ -11,6 +11,14 @@ Collection in an episode ends when the expert arrives at its view point (the rel
 protocol's trajectory; ``--until-found``: two full look-arounds after ground truth would have
 decided), or at the step limit.
 
+``--negatives observed`` collects the way the paper's released code does
+(``sem_objnav/obj_nav/mapper.py`` with ``--collect_nb_data``): every cell a step observes is a
+sample, real where ground truth shows the target there, and cells that are not the target are
+kept only from steps that see no target cell at all (the released ``if ~gt_goal_idx.any()``).
+Its negatives are mostly floor and walls, not false detections, so the classifier learns
+"target-like or not" rather than "real or false detection". It writes
+``stubborn_observed_<perception>.json``, read by the ``stubborn_released`` method.
+
 Example:
     python -m objnav_env.pipelines.fit_stubborn --perception seg_rgbd --update-shipped
 """
@@ -39,16 +47,27 @@ from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, outpu
 #: Steps to keep collecting after ground truth would have decided (two 30-degree look-arounds).
 EXTRA_STEPS = 24
 
+#: What the false samples are: cells shown as the target that are not one (``detections``,
+#: ours), or every observed cell that is not the target (``observed``, the released code's).
+NEGATIVES = ("detections", "observed")
+
 
 def collect(
-    perception: str, episodes: int = 64, progress: bool = True, protocol: str = "arrival"
+    perception: str,
+    episodes: int = 64,
+    progress: bool = True,
+    protocol: str = "arrival",
+    negatives: str = "detections",
 ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Features and real/false labels per target category name.
 
     Under the ``"arrival"`` protocol each episode is collected up to the expert's arrival at
     its view point (the released protocol's trajectory); under ``"until_found"``, up to
-    :data:`EXTRA_STEPS` after ground truth's first found decision.
+    :data:`EXTRA_STEPS` after ground truth's first found decision. ``negatives`` is one of
+    :data:`NEGATIVES` (the module docstring says what each collects).
     """
+    if negatives not in NEGATIVES:
+        raise ValueError(f"unknown negatives {negatives!r}; known: {', '.join(NEGATIVES)}")
     env = shared_env(split="train", perception=perception)
     base = env.unwrapped
     policy = POLICIES.build("shortest_path", env=env)
@@ -63,6 +82,7 @@ def collect(
     indices = spread(episodes, len(base.episodes.episodes))
     for index in tqdm(indices, desc=f"stubborn features ({perception})", disable=not progress):
         stop_at = base.config.task.max_steps
+        views_before = None
         for step in rollout(env, policy, index):
             if step.index >= stop_at:
                 break
@@ -75,6 +95,18 @@ def collect(
                 if truth.score.decided:
                     truth.frozen = True
                     stop_at = step.index + EXTRA_STEPS
+            if negatives == "observed":
+                views = collector.aggregator.features[:, 0]
+                if views_before is None or views_before.shape != views.shape:
+                    views_before = np.zeros_like(views)
+                observed = np.flatnonzero(views != views_before)
+                views_before = views.copy()
+                real = truth.aggregator.state.target_cells[observed]
+                keep = real if real.any() else np.ones_like(real)
+                samples[base.task.episode.target].append(
+                    (collector.aggregator.features[observed[keep]], real[keep])
+                )
+                continue
             rows, cols = base.map_grid.window(xy, radius)
             candidates = collector.aggregator.target_mask()[rows, cols]
             if not candidates.any():
@@ -112,15 +144,24 @@ def main(argv: list[str] | None = None) -> None:
         action="store_true",
         help="collect until 24 steps after ground truth's found decision (the old protocol) instead of until arrival",
     )
+    parser.add_argument(
+        "--negatives",
+        choices=NEGATIVES,
+        default="detections",
+        help="false samples: cells shown as the target that are not one (detections, default), or "
+        "every observed non-target cell, as the paper's released code collects "
+        "(observed; writes stubborn_observed_<perception>.json for the stubborn_released method)",
+    )
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
-    name = f"stubborn_{args.perception}.json"
+    prefix = "stubborn_observed" if args.negatives == "observed" else "stubborn"
+    name = f"{prefix}_{args.perception}.json"
     default = RESULTS_DIR / "tuned" / name
     shipped = TUNED_DIR / name
     out = output_path(parser, args.out, args.update_shipped, shipped=shipped, default=default)
     start = time.time()
     protocol = "until_found" if args.until_found else "arrival"
-    data = collect(args.perception, args.episodes, not args.no_progress, protocol)
+    data = collect(args.perception, args.episodes, not args.no_progress, protocol, args.negatives)
     models, counts = {}, {}
     for name, (features, real) in data.items():
         counts[name] = {"samples": len(real), "real": int(real.sum())}
@@ -142,6 +183,7 @@ def main(argv: list[str] | None = None) -> None:
                 + " ".join(argv if argv is not None else sys.argv[1:]),
                 "episodes": args.episodes,
                 "protocol": protocol,
+                "negatives": args.negatives,
                 "samples": counts,
                 "seconds": round(time.time() - start, 1),
                 "categories": models,

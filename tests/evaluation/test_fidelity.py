@@ -73,6 +73,27 @@ def test_a_reversed_order_holds_no_clear_ordering_and_missing_rows_give_none():
         fidelity(partial, PAPER, "rl_policy", "nope")
 
 
+def test_a_stand_in_replaces_our_row_of_the_papers_method():
+    rows = rows_like_the_paper("shortest_path", "emsanet")
+    stubborn = next(r for r in rows if r["aggregator"] == "stubborn")
+    rows.append(
+        {**stubborn, "method": "stubborn_released/uncalibrated", "aggregator": "stubborn_released"}
+    )
+    stubborn["SR"] = 99.0  # our own Stubborn leads; the paper's trails
+    own = fidelity(rows, PAPER, "shortest_path", "emsanet")
+    assert own.kendall_tau < 0.9 and "stubborn_released/uncalibrated" not in own.methods
+    released = fidelity(
+        rows, PAPER, "shortest_path", "emsanet", stand_ins={"stubborn": "stubborn_released"}
+    )
+    assert released.kendall_tau == pytest.approx(1.0, abs=1e-3)
+    assert "stubborn_released/uncalibrated" in released.methods
+    assert "stubborn" not in released.methods and len(released.methods) == len(own.methods)
+    with pytest.raises(
+        ValueError, match="seg_rgbd shortest_path rows have no .stubborn_tuned. rows"
+    ):
+        fidelity(rows, PAPER, "shortest_path", "emsanet", stand_ins={"stubborn": "stubborn_tuned"})
+
+
 def test_the_command_on_the_shipped_tables(tmp_path):
     shipped = [
         ROOT / "docs/results/shortest_path_seg_rgbd.json",
@@ -116,4 +137,19 @@ def test_the_docs_table_is_the_commands_output_on_every_shipped_table():
     table = fidelity_markdown(compare(shipped, None, None, 5.0))
     assert table in (ROOT / "docs/evaluation.md").read_text(), (
         "docs/evaluation.md's fidelity table is stale: paste the output of the command above it"
+    )
+
+
+def test_the_docs_stand_in_table_is_the_commands_output():
+    from objnav_env.evaluation.fidelity import fidelity_markdown
+    from objnav_env.pipelines.fidelity import compare
+
+    files = [
+        ROOT / f"docs/results/shortest_path_{model}{part}.json"
+        for model in ("seg_rgb", "seg_rgbd", "seg_rgbd_fov58")
+        for part in ("", "_stubborn")
+    ]
+    table = fidelity_markdown(compare(files, None, None, 5.0, {"stubborn": "stubborn_released"}))
+    assert table in (ROOT / "docs/evaluation.md").read_text(), (
+        "docs/evaluation.md's stand-in fidelity table is stale: paste the command's output"
     )

@@ -274,8 +274,9 @@ def _classifier_file(tmp_path):
     return path
 
 
-def test_stubborn_found_needs_the_classifier_to_call_the_cell_real(tmp_path):
-    aggregator = build("stubborn", classifier=str(_classifier_file(tmp_path)))
+@pytest.mark.parametrize("name", ["stubborn", "stubborn_released"])
+def test_stubborn_found_needs_the_classifier_to_call_the_cell_real(tmp_path, name):
+    aggregator = build(name, classifier=str(_classifier_file(tmp_path)))
     c = cell(20, 24)
     aggregator.update(observe([c], [distribution(CHAIR, 0.3)]))
     assert aggregator.target_mask()[20, 24] and not aggregator.found(AGENT, 1.0)
@@ -293,6 +294,16 @@ def test_stubborn_reports_missing_and_corrupt_classifiers(tmp_path):
         build("stubborn", classifier=str(bad))
     with pytest.raises(ValueError, match="no model for target 'sofa'"):
         AGGREGATORS.build("stubborn", classifier=str(_classifier_file(tmp_path))).reset(GRID, SOFA)
+
+
+def test_stubborn_released_takes_the_more_probable_class_and_its_own_classifier_file():
+    from objnav_env.mapping.aggregators.base import perception_data, search_space_of
+
+    params_type = AGGREGATORS.get("stubborn_released").params_type
+    assert params_type().min_probability_real == 0.5 and search_space_of(params_type) == {}
+    with pytest.raises(ValueError, match="stubborn_observed_noisy.json.*--negatives observed"):
+        perception_data("stubborn_released", "noisy", {})
+    assert perception_data("stubborn_released", "x", {"classifier": "own.json"}) == {}
 
 
 def test_method_spec_keys_round_trip_and_reject_impossible_switches():

@@ -9,6 +9,11 @@ such a cell is a real target, and only those raise the found decision.
 The classifier is data: ``python -m objnav_env.pipelines.fit_stubborn --perception NAME
 --update-shipped`` collects the features with the shortest-path expert on 64 training episodes
 and writes ``objnav_env/mapping/aggregators/tuned/stubborn_NAME.json``.
+
+``stubborn_released`` is Stubborn as the paper's released code runs it: its classifier is fitted
+on every observed cell (``fit_stubborn --negatives observed``, file
+``stubborn_observed_NAME.json``) instead of on the cells shown as the target, and it decides by
+the classifier's most probable class (posterior ≥ 0.5), with nothing tuned.
 """
 
 from __future__ import annotations
@@ -142,27 +147,46 @@ class StubbornParams:
         check_range("stubborn", "min_probability_real", self.min_probability_real, 0.0, 1.0)
 
 
+@dataclass(frozen=True)
+class StubbornReleasedParams:
+    """Attributes:
+    classifier: classifier file (a bare name is looked up in the shipped ``tuned/`` folder).
+    min_probability_real: the released code's ``predict``: the more probable class (not tuned).
+    """
+
+    classifier: str = ""
+    min_probability_real: float = 0.5
+
+    def __post_init__(self) -> None:
+        check_range(
+            "stubborn_released", "min_probability_real", self.min_probability_real, 0.0, 1.0
+        )
+
+
 class StubbornRule:
     """Per-cell evidence features and a classifier on top."""
 
     needs_probabilities = True
     has_uncertainty = False
+    #: Classifier files are ``<prefix>_<perception>.json``; the fit command that writes them.
+    classifier_prefix = "stubborn"
+    fit_command = "python -m objnav_env.pipelines.fit_stubborn --perception {perception}"
 
-    @staticmethod
-    def perception_data(perception: str, params: Mapping[str, Any]) -> dict[str, Any]:
-        """The classifier fitted for ``perception`` (``stubborn_<perception>.json`` in the shipped
+    @classmethod
+    def perception_data(cls, perception: str, params: Mapping[str, Any]) -> dict[str, Any]:
+        """The classifier fitted for ``perception`` (``<prefix>_<perception>.json`` in the shipped
         ``tuned/`` folder) unless ``params`` name one."""
         if params.get("classifier"):
             return {}
-        default = f"stubborn_{perception}.json"
+        default = f"{cls.classifier_prefix}_{perception}.json"
         if not classifier_path(default).is_file():
             raise ValueError(
                 f"no Stubborn classifier for perception {perception!r} ({classifier_path(default)}); fit one with "
-                f"`python -m objnav_env.pipelines.fit_stubborn --perception {perception}`"
+                f"`{cls.fit_command.format(perception=perception)}`"
             )
         return {"classifier": default}
 
-    def __init__(self, params: StubbornParams) -> None:
+    def __init__(self, params: StubbornParams | StubbornReleasedParams) -> None:
         self.params = params
         self.features = np.zeros((0, len(FEATURES)), dtype=np.float32)
         self._model: GaussianNaiveBayes | None = None
@@ -210,4 +234,14 @@ class StubbornRule:
         state.found_cells[index] = real
 
 
+class StubbornReleasedRule(StubbornRule):
+    """Stubborn with the released code's classifier: fitted on every observed cell."""
+
+    classifier_prefix = "stubborn_observed"
+    fit_command = (
+        "python -m objnav_env.pipelines.fit_stubborn --perception {perception} --negatives observed"
+    )
+
+
 register_method("stubborn", StubbornParams, StubbornRule)
+register_method("stubborn_released", StubbornReleasedParams, StubbornReleasedRule)
