@@ -92,7 +92,8 @@ def test_bad_specs_name_the_variant(tmp_path):
 
 def test_the_shipped_spec_is_valid():
     frames, variants = load_spec(SHIPPED_SPEC)
-    assert len(variants) >= 5 and {c.network for c, _ in variants} == {"rgbd_segnet", "rgbd_resnet"}
+    networks = {c.network for c, _ in variants}
+    assert len(variants) >= 5 and networks == {"rgbd_segnet", "rgbd_resnet", "rgb_segnet"}
     assert all(snapshot_names(c)[-1] == (c.epochs, c.output_name) for c, _ in variants)
 
 
