@@ -39,7 +39,12 @@ from objnav_env.core.categories import TARGET_CATEGORIES
 from objnav_env.evaluation.rollout import rollout, spread
 from objnav_env.evaluation.shared import shared_env
 from objnav_env.mapping.aggregators import AGGREGATORS
-from objnav_env.mapping.aggregators.stubborn import FEATURES, GaussianNaiveBayes
+from objnav_env.mapping.aggregators.stubborn import (
+    FEATURES,
+    GaussianNaiveBayes,
+    StubbornReleasedRule,
+    StubbornRule,
+)
 from objnav_env.mapping.aggregators.tuned import TUNED_DIR
 from objnav_env.mapping.pipeline import MethodMap
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
@@ -154,7 +159,8 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
-    prefix = "stubborn_observed" if args.negatives == "observed" else "stubborn"
+    rule = StubbornReleasedRule if args.negatives == "observed" else StubbornRule
+    prefix = rule.classifier_prefix
     name = f"{prefix}_{args.perception}.json"
     default = RESULTS_DIR / "tuned" / name
     shipped = TUNED_DIR / name

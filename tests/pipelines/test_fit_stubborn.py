@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
+from objnav_env.core.categories import CATEGORY_INDEX
 from objnav_env.mapping.aggregators.stubborn import GaussianNaiveBayes
+from objnav_env.mapping.grid import MapGrid
 from objnav_env.pipelines.fit_stubborn import collect
 
 
@@ -28,3 +32,15 @@ def test_observed_negatives_are_cells_seen_in_steps_without_the_target():
 def test_unknown_negatives_are_refused():
     with pytest.raises(ValueError, match="unknown negatives 'all'.*detections, observed"):
         collect("noisy", episodes=1, progress=False, negatives="all")
+
+
+def test_the_command_writes_a_classifier_that_stubborn_released_reads(tmp_path):
+    from objnav_env.mapping.aggregators import AGGREGATORS
+    from objnav_env.pipelines.fit_stubborn import main
+
+    out = tmp_path / "stubborn_observed_noisy.json"
+    main(["--perception", "noisy", "--episodes", "3", "--negatives", "observed", "--out", str(out)])
+    written = json.loads(out.read_text())
+    assert written["negatives"] == "observed" and "plant" in written["categories"]
+    aggregator = AGGREGATORS.build("stubborn_released", classifier=str(out))
+    aggregator.reset(MapGrid((0.0, 0.0), 0.05, (40, 40)), CATEGORY_INDEX["plant"])
