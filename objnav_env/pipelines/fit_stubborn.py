@@ -102,7 +102,7 @@ def collect(
                     stop_at = step.index + EXTRA_STEPS
             if negatives == "observed":
                 views = collector.aggregator.features[:, 0]
-                if views_before is None or views_before.shape != views.shape:
+                if views_before is None:  # the map is sized at the episode's reset
                     views_before = np.zeros_like(views)
                 observed = np.flatnonzero(views != views_before)
                 views_before = views.copy()
