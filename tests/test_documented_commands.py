@@ -305,7 +305,8 @@ def test_evaluation_plots_and_failures_run_on_the_shipped_results(tmp_path):
     assert (tmp_path / "gap.png").stat().st_size > 10_000
     rl_files = (ROOT / "docs/results/rl").glob("*_seg_rgbd.json")
     rl = sorted(str(p.relative_to(ROOT)) for p in rl_files)
-    assert run_ok("-m", "objnav_env.evaluation.failures", *rl).strip()
+    assert run_ok("-m", "objnav_env.pipelines.failures", *rl, "--candidate-log").strip()
+    assert "| row |" in run_ok("-m", "objnav_env.pipelines.failures", *results)
 
 
 @pytest.mark.slow

@@ -4,6 +4,12 @@
 env's ``info``), its results-table column, scale, unit and meaning. The docs' metric table is
 :func:`metrics_markdown`. Rates are 0/1 per episode and percent in tables; the detection
 counts of :mod:`objnav_env.mapping.detections` are averaged per episode.
+
+The *telemetry* (:data:`TELEMETRY_KEYS`, from :mod:`objnav_env.mapping.telemetry`) says
+when the goal was in view, mapped and accepted and what a found decision accepted; it is
+in every record and ``info`` but in no table column (the failure breakdown,
+:mod:`objnav_env.evaluation.failures`, reads it). Its step values are -1 where the event
+never happened.
 """
 
 from __future__ import annotations
@@ -59,6 +65,8 @@ class Metric:
         unit: unit of the column (of the per-episode value when there is no column).
         description: what it measures, for the docs.
         standard_error: the table also gets ``<column>_se``, the standard error of the mean.
+        telemetry: part of the per-episode telemetry (records and ``info`` only).
+        text: the value is a string (else a float).
     """
 
     key: str
@@ -67,6 +75,8 @@ class Metric:
     unit: str
     description: str
     standard_error: bool = False
+    telemetry: bool = False
+    text: bool = False
 
 
 #: Every episode metric. Adding one here adds its info key, its table column and its docs row;
@@ -113,10 +123,88 @@ METRICS: tuple[Metric, ...] = (
         "geodesic distance to the nearest view point at the end",
     ),
     Metric("path_length", None, 1.0, "m", "distance travelled"),
+    Metric(
+        "first_seen",
+        None,
+        1.0,
+        "step",
+        "first step with the goal in view (>= 20 px with valid depth at 160 x 120; -1 never)",
+        telemetry=True,
+    ),
+    Metric("seen_steps", None, 1.0, "steps", "steps with the goal in view", telemetry=True),
+    Metric(
+        "path_to_first_seen",
+        None,
+        1.0,
+        "m",
+        "distance travelled when the goal was first in view (-1 never)",
+        telemetry=True,
+    ),
+    Metric(
+        "first_mapped",
+        None,
+        1.0,
+        "step",
+        "first step the map shows a cell of a goal instance as the target (-1 never)",
+        telemetry=True,
+    ),
+    Metric(
+        "first_true",
+        None,
+        1.0,
+        "step",
+        "first step a goal cell would pass the found decision (-1 never)",
+        telemetry=True,
+    ),
+    Metric(
+        "first_false",
+        None,
+        1.0,
+        "step",
+        "first step a cell outside every goal would pass the found decision (-1 never)",
+        telemetry=True,
+    ),
+    Metric(
+        "decided_step", None, 1.0, "step", "step of the found decision (-1 none)", telemetry=True
+    ),
+    Metric(
+        "accepted_instance",
+        None,
+        1.0,
+        "instance id",
+        "GT instance under the accepted cells (0 structure, -1 no decision)",
+        telemetry=True,
+    ),
+    Metric(
+        "accepted_category",
+        None,
+        1.0,
+        "category",
+        "GT category under the accepted cells ('' no decision)",
+        telemetry=True,
+        text=True,
+    ),
+    Metric(
+        "views_of_accepted",
+        None,
+        1.0,
+        "frames",
+        "frames up to the decision with the accepted object in view (-1 none or structure)",
+        telemetry=True,
+    ),
 )
 
 #: The per-episode keys, in table order.
 METRIC_KEYS: tuple[str, ...] = tuple(metric.key for metric in METRICS)
+
+#: The per-episode telemetry keys (records and ``info`` only).
+TELEMETRY_KEYS: tuple[str, ...] = tuple(metric.key for metric in METRICS if metric.telemetry)
+
+#: The per-episode keys whose values are strings (``info`` holds them at its top level only).
+TEXT_KEYS: tuple[str, ...] = tuple(metric.key for metric in METRICS if metric.text)
+
+#: The per-episode keys whose values are floats (``info["metrics"]``).
+NUMERIC_METRIC_KEYS: tuple[str, ...] = tuple(m.key for m in METRICS if not m.text)
 
 #: Summary column → (per-episode key, scale). Rates are in percent.
 SUMMARY_COLUMNS: dict[str, tuple[str, float]] = {

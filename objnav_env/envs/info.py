@@ -14,7 +14,9 @@ type it once:
 - every other number: ``float64`` scalars, in ``reward_terms`` (name → reward) and
   ``metrics`` (name → value) as well.
 
-The metrics (:data:`METRIC_KEYS`, the keys of :data:`objnav_env.core.metrics.METRICS`) are
+The metrics (:data:`METRIC_KEYS`, the numeric keys of :data:`objnav_env.core.metrics.METRICS`,
+telemetry included; the text ones, such as ``accepted_category``, are strings at the top
+level only) are
 the episode's *so far* (frozen at the first found decision) on
 every step, so the step that ends an episode carries them whoever ends it: the env itself
 or a ``TimeLimit`` wrapper. They are also at the top level of ``info``, with
@@ -29,14 +31,15 @@ from typing import Any
 
 import numpy as np
 
-from objnav_env.core.metrics import METRIC_KEYS as CORE_METRIC_KEYS
+from objnav_env.core.metrics import NUMERIC_METRIC_KEYS, TEXT_KEYS
 
-#: The keys whose values are strings.
-STRING_KEYS: tuple[str, ...] = ("episode_id", "scene", "target", "renderer")
+#: The keys whose values are strings (with the text metrics, e.g. ``accepted_category``).
+STRING_KEYS: tuple[str, ...] = ("episode_id", "scene", "target", "renderer", *TEXT_KEYS)
 
-#: The episode metrics (``float64``; rates are 0/1 per episode, distances in metres): the keys
-#: of :data:`objnav_env.core.metrics.METRICS`.
-METRIC_KEYS: tuple[str, ...] = CORE_METRIC_KEYS
+#: The numeric episode metrics and telemetry (``float64``; rates are 0/1 per episode,
+#: distances in metres, steps -1 where an event never happened): the numeric keys of
+#: :data:`objnav_env.core.metrics.METRICS`.
+METRIC_KEYS: tuple[str, ...] = NUMERIC_METRIC_KEYS
 
 #: Every numeric key → (shape, numpy dtype): what a spec for another library's info reader needs.
 NUMERIC_KEYS: dict[str, tuple[tuple[int, ...], type]] = {

@@ -14,6 +14,7 @@ from gymnasium.utils import EzPickle
 
 from objnav_env.core.categories import category_index
 from objnav_env.core.frame import Frame
+from objnav_env.core.metrics import TEXT_KEYS
 from objnav_env.envs import rendering
 from objnav_env.envs.config import EnvConfig
 from objnav_env.envs.info import numpy_typed
@@ -452,7 +453,7 @@ class ObjNavEnv(gym.Env, EzPickle):
 
     def _observe(self) -> dict[str, np.ndarray]:
         self._frame, perceived = self._perceive()
-        self.mapper.update(self._frame, perceived)
+        self.mapper.update(self._frame, perceived, self._path_length)
         return self.observation_type.observe(self)
 
     def _info(
@@ -470,6 +471,7 @@ class ObjNavEnv(gym.Env, EzPickle):
                 self.task.reward(self._distance, self._distance, False, False), 0.0
             )
         metrics = self.episode_metrics()
+        numeric = {key: value for key, value in metrics.items() if key not in TEXT_KEYS}
         info = {
             "episode_id": episode.episode_id,
             "scene": episode.scene,
@@ -483,15 +485,18 @@ class ObjNavEnv(gym.Env, EzPickle):
             "reward_terms": reward_terms,
             **metrics,
             "is_success": bool(metrics["success"]),
-            "metrics": metrics,
+            "metrics": numeric,
         }
         return numpy_typed(info)
 
-    def episode_metrics(self) -> dict[str, float]:
+    def episode_metrics(self) -> dict[str, float | str]:
         """The episode's metrics so far (frozen at the first found decision): ``success``,
         ``spl``, ``soft_spl``, ``distance_to_goal`` (m), ``found_false_positive``,
         ``found_false_negative``, ``path_length`` (m), ``false_detections`` (#FP),
-        ``missed_detections`` (#FN); Python floats. Every ``info`` carries them too."""
+        ``missed_detections`` (#FN), and the telemetry of
+        :data:`~objnav_env.core.metrics.TELEMETRY_KEYS` (``first_seen``, ``decided_step``,
+        ``accepted_category``, ...); Python floats (``accepted_category`` a string). Every
+        ``info`` carries them too."""
         return self.mapper.main.metrics((self._pose.x, self._pose.y), self._path_length)
 
     # --------------------------------------------------------------------- API
@@ -560,7 +565,9 @@ class ObjNavEnv(gym.Env, EzPickle):
         if policy_decides:  # the rule is only reported
             rule = self.aggregator.found(xy, self.config.task.found_radius)
             found = raised
-            success = raised and self.mapper.main.raise_found(self._steps, xy, self._path_length)
+            success = raised and self.mapper.main.raise_found(
+                self._steps, xy, self._path_length, self.config.task.found_radius
+            )
         else:
             found, success = self.mapper.main.check_found(
                 self._steps, xy, self.config.task.found_radius, self._path_length

@@ -1,30 +1,68 @@
-"""Why episodes fail, from their records: a breakdown a README table can quote.
+"""Why episodes fail, from their records' telemetry: one class per episode, and what was accepted.
 
-Every episode falls in exactly one class:
+Every episode record falls in exactly one class (:data:`FAILURE_CLASSES`), read from the
+telemetry of :mod:`objnav_env.mapping.telemetry` (steps are -1 where an event never happened):
 
 - ``success``;
-- ``false_decision``: a wrong found decision (a look-alike accepted);
-- ``no_decision_gave_up``: no decision, and the verifying planner gave up on at least one
-  candidate (still refused after its step budget or its view points);
-- ``no_decision_verifying``: no decision, the step limit came while verifying a candidate;
-- ``no_decision_unseen``: no decision and no candidate verified (the target never showed
-  up in the map as evidence before the step limit; for policies without a candidate log,
-  every episode without a decision).
+- ``false_before_seen``: a false target accepted before the goal was ever in view;
+- ``false_after_seen``: a false target accepted after the goal had been in view;
+- ``never_seen``: no decision, and the goal was never in view (exploration);
+- ``seen_not_mapped``: no decision; the goal was in view but the map never showed it;
+- ``mapped_not_accepted``: no decision; the map showed the goal but its found rule never
+  accepted a goal cell (the method's evidence threshold held it back);
+- ``accepted_not_reached``: no decision although the found rule accepted a goal cell: the
+  step limit came before the agent stood within the found radius of it (under the arrival
+  protocol, the expert arrived where the decision no longer held).
 
-Example:
-    python -m objnav_env.evaluation.failures results/rl/frontier_verify_seg_rgbd.json
+The no-decision classes are sorted by the furthest the goal got (accepted, then mapped, then
+seen), so a goal mapped from a glimpse below the in-view threshold counts as mapped.
+
+For the verifying planners (``frontier_verify``, ``frontier_found`` and their students) the
+candidate log they add to records gives a second view, :func:`candidate_class`
+(:data:`CANDIDATE_CLASSES`): which of their episodes without a decision gave up on a
+candidate, or ran out of steps while verifying one.
+
+:func:`confusion` counts the accepted category against the target over the decisions, which
+shows what a false decision mistook for the target. The command is
+``objnav-failures RESULTS.json...`` (:mod:`objnav_env.pipelines.failures`); ``evaluate.py``
+prints the breakdown under its table.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-from collections.abc import Iterable, Mapping
-from pathlib import Path
+from collections import Counter
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-#: The classes, in the order tables show them.
-FAILURE_CLASSES = (
+import numpy as np
+
+from objnav_env.core.metrics import TELEMETRY_KEYS
+
+#: The classes, in the order tables and figures show them.
+FAILURE_CLASSES: tuple[str, ...] = (
+    "success",
+    "false_before_seen",
+    "false_after_seen",
+    "never_seen",
+    "seen_not_mapped",
+    "mapped_not_accepted",
+    "accepted_not_reached",
+)
+
+#: One line per class, for legends and the docs.
+CLASS_DESCRIPTIONS: dict[str, str] = {
+    "success": "success",
+    "false_before_seen": "false target accepted before the goal was in view",
+    "false_after_seen": "false target accepted after the goal was in view",
+    "never_seen": "goal never in view (exploration)",
+    "seen_not_mapped": "goal in view but never mapped",
+    "mapped_not_accepted": "goal mapped but never accepted by the found rule",
+    "accepted_not_reached": "goal accepted, step limit before the agent reached it",
+}
+
+
+#: The classes of the verifying planners' candidate log (:func:`candidate_class`).
+CANDIDATE_CLASSES: tuple[str, ...] = (
     "success",
     "false_decision",
     "no_decision_gave_up",
@@ -33,8 +71,12 @@ FAILURE_CLASSES = (
 )
 
 
-def failure_class(record: Mapping[str, Any]) -> str:
-    """The class of one episode record (see the module docstring)."""
+def candidate_class(record: Mapping[str, Any]) -> str:
+    """The candidate-log class of an episode record: ``false_decision``; without a decision,
+    ``no_decision_gave_up`` (the planner gave up on a candidate: still refused after its step
+    budget or view points), ``no_decision_verifying`` (the step limit came while verifying
+    one) or ``no_decision_unseen`` (no candidate verified; every episode without a decision
+    of a policy that keeps no candidate log)."""
     if record["success"]:
         return "success"
     if record.get("found_false_positive"):
@@ -46,32 +88,138 @@ def failure_class(record: Mapping[str, Any]) -> str:
     return "no_decision_unseen"
 
 
+def candidate_markdown(rows: Mapping[str, Sequence[Mapping[str, Any]]]) -> str:
+    """A markdown table of the :func:`candidate_class` shares (percent) per row."""
+    lines = [
+        "| row | episodes | " + " | ".join(CANDIDATE_CLASSES) + " |",
+        "|---|" + "---:|" * (len(CANDIDATE_CLASSES) + 1),
+    ]
+    for label, records in rows.items():
+        classes = [candidate_class(r) for r in records]
+        shares = [100.0 * classes.count(name) / max(len(classes), 1) for name in CANDIDATE_CLASSES]
+        lines.append(
+            f"| {label} | {len(classes)} | " + " | ".join(f"{v:.1f}" for v in shares) + " |"
+        )
+    return "\n".join(lines)
+
+
+def has_telemetry(record: Mapping[str, Any]) -> bool:
+    """Whether a record carries the telemetry (records written before it do not)."""
+    return all(key in record for key in TELEMETRY_KEYS)
+
+
+def failure_class(record: Mapping[str, Any]) -> str:
+    """The class of one episode record (see the module docstring).
+
+    Raises:
+        ValueError: the record has no telemetry (re-run the evaluation that wrote it).
+    """
+    if not has_telemetry(record):
+        missing = [key for key in TELEMETRY_KEYS if key not in record]
+        raise ValueError(
+            f"episode record {record.get('episode_id', '?')!r} has no telemetry ({', '.join(missing)}): "
+            "re-run the evaluation that wrote it to classify its failures"
+        )
+    if record["success"]:
+        return "success"
+    if record["found_false_positive"]:
+        seen = 0 <= record["first_seen"] <= record["decided_step"]
+        return "false_after_seen" if seen else "false_before_seen"
+    if record["first_true"] >= 0:
+        return "accepted_not_reached"
+    if record["first_mapped"] >= 0:
+        return "mapped_not_accepted"
+    if record["first_seen"] >= 0:
+        return "seen_not_mapped"
+    return "never_seen"
+
+
 def failure_breakdown(records: Iterable[Mapping[str, Any]]) -> dict[str, float]:
-    """Percent of episodes per class, plus ``episodes``."""
-    classes = [failure_class(r) for r in records]
-    if not classes:
+    """Percent of episodes per class, plus ``episodes`` and the decision telemetry's means:
+    ``views_true`` / ``views_false`` (frames that showed the accepted object before a
+    correct / false decision) and ``first_seen_path`` (metres to the goal's first view,
+    over episodes that saw it)."""
+    records = list(records)
+    if not records:
         raise ValueError("no episode records")
+    classes = [failure_class(r) for r in records]
     share = {name: round(100.0 * classes.count(name) / len(classes), 1) for name in FAILURE_CLASSES}
-    return {"episodes": len(classes), **share}
+
+    def mean(values: Sequence[float]) -> float:
+        return round(float(np.mean(values)), 1) if values else float("nan")
+
+    views_true = [r["views_of_accepted"] for r in records if r["success"]]
+    views_false = [
+        r["views_of_accepted"]
+        for r in records
+        if r["found_false_positive"] and r["views_of_accepted"] >= 0
+    ]
+    paths = [r["path_to_first_seen"] for r in records if r["first_seen"] >= 0]
+    return {
+        "episodes": len(records),
+        **share,
+        "views_true": mean(views_true),
+        "views_false": mean(views_false),
+        "first_seen_path": mean(paths),
+    }
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        description="Why episodes failed, per result row of evaluate.py --out files."
-    )
-    parser.add_argument("results", nargs="+", type=Path)
-    args = parser.parse_args(argv)
-    print("| result | " + " | ".join(("episodes",) + FAILURE_CLASSES) + " |")
-    print("|---" * (len(FAILURE_CLASSES) + 2) + "|")
-    for path in args.results:
-        for key, records in json.loads(path.read_text())["episodes"].items():
-            breakdown = failure_breakdown(records)
-            print(
-                f"| {path.stem}: {key} | "
-                + " | ".join(str(breakdown[c]) for c in ("episodes",) + FAILURE_CLASSES)
-                + " |"
-            )
+def confusion(
+    records: Iterable[Mapping[str, Any]], false_only: bool = False
+) -> dict[str, Counter[str]]:
+    """``{target: Counter(accepted category)}`` over the episodes with a found decision
+    (only the false ones with ``false_only``); a decision on no target cell counts as
+    ``"nothing"``."""
+    table: dict[str, Counter[str]] = {}
+    for record in records:
+        if record.get("decided_step", -1) < 0:
+            continue
+        if false_only and not record["found_false_positive"]:
+            continue
+        accepted = record["accepted_category"] or "nothing"
+        table.setdefault(record["target"], Counter())[accepted] += 1
+    return table
 
 
-if __name__ == "__main__":
-    main()
+def breakdown_markdown(rows: Mapping[str, Sequence[Mapping[str, Any]]]) -> str:
+    """A markdown table of :func:`failure_breakdown` per row (``{label: records}``); rows
+    without telemetry are listed as such."""
+    columns = ("episodes", *FAILURE_CLASSES, "views_true", "views_false")
+    lines = [
+        "| row | " + " | ".join(columns) + " |",
+        "|---|" + "---:|" * len(columns),
+    ]
+    for label, records in rows.items():
+        if not records or not all(has_telemetry(r) for r in records):
+            lines.append(f"| {label} | " + " | ".join(["–"] * len(columns)) + " |")
+            continue
+        breakdown = failure_breakdown(records)
+        lines.append(f"| {label} | " + " | ".join(_cell(breakdown[c]) for c in columns) + " |")
+    return "\n".join(lines)
+
+
+def confusion_markdown(records: Iterable[Mapping[str, Any]], false_only: bool = True) -> str:
+    """A markdown table of :func:`confusion`: one row per target, one column per accepted
+    category (the most frequent first)."""
+    table = confusion(records, false_only)
+    totals: Counter[str] = Counter()
+    for counts in table.values():
+        totals.update(counts)
+    if not totals:
+        return "(no decisions)" if not false_only else "(no false decisions)"
+    accepted = [name for name, _ in totals.most_common()]
+    lines = [
+        "| target | " + " | ".join(accepted) + " |",
+        "|---|" + "---:|" * len(accepted),
+    ]
+    for target in sorted(table):
+        lines.append(
+            f"| {target} | " + " | ".join(str(table[target].get(a, 0)) for a in accepted) + " |"
+        )
+    return "\n".join(lines)
+
+
+def _cell(value: float) -> str:
+    if isinstance(value, int):
+        return str(value)
+    return "–" if np.isnan(value) else f"{value:.1f}"

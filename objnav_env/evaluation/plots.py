@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from objnav_env.envs.rendering import PALETTE
+from objnav_env.evaluation.failures import CLASS_DESCRIPTIONS, FAILURE_CLASSES
 from objnav_env.mapping.aggregators.methods import PAPER_ROWS
 
 #: Bars per perception model: label → method keys, the first one a model has is drawn
@@ -276,3 +277,52 @@ def main(argv: list[str] | None = None) -> None:
 
 if __name__ == "__main__":
     main()
+
+
+#: Bar colours of the failure classes (success green, false decisions reds, misses greys/blues).
+FAILURE_COLOURS = {
+    "success": "#2ca02c",
+    "false_before_seen": "#d62728",
+    "false_after_seen": "#ff9896",
+    "never_seen": "#7f7f7f",
+    "seen_not_mapped": "#c7c7c7",
+    "mapped_not_accepted": "#9ecae1",
+    "accepted_not_reached": "#3182bd",
+}
+
+
+def plot_failures(
+    breakdowns: Mapping[str, Mapping[str, float]], path: Path, title: str = ""
+) -> None:
+    """Stacked bars of :func:`~objnav_env.evaluation.failures.failure_breakdown` per row
+    (``{label: breakdown}``, drawn in order), one segment per failure class, in percent."""
+    if not breakdowns:
+        raise ValueError("no rows to plot")
+    plt = _pyplot()
+    labels = list(breakdowns)
+    fig, ax = plt.subplots(figsize=(2.0 + 1.1 * len(labels), 4.2))
+    bottom = np.zeros(len(labels))
+    for name in FAILURE_CLASSES:
+        share = np.array([breakdowns[label][name] for label in labels], dtype=float)
+        ax.bar(
+            labels,
+            share,
+            bottom=bottom,
+            color=FAILURE_COLOURS[name],
+            label=CLASS_DESCRIPTIONS[name],
+        )
+        for i, value in enumerate(share):
+            if value >= 6:
+                ax.text(
+                    i, bottom[i] + value / 2, f"{value:.0f}", ha="center", va="center", fontsize=7
+                )
+        bottom += share
+    ax.set_ylabel("episodes (%)")
+    ax.set_ylim(0, 100)
+    ax.set_title(title, fontsize=9)
+    ax.tick_params(axis="x", labelsize=7)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=130, bbox_inches="tight")
+    plt.close(fig)

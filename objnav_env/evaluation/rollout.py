@@ -18,6 +18,7 @@ import numpy as np
 from tqdm import tqdm
 
 from objnav_env.agents.base import Policy
+from objnav_env.core.metrics import TEXT_KEYS
 from objnav_env.envs.info import plain
 
 
@@ -101,6 +102,7 @@ def episode_record(info: dict[str, Any]) -> dict[str, Any]:
     """An episode's result as evaluation stores it: its metrics, ids and step count
     (from the info of the step that ended it)."""
     record = plain(info["metrics"])
+    record.update({key: str(info[key]) for key in TEXT_KEYS if key in info})
     record.update(
         episode_id=info["episode_id"],
         scene=info["scene"],

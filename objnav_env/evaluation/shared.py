@@ -79,6 +79,7 @@ def run_shared_episode(
     base.attach_methods([row for row in rows if row is not base.main_method])
     radius = base.config.task.found_radius
     scorers: dict[str, EpisodeScorer] = {}
+    noted: set[str] = set()
     last = 0
     frames = []
     for step in rollout(env, policy, episode_index):
@@ -101,6 +102,10 @@ def run_shared_episode(
                     row.detections.metrics,
                     arrived,
                 )
+                if scorer.decision_step is not None and row.key not in noted:
+                    # This protocol's decision, even where the env noted its own for its map.
+                    row.note_decision(scorer.decision_step, xy, radius, replace=True)
+                    noted.add(row.key)
                 row.frozen = scorer.done
         if all(scorer.done for scorer in scorers.values()):
             break
@@ -113,6 +118,7 @@ def run_shared_episode(
         scorer = scorers[row.key]
         record: dict[str, Any] = scorer.metrics(xy, base.path_length, row.detections.metrics())
         steps = scorer.step if scorer.done else last
+        record.update(row.telemetry_metrics(steps))
         record.update(
             episode_id=episode.episode_id, scene=episode.scene, target=episode.target, steps=steps
         )

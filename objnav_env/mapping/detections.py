@@ -75,6 +75,11 @@ class DetectionCounter:
             if instance not in self._seen and (instances == instance).any():
                 self._seen.add(int(instance))
 
+    @property
+    def inside_goals(self) -> np.ndarray:
+        """(cells,) bool flat map of the cells inside a GT target box (the episode's goals)."""
+        return self._inside
+
     def inside_boxes(self, cells: np.ndarray) -> np.ndarray:
         """(N,) bool: which flat map ``cells`` lie inside a GT target box."""
         return self._inside[cells]

@@ -54,13 +54,20 @@ class MapGrid:
             slice(max(col0, 0), min(max(col1, 0), self.shape[1])),
         )
 
-    def any_within(self, mask: np.ndarray, xy: tuple[float, float], radius: float) -> bool:
-        """Whether any True cell of ``mask`` has its centre within ``radius`` metres of ``xy``."""
+    def cells_within(self, mask: np.ndarray, xy: tuple[float, float], radius: float) -> np.ndarray:
+        """(K,) int64 flat indices of the True cells of ``mask`` (H, W) whose centres lie
+        within ``radius`` metres of world ``xy``."""
         rows, cols = self.window(xy, radius)
         sub = mask[rows, cols]
         if not sub.any():
-            return False
+            return np.zeros(0, dtype=np.int64)
         r, c = np.nonzero(sub)
-        x = self.origin[0] + (c + cols.start + 0.5) * self.cell_size
-        y = self.origin[1] + (r + rows.start + 0.5) * self.cell_size
-        return bool(np.any((x - xy[0]) ** 2 + (y - xy[1]) ** 2 <= radius**2))
+        r, c = r + rows.start, c + cols.start
+        x = self.origin[0] + (c + 0.5) * self.cell_size
+        y = self.origin[1] + (r + 0.5) * self.cell_size
+        near = (x - xy[0]) ** 2 + (y - xy[1]) ** 2 <= radius**2
+        return (r[near] * self.shape[1] + c[near]).astype(np.int64)
+
+    def any_within(self, mask: np.ndarray, xy: tuple[float, float], radius: float) -> bool:
+        """Whether any True cell of ``mask`` has its centre within ``radius`` metres of ``xy``."""
+        return self.cells_within(mask, xy, radius).size > 0

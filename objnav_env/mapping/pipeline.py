@@ -35,6 +35,7 @@ from objnav_env.mapping.detections import Box, DetectionCounter
 from objnav_env.mapping.geometry import GeometryMap
 from objnav_env.mapping.grid import MapGrid
 from objnav_env.mapping.projection import CellObservation, Projector
+from objnav_env.mapping.telemetry import MethodTelemetry, ViewTracker, decision_cells
 from objnav_env.perception.base import Perception, PerceptionOutput
 from objnav_env.task.objectnav import ObjectNavTask
 from objnav_env.task.scoring import FoundDecisionScorer
@@ -65,6 +66,8 @@ class MethodMap:
         detections: #FP / #FN counts of its target cells.
         score: its found decision (set by :meth:`reset`).
         frozen: no more updates (set by shared rollouts once it has decided).
+        telemetry: when its map showed the goal, and what its found decision accepted.
+        views: the pipeline's view tracker it reads (set by :meth:`reset`).
     """
 
     key: str
@@ -75,6 +78,8 @@ class MethodMap:
     detections: DetectionCounter = field(default_factory=DetectionCounter)
     score: FoundDecisionScorer | None = None
     frozen: bool = False
+    telemetry: MethodTelemetry = field(default_factory=MethodTelemetry)
+    views: ViewTracker = field(default_factory=ViewTracker)
 
     def __post_init__(self) -> None:
         if self.stream not in STREAMS:
@@ -96,18 +101,48 @@ class MethodMap:
         return cls(key or spec.key, aggregator, stream_of(spec), spec, reported)
 
     def reset(
-        self, grid: MapGrid, target: int, boxes: Mapping[int, Box], task: ObjectNavTask
+        self,
+        grid: MapGrid,
+        target: int,
+        boxes: Mapping[int, Box],
+        task: ObjectNavTask,
+        views: ViewTracker | None = None,
     ) -> None:
-        """Start an episode: empty map for category index ``target``, GT boxes of its instances."""
+        """Start an episode: empty map for category index ``target``, GT boxes of its instances;
+        ``views``: the tracker of what the frames show (the pipeline's; a new one if None)."""
         self.aggregator.reset(grid, target)
         self.detections.reset(grid, boxes)
         self.score = FoundDecisionScorer(task)
         self.frozen = False
+        if views is None:
+            views = ViewTracker()
+            views.reset(grid, boxes)
+        self.views = views
+        self.telemetry.reset(self.detections.inside_goals)
 
     def update(self, cells: CellObservation, instances: np.ndarray) -> None:
         """Fuse one frame's cells; ``instances`` (N,) are the GT instance ids at those cells."""
         self.aggregator.update(cells)
-        self.detections.update(cells.cells, instances, self.aggregator.state.target_cells)
+        state = self.aggregator.state
+        self.detections.update(cells.cells, instances, state.target_cells)
+        self.telemetry.update(self.views.step, cells.cells, state.target_cells, state.found_cells)
+
+    def note_decision(
+        self, step: int, xy: tuple[float, float], radius: float, replace: bool = False
+    ) -> None:
+        """Record what lies under a found decision raised at ``step`` at world ``xy`` (metres)
+        with found radius ``radius`` (the telemetry; scoring is the scorer's). Only the first
+        counts, unless ``replace``."""
+        grid = self.aggregator.state.grid
+        assert grid is not None, "reset() first"
+        accepted = decision_cells(
+            grid, self.aggregator.found_mask(), self.aggregator.target_mask(), xy, radius
+        )
+        self.telemetry.decide(step, accepted, self.views, replace)
+
+    def telemetry_metrics(self, end_step: int) -> dict[str, float | str]:
+        """The telemetry record of this method's episode, which ended at ``end_step``."""
+        return self.telemetry.metrics(end_step, self.views)
 
     def check_found(
         self, step: int, xy: tuple[float, float], radius: float, path_length: float
@@ -121,22 +156,29 @@ class MethodMap:
         found = self.aggregator.found(xy, radius)
         if not found or self.score.decided:
             return found, False
-        return True, self.raise_found(step, xy, path_length)
+        return True, self.raise_found(step, xy, path_length, radius)
 
-    def raise_found(self, step: int, xy: tuple[float, float], path_length: float) -> bool:
+    def raise_found(
+        self, step: int, xy: tuple[float, float], path_length: float, radius: float
+    ) -> bool:
         """Score a found decision the *policy* raised at world ``xy`` (metres), whatever the
-        found rule says there.
+        found rule says there (``radius``: the found radius, for the telemetry).
 
         Returns:
             Whether this was the first decision and it is correct.
         """
         assert self.score is not None, "reset() first"
+        if not self.score.decided:
+            self.note_decision(step, xy, radius)
         return self.score.decide(step, xy, path_length, self.detections.metrics())
 
-    def metrics(self, xy: tuple[float, float], path_length: float) -> dict[str, float]:
-        """The episode's metrics so far (frozen at the first decision)."""
+    def metrics(self, xy: tuple[float, float], path_length: float) -> dict[str, float | str]:
+        """The episode's metrics so far (frozen at the first decision), with its telemetry."""
         assert self.score is not None, "reset() first"
-        return self.score.metrics(xy, path_length, self.detections.metrics())
+        end = self.score.step if self.score.step is not None else self.views.step
+        return self.score.metrics(
+            xy, path_length, self.detections.metrics()
+        ) | self.telemetry_metrics(end)
 
 
 @dataclass(frozen=True)
@@ -173,6 +215,8 @@ class MapPipeline:
         self._perceived: Perceived | None = None
         self._instances: np.ndarray | None = None
         self._cells: dict[str, CellObservation] = {}
+        #: What each frame shows (the goal in view, objects' views, GT under the map cells).
+        self.views = ViewTracker()
 
     # ---------------------------------------------------------------- configuration
     def temperature(self, stream: str) -> float:
@@ -224,8 +268,9 @@ class MapPipeline:
             raise RuntimeError("set_scene() first")
         self.perception.reset(rng)
         self.geometry.reset()
+        self.views.reset(self.grid, task.episode.goal_ids)
         for method in self.methods:
-            method.reset(self.grid, target, boxes, task)
+            method.reset(self.grid, target, boxes, task, self.views)
 
     def perceive(self, frame: Frame, projected: CellObservation | None = None) -> Perceived:
         """Run perception on ``frame`` and project its depth (or reuse ``projected``)."""
@@ -235,12 +280,16 @@ class MapPipeline:
             projected = self.projector.project(frame.depth, frame.pose)
         return Perceived(projected, self.perception(frame))
 
-    def update(self, frame: Frame, perceived: Perceived) -> None:
-        """Fuse one frame into the geometry map and every method that is not frozen."""
+    def update(self, frame: Frame, perceived: Perceived, path_length: float = 0.0) -> None:
+        """Fuse one frame into the geometry map and every method that is not frozen
+        (``path_length``: metres travelled when it was taken, for the telemetry)."""
         assert self.geometry is not None
         self._frame, self._perceived, self._cells = frame, perceived, {}
         self._instances = frame.instance.ravel()[perceived.projected.pixel]
         self.geometry.update(perceived.projected)
+        self.views.update(
+            frame.instance, frame.semantic, frame.depth, perceived.projected, path_length
+        )
         for method in self.methods:
             if not method.frozen:
                 method.update(self.cells(method.stream), self._instances)

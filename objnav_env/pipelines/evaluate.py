@@ -38,6 +38,7 @@ from objnav_env.evaluation import (
     write_results,
 )
 from objnav_env.evaluation.episode_log import EpisodeLog, check_header, log_path, read_log
+from objnav_env.evaluation.failures import breakdown_markdown
 from objnav_env.mapping.aggregators import AGGREGATORS
 from objnav_env.mapping.aggregators.methods import PAPER_ROWS, MethodSpec
 from objnav_env.mapping.aggregators.tuned import TUNINGS
@@ -248,6 +249,8 @@ def main(argv: list[str] | None = None) -> None:
         if log is not None:
             log.close()
     print(format_table(rows, PAPER_COLUMNS))
+    print("\nWhy episodes failed (% of episodes; objnav-failures explains the classes):\n")
+    print(breakdown_markdown({row["method"]: records[row["method"]] for row in rows}))
     if args.out:
         _write(args, rows, records, settings, sys.argv[1:] if argv is None else argv)
     if args.figures and args.aggregators and any(r["perception"] != "gt" for r in rows):

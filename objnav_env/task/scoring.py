@@ -37,10 +37,14 @@ class EpisodeScorer(Protocol):
     Attributes:
         done: nothing more to score (the method's map may stop updating).
         step: the step its metrics were fixed at (None while not done).
+        decision_step: the step of the found decision that decides the episode (the first
+            one, or under ``"arrival"`` the first false one, else the one held at arrival);
+            None while there is none.
     """
 
     done: bool
     step: int | None
+    decision_step: int | None
 
     def observe(
         self,
@@ -90,6 +94,11 @@ class FoundDecisionScorer:
     def done(self) -> bool:
         """Same as :attr:`decided`: the first decision ends the method's episode."""
         return self.decided
+
+    @property
+    def decision_step(self) -> int | None:
+        """The step of the first found decision (None before it)."""
+        return self.step
 
     @property
     def success(self) -> bool:
@@ -169,6 +178,16 @@ class ArrivalScorer:
     def done(self) -> bool:
         """Arrived: the metrics are fixed."""
         return self._final is not None
+
+    @property
+    def decision_step(self) -> int | None:
+        """The first false decision's step, else the arrival step if the found decision
+        held there (None otherwise)."""
+        if self.false_decision_step is not None:
+            return self.false_decision_step
+        if self._final is not None and self._final["found_false_negative"] == 0.0:
+            return self.step
+        return None
 
     def observe(
         self,

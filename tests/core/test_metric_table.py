@@ -8,19 +8,25 @@ from objnav_env.core.metrics import (
     METRICS,
     STANDARD_ERRORS,
     SUMMARY_COLUMNS,
+    TELEMETRY_KEYS,
+    TEXT_KEYS,
     metrics_markdown,
     summarize,
 )
-from objnav_env.envs.info import METRIC_KEYS, NUMERIC_KEYS
+from objnav_env.envs.info import METRIC_KEYS, NUMERIC_KEYS, STRING_KEYS
 
 DOCS = Path(__file__).resolve().parents[2] / "docs" / "evaluation.md"
 
 
 def test_info_keys_and_columns_come_from_the_table():
-    assert METRIC_KEYS == tuple(m.key for m in METRICS)
+    assert METRIC_KEYS == tuple(m.key for m in METRICS if not m.text)
     assert all(key in NUMERIC_KEYS for key in METRIC_KEYS)
+    assert set(TEXT_KEYS) <= set(STRING_KEYS) and "accepted_category" in TEXT_KEYS
     assert list(SUMMARY_COLUMNS) == [m.column for m in METRICS if m.column]
-    row = summarize([{m.key: 1.0 for m in METRICS}, {m.key: 0.0 for m in METRICS}])
+    # The telemetry is in records and info only: no table column.
+    assert TELEMETRY_KEYS and not any(m.column for m in METRICS if m.telemetry)
+    numeric = [m for m in METRICS if not m.text]
+    row = summarize([{m.key: 1.0 for m in numeric}, {m.key: 0.0 for m in numeric}])
     assert {f"{c}_se" for c in STANDARD_ERRORS} <= set(row) and row["SR"] == 50.0
 
 

@@ -64,7 +64,10 @@ def test_truncation_carries_the_metrics_whoever_truncates(limit):
     env = gym.make("objnav_env:ObjNav-v0", **SMALL, **options)
     last = _drive(env, 10)[-1]
     assert last["steps"] == 3
-    assert {key: last[key] for key in METRIC_KEYS} == env.unwrapped.episode_metrics()
+    metrics = env.unwrapped.episode_metrics()
+    assert {key: last[key] for key in METRIC_KEYS} == {key: metrics[key] for key in METRIC_KEYS}
+    assert last["accepted_category"] == metrics["accepted_category"] == ""  # no decision
+    assert last["decided_step"] == -1.0 and last["first_seen"] <= 3
     assert last["found_false_negative"] == 1.0 and last["is_success"] == np.False_
     env.close()
     reference = gym.make(

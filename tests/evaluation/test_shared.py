@@ -143,3 +143,46 @@ def test_the_arrival_protocol_ends_at_arrival_and_keeps_false_decisions_on_the_r
     by_method = {row["method"]: row for row in rows}
     assert by_method["ground_truth"]["FPR"] == 0.0 and by_method["ground_truth"]["SR"] >= 75.0
     assert by_method["latest"]["FPR"] > 0.0
+
+
+@pytest.mark.parametrize("protocol", ["until_found", "arrival"])
+def test_every_record_tells_a_consistent_story(protocol):
+    """The telemetry of real episodes agrees with their outcome: a decision exactly where the
+    record has one, a false decision only after a false cell passed the rule, a success on
+    the target (with ground truth, on one of the episode's goal instances)."""
+    from objnav_env.evaluation.failures import failure_class
+    from objnav_env.scene.dataset.library import load_split
+
+    episodes = load_split("val").episodes
+    _, records = evaluate_methods(
+        EvaluationRequest(
+            "ObjNav-v0", "shortest_path", "noisy", METHODS, "val", 4, OPTIONS, protocol=protocol
+        ),
+        progress=False,
+    )
+    false_decisions = 0
+    for key, rows in records.items():
+        for index, record in enumerate(rows):
+            decided = record["decided_step"]
+            assert (decided < 0) == bool(record["found_false_negative"]), key
+            assert record["seen_steps"] <= record["steps"] + 1
+            for event in (
+                "first_seen",
+                "first_mapped",
+                "first_true",
+                "first_false",
+                "decided_step",
+            ):
+                assert -1 <= record[event] <= record["steps"], (key, event)
+            if record["found_false_positive"]:
+                false_decisions += 1
+                assert 0 <= record["first_false"] <= decided, key
+                assert failure_class(record).startswith("false_")
+            if record["success"]:
+                assert record["first_true"] >= 0 and record["accepted_category"], key
+                assert failure_class(record) == "success"
+            if key == "ground_truth" and record["success"]:
+                assert record["accepted_category"] == record["target"]
+                assert record["accepted_instance"] in episodes[index].goal_ids
+                assert record["views_of_accepted"] >= 1 and record["first_seen"] >= 0
+    assert false_decisions, "the test needs false decisions"
