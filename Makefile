@@ -1,5 +1,5 @@
 # Quick start: `make eval` (set up + evaluate the expert on val) and `make test`.
-.PHONY: setup setup-eval eval test test-slow lint lint-imports docs dataset bench tables tune rl-tables stubborn-released
+.PHONY: setup setup-eval eval test test-slow lint lint-imports docs dataset bench tables tune rl-tables stubborn-released released-semantics
 
 setup:
 	bash scripts/setup.sh
@@ -56,6 +56,14 @@ stubborn-released: setup
 	  .venv/bin/python -m objnav_env.pipelines.fit_stubborn --perception $$m --negatives observed --update-shipped --no-progress || exit 1; \
 	  .venv/bin/python evaluate.py --policy shortest_path --perception $$m --aggregators stubborn/uncalibrated,stubborn_released/uncalibrated \
 	    --split val --episodes 300 --out results/shortest_path_$${m}_stubborn.json --no-progress || exit 1; \
+	done
+
+# hits_views and skill_fusion as the released code runs them, beside ours (docs/aggregation.md,
+# "The released code's semantics, measured"); 300 val episodes per model.
+released-semantics: setup
+	for m in $(STUBBORN_MODELS); do \
+	  .venv/bin/python evaluate.py --policy shortest_path --perception $$m --aggregators hits_views,hits_views_released,skill_fusion,skill_fusion_released \
+	    --split val --episodes 300 --out results/shortest_path_$${m}_released.json --no-progress || exit 1; \
 	done
 
 # Re-fit Stubborn's classifiers and re-tune every method (replaces objnav_env/mapping/aggregators/tuned/).

@@ -300,3 +300,33 @@ def test_the_figures_method_preference_comes_from_the_registry():
     assert preference[0] == "weighted_averaging" and "ground_truth" not in preference
     uncertain = [AGGREGATORS.build(k).rule.has_uncertainty for k in preference]
     assert uncertain == sorted(uncertain, reverse=True)  # maps with uncertainty first
+
+
+def test_exclude_targets_skips_their_episodes_records_it_and_resumes(tmp_path, capsys):
+    from objnav_env.scene.dataset.library import load_split
+
+    episodes = load_split("val").episodes
+    # The first val episodes look for sofas: leaving sofas out shows the selection.
+    wanted = [e.episode_id for e in episodes if e.target not in ("sofa", "plant")][:4]
+    assert wanted != [e.episode_id for e in episodes[:4]]
+    out = tmp_path / "no_sofa.json"
+    exclude = ["--exclude-targets", "sofa,plant"]
+    common = ["--split", "val", *exclude, "--out", str(out), "--no-progress"]
+    evaluate.main(["--episodes", "2", *common])
+    evaluate.main(["--episodes", "4", *common, "--resume", str(out)])
+    data = json.loads(out.read_text())
+    (records,) = data["episodes"].values()
+    assert [r["episode_id"] for r in records] == wanted
+    assert data["settings"]["exclude_targets"] == ["sofa", "plant"]
+    capsys.readouterr()
+    # Resuming it without the exclusion is another evaluation: refused.
+    try:
+        evaluate.main(["--episodes", "5", "--out", str(tmp_path / "x.json"), "--resume", str(out)])
+    except SystemExit:
+        pass
+    assert "exclude_targets" in capsys.readouterr().err
+    try:
+        evaluate.main(["--episodes", "1", "--exclude-targets", "plants", "--no-progress"])
+    except SystemExit:
+        pass
+    assert "unknown target categories ['plants']" in capsys.readouterr().err

@@ -17,6 +17,7 @@ import gymnasium as gym
 
 from objnav_env.agents import POLICIES
 from objnav_env.agents.base import Policy
+from objnav_env.core.categories import TARGET_CATEGORIES
 from objnav_env.core.metrics import summarize
 from objnav_env.core.validation import check_int
 from objnav_env.envs.config import horizon_option
@@ -232,6 +233,9 @@ class EvaluationRequest:
         protocol: the scoring protocol (:data:`~objnav_env.task.scoring.PROTOCOLS`); None: the
             policy's default (``"arrival"`` for the shortest-path expert, the released
             protocol; ``"until_found"``, the env's own rule, for the others).
+        exclude_targets: target categories whose episodes are skipped: the evaluation runs
+            the first ``episodes`` episodes of the split with another target (the released
+            evaluation scripts pass ``--exclude_classes plant``).
     """
 
     env_id: str
@@ -245,9 +249,16 @@ class EvaluationRequest:
     policy_kwargs: Mapping[str, Any] = field(default_factory=dict)
     batch_size: int | None = None
     protocol: str | None = None
+    exclude_targets: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "specs", tuple(self.specs))
+        object.__setattr__(self, "exclude_targets", tuple(self.exclude_targets))
+        unknown = sorted(set(self.exclude_targets) - set(TARGET_CATEGORIES))
+        if unknown:
+            raise ValueError(
+                f"exclude_targets: unknown target categories {unknown}; known: {', '.join(TARGET_CATEGORIES)}"
+            )
         object.__setattr__(self, "env_options", dict(self.env_options or {}))
         object.__setattr__(self, "policy_kwargs", dict(self.policy_kwargs or {}))
         POLICIES.get(self.policy)
@@ -256,6 +267,26 @@ class EvaluationRequest:
             check_int("batch_size", self.batch_size, 1)
         if not self.specs:
             raise ValueError("an evaluation needs at least one method configuration")
+
+
+def episode_indices(
+    episodes: Sequence[Any], count: int | None, exclude_targets: Sequence[str] = ()
+) -> list[int]:
+    """The indices of the first ``count`` (None: all) episodes of a split (its ``episodes``)
+    whose target is not one of ``exclude_targets``.
+
+    Raises:
+        ValueError: the split has fewer such episodes.
+    """
+    kept = [i for i, episode in enumerate(episodes) if episode.target not in exclude_targets]
+    if count is None:
+        return kept
+    if not 1 <= count <= len(kept):
+        without = f" without {', '.join(exclude_targets)}" if exclude_targets else ""
+        raise ValueError(
+            f"episodes must be in [1, {len(kept)}] for this split{without}, got {count}"
+        )
+    return kept[:count]
 
 
 def plan_jobs(request: EvaluationRequest) -> list[EvalJob]:
@@ -278,9 +309,11 @@ def plan_jobs(request: EvaluationRequest) -> list[EvalJob]:
         raise ValueError(
             f"policy {policy!r} depends on perception; its methods cannot share a rollout"
         )
-    available = len(load_split(request.split, env_options.get("dataset_dir")).episodes)
-    if not 1 <= episodes <= available:
-        raise ValueError(f"episodes must be in [1, {available}] for this split, got {episodes}")
+    chosen = episode_indices(
+        load_split(request.split, env_options.get("dataset_dir")).episodes,
+        episodes,
+        request.exclude_targets,
+    )
     protocol = default_protocol(policy) if request.protocol is None else request.protocol
     PROTOCOLS.get(protocol)
     if protocol == "arrival" and not policy_type.knows_arrival:
@@ -288,9 +321,7 @@ def plan_jobs(request: EvaluationRequest) -> list[EvalJob]:
             f"the 'arrival' protocol needs a policy that knows when it has arrived, not {policy!r}"
         )
     step = request.batch_size or episodes
-    batches = [
-        tuple(range(start, min(start + step, episodes))) for start in range(0, episodes, step)
-    ]
+    batches = [tuple(chosen[start : start + step]) for start in range(0, episodes, step)]
     groups = [tuple(specs)] if shared else [(spec,) for spec in specs]
     return [
         EvalJob(
@@ -414,11 +445,12 @@ def evaluate_methods(
         (table rows, ``{method key: [episode record, ...]}``).
     """
     split, env_options = request.split, request.env_options
+    planned = plan_jobs(request)
+    order = sorted({index for job in planned for index in job.episodes})
     done = {
-        key: dict(enumerate(value)) if isinstance(value, list) else dict(value)
+        key: dict(zip(order, value)) if isinstance(value, list) else dict(value)
         for key, value in (previous or {}).items()
     }
-    planned = plan_jobs(request)
     if done:
         _check_previous(done, planned, split, env_options)
     jobs = _still_to_run(planned, done)

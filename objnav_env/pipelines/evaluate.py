@@ -39,11 +39,13 @@ from objnav_env.evaluation import (
 )
 from objnav_env.evaluation.episode_log import EpisodeLog, check_header, log_path, read_log
 from objnav_env.evaluation.failures import breakdown_markdown
+from objnav_env.evaluation.jobs import episode_indices
 from objnav_env.mapping.aggregators import AGGREGATORS
 from objnav_env.mapping.aggregators.methods import PAPER_ROWS, MethodSpec
 from objnav_env.mapping.aggregators.tuned import TUNINGS
 from objnav_env.perception import PERCEPTION
 from objnav_env.pipelines._plugins import add_plugin_option, import_plugins
+from objnav_env.scene.dataset.library import load_split
 from objnav_env.sim.camera import RENDERER_NAMES
 from objnav_env.sim.gl_renderer import resolve_renderer
 
@@ -92,6 +94,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--split", default="val", choices=("train", "val", "test"))
     parser.add_argument("--episodes", type=int, default=50, help="first N episodes of the split")
+    parser.add_argument(
+        "--exclude-targets",
+        metavar="CATEGORIES",
+        help="comma-separated target categories whose episodes are skipped (the released evaluation "
+        "scripts pass --exclude_classes plant); the first N episodes with other targets run, and the "
+        "results record it",
+    )
     parser.add_argument(
         "--found-radius",
         type=float,
@@ -207,6 +216,9 @@ def request_from_args(
             policy_kwargs={"checkpoint": args.checkpoint} if args.checkpoint else {},
             batch_size=args.batch_size or (10 if args.ray is not None else None),
             protocol="until_found" if args.sp_until_found else None,
+            exclude_targets=tuple(
+                name.strip() for name in (args.exclude_targets or "").split(",") if name.strip()
+            ),
         )
     except ValueError as error:
         parser.error(str(error))
@@ -227,7 +239,9 @@ def main(argv: list[str] | None = None) -> None:
     )
     settings, header = _run_identity(request, args)
     previous = (
-        _previous_records(parser, args, settings, header) if args.resume is not None else None
+        _previous_records(parser, args, settings, header, _episode_order(request))
+        if args.resume is not None
+        else None
     )
     log = (
         EpisodeLog(log_path(args.out), header, append=args.resume is not None) if args.out else None
@@ -268,6 +282,8 @@ def _run_identity(request: EvaluationRequest, args: argparse.Namespace) -> tuple
         "env_options": request.env_options,
         "policy_kwargs": request.policy_kwargs,
     }
+    if request.exclude_targets:  # recorded only when set: earlier files stay resumable
+        settings["exclude_targets"] = list(request.exclude_targets)
     header = {
         "settings": settings,
         "policy": args.policy,
@@ -286,12 +302,24 @@ def _write(args: argparse.Namespace, rows: list, records: dict, settings: dict, 
     print(f"wrote {args.out} and {csv_path}")
 
 
+def _episode_order(request: EvaluationRequest) -> list[int]:
+    """The split indices of the evaluation's episodes, in order (a results file lists its
+    records in this order)."""
+    episodes = load_split(request.split, request.env_options.get("dataset_dir")).episodes
+    return episode_indices(episodes, None, request.exclude_targets)
+
+
 def _previous_records(
-    parser: argparse.ArgumentParser, args: argparse.Namespace, settings: dict, header: dict
+    parser: argparse.ArgumentParser,
+    args: argparse.Namespace,
+    settings: dict,
+    header: dict,
+    order: list[int],
 ) -> dict:
     """The episodes ``--resume`` keeps, ``{method key: {episode index: record}}``: a results
-    JSON's (``--resume JSON``, else ``--out`` if it exists) and those of ``--out``'s episode
-    log; refused where they are not this evaluation's."""
+    JSON's (``--resume JSON``, else ``--out`` if it exists; its records are the episodes of
+    ``order``, in order) and those of ``--out``'s episode log; refused where they are not this
+    evaluation's."""
     if args.figures or args.video:
         parser.error("--resume runs only the missing episodes: no --figures or --video")
     if not args.resume and not args.out:
@@ -302,7 +330,7 @@ def _previous_records(
     done: dict = {}
     if results.is_file():
         done = {
-            key: dict(enumerate(value))
+            key: dict(zip(order, value))
             for key, value in _finished_records(parser, results, args, settings).items()
         }
     if args.out:

@@ -175,6 +175,43 @@ def test_hits_views_confirms_a_consistent_cell_and_ignores_far_views():
     assert aggregator.found(AGENT, 1.0)
 
 
+def test_hits_views_released_counts_far_views_compares_strictly_and_judges_near_the_robot():
+    aggregator = build("hits_views_released", view_distance=2.0, min_views=3, min_ratio=0.5)
+    c = cell(20, 24)
+    aggregator.update(observe([c], [distribution(CHAIR, 0.9)], distance=1.0))  # 1 hit / 1 view
+    for _ in range(2):  # far views count views (not hits), and the cell stays shown
+        aggregator.update(observe([c], [distribution(FLOOR, 0.9)], distance=3.0))
+    assert aggregator.target_mask()[20, 24] and aggregator.labels()[20, 24] == CHAIR
+    aggregator.update(observe([c], [distribution(CHAIR, 0.9)], distance=1.0))  # 2 / 4
+    # views 4 > 3, but the ratio 0.5 is not > 0.5: no found cell; judged only near the robot.
+    assert not aggregator.found_mask()[20, 24]
+    far_away = (0.3, 0.3)
+    assert not aggregator.found(far_away, 0.5) and aggregator.target_mask()[20, 24]
+    assert not aggregator.found(AGENT, 1.0)  # near: judged and blacklisted for the episode
+    assert not aggregator.target_mask()[20, 24] and aggregator.belief().rejected[20, 24]
+    for _ in range(10):
+        aggregator.update(observe([c], [distribution(CHAIR, 0.9)], distance=1.0))
+    assert not aggregator.target_mask()[20, 24] and not aggregator.found(AGENT, 1.0)
+
+
+def test_hits_views_released_accepts_a_cell_above_the_ratio_and_takes_the_tuned_values():
+    aggregator = build("hits_views_released", view_distance=2.0, min_views=2, min_ratio=0.5)
+    c = cell(20, 24)
+    for label in (CHAIR, CHAIR, FLOOR):  # 2 hits / 3 views > 0.5 with 3 > 2 views
+        aggregator.update(observe([c], [distribution(label, 0.9)]))
+    assert aggregator.target_mask()[20, 24]  # shown although its newest label is floor
+    assert aggregator.found(AGENT, 1.0)
+    spec, tuned = (
+        MethodSpec("hits_views_released"),
+        tuned_profile("seg_rgbd", MethodSpec("hits_views")),
+    )
+    assert (
+        build_aggregator(spec, "seg_rgbd").params.min_views
+        == build_aggregator(MethodSpec("hits_views"), "seg_rgbd").params.min_views
+    )
+    assert tuned_profile("seg_rgbd", spec) == tuned == "shortest_path"
+
+
 def test_skill_fusion_value_grows_on_hits_and_decays_on_observed_non_target_cells():
     aggregator = build("skill_fusion", erosion_radius=0, decay=0.5, threshold=1.5)
     c = cell(20, 24)
@@ -187,6 +224,24 @@ def test_skill_fusion_value_grows_on_hits_and_decays_on_observed_non_target_cell
     assert aggregator.rule.value[c] == pytest.approx(1.0)
     aggregator.update(observe([cell(5, 5)], [distribution(FLOOR, 0.9)]))  # unobserved cells keep G
     assert aggregator.rule.value[c] == pytest.approx(1.0)
+
+
+def test_skill_fusion_released_opens_each_frame_and_leaves_removed_cells_out():
+    aggregator = build("skill_fusion_released", decay=0.5, threshold=0.5)
+    block = [cell(r, c) for r in range(10, 15) for c in range(10, 15)]
+    lonely = cell(30, 30)
+    target = [distribution(CHAIR, 0.9)]
+    aggregator.update(observe(block + [lonely], target * 26))
+    assert aggregator.found_mask()[10:15, 10:15].all()  # the opening restores a solid block
+    assert not aggregator.target_mask()[30, 30] and aggregator.rule.value[lonely] == 0.0
+    aggregator.update(observe([lonely], [distribution(FLOOR, 0.9)]))  # seen as floor: decays
+    aggregator.update(observe(block, target * 25))
+    assert aggregator.rule.value[block[0]] == pytest.approx(2.0)
+    # A lone detection is left out of the update: the cell keeps its value, however often.
+    before = aggregator.rule.value[lonely]
+    for _ in range(3):
+        aggregator.update(observe([lonely], target))
+    assert aggregator.rule.value[lonely] == before
 
 
 def test_skill_fusion_erosion_drops_isolated_detections_but_keeps_solid_ones():

@@ -162,6 +162,9 @@ class UpdateRule(Protocol):
     #       perception model, e.g. Stubborn's classifier; raises ValueError, naming the
     #       command that makes the file, when it is missing.
     #   features: (cells, F) array of per-cell evidence features the rule keeps.
+    #   judge_near(near: np.ndarray, state: MapState) -> None: called by the found check
+    #       with the flat target cells within the found radius of the robot (a rule that
+    #       judges cells only when the robot stands near them; it may clear state there).
 
 
 class MapAggregator:
@@ -234,6 +237,11 @@ class MapAggregator:
 
     def found(self, agent_xy: tuple[float, float], radius: float) -> bool:
         assert self.state.grid is not None, "call reset() first"
+        judge_near = getattr(self.rule, "judge_near", None)
+        if judge_near is not None:  # a rule that judges cells when the robot is near them
+            judge_near(
+                self.state.grid.cells_within(self.target_mask(), agent_xy, radius), self.state
+            )
         return self.state.grid.any_within(self.found_mask(), agent_xy, radius)
 
     def belief(self) -> Belief:

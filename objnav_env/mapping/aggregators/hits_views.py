@@ -5,11 +5,20 @@ predicted as the target. Once a target cell has ``min_views`` close views its hi
 decides: at least ``min_ratio`` makes it a found-capable target; below, it is classified
 as a false detection and the target is no longer mapped there (blacklisted for the rest
 of the episode; the belief's *rejected* cells). Labels only: works with detectors.
+
+``hits_views_released`` is the method as the paper's released code runs it
+(``sem_objnav/obj_nav/mapper.py``, the ``_hv`` aggregation): every observed cell counts a
+view, near or far, and only hits need the view distance; a cell shows the target once it has
+a hit, whatever its newest label; the comparisons are strict (``views > v``, ``hits / views
+> θ``); and a cell is judged only when the robot stands within the found radius of it, at
+the found check, where a ratio at or below θ blacklists it. It takes the tuned parameters
+of ``hits_views`` (the same values, other semantics).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -74,4 +83,44 @@ class HitsViewsRule:
         state.rejected_cells[index] = self.blacklisted[index]
 
 
+@dataclass(frozen=True)
+class HitsViewsReleasedParams(HitsViewsParams):
+    """The parameters of ``hits_views`` (and its tuned values: :attr:`tuned_as`)."""
+
+    tuned_as: ClassVar[str] = "hits_views"
+
+
+class HitsViewsReleasedRule(HitsViewsRule):
+    """Hits / views with the released code's semantics (see the module docstring)."""
+
+    def update(self, cells: CellObservation, state: MapState) -> None:
+        index, labels = cells.cells, cells.labels
+        is_target = labels == state.target
+        close = cells.distance < self.params.view_distance
+        self.views[index] += 1
+        self.hits[index[close & is_target]] += 1
+        hits, views = self.hits[index], self.views[index]
+        shown = (hits > 0) & ~self.blacklisted[index]
+        real = (views > self.params.min_views) & (hits > self.params.min_ratio * views)
+        labels = np.where(is_target & ~shown, 0, labels)
+        state.labels[index] = np.where(shown, state.target, labels).astype(np.uint8)
+        state.target_cells[index] = shown
+        state.found_cells[index] = shown & real
+
+    def judge_near(self, near: np.ndarray, state: MapState) -> None:
+        """The found check with the robot within the found radius of the flat map cells
+        ``near`` (target cells only): those judged (``views > v``) with a ratio at or below
+        θ are blacklisted for the episode."""
+        hits, views = self.hits[near], self.views[near]
+        judged = views > self.params.min_views
+        rejected = near[judged & (hits > 0) & ~(hits > self.params.min_ratio * views)]
+        if rejected.size:
+            self.blacklisted[rejected] = True
+            state.target_cells[rejected] = False
+            state.found_cells[rejected] = False
+            state.rejected_cells[rejected] = True
+            state.labels[rejected] = 0
+
+
 register_method("hits_views", HitsViewsParams, HitsViewsRule)
+register_method("hits_views_released", HitsViewsReleasedParams, HitsViewsReleasedRule)

@@ -179,10 +179,14 @@ def _tuned_entry(
 ) -> tuple[Mapping[str, Any] | None, str]:
     """``spec``'s stored row and the profile it comes from: the ``tuning`` profile's, else (a
     method without a row there) its ``shortest_path`` row; (None, "") when neither has one."""
+    # A variant with other semantics may take another method's tuned values (``tuned_as``).
+    like = getattr(params_type(spec.aggregator), "tuned_as", None)
+    keys = [spec.key] + ([spec.key.replace(spec.aggregator, like, 1)] if like else [])
     for profile in dict.fromkeys((tuning, "shortest_path")):
-        entry = _load_tuned(tuned_path(perception, folder, profile)).get(spec.key)
-        if entry is not None:
-            return entry, profile
+        rows = _load_tuned(tuned_path(perception, folder, profile))
+        for key in keys:
+            if rows.get(key) is not None:
+                return rows[key], profile
     return None, ""
 
 

@@ -7,11 +7,20 @@ value G then grows by one on the surviving target cells and is multiplied by ``d
 (T); the found decision fires on any such cell. Cells with evidence below the threshold
 (G ≥ :data:`CANDIDATE_VALUE`, about one eroded hit) are the belief's candidates. Labels
 only: works with detectors.
+
+``skill_fusion_released`` is the method as the paper's released code runs it
+(``sem_objnav/obj_nav/mapper.py``, ``_erode_goal_2d``): each frame's target cells always get
+an *opening*, an erosion with a ceil(0.1 m / s) square kernel followed by a dilation with a
+ceil(0.2 m / s) one, kept to the frame's target cells; the target cells the opening removes
+are left out of the update (their G neither grows nor decays). It takes the tuned ``decay``
+and ``threshold`` of ``skill_fusion`` (its ``erosion_radius`` plays no part).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import cv2
 import numpy as np
@@ -73,11 +82,14 @@ class SkillFusionRule:
             self.value = np.zeros(state.size, dtype=np.float32)
         self.value.fill(0.0)
 
+    def _erode(self, index: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+        return erode_cells(index, shape, self.params.erosion_radius)
+
     def update(self, cells: CellObservation, state: MapState) -> None:
         assert state.grid is not None
         index, labels = cells.cells, cells.labels
         hit = labels == state.target
-        hit[hit] = erode_cells(index[hit], state.grid.shape, self.params.erosion_radius)
+        hit[hit] = self._erode(index[hit], state.grid.shape)
         self.value[index[hit]] += 1.0
         self.value[index[~hit]] *= self.params.decay
         value = self.value[index]
@@ -91,4 +103,57 @@ class SkillFusionRule:
         state.found_cells[index] = shown
 
 
+def open_cells(index: np.ndarray, shape: tuple[int, int], cell_size: float) -> np.ndarray:
+    """(N,) bool: which of the flat cells ``index`` survive the released code's opening of
+    their set (erosion with a ceil(0.1 / s)² kernel, then dilation with a ceil(0.2 / s)² one,
+    anchored as its ``cv2.erode`` and same-padded ``conv2d`` are)."""
+    if index.size == 0:
+        return np.ones(0, dtype=bool)
+    erode, dilate = math.ceil(0.1 / cell_size - 1e-9), math.ceil(0.2 / cell_size - 1e-9)
+    margin = erode + dilate
+    rows, cols = np.divmod(index, shape[1])
+    r0, c0 = rows.min() - margin, cols.min() - margin
+    image = np.zeros((rows.max() - r0 + margin + 1, cols.max() - c0 + margin + 1), dtype=np.uint8)
+    image[rows - r0, cols - c0] = 1
+    eroded = cv2.erode(image, np.ones((erode, erode), dtype=np.uint8))
+    anchor = (dilate - 1) // 2  # torch's "same" padding puts the extra row and column last
+    opened = cv2.dilate(eroded, np.ones((dilate, dilate), dtype=np.uint8), anchor=(anchor, anchor))
+    return opened[rows - r0, cols - c0].astype(bool)
+
+
+@dataclass(frozen=True)
+class SkillFusionReleasedParams(SkillFusionParams):
+    """The parameters of ``skill_fusion`` (and its tuned values: :attr:`tuned_as`); the
+    opening's kernels are fixed, so ``erosion_radius`` is not used."""
+
+    tuned_as: ClassVar[str] = "skill_fusion"
+
+
+class SkillFusionReleasedRule(SkillFusionRule):
+    """Skill fusion with the released code's opening (see the module docstring)."""
+
+    def update(self, cells: CellObservation, state: MapState) -> None:
+        assert state.grid is not None
+        hit = cells.labels == state.target
+        kept = np.ones(cells.cells.size, dtype=bool)
+        kept[hit] = open_cells(cells.cells[hit], state.grid.shape, state.grid.cell_size)
+        if kept.all():
+            super().update(cells, state)
+            return
+        super().update(
+            CellObservation(
+                cells.cells[kept],
+                cells.height[kept],
+                cells.distance[kept],
+                cells.pixel[kept],
+                cells.labels[kept],
+            ),
+            state,
+        )
+
+    def _erode(self, index: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+        return np.ones(index.size, dtype=bool)  # the opening in update() replaces the erosion
+
+
 register_method("skill_fusion", SkillFusionParams, SkillFusionRule)
+register_method("skill_fusion_released", SkillFusionReleasedParams, SkillFusionReleasedRule)
