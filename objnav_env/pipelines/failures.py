@@ -30,6 +30,7 @@ from objnav_env.evaluation.failures import (
     failure_breakdown,
     has_telemetry,
 )
+from objnav_env.perception import PERCEPTION
 
 
 def load_rows(
@@ -60,13 +61,18 @@ def load_rows(
 
 
 def figure_label(label: str) -> str:
-    """A short bar label: the file's policy / checkpoint, then perception and method."""
+    """A short bar label: who drove (the expert, or the file name before its perception
+    model, e.g. ``ppo_scratch``), then perception and method."""
     stem, key = label.split(": ", 1)
     policy, perception, method = key.split("/", 2)
-    who = stem.split(f"_{perception}")[0] if perception != "gt" else stem.split("_")[0]
+    who = stem
+    for name in sorted(PERCEPTION.names(), key=len, reverse=True):
+        if f"_{name}" in stem:
+            who = stem.split(f"_{name}")[0]
+            break
     if policy == "shortest_path":
         who = "expert"
-    return f"{who}\n{perception}\n{method}"
+    return f"{who}\n{perception}\n{method.replace('weighted_averaging', 'weighted avg.')}"
 
 
 def main(argv: list[str] | None = None) -> None:

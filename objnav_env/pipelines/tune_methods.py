@@ -45,7 +45,7 @@ from objnav_env.evaluation.rollout import run_episodes, spread
 from objnav_env.evaluation.shared import evaluate_shared, shared_env
 from objnav_env.mapping.aggregators.base import AGGREGATORS, search_space_of
 from objnav_env.mapping.aggregators.methods import PAPER_ROWS, MethodSpec
-from objnav_env.mapping.aggregators.tuned import tuned_path
+from objnav_env.mapping.aggregators.tuned import TUNINGS, tuned_path
 from objnav_env.mapping.pipeline import MethodMap
 from objnav_env.perception import PERCEPTION
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
@@ -187,9 +187,11 @@ def tune_for_policy(
     seed: int = 0,
     progress: bool = True,
     storage: str | None = None,
+    policy_kwargs: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Tune for a policy whose path depends on the map: one rollout per trial and episode;
-    returns ``{spec.key: {"params", "SR", "history"}}`` (``storage`` as in :func:`tune`)."""
+    returns ``{spec.key: {"params", "SR", "history"}}`` (``storage`` as in :func:`tune`;
+    ``policy_kwargs``, e.g. a PPO ``checkpoint``, build the policy)."""
     studies = _studies(specs, storage, f"{perception}/{policy}/{episodes}x{max_steps}")
     for number, spec in enumerate(specs):
         study = studies[spec.key]
@@ -199,13 +201,21 @@ def tune_for_policy(
             params = suggest(trial, search_space(spec))
             kwargs = method_env_kwargs(spec, perception)
             kwargs["aggregator_params"] = {**kwargs.get("aggregator_params", {}), **params}
+            own = POLICIES.get(policy).env_options(**dict(policy_kwargs or {}))
             env = gym.make(
-                "objnav_env:ObjNav-v0", split="train", task={"max_steps": max_steps}, **kwargs
+                "objnav_env:ObjNav-v0",
+                split="train",
+                task={"max_steps": max_steps},
+                **{**own, **kwargs},
             )
             indices = spread(episodes, len(env.unwrapped.episodes.episodes), offset=0.5)
             description = f"tune {perception} {spec.key} with {policy}, trial {index + 1}/{trials}"
             records = run_episodes(
-                env, POLICIES.build(policy, env=env), indices, description, progress
+                env,
+                POLICIES.build(policy, env=env, **dict(policy_kwargs or {})),
+                indices,
+                description,
+                progress,
             )
             env.close()
             study.tell(trial, 100.0 * float(np.mean([r["success"] for r in records])))
@@ -240,6 +250,15 @@ def main(argv: list[str] | None = None) -> None:
         "search profile: one rollout per trial)",
     )
     parser.add_argument(
+        "--checkpoint", help="--policy ppo: the checkpoint whose success is the objective"
+    )
+    parser.add_argument(
+        "--tuning",
+        choices=TUNINGS,
+        help="the profile written (default shortest_path for the expert, search for another policy; "
+        "agent: the PPO agent ppo_scratch, --policy ppo --checkpoint ppo_scratch)",
+    )
+    parser.add_argument(
         "--out",
         type=Path,
         help=f"output file (default {RESULTS_DIR}/tuned/<perception>.json, "
@@ -262,7 +281,9 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
-    tuning = "shortest_path" if args.policy == "shortest_path" else "search"
+    tuning = args.tuning or ("shortest_path" if args.policy == "shortest_path" else "search")
+    if (tuning == "shortest_path") != (args.policy == "shortest_path"):
+        parser.error(f"--tuning {tuning} is not tuned with --policy {args.policy}")
     shipped = tuned_path(args.perception, tuning=tuning)
     default = RESULTS_DIR / "tuned" / shipped.name
     out = output_path(parser, args.out, args.update_shipped, shipped=shipped, default=default)
@@ -312,6 +333,7 @@ def main(argv: list[str] | None = None) -> None:
             args.seed,
             not args.no_progress,
             storage,
+            {"checkpoint": args.checkpoint} if args.checkpoint else None,
         )
     previous = json.loads(out.read_text()).get("rows", {}) if out.is_file() else {}
     document = {
@@ -320,6 +342,7 @@ def main(argv: list[str] | None = None) -> None:
         + " ".join(argv if argv is not None else sys.argv[1:]),
         "objective": f"SR (%) of the {args.policy} policy on {args.episodes} training episodes, max {args.max_steps} steps",
         "policy": args.policy,
+        **({"checkpoint": args.checkpoint} if args.checkpoint else {}),
         "protocol": protocol,
         "trials": args.trials,
         "seconds": round(time.time() - start, 1),

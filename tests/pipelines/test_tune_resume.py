@@ -78,3 +78,24 @@ def test_a_search_killed_after_its_first_round_resumes_to_the_same_result(tmp_pa
         json.loads((tmp_path / name).read_text())["rows"] for name in ("once.json", "killed.json")
     )
     assert got == expected and len(got["hits_views"]["history"]) == 4
+
+
+def test_a_ppo_checkpoint_tunes_the_agent_profile(tmp_path):
+    """``--policy ppo --checkpoint ppo_scratch --tuning agent``: the checkpoint's success is
+    the objective (the env is made the way the checkpoint needs it) and the file says so."""
+    import pytest
+
+    from objnav_env.pipelines.tune_methods import main
+
+    out = tmp_path / "seg_rgbd.agent.json"
+    common = ["--perception", "noisy", "--methods", "averaging", "--episodes", "1", "--storage"]
+    common.append(str(tmp_path / "study.db"))
+    main(
+        [*common, "--trials", "1", "--max-steps", "5", "--policy", "ppo", "--checkpoint"]
+        + ["ppo_scratch", "--tuning", "agent", "--out", str(out), "--no-progress"]
+    )
+    document = json.loads(out.read_text())
+    assert document["checkpoint"] == "ppo_scratch" and document["policy"] == "ppo"
+    assert set(document["rows"]) == {"averaging"}
+    with pytest.raises(SystemExit):  # the expert's profile is not tuned with another policy
+        main([*common, "--policy", "ppo", "--tuning", "shortest_path", "--out", str(out)])

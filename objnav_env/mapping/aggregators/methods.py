@@ -146,7 +146,10 @@ PAPER_ROWS: tuple[MethodSpec, ...] = (
 
 def _tuned_fix(path: Path) -> str:
     perception, _, tuning = path.stem.partition(".")
-    policy = " --policy frontier_verify" if tuning == "search" else ""
+    policy = {
+        "search": " --policy frontier_verify",
+        "agent": " --policy ppo --checkpoint ppo_scratch --tuning agent",
+    }.get(tuning, "")
     options = f"--perception {perception}{policy} --update-shipped"
     return f"regenerate it with `python -m objnav_env.pipelines.tune_methods {options}`"
 

@@ -16,8 +16,11 @@ TUNED_DIR = Path(__file__).parent / "tuned"
 #: Tuning profiles: which policy's success the parameters were tuned for. ``shortest_path``
 #: (the paper's: the expert, released arrival protocol) in ``<perception>.json``;
 #: ``search`` (the uncertainty-aware frontier explorer, which searches the whole
-#: apartment and so passes many more look-alikes) in ``<perception>.search.json``.
-TUNINGS = ("shortest_path", "search")
+#: apartment and so passes many more look-alikes) in ``<perception>.search.json``;
+#: ``agent`` (the ground-truth-trained PPO agent ``ppo_scratch``, with the methods it is
+#: evaluated with) in ``<perception>.agent.json``. A method without a row in a profile takes
+#: its ``shortest_path`` row.
+TUNINGS = ("shortest_path", "search", "agent")
 
 
 def tuned_path(perception: str, folder: Path | None = None, tuning: str = "shortest_path") -> Path:
