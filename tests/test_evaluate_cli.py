@@ -330,3 +330,26 @@ def test_exclude_targets_skips_their_episodes_records_it_and_resumes(tmp_path, c
     except SystemExit:
         pass
     assert "unknown target categories ['plants']" in capsys.readouterr().err
+
+
+def test_resume_refuses_records_of_another_perception_model(tmp_path, capsys):
+    first = tmp_path / "seg.json"
+    common = ["--aggregator", "latest", "--max-steps", "20", "--no-progress"]
+    evaluate.main(["--episodes", "1", "--perception", "noisy", "--out", str(first), *common])
+    try:
+        evaluate.main(["--episodes", "2", "--perception", "gt", "--resume", str(first), *common])
+    except SystemExit:
+        pass
+    else:
+        raise AssertionError("records of another perception model were merged")
+    error = capsys.readouterr().err
+    assert "is another evaluation" in error and "'perception': 'noisy'" in error
+
+
+def test_an_out_that_is_a_directory_is_refused_before_any_episode(tmp_path, capsys):
+    try:
+        evaluate.main(["--episodes", "1", "--out", str(tmp_path), "--no-progress"])
+    except SystemExit:
+        pass
+    assert "is a directory" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())  # nothing ran, nothing written

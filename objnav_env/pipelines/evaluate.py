@@ -228,6 +228,10 @@ def main(argv: list[str] | None = None) -> None:
     import_plugins(argv, "evaluate.py")
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.out is not None and args.out.is_dir():
+        parser.error(
+            f"--out {args.out} is a directory: give the results file, e.g. {args.out / 'results.json'}"
+        )
     request = request_from_args(parser, args)
     runner = None
     if args.ray is not None:
@@ -359,7 +363,13 @@ def _finished_records(
         checkpoint = checkpoint_label(
             args.policy, kwargs, row.get("perception", ""), row.get("method", ""), args.tuning
         )
-        mine = {"policy": args.policy, "tuning": args.tuning, "checkpoint": checkpoint}
+        perception = MethodSpec.parse(row["method"]).perception_of(args.perception)
+        mine = {
+            "policy": args.policy,
+            "perception": perception,
+            "tuning": args.tuning,
+            "checkpoint": checkpoint,
+        }
         theirs = {key: row.get(key, "") for key in mine}
         if theirs != mine:
             parser.error(f"--resume {path} is another evaluation: {theirs} (this one: {mine})")

@@ -449,3 +449,30 @@ def test_data_files_come_from_the_rules_hook_and_features_from_the_aggregator():
     assert stubborn.features.shape == (40 * 40, 4)
     with pytest.raises(ValueError, match="keeps no per-cell features"):
         _ = AGGREGATORS.build("averaging").features
+
+
+def test_a_label_only_method_registered_after_import_is_seen_as_one():
+    """Plug-ins register after this package is imported (``--plugin``): which methods read
+    labels only is asked at call time. In a fresh interpreter, so the registry stays clean."""
+    import subprocess
+    import sys
+
+    program = """
+from dataclasses import dataclass
+from objnav_env.mapping.aggregators.methods import MethodSpec, label_only_methods
+from objnav_env.mapping.aggregators.base import register_method
+from objnav_env.mapping.aggregators.latest import LatestRule
+
+@dataclass(frozen=True)
+class VotesParams:
+    pass
+
+register_method("votes_plugin", VotesParams, lambda params: LatestRule(params))
+assert not MethodSpec("votes_plugin").uses_probabilities
+assert "votes_plugin" in label_only_methods()
+print("ok")
+"""
+    done = subprocess.run(
+        [sys.executable, "-c", program], capture_output=True, text=True, timeout=120, check=False
+    )
+    assert done.stdout.strip() == "ok", done.stderr

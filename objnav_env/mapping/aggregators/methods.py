@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
-from functools import lru_cache
+from functools import cache, lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -61,7 +61,7 @@ class MethodSpec:
 
     @property
     def uses_probabilities(self) -> bool:
-        return AGGREGATORS.get(self.aggregator).params_type not in _LABEL_ONLY  # type: ignore[attr-defined]
+        return not reads_labels_only(self.aggregator)
 
     def perception_of(self, perception: str) -> str:
         """The perception this configuration runs on when ``perception`` is asked for:
@@ -106,24 +106,23 @@ class MethodSpec:
         )
 
 
-def _label_only() -> frozenset[type]:
-    return frozenset(
-        AGGREGATORS.get(name).params_type  # type: ignore[attr-defined]
-        for name in AGGREGATORS.names()
-        if not AGGREGATORS.build(name).needs_probabilities
-    )
+def reads_labels_only(name: str) -> bool:
+    """Whether registered method ``name`` reads labels only (asked at call time, so methods
+    that a ``--plugin`` registers after import are seen too)."""
+    return _reads_labels_only(AGGREGATORS.get(name))
 
 
-_LABEL_ONLY = _label_only()
+@cache
+def _reads_labels_only(builder: Any) -> bool:
+    """Keyed by the registered builder: a name registered again is asked again."""
+    return not builder().needs_probabilities
 
 
 def label_only_methods() -> tuple[str, ...]:
     """The registered aggregators that read labels only (drivable by a detector or ground
     truth), in registry order, without ``ground_truth``."""
     return tuple(
-        name
-        for name in AGGREGATORS.names()
-        if name != "ground_truth" and AGGREGATORS.get(name).params_type in _LABEL_ONLY  # type: ignore[attr-defined]
+        name for name in AGGREGATORS.names() if name != "ground_truth" and reads_labels_only(name)
     )
 
 
