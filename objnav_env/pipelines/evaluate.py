@@ -78,8 +78,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--tuning",
         choices=TUNINGS,
         default="shortest_path",
-        help="the methods' tuned parameters: shortest_path (the paper's, tuned with the expert; default) or search "
-        "(tuned with the uncertainty-aware frontier explorer, for searching policies)",
+        help="the methods' tuned parameters: shortest_path (the paper's, tuned with the expert; default), search "
+        "(tuned with the uncertainty-aware frontier explorer, for searching policies) or agent (tuned with the "
+        "PPO agent ppo_scratch; methods without a row take their shortest_path values)",
     )
     parser.add_argument(
         "--checkpoint",

@@ -24,7 +24,7 @@ BAD_CONFIGS: list[tuple[str, dict, str]] = [
     (
         "unknown_aggregator",
         {"aggregator": "median"},
-        "known: averaging, ground_truth, hits_views, latest",
+        "known: averaging, ground_truth, hits_views, hits_views_released, latest",
     ),
     ("aggregator_typo", {"aggregator": "log_odd"}, "did you mean 'log_odds'"),
     (
@@ -48,7 +48,7 @@ BAD_CONFIGS: list[tuple[str, dict, str]] = [
     (
         "probabilities_for_label_only_perception",
         {"perception": "detector", "aggregator": "averaging"},
-        "needs class probabilities.*label-only methods: hits_views, latest, skill_fusion",
+        "needs class probabilities.*label-only methods: hits_views, hits_views_released, latest, skill_fusion, skill_fusion_released",
     ),
     (
         "uncertainty_switch_on_a_method_without_it",
