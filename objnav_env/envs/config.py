@@ -20,6 +20,7 @@ from objnav_env.envs.observations import OBSERVATIONS
 from objnav_env.mapping.aggregators.methods import MethodSpec
 from objnav_env.mapping.aggregators.tuned import TUNINGS
 from objnav_env.mapping.egomaps import EgoMapConfig
+from objnav_env.mapping.projection import ProjectionConfig
 from objnav_env.perception import PERCEPTION
 from objnav_env.scene.dataset.library import SPLITS
 from objnav_env.sim.camera import RENDERER_NAMES, CameraConfig
@@ -32,6 +33,7 @@ NESTED: dict[str, type] = {
     "robot": RobotConfig,
     "task": TaskConfig,
     "ego_maps": EgoMapConfig,
+    "projection": ProjectionConfig,
 }
 
 
@@ -71,8 +73,9 @@ class EnvConfig:
         aggregator_params: parameter overrides for the aggregator (default: the values
             tuned for this perception model, see ``objnav_env.pipelines.tune_methods``).
         tuning: which tuned parameters: "shortest_path" (the paper's, tuned with the
-            expert) or "search" (tuned with the uncertainty-aware frontier explorer; methods
-            not tuned for search use their shortest-path values).
+            expert), "search" (tuned with the uncertainty-aware frontier explorer) or "agent"
+            (tuned with the PPO agent ``ppo_scratch``); methods a profile has no values for
+            use their shortest-path values.
         scene_repeat: drawn episodes (resets without an episode option) stay in one apartment
             for this many resets in a row, drawn uniformly among its episodes; 1 (default)
             draws every episode from the whole split. Loading an apartment costs about 0.5 s
@@ -81,6 +84,8 @@ class EnvConfig:
             same with depth as a uint8 image SB3 feeds to a CNN) or "ego_maps" (map crops for
             learned policies); see ``objnav_env.envs.observations``.
         ego_maps: crop settings of the "ego_maps" observation.
+        projection: which points enter the map (the height cut; see
+            :class:`~objnav_env.mapping.projection.ProjectionConfig`).
         dataset_dir: dataset folder; None for the shipped ``scenes/``.
         camera, robot, task: component settings (resolution fields above override the camera's).
     """
@@ -105,6 +110,7 @@ class EnvConfig:
     scene_repeat: int = 1
     observation: str = "camera"
     ego_maps: EgoMapConfig = field(default_factory=EgoMapConfig)
+    projection: ProjectionConfig = field(default_factory=ProjectionConfig)
     dataset_dir: str | None = None
     camera: CameraConfig = field(default_factory=CameraConfig)
     robot: RobotConfig = field(default_factory=RobotConfig)

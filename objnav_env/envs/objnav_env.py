@@ -163,7 +163,7 @@ class ObjNavEnv(gym.Env, EzPickle):
             config.method, config.perception, config.aggregator_params, tuning=config.tuning
         )
         #: perception → calibration → projection → aggregation → detections (one object, one temperature).
-        self.mapper = MapPipeline(perception, main)
+        self.mapper = MapPipeline(perception, main, config.projection)
         self.actions = ACTION_TYPES.build(config.action_type, config=config.robot)
         if config.found_decision == "policy":
             self.actions = FoundAction(self.actions)

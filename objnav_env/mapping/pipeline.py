@@ -34,7 +34,7 @@ from objnav_env.mapping.aggregators.methods import MethodSpec, build_aggregator
 from objnav_env.mapping.detections import Box, DetectionCounter
 from objnav_env.mapping.geometry import GeometryMap
 from objnav_env.mapping.grid import MapGrid
-from objnav_env.mapping.projection import CellObservation, Projector
+from objnav_env.mapping.projection import CellObservation, ProjectionConfig, Projector
 from objnav_env.mapping.telemetry import MethodTelemetry, ViewTracker, decision_cells
 from objnav_env.perception.base import Perception, PerceptionOutput
 from objnav_env.task.objectnav import ObjectNavTask
@@ -200,11 +200,18 @@ class MapPipeline:
     Args:
         perception: the perception model.
         main: the env's own method (its decisions end the env's episodes).
+        projection: which points enter the map (default :class:`ProjectionConfig`).
     """
 
-    def __init__(self, perception: Perception, main: MethodMap) -> None:
+    def __init__(
+        self,
+        perception: Perception,
+        main: MethodMap,
+        projection: ProjectionConfig | None = None,
+    ) -> None:
         self.perception = perception
         self.main = main
+        self.projection = projection or ProjectionConfig()
         self._fitted_temperature: float | None = None
         self._attached: list[MethodMap] = []
         self._check_stream(main.stream)
@@ -256,7 +263,7 @@ class MapPipeline:
     def set_scene(self, grid: MapGrid, intrinsics: CameraIntrinsics) -> None:
         """A new scene: its map grid (world frame) and the camera's intrinsics."""
         self.grid = grid
-        self.projector = Projector(grid, intrinsics)
+        self.projector = Projector(grid, intrinsics, self.projection)
         self.geometry = GeometryMap(grid)
 
     # --------------------------------------------------------------------- episodes

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from objnav_env.core.frame import CameraIntrinsics, CameraPose, camera_axes
+from objnav_env.core.validation import check_choice, check_number
 from objnav_env.mapping.grid import MapGrid
 from objnav_env.perception.base import PerceptionOutput
 from objnav_env.perception.calibration import normalized_entropy, softmax
@@ -43,6 +44,12 @@ class CellObservation:
     class_to_category: np.ndarray | None = None
 
 
+#: Where the height cut applies: to every point before each cell's top-most point is chosen
+#: (``"points"``, ours), or to that top-most point (``"cells"``, the paper's released code:
+#: a cell whose highest point is above the cut drops out of the frame).
+HEIGHT_CUTS = ("points", "cells")
+
+
 @dataclass(frozen=True)
 class ProjectionConfig:
     """Which points enter the map.
@@ -50,9 +57,18 @@ class ProjectionConfig:
     Attributes:
         max_height_above_camera: points higher than camera height + this are dropped, metres
             (the paper keeps points below camera height + 0.1 m).
+        height_cut: ``"points"`` (default: drop the high points, keep each cell's highest
+            remaining one) or ``"cells"`` (the released code, ``mapper.py`` lines 319–335: pick
+            each cell's highest point first and drop the cell if it is above the cut, so a
+            tall object loses its cells), see :data:`HEIGHT_CUTS`.
     """
 
     max_height_above_camera: float = 0.1
+    height_cut: str = "points"
+
+    def __post_init__(self) -> None:
+        check_number("max_height_above_camera", self.max_height_above_camera, -2.0, 10.0, "m")
+        check_choice("height_cut", self.height_cut, HEIGHT_CUTS)
 
 
 class Projector:
@@ -94,13 +110,19 @@ class Projector:
         grid = self.grid
         col = np.floor((dx + (pose.position[0] - grid.origin[0])) / grid.cell_size).astype(np.int64)
         row = np.floor((dy + (pose.position[1] - grid.origin[1])) / grid.cell_size).astype(np.int64)
-        keep = z <= pose.position[2] + self.config.max_height_above_camera
-        keep &= (row >= 0) & (row < grid.shape[0]) & (col >= 0) & (col < grid.shape[1])
+        cut = pose.position[2] + self.config.max_height_above_camera
+        keep = (row >= 0) & (row < grid.shape[0]) & (col >= 0) & (col < grid.shape[1])
+        if self.config.height_cut == "points":
+            keep &= z <= cut
         keep = np.flatnonzero(keep)
         cells = row[keep] * grid.shape[1] + col[keep]
         height = z[keep].astype(np.float32)
         pixel = valid[keep]
-        return self._top_most(cells, height, pixel, np.hypot(dx[keep], dy[keep]).astype(np.float32))
+        top = self._top_most(cells, height, pixel, np.hypot(dx[keep], dy[keep]).astype(np.float32))
+        if self.config.height_cut == "points":
+            return top
+        low = np.flatnonzero(top.height <= np.float32(cut))
+        return CellObservation(top.cells[low], top.height[low], top.distance[low], top.pixel[low])
 
     def _top_most(
         self, cells: np.ndarray, height: np.ndarray, pixel: np.ndarray, distance: np.ndarray

@@ -43,6 +43,7 @@ from objnav_env.evaluation.jobs import episode_indices
 from objnav_env.mapping.aggregators import AGGREGATORS
 from objnav_env.mapping.aggregators.methods import PAPER_ROWS, MethodSpec
 from objnav_env.mapping.aggregators.tuned import TUNINGS
+from objnav_env.mapping.projection import HEIGHT_CUTS
 from objnav_env.perception import PERCEPTION
 from objnav_env.pipelines._plugins import add_plugin_option, import_plugins
 from objnav_env.scene.dataset.library import load_split
@@ -108,6 +109,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="found radius, metres (default 0.9; the paper defines 1.0)",
     )
     parser.add_argument("--max-steps", type=int, help="episode step limit (default 1000)")
+    parser.add_argument(
+        "--height-cut",
+        choices=HEIGHT_CUTS,
+        help="where the map's height cut applies: points (default: drop high points, keep each cell's highest "
+        "remaining one) or cells (the released code: a cell whose highest point is too high drops out)",
+    )
     parser.add_argument(
         "--separate", action="store_true", help="one rollout per method even for the expert"
     )
@@ -196,6 +203,8 @@ def request_from_args(
         if v is not None
     }
     options: dict = {"task": task} if task else {}
+    if args.height_cut is not None:
+        options["projection"] = {"height_cut": args.height_cut}
     # Resolved here, so that every worker (and a --resume) draws with the same renderer.
     options["renderer"] = resolve_renderer(args.renderer)
     if args.tuning != "shortest_path":

@@ -45,6 +45,8 @@ BAD_CONFIGS: list[tuple[str, dict, str]] = [
     ("huge_nav_cell_size", {"nav_cell_size": 1.0}, r"nav_cell_size must be in \[0.01, 0.2\]"),
     ("calibrated_not_bool", {"calibrated": "yes"}, "calibrated must be True or False"),
     ("culling_not_bool", {"culling": 1}, "culling must be True or False"),
+    ("unknown_height_cut", {"projection": {"height_cut": "pixels"}}, "known: points, cells"),
+    ("projection_typo", {"projection": {"height": "cells"}}, "unknown projection option 'height'"),
     (
         "probabilities_for_label_only_perception",
         {"perception": "detector", "aggregator": "averaging"},

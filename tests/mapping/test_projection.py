@@ -71,3 +71,25 @@ def test_ground_truth_aggregator_and_geometry(world):
     assert not aggregator.found((1.0, 2.0), 1.0)
     assert (geometry.occupied & aggregator.target_mask()).sum() == aggregator.target_mask().sum()
     assert geometry.explored.sum() > geometry.occupied.sum()
+
+
+def test_the_released_height_cut_drops_the_cells_whose_top_is_too_high(world):
+    """``height_cut="cells"`` (the released code) picks each cell's highest point before the
+    cut, so wall cells (their top above camera + 0.1 m) drop out; ours keeps the wall's lower
+    points there. Every cell both keep is the same observation."""
+    from objnav_env.mapping.projection import ProjectionConfig
+
+    sim, grid = world
+    frame = sim.render(4.5, 2.0, np.pi)  # facing the left wall
+    ours = Projector(grid, sim.intrinsics).project(frame.depth, frame.pose)
+    released = Projector(grid, sim.intrinsics, ProjectionConfig(height_cut="cells")).project(
+        frame.depth, frame.pose
+    )
+    assert set(released.cells) < set(ours.cells)
+    dropped = np.setdiff1d(ours.cells, released.cells)
+    assert dropped.size > 20  # the wall's cells: seen up to the ceiling
+    kept = np.isin(ours.cells, released.cells)
+    assert np.array_equal(ours.height[kept], released.height)
+    assert released.height.max() <= 0.88 + 0.1 + 1e-4
+    with pytest.raises(ValueError, match="height_cut"):
+        ProjectionConfig(height_cut="pixels")
