@@ -58,12 +58,17 @@ stubborn-released: setup
 	    --split val --episodes 300 --out results/shortest_path_$${m}_stubborn.json --no-progress || exit 1; \
 	done
 
-# hits_views and skill_fusion as the released code runs them, beside ours (docs/aggregation.md,
-# "The released code's semantics, measured"); 300 val episodes per model.
+# hits_views and skill_fusion as the released code runs them, beside ours, and every method with
+# the released height cut (docs/aggregation.md, "The released code's semantics, measured");
+# 300 val episodes per model.
 released-semantics: setup
 	for m in $(STUBBORN_MODELS); do \
 	  .venv/bin/python evaluate.py --policy shortest_path --perception $$m --aggregators hits_views,hits_views_released,skill_fusion,skill_fusion_released \
 	    --split val --episodes 300 --out results/shortest_path_$${m}_released.json --no-progress || exit 1; \
+	done
+	for m in seg_rgbd seg_rgbd_fov58; do \
+	  .venv/bin/python evaluate.py --policy shortest_path --perception $$m --aggregators all --height-cut cells \
+	    --split val --episodes 300 --out results/shortest_path_$${m}_height_cut_cells.json --no-progress || exit 1; \
 	done
 
 # Re-fit Stubborn's classifiers and re-tune every method (replaces objnav_env/mapping/aggregators/tuned/).
