@@ -22,8 +22,10 @@ from __future__ import annotations
 import argparse
 import json
 import shlex
+import signal
 import sys
 from pathlib import Path
+from typing import Any
 
 import objnav_env
 from objnav_env.agents import POLICIES
@@ -260,19 +262,27 @@ def main(argv: list[str] | None = None) -> None:
     log = (
         EpisodeLog(log_path(args.out), header, append=args.resume is not None) if args.out else None
     )
+    stopped = _StopRequest()
     try:
-        rows, records = evaluate_methods(
-            request,
-            progress=not args.no_progress,
-            on_episode_end=hook,
-            runner=runner,
-            video_dir=args.video,
-            video_episodes=args.video_episodes,
-            previous=previous,
-            on_records=log,
-        )
+        with stopped:
+            rows, records = evaluate_methods(
+                request,
+                progress=not args.no_progress,
+                on_episode_end=hook,
+                runner=runner,
+                video_dir=args.video,
+                video_episodes=args.video_episodes,
+                previous=previous,
+                on_records=log,
+            )
     except ValueError as error:
         parser.error(str(error))
+    except KeyboardInterrupt:
+        if log is not None:
+            log.close()
+        given = sys.argv[1:] if argv is None else argv
+        print(_interrupted_line(args, given, stopped.signal_name), file=sys.stderr)
+        raise SystemExit(stopped.exit_code) from None
     finally:
         if log is not None:
             log.close()
@@ -286,6 +296,45 @@ def main(argv: list[str] | None = None) -> None:
 
         plot_perception_gap(rows, args.figures / "perception_gap.png")
         print(f"wrote figures to {args.figures}")
+
+
+class _StopRequest:
+    """While active, SIGTERM stops the run as Ctrl-C (SIGINT) does; remembers which came, for
+    the conventional exit code (128 + the signal number)."""
+
+    def __init__(self) -> None:
+        self.signal_name = "SIGINT"
+        self._previous: Any = None
+
+    @property
+    def exit_code(self) -> int:
+        return 128 + int(getattr(signal, self.signal_name))
+
+    def _on_term(self, signum: int, frame: Any) -> None:
+        del signum, frame
+        self.signal_name = "SIGTERM"
+        raise KeyboardInterrupt
+
+    def __enter__(self) -> _StopRequest:
+        self._previous = signal.signal(signal.SIGTERM, self._on_term)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        signal.signal(signal.SIGTERM, self._previous)
+
+
+def _interrupted_line(args: argparse.Namespace, argv: list[str], signal_name: str) -> str:
+    """The one line a stopped run prints: what was kept and how to go on (``argv``: the
+    command's arguments)."""
+    if not args.out:
+        return f"evaluate.py: stopped by {signal_name}; nothing was kept (give --out to keep finished episodes)"
+    path = log_path(args.out)
+    kept = max(len(path.read_text().splitlines()) - 1, 0) if path.is_file() else 0
+    again = shlex.join(a for a in argv if a != "--resume")
+    return (
+        f"evaluate.py: stopped by {signal_name}; {kept} episode record(s) are in {path}. "
+        f"Go on with: python evaluate.py {again} --resume"
+    )
 
 
 def _run_identity(request: EvaluationRequest, args: argparse.Namespace) -> tuple[dict, dict]:

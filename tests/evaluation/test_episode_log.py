@@ -99,3 +99,27 @@ def test_an_evaluation_killed_at_a_random_point_resumes_to_the_same_file(
     final = json.loads(out.read_text())
     for key in ("rows", "episodes", "settings"):
         assert final[key] == uninterrupted[key], key
+
+
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM])
+def test_a_stopped_evaluation_says_how_to_go_on_in_one_line_and_resumes(
+    tmp_path, uninterrupted, stop
+):
+    out = tmp_path / "stopped.json"
+    process = _run([*COMMAND, "--out", str(out)])
+    deadline = time.time() + 300
+    while _episodes_logged(log_path(out)) < 2 and time.time() < deadline:
+        assert process.poll() is None, process.stderr.read()[-2000:]
+        time.sleep(0.05)
+    os.kill(process.pid, stop)
+    assert process.wait(timeout=60) == 128 + stop
+    error = process.stderr.read()
+    assert "Traceback" not in error, error
+    (line,) = [text for text in error.splitlines() if text.strip()]
+    assert f"stopped by {stop.name}" in line and "--resume" in line and str(log_path(out)) in line
+    assert not out.exists()
+    resumed = _run([*COMMAND, "--out", str(out), "--resume"])
+    assert resumed.wait(timeout=300) == 0, resumed.stderr.read()[-2000:]
+    final = json.loads(out.read_text())
+    for key in ("rows", "episodes", "settings"):
+        assert final[key] == uninterrupted[key], key
