@@ -353,3 +353,16 @@ def test_an_out_that_is_a_directory_is_refused_before_any_episode(tmp_path, caps
         pass
     assert "is a directory" in capsys.readouterr().err
     assert not list(tmp_path.iterdir())  # nothing ran, nothing written
+
+
+def test_a_corrupt_resume_file_is_named_with_what_to_do(tmp_path, capsys):
+    cases = {"truncated.json": '{"rows": [', "no_episodes.json": '{"rows": []}', "list.json": "[1]"}
+    for name, text in cases.items():
+        (tmp_path / name).write_text(text)
+        try:
+            evaluate.main(["--episodes", "1", "--resume", str(tmp_path / name), "--no-progress"])
+        except SystemExit:
+            pass
+        error = capsys.readouterr().err
+        assert f"--resume {tmp_path / name} is not an evaluate.py results file" in error, name
+        assert "Traceback" not in error

@@ -13,6 +13,7 @@ import numpy as np
 from objnav_env.agents.base import POLICIES, Policy, unwrap
 from objnav_env.agents.found_decision import WithLearnedFound, env_found_model
 from objnav_env.agents.ppo.extractor import EgoMapExtractor
+from objnav_env.core.validation import did_you_mean
 
 #: Shipped checkpoints: ``<name>.zip`` (SB3), ``<name>.json`` (its PPOSettings), ``<name>.md`` (card).
 CHECKPOINT_DIR = Path(__file__).parent / "checkpoints"
@@ -21,11 +22,31 @@ CHECKPOINT_DIR = Path(__file__).parent / "checkpoints"
 DEFAULT_CHECKPOINT = "ppo_gt"
 
 
+def shipped_checkpoints() -> tuple[str, ...]:
+    """The names of the shipped checkpoints (``CHECKPOINT_DIR/<name>.zip``)."""
+    return tuple(sorted(path.stem for path in CHECKPOINT_DIR.glob("*.zip")))
+
+
 def checkpoint_files(name: str | Path) -> tuple[Path, Path]:
-    """(zip, settings JSON) of a shipped checkpoint name or a path to a ``.zip``."""
+    """(zip, settings JSON) of a shipped checkpoint name or a path to a ``.zip``.
+
+    Raises:
+        FileNotFoundError: the checkpoint does not exist (a name: with the closest shipped
+            one and the list of them; a path: naming it).
+    """
     path = Path(name)
     if path.suffix != ".zip":
         path = CHECKPOINT_DIR / f"{name}.zip"
+        if not path.is_file():
+            shipped = shipped_checkpoints()
+            raise FileNotFoundError(
+                f"unknown PPO checkpoint {str(name)!r}{did_you_mean(str(name), shipped)}; shipped: "
+                f"{', '.join(shipped)} (or give the path to a .zip, e.g. runs/ppo/x/latest.zip)"
+            )
+    elif not path.is_file():
+        raise FileNotFoundError(
+            f"PPO checkpoint {path} not found; train one with `python train.py --out DIR`"
+        )
     settings = path.with_suffix(".json")
     if not settings.is_file() and (path.parent / "settings.json").is_file():
         settings = path.parent / "settings.json"  # a train.py run folder

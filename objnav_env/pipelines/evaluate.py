@@ -275,7 +275,7 @@ def main(argv: list[str] | None = None) -> None:
                 previous=previous,
                 on_records=log,
             )
-    except ValueError as error:
+    except (ValueError, FileNotFoundError) as error:
         parser.error(str(error))
     except KeyboardInterrupt:
         if log is not None:
@@ -416,7 +416,16 @@ def _finished_records(
     parser: argparse.ArgumentParser, path: Path, args: argparse.Namespace, settings: dict
 ) -> dict:
     """A finished results JSON's records, refused where its rows or settings are not this evaluation's."""
-    records, rows, earlier = read_records(path)
+    try:
+        records, rows, earlier = read_records(path)
+        if not isinstance(rows, list) or not isinstance(records, dict):
+            raise TypeError("'rows' must be a list and 'episodes' an object")
+    except (ValueError, KeyError, TypeError, AttributeError, IndexError) as error:
+        # JSONDecodeError and UnicodeDecodeError are ValueErrors.
+        parser.error(
+            f"--resume {path} is not an evaluate.py results file ({type(error).__name__}: {error}); "
+            "give a JSON an earlier --out wrote, or run without --resume"
+        )
     for row in rows:
         kwargs = {"checkpoint": args.checkpoint} if args.checkpoint else {}
         checkpoint = checkpoint_label(

@@ -136,6 +136,21 @@ def test_missing_and_corrupt_checkpoints_say_how_to_regenerate(tmp_path):
     env.close()
 
 
+def test_a_misspelt_checkpoint_name_gets_the_closest_one_and_the_shipped_list(capsys):
+    from objnav_env.agents.ppo.policy import required_env_options
+
+    with pytest.raises(
+        FileNotFoundError, match=r"did you mean 'ppo_gt'\?\); shipped: .*ppo_scratch"
+    ):
+        required_env_options("ppo_gtt")
+    import evaluate
+
+    with pytest.raises(SystemExit):
+        evaluate.main(["--policy", "ppo", "--checkpoint", "ppo_gtt", "--episodes", "1"])
+    error = capsys.readouterr().err.strip().splitlines()[-1]
+    assert "error: unknown PPO checkpoint 'ppo_gtt'" in error  # one line, no traceback
+
+
 def test_imitation_collect_and_pretrain_round_trip(tmp_path):
     from objnav_env.pipelines.ppo_imitation import collect, pretrain
 
