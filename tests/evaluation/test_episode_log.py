@@ -55,6 +55,12 @@ def test_log_round_trips_and_ignores_a_line_cut_short(tmp_path):
         read_log(tmp_path / "bad.jsonl")
 
 
+def _interruptible() -> None:
+    # A shell that starts a job in the background (as CI may run the tests) makes it ignore
+    # SIGINT, and children inherit that; a terminal's Ctrl-C reaches a foreground run.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _run(arguments: list[str]) -> subprocess.Popen:
     return subprocess.Popen(
         [sys.executable, str(ROOT / "evaluate.py"), *arguments, "--no-progress"],
@@ -62,6 +68,7 @@ def _run(arguments: list[str]) -> subprocess.Popen:
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=_interruptible,
     )
 
 
