@@ -106,17 +106,14 @@ class MethodMap:
         target: int,
         boxes: Mapping[int, Box],
         task: ObjectNavTask,
-        views: ViewTracker | None = None,
+        views: ViewTracker,
     ) -> None:
         """Start an episode: empty map for category index ``target``, GT boxes of its instances;
-        ``views``: the tracker of what the frames show (the pipeline's; a new one if None)."""
+        ``views``: the pipeline's tracker of what the frames show."""
         self.aggregator.reset(grid, target)
         self.detections.reset(grid, boxes)
         self.score = FoundDecisionScorer(task)
         self.frozen = False
-        if views is None:
-            views = ViewTracker()
-            views.reset(grid, boxes)
         self.views = views
         self.telemetry.reset(self.detections.inside_goals)
 
@@ -295,7 +292,12 @@ class MapPipeline:
         self._instances = frame.instance.ravel()[perceived.projected.pixel]
         self.geometry.update(perceived.projected)
         self.views.update(
-            frame.instance, frame.semantic, frame.depth, perceived.projected, path_length
+            frame.instance,
+            frame.semantic,
+            frame.depth,
+            perceived.projected,
+            path_length,
+            self.geometry.height.ravel(),
         )
         for method in self.methods:
             if not method.frozen:

@@ -62,7 +62,6 @@ class ViewTracker:
     """What each frame shows, and the ground truth under every map cell, over one episode.
 
     Attributes:
-        goal_ids: the episode's goal instance ids.
         step: the last frame's step (-1 before the first).
         goal_in_view: per step, whether the goal was in view.
         first_seen_path: metres travelled when the goal was first in view (-1 never).
@@ -72,30 +71,25 @@ class ViewTracker:
     """
 
     def __init__(self) -> None:
-        self.goal_ids: tuple[int, ...] = ()
         self.step = NEVER
         self.goal_in_view: list[bool] = []
         self.first_seen_path = float(NEVER)
         self.cell_instance = np.zeros(0, dtype=np.int32)
         self.cell_category = np.zeros(0, dtype=np.uint8)
-        self._height = np.zeros(0, dtype=np.float32)
         self._views = np.zeros(0, dtype=np.int64)
         self._goal_ids = np.zeros(0, dtype=np.int64)
 
     def reset(self, grid: MapGrid, goal_ids: Iterable[int]) -> None:
         """Start an episode on ``grid`` whose goal instances are ``goal_ids``."""
-        self.goal_ids = tuple(int(i) for i in goal_ids)
-        self._goal_ids = np.array(self.goal_ids, dtype=np.int64)
+        self._goal_ids = np.array([int(i) for i in goal_ids], dtype=np.int64)
         self.step = NEVER
         self.goal_in_view = []
         self.first_seen_path = float(NEVER)
         if self.cell_instance.size != grid.size:
             self.cell_instance = np.zeros(grid.size, dtype=np.int32)
             self.cell_category = np.zeros(grid.size, dtype=np.uint8)
-            self._height = np.zeros(grid.size, dtype=np.float32)
         self.cell_instance.fill(0)
         self.cell_category.fill(0)
-        self._height.fill(-np.inf)
         self._views = np.zeros(0, dtype=np.int64)
 
     def update(
@@ -105,9 +99,12 @@ class ViewTracker:
         depth: np.ndarray,
         projected: CellObservation,
         path_length: float,
+        highest: np.ndarray,
     ) -> None:
         """One frame: its (H, W) instance ids, categories and depth (metres, 0 invalid), its
-        projected cells, and the metres travelled so far."""
+        projected cells, the metres travelled so far, and ``highest``: (cells,) the highest
+        point seen per cell *including* this frame, metres (the geometry map's heights, so
+        that the heights are kept once)."""
         self.step += 1
         threshold = in_view_pixels(instance.shape[1], instance.shape[0])
         pixels = np.bincount(instance[depth > 0].ravel())
@@ -120,10 +117,11 @@ class ViewTracker:
         self.goal_in_view.append(seen)
         if seen and self.first_seen_path < 0:
             self.first_seen_path = float(path_length)
-        # The highest point per cell, with the ground_truth method's tolerance (1 mm).
-        higher = projected.height >= self._height[projected.cells] - 1e-3
+        # This frame's point is the cell's highest, with the ground_truth method's 1 mm
+        # tolerance: comparing with the height after the frame is the same test as comparing
+        # with the one before, since a point is always within 1 mm of itself.
+        higher = projected.height >= highest[projected.cells] - 1e-3
         index, pixel = projected.cells[higher], projected.pixel[higher]
-        self._height[index] = np.maximum(self._height[index], projected.height[higher])
         self.cell_instance[index] = instance.ravel()[pixel]
         self.cell_category[index] = semantic.ravel()[pixel]
 

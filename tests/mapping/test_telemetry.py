@@ -8,6 +8,7 @@ import pytest
 
 from objnav_env.core.categories import CATEGORY_INDEX
 from objnav_env.mapping.aggregators import AGGREGATORS
+from objnav_env.mapping.geometry import GeometryMap
 from objnav_env.mapping.grid import MapGrid
 from objnav_env.mapping.projection import CellObservation
 from objnav_env.mapping.telemetry import (
@@ -63,6 +64,7 @@ class Episode:
 
     def __init__(self) -> None:
         self.views, self.telemetry = ViewTracker(), MethodTelemetry()
+        self.geometry = GeometryMap(GRID)
         self.aggregator = AGGREGATORS.build("latest")
         self.views.reset(GRID, [GOAL])
         self.aggregator.reset(GRID, SOFA)
@@ -70,7 +72,8 @@ class Episode:
 
     def step(self, images, observed: CellObservation, path: float = 0.0) -> None:
         instance, semantic, depth = images
-        self.views.update(instance, semantic, depth, observed, path)
+        self.geometry.update(observed)
+        self.views.update(instance, semantic, depth, observed, path, self.geometry.height.ravel())
         self.aggregator.update(observed)
         state = self.aggregator.state
         self.telemetry.update(
