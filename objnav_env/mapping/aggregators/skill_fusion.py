@@ -58,13 +58,23 @@ def erode_cells(index: np.ndarray, shape: tuple[int, int], radius: int) -> np.nd
     """
     if radius <= 0 or index.size == 0:
         return np.ones(index.size, dtype=bool)
-    rows, cols = np.divmod(index, shape[1])
-    r0, c0 = rows.min() - radius, cols.min() - radius
-    image = np.zeros((rows.max() - r0 + radius + 1, cols.max() - c0 + radius + 1), dtype=np.uint8)
-    image[rows - r0, cols - c0] = 1
+    image, rows, cols = _cell_image(index, shape, radius)
     kernel = np.ones((2 * radius + 1, 2 * radius + 1), dtype=np.uint8)
     eroded = cv2.erode(image, kernel, borderType=cv2.BORDER_CONSTANT, borderValue=0)
-    return eroded[rows - r0, cols - c0].astype(bool)
+    return eroded[rows, cols].astype(bool)
+
+
+def _cell_image(
+    index: np.ndarray, shape: tuple[int, int], margin: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The flat map cells ``index`` (N,) as a uint8 image cropped from a map of ``shape``
+    with ``margin`` empty cells on every side, and each cell's (row, col) in it."""
+    rows, cols = np.divmod(index, shape[1])
+    r0, c0 = rows.min() - margin, cols.min() - margin
+    image = np.zeros((rows.max() - r0 + margin + 1, cols.max() - c0 + margin + 1), dtype=np.uint8)
+    rows, cols = rows - r0, cols - c0
+    image[rows, cols] = 1
+    return image, rows, cols
 
 
 class SkillFusionRule:
@@ -110,15 +120,11 @@ def open_cells(index: np.ndarray, shape: tuple[int, int], cell_size: float) -> n
     if index.size == 0:
         return np.ones(0, dtype=bool)
     erode, dilate = math.ceil(0.1 / cell_size - 1e-9), math.ceil(0.2 / cell_size - 1e-9)
-    margin = erode + dilate
-    rows, cols = np.divmod(index, shape[1])
-    r0, c0 = rows.min() - margin, cols.min() - margin
-    image = np.zeros((rows.max() - r0 + margin + 1, cols.max() - c0 + margin + 1), dtype=np.uint8)
-    image[rows - r0, cols - c0] = 1
+    image, rows, cols = _cell_image(index, shape, erode + dilate)
     eroded = cv2.erode(image, np.ones((erode, erode), dtype=np.uint8))
     anchor = (dilate - 1) // 2  # torch's "same" padding puts the extra row and column last
     opened = cv2.dilate(eroded, np.ones((dilate, dilate), dtype=np.uint8), anchor=(anchor, anchor))
-    return opened[rows - r0, cols - c0].astype(bool)
+    return opened[rows, cols].astype(bool)
 
 
 @dataclass(frozen=True)
@@ -137,9 +143,6 @@ class SkillFusionReleasedRule(SkillFusionRule):
         hit = cells.labels == state.target
         kept = np.ones(cells.cells.size, dtype=bool)
         kept[hit] = open_cells(cells.cells[hit], state.grid.shape, state.grid.cell_size)
-        if kept.all():
-            super().update(cells, state)
-            return
         super().update(
             CellObservation(
                 cells.cells[kept],
