@@ -90,17 +90,11 @@ def candidate_class(record: Mapping[str, Any]) -> str:
 
 def candidate_markdown(rows: Mapping[str, Sequence[Mapping[str, Any]]]) -> str:
     """A markdown table of the :func:`candidate_class` shares (percent) per row."""
-    lines = [
-        "| row | episodes | " + " | ".join(CANDIDATE_CLASSES) + " |",
-        "|---|" + "---:|" * (len(CANDIDATE_CLASSES) + 1),
-    ]
+    body = []
     for label, records in rows.items():
-        classes = [candidate_class(r) for r in records]
-        shares = [100.0 * classes.count(name) / max(len(classes), 1) for name in CANDIDATE_CLASSES]
-        lines.append(
-            f"| {label} | {len(classes)} | " + " | ".join(f"{v:.1f}" for v in shares) + " |"
-        )
-    return "\n".join(lines)
+        shares = _shares([candidate_class(r) for r in records], CANDIDATE_CLASSES)
+        body.append([label, str(len(records)), *(f"{shares[c]:.1f}" for c in CANDIDATE_CLASSES)])
+    return _markdown(("row", "episodes", *CANDIDATE_CLASSES), body)
 
 
 def has_telemetry(record: Mapping[str, Any]) -> bool:
@@ -142,8 +136,7 @@ def failure_breakdown(records: Iterable[Mapping[str, Any]]) -> dict[str, float]:
     records = list(records)
     if not records:
         raise ValueError("no episode records")
-    classes = [failure_class(r) for r in records]
-    share = {name: round(100.0 * classes.count(name) / len(classes), 1) for name in FAILURE_CLASSES}
+    share = _shares([failure_class(r) for r in records], FAILURE_CLASSES)
 
     def mean(values: Sequence[float]) -> float:
         return round(float(np.mean(values)), 1) if values else float("nan")
@@ -185,17 +178,14 @@ def breakdown_markdown(rows: Mapping[str, Sequence[Mapping[str, Any]]]) -> str:
     """A markdown table of :func:`failure_breakdown` per row (``{label: records}``); rows
     without telemetry are listed as such."""
     columns = ("episodes", *FAILURE_CLASSES, "views_true", "views_false")
-    lines = [
-        "| row | " + " | ".join(columns) + " |",
-        "|---|" + "---:|" * len(columns),
-    ]
+    body = []
     for label, records in rows.items():
         if not records or not all(has_telemetry(r) for r in records):
-            lines.append(f"| {label} | " + " | ".join(["–"] * len(columns)) + " |")
+            body.append([label, *(["–"] * len(columns))])
             continue
         breakdown = failure_breakdown(records)
-        lines.append(f"| {label} | " + " | ".join(_cell(breakdown[c]) for c in columns) + " |")
-    return "\n".join(lines)
+        body.append([label, *(_cell(breakdown[c]) for c in columns)])
+    return _markdown(("row", *columns), body)
 
 
 def confusion_markdown(records: Iterable[Mapping[str, Any]], false_only: bool = True) -> str:
@@ -208,14 +198,19 @@ def confusion_markdown(records: Iterable[Mapping[str, Any]], false_only: bool = 
     if not totals:
         return "(no decisions)" if not false_only else "(no false decisions)"
     accepted = [name for name, _ in totals.most_common()]
-    lines = [
-        "| target | " + " | ".join(accepted) + " |",
-        "|---|" + "---:|" * len(accepted),
-    ]
-    for target in sorted(table):
-        lines.append(
-            f"| {target} | " + " | ".join(str(table[target].get(a, 0)) for a in accepted) + " |"
-        )
+    body = [[target, *(str(table[target].get(a, 0)) for a in accepted)] for target in sorted(table)]
+    return _markdown(("target", *accepted), body)
+
+
+def _shares(classes: Sequence[str], names: Sequence[str]) -> dict[str, float]:
+    """Percent of ``classes`` that are each of ``names`` (one decimal)."""
+    return {name: round(100.0 * classes.count(name) / max(len(classes), 1), 1) for name in names}
+
+
+def _markdown(header: Sequence[str], body: Iterable[Sequence[str]]) -> str:
+    """A markdown table: the first column left-aligned, the others right-aligned."""
+    lines = ["| " + " | ".join(header) + " |", "|---|" + "---:|" * (len(header) - 1)]
+    lines += ["| " + " | ".join(row) + " |" for row in body]
     return "\n".join(lines)
 
 
