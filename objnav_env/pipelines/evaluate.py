@@ -277,9 +277,7 @@ def main(argv: list[str] | None = None) -> None:
             )
     except (ValueError, FileNotFoundError) as error:
         parser.error(str(error))
-    except KeyboardInterrupt:
-        if log is not None:
-            log.close()
+    except KeyboardInterrupt:  # the log is flushed line by line: what it holds is kept
         given = sys.argv[1:] if argv is None else argv
         print(_interrupted_line(args, given, stopped.signal_name), file=sys.stderr)
         raise SystemExit(stopped.exit_code) from None
