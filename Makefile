@@ -9,7 +9,7 @@ setup-eval:
 	EXTRAS= bash scripts/setup.sh
 
 eval: setup-eval
-	.venv/bin/python evaluate.py --policy shortest_path --perception gt --split val --episodes 50 --out results/expert_gt_val.json
+	.venv/bin/python evaluate.py --policy shortest_path --perception gt --split val --episodes 50 --out results/expert_gt_val.json --force
 
 test: setup
 	.venv/bin/python -m pytest -q
@@ -43,10 +43,10 @@ PROB_MODELS ?= noisy seg_rgb seg_rgbd seg_rgb_indomain seg_rgbd_indomain seg_rgb
 tables: setup
 	for m in $(MODELS); do \
 	  .venv/bin/python evaluate.py --policy shortest_path --perception $$m --aggregators all --split val \
-	    --episodes 300 --out results/shortest_path_$$m.json --figures results/figures --no-progress || exit 1; \
+	    --episodes 300 --out results/shortest_path_$$m.json --figures results/figures --force --no-progress || exit 1; \
 	done
 	.venv/bin/python evaluate.py --policy shortest_path --perception seg_rgbd --aggregators all --split val \
-	  --episodes 300 --sp-until-found --out results/shortest_path_seg_rgbd_until_found.json --no-progress
+	  --episodes 300 --sp-until-found --out results/shortest_path_seg_rgbd_until_found.json --force --no-progress
 
 # Stubborn two ways (ours, and as the paper's released code fits it: on every observed cell,
 # not tuned) beside each other in the shortest-path table, for the models compared with the paper.
@@ -55,7 +55,7 @@ stubborn-released: setup
 	for m in $(STUBBORN_MODELS); do \
 	  .venv/bin/python -m objnav_env.pipelines.fit_stubborn --perception $$m --negatives observed --update-shipped --no-progress || exit 1; \
 	  .venv/bin/python evaluate.py --policy shortest_path --perception $$m --aggregators stubborn/uncalibrated,stubborn_released/uncalibrated \
-	    --split val --episodes 300 --out results/shortest_path_$${m}_stubborn.json --no-progress || exit 1; \
+	    --split val --episodes 300 --out results/shortest_path_$${m}_stubborn.json --force --no-progress || exit 1; \
 	done
 
 # hits_views and skill_fusion as the released code runs them, beside ours, and every method with
@@ -64,11 +64,11 @@ stubborn-released: setup
 released-semantics: setup
 	for m in $(STUBBORN_MODELS); do \
 	  .venv/bin/python evaluate.py --policy shortest_path --perception $$m --aggregators hits_views,hits_views_released,skill_fusion,skill_fusion_released \
-	    --split val --episodes 300 --out results/shortest_path_$${m}_released.json --no-progress || exit 1; \
+	    --split val --episodes 300 --out results/shortest_path_$${m}_released.json --force --no-progress || exit 1; \
 	done
 	for m in seg_rgbd seg_rgbd_fov58; do \
 	  .venv/bin/python evaluate.py --policy shortest_path --perception $$m --aggregators all --height-cut cells \
-	    --split val --episodes 300 --out results/shortest_path_$${m}_height_cut_cells.json --no-progress || exit 1; \
+	    --split val --episodes 300 --out results/shortest_path_$${m}_height_cut_cells.json --force --no-progress || exit 1; \
 	done
 
 # Re-fit Stubborn's classifiers and re-tune every method (replaces objnav_env/mapping/aggregators/tuned/).

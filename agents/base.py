@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -51,6 +52,13 @@ class Policy:
         ``tuning`` when none is given: :attr:`default_checkpoint` unless it depends on them."""
         del perception, method, tuning
         return cls.default_checkpoint
+
+    @classmethod
+    def checkpoint_file(cls, checkpoint: str) -> Path | None:
+        """The file a checkpoint name or path loads (what a resumed evaluation fingerprints);
+        None for a policy without checkpoints or a name that names no file."""
+        del checkpoint
+        return None
 
     def seed(self, seed: int) -> None:
         """Called before every episode with its reset seed, so that a policy that draws

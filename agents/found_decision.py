@@ -141,9 +141,7 @@ class FoundModel:
     @classmethod
     def load(cls, name_or_path: str | Path) -> FoundModel:
         """A shipped model by name (``agents/found/<name>.json``) or a JSON path."""
-        path = Path(name_or_path)
-        if path.suffix != ".json":
-            path = MODEL_DIR / f"{name_or_path}.json"
+        path = found_model_path(name_or_path)
         if not path.exists():
             shipped = sorted(p.stem for p in MODEL_DIR.glob("*.json"))
             raise ValueError(
@@ -198,6 +196,12 @@ def fit_logistic(
         if np.abs(step).max() < 1e-8:
             break
     return mean, scale, w[:-1], float(w[-1])
+
+
+def found_model_path(name_or_path: str | Path) -> Path:
+    """The JSON file of a found model's name (``agents/found/<name>.json``) or path (it may not exist)."""
+    path = Path(name_or_path)
+    return path if path.suffix == ".json" else MODEL_DIR / f"{name_or_path}.json"
 
 
 def default_found_model(perception: str, method_key: str, tuning: str) -> str:

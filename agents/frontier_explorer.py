@@ -18,6 +18,7 @@ no waypoint:
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any, Protocol
 
 import gymnasium as gym
@@ -29,6 +30,7 @@ from objnav_env.agents.found_decision import (
     LearnedFoundPlanner,
     default_found_model,
     env_found_model,
+    found_model_path,
 )
 from objnav_env.mapping.frontier_planner import FrontierConfig, FrontierPlanner, Plan, PlannerView
 from objnav_env.mapping.verifying_planner import VerifyConfig, VerifyingPlanner
@@ -165,3 +167,8 @@ class LearnedFoundExplorer(FrontierExplorer):
     @classmethod
     def checkpoint_for(cls, perception: str, method: str, tuning: str) -> str:
         return default_found_model(perception, method, tuning)
+
+    @classmethod
+    def checkpoint_file(cls, checkpoint: str) -> Path | None:
+        path = found_model_path(checkpoint)
+        return path if path.is_file() else None

@@ -42,7 +42,7 @@ for name in "${names[@]}"; do
     config="${config%%--aggregators *}--aggregators $methods"
     [ "$METHODS" = all ] && file="${file}_all" || file="${file}_methods"
   fi
-  resume=()
+  resume=(--force)  # a regeneration replaces the last one's file
   [ -n "${RESUME_FROM:-}" ] && resume=(--resume "$RESUME_FROM/${file}.json")
   # shellcheck disable=SC2086
   ${DRY_RUN:+echo} $PY evaluate.py $config --perception "$PERCEPTION" "${resume[@]}" \

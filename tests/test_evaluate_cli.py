@@ -202,9 +202,16 @@ def test_resume_refuses_another_evaluation(tmp_path, capsys):
     first = tmp_path / "first.json"
     evaluate.main(["--episodes", "1", "--max-steps", "20", "--out", str(first), "--no-progress"])
     cases = [
-        (["--max-steps", "40"], "was run with"),
-        (["--policy", "frontier", "--max-steps", "20"], "is another evaluation"),
+        (["--max-steps", "40"], "differs in env_options.task.max_steps: 20 (this run: 40)"),
+        (
+            ["--policy", "frontier", "--max-steps", "20"],
+            "differs in policy: 'shortest_path' (this run: 'frontier')",
+        ),
         (["--aggregator", "latest", "--max-steps", "20"], "the earlier results have methods"),
+        (
+            ["--sp-until-found", "--max-steps", "20"],
+            "fingerprint.protocol: '' (this run: 'until_found')",
+        ),
     ]
     for extra, message in cases:
         arguments = ["--episodes", "2", *extra, "--resume", str(first), "--no-progress"]
@@ -215,6 +222,57 @@ def test_resume_refuses_another_evaluation(tmp_path, capsys):
         else:
             raise AssertionError(f"{extra} was accepted")
         assert message in capsys.readouterr().err, extra
+
+
+def test_resume_refuses_results_whose_checkpoint_weights_or_parameters_changed(tmp_path, capsys):
+    """Flags alone do not make an evaluation: a results file whose fingerprint (checkpoint
+    bytes, perception weights and temperature, tuned parameters, episode file) differs from
+    today's files is another evaluation, named field by field."""
+    first = tmp_path / "first.json"
+    common = ["--perception", "seg_rgbd", "--aggregator", "averaging", "--max-steps", "5"]
+    evaluate.main(["--episodes", "1", *common, "--out", str(first), "--no-progress"])
+    data = json.loads(first.read_text())
+    fingerprint = data["settings"]["fingerprint"]
+    assert fingerprint["perception_files"]["seg_rgbd.pt"] and fingerprint["temperature"] > 0
+    assert fingerprint["method_params"]["averaging"]  # averaging runs with its tuned τ
+    fingerprint["method_params"]["averaging"]["max_uncertainty"] = 0.123
+    fingerprint["perception_files"]["seg_rgbd.pt"] = "0" * 16
+    first.write_text(json.dumps(data))
+    try:
+        evaluate.main(["--episodes", "2", *common, "--resume", str(first), "--no-progress"])
+    except SystemExit:
+        pass
+    else:
+        raise AssertionError("a results file of other weights and parameters was resumed")
+    error = capsys.readouterr().err
+    assert "fingerprint.method_params.averaging.max_uncertainty: 0.123 (this run: " in error
+    assert "fingerprint.perception_files.seg_rgbd.pt: '0000000000000000' (this run: " in error
+
+
+def test_a_second_run_never_overwrites_the_first_without_force(tmp_path, capsys):
+    """Running the same command again used to overwrite the results and episode log silently."""
+    out = tmp_path / "x.json"
+    common = ["--episodes", "1", "--max-steps", "10", "--out", str(out), "--no-progress"]
+    evaluate.main(common)
+    before = out.read_text()
+    try:
+        evaluate.main(common)
+    except SystemExit:
+        pass
+    else:
+        raise AssertionError("the second run overwrote the first")
+    assert f"{out} exists (an earlier run's): pass --resume to continue that run, or --force" in (
+        capsys.readouterr().err
+    )
+    assert out.read_text() == before
+    out.unlink()  # the episode log alone is guarded too
+    try:
+        evaluate.main(common)
+    except SystemExit:
+        pass
+    assert "x.episodes.jsonl exists" in capsys.readouterr().err
+    evaluate.main([*common, "--force"])
+    assert json.loads(out.read_text())["rows"] == json.loads(before)["rows"]
 
 
 def test_resuming_a_finished_run_runs_nothing_and_keeps_its_file(tmp_path):
@@ -260,7 +318,7 @@ def test_resume_compares_the_default_checkpoint(tmp_path, capsys):
         pass
     else:
         raise AssertionError("a ppo_belief file was resumed with the default checkpoint")
-    assert "'checkpoint': 'ppo_belief'" in capsys.readouterr().err
+    assert "checkpoint: 'ppo_belief' (this run: 'ppo_gt')" in capsys.readouterr().err
 
 
 def test_rows_name_the_profile_their_parameters_come_from(tmp_path):
@@ -343,7 +401,7 @@ def test_resume_refuses_records_of_another_perception_model(tmp_path, capsys):
     else:
         raise AssertionError("records of another perception model were merged")
     error = capsys.readouterr().err
-    assert "is another evaluation" in error and "'perception': 'noisy'" in error
+    assert "is another evaluation" in error and "perception: 'noisy' (this run: 'gt')" in error
 
 
 def test_an_out_that_is_a_directory_is_refused_before_any_episode(tmp_path, capsys):

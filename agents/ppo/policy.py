@@ -13,7 +13,7 @@ import numpy as np
 from objnav_env.agents.base import POLICIES, Policy, unwrap
 from objnav_env.agents.found_decision import WithLearnedFound, env_found_model
 from objnav_env.agents.ppo.extractor import EgoMapExtractor
-from objnav_env.core.validation import did_you_mean
+from objnav_env.core.validation import check_int, did_you_mean
 
 #: Shipped checkpoints: ``<name>.zip`` (SB3), ``<name>.json`` (its PPOSettings), ``<name>.md`` (card).
 CHECKPOINT_DIR = Path(__file__).parent / "checkpoints"
@@ -53,6 +53,13 @@ def checkpoint_files(name: str | Path) -> tuple[Path, Path]:
     return path, settings
 
 
+def _existing_zip(checkpoint: str) -> Path | None:
+    try:
+        return checkpoint_files(checkpoint)[0]
+    except FileNotFoundError:
+        return None
+
+
 def load_ppo(path: str | Path, **kwargs: Any) -> Any:
     """``PPO.load`` that also reads checkpoints saved before the policies moved into
     ``objnav_env.agents`` (their extractor was pickled as ``agents.ppo.extractor.EgoMapExtractor``,
@@ -73,6 +80,15 @@ def load_ppo(path: str | Path, **kwargs: Any) -> Any:
 
         model_class = DirectionPPO
     return model_class.load(path, custom_objects=custom, **kwargs)
+
+
+def checkpoint_steps(path: str | Path) -> int:
+    """The environment steps a checkpoint was saved at (read from its zip, without loading it).
+
+    Raises:
+        zipfile.BadZipFile, KeyError, ValueError: the file is not a readable SB3 checkpoint.
+    """
+    return int(_stored_data(Path(path))["num_timesteps"])
 
 
 def _stored_data(path: Path) -> dict[str, Any]:
@@ -154,6 +170,10 @@ class PPOPolicy(Policy):
             the checkpoint's settings say (``sample_actions``; the mean when they say nothing).
             Samples come from a generator seeded with each episode's reset seed
             (:meth:`seed`), so a sampled episode is as reproducible as a deterministic one.
+        action_decimals: round actions and the direction feedback to this many decimals (0:
+            not at all), so that CPUs whose float32 kernels differ in the last bits take the
+            same actions; by default the checkpoint settings' ``action_decimals`` (0 when they
+            do not have it, as the checkpoints shipped before it).
     """
 
     checkpoint_kind = "PPO checkpoint (shipped name or .zip)"
@@ -164,6 +184,7 @@ class PPOPolicy(Policy):
         env: gym.Env,
         checkpoint: str | Path = DEFAULT_CHECKPOINT,
         deterministic: bool | None = None,
+        action_decimals: int | None = None,
     ) -> None:
         zip_path, _ = checkpoint_files(checkpoint)
         if not zip_path.is_file():
@@ -185,6 +206,7 @@ class PPOPolicy(Policy):
         self.deterministic = (
             not samples_actions(checkpoint) if deterministic is None else bool(deterministic)
         )
+        self.action_decimals = _action_decimals(checkpoint, action_decimals)
         self.rng = np.random.default_rng(0)
         self.reset()
 
@@ -193,6 +215,7 @@ class PPOPolicy(Policy):
         """A policy acting with an already loaded (or training) SB3 model."""
         policy = cls.__new__(cls)
         policy.model, policy.deterministic = model, deterministic
+        policy.action_decimals = 0
         policy.rng = np.random.default_rng(0)
         policy.reset()
         return policy
@@ -206,6 +229,10 @@ class PPOPolicy(Policy):
     @classmethod
     def env_options(cls, checkpoint: str | Path = DEFAULT_CHECKPOINT, **_: Any) -> dict[str, Any]:
         return required_env_options(checkpoint)
+
+    @classmethod
+    def checkpoint_file(cls, checkpoint: str) -> Path | None:
+        return _existing_zip(checkpoint)
 
     def seed(self, seed: int) -> None:
         self.rng = np.random.default_rng(seed)
@@ -237,8 +264,15 @@ class PPOPolicy(Policy):
                 latent_pi, _ = policy.mlp_extractor(features)
                 distribution = policy._get_action_dist_from_latent(latent_pi).distribution
                 logits = policy.direction_logits(features)
-                self._direction = torch.softmax(logits, dim=1)[0].numpy().astype(np.float32)
+                self._direction = self._rounded(torch.softmax(logits, dim=1)[0].numpy())
         return self._action(distribution)
+
+    def _rounded(self, values: np.ndarray) -> np.ndarray:
+        """``values`` as float32, rounded to :attr:`action_decimals` decimals (if any)."""
+        values = values.astype(np.float32)
+        if self.action_decimals:
+            values = np.round(values, self.action_decimals).astype(np.float32)
+        return values
 
     def _action(self, distribution: Any) -> Any:
         """The mean (or mode), or a draw from :attr:`rng`, of the action distribution."""
@@ -258,8 +292,17 @@ class PPOPolicy(Policy):
             if self.deterministic
             else mean + distribution.stddev[0].numpy() * self.rng.standard_normal(mean.shape)
         )
-        action = action.astype(np.float32).reshape(space.shape)
+        action = self._rounded(action).reshape(space.shape)
         return np.clip(action, space.low, space.high)
+
+
+def _action_decimals(checkpoint: str | Path, given: int | None) -> int:
+    """``given``, else the checkpoint settings' ``action_decimals`` (0 for settings without it)."""
+    if given is None:
+        settings = _checkpoint_settings(checkpoint)
+        given = int(settings.get("action_decimals", 0)) if settings is not None else 0
+    check_int("action_decimals", given, 0, 9)
+    return given
 
 
 def samples_actions(checkpoint: str | Path) -> bool:
@@ -284,11 +327,18 @@ class PPOWithLearnedFound(WithLearnedFound):
         checkpoint: str | Path = DEFAULT_CHECKPOINT,
         found_model: str | None = None,
         deterministic: bool | None = None,
+        action_decimals: int | None = None,
     ) -> None:
         super().__init__(
-            env, PPOPolicy(env, checkpoint, deterministic), env_found_model(env, found_model)
+            env,
+            PPOPolicy(env, checkpoint, deterministic, action_decimals),
+            env_found_model(env, found_model),
         )
 
     @classmethod
     def env_options(cls, checkpoint: str | Path = DEFAULT_CHECKPOINT, **_: Any) -> dict[str, Any]:
         return {**required_env_options(checkpoint), "found_decision": "policy"}
+
+    @classmethod
+    def checkpoint_file(cls, checkpoint: str) -> Path | None:
+        return _existing_zip(checkpoint)

@@ -59,6 +59,11 @@ class PPOSettings:
             instead of taking the Gaussian's mean. The paper's evaluation samples
             (``eval_objnav.py`` calls ``model.predict(obs)``, whose default is
             ``deterministic=False``); a checkpoint's setting is what ``--policy ppo`` uses.
+        action_decimals: decimals the policy rounds its actions (and its direction feedback)
+            to at evaluation, 0 for none. Float32 kernels differ between CPUs (AVX-512 against
+            AVX2): unrounded, those last-bit differences steer episodes apart on another
+            machine; rounded to 3 decimals, the same records come out (docs/reliability.md).
+            Checkpoints whose settings predate it do not round.
         threads: torch threads in the learner process while the envs step (rollouts): 1, so
             that the policy's forward passes leave the cores to the env workers.
         update_threads: torch threads of the PPO update between rollouts, when the env workers
@@ -102,6 +107,7 @@ class PPOSettings:
     eval_episodes: int = 20
     seed: int = 0
     sample_actions: bool = False
+    action_decimals: int = 3
     threads: int = 1
     update_threads: int = 2
 
@@ -130,6 +136,7 @@ class PPOSettings:
             )
         check_number("PPOSettings.learning_rate", self.learning_rate, 1e-9, 1.0)
         check_flag("PPOSettings.sample_actions", self.sample_actions)
+        check_int("PPOSettings.action_decimals", self.action_decimals, 0, 9)
         object.__setattr__(self, "widths", tuple(self.widths))
         object.__setattr__(self, "net_arch", tuple(self.net_arch))
 

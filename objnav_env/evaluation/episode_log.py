@@ -13,8 +13,11 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 from pathlib import Path
 from typing import Any, TextIO
+
+from objnav_env.evaluation.identity import differences, settings_differences
 
 #: Suffix of the log beside a results JSON.
 LOG_SUFFIX = ".episodes.jsonl"
@@ -28,6 +31,9 @@ def log_path(results: Path) -> Path:
 def read_log(path: Path) -> tuple[dict[str, Any] | None, dict[str, dict[int, dict[str, Any]]]]:
     """(header, ``{method key: {episode index: record}}``) of a log; (None, {}) if there is none.
 
+    A last line a kill cut short is ignored. A damaged line elsewhere is skipped with a warning
+    naming it (its episode runs again); every good line is kept.
+
     Raises:
         ValueError: the file is not an episode log.
     """
@@ -35,19 +41,31 @@ def read_log(path: Path) -> tuple[dict[str, Any] | None, dict[str, dict[int, dic
         return None, {}
     header: dict[str, Any] | None = None
     records: dict[str, dict[int, dict[str, Any]]] = {}
-    with path.open() as stream:
-        for number, line in enumerate(stream):
-            try:
-                entry = json.loads(line)
-            except json.JSONDecodeError:
-                break  # the line a kill cut short: everything before it is complete
-            if number == 0:
-                if "header" not in entry:
-                    raise ValueError(f"{path} is not an episode log (its first line has no header)")
+    lines = path.read_text(errors="replace").split("\n")
+    cut = lines.pop()  # "" when the file ends with a newline, else the line a kill cut short
+    del cut
+    for number, line in enumerate(lines, start=1):
+        try:
+            entry = json.loads(line)
+            if number == 1:
                 header = entry["header"]
                 continue
-            for key, record in entry["records"].items():
-                records.setdefault(key, {})[int(entry["index"])] = record
+            index = int(entry["index"])
+            logged = {str(key): dict(record) for key, record in entry["records"].items()}
+        except (ValueError, KeyError, TypeError, AttributeError) as error:
+            if number == 1:
+                raise ValueError(
+                    f"{path} is not an episode log (its first line is not a header); move it away "
+                    "or pass --force to start afresh"
+                ) from None
+            warnings.warn(
+                f"{path}, line {number}, is damaged ({type(error).__name__}: {error}); skipped, so its "
+                "episode runs again",
+                stacklevel=2,
+            )
+            continue
+        for key, record in logged.items():
+            records.setdefault(key, {})[index] = record
     return header, records
 
 
@@ -93,17 +111,22 @@ def check_header(path: Path, header: dict[str, Any] | None, expected: dict[str, 
     """Refuse a log written by another evaluation.
 
     Raises:
-        ValueError: naming the first field that differs.
+        ValueError: naming every field that differs, with both values.
     """
     if header is None:
         return
     theirs = json.loads(json.dumps(header))
     mine = json.loads(json.dumps(expected))
-    for key in sorted(set(theirs) | set(mine)):
-        if theirs.get(key) != mine.get(key):
-            raise ValueError(
-                f"{path} logs another evaluation: its {key} is {theirs.get(key)!r}, this one's {mine.get(key)!r}"
-            )
+    changed = differences(
+        {k: v for k, v in theirs.items() if k != "settings"},
+        {k: v for k, v in mine.items() if k != "settings"},
+    )
+    changed += [
+        f"settings.{line}"
+        for line in settings_differences(theirs.get("settings", {}), mine.get("settings", {}))
+    ]
+    if changed:
+        raise ValueError(f"{path} logs another evaluation: it differs in " + "; ".join(changed))
 
 
 def _drop_cut_line(path: Path) -> None:

@@ -76,6 +76,11 @@ class InstanceDetector:
         self.temperature = self.segmentation.fitted_temperature() if calibrated else 1.0
         self.config = config
 
+    @property
+    def data_files(self) -> tuple[Path, ...]:
+        """The files its outputs depend on: its segmenter's weights and calibration record."""
+        return self.segmentation.data_files
+
     def reset(self, rng: np.random.Generator) -> None:
         del rng
 

@@ -131,6 +131,11 @@ class LearnedSegmentation:
         self.model = fold_batch_norms(model).to(memory_format=torch.channels_last)
         self._temperature: float | None = None
 
+    @property
+    def data_files(self) -> tuple[Path, Path]:
+        """(weights, calibration record): the files its outputs depend on."""
+        return self.folder / f"{self.name}.pt", self.folder / f"{self.name}.calibration.json"
+
     def fitted_temperature(self) -> float:
         """The temperature of ``<folder>/<name>.calibration.json`` (read once).
 

@@ -271,9 +271,15 @@ def main(argv: list[str] | None = None) -> None:
         episodes={s: getattr(args, f"{s}_episodes") for s in SPLITS},
     )
     if args.imports:
-        imported = import_scenes(
-            args.imports, args.out, args.split, args.episodes_per_scene, config
-        )
+        missing = [str(path) for path in args.imports if not path.is_file()]
+        if missing:
+            parser.error(f"--import: no such file(s): {', '.join(missing)}")
+        try:
+            imported = import_scenes(
+                args.imports, args.out, args.split, args.episodes_per_scene, config
+            )
+        except SceneError as error:  # names the file and the field
+            parser.error(f"--import: {error}")
         print(
             f"wrote {len(imported.episodes)} episodes of {len(imported.goals)} scenes to {args.out / args.split}"
         )

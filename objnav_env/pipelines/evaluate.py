@@ -20,6 +20,7 @@ of the paper's tables the perception model can drive.
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import shlex
 import signal
@@ -41,12 +42,13 @@ from objnav_env.evaluation import (
 )
 from objnav_env.evaluation.episode_log import EpisodeLog, check_header, log_path, read_log
 from objnav_env.evaluation.failures import breakdown_markdown
+from objnav_env.evaluation.identity import differences, fingerprint, settings_differences
 from objnav_env.evaluation.jobs import episode_indices
 from objnav_env.mapping.aggregators import AGGREGATORS
 from objnav_env.mapping.aggregators.methods import PAPER_ROWS, MethodSpec
 from objnav_env.mapping.aggregators.tuned import TUNINGS
 from objnav_env.mapping.projection import HEIGHT_CUTS
-from objnav_env.perception import PERCEPTION
+from objnav_env.perception import PERCEPTION, Perception
 from objnav_env.pipelines._plugins import add_plugin_option, import_plugins
 from objnav_env.scene.dataset.library import load_split
 from objnav_env.sim.camera import RENDERER_NAMES
@@ -88,6 +90,14 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--checkpoint",
         help="--policy ppo / ppo_found: shipped checkpoint name or .zip path (default ppo_gt); --policy frontier_found: found model name or .json",
+    )
+    parser.add_argument(
+        "--action-decimals",
+        type=int,
+        metavar="N",
+        help="--policy ppo / ppo_found: round actions to N decimals (0: not at all), so that CPUs whose float32 "
+        "kernels differ take the same actions (default: the checkpoint's setting; 0 for the checkpoints shipped "
+        "before it, 3 for newer ones; docs/reliability.md)",
     )
     parser.add_argument("--perception", default="gt", help="perception model name (default gt)")
     parser.add_argument(
@@ -143,6 +153,11 @@ def build_parser() -> argparse.ArgumentParser:
         "episode it was in); with JSON, extend that earlier --out to --episodes. Only missing episodes run",
     )
     parser.add_argument(
+        "--force",
+        action="store_true",
+        help="overwrite an existing --out and its episode log (without it, a run refuses to replace them)",
+    )
+    parser.add_argument(
         "--figures",
         type=Path,
         metavar="DIR",
@@ -174,9 +189,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def request_from_args(
     parser: argparse.ArgumentParser, args: argparse.Namespace
-) -> EvaluationRequest:
-    """The :class:`~objnav_env.evaluation.jobs.EvaluationRequest` the flags ask for (errors
-    go through ``parser``, naming what is allowed)."""
+) -> tuple[EvaluationRequest, Perception]:
+    """The :class:`~objnav_env.evaluation.jobs.EvaluationRequest` the flags ask for and its
+    perception model, built (errors go through ``parser``, naming what is allowed)."""
     if args.ray is not None and args.plugin:
         parser.error("--plugin parts are registered in this process only: run them without --ray")
     if args.ray is not None and (args.figures or args.video):
@@ -199,6 +214,13 @@ def request_from_args(
         parser.error(
             f"--policy {args.policy} takes no --checkpoint; policies that do: {', '.join(takers)}"
         )
+    policy_kwargs: dict[str, Any] = {"checkpoint": args.checkpoint} if args.checkpoint else {}
+    if args.action_decimals is not None:
+        if "action_decimals" not in inspect.signature(policy_type).parameters:
+            parser.error(
+                f"--policy {args.policy} takes no --action-decimals (ppo and ppo_found do)"
+            )
+        policy_kwargs["action_decimals"] = args.action_decimals
     task = {
         k: v
         for k, v in (("found_radius", args.found_radius), ("max_steps", args.max_steps))
@@ -216,7 +238,7 @@ def request_from_args(
             specs = parse_methods(args.aggregators, perception.provides_probabilities)
         else:
             specs = [MethodSpec.parse(args.aggregator)]
-        return EvaluationRequest(
+        request = EvaluationRequest(
             args.env_id,
             args.policy,
             args.perception,
@@ -225,7 +247,7 @@ def request_from_args(
             args.episodes,
             options,
             shared=False if args.separate else None,
-            policy_kwargs={"checkpoint": args.checkpoint} if args.checkpoint else {},
+            policy_kwargs=policy_kwargs,
             batch_size=args.batch_size or (10 if args.ray is not None else None),
             protocol="until_found" if args.sp_until_found else None,
             exclude_targets=tuple(
@@ -234,6 +256,7 @@ def request_from_args(
         )
     except ValueError as error:
         parser.error(str(error))
+    return request, perception
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -244,7 +267,16 @@ def main(argv: list[str] | None = None) -> None:
         parser.error(
             f"--out {args.out} is a directory: give the results file, e.g. {args.out / 'results.json'}"
         )
-    request = request_from_args(parser, args)
+    if args.force and args.resume is not None:
+        parser.error("--force starts afresh and --resume continues: give one of them")
+    if args.out is not None and args.resume is None and not args.force:
+        existing = [path for path in (args.out, log_path(args.out)) if path.exists()]
+        if existing:
+            parser.error(
+                f"{existing[0]} exists (an earlier run's): pass --resume to continue that run, or --force to "
+                "overwrite it"
+            )
+    request, perception = request_from_args(parser, args)
     runner = None
     if args.ray is not None:
         from objnav_env.evaluation.distributed import ray_runner
@@ -253,7 +285,7 @@ def main(argv: list[str] | None = None) -> None:
     hook = (
         _map_figures(args.figures, args.figure_episodes, args.perception) if args.figures else None
     )
-    settings, header = _run_identity(request, args)
+    settings, header = _run_identity(request, args, perception)
     previous = (
         _previous_records(parser, args, settings, header, _episode_order(request))
         if args.resume is not None
@@ -335,9 +367,11 @@ def _interrupted_line(args: argparse.Namespace, argv: list[str], signal_name: st
     )
 
 
-def _run_identity(request: EvaluationRequest, args: argparse.Namespace) -> tuple[dict, dict]:
+def _run_identity(
+    request: EvaluationRequest, args: argparse.Namespace, perception: Perception
+) -> tuple[dict, dict]:
     """The results file's ``settings`` and the episode log's header (what a resume must match)."""
-    settings = {
+    settings: dict[str, Any] = {
         "env_id": request.env_id,
         "split": request.split,
         "env_options": request.env_options,
@@ -345,6 +379,7 @@ def _run_identity(request: EvaluationRequest, args: argparse.Namespace) -> tuple
     }
     if request.exclude_targets:  # recorded only when set: earlier files stay resumable
         settings["exclude_targets"] = list(request.exclude_targets)
+    settings["fingerprint"] = fingerprint(request, perception)
     header = {
         "settings": settings,
         "policy": args.policy,
@@ -438,7 +473,10 @@ def _finished_records(
         }
         theirs = {key: row.get(key, "") for key in mine}
         if theirs != mine:
-            parser.error(f"--resume {path} is another evaluation: {theirs} (this one: {mine})")
+            parser.error(
+                f"--resume {path} is another evaluation: row {row.get('method', '')!r} differs in "
+                + "; ".join(differences(theirs, mine))
+            )
     if earlier is None:
         print(
             f"note: {path} records no settings (written before they were); give the same --max-steps and --found-radius as its run"
@@ -446,8 +484,14 @@ def _finished_records(
         return records
     # Results written before the renderer was recorded were drawn by TinyRenderer.
     earlier.setdefault("env_options", {}).setdefault("renderer", "tiny")
-    if earlier != json.loads(json.dumps(settings)):
-        parser.error(f"--resume {path} was run with {earlier}, this evaluation has {settings}")
+    if "fingerprint" not in earlier:
+        print(
+            f"note: {path} records no fingerprint (written before they were): its checkpoint, weights and "
+            "tuned parameters are taken to be this run's"
+        )
+    changed = settings_differences(earlier, json.loads(json.dumps(settings)))
+    if changed:
+        parser.error(f"--resume {path} is another evaluation: it differs in " + "; ".join(changed))
     return records
 
 

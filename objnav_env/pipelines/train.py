@@ -20,10 +20,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
+import zipfile
 from dataclasses import fields
 from pathlib import Path
 
 from objnav_env.agents.ppo.settings import PPOSettings
+from objnav_env.evaluation.identity import differences
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -39,7 +42,13 @@ def main(argv: list[str] | None = None) -> None:
         "--resume",
         nargs="?",
         const="",
-        help="continue the run from this checkpoint (default OUT/latest.zip)",
+        help="continue the run from this checkpoint (default OUT/latest.zip), with the run's own "
+        "OUT/settings.json; flags given with it change those settings (listed in a warning)",
+    )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="start afresh in an OUT that holds a run (without it, train.py refuses to overwrite it)",
     )
     parser.add_argument("--no-eval", action="store_true", help="skip the periodic val evaluations")
     parser.add_argument("--no-progress", action="store_true")
@@ -54,24 +63,31 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     if args.init and args.resume is not None:
         parser.error("--init and --resume are exclusive")
+    if args.force and args.resume is not None:
+        parser.error("--force starts afresh and --resume continues: give one of them")
+    if args.init is not None and not args.init.is_file():
+        parser.error(
+            f"--init: no checkpoint {args.init} (an imitation warm start comes from "
+            "`python -m objnav_env.pipelines.ppo_imitation pretrain`, docs/training.md)"
+        )
+    if args.resume is None and not args.force and (args.out / "latest.zip").is_file():
+        parser.error(
+            f"{args.out} holds a run ({args.out / 'latest.zip'}): pass --resume to continue it, or --force to "
+            "start afresh over it"
+        )
     if args.resume is not None:
         args.resume = Path(args.resume) if args.resume else args.out / "latest.zip"
-    if args.resume is not None and not args.resume.is_file():
-        parser.error(f"--resume: no checkpoint {args.resume}")
-    values = PPOSettings.load(args.config).to_dict() if args.config else {}
-    if args.resume is not None and not args.config and (args.out / "settings.json").is_file():
-        values = PPOSettings.load(args.out / "settings.json").to_dict()  # the run's own settings
-    values.update(
-        {
-            f.name: getattr(args, f.name)
-            for f in fields(PPOSettings)
-            if getattr(args, f.name) is not None
-        }
-    )
-    try:
-        settings = PPOSettings.from_dict(values)
-    except ValueError as error:
-        parser.error(str(error))
+        if not args.resume.is_file():
+            parser.error(f"--resume: no checkpoint {args.resume}")
+    settings = _settings(parser, args)
+    if args.resume is not None:
+        steps = _checkpoint_steps(parser, args.resume, args.out)
+        if steps >= settings.total_steps:
+            print(
+                f"train.py: {args.out} is finished: {args.resume} is at {steps:,} of {settings.total_steps:,} "
+                "steps; give a larger --total-steps to train on"
+            )
+            return
     from objnav_env.training.ppo import train
 
     train(
@@ -83,6 +99,72 @@ def main(argv: list[str] | None = None) -> None:
         evaluate=not args.no_eval,
     )
     print(f"wrote {args.out}/latest.zip")
+
+
+def _settings(parser: argparse.ArgumentParser, args: argparse.Namespace) -> PPOSettings:
+    """The settings a run trains with: ``--config`` then the flags; a resumed run's own
+    ``settings.json`` then the flags, a ``--config`` that contradicts it refused and every
+    change a flag makes listed in a warning."""
+    flags = {
+        f.name: getattr(args, f.name)
+        for f in fields(PPOSettings)
+        if getattr(args, f.name) is not None
+    }
+    try:
+        config = PPOSettings.load(args.config).to_dict() if args.config else {}
+        own = args.out / "settings.json"
+        if args.resume is None or not own.is_file():
+            return PPOSettings.from_dict({**config, **flags})
+        started = _plain(PPOSettings.load(own).to_dict())
+    except (ValueError, OSError) as error:
+        parser.error(str(error))
+    if config:
+        contradictions = differences(started, _plain(config))
+        if contradictions:
+            parser.error(
+                f"--config {args.config} is not the settings {own} the run started with: it differs in "
+                + "; ".join(contradictions)
+                + ". Drop --config to resume as the run started, or give the settings to change as flags"
+            )
+    changes = differences({k: started.get(k) for k in flags}, _plain(flags))
+    if changes:
+        print(
+            f"train.py: warning: resuming {args.out} with changed settings: "
+            + "; ".join(line.replace("(this run:", "(now:") for line in changes),
+            file=sys.stderr,
+        )
+    try:
+        return PPOSettings.from_dict({**started, **flags})
+    except (ValueError, TypeError) as error:
+        parser.error(str(error))
+
+
+def _plain(values: dict) -> dict:
+    """``values`` as JSON gives them back (tuples become lists), so that a setting read from a
+    file compares equal to the same setting given as a flag."""
+    return json.loads(json.dumps(values))
+
+
+def _checkpoint_steps(parser: argparse.ArgumentParser, checkpoint: Path, out: Path) -> int:
+    """The steps a checkpoint was saved at; a file that is no readable checkpoint is named,
+    with the run's (``out``'s) last checkpoint to resume from instead."""
+    from objnav_env.agents.ppo.policy import checkpoint_steps
+
+    try:
+        return checkpoint_steps(checkpoint)
+    except (zipfile.BadZipFile, KeyError, ValueError, TypeError, OSError) as error:
+        earlier = sorted(
+            (out / "checkpoints").glob("step_*.zip"),
+            key=lambda path: int(path.stem.removeprefix("step_") or 0),
+        )
+        hint = (
+            f"resume from an earlier one, e.g. --resume {earlier[-1]}"
+            if earlier
+            else "start afresh with --force"
+        )
+        parser.error(
+            f"--resume: {checkpoint} is not a readable checkpoint ({type(error).__name__}: {error}); {hint}"
+        )
 
 
 if __name__ == "__main__":

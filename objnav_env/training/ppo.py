@@ -362,6 +362,12 @@ def train(
                 env.load_state_dict(resumed["direction"])
     else:
         model = make_model(settings, env, out / "tensorboard")
+    if resume is not None and model.num_timesteps >= settings.total_steps:
+        env.close()
+        raise ValueError(
+            f"{resume} is at {model.num_timesteps:,} of {settings.total_steps:,} steps: the run is finished "
+            "(give a larger total_steps to train on)"
+        )
     eval_env = None
     if evaluate:
         eval_env = gym.make(f"objnav_env:{settings.env_id}", split="val", **settings.env_kwargs())

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import os
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -123,6 +125,57 @@ def test_checkpoint_loads_as_a_policy_and_acts_deterministically(trained):
     with pytest.raises(ValueError, match="does not match"):
         POLICIES.build("ppo", env=camera_env, checkpoint=checkpoint)
     camera_env.close()
+
+
+def test_a_new_run_rounds_its_actions_and_the_shipped_checkpoints_do_not(trained):
+    """``action_decimals`` comes with a run's settings (3 for new runs); checkpoints whose
+    settings predate it act unrounded, so their shipped rows stay what they were."""
+    assert PPOSettings.load(trained / "settings.json").action_decimals == 3
+    options = POLICIES.get("ppo").env_options(trained / "latest.zip")
+    env = gym.make("objnav_env:ObjNav-v0", split="val", width=64, height=48, **options)
+    observation, _ = env.reset(seed=0)
+    rounded = POLICIES.build("ppo", env=env, checkpoint=trained / "latest.zip")
+    exact = POLICIES.build("ppo", env=env, checkpoint=trained / "latest.zip", action_decimals=0)
+    assert rounded.action_decimals == 3 and exact.action_decimals == 0
+    action, unrounded = rounded.act(observation), exact.act(observation)
+    assert np.array_equal(action, np.round(unrounded, 3).astype(np.float32))
+    assert not np.array_equal(action, unrounded)  # the mean has more than 3 decimals
+    env.close()
+    shipped = json.loads((SHIPPED_CHECKPOINTS / "ppo_scratch.json").read_text())
+    assert "action_decimals" not in shipped  # so ppo_scratch acts unrounded by default
+    with pytest.raises(ValueError, match="action_decimals must be an int"):
+        POLICIES.build("ppo", env=env, checkpoint=trained / "latest.zip", action_decimals=-1)
+
+
+@pytest.mark.slow
+def test_rounded_actions_give_the_same_episodes_with_another_cpus_kernels(tmp_path):
+    """The records of AVX-512 and AVX2 float32 kernels (what two CPUs run) differ unrounded
+    and agree with ``--action-decimals 3`` (``ppo_scratch``, ground truth, 5 val episodes)."""
+    import subprocess
+    import sys
+
+    import torch
+
+    if torch.backends.cpu.get_cpu_capability() != "AVX512":
+        pytest.skip("needs a CPU with AVX-512 to compare against its AVX2 kernels")
+    avx2 = {"ATEN_CPU_CAPABILITY": "avx2", "ONEDNN_MAX_CPU_ISA": "AVX2", "MKL_CBWR": "AVX2"}
+
+    def records(decimals: int, kernels: dict) -> list:
+        out = tmp_path / f"{decimals}_{len(kernels)}.json"
+        command = [
+            sys.executable,
+            str(Path(__file__).resolve().parents[2] / "evaluate.py"),
+            "--policy",
+            "ppo",
+            "--checkpoint",
+        ]
+        command += ["ppo_scratch", "--episodes", "5", "--max-steps", "300", "--no-progress"]
+        command += ["--action-decimals", str(decimals), "--out", str(out)]
+        subprocess.run(command, check=True, capture_output=True, env={**os.environ, **kernels})
+        return next(iter(json.loads(out.read_text())["episodes"].values()))
+
+    assert records(0, {}) != records(0, avx2)
+    assert records(3, {}) == records(3, avx2)
 
 
 def test_missing_and_corrupt_checkpoints_say_how_to_regenerate(tmp_path):

@@ -186,8 +186,8 @@ def test_direction_head_trains_with_its_loss_and_is_never_fed_the_truth(directio
     before = policy._direction.copy()
     policy.act(observation)
     assert not np.array_equal(policy._direction, np.full(12, 1 / 12, np.float32)) and np.isclose(
-        before.sum(), 1.0
-    )
+        before.sum(), 1.0, atol=12 * 0.0005
+    )  # a distribution, each of its 12 bins rounded to 3 decimals
     env.close()
 
 

@@ -48,11 +48,40 @@ def test_log_round_trips_and_ignores_a_line_cut_short(tmp_path):
         log(3, {"a": {"success": 1.0}})
     assert read_log(path)[1]["a"][3] == {"success": 1.0}
     assert log_path(tmp_path / "r.json") == tmp_path / "r.episodes.jsonl"
-    with pytest.raises(ValueError, match="its policy is 'p', this one's 'q'"):
-        check_header(path, header, {"policy": "q"})
     (tmp_path / "bad.jsonl").write_text('{"index": 0}\n')
     with pytest.raises(ValueError, match="not an episode log"):
         read_log(tmp_path / "bad.jsonl")
+
+
+def test_a_header_of_another_evaluation_is_refused_naming_every_field_that_differs(tmp_path):
+    logged = {
+        "policy": "p",
+        "settings": {"env_options": {"task": {"max_steps": 20}}},
+        "tuning": "a",
+    }
+    mine = {"policy": "q", "settings": {"env_options": {"task": {"max_steps": 40}}}, "tuning": "a"}
+    with pytest.raises(ValueError) as caught:
+        check_header(tmp_path / "x.episodes.jsonl", logged, mine)
+    message = str(caught.value)
+    assert "policy: 'p' (this run: 'q')" in message
+    assert "settings.env_options.task.max_steps: 20 (this run: 40)" in message
+    assert "tuning" not in message  # equal fields are not named
+    check_header(tmp_path / "x.episodes.jsonl", logged, logged)  # the same evaluation passes
+
+
+def test_a_damaged_line_inside_the_log_is_named_and_every_good_line_kept(tmp_path):
+    """A damaged line in the middle (a disk error, an edit) used to drop it and every episode
+    after it without a word."""
+    path = tmp_path / "x.episodes.jsonl"
+    with EpisodeLog(path, {"policy": "p"}) as log:
+        for index in range(4):
+            log(index, {"a": {"success": float(index)}})
+    lines = path.read_text().splitlines()
+    lines[2] = lines[2][:15] + "#garbage"  # episode 1's line
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.warns(UserWarning, match=r"x\.episodes\.jsonl, line 3, is damaged"):
+        _, records = read_log(path)
+    assert sorted(records["a"]) == [0, 2, 3]
 
 
 def _interruptible() -> None:
