@@ -1,5 +1,5 @@
 # Quick start: `make eval` (set up + evaluate the expert on val) and `make test`.
-.PHONY: setup setup-eval eval test test-slow lint lint-imports docs dataset bench tables tune rl-tables stubborn-released released-semantics
+.PHONY: setup setup-eval eval test test-slow lint lint-imports docs dataset bench tables tune rl-tables stubborn-released released-semantics paper
 
 setup:
 	bash scripts/setup.sh
@@ -35,6 +35,12 @@ dataset: setup
 
 bench: setup
 	.venv/bin/python benchmarks/performance.py --out docs/results/performance.json
+
+# Every table compared with the paper, in one resumable run (objnav-paper): the stand-in models'
+# shortest-path tables, the shipped agent's RL table, the fidelity report and the figures, in
+# results/paper/ (docs/evaluation.md, "The whole paper in one command").
+paper: setup
+	.venv/bin/python -m objnav_env.pipelines.paper --ray
 
 # The paper's shortest-path tables for every shipped perception model (all 300 val episodes,
 # the released arrival protocol), plus seg_rgbd under the old until-found protocol for comparison.

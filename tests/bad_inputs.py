@@ -66,6 +66,14 @@ ROWS: tuple[tuple[str, str, tuple[str, ...], str], ...] = (
         ("ARTIFACT_CASES",),
         "`FileNotFoundError` / `ValueError` naming the file and the command that regenerates it",
     ),
+    (
+        "Command runs: a rerun over earlier results, a resume of another run's or a corrupt file, "
+        "wrong names and paths (`evaluate.py`, `train.py`, `build_dataset`)",
+        "pipelines/test_run_cases.py",
+        ("RUN_CASES",),
+        "one line, no traceback, naming the file or each differing field and the flag that fixes it "
+        "(`--resume`, `--force`, the closest name); no file is changed",
+    ),
 )
 
 

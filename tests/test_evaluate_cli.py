@@ -198,32 +198,6 @@ def test_resume_extends_a_table_to_what_one_run_gives(tmp_path):
     )
 
 
-def test_resume_refuses_another_evaluation(tmp_path, capsys):
-    first = tmp_path / "first.json"
-    evaluate.main(["--episodes", "1", "--max-steps", "20", "--out", str(first), "--no-progress"])
-    cases = [
-        (["--max-steps", "40"], "differs in env_options.task.max_steps: 20 (this run: 40)"),
-        (
-            ["--policy", "frontier", "--max-steps", "20"],
-            "differs in policy: 'shortest_path' (this run: 'frontier')",
-        ),
-        (["--aggregator", "latest", "--max-steps", "20"], "the earlier results have methods"),
-        (
-            ["--sp-until-found", "--max-steps", "20"],
-            "fingerprint.protocol: '' (this run: 'until_found')",
-        ),
-    ]
-    for extra, message in cases:
-        arguments = ["--episodes", "2", *extra, "--resume", str(first), "--no-progress"]
-        try:
-            evaluate.main(arguments)
-        except SystemExit:
-            pass
-        else:
-            raise AssertionError(f"{extra} was accepted")
-        assert message in capsys.readouterr().err, extra
-
-
 def test_resume_refuses_results_whose_checkpoint_weights_or_parameters_changed(tmp_path, capsys):
     """Flags alone do not make an evaluation: a results file whose fingerprint (checkpoint
     bytes, perception weights and temperature, tuned parameters, episode file) differs from
@@ -411,16 +385,3 @@ def test_an_out_that_is_a_directory_is_refused_before_any_episode(tmp_path, caps
         pass
     assert "is a directory" in capsys.readouterr().err
     assert not list(tmp_path.iterdir())  # nothing ran, nothing written
-
-
-def test_a_corrupt_resume_file_is_named_with_what_to_do(tmp_path, capsys):
-    cases = {"truncated.json": '{"rows": [', "no_episodes.json": '{"rows": []}', "list.json": "[1]"}
-    for name, text in cases.items():
-        (tmp_path / name).write_text(text)
-        try:
-            evaluate.main(["--episodes", "1", "--resume", str(tmp_path / name), "--no-progress"])
-        except SystemExit:
-            pass
-        error = capsys.readouterr().err
-        assert f"--resume {tmp_path / name} is not an evaluate.py results file" in error, name
-        assert "Traceback" not in error

@@ -25,6 +25,7 @@ import json
 import shlex
 import signal
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -259,7 +260,14 @@ def request_from_args(
     return request, perception
 
 
-def main(argv: list[str] | None = None) -> None:
+def main(argv: list[str] | None = None, on_episode: Callable[[], None] | None = None) -> None:
+    """Run ``evaluate.py`` with ``argv`` (default: the command line).
+
+    Args:
+        argv: the arguments.
+        on_episode: called after each finished episode of one rollout (a whole-run progress
+            bar, as ``objnav-paper`` draws one over many evaluations).
+    """
     import_plugins(argv, "evaluate.py")
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -305,7 +313,7 @@ def main(argv: list[str] | None = None) -> None:
                 video_dir=args.video,
                 video_episodes=args.video_episodes,
                 previous=previous,
-                on_records=log,
+                on_records=_notify(log, on_episode),
             )
     except (ValueError, FileNotFoundError) as error:
         parser.error(str(error))
@@ -326,6 +334,19 @@ def main(argv: list[str] | None = None) -> None:
 
         plot_perception_gap(rows, args.figures / "perception_gap.png")
         print(f"wrote figures to {args.figures}")
+
+
+def _notify(log: EpisodeLog | None, on_episode: Callable[[], None] | None):
+    """The ``on_records`` callback: log the episode, then tell ``on_episode``."""
+    if on_episode is None:
+        return log
+
+    def logged(index: int, records: dict) -> None:
+        if log is not None:
+            log(index, records)
+        on_episode()
+
+    return logged
 
 
 class _StopRequest:

@@ -62,27 +62,3 @@ def test_resume_keeps_the_run_settings_and_lists_what_a_flag_changes(run, capsys
     )
     assert checkpoint_steps(out / "latest.zip") == 96
     assert PPOSettings.load(out / "settings.json").n_steps == 32  # kept, not the config's 64
-
-
-def test_a_finished_run_says_so(run, capsys):
-    _, out = run
-    main(["--out", str(out), "--resume", "--total-steps", "64", "--no-eval", "--no-progress"])
-    printed = capsys.readouterr()
-    assert f"{out} is finished" in printed.out and "give a larger --total-steps" in printed.out
-    assert "Traceback" not in printed.err
-
-
-def test_a_rerun_never_overwrites_a_run_and_bad_checkpoints_are_named(run, tmp_path, capsys):
-    config, out = run
-    error = _refusal(["--config", str(config), "--out", str(out), "--no-eval"], capsys)
-    assert f"{out} holds a run" in error and "--resume" in error and "--force" in error
-    broken = tmp_path / "broken.zip"
-    broken.write_bytes(b"not a zip")
-    error = _refusal(["--out", str(out), "--resume", str(broken), "--no-eval"], capsys)
-    assert f"--resume: {broken} is not a readable checkpoint (BadZipFile" in error
-    assert f"e.g. --resume {out / 'checkpoints' / 'step_'}" in error  # the run's last one
-    error = _refusal(["--out", str(tmp_path / "new"), "--init", str(tmp_path / "bc0.zip")], capsys)
-    assert (
-        f"--init: no checkpoint {tmp_path / 'bc0.zip'}" in error
-        and "ppo_imitation pretrain" in error
-    )

@@ -85,21 +85,3 @@ def test_imported_apartment_gives_a_playable_split(tmp_path):
             break
     assert info["success"] == 1.0
     env.close()
-
-
-def test_importing_a_missing_or_broken_file_ends_in_one_line(tmp_path, capsys):
-    """A missing file used to print a ``SceneError`` traceback."""
-    import pytest
-
-    from objnav_env.pipelines.build_dataset import main
-
-    broken = tmp_path / "broken.json"
-    broken.write_text('{"format": "objnav-scene"')
-    for path, message in (
-        (tmp_path / "nothere.glb", f"--import: no such file(s): {tmp_path / 'nothere.glb'}"),
-        (broken, f"--import: {broken}"),
-    ):
-        with pytest.raises(SystemExit) as stopped:
-            main(["--import", str(path), "--out", str(tmp_path / "data")])
-        error = capsys.readouterr().err
-        assert stopped.value.code == 2 and message in error and "Traceback" not in error

@@ -1,0 +1,227 @@
+"""Regenerate every table compared with the paper, in one resumable command.
+
+Examples:
+    python -m objnav_env.pipelines.paper --ray            # what `make paper` runs; results/paper/
+    python -m objnav_env.pipelines.paper --ray auto       # on a running Ray cluster
+    python -m objnav_env.pipelines.paper --update-shipped # replace docs/results/ (a checkout only)
+    python -m objnav_env.pipelines.paper --models seg_rgbd --sp-episodes 20 --rl-episodes 10
+
+It runs, as ``evaluate.py`` would:
+
+1. the shortest-path tables of the stand-in models (``--models``; the released arrival
+   protocol, every method each model can drive, ``--sp-episodes`` val episodes each);
+2. the RL table of the shipped agent (``--checkpoint``, default ``ppo_scratch``) with
+   ``--rl-perception`` (default ``seg_rgbd``): every paper row, ``--rl-episodes`` episodes
+   of at most ``--rl-max-steps`` steps each;
+
+then writes the fidelity report (``paper_fidelity.md`` and ``.json``: Kendall τ, orderings,
+gap closed, effects), the perception-gap chart of each table and the failure breakdown of the
+RL table (``figures/``). One progress bar with an ETA covers the whole run.
+
+A killed run goes on where it stopped when the same command runs again: each evaluation keeps
+its episode log and resumes from it, refusing files of another evaluation. ``--force``
+starts every evaluation afresh.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from tqdm import tqdm
+
+from objnav_env.evaluation.episode_log import log_path
+from objnav_env.evaluation.failures import failure_breakdown
+from objnav_env.evaluation.jobs import supported_specs
+from objnav_env.mapping.aggregators.methods import PAPER_ROWS
+from objnav_env.perception import PERCEPTION
+from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
+
+#: The stand-in models of the paper's shortest-path tables (``make tables``' MODELS).
+SP_MODELS = ("noisy", "seg_rgb", "seg_rgbd", "detector", "seg_rgbd_indomain", "seg_rgbd_fov58")
+
+#: Where ``--update-shipped`` writes: the checkout's shipped results.
+SHIPPED_DIR = Path(__file__).resolve().parents[2] / "docs" / "results"
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One evaluation of the run.
+
+    Attributes:
+        name: the results file's stem.
+        arguments: its ``evaluate.py`` arguments, without ``--out``, ``--resume`` and ``--ray``.
+        rollouts: rollouts it runs: episodes × (1 for the expert's shared rollout, else one per
+            method).
+        folder: its folder under the output root ("" or "rl").
+    """
+
+    name: str
+    arguments: tuple[str, ...]
+    rollouts: int
+    folder: str = ""
+
+
+def plan(args: argparse.Namespace) -> list[Stage]:
+    """The evaluations ``args`` ask for, shortest-path tables first."""
+    stages = []
+    for model in args.models:
+        stages.append(
+            Stage(
+                f"shortest_path_{model}",
+                ("--policy", "shortest_path", "--perception", model, "--aggregators", "all")
+                + ("--split", "val", "--episodes", str(args.sp_episodes)),
+                args.sp_episodes,
+            )
+        )
+    methods = supported_specs(
+        PAPER_ROWS, PERCEPTION.build(args.rl_perception).provides_probabilities
+    )
+    stages.append(
+        Stage(
+            f"{args.checkpoint}_{args.rl_perception}_all",
+            ("--policy", "ppo", "--checkpoint", args.checkpoint, "--aggregators", "all")
+            + ("--perception", args.rl_perception, "--split", "val")
+            + ("--episodes", str(args.rl_episodes), "--max-steps", str(args.rl_max_steps)),
+            args.rl_episodes * len(methods),
+            "rl",
+        )
+    )
+    return stages
+
+
+def rollouts_done(stage: Stage, results: Path) -> int:
+    """How many of ``stage``'s rollouts its results file or episode log already holds."""
+    if results.is_file():
+        return stage.rollouts
+    log = log_path(results)
+    if not log.is_file():
+        return 0
+    return max(len(log.read_text().splitlines()) - 1, 0)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, help=f"output folder (default {RESULTS_DIR / 'paper'})")
+    add_update_shipped(parser, "docs/results/ tables, figures and fidelity report")
+    parser.add_argument(
+        "--models",
+        type=lambda text: tuple(m.strip() for m in text.split(",") if m.strip()),
+        default=SP_MODELS,
+        help=f"comma-separated perception models of the shortest-path tables (default {','.join(SP_MODELS)})",
+    )
+    parser.add_argument(
+        "--sp-episodes", type=int, default=300, help="val episodes per SP table (300)"
+    )
+    parser.add_argument("--checkpoint", default="ppo_scratch", help="the RL table's PPO agent")
+    parser.add_argument("--rl-perception", default="seg_rgbd", help="the RL table's perception")
+    parser.add_argument(
+        "--rl-episodes", type=int, default=200, help="val episodes per RL row (200)"
+    )
+    parser.add_argument(
+        "--rl-max-steps", type=int, default=500, help="the RL episodes' step limit (500)"
+    )
+    parser.add_argument(
+        "--ray",
+        nargs="?",
+        const="",
+        metavar="ADDRESS",
+        help="run the episodes as Ray tasks: on a new local Ray (every core) without ADDRESS, else on the "
+        "cluster at ADDRESS",
+    )
+    parser.add_argument(
+        "--force", action="store_true", help="start every evaluation afresh (no resume)"
+    )
+    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> None:
+    from objnav_env.pipelines import evaluate
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    for name in ("sp_episodes", "rl_episodes", "rl_max_steps"):
+        if getattr(args, name) < 1:
+            parser.error(f"--{name.replace('_', '-')} must be at least 1")
+    unknown = [m for m in (*args.models, args.rl_perception) if m not in PERCEPTION.names()]
+    if unknown:
+        parser.error(
+            f"unknown perception model(s) {unknown}; known: {', '.join(PERCEPTION.names())}"
+        )
+    root = output_path(parser, args.out, args.update_shipped, SHIPPED_DIR, RESULTS_DIR / "paper")
+    if args.update_shipped and not SHIPPED_DIR.is_dir():
+        parser.error(f"--update-shipped writes {SHIPPED_DIR}, which only a checkout has")
+    stages = plan(args)
+    paths = [root / stage.folder / f"{stage.name}.json" for stage in stages]
+    for path in paths:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    done = 0 if args.force else sum(rollouts_done(s, p) for s, p in zip(stages, paths))
+    bar = tqdm(
+        total=sum(stage.rollouts for stage in stages),
+        initial=done,
+        unit="rollout",
+        desc="paper",
+        disable=args.no_progress,
+        file=sys.stderr,
+    )
+    try:
+        for stage, path in zip(stages, paths):
+            bar.set_postfix_str(stage.name)
+            again = not args.force and (path.is_file() or log_path(path).is_file())
+            argv_stage = [*stage.arguments, "--out", str(path), "--no-progress"]
+            argv_stage.append("--resume" if again else "--force")
+            if args.ray is not None:
+                argv_stage += ["--ray", *([args.ray] if args.ray else [])]
+            with path.with_suffix(".txt").open("w") as printed, contextlib.redirect_stdout(printed):
+                evaluate.main(argv_stage, on_episode=lambda: bar.update(1))
+    except SystemExit as stop:
+        bar.close()
+        if stop.code in (130, 143):
+            again = " ".join(sys.argv[1:] if argv is None else argv)
+            print(
+                f"objnav-paper: stopped; the finished episodes are kept. Go on with: "
+                f"python -m objnav_env.pipelines.paper {again}",
+                file=sys.stderr,
+            )
+        raise
+    bar.close()
+    _report(root, stages, paths)
+
+
+def _report(root: Path, stages: list[Stage], paths: list[Path]) -> None:
+    """The fidelity report and the figures of the finished tables."""
+    from objnav_env.evaluation.plots import plot_failures, plot_perception_gap
+    from objnav_env.evaluation.tables import read_records
+    from objnav_env.pipelines import fidelity
+
+    figures = root / "figures"
+    figures.mkdir(exist_ok=True)
+    for stage, path in zip(stages, paths):
+        records, rows, _ = read_records(path)
+        if any(row["perception"] != "gt" for row in rows):
+            plot_perception_gap(rows, figures / f"perception_gap_{stage.name}.png")
+        if stage.folder == "rl":
+            plot_failures(
+                {method: failure_breakdown(value) for method, value in records.items()},
+                figures / f"failures_{stage.name}.png",
+                f"{stage.name}: why episodes fail",
+            )
+    with contextlib.redirect_stdout(sys.stderr):
+        fidelity.main(
+            [
+                *map(str, paths),
+                "--markdown",
+                str(root / "paper_fidelity.md"),
+                "--json",
+                str(root / "paper_fidelity.json"),
+            ]
+        )
+    print(f"wrote {len(paths)} tables, {root / 'paper_fidelity.md'} and {figures}")
+
+
+if __name__ == "__main__":
+    main()
