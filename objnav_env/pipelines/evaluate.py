@@ -23,7 +23,6 @@ import argparse
 import inspect
 import json
 import shlex
-import signal
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -51,6 +50,7 @@ from objnav_env.mapping.aggregators.tuned import TUNINGS
 from objnav_env.mapping.projection import HEIGHT_CUTS
 from objnav_env.perception import PERCEPTION, Perception
 from objnav_env.pipelines._plugins import add_plugin_option, import_plugins
+from objnav_env.pipelines._stop import StopRequest
 from objnav_env.scene.dataset.library import load_split
 from objnav_env.sim.camera import RENDERER_NAMES
 from objnav_env.sim.gl_renderer import resolve_renderer
@@ -302,7 +302,7 @@ def main(argv: list[str] | None = None, on_episode: Callable[[], None] | None = 
     log = (
         EpisodeLog(log_path(args.out), header, append=args.resume is not None) if args.out else None
     )
-    stopped = _StopRequest()
+    stopped = StopRequest()
     try:
         with stopped:
             rows, records = evaluate_methods(
@@ -347,31 +347,6 @@ def _notify(log: EpisodeLog | None, on_episode: Callable[[], None] | None):
         on_episode()
 
     return logged
-
-
-class _StopRequest:
-    """While active, SIGTERM stops the run as Ctrl-C (SIGINT) does; remembers which came, for
-    the conventional exit code (128 + the signal number)."""
-
-    def __init__(self) -> None:
-        self.signal_name = "SIGINT"
-        self._previous: Any = None
-
-    @property
-    def exit_code(self) -> int:
-        return 128 + int(getattr(signal, self.signal_name))
-
-    def _on_term(self, signum: int, frame: Any) -> None:
-        del signum, frame
-        self.signal_name = "SIGTERM"
-        raise KeyboardInterrupt
-
-    def __enter__(self) -> _StopRequest:
-        self._previous = signal.signal(signal.SIGTERM, self._on_term)
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        signal.signal(signal.SIGTERM, self._previous)
 
 
 def _interrupted_line(args: argparse.Namespace, argv: list[str], signal_name: str) -> str:

@@ -27,6 +27,7 @@ from pathlib import Path
 
 from objnav_env.agents.ppo.settings import PPOSettings
 from objnav_env.evaluation.identity import differences
+from objnav_env.pipelines._stop import StopRequest
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -90,15 +91,38 @@ def main(argv: list[str] | None = None) -> None:
             return
     from objnav_env.training.ppo import train
 
-    train(
-        settings,
-        args.out,
-        init=args.init,
-        resume=args.resume,
-        progress=not args.no_progress,
-        evaluate=not args.no_eval,
-    )
+    stopped = StopRequest()
+    try:
+        with stopped:
+            train(
+                settings,
+                args.out,
+                init=args.init,
+                resume=args.resume,
+                progress=not args.no_progress,
+                evaluate=not args.no_eval,
+            )
+    except KeyboardInterrupt:  # every file was replaced atomically: the last checkpoint stands
+        print(_stopped_line(args.out, stopped.signal_name), file=sys.stderr)
+        raise SystemExit(stopped.exit_code) from None
     print(f"wrote {args.out}/latest.zip")
+
+
+def _stopped_line(out: Path, signal_name: str) -> str:
+    """The one line a stopped run prints: the checkpoint it goes on from, and the command."""
+    latest = out / "latest.zip"
+    if not latest.is_file():
+        return f"train.py: stopped by {signal_name} before the first checkpoint; nothing to resume"
+    try:
+        from objnav_env.agents.ppo.policy import checkpoint_steps
+
+        at = f" (step {checkpoint_steps(latest):,})"
+    except (zipfile.BadZipFile, KeyError, ValueError, OSError):
+        at = ""
+    return (
+        f"train.py: stopped by {signal_name}; {latest}{at} is the last checkpoint. "
+        f"Go on with: python train.py --out {out} --resume"
+    )
 
 
 def _settings(parser: argparse.ArgumentParser, args: argparse.Namespace) -> PPOSettings:

@@ -7,7 +7,6 @@ tests) consumes the same list of :class:`Part` objects, so they always agree.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from functools import lru_cache
 
 import numpy as np
 import trimesh
@@ -113,9 +112,3 @@ def scene_parts(scene: Scene) -> list[Part]:
     for obj in scene.objects:
         parts.extend(object_parts(scene, obj))
     return parts
-
-
-@lru_cache(maxsize=8)
-def cached_scene_parts(scene: Scene) -> tuple[Part, ...]:
-    """:func:`scene_parts`, memoised per scene (scenes are hashable frozen data)."""
-    return tuple(scene_parts(scene))

@@ -71,11 +71,3 @@ def call_releasing_references(function: Callable[..., Any], *args: Any, **argume
             for _ in range(leaked):
                 _py_decref(held)
     return result
-
-
-def leaked_references(function: Callable[..., Any], *args: Any, **arguments: Any) -> int:
-    """How many references ``function`` keeps to each of its mesh lists (-1 if uneven).
-
-    A probe for tests and for checking a new pybullet release.
-    """
-    return _call_counting(function, args, arguments)[2]

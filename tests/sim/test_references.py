@@ -9,7 +9,7 @@ import pybullet
 import pytest
 from pybullet_utils.bullet_client import BulletClient
 
-from objnav_env.sim.references import call_releasing_references, leaked_references
+from objnav_env.sim.references import _call_counting, call_releasing_references
 
 
 @pytest.fixture
@@ -36,6 +36,12 @@ def _counts(mesh: dict[str, list]) -> list[int]:
         for held in [value, *value]
         if isinstance(held, list)
     ]
+
+
+def leaked_references(function, *args, **arguments) -> int:
+    """How many references ``function`` keeps to each of its mesh lists (-1 if uneven): the
+    probe for checking a new pybullet release."""
+    return _call_counting(function, args, arguments)[2]
 
 
 def test_pybullet_3_2_leaks_two_references_per_mesh_list(client):

@@ -94,16 +94,6 @@ def ellipsoid(
     return trimesh.Trimesh(vertices=v, faces=mesh.faces, process=False)
 
 
-def capsule_y(cx: float, y0: float, y1: float, cz: float, radius: float) -> trimesh.Trimesh:
-    """A capsule lying along y: total extent y0..y1, centred at (cx, cz), metres."""
-    length = max(y1 - y0 - 2.0 * radius, 1e-4)
-    mesh = trimesh.creation.capsule(height=length, radius=radius, count=[6, 6])
-    rot = trimesh.transformations.rotation_matrix(np.pi / 2.0, (1.0, 0.0, 0.0))
-    mesh.apply_transform(rot)
-    mesh.apply_translation((cx, (y0 + y1) / 2.0, cz))
-    return mesh
-
-
 def rotated_box_z(
     center: Sequence[float], extents: Sequence[float], yaw: float, tilt: float = 0.0
 ) -> trimesh.Trimesh:
