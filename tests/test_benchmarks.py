@@ -28,6 +28,7 @@ PRINTS: dict[str, str] = {
     "plot_performance.py": "wrote ",
     "performance.py": "PPO training (default PPOSettings), 2 envs",
     "ppo_scaling.py": "hours for 20 M steps",
+    "ppo_settings.py": "128px_patch4 / scratch:",
     "ppo_throughput.py": "2 envs / 1 env:",
     "ray_evaluation.py": "identical results: True",
     "rllib_throughput.py": "2 / 1 runners:",

@@ -8,14 +8,26 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
 
-def compact_cnn(channels: int, size: int, widths: tuple[int, ...], features: int) -> nn.Sequential:
-    """Stride-2 3×3 convolutions (``widths`` channels each) then a linear layer to ``features``."""
+def compact_cnn(
+    channels: int, size: int, widths: tuple[int, ...], features: int, stem_stride: int = 2
+) -> nn.Sequential:
+    """Convolutions with ``widths`` channels, then a linear layer to ``features``.
+
+    The first convolution is the stem: a 3×3 one of stride 2 (``stem_stride`` 2), or a
+    ``stem_stride`` × ``stem_stride`` one of that stride (a patch stem: every pixel is read once,
+    and each later layer works on a ``stem_stride / 2``-times smaller grid). The others are 3×3
+    of stride 2.
+    """
     layers: list[nn.Module] = []
     previous = channels
-    for width in widths:
-        layers += [nn.Conv2d(previous, width, 3, stride=2, padding=1), nn.ReLU()]
+    for index, width in enumerate(widths):
+        if index == 0 and stem_stride != 2:
+            layers += [nn.Conv2d(previous, width, stem_stride, stride=stem_stride), nn.ReLU()]
+            size = size // stem_stride
+        else:
+            layers += [nn.Conv2d(previous, width, 3, stride=2, padding=1), nn.ReLU()]
+            size = (size + 1) // 2
         previous = width
-        size = (size + 1) // 2
     layers += [nn.Flatten(), nn.Linear(previous * size * size, features), nn.ReLU()]
     return nn.Sequential(*layers)
 
@@ -36,6 +48,8 @@ class EgoMapExtractor(BaseFeaturesExtractor):
         widths: convolution channels per stride-2 stage.
         map_features: output size of each map encoder.
         task_features: output size of the task-vector MLP.
+        stem_stride: stride of each map encoder's first convolution (see :func:`compact_cnn`;
+            2, the shipped checkpoints', or a patch stem of 4 for large crops).
     """
 
     def __init__(
@@ -44,6 +58,7 @@ class EgoMapExtractor(BaseFeaturesExtractor):
         widths: tuple[int, ...] = (16, 32, 32),
         map_features: int = 128,
         task_features: int = 32,
+        stem_stride: int = 2,
     ) -> None:
         local, global_, task = (observation_space[k] for k in ("local", "global", "task"))
         direction = observation_space.spaces.get("direction")
@@ -53,8 +68,12 @@ class EgoMapExtractor(BaseFeaturesExtractor):
             features_dim=free + (DIRECTION_FEATURES if direction is not None else 0),
         )
         self.direction_free_dim = free
-        self.local = compact_cnn(local.shape[0], local.shape[1], tuple(widths), map_features)
-        self.global_ = compact_cnn(global_.shape[0], global_.shape[1], tuple(widths), map_features)
+        self.local = compact_cnn(
+            local.shape[0], local.shape[1], tuple(widths), map_features, stem_stride
+        )
+        self.global_ = compact_cnn(
+            global_.shape[0], global_.shape[1], tuple(widths), map_features, stem_stride
+        )
         self.task = nn.Sequential(nn.Linear(task.shape[0], task_features), nn.ReLU())
         self.direction = None
         if direction is not None:

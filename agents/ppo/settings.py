@@ -50,6 +50,9 @@ class PPOSettings:
             by default).
         direction_hidden: hidden units of the direction head.
         widths, map_features, task_features: the extractor (see ``EgoMapExtractor``).
+        stem_stride: stride of the extractor's first convolution per map: 2 (3×3, the shipped
+            checkpoints') or a patch stem of 4 (4×4 of stride 4; for 128-px crops, see
+            docs/performance.md).
         net_arch: policy / value MLP sizes after the extractor.
         checkpoint_every: environment steps between checkpoints.
         eval_every: environment steps between evaluations on val episodes.
@@ -100,6 +103,7 @@ class PPOSettings:
     direction_hidden: int = 64
     widths: tuple[int, ...] = (16, 32, 32)
     map_features: int = 128
+    stem_stride: int = 2
     task_features: int = 32
     net_arch: tuple[int, ...] = (128,)
     checkpoint_every: int = 10_000
@@ -137,6 +141,7 @@ class PPOSettings:
         check_number("PPOSettings.learning_rate", self.learning_rate, 1e-9, 1.0)
         check_flag("PPOSettings.sample_actions", self.sample_actions)
         check_int("PPOSettings.action_decimals", self.action_decimals, 0, 9)
+        check_int("PPOSettings.stem_stride", self.stem_stride, 2, 8)
         object.__setattr__(self, "widths", tuple(self.widths))
         object.__setattr__(self, "net_arch", tuple(self.net_arch))
 

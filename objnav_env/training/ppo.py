@@ -104,6 +104,7 @@ def make_model(settings: PPOSettings, env: VecEnv, tensorboard: Path | None = No
                 "widths": settings.widths,
                 "map_features": settings.map_features,
                 "task_features": settings.task_features,
+                **({"stem_stride": settings.stem_stride} if settings.stem_stride != 2 else {}),
             },
             "net_arch": {"pi": list(settings.net_arch), "vf": list(settings.net_arch)},
             "log_std_init": settings.log_std_init,
