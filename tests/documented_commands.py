@@ -1,4 +1,4 @@
-"""The commands the README, the docs pages and the Makefile quote, found by reading them.
+"""The commands the README, the docs pages, the changelog and the Makefile quote, found by reading them.
 
 ``tests/test_documented_commands.py`` runs ``--help`` on every program found here and a tiny
 real run of a few. ``python tests/documented_commands.py`` lists what it finds, one command a
@@ -13,7 +13,7 @@ What counts as a command:
 - in the Makefile, every recipe line, with ``$(VAR)`` and ``$$var`` left as they are (only
   the program part of a command is run).
 
-The left column of a ``| old | new |`` table (the renamed commands of docs/layout.md) names
+The left column of a ``| old | new |`` table (the renamed commands of CHANGELOG.md) names
 commands that are gone on purpose: :func:`removed_programs` lists them apart.
 
 Most commands import the whole stack (torch, scipy, trimesh, gymnasium, SB3) at import time, a
@@ -183,8 +183,13 @@ def make_targets(path: Path) -> set[str]:
 
 
 def documents() -> list[Path]:
-    """The files whose commands are checked: README.md, every docs page, the Makefile."""
-    return [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")), ROOT / "Makefile"]
+    """The files whose commands are checked: README.md, every docs page, CHANGELOG.md, the Makefile."""
+    return [
+        ROOT / "README.md",
+        *sorted((ROOT / "docs").glob("*.md")),
+        ROOT / "CHANGELOG.md",
+        ROOT / "Makefile",
+    ]
 
 
 def documented_commands() -> list[Command]:

@@ -8,7 +8,7 @@ new command in the docs is checked without anyone listing it here:
   one process (the shared imports are paid once), and the slow run does it in one fresh
   interpreter per program;
 - each ``make`` target exists and each quoted shell script parses;
-- the commands the docs name as removed (docs/layout.md's renamed table) are gone;
+- the commands the docs name as removed (CHANGELOG.md's renamed table) are gone;
 - a handful run for real on a tiny size, writing into ``tmp_path``; more of them are behind
   the ``slow`` marker (``pytest -m slow tests/test_documented_commands.py``).
 
@@ -208,7 +208,7 @@ def test_commands_the_docs_call_removed_are_gone(program):
     assert program[0] == "-m", program
     path = ROOT / program[1].replace(".", "/")
     assert not path.with_suffix(".py").exists() and not (path / "__init__.py").exists(), (
-        f"{program[1]} exists, but docs/layout.md lists it as renamed"
+        f"{program[1]} exists, but CHANGELOG.md lists it as renamed"
     )
 
 
