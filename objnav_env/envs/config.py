@@ -197,3 +197,49 @@ def _nested(kind: type, name: str, values: dict) -> object:
                 f"unknown {name} option {key!r}{did_you_mean(key, allowed)}; known: {', '.join(sorted(allowed))}"
             )
     return kind(**values)
+
+
+def option_descriptions() -> dict[str, str]:
+    """Each :class:`EnvConfig` field → its description, read from the class docstring's
+    ``Attributes`` section (one line per field, Sphinx roles reduced to their names)."""
+    doc = EnvConfig.__doc__ or ""
+    described: dict[str, list[str]] = {}
+    current: list[str] = []
+    for line in doc.split("Attributes:", 1)[1].splitlines():
+        if not line.strip():
+            continue
+        indent = len(line) - len(line.lstrip())
+        head, colon, rest = line.strip().partition(": ")
+        if indent == 8 and colon and all(n.strip().isidentifier() for n in head.split(",")):
+            current = [rest]
+            for name in head.split(","):
+                described[name.strip()] = current
+        elif current:
+            current.append(line.strip())
+    text = {name: " ".join(lines) for name, lines in described.items()}
+    return {name: _plain_roles(value) for name, value in text.items()}
+
+
+def _plain_roles(text: str) -> str:
+    """``x`` → `x`; :class:`~a.b.C` → `C` (Markdown for the docs' option table)."""
+    import re
+
+    text = re.sub(r":\w+:`~?([\w.]+)`", lambda m: f"`{m.group(1).rsplit('.', 1)[-1]}`", text)
+    return text.replace("``", "`")
+
+
+def options_markdown() -> str:
+    """The docs' option table (docs/env.md): every :class:`EnvConfig` field, its default and
+    its description, in field order; a test checks the page shows the current one."""
+    described = option_descriptions()
+    defaults = EnvConfig()
+    lines = ["| option | default | meaning |", "|---|---|---|"]
+    for option in fields(EnvConfig):
+        value = getattr(defaults, option.name)
+        if option.name in NESTED:
+            inner = ", ".join(f.name for f in fields(NESTED[option.name]))
+            default = f"`{NESTED[option.name].__name__}()`: {inner}"
+        else:
+            default = f"`{value!r}`"
+        lines.append(f"| `{option.name}` | {default} | {described[option.name]} |")
+    return "\n".join(lines)

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from collections import OrderedDict
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
@@ -22,11 +23,12 @@ from objnav_env.envs.observations import OBSERVATIONS
 from objnav_env.mapping.aggregators.base import Aggregator
 from objnav_env.mapping.aggregators.methods import label_only_methods
 from objnav_env.mapping.detections import DetectionCounter, footprint_box
+from objnav_env.mapping.egomaps import EgoMapConfig
 from objnav_env.mapping.frontier_planner import PlannerView
 from objnav_env.mapping.geometry import GeometryMap
 from objnav_env.mapping.grid import MapGrid
 from objnav_env.mapping.pipeline import MapPipeline, MethodMap, Perceived
-from objnav_env.mapping.projection import CellObservation
+from objnav_env.mapping.projection import CellObservation, ProjectionConfig
 from objnav_env.perception import Perception, PerceptionOutput
 from objnav_env.perception.base import build_perception
 from objnav_env.scene.dataset.episodes import Episode
@@ -39,10 +41,11 @@ from objnav_env.scene.dataset.library import (
 )
 from objnav_env.scene.dataset.verify import check_episode
 from objnav_env.scene.navigation.navgrid import NavGridConfig
+from objnav_env.sim.camera import CameraConfig
 from objnav_env.sim.gl_renderer import resolve_renderer
 from objnav_env.sim.simulator import Simulator
-from objnav_env.task.objectnav import ObjectNavTask
-from objnav_env.task.robot import ACTION_TYPES, FoundAction, Motion, Pose2D, integrate
+from objnav_env.task.objectnav import ObjectNavTask, TaskConfig
+from objnav_env.task.robot import ACTION_TYPES, FoundAction, Motion, Pose2D, RobotConfig, integrate
 
 _FIELD_CACHE = 16
 #: Frames (and deterministic perception outputs) kept per scene for exactly repeated poses:
@@ -57,6 +60,10 @@ class EnvClosedError(ClosedEnvironmentError, RuntimeError):
     raise when used after ``close()``) and a ``RuntimeError`` (what the env raises for a step
     without a running episode), so handlers of either catch it.
     """
+
+
+#: The nested settings' defaults (frozen, so one instance serves every env's signature).
+_DEFAULTS = EnvConfig()
 
 
 class ObjNavEnv(gym.Env, EzPickle):
@@ -138,7 +145,41 @@ class ObjNavEnv(gym.Env, EzPickle):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
 
-    def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        *,
+        split: str = "train",
+        perception: str = "gt",
+        aggregator: str = "ground_truth",
+        action_type: str = "continuous",
+        found_decision: str = "rule",
+        width: int = 160,
+        height: int = 120,
+        cell_size: float = 0.05,
+        nav_cell_size: float = 0.05,
+        renderer: str = "auto",
+        culling: bool = True,
+        torch_threads: int = 1,
+        calibrated: bool = True,
+        uncertainty_found: bool | None = None,
+        perception_params: Mapping[str, Any] | None = None,
+        aggregator_params: Mapping[str, Any] | None = None,
+        tuning: str = "shortest_path",
+        scene_repeat: int = 1,
+        observation: str = "camera",
+        ego_maps: EgoMapConfig | Mapping[str, Any] = _DEFAULTS.ego_maps,
+        projection: ProjectionConfig | Mapping[str, Any] = _DEFAULTS.projection,
+        dataset_dir: str | None = None,
+        camera: CameraConfig | Mapping[str, Any] = _DEFAULTS.camera,
+        robot: RobotConfig | Mapping[str, Any] = _DEFAULTS.robot,
+        task: TaskConfig | Mapping[str, Any] = _DEFAULTS.task,
+        **unknown: Any,
+    ) -> None:
+        # The options are EnvConfig's fields, with its defaults (a test keeps the two equal);
+        # ``unknown`` only collects misspelt names, which EnvConfig refuses with a suggestion.
+        given = locals()
+        kwargs = {f.name: given[f.name] for f in fields(EnvConfig)} | unknown
         EzPickle.__init__(self, render_mode=render_mode, **kwargs)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(

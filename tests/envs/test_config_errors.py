@@ -194,3 +194,30 @@ def test_bad_config_is_rejected_at_make(kwargs, message):
 def test_bad_config_cases_are_many():
     assert len(BAD_CONFIGS) >= 25
     assert len({c[0] for c in BAD_CONFIGS}) == len(BAD_CONFIGS)
+
+
+def test_the_env_signature_lists_every_option_with_its_default():
+    """``inspect.signature(ObjNavEnv)`` used to show ``**kwargs`` only."""
+    import inspect
+    from dataclasses import fields
+
+    from objnav_env.envs.config import EnvConfig
+    from objnav_env.envs.objnav_env import ObjNavEnv
+
+    parameters = inspect.signature(ObjNavEnv).parameters
+    options = [p for p in parameters.values() if p.kind is inspect.Parameter.KEYWORD_ONLY]
+    assert [p.name for p in options] == [f.name for f in fields(EnvConfig)]
+    defaults = EnvConfig()
+    assert all(p.default == getattr(defaults, p.name) for p in options)
+    assert list(parameters)[0] == "render_mode" and list(parameters)[-1] == "unknown"
+
+
+def test_the_docs_show_the_current_option_table():
+    from pathlib import Path
+
+    from objnav_env.envs.config import options_markdown
+
+    page = Path(__file__).resolve().parents[2] / "docs" / "env.md"
+    assert options_markdown() in page.read_text(), (
+        "docs/env.md's option table is stale: paste objnav_env.envs.config.options_markdown()"
+    )

@@ -2,13 +2,18 @@
 
 Each perception kind that draws random numbers or runs a network (``noisy``, a learned
 ``seg_rgbd`` net) is included, with the default renderer (``gl`` where it works) and with
-TinyRenderer; children are started with both ``fork`` and ``spawn``.
+TinyRenderer; children are started with both ``fork`` and ``spawn`` (from a fresh parent:
+forking a process after torch ran multi-threaded hangs the child, a libgomp limitation).
 """
 
 from __future__ import annotations
 
 import hashlib
+import json
 import multiprocessing
+import subprocess
+import sys
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -70,14 +75,27 @@ def _child(queue, names: list[str]) -> None:
 
 @pytest.mark.parametrize("start_method", ["fork", "spawn"])
 def test_same_seed_same_digest_in_a_child_process(start_method):
+    """The child starts from a fresh parent: a process forked after torch ran multi-threaded
+    inherits a broken OpenMP pool (libgomp) and hangs at its first torch call, whatever this
+    package does; which tests ran before in this worker must not decide the outcome."""
     if start_method not in multiprocessing.get_all_start_methods():
         pytest.skip(f"{start_method} is not available here")
-    context = multiprocessing.get_context(start_method)
-    queue = context.Queue()
-    child = context.Process(target=_child, args=(queue, list(SETTINGS)))
-    child.start()
-    theirs = queue.get(timeout=300)
-    child.join(timeout=60)
+    here = Path(__file__).resolve().parent
+    script = (
+        "import json, multiprocessing, sys\n"
+        f"sys.path[:0] = [{str(here)!r}, {str(here.parent)!r}]\n"
+        "from test_determinism import SETTINGS, _child\n"
+        f"context = multiprocessing.get_context({start_method!r})\n"
+        "queue = context.Queue()\n"
+        "child = context.Process(target=_child, args=(queue, list(SETTINGS)))\n"
+        "child.start()\n"
+        "print(json.dumps(queue.get(timeout=300)))\n"
+        "child.join(timeout=60)\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=400, check=True
+    )
+    theirs = json.loads(done.stdout.strip().splitlines()[-1])
     ours = {name: digest(name) for name in SETTINGS}
     assert theirs == ours
 
