@@ -34,6 +34,9 @@ NOT_IN_REPO = {
     "latest.zip": "train.py writes it under --out",
     "best.zip": "train.py writes it under --out",
     "curve.json": "train.py writes it under --out",
+    "curve.png": "train.py writes it under --out",
+    "settings.json": "train.py writes it under --out",
+    "latest.state.json": "train.py writes it under --out",
 }
 # Folders the search for a bare file name skips (outputs, environments, caches).
 SKIPPED_DIRS = {"build", "site", "runs", "results", "data", "__pycache__", "node_modules"}

@@ -110,8 +110,8 @@ def test_rl_table_md_finds_the_papers_row_of_every_variant(tmp_path):
     assert (tmp_path / "methods.png").stat().st_size > 10_000
 
 
-def test_ppo_action_modes_runs_the_committed_scratch_run():
-    checkpoint = ROOT / "training_runs/ppo_scratch/latest.zip"
+def test_ppo_action_modes_runs_the_shipped_scratch_checkpoint():
+    checkpoint = ROOT / "agents/ppo/checkpoints/ppo_scratch.zip"
     command = [
         sys.executable,
         str(ROOT / "scripts/ppo_action_modes.py"),
