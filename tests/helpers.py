@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import os
+import signal
+import subprocess
+import time
+
 import trimesh
 
 from objnav_env.scene.meshes import Part, structure_parts
@@ -138,3 +143,32 @@ def render_tiny_frames(folder):
     for name in ("train", "calib", "test"):
         frames.save(folder / f"{name}.npz")
     return frames
+
+
+def start_stoppable(command: list[str], cwd) -> subprocess.Popen:
+    """Start ``command`` with stderr piped and SIGINT at its default: a shell that starts a job
+    in the background (as CI may run the tests) makes it ignore SIGINT, and children inherit
+    that; a terminal's Ctrl-C reaches a foreground run."""
+    return subprocess.Popen(
+        command,
+        cwd=cwd,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+
+
+def stop_when_ready(process, ready, stop, timeout: float) -> str:
+    """Send ``stop`` once ``ready()`` holds (within ``timeout`` s), check the exit status is the
+    shell's 128 + signal and that no traceback was printed, and return the one line it printed."""
+    deadline = time.time() + timeout
+    while not ready() and time.time() < deadline:
+        assert process.poll() is None, process.stderr.read()[-2000:]
+        time.sleep(0.05)
+    os.kill(process.pid, stop)
+    assert process.wait(timeout=60) == 128 + stop
+    error = process.stderr.read()
+    assert "Traceback" not in error, error
+    (line,) = [text for text in error.splitlines() if text.strip()]
+    return line

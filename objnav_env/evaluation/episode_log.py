@@ -28,6 +28,11 @@ def log_path(results: Path) -> Path:
     return results.with_name(results.stem + LOG_SUFFIX)
 
 
+def logged_episodes(path: Path) -> int:
+    """How many episode lines a log holds (0 when there is none): its lines but the header."""
+    return max(len(path.read_text().splitlines()) - 1, 0) if path.is_file() else 0
+
+
 def read_log(path: Path) -> tuple[dict[str, Any] | None, dict[str, dict[int, dict[str, Any]]]]:
     """(header, ``{method key: {episode index: record}}``) of a log; (None, {}) if there is none.
 
@@ -42,8 +47,7 @@ def read_log(path: Path) -> tuple[dict[str, Any] | None, dict[str, dict[int, dic
     header: dict[str, Any] | None = None
     records: dict[str, dict[int, dict[str, Any]]] = {}
     lines = path.read_text(errors="replace").split("\n")
-    cut = lines.pop()  # "" when the file ends with a newline, else the line a kill cut short
-    del cut
+    lines.pop()  # "" when the file ends with a newline, else the line a kill cut short
     for number, line in enumerate(lines, start=1):
         try:
             entry = json.loads(line)

@@ -40,7 +40,13 @@ from objnav_env.evaluation import (
     supported_specs,
     write_results,
 )
-from objnav_env.evaluation.episode_log import EpisodeLog, check_header, log_path, read_log
+from objnav_env.evaluation.episode_log import (
+    EpisodeLog,
+    check_header,
+    log_path,
+    logged_episodes,
+    read_log,
+)
 from objnav_env.evaluation.failures import breakdown_markdown
 from objnav_env.evaluation.identity import differences, fingerprint, settings_differences
 from objnav_env.evaluation.jobs import episode_indices
@@ -355,7 +361,7 @@ def _interrupted_line(args: argparse.Namespace, argv: list[str], signal_name: st
     if not args.out:
         return f"evaluate.py: stopped by {signal_name}; nothing was kept (give --out to keep finished episodes)"
     path = log_path(args.out)
-    kept = max(len(path.read_text().splitlines()) - 1, 0) if path.is_file() else 0
+    kept = logged_episodes(path)
     again = shlex.join(a for a in argv if a != "--resume")
     return (
         f"evaluate.py: stopped by {signal_name}; {kept} episode record(s) are in {path}. "

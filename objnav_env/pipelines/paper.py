@@ -33,7 +33,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from objnav_env.evaluation.episode_log import log_path
+from objnav_env.evaluation.episode_log import log_path, logged_episodes
 from objnav_env.evaluation.failures import failure_breakdown
 from objnav_env.evaluation.jobs import supported_specs
 from objnav_env.mapping.aggregators.methods import PAPER_ROWS
@@ -95,12 +95,7 @@ def plan(args: argparse.Namespace) -> list[Stage]:
 
 def rollouts_done(stage: Stage, results: Path) -> int:
     """How many of ``stage``'s rollouts its results file or episode log already holds."""
-    if results.is_file():
-        return stage.rollouts
-    log = log_path(results)
-    if not log.is_file():
-        return 0
-    return max(len(log.read_text().splitlines()) - 1, 0)
+    return stage.rollouts if results.is_file() else logged_episodes(log_path(results))
 
 
 def build_parser() -> argparse.ArgumentParser:

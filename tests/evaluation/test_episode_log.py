@@ -14,7 +14,14 @@ from pathlib import Path
 
 import pytest
 
-from objnav_env.evaluation.episode_log import EpisodeLog, check_header, log_path, read_log
+from helpers import start_stoppable, stop_when_ready
+from objnav_env.evaluation.episode_log import (
+    EpisodeLog,
+    check_header,
+    log_path,
+    logged_episodes,
+    read_log,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 #: A perception-dependent policy: one rollout per method, so a kill can fall between methods.
@@ -84,25 +91,10 @@ def test_a_damaged_line_inside_the_log_is_named_and_every_good_line_kept(tmp_pat
     assert sorted(records["a"]) == [0, 2, 3]
 
 
-def _interruptible() -> None:
-    # A shell that starts a job in the background (as CI may run the tests) makes it ignore
-    # SIGINT, and children inherit that; a terminal's Ctrl-C reaches a foreground run.
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
 def _run(arguments: list[str]) -> subprocess.Popen:
-    return subprocess.Popen(
-        [sys.executable, str(ROOT / "evaluate.py"), *arguments, "--no-progress"],
-        cwd=ROOT,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
-        preexec_fn=_interruptible,
+    return start_stoppable(
+        [sys.executable, str(ROOT / "evaluate.py"), *arguments, "--no-progress"], ROOT
     )
-
-
-def _episodes_logged(path: Path) -> int:
-    return len(path.read_text().splitlines()) - 1 if path.is_file() else 0
 
 
 @pytest.fixture(scope="module")
@@ -122,14 +114,14 @@ def test_an_evaluation_killed_at_a_random_point_resumes_to_the_same_file(
     logged_before_kill = chance.randint(1, 6)  # of 8 episode records (2 methods x 4 episodes)
     process = _run([*COMMAND, "--out", str(out)])
     deadline = time.time() + 300
-    while _episodes_logged(log_path(out)) < logged_before_kill and time.time() < deadline:
+    while logged_episodes(log_path(out)) < logged_before_kill and time.time() < deadline:
         assert process.poll() is None, process.stderr.read()[-2000:]
         time.sleep(0.05)
     time.sleep(chance.uniform(0.0, 0.5))  # anywhere in the next episode
     os.kill(process.pid, signal.SIGKILL)
     process.wait()
     assert not out.exists()  # the results file only ever appears complete
-    assert 1 <= _episodes_logged(log_path(out)) < 8
+    assert 1 <= logged_episodes(log_path(out)) < 8
     resumed = _run([*COMMAND, "--out", str(out), "--resume"])
     assert resumed.wait(timeout=300) == 0, resumed.stderr.read()[-2000:]
     final = json.loads(out.read_text())
@@ -143,15 +135,7 @@ def test_a_stopped_evaluation_says_how_to_go_on_in_one_line_and_resumes(
 ):
     out = tmp_path / "stopped.json"
     process = _run([*COMMAND, "--out", str(out)])
-    deadline = time.time() + 300
-    while _episodes_logged(log_path(out)) < 2 and time.time() < deadline:
-        assert process.poll() is None, process.stderr.read()[-2000:]
-        time.sleep(0.05)
-    os.kill(process.pid, stop)
-    assert process.wait(timeout=60) == 128 + stop
-    error = process.stderr.read()
-    assert "Traceback" not in error, error
-    (line,) = [text for text in error.splitlines() if text.strip()]
+    line = stop_when_ready(process, lambda: logged_episodes(log_path(out)) >= 2, stop, 300)
     assert f"stopped by {stop.name}" in line and "--resume" in line and str(log_path(out)) in line
     assert not out.exists()
     resumed = _run([*COMMAND, "--out", str(out), "--resume"])

@@ -5,16 +5,13 @@ one clear line."""
 from __future__ import annotations
 
 import json
-import os
 import signal
-import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
 
-from helpers import TINY_PPO
+from helpers import TINY_PPO, start_stoppable, stop_when_ready
 from objnav_env.agents.ppo.policy import checkpoint_steps
 from objnav_env.agents.ppo.settings import PPOSettings
 from objnav_env.pipelines.train import main
@@ -72,33 +69,17 @@ def test_resume_keeps_the_run_settings_and_lists_what_a_flag_changes(run, capsys
     assert PPOSettings.load(out / "settings.json").n_steps == 32  # kept, not the config's 64
 
 
-def _interruptible() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_DFL)  # a background job's children ignore SIGINT
-
-
 @pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM])
 def test_a_stopped_run_says_where_it_goes_on_in_one_line(tmp_path, stop):
     """Ctrl-C used to print a 21-frame ``KeyboardInterrupt`` traceback and no hint."""
     config = tmp_path / "tiny.json"
     config.write_text(json.dumps({**TINY_PPO, "total_steps": 100_000}))
     out = tmp_path / "run"
-    process = subprocess.Popen(
+    process = start_stoppable(
         [sys.executable, str(ROOT / "train.py"), "--config", str(config), "--out", str(out)]
         + ["--no-eval", "--no-progress"],
-        cwd=ROOT,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
-        preexec_fn=_interruptible,
+        ROOT,
     )
-    deadline = time.time() + 120
-    while not (out / "latest.zip").is_file() and time.time() < deadline:
-        assert process.poll() is None, process.stderr.read()[-2000:]
-        time.sleep(0.05)
-    os.kill(process.pid, stop)
-    assert process.wait(timeout=60) == 128 + stop
-    error = process.stderr.read()
-    assert "Traceback" not in error, error
-    (line,) = [text for text in error.splitlines() if text.strip()]
+    line = stop_when_ready(process, (out / "latest.zip").is_file, stop, 120)
     assert f"train.py: stopped by {stop.name}; {out / 'latest.zip'} (step " in line
     assert f"Go on with: python train.py --out {out} --resume" in line
