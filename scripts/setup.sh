@@ -15,10 +15,11 @@ if ! python -c "import torch" >/dev/null 2>&1; then
     python -m pip install --quiet "torch==2.13.0" \
         || python -m pip install --quiet torch --index-url https://download.pytorch.org/whl/cpu
 fi
-# Extras: the test tools, Ray (the suite checks the distributed runs on a local Ray) and the
-# other RL libraries whose recipes the suite runs (torchrl, tianshou, rl_zoo3, RLlib).
+# Extras: the test tools, Ray (the suite checks the distributed runs on a local Ray), the
+# other RL libraries whose recipes the suite runs (torchrl, tianshou, rl_zoo3, RLlib) and
+# Rerun (the recordings, read back by the tests).
 # EXTRAS= (empty, as `make eval` sets it) installs the package alone: enough to evaluate.
-EXTRAS=${EXTRAS-test,ray,integrations,rllib}
+EXTRAS=${EXTRAS-test,ray,integrations,rllib,viewer}
 if [ -n "$EXTRAS" ]; then
     python -m pip install --quiet -e ".[$EXTRAS]"
 else

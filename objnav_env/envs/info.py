@@ -81,3 +81,17 @@ def plain(values: Mapping[str, Any]) -> dict[str, Any]:
         key: value.item() if isinstance(value, np.generic) else value
         for key, value in values.items()
     }
+
+
+def episode_record(info: dict[str, Any]) -> dict[str, Any]:
+    """An episode's result as evaluation stores it: its metrics, ids and step count
+    (from the info of the step that ended it)."""
+    record = plain(info["metrics"])
+    record.update({key: str(info[key]) for key in TEXT_KEYS if key in info})
+    record.update(
+        episode_id=info["episode_id"],
+        scene=info["scene"],
+        target=info["target"],
+        steps=int(info["steps"]),
+    )
+    return record

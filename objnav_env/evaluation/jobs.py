@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -21,7 +20,7 @@ from objnav_env.core.categories import TARGET_CATEGORIES
 from objnav_env.core.metrics import summarize
 from objnav_env.core.validation import check_int
 from objnav_env.envs.config import horizon_option
-from objnav_env.evaluation.rollout import run_episodes
+from objnav_env.evaluation.rollout import Capture, run_episodes
 from objnav_env.evaluation.shared import evaluate_shared, shared_env
 from objnav_env.evaluation.tables import row_labels
 from objnav_env.mapping.aggregators.methods import MethodSpec, tuned_profile
@@ -35,8 +34,7 @@ def evaluate(
     policy: Policy,
     episodes: int,
     labels: dict[str, str],
-    video_dir: Path | None = None,
-    video_episodes: int = 3,
+    capture: Capture | None = None,
     progress: bool = True,
 ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """Run the first ``episodes`` episodes of the env's split; returns (table row, records)."""
@@ -49,8 +47,7 @@ def evaluate(
         range(episodes),
         " / ".join(labels.values()),
         progress,
-        video_dir,
-        video_episodes,
+        capture,
     )
     row = {**labels, **summarize(records)}
     return row, records
@@ -125,15 +122,14 @@ def run_job(
     job: EvalJob,
     progress: bool = False,
     on_episode_end: Any = None,
-    video_dir: Path | None = None,
-    video_episodes: int = 0,
+    capture: Capture | None = None,
     on_records: RecordsCallback | None = None,
 ) -> dict[str, list[dict[str, Any]]]:
     """Run one job; returns ``{method key: [episode record, ...]}`` in episode order.
 
     Every episode is reset by index with :func:`episode_seed`, so a record does not depend on
-    which job, process or machine runs it. ``on_episode_end`` (shared jobs) and videos
-    (separate jobs, the first ``video_episodes`` of the split) are for local runs;
+    which job, process or machine runs it. ``on_episode_end`` (shared jobs) and ``capture``
+    (videos and recordings of the first episodes of the split) are for local runs;
     ``on_records(index, {method key: record})`` is called as each episode ends.
     """
     if job.shared:
@@ -150,6 +146,7 @@ def run_job(
                 job.description,
                 on_episode_end,
                 job.protocol,
+                None if capture is None else replace(capture, video_dir=None),  # no render mode
                 on_records=on_records,
             )
         finally:
@@ -180,8 +177,7 @@ def run_job(
                 job.description,
                 None,
                 job.protocol,
-                video_dir,
-                video_episodes,
+                capture,
                 on_records,
             )
         on_record = (
@@ -196,8 +192,7 @@ def run_job(
                 job.episodes,
                 job.description,
                 progress,
-                video_dir,
-                video_episodes,
+                capture,
                 on_record,
             )
         }
@@ -412,8 +407,7 @@ def evaluate_methods(
     progress: bool = True,
     on_episode_end: Any = None,
     runner: JobRunner | None = None,
-    video_dir: Path | None = None,
-    video_episodes: int = 3,
+    capture: Capture | None = None,
     previous: dict[str, list[dict[str, Any]]] | dict[str, dict[int, dict[str, Any]]] | None = None,
     on_records: RecordsCallback | None = None,
 ) -> tuple[list[dict[str, Any]], dict[str, list[dict[str, Any]]]]:
@@ -430,7 +424,8 @@ def evaluate_methods(
             each episode.
         runner: runs the jobs elsewhere (e.g. :func:`objnav_env.evaluation.distributed.ray_runner`); None
             runs them here, one after the other. Either way the results are the same.
-        video_dir: local separate rollouts: mp4s of the first ``video_episodes`` episodes.
+        capture: local runs: mp4s (separate rollouts) and Rerun recordings of the first
+            episodes (:class:`~objnav_env.evaluation.rollout.Capture`).
         previous: the episodes an earlier run of the same evaluation finished, as
             ``{method key: records}`` of the split's first episodes (a results JSON's
             ``episodes``, see :func:`~objnav_env.evaluation.tables.read_records`) or
@@ -455,16 +450,14 @@ def evaluate_methods(
         _check_previous(done, planned, split, env_options)
     jobs = _still_to_run(planned, done)
     if runner is None:
-        if video_dir is not None:
+        if capture is not None and capture.video_dir is not None:
             jobs = [replace(job, render=True) for job in jobs]
-        results = [
-            run_job(job, progress, on_episode_end, video_dir, video_episodes, on_records)
-            for job in jobs
-        ]
+        results = [run_job(job, progress, on_episode_end, capture, on_records) for job in jobs]
     else:
-        if on_episode_end is not None or video_dir is not None:
+        if on_episode_end is not None or capture is not None:
             raise ValueError(
-                "figures and videos need the local runner (they read the env after each episode)"
+                "figures, videos and recordings need the local runner (they read the env after "
+                "each episode)"
             )
         results = runner(jobs, on_records=on_records) if on_records is not None else runner(jobs)
     for key, records in merge_results(jobs, results, indexed=True).items():

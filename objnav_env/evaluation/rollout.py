@@ -18,8 +18,7 @@ import numpy as np
 from tqdm import tqdm
 
 from objnav_env.agents.base import Policy
-from objnav_env.core.metrics import TEXT_KEYS
-from objnav_env.envs.info import plain
+from objnav_env.envs.info import episode_record
 
 
 def episode_seed(episode_index: int) -> int:
@@ -98,22 +97,44 @@ def rollout(
         observation = next_observation
 
 
-def episode_record(info: dict[str, Any]) -> dict[str, Any]:
-    """An episode's result as evaluation stores it: its metrics, ids and step count
-    (from the info of the step that ended it)."""
-    record = plain(info["metrics"])
-    record.update({key: str(info[key]) for key in TEXT_KEYS if key in info})
-    record.update(
-        episode_id=info["episode_id"],
-        scene=info["scene"],
-        target=info["target"],
-        steps=int(info["steps"]),
-    )
-    return record
+@dataclass(frozen=True)
+class Capture:
+    """What a local evaluation keeps of its first episodes besides the records.
+
+    Attributes:
+        video_dir: an mp4 of ``env.render()`` per episode (``render_mode="rgb_array"``).
+        video_episodes: episodes whose index in the split is below this are filmed.
+        record_dir: a Rerun recording per episode (:mod:`objnav_env.evaluation.recording`).
+        record_episodes: episodes whose index is below this are recorded.
+        map_every: recordings log the map layers every this many steps.
+    """
+
+    video_dir: Path | None = None
+    video_episodes: int = 3
+    record_dir: Path | None = None
+    record_episodes: int = 3
+    map_every: int = 5
+
+    def __post_init__(self) -> None:
+        for name in ("video_episodes", "record_episodes", "map_every"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"Capture.{name} must be >= 1, got {getattr(self, name)}")
+
+    def video(self, index: int) -> Path | None:
+        """The mp4 of episode ``index``, or None where it is not filmed."""
+        if self.video_dir is None or index >= self.video_episodes:
+            return None
+        return Path(self.video_dir) / f"episode_{int(index):04d}.mp4"
+
+    def recording(self, index: int) -> Path | None:
+        """The ``.rrd`` of episode ``index``, or None where it is not recorded."""
+        if self.record_dir is None or index >= self.record_episodes:
+            return None
+        return Path(self.record_dir) / f"episode_{int(index):04d}.rrd"
 
 
 def run_episode(
-    env: gym.Env, policy: Policy, episode_index: int, video: Path | None = None
+    env: gym.Env, policy: Policy, episode_index: int, capture: Capture | None = None
 ) -> dict[str, Any]:
     """Run one episode by index to its end; returns :func:`episode_record`, plus the
     policy's ``episode_summary()`` where it has one.
@@ -122,18 +143,36 @@ def run_episode(
         env: an ObjNav env (wrappers allowed).
         policy: has ``reset()`` and ``act(observation)``.
         episode_index: index into the env's split.
-        video: write an mp4 of ``env.render()`` frames here (needs ``render_mode="rgb_array"``).
+        capture: film (needs ``render_mode="rgb_array"``) or record the episode.
     """
+    video = capture.video(episode_index) if capture is not None else None
+    recording = capture.recording(episode_index) if capture is not None else None
+    recorder = None
     frames = []
     for step in rollout(env, policy, episode_index):  # noqa: B007 - the last step is read below
         if video is not None:
             frames.append(env.render())
+        if recording is not None:
+            if step.index == 0:
+                from objnav_env.evaluation.recording import EpisodeRecorder
+
+                recorder = EpisodeRecorder(recording, env, map_every=capture.map_every)
+            recorder.log_step(step.index, step.info.get("distance_to_goal"))
+            if step.info.get("found"):
+                recorder.log_decision(
+                    env.unwrapped.main_method.key,
+                    step.index,
+                    bool(step.info["is_success"]),
+                    str(step.info.get("accepted_category", "")),
+                )
     if video is not None:
         write_video(frames, video)
     record = episode_record(step.info)
     record.update(
         policy.episode_summary()
     )  # what the policy knows of the episode (e.g. verified candidates)
+    if recorder is not None:
+        recorder.close(step.index, {env.unwrapped.main_method.key: record})
     return record
 
 
@@ -143,22 +182,16 @@ def run_episodes(
     indices: Sequence[int],
     description: str,
     progress: bool = True,
-    video_dir: Path | None = None,
-    video_episodes: int = 0,
+    capture: Capture | None = None,
     on_record: Callable[[int, dict[str, Any]], None] | None = None,
 ) -> list[dict[str, Any]]:
     """:func:`run_episode` for each episode index, with a progress bar showing the running SR;
-    films the episodes with an index below ``video_episodes`` into ``video_dir``.
-    ``on_record(index, record)`` is called as each episode ends (e.g. to log it)."""
+    ``capture`` films or records the first episodes. ``on_record(index, record)`` is called
+    as each episode ends (e.g. to log it)."""
     records: list[dict[str, Any]] = []
     bar = tqdm(indices, desc=description, disable=not progress)
     for index in bar:
-        video = (
-            video_dir / f"episode_{index:04d}.mp4"
-            if video_dir is not None and index < video_episodes
-            else None
-        )
-        records.append(run_episode(env, policy, index, video))
+        records.append(run_episode(env, policy, index, capture))
         if on_record is not None:
             on_record(int(index), records[-1])
         bar.set_postfix(SR=f"{100 * np.mean([r['success'] for r in records]):.1f}%")

@@ -17,7 +17,6 @@ probabilities with or without the fitted temperature, as their spec says.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -27,7 +26,7 @@ from tqdm import tqdm
 from objnav_env.agents.base import Policy
 from objnav_env.envs.config import horizon_option
 from objnav_env.envs.objnav_env import ObjNavEnv
-from objnav_env.evaluation.rollout import rollout, write_video
+from objnav_env.evaluation.rollout import Capture, rollout, write_video
 from objnav_env.mapping.pipeline import MethodMap
 from objnav_env.task.scoring import PROTOCOLS, EpisodeScorer
 
@@ -54,7 +53,7 @@ def run_shared_episode(
     rows: Sequence[MethodMap],
     episode_index: int,
     protocol: str = "until_found",
-    video: Path | None = None,
+    capture: Capture | None = None,
 ) -> dict[str, dict[str, Any]]:
     """Roll out one episode and score every row; returns ``{row.key: episode record}``.
 
@@ -66,7 +65,7 @@ def run_shared_episode(
         protocol: a :data:`~objnav_env.task.scoring.PROTOCOLS` name: ``"until_found"`` (each
             row's first found decision ends its episode) or ``"arrival"`` (the released
             shortest-path protocol; needs a policy with ``arrived()``).
-        video: write an mp4 of ``env.render()`` frames here (``render_mode="rgb_array"``).
+        capture: film the episode (``render_mode="rgb_array"``) or record every row in Rerun.
     """
     base: ObjNavEnv = env.unwrapped
     _check_shared(base)
@@ -82,10 +81,19 @@ def run_shared_episode(
     noted: set[str] = set()
     last = 0
     frames = []
+    video = capture.video(episode_index) if capture is not None else None
+    recording = capture.recording(episode_index) if capture is not None else None
+    recorder = None
     for step in rollout(env, policy, episode_index):
         last = step.index
         if video is not None:
             frames.append(env.render())
+        if recording is not None:
+            if step.index == 0:
+                from objnav_env.evaluation.recording import EpisodeRecorder
+
+                recorder = EpisodeRecorder(recording, env, rows, map_every=capture.map_every)
+            recorder.log_step(step.index, step.info.get("distance_to_goal"))
         if step.index == 0:
             scorers = {row.key: PROTOCOLS.build(protocol, task=base.task) for row in rows}
             continue
@@ -106,6 +114,13 @@ def run_shared_episode(
                     # This protocol's decision, even where the env noted its own for its map.
                     row.note_decision(scorer.decision_step, xy, radius, replace=True)
                     noted.add(row.key)
+                    if recorder is not None:
+                        recorder.log_decision(
+                            row.key,
+                            scorer.decision_step,
+                            base.task.is_success(xy),
+                            str(row.telemetry_metrics(step.index)["accepted_category"]),
+                        )
                 row.frozen = scorer.done
         if all(scorer.done for scorer in scorers.values()):
             break
@@ -123,6 +138,8 @@ def run_shared_episode(
             episode_id=episode.episode_id, scene=episode.scene, target=episode.target, steps=steps
         )
         records[row.key] = record
+    if recorder is not None:
+        recorder.close(last, records)
     return records
 
 
@@ -135,8 +152,7 @@ def evaluate_shared(
     description: str = "shared",
     on_episode_end: Callable[[int, Sequence[MethodMap], ObjNavEnv], None] | None = None,
     protocol: str = "until_found",
-    video_dir: Path | None = None,
-    video_episodes: int = 0,
+    capture: Capture | None = None,
     on_records: Callable[[int, dict[str, dict[str, Any]]], None] | None = None,
 ) -> dict[str, list[dict[str, Any]]]:
     """Run ``episodes`` (indices into the env's split) once each and score every row
@@ -144,8 +160,8 @@ def evaluate_shared(
 
     ``on_episode_end(index, rows, env)`` is called after each episode, while every row's
     aggregator still holds the map it decided on (for figures), and ``on_records(index,
-    {row key: record})`` with the episode's records (e.g. to log them). Episodes with an
-    index below ``video_episodes`` are filmed into ``video_dir``.
+    {row key: record})`` with the episode's records (e.g. to log them). ``capture`` films or
+    records the first episodes.
 
     Returns:
         ``{row.key: [episode record, ...]}`` in episode order.
@@ -158,12 +174,7 @@ def evaluate_shared(
     bar = tqdm(list(episodes), desc=description, disable=not progress)
     try:
         for index in bar:
-            video = (
-                video_dir / f"episode_{index:04d}.mp4"
-                if video_dir is not None and index < video_episodes
-                else None
-            )
-            episode_records = run_shared_episode(env, policy, rows, int(index), protocol, video)
+            episode_records = run_shared_episode(env, policy, rows, int(index), protocol, capture)
             for key, record in episode_records.items():
                 records[key].append(record)
             if on_records is not None:

@@ -50,6 +50,8 @@ from objnav_env.evaluation.episode_log import (
 from objnav_env.evaluation.failures import breakdown_markdown
 from objnav_env.evaluation.identity import differences, fingerprint, settings_differences
 from objnav_env.evaluation.jobs import episode_indices
+from objnav_env.evaluation.recording import rerun_module
+from objnav_env.evaluation.rollout import Capture
 from objnav_env.mapping.aggregators import AGGREGATORS
 from objnav_env.mapping.aggregators.methods import PAPER_ROWS, MethodSpec
 from objnav_env.mapping.aggregators.tuned import TUNINGS
@@ -179,6 +181,23 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--video-episodes", type=int, default=3, help="how many episodes to film (default 3)"
     )
+    parser.add_argument(
+        "--record",
+        type=Path,
+        metavar="DIR",
+        help="Rerun recordings (.rrd) of the first episodes, every method of a shared trajectory "
+        '(needs rerun-sdk: pip install -e ".[viewer]"; view with: rerun DIR/episode_0000.rrd)',
+    )
+    parser.add_argument(
+        "--record-episodes", type=int, default=3, help="how many episodes to record (default 3)"
+    )
+    parser.add_argument(
+        "--record-map-every",
+        type=int,
+        default=5,
+        metavar="STEPS",
+        help="log the map layers every STEPS steps (and at decisions; default 5)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     parser.add_argument(
         "--ray",
@@ -201,10 +220,18 @@ def request_from_args(
     perception model, built (errors go through ``parser``, naming what is allowed)."""
     if args.ray is not None and args.plugin:
         parser.error("--plugin parts are registered in this process only: run them without --ray")
-    if args.ray is not None and (args.figures or args.video):
+    if args.ray is not None and (args.figures or args.video or args.record):
         parser.error(
-            "--figures and --video read the env after each episode: run them without --ray"
+            "--figures, --video and --record read the env after each episode: run them without --ray"
         )
+    for flag in ("video_episodes", "record_episodes", "record_map_every"):
+        if getattr(args, flag) < 1:
+            parser.error(f"--{flag.replace('_', '-')} must be >= 1, got {getattr(args, flag)}")
+    if args.record:
+        try:
+            rerun_module()
+        except ImportError as error:
+            parser.error(str(error))
     if args.video and args.aggregators:
         parser.error("--video films one method: use --aggregator, not --aggregators")
     try:  # fail fast on unknown names, with the known ones
@@ -316,8 +343,15 @@ def main(argv: list[str] | None = None, on_episode: Callable[[], None] | None = 
                 progress=not args.no_progress,
                 on_episode_end=hook,
                 runner=runner,
-                video_dir=args.video,
-                video_episodes=args.video_episodes,
+                capture=Capture(
+                    args.video,
+                    args.video_episodes,
+                    args.record,
+                    args.record_episodes,
+                    args.record_map_every,
+                )
+                if args.video or args.record
+                else None,
                 previous=previous,
                 on_records=_notify(log, on_episode),
             )
@@ -418,8 +452,8 @@ def _previous_records(
     JSON's (``--resume JSON``, else ``--out`` if it exists; its records are the episodes of
     ``order``, in order) and those of ``--out``'s episode log; refused where they are not this
     evaluation's."""
-    if args.figures or args.video:
-        parser.error("--resume runs only the missing episodes: no --figures or --video")
+    if args.figures or args.video or args.record:
+        parser.error("--resume runs only the missing episodes: no --figures, --video or --record")
     if not args.resume and not args.out:
         parser.error("a bare --resume continues --out: give --out (or --resume JSON)")
     results = Path(args.resume) if args.resume else args.out

@@ -42,15 +42,12 @@ from tqdm import tqdm
 from objnav_env.agents import POLICIES
 from objnav_env.agents.base import Policy
 from objnav_env.agents.ppo.policy import (
-    checkpoint_files,
     load_ppo,
-    required_env_options,
 )
 from objnav_env.agents.ppo.settings import PPOSettings
 from objnav_env.core.shards import EpisodeShards
 from objnav_env.evaluation.rollout import rollout
-from objnav_env.mapping.egomaps import EgoMapConfig
-from objnav_env.training.ppo import make_model, make_vec_env
+from objnav_env.training.ppo import make_model, make_vec_env, widen_from
 
 
 def _episode_range(text: str, total: int) -> list[int]:
@@ -259,54 +256,6 @@ def pretrain(
     )
     env.close()
     return {"samples": count, **(history[-1] if history else {})}
-
-
-def widen_from(model: Any, settings: PPOSettings, checkpoint: str | Path) -> None:
-    """Copy a narrower checkpoint's weights into ``model`` (see the module docstring)."""
-    import torch
-
-    zip_path, _ = checkpoint_files(checkpoint)
-    old = load_ppo(zip_path, device="cpu")
-    old_channels = EgoMapConfig(**required_env_options(checkpoint).get("ego_maps", {})).channels
-    new_channels = EgoMapConfig(**settings.env_options.get("ego_maps", {})).channels
-    assert len(new_channels) == model.observation_space["local"].shape[0], new_channels
-    rename = {"target": "accepted"}
-    channel_map = [
-        (new_channels.index(rename.get(name, name)), index)
-        for index, name in enumerate(old_channels)
-    ]
-    source = old.policy.state_dict()
-    target = model.policy.state_dict()
-    copied = 0
-    with torch.no_grad():
-        for name, weights in target.items():
-            if name not in source:
-                continue
-            old_weights = source[name]
-            if old_weights.shape == weights.shape:
-                weights.copy_(old_weights)
-            elif (
-                weights.dim() == 4 and old_weights.shape[0] == weights.shape[0]
-            ):  # the first convolution: by channel
-                weights.zero_()
-                for new_index, old_index in channel_map:
-                    weights[:, new_index] = old_weights[:, old_index]
-            elif (
-                weights.dim() == 2
-                and old_weights.shape[0] == weights.shape[0]
-                and old_weights.shape[1] < weights.shape[1]
-            ):
-                weights.zero_()  # the task MLP: the old values keep their positions, new ones start at zero
-                weights[:, : old_weights.shape[1]] = old_weights
-            else:
-                raise ValueError(
-                    f"cannot widen {name}: {tuple(old_weights.shape)} -> {tuple(weights.shape)}"
-                )
-            copied += 1
-    model.policy.load_state_dict(target)
-    print(
-        f"widened {copied} tensors from {zip_path.name}: channels {old_channels} -> {new_channels}"
-    )
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -22,11 +22,17 @@ from objnav_env.agents.ppo.direction import (
     DirectionPPO,
 )
 from objnav_env.agents.ppo.extractor import EgoMapExtractor
-from objnav_env.agents.ppo.policy import PPOPolicy, load_ppo
+from objnav_env.agents.ppo.policy import (
+    PPOPolicy,
+    checkpoint_files,
+    load_ppo,
+    required_env_options,
+)
 from objnav_env.agents.ppo.settings import PPOSettings
 from objnav_env.core.metrics import summarize
 from objnav_env.evaluation.rollout import run_episodes
 from objnav_env.integrations.sb3_vec_env import InlineSubprocVecEnv
+from objnav_env.mapping.egomaps import EgoMapConfig
 
 
 def make_vec_env(settings: PPOSettings, n_envs: int | None = None, split: str = "train") -> VecEnv:
@@ -346,13 +352,17 @@ def train(
             "n_steps": settings.n_steps,
             "batch_size": settings.batch_size,
         }
-        model = load_ppo(
-            source,
-            env=env,
-            device="cpu",
-            tensorboard_log=str(out / "tensorboard"),
-            custom_objects=overrides,
-        )
+        if init is not None and _map_shape(init) != env.observation_space["local"].shape:
+            model = make_model(settings, env, out / "tensorboard")
+            widen_from(model, settings, init)
+        else:
+            model = load_ppo(
+                source,
+                env=env,
+                device="cpu",
+                tensorboard_log=str(out / "tensorboard"),
+                custom_objects=overrides,
+            )
         connect_direction_feedback(env, model)
         if init is not None:
             with torch.no_grad():
@@ -389,6 +399,75 @@ def train(
         eval_env.close()
     env.close()
     return model
+
+
+def widen_from(model: Any, settings: PPOSettings, checkpoint: str | Path) -> None:
+    """Copy a narrower checkpoint's weights into ``model``, whose ego maps carry more channels
+    (``pretrain --widen``, or ``train.py --init`` onto wider maps).
+
+    Each first convolution keeps the checkpoint's kernels for the channels it had (``target``
+    becomes the belief maps' ``accepted``) and starts at zero weight for the new ones, and the
+    task MLP likewise for new task inputs: the widened policy acts exactly like the checkpoint
+    until training finds a use for what it now sees.
+
+    Raises:
+        ValueError: a parameter differs in more than its inputs (another network).
+    """
+    import torch
+
+    zip_path, _ = checkpoint_files(checkpoint)
+    old = load_ppo(zip_path, device="cpu")
+    old_channels, new_channels = _map_channels(Path(checkpoint)), _map_channels(settings)
+    assert len(new_channels) == model.observation_space["local"].shape[0], new_channels
+    rename = {"target": "accepted"}
+    channel_map = [
+        (new_channels.index(name if name in new_channels else rename[name]), index)
+        for index, name in enumerate(old_channels)
+    ]
+    source = old.policy.state_dict()
+    target = model.policy.state_dict()
+    copied = 0
+    with torch.no_grad():
+        for name, weights in target.items():
+            if name not in source:
+                continue
+            old_weights = source[name]
+            if old_weights.shape == weights.shape:
+                weights.copy_(old_weights)
+            elif (
+                weights.dim() == 4 and old_weights.shape[0] == weights.shape[0]
+            ):  # the first convolution: by channel
+                weights.zero_()
+                for new_index, old_index in channel_map:
+                    weights[:, new_index] = old_weights[:, old_index]
+            elif (
+                weights.dim() == 2
+                and old_weights.shape[0] == weights.shape[0]
+                and old_weights.shape[1] < weights.shape[1]
+            ):
+                weights.zero_()  # the task MLP: the old values keep their positions, new ones start at zero
+                weights[:, : old_weights.shape[1]] = old_weights
+            else:
+                raise ValueError(
+                    f"cannot widen {name}: {tuple(old_weights.shape)} -> {tuple(weights.shape)}"
+                )
+            copied += 1
+    model.policy.load_state_dict(target)
+    print(
+        f"widened {copied} tensors from {zip_path.name}: channels {old_channels} -> {new_channels}"
+    )
+
+
+def _map_shape(checkpoint: Path) -> tuple[int, ...]:
+    return load_ppo(checkpoint, device="cpu").observation_space["local"].shape
+
+
+def _map_channels(source: PPOSettings | Path) -> tuple[str, ...]:
+    """The ego-map channels of a run's settings or a checkpoint's."""
+    options = (
+        source.env_options if isinstance(source, PPOSettings) else required_env_options(source)
+    )
+    return EgoMapConfig(**options.get("ego_maps", {})).channels
 
 
 def read_state(checkpoint: Path, steps: int) -> dict[str, Any]:

@@ -269,6 +269,35 @@ def test_critic_warmup_keeps_the_warm_started_actor_fixed(trained, tmp_path):
     assert torch.allclose(after.log_std, torch.full_like(after.log_std, -1.5))
 
 
+def test_init_onto_maps_with_an_uncertainty_channel_widens_the_checkpoint(trained, tmp_path):
+    """``train.py --init`` of a checkpoint whose maps have fewer channels: the old kernels are
+    kept and the uncertainty channel starts at zero weight (the actor is frozen here by the
+    critic warm-up, so the check sees the widened weights themselves)."""
+    from objnav_env.agents.ppo.policy import load_ppo
+    from objnav_env.training.ppo import train
+
+    before = load_ppo(trained / "latest.zip", device="cpu").policy.state_dict()
+    options = {**TINY["env_options"], "ego_maps": {"pixels": 16, "uncertainty": True}}
+    settings = PPOSettings.from_dict(
+        {**TINY, "env_options": options, "total_steps": 64, "critic_warmup_steps": 10_000}
+    )
+    after = train(
+        settings, tmp_path / "wide", init=trained / "latest.zip", progress=False, evaluate=False
+    )
+    assert after.observation_space["local"].shape[0] == 4
+    widened = set()
+    for name, weights in after.policy.state_dict().items():
+        old = before[name]
+        if "value_net" in name or "mlp_extractor.value_net" in name or "log_std" in name:
+            continue
+        if old.shape == weights.shape:
+            assert (weights == old).all(), name
+        else:
+            assert (weights[:, :3] == old).all() and (weights[:, 3] == 0).all(), name
+            widened.add(name.split("features_extractor.")[-1].replace("encoders.", ""))
+    assert widened == {"local.0.weight", "global_.0.weight"}  # each map's first convolution
+
+
 def test_widening_ppo_gt_onto_belief_maps_keeps_its_actions_on_ground_truth(tmp_path):
     """``pretrain --widen``: new inputs start at zero weight, so with ground truth (no
     candidates, rejected cells or uncertainty) the widened policy acts exactly like the old."""

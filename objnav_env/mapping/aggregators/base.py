@@ -162,6 +162,9 @@ class UpdateRule(Protocol):
     #       perception model, e.g. Stubborn's classifier; raises ValueError, naming the
     #       command that makes the file, when it is missing.
     #   features: (cells, F) array of per-cell evidence features the rule keeps.
+    #   evidence(state: MapState) -> dict[str, np.ndarray]: the rule's own per-cell memory
+    #       under readable names (flat float32 arrays, e.g. hits and views, the goal's fused
+    #       probability), for recordings and figures.
     #   judge_near(near: np.ndarray, state: MapState) -> None: called by the found check
     #       with the flat target cells within the found radius of the robot (a rule that
     #       judges cells only when the robot stands near them; it may clear state there).
@@ -216,6 +219,18 @@ class MapAggregator:
         if features is None:
             raise ValueError(f"aggregator {self.name!r} keeps no per-cell features")
         return features
+
+    def evidence(self) -> dict[str, np.ndarray]:
+        """The rule's per-cell memory as (H, W) float32 layers by name (e.g. ``hits``,
+        ``views``, ``goal_probability``); empty for rules that keep none beyond the map."""
+        shape = self._shape()
+        evidence = getattr(self.rule, "evidence", None)
+        if evidence is None:
+            return {}
+        return {
+            name: np.asarray(layer, dtype=np.float32).reshape(shape)
+            for name, layer in evidence(self.state).items()
+        }
 
     def _shape(self) -> tuple[int, int]:
         if self.state.grid is None:

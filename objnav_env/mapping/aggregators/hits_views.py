@@ -65,6 +65,9 @@ class HitsViewsRule:
         self.views.fill(0)
         self.blacklisted.fill(False)
 
+    def evidence(self, state: MapState) -> dict[str, np.ndarray]:
+        return {"hits": self.hits, "views": self.views}
+
     def update(self, cells: CellObservation, state: MapState) -> None:
         index, labels = cells.cells, cells.labels
         is_target = labels == state.target

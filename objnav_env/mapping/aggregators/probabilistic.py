@@ -132,6 +132,16 @@ def _write(
     )
 
 
+def _goal_probability(
+    distributions: np.ndarray, class_to_category: np.ndarray | None, state: MapState
+) -> np.ndarray:
+    """(cells,) the fused probability of the target category (its model classes summed);
+    zeros before the first update."""
+    if class_to_category is None or distributions.shape[0] != state.size:
+        return np.zeros(state.size, dtype=np.float32)
+    return distributions[:, class_to_category == state.target].sum(axis=1)
+
+
 class LogOddsRule:
     """Multi-class log-odds accumulation (a naive-Bayes posterior per cell)."""
 
@@ -144,9 +154,17 @@ class LogOddsRule:
 
     def reset(self, state: MapState) -> None:
         self.log_odds.reset()
+        self.class_to_category: np.ndarray | None = None
+
+    def evidence(self, state: MapState) -> dict[str, np.ndarray]:
+        posterior = np.exp(self.log_odds.values)
+        if posterior.size:
+            posterior /= posterior.sum(axis=1, keepdims=True)
+        return {"goal_probability": _goal_probability(posterior, self.class_to_category, state)}
 
     def update(self, cells: CellObservation, state: MapState) -> None:
         p = cells.probabilities
+        self.class_to_category = cells.class_to_category
         memory = self.log_odds.ensure(state.size, p.shape[1])  # type: ignore[union-attr]
         index = cells.cells
         log_odds = np.take(memory, index, axis=0)
@@ -177,6 +195,16 @@ class AveragingRule:
         if self.weight_total.size != state.size:
             self.weight_total = np.zeros(state.size, dtype=np.float32)
         self.weight_total.fill(0.0)
+        self.class_to_category: np.ndarray | None = None
+
+    def evidence(self, state: MapState) -> dict[str, np.ndarray]:
+        fused = self.weighted_sum.values
+        if fused.shape[0] == self.weight_total.size:
+            fused = fused / np.maximum(self.weight_total, 1e-12)[:, None]
+        return {
+            "goal_probability": _goal_probability(fused, self.class_to_category, state),
+            "weight": self.weight_total,
+        }
 
     def weights(self, uncertainty: np.ndarray) -> np.ndarray:
         """(N,) weight of each observation given its normalised entropy."""
@@ -189,6 +217,7 @@ class AveragingRule:
 
     def update(self, cells: CellObservation, state: MapState) -> None:
         p = cells.probabilities
+        self.class_to_category = cells.class_to_category
         memory = self.weighted_sum.ensure(state.size, p.shape[1])  # type: ignore[union-attr]
         index = cells.cells
         w = self.weights(cells.uncertainty).astype(np.float32)  # type: ignore[arg-type]

@@ -92,6 +92,9 @@ class SkillFusionRule:
             self.value = np.zeros(state.size, dtype=np.float32)
         self.value.fill(0.0)
 
+    def evidence(self, state: MapState) -> dict[str, np.ndarray]:
+        return {"goal_value": self.value}
+
     def _erode(self, index: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
         return erode_cells(index, shape, self.params.erosion_radius)
 
