@@ -95,6 +95,7 @@ def test_wheel_ships_scenes_and_finds_them(tmp_path):
     names = zipfile.ZipFile(wheel).namelist()
     assert "objnav_env/scenes/val/episodes.json" in names
     assert "objnav_env/agents/ppo/checkpoints/ppo_gt.zip" in names
+    assert "objnav_env/agents/ppo/scratch.json" in names  # train.py --config scratch
     assert "objnav_env/agents/found/seg_rgbd_weighted_averaging.search.json" in names
     assert "objnav_env/evaluation/paper_results.json" in names  # the paper's tables
     assert not [n for n in names if n.startswith("agents/")], "no top-level agents package"
@@ -105,6 +106,8 @@ def test_wheel_ships_scenes_and_finds_them(tmp_path):
         "import importlib.util, objnav_env, objnav_env.scene.dataset.library as l; "
         "from objnav_env.agents import POLICIES; assert 'ppo' in POLICIES; "
         "assert importlib.util.find_spec('agents') is None; "
+        "from objnav_env.agents.ppo.settings import PPOSettings; "
+        "assert PPOSettings.load('scratch').total_steps == 2_000_000; "
         "from objnav_env.evaluation.paper import load_paper_results; "
         "assert load_paper_results()['citation']['title'].startswith('Perception Matters'); "
         f"d = l.dataset_dir(); print(d); assert str(d).startswith({str(target)!r}), d; "

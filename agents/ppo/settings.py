@@ -154,9 +154,17 @@ class PPOSettings:
         return cls(**values)
 
     @classmethod
-    def load(cls, path: Path) -> PPOSettings:
+    def load(cls, path: str | Path) -> PPOSettings:
+        """Settings from a JSON file, or a shipped config by name (:func:`config_names`:
+        ``scratch`` is ``ppo_scratch``'s recipe); installed wheels carry them as package data.
+
+        Raises:
+            FileNotFoundError: neither a file nor a shipped name (the names are listed).
+            ValueError: not valid JSON, or settings that fail validation.
+        """
+        path = config_path(path)
         try:
-            return cls.from_dict(json.loads(Path(path).read_text()))
+            return cls.from_dict(json.loads(path.read_text()))
         except json.JSONDecodeError as error:
             raise ValueError(f"PPO settings {path} are not valid JSON: {error}") from None
 
@@ -175,3 +183,31 @@ class PPOSettings:
     def env_kwargs(self) -> dict[str, Any]:
         """``gymnasium.make`` options of the training env."""
         return {**self.env_options, "observation": "ego_maps"}
+
+
+#: Where the shipped PPO configs live (package data: ``objnav_env/agents/ppo/*.json``).
+CONFIG_DIR = Path(__file__).resolve().parent
+
+
+def config_names() -> tuple[str, ...]:
+    """Names of the shipped PPO configs (``train.py --config NAME``)."""
+    return tuple(sorted(p.stem for p in CONFIG_DIR.glob("*.json")))
+
+
+def config_path(name_or_path: str | Path) -> Path:
+    """A settings file: ``name_or_path`` itself where it exists, else the shipped config of
+    that name.
+
+    Raises:
+        FileNotFoundError: neither (naming the shipped configs).
+    """
+    path = Path(name_or_path)
+    if path.is_file():
+        return path
+    shipped = CONFIG_DIR / f"{path.stem if path.suffix == '.json' else path.name}.json"
+    if path.parent == Path(".") and shipped.is_file():
+        return shipped
+    raise FileNotFoundError(
+        f"PPO settings {name_or_path}: no such file, nor a shipped config "
+        f"(shipped: {', '.join(config_names())})"
+    )

@@ -9,6 +9,7 @@ from objnav_env.perception.base import (
     Detection,
     Perception,
     PerceptionOutput,
+    provides_probabilities,
 )
 
 #: Shipped learned segmentation models (weights in ``perception/weights/``).
@@ -28,6 +29,7 @@ def _learned(name: str):
         return LearnedSegmentation(name, threads=threads)
 
     build.__doc__ = f"The shipped {name!r} segmentation model (see perception/weights/{name}.md)."
+    build.provides_probabilities = True  # class metadata, read without loading the weights
     return build
 
 
@@ -43,12 +45,18 @@ def _detector(calibrated: bool = True, threads: int = 1):
     return InstanceDetector(calibrated=calibrated, threads=threads)
 
 
+_detector.provides_probabilities = False
+
+
 @PERCEPTION.register("detector_indomain")
 def _detector_indomain(calibrated: bool = True, threads: int = 1):
     """Instance detections from the in-domain RGB model (the no-shift regime)."""
     from objnav_env.perception.detector import InstanceDetector
 
     return InstanceDetector("seg_rgb_indomain", calibrated=calibrated, threads=threads)
+
+
+_detector_indomain.provides_probabilities = False
 
 
 __all__ = [
@@ -58,4 +66,5 @@ __all__ = [
     "Detection",
     "Perception",
     "PerceptionOutput",
+    "provides_probabilities",
 ]

@@ -78,6 +78,20 @@ class Perception(Protocol):
 PERCEPTION: Registry[Perception] = Registry("perception")
 
 
+def provides_probabilities(name: str) -> bool:
+    """Whether perception model ``name`` outputs class probabilities, read from its registered
+    factory's ``provides_probabilities`` (class metadata: no weights are loaded). A factory
+    that does not declare it (a plug-in function) is built and asked.
+
+    Raises:
+        ValueError: an unknown name.
+    """
+    declared = getattr(PERCEPTION.get(name), "provides_probabilities", None)
+    if isinstance(declared, bool):
+        return declared
+    return bool(build_perception(name).provides_probabilities)
+
+
 def build_perception(
     name: str, params: Mapping[str, Any] | None = None, threads: int | None = None
 ) -> Perception:

@@ -37,7 +37,7 @@ from objnav_env.evaluation.episode_log import log_path, logged_episodes
 from objnav_env.evaluation.failures import failure_breakdown
 from objnav_env.evaluation.jobs import supported_specs
 from objnav_env.mapping.aggregators.methods import PAPER_ROWS
-from objnav_env.perception import PERCEPTION
+from objnav_env.perception import PERCEPTION, provides_probabilities
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
 
 #: The stand-in models of the paper's shortest-path tables (``make tables``' MODELS).
@@ -77,9 +77,7 @@ def plan(args: argparse.Namespace) -> list[Stage]:
                 args.sp_episodes,
             )
         )
-    methods = supported_specs(
-        PAPER_ROWS, PERCEPTION.build(args.rl_perception).provides_probabilities
-    )
+    methods = supported_specs(PAPER_ROWS, provides_probabilities(args.rl_perception))
     stages.append(
         Stage(
             f"{args.checkpoint}_{args.rl_perception}_all",

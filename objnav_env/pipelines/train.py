@@ -25,7 +25,7 @@ import zipfile
 from dataclasses import fields
 from pathlib import Path
 
-from objnav_env.agents.ppo.settings import PPOSettings
+from objnav_env.agents.ppo.settings import PPOSettings, config_names
 from objnav_env.evaluation.identity import differences
 from objnav_env.pipelines._stop import StopRequest
 
@@ -37,7 +37,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--out", type=Path, required=True, help="run folder (checkpoints, curve, TensorBoard)"
     )
-    parser.add_argument("--config", type=Path, help="PPO settings JSON")
+    parser.add_argument(
+        "--config",
+        help="PPO settings JSON, or a shipped config by name ("
+        + ", ".join(config_names())
+        + "; scratch: ppo_scratch's recipe)",
+    )
     parser.add_argument("--init", type=Path, help="start from this checkpoint's weights")
     parser.add_argument(
         "--resume",

@@ -47,7 +47,7 @@ from objnav_env.mapping.aggregators.base import AGGREGATORS, search_space_of
 from objnav_env.mapping.aggregators.methods import PAPER_ROWS, MethodSpec
 from objnav_env.mapping.aggregators.tuned import TUNINGS, tuned_path
 from objnav_env.mapping.pipeline import MethodMap
-from objnav_env.perception import PERCEPTION
+from objnav_env.perception import provides_probabilities
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
 from objnav_env.pipelines._plugins import add_plugin_option, import_plugins
 
@@ -222,6 +222,14 @@ def tune_for_policy(
     return _results(studies)
 
 
+#: The policy (and checkpoint) each tuning profile is tuned with, when --policy is not given.
+TUNED_WITH: dict[str, tuple[str, str | None]] = {
+    "shortest_path": ("shortest_path", None),
+    "search": ("frontier_verify", None),
+    "agent": ("ppo", "ppo_scratch"),
+}
+
+
 def main(argv: list[str] | None = None) -> None:
     import_plugins(argv, "tune_methods")
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -245,9 +253,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seed", type=int, default=0, help="sampler seed (default 0)")
     parser.add_argument(
         "--policy",
-        default="shortest_path",
-        help="whose success is the objective (default shortest_path; another policy, e.g. frontier_verify, tunes the "
-        "search profile: one rollout per trial)",
+        help="whose success is the objective (default: the --tuning profile's, shortest_path without one; "
+        "another policy, e.g. frontier_verify, tunes the search profile: one rollout per trial)",
     )
     parser.add_argument(
         "--checkpoint", help="--policy ppo: the checkpoint whose success is the objective"
@@ -281,6 +288,9 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
+    if args.policy is None:
+        args.policy, profile_checkpoint = TUNED_WITH[args.tuning or "shortest_path"]
+        args.checkpoint = args.checkpoint or profile_checkpoint
     tuning = args.tuning or ("shortest_path" if args.policy == "shortest_path" else "search")
     if (tuning == "shortest_path") != (args.policy == "shortest_path"):
         parser.error(f"--tuning {tuning} is not tuned with --policy {args.policy}")
@@ -292,7 +302,7 @@ def main(argv: list[str] | None = None) -> None:
         database.unlink()
     database.parent.mkdir(parents=True, exist_ok=True)
     storage = f"sqlite:///{database.resolve()}"
-    labels_only = not PERCEPTION.build(args.perception).provides_probabilities
+    labels_only = not provides_probabilities(args.perception)
     candidates = (
         PAPER_ROWS
         if args.methods == "all"

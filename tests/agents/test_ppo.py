@@ -43,6 +43,19 @@ def test_settings_reject_unknown_and_bad_values(tmp_path):
         PPOSettings.load(path)
 
 
+def test_shipped_configs_load_by_name_and_a_wrong_name_lists_them(tmp_path):
+    from objnav_env.agents.ppo.settings import CONFIG_DIR, config_names
+
+    assert {"scratch", "belief", "loop"} <= set(config_names())
+    assert PPOSettings.load("scratch") == PPOSettings.load(CONFIG_DIR / "scratch.json")
+    assert PPOSettings.load("scratch.json").total_steps == 2_000_000
+    with pytest.raises(FileNotFoundError, match="shipped: belief, .*scratch"):
+        PPOSettings.load("scrach")
+    local = tmp_path / "scratch.json"  # a file of that name wins over the shipped config
+    local.write_text(json.dumps({"n_envs": 3}))
+    assert PPOSettings.load(local).n_envs == 3
+
+
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
     from objnav_env.training.ppo import train

@@ -34,3 +34,20 @@ def test_the_tuner_reads_the_params_and_drops_switched_off_parameters():
 
     assert search_space_of(NewParams) == {"radius": ("float", 0.5, 2.0), "steps": ("int", 1, 9)}
     assert NewParams().radius == 1.0
+
+
+def test_a_damaged_profile_names_the_command_that_rebuilds_it_by_profile(tmp_path):
+    """The mapping layer names the tuning profile, not the agent that tunes it (the pipeline
+    knows that: tune_methods.TUNED_WITH)."""
+    import pytest
+
+    from objnav_env.mapping.aggregators.methods import MethodSpec, tuned_params
+    from objnav_env.pipelines.tune_methods import TUNED_WITH
+
+    (tmp_path / "seg_rgbd.search.json").write_text("{oops")
+    with pytest.raises(ValueError) as error:
+        tuned_params("seg_rgbd", MethodSpec("averaging"), folder=tmp_path, tuning="search")
+    message = str(error.value)
+    assert "tune_methods --perception seg_rgbd --tuning search --update-shipped" in message
+    assert "--policy" not in message
+    assert TUNED_WITH["search"] == ("frontier_verify", None)

@@ -81,8 +81,9 @@ def test_a_search_killed_after_its_first_round_resumes_to_the_same_result(tmp_pa
 
 
 def test_a_ppo_checkpoint_tunes_the_agent_profile(tmp_path):
-    """``--policy ppo --checkpoint ppo_scratch --tuning agent``: the checkpoint's success is
-    the objective (the env is made the way the checkpoint needs it) and the file says so."""
+    """``--tuning agent`` (its profile's policy: ``--policy ppo --checkpoint ppo_scratch``): the
+    checkpoint's success is the objective (the env is made the way the checkpoint needs it)
+    and the file says so."""
     import pytest
 
     from objnav_env.pipelines.tune_methods import main
@@ -91,8 +92,8 @@ def test_a_ppo_checkpoint_tunes_the_agent_profile(tmp_path):
     common = ["--perception", "noisy", "--methods", "averaging", "--episodes", "1", "--storage"]
     common.append(str(tmp_path / "study.db"))
     main(
-        [*common, "--trials", "1", "--max-steps", "5", "--policy", "ppo", "--checkpoint"]
-        + ["ppo_scratch", "--tuning", "agent", "--out", str(out), "--no-progress"]
+        [*common, "--trials", "1", "--max-steps", "5", "--tuning", "agent"]
+        + ["--out", str(out), "--no-progress"]
     )
     document = json.loads(out.read_text())
     assert document["checkpoint"] == "ppo_scratch" and document["policy"] == "ppo"

@@ -145,11 +145,8 @@ PAPER_ROWS: tuple[MethodSpec, ...] = (
 
 def _tuned_fix(path: Path) -> str:
     perception, _, tuning = path.stem.partition(".")
-    policy = {
-        "search": " --policy frontier_verify",
-        "agent": " --policy ppo --checkpoint ppo_scratch --tuning agent",
-    }.get(tuning, "")
-    options = f"--perception {perception}{policy} --update-shipped"
+    profile = f" --tuning {tuning}" if tuning else ""  # the pipeline knows whose profile it is
+    options = f"--perception {perception}{profile} --update-shipped"
     return f"regenerate it with `python -m objnav_env.pipelines.tune_methods {options}`"
 
 
