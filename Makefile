@@ -48,10 +48,10 @@ MODELS ?= noisy seg_rgb seg_rgbd detector seg_rgbd_indomain seg_rgbd_fov58
 PROB_MODELS ?= noisy seg_rgb seg_rgbd seg_rgb_indomain seg_rgbd_indomain seg_rgbd_fov58
 tables: setup
 	for m in $(MODELS); do \
-	  .venv/bin/python evaluate.py --policy shortest_path --perception $$m --aggregators all --split val \
+	  .venv/bin/python evaluate.py --policy shortest_path --perception $$m --methods all --split val \
 	    --episodes 300 --out results/shortest_path_$$m.json --figures results/figures --force --no-progress || exit 1; \
 	done
-	.venv/bin/python evaluate.py --policy shortest_path --perception seg_rgbd --aggregators all --split val \
+	.venv/bin/python evaluate.py --policy shortest_path --perception seg_rgbd --methods all --split val \
 	  --episodes 300 --sp-until-found --out results/shortest_path_seg_rgbd_until_found.json --force --no-progress
 
 # Stubborn two ways (ours, and as the paper's released code fits it: on every observed cell,
@@ -60,7 +60,7 @@ STUBBORN_MODELS ?= seg_rgb seg_rgbd seg_rgbd_fov58
 stubborn-released: setup
 	for m in $(STUBBORN_MODELS); do \
 	  .venv/bin/python -m objnav_env.pipelines.fit_stubborn --perception $$m --negatives observed --update-shipped --no-progress || exit 1; \
-	  .venv/bin/python evaluate.py --policy shortest_path --perception $$m --aggregators stubborn/uncalibrated,stubborn_released/uncalibrated \
+	  .venv/bin/python evaluate.py --policy shortest_path --perception $$m --methods stubborn/uncalibrated,stubborn_released/uncalibrated \
 	    --split val --episodes 300 --out results/shortest_path_$${m}_stubborn.json --force --no-progress || exit 1; \
 	done
 
@@ -69,11 +69,11 @@ stubborn-released: setup
 # 300 val episodes per model.
 released-semantics: setup
 	for m in $(STUBBORN_MODELS); do \
-	  .venv/bin/python evaluate.py --policy shortest_path --perception $$m --aggregators hits_views,hits_views_released,skill_fusion,skill_fusion_released \
+	  .venv/bin/python evaluate.py --policy shortest_path --perception $$m --methods hits_views,hits_views_released,skill_fusion,skill_fusion_released \
 	    --split val --episodes 300 --out results/shortest_path_$${m}_released.json --force --no-progress || exit 1; \
 	done
 	for m in seg_rgbd seg_rgbd_fov58; do \
-	  .venv/bin/python evaluate.py --policy shortest_path --perception $$m --aggregators all --height-cut cells \
+	  .venv/bin/python evaluate.py --policy shortest_path --perception $$m --methods all --height-cut cells \
 	    --split val --episodes 300 --out results/shortest_path_$${m}_height_cut_cells.json --force --no-progress || exit 1; \
 	done
 

@@ -15,7 +15,7 @@ import gymnasium as gym
 import numpy as np
 
 import objnav_env  # noqa: F401
-from objnav_env.perception import PERCEPTION
+from objnav_env.perception import PERCEPTIONS
 
 #: Frames of ``--quick``.
 QUICK_FRAMES = 4
@@ -58,7 +58,7 @@ def main() -> None:
     print(f"{'render':10s} {render * 1e3:9.2f} {1.0:16.2f}")
     for name in args.models:
         try:
-            model = PERCEPTION.build(name)
+            model = PERCEPTIONS.build(name)
         except (FileNotFoundError, ValueError) as error:
             print(f"{name:10s} skipped: {error}")
             continue

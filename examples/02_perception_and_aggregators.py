@@ -15,7 +15,7 @@ import gymnasium as gym
 from objnav_env.agents import POLICIES
 from objnav_env.evaluation import run_episode
 from objnav_env.mapping.aggregators import AGGREGATORS
-from objnav_env.perception import PERCEPTION
+from objnav_env.perception import PERCEPTIONS
 
 PAIRS = [
     ("gt", "ground_truth"),
@@ -33,7 +33,7 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=3, help="first N val episodes")
     parser.add_argument("--max-steps", type=int, default=300)
     args = parser.parse_args()
-    print("perception models:", ", ".join(PERCEPTION.names()))
+    print("perception models:", ", ".join(PERCEPTIONS.names()))
     print("aggregators:", ", ".join(AGGREGATORS.names()))
     for perception, aggregator in PAIRS:
         env = gym.make(

@@ -21,7 +21,7 @@ from objnav_env.evaluation.rollout import rollout
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--perception", default="seg_rgbd")
-    parser.add_argument("--aggregator", default="weighted_averaging")
+    parser.add_argument("--method", default="weighted_averaging")
     parser.add_argument("--tuning", default="search")
     parser.add_argument("--episodes", type=int, default=20, help="first N val episodes")
     parser.add_argument("--max-steps", type=int, default=500)

@@ -19,15 +19,15 @@ PY=${PY:-python}
 # Policies whose ground-truth row equals another's (no candidates with ground truth; the
 # ground_truth method has no parameters to tune) skip it.
 declare -A CONFIGS=(
-  [frontier]="--policy frontier --aggregators ground_truth,latest,weighted_averaging"
-  [frontier_search]="--policy frontier --tuning search --aggregators weighted_averaging"
-  [frontier_verify]="--policy frontier_verify --tuning search --aggregators weighted_averaging"
-  [ppo_gt]="--policy ppo --checkpoint ppo_gt --aggregators ground_truth,latest,weighted_averaging"
-  [ppo_gt_search]="--policy ppo --checkpoint ppo_gt --tuning search --aggregators weighted_averaging"
-  [ppo_scratch]="--policy ppo --checkpoint ppo_scratch --aggregators ground_truth,latest,weighted_averaging"
-  [ppo_belief]="--policy ppo --checkpoint ppo_belief --tuning search --aggregators ground_truth,latest,weighted_averaging"
-  [frontier_found]="--policy frontier_found --tuning search --aggregators weighted_averaging"
-  [ppo_belief_found]="--policy ppo_found --checkpoint ppo_belief --tuning search --aggregators weighted_averaging"
+  [frontier]="--policy frontier --methods ground_truth,latest,weighted_averaging"
+  [frontier_search]="--policy frontier --tuning search --methods weighted_averaging"
+  [frontier_verify]="--policy frontier_verify --tuning search --methods weighted_averaging"
+  [ppo_gt]="--policy ppo --checkpoint ppo_gt --methods ground_truth,latest,weighted_averaging"
+  [ppo_gt_search]="--policy ppo --checkpoint ppo_gt --tuning search --methods weighted_averaging"
+  [ppo_scratch]="--policy ppo --checkpoint ppo_scratch --methods ground_truth,latest,weighted_averaging"
+  [ppo_belief]="--policy ppo --checkpoint ppo_belief --tuning search --methods ground_truth,latest,weighted_averaging"
+  [frontier_found]="--policy frontier_found --tuning search --methods weighted_averaging"
+  [ppo_belief_found]="--policy ppo_found --checkpoint ppo_belief --tuning search --methods weighted_averaging"
 )
 names=("$@"); [ ${#names[@]} -eq 0 ] && names=(frontier frontier_search frontier_verify frontier_found ppo_gt ppo_gt_search ppo_scratch ppo_belief ppo_belief_found)
 mkdir -p results/rl
@@ -37,9 +37,9 @@ for name in "${names[@]}"; do
   if [ -n "${METHODS:-}" ]; then
     methods=$METHODS
     if [ "$METHODS" = others ]; then  # the paper's RL rows this config does not run (nor skips: ground_truth, latest)
-      methods=$($PY -c "import sys; from objnav_env.mapping.aggregators.methods import PAPER_ROWS; own = {'ground_truth', 'latest', *sys.argv[1].split(',')}; print(','.join(s.key for s in PAPER_ROWS if s.key not in own))" "${config##*--aggregators }")
+      methods=$($PY -c "import sys; from objnav_env.mapping.aggregators.methods import PAPER_ROWS; own = {'ground_truth', 'latest', *sys.argv[1].split(',')}; print(','.join(s.key for s in PAPER_ROWS if s.key not in own))" "${config##*--methods }")
     fi
-    config="${config%%--aggregators *}--aggregators $methods"
+    config="${config%%--methods *}--methods $methods"
     [ "$METHODS" = all ] && file="${file}_all" || file="${file}_methods"
   fi
   resume=(--force)  # a regeneration replaces the last one's file

@@ -80,7 +80,7 @@ def test_evaluate_all_methods_writes_the_paper_table_json_csv_and_figures(tmp_pa
         [
             "--perception",
             "seg_rgb",
-            "--aggregators",
+            "--methods",
             "all",
             "--episodes",
             "2",
@@ -134,7 +134,7 @@ def test_evaluate_all_with_a_detector_keeps_the_label_methods_and_refuses_the_ot
         [
             "--perception",
             "detector",
-            "--aggregators",
+            "--methods",
             "all",
             "--episodes",
             "1",
@@ -155,7 +155,7 @@ def test_evaluate_all_with_a_detector_keeps_the_label_methods_and_refuses_the_ot
 
     with pytest.raises(SystemExit, match="need class probabilities"):
         evaluate.main(
-            ["--perception", "detector", "--aggregators", "latest,averaging", "--episodes", "1"]
+            ["--perception", "detector", "--methods", "latest,averaging", "--episodes", "1"]
         )
 
 
@@ -167,7 +167,7 @@ def test_resume_extends_a_table_to_what_one_run_gives(tmp_path):
         "frontier",
         "--perception",
         "noisy",
-        "--aggregators",
+        "--methods",
         "latest,averaging",
         "--max-steps",
         "30",
@@ -203,7 +203,7 @@ def test_resume_refuses_results_whose_checkpoint_weights_or_parameters_changed(t
     bytes, perception weights and temperature, tuned parameters, episode file) differs from
     today's files is another evaluation, named field by field."""
     first = tmp_path / "first.json"
-    common = ["--perception", "seg_rgbd", "--aggregator", "averaging", "--max-steps", "5"]
+    common = ["--perception", "seg_rgbd", "--method", "averaging", "--max-steps", "5"]
     evaluate.main(["--episodes", "1", *common, "--out", str(first), "--no-progress"])
     data = json.loads(first.read_text())
     fingerprint = data["settings"]["fingerprint"]
@@ -303,7 +303,7 @@ def test_rows_name_the_profile_their_parameters_come_from(tmp_path):
             "seg_rgbd",
             "--tuning",
             "search",
-            "--aggregators",
+            "--methods",
             "latest,hits_views,weighted_averaging",
             "--episodes",
             "1",
@@ -366,7 +366,7 @@ def test_exclude_targets_skips_their_episodes_records_it_and_resumes(tmp_path, c
 
 def test_resume_refuses_records_of_another_perception_model(tmp_path, capsys):
     first = tmp_path / "seg.json"
-    common = ["--aggregator", "latest", "--max-steps", "20", "--no-progress"]
+    common = ["--method", "latest", "--max-steps", "20", "--no-progress"]
     evaluate.main(["--episodes", "1", "--perception", "noisy", "--out", str(first), *common])
     try:
         evaluate.main(["--episodes", "2", "--perception", "gt", "--resume", str(first), *common])
@@ -385,3 +385,18 @@ def test_an_out_that_is_a_directory_is_refused_before_any_episode(tmp_path, caps
         pass
     assert "is a directory" in capsys.readouterr().err
     assert not list(tmp_path.iterdir())  # nothing ran, nothing written
+
+
+def test_the_old_method_flags_still_work_and_warn(tmp_path, capsys):
+    """``--aggregator`` / ``--aggregators`` became ``--method`` / ``--methods``: for one release
+    the old names give the same results, with a warning naming the new one."""
+    from objnav_env.pipelines import evaluate
+
+    common = ["--episodes", "1", "--max-steps", "10", "--perception", "noisy", "--no-progress"]
+    for flag, new in (("--aggregators", "--methods"), ("--aggregator", "--method")):
+        evaluate.main([*common, flag, "latest", "--out", str(tmp_path / "old.json"), "--force"])
+        assert f"warning: {flag} is now {new}" in capsys.readouterr().err
+        evaluate.main([*common, new, "latest", "--out", str(tmp_path / "new.json"), "--force"])
+        assert "warning" not in capsys.readouterr().err
+        old, now = (json.loads((tmp_path / f).read_text()) for f in ("old.json", "new.json"))
+        assert old["episodes"] == now["episodes"]

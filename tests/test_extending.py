@@ -80,7 +80,7 @@ def test_method_perception_and_policy_recipes_run(tmp_path):
             "random_walk",
             "--perception",
             "noisy",
-            "--aggregators",
+            "--methods",
             "majority",
             "--episodes",
             "1",

@@ -28,7 +28,7 @@ def test_rl_tables_others_runs_the_papers_rows_a_config_lacks(tmp_path):
     ]
     assert len(printed) == 2
     for line, name in zip(printed, ("ppo_gt", "frontier_verify")):
-        assert f"--aggregators {','.join(others)} " in line
+        assert f"--methods {','.join(others)} " in line
         assert line.endswith(f"--out results/rl/{name}_seg_rgbd_methods.json")
 
 

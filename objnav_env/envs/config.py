@@ -18,10 +18,10 @@ from objnav_env.core.validation import (
 )
 from objnav_env.envs.observations import OBSERVATIONS
 from objnav_env.mapping.aggregators.methods import MethodSpec
-from objnav_env.mapping.aggregators.tuned import TUNINGS
+from objnav_env.mapping.aggregators.tuning import TUNINGS
 from objnav_env.mapping.egomaps import EgoMapConfig
 from objnav_env.mapping.projection import ProjectionConfig
-from objnav_env.perception import PERCEPTION
+from objnav_env.perception import PERCEPTIONS
 from objnav_env.scene.dataset.library import SPLITS
 from objnav_env.sim.camera import RENDERER_NAMES, CameraConfig
 from objnav_env.task.objectnav import TaskConfig
@@ -43,7 +43,7 @@ class EnvConfig:
 
     Attributes:
         split: episode split, one of "train", "val", "test".
-        perception: perception model name (see ``objnav_env.perception.PERCEPTION``).
+        perception: perception model name (see ``objnav_env.perception.PERCEPTIONS``).
         aggregator: aggregation method name (see ``objnav_env.mapping.aggregators.AGGREGATORS``).
         action_type: "continuous" (paper) or "discrete" (Habitat).
         found_decision: who raises the found decision: "rule" (the aggregator's found rule,
@@ -121,7 +121,7 @@ class EnvConfig:
         check_choice("renderer", self.renderer, RENDERER_NAMES)
         check_choice("tuning", self.tuning, TUNINGS)
         check_choice("found_decision", self.found_decision, FOUND_DECISIONS)
-        PERCEPTION.get(self.perception)
+        PERCEPTIONS.get(self.perception)
         if self.perception_params is not None and not isinstance(self.perception_params, Mapping):
             raise ValueError(
                 f"perception_params must be a dict of option values, got {self.perception_params!r}"

@@ -1,11 +1,11 @@
-"""Semantic perception models, chosen by name from :data:`PERCEPTION`."""
+"""Semantic perception models, chosen by name from :data:`PERCEPTIONS`."""
 
 from __future__ import annotations
 
 from objnav_env.perception import ground_truth as _ground_truth  # noqa: F401  (registers "gt")
 from objnav_env.perception import noisy as _noisy  # noqa: F401  (registers "noisy")
 from objnav_env.perception.base import (
-    PERCEPTION,
+    PERCEPTIONS,
     Detection,
     Perception,
     PerceptionOutput,
@@ -34,10 +34,10 @@ def _learned(name: str):
 
 
 for _name in LEARNED_MODELS:
-    PERCEPTION.register(_name)(_learned(_name))
+    PERCEPTIONS.register(_name)(_learned(_name))
 
 
-@PERCEPTION.register("detector")
+@PERCEPTIONS.register("detector")
 def _detector(calibrated: bool = True, threads: int = 1):
     """Instance detections from the RGB model (the paper's Mask R-CNN role)."""
     from objnav_env.perception.detector import InstanceDetector
@@ -48,7 +48,7 @@ def _detector(calibrated: bool = True, threads: int = 1):
 _detector.provides_probabilities = False
 
 
-@PERCEPTION.register("detector_indomain")
+@PERCEPTIONS.register("detector_indomain")
 def _detector_indomain(calibrated: bool = True, threads: int = 1):
     """Instance detections from the in-domain RGB model (the no-shift regime)."""
     from objnav_env.perception.detector import InstanceDetector
@@ -62,9 +62,23 @@ _detector_indomain.provides_probabilities = False
 __all__ = [
     "LEARNED_MODELS",
     "TORCH_MODELS",
-    "PERCEPTION",
+    "PERCEPTIONS",
     "Detection",
     "Perception",
     "PerceptionOutput",
     "provides_probabilities",
 ]
+
+
+def __getattr__(name: str) -> object:
+    if name == "PERCEPTION":  # the registry's name before it became plural like the others
+        import warnings
+
+        warnings.warn(
+            "objnav_env.perception.PERCEPTION is now PERCEPTIONS (like POLICIES and AGGREGATORS); "
+            "the old name goes in the next release",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return PERCEPTIONS
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

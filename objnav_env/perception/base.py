@@ -75,7 +75,7 @@ class Perception(Protocol):
         """
 
 
-PERCEPTION: Registry[Perception] = Registry("perception")
+PERCEPTIONS: Registry[Perception] = Registry("perception")
 
 
 def provides_probabilities(name: str) -> bool:
@@ -86,7 +86,7 @@ def provides_probabilities(name: str) -> bool:
     Raises:
         ValueError: an unknown name.
     """
-    declared = getattr(PERCEPTION.get(name), "provides_probabilities", None)
+    declared = getattr(PERCEPTIONS.get(name), "provides_probabilities", None)
     if isinstance(declared, bool):
         return declared
     return bool(build_perception(name).provides_probabilities)
@@ -98,7 +98,7 @@ def build_perception(
     """The registered perception model ``name`` with its options.
 
     Args:
-        name: a :data:`PERCEPTION` name.
+        name: a :data:`PERCEPTIONS` name.
         params: the model's own options (``gymnasium.make(..., perception_params=...)``): the
             fields of its ``params_type`` dataclass (``noisy``: :class:`~objnav_env.perception.noisy.NoiseConfig`).
         threads: torch threads of a learned model's forward pass (ignored by the others).
@@ -106,7 +106,7 @@ def build_perception(
     Raises:
         ValueError: an unknown name, or options the model does not have (naming those it has).
     """
-    factory = PERCEPTION.get(name)
+    factory = PERCEPTIONS.get(name)
     params_type = getattr(
         factory, "params_type", None
     )  # the class attribute models with options declare
@@ -127,3 +127,17 @@ def build_perception(
     if threads is not None and "threads" in inspect.signature(factory).parameters:
         kwargs["threads"] = threads
     return factory(**kwargs)
+
+
+def __getattr__(name: str) -> object:
+    if name == "PERCEPTION":  # the registry's name before it became plural like the others
+        import warnings
+
+        warnings.warn(
+            "objnav_env.perception.PERCEPTION is now PERCEPTIONS (like POLICIES and AGGREGATORS); "
+            "the old name goes in the next release",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return PERCEPTIONS
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

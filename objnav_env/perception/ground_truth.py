@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 
 from objnav_env.core.frame import Frame
-from objnav_env.perception.base import PERCEPTION, PerceptionOutput
+from objnav_env.perception.base import PERCEPTIONS, PerceptionOutput
 
 
-@PERCEPTION.register("gt")
+@PERCEPTIONS.register("gt")
 class GroundTruthPerception:
     """Returns the rendered category of every pixel (no probabilities)."""
 

@@ -34,7 +34,7 @@ from objnav_env.core.categories import (
 )
 from objnav_env.core.frame import Frame
 from objnav_env.core.validation import check_int, check_number
-from objnav_env.perception.base import PERCEPTION, PerceptionOutput
+from objnav_env.perception.base import PERCEPTIONS, PerceptionOutput
 
 #: Categories a segmenter mistakes each furniture category for (targets ↔ distractors).
 LOOKALIKES: Mapping[str, tuple[str, ...]] = MappingProxyType(
@@ -173,7 +173,7 @@ def _median_depth(
     return median
 
 
-@PERCEPTION.register("noisy")
+@PERCEPTIONS.register("noisy")
 class NoisyPerception:
     """Ground-truth semantics with coherent, seeded, distance-dependent errors.
 

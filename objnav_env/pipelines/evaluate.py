@@ -2,9 +2,9 @@
 
 Examples:
     python evaluate.py --policy shortest_path --perception gt --split val --episodes 50 --out results.json
-    python evaluate.py --policy shortest_path --perception seg_rgbd --aggregators all \\
+    python evaluate.py --policy shortest_path --perception seg_rgbd --methods all \\
         --split val --episodes 200 --out results/sp_seg_rgbd.json --figures results/figures
-    python evaluate.py --policy frontier --perception noisy --aggregators all --episodes 300 \\
+    python evaluate.py --policy frontier --perception noisy --methods all --episodes 300 \\
         --ray                      # on a local Ray (or --ray ray://HEAD:10001 for a cluster)
     python evaluate.py ... --out results/x.json --resume   # continue a killed run of the same command
 
@@ -54,9 +54,10 @@ from objnav_env.evaluation.recording import rerun_module
 from objnav_env.evaluation.rollout import Capture
 from objnav_env.mapping.aggregators import AGGREGATORS
 from objnav_env.mapping.aggregators.methods import PAPER_ROWS, MethodSpec
-from objnav_env.mapping.aggregators.tuned import TUNINGS
+from objnav_env.mapping.aggregators.tuning import TUNINGS
 from objnav_env.mapping.projection import HEIGHT_CUTS
-from objnav_env.perception import PERCEPTION, Perception
+from objnav_env.perception import PERCEPTIONS, Perception
+from objnav_env.pipelines._flags import add_renamed
 from objnav_env.pipelines._plugins import add_plugin_option, import_plugins
 from objnav_env.pipelines._stop import StopRequest
 from objnav_env.scene.dataset.library import load_split
@@ -109,11 +110,18 @@ def build_parser() -> argparse.ArgumentParser:
         "before it, 3 for newer ones; docs/reliability.md)",
     )
     parser.add_argument("--perception", default="gt", help="perception model name (default gt)")
-    parser.add_argument(
-        "--aggregator", default="ground_truth", help="one method (default ground_truth)"
+    add_renamed(
+        parser,
+        "--method",
+        "--aggregator",
+        default="ground_truth",
+        help="one aggregation method (default ground_truth; formerly --aggregator)",
     )
-    parser.add_argument(
-        "--aggregators", help="several methods: 'all' or comma-separated keys (the paper's tables)"
+    add_renamed(
+        parser,
+        "--methods",
+        "--aggregators",
+        help="several methods: 'all' or comma-separated keys (the paper's tables; formerly --aggregators)",
     )
     parser.add_argument("--split", default="val", choices=("train", "val", "test"))
     parser.add_argument("--episodes", type=int, default=50, help="first N episodes of the split")
@@ -233,10 +241,10 @@ def request_from_args(
         except ImportError as error:
             parser.error(str(error))
     if args.video and args.aggregators:
-        parser.error("--video films one method: use --aggregator, not --aggregators")
+        parser.error("--video films one method: use --method, not --methods")
     try:  # fail fast on unknown names, with the known ones
         policy_type = POLICIES.get(args.policy)
-        perception = PERCEPTION.build(args.perception)
+        perception = PERCEPTIONS.build(args.perception)
     except ValueError as error:
         parser.error(str(error))
     if args.checkpoint and not policy_type.checkpoint_kind:

@@ -30,7 +30,7 @@ from objnav_env.evaluation.failures import (
     failure_breakdown,
     has_telemetry,
 )
-from objnav_env.perception import PERCEPTION
+from objnav_env.perception import PERCEPTIONS
 
 
 def load_rows(
@@ -66,7 +66,7 @@ def figure_label(label: str) -> str:
     stem, key = label.split(": ", 1)
     policy, perception, method = key.split("/", 2)
     who = stem
-    for name in sorted(PERCEPTION.names(), key=len, reverse=True):
+    for name in sorted(PERCEPTIONS.names(), key=len, reverse=True):
         if f"_{name}" in stem:
             who = stem.split(f"_{name}")[0]
             break

@@ -13,7 +13,7 @@ Rows of every file are grouped by policy, checkpoint, protocol, tuning and perce
 paper's methods is compared with the
 paper's table of the same policy ("shortest_path" for the expert, "rl_policy" otherwise) and
 the counterpart of its perception model, or ``--paper``. The findings are defined in
-:mod:`objnav_env.evaluation.fidelity`.
+:mod:`objnav_env.evaluation.findings`.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from collections import defaultdict
 from pathlib import Path
 from typing import Any
 
-from objnav_env.evaluation.fidelity import Fidelity, fidelity, fidelity_markdown
+from objnav_env.evaluation.findings import Fidelity, fidelity, fidelity_markdown
 from objnav_env.evaluation.paper import COUNTERPARTS, load_paper_results
 
 GroupKey = tuple[str, str, str, str, str]
@@ -66,7 +66,7 @@ def compare(
     stand_ins: dict[str, str] | None = None,
 ) -> list[tuple[str, Fidelity]]:
     """The findings of every group of rows in ``files``, labelled by policy/checkpoint
-    (``stand_ins``: see :func:`~objnav_env.evaluation.fidelity.fidelity`)."""
+    (``stand_ins``: see :func:`~objnav_env.evaluation.findings.fidelity`)."""
     paper = load_paper_results(paper_file)
     results = []
     for (policy, checkpoint, protocol, tuning, perception), rows in sorted(groups(files).items()):

@@ -45,7 +45,7 @@ from objnav_env.mapping.aggregators.stubborn import (
     StubbornReleasedRule,
     StubbornRule,
 )
-from objnav_env.mapping.aggregators.tuned import TUNED_DIR
+from objnav_env.mapping.aggregators.tuning import TUNED_DIR
 from objnav_env.mapping.pipeline import MethodMap
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
 

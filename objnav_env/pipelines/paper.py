@@ -37,7 +37,7 @@ from objnav_env.evaluation.episode_log import log_path, logged_episodes
 from objnav_env.evaluation.failures import failure_breakdown
 from objnav_env.evaluation.jobs import supported_specs
 from objnav_env.mapping.aggregators.methods import PAPER_ROWS
-from objnav_env.perception import PERCEPTION, provides_probabilities
+from objnav_env.perception import PERCEPTIONS, provides_probabilities
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
 
 #: The stand-in models of the paper's shortest-path tables (``make tables``' MODELS).
@@ -72,7 +72,7 @@ def plan(args: argparse.Namespace) -> list[Stage]:
         stages.append(
             Stage(
                 f"shortest_path_{model}",
-                ("--policy", "shortest_path", "--perception", model, "--aggregators", "all")
+                ("--policy", "shortest_path", "--perception", model, "--methods", "all")
                 + ("--split", "val", "--episodes", str(args.sp_episodes)),
                 args.sp_episodes,
             )
@@ -81,7 +81,7 @@ def plan(args: argparse.Namespace) -> list[Stage]:
     stages.append(
         Stage(
             f"{args.checkpoint}_{args.rl_perception}_all",
-            ("--policy", "ppo", "--checkpoint", args.checkpoint, "--aggregators", "all")
+            ("--policy", "ppo", "--checkpoint", args.checkpoint, "--methods", "all")
             + ("--perception", args.rl_perception, "--split", "val")
             + ("--episodes", str(args.rl_episodes), "--max-steps", str(args.rl_max_steps)),
             args.rl_episodes * len(methods),
@@ -140,10 +140,10 @@ def main(argv: list[str] | None = None) -> None:
     for name in ("sp_episodes", "rl_episodes", "rl_max_steps"):
         if getattr(args, name) < 1:
             parser.error(f"--{name.replace('_', '-')} must be at least 1")
-    unknown = [m for m in (*args.models, args.rl_perception) if m not in PERCEPTION.names()]
+    unknown = [m for m in (*args.models, args.rl_perception) if m not in PERCEPTIONS.names()]
     if unknown:
         parser.error(
-            f"unknown perception model(s) {unknown}; known: {', '.join(PERCEPTION.names())}"
+            f"unknown perception model(s) {unknown}; known: {', '.join(PERCEPTIONS.names())}"
         )
     root = output_path(parser, args.out, args.update_shipped, SHIPPED_DIR, RESULTS_DIR / "paper")
     if args.update_shipped and not SHIPPED_DIR.is_dir():

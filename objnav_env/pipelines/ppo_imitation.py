@@ -3,7 +3,7 @@
 The teacher is a frontier explorer (:mod:`objnav_env.agents.frontier_explorer`; ``--teacher``
 ``frontier`` or the uncertainty-aware ``frontier_verify``): not privileged, its action is a
 function of the same map the ego crops are made of, so a policy can learn it from them.
-``collect --perception/--aggregator/--tuning`` collect where perception makes mistakes
+``collect --perception/--method/--tuning`` collect where perception makes mistakes
 while the settings (the observation) stay those of the policy being trained.
 
 ``collect`` runs teacher episodes on training scenes and stores the ``ego_maps``
@@ -47,6 +47,7 @@ from objnav_env.agents.ppo.policy import (
 from objnav_env.agents.ppo.settings import PPOSettings
 from objnav_env.core.shards import EpisodeShards
 from objnav_env.evaluation.rollout import rollout
+from objnav_env.pipelines._flags import add_renamed
 from objnav_env.training.ppo import make_model, make_vec_env, widen_from
 
 
@@ -278,8 +279,11 @@ def main(argv: list[str] | None = None) -> None:
     c.add_argument(
         "--perception", help="collect with this perception model instead of the settings'"
     )
-    c.add_argument(
-        "--aggregator", help="collect with this aggregation method instead of the settings'"
+    add_renamed(
+        c,
+        "--method",
+        "--aggregator",
+        help="collect with this aggregation method instead of the settings' (formerly --aggregator)",
     )
     c.add_argument("--tuning", help="collect with this tuning profile (shortest_path or search)")
     p = commands.add_parser("pretrain", help="fit a PPO policy to collected samples")

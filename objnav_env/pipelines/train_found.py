@@ -13,7 +13,7 @@ on all of them. It goes to ``results/found/`` (``--out`` elsewhere); ``--update-
 the shipped model in ``agents/found/``.
 
 Example:
-    python -m objnav_env.pipelines.train_found --perception seg_rgbd --aggregator weighted_averaging \\
+    python -m objnav_env.pipelines.train_found --perception seg_rgbd --method weighted_averaging \\
         --tuning search --episodes 300 --workers 2 --update-shipped
 """
 
@@ -50,6 +50,7 @@ from objnav_env.evaluation.jobs import method_env_kwargs
 from objnav_env.evaluation.rollout import rollout
 from objnav_env.mapping.aggregators.methods import MethodSpec
 from objnav_env.mapping.verifying_planner import VerifyingPlanner
+from objnav_env.pipelines._flags import add_renamed
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
 
 
@@ -136,10 +137,12 @@ def precision_recall(
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--perception", default="seg_rgbd")
-    parser.add_argument(
+    add_renamed(
+        parser,
+        "--method",
         "--aggregator",
         default="weighted_averaging",
-        help="method key, e.g. weighted_averaging/complement",
+        help="method key, e.g. weighted_averaging/complement (formerly --aggregator)",
     )
     parser.add_argument("--tuning", default="search", choices=("shortest_path", "search"))
     parser.add_argument("--episodes", type=int, default=300, help="first N training episodes")

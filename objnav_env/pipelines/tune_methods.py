@@ -45,7 +45,7 @@ from objnav_env.evaluation.rollout import run_episodes, spread
 from objnav_env.evaluation.shared import evaluate_shared, shared_env
 from objnav_env.mapping.aggregators.base import AGGREGATORS, search_space_of
 from objnav_env.mapping.aggregators.methods import PAPER_ROWS, MethodSpec
-from objnav_env.mapping.aggregators.tuned import TUNINGS, tuned_path
+from objnav_env.mapping.aggregators.tuning import TUNINGS, tuned_path
 from objnav_env.mapping.pipeline import MethodMap
 from objnav_env.perception import provides_probabilities
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path

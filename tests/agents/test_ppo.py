@@ -247,7 +247,7 @@ def test_evaluate_runs_every_aggregator_as_its_own_rollout_for_ppo(trained, tmp_
             str(trained / "latest.zip"),
             "--perception",
             "seg_rgb",
-            "--aggregators",
+            "--methods",
             "latest,weighted_averaging",
             "--episodes",
             "1",

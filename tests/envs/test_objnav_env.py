@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import objnav_env
-from objnav_env.perception import PERCEPTION
+from objnav_env.perception import PERCEPTIONS
 
 # Small cameras keep the checks fast; the IDs' own defaults are exercised in test_registered_defaults.
 FAST = {"split": "val", "width": 64, "height": 48}
@@ -252,7 +252,7 @@ def test_robot_never_ends_a_step_inside_an_obstacle():
     env.close()
 
 
-@pytest.mark.parametrize("perception", sorted(PERCEPTION.names()))
+@pytest.mark.parametrize("perception", sorted(PERCEPTIONS.names()))
 def test_every_shipped_perception_runs_deterministically(perception):
     a = _rollout("ObjNav-v0", 6, steps=4, perception=perception)
     b = _rollout("ObjNav-v0", 6, steps=4, perception=perception)

@@ -30,7 +30,7 @@ COMMAND = [
     "frontier",
     "--perception",
     "noisy",
-    "--aggregators",
+    "--methods",
     "latest,averaging",
     "--episodes",
     "4",

@@ -97,7 +97,7 @@ def test_evaluate_records_every_method_of_a_shared_trajectory(tmp_path):
     common = [
         "--perception",
         "seg_rgbd",
-        "--aggregators",
+        "--methods",
         "latest,hits_views",
         "--split",
         "val",

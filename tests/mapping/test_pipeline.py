@@ -12,7 +12,7 @@ from objnav_env.mapping.aggregators import AGGREGATORS
 from objnav_env.mapping.aggregators.methods import PAPER_ROWS, MethodSpec
 from objnav_env.mapping.pipeline import STREAMS, MapPipeline, MethodMap, stream_of
 from objnav_env.mapping.projection import Projector
-from objnav_env.perception import PERCEPTION
+from objnav_env.perception import PERCEPTIONS
 from objnav_env.perception.calibration import normalized_entropy, softmax
 from objnav_env.perception.learned import WEIGHTS_DIR, LearnedSegmentation
 
@@ -46,8 +46,8 @@ def test_the_pipeline_decides_each_streams_temperature():
 
 def test_probability_streams_need_a_probability_model():
     with pytest.raises(ValueError, match="class probabilities"):
-        MapPipeline(PERCEPTION.build("gt"), _map("uncalibrated"))
-    pipeline = MapPipeline(PERCEPTION.build("gt"), _map("labels", "latest"))
+        MapPipeline(PERCEPTIONS.build("gt"), _map("uncalibrated"))
+    pipeline = MapPipeline(PERCEPTIONS.build("gt"), _map("labels", "latest"))
     with pytest.raises(ValueError, match="class probabilities"):
         pipeline.attach([_map("calibrated")])
 
@@ -73,11 +73,11 @@ def test_gathered_probabilities_are_the_calibration_softmax():
 def uncalibrated_model(tmp_path):
     """A perception model whose calibration record does not exist yet."""
     shutil.copy(WEIGHTS_DIR / "seg_rgbd.pt", tmp_path / "seg_rgbd.pt")
-    PERCEPTION.register("_seg_rgbd_uncalibrated")(
+    PERCEPTIONS.register("_seg_rgbd_uncalibrated")(
         lambda: LearnedSegmentation("seg_rgbd", folder=tmp_path)
     )
     yield "_seg_rgbd_uncalibrated"
-    PERCEPTION._factories.pop("_seg_rgbd_uncalibrated")
+    PERCEPTIONS._factories.pop("_seg_rgbd_uncalibrated")
 
 
 def test_calibrated_false_runs_a_model_without_a_calibration_record(uncalibrated_model):

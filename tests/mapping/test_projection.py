@@ -7,7 +7,7 @@ from objnav_env.mapping.aggregators import AGGREGATORS
 from objnav_env.mapping.geometry import GeometryMap
 from objnav_env.mapping.grid import MapGrid
 from objnav_env.mapping.projection import Projector
-from objnav_env.perception import PERCEPTION
+from objnav_env.perception import PERCEPTIONS
 from objnav_env.sim.camera import CameraConfig
 from objnav_env.sim.simulator import Simulator
 
@@ -26,7 +26,7 @@ def test_projected_box_lands_on_its_footprint(world):
     projector = Projector(grid, sim.intrinsics)
     frame = sim.render(1.0, 2.0, 0.0)
     cells = projector.gather(
-        projector.project(frame.depth, frame.pose), PERCEPTION.build("gt")(frame)
+        projector.project(frame.depth, frame.pose), PERCEPTIONS.build("gt")(frame)
     )
     assert len(np.unique(cells.cells)) == len(cells.cells)
     rows, cols = np.divmod(cells.cells, grid.shape[1])
@@ -61,7 +61,7 @@ def test_ground_truth_aggregator_and_geometry(world):
     for x in (1.0, 1.5):
         frame = sim.render(x, 2.0, 0.0)
         cells = projector.gather(
-            projector.project(frame.depth, frame.pose), PERCEPTION.build("gt")(frame)
+            projector.project(frame.depth, frame.pose), PERCEPTIONS.build("gt")(frame)
         )
         aggregator.update(cells)
         geometry.update(cells)

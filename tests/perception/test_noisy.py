@@ -7,7 +7,7 @@ import pytest
 
 from objnav_env.core.categories import CATEGORIES, TARGET_CATEGORIES, category_index
 from objnav_env.core.frame import CameraIntrinsics, CameraPose, Frame
-from objnav_env.perception import PERCEPTION
+from objnav_env.perception import PERCEPTIONS
 from objnav_env.perception.calibration import (
     ece,
     fit_temperature,
@@ -64,7 +64,7 @@ def perceive(config: NoiseConfig, seed: int, frames: int = 1, frame: Frame | Non
 
 
 def test_registered_and_shapes():
-    model = PERCEPTION.build("noisy")
+    model = PERCEPTIONS.build("noisy")
     assert isinstance(model, NoisyPerception) and model.provides_probabilities
     model.reset(np.random.default_rng(0))
     out = model(make_frame())

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import pytest
 
-from objnav_env.perception import PERCEPTION, provides_probabilities
+from objnav_env.perception import PERCEPTIONS, provides_probabilities
 
 
-@pytest.mark.parametrize("name", PERCEPTION.names())
+@pytest.mark.parametrize("name", PERCEPTIONS.names())
 def test_provides_probabilities_is_read_without_building_and_matches_the_model(name, monkeypatch):
     import objnav_env.perception.learned as learned
 
-    built = PERCEPTION.build(name).provides_probabilities
+    built = PERCEPTIONS.build(name).provides_probabilities
 
     def no_weights(*args, **kwargs):
         raise AssertionError("provides_probabilities loaded weights")
@@ -23,3 +23,14 @@ def test_provides_probabilities_is_read_without_building_and_matches_the_model(n
 def test_an_unknown_name_is_refused_with_the_known_ones():
     with pytest.raises(ValueError, match="seg_rgbd"):
         provides_probabilities("seg_rgdb")
+
+
+def test_the_old_registry_name_still_works_with_a_warning():
+    import objnav_env.perception as perception
+    import objnav_env.perception.base as base
+
+    for module in (perception, base):
+        with pytest.warns(DeprecationWarning, match="PERCEPTIONS"):
+            assert module.PERCEPTION is PERCEPTIONS
+    with pytest.raises(AttributeError):
+        perception.PERCEPTIONZ  # noqa: B018

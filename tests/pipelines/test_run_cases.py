@@ -39,7 +39,7 @@ RUN_CASES: tuple[tuple[str, str, str, int, str], ...] = (
     (
         "evaluate: --resume with another method set",
         "evaluate",
-        "--aggregator latest --episodes 2 --max-steps 10 --resume {results}",
+        "--method latest --episodes 2 --max-steps 10 --resume {results}",
         2,
         "the earlier results have methods",
     ),

@@ -23,7 +23,7 @@ def test_train_found_fits_a_model_that_frontier_found_runs(tmp_path, collector):
         [
             "--perception",
             "seg_rgbd",
-            "--aggregator",
+            "--method",
             "weighted_averaging",
             "--episodes",
             "5",

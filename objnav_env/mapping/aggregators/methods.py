@@ -21,7 +21,7 @@ from objnav_env.mapping.aggregators.base import (
     params_type,
     perception_data,
 )
-from objnav_env.mapping.aggregators.tuned import tuned_path
+from objnav_env.mapping.aggregators.tuning import tuned_path
 
 
 @dataclass(frozen=True)
@@ -220,7 +220,7 @@ def build_aggregator(
     """The aggregator of ``spec`` with the tuned parameters for ``perception``.
 
     Parameters come from, in increasing priority: the method's defaults, the tuned file of
-    the ``tuning`` profile (see :data:`~objnav_env.mapping.aggregators.tuned.TUNINGS`), the
+    the ``tuning`` profile (see :data:`~objnav_env.mapping.aggregators.tuning.TUNINGS`), the
     spec's switches, ``overrides``.
 
     Raises:

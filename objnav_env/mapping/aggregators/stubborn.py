@@ -34,7 +34,7 @@ from objnav_env.mapping.aggregators.base import (
     target_columns,
     tunable,
 )
-from objnav_env.mapping.aggregators.tuned import classifier_path
+from objnav_env.mapping.aggregators.tuning import classifier_path
 from objnav_env.mapping.projection import CellObservation
 
 #: Names of the per-cell features, in column order.

@@ -4,7 +4,7 @@ A scene file is a JSON document ``{"format": "objnav_env.scene", "version": 1, .
 mirroring :class:`~objnav_env.scene.spec.Scene`; ``objnav_env/scene/SCHEMA.md``
 documents every field, unit, frame and validation rule. :func:`load_scene` also
 reads external mesh scenes: a mesh-manifest JSON (``"objnav_env.mesh_scene"``) or a
-single .glb/.gltf/.obj/.ply/.stl file (see :mod:`objnav_env.scene.io.meshes`).
+single .glb/.gltf/.obj/.ply/.stl file (see :mod:`objnav_env.scene.io.mesh_files`).
 
 Loading is all-or-nothing: every problem raises
 :class:`~objnav_env.scene.spec.SceneError` (a ``ValueError``) whose ``path`` is the
@@ -24,7 +24,7 @@ from typing import Any
 
 from objnav_env.scene.io import schema as S
 from objnav_env.scene.io.checks import CheckContext, run_checks
-from objnav_env.scene.io.meshes import (
+from objnav_env.scene.io.mesh_files import (
     MANIFEST_FORMAT,
     SINGLE_SUFFIXES,
     SPLIT_SUFFIXES,

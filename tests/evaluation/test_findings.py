@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from objnav_env.evaluation.fidelity import fidelity
+from objnav_env.evaluation.findings import fidelity
 from objnav_env.evaluation.paper import load_paper_results
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -128,7 +128,7 @@ def test_the_command_on_the_shipped_tables(tmp_path):
 
 
 def test_the_docs_table_is_the_commands_output_on_every_shipped_table():
-    from objnav_env.evaluation.fidelity import fidelity_markdown
+    from objnav_env.evaluation.findings import fidelity_markdown
     from objnav_env.pipelines.fidelity import compare
 
     shipped = sorted((ROOT / "docs/results").glob("shortest_path_*.json")) + sorted(
@@ -141,7 +141,7 @@ def test_the_docs_table_is_the_commands_output_on_every_shipped_table():
 
 
 def test_the_docs_stand_in_table_is_the_commands_output():
-    from objnav_env.evaluation.fidelity import fidelity_markdown
+    from objnav_env.evaluation.findings import fidelity_markdown
     from objnav_env.pipelines.fidelity import compare
 
     files = [
