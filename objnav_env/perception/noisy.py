@@ -86,7 +86,7 @@ def _check_range(name: str, value: float, low: float, high: float) -> None:
 
 @dataclass(frozen=True)
 class NoiseConfig:
-    """How ground truth is corrupted (all decisions are per frame).
+    """How ground truth is corrupted (every decision per frame, except ``systematic``'s).
 
     Attributes:
         confusion: probability that an instance (all of it, or the part on one side of a
@@ -109,6 +109,11 @@ class NoiseConfig:
         error_hint: on pixels whose label is wrong, the true category's logit is
             ``error_hint * L``, in [0, 0.99] (0 = errors as confident as hits; larger values make
             errors less confident, so uncertainty tells errors apart).
+        systematic: probability that an object instance is mistaken, for the whole episode, for
+            one of its look-alikes: every frame that shows it labels all of it so (unless it is
+            missed), as a learned model's systematic errors do (seg_rgbd: 74.6 % of its
+            false-target frames recur on the same object). In [0, 1]; 0 (default) keeps every
+            error per frame, as before the field existed, with the same draws.
     """
 
     confusion: float = 0.15
@@ -121,6 +126,7 @@ class NoiseConfig:
     logit_scale: float = 6.0
     logit_noise: float = 1.0
     error_hint: float = 0.5
+    systematic: float = 0.0
 
     def __post_init__(self) -> None:
         _check_range("confusion", self.confusion, 0.0, 1.0)
@@ -128,6 +134,7 @@ class NoiseConfig:
         _check_range("false_positive_blobs", self.false_positive_blobs, 0.0, 1e3)
         _check_range("logit_noise", self.logit_noise, 0.0, 1e3)
         _check_range("error_hint", self.error_hint, 0.0, 0.99)
+        _check_range("systematic", self.systematic, 0.0, 1.0)
         radii = np.asarray(self.blob_radius_px, dtype=object).ravel()
         if radii.size != 2:
             raise ValueError(
@@ -197,12 +204,20 @@ class NoisyPerception:
         self.config = config
         self._rng: np.random.Generator | None = None
         self._class_to_category = np.arange(NUM_CLASSES, dtype=np.int64)
+        self._mistaken: dict[int, int] = {}  # instance id -> its look-alike this episode, or -1
+        self._episode_rng: np.random.Generator | None = None
 
     def reset(self, rng: np.random.Generator) -> None:
-        """Keep ``rng`` (the env's ``np_random``); every later draw comes from it."""
+        """Keep ``rng`` (the env's ``np_random``); every later draw comes from it. With
+        ``systematic`` errors, one draw seeds the episode's own generator that decides, per
+        instance, whether it is mistaken all episode (the per-frame draws stay as they were)."""
         if not isinstance(rng, np.random.Generator):
             raise ValueError(f"rng must be a numpy Generator, got {type(rng).__name__}")
         self._rng = rng
+        self._mistaken = {}
+        self._episode_rng = (
+            np.random.default_rng(int(rng.integers(2**63))) if self.config.systematic > 0 else None
+        )
 
     def fitted_temperature(self) -> float:
         """1.0: the noisy model ships no calibration, so its calibrated and uncalibrated
@@ -274,10 +289,31 @@ class NoisyPerception:
             ] > 0
             pixels = confused[inverse] & ((draws[:, 3] < 0.5)[inverse] | side)
             labels[pixels] = alike[inverse[pixels]]
+        if self._episode_rng is not None:
+            mistaken = self._mistaken_as(ids, category)
+            pixels = (mistaken >= 0)[inverse]
+            labels[pixels] = mistaken[inverse[pixels]]
         pixels = missed[inverse]
         if pixels.any():
             labels[pixels] = self._context(semantic).ravel()[pixels]
         return labels.reshape(height, width)
+
+    def _mistaken_as(self, ids: np.ndarray, category: np.ndarray) -> np.ndarray:
+        """(count,) the look-alike each instance is mistaken for all episode, -1 for none;
+        decided when an instance is first seen, in id order (so the same episode decides the
+        same way however its frames come)."""
+        rng = self._episode_rng
+        assert rng is not None
+        for ident, kind in zip(ids.tolist(), category.tolist()):
+            if ident not in self._mistaken:
+                options = int(_LOOKALIKE_COUNTS[kind])
+                mistaken, which = rng.random(2)
+                self._mistaken[ident] = (
+                    int(_LOOKALIKE_TABLE[kind, min(int(which * options), options - 1)])
+                    if ident != 0 and options > 0 and mistaken < self.config.systematic
+                    else -1
+                )
+        return np.array([self._mistaken[i] for i in ids.tolist()], dtype=np.int64)
 
     @staticmethod
     def _context(semantic: np.ndarray) -> np.ndarray:
@@ -350,3 +386,80 @@ class NoisyPerception:
         if config.error_hint > 0 and wrong.size:
             flat[semantic.ravel()[wrong], wrong] += np.float32(config.error_hint * top)
         return logits
+
+
+@dataclass(frozen=True)
+class NoiseRanges:
+    """Per-episode ranges of the ``noisy_random`` model (domain randomisation of the errors):
+    each episode draws every ranged field of :class:`NoiseConfig` uniformly in its (low,
+    high); the other fields keep their defaults.
+
+    Attributes:
+        confusion: per-frame confusion probability.
+        false_positive_blobs: spurious target discs per frame (Poisson mean).
+        systematic: share of instances mistaken all episode (how persistent errors are).
+        logit_scale: confidence of every label (2 ≈ p 0.88, under-confident; 8 ≈ 0.9997,
+            over-confident).
+        error_hint: how much less confident errors are than hits (0: as confident).
+        logit_noise: logit noise standard deviation.
+    """
+
+    confusion: tuple[float, float] = (0.05, 0.35)
+    false_positive_blobs: tuple[float, float] = (0.0, 1.0)
+    systematic: tuple[float, float] = (0.0, 0.5)
+    logit_scale: tuple[float, float] = (2.0, 8.0)
+    error_hint: tuple[float, float] = (0.0, 0.8)
+    logit_noise: tuple[float, float] = (0.5, 1.5)
+
+    def __post_init__(self) -> None:
+        for name, (low, high) in self.ranges().items():
+            if not low <= high:
+                raise ValueError(f"NoiseRanges.{name} needs low <= high, got ({low}, {high})")
+            NoiseConfig(**{name: low}), NoiseConfig(**{name: high})  # both ends must be valid
+
+    def ranges(self) -> dict[str, tuple[float, float]]:
+        """``{field: (low, high)}``."""
+        values = {}
+        for name in self.__dataclass_fields__:
+            pair = tuple(float(v) for v in getattr(self, name))
+            if len(pair) != 2:
+                raise ValueError(
+                    f"NoiseRanges.{name} must be (low, high), got {getattr(self, name)!r}"
+                )
+            values[name] = pair
+        return values
+
+    def draw(self, rng: np.random.Generator) -> NoiseConfig:
+        """One episode's :class:`NoiseConfig`."""
+        return NoiseConfig(
+            **{name: float(rng.uniform(low, high)) for name, (low, high) in self.ranges().items()}
+        )
+
+
+@PERCEPTIONS.register("noisy_random")
+class RandomizedNoisyPerception(NoisyPerception):
+    """The ``noisy`` model with its error parameters drawn per episode from
+    :class:`NoiseRanges` (at :meth:`reset`, from the env's generator): false positives, how
+    persistent and systematic errors are, over- or under-confidence. For training a policy that
+    expects perception to lie without learning one network's quirks.
+
+    Args:
+        config: the ranges.
+
+    Attributes:
+        config: this episode's drawn :class:`NoiseConfig` (the defaults before the first reset).
+    """
+
+    params_type = NoiseRanges
+
+    def __init__(self, config: NoiseRanges = NoiseRanges()) -> None:
+        if not isinstance(config, NoiseRanges):
+            raise ValueError(f"config must be NoiseRanges, got {type(config).__name__}")
+        super().__init__()
+        self.ranges = config
+
+    def reset(self, rng: np.random.Generator) -> None:
+        if not isinstance(rng, np.random.Generator):
+            raise ValueError(f"rng must be a numpy Generator, got {type(rng).__name__}")
+        self.config = self.ranges.draw(rng)
+        super().reset(rng)

@@ -206,3 +206,80 @@ def test_rejects_mismatched_frame():
     bad = replace(frame, depth=frame.depth[:, :-1])
     with pytest.raises(ValueError, match="shape"):
         model(bad)
+
+
+def test_systematic_errors_mistake_the_same_instance_the_same_way_all_episode():
+    """systematic = 1: every instance with look-alikes is one of them in every frame (the whole
+    of it), the same one each frame; without per-frame noise nothing else changes."""
+    frame = make_frame(near=1.0, far=1.5)  # both close: never missed
+    config = replace(OFF, systematic=1.0)
+    outputs = perceive(config, seed=3, frames=5, frame=frame)
+    chair, sofa = frame.instance == 7, frame.instance == 1_000_003
+    for out in outputs:
+        for pixels, category in ((chair, "chair"), (sofa, "sofa")):
+            (label,) = np.unique(out.labels[pixels])
+            assert CATEGORIES[label] in LOOKALIKES[category]
+        np.testing.assert_array_equal(out.labels, outputs[0].labels)
+        structure = ~(chair | sofa)
+        np.testing.assert_array_equal(out.labels[structure], frame.semantic[structure])
+    choices = {
+        tuple(np.unique(perceive(config, seed, frame=frame)[0].labels[chair])) for seed in range(12)
+    }
+    assert len(choices) == 2  # the chair is a sofa in some episodes, a table in others
+
+
+def test_systematic_errors_at_zero_leave_the_draws_as_they_were():
+    """The default (0) takes no extra draw: a seed's per-frame errors are those of the model
+    before ``systematic`` existed (the digest was taken from that code), so the shipped
+    ``noisy`` tables stand."""
+    import hashlib
+
+    digest = hashlib.sha256()
+    for out in perceive(NoiseConfig(confusion=0.4, false_positive_blobs=1.0), 5, frames=3):
+        digest.update(out.logits.tobytes())
+    assert digest.hexdigest()[:16] == "ab2c7084e16b3330"
+
+
+def test_half_the_instances_are_mistaken_at_systematic_one_half():
+    from objnav_env.perception.noisy import _LOOKALIKE_COUNTS
+
+    model = NoisyPerception(replace(OFF, systematic=0.5))
+    model.reset(np.random.default_rng(0))
+    ids = np.arange(1, 2001)
+    category = np.full(ids.size, CHAIR)
+    assert _LOOKALIKE_COUNTS[CHAIR] == 2
+    share = (model._mistaken_as(ids, category) >= 0).mean()
+    assert 0.45 < share < 0.55
+
+
+def test_noisy_random_draws_its_errors_per_episode_within_the_ranges():
+    from objnav_env.perception.noisy import NoiseRanges, RandomizedNoisyPerception
+
+    model = PERCEPTIONS.build("noisy_random")
+    assert isinstance(model, RandomizedNoisyPerception) and model.provides_probabilities
+    drawn = []
+    for seed in range(20):
+        model.reset(np.random.default_rng(seed))
+        drawn.append(model.config)
+        model(make_frame())
+    for name, (low, high) in NoiseRanges().ranges().items():
+        values = [getattr(config, name) for config in drawn]
+        assert low <= min(values) < max(values) <= high, name
+    model.reset(np.random.default_rng(7))
+    again = RandomizedNoisyPerception()
+    again.reset(np.random.default_rng(7))
+    assert again.config == model.config
+    np.testing.assert_array_equal(again(make_frame()).logits, model(make_frame()).logits)
+
+
+def test_noise_ranges_refuse_inverted_or_invalid_ends():
+    from objnav_env.perception.noisy import NoiseRanges
+
+    with pytest.raises(ValueError, match="low <= high"):
+        NoiseRanges(confusion=(0.5, 0.1))
+    with pytest.raises(ValueError, match="confusion"):
+        NoiseRanges(confusion=(0.1, 1.5))
+    with pytest.raises(ValueError, match="low, high"):
+        NoiseRanges(systematic=(0.1,))
+    env_ranges = PERCEPTIONS.get("noisy_random").params_type(systematic=[0.2, 0.4])
+    assert env_ranges.ranges()["systematic"] == (0.2, 0.4)  # JSON lists are fine
