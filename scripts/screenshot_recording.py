@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import argparse
 import http.server
+import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -91,6 +93,7 @@ def screenshot(
         ],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
+        start_new_session=True,  # `rerun` is a Python launcher of the real binary: stop both
     )
     server = None
     try:
@@ -123,8 +126,12 @@ def screenshot(
     finally:
         if server is not None:
             server.shutdown()
-        viewer.terminate()
-        viewer.wait(timeout=10)
+        os.killpg(viewer.pid, signal.SIGTERM)
+        try:
+            viewer.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            os.killpg(viewer.pid, signal.SIGKILL)
+            viewer.wait()
     if not out.is_file():
         raise RuntimeError(f"chromium wrote no screenshot of {recording}")
     return out

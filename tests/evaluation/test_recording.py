@@ -212,9 +212,22 @@ def test_a_recording_opens_in_the_web_viewer(tmp_path):
     script = Path(__file__).parents[2] / "scripts" / "screenshot_recording.py"
     shot = tmp_path / "shot.png"
     subprocess.run([sys.executable, str(script), str(recording), str(shot)], check=True)
+    left = [
+        proc.name
+        for proc in Path("/proc").iterdir()
+        if proc.name.isdigit() and str(recording).encode() in _cmdline(proc)
+    ]
+    assert not left, f"the viewer's server outlived the screenshot: pids {left}"
     image = cv2.imread(str(shot))
     background = np.median(image.reshape(-1, 3), axis=0)
     differs = np.abs(image.astype(int) - background).sum(axis=2) > 30
     assert differs.mean() > 0.1, f"only {differs.mean():.1%} of the screenshot is drawn"
     colours = {tuple(p) for p in image.reshape(-1, 3)[::31].tolist()}
     assert len(colours) > 200, f"{len(colours)} colours: the viewer did not draw the episode"
+
+
+def _cmdline(proc) -> bytes:
+    try:
+        return (proc / "cmdline").read_bytes()
+    except OSError:  # the process ended meanwhile
+        return b""
