@@ -18,7 +18,7 @@ BAD_CONFIGS: list[tuple[str, dict, str]] = [
     (
         "unknown_perception",
         {"perception": "segformer"},
-        "known: detector, detector_indomain, gt, noisy, seg_rgb, seg_rgb_indomain, seg_rgbd, seg_rgbd_fov58, seg_rgbd_indomain",
+        "known: detector, detector_indomain, gt, noisy, noisy_random, seg_rgb, seg_rgb_indomain, seg_rgbd, seg_rgbd_fov58, seg_rgbd_indomain",
     ),
     ("perception_not_string", {"perception": 3}, "known: detector, detector_indomain, gt"),
     (
