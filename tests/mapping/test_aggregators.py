@@ -431,7 +431,9 @@ def test_search_tuning_profile_reads_its_own_file_and_falls_back_to_the_shortest
     (tmp_path / "mymodel.search.json").write_text(
         json.dumps({"rows": {"averaging": {"params": {"max_uncertainty": 7}}}})
     )
-    with pytest.raises(ValueError, match=r"mymodel\.search\.json.*--tuning search --update-shipped"):
+    with pytest.raises(
+        ValueError, match=r"mymodel\.search\.json.*--tuning search --update-shipped"
+    ):
         build_aggregator(averaging, "mymodel", folder=tmp_path, tuning="search")
     with pytest.raises(ValueError, match="unknown tuning"):
         build_aggregator(averaging, "mymodel", folder=tmp_path, tuning="greedy")
