@@ -43,6 +43,7 @@ from objnav_env.envs.objnav_env import ObjNavEnv
 from objnav_env.envs.rendering import PALETTE
 from objnav_env.evaluation.failures import failure_class, has_telemetry
 from objnav_env.mapping.pipeline import MethodMap
+from objnav_env.perception.calibration import softmax
 
 #: Classes of the ``map/explored`` and ``methods/<key>/belief`` images.
 EXPLORED_CLASSES = (
@@ -231,14 +232,9 @@ class EpisodeRecorder:
             output = base.last_perception
             stream.log("camera/labels", rr.SegmentationImage(output.labels))
             if output.logits is not None:
-                temperature = (
-                    base.mapper.temperature("calibrated") if base.config.calibrated else 1.0
-                )
-                logits = output.logits / temperature
-                logits = logits - logits.max(axis=0, keepdims=True)
-                probabilities = np.exp(logits)
-                confidence = probabilities.max(axis=0) / probabilities.sum(axis=0)
-                stream.log("camera/confidence", rr.Image(_unit_interval(confidence)))
+                stream_name = "calibrated" if base.config.calibrated else "uncalibrated"
+                probabilities = softmax(output.logits, base.mapper.temperature(stream_name))
+                stream.log("camera/confidence", rr.Image(_unit_interval(probabilities.max(axis=0))))
         pose = base.pose
         point = self._map_point(pose.x, pose.y)
         self._path_xy.append(point)
@@ -265,6 +261,19 @@ class EpisodeRecorder:
             )
         if step % self.map_every == 0:
             self.log_maps(step)
+
+    def log_env_step(self, info: Mapping[str, Any]) -> None:
+        """Log a reset or step of the env's own method from its ``info``: :meth:`log_step`,
+        and its found decision when the env raised one."""
+        step = int(info["steps"])
+        self.log_step(step, info.get("distance_to_goal"))
+        if info.get("found"):
+            self.log_decision(
+                self.base.main_method.key,
+                step,
+                bool(info["is_success"]),
+                str(info.get("accepted_category", "")),
+            )
 
     def log_maps(self, step: int) -> None:
         """Log the geometry map and every recorded method's layers at ``step``."""
@@ -315,17 +324,18 @@ class EpisodeRecorder:
             ),
         )
 
-    def close(self, step: int, records: Mapping[str, Mapping[str, Any]] | None = None) -> None:
-        """Log the last maps, each method's outcome and failure class, and finish the file.
+    def close(self, records: Mapping[str, Mapping[str, Any]] | None = None) -> None:
+        """At the last step logged: the last maps, each method's outcome and failure class;
+        then finish the file.
 
         Args:
-            step: the episode's last step.
             records: ``{row key: episode record}`` (the evaluation's records); without them
                 only the maps are logged.
         """
+        step = self.last_step
         self.log_maps(step)
         rr = self.rr
-        self.stream.set_time("step", sequence=int(step))
+        self.stream.set_time("step", sequence=step)
         for key, record in (records or {}).items():
             outcome = failure_class(record) if has_telemetry(record) else ""
             self.stream.log(
@@ -338,11 +348,6 @@ class EpisodeRecorder:
             )
         self.stream.flush()
         self.stream.disconnect()
-
-
-def recording_path(directory: Path, episode_index: int) -> Path:
-    """Where ``evaluate.py --record`` writes an episode (by its index in the split)."""
-    return Path(directory) / f"episode_{int(episode_index):04d}.rrd"
 
 
 class RecordEpisodes(gym.Wrapper):
@@ -376,30 +381,21 @@ class RecordEpisodes(gym.Wrapper):
         observation, info = self.env.reset(**kwargs)
         path = self.directory / f"{info['episode_id']}.rrd"
         self.recorder = EpisodeRecorder(path, self.env, map_every=self.map_every)
-        self.recorder.log_step(0, info.get("distance_to_goal"))
+        self.recorder.log_env_step(info)
         self.paths.append(path)
         return observation, info
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         observation, reward, terminated, truncated, info = self.env.step(action)
         if self.recorder is not None:
-            step = int(info["steps"])
-            self.recorder.log_step(step, info.get("distance_to_goal"))
-            if info.get("found"):
-                self.recorder.log_decision(
-                    self.env.unwrapped.main_method.key,
-                    step,
-                    bool(info["is_success"]),
-                    str(info.get("accepted_category", "")),
-                )
+            self.recorder.log_env_step(info)
             if terminated or truncated:
-                record = episode_record(info)
-                self._finish({self.env.unwrapped.main_method.key: record})
+                self._finish({self.env.unwrapped.main_method.key: episode_record(info)})
         return observation, reward, terminated, truncated, info
 
     def _finish(self, records: Mapping[str, Mapping[str, Any]] | None) -> None:
         if self.recorder is not None:
-            self.recorder.close(self.recorder.last_step, records)
+            self.recorder.close(records)
             self.recorder = None
 
     def close(self) -> None:

@@ -157,14 +157,7 @@ def run_episode(
                 from objnav_env.evaluation.recording import EpisodeRecorder
 
                 recorder = EpisodeRecorder(recording, env, map_every=capture.map_every)
-            recorder.log_step(step.index, step.info.get("distance_to_goal"))
-            if step.info.get("found"):
-                recorder.log_decision(
-                    env.unwrapped.main_method.key,
-                    step.index,
-                    bool(step.info["is_success"]),
-                    str(step.info.get("accepted_category", "")),
-                )
+            recorder.log_env_step(step.info)
     if video is not None:
         write_video(frames, video)
     record = episode_record(step.info)
@@ -172,7 +165,7 @@ def run_episode(
         policy.episode_summary()
     )  # what the policy knows of the episode (e.g. verified candidates)
     if recorder is not None:
-        recorder.close(step.index, {env.unwrapped.main_method.key: record})
+        recorder.close({env.unwrapped.main_method.key: record})
     return record
 
 

@@ -139,7 +139,7 @@ def run_shared_episode(
         )
         records[row.key] = record
     if recorder is not None:
-        recorder.close(last, records)
+        recorder.close(records)
     return records
 
 

@@ -10,6 +10,7 @@ from objnav_env.perception.base import (
     Perception,
     PerceptionOutput,
     provides_probabilities,
+    renamed_registry,
 )
 
 #: Shipped learned segmentation models (weights in ``perception/weights/``).
@@ -71,14 +72,4 @@ __all__ = [
 
 
 def __getattr__(name: str) -> object:
-    if name == "PERCEPTION":  # the registry's name before it became plural like the others
-        import warnings
-
-        warnings.warn(
-            "objnav_env.perception.PERCEPTION is now PERCEPTIONS (like POLICIES and AGGREGATORS); "
-            "the old name goes in the next release",
-            DeprecationWarning,
-            stacklevel=2,
-        )
-        return PERCEPTIONS
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return renamed_registry(__name__, name)

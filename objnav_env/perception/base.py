@@ -129,15 +129,21 @@ def build_perception(
     return factory(**kwargs)
 
 
-def __getattr__(name: str) -> object:
-    if name == "PERCEPTION":  # the registry's name before it became plural like the others
+def renamed_registry(module: str, name: str) -> object:
+    """A module ``__getattr__``: the registry's name before it became plural like the others
+    (``PERCEPTION``), with a warning; any other name is missing."""
+    if name == "PERCEPTION":
         import warnings
 
         warnings.warn(
             "objnav_env.perception.PERCEPTION is now PERCEPTIONS (like POLICIES and AGGREGATORS); "
             "the old name goes in the next release",
             DeprecationWarning,
-            stacklevel=2,
+            stacklevel=3,
         )
         return PERCEPTIONS
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    raise AttributeError(f"module {module!r} has no attribute {name!r}")
+
+
+def __getattr__(name: str) -> object:
+    return renamed_registry(__name__, name)
