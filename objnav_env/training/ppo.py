@@ -417,7 +417,7 @@ def widen_from(model: Any, settings: PPOSettings, checkpoint: str | Path) -> Non
 
     zip_path, _ = checkpoint_files(checkpoint)
     old = load_ppo(zip_path, device="cpu")
-    old_channels, new_channels = _map_channels(Path(checkpoint)), _map_channels(settings)
+    old_channels, new_channels = _map_channels(checkpoint), _map_channels(settings)
     assert len(new_channels) == model.observation_space["local"].shape[0], new_channels
     rename = {"target": "accepted"}
     channel_map = [
@@ -462,8 +462,8 @@ def _map_shape(checkpoint: Path) -> tuple[int, ...]:
     return load_ppo(checkpoint, device="cpu").observation_space["local"].shape
 
 
-def _map_channels(source: PPOSettings | Path) -> tuple[str, ...]:
-    """The ego-map channels of a run's settings or a checkpoint's."""
+def _map_channels(source: PPOSettings | str | Path) -> tuple[str, ...]:
+    """The ego-map channels of a run's settings or a checkpoint's (a path or a shipped name)."""
     options = (
         source.env_options if isinstance(source, PPOSettings) else required_env_options(source)
     )
