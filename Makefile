@@ -77,7 +77,7 @@ released-semantics: setup
 	    --split val --episodes 300 --out results/shortest_path_$${m}_height_cut_cells.json --force --no-progress || exit 1; \
 	done
 
-# Re-fit Stubborn's classifiers and re-tune every method (replaces objnav_env/mapping/aggregators/tuned/).
+# Re-fit Stubborn's classifiers and re-tune every method (replaces objnav_env/mapping/methods/tuned/).
 tune: setup
 	for m in $(PROB_MODELS); do .venv/bin/python -m objnav_env.pipelines.fit_stubborn --perception $$m --update-shipped || exit 1; done
 	for m in $(PROB_MODELS) detector detector_indomain; do .venv/bin/python -m objnav_env.pipelines.tune_methods --perception $$m --update-shipped || exit 1; done

@@ -1,9 +1,9 @@
 """A learned found decision: which target clusters of the map are worth raising found at.
 
-The aggregators' found rules decide per *cell* (e.g. weighted averaging: the cell's
+The methods' found rules decide per *cell* (e.g. weighted averaging: the cell's
 uncertainty below a threshold ξ). :class:`FoundModel` decides per *cluster* of target
-evidence (connected accepted or candidate cells), from what the aggregator's
-:class:`~objnav_env.mapping.aggregators.base.Belief` says about the whole cluster: how big
+evidence (connected accepted or candidate cells), from what the method's
+:class:`~objnav_env.mapping.methods.base.Belief` says about the whole cluster: how big
 it is, how much of it the rule accepts, and how uncertain it is. A small logistic
 regression, fitted by ``python -m objnav_env.pipelines.train_found`` on training apartments
 seen through the same perception model, with the label "the cluster lies on a target
@@ -28,8 +28,8 @@ import gymnasium as gym
 import numpy as np
 
 from objnav_env.agents.base import Policy, unwrap
-from objnav_env.mapping.aggregators.base import Belief
 from objnav_env.mapping.frontier_planner import Plan, PlannerView, dilate
+from objnav_env.mapping.methods.base import Belief
 from objnav_env.mapping.verifying_planner import VerifyingPlanner
 from objnav_env.task.robot import FoundAction
 
@@ -52,7 +52,7 @@ def target_clusters(
     """Connected clusters of target evidence (accepted or candidate cells).
 
     Args:
-        belief: the aggregator's belief.
+        belief: the method's belief.
         cell_size: map cell size, metres.
         merge_distance: evidence this close forms one cluster, metres.
 
@@ -220,11 +220,13 @@ def env_found_model(env: gym.Env, checkpoint: str | None = None) -> FoundModel:
             "a learned found decision raises found itself: make the env with found_decision='policy' "
             "(evaluate.py does for frontier_found and ppo_found)"
         )
-    name = checkpoint or default_found_model(config.perception, config.method.key, config.tuning)
+    name = checkpoint or default_found_model(
+        config.perception, config.method_config.key, config.tuning
+    )
     found = FoundModel.load(name)
-    if (found.method, found.perception) != (config.method.key, config.perception):
+    if (found.method, found.perception) != (config.method_config.key, config.perception):
         raise ValueError(
-            f"found model {name!r} reads {found.perception} / {found.method} maps; this env has {config.perception} / {config.method.key}"
+            f"found model {name!r} reads {found.perception} / {found.method} maps; this env has {config.perception} / {config.method_config.key}"
         )
     return found
 
@@ -246,7 +248,7 @@ def relabel(
 
 def within_found_radius(view: PlannerView, cells: np.ndarray) -> bool:
     """Whether any of the (H, W) bool ``cells`` lies within the found radius of the agent (the
-    aggregators' found rule, on other cells)."""
+    methods' found rule, on other cells)."""
     return bool(view.grid.any_within(cells, (view.pose.x, view.pose.y), view.found_radius))
 
 
@@ -283,7 +285,7 @@ class LearnedFoundPlanner:
     def step(self, view: PlannerView) -> Plan:
         if view.belief is None:
             raise ValueError(
-                "LearnedFoundPlanner needs the aggregator's belief: use env.planner_view(with_belief=True)"
+                "LearnedFoundPlanner needs the method's belief: use env.planner_view(with_belief=True)"
             )
         belief = self.relabel(view.belief, view.grid.cell_size)
         self.found_now = within_found_radius(view, belief.accepted)

@@ -5,10 +5,10 @@ navigation grid or the episode's goals), turning in place to look around where t
 no waypoint:
 
 - ``frontier``: :class:`~objnav_env.mapping.frontier_planner.FrontierPlanner`, which drives to
-  any cell the aggregator shows as the target (and, if the found rule refuses it, stays
+  any cell the method shows as the target (and, if the found rule refuses it, stays
   there until the step limit);
 - ``frontier_verify``: :class:`~objnav_env.mapping.verifying_planner.VerifyingPlanner`, which
-  reads the aggregator's belief: it drives to accepted targets, verifies candidates from new
+  reads the method's belief: it drives to accepted targets, verifies candidates from new
   view points within a step budget, then gives up on those still refused and explores on;
 - ``frontier_found``: the verifying explorer with a learned found decision
   (:class:`~objnav_env.agents.found_decision.LearnedFoundPlanner`): a model fitted on training
@@ -49,9 +49,9 @@ class FrontierExplorer(Policy):
     """Follows a planner's waypoints with the env's action type.
 
     Args:
-        env: the env it acts in (wrappers allowed); any perception and aggregator.
+        env: the env it acts in (wrappers allowed); any perception and method.
         planner: the planner to follow.
-        with_belief: give the planner the aggregator's belief (the verifying planner needs it).
+        with_belief: give the planner the method's belief (the verifying planner needs it).
         heading_tolerance_deg: drive forward only when the waypoint is within this angle.
     """
 

@@ -5,7 +5,7 @@ a clearance-weighted geodesic field over the free cells (paths keep to the middl
 passages), aims at the farthest point down that field a straight drive reaches, checks
 each command by simulating its motion on the grid before sending it, and at the goal
 turns towards the nearest goal instance so that the map can see it. The found decision
-itself is the aggregator's.
+itself is the method's.
 """
 
 from __future__ import annotations
@@ -45,7 +45,7 @@ class ShortestPathExpert(Policy):
 
     Attributes:
         perception_independent: True: its trajectory ignores perception, so one rollout
-            can score every aggregator (shared-trajectory evaluation).
+            can score every method (shared-trajectory evaluation).
         protocol: the scoring protocol evaluation applies by default (``"arrival"``).
     """
 
@@ -86,7 +86,7 @@ class ShortestPathExpert(Policy):
     def _approach_points(self, goal: Goal) -> Goal:
         """The goal with only the view points well inside the found radius (all of them if
         none is): stopping at the edge of the success distance would leave the mapped
-        target just outside the aggregator's found radius."""
+        target just outside the method's found radius."""
         env = self.env
         grid = env.assets.grid
         footprint = env.assets.footprints[goal.instance_id]

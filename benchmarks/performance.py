@@ -55,9 +55,9 @@ from objnav_env.sim.simulator import Simulator
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import miniworld_peer  # noqa: E402
-from aggregators import per_frame_costs, shared_ratio  # noqa: E402
+from methods import per_frame_costs, shared_ratio  # noqa: E402
 
-#: (perception, aggregator) of the env.step rows: each learned model with the paper's
+#: (perception, method) of the env.step rows: each learned model with the paper's
 #: probability-based method, the detector with a label-only one.
 STEP_ROWS = (
     ("gt", "ground_truth"),
@@ -68,7 +68,7 @@ STEP_ROWS = (
 )
 FREE_RUN = {"task": {"end_on_found": False, "max_steps": 10**9}}
 ROOT = Path(__file__).resolve().parents[1]
-GROUND_TRUTH = {"perception": "gt", "aggregator": "ground_truth"}
+GROUND_TRUTH = {"perception": "gt", "method": "ground_truth"}
 
 #: Targets, milliseconds or ratios as the strings say.
 STEP_TARGETS = {"seg_rgbd": "<= 6 ms"}  # env.step with gl, per perception model
@@ -416,16 +416,16 @@ def id_rows(table: Table, sizes: Sizes) -> None:
 
 def model_rows(table: Table, sizes: Sizes) -> None:
     """``env.step`` with each perception model and gl, as a ratio to the bare gl draw."""
-    envs = {p: make_env(perception=p, aggregator=a, renderer="gl") for p, a in STEP_ROWS}
+    envs = {p: make_env(perception=p, method=a, renderer="gl") for p, a in STEP_ROWS}
     timings = interleaved_steps(envs, sizes.steps)
     scene = envs["gt"].unwrapped.assets.scene.name
     close_all(envs)
     raw = float(np.mean([r for _, r in timings.values()]))
     table.add(f"raw render, gl, whole scene ({scene}, reference)", raw * 1e3, "ms", 1.0)
-    for perception, aggregator in STEP_ROWS:
+    for perception, method in STEP_ROWS:
         step, own_raw = timings[perception]
         table.add(
-            f"env.step, {perception} + {aggregator}, gl",
+            f"env.step, {perception} + {method}, gl",
             step * 1e3,
             "ms",
             step / own_raw,
@@ -436,7 +436,7 @@ def model_rows(table: Table, sizes: Sizes) -> None:
 #: A second process that steps a seg_rgbd env until it is killed (the other core's load).
 _BUSY_WORKER = """
 import sys, gymnasium as gym, objnav_env
-env = gym.make("objnav_env:ObjNav-v0", split="val", perception="seg_rgbd", aggregator="weighted_averaging",
+env = gym.make("objnav_env:ObjNav-v0", split="val", perception="seg_rgbd", method="weighted_averaging",
                torch_threads=int(sys.argv[1]), task={"end_on_found": False, "max_steps": 10**9})
 env.reset(seed=1)
 print("ready", flush=True)
@@ -457,7 +457,7 @@ def busy_rows(table: Table, sizes: Sizes, renderer: str) -> None:
             assert worker.stdout is not None and worker.stdout.readline().strip() == "ready"
             env = make_env(
                 perception="seg_rgbd",
-                aggregator="weighted_averaging",
+                method="weighted_averaging",
                 renderer=renderer,
                 torch_threads=threads,
             )

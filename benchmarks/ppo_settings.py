@@ -7,7 +7,7 @@ warm-up rollout) and each variant's ratio to the shipped recipe measured in the 
 
 - ``128px``: the released config's crop size (``ego_maps.pixels`` 128), the same extractor;
 - ``128px_patch4``: 128-px crops with a 4×4 stride-4 patch stem (``stem_stride`` 4);
-- ``seg_rgbd``: ``perception`` ``seg_rgbd`` and ``aggregator`` ``weighted_averaging`` in the
+- ``seg_rgbd``: ``perception`` ``seg_rgbd`` and ``method`` ``weighted_averaging`` in the
   loop (32-px crops).
 
 ``--only NAME,...`` runs some of them; ``--steps`` sets the timed steps per setting;
@@ -48,7 +48,7 @@ def variants(base: PPOSettings) -> dict[str, PPOSettings]:
         ),
         "seg_rgbd": replace(
             base,
-            env_options=with_options(perception="seg_rgbd", aggregator="weighted_averaging"),
+            env_options=with_options(perception="seg_rgbd", method="weighted_averaging"),
         ),
     }
 

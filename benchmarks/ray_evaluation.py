@@ -18,7 +18,7 @@ import time
 
 from objnav_env.evaluation import EvaluationRequest, evaluate_methods
 from objnav_env.evaluation.distributed import init_ray, ray_runner
-from objnav_env.mapping.aggregators.methods import MethodSpec
+from objnav_env.mapping.methods.configs import MethodConfig
 
 #: The options ``--quick`` sets.
 QUICK = {"methods": "latest", "episodes": 2, "max_steps": 10, "batch_size": 1, "cpus": 2}
@@ -48,7 +48,7 @@ def main() -> None:
     if args.quick:
         for key, value in QUICK.items():
             setattr(args, key, value)
-    specs = [MethodSpec.parse(key) for key in args.methods.split(",")]
+    specs = [MethodConfig.parse(key) for key in args.methods.split(",")]
     options = {"task": {"max_steps": args.max_steps}, "renderer": args.renderer}
     common = ("ObjNav-v0", args.policy, args.perception, specs, "val", args.episodes, options)
 

@@ -36,7 +36,7 @@ def main() -> None:
         checkpoint_every=args.steps,
         env_options={
             "perception": "gt",
-            "aggregator": "ground_truth",
+            "method": "ground_truth",
             "ego_maps": {"pixels": 32},
             "task": {"max_steps": 200},
         },

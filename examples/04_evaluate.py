@@ -19,7 +19,7 @@ from objnav_env.evaluation import (
     format_table,
     write_results,
 )
-from objnav_env.mapping.aggregators.methods import MethodSpec
+from objnav_env.mapping.methods.configs import MethodConfig
 
 
 def main() -> None:
@@ -33,7 +33,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("runs/examples/results.json"))
     args = parser.parse_args()
 
-    specs = [MethodSpec.parse(key) for key in args.methods.split(",")]
+    specs = [MethodConfig.parse(key) for key in args.methods.split(",")]
     runner = None
     if args.ray:
         from objnav_env.evaluation.distributed import ray_runner

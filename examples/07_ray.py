@@ -14,7 +14,7 @@ from pathlib import Path
 from objnav_env.agents.ppo.settings import PPOSettings
 from objnav_env.evaluation import PAPER_COLUMNS, EvaluationRequest, evaluate_methods, format_table
 from objnav_env.evaluation.distributed import init_ray, ray_runner
-from objnav_env.mapping.aggregators.methods import MethodSpec
+from objnav_env.mapping.methods.configs import MethodConfig
 from objnav_env.training.ppo import train
 
 
@@ -41,7 +41,7 @@ def main() -> None:
         checkpoint_every=args.steps,
         env_options={
             "perception": "gt",
-            "aggregator": "ground_truth",
+            "method": "ground_truth",
             "ego_maps": {"pixels": 32},
             "task": {"max_steps": 200},
         },
@@ -52,7 +52,7 @@ def main() -> None:
     )
 
     # 2. Evaluation: episode batches as Ray tasks; the table equals a local run's.
-    specs = [MethodSpec.parse("latest"), MethodSpec.parse("weighted_averaging")]
+    specs = [MethodConfig.parse("latest"), MethodConfig.parse("weighted_averaging")]
     request = EvaluationRequest(
         "ObjNav-v0",
         "frontier",

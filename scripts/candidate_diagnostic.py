@@ -30,7 +30,7 @@ def main() -> None:
         "objnav_env:ObjNav-v0",
         split="val",
         perception=args.perception,
-        aggregator=args.aggregator,
+        method=args.method,
         tuning=args.tuning,
         task={"max_steps": args.max_steps},
     )

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 import torch
 
-from objnav_env.mapping.aggregators.methods import MethodSpec, build_aggregator
+from objnav_env.mapping.methods.configs import MethodConfig, build_method_map
 from objnav_env.perception.learned import WEIGHTS_DIR, LearnedSegmentation
 
 TRAIN = "objnav_env.pipelines.train_perception --model seg_rgbd"
@@ -77,7 +77,7 @@ def _load_segmentation(write: Callable[[Path], None]) -> Callable[[Path], object
 def _tuned(text: str) -> Callable[[Path], object]:
     def load(tmp: Path) -> object:
         (tmp / "noisy.json").write_text(text)
-        return build_aggregator(MethodSpec("averaging"), "noisy", folder=tmp)
+        return build_method_map(MethodConfig("averaging"), "noisy", folder=tmp)
 
     return load
 
@@ -86,8 +86,8 @@ def _stubborn(text: str | None) -> Callable[[Path], object]:
     def load(tmp: Path) -> object:
         if text is not None:
             (tmp / "classifier.json").write_text(text)
-        return build_aggregator(
-            MethodSpec("stubborn"), "noisy", {"classifier": str(tmp / "classifier.json")}
+        return build_method_map(
+            MethodConfig("stubborn"), "noisy", {"classifier": str(tmp / "classifier.json")}
         )
 
     return load

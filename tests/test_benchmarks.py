@@ -22,7 +22,7 @@ SCRIPTS = sorted(p.name for p in BENCHMARKS.glob("*.py") if not p.name.startswit
 
 # script → a line of its table that the quick run must print
 PRINTS: dict[str, str] = {
-    "aggregators.py": "all methods / one method:",
+    "methods.py": "all methods / one method:",
     "miniworld_peer.py": "env steps per second",
     "perception_speed.py": "ratio to render",
     "plot_performance.py": "wrote ",

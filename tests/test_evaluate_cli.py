@@ -98,13 +98,13 @@ def test_evaluate_all_methods_writes_the_paper_table_json_csv_and_figures(tmp_pa
     printed = capsys.readouterr().out
     assert "weighted_averaging/complement" in printed and "uncertainty_found" in printed
     rows = json.loads(out.read_text())["rows"]
-    from objnav_env.mapping.aggregators.methods import PAPER_ROWS
+    from objnav_env.mapping.methods.configs import PAPER_ROWS, method_name
 
     assert [r["method"] for r in rows] == [s.key for s in PAPER_ROWS]
     required = {
         "policy",
         "perception",
-        "aggregator",
+        "method",
         "calibrated",
         "uncertainty_found",
         "episodes",
@@ -119,11 +119,9 @@ def test_evaluate_all_methods_writes_the_paper_table_json_csv_and_figures(tmp_pa
         assert required <= set(row)
         assert row["SR"] + row["FPR"] + row["FNR"] == 100.0
     assert rows[0]["perception"] == "gt" and rows[1]["perception"] == "seg_rgb"
-    assert {r["aggregator"] for r in rows} == {s.aggregator for s in PAPER_ROWS}
+    assert {method_name(r["method"]) for r in rows} == {s.method for s in PAPER_ROWS}
     csv_lines = out.with_suffix(".csv").read_text().splitlines()
-    assert len(csv_lines) == len(rows) + 1 and csv_lines[0].startswith(
-        "policy,perception,aggregator"
-    )
+    assert len(csv_lines) == len(rows) + 1 and csv_lines[0].startswith("policy,perception,method")
     assert (figures / "perception_gap.png").stat().st_size > 1000
     assert len(list(figures.glob("map_seg_rgb_episode_*.png"))) == 1
 
@@ -325,12 +323,12 @@ def test_rows_name_the_profile_their_parameters_come_from(tmp_path):
 
 
 def test_the_figures_method_preference_comes_from_the_registry():
-    from objnav_env.mapping.aggregators import AGGREGATORS
+    from objnav_env.mapping.methods import METHODS
     from objnav_env.pipelines.evaluate import figure_preference
 
     preference = figure_preference()
     assert preference[0] == "weighted_averaging" and "ground_truth" not in preference
-    uncertain = [AGGREGATORS.build(k).rule.has_uncertainty for k in preference]
+    uncertain = [METHODS.build(k).rule.has_uncertainty for k in preference]
     assert uncertain == sorted(uncertain, reverse=True)  # maps with uncertainty first
 
 

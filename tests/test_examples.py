@@ -15,7 +15,7 @@ EXAMPLES = ROOT / "examples"
 # script → (arguments given a temporary folder, files it must write there)
 RUNS: dict[str, tuple[list[str], list[str]]] = {
     "01_make_env.py": (["--steps", "3", "--out", "{tmp}/frame.png"], ["frame.png"]),
-    "02_perception_and_aggregators.py": (["--episodes", "1", "--max-steps", "15"], []),
+    "02_perception_and_methods.py": (["--episodes", "1", "--max-steps", "15"], []),
     "03_train_ppo.py": (
         ["--steps", "64", "--envs", "1", "--episodes", "1", "--out", "{tmp}/ppo"],
         ["ppo/latest.zip"],

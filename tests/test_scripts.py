@@ -21,7 +21,7 @@ def test_rl_tables_others_runs_the_papers_rows_a_config_lacks(tmp_path):
         text=True,
         check=True,
     ).stdout.splitlines()
-    from objnav_env.mapping.aggregators.methods import PAPER_ROWS
+    from objnav_env.mapping.methods.configs import PAPER_ROWS
 
     others = [
         s.key for s in PAPER_ROWS if s.key not in ("ground_truth", "latest", "weighted_averaging")
@@ -52,7 +52,6 @@ def test_rl_table_md_finds_the_papers_row_of_every_variant(tmp_path):
             **row,
             "perception": "gt",
             "method": "ground_truth",
-            "aggregator": "ground_truth",
             "calibrated": False,
             "uncertainty_found": False,
             "SR": 90.0,
@@ -61,7 +60,6 @@ def test_rl_table_md_finds_the_papers_row_of_every_variant(tmp_path):
             **row,
             "perception": "seg_rgbd",
             "method": "latest",
-            "aggregator": "latest",
             "calibrated": False,
             "uncertainty_found": False,
             "SR": 10.0,
@@ -70,7 +68,6 @@ def test_rl_table_md_finds_the_papers_row_of_every_variant(tmp_path):
             **row,
             "perception": "seg_rgbd",
             "method": "averaging/uncalibrated",
-            "aggregator": "averaging",
             "calibrated": False,
             "uncertainty_found": True,
         },

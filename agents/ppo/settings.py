@@ -24,7 +24,7 @@ class PPOSettings:
 
     Attributes:
         env_id: registered env ID (the ``ego_maps`` observation is added).
-        env_options: further ``gymnasium.make`` options (perception, aggregator, ego_maps, task).
+        env_options: further ``gymnasium.make`` options (perception, method, ego_maps, task).
         n_envs: parallel envs.
         vec_env: how the envs run when there are several: "inline" (env 0 in the learner
             process, stepping while spawned workers step the others:
@@ -78,7 +78,7 @@ class PPOSettings:
     env_options: dict[str, Any] = field(
         default_factory=lambda: {
             "perception": "gt",
-            "aggregator": "ground_truth",
+            "method": "ground_truth",
             "ego_maps": {"pixels": 32},
         }
     )

@@ -16,13 +16,13 @@ T = TypeVar("T")
 
 
 class Registry(Generic[T]):
-    """Maps names to factories of one kind of part (perception, aggregator, policy, ...).
+    """Maps names to factories of one kind of part (perception, method, policy, ...).
 
     Example:
-        >>> AGGREGATORS: Registry[Aggregator] = Registry("aggregator")
-        >>> @AGGREGATORS.register("latest")
+        >>> METHODS: Registry[MethodMap] = Registry("method")
+        >>> @METHODS.register("latest")
         ... class Latest: ...
-        >>> AGGREGATORS.build("latest")
+        >>> METHODS.build("latest")
     """
 
     def __init__(self, kind: str) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
 from numbers import Integral
@@ -17,9 +18,9 @@ from objnav_env.core.validation import (
     unknown_option,
 )
 from objnav_env.envs.observations import OBSERVATIONS
-from objnav_env.mapping.aggregators.methods import MethodSpec
-from objnav_env.mapping.aggregators.tuning import TUNINGS
 from objnav_env.mapping.egomaps import EgoMapConfig
+from objnav_env.mapping.methods.configs import MethodConfig
+from objnav_env.mapping.methods.tuning import TUNINGS
 from objnav_env.mapping.projection import ProjectionConfig
 from objnav_env.perception import PERCEPTIONS
 from objnav_env.scene.dataset.library import SPLITS
@@ -44,9 +45,9 @@ class EnvConfig:
     Attributes:
         split: episode split, one of "train", "val", "test".
         perception: perception model name (see ``objnav_env.perception.PERCEPTIONS``).
-        aggregator: aggregation method name (see ``objnav_env.mapping.aggregators.AGGREGATORS``).
+        method: aggregation method name (see ``objnav_env.mapping.methods.METHODS``).
         action_type: "continuous" (paper) or "discrete" (Habitat).
-        found_decision: who raises the found decision: "rule" (the aggregator's found rule,
+        found_decision: who raises the found decision: "rule" (the method's found rule,
             the paper's default) or "policy" (an extra found action, see
             :class:`~objnav_env.task.robot.FoundAction`; the rule's verdict is then only
             reported, as ``info["found_rule"]``).
@@ -65,12 +66,12 @@ class EnvConfig:
         culling: skip bodies the camera provably cannot see when rendering (identical
             frames, cheaper in large apartments; see ``objnav_env.sim.culling``).
         calibrated: use the perception model's fitted temperature (False: T = 1).
-        uncertainty_found: the aggregator's uncertainty found rule on or off (None: the
+        uncertainty_found: the method's uncertainty found rule on or off (None: the
             method's default; only methods that have one accept a value).
         perception_params: options of the perception model (the fields of its ``params_type``;
             ``noisy``: :class:`~objnav_env.perception.noisy.NoiseConfig`, e.g.
             ``{"confusion": 0.3}``); None for its defaults.
-        aggregator_params: parameter overrides for the aggregator (default: the values
+        method_params: parameter overrides for the method (default: the values
             tuned for this perception model, see ``objnav_env.pipelines.tune_methods``).
         tuning: which tuned parameters: "shortest_path" (the paper's, tuned with the
             expert), "search" (tuned with the uncertainty-aware frontier explorer) or "agent"
@@ -92,7 +93,7 @@ class EnvConfig:
 
     split: str = "train"
     perception: str = "gt"
-    aggregator: str = "ground_truth"
+    method: str = "ground_truth"
     action_type: str = "continuous"
     found_decision: str = "rule"
     width: int = 160
@@ -105,7 +106,7 @@ class EnvConfig:
     calibrated: bool = True
     uncertainty_found: bool | None = None
     perception_params: Mapping[str, Any] | None = None
-    aggregator_params: Mapping[str, Any] | None = None
+    method_params: Mapping[str, Any] | None = None
     tuning: str = "shortest_path"
     scene_repeat: int = 1
     observation: str = "camera"
@@ -126,11 +127,11 @@ class EnvConfig:
             raise ValueError(
                 f"perception_params must be a dict of option values, got {self.perception_params!r}"
             )
-        if self.aggregator_params is not None and not isinstance(self.aggregator_params, Mapping):
+        if self.method_params is not None and not isinstance(self.method_params, Mapping):
             raise ValueError(
-                f"aggregator_params must be a dict of parameter values, got {self.aggregator_params!r}"
+                f"method_params must be a dict of parameter values, got {self.method_params!r}"
             )
-        self.method  # noqa: B018  (validates the aggregator switches)
+        self.method_config  # noqa: B018  (validates the method switches)
         ACTION_TYPES.get(self.action_type)
         OBSERVATIONS.get(self.observation)
         for name in ("calibrated", "culling"):
@@ -155,10 +156,10 @@ class EnvConfig:
         object.__setattr__(self, "camera", self.camera_config)
 
     @property
-    def method(self) -> MethodSpec:
-        """The aggregator configuration as a :class:`~objnav_env.mapping.aggregators.methods.MethodSpec`."""
-        weighting = dict(self.aggregator_params or {}).get("weighting")
-        return MethodSpec(self.aggregator, self.calibrated, self.uncertainty_found, weighting)
+    def method_config(self) -> MethodConfig:
+        """The method with its switches as a :class:`~objnav_env.mapping.methods.configs.MethodConfig`."""
+        weighting = dict(self.method_params or {}).get("weighting")
+        return MethodConfig(self.method, self.calibrated, self.uncertainty_found, weighting)
 
     @property
     def camera_config(self) -> CameraConfig:
@@ -171,13 +172,32 @@ class EnvConfig:
         known = {f.name: f for f in fields(cls)}
         nested = NESTED
         values = {}
-        for key, value in kwargs.items():
+        for key, value in _renamed_options(kwargs).items():
             if key not in known:
                 raise unknown_option("ObjNavEnv.__init__", key, known)
             if key in nested and isinstance(value, dict):
                 value = _nested(nested[key], key, value)
             values[key] = value
         return cls(**values)  # type: ignore[arg-type]
+
+
+#: Options renamed in this release (old name -> new name); the old names warn and go in the next.
+RENAMED_OPTIONS = {"aggregator": "method", "aggregator_params": "method_params"}
+
+
+def _renamed_options(kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """``kwargs`` with the old option names of :data:`RENAMED_OPTIONS` moved to the new ones
+    (each with a DeprecationWarning); an old name overrides the new one's default."""
+    options = dict(kwargs)
+    for old, new in RENAMED_OPTIONS.items():
+        if old in options:
+            warnings.warn(
+                f"env option {old!r} is now {new!r}; the old name goes in the next release",
+                DeprecationWarning,
+                stacklevel=4,
+            )
+            options[new] = options.pop(old)
+    return options
 
 
 def horizon_option(task: dict[str, Any] | Any) -> dict[str, Any]:

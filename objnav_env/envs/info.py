@@ -8,7 +8,7 @@ type it once:
   frames, ``"gl"`` or ``"tiny"`` once ``"auto"`` is resolved) (:data:`STRING_KEYS`);
 - ``pose``: ``float32`` array ``(x, y, yaw)``, metres and radians in the world frame;
 - ``steps``: ``int64``; ``collided``, ``found``, ``found_rule``, ``is_success``: ``bool_``
-  (``found``: a found decision was raised this step; ``found_rule``: the aggregator's found
+  (``found``: a found decision was raised this step; ``found_rule``: the method's found
   rule fires at the pose, which is the same as ``found`` unless the policy raises the
   decisions, ``found_decision="policy"``);
 - every other number: ``float64`` scalars, in ``reward_terms`` (name → reward) and

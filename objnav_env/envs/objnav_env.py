@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 from dataclasses import fields
@@ -20,14 +21,14 @@ from objnav_env.envs import rendering
 from objnav_env.envs.config import EnvConfig
 from objnav_env.envs.info import numpy_typed
 from objnav_env.envs.observations import OBSERVATIONS
-from objnav_env.mapping.aggregators.base import Aggregator
-from objnav_env.mapping.aggregators.methods import label_only_methods
 from objnav_env.mapping.detections import DetectionCounter, footprint_box
 from objnav_env.mapping.egomaps import EgoMapConfig
 from objnav_env.mapping.frontier_planner import PlannerView
 from objnav_env.mapping.geometry import GeometryMap
 from objnav_env.mapping.grid import MapGrid
-from objnav_env.mapping.pipeline import MapPipeline, MethodMap, Perceived
+from objnav_env.mapping.methods.base import MethodMap
+from objnav_env.mapping.methods.configs import label_only_methods
+from objnav_env.mapping.pipeline import MapPipeline, Perceived, TrackedMethod
 from objnav_env.mapping.projection import CellObservation, ProjectionConfig
 from objnav_env.perception import Perception, PerceptionOutput
 from objnav_env.perception.base import build_perception
@@ -74,7 +75,7 @@ class ObjNavEnv(gym.Env, EzPickle):
     A cylinder robot with an RGB-D camera starts in an unexplored apartment and must
     find an instance of a target category (chair, bed, plant, toilet, tv_monitor, sofa).
     Each step the camera frame is passed through a perception model and fused into a
-    bird's-eye-view semantic map by an aggregation method; the aggregator's *found
+    bird's-eye-view semantic map by an aggregation method; the method's *found
     decision* (agent within the found radius of a mapped target) ends the episode. It
     succeeds if the agent is then within 1 m of a target instance that is visible from
     there (Habitat 2023 ObjectNav rules).
@@ -88,7 +89,7 @@ class ObjNavEnv(gym.Env, EzPickle):
     ``action_type="discrete"``: ``Discrete(3)``: 0 forward 0.25 m, 1 turn left 30°,
     2 turn right 30°. A move that would hit an obstacle stops just before it.
     ``found_decision="policy"`` adds a found action (a third dimension, ``> 0`` raises it;
-    discrete ``3``): the policy, not the aggregator's rule, raises the found decision, and
+    discrete ``3``): the policy, not the method's rule, raises the found decision, and
     ``info["found_rule"]`` reports what the rule would have said.
 
     ## Observation Space
@@ -134,7 +135,7 @@ class ObjNavEnv(gym.Env, EzPickle):
     ## Arguments
 
     ``gymnasium.make("objnav_env:ObjNav-v0", split="val", perception="gt",
-    aggregator="ground_truth", action_type="continuous", width=160, height=120,
+    method="ground_truth", action_type="continuous", width=160, height=120,
     cell_size=0.05, renderer="auto", render_mode="rgb_array")``; see
     :class:`~objnav_env.envs.config.EnvConfig` for all options.
 
@@ -151,7 +152,7 @@ class ObjNavEnv(gym.Env, EzPickle):
         *,
         split: str = "train",
         perception: str = "gt",
-        aggregator: str = "ground_truth",
+        method: str = "ground_truth",
         action_type: str = "continuous",
         found_decision: str = "rule",
         width: int = 160,
@@ -164,7 +165,7 @@ class ObjNavEnv(gym.Env, EzPickle):
         calibrated: bool = True,
         uncertainty_found: bool | None = None,
         perception_params: Mapping[str, Any] | None = None,
-        aggregator_params: Mapping[str, Any] | None = None,
+        method_params: Mapping[str, Any] | None = None,
         tuning: str = "shortest_path",
         scene_repeat: int = 1,
         observation: str = "camera",
@@ -193,15 +194,15 @@ class ObjNavEnv(gym.Env, EzPickle):
         perception = build_perception(
             config.perception, config.perception_params, int(config.torch_threads)
         )
-        if config.method.uses_probabilities and not perception.provides_probabilities:
+        if config.method_config.uses_probabilities and not perception.provides_probabilities:
             raise ValueError(
-                f"aggregator {config.aggregator!r} needs class probabilities, which perception "
+                f"method {config.method!r} needs class probabilities, which perception "
                 f"{config.perception!r} does not provide (label-only methods: {', '.join(label_only_methods())})"
             )
         # The one map builder (evaluation builds its method maps the same way): ``ground_truth``
         # maps the simulator's labels whatever the perception model is.
-        main = MethodMap.build(
-            config.method, config.perception, config.aggregator_params, tuning=config.tuning
+        main = TrackedMethod.build(
+            config.method_config, config.perception, config.method_params, tuning=config.tuning
         )
         #: perception → calibration → projection → aggregation → detections (one object, one temperature).
         self.mapper = MapPipeline(perception, main, config.projection)
@@ -248,23 +249,33 @@ class ObjNavEnv(gym.Env, EzPickle):
         return self.mapper.perception
 
     @property
-    def aggregator(self) -> Aggregator:
-        """The env's aggregator (whose found decision ends its episodes)."""
-        return self.mapper.main.aggregator
+    def method_map(self) -> MethodMap:
+        """The map of the env's own method (whose found decision ends its episodes)."""
+        return self.mapper.main.map
 
     @property
-    def main_method(self) -> MethodMap:
-        """The env's own method map (its aggregator, detection counts and found decision)."""
+    def aggregator(self) -> MethodMap:
+        """Deprecated name of :attr:`method_map`."""
+        warnings.warn(
+            "ObjNavEnv.aggregator is now ObjNavEnv.method_map; the old name goes in the next release",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return self.method_map
+
+    @property
+    def main_method(self) -> TrackedMethod:
+        """The env's own method, tracked (its map, detection counts and found decision)."""
         return self.mapper.main
 
     @property
-    def method_maps(self) -> list[MethodMap]:
-        """The env's own method map, then those attached with :meth:`attach_methods`."""
+    def tracked_methods(self) -> list[TrackedMethod]:
+        """The env's own method, then those attached with :meth:`attach_methods`."""
         return self.mapper.methods
 
-    def attach_methods(self, maps: Sequence[MethodMap]) -> None:
+    def attach_methods(self, maps: Sequence[TrackedMethod]) -> None:
         """Ride further method maps along this env's frames (build them with
-        :meth:`MethodMap.build <objnav_env.mapping.pipeline.MethodMap.build>`, as the env builds
+        :meth:`TrackedMethod.build <objnav_env.mapping.pipeline.TrackedMethod.build>`, as the env builds
         its own): each reads its cell stream of every step's perception and keeps its own map,
         detections and found decision, from the next ``reset`` on. Replaces earlier ones."""
         self.mapper.attach(list(maps))
@@ -282,7 +293,7 @@ class ObjNavEnv(gym.Env, EzPickle):
 
     @property
     def detections(self) -> DetectionCounter:
-        """#FP / #FN counts of the env's aggregator."""
+        """#FP / #FN counts of the env's method."""
         return self.mapper.main.detections
 
     @property
@@ -415,7 +426,7 @@ class ObjNavEnv(gym.Env, EzPickle):
     @property
     def last_cells(self) -> CellObservation:
         """The :class:`~objnav_env.mapping.projection.CellObservation` of the last frame, gathered
-        as the env's aggregator saw it (and ``last_projection``: before gathering)."""
+        as the env's method saw it (and ``last_projection``: before gathering)."""
         self._check_started()
         return self.mapper.cells(self.mapper.main.stream)
 
@@ -447,18 +458,18 @@ class ObjNavEnv(gym.Env, EzPickle):
 
     def planner_view(self, with_belief: bool = False) -> PlannerView:
         """What a planner without privileged information may read now: the env's own map
-        (geometry and the aggregator's target cells), the pose and the last collision; with
-        ``with_belief`` also the aggregator's accepted / candidate / rejected target cells."""
+        (geometry and the method's target cells), the pose and the last collision; with
+        ``with_belief`` also the method's accepted / candidate / rejected target cells."""
         return PlannerView(
             self.map_grid,
             self.geometry.occupied,
             self.geometry.explored,
-            self.aggregator.target_mask(),
+            self.method_map.target_mask(),
             self.pose,
             self.last_motion[1],
             self.config.robot,
             self.config.task.found_radius,
-            self.aggregator.belief() if with_belief else None,
+            self.method_map.belief() if with_belief else None,
         )
 
     @property
@@ -574,7 +585,7 @@ class ObjNavEnv(gym.Env, EzPickle):
         self._needs_reset = False
         observation = self._observe()
         return observation, self._info(
-            found_rule=self.aggregator.found(
+            found_rule=self.method_map.found(
                 (self._pose.x, self._pose.y), self.config.task.found_radius
             )
         )
@@ -604,7 +615,7 @@ class ObjNavEnv(gym.Env, EzPickle):
         )
         xy = (self._pose.x, self._pose.y)
         if policy_decides:  # the rule is only reported
-            rule = self.aggregator.found(xy, self.config.task.found_radius)
+            rule = self.method_map.found(xy, self.config.task.found_radius)
             found = raised
             success = raised and self.mapper.main.raise_found(
                 self._steps, xy, self._path_length, self.config.task.found_radius
@@ -660,7 +671,7 @@ class ObjNavEnv(gym.Env, EzPickle):
         )
         map_image = rendering.top_down(
             self.map_grid,
-            self.aggregator.labels(),
+            self.method_map.labels(),
             self.geometry.explored,
             category_index(self._episode.target),
             (self._pose.x, self._pose.y, self._pose.yaw),

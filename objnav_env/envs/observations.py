@@ -13,7 +13,7 @@
   values: initial look-around flag, has-waypoint flag, cos and sin of the waypoint's
   bearing from the heading, its distance as a fraction of the lookahead, and whether it
   leads to a mapped target): classical exploration as a hint a learned policy may follow
-  or overrule. With ``ego_maps.belief`` the crops show the aggregator's belief (accepted,
+  or overrule. With ``ego_maps.belief`` the crops show the method's belief (accepted,
   candidate and rejected target cells, uncertainty) and the hint is the plan of the
   uncertainty-aware :class:`~objnav_env.mapping.verifying_planner.VerifyingPlanner`, with a
   7th value: whether it is verifying a candidate (then, at a view point, the bearing values
@@ -37,11 +37,11 @@ from gymnasium import spaces
 from objnav_env.core.categories import TARGET_CATEGORIES
 from objnav_env.core.frame import Frame
 from objnav_env.core.registry import Registry
-from objnav_env.mapping.aggregators.base import Aggregator, Belief
 from objnav_env.mapping.egomaps import EgoMapConfig, EgoMaps
 from objnav_env.mapping.frontier_planner import FrontierPlanner, PlannerView
 from objnav_env.mapping.geometry import GeometryMap
 from objnav_env.mapping.grid import MapGrid
+from objnav_env.mapping.methods.base import Belief, MethodMap
 from objnav_env.mapping.verifying_planner import VerifyingPlanner
 from objnav_env.sim.camera import CameraConfig
 from objnav_env.task.objectnav import ObjectNavTask
@@ -83,7 +83,7 @@ class ObservedEnv(Protocol):
     def map_grid(self) -> MapGrid: ...
 
     @property
-    def aggregator(self) -> Aggregator: ...
+    def method_map(self) -> MethodMap: ...
 
     @property
     def geometry(self) -> GeometryMap: ...
@@ -243,16 +243,16 @@ class EgoMapObservation:
     def observe(self, env: ObservedEnv) -> dict[str, np.ndarray]:
         if self._maps is None or self._maps.grid is not env.map_grid:
             self._maps = EgoMaps(self.config, env.map_grid)
-        aggregator, geometry, pose = env.aggregator, env.geometry, env.pose
+        method_map, geometry, pose = env.method_map, env.geometry, env.pose
         belief = (
-            aggregator.belief() if self.config.belief else None
+            method_map.belief() if self.config.belief else None
         )  # read once: the crops and the hint share it
         crops = self._maps(
             (pose.x, pose.y, pose.yaw),
             geometry.explored,
             geometry.occupied,
-            None if belief is not None else aggregator.target_mask(),
-            aggregator.uncertainty() if self.config.uncertainty else None,
+            None if belief is not None else method_map.target_mask(),
+            method_map.uncertainty() if self.config.uncertainty else None,
             belief,
         )
         task = np.zeros(self.task_size, dtype=np.float32)

@@ -29,6 +29,7 @@ from typing import Any
 from scipy.stats import kendalltau
 
 from objnav_env.evaluation.paper import PaperKey, paper_key, paper_rows
+from objnav_env.mapping.methods.configs import method_name
 
 GROUND_TRUTH: PaperKey = ("ground_truth", False, False)
 LATEST: PaperKey = ("latest", False, False)
@@ -107,14 +108,14 @@ def fidelity(
     """The paper's findings in our results ``rows`` of one policy and perception model.
 
     Args:
-        rows: ``evaluate.py`` result rows (``method``, ``aggregator``, ``calibrated``,
+        rows: ``evaluate.py`` result rows (``method``, ``calibrated``,
             ``uncertainty_found``, ``perception``, ``SR`` in %); ground-truth rows may have
             perception ``gt``.
         paper: the paper's results (:func:`~objnav_env.evaluation.paper.load_paper_results`).
         table: the paper's table, "shortest_path" or "rl_policy".
         model: the paper's perception model ("emsanet", "segformer", "maskrcnn").
         min_gap: SR points that make one of the paper's orderings clear.
-        stand_ins: {paper's aggregator: our aggregator} whose rows stand in for the paper's
+        stand_ins: {paper's method name: our method name} whose rows stand in for the paper's
             instead of our rows of the same name (e.g. ``{"stubborn": "stubborn_released"}``:
             Stubborn as the released code fits it).
 
@@ -132,7 +133,7 @@ def fidelity(
     stand_ins = dict(stand_ins or {})
     replaced_by = {ours: paper_name for paper_name, ours in stand_ins.items()}
     for ours in replaced_by:
-        if not any(r["aggregator"] == ours for r in rows):
+        if not any(method_name(r["method"]) == ours for r in rows):
             raise ValueError(
                 f"the {perceptions[0]} {table} rows have no {ours!r} rows to stand in for the paper's"
             )

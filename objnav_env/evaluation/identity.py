@@ -16,7 +16,7 @@ from typing import Any
 
 from objnav_env.agents import POLICIES
 from objnav_env.evaluation.jobs import EvaluationRequest, checkpoint_label
-from objnav_env.mapping.aggregators.methods import tuned_params
+from objnav_env.mapping.methods.configs import tuned_params
 from objnav_env.perception import Perception
 from objnav_env.scene.dataset.library import split_dir
 

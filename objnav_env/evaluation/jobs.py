@@ -23,8 +23,8 @@ from objnav_env.envs.config import horizon_option
 from objnav_env.evaluation.rollout import Capture, run_episodes
 from objnav_env.evaluation.shared import evaluate_shared, shared_env
 from objnav_env.evaluation.tables import row_labels
-from objnav_env.mapping.aggregators.methods import MethodSpec, tuned_profile
-from objnav_env.mapping.pipeline import MethodMap
+from objnav_env.mapping.methods.configs import MethodConfig, tuned_profile
+from objnav_env.mapping.pipeline import TrackedMethod
 from objnav_env.scene.dataset.library import load_split
 from objnav_env.task.scoring import PROTOCOLS
 
@@ -53,20 +53,22 @@ def evaluate(
     return row, records
 
 
-def method_env_kwargs(spec: MethodSpec, perception: str) -> dict[str, Any]:
+def method_env_kwargs(spec: MethodConfig, perception: str) -> dict[str, Any]:
     """``gymnasium.make`` options that run one method configuration on its own."""
     kwargs: dict[str, Any] = {
         "perception": spec.perception_of(perception),
-        "aggregator": spec.aggregator,
+        "method": spec.method,
         "calibrated": spec.calibrated,
         "uncertainty_found": spec.uncertainty_found,
     }
     if spec.weighting is not None:
-        kwargs["aggregator_params"] = {"weighting": spec.weighting}
+        kwargs["method_params"] = {"weighting": spec.weighting}
     return kwargs
 
 
-def supported_specs(specs: Sequence[MethodSpec], provides_probabilities: bool) -> list[MethodSpec]:
+def supported_specs(
+    specs: Sequence[MethodConfig], provides_probabilities: bool
+) -> list[MethodConfig]:
     """The configurations a perception model can drive (label-only models: label methods)."""
     return [s for s in specs if provides_probabilities or not s.uses_probabilities]
 
@@ -94,7 +96,7 @@ class EvalJob:
     env_id: str
     policy: str
     perception: str
-    specs: tuple[MethodSpec, ...]
+    specs: tuple[MethodConfig, ...]
     shared: bool
     split: str
     episodes: tuple[int, ...]
@@ -105,7 +107,7 @@ class EvalJob:
 
     @property
     def tuning(self) -> str:
-        """The aggregators' tuned-parameter profile (the ``tuning`` env option)."""
+        """The methods' tuned-parameter profile (the ``tuning`` env option)."""
         return self.env_options.get("tuning", "shortest_path")
 
     @property
@@ -135,7 +137,9 @@ def run_job(
     if job.shared:
         env = shared_env(job.env_id, split=job.split, perception=job.perception, **job.env_options)
         try:
-            rows = [MethodMap.build(spec, job.perception, tuning=job.tuning) for spec in job.specs]
+            rows = [
+                TrackedMethod.build(spec, job.perception, tuning=job.tuning) for spec in job.specs
+            ]
             policy = POLICIES.build(job.policy, env=env, **job.policy_kwargs)
             return evaluate_shared(
                 env,
@@ -236,7 +240,7 @@ class EvaluationRequest:
     env_id: str
     policy: str
     perception: str
-    specs: tuple[MethodSpec, ...]
+    specs: tuple[MethodConfig, ...]
     split: str
     episodes: int
     env_options: Mapping[str, Any] = field(default_factory=dict)

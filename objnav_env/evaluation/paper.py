@@ -16,6 +16,8 @@ import json
 from pathlib import Path
 from typing import Any
 
+from objnav_env.mapping.methods.configs import method_name
+
 #: The shipped file (package data of ``objnav_env.evaluation``).
 PAPER_RESULTS = Path(__file__).with_name("paper_results.json")
 
@@ -31,7 +33,7 @@ COUNTERPARTS = {
     "noisy": "emsanet",
 }
 
-#: A results row's key in the paper's tables: (aggregator, calibrated, uncertainty found).
+#: A results row's key in the paper's tables: (method name, calibrated, uncertainty found).
 PaperKey = tuple[str, bool, bool]
 
 
@@ -76,8 +78,8 @@ def paper_rows(paper: dict[str, Any], table: str, model: str) -> dict[PaperKey, 
 
 
 def paper_key(row: dict[str, Any]) -> PaperKey | None:
-    """The paper's key of one of our result rows: (aggregator, calibrated, uncertainty found
+    """The paper's key of one of our result rows: (method name, calibrated, uncertainty found
     decision); None for our own variants the paper has no row for."""
     if row["method"] == "weighted_averaging/complement":
         return None
-    return row["aggregator"], bool(row["calibrated"]), bool(row["uncertainty_found"])
+    return method_name(row["method"]), bool(row["calibrated"]), bool(row["uncertainty_found"])

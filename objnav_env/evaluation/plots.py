@@ -17,7 +17,7 @@ import numpy as np
 
 from objnav_env.envs.rendering import PALETTE
 from objnav_env.evaluation.failures import CLASS_DESCRIPTIONS, FAILURE_CLASSES
-from objnav_env.mapping.aggregators.methods import PAPER_ROWS
+from objnav_env.mapping.methods.configs import PAPER_ROWS
 
 #: Bars per perception model: label → method keys, the first one a model has is drawn
 #: (label-only models have no weighted averaging; their best label method stands in).

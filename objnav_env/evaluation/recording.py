@@ -16,7 +16,7 @@ What an episode holds (entity paths; the timeline is ``step``, 0 = the reset fra
 - ``methods/<key>/labels`` (the method's category map), ``methods/<key>/belief`` (cells it
   accepts as the target, candidates it refuses so far, rejected cells),
   ``methods/<key>/uncertainty`` and the rule's own memory
-  (:meth:`~objnav_env.mapping.aggregators.base.MapAggregator.evidence`: hits and views, the
+  (:meth:`~objnav_env.mapping.methods.base.MethodMap.evidence`: hits and views, the
   goal's fused probability …), every ``map_every`` steps and at the method's decision;
 - ``methods/<key>/false_detections`` / ``missed_detections`` (#FP / #FN so far);
 - ``methods/<key>/decision``: the found decision as an event (its step, success, what it
@@ -42,7 +42,7 @@ from objnav_env.envs.info import episode_record
 from objnav_env.envs.objnav_env import ObjNavEnv
 from objnav_env.envs.rendering import PALETTE
 from objnav_env.evaluation.failures import failure_class, has_telemetry
-from objnav_env.mapping.pipeline import MethodMap
+from objnav_env.mapping.pipeline import TrackedMethod
 from objnav_env.perception.calibration import softmax
 
 #: Classes of the ``map/explored`` and ``methods/<key>/belief`` images.
@@ -99,7 +99,7 @@ class EpisodeRecorder:
         self,
         path: Path,
         env: gym.Env,
-        rows: Sequence[MethodMap] | None = None,
+        rows: Sequence[TrackedMethod] | None = None,
         map_every: int = 5,
     ) -> None:
         if map_every < 1:
@@ -288,13 +288,13 @@ class EpisodeRecorder:
         explored[geometry.occupied] = 2
         stream.log("map/explored", rr.SegmentationImage(_north_up(explored), draw_order=_UNDER))
         for row in self.rows:
-            aggregator = row.aggregator
+            method_map = row.map
             entity = f"methods/{row.key}"
             stream.log(
                 f"{entity}/labels",
-                rr.SegmentationImage(_north_up(aggregator.labels()), draw_order=_UNDER),
+                rr.SegmentationImage(_north_up(method_map.labels()), draw_order=_UNDER),
             )
-            belief = aggregator.belief()
+            belief = method_map.belief()
             layer = np.zeros(base.map_grid.shape, dtype=np.uint8)
             layer[belief.candidate] = 1
             layer[belief.accepted] = 2
@@ -304,7 +304,7 @@ class EpisodeRecorder:
                 stream.log(
                     f"{entity}/uncertainty", rr.Image(_unit_interval(_north_up(belief.uncertainty)))
                 )
-            for name, values in aggregator.evidence().items():
+            for name, values in method_map.evidence().items():
                 stream.log(f"{entity}/{name}", rr.Image(_north_up(values).astype(np.float16)))
 
     def log_decision(self, row_key: str, step: int, success: bool, accepted: str = "") -> None:
@@ -356,7 +356,7 @@ class RecordEpisodes(gym.Wrapper):
 
     Example:
         >>> env = RecordEpisodes(gym.make("objnav_env:ObjNav-v0", perception="seg_rgbd",
-        ...                               aggregator="weighted_averaging"), "recordings")
+        ...                               method="weighted_averaging"), "recordings")
 
     Args:
         env: an ObjNav env.

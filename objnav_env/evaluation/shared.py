@@ -1,9 +1,9 @@
-"""Shared-trajectory evaluation: one rollout, every aggregator.
+"""Shared-trajectory evaluation: one rollout, every method.
 
 With a policy whose trajectory does not depend on perception (the shortest-path expert),
 each step is rendered and perceived once and the same cells update all requested
 methods: they are attached to the env's :class:`~objnav_env.mapping.pipeline.MapPipeline`
-as :class:`~objnav_env.mapping.pipeline.MethodMap` s. The env runs with
+as :class:`~objnav_env.mapping.pipeline.TrackedMethod` s. The env runs with
 ``end_on_found=False``; each method's first found decision is scored by the same
 :class:`~objnav_env.task.scoring.FoundDecisionScorer` the env uses for its own, and after
 it that method's map freezes. The rollout goes on until every method has decided or the
@@ -27,16 +27,16 @@ from objnav_env.agents.base import Policy
 from objnav_env.envs.config import horizon_option
 from objnav_env.envs.objnav_env import ObjNavEnv
 from objnav_env.evaluation.rollout import Capture, rollout, write_video
-from objnav_env.mapping.pipeline import MethodMap
+from objnav_env.mapping.pipeline import TrackedMethod
 from objnav_env.task.scoring import PROTOCOLS, EpisodeScorer
 
 
 def shared_env(env_id: str = "ObjNav-v0", **kwargs: Any) -> gym.Env:
     """An env for shared rollouts: found decisions do not end episodes and the env's own
-    aggregator is the cheapest one (its decisions are not used)."""
+    method is the cheapest one (its decisions are not used)."""
     task = dict(kwargs.pop("task", {}) or {})
     task["end_on_found"] = False
-    kwargs.setdefault("aggregator", "latest")
+    kwargs.setdefault("method", "latest")
     return gym.make(f"objnav_env:{env_id}", task=task, **horizon_option(task), **kwargs)
 
 
@@ -50,7 +50,7 @@ def _check_shared(base: ObjNavEnv) -> None:
 def run_shared_episode(
     env: gym.Env,
     policy: Policy,
-    rows: Sequence[MethodMap],
+    rows: Sequence[TrackedMethod],
     episode_index: int,
     protocol: str = "until_found",
     capture: Capture | None = None,
@@ -106,7 +106,7 @@ def run_shared_episode(
                     step.index,
                     xy,
                     base.path_length,
-                    row.aggregator.found(xy, radius),
+                    row.map.found(xy, radius),
                     row.detections.metrics,
                     arrived,
                 )
@@ -146,11 +146,11 @@ def run_shared_episode(
 def evaluate_shared(
     env: gym.Env,
     policy: Policy,
-    rows: Sequence[MethodMap],
+    rows: Sequence[TrackedMethod],
     episodes: Sequence[int],
     progress: bool = True,
     description: str = "shared",
-    on_episode_end: Callable[[int, Sequence[MethodMap], ObjNavEnv], None] | None = None,
+    on_episode_end: Callable[[int, Sequence[TrackedMethod], ObjNavEnv], None] | None = None,
     protocol: str = "until_found",
     capture: Capture | None = None,
     on_records: Callable[[int, dict[str, dict[str, Any]]], None] | None = None,
@@ -159,7 +159,7 @@ def evaluate_shared(
     by ``protocol`` (see :func:`run_shared_episode`).
 
     ``on_episode_end(index, rows, env)`` is called after each episode, while every row's
-    aggregator still holds the map it decided on (for figures), and ``on_records(index,
+    method still holds the map it decided on (for figures), and ``on_records(index,
     {row key: record})`` with the episode's records (e.g. to log them). ``capture`` films or
     records the first episodes.
 

@@ -10,11 +10,11 @@ from pathlib import Path
 from typing import Any
 
 from objnav_env.core.metrics import SUMMARY_COLUMNS
-from objnav_env.mapping.aggregators.methods import MethodSpec
+from objnav_env.mapping.methods.configs import MethodConfig
 
 #: Columns of the printed results table, in order: a row's identity, then every metric column
 #: of :data:`~objnav_env.core.metrics.METRICS`.
-TABLE_COLUMNS = ("policy", "perception", "aggregator", "episodes", *SUMMARY_COLUMNS)
+TABLE_COLUMNS = ("policy", "perception", "method", "episodes", *SUMMARY_COLUMNS)
 
 #: The paper's table layout (method, ablation switches, metrics).
 PAPER_COLUMNS = (
@@ -39,7 +39,7 @@ PAPER_COLUMNS = (
 def row_labels(
     policy: str,
     perception: str,
-    spec: MethodSpec,
+    spec: MethodConfig,
     protocol: str = "until_found",
     checkpoint: str = "",
     tuning: str = "shortest_path",
@@ -50,7 +50,7 @@ def row_labels(
 
     Args:
         checkpoint: the learned policy's checkpoint ("" for policies without one).
-        tuning: the aggregator's tuned-parameter profile asked for.
+        tuning: the method's tuned-parameter profile asked for.
         params_from: the profile the method's parameters came from (``tuning``, or
             ``"shortest_path"`` for a method ``tuning`` has no row for; ``""`` for a method
             without tuned parameters); defaults to ``tuning``.
@@ -58,7 +58,6 @@ def row_labels(
     return {
         "policy": policy,
         "perception": perception,
-        "aggregator": spec.aggregator,
         "method": spec.key,
         "calibrated": spec.calibrated,
         "uncertainty_found": bool(spec.uncertainty_found),

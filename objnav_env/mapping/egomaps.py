@@ -9,11 +9,11 @@ uint8 in {0, 255} (uncertainty scaled to 0..255):
 - ``free``: explored cells that are not occupied;
 - ``occupied``: cells whose highest point is above the obstacle height (walls, furniture,
   also the target);
-- ``target``: cells the aggregator shows as the episode's target;
-- ``uncertainty`` (optional): the aggregator's map uncertainty, 0 where it has none.
+- ``target``: cells the method shows as the episode's target;
+- ``uncertainty`` (optional): the method's map uncertainty, 0 where it has none.
 
-With ``belief=True`` the crops show what the aggregator believes instead of one target
-layer (:class:`~objnav_env.mapping.aggregators.base.Belief`): ``free``, ``occupied``,
+With ``belief=True`` the crops show what the method believes instead of one target
+layer (:class:`~objnav_env.mapping.methods.base.Belief`): ``free``, ``occupied``,
 ``accepted`` (target cells the found rule accepts), ``candidate`` (target evidence it refuses
 so far: too uncertain, too few views, below a threshold), ``rejected`` (cells judged not the
 target, e.g. hits/views' blacklist) and ``uncertainty``. Methods without a notion fill what
@@ -21,7 +21,7 @@ they have (``latest`` has no candidates, only hits/views rejects, label-only met
 uncertainty 0).
 
 Unexplored cells are 0 in every channel. The crops are a pure function of the map
-read-outs and the pose, so a policy trained on ground truth runs on any aggregator.
+read-outs and the pose, so a policy trained on ground truth runs on any method.
 """
 
 from __future__ import annotations
@@ -31,8 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from objnav_env.core.validation import check_flag, check_int, check_number
-from objnav_env.mapping.aggregators.base import Belief
 from objnav_env.mapping.grid import MapGrid
+from objnav_env.mapping.methods.base import Belief
 
 
 @dataclass(frozen=True)
@@ -42,7 +42,7 @@ class EgoMapConfig:
     global_size: side of the global crop, metres.
     pixels: side of each crop, pixels.
     uncertainty: add the uncertainty channel.
-    belief: show the aggregator's belief (accepted / candidate / rejected target cells and
+    belief: show the method's belief (accepted / candidate / rejected target cells and
         the uncertainty) instead of one target channel.
     frontier_hint: append the frontier planner's plan to the ``task`` vector (see
         :mod:`objnav_env.envs.observations`).
@@ -129,7 +129,7 @@ class EgoMaps:
             explored, occupied: (H, W) bool geometry read-outs.
             target: (H, W) bool cells shown as the target (unused with ``belief`` crops).
             uncertainty: (H, W) float map uncertainty in [0, 1] (unused with ``belief`` crops).
-            belief: the aggregator's belief, required by ``belief`` crops.
+            belief: the method's belief, required by ``belief`` crops.
 
         Returns:
             ``{"local": (C, n, n) uint8, "global": (C, n, n) uint8}``.
@@ -140,7 +140,7 @@ class EgoMaps:
         n = self.config.pixels
         if self.config.belief:
             if belief is None:
-                raise ValueError("belief ego maps need the aggregator's belief")
+                raise ValueError("belief ego maps need the method's belief")
             layers = [
                 explored & ~occupied,
                 occupied,

@@ -1,14 +1,14 @@
 """Frontier planning on the agent's own map (Yamauchi 1997): where to drive next.
 
 :class:`FrontierPlanner` sees only what a learned policy sees: the env's own map (explored
-and occupied cells from the geometry map, target cells from the aggregator), the robot's
+and occupied cells from the geometry map, target cells from the method), the robot's
 pose and whether its last move collided. It never reads the navigation grid or the
 episode's goals. Each step, on a coarse copy of the map:
 
 1. obstacles (mapped ones, and the spots the robot bumped into, which the camera missed)
    are inflated by the robot radius plus a margin; cells around the robot and cells it has
    driven through count as free (the camera cannot see the floor under it);
-2. if the aggregator shows the target anywhere, the goal is the set of free cells near it
+2. if the method shows the target anywhere, the goal is the set of free cells near it
    (within the found radius less a margin), so the found decision can fire on arrival (a
    target boxed in by furniture falls back to exploring);
    otherwise the goal is the frontier: known-free cells next to unexplored ones;
@@ -29,8 +29,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from objnav_env.mapping.aggregators.base import Belief
 from objnav_env.mapping.grid import MapGrid
+from objnav_env.mapping.methods.base import Belief
 from objnav_env.scene.navigation.navgrid import geodesic_field
 from objnav_env.task.robot import Pose2D, RobotConfig
 
@@ -98,12 +98,12 @@ class PlannerView:
         grid: the map grid (world frame).
         occupied: (H, W) bool cells mapped as obstacles.
         explored: (H, W) bool cells seen so far.
-        target: (H, W) bool cells the aggregator shows as the target.
+        target: (H, W) bool cells the method shows as the target.
         pose: the robot's pose (world frame, metres, radians).
         collided: the last move hit something.
         robot: the robot's settings (radius, turn speed, step duration).
         found_radius: the found rule's radius, metres.
-        belief: the aggregator's target belief (accepted / candidate / rejected cells), for
+        belief: the method's target belief (accepted / candidate / rejected cells), for
             planners that tell them apart; None when not asked for.
     """
 

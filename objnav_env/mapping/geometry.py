@@ -1,4 +1,4 @@
-"""Geometry of the map, shared by every aggregator: explored cells, heights, occupancy."""
+"""Geometry of the map, shared by every method: explored cells, heights, occupancy."""
 
 from __future__ import annotations
 

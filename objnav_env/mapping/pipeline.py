@@ -14,7 +14,7 @@ The temperature of each stream is decided here and nowhere else
 calibrated stream is attached, so a pipeline without calibrated methods never needs a
 calibration record.
 
-Each method is a :class:`MethodMap` (aggregator + detection counter + found-decision
+Each method is a :class:`TrackedMethod` (its method map + detection counter + found-decision
 scorer) fed one stream. The env's own method is :attr:`MapPipeline.main`; a
 shared-trajectory evaluation :meth:`~MapPipeline.attach` es more, which then ride along
 the same frames, each freezing when it has decided.
@@ -29,11 +29,11 @@ from typing import Any
 import numpy as np
 
 from objnav_env.core.frame import CameraIntrinsics, Frame
-from objnav_env.mapping.aggregators.base import Aggregator
-from objnav_env.mapping.aggregators.methods import MethodSpec, build_aggregator
 from objnav_env.mapping.detections import Box, DetectionCounter
 from objnav_env.mapping.geometry import GeometryMap
 from objnav_env.mapping.grid import MapGrid
+from objnav_env.mapping.methods.base import MethodMap
+from objnav_env.mapping.methods.configs import MethodConfig, build_method_map
 from objnav_env.mapping.projection import CellObservation, ProjectionConfig, Projector
 from objnav_env.mapping.telemetry import MethodTelemetry, ViewTracker, decision_cells
 from objnav_env.perception.base import Perception, PerceptionOutput
@@ -44,9 +44,9 @@ from objnav_env.task.scoring import FoundDecisionScorer
 STREAMS = ("ground_truth", "labels", "calibrated", "uncalibrated")
 
 
-def stream_of(spec: MethodSpec) -> str:
+def stream_of(spec: MethodConfig) -> str:
     """The cell stream a method configuration reads."""
-    if spec.aggregator == "ground_truth":
+    if spec.method == "ground_truth":
         return "ground_truth"
     if not spec.uses_probabilities:
         return "labels"
@@ -54,12 +54,12 @@ def stream_of(spec: MethodSpec) -> str:
 
 
 @dataclass
-class MethodMap:
+class TrackedMethod:
     """One method's map along an episode.
 
     Attributes:
         key: result label (usually ``spec.key``; tuning uses one per trial).
-        aggregator: the built aggregator.
+        map: the built method map.
         stream: the cell stream it reads (:data:`STREAMS`).
         spec: the method configuration, if it was built from one.
         perception: the perception model its results report (``gt`` for ground_truth).
@@ -71,9 +71,9 @@ class MethodMap:
     """
 
     key: str
-    aggregator: Aggregator
+    map: MethodMap
     stream: str
-    spec: MethodSpec | None = None
+    spec: MethodConfig | None = None
     perception: str = ""
     detections: DetectionCounter = field(default_factory=DetectionCounter)
     score: FoundDecisionScorer | None = None
@@ -88,17 +88,17 @@ class MethodMap:
     @classmethod
     def build(
         cls,
-        spec: MethodSpec,
+        spec: MethodConfig,
         perception: str,
         overrides: Mapping[str, Any] | None = None,
         key: str | None = None,
         tuning: str = "shortest_path",
-    ) -> MethodMap:
+    ) -> TrackedMethod:
         """The map of ``spec`` driven by perception model ``perception`` (parameters of the
         ``tuning`` profile, with ``overrides``)."""
         reported = spec.perception_of(perception)
-        aggregator = build_aggregator(spec, reported, overrides, tuning=tuning)
-        return cls(key or spec.key, aggregator, stream_of(spec), spec, reported)
+        method_map = build_method_map(spec, reported, overrides, tuning=tuning)
+        return cls(key or spec.key, method_map, stream_of(spec), spec, reported)
 
     def reset(
         self,
@@ -110,7 +110,7 @@ class MethodMap:
     ) -> None:
         """Start an episode: empty map for category index ``target``, GT boxes of its instances;
         ``views``: the pipeline's tracker of what the frames show."""
-        self.aggregator.reset(grid, target)
+        self.map.reset(grid, target)
         self.detections.reset(grid, boxes)
         self.score = FoundDecisionScorer(task)
         self.frozen = False
@@ -119,8 +119,8 @@ class MethodMap:
 
     def update(self, cells: CellObservation, instances: np.ndarray) -> None:
         """Fuse one frame's cells; ``instances`` (N,) are the GT instance ids at those cells."""
-        self.aggregator.update(cells)
-        state = self.aggregator.state
+        self.map.update(cells)
+        state = self.map.state
         self.detections.update(cells.cells, instances, state.target_cells)
         self.telemetry.update(self.views.step, cells.cells, state.target_cells, state.found_cells)
 
@@ -130,11 +130,9 @@ class MethodMap:
         """Record what lies under a found decision raised at ``step`` at world ``xy`` (metres)
         with found radius ``radius`` (the telemetry; scoring is the scorer's). Only the first
         counts, unless ``replace``."""
-        grid = self.aggregator.state.grid
+        grid = self.map.state.grid
         assert grid is not None, "reset() first"
-        accepted = decision_cells(
-            grid, self.aggregator.found_mask(), self.aggregator.target_mask(), xy, radius
-        )
+        accepted = decision_cells(grid, self.map.found_mask(), self.map.target_mask(), xy, radius)
         self.telemetry.decide(step, accepted, self.views, replace)
 
     def telemetry_metrics(self, end_step: int) -> dict[str, float | str]:
@@ -150,7 +148,7 @@ class MethodMap:
             (found now, this was the first decision and it is correct).
         """
         assert self.score is not None, "reset() first"
-        found = self.aggregator.found(xy, radius)
+        found = self.map.found(xy, radius)
         if not found or self.score.decided:
             return found, False
         return True, self.raise_found(step, xy, path_length, radius)
@@ -203,14 +201,14 @@ class MapPipeline:
     def __init__(
         self,
         perception: Perception,
-        main: MethodMap,
+        main: TrackedMethod,
         projection: ProjectionConfig | None = None,
     ) -> None:
         self.perception = perception
         self.main = main
         self.projection = projection or ProjectionConfig()
         self._fitted_temperature: float | None = None
-        self._attached: list[MethodMap] = []
+        self._attached: list[TrackedMethod] = []
         self._check_stream(main.stream)
         self.grid: MapGrid | None = None
         self.projector: Projector | None = None
@@ -243,11 +241,11 @@ class MapPipeline:
             self.temperature(stream)  # a missing calibration record fails now, not mid-episode
 
     @property
-    def methods(self) -> list[MethodMap]:
+    def methods(self) -> list[TrackedMethod]:
         """Every method fed by this pipeline: the env's own first, then the attached ones."""
         return [self.main, *self._attached]
 
-    def attach(self, maps: Sequence[MethodMap]) -> None:
+    def attach(self, maps: Sequence[TrackedMethod]) -> None:
         """Feed ``maps`` too (replacing previously attached ones) from the next reset on."""
         for method in maps:
             self._check_stream(method.stream)

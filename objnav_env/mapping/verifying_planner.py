@@ -1,10 +1,10 @@
 """Uncertainty-aware frontier planning: drive to accepted targets, verify candidates, give up.
 
 The plain :class:`~objnav_env.mapping.frontier_planner.FrontierPlanner` drives to any cell the
-aggregator *shows* as the target. With learned perception many of those cells are refused
+method *shows* as the target. With learned perception many of those cells are refused
 by the method's found rule (too uncertain, too few views), so it parks next to them until
-the step limit. :class:`VerifyingPlanner` reads the aggregator's
-:class:`~objnav_env.mapping.aggregators.base.Belief` instead and, each step:
+the step limit. :class:`VerifyingPlanner` reads the method's
+:class:`~objnav_env.mapping.methods.base.Belief` instead and, each step:
 
 1. if any target cell is *accepted*, seeks it (the found decision fires on arrival); an
    accepted target it cannot reach on the current map is set aside for ``budget_steps``
@@ -13,14 +13,14 @@ the step limit. :class:`VerifyingPlanner` reads the aggregator's
    of at least ``min_cells`` cells, not given up), *verifies* the nearest one: it drives to
    view points within the found radius of it, faces it for ``dwell_steps`` at each, and
    moves on to a view point at least ``viewpoint_spacing`` from the used ones, so the
-   aggregator gets close views from new directions;
+   method gets close views from new directions;
 3. a candidate still refused after ``budget_steps`` steps or ``viewpoints`` view points (or
    with no view point left to reach) is *given up*: its cells, grown by ``dismiss_margin``,
    are ignored for the rest of the episode, and the planner keeps exploring;
 4. otherwise it explores frontiers exactly like the plain planner, never seeking refused
    or rejected cells.
 
-It reads only the agent's own map and pose (the belief is the aggregator's state), so a
+It reads only the agent's own map and pose (the belief is the method's state), so a
 learned policy can be given the same plan as a hint. :attr:`VerifyingPlanner.log` records
 what happened to each candidate, which is what the evaluation's failure analysis reads.
 """
@@ -113,7 +113,7 @@ class _Focus:
 
 
 class VerifyingPlanner:
-    """Frontier planning over the aggregator's belief (see the module docstring).
+    """Frontier planning over the method's belief (see the module docstring).
 
     Call :meth:`step` exactly once per env step with a :class:`PlannerView` that carries
     the belief (``ObjNavEnv.planner_view(with_belief=True)``).
@@ -169,7 +169,7 @@ class VerifyingPlanner:
         belief = view.belief
         if belief is None:
             raise ValueError(
-                "VerifyingPlanner needs the aggregator's belief: use env.planner_view(with_belief=True)"
+                "VerifyingPlanner needs the method's belief: use env.planner_view(with_belief=True)"
             )
         self._steps += 1
         if self._steps <= look_around_steps(

@@ -136,7 +136,7 @@ def renamed_registry(module: str, name: str) -> object:
         import warnings
 
         warnings.warn(
-            "objnav_env.perception.PERCEPTION is now PERCEPTIONS (like POLICIES and AGGREGATORS); "
+            "objnav_env.perception.PERCEPTION is now PERCEPTIONS (like POLICIES and METHODS); "
             "the old name goes in the next release",
             DeprecationWarning,
             stacklevel=3,

@@ -5,7 +5,7 @@ region of one furniture category in its prediction becomes an instance whose sin
 score is the mean (calibrated) max-probability over the region; instances below a
 score threshold or a minimum area are dropped. Like Mask R-CNN it returns masks with
 one confidence each and **no per-pixel class distribution**: pixels outside every kept
-instance are labelled ``void`` (unknown), and aggregators that need probabilities
+instance are labelled ``void`` (unknown), and methods that need probabilities
 refuse it.
 """
 

@@ -37,7 +37,7 @@ def add_renamed(
     parser: argparse.ArgumentParser, new: str, old: str, **kwargs: Any
 ) -> argparse.Action:
     """``parser.add_argument(new, ...)`` that also takes ``old`` (hidden from the help's
-    first name, warned about when used); the value lands where ``old`` put it before."""
-    kwargs.setdefault("dest", old.lstrip("-").replace("-", "_"))
+    first name, warned about when used); the value lands under the new name."""
+    kwargs.setdefault("dest", new.lstrip("-").replace("-", "_"))
     kwargs.setdefault("metavar", new.lstrip("-").replace("-", "_").upper())
     return parser.add_argument(new, old, action=RenamedFlag, old=(old,), **kwargs)

@@ -21,8 +21,8 @@ from pathlib import Path
 from objnav_env.agents import POLICIES
 from objnav_env.core.metrics import summarize
 from objnav_env.evaluation.shared import evaluate_shared, shared_env
-from objnav_env.mapping.aggregators.methods import MethodSpec
-from objnav_env.mapping.pipeline import MethodMap
+from objnav_env.mapping.methods.configs import MethodConfig
+from objnav_env.mapping.pipeline import TrackedMethod
 
 
 def ablation(
@@ -36,8 +36,8 @@ def ablation(
     env = shared_env(split="val", perception=perception)
     policy = POLICIES.build("shortest_path", env=env)
     rows = [
-        MethodMap.build(
-            MethodSpec(method, calibrated=calibrated),
+        TrackedMethod.build(
+            MethodConfig(method, calibrated=calibrated),
             perception,
             {"max_uncertainty": xi},
             key=f"{method}/{'cal' if calibrated else 'uncal'}@{xi:g}",

@@ -12,7 +12,7 @@ With ``--out``, every finished episode is appended to ``<out>.episodes.jsonl`` a
 the JSON and CSV are written atomically at the end: a killed run loses only the episode it
 was in, and ``--resume`` finishes it with the same final file as an uninterrupted run.
 
-Method names are aggregator registry names plus ablation flags: ``averaging/uncalibrated``,
+Method names are method registry names plus ablation flags: ``averaging/uncalibrated``,
 ``averaging/no_uncertainty_found``, ``weighted_averaging/complement``; ``all`` is every row
 of the paper's tables the perception model can drive.
 """
@@ -52,9 +52,9 @@ from objnav_env.evaluation.identity import differences, fingerprint, settings_di
 from objnav_env.evaluation.jobs import episode_indices
 from objnav_env.evaluation.recording import rerun_module
 from objnav_env.evaluation.rollout import Capture
-from objnav_env.mapping.aggregators import AGGREGATORS
-from objnav_env.mapping.aggregators.methods import PAPER_ROWS, MethodSpec
-from objnav_env.mapping.aggregators.tuning import TUNINGS
+from objnav_env.mapping.methods import METHODS
+from objnav_env.mapping.methods.configs import PAPER_ROWS, MethodConfig
+from objnav_env.mapping.methods.tuning import TUNINGS
 from objnav_env.mapping.projection import HEIGHT_CUTS
 from objnav_env.perception import PERCEPTIONS, Perception
 from objnav_env.pipelines._flags import add_renamed
@@ -65,12 +65,12 @@ from objnav_env.sim.camera import RENDERER_NAMES
 from objnav_env.sim.gl_renderer import resolve_renderer
 
 
-def parse_methods(text: str, provides_probabilities: bool) -> list[MethodSpec]:
+def parse_methods(text: str, provides_probabilities: bool) -> list[MethodConfig]:
     """``all`` or comma-separated method keys → configurations (``all`` drops the ones a
     label-only model cannot drive; naming one explicitly is an error)."""
     if text == "all":
         return supported_specs(PAPER_ROWS, provides_probabilities)
-    specs = [MethodSpec.parse(key.strip()) for key in text.split(",") if key.strip()]
+    specs = [MethodConfig.parse(key.strip()) for key in text.split(",") if key.strip()]
     refused = [s.key for s in specs if s not in supported_specs(specs, provides_probabilities)]
     if refused:
         raise SystemExit(
@@ -240,7 +240,7 @@ def request_from_args(
             rerun_module()
         except ImportError as error:
             parser.error(str(error))
-    if args.video and args.aggregators:
+    if args.video and args.methods:
         parser.error("--video films one method: use --method, not --methods")
     try:  # fail fast on unknown names, with the known ones
         policy_type = POLICIES.get(args.policy)
@@ -276,10 +276,10 @@ def request_from_args(
     if args.tuning != "shortest_path":
         options["tuning"] = args.tuning
     try:
-        if args.aggregators:
-            specs = parse_methods(args.aggregators, perception.provides_probabilities)
+        if args.methods:
+            specs = parse_methods(args.methods, perception.provides_probabilities)
         else:
-            specs = [MethodSpec.parse(args.aggregator)]
+            specs = [MethodConfig.parse(args.method)]
         request = EvaluationRequest(
             args.env_id,
             args.policy,
@@ -377,7 +377,7 @@ def main(argv: list[str] | None = None, on_episode: Callable[[], None] | None = 
     print(breakdown_markdown({row["method"]: records[row["method"]] for row in rows}))
     if args.out:
         _write(args, rows, records, settings, sys.argv[1:] if argv is None else argv)
-    if args.figures and args.aggregators and any(r["perception"] != "gt" for r in rows):
+    if args.figures and args.methods and any(r["perception"] != "gt" for r in rows):
         from objnav_env.evaluation.plots import plot_perception_gap
 
         plot_perception_gap(rows, args.figures / "perception_gap.png")
@@ -508,7 +508,7 @@ def _finished_records(
         checkpoint = checkpoint_label(
             args.policy, kwargs, row.get("perception", ""), row.get("method", ""), args.tuning
         )
-        perception = MethodSpec.parse(row["method"]).perception_of(args.perception)
+        perception = MethodConfig.parse(row["method"]).perception_of(args.perception)
         mine = {
             "policy": args.policy,
             "perception": perception,
@@ -543,7 +543,7 @@ def figure_preference() -> list[str]:
     """The methods whose map the figures draw, best first, from the registry: the paper's plain
     rows that keep an uncertainty map, the later (the more refined) first, then the others."""
     plain = [s for s in reversed(PAPER_ROWS) if "/" not in s.key and s.key != "ground_truth"]
-    keeps = {s.key: AGGREGATORS.build(s.aggregator).rule.has_uncertainty for s in plain}
+    keeps = {s.key: METHODS.build(s.method).rule.has_uncertainty for s in plain}
     return [s.key for s in plain if keeps[s.key]] + [s.key for s in plain if not keeps[s.key]]
 
 
@@ -564,9 +564,9 @@ def _map_figures(folder: Path, episodes: int, perception: str):
             return
         episode = env.task.episode
         plot_map_triptych(
-            truth.aggregator.labels(),
-            chosen.aggregator.labels(),
-            chosen.aggregator.uncertainty(),
+            truth.map.labels(),
+            chosen.map.labels(),
+            chosen.map.uncertainty(),
             env.geometry.explored,
             chosen.detections.false_detections(),
             folder / f"map_{perception}_episode_{index:04d}.png",

@@ -111,7 +111,7 @@ def main(argv: list[str] | None = None) -> None:
         action="append",
         default=[],
         metavar="PAPER=OURS",
-        help="compare the paper's rows of aggregator PAPER with our rows of aggregator OURS "
+        help="compare the paper's rows of method PAPER with our rows of method OURS "
         "instead of ours of the same name (e.g. stubborn=stubborn_released; repeatable)",
     )
     parser.add_argument("--json", type=Path, help="also write the findings as JSON here")
@@ -124,7 +124,7 @@ def main(argv: list[str] | None = None) -> None:
     for spec in args.stand_in:
         paper_name, equals, ours = spec.partition("=")
         if not (paper_name and equals and ours):
-            parser.error(f"--stand-in needs PAPER=OURS (aggregator names), got {spec!r}")
+            parser.error(f"--stand-in needs PAPER=OURS (method names), got {spec!r}")
         stand_ins[paper_name] = ours
     try:
         results = compare(args.results, args.paper, args.paper_file, args.min_gap, stand_ins)

@@ -2,7 +2,7 @@
 
 The shortest-path expert drives 64 training episodes (spread over the training scenes);
 at every step each cell shown as the target within the found radius of the agent is a
-sample: its four evidence features (see :mod:`objnav_env.mapping.aggregators.stubborn`)
+sample: its four evidence features (see :mod:`objnav_env.mapping.methods.stubborn`)
 and whether it lies inside a GT box of a target instance. One Gaussian naive Bayes model
 per target category is fitted and written to ``results/tuned/stubborn_<perception>.json``
 (``--out`` elsewhere; ``--update-shipped`` replaces the shipped
@@ -38,15 +38,15 @@ from objnav_env.agents import POLICIES
 from objnav_env.core.categories import TARGET_CATEGORIES
 from objnav_env.evaluation.rollout import rollout, spread
 from objnav_env.evaluation.shared import shared_env
-from objnav_env.mapping.aggregators import AGGREGATORS
-from objnav_env.mapping.aggregators.stubborn import (
+from objnav_env.mapping.methods import METHODS
+from objnav_env.mapping.methods.stubborn import (
     FEATURES,
     GaussianNaiveBayes,
     StubbornReleasedRule,
     StubbornRule,
 )
-from objnav_env.mapping.aggregators.tuning import TUNED_DIR
-from objnav_env.mapping.pipeline import MethodMap
+from objnav_env.mapping.methods.tuning import TUNED_DIR
+from objnav_env.mapping.pipeline import TrackedMethod
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
 
 #: Steps to keep collecting after ground truth would have decided (two 30-degree look-arounds).
@@ -76,9 +76,9 @@ def collect(
     env = shared_env(split="train", perception=perception)
     base = env.unwrapped
     policy = POLICIES.build("shortest_path", env=env)
-    # A Stubborn aggregator without a classifier computes the features only.
-    collector = MethodMap("features", AGGREGATORS.build("stubborn"), "uncalibrated")
-    truth = MethodMap("ground_truth", AGGREGATORS.build("ground_truth"), "ground_truth")
+    # A Stubborn method without a classifier computes the features only.
+    collector = TrackedMethod("features", METHODS.build("stubborn"), "uncalibrated")
+    truth = TrackedMethod("ground_truth", METHODS.build("ground_truth"), "ground_truth")
     base.attach_methods([collector, truth])
     samples: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {
         name: [] for name in TARGET_CATEGORIES
@@ -101,26 +101,26 @@ def collect(
                     truth.frozen = True
                     stop_at = step.index + EXTRA_STEPS
             if negatives == "observed":
-                views = collector.aggregator.features[:, 0]
+                views = collector.map.features[:, 0]
                 if views_before is None:  # the map is sized at the episode's reset
                     views_before = np.zeros_like(views)
                 observed = np.flatnonzero(views != views_before)
                 views_before = views.copy()
-                real = truth.aggregator.state.target_cells[observed]
+                real = truth.map.state.target_cells[observed]
                 keep = real if real.any() else np.ones_like(real)
                 samples[base.task.episode.target].append(
-                    (collector.aggregator.features[observed[keep]], real[keep])
+                    (collector.map.features[observed[keep]], real[keep])
                 )
                 continue
             rows, cols = base.map_grid.window(xy, radius)
-            candidates = collector.aggregator.target_mask()[rows, cols]
+            candidates = collector.map.target_mask()[rows, cols]
             if not candidates.any():
                 continue
             r, c = np.nonzero(candidates)
             flat = (r + rows.start) * base.map_grid.shape[1] + (c + cols.start)
             inside = collector.detections.inside_boxes(flat)
             samples[base.task.episode.target].append(
-                (collector.aggregator.features[flat].copy(), inside.copy())
+                (collector.map.features[flat].copy(), inside.copy())
             )
     env.close()
     return {

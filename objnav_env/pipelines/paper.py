@@ -36,7 +36,7 @@ from tqdm import tqdm
 from objnav_env.evaluation.episode_log import log_path, logged_episodes
 from objnav_env.evaluation.failures import failure_breakdown
 from objnav_env.evaluation.jobs import supported_specs
-from objnav_env.mapping.aggregators.methods import PAPER_ROWS
+from objnav_env.mapping.methods.configs import PAPER_ROWS
 from objnav_env.perception import PERCEPTIONS, provides_probabilities
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
 

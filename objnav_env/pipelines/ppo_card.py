@@ -110,7 +110,7 @@ def write_card(
         "",
         'Search policy over ego-centric map crops (`observation="ego_maps"`'
         + (
-            ", showing the aggregator's belief: accepted / candidate / rejected target cells and uncertainty"
+            ", showing the method's belief: accepted / candidate / rejected target cells and uncertainty"
             if ego_maps.get("belief")
             else ""
         )
@@ -118,7 +118,7 @@ def write_card(
         + "), trained with",
         history.get(
             "trained_with",
-            'ground-truth semantics (`perception="gt"`, `aggregator="ground_truth"`)',
+            'ground-truth semantics (`perception="gt"`, `method="ground_truth"`)',
         )
         + ".",
         "",

@@ -112,7 +112,7 @@ def collect(
 
     Args:
         env_overrides: ``gymnasium.make`` options replacing the settings' (perception,
-            aggregator, tuning) while collecting.
+            method, tuning) while collecting.
     """
     kwargs = {**settings.env_kwargs(), **dict(env_overrides or {})}
     kwargs["task"] = {**kwargs.get("task", {}), "max_steps": max_steps}
@@ -315,7 +315,7 @@ def main(argv: list[str] | None = None) -> None:
     started = time.time()
     if args.command == "collect":
         overrides = {
-            k: getattr(args, k) for k in ("perception", "aggregator", "tuning") if getattr(args, k)
+            k: getattr(args, k) for k in ("perception", "method", "tuning") if getattr(args, k)
         }
         summary = collect(
             settings,

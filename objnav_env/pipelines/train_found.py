@@ -1,7 +1,7 @@
 """Fit a learned found decision (:class:`~objnav_env.agents.found_decision.FoundModel`) on training apartments.
 
 The verifying frontier explorer searches the training split with the given perception
-model and method. ``--collector rule``: the aggregator's own rule ends its episodes, so the
+model and method. ``--collector rule``: the method's own rule ends its episodes, so the
 data covers the candidates it verifies until the rule first accepts one (few rows for a
 loose rule). ``--collector verify_all``: every cluster is a candidate and no decision is
 raised, so the explorer verifies each one it meets and searches on to the step limit. At every step, each target
@@ -48,7 +48,7 @@ from objnav_env.agents.frontier_explorer import FrontierExplorer
 from objnav_env.core.shards import EpisodeShards
 from objnav_env.evaluation.jobs import method_env_kwargs
 from objnav_env.evaluation.rollout import rollout
-from objnav_env.mapping.aggregators.methods import MethodSpec
+from objnav_env.mapping.methods.configs import MethodConfig
 from objnav_env.mapping.verifying_planner import VerifyingPlanner
 from objnav_env.pipelines._flags import add_renamed
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
@@ -57,7 +57,7 @@ from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, outpu
 def cluster_rows(env: gym.Env) -> tuple[np.ndarray, np.ndarray]:
     """Features and labels of the target clusters within the found radius of the agent now."""
     base = env.unwrapped
-    belief = base.aggregator.belief()
+    belief = base.method_map.belief()
     grid = base.map_grid
     count, labels = target_clusters(belief, grid.cell_size)
     if count <= 1:
@@ -167,7 +167,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     if args.episodes < 5:
         parser.error("--episodes must be >= 5 (a fifth is held out)")
-    spec = MethodSpec.parse(args.aggregator)
+    spec = MethodConfig.parse(args.method)
     name = f"{default_found_model(args.perception, spec.key, args.tuning)}.json"
     default = RESULTS_DIR / "found" / name
     shipped = MODEL_DIR / name

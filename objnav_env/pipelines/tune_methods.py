@@ -4,12 +4,12 @@ Objective (the paper's): success rate of the shortest-path expert on 30 training
 episodes, spread over the training scenes, scored by the released arrival protocol
 (:class:`~objnav_env.task.scoring.ArrivalScorer`; ``--until-found`` for the env's rule). Trials run in rounds: each round asks every
 method's study for ``--batch`` trials and scores all of them along one shared rollout per
-episode (every trial is one more aggregator on the same frames), so 20 trials of all
+episode (every trial is one more method on the same frames), so 20 trials of all
 methods cost 20 / batch passes over the episodes. The first 10 trials of each study are
 TPE's random start-up; the rest are proposed with the constant-liar strategy.
 
 The best parameters are written (with every trial) to ``results/tuned/<perception>.json``, or
-with ``--update-shipped`` to the shipped ``objnav_env/mapping/aggregators/tuned/<perception>.json``,
+with ``--update-shipped`` to the shipped ``objnav_env/mapping/methods/tuned/<perception>.json``,
 where the env and ``evaluate.py`` read them as defaults.
 
 With ``--policy frontier_verify`` (any policy whose path depends on the map) the objective
@@ -43,20 +43,20 @@ from objnav_env.agents import POLICIES
 from objnav_env.evaluation.jobs import method_env_kwargs
 from objnav_env.evaluation.rollout import run_episodes, spread
 from objnav_env.evaluation.shared import evaluate_shared, shared_env
-from objnav_env.mapping.aggregators.base import AGGREGATORS, search_space_of
-from objnav_env.mapping.aggregators.methods import PAPER_ROWS, MethodSpec
-from objnav_env.mapping.aggregators.tuning import TUNINGS, tuned_path
-from objnav_env.mapping.pipeline import MethodMap
+from objnav_env.mapping.methods.base import METHODS, search_space_of
+from objnav_env.mapping.methods.configs import PAPER_ROWS, MethodConfig
+from objnav_env.mapping.methods.tuning import TUNINGS, tuned_path
+from objnav_env.mapping.pipeline import TrackedMethod
 from objnav_env.perception import provides_probabilities
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
 from objnav_env.pipelines._plugins import add_plugin_option, import_plugins
 
 
-def search_space(spec: MethodSpec) -> dict[str, tuple[str, float, float]]:
+def search_space(spec: MethodConfig) -> dict[str, tuple[str, float, float]]:
     """The tunable parameters of one method configuration: the :func:`tunable
-    <objnav_env.mapping.aggregators.base.tunable>` fields of its params dataclass (none:
+    <objnav_env.mapping.methods.base.tunable>` fields of its params dataclass (none:
     nothing to tune)."""
-    space = search_space_of(AGGREGATORS.get(spec.aggregator).params_type)  # type: ignore[attr-defined]
+    space = search_space_of(METHODS.get(spec.method).params_type)  # type: ignore[attr-defined]
     if spec.uncertainty_found is False:
         space.pop("max_uncertainty", None)
     return space
@@ -72,7 +72,7 @@ def suggest(trial: Any, space: Mapping[str, tuple[str, float, float]]) -> dict[s
     return params
 
 
-def _studies(specs: Sequence[MethodSpec], storage: str | None, prefix: str) -> dict[str, Any]:
+def _studies(specs: Sequence[MethodConfig], storage: str | None, prefix: str) -> dict[str, Any]:
     """One study per configuration, kept in ``storage`` (an Optuna URL, e.g. ``sqlite:///x.db``)
     and loaded from it when it already holds one; trials a killed run left running are failed,
     so that only complete ones count."""
@@ -130,7 +130,7 @@ def _results(studies: dict[str, Any]) -> dict[str, Any]:
 
 def tune(
     perception: str,
-    specs: Sequence[MethodSpec],
+    specs: Sequence[MethodConfig],
     trials: int = 20,
     batch: int = 5,
     episodes: int = 30,
@@ -162,7 +162,9 @@ def tune(
             for _ in range(max(size, 0)):
                 trial = _ask(study, seed + number, 10, constant_liar=True)
                 params = suggest(trial, search_space(spec))
-                row = MethodMap.build(spec, perception, params, key=f"{spec.key}#{trial.number}")
+                row = TrackedMethod.build(
+                    spec, perception, params, key=f"{spec.key}#{trial.number}"
+                )
                 pending.append((study, trial, row.key))
                 rows.append(row)
         if not rows:
@@ -179,7 +181,7 @@ def tune(
 
 def tune_for_policy(
     perception: str,
-    specs: Sequence[MethodSpec],
+    specs: Sequence[MethodConfig],
     policy: str,
     trials: int = 8,
     episodes: int = 16,
@@ -200,7 +202,7 @@ def tune_for_policy(
             trial = _ask(study, seed + number, min(10, max(trials // 2, 1)), constant_liar=False)
             params = suggest(trial, search_space(spec))
             kwargs = method_env_kwargs(spec, perception)
-            kwargs["aggregator_params"] = {**kwargs.get("aggregator_params", {}), **params}
+            kwargs["method_params"] = {**kwargs.get("method_params", {}), **params}
             own = POLICIES.get(policy).env_options(**dict(policy_kwargs or {}))
             env = gym.make(
                 "objnav_env:ObjNav-v0",
@@ -306,7 +308,7 @@ def main(argv: list[str] | None = None) -> None:
     candidates = (
         PAPER_ROWS
         if args.methods == "all"
-        else tuple(MethodSpec.parse(k) for k in args.methods.split(","))
+        else tuple(MethodConfig.parse(k) for k in args.methods.split(","))
     )
     specs = [
         s for s in candidates if search_space(s) and not (labels_only and s.uses_probabilities)

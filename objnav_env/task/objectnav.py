@@ -26,14 +26,14 @@ class TaskConfig:
     Attributes:
         success_distance: a found decision succeeds within this horizontal distance of a
             target instance's footprint, metres (Habitat: 1.0), if the instance is visible.
-        found_radius: the aggregators' found rule looks for mapped target cells within
+        found_radius: the methods' found rule looks for mapped target cells within
             this distance of the agent, metres. The paper defines 1.0; its released code
             uses 0.9 to absorb the map's discretisation (a cell centre may lie half a cell
             diagonal beyond the object point it maps), and so do we by default.
         max_steps: episode step limit (truncation).
         end_on_found: the found decision ends the episode (``terminated``). False keeps the
             episode running to the step limit with the first decision scored, which is how
-            shared-trajectory evaluation drives many aggregators along one trajectory.
+            shared-trajectory evaluation drives many methods along one trajectory.
         reward_progress: reward per metre of decrease of the geodesic distance to the goal.
         reward_collision: reward per step with a collision.
         reward_success: reward for a correct found decision.

@@ -185,7 +185,7 @@ class DiscreteAction(ActionType):
         return {"w": self.FORWARD, "a": self.TURN_LEFT, "d": self.TURN_RIGHT}
 
 
-#: Who raises the found decision: the aggregator's found rule, or the policy (an extra action).
+#: Who raises the found decision: the method's found rule, or the policy (an extra action).
 FOUND_DECISIONS: tuple[str, ...] = ("rule", "policy")
 
 

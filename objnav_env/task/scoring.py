@@ -1,13 +1,13 @@
 """Scoring one method's found decisions along one episode (the ObjectNav rules).
 
-Every consumer of a found decision scores it here: the env (its own aggregator), the
+Every consumer of a found decision scores it here: the env (its own method), the
 shared-trajectory evaluation (one scorer per method riding along the same rollout) and
 the offline pipelines that need to know when a method decides (Stubborn's features).
 
 Two protocols, chosen by name from :data:`PROTOCOLS`:
 
 - ``"until_found"`` (:class:`FoundDecisionScorer`): the ObjectNav rule the env applies to
-  its own aggregator: the first found decision ends the method's episode and is scored
+  its own method: the first found decision ends the method's episode and is scored
   where it was raised; without one, a false negative at the step limit.
 - ``"arrival"`` (:class:`ArrivalScorer`): the paper's released shortest-path protocol
   (``sem_objnav/obj_nav/env.py``, the ``_sp_follower`` branch): the expert drives to its view

@@ -20,7 +20,7 @@ from objnav_env.agents.found_decision import (
     target_clusters,
 )
 from objnav_env.evaluation import evaluate
-from objnav_env.mapping.aggregators.base import Belief
+from objnav_env.mapping.methods.base import Belief
 from objnav_env.mapping.verifying_planner import VerifyingPlanner
 
 CELL = 0.05
@@ -140,7 +140,7 @@ def test_frontier_found_needs_the_found_action_and_a_model_for_the_env_method(tm
         height=24,
         found_decision="policy",
         perception="noisy",
-        aggregator="latest",
+        method="latest",
     )
     with pytest.raises(ValueError, match="reads gt / ground_truth maps"):
         POLICIES.build("frontier_found", env=other, checkpoint=str(path))
@@ -194,7 +194,7 @@ def test_the_shipped_model_is_the_default_of_its_env_and_records_how_it_was_fitt
         width=32,
         height=24,
         perception="seg_rgbd",
-        aggregator="weighted_averaging",
+        method="weighted_averaging",
         tuning="search",
         found_decision="policy",
     )

@@ -23,7 +23,7 @@ def test_frontier_explorer_finds_most_targets_with_ground_truth():
 class _MapOnlyView:
     """What a non-privileged policy may read of the env: its map, pose and settings."""
 
-    ALLOWED = {"pose", "map_grid", "geometry", "aggregator", "config", "actions", "last_motion"}
+    ALLOWED = {"pose", "map_grid", "geometry", "method_map", "config", "actions", "last_motion"}
 
     def __init__(self, env):
         self._env = env
@@ -118,7 +118,7 @@ def test_belief_hint_follows_the_verifying_planner():
         "objnav_env:ObjNav-v0",
         split="val",
         perception="noisy",
-        aggregator="weighted_averaging",
+        method="weighted_averaging",
         observation="ego_maps",
         ego_maps={"pixels": 32, "frontier_hint": True, "belief": True},
         task={"max_steps": 60},

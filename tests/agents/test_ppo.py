@@ -235,7 +235,7 @@ def test_imitation_collect_and_pretrain_round_trip(tmp_path):
     ] == result["action_mse"]
 
 
-def test_evaluate_runs_every_aggregator_as_its_own_rollout_for_ppo(trained, tmp_path):
+def test_evaluate_runs_every_method_as_its_own_rollout_for_ppo(trained, tmp_path):
     import evaluate
 
     out = tmp_path / "rl.json"
@@ -371,7 +371,7 @@ def test_every_shipped_checkpoint_acts_in_an_env_made_with_its_options(name):
         "objnav_env:ObjNav-v0",
         split="val",
         perception="noisy",
-        aggregator="weighted_averaging",
+        method="weighted_averaging",
         task={"max_steps": 10},
         **required_env_options(name),
     )

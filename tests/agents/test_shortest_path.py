@@ -4,7 +4,7 @@ import pytest
 import objnav_env  # noqa: F401
 from objnav_env.agents import POLICIES
 from objnav_env.evaluation import EvaluationRequest, evaluate, evaluate_methods
-from objnav_env.mapping.aggregators.methods import MethodSpec
+from objnav_env.mapping.methods.configs import MethodConfig
 
 
 def _expert_sr(episodes: int, **kwargs) -> dict:
@@ -23,7 +23,7 @@ def test_expert_with_ground_truth_reaches_98_percent_on_50_val_episodes():
 
 def _expert_arrival_sr(episodes: int) -> dict:
     request = EvaluationRequest(
-        "ObjNav-v0", "shortest_path", "gt", [MethodSpec("ground_truth")], "val", episodes
+        "ObjNav-v0", "shortest_path", "gt", [MethodConfig("ground_truth")], "val", episodes
     )
     rows, _ = evaluate_methods(request, progress=False)
     assert rows[0]["protocol"] == "arrival"  # the expert's default: the released protocol

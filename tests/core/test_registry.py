@@ -2,7 +2,7 @@ import pytest
 
 from objnav_env.agents import POLICIES
 from objnav_env.core.registry import Registry
-from objnav_env.mapping.aggregators import AGGREGATORS
+from objnav_env.mapping.methods import METHODS
 from objnav_env.perception import PERCEPTIONS
 
 
@@ -22,7 +22,7 @@ def test_registry_build_and_errors():
         registry.register("a")(type("Other", (), {}))
 
 
-@pytest.mark.parametrize("registry", [PERCEPTIONS, AGGREGATORS, POLICIES])
+@pytest.mark.parametrize("registry", [PERCEPTIONS, METHODS, POLICIES])
 def test_shipped_registries_reject_unknown_names(registry):
     assert registry.names()
     with pytest.raises(ValueError, match="known: "):

@@ -22,11 +22,11 @@ BAD_CONFIGS: list[tuple[str, dict, str]] = [
     ),
     ("perception_not_string", {"perception": 3}, "known: detector, detector_indomain, gt"),
     (
-        "unknown_aggregator",
-        {"aggregator": "median"},
+        "unknown_method",
+        {"method": "median"},
         "known: averaging, ground_truth, hits_views, hits_views_released, latest",
     ),
-    ("aggregator_typo", {"aggregator": "log_odd"}, "did you mean 'log_odds'"),
+    ("aggregator_typo", {"method": "log_odd"}, "did you mean 'log_odds'"),
     (
         "unknown_observation",
         {"observation": "maps"},
@@ -49,28 +49,28 @@ BAD_CONFIGS: list[tuple[str, dict, str]] = [
     ("projection_typo", {"projection": {"height": "cells"}}, "unknown projection option 'height'"),
     (
         "probabilities_for_label_only_perception",
-        {"perception": "detector", "aggregator": "averaging"},
+        {"perception": "detector", "method": "averaging"},
         "needs class probabilities.*label-only methods: hits_views, hits_views_released, latest, skill_fusion, skill_fusion_released",
     ),
     (
         "uncertainty_switch_on_a_method_without_it",
-        {"aggregator": "latest", "uncertainty_found": True},
+        {"method": "latest", "uncertainty_found": True},
         "uncertainty_found",
     ),
     (
-        "unknown_aggregator_parameter",
-        {"perception": "noisy", "aggregator": "averaging", "aggregator_params": {"treshold": 0.5}},
+        "unknown_method_parameter",
+        {"perception": "noisy", "method": "averaging", "method_params": {"treshold": 0.5}},
         "known",
     ),
     (
-        "out_of_range_aggregator_parameter",
-        {"aggregator": "hits_views", "aggregator_params": {"min_ratio": 7.0}},
+        "out_of_range_method_parameter",
+        {"method": "hits_views", "method_params": {"min_ratio": 7.0}},
         "min_ratio",
     ),
     (
         "aggregator_params_not_dict",
-        {"aggregator_params": [0.5]},
-        "aggregator_params must be a dict",
+        {"method_params": [0.5]},
+        "method_params must be a dict",
     ),
     (
         "unknown_tuning",
@@ -173,9 +173,9 @@ BAD_CONFIGS: list[tuple[str, dict, str]] = [
     ),
     ("perception_params_not_dict", {"perception_params": 0.3}, "perception_params must be a dict"),
     (
-        "string_aggregator_parameter",
-        {"aggregator": "hits_views", "aggregator_params": {"min_ratio": "high"}},
-        r"aggregator 'hits_views': min_ratio must be a number in .*got 'high'",
+        "string_method_parameter",
+        {"method": "hits_views", "method_params": {"min_ratio": "high"}},
+        r"method 'hits_views': min_ratio must be a number in .*got 'high'",
     ),
 ]
 
@@ -221,3 +221,26 @@ def test_the_docs_show_the_current_option_table():
     assert options_markdown() in page.read_text(), (
         "docs/env.md's option table is stale: paste objnav_env.envs.config.options_markdown()"
     )
+
+
+def test_the_old_method_option_names_still_work_and_warn():
+    """``aggregator=`` / ``aggregator_params=`` became ``method=`` / ``method_params=``; for
+    one release the old names configure the same env, with a warning naming the new one."""
+    from objnav_env.envs.config import EnvConfig
+
+    with pytest.warns(DeprecationWarning) as caught:
+        old = EnvConfig.from_kwargs(aggregator="hits_views", aggregator_params={"min_views": 4})
+    assert [str(w.message).split(";")[0] for w in caught] == [
+        "env option 'aggregator' is now 'method'",
+        "env option 'aggregator_params' is now 'method_params'",
+    ]
+    assert old == EnvConfig.from_kwargs(method="hits_views", method_params={"min_views": 4})
+    with pytest.warns(DeprecationWarning, match="aggregator"):
+        env = gym.make("objnav_env:ObjNav-v0", perception="noisy", aggregator="latest")
+    try:
+        assert env.unwrapped.config.method == "latest"
+        env.reset(seed=0)
+        with pytest.warns(DeprecationWarning, match="method_map"):
+            assert env.unwrapped.aggregator is env.unwrapped.method_map
+    finally:
+        env.close()

@@ -23,12 +23,12 @@ import objnav_env  # noqa: F401
 
 SETTINGS = {
     "gt": {"perception": "gt"},
-    "noisy": {"perception": "noisy", "aggregator": "averaging"},
-    "seg_rgbd": {"perception": "seg_rgbd", "aggregator": "weighted_averaging"},
+    "noisy": {"perception": "noisy", "method": "averaging"},
+    "seg_rgbd": {"perception": "seg_rgbd", "method": "weighted_averaging"},
     "gt/tiny": {"perception": "gt", "renderer": "tiny"},
     "seg_rgbd/tiny": {
         "perception": "seg_rgbd",
-        "aggregator": "weighted_averaging",
+        "method": "weighted_averaging",
         "renderer": "tiny",
     },
 }

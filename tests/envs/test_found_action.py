@@ -1,6 +1,6 @@
 """``found_decision="policy"``: the policy raises the found decision with an extra action.
 
-With the default ``"rule"`` the aggregator's found rule raises it (``info["found_rule"]`` is
+With the default ``"rule"`` the method's found rule raises it (``info["found_rule"]`` is
 then ``info["found"]``); with ``"policy"`` the rule is only reported and the episode ends,
 scored where the robot stands, when the policy sends the found action.
 """

@@ -260,7 +260,7 @@ def test_every_shipped_perception_runs_deterministically(perception):
 
 
 def test_calibrated_flag_switches_the_temperature():
-    env = gym.make("objnav_env:ObjNav-v0", **FAST, perception="seg_rgb", aggregator="averaging")
+    env = gym.make("objnav_env:ObjNav-v0", **FAST, perception="seg_rgb", method="averaging")
     mapper = env.unwrapped.mapper
     assert mapper.main.stream == "calibrated"
     assert mapper.temperature(mapper.main.stream) != 1.0  # the shipped fitted temperature
@@ -269,7 +269,7 @@ def test_calibrated_flag_switches_the_temperature():
         "objnav_env:ObjNav-v0",
         **FAST,
         perception="seg_rgb",
-        aggregator="averaging",
+        method="averaging",
         calibrated=False,
     )
     mapper = env.unwrapped.mapper
@@ -288,27 +288,27 @@ def test_observations_do_not_alias_env_buffers():
     env.close()
 
 
-def test_aggregator_switches_and_parameters_are_validated_at_make():
+def test_method_switches_and_parameters_are_validated_at_make():
     with pytest.raises(ValueError, match="no uncertainty found rule"):
-        gym.make("objnav_env:ObjNav-v0", aggregator="hits_views", uncertainty_found=True)
+        gym.make("objnav_env:ObjNav-v0", method="hits_views", uncertainty_found=True)
     with pytest.raises(ValueError, match="unknown parameter"):
         gym.make(
             "objnav_env:ObjNav-v0",
             perception="seg_rgb",
-            aggregator="averaging",
-            aggregator_params={"xi": 0.3},
+            method="averaging",
+            method_params={"xi": 0.3},
         )
     with pytest.raises(ValueError, match="needs class probabilities"):
-        gym.make("objnav_env:ObjNav-v0", perception="detector", aggregator="weighted_averaging")
+        gym.make("objnav_env:ObjNav-v0", perception="detector", method="weighted_averaging")
     env = gym.make(
         "objnav_env:ObjNav-v0",
         **FAST,
         perception="seg_rgb",
-        aggregator="weighted_averaging",
+        method="weighted_averaging",
         uncertainty_found=False,
-        aggregator_params={"weighting": "complement", "max_uncertainty": 0.3},
+        method_params={"weighting": "complement", "max_uncertainty": 0.3},
     )
-    params = env.unwrapped.aggregator.params
+    params = env.unwrapped.method_map.params
     assert (params.weighting, params.max_uncertainty, params.uncertainty_found) == (
         "complement",
         0.3,
@@ -316,20 +316,20 @@ def test_aggregator_switches_and_parameters_are_validated_at_make():
     )
     env.close()
     detector = gym.make(
-        "objnav_env:ObjNav-v0", **FAST, perception="detector", aggregator="skill_fusion"
+        "objnav_env:ObjNav-v0", **FAST, perception="detector", method="skill_fusion"
     )
     detector.reset(seed=0)
     detector.step(detector.action_space.sample())
     detector.close()
 
 
-@pytest.mark.parametrize("aggregator", ["latest", "hits_views", "averaging"])
-def test_episode_metrics_include_detection_counts(aggregator):
+@pytest.mark.parametrize("method", ["latest", "hits_views", "averaging"])
+def test_episode_metrics_include_detection_counts(method):
     env = gym.make(
         "objnav_env:ObjNav-v0",
         **FAST,
         perception="noisy",
-        aggregator=aggregator,
+        method=method,
         task={"max_steps": 5},
     )
     env.reset(seed=3)

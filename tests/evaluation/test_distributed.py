@@ -10,9 +10,9 @@ import pytest
 
 import evaluate
 from objnav_env.evaluation import EvalJob, EvaluationRequest, merge_results, plan_jobs
-from objnav_env.mapping.aggregators.methods import MethodSpec
+from objnav_env.mapping.methods.configs import MethodConfig
 
-SPECS = [MethodSpec.parse("latest"), MethodSpec.parse("averaging")]
+SPECS = [MethodConfig.parse("latest"), MethodConfig.parse("averaging")]
 
 
 def test_jobs_cover_every_configuration_and_episode_once():
@@ -121,7 +121,7 @@ def test_ray_tasks_match_with_learned_perception_and_a_ppo_policy(local_ray):
             "ObjNav-v0",
             policy,
             perception,
-            [MethodSpec.parse(method)],
+            [MethodConfig.parse(method)],
             "val",
             2,
             {"task": {"max_steps": 60}},

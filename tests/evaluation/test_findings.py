@@ -29,7 +29,6 @@ def rows_like_the_paper(table: str, model: str, sr=lambda sr: sr) -> list[dict]:
         rows.append(
             {
                 "method": name,
-                "aggregator": method,
                 "calibrated": calibrated,
                 "uncertainty_found": uncertainty_found,
                 "SR": sr(value),
@@ -62,7 +61,7 @@ def test_a_reversed_order_holds_no_clear_ordering_and_missing_rows_give_none():
     found = fidelity(reversed_rows, PAPER, "shortest_path", "emsanet")
     assert found.kendall_tau == pytest.approx(-1.0, abs=1e-3) and found.clear_orderings_held == 0
     assert found.calibration_effect.ours == pytest.approx(-(73.8 - 47.9))
-    partial = [r for r in reversed_rows if r["aggregator"] in ("latest", "hits_views")]
+    partial = [r for r in reversed_rows if r["method"] in ("latest", "hits_views")]
     found = fidelity(partial, PAPER, "shortest_path", "emsanet")
     assert (
         found.kendall_tau is None
@@ -75,10 +74,8 @@ def test_a_reversed_order_holds_no_clear_ordering_and_missing_rows_give_none():
 
 def test_a_stand_in_replaces_our_row_of_the_papers_method():
     rows = rows_like_the_paper("shortest_path", "emsanet")
-    stubborn = next(r for r in rows if r["aggregator"] == "stubborn")
-    rows.append(
-        {**stubborn, "method": "stubborn_released/uncalibrated", "aggregator": "stubborn_released"}
-    )
+    stubborn = next(r for r in rows if r["method"] == "stubborn")
+    rows.append({**stubborn, "method": "stubborn_released/uncalibrated"})
     stubborn["SR"] = 99.0  # our own Stubborn leads; the paper's trails
     own = fidelity(rows, PAPER, "shortest_path", "emsanet")
     assert own.kendall_tau < 0.9 and "stubborn_released/uncalibrated" not in own.methods

@@ -48,7 +48,7 @@ def make_env(**options):
 
 
 def test_the_wrapper_records_every_step_and_the_decision_with_its_class(tmp_path):
-    env = RecordEpisodes(make_env(aggregator="latest"), tmp_path, map_every=4)
+    env = RecordEpisodes(make_env(method="latest"), tmp_path, map_every=4)
     policy = POLICIES.build("shortest_path", env=env)
     for step in rollout(env, policy, 0):  # noqa: B007 - the last step is read below
         pass
@@ -78,8 +78,8 @@ def test_the_wrapper_records_every_step_and_the_decision_with_its_class(tmp_path
 def test_a_recorded_episode_is_the_same_episode(tmp_path):
     infos = []
     for env in (
-        make_env(aggregator="weighted_averaging"),
-        RecordEpisodes(make_env(aggregator="weighted_averaging"), tmp_path),
+        make_env(method="weighted_averaging"),
+        RecordEpisodes(make_env(method="weighted_averaging"), tmp_path),
     ):
         policy = POLICIES.build("shortest_path", env=env)
         infos.append([step.info["metrics"] for step in rollout(env, policy, 1)])
@@ -157,8 +157,8 @@ def test_capture_and_the_recording_flags_refuse_nonsense(tmp_path, capsys):
 
 def test_the_evidence_layers_follow_the_map():
     """hits / views and the fused goal probability: what the recording shows per method."""
-    from objnav_env.mapping.aggregators import AGGREGATORS
     from objnav_env.mapping.grid import MapGrid
+    from objnav_env.mapping.methods import METHODS
     from objnav_env.mapping.projection import CellObservation
 
     grid = MapGrid((0.0, 0.0), 0.5, (2, 2))
@@ -174,19 +174,19 @@ def test_the_evidence_layers_follow_the_map():
         distance=np.ones(3, dtype=np.float32),
         pixel=np.arange(3),
     )
-    averaging = AGGREGATORS.build("averaging")
+    averaging = METHODS.build("averaging")
     averaging.reset(grid, target=2)
     assert not averaging.evidence()["goal_probability"].any()  # nothing fused yet
     averaging.update(observation)
     np.testing.assert_allclose(
         averaging.evidence()["goal_probability"].ravel(), [0.9, 0.2, 0.0, 0.5], atol=1e-6
     )
-    votes = AGGREGATORS.build("hits_views")
+    votes = METHODS.build("hits_views")
     votes.reset(grid, target=2)
     votes.update(observation)
     assert votes.evidence()["hits"].ravel().tolist() == [1, 0, 0, 1]
     assert votes.evidence()["views"].ravel().tolist() == [1, 1, 0, 1]
-    latest = AGGREGATORS.build("latest")
+    latest = METHODS.build("latest")
     latest.reset(grid, target=2)
     assert latest.evidence() == {}
 
@@ -204,7 +204,7 @@ def test_a_recording_opens_in_the_web_viewer(tmp_path):
 
     if shutil.which("chromium") is None:
         pytest.skip("no chromium (Debian: apt-get install chromium)")
-    env = RecordEpisodes(make_env(aggregator="weighted_averaging"), tmp_path)
+    env = RecordEpisodes(make_env(method="weighted_averaging"), tmp_path)
     for step in rollout(env, POLICIES.build("shortest_path", env=env), 0):  # noqa: B007
         pass
     env.close()

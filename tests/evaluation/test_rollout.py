@@ -16,7 +16,7 @@ def _env():
         width=64,
         height=48,
         perception="noisy",
-        aggregator="latest",
+        method="latest",
         task={"max_steps": 40},
     )
 

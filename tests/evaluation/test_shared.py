@@ -6,11 +6,11 @@ import pytest
 
 from objnav_env.evaluation import EvaluationRequest, evaluate_methods
 from objnav_env.evaluation.shared import evaluate_shared, shared_env
-from objnav_env.mapping.aggregators.methods import MethodSpec
-from objnav_env.mapping.pipeline import MethodMap
+from objnav_env.mapping.methods.configs import MethodConfig
+from objnav_env.mapping.pipeline import TrackedMethod
 
 METHODS = [
-    MethodSpec.parse(k)
+    MethodConfig.parse(k)
     for k in (
         "ground_truth",
         "latest",
@@ -66,7 +66,7 @@ def test_shared_rollout_needs_an_env_that_does_not_end_on_found():
         evaluate_shared(
             env,
             POLICIES.build("shortest_path", env=env),
-            [MethodMap.build(MethodSpec("latest"), "gt")],
+            [TrackedMethod.build(MethodConfig("latest"), "gt")],
             [0],
         )
     env.close()
@@ -77,8 +77,8 @@ def test_row_keys_must_be_unique():
     from objnav_env.agents import POLICIES
 
     rows = [
-        MethodMap.build(MethodSpec("latest"), "gt"),
-        MethodMap.build(MethodSpec("latest"), "gt"),
+        TrackedMethod.build(MethodConfig("latest"), "gt"),
+        TrackedMethod.build(MethodConfig("latest"), "gt"),
     ]
     with pytest.raises(ValueError, match="unique"):
         evaluate_shared(env, POLICIES.build("shortest_path", env=env), rows, [0], progress=False)
@@ -133,7 +133,7 @@ def test_the_arrival_protocol_ends_at_arrival_and_keeps_false_decisions_on_the_r
     """The released protocol: every method's episode ends at the expert's arrival (the same
     step for all), a false decision on the way fails it, and ``latest`` on noisy labels raises
     false decisions where ``ground_truth`` raises none."""
-    specs = [MethodSpec("ground_truth"), MethodSpec("latest")]
+    specs = [MethodConfig("ground_truth"), MethodConfig("latest")]
     rows, records = evaluate_methods(
         EvaluationRequest("ObjNav-v0", "shortest_path", "noisy", specs, "val", 4, OPTIONS),
         progress=False,

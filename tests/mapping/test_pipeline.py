@@ -8,9 +8,9 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from objnav_env.mapping.aggregators import AGGREGATORS
-from objnav_env.mapping.aggregators.methods import PAPER_ROWS, MethodSpec
-from objnav_env.mapping.pipeline import STREAMS, MapPipeline, MethodMap, stream_of
+from objnav_env.mapping.methods import METHODS
+from objnav_env.mapping.methods.configs import PAPER_ROWS, MethodConfig
+from objnav_env.mapping.pipeline import STREAMS, MapPipeline, TrackedMethod, stream_of
 from objnav_env.mapping.projection import Projector
 from objnav_env.perception import PERCEPTIONS
 from objnav_env.perception.calibration import normalized_entropy, softmax
@@ -19,8 +19,8 @@ from objnav_env.perception.learned import WEIGHTS_DIR, LearnedSegmentation
 FAST = {"split": "val", "width": 64, "height": 48}
 
 
-def _map(stream: str, aggregator: str = "averaging") -> MethodMap:
-    return MethodMap(aggregator, AGGREGATORS.build(aggregator), stream)
+def _map(stream: str, method: str = "averaging") -> TrackedMethod:
+    return TrackedMethod(method, METHODS.build(method), stream)
 
 
 def test_every_paper_row_reads_a_known_stream():
@@ -53,7 +53,7 @@ def test_probability_streams_need_a_probability_model():
 
 
 def test_gathered_probabilities_are_the_calibration_softmax():
-    env = gym.make("objnav_env:ObjNav-v0", **FAST, perception="seg_rgbd", aggregator="averaging")
+    env = gym.make("objnav_env:ObjNav-v0", **FAST, perception="seg_rgbd", method="averaging")
     env.reset(seed=0, options={"episode_index": 0})
     base = env.unwrapped
     projected, output = base.last_projection, base.last_perception
@@ -85,7 +85,7 @@ def test_calibrated_false_runs_a_model_without_a_calibration_record(uncalibrated
         "objnav_env:ObjNav-v0",
         **FAST,
         perception=uncalibrated_model,
-        aggregator="averaging",
+        method="averaging",
         calibrated=False,
     )
     env.reset(seed=0, options={"episode_index": 0})
@@ -93,13 +93,9 @@ def test_calibrated_false_runs_a_model_without_a_calibration_record(uncalibrated
     assert env.unwrapped.mapper.main.stream == "uncalibrated"
     env.close()
     with pytest.raises(FileNotFoundError, match="seg_rgbd.calibration.json.*calibrated=False"):
-        gym.make(
-            "objnav_env:ObjNav-v0", **FAST, perception=uncalibrated_model, aggregator="averaging"
-        )
+        gym.make("objnav_env:ObjNav-v0", **FAST, perception=uncalibrated_model, method="averaging")
     # Label-only methods never need the temperature either.
-    env = gym.make(
-        "objnav_env:ObjNav-v0", **FAST, perception=uncalibrated_model, aggregator="latest"
-    )
+    env = gym.make("objnav_env:ObjNav-v0", **FAST, perception=uncalibrated_model, method="latest")
     env.reset(seed=0, options={"episode_index": 0})
     env.close()
 
@@ -109,21 +105,21 @@ def test_attached_maps_ride_along_and_frozen_ones_stop():
         "objnav_env:ObjNav-v0",
         **FAST,
         perception="noisy",
-        aggregator="latest",
+        method="latest",
         task={"end_on_found": False},
     )
     mapper = env.unwrapped.mapper
-    twin = MethodMap.build(MethodSpec("latest"), "noisy", key="twin")
-    frozen = MethodMap.build(MethodSpec("latest"), "noisy", key="frozen")
+    twin = TrackedMethod.build(MethodConfig("latest"), "noisy", key="twin")
+    frozen = TrackedMethod.build(MethodConfig("latest"), "noisy", key="frozen")
     mapper.attach([twin, frozen])
     env.reset(seed=3, options={"episode_index": 0})
     frozen.frozen = True
-    first = frozen.aggregator.labels().copy()
+    first = frozen.map.labels().copy()
     for _ in range(4):
         env.step(np.array([0.0, 1.0], dtype=np.float32))
-    np.testing.assert_array_equal(twin.aggregator.labels(), mapper.main.aggregator.labels())
-    np.testing.assert_array_equal(frozen.aggregator.labels(), first)
-    assert not np.array_equal(first, twin.aggregator.labels())
+    np.testing.assert_array_equal(twin.map.labels(), mapper.main.map.labels())
+    np.testing.assert_array_equal(frozen.map.labels(), first)
+    assert not np.array_equal(first, twin.map.labels())
     assert [m.key for m in mapper.methods] == ["latest", "twin", "frozen"]
     mapper.detach()
     assert [m.key for m in mapper.methods] == ["latest"]

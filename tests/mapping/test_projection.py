@@ -3,9 +3,9 @@ import pytest
 
 from helpers import two_room_parts, two_room_scene
 from objnav_env.core.categories import CATEGORY_INDEX
-from objnav_env.mapping.aggregators import AGGREGATORS
 from objnav_env.mapping.geometry import GeometryMap
 from objnav_env.mapping.grid import MapGrid
+from objnav_env.mapping.methods import METHODS
 from objnav_env.mapping.projection import Projector
 from objnav_env.perception import PERCEPTIONS
 from objnav_env.sim.camera import CameraConfig
@@ -51,25 +51,25 @@ def test_points_above_camera_are_dropped(world):
     assert cells.height.max() <= 0.88 + 0.1 + 1e-4
 
 
-def test_ground_truth_aggregator_and_geometry(world):
+def test_ground_truth_method_and_geometry(world):
     sim, grid = world
     projector = Projector(grid, sim.intrinsics)
-    aggregator = AGGREGATORS.build("ground_truth")
-    aggregator.reset(grid, CATEGORY_INDEX["sofa"])
+    method_map = METHODS.build("ground_truth")
+    method_map.reset(grid, CATEGORY_INDEX["sofa"])
     geometry = GeometryMap(grid)
-    assert not aggregator.found((2.0, 2.0), 1.0)
+    assert not method_map.found((2.0, 2.0), 1.0)
     for x in (1.0, 1.5):
         frame = sim.render(x, 2.0, 0.0)
         cells = projector.gather(
             projector.project(frame.depth, frame.pose), PERCEPTIONS.build("gt")(frame)
         )
-        aggregator.update(cells)
+        method_map.update(cells)
         geometry.update(cells)
-    assert aggregator.target_mask().sum() > 20
-    assert aggregator.uncertainty() is None
-    assert aggregator.found((2.0, 2.0), 1.0)  # the box face is 0.6 m away
-    assert not aggregator.found((1.0, 2.0), 1.0)
-    assert (geometry.occupied & aggregator.target_mask()).sum() == aggregator.target_mask().sum()
+    assert method_map.target_mask().sum() > 20
+    assert method_map.uncertainty() is None
+    assert method_map.found((2.0, 2.0), 1.0)  # the box face is 0.6 m away
+    assert not method_map.found((1.0, 2.0), 1.0)
+    assert (geometry.occupied & method_map.target_mask()).sum() == method_map.target_mask().sum()
     assert geometry.explored.sum() > geometry.occupied.sum()
 
 

@@ -6,14 +6,14 @@ from dataclasses import dataclass, replace
 
 import pytest
 
-from objnav_env.mapping.aggregators.base import AGGREGATORS, search_space_of, tunable
-from objnav_env.mapping.aggregators.methods import MethodSpec
+from objnav_env.mapping.methods.base import METHODS, search_space_of, tunable
+from objnav_env.mapping.methods.configs import MethodConfig
 from objnav_env.pipelines.tune_methods import search_space
 
 
-@pytest.mark.parametrize("name", AGGREGATORS.names())
+@pytest.mark.parametrize("name", METHODS.names())
 def test_every_bound_of_a_search_space_is_a_valid_value(name):
-    params_type = AGGREGATORS.get(name).params_type
+    params_type = METHODS.get(name).params_type
     default = params_type()
     for field, (kind, low, high) in search_space_of(params_type).items():
         assert kind in ("int", "float") and low < high and low <= getattr(default, field) <= high
@@ -22,9 +22,9 @@ def test_every_bound_of_a_search_space_is_a_valid_value(name):
 
 
 def test_the_tuner_reads_the_params_and_drops_switched_off_parameters():
-    assert search_space(MethodSpec.parse("hits_views"))["min_views"] == ("int", 1, 15)
-    assert search_space(MethodSpec.parse("log_odds"))["max_uncertainty"] == ("float", 0.01, 0.95)
-    assert search_space(MethodSpec.parse("averaging/no_uncertainty_found")) == {}
+    assert search_space(MethodConfig.parse("hits_views"))["min_views"] == ("int", 1, 15)
+    assert search_space(MethodConfig.parse("log_odds"))["max_uncertainty"] == ("float", 0.01, 0.95)
+    assert search_space(MethodConfig.parse("averaging/no_uncertainty_found")) == {}
 
     @dataclass(frozen=True)
     class NewParams:
@@ -41,12 +41,12 @@ def test_a_damaged_profile_names_the_command_that_rebuilds_it_by_profile(tmp_pat
     knows that: tune_methods.TUNED_WITH)."""
     import pytest
 
-    from objnav_env.mapping.aggregators.methods import MethodSpec, tuned_params
+    from objnav_env.mapping.methods.configs import MethodConfig, tuned_params
     from objnav_env.pipelines.tune_methods import TUNED_WITH
 
     (tmp_path / "seg_rgbd.search.json").write_text("{oops")
     with pytest.raises(ValueError) as error:
-        tuned_params("seg_rgbd", MethodSpec("averaging"), folder=tmp_path, tuning="search")
+        tuned_params("seg_rgbd", MethodConfig("averaging"), folder=tmp_path, tuning="search")
     message = str(error.value)
     assert "tune_methods --perception seg_rgbd --tuning search --update-shipped" in message
     assert "--policy" not in message

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from objnav_env.core.categories import CATEGORY_INDEX
-from objnav_env.mapping.aggregators import AGGREGATORS
 from objnav_env.mapping.geometry import GeometryMap
 from objnav_env.mapping.grid import MapGrid
+from objnav_env.mapping.methods import METHODS
 from objnav_env.mapping.projection import CellObservation
 from objnav_env.mapping.telemetry import (
     NEVER,
@@ -65,24 +65,24 @@ class Episode:
     def __init__(self) -> None:
         self.views, self.telemetry = ViewTracker(), MethodTelemetry()
         self.geometry = GeometryMap(GRID)
-        self.aggregator = AGGREGATORS.build("latest")
+        self.method_map = METHODS.build("latest")
         self.views.reset(GRID, [GOAL])
-        self.aggregator.reset(GRID, SOFA)
+        self.method_map.reset(GRID, SOFA)
         self.telemetry.reset(inside_goal())
 
     def step(self, images, observed: CellObservation, path: float = 0.0) -> None:
         instance, semantic, depth = images
         self.geometry.update(observed)
         self.views.update(instance, semantic, depth, observed, path, self.geometry.height.ravel())
-        self.aggregator.update(observed)
-        state = self.aggregator.state
+        self.method_map.update(observed)
+        state = self.method_map.state
         self.telemetry.update(
             self.views.step, observed.cells, state.target_cells, state.found_cells
         )
 
     def decide_at(self, xy: tuple[float, float]) -> None:
         accepted = decision_cells(
-            GRID, self.aggregator.found_mask(), self.aggregator.target_mask(), xy, 0.3
+            GRID, self.method_map.found_mask(), self.method_map.target_mask(), xy, 0.3
         )
         self.telemetry.decide(self.views.step, accepted, self.views)
 
@@ -167,7 +167,7 @@ def test_only_the_first_decision_counts_unless_replaced(first_decision_only):
     episode.step(frame(goal_px=30, chair_px=60), cells(GOAL_CELLS, SOFA, 0))  # goal pixels
     episode.decide_at((1.575, 1.575))
     accepted = decision_cells(
-        GRID, episode.aggregator.found_mask(), episode.aggregator.target_mask(), (0.575, 0.575), 0.3
+        GRID, episode.method_map.found_mask(), episode.method_map.target_mask(), (0.575, 0.575), 0.3
     )
     episode.telemetry.decide(1, accepted, episode.views, replace=not first_decision_only)
     expected = "chair" if first_decision_only else "sofa"

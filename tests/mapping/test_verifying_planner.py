@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from objnav_env.mapping.aggregators.base import Belief
 from objnav_env.mapping.frontier_planner import PlannerView
 from objnav_env.mapping.grid import MapGrid
+from objnav_env.mapping.methods.base import Belief
 from objnav_env.mapping.verifying_planner import VerifyConfig, VerifyingPlanner
 from objnav_env.task.robot import Pose2D, RobotConfig
 

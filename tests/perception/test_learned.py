@@ -8,8 +8,8 @@ import torch
 
 from helpers import render_tiny_frames
 from objnav_env.core.categories import CATEGORIES
-from objnav_env.mapping.aggregators import AGGREGATORS
-from objnav_env.mapping.pipeline import MapPipeline, MethodMap
+from objnav_env.mapping.methods import METHODS
+from objnav_env.mapping.pipeline import MapPipeline, TrackedMethod
 from objnav_env.perception.learned import LearnedSegmentation, load_model
 from objnav_env.perception.networks import ARCHITECTURES, fold_batch_norms
 from objnav_env.pipelines.render_frames import FrameSet
@@ -115,12 +115,12 @@ def test_train_smoke_then_load_as_perception(tiny_frames, tmp_path, model_name, 
     ):
         perception.fitted_temperature()
     uncalibrated = MapPipeline(
-        perception, MethodMap("averaging", AGGREGATORS.build("averaging"), "uncalibrated")
+        perception, TrackedMethod("averaging", METHODS.build("averaging"), "uncalibrated")
     )
     assert uncalibrated.temperature("uncalibrated") == 1.0  # needs no calibration record
     with pytest.raises(FileNotFoundError, match="calibration.json"):
         MapPipeline(
-            perception, MethodMap("averaging", AGGREGATORS.build("averaging"), "calibrated")
+            perception, TrackedMethod("averaging", METHODS.build("averaging"), "calibrated")
         )
     from objnav_env.core.frame import CameraIntrinsics, CameraPose, Frame
 
@@ -161,7 +161,7 @@ def test_train_smoke_then_load_as_perception(tiny_frames, tmp_path, model_name, 
     calibrated = LearnedSegmentation(model_name, folder=tmp_path / "weights")
     assert calibrated.fitted_temperature() == pytest.approx(report["temperature"], abs=1e-3)
     pipeline = MapPipeline(
-        calibrated, MethodMap("averaging", AGGREGATORS.build("averaging"), "calibrated")
+        calibrated, TrackedMethod("averaging", METHODS.build("averaging"), "calibrated")
     )
     assert pipeline.temperature("calibrated") == calibrated.fitted_temperature()
     assert pipeline.temperature("uncalibrated") == 1.0
@@ -195,15 +195,15 @@ def test_missing_and_corrupt_weights_say_how_to_regenerate(tmp_path):
 
 
 @pytest.mark.parametrize(
-    "aggregator", ["stubborn", "latest_filtered", "log_odds", "averaging", "weighted_averaging"]
+    "method", ["stubborn", "latest_filtered", "log_odds", "averaging", "weighted_averaging"]
 )
-def test_env_refuses_probability_aggregators_for_label_only_perception(aggregator):
+def test_env_refuses_probability_method_for_label_only_perception(method):
     import gymnasium as gym
 
     for perception in ("gt", "detector"):
         with pytest.raises(ValueError, match=f"needs class probabilities.*'{perception}'"):
-            gym.make("objnav_env:ObjNav-v0", perception=perception, aggregator=aggregator)
-    gym.make("objnav_env:ObjNav-v0", perception="seg_rgb", aggregator=aggregator).close()
+            gym.make("objnav_env:ObjNav-v0", perception=perception, method=method)
+    gym.make("objnav_env:ObjNav-v0", perception="seg_rgb", method=method).close()
 
 
 def test_inference_runs_on_its_own_thread_count_and_restores_the_processs():
@@ -237,14 +237,14 @@ def test_the_env_option_sets_the_models_threads():
         "objnav_env:ObjNav-v0",
         split="val",
         perception="seg_rgbd",
-        aggregator="weighted_averaging",
+        method="weighted_averaging",
         torch_threads=2,
     )
     assert env.unwrapped.perception.threads == 2
     env.close()
     assert (
         gym.make(
-            "objnav_env:ObjNav-v0", split="val", perception="detector", aggregator="hits_views"
+            "objnav_env:ObjNav-v0", split="val", perception="detector", method="hits_views"
         ).unwrapped.perception.segmentation.threads
         == 1
     )

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from objnav_env.core.categories import CATEGORY_INDEX
-from objnav_env.mapping.aggregators.stubborn import GaussianNaiveBayes
 from objnav_env.mapping.grid import MapGrid
+from objnav_env.mapping.methods.stubborn import GaussianNaiveBayes
 from objnav_env.pipelines.fit_stubborn import collect
 
 
@@ -35,12 +35,12 @@ def test_unknown_negatives_are_refused():
 
 
 def test_the_command_writes_a_classifier_that_stubborn_released_reads(tmp_path):
-    from objnav_env.mapping.aggregators import AGGREGATORS
+    from objnav_env.mapping.methods import METHODS
     from objnav_env.pipelines.fit_stubborn import main
 
     out = tmp_path / "stubborn_observed_noisy.json"
     main(["--perception", "noisy", "--episodes", "3", "--negatives", "observed", "--out", str(out)])
     written = json.loads(out.read_text())
     assert written["negatives"] == "observed" and "plant" in written["categories"]
-    aggregator = AGGREGATORS.build("stubborn_released", classifier=str(out))
-    aggregator.reset(MapGrid((0.0, 0.0), 0.05, (40, 40)), CATEGORY_INDEX["plant"])
+    method_map = METHODS.build("stubborn_released", classifier=str(out))
+    method_map.reset(MapGrid((0.0, 0.0), 0.05, (40, 40)), CATEGORY_INDEX["plant"])

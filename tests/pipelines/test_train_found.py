@@ -55,7 +55,7 @@ def test_train_found_fits_a_model_that_frontier_found_runs(tmp_path, collector):
         "objnav_env:ObjNav-v0",
         split="val",
         perception="seg_rgbd",
-        aggregator="weighted_averaging",
+        method="weighted_averaging",
         tuning="search",
         found_decision="policy",
         max_episode_steps=60,

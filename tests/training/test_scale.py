@@ -18,7 +18,7 @@ TINY_SCRATCH = {
     "eval_every": 1000,
     "env_options": {
         **DIRECTION_OPTIONS,
-        "aggregator": "ground_truth",
+        "method": "ground_truth",
         "task": {"max_steps": 12},
         "width": 32,
         "height": 24,

@@ -1,9 +1,9 @@
 """Swap perception models and aggregation methods: the same episodes, one run per pair.
 
-Perception and aggregator are plain ``gymnasium.make`` options chosen by registry name.
+Perception and method are plain ``gymnasium.make`` options chosen by registry name.
 The shortest-path expert drives (it ignores the map), so only the found decision differs.
 
-    python examples/02_perception_and_aggregators.py --episodes 3
+    python examples/02_perception_and_methods.py --episodes 3
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import gymnasium as gym
 
 from objnav_env.agents import POLICIES
 from objnav_env.evaluation import run_episode
-from objnav_env.mapping.aggregators import AGGREGATORS
+from objnav_env.mapping.methods import METHODS
 from objnav_env.perception import PERCEPTIONS
 
 PAIRS = [
@@ -34,13 +34,13 @@ def main() -> None:
     parser.add_argument("--max-steps", type=int, default=300)
     args = parser.parse_args()
     print("perception models:", ", ".join(PERCEPTIONS.names()))
-    print("aggregators:", ", ".join(AGGREGATORS.names()))
-    for perception, aggregator in PAIRS:
+    print("methods:", ", ".join(METHODS.names()))
+    for perception, method in PAIRS:
         env = gym.make(
             "objnav_env:ObjNav-v0",
             split="val",
             perception=perception,
-            aggregator=aggregator,
+            method=method,
             task={"max_steps": args.max_steps},
         )
         expert = POLICIES.build("shortest_path", env=env)
@@ -49,7 +49,7 @@ def main() -> None:
         successes = int(sum(r["success"] for r in records))
         false_positives = int(sum(r["found_false_positive"] for r in records))
         print(
-            f"{perception:>9} + {aggregator:<19} success {successes}/{len(records)}, "
+            f"{perception:>9} + {method:<19} success {successes}/{len(records)}, "
             f"false-positive decisions {false_positives}, "
             f"mean #FP objects on the map {sum(r['false_detections'] for r in records) / len(records):.1f}"
         )

@@ -1,6 +1,6 @@
 """Aggregation cost per frame, and shared-trajectory evaluation against one method.
 
-``python benchmarks/aggregators.py`` records the expert's frames on val episodes with the
+``python benchmarks/methods.py`` records the expert's frames on val episodes with the
 learned RGB-D model, then, on exactly those frames:
 
 1. times projection and gathering (once per frame, shared by every method) and each
@@ -22,8 +22,8 @@ from objnav_env.agents import POLICIES
 from objnav_env.core.categories import category_index
 from objnav_env.evaluation.rollout import rollout
 from objnav_env.evaluation.shared import evaluate_shared, shared_env
-from objnav_env.mapping.aggregators.methods import PAPER_ROWS
-from objnav_env.mapping.pipeline import STREAMS, MethodMap
+from objnav_env.mapping.methods.configs import PAPER_ROWS
+from objnav_env.mapping.pipeline import STREAMS, TrackedMethod
 
 #: (episodes, steps per episode) of ``--quick``.
 QUICK = (1, 8)
@@ -87,16 +87,16 @@ def per_frame_costs(
         )
         print(f"{'method':32s} update ms/frame")
     for spec in PAPER_ROWS:
-        row = MethodMap.build(spec, perception)
+        row = TrackedMethod.build(spec, perception)
         elapsed, current = 0.0, None
         for index, target, streams, *_ in views:
             if index != current:
-                row.aggregator.reset(base.map_grid, target)
+                row.map.reset(base.map_grid, target)
                 current = index
             cells = streams[row.stream]
             started = time.perf_counter()
-            row.aggregator.update(cells)
-            row.aggregator.found((base.pose.x, base.pose.y), 0.9)
+            row.map.update(cells)
+            row.map.found((base.pose.x, base.pose.y), 0.9)
             elapsed += time.perf_counter() - started
         costs[spec.key] = 1e3 * elapsed / len(views)
         if verbose:
@@ -136,7 +136,7 @@ def shared_ratio(
     }
     policies = {label: POLICIES.build("shortest_path", env=env) for label, env in envs.items()}
     rows = {
-        label: [MethodMap.build(s, perception) for s in row_specs]
+        label: [TrackedMethod.build(s, perception) for s in row_specs]
         for label, row_specs in specs.items()
     }
     elapsed, taken = dict.fromkeys(specs, 0.0), dict.fromkeys(specs, 0)

@@ -8,7 +8,7 @@ such a cell is a real target, and only those raise the found decision.
 
 The classifier is data: ``python -m objnav_env.pipelines.fit_stubborn --perception NAME
 --update-shipped`` collects the features with the shortest-path expert on 64 training episodes
-and writes ``objnav_env/mapping/aggregators/tuned/stubborn_NAME.json``.
+and writes ``objnav_env/mapping/methods/tuned/stubborn_NAME.json``.
 
 ``stubborn_released`` is Stubborn as the paper's released code runs it: its classifier is fitted
 on every observed cell (``fit_stubborn --negatives observed``, file
@@ -27,14 +27,14 @@ from typing import Any
 import numpy as np
 
 from objnav_env.core.categories import CATEGORIES
-from objnav_env.mapping.aggregators.base import (
+from objnav_env.mapping.methods.base import (
     MapState,
     check_range,
     register_method,
     target_columns,
     tunable,
 )
-from objnav_env.mapping.aggregators.tuning import classifier_path
+from objnav_env.mapping.methods.tuning import classifier_path
 from objnav_env.mapping.projection import CellObservation
 
 #: Names of the per-cell features, in column order.

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from objnav_env.mapping.aggregators.base import MapState, register_method
+from objnav_env.mapping.methods.base import MapState, register_method
 from objnav_env.mapping.projection import CellObservation
 
 

@@ -1,9 +1,9 @@
-"""The aggregator interface: per-frame cell observations in, a semantic map and a found decision out.
+"""The method interface: per-frame cell observations in, a semantic map and a found decision out.
 
-Every method is a :class:`MapAggregator`: the shared per-cell read-outs (:class:`MapState`)
+Every method is a :class:`MethodMap`: the shared per-cell read-outs (:class:`MapState`)
 composed with one small :class:`UpdateRule`, the part that differs between methods. A
 method is registered by name with its parameter dataclass (:func:`register_method`), so
-``AGGREGATORS.build("hits_views", min_views=4)`` gives a ready aggregator and unknown or
+``METHODS.build("hits_views", min_views=4)`` gives a ready method and unknown or
 out-of-range parameters are rejected with a message that lists the allowed ones.
 """
 
@@ -22,49 +22,9 @@ from objnav_env.mapping.grid import MapGrid
 from objnav_env.mapping.projection import CellObservation
 
 
-class Aggregator(Protocol):
-    """Temporal aggregation of perception into a top-down semantic map.
-
-    Every method consumes the same :class:`CellObservation` per step, which is what lets
-    one trajectory drive many aggregators at once.
-
-    Attributes:
-        name: the registry name.
-        needs_probabilities: whether it needs per-pixel class probabilities
-            (label-only perception such as detectors is refused).
-    """
-
-    name: str
-    needs_probabilities: bool
-
-    def reset(self, grid: MapGrid, target: int) -> None:
-        """Start a new map for target category index ``target``."""
-
-    def update(self, cells: CellObservation) -> None:
-        """Fuse one frame's cells."""
-
-    def labels(self) -> np.ndarray:
-        """(H, W) uint8 category map shown to the agent (0 = unknown or a rejected target)."""
-
-    def uncertainty(self) -> np.ndarray | None:
-        """(H, W) float32 map uncertainty in [0, 1] (1 where unseen), or None if the method has none."""
-
-    def target_mask(self) -> np.ndarray:
-        """(H, W) bool cells shown to the agent as the target."""
-
-    def found_mask(self) -> np.ndarray:
-        """(H, W) bool target cells that raise the found decision when within the found radius."""
-
-    def found(self, agent_xy: tuple[float, float], radius: float) -> bool:
-        """The found decision: is a found-mask cell within ``radius`` m of world ``agent_xy`` (m)?"""
-
-    def belief(self) -> Belief:
-        """What the method believes about the target, per cell (see :class:`Belief`)."""
-
-
 @dataclass(frozen=True)
 class Belief:
-    """The aggregator's target belief as (H, W) map layers (map frame, row = y).
+    """The method's target belief as (H, W) map layers (map frame, row = y).
 
     Attributes:
         accepted: bool, target cells the found rule accepts (its found mask): arriving
@@ -85,7 +45,7 @@ class Belief:
     uncertainty: np.ndarray | None
 
 
-AGGREGATORS: Registry[Aggregator] = Registry("aggregator")
+METHODS: Registry[MethodMap] = Registry("method")
 
 
 class MapState:
@@ -156,7 +116,7 @@ class UpdateRule(Protocol):
     def update(self, cells: CellObservation, state: MapState) -> None:
         """Fuse one frame: update the rule's memory and ``state`` at ``cells.cells``."""
 
-    # Optional hooks, read by :func:`perception_data` and :attr:`MapAggregator.features`:
+    # Optional hooks, read by :func:`perception_data` and :attr:`MethodMap.features`:
     #   perception_data(perception: str, params: Mapping[str, Any]) -> dict[str, Any]
     #       (a staticmethod) the parameters that point the method at its data files for a
     #       perception model, e.g. Stubborn's classifier; raises ValueError, naming the
@@ -170,7 +130,7 @@ class UpdateRule(Protocol):
     #       judges cells only when the robot stands near them; it may clear state there).
 
 
-class MapAggregator:
+class MethodMap:
     """An aggregation method: the shared :class:`MapState` read-outs plus one rule.
 
     Args:
@@ -195,15 +155,15 @@ class MapAggregator:
 
     def update(self, cells: CellObservation) -> None:
         if self.state.grid is None:
-            raise RuntimeError(f"aggregator {self.name!r}: call reset() before update()")
+            raise RuntimeError(f"method {self.name!r}: call reset() before update()")
         if self.rule.needs_probabilities and cells.probabilities is None:
             raise ValueError(
-                f"aggregator {self.name!r} needs class probabilities; these cells carry labels only "
+                f"method {self.name!r} needs class probabilities; these cells carry labels only "
                 "(use a perception model that outputs logits)"
             )
         if cells.labels is None:
             raise ValueError(
-                f"aggregator {self.name!r}: gather perception into the cells first (Projector.gather)"
+                f"method {self.name!r}: gather perception into the cells first (Projector.gather)"
             )
         self.rule.update(cells, self.state)
 
@@ -217,7 +177,7 @@ class MapAggregator:
         """
         features = getattr(self.rule, "features", None)
         if features is None:
-            raise ValueError(f"aggregator {self.name!r} keeps no per-cell features")
+            raise ValueError(f"method {self.name!r} keeps no per-cell features")
         return features
 
     def evidence(self) -> dict[str, np.ndarray]:
@@ -234,7 +194,7 @@ class MapAggregator:
 
     def _shape(self) -> tuple[int, int]:
         if self.state.grid is None:
-            raise RuntimeError(f"aggregator {self.name!r}: call reset() first")
+            raise RuntimeError(f"method {self.name!r}: call reset() first")
         return self.state.grid.shape
 
     def labels(self) -> np.ndarray:
@@ -272,32 +232,32 @@ class MapAggregator:
         )
 
     def __repr__(self) -> str:
-        return f"MapAggregator({self.name!r}, {self.params!r})"
+        return f"MethodMap({self.name!r}, {self.params!r})"
 
 
 def register_method(name: str, params_type: type, rule_type: Callable[[Any], UpdateRule]) -> None:
-    """Register method ``name``: ``AGGREGATORS.build(name, **params)`` validates ``params``
-    against the dataclass ``params_type`` and returns a :class:`MapAggregator`."""
+    """Register method ``name``: ``METHODS.build(name, **params)`` validates ``params``
+    against the dataclass ``params_type`` and returns a :class:`MethodMap`."""
     assert is_dataclass(params_type), f"{params_type} must be a dataclass"
     allowed = tuple(f.name for f in fields(params_type))
 
-    def build(**params: Any) -> MapAggregator:
+    def build(**params: Any) -> MethodMap:
         unknown = sorted(set(params) - set(allowed))
         if unknown:
             known = ", ".join(allowed) if allowed else "none"
-            raise ValueError(f"aggregator {name!r}: unknown parameter(s) {unknown}; known: {known}")
+            raise ValueError(f"method {name!r}: unknown parameter(s) {unknown}; known: {known}")
         settings = params_type(**params)
-        return MapAggregator(name, rule_type(settings), settings)
+        return MethodMap(name, rule_type(settings), settings)
 
     build.params_type = params_type  # type: ignore[attr-defined]
     build.rule_type = rule_type  # type: ignore[attr-defined]
-    build.__doc__ = f"Build the {name!r} aggregator from {params_type.__name__} fields."
-    AGGREGATORS.register(name)(build)
+    build.__doc__ = f"Build the {name!r} method from {params_type.__name__} fields."
+    METHODS.register(name)(build)
 
 
 def params_type(name: str) -> type:
     """The parameter dataclass of registered method ``name``."""
-    return AGGREGATORS.get(name).params_type  # type: ignore[attr-defined]
+    return METHODS.get(name).params_type  # type: ignore[attr-defined]
 
 
 def perception_data(name: str, perception: str, params: Mapping[str, Any]) -> dict[str, Any]:
@@ -307,7 +267,7 @@ def perception_data(name: str, perception: str, params: Mapping[str, Any]) -> di
     Raises:
         ValueError: the method needs a file that is missing (the message names the command).
     """
-    hook = getattr(AGGREGATORS.get(name).rule_type, "perception_data", None)  # type: ignore[attr-defined]
+    hook = getattr(METHODS.get(name).rule_type, "perception_data", None)  # type: ignore[attr-defined]
     return dict(hook(perception, params)) if hook is not None else {}
 
 
@@ -330,7 +290,7 @@ def search_space_of(params_type: type) -> dict[str, tuple[str, float, float]]:
 def check_range(method: str, field: str, value: float, low: float, high: float) -> None:
     """Raise a ValueError naming the method and field unless ``low <= value <= high`` (finite;
     :func:`~objnav_env.core.validation.check_number`)."""
-    check_number(f"aggregator {method!r}: {field}", value, low, high)
+    check_number(f"method {method!r}: {field}", value, low, high)
 
 
 def target_columns(cells: CellObservation, target: int) -> np.ndarray:

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from objnav_env.mapping.aggregators.base import (
+from objnav_env.mapping.methods.base import (
     MapState,
     argmax_categories,
     check_range,
@@ -44,9 +44,7 @@ class UncertaintyFoundParams:
     def __post_init__(self) -> None:
         check_range(self._method, "max_uncertainty", self.max_uncertainty, 0.0, 1.0)
         if not isinstance(self.uncertainty_found, (bool, np.bool_)):
-            raise ValueError(
-                f"aggregator {self._method!r}: uncertainty_found must be True or False"
-            )  # noqa: TRY004
+            raise ValueError(f"method {self._method!r}: uncertainty_found must be True or False")  # noqa: TRY004
 
     _method = "averaging"
 
@@ -88,7 +86,7 @@ class WeightedAveragingParams(UncertaintyFoundParams):
         super().__post_init__()
         if self.weighting not in WEIGHTINGS[1:]:
             raise ValueError(
-                f"aggregator 'weighted_averaging': weighting must be one of {WEIGHTINGS[1:]}, got {self.weighting!r}"
+                f"method 'weighted_averaging': weighting must be one of {WEIGHTINGS[1:]}, got {self.weighting!r}"
             )
         check_range(
             "weighted_averaging", "min_weight_uncertainty", self.min_weight_uncertainty, 1e-9, 0.5

@@ -3,7 +3,7 @@
 The files are written by the offline pipelines (``python -m objnav_env.pipelines.tune_methods``,
 ``python -m objnav_env.pipelines.fit_stubborn``, each with ``--update-shipped``) and read by the
 method specs
-(:mod:`objnav_env.mapping.aggregators.methods`) and the Stubborn aggregator.
+(:mod:`objnav_env.mapping.methods.configs`) and the Stubborn method.
 """
 
 from __future__ import annotations

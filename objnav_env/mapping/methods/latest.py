@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from objnav_env.mapping.aggregators.base import MapState, check_range, register_method, tunable
+from objnav_env.mapping.methods.base import MapState, check_range, register_method, tunable
 from objnav_env.mapping.projection import CellObservation
 
 

@@ -1,8 +1,8 @@
 """Named method configurations (the rows of the paper's tables) and their tuned parameters.
 
-A :class:`MethodSpec` is one row: an aggregation method plus the two ablation switches
+A :class:`MethodConfig` is one row: an aggregation method plus the two ablation switches
 (calibrated probabilities, uncertainty found rule) and, for weighted averaging, the
-weighting. Its :attr:`MethodSpec.key` names it in result tables and in the tuned-parameter
+weighting. Its :attr:`MethodConfig.key` names it in result tables and in the tuned-parameter
 files ``tuned/<perception>.json`` written by ``python -m objnav_env.pipelines.tune_methods``.
 """
 
@@ -15,21 +15,21 @@ from functools import cache, lru_cache
 from pathlib import Path
 from typing import Any
 
-from objnav_env.mapping.aggregators.base import (
-    AGGREGATORS,
-    MapAggregator,
+from objnav_env.mapping.methods.base import (
+    METHODS,
+    MethodMap,
     params_type,
     perception_data,
 )
-from objnav_env.mapping.aggregators.tuning import tuned_path
+from objnav_env.mapping.methods.tuning import tuned_path
 
 
 @dataclass(frozen=True)
-class MethodSpec:
+class MethodConfig:
     """One configuration of an aggregation method.
 
     Attributes:
-        aggregator: registry name.
+        method: the method's registry name.
         calibrated: probabilities with the model's fitted temperature (False: T = 1).
             Ignored (stored as False) for methods that read labels only.
         uncertainty_found: the uncertainty found rule on or off; None means the method's
@@ -37,21 +37,21 @@ class MethodSpec:
         weighting: ``weighted_averaging`` only: "inverse" (1/u, default) or "complement" (1 − u).
     """
 
-    aggregator: str
+    method: str
     calibrated: bool = True
     uncertainty_found: bool | None = None
     weighting: str | None = None
 
     def __post_init__(self) -> None:
-        names = {f.name for f in fields(params_type(self.aggregator))}  # validates the name
+        names = {f.name for f in fields(params_type(self.method))}  # validates the name
         if self.uncertainty_found is not None and "uncertainty_found" not in names:
             raise ValueError(
-                f"aggregator {self.aggregator!r} has no uncertainty found rule; leave uncertainty_found unset"
+                f"method {self.method!r} has no uncertainty found rule; leave uncertainty_found unset"
             )
         if self.uncertainty_found is None and "uncertainty_found" in names:
             object.__setattr__(self, "uncertainty_found", True)
         if self.weighting is not None and "weighting" not in names:
-            raise ValueError(f"aggregator {self.aggregator!r} has no weighting option")
+            raise ValueError(f"method {self.method!r} has no weighting option")
         if self.weighting is None and "weighting" in names:
             object.__setattr__(self, "weighting", "inverse")
         if not isinstance(self.calibrated, bool):
@@ -61,17 +61,17 @@ class MethodSpec:
 
     @property
     def uses_probabilities(self) -> bool:
-        return not reads_labels_only(self.aggregator)
+        return not reads_labels_only(self.method)
 
     def perception_of(self, perception: str) -> str:
         """The perception this configuration runs on when ``perception`` is asked for:
         ``ground_truth`` always reads ground-truth semantics (``gt``)."""
-        return "gt" if self.aggregator == "ground_truth" else perception
+        return "gt" if self.method == "ground_truth" else perception
 
     @property
     def key(self) -> str:
         """Row name, e.g. ``averaging/uncalibrated`` or ``weighted_averaging/complement``."""
-        parts = [self.aggregator]
+        parts = [self.method]
         if self.uses_probabilities and not self.calibrated:
             parts.append("uncalibrated")
         if self.uncertainty_found is False:
@@ -90,7 +90,7 @@ class MethodSpec:
         return params
 
     @classmethod
-    def parse(cls, key: str) -> MethodSpec:
+    def parse(cls, key: str) -> MethodConfig:
         """Inverse of :attr:`key`."""
         name, *flags = key.split("/")
         known = {"uncalibrated", "no_uncertainty_found", "complement"}
@@ -106,10 +106,16 @@ class MethodSpec:
         )
 
 
+def method_name(key: str) -> str:
+    """The registry name in method key ``key`` (:attr:`MethodConfig.key`), e.g.
+    ``averaging`` for ``averaging/uncalibrated``."""
+    return key.split("/", 1)[0]
+
+
 def reads_labels_only(name: str) -> bool:
     """Whether registered method ``name`` reads labels only (asked at call time, so methods
     that a ``--plugin`` registers after import are seen too)."""
-    return _reads_labels_only(AGGREGATORS.get(name))
+    return _reads_labels_only(METHODS.get(name))
 
 
 @cache
@@ -119,27 +125,27 @@ def _reads_labels_only(builder: Any) -> bool:
 
 
 def label_only_methods() -> tuple[str, ...]:
-    """The registered aggregators that read labels only (drivable by a detector or ground
+    """The registered methods that read labels only (drivable by a detector or ground
     truth), in registry order, without ``ground_truth``."""
     return tuple(
-        name for name in AGGREGATORS.names() if name != "ground_truth" and reads_labels_only(name)
+        name for name in METHODS.names() if name != "ground_truth" and reads_labels_only(name)
     )
 
 
 #: The rows of the paper's tables, in its order, plus the 1 − u weighting variant.
-PAPER_ROWS: tuple[MethodSpec, ...] = (
-    MethodSpec("ground_truth"),
-    MethodSpec("latest"),
-    MethodSpec("hits_views"),
-    MethodSpec("skill_fusion"),
-    MethodSpec("stubborn", calibrated=False),
-    MethodSpec("latest_filtered"),
-    MethodSpec("log_odds"),
-    MethodSpec("averaging", uncertainty_found=False),
-    MethodSpec("averaging", calibrated=False),
-    MethodSpec("averaging"),
-    MethodSpec("weighted_averaging"),
-    MethodSpec("weighted_averaging", weighting="complement"),
+PAPER_ROWS: tuple[MethodConfig, ...] = (
+    MethodConfig("ground_truth"),
+    MethodConfig("latest"),
+    MethodConfig("hits_views"),
+    MethodConfig("skill_fusion"),
+    MethodConfig("stubborn", calibrated=False),
+    MethodConfig("latest_filtered"),
+    MethodConfig("log_odds"),
+    MethodConfig("averaging", uncertainty_found=False),
+    MethodConfig("averaging", calibrated=False),
+    MethodConfig("averaging"),
+    MethodConfig("weighted_averaging"),
+    MethodConfig("weighted_averaging", weighting="complement"),
 )
 
 
@@ -174,13 +180,13 @@ def _load_tuned_version(path: Path, stamp: tuple[int, int]) -> Mapping[str, Any]
 
 
 def _tuned_entry(
-    perception: str, spec: MethodSpec, folder: Path | None, tuning: str
+    perception: str, spec: MethodConfig, folder: Path | None, tuning: str
 ) -> tuple[Mapping[str, Any] | None, str]:
     """``spec``'s stored row and the profile it comes from: the ``tuning`` profile's, else (a
     method without a row there) its ``shortest_path`` row; (None, "") when neither has one."""
     # A variant with other semantics may take another method's tuned values (``tuned_as``).
-    like = getattr(params_type(spec.aggregator), "tuned_as", None)
-    keys = [spec.key] + ([spec.key.replace(spec.aggregator, like, 1)] if like else [])
+    like = getattr(params_type(spec.method), "tuned_as", None)
+    keys = [spec.key] + ([spec.key.replace(spec.method, like, 1)] if like else [])
     for profile in dict.fromkeys((tuning, "shortest_path")):
         rows = _load_tuned(tuned_path(perception, folder, profile))
         for key in keys:
@@ -190,7 +196,7 @@ def _tuned_entry(
 
 
 def tuned_profile(
-    perception: str, spec: MethodSpec, folder: Path | None = None, tuning: str = "shortest_path"
+    perception: str, spec: MethodConfig, folder: Path | None = None, tuning: str = "shortest_path"
 ) -> str:
     """The profile ``spec``'s tuned parameters come from when ``tuning`` is asked for:
     ``tuning`` itself, ``"shortest_path"`` for a method the profile has no row for, or ``""``
@@ -199,7 +205,7 @@ def tuned_profile(
 
 
 def tuned_params(
-    perception: str, spec: MethodSpec, folder: Path | None = None, tuning: str = "shortest_path"
+    perception: str, spec: MethodConfig, folder: Path | None = None, tuning: str = "shortest_path"
 ) -> dict[str, Any]:
     """The stored tuned parameters of ``spec`` for ``perception`` ({} when none are stored).
 
@@ -210,17 +216,17 @@ def tuned_params(
     return dict(entry["params"]) if entry else {}
 
 
-def build_aggregator(
-    spec: MethodSpec,
+def build_method_map(
+    spec: MethodConfig,
     perception: str,
     overrides: Mapping[str, Any] | None = None,
     folder: Path | None = None,
     tuning: str = "shortest_path",
-) -> MapAggregator:
-    """The aggregator of ``spec`` with the tuned parameters for ``perception``.
+) -> MethodMap:
+    """The method of ``spec`` with the tuned parameters for ``perception``.
 
     Parameters come from, in increasing priority: the method's defaults, the tuned file of
-    the ``tuning`` profile (see :data:`~objnav_env.mapping.aggregators.tuning.TUNINGS`), the
+    the ``tuning`` profile (see :data:`~objnav_env.mapping.methods.tuning.TUNINGS`), the
     spec's switches, ``overrides``.
 
     Raises:
@@ -231,12 +237,12 @@ def build_aggregator(
     tuned = dict(entry["params"]) if entry else {}
     own = {**spec.spec_params(), **dict(overrides or {})}
     params = {**tuned, **own}
-    params.update(perception_data(spec.aggregator, perception, params))
+    params.update(perception_data(spec.method, perception, params))
     try:
-        return AGGREGATORS.build(spec.aggregator, **params)  # type: ignore[return-value]
+        return METHODS.build(spec.method, **params)  # type: ignore[return-value]
     except ValueError as error:
         without_tuned = {k: v for k, v in params.items() if k not in tuned or k in own}
-        if tuned and _builds(spec.aggregator, without_tuned):  # the stored values are at fault
+        if tuned and _builds(spec.method, without_tuned):  # the stored values are at fault
             path = tuned_path(perception, folder, source)
             raise ValueError(
                 f"tuned parameters {path}, row {spec.key!r}: {error}; {_tuned_fix(path)}"
@@ -244,9 +250,9 @@ def build_aggregator(
         raise
 
 
-def _builds(aggregator: str, params: dict[str, Any]) -> bool:
+def _builds(method: str, params: dict[str, Any]) -> bool:
     try:
-        AGGREGATORS.build(aggregator, **params)
+        METHODS.build(method, **params)
     except ValueError:
         return False
     return True

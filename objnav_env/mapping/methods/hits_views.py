@@ -22,7 +22,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from objnav_env.mapping.aggregators.base import MapState, check_range, register_method, tunable
+from objnav_env.mapping.methods.base import MapState, check_range, register_method, tunable
 from objnav_env.mapping.projection import CellObservation
 
 

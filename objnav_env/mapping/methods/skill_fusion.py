@@ -25,7 +25,7 @@ from typing import ClassVar
 import cv2
 import numpy as np
 
-from objnav_env.mapping.aggregators.base import MapState, check_range, register_method, tunable
+from objnav_env.mapping.methods.base import MapState, check_range, register_method, tunable
 from objnav_env.mapping.projection import CellObservation
 
 #: Goal value from which sub-threshold evidence counts as a candidate target cell.
