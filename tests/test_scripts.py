@@ -125,3 +125,22 @@ def test_ppo_action_modes_runs_the_shipped_scratch_checkpoint():
     rows = [line for line in done.stdout.splitlines() if line.startswith("| val_")]
     assert [r.split("|")[1].strip() for r in rows] == ["val_sampled", "val_mean_true_direction"]
     assert all(0.0 <= float(r.split("|")[2]) <= 100.0 for r in rows)
+
+
+def test_compare_records_paired_counts_the_successes_only_one_agent_has(tmp_path, capsys):
+    """``--paired``: per method, the episodes only one of two agents succeeds in, with the
+    exact sign test of that split (here 1 against 5 of 8 episodes: p = 2 * 7/64)."""
+    sys.path.insert(0, str(ROOT / "scripts"))
+    from compare_records import main, sign_test
+
+    old_wins = [1, 1, 1, 0, 0, 0, 0, 0]
+    new_wins = [1, 0, 1, 1, 1, 1, 1, 1]
+    for name, wins in (("old", old_wins), ("new", new_wins)):
+        records = [{"episode_id": f"val_{i}", "success": float(w)} for i, w in enumerate(wins)]
+        row = {"policy": "ppo", "perception": "seg_rgbd", "method": "latest", "SR": 0.0}
+        content = {"rows": [row], "episodes": {"ppo/seg_rgbd/latest": records}}
+        (tmp_path / f"{name}.json").write_text(json.dumps(content))
+    main(["--paired", str(tmp_path / "old.json"), str(tmp_path / "new.json")])
+    line = capsys.readouterr().out.splitlines()[1].split()
+    assert line[0] == "ppo/seg_rgbd/latest" and line[1:] == ["8", "37.5", "87.5", "1", "5", "0.219"]
+    assert sign_test(0, 0) == 1.0 and sign_test(3, 3) == 1.0
