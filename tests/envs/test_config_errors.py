@@ -26,7 +26,7 @@ BAD_CONFIGS: list[tuple[str, dict, str]] = [
         {"method": "median"},
         "known: averaging, ground_truth, hits_views, hits_views_released, latest",
     ),
-    ("aggregator_typo", {"method": "log_odd"}, "did you mean 'log_odds'"),
+    ("method_typo", {"method": "log_odd"}, "did you mean 'log_odds'"),
     (
         "unknown_observation",
         {"observation": "maps"},
@@ -68,7 +68,7 @@ BAD_CONFIGS: list[tuple[str, dict, str]] = [
         "min_ratio",
     ),
     (
-        "aggregator_params_not_dict",
+        "method_params_not_dict",
         {"method_params": [0.5]},
         "method_params must be a dict",
     ),

@@ -441,7 +441,7 @@ def test_search_tuning_profile_reads_its_own_file_and_falls_back_to_the_shortest
         build_method_map(averaging, "mymodel", folder=tmp_path, tuning="greedy")
 
 
-def test_data_files_come_from_the_rules_hook_and_features_from_the_aggregator():
+def test_data_files_come_from_the_rules_hook_and_features_from_the_method_map():
     from objnav_env.mapping.methods.base import perception_data
 
     assert perception_data("stubborn", "seg_rgbd", {}) == {"classifier": "stubborn_seg_rgbd.json"}
