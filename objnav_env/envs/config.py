@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
 from numbers import Integral
 from typing import Any
 
+from objnav_env.core.deprecation import warn_renamed
 from objnav_env.core.validation import (
     UnknownOptionError,
     check_choice,
@@ -191,11 +191,7 @@ def _renamed_options(kwargs: Mapping[str, Any]) -> dict[str, Any]:
     options = dict(kwargs)
     for old, new in RENAMED_OPTIONS.items():
         if old in options:
-            warnings.warn(
-                f"env option {old!r} is now {new!r}; the old name goes in the next release",
-                DeprecationWarning,
-                stacklevel=4,
-            )
+            warn_renamed(f"env option {old!r}", repr(new), stacklevel=4)
             options[new] = options.pop(old)
     return options
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import warnings
 from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 from dataclasses import fields
@@ -15,6 +14,7 @@ from gymnasium.error import ClosedEnvironmentError
 from gymnasium.utils import EzPickle
 
 from objnav_env.core.categories import category_index
+from objnav_env.core.deprecation import warn_renamed
 from objnav_env.core.frame import Frame
 from objnav_env.core.metrics import TEXT_KEYS
 from objnav_env.envs import rendering
@@ -256,11 +256,7 @@ class ObjNavEnv(gym.Env, EzPickle):
     @property
     def aggregator(self) -> MethodMap:
         """Deprecated name of :attr:`method_map`."""
-        warnings.warn(
-            "ObjNavEnv.aggregator is now ObjNavEnv.method_map; the old name goes in the next release",
-            DeprecationWarning,
-            stacklevel=2,
-        )
+        warn_renamed("ObjNavEnv.aggregator", "ObjNavEnv.method_map")
         return self.method_map
 
     @property

@@ -12,8 +12,8 @@ from __future__ import annotations
 import importlib
 import sys
 import types
-import warnings
 
+from objnav_env.core.deprecation import warn_renamed
 from objnav_env.mapping import methods as _methods
 
 #: Old name -> new name, for every module below.
@@ -48,22 +48,14 @@ class _RenamedModule(types.ModuleType):
 
     def __getattr__(self, attr: str) -> object:
         if attr in RENAMED_NAMES and not hasattr(self._target, attr):
-            warnings.warn(
-                f"{self.__name__}.{attr} is now {self._target.__name__}.{RENAMED_NAMES[attr]}; "
-                "the old name goes in the next release",
-                DeprecationWarning,
-                stacklevel=2,
+            warn_renamed(
+                f"{self.__name__}.{attr}", f"{self._target.__name__}.{RENAMED_NAMES[attr]}"
             )
             attr = RENAMED_NAMES[attr]
         return getattr(self._target, attr)
 
 
-warnings.warn(
-    "objnav_env.mapping.aggregators is now objnav_env.mapping.methods; "
-    "the old module goes in the next release",
-    DeprecationWarning,
-    stacklevel=2,
-)
+warn_renamed("objnav_env.mapping.aggregators", "objnav_env.mapping.methods", kind="module")
 for _old, _new in RENAMED_MODULES.items():
     sys.modules[f"{__name__}.{_old}"] = _RenamedModule(
         f"{__name__}.{_old}", importlib.import_module(f"{_methods.__name__}.{_new}")

@@ -9,6 +9,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from objnav_env.core.deprecation import warn_renamed
 from objnav_env.core.frame import Frame
 from objnav_env.core.registry import Registry
 
@@ -133,13 +134,8 @@ def renamed_registry(module: str, name: str) -> object:
     """A module ``__getattr__``: the registry's name before it became plural like the others
     (``PERCEPTION``), with a warning; any other name is missing."""
     if name == "PERCEPTION":
-        import warnings
-
-        warnings.warn(
-            "objnav_env.perception.PERCEPTION is now PERCEPTIONS (like POLICIES and METHODS); "
-            "the old name goes in the next release",
-            DeprecationWarning,
-            stacklevel=3,
+        warn_renamed(
+            "objnav_env.perception.PERCEPTION", "PERCEPTIONS (like POLICIES and METHODS)", 3
         )
         return PERCEPTIONS
     raise AttributeError(f"module {module!r} has no attribute {name!r}")
