@@ -153,9 +153,14 @@ class LearnedSegmentation:
     def logits(self, rgb: np.ndarray, depth: np.ndarray) -> np.ndarray:
         """(B, C, H, W) float32 raw logits for (B, H, W, 3) uint8 rgb and (B, H, W) depth in metres
         (a channels-last view: the class axis is the innermost in memory)."""
-        rgb_t, depth_t = to_tensors(rgb, depth)
         channels_last = torch.channels_last
-        with torch_threads(self.threads):
+        # Every torch op of the pass runs inside: one op left on the process's default pool
+        # (one thread per core) leaves its OpenMP threads spinning after it, and two env
+        # workers on two cores then stepped at 18.6 ms instead of 4.7. oneDNN stays on even
+        # where a caller turned it off for its own small nets (PPO rollouts): without it this
+        # network's forward took 7.7 ms a step instead of 4.7.
+        with torch_threads(self.threads), torch.backends.mkldnn.flags(enabled=True):
+            rgb_t, depth_t = to_tensors(rgb, depth)
             logits = self.model(
                 rgb_t.contiguous(memory_format=channels_last),
                 depth_t.contiguous(memory_format=channels_last),

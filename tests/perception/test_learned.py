@@ -230,6 +230,38 @@ def test_inference_runs_on_its_own_thread_count_and_restores_the_processs():
         LearnedSegmentation("seg_rgbd", threads=0)
 
 
+def test_every_torch_op_of_inference_runs_on_the_models_threads_with_onednn(monkeypatch):
+    """The input conversion too (an op left on the process's pool leaves its OpenMP threads
+    spinning and slowed two env workers 4x), and oneDNN on even where the caller turned it off
+    (PPO rollouts do): the logits are the same bits either way."""
+    import torch
+
+    from objnav_env.perception import learned
+
+    seen = []
+    real = learned.to_tensors
+
+    def recording(rgb, depth):
+        seen.append((torch.get_num_threads(), torch.backends.mkldnn.enabled))
+        return real(rgb, depth)
+
+    monkeypatch.setattr(learned, "to_tensors", recording)
+    model = LearnedSegmentation("seg_rgbd")
+    rgb = np.random.default_rng(0).integers(0, 255, (1, 120, 160, 3), dtype=np.uint8)
+    depth = np.full((1, 120, 160), 2.0, np.float32)
+    before = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        reference = model.logits(rgb, depth)
+        with torch.backends.mkldnn.flags(enabled=False):
+            without = model.logits(rgb, depth)
+            assert not torch.backends.mkldnn.enabled
+    finally:
+        torch.set_num_threads(before)
+    assert seen == [(1, True), (1, True)]
+    np.testing.assert_array_equal(without, reference)
+
+
 def test_the_env_option_sets_the_models_threads():
     import gymnasium as gym
 
