@@ -103,6 +103,7 @@ class EgoMaps:
             name: self._lattice(size)
             for name, size in (("local", config.local_size), ("global", config.global_size))
         }
+        self._work: dict[str, tuple[np.ndarray, ...]] = {}
 
     def _lattice(self, size: float) -> tuple[np.ndarray, np.ndarray, int]:
         """Agent-frame sample offsets, metres: forward (n·s,) down the rows (row 0 is ahead) and
@@ -163,26 +164,80 @@ class EgoMaps:
             if uncertainty is not None:
                 u_flat[:-1] = np.where(explored, uncertainty, 0.0).ravel()
         bits = np.arange(len(layers), dtype=np.uint8)[:, None, None]
-        height, width = grid.shape
         crops = {}
         for name, (forward, right, sub) in self._offsets.items():
-            # The lattice is separable: world x = (x + forward·c) + right·s over (rows, columns).
-            wx = (x + forward * c)[:, None] + (right * s)[None, :]
-            wy = (y + forward * s)[:, None] - (right * c)[None, :]
-            wx -= grid.origin[0]
-            wx /= grid.cell_size
-            wy -= grid.origin[1]
-            wy /= grid.cell_size
-            col = np.floor(wx, out=wx).astype(np.int64)
-            row = np.floor(wy, out=wy).astype(np.int64)
-            inside = (row >= 0) & (row < height) & (col >= 0) & (col < width)
-            row *= width
-            row += col
-            index = np.where(inside, row, grid.size)
-            pixels = np.bitwise_or.reduce(packed[index].reshape(n, sub, n, sub), axis=(1, 3))
+            index = self._sample_index(name, x + forward * c, y + forward * s, right * s, right * c)
+            pixels = _or_pool(packed[index], n, sub)
             image = ((pixels[None] >> bits) & 1) * np.uint8(255)
             if u_flat is not None:
-                u = u_flat[index].reshape(n, sub, n, sub).max(axis=(1, 3))
+                u = _max_pool(u_flat[index], n, sub)
                 image = np.concatenate([image, np.round(255 * u)[None].astype(np.uint8)])
             crops[name] = image
         return crops
+
+    def _sample_index(
+        self, name: str, row_x: np.ndarray, row_y: np.ndarray, col_x: np.ndarray, col_y: np.ndarray
+    ) -> np.ndarray:
+        """(N, N) flat cell index of each lattice sample of crop ``name``, ``grid.size`` (the
+        all-zero extra cell) where it falls off the map. The lattice is separable: world
+        x = row_x + col_x and y = row_y - col_y over (rows, columns), metres.
+
+        The arithmetic is the same float64 operations in the same order as a direct evaluation
+        (so the same cells, bit for bit), in buffers kept between calls: fresh 0.8 MB arrays on
+        every step cost more in page faults than the arithmetic itself.
+        """
+        grid = self.grid
+        height, width = grid.shape
+        size = row_x.size
+        work = self._work.get(name)
+        if work is None:
+            work = self._work[name] = (
+                np.empty((size, size)),
+                np.empty((size, size)),
+                np.empty((size, size), bool),
+                np.empty((size, size), bool),
+                np.empty((size, size), np.intp),
+            )
+        wx, wy, inside, test, index = work
+        np.add(row_x[:, None], col_x[None, :], out=wx)
+        np.subtract(row_y[:, None], col_y[None, :], out=wy)
+        for values, origin, cells, in_range in ((wx, 0, width, inside), (wy, 1, height, test)):
+            values -= grid.origin[origin]
+            values /= grid.cell_size
+            np.floor(values, out=values)  # whole cells: exact in float64 from here on
+            np.greater_equal(values, 0.0, out=in_range)
+            in_range &= values < cells
+        inside &= test
+        wy *= width
+        wy += wx  # row · width + column, exact: integers far below 2**53
+        np.copyto(index, wy, casting="unsafe")
+        index[~inside] = grid.size
+        return index
+
+
+def _or_pool(samples: np.ndarray, n: int, sub: int) -> np.ndarray:
+    """(n, n) bitwise OR over each ``sub`` × ``sub`` block of (n·sub, n·sub) ``samples``: one OR
+    per block row and column (2·sub array operations; ``np.bitwise_or.reduce`` over two
+    strided axes of a small block was 5x slower at 128-px crops)."""
+    blocks = samples.reshape(n * sub, n, sub)
+    columns = blocks[:, :, 0].copy()
+    for offset in range(1, sub):
+        columns |= blocks[:, :, offset]
+    rows = columns.reshape(n, sub, n)
+    pooled = rows[:, 0].copy()
+    for offset in range(1, sub):
+        pooled |= rows[:, offset]
+    return pooled
+
+
+def _max_pool(samples: np.ndarray, n: int, sub: int) -> np.ndarray:
+    """(n, n) maximum over each ``sub`` × ``sub`` block of (n·sub, n·sub) ``samples``."""
+    blocks = samples.reshape(n * sub, n, sub)
+    columns = blocks[:, :, 0].copy()
+    for offset in range(1, sub):
+        np.maximum(columns, blocks[:, :, offset], out=columns)
+    rows = columns.reshape(n, sub, n)
+    pooled = rows[:, 0].copy()
+    for offset in range(1, sub):
+        np.maximum(pooled, rows[:, offset], out=pooled)
+    return pooled

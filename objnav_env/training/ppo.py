@@ -154,22 +154,31 @@ def evaluate_policy_on_val(
     return summarize(run_episodes(env, policy, range(episodes), "val", progress=False))
 
 
+#: Largest ego-map crop (px) whose rollout forward passes run without oneDNN (see
+#: :class:`UpdateThreads`).
+ONEDNN_ROLLOUT_PIXELS = 32
+
+
 class UpdateThreads(BaseCallback):
     """Torch settings by phase: ``settings.threads`` while the envs step (the policy's forward
     passes share the cores with the env workers), ``settings.update_threads`` for the PPO
-    update between rollouts (the workers wait then). Rollouts also run the policy without
-    oneDNN (mkldnn), whose per-call overhead made a forward pass of the small ego-map CNN
-    on 2 observations 1.3 ms instead of 1.0 ms; the updates' large batches keep it."""
+    update between rollouts (the workers wait then). Rollouts with crops of at most
+    :data:`ONEDNN_ROLLOUT_PIXELS` px also run the policy without oneDNN (mkldnn), whose per-call
+    overhead made a forward pass on 2 observations of 32-px crops 0.51 ms instead of 0.38 ms;
+    at 128 px oneDNN is the faster (0.68 against 0.94 ms), as in the updates' large batches.
+    The choice follows the settings alone, so a run's numerics never depend on a timing."""
 
     def __init__(self, settings: PPOSettings) -> None:
         super().__init__()
         self.rollout_threads, self.update_threads = settings.threads, settings.update_threads
+        pixels = EgoMapConfig(**settings.env_options.get("ego_maps", {})).pixels
+        self.rollout_onednn = pixels > ONEDNN_ROLLOUT_PIXELS
 
     def _on_rollout_start(self) -> None:
         import torch
 
         torch.set_num_threads(self.rollout_threads)
-        torch.backends.mkldnn.enabled = False
+        torch.backends.mkldnn.enabled = self.rollout_onednn
 
     def _on_rollout_end(self) -> None:
         import torch

@@ -382,3 +382,26 @@ def test_every_shipped_checkpoint_acts_in_an_env_made_with_its_options(name):
         if terminated or truncated:
             break
     env.close()
+
+
+@pytest.mark.parametrize("pixels, rollout_onednn", [(32, False), (128, True)])
+def test_update_threads_switch_threads_and_onednn_by_phase(pixels, rollout_onednn):
+    """Rollouts: ``threads`` torch threads, oneDNN only for crops above 32 px (its per-call
+    overhead loses on small ones); updates: ``update_threads``, oneDNN on."""
+    import torch
+
+    from objnav_env.training.ppo import UpdateThreads
+
+    settings = PPOSettings(
+        env_options={"ego_maps": {"pixels": pixels}}, threads=1, update_threads=2
+    )
+    callback = UpdateThreads(settings)
+    before = torch.get_num_threads(), torch.backends.mkldnn.enabled
+    try:
+        callback._on_rollout_start()
+        assert (torch.get_num_threads(), torch.backends.mkldnn.enabled) == (1, rollout_onednn)
+        callback._on_rollout_end()
+        assert (torch.get_num_threads(), torch.backends.mkldnn.enabled) == (2, True)
+    finally:
+        torch.set_num_threads(before[0])
+        torch.backends.mkldnn.enabled = before[1]
