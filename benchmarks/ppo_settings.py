@@ -8,7 +8,9 @@ warm-up rollout) and each variant's ratio to the shipped recipe measured in the 
 - ``128px``: the released config's crop size (``ego_maps.pixels`` 128), the same extractor;
 - ``128px_patch4``: 128-px crops with a 4×4 stride-4 patch stem (``stem_stride`` 4);
 - ``seg_rgbd``: ``perception`` ``seg_rgbd`` and ``method`` ``weighted_averaging`` in the
-  loop (32-px crops).
+  loop (32-px crops);
+- ``noisy_random``: the domain-randomised parametric model (``agents/ppo/loop_random.json``'s
+  perception) with weighted averaging in the loop (32-px crops).
 
 ``--only NAME,...`` runs some of them; ``--steps`` sets the timed steps per setting;
 ``--quick`` runs every setting for a few dozen steps with tiny rollouts (a smoke test).
@@ -49,6 +51,10 @@ def variants(base: PPOSettings) -> dict[str, PPOSettings]:
         "seg_rgbd": replace(
             base,
             env_options=with_options(perception="seg_rgbd", method="weighted_averaging"),
+        ),
+        "noisy_random": replace(
+            base,
+            env_options=with_options(perception="noisy_random", method="weighted_averaging"),
         ),
     }
 

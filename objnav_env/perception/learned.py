@@ -102,6 +102,18 @@ def torch_threads(threads: int) -> Iterator[None]:
             torch.set_num_threads(previous)
 
 
+@contextmanager
+def onednn_on() -> Iterator[None]:
+    """Run the block with oneDNN (mkldnn) kernels on, restoring the caller's switch after
+    (``torch.backends.mkldnn.flags`` would also reset the TF32 switch, with a warning)."""
+    previous = torch.backends.mkldnn.enabled
+    torch.backends.mkldnn.enabled = True
+    try:
+        yield
+    finally:
+        torch.backends.mkldnn.enabled = previous
+
+
 class LearnedSegmentation:
     """A shipped segmentation network as a perception model.
 
@@ -159,7 +171,7 @@ class LearnedSegmentation:
         # workers on two cores then stepped at 18.6 ms instead of 4.7. oneDNN stays on even
         # where a caller turned it off for its own small nets (PPO rollouts): without it this
         # network's forward took 7.7 ms a step instead of 4.7.
-        with torch_threads(self.threads), torch.backends.mkldnn.flags(enabled=True):
+        with torch_threads(self.threads), onednn_on():
             rgb_t, depth_t = to_tensors(rgb, depth)
             logits = self.model(
                 rgb_t.contiguous(memory_format=channels_last),

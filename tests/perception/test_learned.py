@@ -253,11 +253,12 @@ def test_every_torch_op_of_inference_runs_on_the_models_threads_with_onednn(monk
     torch.set_num_threads(2)
     try:
         reference = model.logits(rgb, depth)
-        with torch.backends.mkldnn.flags(enabled=False):
-            without = model.logits(rgb, depth)
-            assert not torch.backends.mkldnn.enabled
+        torch.backends.mkldnn.enabled = False
+        without = model.logits(rgb, depth)
+        assert not torch.backends.mkldnn.enabled
     finally:
         torch.set_num_threads(before)
+        torch.backends.mkldnn.enabled = True
     assert seen == [(1, True), (1, True)]
     np.testing.assert_array_equal(without, reference)
 
