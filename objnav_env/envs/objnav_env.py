@@ -115,7 +115,8 @@ class ObjNavEnv(gym.Env, EzPickle):
 
     The released code's shaping: +1 per metre of decrease of the geodesic distance to
     the nearest view point, -0.1 per collision, +10 for a correct found decision,
-    -0.0025 per step. The terms are in ``info["reward_terms"]``.
+    -0.0025 per step; ``task={"reward_false_found": r}`` adds r for a false found decision
+    (0 by default). The terms are in ``info["reward_terms"]``.
 
     ## Starting State
 
@@ -621,7 +622,7 @@ class ObjNavEnv(gym.Env, EzPickle):
                 self._steps, xy, self.config.task.found_radius, self._path_length
             )
             rule = found
-        terms = task.reward(previous, self._distance, collided, success)
+        terms = task.reward(previous, self._distance, collided, success, found)
         terminated = bool(found and self.config.task.end_on_found)
         truncated = bool(not terminated and self._steps >= self.config.task.max_steps)
         info = self._info(bool(collided), bool(found), terms, bool(rule))

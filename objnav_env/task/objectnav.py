@@ -38,6 +38,9 @@ class TaskConfig:
         reward_collision: reward per step with a collision.
         reward_success: reward for a correct found decision.
         reward_step: reward per step (a time penalty).
+        reward_false_found: reward for a false found decision (0: none, the released
+            shaping; the episode's end costs it the success it could still reach). A negative
+            value charges a look-alike accepted for the target.
     """
 
     success_distance: float = 1.0
@@ -48,11 +51,13 @@ class TaskConfig:
     reward_collision: float = -0.1
     reward_success: float = 10.0
     reward_step: float = -0.0025
+    reward_false_found: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("success_distance", "found_radius"):
             check_number(f"TaskConfig.{name}", getattr(self, name), 0.01, 5.0, "m")
         check_int("TaskConfig.max_steps", self.max_steps, 1)
+        check_number("TaskConfig.reward_false_found", self.reward_false_found, -100.0, 0.0)
         check_flag("TaskConfig.end_on_found", self.end_on_found)
 
 
@@ -155,9 +160,15 @@ class ObjectNavTask:
         return success
 
     def reward(
-        self, previous_distance: float, distance: float, collided: bool, success: bool
+        self,
+        previous_distance: float,
+        distance: float,
+        collided: bool,
+        success: bool,
+        found: bool = False,
     ) -> dict[str, float]:
-        """The reward terms of one step (sum them for the reward)."""
+        """The reward terms of one step (sum them for the reward); ``found``: a found decision
+        was made this step (false if not ``success``)."""
         progress = (
             previous_distance - distance
             if np.isfinite(previous_distance) and np.isfinite(distance)
@@ -168,4 +179,5 @@ class ObjectNavTask:
             "collision": self.config.reward_collision * float(collided),
             "success": self.config.reward_success * float(success),
             "step": self.config.reward_step,
+            "false_found": self.config.reward_false_found * float(found and not success),
         }

@@ -88,6 +88,26 @@ def test_a_found_action_far_from_the_target_is_a_false_decision():
     env.close()
 
 
+@pytest.mark.parametrize("charge", [0.0, -5.0])
+def test_a_false_decision_is_charged_reward_false_found(charge):
+    env = gym.make(
+        "objnav_env:ObjNav-v0",
+        split="val",
+        found_decision="policy",
+        task={"reward_false_found": charge},
+    )
+    env.reset(seed=0, options={"episode_index": 0})
+    _, reward, _, _, info = env.step(np.array([0.0, 0.0, 0.0], np.float32))  # no decision
+    assert info["reward_terms"]["false_found"] == 0.0
+    _, reward, _, _, info = env.step(np.array([-1.0, 0.0, 1.0], np.float32))  # a false one
+    assert info["found_false_positive"] == 1.0
+    assert info["reward_terms"]["false_found"] == charge
+    assert reward == pytest.approx(sum(info["reward_terms"].values()))
+    env.close()
+    with pytest.raises(ValueError, match="reward_false_found"):
+        gym.make("objnav_env:ObjNav-v0", split="val", task={"reward_false_found": 1.0})
+
+
 def test_never_raising_found_is_a_false_negative_at_the_step_limit():
     env = gym.make(
         "objnav_env:ObjNav-v0",
