@@ -13,7 +13,8 @@ warm-up rollout) and each variant's ratio to the shipped recipe measured in the 
   perception) with weighted averaging in the loop (32-px crops).
 
 ``--only NAME,...`` runs some of them; ``--steps`` sets the timed steps per setting;
-``--quick`` runs every setting for a few dozen steps with tiny rollouts (a smoke test).
+``--quick`` runs every setting for a few dozen steps with tiny rollouts and one env (a smoke
+test).
 """
 
 from __future__ import annotations
@@ -67,9 +68,9 @@ def main() -> None:
     args = parser.parse_args()
     base = PPOSettings.load(RECIPE)
     if args.quick:
-        base = replace(
-            base, n_steps=QUICK_ROLLOUT // base.n_envs, batch_size=QUICK_BATCH, n_epochs=1
-        )
+        # one env in this process: the same settings' code paths without a worker spawn each
+        # (the 2-env workers are smoke-tested by ppo_throughput.py --quick)
+        base = replace(base, n_envs=1, n_steps=QUICK_ROLLOUT, batch_size=QUICK_BATCH, n_epochs=1)
         args.steps = QUICK_STEPS
     chosen = variants(base)
     if args.only:
