@@ -167,10 +167,10 @@ class EgoMaps:
         crops = {}
         for name, (forward, right, sub) in self._offsets.items():
             index = self._sample_index(name, x + forward * c, y + forward * s, right * s, right * c)
-            pixels = _or_pool(packed[index], n, sub)
+            pixels = _block_pool(packed[index], n, sub, np.bitwise_or)
             image = ((pixels[None] >> bits) & 1) * np.uint8(255)
             if u_flat is not None:
-                u = _max_pool(u_flat[index], n, sub)
+                u = _block_pool(u_flat[index], n, sub, np.maximum)
                 image = np.concatenate([image, np.round(255 * u)[None].astype(np.uint8)])
             crops[name] = image
         return crops
@@ -215,29 +215,16 @@ class EgoMaps:
         return index
 
 
-def _or_pool(samples: np.ndarray, n: int, sub: int) -> np.ndarray:
-    """(n, n) bitwise OR over each ``sub`` × ``sub`` block of (n·sub, n·sub) ``samples``: one OR
-    per block row and column (2·sub array operations; ``np.bitwise_or.reduce`` over two
-    strided axes of a small block was 5x slower at 128-px crops)."""
+def _block_pool(samples: np.ndarray, n: int, sub: int, combine: np.ufunc) -> np.ndarray:
+    """(n, n) ``combine`` (``np.bitwise_or``, ``np.maximum``) over each ``sub`` × ``sub`` block of
+    (n·sub, n·sub) ``samples``: one call per block row and column (2·sub array operations;
+    ``reduce`` over two strided axes of a small block was 5x slower at 128-px crops)."""
     blocks = samples.reshape(n * sub, n, sub)
     columns = blocks[:, :, 0].copy()
     for offset in range(1, sub):
-        columns |= blocks[:, :, offset]
+        combine(columns, blocks[:, :, offset], out=columns)
     rows = columns.reshape(n, sub, n)
     pooled = rows[:, 0].copy()
     for offset in range(1, sub):
-        pooled |= rows[:, offset]
-    return pooled
-
-
-def _max_pool(samples: np.ndarray, n: int, sub: int) -> np.ndarray:
-    """(n, n) maximum over each ``sub`` × ``sub`` block of (n·sub, n·sub) ``samples``."""
-    blocks = samples.reshape(n * sub, n, sub)
-    columns = blocks[:, :, 0].copy()
-    for offset in range(1, sub):
-        np.maximum(columns, blocks[:, :, offset], out=columns)
-    rows = columns.reshape(n, sub, n)
-    pooled = rows[:, 0].copy()
-    for offset in range(1, sub):
-        np.maximum(pooled, rows[:, offset], out=pooled)
+        combine(pooled, rows[:, offset], out=pooled)
     return pooled
