@@ -23,6 +23,7 @@ import json
 import os
 import platform
 import shutil
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -69,6 +70,36 @@ def machine() -> str:
     return f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, {platform.system()} (no GPU)"
 
 
+#: The member of an SB3 checkpoint zip that holds the optimizer's state (Adam's moments).
+OPTIMIZER_MEMBER = "policy.optimizer.pth"
+
+
+def copy_without_optimizer_moments(source: Path, target: Path) -> None:
+    """Copy an SB3 checkpoint, keeping the optimizer's settings but not its per-parameter state.
+
+    The policy's weights are copied byte for byte, so evaluation is unchanged. Adam's moments,
+    twice the weights' size, are what make a 128-px checkpoint 8.7 MB instead of 3.4 MB.
+    Fine-tuning from the copy (``train.py --init``) loads weights only, as before. A run
+    resumed from it would restart Adam's moments from zero.
+    """
+    import io
+
+    import torch
+
+    with (
+        zipfile.ZipFile(source) as original,
+        zipfile.ZipFile(target, "w", compression=zipfile.ZIP_DEFLATED) as stripped,
+    ):
+        for member in original.infolist():
+            data = original.read(member)
+            if member.filename == OPTIMIZER_MEMBER:
+                state = torch.load(io.BytesIO(data), map_location="cpu", weights_only=True)
+                buffer = io.BytesIO()
+                torch.save({**state, "state": {}}, buffer)
+                data = buffer.getvalue()
+            stripped.writestr(member, data)
+
+
 def write_card(
     run: Path,
     name: str,
@@ -76,6 +107,7 @@ def write_card(
     history: dict[str, Any],
     final: dict[str, Any] | None,
     folder: Path | None = None,
+    optimizer_state: bool = True,
 ) -> Path:
     """Ship ``run``'s checkpoint ``which`` as ``name`` into ``folder`` with its card.
 
@@ -86,13 +118,18 @@ def write_card(
         history: the recipe text (``stages``, ``cost``; optional ``curve_title``, ``trained_with``).
         final: the final evaluation's row (with ``rows`` and ``command``), or None.
         folder: where to write (default: the shipped ``agents/ppo/checkpoints/``).
+        optimizer_state: keep the optimizer's moments in the shipped zip; False ships the
+            weights alone (:func:`copy_without_optimizer_moments`).
 
     Returns:
         The card's path.
     """
     folder = CHECKPOINT_DIR if folder is None else folder
     folder.mkdir(parents=True, exist_ok=True)
-    shutil.copy(run / f"{which}.zip", folder / f"{name}.zip")
+    if optimizer_state:
+        shutil.copy(run / f"{which}.zip", folder / f"{name}.zip")
+    else:
+        copy_without_optimizer_moments(run / f"{which}.zip", folder / f"{name}.zip")
     shutil.copy(run / "settings.json", folder / f"{name}.json")
     curve = json.loads((run / "curve.json").read_text()) if (run / "curve.json").is_file() else []
     if curve:
@@ -207,6 +244,12 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument("--final", type=Path, help="evaluate.py --out JSON of the final evaluation")
     parser.add_argument("--out", type=Path, help="folder to write to (default RUN/card)")
+    parser.add_argument(
+        "--weights-only",
+        action="store_true",
+        help="ship the policy's weights without Adam's moments (a third of the size; "
+        "evaluation is unchanged, a resumed run would restart the moments)",
+    )
     add_update_shipped(parser, "checkpoint and card in agents/ppo/checkpoints/")
     args = parser.parse_args(argv)
     folder = output_path(
@@ -226,7 +269,10 @@ def main(argv: list[str] | None = None) -> None:
         final = {**data["rows"][0], "command": data.get("command", "")}
         if len(data["rows"]) > 1:
             final["rows"] = data["rows"]
-    print(f"wrote {write_card(args.run, args.name, args.which, history, final, folder)}")
+    card = write_card(
+        args.run, args.name, args.which, history, final, folder, not args.weights_only
+    )
+    print(f"wrote {card}")
 
 
 if __name__ == "__main__":

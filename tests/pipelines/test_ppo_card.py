@@ -96,3 +96,50 @@ def test_a_missing_checkpoint_is_named(tmp_path, capsys):
     with pytest.raises(SystemExit):
         ppo_card.main([str(tmp_path), "--name", "demo", "--which", "bc9"])
     assert "bc9.zip" in capsys.readouterr().err
+
+
+def test_a_weights_only_copy_is_smaller_and_acts_exactly_as_the_checkpoint(tmp_path):
+    import numpy as np
+    import torch
+
+    from objnav_env.agents.ppo.policy import load_ppo
+
+    source, stripped = SHIPPED / "ppo_scratch.zip", tmp_path / "stripped.zip"
+    ppo_card.copy_without_optimizer_moments(source, stripped)
+    assert stripped.stat().st_size < 0.6 * source.stat().st_size
+    original, copy = load_ppo(source), load_ppo(stripped)
+    assert not copy.policy.optimizer.state_dict()["state"]
+    assert original.policy.optimizer.state_dict()["state"]
+    # same settings (learning rate, betas), so `--init` from either starts alike
+    assert (
+        copy.policy.optimizer.state_dict()["param_groups"]
+        == original.policy.optimizer.state_dict()["param_groups"]
+    )
+    for (name, a), (_, b) in zip(
+        original.policy.state_dict().items(), copy.policy.state_dict().items(), strict=True
+    ):
+        assert torch.equal(a, b), name
+    rng = np.random.default_rng(0)
+    space = original.observation_space
+    observation = {
+        key: rng.uniform(0, 1, (3, *sub.shape)).astype(sub.dtype) for key, sub in space.items()
+    }
+    for deterministic in (True, False):
+        torch.manual_seed(1)
+        expected, _ = original.predict(observation, deterministic=deterministic)
+        torch.manual_seed(1)
+        actual, _ = copy.predict(observation, deterministic=deterministic)
+        np.testing.assert_array_equal(expected, actual)
+
+
+def test_the_command_ships_weights_only_when_asked(tmp_path):
+    run, out = tmp_path / "run", tmp_path / "card"
+    run.mkdir()
+    shutil.copy(SHIPPED / "ppo_scratch.zip", run / "latest.zip")
+    shutil.copy(SHIPPED / "ppo_scratch.json", run / "settings.json")
+    ppo_card.main([str(run), "--name", "demo", "--which", "latest", "--out", str(out)])
+    full = (out / "demo.zip").stat().st_size
+    ppo_card.main(
+        [str(run), "--name", "demo", "--which", "latest", "--out", str(out), "--weights-only"]
+    )
+    assert (out / "demo.zip").stat().st_size < 0.6 * full
