@@ -22,6 +22,12 @@ candidate log they add to records gives a second view, :func:`candidate_class`
 (:data:`CANDIDATE_CLASSES`): which of their episodes without a decision gave up on a
 candidate, or ran out of steps while verifying one.
 
+:func:`false_exposure` splits the false-positive rate into what perception and the policy each
+add: how often the map held a look-alike that its found rule accepted (``false_exposed``, % of
+episodes: a false cell passed the rule before the episode's decision or end) and how often the
+episode then ended on a false decision (``false_taken``, % of those episodes). A policy that
+drives to every target cell its map shows takes more of the same exposure.
+
 :func:`confusion` counts the accepted category against the target over the decisions, which
 shows what a false decision mistook for the target. The command is
 ``objnav-failures RESULTS.json...`` (:mod:`objnav_env.pipelines.failures`); ``evaluate.py``
@@ -128,11 +134,26 @@ def failure_class(record: Mapping[str, Any]) -> str:
     return "never_seen"
 
 
+def false_exposure(records: Sequence[Mapping[str, Any]]) -> dict[str, float]:
+    """``false_exposed``: % of episodes in which a false cell passed the found rule (before the
+    decision, or the end); ``false_taken``: % of those that ended on a false decision (NaN when
+    none was exposed). A false decision is almost always one on a false cell that passed the
+    rule, so the false-positive rate is about ``false_exposed × false_taken / 100``; the
+    exceptions are decisions on a true goal cell that the success test still refused (17 of
+    the 9,125 false decisions in the shipped records with telemetry)."""
+    exposed = [r for r in records if r["first_false"] >= 0]
+    taken = sum(1 for r in exposed if r["found_false_positive"])
+    return {
+        "false_exposed": round(100.0 * len(exposed) / max(len(records), 1), 1),
+        "false_taken": round(100.0 * taken / len(exposed), 1) if exposed else float("nan"),
+    }
+
+
 def failure_breakdown(records: Iterable[Mapping[str, Any]]) -> dict[str, float]:
-    """Percent of episodes per class, plus ``episodes`` and the decision telemetry's means:
-    ``views_true`` / ``views_false`` (frames that showed the accepted object before a
-    correct / false decision) and ``first_seen_path`` (metres to the goal's first view,
-    over episodes that saw it)."""
+    """Percent of episodes per class, plus ``episodes``, :func:`false_exposure` and the
+    decision telemetry's means: ``views_true`` / ``views_false`` (frames that showed the
+    accepted object before a correct / false decision) and ``first_seen_path`` (metres to the
+    goal's first view, over episodes that saw it)."""
     records = list(records)
     if not records:
         raise ValueError("no episode records")
@@ -151,6 +172,7 @@ def failure_breakdown(records: Iterable[Mapping[str, Any]]) -> dict[str, float]:
     return {
         "episodes": len(records),
         **share,
+        **false_exposure(records),
         "views_true": mean(views_true),
         "views_false": mean(views_false),
         "first_seen_path": mean(paths),
@@ -177,7 +199,14 @@ def confusion(
 def breakdown_markdown(rows: Mapping[str, Sequence[Mapping[str, Any]]]) -> str:
     """A markdown table of :func:`failure_breakdown` per row (``{label: records}``); rows
     without telemetry are listed as such."""
-    columns = ("episodes", *FAILURE_CLASSES, "views_true", "views_false")
+    columns = (
+        "episodes",
+        *FAILURE_CLASSES,
+        "false_exposed",
+        "false_taken",
+        "views_true",
+        "views_false",
+    )
     body = []
     for label, records in rows.items():
         if not records or not all(has_telemetry(r) for r in records):

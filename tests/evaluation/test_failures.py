@@ -176,3 +176,25 @@ def test_the_command_names_bad_files(tmp_path, capsys):
     captured = capsys.readouterr()
     assert "without telemetry" in captured.err and "| old: a/b/latest | –" in captured.out
     assert set(TELEMETRY_KEYS) >= {"first_seen", "decided_step", "accepted_category"}
+
+
+def test_false_exposure_splits_the_false_positive_rate_into_map_and_policy():
+    records = [
+        # exposed, and decided on the look-alike
+        record(fp=1.0, false=10, decided=12, accepted="chair"),
+        # exposed, but went on to the goal
+        record(1.0, seen=5, mapped=6, true=6, false=3, decided=20, accepted="sofa"),
+        # exposed, no decision at all
+        record(seen=8, false=3),
+        # never exposed
+        record(1.0, seen=5, mapped=6, true=6, decided=20, accepted="sofa"),
+    ]
+    breakdown = failure_breakdown(records)
+    assert breakdown["false_exposed"] == 75.0
+    assert breakdown["false_taken"] == pytest.approx(100.0 / 3, abs=0.05)
+    fpr = 100.0 * sum(r["found_false_positive"] for r in records) / len(records)
+    assert fpr == pytest.approx(
+        breakdown["false_exposed"] * breakdown["false_taken"] / 100, abs=0.1
+    )
+    clean = failure_breakdown([record(1.0, seen=5, mapped=6, true=6, decided=20)])
+    assert clean["false_exposed"] == 0.0 and clean["false_taken"] != clean["false_taken"]  # NaN
