@@ -37,7 +37,7 @@ for name in "${names[@]}"; do
   if [ -n "${METHODS:-}" ]; then
     methods=$METHODS
     if [ "$METHODS" = others ]; then  # the paper's RL rows this config does not run (nor skips: ground_truth, latest)
-      methods=$($PY -c "import sys; from objnav_env.mapping.aggregators.methods import PAPER_ROWS; own = {'ground_truth', 'latest', *sys.argv[1].split(',')}; print(','.join(s.key for s in PAPER_ROWS if s.key not in own))" "${config##*--methods }")
+      methods=$($PY -c "import sys; from objnav_env.mapping.methods.configs import PAPER_ROWS; own = {'ground_truth', 'latest', *sys.argv[1].split(',')}; print(','.join(s.key for s in PAPER_ROWS if s.key not in own))" "${config##*--methods }")
     fi
     config="${config%%--methods *}--methods $methods"
     [ "$METHODS" = all ] && file="${file}_all" || file="${file}_methods"
