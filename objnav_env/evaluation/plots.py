@@ -326,3 +326,38 @@ def plot_failures(
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=130, bbox_inches="tight")
     plt.close(fig)
+
+
+def plot_exposure(
+    breakdowns: Mapping[str, Mapping[str, float]], path: Path, title: str = ""
+) -> None:
+    """Paired bars per row (``{label: breakdown}`` of
+    :func:`~objnav_env.evaluation.failures.failure_breakdown`, drawn in order): the share of
+    episodes whose map held an accepted look-alike (``false_exposed``), the share of those
+    that ended on one (``false_taken``), and their product, the false-positive rate (a dot)."""
+    if not breakdowns:
+        raise ValueError("no rows to plot")
+    plt = _pyplot()
+    labels = list(breakdowns)
+    exposed = np.array([breakdowns[label]["false_exposed"] for label in labels], dtype=float)
+    taken = np.nan_to_num(
+        np.array([breakdowns[label]["false_taken"] for label in labels], dtype=float)
+    )
+    x = np.arange(len(labels))
+    fig, ax = plt.subplots(figsize=(2.0 + 1.0 * len(labels), 3.8))
+    ax.bar(x - 0.2, exposed, 0.4, color="#9ecae1", label="map held an accepted look-alike")
+    ax.bar(x + 0.2, taken, 0.4, color="#de2d26", label="of those, % that ended on it")
+    ax.plot(x, exposed * taken / 100, "ko", markersize=4, label="false-positive rate")
+    for i in range(len(labels)):
+        for offset, value in ((-0.2, exposed[i]), (0.2, taken[i])):
+            ax.text(i + offset, value + 1.5, f"{value:.0f}", ha="center", fontsize=7)
+    ax.set_xticks(x, labels)
+    ax.set_ylabel("episodes (%)")
+    ax.set_ylim(0, 105)
+    ax.set_title(title, fontsize=9)
+    ax.tick_params(axis="x", labelsize=7)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=130, bbox_inches="tight")
+    plt.close(fig)

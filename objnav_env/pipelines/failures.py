@@ -9,7 +9,8 @@ Examples:
 Every episode record falls in one class of
 :data:`~objnav_env.evaluation.failures.FAILURE_CLASSES` (percent of the row's episodes); the
 table also gives the mean views of the accepted object before correct and false decisions.
-``--confusion`` adds, per row, the categories false decisions accepted against the target.
+``--exposure-figure`` draws how often each row's map held a look-alike its found rule
+accepted, and how often the episode then ended on it. ``--confusion`` adds, per row, the categories false decisions accepted against the target.
 ``--candidate-log`` prints the verifying planners' candidate-log classes instead (they need
 no telemetry). Records written before the telemetry existed have no failure classes: re-run
 the evaluation.
@@ -94,7 +95,13 @@ def main(argv: list[str] | None = None) -> None:
         help="the verifying planners' candidate-log classes instead (gave up, verifying, ...)",
     )
     parser.add_argument("--figure", type=Path, help="write the stacked-bar figure here (PNG)")
-    parser.add_argument("--title", default="", help="the figure's title")
+    parser.add_argument(
+        "--exposure-figure",
+        type=Path,
+        help="write the exposure figure here (PNG): per row, how often the map held an "
+        "accepted look-alike and how often the episode then ended on it",
+    )
+    parser.add_argument("--title", default="", help="the figures' title")
     parser.add_argument("--json", type=Path, help="write the breakdowns here as JSON")
     args = parser.parse_args(argv)
     select = [name.strip() for name in args.select.split(",")] if args.select else None
@@ -134,6 +141,17 @@ def main(argv: list[str] | None = None) -> None:
             {figure_label(label): b for label, b in breakdowns.items()}, args.figure, args.title
         )
         print(f"wrote {args.figure}")
+    if args.exposure_figure:
+        from objnav_env.evaluation.plots import plot_exposure
+
+        if not breakdowns:
+            parser.error("no row with telemetry to draw")
+        plot_exposure(
+            {figure_label(label): b for label, b in breakdowns.items()},
+            args.exposure_figure,
+            args.title,
+        )
+        print(f"wrote {args.exposure_figure}")
 
 
 if __name__ == "__main__":

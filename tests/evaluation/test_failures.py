@@ -150,16 +150,29 @@ def test_the_command_prints_tables_and_draws_the_figure(tmp_path, capsys):
             }
         )
     )
-    figure = tmp_path / "failures.png"
-    main([str(results), "--confusion", "--figure", str(figure), "--json", str(tmp_path / "b.json")])
+    figure, exposure = tmp_path / "failures.png", tmp_path / "exposure.png"
+    main(
+        [
+            str(results),
+            "--confusion",
+            "--figure",
+            str(figure),
+            "--exposure-figure",
+            str(exposure),
+            "--json",
+            str(tmp_path / "b.json"),
+        ]
+    )
     out = capsys.readouterr().out
     assert (
         "| shortest_path_seg_rgbd: shortest_path/seg_rgbd/latest | 2 | 50.0 | 50.0 | 0.0 |" in out
     )
     assert "| sofa | 1 |" in out  # the confusion of the false decision: a chair for a sofa
-    assert figure.stat().st_size > 5_000
+    assert figure.stat().st_size > 5_000 and exposure.stat().st_size > 5_000
     saved = json.loads((tmp_path / "b.json").read_text())
     assert saved["shortest_path_seg_rgbd: shortest_path/gt/ground_truth"]["success"] == 100.0
+    latest = saved["shortest_path_seg_rgbd: shortest_path/seg_rgbd/latest"]
+    assert (latest["false_exposed"], latest["false_taken"]) == (50.0, 100.0)
     main([str(results), "--select", "ground_truth"])
     assert "seg_rgbd/latest" not in capsys.readouterr().out
 
