@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -380,6 +381,12 @@ def train(
             resumed = read_state(Path(source), model.num_timesteps)
             if isinstance(env, DirectionFeedback) and resumed.get("direction"):
                 env.load_state_dict(resumed["direction"])
+            if not model.policy.optimizer.state_dict()["state"]:
+                print(
+                    f"train: warning: {source} holds no optimizer moments (a weights-only copy, "
+                    "as a run in progress is committed): Adam's moments start again from zero",
+                    file=sys.stderr,
+                )
     else:
         model = make_model(settings, env, out / "tensorboard")
     if resume is not None and model.num_timesteps >= settings.total_steps:

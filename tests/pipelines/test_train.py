@@ -5,6 +5,7 @@ one clear line."""
 from __future__ import annotations
 
 import json
+import shutil
 import signal
 import sys
 from pathlib import Path
@@ -67,6 +68,29 @@ def test_resume_keeps_the_run_settings_and_lists_what_a_flag_changes(run, capsys
     )
     assert checkpoint_steps(out / "latest.zip") == 96
     assert PPOSettings.load(out / "settings.json").n_steps == 32  # kept, not the config's 64
+
+
+def test_a_weights_only_checkpoint_resumes_with_a_warning_that_adam_restarts(run, tmp_path, capsys):
+    from objnav_env.pipelines.ppo_card import copy_without_optimizer_moments
+
+    _, out = run
+    copy = tmp_path / "run"
+    shutil.copytree(out, copy)
+    copy_without_optimizer_moments(out / "latest.zip", copy / "latest.zip")
+    steps = checkpoint_steps(copy / "latest.zip")
+    main(
+        [
+            "--out",
+            str(copy),
+            "--resume",
+            "--total-steps",
+            str(steps + 32),
+            "--no-eval",
+            "--no-progress",
+        ]
+    )
+    assert "holds no optimizer moments" in capsys.readouterr().err
+    assert checkpoint_steps(copy / "latest.zip") == steps + 32
 
 
 @pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM])
