@@ -247,11 +247,15 @@ class EgoMapObservation:
         belief = (
             method_map.belief() if self.config.belief else None
         )  # read once: the crops and the hint share it
+        target = None
+        if belief is None:
+            accepted_only = self.config.target_layer == "accepted"
+            target = method_map.found_mask() if accepted_only else method_map.target_mask()
         crops = self._maps(
             (pose.x, pose.y, pose.yaw),
             geometry.explored,
             geometry.occupied,
-            None if belief is not None else method_map.target_mask(),
+            target,
             method_map.uncertainty() if self.config.uncertainty else None,
             belief,
         )

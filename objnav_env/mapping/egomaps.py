@@ -9,7 +9,8 @@ uint8 in {0, 255} (uncertainty scaled to 0..255):
 - ``free``: explored cells that are not occupied;
 - ``occupied``: cells whose highest point is above the obstacle height (walls, furniture,
   also the target);
-- ``target``: cells the method shows as the episode's target;
+- ``target``: cells the method shows as the episode's target (or only those its found rule
+  accepts, ``target_layer="accepted"``);
 - ``uncertainty`` (optional): the method's map uncertainty, 0 where it has none.
 
 With ``belief=True`` the crops show what the method believes instead of one target
@@ -34,6 +35,9 @@ from objnav_env.core.validation import check_flag, check_int, check_number
 from objnav_env.mapping.grid import MapGrid
 from objnav_env.mapping.methods.base import Belief
 
+#: What the ``target`` channel can show (:attr:`EgoMapConfig.target_layer`).
+TARGET_LAYERS = ("mapped", "accepted")
+
 
 @dataclass(frozen=True)
 class EgoMapConfig:
@@ -50,6 +54,10 @@ class EgoMapConfig:
         ground-truth direction of the shortest path to the target, one-hot over equal
         bins (privileged; a training signal, see :mod:`objnav_env.envs.observations`).
         The paper's agent uses 12 (30-degree bins).
+    target_layer: what the ``target`` channel shows: ``"mapped"``, every cell the method
+        shows as the target (the default, as the paper's agent sees it), or ``"accepted"``,
+        only the cells its found rule accepts now. With ground truth the two are the same,
+        so a policy trained on ground truth runs on either.
     """
 
     local_size: float = 3.0
@@ -59,6 +67,7 @@ class EgoMapConfig:
     belief: bool = False
     frontier_hint: bool = False
     direction_bins: int = 0
+    target_layer: str = "mapped"
 
     def __post_init__(self) -> None:
         for name in ("local_size", "global_size"):
@@ -68,6 +77,15 @@ class EgoMapConfig:
             check_flag(f"EgoMapConfig.{name}", getattr(self, name))
         if self.direction_bins != 0:
             check_int("EgoMapConfig.direction_bins (0 for none)", self.direction_bins, 4, 72)
+        if self.target_layer not in TARGET_LAYERS:
+            raise ValueError(
+                f"EgoMapConfig.target_layer must be one of {TARGET_LAYERS}, got {self.target_layer!r}"
+            )
+        if self.belief and self.target_layer != "mapped":
+            raise ValueError(
+                "EgoMapConfig: belief maps show accepted and candidate cells in their own "
+                "channels; leave target_layer='mapped'"
+            )
         if self.belief and self.uncertainty:
             raise ValueError(
                 "EgoMapConfig: belief maps always carry the uncertainty; leave uncertainty=False"

@@ -82,6 +82,16 @@ BAD_CONFIGS: list[tuple[str, dict, str]] = [
         {"observation": "ego_maps", "ego_maps": {"belief": True, "uncertainty": True}},
         "belief maps always carry the uncertainty",
     ),
+    (
+        "unknown_target_layer",
+        {"observation": "ego_maps", "ego_maps": {"target_layer": "confident"}},
+        r"target_layer must be one of \('mapped', 'accepted'\), got 'confident'",
+    ),
+    (
+        "belief_with_target_layer",
+        {"observation": "ego_maps", "ego_maps": {"belief": True, "target_layer": "accepted"}},
+        "leave target_layer='mapped'",
+    ),
     ("unknown_task_option", {"task": {"max_step": 10}}, "unknown task option.*max_steps"),
     ("zero_max_steps", {"task": {"max_steps": 0}}, "max_steps"),
     ("task_not_dict", {"task": "fast"}, "task must be a TaskConfig or a dict"),

@@ -122,3 +122,39 @@ def test_crops_equal_their_definition_at_random_poses(uncertainty):
                 _reference_crop(pose, layers, grid, size, config.pixels, shown),
                 err_msg=name,
             )
+
+
+def test_the_accepted_target_layer_shows_only_what_the_found_rule_accepts():
+    """With ground truth every target cell is accepted, so both layers give the same crops; with
+    a learned model's weighted average the accepted layer is a subset of the mapped one."""
+    import gymnasium as gym
+
+    for method, perception, same in (
+        ("ground_truth", "gt", True),
+        ("weighted_averaging", "seg_rgbd", False),
+    ):
+        envs = [
+            gym.make(
+                "objnav_env:ObjNav-v0",
+                split="val",
+                perception=perception,
+                method=method,
+                observation="ego_maps",
+                ego_maps={"pixels": 16, "target_layer": layer},
+            )
+            for layer in ("mapped", "accepted")
+        ]
+        observations = [env.reset(seed=3)[0] for env in envs]
+        differed = False
+        rng = np.random.default_rng(0)
+        for _ in range(50):
+            action = rng.uniform(-1, 1, 2).astype(np.float32)
+            observations = [env.step(action)[0] for env in envs]
+            mapped, accepted = (o["global"][2] > 0 for o in observations)
+            assert not (accepted & ~mapped).any()
+            for key in ("local", "global"):
+                np.testing.assert_array_equal(observations[0][key][:2], observations[1][key][:2])
+            differed |= not np.array_equal(mapped, accepted)
+        assert differed is not same, method
+        for env in envs:
+            env.close()
