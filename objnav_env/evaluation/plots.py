@@ -317,15 +317,7 @@ def plot_failures(
                     i, bottom[i] + value / 2, f"{value:.0f}", ha="center", va="center", fontsize=7
                 )
         bottom += share
-    ax.set_ylabel("episodes (%)")
-    ax.set_ylim(0, 100)
-    ax.set_title(title, fontsize=9)
-    ax.tick_params(axis="x", labelsize=7)
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=130, bbox_inches="tight")
-    plt.close(fig)
+    _save_episode_shares(plt, fig, ax, path, title, top=100)
 
 
 def plot_exposure(
@@ -352,8 +344,14 @@ def plot_exposure(
         for offset, value in ((-0.2, exposed[i]), (0.2, taken[i])):
             ax.text(i + offset, value + 1.5, f"{value:.0f}", ha="center", fontsize=7)
     ax.set_xticks(x, labels)
+    _save_episode_shares(plt, fig, ax, path, title, top=105)
+
+
+def _save_episode_shares(plt: Any, fig: Any, ax: Any, path: Path, title: str, top: float) -> None:
+    """The failure figures' common finish: a percent-of-episodes axis up to ``top``, the
+    legend outside on the right, saved to ``path``."""
     ax.set_ylabel("episodes (%)")
-    ax.set_ylim(0, 105)
+    ax.set_ylim(0, top)
     ax.set_title(title, fontsize=9)
     ax.tick_params(axis="x", labelsize=7)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
