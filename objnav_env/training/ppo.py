@@ -272,21 +272,25 @@ class TrainingCallback(BaseCallback):
 
     def checkpoint(self) -> None:
         """``checkpoints/step_<N>.zip`` and ``latest.zip`` (the one ``--resume`` reads, written
-        last), with the curriculum state and the wall time."""
+        last), each with its run state (the curriculum and the wall time), so that a run
+        resumed from any of them goes on as it would have."""
         (self.out / "checkpoints").mkdir(parents=True, exist_ok=True)
-        save_atomically(self.model, self.out / "checkpoints" / f"step_{self.num_timesteps}.zip")
+        self._save_with_state(self.out / "checkpoints" / f"step_{self.num_timesteps}.zip")
         self.save_latest()
 
     def save_latest(self) -> None:
         """``latest.zip`` and, just before it, its run state (``latest.state.json``)."""
+        self._save_with_state(self.out / "latest.zip")
+
+    def _save_with_state(self, path: Path) -> None:
         feedback = self.training_env
         state = {
             "steps": int(self.num_timesteps),
             "wall_s": round(self.wall_s, 1),
             "direction": feedback.state_dict() if isinstance(feedback, DirectionFeedback) else None,
         }
-        write_json_atomically(state_path(self.out / "latest.zip"), state)
-        save_atomically(self.model, self.out / "latest.zip")
+        write_json_atomically(state_path(path), state)
+        save_atomically(self.model, path)
 
     def evaluate(self) -> dict[str, float]:
         assert self.eval_env is not None
@@ -378,6 +382,12 @@ def train(
             with torch.no_grad():
                 model.policy.log_std.fill_(settings.log_std_init)
         else:
+            if not state_path(Path(source)).is_file():
+                print(
+                    f"train: warning: no run state {state_path(Path(source))} beside {source}: "
+                    "the wall time and the direction curriculum start again",
+                    file=sys.stderr,
+                )
             resumed = read_state(Path(source), model.num_timesteps)
             if isinstance(env, DirectionFeedback) and resumed.get("direction"):
                 env.load_state_dict(resumed["direction"])

@@ -93,6 +93,42 @@ def test_a_weights_only_checkpoint_resumes_with_a_warning_that_adam_restarts(run
     assert checkpoint_steps(copy / "latest.zip") == steps + 32
 
 
+def test_every_step_checkpoint_keeps_its_run_state_so_a_resume_from_it_goes_on(
+    run, tmp_path, capsys
+):
+    """A resume from ``checkpoints/step_N.zip`` used to restart the wall time at 0 and the
+    direction curriculum at its start: only ``latest.zip`` had a run state beside it."""
+    _, out = run
+    step = out / "checkpoints" / "step_32.zip"
+    state = json.loads(step.with_name("step_32.state.json").read_text())
+    assert state["steps"] == 32 and state["wall_s"] > 0
+    copy = tmp_path / "run"
+    shutil.copytree(out, copy)
+
+    def resume_from_step_32() -> None:
+        checkpoint = copy / "checkpoints" / "step_32.zip"
+        main(
+            [
+                "--out",
+                str(copy),
+                "--resume",
+                str(checkpoint),
+                "--total-steps",
+                "64",
+                "--no-eval",
+                "--no-progress",
+            ]
+        )
+
+    resume_from_step_32()
+    assert "no run state" not in capsys.readouterr().err
+    resumed = json.loads((copy / "latest.state.json").read_text())
+    assert resumed["wall_s"] > state["wall_s"] and resumed["steps"] == 64
+    (copy / "checkpoints" / "step_32.state.json").unlink()
+    resume_from_step_32()
+    assert "the wall time and the direction curriculum start again" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM])
 def test_a_stopped_run_says_where_it_goes_on_in_one_line(tmp_path, stop):
     """Ctrl-C used to print a 21-frame ``KeyboardInterrupt`` traceback and no hint."""
