@@ -10,7 +10,8 @@ Every episode record falls in one class of
 :data:`~objnav_env.evaluation.failures.FAILURE_CLASSES` (percent of the row's episodes); the
 table also gives the mean views of the accepted object before correct and false decisions.
 ``--exposure-figure`` draws how often each row's map held a look-alike its found rule
-accepted, and how often the episode then ended on it. ``--confusion`` adds, per row, the categories false decisions accepted against the target.
+accepted, and how often the episode then ended on it. ``--confusion`` adds, per row, the
+categories false decisions accepted against the target.
 ``--candidate-log`` prints the verifying planners' candidate-log classes instead (they need
 no telemetry). Records written before the telemetry existed have no failure classes: re-run
 the evaluation.
@@ -132,26 +133,17 @@ def main(argv: list[str] | None = None) -> None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(breakdowns, indent=1) + "\n")
         print(f"wrote {args.json}")
-    if args.figure:
-        from objnav_env.evaluation.plots import plot_failures
+    figures = [(args.figure, "plot_failures"), (args.exposure_figure, "plot_exposure")]
+    if any(path for path, _ in figures):
+        from objnav_env.evaluation import plots
 
         if not breakdowns:
             parser.error("no row with telemetry to draw")
-        plot_failures(
-            {figure_label(label): b for label, b in breakdowns.items()}, args.figure, args.title
-        )
-        print(f"wrote {args.figure}")
-    if args.exposure_figure:
-        from objnav_env.evaluation.plots import plot_exposure
-
-        if not breakdowns:
-            parser.error("no row with telemetry to draw")
-        plot_exposure(
-            {figure_label(label): b for label, b in breakdowns.items()},
-            args.exposure_figure,
-            args.title,
-        )
-        print(f"wrote {args.exposure_figure}")
+        labelled = {figure_label(label): b for label, b in breakdowns.items()}
+        for path, draw in figures:
+            if path:
+                getattr(plots, draw)(labelled, path, args.title)
+                print(f"wrote {path}")
 
 
 if __name__ == "__main__":

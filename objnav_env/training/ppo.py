@@ -382,12 +382,6 @@ def train(
             with torch.no_grad():
                 model.policy.log_std.fill_(settings.log_std_init)
         else:
-            if not state_path(Path(source)).is_file():
-                print(
-                    f"train: warning: no run state {state_path(Path(source))} beside {source}: "
-                    "the wall time and the direction curriculum start again",
-                    file=sys.stderr,
-                )
             resumed = read_state(Path(source), model.num_timesteps)
             if isinstance(env, DirectionFeedback) and resumed.get("direction"):
                 env.load_state_dict(resumed["direction"])
@@ -498,9 +492,14 @@ def _map_channels(source: PPOSettings | str | Path) -> tuple[str, ...]:
 
 def read_state(checkpoint: Path, steps: int) -> dict[str, Any]:
     """The run state saved with ``checkpoint`` (a model at ``steps``); for checkpoints without
-    one (older runs), the steps alone."""
+    one (older runs), the steps alone, with a warning on stderr."""
     path = state_path(checkpoint)
     if not path.is_file():
+        print(
+            f"train: warning: no run state {path} beside {checkpoint}: "
+            "the wall time and the direction curriculum start again",
+            file=sys.stderr,
+        )
         return {"steps": steps, "wall_s": 0.0, "direction": None}
     state = json.loads(path.read_text())
     state["steps"] = (
