@@ -7,8 +7,7 @@ import signal
 import subprocess
 import time
 
-import trimesh
-
+from objnav_env.scene.geometry import Mesh
 from objnav_env.scene.meshes import Part, structure_parts
 from objnav_env.scene.spec import Appearance, Room, Scene, Wall
 
@@ -36,8 +35,7 @@ def two_room_scene() -> Scene:
 
 
 def box_part(size, centre_xy, category="sofa", instance_id=1, z0=0.0) -> Part:
-    mesh = trimesh.creation.box(extents=size)
-    mesh.apply_translation((centre_xy[0], centre_xy[1], z0 + size[2] / 2))
+    mesh = Mesh.box(size).translated((centre_xy[0], centre_xy[1], z0 + size[2] / 2))
     return Part(mesh, category, instance_id, appearance((0.2, 0.6, 0.3), "checker"))
 
 

@@ -9,9 +9,9 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
-import trimesh
 
 from objnav_env.scene.furniture.catalog import build_parts
+from objnav_env.scene.geometry import Mesh
 from objnav_env.scene.io.scenes import load_object_mesh
 from objnav_env.scene.spec import Appearance, ObjectSpec, Scene
 
@@ -34,7 +34,7 @@ class Part:
         appearance: colour and texture of this piece.
     """
 
-    mesh: trimesh.Trimesh
+    mesh: Mesh
     category: str
     instance_id: int
     appearance: Appearance
@@ -56,10 +56,10 @@ def _shaded(appearance: Appearance, shade: float) -> Appearance:
     return replace(appearance, color=color)  # type: ignore[arg-type]
 
 
-def _box(extents: tuple[float, float, float], center: tuple[float, float, float], yaw: float = 0.0):
-    mesh = trimesh.creation.box(extents=extents)
-    mesh.apply_transform(pose_matrix(center, yaw))
-    return mesh
+def _box(
+    extents: tuple[float, float, float], center: tuple[float, float, float], yaw: float = 0.0
+) -> Mesh:
+    return Mesh.box(extents).transformed(pose_matrix(center, yaw))
 
 
 def object_parts(scene: Scene, obj: ObjectSpec) -> list[Part]:
@@ -67,16 +67,16 @@ def object_parts(scene: Scene, obj: ObjectSpec) -> list[Part]:
     transform = pose_matrix(obj.position, obj.yaw)
     if obj.mesh.kind == "procedural":
         pieces = build_parts(obj.category, obj.mesh.variant, obj.size, obj.mesh.seed)
-        parts = []
-        for piece in pieces:
-            mesh = piece.mesh.copy()
-            mesh.apply_transform(transform)
-            parts.append(
-                Part(mesh, obj.category, obj.instance_id, _shaded(obj.appearance, piece.shade))
+        return [
+            Part(
+                piece.mesh.transformed(transform),
+                obj.category,
+                obj.instance_id,
+                _shaded(obj.appearance, piece.shade),
             )
-        return parts
-    mesh = load_object_mesh(scene, obj).copy()
-    mesh.apply_transform(transform)
+            for piece in pieces
+        ]
+    mesh = Mesh.from_trimesh(load_object_mesh(scene, obj)).transformed(transform)
     return [Part(mesh, obj.category, obj.instance_id, obj.appearance)]
 
 

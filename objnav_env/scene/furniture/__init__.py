@@ -1,1 +1,1 @@
-"""Procedural furniture meshes (trimesh), one builder per category and variant (``catalog``)."""
+"""Procedural furniture meshes, one builder per category and variant (``catalog``)."""

@@ -22,13 +22,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-import trimesh
 
 from objnav_env.core.categories import FURNITURE_CATEGORIES
 from objnav_env.scene.furniture import decor as dec
 from objnav_env.scene.furniture import fixtures as fix
 from objnav_env.scene.furniture import seating as sea
 from objnav_env.scene.furniture.fixtures import DOOR_HEADER_HEIGHT, DOOR_JAMB_WIDTH
+from objnav_env.scene.geometry import Mesh
 
 __all__ = [
     "DOOR_HEADER_HEIGHT",
@@ -42,7 +42,7 @@ __all__ = [
 ]
 
 Size = tuple[float, float, float]
-Builder = Callable[[Size, np.random.Generator], list[tuple[trimesh.Trimesh, float]]]
+Builder = Callable[[Size, np.random.Generator], list[tuple[Mesh, float]]]
 Range = tuple[float, float]
 
 
@@ -56,7 +56,7 @@ class FurniturePart:
         shade: colour multiplier in (0, 1.5] relative to the instance colour.
     """
 
-    mesh: trimesh.Trimesh
+    mesh: Mesh
     shade: float
 
 
@@ -216,7 +216,7 @@ def sample_size(category: str, variant: int, rng: np.random.Generator) -> Size:
 
 def _build_raw(
     category: str, variant: int, size: tuple[float, float, float], seed: int
-) -> list[tuple[trimesh.Trimesh, float]]:
+) -> list[tuple[Mesh, float]]:
     """Validate the inputs and run the shape builder (unclipped parts, for tests)."""
     v = _variant(category, variant)
     s = tuple(float(x) for x in size)
@@ -254,6 +254,6 @@ def build_parts(
         # Builders place parts inside the box by construction (tested on the raw
         # parts); clipping only removes floating-point overshoot.
         verts = np.clip(np.asarray(mesh.vertices, dtype=float), lo, hi)
-        part = trimesh.Trimesh(vertices=verts, faces=np.asarray(mesh.faces), process=False)
+        part = Mesh(verts, mesh.faces)
         out.append(FurniturePart(mesh=part, shade=float(np.clip(shade, 0.05, 1.5))))
     return out

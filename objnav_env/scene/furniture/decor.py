@@ -8,7 +8,6 @@ the origin at the centre of the footprint on the bottom face, z up, metres, fron
 from __future__ import annotations
 
 import numpy as np
-import trimesh
 
 from objnav_env.scene.furniture.prims import (
     box,
@@ -24,9 +23,10 @@ from objnav_env.scene.furniture.prims import (
     rotated_box_z,
     vessel,
 )
+from objnav_env.scene.geometry import Mesh
 
 Size = tuple[float, float, float]
-Parts = list[tuple[trimesh.Trimesh, float]]
+Parts = list[tuple[Mesh, float]]
 
 POT, FOLIAGE, STEM, SCREEN, BODY, FRAME, ACCENT, SHADE = 0.75, 1.1, 0.5, 0.3, 1.0, 0.8, 0.65, 1.3
 
@@ -86,7 +86,7 @@ def plant_leaves(s: Size, rng: np.random.Generator) -> Parts:
     parts, h, r = _pot(s, rng, (0.25, 0.4))
     hx, hy, sz = s[0] / 2, s[1] / 2, s[2]
     n = int(rng.integers(5, 9))
-    leaves: list[trimesh.Trimesh] = []
+    leaves: list[Mesh] = []
     for k in range(n):
         yaw = 2 * np.pi * k / n + rng.uniform(-0.3, 0.3)
         tilt = rng.uniform(0.15, 0.6)
@@ -104,7 +104,7 @@ def plant_bush(s: Size, rng: np.random.Generator) -> Parts:
     """Pot with a bushy cluster of three foliage blobs."""
     parts, h, r = _pot(s, rng, (0.3, 0.45))
     hx, hy, sz = s[0] / 2, s[1] / 2, s[2]
-    blobs: list[trimesh.Trimesh] = []
+    blobs: list[Mesh] = []
     rad = min(hx, hy) * 0.6
     phase = rng.uniform(0, 2 * np.pi)
     for k in range(3):

@@ -9,7 +9,6 @@ faucets) sit at -y.
 from __future__ import annotations
 
 import numpy as np
-import trimesh
 
 from objnav_env.scene.furniture.prims import (
     box,
@@ -19,9 +18,10 @@ from objnav_env.scene.furniture.prims import (
     oval_frustum,
     vessel,
 )
+from objnav_env.scene.geometry import Mesh
 
 Size = tuple[float, float, float]
-Parts = list[tuple[trimesh.Trimesh, float]]
+Parts = list[tuple[Mesh, float]]
 
 CERAMIC, BODY, FRAME, DARK, METAL = 1.1, 1.0, 0.8, 0.6, 0.5
 

@@ -1,6 +1,6 @@
 """Low-poly mesh primitives for procedural furniture.
 
-Every helper returns a :class:`trimesh.Trimesh` in the furniture object's local
+Every helper returns a :class:`~objnav_env.scene.geometry.Mesh` in the furniture object's local
 frame (origin at the centre of the footprint on the bottom face, z up, metres).
 Primitives are placed by their *extents* (min/max corners, centre + radius) so
 that the builders can reason about the object's size box directly.
@@ -9,24 +9,26 @@ that the builders can reason about the object's size box directly.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import lru_cache
 
 import numpy as np
 import trimesh
+
+from objnav_env.scene.geometry import Mesh
 
 #: Number of sides of round parts (legs, pots, poles). Keeps triangle counts low.
 ROUND_SECTIONS = 10
 
 
-def box(lo: Sequence[float], hi: Sequence[float]) -> trimesh.Trimesh:
+def box(lo: Sequence[float], hi: Sequence[float]) -> Mesh:
     """An axis-aligned box spanning ``lo`` .. ``hi`` (x, y, z corners, metres)."""
     lo_a = np.asarray(lo, dtype=float)
     hi_a = np.asarray(hi, dtype=float)
     extents = np.maximum(hi_a - lo_a, 1e-4)
-    transform = trimesh.transformations.translation_matrix((lo_a + hi_a) / 2.0)
-    return trimesh.creation.box(extents=extents, transform=transform)
+    return Mesh.box(extents).translated((lo_a + hi_a) / 2.0)
 
 
-def box_c(center: Sequence[float], extents: Sequence[float]) -> trimesh.Trimesh:
+def box_c(center: Sequence[float], extents: Sequence[float]) -> Mesh:
     """An axis-aligned box from its centre and full extents (metres)."""
     c = np.asarray(center, dtype=float)
     e = np.asarray(extents, dtype=float) / 2.0
@@ -35,34 +37,34 @@ def box_c(center: Sequence[float], extents: Sequence[float]) -> trimesh.Trimesh:
 
 def cyl_z(
     cx: float, cy: float, radius: float, z0: float, z1: float, sections: int = ROUND_SECTIONS
-) -> trimesh.Trimesh:
+) -> Mesh:
     """A vertical cylinder with axis at (cx, cy), from height z0 to z1 (metres)."""
     height = max(z1 - z0, 1e-4)
     mesh = trimesh.creation.cylinder(radius=radius, height=height, sections=sections)
-    mesh.apply_translation((cx, cy, z0 + height / 2.0))
-    return mesh
+    return Mesh.from_trimesh(mesh).translated((cx, cy, z0 + height / 2.0))
 
 
 def cyl_axis(
     p0: Sequence[float], p1: Sequence[float], radius: float, sections: int = ROUND_SECTIONS
-) -> trimesh.Trimesh:
+) -> Mesh:
     """A cylinder of ``radius`` whose axis runs from point ``p0`` to ``p1`` (metres).
 
     The caps' rims stick out of the segment's bounding box by ``radius``; the caller
     keeps that margin to the object's size box.
     """
     segment = np.asarray([p0, p1], dtype=float)
-    return trimesh.creation.cylinder(radius=radius, segment=segment, sections=sections)
+    return Mesh.from_trimesh(
+        trimesh.creation.cylinder(radius=radius, segment=segment, sections=sections)
+    )
 
 
 def cone_z(
     cx: float, cy: float, radius: float, z0: float, z1: float, sections: int = ROUND_SECTIONS
-) -> trimesh.Trimesh:
+) -> Mesh:
     """An upright cone: base disc of ``radius`` at z0, apex at z1 (metres)."""
     height = max(z1 - z0, 1e-4)
     mesh = trimesh.creation.cone(radius=radius, height=height, sections=sections)
-    mesh.apply_translation((cx, cy, z0))
-    return mesh
+    return Mesh.from_trimesh(mesh).translated((cx, cy, z0))
 
 
 def frustum_z(
@@ -73,7 +75,7 @@ def frustum_z(
     z0: float,
     z1: float,
     sections: int = ROUND_SECTIONS,
-) -> trimesh.Trimesh:
+) -> Mesh:
     """A closed truncated cone: radius r0 at z0, radius r1 at z1 (metres)."""
     mesh = cyl_z(0.0, 0.0, 1.0, 0.0, 1.0, sections)
     v = mesh.vertices.copy()
@@ -82,33 +84,37 @@ def frustum_z(
     v[:, 0] *= scale
     v[:, 1] *= scale
     v[:, 2] = z0 + (z1 - z0) * t
-    return trimesh.Trimesh(vertices=v + (cx, cy, 0.0), faces=mesh.faces, process=False)
+    return Mesh(v + (cx, cy, 0.0), mesh.faces)
 
 
-def ellipsoid(
-    center: Sequence[float], radii: Sequence[float], subdivisions: int = 1
-) -> trimesh.Trimesh:
+def ellipsoid(center: Sequence[float], radii: Sequence[float], subdivisions: int = 1) -> Mesh:
     """A low-poly ellipsoid (80 triangles, 20 with ``subdivisions=0``), semi-axes ``radii`` (m)."""
-    mesh = trimesh.creation.icosphere(subdivisions=subdivisions)
-    v = mesh.vertices * np.asarray(radii, dtype=float) + np.asarray(center, dtype=float)
-    return trimesh.Trimesh(vertices=v, faces=mesh.faces, process=False)
+    unit = _unit_sphere(subdivisions)
+    v = unit.vertices * np.asarray(radii, dtype=float) + np.asarray(center, dtype=float)
+    return Mesh(v, unit.faces)
+
+
+@lru_cache(maxsize=4)
+def _unit_sphere(subdivisions: int) -> Mesh:
+    sphere = Mesh.from_trimesh(trimesh.creation.icosphere(subdivisions=subdivisions))
+    sphere.vertices.flags.writeable = False
+    sphere.faces.flags.writeable = False
+    return sphere
 
 
 def rotated_box_z(
     center: Sequence[float], extents: Sequence[float], yaw: float, tilt: float = 0.0
-) -> trimesh.Trimesh:
+) -> Mesh:
     """A box tilted by ``tilt`` about its local x, then yawed by ``yaw`` about z (radians)."""
-    mesh = trimesh.creation.box(extents=np.asarray(extents, dtype=float))
     rx = trimesh.transformations.rotation_matrix(tilt, (1.0, 0.0, 0.0))
     rz = trimesh.transformations.rotation_matrix(yaw, (0.0, 0.0, 1.0))
-    mesh.apply_transform(rz @ rx)
-    mesh.apply_translation(np.asarray(center, dtype=float))
-    return mesh
+    mesh = Mesh.box(np.asarray(extents, dtype=float)).transformed(rz @ rx)
+    return mesh.translated(np.asarray(center, dtype=float))
 
 
 def legs4(
     hx: float, hy: float, inset: float, thick: float, z1: float, round_legs: bool = False
-) -> list[trimesh.Trimesh]:
+) -> list[Mesh]:
     """Four legs at the corners of a rectangle of half sizes (hx, hy), from z=0 to z1.
 
     Args:
@@ -119,7 +125,7 @@ def legs4(
         z1: leg top height, metres.
         round_legs: cylinders (8 sections) instead of square legs.
     """
-    out: list[trimesh.Trimesh] = []
+    out: list[Mesh] = []
     for sx in (-1.0, 1.0):
         for sy in (-1.0, 1.0):
             cx = sx * (hx - inset - thick / 2.0)
@@ -151,7 +157,7 @@ def oval_frustum(
     z1: float,
     sections: int = 12,
     squareness: float = 0.0,
-) -> trimesh.Trimesh:
+) -> Mesh:
     """A closed solid with (x, y) semi-axes ``r0`` at z0 and ``r1`` at z1 (metres)."""
     ux, uy = _superellipse(sections, squareness)
     ring0 = np.column_stack([cx + r0[0] * ux, cy + r0[1] * uy, np.full(sections, z0)])
@@ -163,7 +169,7 @@ def oval_frustum(
     side = np.concatenate([np.column_stack([i, j, n + j]), np.column_stack([i, n + j, n + i])])
     bottom = np.column_stack([np.full(n, 2 * n), j, i])
     top = np.column_stack([np.full(n, 2 * n + 1), n + i, n + j])
-    return trimesh.Trimesh(vertices=verts, faces=np.vstack([side, bottom, top]), process=False)
+    return Mesh.of(verts, np.vstack([side, bottom, top]))
 
 
 def vessel(
@@ -177,7 +183,7 @@ def vessel(
     floor_z: float,
     sections: int = 12,
     squareness: float = 0.0,
-) -> trimesh.Trimesh:
+) -> Mesh:
     """An open vessel (basin, tub, pot): outer wall, rim, inner wall and inner floor.
 
     Args:
@@ -234,12 +240,10 @@ def vessel(
             np.column_stack([np.full(n, 4 * n + 1), 3 * n + i, 3 * n + j]),  # inner floor
         ]
     )
-    return trimesh.Trimesh(vertices=verts, faces=faces, process=False)
+    return Mesh.of(verts, faces)
 
 
-def fill_xy_top(
-    meshes: list[trimesh.Trimesh], hx: float, hy: float, z0: float, z1: float
-) -> list[trimesh.Trimesh]:
+def fill_xy_top(meshes: list[Mesh], hx: float, hy: float, z0: float, z1: float) -> list[Mesh]:
     """Scale a group (per axis) so it reaches exactly ``|x| = hx``, ``|y| = hy`` and z = z1.
 
     x and y scale about the vertical axis through the origin, z about height ``z0``
@@ -256,13 +260,11 @@ def fill_xy_top(
         v[:, 0] *= sx
         v[:, 1] *= sy
         v[:, 2] = z0 + (v[:, 2] - z0) * sz
-        out.append(trimesh.Trimesh(vertices=v, faces=m.faces, process=False))
+        out.append(Mesh(v, m.faces))
     return out
 
 
-def fit_group(
-    meshes: list[trimesh.Trimesh], lo: Sequence[float], hi: Sequence[float]
-) -> list[trimesh.Trimesh]:
+def fit_group(meshes: list[Mesh], lo: Sequence[float], hi: Sequence[float]) -> list[Mesh]:
     """Scale and shift a group of meshes (jointly, per axis) to fit inside ``lo``..``hi``.
 
     Axes already inside the box are left alone; only offending axes are shrunk about
@@ -284,7 +286,5 @@ def fit_group(
         shift[axis] = new_lo - vlo[axis] * s
     out = []
     for m in meshes:
-        out.append(
-            trimesh.Trimesh(vertices=m.vertices * scale + shift, faces=m.faces, process=False)
-        )
+        out.append(Mesh(m.vertices * scale + shift, m.faces))
     return out

@@ -9,12 +9,12 @@ bottom face, z up, the front (seat, mattress foot, user side) towards local +y.
 from __future__ import annotations
 
 import numpy as np
-import trimesh
 
 from objnav_env.scene.furniture.prims import box, box_c, cyl_z, legs4, rotated_box_z
+from objnav_env.scene.geometry import Mesh
 
 Size = tuple[float, float, float]
-Parts = list[tuple[trimesh.Trimesh, float]]
+Parts = list[tuple[Mesh, float]]
 
 LEG, FRAME, BODY, SOFT, ACCENT = 0.55, 0.85, 1.0, 1.15, 0.7
 
@@ -119,7 +119,7 @@ def chair_office(s: Size, rng: np.random.Generator) -> Parts:
 # ------------------------------------------------------------------------------ sofas
 def _sofa_cushions(
     x0: float, x1: float, y0: float, y1: float, z0: float, z1: float, n: int
-) -> list[trimesh.Trimesh]:
+) -> list[Mesh]:
     gap = 0.012
     w = (x1 - x0 - gap * (n - 1)) / n
     return [box((x0 + k * (w + gap), y0, z0), (x0 + k * (w + gap) + w, y1, z1)) for k in range(n)]
