@@ -1,12 +1,9 @@
 import json
-import subprocess
-import sys
-from pathlib import Path
+
+import pytest
 
 import evaluate
 from objnav_env.evaluation import format_table
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_evaluate_writes_rows_and_prints_table(tmp_path, capsys):
@@ -54,18 +51,18 @@ def test_evaluate_video(tmp_path):
     assert len(videos) == 1 and videos[0].stat().st_size > 1000
 
 
-def test_evaluate_rejects_bad_names():
-    result = subprocess.run(
-        [sys.executable, str(ROOT / "evaluate.py"), "--policy", "oracle", "--episodes", "1"],
-        capture_output=True,
-        text=True,
-    )
+def test_evaluate_rejects_bad_names(capsys):
+    # In this process: the refusal is an argument error, a SystemExit with its one message (any
+    # other exception, which would print a traceback, propagates and fails the test).
+    with pytest.raises(SystemExit) as exited:
+        evaluate.main(["--policy", "oracle", "--episodes", "1"])
+    error = capsys.readouterr().err
     assert (
-        result.returncode != 0
+        exited.value.code not in (0, None)
         and "unknown policy 'oracle'; known: frontier, frontier_found, frontier_verify, ppo, ppo_found, shortest_path"
-        in result.stderr
+        in error
     )
-    assert "Traceback" not in result.stderr
+    assert "Traceback" not in error
 
 
 def test_format_table_aligns_columns():

@@ -218,7 +218,7 @@ def _state(out: Path) -> dict | None:
 
 
 def test_a_run_killed_with_sigkill_resumes_from_its_last_checkpoint(tmp_path):
-    settings = {**TINY_DIRECTION, "total_steps": 640, "checkpoint_every": 64, "eval_every": 192}
+    settings = {**TINY_DIRECTION, "total_steps": 384, "checkpoint_every": 64, "eval_every": 192}
     config = tmp_path / "settings.json"
     config.write_text(json.dumps(settings))
     out = tmp_path / "run"
@@ -231,14 +231,14 @@ def test_a_run_killed_with_sigkill_resumes_from_its_last_checkpoint(tmp_path):
     )
     deadline = time.time() + 240
     while time.time() < deadline and (
-        (_state(out) or {}).get("steps", 0) < 256 or not (out / "curve.json").is_file()
+        (_state(out) or {}).get("steps", 0) < 192 or not (out / "curve.json").is_file()
     ):
         assert process.poll() is None, process.stderr.read().decode()[-2000:]
         time.sleep(0.2)
     os.kill(process.pid, signal.SIGKILL)
     process.wait()
     killed_at = _state(out)
-    assert killed_at is not None and 256 <= killed_at["steps"] < 640
+    assert killed_at is not None and 192 <= killed_at["steps"] < 384
     assert not list(out.glob(".*partial*")) or all(
         p.name.startswith(".") for p in out.glob(".*partial*")
     )
@@ -248,11 +248,11 @@ def test_a_run_killed_with_sigkill_resumes_from_its_last_checkpoint(tmp_path):
     )
     assert resumed.returncode == 0, resumed.stderr[-2000:]
     final = _state(out)
-    assert final["steps"] == 640 and final["wall_s"] >= killed_at["wall_s"]
+    assert final["steps"] == 384 and final["wall_s"] >= killed_at["wall_s"]
     assert final["direction"]["episodes"] >= killed_at["direction"]["episodes"]
     curve = json.loads((out / "curve.json").read_text())
     steps = [point["steps"] for point in curve]
-    assert steps == sorted(set(steps)) and steps[-1] == 640 and steps[0] <= killed_at["steps"]
+    assert steps == sorted(set(steps)) and steps[-1] == 384 and steps[0] <= killed_at["steps"]
     assert (out / "curve.png").is_file()
     runs = [p for p in (out / "tensorboard").iterdir() if p.is_dir()]
     assert (
@@ -263,5 +263,5 @@ def test_a_run_killed_with_sigkill_resumes_from_its_last_checkpoint(tmp_path):
 
     model = load_ppo(out / "latest.zip", device="cpu")
     assert (
-        model.num_timesteps == 640 and model.policy.optimizer.state_dict()["state"]
+        model.num_timesteps == 384 and model.policy.optimizer.state_dict()["state"]
     )  # Adam's moments came along

@@ -32,11 +32,8 @@ def test_shards_round_trip_and_refuse_another_collection(tmp_path):
         EpisodeShards(tmp_path / "parts", {"seed": 2})
 
 
-def _collect(out: Path, config: Path) -> subprocess.Popen:
-    command = [
-        sys.executable,
-        "-m",
-        "objnav_env.pipelines.ppo_imitation",
+def _arguments(out: Path, config: Path) -> list[str]:
+    return [
         "collect",
         "--episodes",
         "0:4",
@@ -48,9 +45,26 @@ def _collect(out: Path, config: Path) -> subprocess.Popen:
         str(config),
         "--no-progress",
     ]
+
+
+def _collect(out: Path, config: Path) -> subprocess.Popen:
+    command = [sys.executable, "-m", "objnav_env.pipelines.ppo_imitation", *_arguments(out, config)]
     return subprocess.Popen(
         command, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
     )
+
+
+def _collect_here(out: Path, config: Path) -> None:
+    """The same collection in this process (it sets torch's thread count; put back after)."""
+    import torch
+
+    from objnav_env.pipelines.ppo_imitation import main
+
+    threads = torch.get_num_threads()
+    try:
+        main(_arguments(out, config))
+    finally:
+        torch.set_num_threads(threads)
 
 
 def test_imitation_collection_killed_midway_resumes_to_the_same_samples(tmp_path):
@@ -68,7 +82,7 @@ def test_imitation_collection_killed_midway_resumes_to_the_same_samples(tmp_path
         )
     )
     once = tmp_path / "once.npz"
-    assert _collect(once, config).wait(timeout=300) == 0
+    _collect_here(once, config)  # the uninterrupted reference; the kill needs its own process
     killed = tmp_path / "killed.npz"
     process = _collect(killed, config)
     parts = tmp_path / "killed.npz.parts"

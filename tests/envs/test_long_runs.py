@@ -50,8 +50,9 @@ def _growth_over_resets(resets: int, scene_switch_every: int) -> float:
 
 
 def test_scene_switches_keep_memory_flat():
-    # 40 scene loads: before the pybullet reference workaround this grew by ~400 MB.
-    assert _growth_over_resets(40, scene_switch_every=1) < 50.0
+    # 20 scene loads (each of the 15 val scenes at least once): before the pybullet reference
+    # workaround this grew by ~10 MB a load, ~200 MB here; the slow test below does 1000 loads.
+    assert _growth_over_resets(20, scene_switch_every=1) < 50.0
 
 
 def test_resets_within_one_scene_keep_memory_flat():

@@ -99,9 +99,12 @@ def _run(arguments: list[str]) -> subprocess.Popen:
 
 @pytest.fixture(scope="module")
 def uninterrupted(tmp_path_factory) -> dict:
+    """The uninterrupted run, in this process (the runs stopped and resumed are the ones that
+    need a process of their own)."""
+    from objnav_env.pipelines.evaluate import main
+
     out = tmp_path_factory.mktemp("once") / "once.json"
-    process = _run([*COMMAND, "--out", str(out)])
-    assert process.wait(timeout=300) == 0, process.stderr.read()[-2000:]
+    main([*COMMAND, "--out", str(out), "--no-progress"])
     return json.loads(out.read_text())
 
 

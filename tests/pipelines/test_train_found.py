@@ -28,7 +28,7 @@ def test_train_found_fits_a_model_that_frontier_found_runs(tmp_path, collector):
             "--episodes",
             "5",
             "--max-steps",
-            "100",
+            "50",  # ~30-50 positives among ~150 rows either way; 0 < positives < rows is checked
             "--collector",
             collector,
             "--out",

@@ -59,8 +59,11 @@ def _complete_trials(storage: Path) -> int:
 
 
 def test_a_search_killed_after_its_first_round_resumes_to_the_same_result(tmp_path):
-    once = _tune(tmp_path / "once.json", tmp_path / "once.db")
-    assert once.wait(timeout=300) == 0, once.stderr.read()[-2000:]
+    from objnav_env.pipelines.tune_methods import main
+
+    # The uninterrupted search runs in this process (its result is the reference; the kill and
+    # the resume are what need a separate process).
+    main([*ARGUMENTS, "--out", str(tmp_path / "once.json"), "--storage", str(tmp_path / "once.db")])
     process = _tune(tmp_path / "killed.json", tmp_path / "killed.db")
     deadline = time.time() + 300
     while _complete_trials(tmp_path / "killed.db") < 2 and time.time() < deadline:
