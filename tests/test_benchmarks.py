@@ -32,6 +32,7 @@ PRINTS: dict[str, str] = {
     "ppo_throughput.py": "2 envs / 1 env:",
     "ray_evaluation.py": "identical results: True",
     "rllib_throughput.py": "2 / 1 runners:",
+    "scene_switch.py": "another apartment / same apartment:",
     "step_throughput.py": "env steps per second",
 }
 
