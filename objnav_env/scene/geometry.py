@@ -65,11 +65,6 @@ class Mesh:
         """(F, 3, 3) float64 corner positions of every face, metres."""
         return self.vertices[self.faces]
 
-    @property
-    def bounds(self) -> np.ndarray:
-        """(2, 3) float64 lower and upper corners of the axis-aligned bounding box, metres."""
-        return np.array([self.vertices.min(axis=0), self.vertices.max(axis=0)])
-
     def transformed(self, matrix: np.ndarray) -> Mesh:
         """This mesh moved by a homogeneous 4×4 transform (faces flipped if it mirrors)."""
         matrix = np.asarray(matrix, dtype=np.float64)

@@ -33,7 +33,6 @@ def test_a_transform_gives_trimesh_bits(seed):
     assert np.array_equal(moved.vertices, theirs.vertices)
     assert np.array_equal(moved.faces, theirs.faces)
     assert np.array_equal(moved.triangles, theirs.triangles)
-    assert np.array_equal(moved.bounds, theirs.bounds)
 
 
 def test_a_mirror_flips_the_faces_as_trimesh_does():
