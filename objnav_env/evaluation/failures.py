@@ -27,6 +27,9 @@ add: how often the map held a look-alike that its found rule accepted (``false_e
 episodes: a false cell passed the rule before the episode's decision or end) and how often the
 episode then ended on a false decision (``false_taken``, % of those episodes). A policy that
 drives to every target cell its map shows takes more of the same exposure.
+:func:`exposure_by_order` splits the exposed episodes by what came first: a look-alike the
+rule accepted before the goal had ever been in view (then it is the only candidate the map
+shows), or the goal's first view.
 
 :func:`confusion` counts the accepted category against the target over the decisions, which
 shows what a false decision mistook for the target. The command is
@@ -149,9 +152,55 @@ def false_exposure(records: Sequence[Mapping[str, Any]]) -> dict[str, float]:
     }
 
 
+#: The keys of :func:`exposure_by_order`, in table order.
+ORDER_KEYS: tuple[str, ...] = (
+    "lookalike_first",
+    "taken_lookalike_first",
+    "goal_first",
+    "taken_goal_first",
+)
+
+
+def exposure_by_order(records: Sequence[Mapping[str, Any]]) -> dict[str, float]:
+    """The exposed episodes (:func:`false_exposure`) by what came first.
+
+    ``lookalike_first``: % of episodes in which a false cell passed the found rule before the
+    goal had ever been in view (``first_false`` before ``first_seen``, or the goal never in
+    view), so the look-alike was the only target the map showed; ``goal_first``: % in which
+    the goal had been in view by then. ``taken_lookalike_first`` / ``taken_goal_first``: % of
+    each that ended on a false decision (NaN when there are none).
+    """
+    exposed = [r for r in records if r["first_false"] >= 0]
+    first = [r for r in exposed if not 0 <= r["first_seen"] <= r["first_false"]]
+    after = [r for r in exposed if 0 <= r["first_seen"] <= r["first_false"]]
+    total = max(len(records), 1)
+
+    def taken(group: Sequence[Mapping[str, Any]]) -> float:
+        if not group:
+            return float("nan")
+        return round(100.0 * sum(1 for r in group if r["found_false_positive"]) / len(group), 1)
+
+    return {
+        "lookalike_first": round(100.0 * len(first) / total, 1),
+        "taken_lookalike_first": taken(first),
+        "goal_first": round(100.0 * len(after) / total, 1),
+        "taken_goal_first": taken(after),
+    }
+
+
+def order_markdown(rows: Mapping[str, Sequence[Mapping[str, Any]]]) -> str:
+    """A markdown table of :func:`exposure_by_order` per row (``{label: records}``, with
+    telemetry)."""
+    body = []
+    for label, records in rows.items():
+        split = exposure_by_order(records)
+        body.append([label, str(len(records)), *(_cell(split[k]) for k in ORDER_KEYS)])
+    return _markdown(("row", "episodes", *ORDER_KEYS), body)
+
+
 def failure_breakdown(records: Iterable[Mapping[str, Any]]) -> dict[str, float]:
-    """Percent of episodes per class, plus ``episodes``, :func:`false_exposure` and the
-    decision telemetry's means: ``views_true`` / ``views_false`` (frames that showed the
+    """Percent of episodes per class, plus ``episodes``, :func:`false_exposure`,
+    :func:`exposure_by_order` and the decision telemetry's means: ``views_true`` / ``views_false`` (frames that showed the
     accepted object before a correct / false decision) and ``first_seen_path`` (metres to the
     goal's first view, over episodes that saw it)."""
     records = list(records)
@@ -173,6 +222,7 @@ def failure_breakdown(records: Iterable[Mapping[str, Any]]) -> dict[str, float]:
         "episodes": len(records),
         **share,
         **false_exposure(records),
+        **exposure_by_order(records),
         "views_true": mean(views_true),
         "views_false": mean(views_false),
         "first_seen_path": mean(paths),

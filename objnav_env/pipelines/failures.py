@@ -10,7 +10,8 @@ Every episode record falls in one class of
 :data:`~objnav_env.evaluation.failures.FAILURE_CLASSES` (percent of the row's episodes); the
 table also gives the mean views of the accepted object before correct and false decisions.
 ``--exposure-figure`` draws how often each row's map held a look-alike its found rule
-accepted, and how often the episode then ended on it. ``--confusion`` adds, per row, the
+accepted, and how often the episode then ended on it; ``--order`` splits those episodes by
+whether the look-alike came before the goal's first view. ``--confusion`` adds, per row, the
 categories false decisions accepted against the target.
 ``--candidate-log`` prints the verifying planners' candidate-log classes instead (they need
 no telemetry). Records written before the telemetry existed have no failure classes: re-run
@@ -31,6 +32,7 @@ from objnav_env.evaluation.failures import (
     confusion_markdown,
     failure_breakdown,
     has_telemetry,
+    order_markdown,
 )
 from objnav_env.perception import PERCEPTIONS
 
@@ -91,6 +93,12 @@ def main(argv: list[str] | None = None) -> None:
         help="also the accepted category against the target of each row's false decisions",
     )
     parser.add_argument(
+        "--order",
+        action="store_true",
+        help="also the exposed episodes split by what came first: an accepted look-alike "
+        "before the goal was ever in view, or the goal's first view (and how often each was taken)",
+    )
+    parser.add_argument(
         "--candidate-log",
         action="store_true",
         help="the verifying planners' candidate-log classes instead (gave up, verifying, ...)",
@@ -124,6 +132,9 @@ def main(argv: list[str] | None = None) -> None:
             file=sys.stderr,
         )
     classified = {label: records for label, records in rows.items() if label not in without}
+    if args.order and classified:
+        print("\nExposed episodes by what came first (% of episodes; taken: % of those)\n")
+        print(order_markdown(classified))
     if args.confusion:
         for label, records in classified.items():
             print(f"\nFalse decisions of {label}: accepted category (columns) by target (rows)\n")

@@ -211,3 +211,36 @@ def test_false_exposure_splits_the_false_positive_rate_into_map_and_policy():
     )
     clean = failure_breakdown([record(1.0, seen=5, mapped=6, true=6, decided=20)])
     assert clean["false_exposed"] == 0.0 and clean["false_taken"] != clean["false_taken"]  # NaN
+
+
+def test_exposure_by_order_tells_a_look_alike_seen_first_from_one_after_the_goal(tmp_path, capsys):
+    records = [
+        # a look-alike accepted at 10, the goal never in view: taken
+        record(fp=1.0, false=10, decided=12, accepted="chair"),
+        # a look-alike accepted at 3, the goal first in view at 5: went on to the goal
+        record(1.0, seen=5, mapped=6, true=6, false=3, decided=20, accepted="sofa"),
+        # the goal in view at 2, a look-alike accepted at 7 and taken
+        record(fp=1.0, seen=2, false=7, decided=9, accepted="table"),
+        # the goal in view at 4 and the look-alike at the same step: goal first, not taken
+        record(seen=4, false=4),
+        # never exposed
+        record(1.0, seen=5, mapped=6, true=6, decided=20, accepted="sofa"),
+    ]
+    breakdown = failure_breakdown(records)
+    assert breakdown["lookalike_first"] == 40.0 and breakdown["taken_lookalike_first"] == 50.0
+    assert breakdown["goal_first"] == 40.0 and breakdown["taken_goal_first"] == 50.0
+    # the two groups are the exposed episodes
+    assert breakdown["lookalike_first"] + breakdown["goal_first"] == breakdown["false_exposed"]
+    clean = failure_breakdown([record(1.0, seen=5, mapped=6, true=6, decided=20)])
+    assert (
+        clean["lookalike_first"] == 0.0
+        and clean["taken_lookalike_first"] != clean["taken_lookalike_first"]
+    )
+
+    results = tmp_path / "run.json"
+    results.write_text(
+        json.dumps({"rows": [], "episodes": {"ppo/seg_rgbd/weighted_averaging": records}})
+    )
+    main([str(results), "--order"])
+    printed = capsys.readouterr().out
+    assert "| run: ppo/seg_rgbd/weighted_averaging | 5 | 40.0 | 50.0 | 40.0 | 50.0 |" in printed
