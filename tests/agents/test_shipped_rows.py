@@ -14,20 +14,24 @@ from objnav_env.evaluation.identity import file_digest
 
 ROOT = Path(__file__).resolve().parents[2]
 
-#: checkpoint name -> (results file of its main row, perception, method, episodes re-run)
+#: checkpoint name -> (results file of its main row, perception, method)
 MAIN_ROWS = {
     "ppo_loop_random": (
         "docs/results/rl/ppo_loop_random_seg_rgbd_methods.json",
         "seg_rgbd",
         "hits_views",
-        20,
     ),
 }
 
 
 @pytest.mark.parametrize("name", sorted(MAIN_ROWS))
-def test_the_first_episodes_of_the_main_row_reproduce_from_the_shipped_checkpoint(name, tmp_path):
-    results, perception, method, episodes = MAIN_ROWS[name]
+@pytest.mark.parametrize("episodes", [5, pytest.param(20, marks=pytest.mark.slow)])
+def test_the_first_episodes_of_the_main_row_reproduce_from_the_shipped_checkpoint(
+    name, episodes, tmp_path
+):
+    """The first 5 episodes in the default run (about 9 s), all 20 that the issue asks for with
+    ``-m slow`` (about 35 s)."""
+    results, perception, method = MAIN_ROWS[name]
     shipped = json.loads((ROOT / results).read_text())
     key = f"ppo/{perception}/{method}"
     # the row was run with exactly the file that ships under this name
