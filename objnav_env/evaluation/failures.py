@@ -200,9 +200,9 @@ def order_markdown(rows: Mapping[str, Sequence[Mapping[str, Any]]]) -> str:
 
 def failure_breakdown(records: Iterable[Mapping[str, Any]]) -> dict[str, float]:
     """Percent of episodes per class, plus ``episodes``, :func:`false_exposure`,
-    :func:`exposure_by_order` and the decision telemetry's means: ``views_true`` / ``views_false`` (frames that showed the
-    accepted object before a correct / false decision) and ``first_seen_path`` (metres to the
-    goal's first view, over episodes that saw it)."""
+    :func:`exposure_by_order` and the decision telemetry's means: ``views_true`` /
+    ``views_false`` (frames that showed the accepted object before a correct / false decision)
+    and ``first_seen_path`` (metres to the goal's first view, over episodes that saw it)."""
     records = list(records)
     if not records:
         raise ValueError("no episode records")
