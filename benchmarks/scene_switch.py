@@ -42,9 +42,7 @@ def main() -> None:
 
     env = gym.make("ObjNav-v0", split="train", scene_repeat=1)
     _, info = env.reset(seed=0)
-    by_scene: dict[str, list[int]] = {}
-    for index, episode in enumerate(env.unwrapped.episodes.episodes):
-        by_scene.setdefault(episode.scene, []).append(index)
+    by_scene = env.unwrapped.episodes.indices_by_scene
     names = [name for name in by_scene if name != info["scene"]][:count]
     switches = iter(names)
     switch_ms = _ms_per_call(

@@ -231,7 +231,6 @@ class ObjNavEnv(gym.Env, EzPickle):
         self._episode: Episode | None = None
         self._task: ObjectNavTask | None = None
         self._scene_draws_left = 0
-        self._scene_index: dict[str, list[int]] | None = None
         self._needs_reset = True
         self._closed = False  # close() was called and no reset() since
         self._memo: OrderedDict[tuple[float, float, float], tuple] = OrderedDict()
@@ -355,17 +354,10 @@ class ObjNavEnv(gym.Env, EzPickle):
         repeat = self.config.scene_repeat
         if repeat > 1 and self._scene_draws_left > 0 and self._assets is not None:
             self._scene_draws_left -= 1
-            same_scene = self._episodes_by_scene()[self._assets.scene.name]
+            same_scene = self.episodes.indices_by_scene[self._assets.scene.name]
             return int(same_scene[self.np_random.integers(len(same_scene))])
         self._scene_draws_left = repeat - 1
         return int(self.np_random.integers(len(episodes)))
-
-    def _episodes_by_scene(self) -> dict[str, list[int]]:
-        if self._scene_index is None:
-            self._scene_index = {}
-            for index, episode in enumerate(self.episodes.episodes):
-                self._scene_index.setdefault(episode.scene, []).append(index)
-        return self._scene_index
 
     def _checked_episode(self, index: int) -> tuple[Episode, SceneAssets, np.ndarray]:
         """The episode, its scene's assets and distance field, checked against each other.

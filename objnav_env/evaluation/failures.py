@@ -145,11 +145,17 @@ def false_exposure(records: Sequence[Mapping[str, Any]]) -> dict[str, float]:
     exceptions are decisions on a true goal cell that the success test still refused (17 of
     the 9,125 false decisions in the shipped records with telemetry)."""
     exposed = [r for r in records if r["first_false"] >= 0]
-    taken = sum(1 for r in exposed if r["found_false_positive"])
     return {
         "false_exposed": round(100.0 * len(exposed) / max(len(records), 1), 1),
-        "false_taken": round(100.0 * taken / len(exposed), 1) if exposed else float("nan"),
+        "false_taken": _taken(exposed),
     }
+
+
+def _taken(episodes: Sequence[Mapping[str, Any]]) -> float:
+    """% of ``episodes`` that ended on a false decision (one decimal; NaN for none)."""
+    if not episodes:
+        return float("nan")
+    return round(100.0 * sum(1 for r in episodes if r["found_false_positive"]) / len(episodes), 1)
 
 
 #: The keys of :func:`exposure_by_order`, in table order.
@@ -174,17 +180,11 @@ def exposure_by_order(records: Sequence[Mapping[str, Any]]) -> dict[str, float]:
     first = [r for r in exposed if not 0 <= r["first_seen"] <= r["first_false"]]
     after = [r for r in exposed if 0 <= r["first_seen"] <= r["first_false"]]
     total = max(len(records), 1)
-
-    def taken(group: Sequence[Mapping[str, Any]]) -> float:
-        if not group:
-            return float("nan")
-        return round(100.0 * sum(1 for r in group if r["found_false_positive"]) / len(group), 1)
-
     return {
         "lookalike_first": round(100.0 * len(first) / total, 1),
-        "taken_lookalike_first": taken(first),
+        "taken_lookalike_first": _taken(first),
         "goal_first": round(100.0 * len(after) / total, 1),
-        "taken_goal_first": taken(after),
+        "taken_goal_first": _taken(after),
     }
 
 

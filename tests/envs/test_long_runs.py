@@ -30,10 +30,7 @@ def _growth_over_resets(resets: int, scene_switch_every: int) -> float:
     """RSS growth, MB, over ``resets`` resets that change scene every ``scene_switch_every``
     resets, cycling through every val scene (after a warm-up pass that fills the bounded caches)."""
     env = gym.make("objnav_env:ObjNav-v0", **SMALL)
-    episodes = env.unwrapped.episodes.episodes
-    by_scene: dict[str, list[int]] = {}
-    for index, episode in enumerate(episodes):
-        by_scene.setdefault(episode.scene, []).append(index)
+    by_scene = env.unwrapped.episodes.indices_by_scene
     scenes = sorted(by_scene)
     for scene in scenes * 2:  # warm-up: every scene twice (library and field caches fill)
         env.reset(seed=0, options={"episode_index": by_scene[scene][0]})

@@ -26,6 +26,12 @@ def test_split_sizes_and_scene_files(split):
     ids = [e.episode_id for e in episodes.episodes]
     assert len(set(ids)) == len(ids)
     assert {e.target for e in episodes.episodes} == set(TARGET_CATEGORIES)
+    by_scene = episodes.indices_by_scene
+    assert sorted(by_scene) == list(episodes.scenes)
+    assert sorted(i for indices in by_scene.values() for i in indices) == list(range(len(ids)))
+    for scene, indices in by_scene.items():
+        assert list(indices) == sorted(indices)
+        assert all(episodes.episodes[i].scene == scene for i in indices)
 
 
 @pytest.mark.parametrize("split", ["val", "test"])

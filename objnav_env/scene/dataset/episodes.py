@@ -8,7 +8,9 @@ Positions are world-frame metres, yaws radians.
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 from objnav_env.core.categories import TARGET_CATEGORIES
@@ -84,6 +86,14 @@ class EpisodeSet:
     @property
     def scenes(self) -> tuple[str, ...]:
         return tuple(sorted(self.goals))
+
+    @cached_property
+    def indices_by_scene(self) -> Mapping[str, tuple[int, ...]]:
+        """Scene name → the indices (into ``episodes``) of its episodes, in episode order."""
+        by_scene: dict[str, list[int]] = {}
+        for index, episode in enumerate(self.episodes):
+            by_scene.setdefault(episode.scene, []).append(index)
+        return {scene: tuple(indices) for scene, indices in by_scene.items()}
 
 
 def _round(values, digits: int = 3) -> list[float]:
