@@ -27,6 +27,8 @@ read-outs and the pose, so a policy trained on ground truth runs on any method.
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -121,16 +123,16 @@ class EgoMaps:
             name: self._lattice(size)
             for name, size in (("local", config.local_size), ("global", config.global_size))
         }
-        self._work: dict[str, tuple[np.ndarray, ...]] = {}
 
-    def _lattice(self, size: float) -> tuple[np.ndarray, np.ndarray, int]:
+    def _lattice(self, size: float) -> tuple[np.ndarray, np.ndarray]:
         """Agent-frame sample offsets, metres: forward (n·s,) down the rows (row 0 is ahead) and
-        right (n·s,) along the columns; each output pixel covers s × s samples of the lattice."""
+        right (n·s,) along the columns; each output pixel covers s × s samples of the lattice,
+        s = ceil(pixel side / cell side), so that every cell under a pixel is read."""
         n = self.config.pixels
         pixel = size / n
         sub = max(int(np.ceil(pixel / self.grid.cell_size)), 1)
         fine = (np.arange(n * sub) + 0.5) * (pixel / sub) - size / 2  # centred on the agent
-        return -fine, fine, sub
+        return -fine, fine
 
     def __call__(
         self,
@@ -171,78 +173,117 @@ class EgoMaps:
         else:
             assert target is not None, "target layer missing"
             layers = [explored & ~occupied, occupied, target]
-        # One gather per crop: the layers as bits of one uint8 per cell, OR-ed over each pixel's
-        # sub-samples; the extra last cell (all zero) stands for every sample off the map.
+        # The layers as bits of one uint8 per cell; the extra last cell (all zero) stands for
+        # every sample off the map.
         packed = np.zeros(grid.size + 1, np.uint8)
         for bit, layer in enumerate(layers):
             packed[:-1] |= layer.ravel().astype(np.uint8) << bit
-        u_flat = None
+        u_flat = _NO_VALUES
         if self.config.has_uncertainty:
             u_flat = np.zeros(grid.size + 1, np.float32)
             if uncertainty is not None:
                 u_flat[:-1] = np.where(explored, uncertainty, 0.0).ravel()
         bits = np.arange(len(layers), dtype=np.uint8)[:, None, None]
+        height, width = grid.shape
         crops = {}
-        for name, (forward, right, sub) in self._offsets.items():
-            index = self._sample_index(name, x + forward * c, y + forward * s, right * s, right * c)
-            pixels = _block_pool(packed[index], n, sub, np.bitwise_or)
-            image = ((pixels[None] >> bits) & 1) * np.uint8(255)
-            if u_flat is not None:
-                u = _block_pool(u_flat[index], n, sub, np.maximum)
-                image = np.concatenate([image, np.round(255 * u)[None].astype(np.uint8)])
+        for name, (forward, right) in self._offsets.items():
+            pooled_bits = np.empty((n, n), np.uint8)
+            pooled_values = np.empty((n, n) if u_flat.size else (0, 0), np.float32)
+            _crop_kernel()(
+                packed,
+                u_flat,
+                height,
+                width,
+                float(grid.origin[0]),
+                float(grid.origin[1]),
+                float(grid.cell_size),
+                x + forward * c,
+                y + forward * s,
+                right * s,
+                right * c,
+                pooled_bits,
+                pooled_values,
+            )
+            image = ((pooled_bits[None] >> bits) & 1) * np.uint8(255)
+            if u_flat.size:
+                image = np.concatenate(
+                    [image, np.round(255 * pooled_values)[None].astype(np.uint8)]
+                )
             crops[name] = image
         return crops
 
-    def _sample_index(
-        self, name: str, row_x: np.ndarray, row_y: np.ndarray, col_x: np.ndarray, col_y: np.ndarray
-    ) -> np.ndarray:
-        """(N, N) flat cell index of each lattice sample of crop ``name``, ``grid.size`` (the
-        all-zero extra cell) where it falls off the map. The lattice is separable: world
-        x = row_x + col_x and y = row_y - col_y over (rows, columns), metres.
 
-        The arithmetic is the same float64 operations in the same order as a direct evaluation
-        (so the same cells, bit for bit), in buffers kept between calls: fresh 0.8 MB arrays on
-        every step cost more in page faults than the arithmetic itself.
-        """
-        grid = self.grid
-        height, width = grid.shape
-        size = row_x.size
-        work = self._work.get(name)
-        if work is None:
-            work = self._work[name] = (
-                np.empty((size, size)),
-                np.empty((size, size)),
-                np.empty((size, size), bool),
-                np.empty((size, size), bool),
-                np.empty((size, size), np.intp),
-            )
-        wx, wy, inside, test, index = work
-        np.add(row_x[:, None], col_x[None, :], out=wx)
-        np.subtract(row_y[:, None], col_y[None, :], out=wy)
-        for values, origin, cells, in_range in ((wx, 0, width, inside), (wy, 1, height, test)):
-            values -= grid.origin[origin]
-            values /= grid.cell_size
-            np.floor(values, out=values)  # whole cells: exact in float64 from here on
-            np.greater_equal(values, 0.0, out=in_range)
-            in_range &= values < cells
-        inside &= test
-        wy *= width
-        wy += wx  # row · width + column, exact: integers far below 2**53
-        np.copyto(index, wy, casting="unsafe")
-        index[~inside] = grid.size
-        return index
+#: The kernel's ``values`` when there is no uncertainty channel.
+_NO_VALUES = np.zeros(0, np.float32)
 
 
-def _block_pool(samples: np.ndarray, n: int, sub: int, combine: np.ufunc) -> np.ndarray:
-    """(n, n) ``combine`` (``np.bitwise_or``, ``np.maximum``) over each ``sub`` × ``sub`` block of
-    (n·sub, n·sub) ``samples``: one call per block row and column (2·sub array operations;
-    ``reduce`` over two strided axes of a small block was 5x slower at 128-px crops)."""
-    blocks = samples.reshape(n * sub, n, sub)
-    columns = blocks[:, :, 0].copy()
-    for offset in range(1, sub):
-        combine(columns, blocks[:, :, offset], out=columns)
-    rows = columns.reshape(n, sub, n)
-    pooled = rows[:, 0].copy()
-    for offset in range(1, sub):
-        combine(pooled, rows[:, offset], out=pooled)
-    return pooled
+def _pooled_crop(
+    packed: np.ndarray,
+    values: np.ndarray,
+    height: int,
+    width: int,
+    origin_x: float,
+    origin_y: float,
+    cell_size: float,
+    row_x: np.ndarray,
+    row_y: np.ndarray,
+    col_x: np.ndarray,
+    col_y: np.ndarray,
+    pooled_bits: np.ndarray,
+    pooled_values: np.ndarray,
+) -> None:
+    """One crop, every lattice sample looked up and pooled in one pass (compiled by numba).
+
+    The lattice is separable: sample (i, j) lies at world x = row_x[i] + col_x[j] and
+    y = row_y[i] - col_y[j] (metres), over N × N samples for n × n pixels of N / n × N / n
+    samples each. Its cell is floor((x − origin_x) / cell_size) (column) and the same in y
+    (row), in float64 with exactly the operations and order of a direct numpy evaluation, so
+    the same cells bit for bit; samples off the (height, width) grid read the extra cell at
+    index height · width. Each pixel takes the OR of ``packed`` (layer bits per cell) into
+    ``pooled_bits`` (n, n) and, when ``values`` is not empty, the maximum of ``values`` into
+    ``pooled_values`` (n, n).
+    """
+    n = pooled_bits.shape[0]
+    count = row_x.size
+    sub = count // n
+    size = height * width
+    with_values = values.size > 0
+    column = np.empty(count)
+    row = np.empty(count)
+    index = np.empty(count, np.int64)
+    columns, rows = float(width), float(height)
+    for pixel_row in range(n):
+        for pixel_column in range(n):
+            pooled_bits[pixel_row, pixel_column] = 0
+            if with_values:
+                pooled_values[pixel_row, pixel_column] = 0.0
+        for i in range(pixel_row * sub, pixel_row * sub + sub):
+            # Three simple loops (vectorised by LLVM) rather than one with every step.
+            for j in range(count):
+                column[j] = np.floor(((row_x[i] + col_x[j]) - origin_x) / cell_size)
+            for j in range(count):
+                row[j] = np.floor(((row_y[i] - col_y[j]) - origin_y) / cell_size)
+            for j in range(count):
+                inside = (column[j] >= 0.0) & (column[j] < columns)
+                inside &= (row[j] >= 0.0) & (row[j] < rows)
+                index[j] = np.int64(row[j] * columns + column[j]) if inside else size
+            for pixel_column in range(n):
+                combined = pooled_bits[pixel_row, pixel_column]
+                for j in range(pixel_column * sub, pixel_column * sub + sub):
+                    combined |= packed[index[j]]
+                pooled_bits[pixel_row, pixel_column] = combined
+                if with_values:
+                    largest = pooled_values[pixel_row, pixel_column]
+                    for j in range(pixel_column * sub, pixel_column * sub + sub):
+                        largest = max(largest, values[index[j]])
+                    pooled_values[pixel_row, pixel_column] = largest
+
+
+@functools.cache
+def _crop_kernel() -> Callable[..., None]:
+    """:func:`_pooled_crop` compiled (numba, on first use; the machine code is cached on disk
+    beside this module, so later processes load it in milliseconds). Without fast-math, so its
+    float64 arithmetic is IEEE's, as numpy's."""
+    import numba
+
+    return numba.njit(cache=True, nogil=True, error_model="numpy")(_pooled_crop)

@@ -124,6 +124,55 @@ def test_crops_equal_their_definition_at_random_poses(uncertainty):
             )
 
 
+def _vectorised_crop(pose, layers, grid, size, pixels, uncertainty=None):
+    """:func:`_reference_crop` evaluated with numpy over the whole lattice at once (the same
+    float64 operations in the same order), for crops too large to loop over in Python."""
+    x, y, yaw = pose
+    pixel = size / pixels
+    sub = max(int(np.ceil(pixel / grid.cell_size)), 1)
+    fine = (np.arange(pixels * sub) + 0.5) * (pixel / sub) - size / 2
+    forward, right = -fine[:, None], fine[None, :]
+    wx = x + forward * np.cos(yaw) + right * np.sin(yaw)
+    wy = y + forward * np.sin(yaw) - right * np.cos(yaw)
+    col = np.floor((wx - grid.origin[0]) / grid.cell_size)
+    row = np.floor((wy - grid.origin[1]) / grid.cell_size)
+    inside = (col >= 0) & (col < grid.shape[1]) & (row >= 0) & (row < grid.shape[0])
+    row, col = np.where(inside, row, 0).astype(int), np.where(inside, col, 0).astype(int)
+    stacked = [255 * layer.astype(np.float64) for layer in layers]
+    if uncertainty is not None:
+        stacked.append(uncertainty.astype(np.float64))
+    image = np.stack([np.where(inside, values[row, col], 0.0) for values in stacked])
+    image = image.reshape(len(stacked), pixels, sub, pixels, sub).max(axis=(2, 4))
+    if uncertainty is not None:
+        image[-1] = np.round(255 * image[-1].astype(np.float32))
+    return image.astype(np.uint8)
+
+
+@pytest.mark.parametrize("pixels", [32, 128])
+def test_shipped_crop_sizes_equal_their_definition(pixels):
+    """The paper's 3 m and 15 m crops at 32 and 128 px on an apartment-sized 5 cm grid (up to
+    10 × 10 samples per pixel), at poses inside it, near its rim and off it."""
+    rng = np.random.default_rng(pixels)
+    grid = MapGrid((-0.55, -0.55), 0.05, (214, 215))
+    config = EgoMapConfig(pixels=pixels, uncertainty=True)
+    maps = EgoMaps(config, grid)
+    for x, y in ((5.0, 5.0), (-0.5, 10.1), (12.0, -3.0)):
+        explored = rng.random(grid.shape) < 0.7
+        occupied = rng.random(grid.shape) < 0.2
+        target = rng.random(grid.shape) < 0.01
+        values = rng.random(grid.shape).astype(np.float32)
+        pose = (x, y, rng.uniform(-np.pi, np.pi))
+        crops = maps(pose, explored, occupied, target, values)
+        layers = [explored & ~occupied, occupied, target]
+        shown = np.where(explored, values, np.float32(0.0))
+        for name, size in (("local", config.local_size), ("global", config.global_size)):
+            np.testing.assert_array_equal(
+                crops[name],
+                _vectorised_crop(pose, layers, grid, size, pixels, shown),
+                err_msg=f"{name} at {pose}",
+            )
+
+
 def test_the_accepted_target_layer_shows_only_what_the_found_rule_accepts():
     """With ground truth every target cell is accepted, so both layers give the same crops; with
     a learned model's weighted average the accepted layer is a subset of the mapped one."""

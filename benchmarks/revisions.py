@@ -1,0 +1,115 @@
+"""One benchmark on two revisions of the code, alternating, so that a change's speed-up is
+measured in one run on one machine: ``python benchmarks/revisions.py --base REV -- CMD ...``.
+
+The machines this project is measured on change speed from minute to minute (other tenants),
+so a before/after pair taken minutes apart can differ by 2× with no code change. This script
+checks ``REV`` out into a temporary git worktree and runs ``CMD`` (from the checkout's root)
+``--rounds`` times on each side, alternating base and working tree, with ``PYTHONPATH``
+pointing the base runs at the worktree's ``objnav_env`` (and ``PYTHONSAFEPATH``, so that a
+script in the checkout's root, e.g. ``evaluate.py``, does not import the working tree's through
+its own folder; ``benchmarks/`` is on the path for its scripts' imports of each other). From each run's output it takes the
+numbers that ``--metric`` (a regular expression with named groups, or one unnamed group)
+matches, and prints each metric's median on both sides and their ratio.
+
+Example: the ground-truth env step before and after the last commit::
+
+    python benchmarks/revisions.py --base HEAD~1 --rounds 5 \\
+        --metric 'gt perception\\s+(?P<step_ms>[\\d.]+)' -- python benchmarks/step_throughput.py
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def metrics(pattern: re.Pattern[str], output: str) -> dict[str, float]:
+    """Every named group (or the one unnamed group, as ``value``) of each match, as floats; a
+    name matched more than once keeps the last match."""
+    found: dict[str, float] = {}
+    for match in pattern.finditer(output):
+        groups = match.groupdict() or {"value": match.group(1)}
+        found.update({name: float(text) for name, text in groups.items() if text is not None})
+    return found
+
+
+def environment(base: Path | None) -> dict[str, str]:
+    """The environment of a run: the base worktree's package first on the path (None: the
+    working tree's, as installed), no script folder prepended, ``benchmarks/`` importable."""
+    env = dict(os.environ)
+    paths = ([str(base)] if base is not None else []) + [str(ROOT / "benchmarks")]
+    env["PYTHONPATH"] = os.pathsep.join(paths)
+    env["PYTHONSAFEPATH"] = "1"
+    return env
+
+
+def package_folder(base: Path | None) -> Path:
+    """Where ``objnav_env`` is imported from in a run's environment."""
+    probe = [sys.executable, "-c", "import objnav_env; print(objnav_env.__file__)"]
+    found = subprocess.run(probe, cwd=ROOT, env=environment(base), capture_output=True, text=True)
+    return Path(found.stdout.strip()).parent
+
+
+def run(command: list[str], base: Path | None) -> str:
+    done = subprocess.run(command, cwd=ROOT, env=environment(base), capture_output=True, text=True)
+    if done.returncode != 0:
+        raise SystemExit(f"{' '.join(command)} failed ({done.returncode}):\n{done.stderr[-2000:]}")
+    return done.stdout + done.stderr
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--base", default="HEAD", help="the revision to compare against")
+    parser.add_argument("--rounds", type=int, default=3, help="runs on each side")
+    parser.add_argument("--metric", required=True, help="regular expression with named groups")
+    parser.add_argument("command", nargs=argparse.REMAINDER, help="-- CMD ARGS...")
+    args = parser.parse_args()
+    command = args.command[1:] if args.command[:1] == ["--"] else args.command
+    if not command:
+        parser.error("give the benchmark command after --")
+    if args.rounds < 1:
+        parser.error("--rounds must be at least 1")
+    pattern = re.compile(args.metric)
+    with tempfile.TemporaryDirectory(prefix="objnav-base-") as scratch:
+        tree = Path(scratch) / "tree"
+        subprocess.run(
+            ["git", "worktree", "add", "--detach", str(tree), args.base],
+            cwd=ROOT,
+            check=True,
+            capture_output=True,
+        )
+        try:
+            for side, base, expected in (("base", tree, tree), ("new", None, ROOT)):
+                if package_folder(base) != expected / "objnav_env":
+                    raise SystemExit(f"the {side} runs would not import {expected / 'objnav_env'}")
+            samples: dict[str, dict[str, list[float]]] = {"base": {}, "new": {}}
+            for round_index in range(args.rounds):
+                for side, base in (("base", tree), ("new", None)):
+                    found = metrics(pattern, run(command, base))
+                    if not found:
+                        raise SystemExit(f"--metric matched nothing in the {side} run's output")
+                    for name, value in found.items():
+                        samples[side].setdefault(name, []).append(value)
+                    shown = ", ".join(f"{k} {v:g}" for k, v in found.items())
+                    print(f"round {round_index + 1} {side}: {shown}", flush=True)
+        finally:
+            subprocess.run(
+                ["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT, capture_output=True
+            )
+    print(f"medians over {args.rounds} rounds (base = {args.base}, new = working tree):")
+    for name in samples["base"]:
+        before = statistics.median(samples["base"][name])
+        after = statistics.median(samples["new"].get(name, [float("nan")]))
+        print(f"  {name}: base {before:g}, new {after:g}, new / base {after / before:.2f}")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
