@@ -5,16 +5,21 @@ The machines this project is measured on change speed from minute to minute (oth
 so a before/after pair taken minutes apart can differ by 2× with no code change. This script
 checks ``REV`` out into a temporary git worktree and runs ``CMD`` (from the checkout's root)
 ``--rounds`` times on each side, alternating base and working tree, with ``PYTHONPATH``
-pointing the base runs at the worktree's ``objnav_env`` (and ``PYTHONSAFEPATH``, so that a
-script in the checkout's root, e.g. ``evaluate.py``, does not import the working tree's through
-its own folder; ``benchmarks/`` is on the path for its scripts' imports of each other). From each run's output it takes the
-numbers that ``--metric`` (a regular expression with named groups, or one unnamed group)
-matches, and prints each metric's median on both sides and their ratio.
+pointing the base runs at the worktree's ``objnav_env``. ``PYTHONSAFEPATH`` is set, so that a
+script in the checkout's root (``evaluate.py``) does not import the working tree's package
+through its own folder, and ``benchmarks/`` is on the path for its scripts' imports of each
+other. From each run's output it takes the numbers that ``--metric`` (a regular expression
+with named groups, or one unnamed group) matches, and prints each metric's median on both
+sides and their ratio.
 
-Example: the ground-truth env step before and after the last commit::
+Without a command it times the env step of the shipped PPO recipe
+(``benchmarks/step_throughput.py --recipe agents/ppo/scratch.json``), e.g. before and after the
+last commit: ``python benchmarks/revisions.py --base HEAD~1 --rounds 5``. Another benchmark::
 
-    python benchmarks/revisions.py --base HEAD~1 --rounds 5 \\
-        --metric 'gt perception\\s+(?P<step_ms>[\\d.]+)' -- python benchmarks/step_throughput.py
+    python benchmarks/revisions.py --base HEAD~1 --metric 'scratch: (?P<steps_per_s>[\\d.]+)' \\
+        -- python benchmarks/ppo_settings.py --only scratch
+
+``--quick``: one round of the default benchmark's quick mode (a smoke test).
 """
 
 from __future__ import annotations
@@ -29,6 +34,10 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+
+#: What runs without a command: the env step of the shipped PPO recipe, milliseconds.
+DEFAULT_COMMAND = ["benchmarks/step_throughput.py", "--recipe", "agents/ppo/scratch.json"]
+DEFAULT_METRIC = r"perception\s+(?P<step_ms>[\d.]+)"
 
 
 def metrics(pattern: re.Pattern[str], output: str) -> dict[str, float]:
@@ -69,12 +78,20 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--base", default="HEAD", help="the revision to compare against")
     parser.add_argument("--rounds", type=int, default=3, help="runs on each side")
-    parser.add_argument("--metric", required=True, help="regular expression with named groups")
+    parser.add_argument(
+        "--metric", help="regular expression with named groups (default: the env step's ms)"
+    )
+    parser.add_argument("--quick", action="store_true", help="one quick round (a smoke test)")
     parser.add_argument("command", nargs=argparse.REMAINDER, help="-- CMD ARGS...")
     args = parser.parse_args()
     command = args.command[1:] if args.command[:1] == ["--"] else args.command
     if not command:
-        parser.error("give the benchmark command after --")
+        command = [sys.executable, *DEFAULT_COMMAND] + (["--quick"] if args.quick else [])
+        args.metric = args.metric or DEFAULT_METRIC
+    elif args.metric is None:
+        parser.error("--metric is needed with a command of your own")
+    if args.quick:
+        args.rounds = 1
     if args.rounds < 1:
         parser.error("--rounds must be at least 1")
     pattern = re.compile(args.metric)

@@ -31,6 +31,7 @@ PRINTS: dict[str, str] = {
     "ppo_settings.py": "128px_patch4 / scratch:",
     "ppo_throughput.py": "2 envs / 1 env:",
     "ray_evaluation.py": "identical results: True",
+    "revisions.py": "new / base",
     "rllib_throughput.py": "2 / 1 runners:",
     "scene_switch.py": "another apartment / same apartment:",
     "step_throughput.py": "env steps per second",
