@@ -8,6 +8,8 @@ per-pixel Python loop.
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -97,58 +99,55 @@ class Projector:
         self._scratch_pixel: np.ndarray | None = None
 
     def project(self, depth: np.ndarray, pose: CameraPose) -> CellObservation:
-        """Cells seen in a depth image (H, W) metres, 0 = invalid, from camera ``pose``."""
-        d = depth.ravel()
-        valid = np.flatnonzero(d > 0)
-        d = d[valid].astype(np.float64)
-        right, down, forward = camera_axes(pose.yaw, pose.pitch)
-        # Camera frame (x right, y down, z forward) → world offsets from the camera.
-        xc, yc = self._ray_x[valid] * d, self._ray_y[valid] * d
-        dx = xc * right[0] + yc * down[0] + d * forward[0]
-        dy = xc * right[1] + yc * down[1] + d * forward[1]
-        z = pose.position[2] + yc * down[2] + d * forward[2]  # right[2] = 0
+        """Cells seen in a depth image (H, W) metres, 0 = invalid, from camera ``pose``.
+
+        Every valid pixel's point is placed in the world (float64), binned into its cell and,
+        with the ``"points"`` height cut, dropped above the cut; each cell keeps its highest
+        point (ties: the largest pixel index), cells ascending. One compiled pass
+        (:func:`_top_points`) does it for every pixel, in the arithmetic and order of a numpy
+        evaluation of the same formulas, so the cells are the same bit for bit.
+        """
         grid = self.grid
-        col = np.floor((dx + (pose.position[0] - grid.origin[0])) / grid.cell_size).astype(np.int64)
-        row = np.floor((dy + (pose.position[1] - grid.origin[1])) / grid.cell_size).astype(np.int64)
+        if self._scratch_height is None or len(self._scratch_height) != grid.size:
+            # Each cell's highest point so far and its pixel, cleared again after every frame.
+            self._scratch_height = np.full(grid.size, -np.inf, dtype=np.float32)
+            self._scratch_pixel = np.full(grid.size, -1, dtype=np.int64)
+        right, down, forward = camera_axes(pose.yaw, pose.pitch)
+        position = np.asarray(pose.position, dtype=np.float64)
         cut = pose.position[2] + self.config.max_height_above_camera
-        keep = (row >= 0) & (row < grid.shape[0]) & (col >= 0) & (col < grid.shape[1])
-        if self.config.height_cut == "points":
-            keep &= z <= cut
-        keep = np.flatnonzero(keep)
-        cells = row[keep] * grid.shape[1] + col[keep]
-        height = z[keep].astype(np.float32)
-        pixel = valid[keep]
-        top = self._top_most(cells, height, pixel, np.hypot(dx[keep], dy[keep]).astype(np.float32))
+        pixels = depth.size
+        cells = np.empty(pixels, np.int64)
+        height = np.empty(pixels, np.float32)
+        pixel = np.empty(pixels, np.int64)
+        offsets = np.empty((2, pixels), np.float64)
+        count = _top_points_kernel()(
+            np.ascontiguousarray(depth, dtype=np.float32).ravel(),
+            self._ray_x,
+            self._ray_y,
+            np.asarray(right, dtype=np.float64),
+            np.asarray(down, dtype=np.float64),
+            np.asarray(forward, dtype=np.float64),
+            position,
+            position[0] - grid.origin[0],
+            position[1] - grid.origin[1],
+            float(grid.cell_size),
+            grid.shape[0],
+            grid.shape[1],
+            float(cut),
+            self.config.height_cut == "points",
+            self._scratch_height,
+            self._scratch_pixel,
+            cells,
+            height,
+            pixel,
+            offsets,
+        )
+        distance = np.hypot(offsets[0, :count], offsets[1, :count]).astype(np.float32)
+        top = CellObservation(cells[:count], height[:count], distance, pixel[:count])
         if self.config.height_cut == "points":
             return top
         low = np.flatnonzero(top.height <= np.float32(cut))
         return CellObservation(top.cells[low], top.height[low], top.distance[low], top.pixel[low])
-
-    def _top_most(
-        self, cells: np.ndarray, height: np.ndarray, pixel: np.ndarray, distance: np.ndarray
-    ) -> CellObservation:
-        """Keep each cell's highest point (ties: the largest pixel index), cells ascending.
-
-        A scatter-max into a scratch map costs O(points) whatever the map's size; the
-        scratch cells touched are cleared again before returning.
-        """
-        if self._scratch_height is None or len(self._scratch_height) != self.grid.size:
-            self._scratch_height = np.full(self.grid.size, -np.inf, dtype=np.float32)
-            self._scratch_pixel = np.full(self.grid.size, -1, dtype=np.int64)
-        top, winner = self._scratch_height, self._scratch_pixel
-        np.maximum.at(top, cells, height)
-        highest = np.flatnonzero(height == top[cells])
-        np.maximum.at(winner, cells[highest], pixel[highest])
-        chosen = highest[pixel[highest] == winner[cells[highest]]]
-        top[cells] = -np.inf
-        winner[cells] = -1
-        chosen = chosen[np.argsort(cells[chosen])]
-        return CellObservation(
-            cells=cells[chosen],
-            height=height[chosen],
-            distance=distance[chosen],
-            pixel=pixel[chosen],
-        )
 
     @staticmethod
     def gather(
@@ -185,3 +184,91 @@ class Projector:
             uncertainty,
             output.class_to_category,
         )
+
+
+def _top_points(
+    depth: np.ndarray,
+    ray_x: np.ndarray,
+    ray_y: np.ndarray,
+    right: np.ndarray,
+    down: np.ndarray,
+    forward: np.ndarray,
+    position: np.ndarray,
+    column_offset: float,
+    row_offset: float,
+    cell_size: float,
+    rows: int,
+    columns: int,
+    cut: float,
+    cut_points: bool,
+    scratch_height: np.ndarray,
+    scratch_pixel: np.ndarray,
+    cells: np.ndarray,
+    height: np.ndarray,
+    pixel: np.ndarray,
+    offsets: np.ndarray,
+) -> int:
+    """Each observed cell's highest point, cells ascending (compiled by numba); returns N.
+
+    Pixel p with depth d > 0 (metres, float32 → float64) has camera-frame point
+    (ray_x[p]·d, ray_y[p]·d, d) (x right, y down, z forward), world offsets from the camera
+    dx = x·right₀ + y·down₀ + d·forward₀ (dy alike) and height z = position₂ + y·down₂ + d·forward₂,
+    each summed left to right as numpy would. Its cell is (floor((dy + row_offset) / cell_size),
+    floor((dx + column_offset) / cell_size)) on the (rows, columns) grid; points off it, and
+    with ``cut_points`` points with z > ``cut``, are dropped. ``scratch_height`` (float32, −inf)
+    and ``scratch_pixel`` (int64, −1), one entry per grid cell, hold each cell's best point by
+    (height, pixel) and are left cleared. Writes N cells, float32 heights, pixels and the
+    (dx, dy) offsets of the chosen points into the first N entries of the outputs.
+    """
+    touched = 0
+    for p in range(depth.size):
+        if not depth[p] > 0.0:  # 0 (invalid) and NaN
+            continue
+        d = np.float64(depth[p])
+        x = np.float64(ray_x[p]) * d
+        y = np.float64(ray_y[p]) * d
+        dx = x * right[0] + y * down[0] + d * forward[0]
+        dy = x * right[1] + y * down[1] + d * forward[1]
+        z = position[2] + y * down[2] + d * forward[2]
+        column = np.floor((dx + column_offset) / cell_size)
+        row = np.floor((dy + row_offset) / cell_size)
+        if not (row >= 0.0 and row < rows and column >= 0.0 and column < columns):
+            continue
+        if cut_points and not z <= cut:
+            continue
+        cell = np.int64(row) * columns + np.int64(column)
+        point_height = np.float32(z)
+        best = scratch_height[cell]
+        if scratch_pixel[cell] < 0:
+            cells[touched] = cell  # first point in this cell
+            touched += 1
+        if point_height > best or (point_height == best and p > scratch_pixel[cell]):
+            scratch_height[cell] = point_height
+            scratch_pixel[cell] = p
+    order = np.sort(cells[:touched])
+    for index in range(touched):
+        cell = order[index]
+        chosen = scratch_pixel[cell]
+        cells[index] = cell
+        height[index] = scratch_height[cell]
+        pixel[index] = chosen
+        scratch_height[cell] = -np.inf
+        scratch_pixel[cell] = -1
+    # The chosen points' offsets, recomputed exactly as above.
+    for index in range(touched):
+        p = pixel[index]
+        d = np.float64(depth[p])
+        x = np.float64(ray_x[p]) * d
+        y = np.float64(ray_y[p]) * d
+        offsets[0, index] = x * right[0] + y * down[0] + d * forward[0]
+        offsets[1, index] = x * right[1] + y * down[1] + d * forward[1]
+    return touched
+
+
+@functools.cache
+def _top_points_kernel() -> Callable[..., int]:
+    """:func:`_top_points` compiled (numba, on first use, cached on disk beside this module),
+    without fast-math: its float64 arithmetic is IEEE's, as numpy's."""
+    import numba
+
+    return numba.njit(cache=True, nogil=True, error_model="numpy")(_top_points)

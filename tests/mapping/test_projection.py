@@ -93,3 +93,57 @@ def test_the_released_height_cut_drops_the_cells_whose_top_is_too_high(world):
     assert released.height.max() <= 0.88 + 0.1 + 1e-4
     with pytest.raises(ValueError, match="height_cut"):
         ProjectionConfig(height_cut="pixels")
+
+
+def _numpy_top_points(projector: Projector, depth: np.ndarray, pose) -> tuple[np.ndarray, ...]:
+    """The projection evaluated with numpy (the formulas of ``Projector.project``'s docstring,
+    vectorised): (cells, height, distance, pixel) of each cell's highest point."""
+    from objnav_env.core.frame import camera_axes
+
+    grid = projector.grid
+    d = depth.ravel()
+    valid = np.flatnonzero(d > 0)
+    d = d[valid].astype(np.float64)
+    right, down, forward = camera_axes(pose.yaw, pose.pitch)
+    x, y = projector._ray_x[valid] * d, projector._ray_y[valid] * d
+    dx = x * right[0] + y * down[0] + d * forward[0]
+    dy = x * right[1] + y * down[1] + d * forward[1]
+    z = pose.position[2] + y * down[2] + d * forward[2]
+    col = np.floor((dx + (pose.position[0] - grid.origin[0])) / grid.cell_size)
+    row = np.floor((dy + (pose.position[1] - grid.origin[1])) / grid.cell_size)
+    keep = (row >= 0) & (row < grid.shape[0]) & (col >= 0) & (col < grid.shape[1])
+    keep &= z <= pose.position[2] + projector.config.max_height_above_camera
+    cells = (row * grid.shape[1] + col)[keep].astype(np.int64)
+    height, pixel = z[keep].astype(np.float32), valid[keep]
+    distance = np.hypot(dx[keep], dy[keep]).astype(np.float32)
+    # highest point per cell, ties to the largest pixel; cells ascending
+    order = np.lexsort((pixel, height, cells))
+    last = np.ones(len(order), bool)
+    last[:-1] = cells[order][1:] != cells[order][:-1]
+    chosen = order[last]
+    return cells[chosen], height[chosen], distance[chosen], pixel[chosen]
+
+
+def test_projection_equals_its_numpy_evaluation_bit_for_bit(world):
+    """The compiled pass against the same formulas in numpy, on real frames with noisy depth and
+    invalid pixels (0, negative, NaN), a camera off the grid, and a constant depth, whose points
+    of one image row share one height (ties in every cell they share)."""
+    sim, grid = world
+    projector = Projector(grid, sim.intrinsics)
+    rng = np.random.default_rng(0)
+    poses = ((1.0, 2.0, 0.0), (4.5, 2.0, np.pi), (6.0, 1.0, 2.0), (-3.0, 9.0, -0.7), (2, 2, 0.3))
+    for index, (x, y, yaw) in enumerate(poses):
+        frame = sim.render(x, y, yaw)
+        depth = frame.depth * rng.uniform(0.6, 1.4, frame.depth.shape).astype(np.float32)
+        depth[rng.random(depth.shape) < 0.05] = np.nan
+        depth[rng.random(depth.shape) < 0.05] = -1.0
+        if index == len(poses) - 1:
+            depth = np.full(frame.depth.shape, 2.0, np.float32)
+        ours = projector.project(depth, frame.pose)
+        for name, expected in zip(
+            ("cells", "height", "distance", "pixel"),
+            _numpy_top_points(projector, depth, frame.pose),
+            strict=True,
+        ):
+            np.testing.assert_array_equal(getattr(ours, name), expected, err_msg=name)
+            assert getattr(ours, name).dtype == expected.dtype, name
