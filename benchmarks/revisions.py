@@ -16,8 +16,8 @@ Without a command it times the env step of the shipped PPO recipe
 (``benchmarks/step_throughput.py --recipe agents/ppo/scratch.json``), e.g. before and after the
 last commit: ``python benchmarks/revisions.py --base HEAD~1 --rounds 5``. Another benchmark::
 
-    python benchmarks/revisions.py --base HEAD~1 --metric 'scratch: (?P<steps_per_s>[\\d.]+)' \\
-        -- python benchmarks/ppo_settings.py --only scratch
+    python benchmarks/revisions.py --base HEAD~1 \\
+        --metric '(?P<name>\\w+): (?P<value>[\\d.]+) PPO steps/s' -- python benchmarks/ppo_settings.py
 
 ``--quick``: one round of the default benchmark's quick mode (a smoke test).
 """
@@ -42,10 +42,13 @@ DEFAULT_METRIC = r"perception\s+(?P<step_ms>[\d.]+)"
 
 def metrics(pattern: re.Pattern[str], output: str) -> dict[str, float]:
     """Every named group (or the one unnamed group, as ``value``) of each match, as floats; a
-    name matched more than once keeps the last match."""
+    pattern with groups ``name`` and ``value`` names each match's value by its ``name`` text
+    (one pattern for a table's rows). A name matched more than once keeps the last match."""
     found: dict[str, float] = {}
     for match in pattern.finditer(output):
         groups = match.groupdict() or {"value": match.group(1)}
+        if set(groups) == {"name", "value"}:
+            groups = {groups["name"]: groups["value"]}
         found.update({name: float(text) for name, text in groups.items() if text is not None})
     return found
 
