@@ -50,6 +50,7 @@ SLOW: dict[str, str] = {
     "(tests/test_documented_commands.py)",
     "ray_evaluation.py": "starts a local Ray (~25 s on 2 cores) before its two tiny tasks",
     "rllib_throughput.py": "starts Ray and builds two RLlib PPO algorithms (~45 s on 2 cores)",
+    "revisions.py": "a git worktree and two env processes (~15 s); its parsing is tested by default",
 }
 
 
@@ -101,3 +102,18 @@ def test_quick_mode_runs(script):
     ):
         (peer,) = [line for line in lines if "ratio to Miniworld's" in line]
         assert "skipped" not in peer, peer
+
+
+def test_revisions_reads_named_metrics_and_table_rows():
+    spec = importlib.util.spec_from_file_location("revisions", BENCHMARKS / "revisions.py")
+    revisions = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(revisions)
+    output = "scratch: 297.1 PPO steps/s\n128px_patch4: 201.3 PPO steps/s\nstep 2.0 ms\n"
+    rows = revisions.metrics(
+        revisions.re.compile(r"(?P<name>\w+): (?P<value>[\d.]+) PPO steps/s"), output
+    )
+    assert rows == {"scratch": 297.1, "128px_patch4": 201.3}
+    assert revisions.metrics(revisions.re.compile(r"step ([\d.]+) ms"), output) == {"value": 2.0}
+    named = revisions.metrics(revisions.re.compile(r"step (?P<step_ms>[\d.]+)"), output)
+    assert named == {"step_ms": 2.0}
+    assert revisions.metrics(revisions.re.compile(r"nothing (\d+)"), output) == {}
