@@ -1,5 +1,7 @@
-"""One benchmark on two revisions of the code, alternating, so that a change's speed-up is
-measured in one run on one machine: ``python benchmarks/revisions.py --base REV -- CMD ...``.
+"""One benchmark on two revisions of the code, taking turns: a speed-up measured in one run.
+
+``python benchmarks/revisions.py --base REV -- CMD ...`` measures a change on one machine in one
+run.
 
 The machines this project is measured on change speed from minute to minute (other tenants),
 so a before/after pair taken minutes apart can differ by 2× with no code change. This script
