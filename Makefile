@@ -37,8 +37,9 @@ bench: setup
 	.venv/bin/python benchmarks/performance.py --out docs/results/performance.json
 
 # Every table compared with the paper, in one resumable run (objnav-paper): the stand-in models'
-# shortest-path tables, the shipped agent's RL table, the fidelity report and the figures, in
-# results/paper/ (docs/evaluation.md, "The whole paper in one command").
+# shortest-path tables, Stubborn as the released code fits it beside ours, the shipped agent's RL
+# table, the fidelity reports and the figures, in results/paper/ (docs/evaluation.md, "The whole
+# paper in one command").
 paper: setup
 	.venv/bin/python -m objnav_env.pipelines.paper --ray
 

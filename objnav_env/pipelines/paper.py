@@ -10,12 +10,17 @@ It runs, as ``evaluate.py`` would:
 
 1. the shortest-path tables of the stand-in models (``--models``; the released arrival
    protocol, every method each model can drive, ``--sp-episodes`` val episodes each);
-2. the RL table of the shipped agent (``--checkpoint``, default ``ppo_scratch``) with
+2. for each of them with a shipped released-Stubborn classifier (``seg_rgb``, ``seg_rgbd``,
+   ``seg_rgbd_fov58``), Stubborn both ways on the same episodes (``make stubborn-released``'s
+   table without the fit; ``--no-released-stubborn`` leaves them out);
+3. the RL table of the shipped agent (``--checkpoint``, default ``ppo_scratch``) with
    ``--rl-perception`` (default ``seg_rgbd``): every paper row, ``--rl-episodes`` episodes
    of at most ``--rl-max-steps`` steps each;
 
 then writes the fidelity report (``paper_fidelity.md`` and ``.json``: Kendall τ, orderings,
-gap closed, effects), the perception-gap chart of each table and the failure breakdown of the
+gap closed, effects), the same for the shortest-path tables with the released Stubborn
+standing in for the paper's (``paper_fidelity_stubborn_released.md`` and ``.json``, as
+``fidelity --stand-in stubborn=stubborn_released``), the perception-gap chart of each table and the failure breakdown of the
 RL table (``figures/``). One progress bar with an ETA covers the whole run.
 
 A killed run goes on where it stopped when the same command runs again: each evaluation keeps
@@ -28,8 +33,10 @@ from __future__ import annotations
 import argparse
 import contextlib
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from types import ModuleType
 
 from tqdm import tqdm
 
@@ -37,11 +44,19 @@ from objnav_env.evaluation.episode_log import log_path, logged_episodes
 from objnav_env.evaluation.failures import failure_breakdown
 from objnav_env.evaluation.jobs import supported_specs
 from objnav_env.mapping.methods.configs import PAPER_ROWS
+from objnav_env.mapping.methods.stubborn import StubbornReleasedRule
 from objnav_env.perception import PERCEPTIONS, provides_probabilities
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
 
 #: The stand-in models of the paper's shortest-path tables (``make tables``' MODELS).
 SP_MODELS = ("noisy", "seg_rgb", "seg_rgbd", "detector", "seg_rgbd_indomain", "seg_rgbd_fov58")
+
+#: The methods of a released-Stubborn table (``make stubborn-released``'s): ours beside the
+#: released code's fit, so that the file stands on its own.
+STUBBORN_METHODS = "stubborn/uncalibrated,stubborn_released/uncalibrated"
+
+#: The fidelity report's stand-in for the released-Stubborn report.
+STUBBORN_STAND_IN = "stubborn=stubborn_released"
 
 #: Where ``--update-shipped`` writes: the checkout's shipped results.
 SHIPPED_DIR = Path(__file__).resolve().parents[2] / "docs" / "results"
@@ -57,26 +72,38 @@ class Stage:
         rollouts: rollouts it runs: episodes × (1 for the expert's shared rollout, else one per
             method).
         folder: its folder under the output root ("" or "rl").
+        stand_in: a released-Stubborn table (its report is the stand-in one; no chart).
     """
 
     name: str
     arguments: tuple[str, ...]
     rollouts: int
     folder: str = ""
+    stand_in: bool = False
 
 
 def plan(args: argparse.Namespace) -> list[Stage]:
-    """The evaluations ``args`` ask for, shortest-path tables first."""
-    stages = []
-    for model in args.models:
-        stages.append(
-            Stage(
-                f"shortest_path_{model}",
-                ("--policy", "shortest_path", "--perception", model, "--methods", "all")
-                + ("--split", "val", "--episodes", str(args.sp_episodes)),
-                args.sp_episodes,
-            )
+    """The evaluations ``args`` ask for: shortest-path tables, released-Stubborn tables, RL."""
+    sp_run = ("--policy", "shortest_path", "--split", "val", "--episodes", str(args.sp_episodes))
+    stages = [
+        Stage(
+            f"shortest_path_{model}",
+            (*sp_run, "--perception", model, "--methods", "all"),
+            args.sp_episodes,
         )
+        for model in args.models
+    ]
+    if args.released_stubborn:
+        stages += [
+            Stage(
+                f"shortest_path_{model}_stubborn",
+                (*sp_run, "--perception", model, "--methods", STUBBORN_METHODS),
+                args.sp_episodes,
+                stand_in=True,
+            )
+            for model in args.models
+            if StubbornReleasedRule.classifier_file(model).is_file()
+        ]
     methods = supported_specs(PAPER_ROWS, provides_probabilities(args.rl_perception))
     stages.append(
         Stage(
@@ -108,6 +135,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--sp-episodes", type=int, default=300, help="val episodes per SP table (300)"
+    )
+    parser.add_argument(
+        "--no-released-stubborn",
+        dest="released_stubborn",
+        action="store_false",
+        help="leave out the released-Stubborn tables and their fidelity report",
     )
     parser.add_argument("--checkpoint", default="ppo_scratch", help="the RL table's PPO agent")
     parser.add_argument("--rl-perception", default="seg_rgbd", help="the RL table's perception")
@@ -186,7 +219,8 @@ def main(argv: list[str] | None = None) -> None:
 
 
 def _report(root: Path, stages: list[Stage], paths: list[Path]) -> None:
-    """The fidelity report and the figures of the finished tables."""
+    """The fidelity reports and the figures of the finished tables (a released-Stubborn
+    table has no chart of its own: it is two rows of the model's table)."""
     from objnav_env.evaluation.plots import plot_failures, plot_perception_gap
     from objnav_env.evaluation.tables import read_records
     from objnav_env.pipelines import fidelity
@@ -194,6 +228,8 @@ def _report(root: Path, stages: list[Stage], paths: list[Path]) -> None:
     figures = root / "figures"
     figures.mkdir(exist_ok=True)
     for stage, path in zip(stages, paths):
+        if stage.stand_in:
+            continue
         records, rows, _ = read_records(path)
         if any(row["perception"] != "gt" for row in rows):
             plot_perception_gap(rows, figures / f"perception_gap_{stage.name}.png")
@@ -203,17 +239,41 @@ def _report(root: Path, stages: list[Stage], paths: list[Path]) -> None:
                 figures / f"failures_{stage.name}.png",
                 f"{stage.name}: why episodes fail",
             )
+    tables = [path for stage, path in zip(stages, paths) if not stage.stand_in]
+    reports = [_fidelity_report(fidelity, root / "paper_fidelity", tables)]
+    released = {stage.name.removesuffix("_stubborn") for stage in stages if stage.stand_in}
+    if released:
+        stand_in_tables = [
+            path for stage, path in zip(stages, paths) if stage.stand_in or stage.name in released
+        ]
+        reports.append(
+            _fidelity_report(
+                fidelity,
+                root / "paper_fidelity_stubborn_released",
+                stand_in_tables,
+                ["--stand-in", STUBBORN_STAND_IN],
+            )
+        )
+    print(f"wrote {len(paths)} tables, {', '.join(map(str, reports))} and {figures}")
+
+
+def _fidelity_report(
+    fidelity: ModuleType, stem: Path, tables: list[Path], options: Sequence[str] = ()
+) -> Path:
+    """``fidelity`` (the command's module) over ``tables``, written to ``stem``.md and .json;
+    returns the markdown file."""
     with contextlib.redirect_stdout(sys.stderr):
         fidelity.main(
             [
-                *map(str, paths),
+                *map(str, tables),
+                *options,
                 "--markdown",
-                str(root / "paper_fidelity.md"),
+                str(stem.with_suffix(".md")),
                 "--json",
-                str(root / "paper_fidelity.json"),
+                str(stem.with_suffix(".json")),
             ]
         )
-    print(f"wrote {len(paths)} tables, {root / 'paper_fidelity.md'} and {figures}")
+    return stem.with_suffix(".md")
 
 
 if __name__ == "__main__":

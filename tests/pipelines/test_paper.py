@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 
 from objnav_env.evaluation.episode_log import log_path
-from objnav_env.pipelines.paper import main
+from objnav_env.pipelines.paper import STUBBORN_METHODS, build_parser, main, plan
 
 TINY = [
     "--models",
@@ -45,3 +45,38 @@ def test_the_paper_run_writes_every_table_and_resumes_from_its_logs(tmp_path, ca
         assert {k: again[k] for k in ("rows", "episodes", "settings")} == {
             k: content[k] for k in ("rows", "episodes", "settings")
         }
+
+
+def test_the_released_stubborn_tables_are_planned_where_its_classifier_ships():
+    args = build_parser().parse_args(["--models", "noisy,seg_rgbd,seg_rgbd_fov58"])
+    names = [stage.name for stage in plan(args)]
+    assert names == [
+        "shortest_path_noisy",
+        "shortest_path_seg_rgbd",
+        "shortest_path_seg_rgbd_fov58",
+        "shortest_path_seg_rgbd_stubborn",  # noisy has no released-Stubborn classifier
+        "shortest_path_seg_rgbd_fov58_stubborn",
+        "ppo_scratch_seg_rgbd_all",
+    ]
+    stubborn = plan(args)[3]
+    assert stubborn.stand_in and stubborn.arguments[-1] == STUBBORN_METHODS
+    args = build_parser().parse_args(["--models", "seg_rgbd", "--no-released-stubborn"])
+    assert [stage.name for stage in plan(args)] == [
+        "shortest_path_seg_rgbd",
+        "ppo_scratch_seg_rgbd_all",
+    ]
+
+
+def test_the_released_stubborn_report_stands_its_rows_in_for_the_papers(tmp_path):
+    tiny = ["--models", "seg_rgbd", "--sp-episodes", "2", *TINY[4:]]
+    main(["--out", str(tmp_path), *tiny])
+    released = json.loads((tmp_path / "shortest_path_seg_rgbd_stubborn.json").read_text())
+    assert [row["method"] for row in released["rows"]] == STUBBORN_METHODS.split(",")
+    main_table = json.loads((tmp_path / "shortest_path_seg_rgbd.json").read_text())
+    ours = {row["method"]: row for row in main_table["rows"]}["stubborn/uncalibrated"]
+    same = ("SR", "FPR", "FNR", "SPL")  # the same episodes and the same Stubborn
+    assert {k: released["rows"][0][k] for k in same} == {k: ours[k] for k in same}
+    report = (tmp_path / "paper_fidelity_stubborn_released.md").read_text()
+    assert "--stand-in stubborn=stubborn_released" in report and "ppo (ppo_scratch)" not in report
+    assert "_stubborn.json" not in (tmp_path / "paper_fidelity.md").read_text()
+    assert not list((tmp_path / "figures").glob("*_stubborn.png"))

@@ -22,6 +22,7 @@ import json
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import lru_cache
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -173,18 +174,24 @@ class StubbornRule:
     fit_command = "python -m objnav_env.pipelines.fit_stubborn --perception {perception}"
 
     @classmethod
+    def classifier_file(cls, perception: str) -> Path:
+        """Where the classifier fitted for ``perception`` lives: ``<prefix>_<perception>.json``
+        in the shipped ``tuned/`` folder (the file may not exist)."""
+        return classifier_path(f"{cls.classifier_prefix}_{perception}.json")
+
+    @classmethod
     def perception_data(cls, perception: str, params: Mapping[str, Any]) -> dict[str, Any]:
-        """The classifier fitted for ``perception`` (``<prefix>_<perception>.json`` in the shipped
-        ``tuned/`` folder) unless ``params`` name one."""
+        """The classifier fitted for ``perception`` (:meth:`classifier_file`) unless ``params``
+        name one."""
         if params.get("classifier"):
             return {}
-        default = f"{cls.classifier_prefix}_{perception}.json"
-        if not classifier_path(default).is_file():
+        path = cls.classifier_file(perception)
+        if not path.is_file():
             raise ValueError(
-                f"no Stubborn classifier for perception {perception!r} ({classifier_path(default)}); fit one with "
+                f"no Stubborn classifier for perception {perception!r} ({path}); fit one with "
                 f"`{cls.fit_command.format(perception=perception)}`"
             )
-        return {"classifier": default}
+        return {"classifier": path.name}
 
     def __init__(self, params: StubbornParams | StubbornReleasedParams) -> None:
         self.params = params
