@@ -21,7 +21,8 @@ then writes the fidelity report (``paper_fidelity.md`` and ``.json``: Kendall τ
 gap closed, effects), the same for the shortest-path tables with the released Stubborn
 standing in for the paper's (``paper_fidelity_stubborn_released.md`` and ``.json``, as
 ``fidelity --stand-in stubborn=stubborn_released``), the perception-gap chart of each table and the failure breakdown of the
-RL table (``figures/``). One progress bar with an ETA covers the whole run.
+RL table (``figures/``). One progress bar with an ETA covers the whole run (each rollout
+weighted by the time its kind takes: :class:`RunProgress`).
 
 A killed run goes on where it stopped when the same command runs again: each evaluation keeps
 its episode log and resumes from it, refusing files of another evaluation. ``--force``
@@ -58,6 +59,11 @@ STUBBORN_METHODS = "stubborn/uncalibrated,stubborn_released/uncalibrated"
 #: The fidelity report's stand-in for the released-Stubborn report.
 STUBBORN_STAND_IN = "stubborn=stubborn_released"
 
+#: The time of one RL rollout of at most 500 steps, in shortest-path rollouts (the ETA's
+#: weight of each rollout; measured with --ray on 2 cores: 0.25-0.33 s per shortest-path
+#: rollout and 0.72 s per RL rollout at stops 51 and 52).
+RL_ROLLOUT_COST = 2.5
+
 #: Where ``--update-shipped`` writes: the checkout's shipped results.
 SHIPPED_DIR = Path(__file__).resolve().parents[2] / "docs" / "results"
 
@@ -73,6 +79,7 @@ class Stage:
             method).
         folder: its folder under the output root ("" or "rl").
         stand_in: a released-Stubborn table (its report is the stand-in one; no chart).
+        cost: the time of one of its rollouts, in shortest-path rollouts (for the ETA only).
     """
 
     name: str
@@ -80,6 +87,7 @@ class Stage:
     rollouts: int
     folder: str = ""
     stand_in: bool = False
+    cost: float = 1.0
 
 
 def plan(args: argparse.Namespace) -> list[Stage]:
@@ -113,6 +121,7 @@ def plan(args: argparse.Namespace) -> list[Stage]:
             + ("--episodes", str(args.rl_episodes), "--max-steps", str(args.rl_max_steps)),
             args.rl_episodes * len(methods),
             "rl",
+            cost=RL_ROLLOUT_COST * min(args.rl_max_steps, 500) / 500,
         )
     )
     return stages
@@ -121,6 +130,51 @@ def plan(args: argparse.Namespace) -> list[Stage]:
 def rollouts_done(stage: Stage, results: Path) -> int:
     """How many of ``stage``'s rollouts its results file or episode log already holds."""
     return stage.rollouts if results.is_file() else logged_episodes(log_path(results))
+
+
+class RunProgress:
+    """One progress bar over the whole run. It advances by each rollout's :attr:`Stage.cost`,
+    so that its ETA holds across stages whose rollouts take different times (an RL rollout
+    takes about 2.5 shortest-path ones); the postfix counts the rollouts themselves.
+
+    Args:
+        stages: the run's evaluations.
+        done: rollouts each of them has already finished (a resumed run).
+        disable: show nothing.
+    """
+
+    def __init__(self, stages: Sequence[Stage], done: Sequence[int], disable: bool = False) -> None:
+        self.rollouts = sum(done)
+        self.total = sum(stage.rollouts for stage in stages)
+        self.stage = stages[0]
+        self.bar = tqdm(
+            total=sum(stage.rollouts * stage.cost for stage in stages),
+            initial=sum(n * stage.cost for n, stage in zip(done, stages)),
+            desc="paper",
+            bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}<{remaining}{postfix}",
+            postfix=f"{self.rollouts}/{self.total} rollouts",
+            disable=disable,
+            file=sys.stderr,
+        )
+
+    def start(self, stage: Stage) -> None:
+        """``stage`` runs next."""
+        self.stage = stage
+        self._show()
+
+    def episode(self) -> None:
+        """One rollout of the current stage finished."""
+        self.rollouts += 1
+        self._show(refresh=False)
+        self.bar.update(self.stage.cost)
+
+    def _show(self, refresh: bool = True) -> None:
+        self.bar.set_postfix_str(
+            f"{self.rollouts}/{self.total} rollouts, {self.stage.name}", refresh=refresh
+        )
+
+    def close(self) -> None:
+        self.bar.close()
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -185,27 +239,20 @@ def main(argv: list[str] | None = None) -> None:
     paths = [root / stage.folder / f"{stage.name}.json" for stage in stages]
     for path in paths:
         path.parent.mkdir(parents=True, exist_ok=True)
-    done = 0 if args.force else sum(rollouts_done(s, p) for s, p in zip(stages, paths))
-    bar = tqdm(
-        total=sum(stage.rollouts for stage in stages),
-        initial=done,
-        unit="rollout",
-        desc="paper",
-        disable=args.no_progress,
-        file=sys.stderr,
-    )
+    done = [0 if args.force else rollouts_done(s, p) for s, p in zip(stages, paths)]
+    progress = RunProgress(stages, done, disable=args.no_progress)
     try:
         for stage, path in zip(stages, paths):
-            bar.set_postfix_str(stage.name)
+            progress.start(stage)
             again = not args.force and (path.is_file() or log_path(path).is_file())
             argv_stage = [*stage.arguments, "--out", str(path), "--no-progress"]
             argv_stage.append("--resume" if again else "--force")
             if args.ray is not None:
                 argv_stage += ["--ray", *([args.ray] if args.ray else [])]
             with path.with_suffix(".txt").open("w") as printed, contextlib.redirect_stdout(printed):
-                evaluate.main(argv_stage, on_episode=lambda: bar.update(1))
+                evaluate.main(argv_stage, on_episode=progress.episode)
     except SystemExit as stop:
-        bar.close()
+        progress.close()
         if stop.code in (130, 143):
             again = " ".join(sys.argv[1:] if argv is None else argv)
             print(
@@ -214,7 +261,7 @@ def main(argv: list[str] | None = None) -> None:
                 file=sys.stderr,
             )
         raise
-    bar.close()
+    progress.close()
     _report(root, stages, paths)
 
 

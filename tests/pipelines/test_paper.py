@@ -6,7 +6,15 @@ from __future__ import annotations
 import json
 
 from objnav_env.evaluation.episode_log import log_path
-from objnav_env.pipelines.paper import STUBBORN_METHODS, build_parser, main, plan
+from objnav_env.pipelines.paper import (
+    RL_ROLLOUT_COST,
+    STUBBORN_METHODS,
+    RunProgress,
+    Stage,
+    build_parser,
+    main,
+    plan,
+)
 
 TINY = [
     "--models",
@@ -80,3 +88,16 @@ def test_the_released_stubborn_report_stands_its_rows_in_for_the_papers(tmp_path
     assert "--stand-in stubborn=stubborn_released" in report and "ppo (ppo_scratch)" not in report
     assert "_stubborn.json" not in (tmp_path / "paper_fidelity.md").read_text()
     assert not list((tmp_path / "figures").glob("*_stubborn.png"))
+
+
+def test_the_progress_bar_weighs_each_rollout_by_its_stage_cost(capsys):
+    stages = [Stage("sp", (), 4), Stage("rl", (), 2, "rl", cost=2.5)]
+    progress = RunProgress(stages, done=[4, 1])  # a resumed run: SP done, one RL rollout
+    assert progress.bar.total == 9.0 and progress.bar.n == 6.5
+    progress.start(stages[1])
+    progress.episode()
+    assert progress.bar.n == 9.0 and progress.rollouts == progress.total == 6
+    progress.close()
+    assert "6/6 rollouts, rl" in capsys.readouterr().err
+    args = build_parser().parse_args(["--models", "noisy", "--rl-max-steps", "100"])
+    assert [stage.cost for stage in plan(args)] == [1.0, RL_ROLLOUT_COST / 5]
