@@ -92,20 +92,20 @@ class Stage:
 
 def plan(args: argparse.Namespace) -> list[Stage]:
     """The evaluations ``args`` ask for: shortest-path tables, released-Stubborn tables, RL."""
-    sp_run = ("--policy", "shortest_path", "--split", "val", "--episodes", str(args.sp_episodes))
+    episodes = ("--split", "val", "--episodes", str(args.sp_episodes))
+
+    def shortest_path(model: str, methods: str) -> tuple[str, ...]:
+        return ("--policy", "shortest_path", "--perception", model, "--methods", methods, *episodes)
+
     stages = [
-        Stage(
-            f"shortest_path_{model}",
-            (*sp_run, "--perception", model, "--methods", "all"),
-            args.sp_episodes,
-        )
+        Stage(f"shortest_path_{model}", shortest_path(model, "all"), args.sp_episodes)
         for model in args.models
     ]
     if args.released_stubborn:
         stages += [
             Stage(
                 f"shortest_path_{model}_stubborn",
-                (*sp_run, "--perception", model, "--methods", STUBBORN_METHODS),
+                shortest_path(model, STUBBORN_METHODS),
                 args.sp_episodes,
                 stand_in=True,
             )

@@ -67,7 +67,8 @@ def test_the_released_stubborn_tables_are_planned_where_its_classifier_ships():
         "ppo_scratch_seg_rgbd_all",
     ]
     stubborn = plan(args)[3]
-    assert stubborn.stand_in and stubborn.arguments[-1] == STUBBORN_METHODS
+    methods = stubborn.arguments[stubborn.arguments.index("--methods") + 1]
+    assert stubborn.stand_in and methods == STUBBORN_METHODS
     args = build_parser().parse_args(["--models", "seg_rgbd", "--no-released-stubborn"])
     assert [stage.name for stage in plan(args)] == [
         "shortest_path_seg_rgbd",
