@@ -27,12 +27,11 @@ read-outs and the pose, so a policy trained on ground truth runs on any method.
 
 from __future__ import annotations
 
-import functools
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
+from objnav_env.core.compiled import compiled
 from objnav_env.core.validation import check_flag, check_int, check_number
 from objnav_env.mapping.grid import MapGrid
 from objnav_env.mapping.methods.base import Belief
@@ -279,11 +278,5 @@ def _pooled_crop(
                     pooled_values[pixel_row, pixel_column] = largest
 
 
-@functools.cache
-def _crop_kernel() -> Callable[..., None]:
-    """:func:`_pooled_crop` compiled (numba, on first use; the machine code is cached on disk
-    beside this module, so later processes load it in milliseconds). Without fast-math, so its
-    float64 arithmetic is IEEE's, as numpy's."""
-    import numba
-
-    return numba.njit(cache=True, nogil=True, error_model="numpy")(_pooled_crop)
+#: :func:`_pooled_crop` compiled on first use (:func:`~objnav_env.core.compiled.compiled`).
+_crop_kernel = compiled(_pooled_crop)

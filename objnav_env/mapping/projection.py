@@ -8,12 +8,11 @@ per-pixel Python loop.
 
 from __future__ import annotations
 
-import functools
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
+from objnav_env.core.compiled import compiled
 from objnav_env.core.frame import CameraIntrinsics, CameraPose, camera_axes
 from objnav_env.core.validation import check_choice, check_number
 from objnav_env.mapping.grid import MapGrid
@@ -265,10 +264,5 @@ def _top_points(
     return touched
 
 
-@functools.cache
-def _top_points_kernel() -> Callable[..., int]:
-    """:func:`_top_points` compiled (numba, on first use, cached on disk beside this module),
-    without fast-math: its float64 arithmetic is IEEE's, as numpy's."""
-    import numba
-
-    return numba.njit(cache=True, nogil=True, error_model="numpy")(_top_points)
+#: :func:`_top_points` compiled on first use (:func:`~objnav_env.core.compiled.compiled`).
+_top_points_kernel = compiled(_top_points)

@@ -20,8 +20,8 @@ It runs, as ``evaluate.py`` would:
 then writes the fidelity report (``paper_fidelity.md`` and ``.json``: Kendall τ, orderings,
 gap closed, effects), the same for the shortest-path tables with the released Stubborn
 standing in for the paper's (``paper_fidelity_stubborn_released.md`` and ``.json``, as
-``fidelity --stand-in stubborn=stubborn_released``), the perception-gap chart of each table and the failure breakdown of the
-RL table (``figures/``). One progress bar with an ETA covers the whole run (each rollout
+``fidelity --stand-in stubborn=stubborn_released``), the perception-gap chart of each table
+and the failure breakdown of the RL table (``figures/``). One progress bar with an ETA covers the whole run (each rollout
 weighted by the time its kind takes: :class:`RunProgress`).
 
 A killed run goes on where it stopped when the same command runs again: each evaluation keeps
@@ -37,7 +37,6 @@ import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from types import ModuleType
 
 from tqdm import tqdm
 
@@ -270,7 +269,6 @@ def _report(root: Path, stages: list[Stage], paths: list[Path]) -> None:
     table has no chart of its own: it is two rows of the model's table)."""
     from objnav_env.evaluation.plots import plot_failures, plot_perception_gap
     from objnav_env.evaluation.tables import read_records
-    from objnav_env.pipelines import fidelity
 
     figures = root / "figures"
     figures.mkdir(exist_ok=True)
@@ -287,7 +285,7 @@ def _report(root: Path, stages: list[Stage], paths: list[Path]) -> None:
                 f"{stage.name}: why episodes fail",
             )
     tables = [path for stage, path in zip(stages, paths) if not stage.stand_in]
-    reports = [_fidelity_report(fidelity, root / "paper_fidelity", tables)]
+    reports = [_fidelity_report(root / "paper_fidelity", tables)]
     released = {stage.name.removesuffix("_stubborn") for stage in stages if stage.stand_in}
     if released:
         stand_in_tables = [
@@ -295,7 +293,6 @@ def _report(root: Path, stages: list[Stage], paths: list[Path]) -> None:
         ]
         reports.append(
             _fidelity_report(
-                fidelity,
                 root / "paper_fidelity_stubborn_released",
                 stand_in_tables,
                 ["--stand-in", STUBBORN_STAND_IN],
@@ -304,11 +301,11 @@ def _report(root: Path, stages: list[Stage], paths: list[Path]) -> None:
     print(f"wrote {len(paths)} tables, {', '.join(map(str, reports))} and {figures}")
 
 
-def _fidelity_report(
-    fidelity: ModuleType, stem: Path, tables: list[Path], options: Sequence[str] = ()
-) -> Path:
-    """``fidelity`` (the command's module) over ``tables``, written to ``stem``.md and .json;
-    returns the markdown file."""
+def _fidelity_report(stem: Path, tables: list[Path], options: Sequence[str] = ()) -> Path:
+    """The fidelity command over ``tables`` (with ``options``), written to ``stem``.md and
+    .json; returns the markdown file."""
+    from objnav_env.pipelines import fidelity
+
     with contextlib.redirect_stdout(sys.stderr):
         fidelity.main(
             [
