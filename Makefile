@@ -1,5 +1,5 @@
 # Quick start: `make eval` (set up + evaluate the expert on val) and `make test`.
-.PHONY: setup setup-eval eval test test-slow lint lint-imports docs dataset bench tables tune rl-tables stubborn-released released-semantics paper
+.PHONY: setup setup-eval eval test test-slow lint lint-imports docs dataset bench tables tune fit-perception rl-tables stubborn-released released-semantics paper
 
 setup:
 	bash scripts/setup.sh
@@ -45,8 +45,8 @@ paper: setup
 
 # The paper's shortest-path tables for every shipped perception model (all 300 val episodes,
 # the released arrival protocol), plus seg_rgbd under the old until-found protocol for comparison.
-MODELS ?= noisy seg_rgb seg_rgbd detector seg_rgbd_indomain seg_rgbd_fov58
-PROB_MODELS ?= noisy seg_rgb seg_rgbd seg_rgb_indomain seg_rgbd_indomain seg_rgbd_fov58
+MODELS ?= standin_emsanet standin_segformer noisy seg_rgb seg_rgbd detector seg_rgbd_indomain seg_rgbd_fov58
+PROB_MODELS ?= standin_emsanet standin_segformer noisy seg_rgb seg_rgbd seg_rgb_indomain seg_rgbd_indomain seg_rgbd_fov58
 tables: setup
 	for m in $(MODELS); do \
 	  .venv/bin/python evaluate.py --policy shortest_path --perception $$m --methods all --split val \
@@ -82,6 +82,19 @@ released-semantics: setup
 tune: setup
 	for m in $(PROB_MODELS); do .venv/bin/python -m objnav_env.pipelines.fit_stubborn --perception $$m --update-shipped || exit 1; done
 	for m in $(PROB_MODELS) detector detector_indomain; do .venv/bin/python -m objnav_env.pipelines.tune_methods --perception $$m --update-shipped || exit 1; done
+
+# Fit the stand-ins for the paper's networks to their published shortest-path tables (TPE,
+# resumable from results/fit_perception/*.optuna.db), then fit Stubborn's classifier and tune
+# every method for each fitted model, as `make tune` does for the others (docs/perception.md,
+# "Stand-ins fitted to the paper").
+NETWORKS ?= emsanet segformer
+FIT_TRIALS ?= 50
+fit-perception: setup
+	for n in $(NETWORKS); do \
+	  .venv/bin/python -m objnav_env.pipelines.fit_perception --network $$n --trials $(FIT_TRIALS) --update-shipped --no-progress || exit 1; \
+	  .venv/bin/python -m objnav_env.pipelines.fit_stubborn --perception standin_$$n --update-shipped --no-progress || exit 1; \
+	  .venv/bin/python -m objnav_env.pipelines.tune_methods --perception standin_$$n --update-shipped --no-progress || exit 1; \
+	done
 
 # The uncertainty-aware search's RL tables (seg_rgbd; every searching policy, both tuning
 # profiles) as Ray tasks; N episodes per row (default 200). See scripts/rl_tables.sh.

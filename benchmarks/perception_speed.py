@@ -2,7 +2,8 @@
 
 ``python benchmarks/perception_speed.py`` renders frames along a random drive in a
 shipped val scene at the default resolution, then times each perception model on
-exactly those frames. Prints milliseconds and the ratio to the render time.
+exactly those frames. Prints milliseconds, the ratio to the render time and the ratio to
+``seg_rgbd`` (the learned RGB-D network; a stand-in must cost no more than it).
 ``--quick`` times a few frames only (a smoke test; the same code paths).
 """
 
@@ -25,7 +26,17 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=100)
     parser.add_argument(
-        "--models", nargs="+", default=["gt", "noisy", "seg_rgb", "seg_rgbd", "detector"]
+        "--models",
+        nargs="+",
+        default=[
+            "gt",
+            "noisy",
+            "standin_emsanet",
+            "standin_segformer",
+            "seg_rgb",
+            "seg_rgbd",
+            "detector",
+        ],
     )
     parser.add_argument(
         "--renderer", default="auto", help="the env's renderer option (auto, gl, tiny, egl)"
@@ -54,13 +65,14 @@ def main() -> None:
         f"{len(frames)} frames at {camera.width}x{camera.height}, renderer {base.renderer}, "
         f"scene {base.assets.scene.name}"
     )
-    print(f"{'model':10s} {'ms/frame':>9s} {'ratio to render':>16s}")
-    print(f"{'render':10s} {render * 1e3:9.2f} {1.0:16.2f}")
+    print(f"{'model':18s} {'ms/frame':>9s} {'ratio to render':>16s}")
+    print(f"{'render':18s} {render * 1e3:9.2f} {1.0:16.2f}")
+    times = {}
     for name in args.models:
         try:
             model = PERCEPTIONS.build(name)
         except (FileNotFoundError, ValueError) as error:
-            print(f"{name:10s} skipped: {error}")
+            print(f"{name:18s} skipped: {error}")
             continue
         model.reset(np.random.default_rng(0))
         model(frames[0])  # warm-up
@@ -68,7 +80,12 @@ def main() -> None:
         for frame in frames:
             model(frame)
         seconds = (time.perf_counter() - started) / len(frames)
-        print(f"{name:10s} {seconds * 1e3:9.2f} {seconds / render:16.2f}")
+        times[name] = seconds
+        print(f"{name:18s} {seconds * 1e3:9.2f} {seconds / render:16.2f}")
+    if "seg_rgbd" in times:
+        print(f"\n{'model':18s} {'ratio to seg_rgbd':>18s}")
+        for name, seconds in times.items():
+            print(f"{name:18s} {seconds / times['seg_rgbd']:18.2f}")
     env.close()
 
 

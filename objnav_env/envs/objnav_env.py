@@ -391,7 +391,8 @@ class ObjNavEnv(gym.Env, EzPickle):
             grid.origin[1] + grid.shape[0] * grid.cell_size,
         )
         self.mapper.set_scene(
-            MapGrid.covering(grid.origin, hi, self.config.cell_size), sim.intrinsics
+            MapGrid.covering(grid.origin, hi, self.config.cell_size, self.config.task.found_disk),
+            sim.intrinsics,
         )
         self._memo.clear()
 

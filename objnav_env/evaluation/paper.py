@@ -31,6 +31,8 @@ COUNTERPARTS = {
     "seg_rgb_indomain": "segformer",
     "detector_indomain": "maskrcnn",
     "noisy": "emsanet",
+    "standin_emsanet": "emsanet",
+    "standin_segformer": "segformer",
 }
 
 #: A results row's key in the paper's tables: (method name, calibrated, uncertainty found).

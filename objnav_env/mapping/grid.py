@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
+import cv2
 import numpy as np
+
+from objnav_env.task.objectnav import FOUND_DISKS
 
 
 @dataclass(frozen=True)
@@ -16,22 +20,32 @@ class MapGrid:
         origin: world (x, y) of the corner of cell (0, 0), metres.
         cell_size: metres per cell.
         shape: (rows, cols).
+        disk: how :meth:`cells_within` turns a radius into cells (:data:`FOUND_DISKS`).
     """
 
     origin: tuple[float, float]
     cell_size: float
     shape: tuple[int, int]
+    disk: str = "centres"
+
+    def __post_init__(self) -> None:
+        if self.disk not in FOUND_DISKS:
+            raise ValueError(f"unknown found disk {self.disk!r}; known: {', '.join(FOUND_DISKS)}")
 
     @classmethod
     def covering(
-        cls, lo: tuple[float, float], hi: tuple[float, float], cell_size: float
+        cls,
+        lo: tuple[float, float],
+        hi: tuple[float, float],
+        cell_size: float,
+        disk: str = "centres",
     ) -> MapGrid:
         """The grid of ``cell_size`` cells covering the world box ``lo``..``hi`` (metres)."""
         if not (np.isfinite(cell_size) and 0.005 <= cell_size <= 1.0):
             raise ValueError(f"map cell size must be in [0.005, 1.0] m, got {cell_size}")
         cols = int(np.ceil((hi[0] - lo[0]) / cell_size))
         rows = int(np.ceil((hi[1] - lo[1]) / cell_size))
-        return cls((float(lo[0]), float(lo[1])), float(cell_size), (rows, cols))
+        return cls((float(lo[0]), float(lo[1])), float(cell_size), (rows, cols), disk)
 
     @property
     def size(self) -> int:
@@ -55,8 +69,13 @@ class MapGrid:
         )
 
     def cells_within(self, mask: np.ndarray, xy: tuple[float, float], radius: float) -> np.ndarray:
-        """(K,) int64 flat indices of the True cells of ``mask`` (H, W) whose centres lie
-        within ``radius`` metres of world ``xy``."""
+        """(K,) int64 flat indices of the True cells of ``mask`` (H, W) within ``radius`` metres
+        of world ``xy``: whose centres lie within it, or with ``disk="released"`` those of the
+        released mapper's disk (:meth:`released_disk`)."""
+        if self.disk == "released":
+            rows, cols = self.released_disk(xy, radius)
+            inside = mask[rows, cols]
+            return (rows[inside] * self.shape[1] + cols[inside]).astype(np.int64)
         rows, cols = self.window(xy, radius)
         sub = mask[rows, cols]
         if not sub.any():
@@ -68,6 +87,29 @@ class MapGrid:
         near = (x - xy[0]) ** 2 + (y - xy[1]) ** 2 <= radius**2
         return (r[near] * self.shape[1] + c[near]).astype(np.int64)
 
+    def released_disk(
+        self, xy: tuple[float, float], radius: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(rows, cols) of the cells the released mapper tests around world ``xy``: the disk
+        ``cv2.circle`` fills at the agent's cell (coordinates truncated, as its ``world2map``
+        casts them) with radius ``int(radius / cell_size)`` cells, clipped to the grid."""
+        row = int((xy[1] - self.origin[1]) / self.cell_size)
+        col = int((xy[0] - self.origin[0]) / self.cell_size)
+        offsets = _disk_offsets(int(radius / self.cell_size))
+        rows, cols = offsets[0] + row, offsets[1] + col
+        keep = (rows >= 0) & (rows < self.shape[0]) & (cols >= 0) & (cols < self.shape[1])
+        return rows[keep], cols[keep]
+
     def any_within(self, mask: np.ndarray, xy: tuple[float, float], radius: float) -> bool:
         """Whether any True cell of ``mask`` has its centre within ``radius`` metres of ``xy``."""
         return self.cells_within(mask, xy, radius).size > 0
+
+
+@lru_cache(maxsize=16)
+def _disk_offsets(radius: int) -> np.ndarray:
+    """(2, K) int64 (row, col) offsets of the cells of a filled ``cv2.circle`` of ``radius``."""
+    size = 2 * radius + 1
+    disk = cv2.circle(np.zeros((size, size), np.uint8), (radius, radius), radius, 1, -1)
+    offsets = np.stack(np.nonzero(disk)).astype(np.int64) - radius
+    offsets.setflags(write=False)
+    return offsets

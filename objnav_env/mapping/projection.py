@@ -50,6 +50,10 @@ class CellObservation:
 #: a cell whose highest point is above the cut drops out of the frame).
 HEIGHT_CUTS = ("points", "cells")
 
+#: Which of a cell's equally high points it keeps: the one of the largest pixel index
+#: (``"last"``, ours) or of the smallest (``"first"``, the released projection's group-by argmax).
+HEIGHT_TIES = ("last", "first")
+
 
 @dataclass(frozen=True)
 class ProjectionConfig:
@@ -62,14 +66,19 @@ class ProjectionConfig:
             remaining one) or ``"cells"`` (the released code, ``mapper.py`` lines 319–335: pick
             each cell's highest point first and drop the cell if it is above the cut, so a
             tall object loses its cells), see :data:`HEIGHT_CUTS`.
+        ties: which of a cell's equally high points gives its pixel (flat tops have many):
+            ``"last"`` (default, the largest pixel index) or ``"first"`` (the smallest, as the
+            released projection chooses), see :data:`HEIGHT_TIES`.
     """
 
     max_height_above_camera: float = 0.1
     height_cut: str = "points"
+    ties: str = "last"
 
     def __post_init__(self) -> None:
         check_number("max_height_above_camera", self.max_height_above_camera, -2.0, 10.0, "m")
         check_choice("height_cut", self.height_cut, HEIGHT_CUTS)
+        check_choice("ties", self.ties, HEIGHT_TIES)
 
 
 class Projector:
@@ -102,7 +111,7 @@ class Projector:
 
         Every valid pixel's point is placed in the world (float64), binned into its cell and,
         with the ``"points"`` height cut, dropped above the cut; each cell keeps its highest
-        point (ties: the largest pixel index), cells ascending. One compiled pass
+        point (ties: the largest pixel index, or the smallest with ``ties="first"``), cells ascending. One compiled pass
         (:func:`_top_points`) does it for every pixel, in the arithmetic and order of a numpy
         evaluation of the same formulas, so the cells are the same bit for bit.
         """
@@ -134,6 +143,7 @@ class Projector:
             grid.shape[1],
             float(cut),
             self.config.height_cut == "points",
+            self.config.ties == "last",
             self._scratch_height,
             self._scratch_pixel,
             cells,
@@ -200,6 +210,7 @@ def _top_points(
     columns: int,
     cut: float,
     cut_points: bool,
+    last_wins: bool,
     scratch_height: np.ndarray,
     scratch_pixel: np.ndarray,
     cells: np.ndarray,
@@ -216,7 +227,8 @@ def _top_points(
     floor((dx + column_offset) / cell_size)) on the (rows, columns) grid; points off it, and
     with ``cut_points`` points with z > ``cut``, are dropped. ``scratch_height`` (float32, −inf)
     and ``scratch_pixel`` (int64, −1), one entry per grid cell, hold each cell's best point by
-    (height, pixel) and are left cleared. Writes N cells, float32 heights, pixels and the
+    (height, pixel), the pixel breaking height ties (the largest with ``last_wins``, else the
+    smallest), and are left cleared. Writes N cells, float32 heights, pixels and the
     (dx, dy) offsets of the chosen points into the first N entries of the outputs.
     """
     touched = 0
@@ -241,7 +253,7 @@ def _top_points(
         if scratch_pixel[cell] < 0:
             cells[touched] = cell  # first point in this cell
             touched += 1
-        if point_height > best or (point_height == best and p > scratch_pixel[cell]):
+        if point_height > best or (last_wins and point_height == best and p > scratch_pixel[cell]):
             scratch_height[cell] = point_height
             scratch_pixel[cell] = p
     order = np.sort(cells[:touched])

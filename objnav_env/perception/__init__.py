@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from objnav_env.perception import ground_truth as _ground_truth  # noqa: F401  (registers "gt")
 from objnav_env.perception import noisy as _noisy  # noqa: F401  (registers "noisy")
+from objnav_env.perception import standin as _standin  # noqa: F401  (registers "standin*")
 from objnav_env.perception.base import (
     PERCEPTIONS,
     Detection,

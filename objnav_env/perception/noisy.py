@@ -229,6 +229,20 @@ class NoisyPerception:
         rng = self._rng
         if rng is None:
             raise RuntimeError("NoisyPerception.reset(rng) must be called before the first frame")
+        semantic, depth, instance = self._checked(frame)
+        labels = self._corrupt_instances(semantic, depth, instance, rng)
+        labels = self._bleed_boundaries(labels, instance, rng)
+        self._add_blobs(labels, depth, rng)
+        logits = self._logits(labels, semantic, rng)
+        return PerceptionOutput(
+            labels=logits.argmax(axis=0).astype(np.uint8),
+            logits=logits,
+            class_to_category=self._class_to_category.copy(),
+        )
+
+    @staticmethod
+    def _checked(frame: Frame) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The frame's semantic (int64), depth and instance arrays, validated."""
         semantic = np.asarray(frame.semantic)
         depth = np.asarray(frame.depth)
         instance = np.asarray(frame.instance)
@@ -241,16 +255,7 @@ class NoisyPerception:
             raise ValueError(
                 f"frame.semantic has category {int(semantic.max())}; known: 0..{NUM_CLASSES - 1}"
             )
-        semantic = semantic.astype(np.int64)
-        labels = self._corrupt_instances(semantic, depth, instance, rng)
-        labels = self._bleed_boundaries(labels, instance, rng)
-        self._add_blobs(labels, depth, rng)
-        logits = self._logits(labels, semantic, rng)
-        return PerceptionOutput(
-            labels=logits.argmax(axis=0).astype(np.uint8),
-            logits=logits,
-            class_to_category=self._class_to_category.copy(),
-        )
+        return semantic.astype(np.int64), depth, instance
 
     # ------------------------------------------------------------------ stages
     def _corrupt_instances(

@@ -55,7 +55,7 @@ from objnav_env.evaluation.rollout import Capture
 from objnav_env.mapping.methods import METHODS
 from objnav_env.mapping.methods.configs import PAPER_ROWS, MethodConfig
 from objnav_env.mapping.methods.tuning import TUNINGS
-from objnav_env.mapping.projection import HEIGHT_CUTS
+from objnav_env.mapping.projection import HEIGHT_CUTS, HEIGHT_TIES
 from objnav_env.perception import PERCEPTIONS, Perception
 from objnav_env.pipelines._flags import add_renamed
 from objnav_env.pipelines._plugins import add_plugin_option, import_plugins
@@ -63,6 +63,7 @@ from objnav_env.pipelines._stop import StopRequest
 from objnav_env.scene.dataset.library import load_split
 from objnav_env.sim.camera import RENDERER_NAMES
 from objnav_env.sim.gl_renderer import resolve_renderer
+from objnav_env.task.objectnav import FOUND_DISKS
 
 
 def parse_methods(text: str, provides_probabilities: bool) -> list[MethodConfig]:
@@ -143,6 +144,18 @@ def build_parser() -> argparse.ArgumentParser:
         choices=HEIGHT_CUTS,
         help="where the map's height cut applies: points (default: drop high points, keep each cell's highest "
         "remaining one) or cells (the released code: a cell whose highest point is too high drops out)",
+    )
+    parser.add_argument(
+        "--height-ties",
+        choices=HEIGHT_TIES,
+        help="which of a cell's equally high points gives its pixel: last (default, the largest pixel "
+        "index) or first (the released projection's)",
+    )
+    parser.add_argument(
+        "--found-disk",
+        choices=FOUND_DISKS,
+        help="the cells the found radius covers: centres (default: cells whose centre lies within it) "
+        "or released (the disk cv2.circle fills around the agent's cell, as the released mapper tests it)",
     )
     parser.add_argument(
         "--separate", action="store_true", help="one rollout per method even for the expert"
@@ -265,12 +278,21 @@ def request_from_args(
         policy_kwargs["action_decimals"] = args.action_decimals
     task = {
         k: v
-        for k, v in (("found_radius", args.found_radius), ("max_steps", args.max_steps))
+        for k, v in (
+            ("found_radius", args.found_radius),
+            ("found_disk", args.found_disk),
+            ("max_steps", args.max_steps),
+        )
         if v is not None
     }
     options: dict = {"task": task} if task else {}
-    if args.height_cut is not None:
-        options["projection"] = {"height_cut": args.height_cut}
+    projection = {
+        k: v
+        for k, v in (("height_cut", args.height_cut), ("ties", args.height_ties))
+        if v is not None
+    }
+    if projection:
+        options["projection"] = projection
     # Resolved here, so that every worker (and a --resume) draws with the same renderer.
     options["renderer"] = resolve_renderer(args.renderer)
     if args.tuning != "shortest_path":

@@ -49,7 +49,16 @@ from objnav_env.perception import PERCEPTIONS, provides_probabilities
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
 
 #: The stand-in models of the paper's shortest-path tables (``make tables``' MODELS).
-SP_MODELS = ("noisy", "seg_rgb", "seg_rgbd", "detector", "seg_rgbd_indomain", "seg_rgbd_fov58")
+SP_MODELS = (
+    "standin_emsanet",
+    "standin_segformer",
+    "noisy",
+    "seg_rgb",
+    "seg_rgbd",
+    "detector",
+    "seg_rgbd_indomain",
+    "seg_rgbd_fov58",
+)
 
 #: The methods of a released-Stubborn table (``make stubborn-released``'s): ours beside the
 #: released code's fit, so that the file stands on its own.

@@ -8,7 +8,7 @@ from functools import cached_property
 
 import numpy as np
 
-from objnav_env.core.validation import check_flag, check_int, check_number
+from objnav_env.core.validation import check_choice, check_flag, check_int, check_number
 from objnav_env.scene.dataset.episodes import Episode, Goal
 from objnav_env.scene.dataset.fields import clearance_cost, downhill_cell, goal_distance_field
 from objnav_env.scene.navigation.goals import (
@@ -17,6 +17,11 @@ from objnav_env.scene.navigation.goals import (
     visible_from,
 )
 from objnav_env.scene.navigation.navgrid import NavGrid
+
+#: How the found radius around the agent becomes map cells: ``"centres"`` (ours: the cells whose
+#: centre lies within it) or ``"released"`` (the paper's released mapper: the disk ``cv2.circle``
+#: fills around the agent's cell, with the radius truncated to whole cells).
+FOUND_DISKS = ("centres", "released")
 
 
 @dataclass(frozen=True)
@@ -30,6 +35,10 @@ class TaskConfig:
             this distance of the agent, metres. The paper defines 1.0; its released code
             uses 0.9 to absorb the map's discretisation (a cell centre may lie half a cell
             diagonal beyond the object point it maps), and so do we by default.
+        found_disk: how the found radius becomes map cells:
+            ``"centres"`` (cells whose centre lies within it) or ``"released"`` (the disk
+            ``cv2.circle`` fills around the agent's cell with the radius in whole cells, as the
+            released mapper tests it); see :data:`FOUND_DISKS`.
         max_steps: episode step limit (truncation).
         end_on_found: the found decision ends the episode (``terminated``). False keeps the
             episode running to the step limit with the first decision scored, which is how
@@ -45,6 +54,7 @@ class TaskConfig:
 
     success_distance: float = 1.0
     found_radius: float = 0.9
+    found_disk: str = "centres"
     max_steps: int = 1000
     end_on_found: bool = True
     reward_progress: float = 1.0
@@ -56,6 +66,7 @@ class TaskConfig:
     def __post_init__(self) -> None:
         for name in ("success_distance", "found_radius"):
             check_number(f"TaskConfig.{name}", getattr(self, name), 0.01, 5.0, "m")
+        check_choice("TaskConfig.found_disk", self.found_disk, FOUND_DISKS)
         check_int("TaskConfig.max_steps", self.max_steps, 1)
         check_number("TaskConfig.reward_false_found", self.reward_false_found, -100.0, 0.0)
         check_flag("TaskConfig.end_on_found", self.end_on_found)

@@ -95,9 +95,12 @@ def test_the_released_height_cut_drops_the_cells_whose_top_is_too_high(world):
         ProjectionConfig(height_cut="pixels")
 
 
-def _numpy_top_points(projector: Projector, depth: np.ndarray, pose) -> tuple[np.ndarray, ...]:
+def _numpy_top_points(
+    projector: Projector, depth: np.ndarray, pose, ties: str = "last"
+) -> tuple[np.ndarray, ...]:
     """The projection evaluated with numpy (the formulas of ``Projector.project``'s docstring,
-    vectorised): (cells, height, distance, pixel) of each cell's highest point."""
+    vectorised): (cells, height, distance, pixel) of each cell's highest point, ties to the
+    largest pixel (``ties="last"``) or the smallest (``"first"``)."""
     from objnav_env.core.frame import camera_axes
 
     grid = projector.grid
@@ -116,8 +119,8 @@ def _numpy_top_points(projector: Projector, depth: np.ndarray, pose) -> tuple[np
     cells = (row * grid.shape[1] + col)[keep].astype(np.int64)
     height, pixel = z[keep].astype(np.float32), valid[keep]
     distance = np.hypot(dx[keep], dy[keep]).astype(np.float32)
-    # highest point per cell, ties to the largest pixel; cells ascending
-    order = np.lexsort((pixel, height, cells))
+    # highest point per cell, ties to the largest (or smallest) pixel; cells ascending
+    order = np.lexsort((pixel if ties == "last" else -pixel, height, cells))
     last = np.ones(len(order), bool)
     last[:-1] = cells[order][1:] != cells[order][:-1]
     chosen = order[last]
@@ -147,3 +150,32 @@ def test_projection_equals_its_numpy_evaluation_bit_for_bit(world):
         ):
             np.testing.assert_array_equal(getattr(ours, name), expected, err_msg=name)
             assert getattr(ours, name).dtype == expected.dtype, name
+
+
+@pytest.mark.parametrize("ties", ["last", "first"])
+def test_each_tie_rule_equals_its_numpy_evaluation(world, ties):
+    """A flat floor and a constant depth (every point of an image row shares one height, so
+    every cell has ties): each rule keeps its own pixel, the same cells and heights."""
+    from objnav_env.mapping.projection import ProjectionConfig
+
+    sim, grid = world
+    projector = Projector(grid, sim.intrinsics, ProjectionConfig(ties=ties))
+    for x, y, yaw in ((1.0, 2.0, 0.0), (2.0, 2.0, 0.3)):
+        frame = sim.render(x, y, yaw)
+        for depth in (frame.depth, np.full(frame.depth.shape, 2.0, np.float32)):
+            ours = projector.project(depth, frame.pose)
+            expected = _numpy_top_points(projector, depth, frame.pose, ties)
+            for name, value in zip(("cells", "height", "distance", "pixel"), expected, strict=True):
+                np.testing.assert_array_equal(getattr(ours, name), value, err_msg=name)
+    last = Projector(grid, sim.intrinsics).project(depth, frame.pose)
+    first = Projector(grid, sim.intrinsics, ProjectionConfig(ties="first")).project(
+        depth, frame.pose
+    )
+    assert (first.pixel <= last.pixel).all() and (first.pixel < last.pixel).any()
+
+
+def test_an_unknown_tie_rule_is_refused():
+    from objnav_env.mapping.projection import ProjectionConfig
+
+    with pytest.raises(ValueError, match="ties"):
+        ProjectionConfig(ties="middle")
