@@ -427,7 +427,20 @@ def fit(
         bar.update(1)
         bar.set_postfix(best=f"{study.best_value:.2f}", last=f"{value:.2f}")
     bar.close()
-    return _record(study, network, budget, seed, target)
+    record = _record(study, network, budget, seed, target)
+    record["frame_ms"] = frame_cost(StandinConfig(**record["params"]), frames)
+    return record
+
+
+def frame_cost(config: StandinConfig, frames: Sequence[Frame]) -> float:
+    """Milliseconds the model takes per frame, on ``frames`` (after one warm-up frame)."""
+    model = StandinPerception(config)
+    model.reset(np.random.default_rng(0))
+    model(frames[0])
+    started = time.perf_counter()
+    for frame in frames:
+        model(frame)
+    return round(1e3 * (time.perf_counter() - started) / len(frames), 3)
 
 
 def _plain(row: Mapping[str, Any]) -> dict[str, Any]:
@@ -469,6 +482,9 @@ def _record(
         "trials": len(complete),
         "seed": seed,
         "budget": budget.__dict__,
+        "fit_seconds": round(
+            sum((t.datetime_complete - t.datetime_start).total_seconds() for t in complete), 1
+        ),
         "history": [
             {
                 "trial": t.number,
@@ -516,7 +532,11 @@ def write_card(record: Mapping[str, Any], path: Path, frame_ms: float | None = N
     lines += ["", "## Parameters", "", "| field | value |", "|---|---:|"]
     lines += [f"| `{name}` | {value:.4g} |" for name, value in record["params"].items()]
     if frame_ms is not None:
-        lines += ["", f"Frame cost: {frame_ms:.2f} ms at 160 × 120 on the fitting machine."]
+        lines += [
+            "",
+            f"Frame cost: {frame_ms:.2f} ms at 160 × 120 on the fitting machine "
+            "(`benchmarks/perception_speed.py` times it beside `seg_rgbd` in one run).",
+        ]
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
 
@@ -609,7 +629,7 @@ def main(argv: list[str] | None = None) -> None:
     path = fit_path(args.network, folder)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(record, indent=1) + "\n")
-    write_card(record, path.with_suffix(".md"))
+    write_card(record, path.with_suffix(".md"), record["frame_ms"])
     print(
         f"objective {record['objective']} (trial {record['trial']} of {record['trials']}); wrote {path}"
     )
