@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -12,7 +11,9 @@ import numpy as np
 
 from objnav_env.agents.base import POLICIES, Policy, unwrap
 from objnav_env.agents.found_decision import WithLearnedFound, env_found_model
+from objnav_env.agents.ppo.checkpoint import read_checkpoint, safe_objects
 from objnav_env.agents.ppo.extractor import EgoMapExtractor
+from objnav_env.core.limits import UnsafeInputError
 from objnav_env.core.validation import check_int, did_you_mean
 
 #: Shipped checkpoints: ``<name>.zip`` (SB3), ``<name>.json`` (its PPOSettings), ``<name>.md`` (card).
@@ -61,47 +62,55 @@ def _existing_zip(checkpoint: str) -> Path | None:
 
 
 def load_ppo(path: str | Path, **kwargs: Any) -> Any:
-    """``PPO.load`` that also reads checkpoints saved before the policies moved into
-    ``objnav_env.agents`` (their extractor was pickled as ``agents.ppo.extractor.EgoMapExtractor``,
-    a module that no longer exists): the policy settings are rebuilt from the zip's readable
-    JSON with today's :class:`~objnav_env.agents.ppo.extractor.EgoMapExtractor`.
+    """``PPO.load`` that runs no code from the file, and also reads checkpoints saved before
+    the policies moved into ``objnav_env.agents``.
+
+    The archive is read once within :data:`~objnav_env.core.limits.CHECKPOINT_MB`; each of
+    its pickles is decoded by :func:`~objnav_env.agents.ppo.checkpoint.safe_objects` (data-only
+    types) and handed to SB3 as ``custom_objects``, so SB3 unpickles nothing itself; the torch
+    members load with ``weights_only=True`` as SB3 loads them. The policy settings are rebuilt
+    from the zip's readable JSON with today's
+    :class:`~objnav_env.agents.ppo.extractor.EgoMapExtractor` (older checkpoints pickled it as
+    ``agents.ppo.extractor.EgoMapExtractor``, a module that no longer exists).
 
     Args:
         path: the ``.zip`` checkpoint.
         kwargs: further ``PPO.load`` arguments (``custom_objects`` entries take precedence).
+
+    Raises:
+        UnsafeInputError: the file is over the size cap or its pickles hold more than data.
+        zipfile.BadZipFile, KeyError, ValueError: not a readable SB3 checkpoint.
     """
     from stable_baselines3 import PPO
 
+    checkpoint = read_checkpoint(path)
     custom = dict(kwargs.pop("custom_objects", None) or {})
-    custom.setdefault("policy_kwargs", _policy_kwargs(Path(path)))
+    custom.setdefault("policy_kwargs", _policy_kwargs(checkpoint.data))
+    custom = {**safe_objects(checkpoint, skip=tuple(custom)), **custom}
     model_class = PPO
-    if _uses_direction_head(Path(path)):
+    if _uses_direction_head(checkpoint.data):
         from objnav_env.agents.ppo.direction import DirectionPPO
 
         model_class = DirectionPPO
-    return model_class.load(path, custom_objects=custom, **kwargs)
+    return model_class.load(checkpoint.stream(), custom_objects=custom, **kwargs)
 
 
 def checkpoint_steps(path: str | Path) -> int:
     """The environment steps a checkpoint was saved at (read from its zip, without loading it).
 
     Raises:
-        zipfile.BadZipFile, KeyError, ValueError: the file is not a readable SB3 checkpoint.
+        zipfile.BadZipFile, KeyError, ValueError: the file is not a readable SB3 checkpoint
+            (:class:`~objnav_env.core.limits.UnsafeInputError`, a ``ValueError``: over the cap).
     """
-    return int(_stored_data(Path(path))["num_timesteps"])
+    return int(read_checkpoint(path).data["num_timesteps"])
 
 
-def _stored_data(path: Path) -> dict[str, Any]:
-    with zipfile.ZipFile(path) as archive:
-        return json.loads(archive.read("data"))
+def _uses_direction_head(data: dict[str, Any]) -> bool:
+    return "DirectionPolicy" in json.dumps(data.get("policy_class", ""))
 
 
-def _uses_direction_head(path: Path) -> bool:
-    return "DirectionPolicy" in json.dumps(_stored_data(path).get("policy_class", ""))
-
-
-def _policy_kwargs(path: Path) -> dict[str, Any]:
-    stored = _stored_data(path)["policy_kwargs"]
+def _policy_kwargs(data: dict[str, Any]) -> dict[str, Any]:
+    stored = data["policy_kwargs"]
     kwargs = {key: value for key, value in stored.items() if not key.startswith(":")}
     if "EgoMapExtractor" in str(kwargs.get("features_extractor_class", "")):
         kwargs["features_extractor_class"] = EgoMapExtractor
@@ -193,6 +202,8 @@ class PPOPolicy(Policy):
             )
         try:
             self.model = load_ppo(zip_path, device="cpu")
+        except UnsafeInputError:  # names the file and what was refused
+            raise
         except Exception as error:  # noqa: BLE001 - SB3 raises many kinds on a corrupt zip
             raise ValueError(
                 f"cannot load PPO checkpoint {zip_path} ({error}); retrain it with `python train.py`"
