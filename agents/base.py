@@ -60,6 +60,17 @@ class Policy:
         del checkpoint
         return None
 
+    @classmethod
+    def check_checkpoint(cls, path: Path) -> None:
+        """Refuse a checkpoint file that is not safe to load, before a command starts its run
+        (``evaluate.py`` calls it for every row's :meth:`checkpoint_file`); nothing to check
+        by default.
+
+        Raises:
+            UnsafeInputError: the file breaks a cap or holds more than data.
+        """
+        del path
+
     def seed(self, seed: int) -> None:
         """Called before every episode with its reset seed, so that a policy that draws
         random numbers (e.g. a PPO checkpoint that samples its actions) draws the same ones

@@ -195,3 +195,16 @@ def safe_objects(checkpoint: CheckpointFile, skip: tuple[str, ...] = ()) -> dict
             checkpoint.path, f"its policy_class is {policy!r}, not an SB3 policy class"
         )
     return decoded
+
+
+def verify_checkpoint(path: str | Path) -> CheckpointFile:
+    """Read a checkpoint and decode all its pickles, loading nothing: what a command checks
+    before it starts anything that writes (``train.py --init/--resume``, ``evaluate.py``).
+
+    Raises:
+        UnsafeInputError: over the size cap, or a pickle holds more than data.
+        zipfile.BadZipFile, KeyError, ValueError, OSError: not a readable SB3 checkpoint.
+    """
+    checkpoint = read_checkpoint(path)
+    safe_objects(checkpoint)
+    return checkpoint

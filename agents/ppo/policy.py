@@ -11,7 +11,7 @@ import numpy as np
 
 from objnav_env.agents.base import POLICIES, Policy, unwrap
 from objnav_env.agents.found_decision import WithLearnedFound, env_found_model
-from objnav_env.agents.ppo.checkpoint import read_checkpoint, safe_objects
+from objnav_env.agents.ppo.checkpoint import read_checkpoint, safe_objects, verify_checkpoint
 from objnav_env.agents.ppo.extractor import EgoMapExtractor
 from objnav_env.core.limits import UnsafeInputError
 from objnav_env.core.validation import check_int, did_you_mean
@@ -205,9 +205,7 @@ class PPOPolicy(Policy):
         except UnsafeInputError:  # names the file and what was refused
             raise
         except Exception as error:  # noqa: BLE001 - SB3 raises many kinds on a corrupt zip
-            raise ValueError(
-                f"cannot load PPO checkpoint {zip_path} ({error}); retrain it with `python train.py`"
-            ) from None
+            raise _unreadable(zip_path, error) from None
         space = unwrap(env).observation_space
         if space != _env_space(self.model):
             raise ValueError(
@@ -244,6 +242,15 @@ class PPOPolicy(Policy):
     @classmethod
     def checkpoint_file(cls, checkpoint: str) -> Path | None:
         return _existing_zip(checkpoint)
+
+    @classmethod
+    def check_checkpoint(cls, path: Path) -> None:
+        try:
+            verify_checkpoint(path)
+        except UnsafeInputError:
+            raise
+        except Exception as error:  # noqa: BLE001 - a corrupt zip raises many kinds
+            raise _unreadable(path, error) from None
 
     def seed(self, seed: int) -> None:
         self.rng = np.random.default_rng(seed)
@@ -307,6 +314,13 @@ class PPOPolicy(Policy):
         return np.clip(action, space.low, space.high)
 
 
+def _unreadable(path: Path, error: Exception) -> ValueError:
+    """The error for a checkpoint that is no readable SB3 zip, with the command that remakes it."""
+    return ValueError(
+        f"cannot load PPO checkpoint {path} ({error}); retrain it with `python train.py`"
+    )
+
+
 def _action_decimals(checkpoint: str | Path, given: int | None) -> int:
     """``given``, else the checkpoint settings' ``action_decimals`` (0 for settings without it)."""
     if given is None:
@@ -353,3 +367,7 @@ class PPOWithLearnedFound(WithLearnedFound):
     @classmethod
     def checkpoint_file(cls, checkpoint: str) -> Path | None:
         return _existing_zip(checkpoint)
+
+    @classmethod
+    def check_checkpoint(cls, path: Path) -> None:
+        PPOPolicy.check_checkpoint(path)

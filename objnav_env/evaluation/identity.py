@@ -33,6 +33,22 @@ def file_digest(path: Path) -> str:
     return digest.hexdigest()[:DIGEST_DIGITS]
 
 
+def row_checkpoints(request: EvaluationRequest) -> dict[str, Path]:
+    """Method key -> the checkpoint file that row's policy loads (rows whose policy takes no
+    checkpoint, or whose name names no file, are left out)."""
+    policy = POLICIES.get(request.policy)
+    files: dict[str, Path] = {}
+    for spec in request.specs:
+        perception_name = spec.perception_of(request.perception)
+        name = checkpoint_label(
+            request.policy, request.policy_kwargs, perception_name, spec.key, _tuning(request)
+        )
+        path = policy.checkpoint_file(name) if name else None
+        if path is not None:
+            files[spec.key] = path
+    return files
+
+
 def fingerprint(request: EvaluationRequest, perception: Perception) -> dict[str, Any]:
     """What changes ``request``'s episodes beyond its flags, as JSON-ready values.
 
@@ -48,16 +64,7 @@ def fingerprint(request: EvaluationRequest, perception: Perception) -> dict[str,
         loads; only for policies with checkpoints) and ``method_params`` (method key → the tuned
         parameters it runs with).
     """
-    policy = POLICIES.get(request.policy)
-    checkpoints: dict[str, str] = {}
-    for spec in request.specs:
-        perception_name = spec.perception_of(request.perception)
-        name = checkpoint_label(
-            request.policy, request.policy_kwargs, perception_name, spec.key, _tuning(request)
-        )
-        path = policy.checkpoint_file(name) if name else None
-        if path is not None:
-            checkpoints[spec.key] = file_digest(path)
+    checkpoints = {key: file_digest(path) for key, path in row_checkpoints(request).items()}
     temperature = None
     if perception.provides_probabilities:
         try:

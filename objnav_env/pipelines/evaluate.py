@@ -48,7 +48,12 @@ from objnav_env.evaluation.episode_log import (
     read_log,
 )
 from objnav_env.evaluation.failures import breakdown_markdown
-from objnav_env.evaluation.identity import differences, fingerprint, settings_differences
+from objnav_env.evaluation.identity import (
+    differences,
+    fingerprint,
+    row_checkpoints,
+    settings_differences,
+)
 from objnav_env.evaluation.jobs import episode_indices
 from objnav_env.evaluation.recording import rerun_module
 from objnav_env.evaluation.rollout import Capture
@@ -326,6 +331,7 @@ def main(argv: list[str] | None = None, on_episode: Callable[[], None] | None = 
                 "overwrite it"
             )
     request, perception = request_from_args(parser, args)
+    _check_checkpoints(parser, request)
     runner = None
     if args.ray is not None:
         from objnav_env.evaluation.distributed import ray_runner
@@ -409,6 +415,17 @@ def _interrupted_line(args: argparse.Namespace, argv: list[str], signal_name: st
         f"evaluate.py: stopped by {signal_name}; {kept} episode record(s) are in {path}. "
         f"Go on with: python evaluate.py {again} --resume"
     )
+
+
+def _check_checkpoints(parser: argparse.ArgumentParser, request: EvaluationRequest) -> None:
+    """Refuse, before anything is written, a checkpoint a row would load that is unsafe
+    (over its cap, or pickles holding more than data) or unreadable: one line naming it."""
+    policy = POLICIES.get(request.policy)
+    for path in sorted(set(row_checkpoints(request).values())):
+        try:
+            policy.check_checkpoint(path)
+        except ValueError as error:  # UnsafeInputError is one
+            parser.error(str(error))
 
 
 def _run_identity(

@@ -85,6 +85,9 @@ def main(argv: list[str] | None = None) -> None:
         args.resume = Path(args.resume) if args.resume else args.out / "latest.zip"
         if not args.resume.is_file():
             parser.error(f"--resume: no checkpoint {args.resume}")
+    for flag, source in (("--init", args.init), ("--resume", args.resume)):
+        if source is not None:
+            _check_source(parser, flag, source)
     settings = _settings(parser, args)
     if args.resume is not None:
         steps = _checkpoint_steps(parser, args.resume, args.out)
@@ -172,6 +175,24 @@ def _plain(values: dict) -> dict:
     """``values`` as JSON gives them back (tuples become lists), so that a setting read from a
     file compares equal to the same setting given as a flag."""
     return json.loads(json.dumps(values))
+
+
+def _check_source(parser: argparse.ArgumentParser, flag: str, checkpoint: Path) -> None:
+    """Refuse a checkpoint to start from that is unsafe to load (over its cap, or pickles
+    holding more than data), before any env starts or file is written; for ``--init``, one
+    that is no readable checkpoint too (``--resume`` names those with an earlier one to use)."""
+    from objnav_env.agents.ppo.checkpoint import verify_checkpoint
+    from objnav_env.core.limits import UnsafeInputError
+
+    try:
+        verify_checkpoint(checkpoint)
+    except UnsafeInputError as error:
+        parser.error(f"{flag}: {error}")
+    except (zipfile.BadZipFile, KeyError, ValueError, TypeError, OSError) as error:
+        if flag == "--init":
+            parser.error(
+                f"--init: {checkpoint} is not a readable checkpoint ({type(error).__name__}: {error})"
+            )
 
 
 def _checkpoint_steps(parser: argparse.ArgumentParser, checkpoint: Path, out: Path) -> int:
