@@ -180,14 +180,16 @@ def read_bounded(path: str | Path, limit: Limit = JSON_MB) -> bytes:
 def _gunzip_bounded(stream: BinaryIO, path: Path, limit: Limit) -> bytes:
     """Decompress a gzip stream (all its members) up to ``limit``; see :func:`read_bounded`."""
     cap = limit.bytes
-    out = bytearray()
+    chunks: list[bytes] = []
+    total = 0
     with gzip.GzipFile(fileobj=stream, mode="rb") as unzipped:
         while True:
-            chunk = unzipped.read(min(_CHUNK, cap + 1 - len(out)))
+            chunk = unzipped.read(min(_CHUNK, cap + 1 - total))
             if not chunk:
-                return bytes(out)
-            out += chunk
-            if len(out) > cap:
+                return b"".join(chunks)
+            chunks.append(chunk)
+            total += len(chunk)
+            if total > cap:
                 raise limit.refuse(path, f"decompresses to more than {limit.value:,} {limit.unit}")
 
 

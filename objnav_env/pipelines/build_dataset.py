@@ -22,6 +22,7 @@ import numpy as np
 from tqdm import tqdm
 
 from objnav_env.core.categories import TARGET_CATEGORIES
+from objnav_env.core.limits import UnsafeInputError
 from objnav_env.scene.dataset.episodes import Episode, EpisodeSet, Goal, save_episodes
 from objnav_env.scene.dataset.fields import goal_distance_field
 from objnav_env.scene.dataset.library import SPLITS, build_assets, split_dir
@@ -278,7 +279,7 @@ def main(argv: list[str] | None = None) -> None:
             imported = import_scenes(
                 args.imports, args.out, args.split, args.episodes_per_scene, config
             )
-        except SceneError as error:  # names the file and the field
+        except (SceneError, UnsafeInputError) as error:  # names the file and the field (or cap)
             parser.error(f"--import: {error}")
         print(
             f"wrote {len(imported.episodes)} episodes of {len(imported.goals)} scenes to {args.out / args.split}"

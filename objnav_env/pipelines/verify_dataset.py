@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from objnav_env.core.limits import UnsafeInputError
 from objnav_env.scene.dataset.library import SPLITS, dataset_dir, split_dir
 from objnav_env.scene.dataset.verify import check_split
 from objnav_env.scene.spec import SceneError
@@ -39,7 +40,7 @@ def main(argv: list[str] | None = None) -> int:
             continue
         try:
             count = check_split(split, root, progress=True)
-        except SceneError as error:
+        except (SceneError, UnsafeInputError) as error:
             print(f"FAILED {split}: {error}")
             failures += 1
         else:

@@ -22,6 +22,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from objnav_env.core.limits import GZIP_ERRORS, JSON_MB, read_bounded
 from objnav_env.scene.io import schema as S
 from objnav_env.scene.io.checks import CheckContext, run_checks
 from objnav_env.scene.io.mesh_files import (
@@ -179,23 +180,31 @@ def decode_json(text: str, path: str | Path | None) -> Any:
 
 
 def read_text(path: Path) -> str:
-    """The file's UTF-8 text.
+    """The file's UTF-8 text, gunzipped if it is gzip-compressed, within
+    :data:`~objnav_env.core.limits.JSON_MB` (``OBJNAV_MAX_JSON_MB``): the one reader of scene,
+    manifest, episode and Habitat documents.
 
     Raises:
-        SceneError: missing, not a file, not UTF-8 or unreadable (naming the file).
+        SceneError: missing, not a file, not valid gzip, not UTF-8 or unreadable (naming the file).
+        UnsafeInputError: the file, or what it decompresses to, is over the cap (decompression
+            stops there, so a gzip bomb costs at most the cap).
     """
     if not path.is_file():
         raise SceneError(
             "file not found" if not path.exists() else "not a file", path=path, field=S.ROOT
         )
     try:
-        return path.read_text(encoding="utf-8")
+        raw = read_bounded(path, JSON_MB)
+    except GZIP_ERRORS as exc:
+        raise SceneError(f"not a valid gzip file ({exc})", path=path, field=S.ROOT) from None
+    except OSError as exc:
+        raise SceneError(f"cannot read file: {exc.strerror}", path=path, field=S.ROOT) from None
+    try:
+        return raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise SceneError(
             f"not UTF-8 text ({exc.reason} at byte {exc.start})", path=path, field=S.ROOT
         ) from None
-    except OSError as exc:
-        raise SceneError(f"cannot read file: {exc.strerror}", path=path, field=S.ROOT) from None
 
 
 def _rebase(scene: Scene, folder: Path) -> Scene:

@@ -3,8 +3,6 @@ with every field checked and named in its error."""
 
 from __future__ import annotations
 
-import gzip
-import zlib
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -23,7 +21,7 @@ from objnav_env.scene.dataset.habitat.frames import (
     scene_name,
 )
 from objnav_env.scene.io import validate as V
-from objnav_env.scene.io.scenes import decode_json
+from objnav_env.scene.io.scenes import decode_json, read_text
 from objnav_env.scene.spec import SceneError
 
 
@@ -301,27 +299,9 @@ def _member(value: dict[str, Any], key: str, where: str) -> Any:
 
 
 def _read_document(path: Path) -> Any:
-    """Decode a (gzip-compressed or plain) JSON file strictly; errors name the file."""
-    if not path.is_file():
-        raise SceneError(
-            "file not found" if not path.exists() else "not a file", path=path, field=V.ROOT
-        )
-    try:
-        raw = path.read_bytes()
-    except OSError as error:
-        raise SceneError(f"cannot read file: {error.strerror}", path=path, field=V.ROOT) from None
-    if raw[:2] == b"\x1f\x8b":
-        try:
-            raw = gzip.decompress(raw)
-        except (OSError, EOFError, zlib.error) as error:
-            raise SceneError(f"not a valid gzip file ({error})", path=path, field=V.ROOT) from None
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as error:
-        raise SceneError(
-            f"not UTF-8 JSON ({error.reason} at byte {error.start})", path=path, field=V.ROOT
-        ) from None
-    return decode_json(text, path)
+    """Decode a (gzip-compressed or plain) JSON file strictly, within ``OBJNAV_MAX_JSON_MB``;
+    errors name the file (:func:`~objnav_env.scene.io.scenes.read_text`)."""
+    return decode_json(read_text(path), path)
 
 
 def _split_name(path: Path) -> str:
