@@ -16,15 +16,24 @@ extents of that local mesh (see :func:`load_object_mesh`).
 
 from __future__ import annotations
 
+import json
 import os
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
+from urllib.parse import unquote
 
 import numpy as np
 import trimesh
 
+from objnav_env.core.limits import (
+    MANIFEST_MESHES,
+    MESH_MB,
+    MESH_NODES,
+    MESH_TRIANGLES,
+    contained,
+)
 from objnav_env.scene.io import schema as S
 from objnav_env.scene.io.checks import CheckContext, run_checks
 from objnav_env.scene.spec import (
@@ -85,13 +94,95 @@ class LocalMesh:
 # --------------------------------------------------------------------------- file reading
 @lru_cache(maxsize=8)
 def _read_scene(path: str, stamp: tuple[int, int]) -> trimesh.Scene:
-    """The file as a trimesh scene (cached per path and modification stamp)."""
+    """The file as a trimesh scene (cached per path and modification stamp), within the
+    mesh caps (:func:`check_mesh_file` before reading, the triangle and node counts after)."""
     del stamp  # part of the cache key only
+    check_mesh_file(Path(path))
     try:
         loaded = trimesh.load_scene(path)
     except Exception as exc:  # trimesh raises many types for corrupt files
         raise MeshFileError(f"cannot read mesh file {path}: {type(exc).__name__}: {exc}") from exc
+    meshes = [g for g in loaded.geometry.values() if isinstance(g, trimesh.Trimesh)]
+    MESH_NODES.check(path, len(loaded.graph.nodes_geometry), "its count of geometry nodes")
+    MESH_TRIANGLES.check(path, sum(len(g.faces) for g in meshes), "its count of triangles")
     return loaded
+
+
+def check_mesh_file(path: Path) -> None:
+    """Refuse a mesh file over the caps before it is parsed.
+
+    Checks the file's size against ``OBJNAV_MAX_MESH_MB``; for glTF, also that every buffer
+    or image it names by ``uri`` is an embedded ``data:`` URI or a file inside the glTF's
+    folder (symlinks resolved), that the file and those together are within the size cap,
+    and that the node count and the triangles its accessors declare are within
+    ``OBJNAV_MAX_MESH_NODES`` and ``OBJNAV_MAX_MESH_TRIANGLES``.
+
+    Raises:
+        UnsafeInputError: naming the file, the cap and its override.
+    """
+    size = path.stat().st_size
+    MESH_MB.check(path, size, "the file")
+    suffix = path.suffix.lower()
+    if suffix not in SPLIT_SUFFIXES:
+        return
+    document = _gltf_json(path)
+    if not isinstance(document, dict):
+        return  # not glTF after all: trimesh names what is wrong
+    total = size
+    for kind in ("buffers", "images"):
+        for item in _list(document.get(kind)):
+            uri = item.get("uri") if isinstance(item, dict) else None
+            if not isinstance(uri, str) or uri.startswith("data:"):
+                continue
+            target = contained(unquote(uri), path.parent, source=path)
+            total += target.stat().st_size if target.is_file() else 0
+    MESH_MB.check(path, total, "the file with the buffers and images it names")
+    MESH_NODES.check(path, len(_list(document.get("nodes"))), "its count of nodes")
+    MESH_TRIANGLES.check(path, _declared_triangles(document), "the triangles it declares")
+
+
+def _list(value: Any) -> list:
+    return value if isinstance(value, list) else []
+
+
+def _gltf_json(path: Path) -> Any:
+    """The JSON of a .gltf, or of a .glb's first chunk; None when it is not readable as such."""
+    try:
+        with path.open("rb") as stream:
+            if path.suffix.lower() == ".glb":
+                header = stream.read(20)
+                if len(header) < 20 or header[:4] != b"glTF":
+                    return None
+                length = int.from_bytes(header[12:16], "little")
+                text = stream.read(min(length, MESH_MB.bytes))
+            else:
+                text = stream.read(MESH_MB.bytes)
+        return json.loads(text)
+    except (OSError, ValueError, RecursionError):
+        return None
+
+
+def _declared_triangles(document: dict) -> int:
+    """The triangles a glTF's mesh primitives declare (index count / 3, else vertex count / 3)."""
+    accessors = _list(document.get("accessors"))
+
+    def count(index: Any) -> int:
+        if isinstance(index, int) and 0 <= index < len(accessors):
+            value = accessors[index].get("count", 0) if isinstance(accessors[index], dict) else 0
+            return value if isinstance(value, int) and value > 0 else 0
+        return 0
+
+    total = 0
+    for mesh in _list(document.get("meshes")):
+        for primitive in _list(mesh.get("primitives") if isinstance(mesh, dict) else None):
+            if not isinstance(primitive, dict):
+                continue
+            attributes = primitive.get("attributes")
+            positions = attributes.get("POSITION") if isinstance(attributes, dict) else None
+            total += (
+                count(primitive["indices"]) if "indices" in primitive else count(positions)
+            ) // 3
+    return total
 
 
 def _scene_of(path: Path) -> trimesh.Scene:
@@ -297,9 +388,11 @@ def scene_from_manifest(data: Any, *, path: Path) -> Scene:
     S.check_header(data, MANIFEST_FORMAT, MANIFEST_VERSIONS)
     doc = MANIFEST(data, S.ROOT)
     entries = doc["meshes"]
+    MANIFEST_MESHES.check(path, len(entries), "its count of meshes")
     objects = []
     for i, entry in enumerate(entries):
         where = S.join("meshes", i)
+        contained(entry["file"], path.parent, source=f"{path}: {where}.file")
         ref = MeshRef(
             kind="file",
             path=entry["file"],
