@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import base64
 import binascii
+import codecs
 import collections
 import io
 import json
@@ -104,7 +105,7 @@ def allowed_globals() -> dict[tuple[str, str], Any]:
         ("numpy", "ndarray"): np.ndarray,
     }
     for core in ("numpy.core", "numpy._core"):
-        allowed[(f"{core}.multiarray", "_reconstruct")] = multiarray._reconstruct
+        allowed[(f"{core}.multiarray", "_reconstruct")] = _empty_array
         allowed[(f"{core}.multiarray", "scalar")] = multiarray.scalar
         allowed[(f"{core}.numeric", "_frombuffer")] = numeric._frombuffer
     for name in ("__generator_ctor", "__bit_generator_ctor", "__randomstate_ctor"):
@@ -120,6 +121,7 @@ def allowed_globals() -> dict[tuple[str, str], Any]:
         kind = getattr(spaces, space)
         allowed[(kind.__module__, space)] = kind
     allowed[("collections", "deque")] = collections.deque
+    allowed[("_codecs", "encode")] = codecs.encode  # protocol-2 pickles' bytes
     allowed[("collections", "OrderedDict")] = collections.OrderedDict
     for name in ("FloatSchedule", "ConstantSchedule", "LinearSchedule"):
         if hasattr(utils, name):
@@ -132,6 +134,21 @@ def allowed_globals() -> dict[tuple[str, str], Any]:
         allowed[(f"{module}.direction", "DirectionPolicy")] = DirectionPolicy
         allowed[(f"{module}.extractor", "EgoMapExtractor")] = EgoMapExtractor
     return allowed
+
+
+def _empty_array(subtype: type, shape: Any, dtype: Any) -> Any:
+    """numpy's ``_reconstruct`` as numpy's own pickles call it: an empty ``ndarray`` that
+    ``BUILD`` then fills from the pickle's bytes. Any other shape would allocate what the file
+    asks before any byte of it is read, so it is refused.
+
+    Raises:
+        ValueError: another type or a non-empty shape.
+    """
+    import numpy as np
+
+    if subtype is not np.ndarray or tuple(shape) != (0,):
+        raise ValueError(f"an array is rebuilt as {getattr(subtype, '__name__', subtype)}{shape!r}")
+    return np.ndarray.__new__(np.ndarray, (0,), dtype)
 
 
 @lru_cache(maxsize=1)
@@ -149,6 +166,7 @@ def _callables() -> tuple[Any, ...]:
         "__pyx_unpickle_SeedSequence",
         "deque",
         "OrderedDict",
+        "encode",
     }
     return tuple(value for (_, name), value in allowed.items() if name in names)
 

@@ -256,3 +256,20 @@ def test_the_archive_is_read_once(tmp_path):
     path.write_bytes(b"not a zip any more")
     with zipfile.ZipFile(io.BytesIO(checkpoint.raw)) as archive:
         assert "data" in archive.namelist()
+
+
+def test_an_array_the_pickle_sizes_itself_is_refused_before_it_is_allocated(tmp_path):
+    """numpy's own pickles rebuild an empty array and fill it from their bytes; one asking
+    ``_reconstruct`` for 1.4 G elements up front is refused (it would allocate them)."""
+    bomb = b"\x80\x02cnumpy.core.multiarray\n_reconstruct\ncnumpy\nndarray\nJ\x00\xe4\x0bT\x85C\x01b\x87R."
+    crafted = craft(tmp_path / "crafted.zip", "_last_obs", bomb)
+    with pytest.raises(
+        ValueError, match=r"data\._last_obs\): not a readable pickle .*ndarray\(1410065408,\)"
+    ):
+        load_ppo(crafted, device="cpu")
+    arrays = [np.arange(6, dtype=np.float32).reshape(2, 3)]
+    for protocol in (2, 4, 5):  # what numpy 1 and 2 pickles look like, each loads
+        crafted = craft(
+            tmp_path / f"p{protocol}.zip", "_last_obs", pickle.dumps(arrays, protocol=protocol)
+        )
+        assert load_ppo(crafted, device="cpu")._last_obs[0].tolist() == arrays[0].tolist()
