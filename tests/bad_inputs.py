@@ -67,6 +67,26 @@ ROWS: tuple[tuple[str, str, tuple[str, ...], str], ...] = (
         "`FileNotFoundError` / `ValueError` naming the file and the command that regenerates it",
     ),
     (
+        "PPO checkpoints with crafted pickles (code, calls, class attributes, protocol 0)",
+        "agents/test_safe_checkpoints.py",
+        ("BAD_CHECKPOINTS",),
+        "`UnsafeInputError` naming the file, the entry and what was refused; nothing in it runs; "
+        "`evaluate.py` and `train.py --init/--resume` refuse it in one line before writing",
+    ),
+    (
+        "Gzip bombs and oversized episode, scene and Habitat files",
+        "scene/test_bounded_reads.py",
+        ("BOUNDED_READS",),
+        "`UnsafeInputError` naming the file, the cap and its override, after at most the cap's "
+        "worth of output",
+    ),
+    (
+        "Mesh manifests and mesh files out of bounds (paths and symlinks out of the folder, caps)",
+        "scene/test_mesh_limits.py",
+        ("BAD_MESH_FILES",),
+        "`UnsafeInputError` naming the file, the path or the cap, and the override",
+    ),
+    (
         "Command runs: a rerun over earlier results, a resume of another run's or a corrupt file, "
         "wrong names and paths (`evaluate.py`, `train.py`, `build_dataset`)",
         "pipelines/test_run_cases.py",
