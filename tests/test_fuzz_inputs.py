@@ -275,6 +275,7 @@ def _tree(folder: Path) -> dict[str, tuple[int, int] | None]:
 
 
 def _run_case(target: Target, templates: Path, content: bytes) -> None:
+    """One case, run in the empty working directory ``templates/../cwd``."""
     watched = {folder: _tree(folder) for folder in (templates.parent, Path.cwd())}
     case = templates / ("case_" + target.seed)  # beside the meshes a manifest names
     case.write_bytes(content)
@@ -294,6 +295,18 @@ def _run_case(target: Target, templates: Path, content: bytes) -> None:
 
 def _fuzz(target: Target, templates: Path, examples: int, derandomize: bool) -> None:
     seed = (templates / target.seed).read_bytes()
+    empty = templates.parent / "cwd"
+    empty.mkdir(exist_ok=True)
+    here = Path.cwd()
+    os.chdir(empty)  # a reader that writes beside where it runs shows up there
+    try:
+        _run(target, templates, seed, examples, derandomize)
+    finally:
+        os.chdir(here)
+
+
+def _run(target: Target, templates: Path, seed: bytes, examples: int, derandomize: bool) -> None:
+    """``examples`` hypothesis cases of ``target`` mutating ``seed``."""
 
     @settings(
         max_examples=examples,

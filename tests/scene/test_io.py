@@ -228,6 +228,7 @@ BROKEN: list[tuple[str, Callable[..., Any], str]] = [
     ("top_level_array", _on_text(lambda text: "[" + text + "]"), "$"),
     ("wrong_format", _set("format", "objnav_env.episodes"), "format"),
     ("missing_format", _delete("format"), "format"),
+    ("format_as_list", _set("format", ["objnav_env.scene"]), "format"),  # found by fuzzing
     ("bad_version", _set("version", 2), "version"),
     ("version_as_string", _set("version", "1"), "version"),
     ("missing_name", _delete("name"), "name"),

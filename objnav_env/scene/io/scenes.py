@@ -296,7 +296,7 @@ def load_scene(path: str | Path, *, up: str | None = None) -> Scene:
         )
     data = decode_json(read_text(file), file)
     fmt = data.get("format") if isinstance(data, dict) else None
-    if isinstance(data, dict) and fmt not in JSON_LOADERS:
+    if isinstance(data, dict) and not (isinstance(fmt, str) and fmt in JSON_LOADERS):
         problem = "missing field 'format'" if fmt is None else f"unknown format {fmt!r}"
         raise SceneError(
             f"{problem}; expected one of {', '.join(map(repr, JSON_LOADERS))}",
