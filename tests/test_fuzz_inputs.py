@@ -29,6 +29,7 @@ import random
 import shutil
 import signal
 import zipfile
+from collections import Counter
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -274,6 +275,10 @@ def _tree(folder: Path) -> dict[str, tuple[int, int] | None]:
     }
 
 
+#: Per target name, how its cases ended: ``"loaded"`` or the error type that refused them.
+OUTCOMES: dict[str, Counter] = {}
+
+
 def _run_case(target: Target, templates: Path, content: bytes) -> None:
     """One case, run in the empty working directory ``templates/../cwd``."""
     watched = {folder: _tree(folder) for folder in (templates.parent, Path.cwd())}
@@ -281,10 +286,13 @@ def _run_case(target: Target, templates: Path, content: bytes) -> None:
     case.write_bytes(content)
     previous = signal.signal(signal.SIGALRM, _on_alarm)
     signal.alarm(HANG_S)
+    outcome = OUTCOMES.setdefault(target.name, Counter())
     try:
         target.load(case)
+        outcome["loaded"] += 1
     except target.errors as error:
         assert "Traceback" not in str(error)
+        outcome[type(error).__name__] += 1
     finally:
         signal.alarm(0)
         signal.signal(signal.SIGALRM, previous)
@@ -299,10 +307,14 @@ def _fuzz(target: Target, templates: Path, examples: int, derandomize: bool) -> 
     empty.mkdir(exist_ok=True)
     here = Path.cwd()
     os.chdir(empty)  # a reader that writes beside where it runs shows up there
+    OUTCOMES.pop(target.name, None)
     try:
         _run(target, templates, seed, examples, derandomize)
     finally:
         os.chdir(here)
+    outcomes = OUTCOMES[target.name]
+    print(f"{target.name}: {sum(outcomes.values())} cases, {dict(outcomes)}")  # shown with -s
+    assert sum(outcomes.values()) >= examples  # every case ran (shrinking may add more)
 
 
 def _run(target: Target, templates: Path, seed: bytes, examples: int, derandomize: bool) -> None:
