@@ -213,6 +213,32 @@ def mean_iou(predicted: np.ndarray, target: np.ndarray, classes: int) -> float:
 CHECKPOINT_DIR = Path("runs/perception")
 
 
+def _load_resume_state(checkpoint: Path) -> dict:
+    """A resumable ``.ckpt``, loaded with torch's ``weights_only`` unpickler (tensors and plain
+    values only, so a shared checkpoint runs no code), its ``rng`` rebuilt from the generator
+    state it saves.
+
+    Raises:
+        ValueError: the file holds more than that (a crafted file, or one written before the
+            generator was saved as its state), naming it and what to do.
+    """
+    import pickle
+
+    try:
+        state = torch.load(checkpoint, map_location="cpu", weights_only=True)
+        rng = np.random.default_rng()
+        rng.bit_generator.state = state["rng"]
+    except (pickle.UnpicklingError, KeyError, TypeError, ValueError) as error:
+        lines = [line.strip() for line in str(error).splitlines() if line.strip()]
+        said = [line for line in lines if line.startswith("WeightsUnpickler error")]
+        reason = (said or lines or [type(error).__name__])[0]
+        raise ValueError(
+            f"{checkpoint}: not a resumable state this version reads with weights_only ({reason}); "
+            "delete it to train afresh"
+        ) from None
+    return {**state, "rng": rng}
+
+
 def train(
     config: TrainConfig,
     frames_dir: Path,
@@ -266,7 +292,7 @@ def train(
     }
     first_epoch, elapsed = 0, 0.0
     if resume and checkpoint.exists():
-        state = torch.load(checkpoint, weights_only=False)
+        state = _load_resume_state(checkpoint)
         model.load_state_dict(state["model"])
         optimizer.load_state_dict(state["optimizer"])
         schedule.load_state_dict(state["schedule"])
@@ -317,7 +343,7 @@ def train(
                 "model": model.state_dict(),
                 "optimizer": optimizer.state_dict(),
                 "schedule": schedule.state_dict(),
-                "rng": rng,
+                "rng": rng.bit_generator.state,
                 "record": record,
                 "epoch": epoch,
                 "elapsed": elapsed,
