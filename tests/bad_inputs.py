@@ -127,6 +127,15 @@ def report() -> str:
     lines.append(
         f"| **Total** | **{sum(n for _, n, _, _ in rows)}** | all handled (each case is a passing test) | |"
     )
+    fuzz = _load("test_fuzz_inputs.py")
+    targets = len(fuzz.FUZZ_TARGETS)
+    lines.append(
+        f"| Fuzzed files others share: {targets} readers (episodes, Habitat splits, manifests, scenes, "
+        "checkpoints, results and episode logs to `--resume`, run settings, env options), mutated by "
+        f"hypothesis | {targets * fuzz.FAST_EXAMPLES:,} seeded + {targets * fuzz.SLOW_EXAMPLES:,} "
+        "random (`-m slow`) | the reader's own error or a clean load, within 20 s, nothing written "
+        "| `tests/test_fuzz_inputs.py` |"
+    )
     return "\n".join(lines)
 
 

@@ -22,6 +22,7 @@ SCRIPTS = sorted(p.name for p in BENCHMARKS.glob("*.py") if not p.name.startswit
 
 # script → a line of its table that the quick run must print
 PRINTS: dict[str, str] = {
+    "gzip_bomb.py": "per GiB of bomb",
     "methods.py": "all methods / one method:",
     "miniworld_peer.py": "env steps per second",
     "perception_speed.py": "ratio to render",

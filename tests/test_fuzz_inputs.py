@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import base64
 import dataclasses
+import functools
 import gzip
 import json
 import os
@@ -40,7 +41,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from objnav_env.agents.ppo.policy import CHECKPOINT_DIR, PPOPolicy
+from objnav_env.agents.ppo.settings import PPOSettings
 from objnav_env.core.limits import UnsafeInputError
+from objnav_env.envs.config import EnvConfig
+from objnav_env.evaluation.episode_log import check_header, read_log
 from objnav_env.scene.dataset.episodes import EpisodeSet, load_episodes, save_episodes
 from objnav_env.scene.dataset.habitat.export import export_habitat
 from objnav_env.scene.dataset.habitat.importer import import_habitat
@@ -52,6 +56,50 @@ ROOT = Path(__file__).resolve().parents[1]
 HANG_S = 20
 FAST_EXAMPLES = 25
 SLOW_EXAMPLES = 400
+#: The shipped results file whose trimmed copy seeds the ``--resume`` cases.
+RESULTS_SEED = ROOT / "docs" / "results" / "shortest_path_noisy.json"
+
+
+@functools.cache
+def _quiet_parser():
+    import argparse
+
+    class Quiet(argparse.ArgumentParser):
+        def error(self, message: str):  # the refusal without its usage lines
+            raise SystemExit(f"evaluate.py: error: {message}")
+
+    return Quiet(prog="evaluate.py")
+
+
+def _resume_results(path: Path) -> None:
+    """``evaluate.py --resume path`` up to its first episode: the results file read and checked
+    against the evaluation that wrote the seed (a refusal is ``parser.error``'s exit)."""
+    import argparse
+
+    from objnav_env.pipelines import evaluate
+
+    args = argparse.Namespace(policy="shortest_path", perception="noisy", tuning="shortest_path")
+    args.checkpoint = None
+    settings = json.loads(RESULTS_SEED.read_text())["settings"]
+    evaluate._finished_records(_quiet_parser(), path, args, settings)
+
+
+def _resume_log(path: Path) -> None:
+    """An episode log as ``evaluate.py --out X --resume`` reads it: parsed, then its header
+    checked against the seed's own."""
+    header, _ = read_log(path)
+    check_header(path, header, _LOG_HEADER)
+
+
+def _env_options(path: Path) -> None:
+    """A JSON object of env options as ``gymnasium.make(..., **options)`` validates them."""
+    options = json.loads(path.read_bytes())
+    if not isinstance(options, dict) or not all(isinstance(k, str) for k in options):
+        raise ValueError("env options are a JSON object of option names")
+    EnvConfig.from_kwargs(**options)
+
+
+_LOG_HEADER = {"policy": "shortest_path", "perception": "noisy", "episodes": 3}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -85,6 +133,34 @@ FUZZ_TARGETS: tuple[Target, ...] = (
     Target(
         "PPO checkpoint, bytes", "checkpoint.zip", PPOPolicy.check_checkpoint, (ValueError,), False
     ),
+    Target(
+        "results file to --resume, bytes", "results.json", _resume_results, (SystemExit,), False
+    ),
+    Target(
+        "results file to --resume, values", "results.json", _resume_results, (SystemExit,), True
+    ),
+    Target(
+        "episode log to --resume, bytes",
+        "results.episodes.jsonl",
+        _resume_log,
+        (ValueError,),
+        False,
+    ),
+    Target(
+        "run settings.json, bytes",
+        "settings.json",
+        PPOSettings.load,
+        (ValueError, TypeError),
+        False,
+    ),
+    Target(
+        "run settings.json, values",
+        "settings.json",
+        PPOSettings.load,
+        (ValueError, TypeError),
+        True,
+    ),
+    Target("env options, values", "options.json", _env_options, (ValueError, TypeError), True),
     Target(
         "PPO checkpoint, pickles", "checkpoint.zip", PPOPolicy.check_checkpoint, (ValueError,), True
     ),
@@ -126,6 +202,18 @@ def _make_templates(folder: Path) -> None:
     }
     (folder / "manifest.json").write_text(json.dumps(manifest))
     shutil.copy(CHECKPOINT_DIR / "ppo_belief.zip", folder / "checkpoint.zip")
+    results = json.loads(RESULTS_SEED.read_text())
+    results["episodes"] = {key: value[:3] for key, value in results["episodes"].items()}
+    (folder / "results.json").write_text(json.dumps(results))
+    lines = [json.dumps({"header": _LOG_HEADER})]
+    keys = [key.split("/", 2)[2] for key in results["episodes"]]
+    for index in range(3):
+        records = {k: v[index] for k, v in zip(keys, results["episodes"].values())}
+        lines.append(json.dumps({"index": index, "records": records}))
+    (folder / "results.episodes.jsonl").write_text("\n".join(lines) + "\n")
+    shutil.copy(ROOT / "training_runs" / "ppo_loop" / "settings.json", folder / "settings.json")
+    options = {"perception": "noisy", "task": {"max_steps": 500, "found_radius": 1.0}, "width": 160}
+    (folder / "options.json").write_text(json.dumps(options))
     (folder.parent / "outside.obj").write_bytes((folder / "floor.obj").read_bytes())
 
 

@@ -152,7 +152,8 @@ def read_bounded(path: str | Path, limit: Limit = JSON_MB) -> bytes:
     """A file's bytes, gunzipped if it starts with the gzip magic, never more than the cap.
 
     Decompression runs in 1 MiB steps and stops one byte past the cap, so a gzip bomb is
-    refused after at most ``limit`` bytes of output, whatever its ratio. Concatenated gzip
+    refused after at most ``limit`` bytes of output, whatever its ratio, holding one step's
+    bytes (a first pass counts, a second one keeps a file within the cap). Concatenated gzip
     members are read as ``gzip.decompress`` reads them.
 
     Args:
@@ -178,19 +179,23 @@ def read_bounded(path: str | Path, limit: Limit = JSON_MB) -> bytes:
 
 
 def _gunzip_bounded(stream: BinaryIO, path: Path, limit: Limit) -> bytes:
-    """Decompress a gzip stream (all its members) up to ``limit``; see :func:`read_bounded`."""
+    """Decompress a gzip stream (all its members) up to ``limit``; see :func:`read_bounded`.
+
+    A first pass only counts the decompressed bytes, 1 MiB at a time, so that a bomb is refused
+    holding one chunk, not the cap's worth; a file within the cap is then decompressed again."""
     cap = limit.bytes
-    chunks: list[bytes] = []
     total = 0
     with gzip.GzipFile(fileobj=stream, mode="rb") as unzipped:
         while True:
             chunk = unzipped.read(min(_CHUNK, cap + 1 - total))
             if not chunk:
-                return b"".join(chunks)
-            chunks.append(chunk)
+                break
             total += len(chunk)
             if total > cap:
                 raise limit.refuse(path, f"decompresses to more than {limit.value:,} {limit.unit}")
+    stream.seek(0)
+    with gzip.GzipFile(fileobj=stream, mode="rb") as unzipped:
+        return unzipped.read(total + 1)[:total]
 
 
 #: What a corrupt gzip stream raises (for callers that name the file instead).

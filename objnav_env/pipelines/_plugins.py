@@ -16,7 +16,8 @@ def add_plugin_option(parser: argparse.ArgumentParser) -> None:
         default=[],
         metavar="MODULE",
         help="import this module or .py file first, so that the methods, perception models and "
-        "policies it registers can be named (repeatable; docs/extending.md)",
+        "policies it registers can be named (repeatable; docs/extending.md). It runs as code: "
+        "load only plug-ins you trust",
     )
 
 

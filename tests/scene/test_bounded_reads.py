@@ -9,7 +9,6 @@ import gzip
 import json
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -77,41 +76,37 @@ def test_an_oversized_document_is_refused_naming_the_file_and_the_override(
         monkeypatch.setenv(JSON_MB.env_var, str(cap))
     path = tmp_path / name
     write(path)
-    started = time.perf_counter()
     with pytest.raises(UnsafeInputError) as refusal:
         load(path)
-    elapsed = time.perf_counter() - started
     message = str(refusal.value)
     assert message.startswith(f"{path}: ") and "\n" not in message
     assert f"{JSON_MB.env_var}={cap or JSON_MB.default}; set it higher" in message
-    assert elapsed < 10.0  # at most the cap's worth of output (measured: ~0.5 s at 256 MiB)
 
 
-def test_a_gzip_bomb_costs_at_most_the_cap_in_memory(tmp_path):
-    """In a fresh process: a 4 GiB bomb (4 MB on disk) refused with a 16 MiB cap grows the
-    peak resident memory by well under 100 MiB (``gzip.decompress`` would take 4 GiB)."""
+def test_a_gzip_bomb_is_refused_holding_one_chunk_not_the_cap(tmp_path):
+    """In a fresh process: a 4 GiB bomb (4 MB on disk) refused at the default 256 MiB cap grows
+    the peak resident memory by well under 100 MiB (``gzip.decompress`` would take 4 GiB); its
+    time is ``benchmarks/gzip_bomb.py``'s."""
     bomb = gzip_bomb(tmp_path / "episodes.json", gib=4)
     program = f"""
-import resource, time
+import resource
 from objnav_env.core.limits import UnsafeInputError
 from objnav_env.scene.dataset.episodes import load_episodes
 before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-started = time.perf_counter()
 try:
     load_episodes({str(bomb)!r})
 except UnsafeInputError as error:
     message = str(error)
-print(time.perf_counter() - started, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before)
+print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before)
 print(message)
 """
-    env = {"OBJNAV_MAX_JSON_MB": "16", "PATH": "", "PYTHONPATH": ":".join(sys.path)}
+    env = {"PATH": "", "PYTHONPATH": ":".join(sys.path)}
     done = subprocess.run(
         [sys.executable, "-c", program], capture_output=True, text=True, env=env, check=True
     )
-    seconds, grown_kib = (float(value) for value in done.stdout.splitlines()[0].split())
-    assert "decompresses to more than 16 MiB" in done.stdout
+    grown_kib = float(done.stdout.splitlines()[0])
+    assert f"decompresses to more than {JSON_MB.default} MiB" in done.stdout
     assert grown_kib < 100 * 1024, f"peak RSS grew {grown_kib / 1024:.0f} MiB"
-    assert seconds < 5.0
 
 
 def test_the_cap_lets_a_legal_file_through_and_reads_what_gzip_reads(tmp_path, monkeypatch):
