@@ -150,17 +150,17 @@ FUZZ_TARGETS: tuple[Target, ...] = (
         "run settings.json, bytes",
         "settings.json",
         PPOSettings.load,
-        (ValueError, TypeError),
+        (ValueError,),
         False,
     ),
     Target(
         "run settings.json, values",
         "settings.json",
         PPOSettings.load,
-        (ValueError, TypeError),
+        (ValueError,),
         True,
     ),
-    Target("env options, values", "options.json", _env_options, (ValueError, TypeError), True),
+    Target("env options, values", "options.json", _env_options, (ValueError,), True),
     Target(
         "PPO checkpoint, pickles", "checkpoint.zip", PPOPolicy.check_checkpoint, (ValueError,), True
     ),

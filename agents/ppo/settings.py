@@ -147,6 +147,15 @@ class PPOSettings:
 
     @classmethod
     def from_dict(cls, values: dict[str, Any]) -> PPOSettings:
+        """Settings from a dict of field values.
+
+        Raises:
+            ValueError: not a dict, unknown fields, or values that fail validation.
+        """
+        if not isinstance(values, dict):
+            raise ValueError(
+                f"PPO settings must be an object of setting names, got {type(values).__name__}"
+            )
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(values) - known)
         if unknown:
@@ -167,6 +176,8 @@ class PPOSettings:
             return cls.from_dict(json.loads(path.read_text()))
         except json.JSONDecodeError as error:
             raise ValueError(f"PPO settings {path} are not valid JSON: {error}") from None
+        except TypeError as error:  # a value of the wrong type where a check compares it
+            raise ValueError(f"PPO settings {path}: {error}") from None
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)

@@ -214,10 +214,14 @@ def contained(path: str | Path, root: str | Path, *, source: str | Path) -> Path
         The resolved path.
 
     Raises:
-        UnsafeInputError: the path (or a symlink on it) leads out of ``root``.
+        UnsafeInputError: the path (or a symlink on it) leads out of ``root``, or cannot be
+            resolved (a NUL byte, a symlink loop).
     """
     base = Path(root).resolve()
-    target = (Path(root) / path).resolve()
+    try:
+        target = (Path(root) / path).resolve()
+    except (ValueError, OSError) as error:  # a NUL byte, a symlink loop
+        raise UnsafeInputError(source, f"{str(path)!r} is not a usable path ({error})") from None
     if target != base and base not in target.parents:
         raise UnsafeInputError(
             source,

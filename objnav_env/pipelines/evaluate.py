@@ -536,6 +536,8 @@ def _finished_records(
         records, rows, earlier = read_records(path)
         if not isinstance(rows, list) or not isinstance(records, dict):
             raise TypeError("'rows' must be a list and 'episodes' an object")
+        if not all(isinstance(row, dict) and isinstance(row.get("method"), str) for row in rows):
+            raise TypeError("every row must be an object with a method name")
     except (ValueError, KeyError, TypeError, AttributeError, IndexError) as error:
         # JSONDecodeError and UnicodeDecodeError are ValueErrors.
         parser.error(
@@ -547,7 +549,10 @@ def _finished_records(
         checkpoint = checkpoint_label(
             args.policy, kwargs, row.get("perception", ""), row.get("method", ""), args.tuning
         )
-        perception = MethodConfig.parse(row["method"]).perception_of(args.perception)
+        try:
+            perception = MethodConfig.parse(row["method"]).perception_of(args.perception)
+        except ValueError as error:
+            parser.error(f"--resume {path}: row {row['method']!r}: {error}")
         mine = {
             "policy": args.policy,
             "perception": perception,

@@ -20,7 +20,7 @@ from objnav_env.perception.standin import (
     search_space,
     smooth_field,
 )
-from tests.perception.test_noisy import CHAIR, SOFA, make_frame
+from tests.perception.test_noisy import CHAIR, make_frame
 
 QUIET = StandinConfig(
     confusion=0.0,

@@ -8,8 +8,8 @@ import json
 import pytest
 
 from objnav_env.evaluation.paper import paper_key
-from objnav_env.pipelines import fit_perception as fp
 from objnav_env.perception.standin import StandinConfig, search_space
+from objnav_env.pipelines import fit_perception as fp
 
 TINY = fp.FitBudget(
     trials=4,
