@@ -439,3 +439,49 @@ def test_the_seeds_load(templates):
     for target in FUZZ_TARGETS:
         target.load(templates / target.seed)
     assert os.listdir(templates)  # and the templates are there
+
+
+def _results_with_rows(templates: Path, rows: list) -> bytes:
+    document = json.loads((templates / "results.json").read_text())
+    document["rows"] = rows
+    return json.dumps(document).encode()
+
+
+#: The inputs with which fuzzing found a foreign exception, each fixed: (reader, file bytes).
+FOUND_BY_FUZZING: dict[str, tuple[str, Callable[[Path], bytes]]] = {
+    "manifest path with a NUL byte": (
+        "mesh manifest, values",
+        lambda t: json.dumps(
+            {**json.loads((t / "manifest.json").read_text()), "meshes": [{"file": "a\x00b"}]}
+        ).encode(),
+    ),
+    "results row that is null": (
+        "results file to --resume, values",
+        lambda t: _results_with_rows(t, [None]),
+    ),
+    "results row whose method is a number": (
+        "results file to --resume, values",
+        lambda t: _results_with_rows(t, [{"method": 3}]),
+    ),
+    "results row of an unknown method": (
+        "results file to --resume, values",
+        lambda t: _results_with_rows(t, [{"method": "nonesuch"}]),
+    ),
+    "PPO settings that are a list": ("run settings.json, values", lambda t: b"[1, 2]"),
+    "PPO settings with a list for a number": (
+        "run settings.json, values",
+        lambda t: json.dumps({"learning_rate": [1]}).encode(),
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(FOUND_BY_FUZZING))
+def test_what_fuzzing_found_stays_refused_by_the_readers_own_error(case, templates, monkeypatch):
+    name, content = FOUND_BY_FUZZING[case]
+    (templates.parent / "cwd").mkdir(exist_ok=True)
+    monkeypatch.chdir(templates.parent / "cwd")  # as _fuzz runs its cases
+    target = next(t for t in FUZZ_TARGETS if t.name == name)
+    OUTCOMES.pop(target.name, None)
+    _run_case(target, templates, content(templates))
+    assert sum(OUTCOMES[target.name].values()) >= 1
+    assert OUTCOMES[target.name].get("loaded", 0) == 0
