@@ -226,19 +226,29 @@ class NoisyPerception:
 
     def __call__(self, frame: Frame) -> PerceptionOutput:
         """Corrupted semantics of one frame: labels (H, W) uint8, logits (C, H, W) float32."""
-        rng = self._rng
-        if rng is None:
-            raise RuntimeError("NoisyPerception.reset(rng) must be called before the first frame")
-        semantic, depth, instance = self._checked(frame)
-        labels = self._corrupt_instances(semantic, depth, instance, rng)
-        labels = self._bleed_boundaries(labels, instance, rng)
-        self._add_blobs(labels, depth, rng)
+        labels, semantic, _, rng = self._corrupted(frame)
         logits = self._logits(labels, semantic, rng)
         return PerceptionOutput(
             labels=logits.argmax(axis=0).astype(np.uint8),
             logits=logits,
             class_to_category=self._class_to_category.copy(),
         )
+
+    def _corrupted(
+        self, frame: Frame
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.random.Generator]:
+        """(corrupted labels (H, W) int64, true semantic, depth, the generator) of one frame:
+        the instance errors, the bleeding edges and the spurious discs, in that order."""
+        rng = self._rng
+        if rng is None:
+            raise RuntimeError(
+                f"{type(self).__name__}.reset(rng) must be called before the first frame"
+            )
+        semantic, depth, instance = self._checked(frame)
+        labels = self._corrupt_instances(semantic, depth, instance, rng)
+        labels = self._bleed_boundaries(labels, instance, rng)
+        self._add_blobs(labels, depth, rng)
+        return labels, semantic, depth, rng
 
     @staticmethod
     def _checked(frame: Frame) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

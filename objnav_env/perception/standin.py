@@ -208,13 +208,7 @@ class StandinPerception(NoisyPerception):
 
     def __call__(self, frame: Frame) -> PerceptionOutput:
         """Semantics of one frame: labels (H, W) uint8, logits (C, H, W) float32."""
-        rng = self._rng
-        if rng is None:
-            raise RuntimeError("StandinPerception.reset(rng) must be called before the first frame")
-        semantic, depth, instance = self._checked(frame)
-        labels = self._corrupt_instances(semantic, depth, instance, rng)
-        labels = self._bleed_boundaries(labels, instance, rng)
-        self._add_blobs(labels, depth, rng)
+        labels, semantic, depth, rng = self._corrupted(frame)
         self._confuse_regions(labels, semantic, rng)
         return PerceptionOutput(
             labels=labels.astype(np.uint8),
@@ -257,32 +251,38 @@ class StandinPerception(NoisyPerception):
         scale = np.float32(config.overconfidence)
         logits = np.zeros((NUM_CLASSES, height * width), dtype=np.float32)
         pixels = np.arange(height * width)
+        # A wrong label's runner-up is the true category, a right one's its usual confusion.
         wrong_pixels = np.flatnonzero(wrong.ravel())
-        if wrong_pixels.size:
-            # A wrong label: the true category takes the share q of the mass 1 - sigmoid(m) it
-            # leaves, the C - 2 others the rest evenly: logits log(q (C - 2) / (1 - q)) and
-            # m + log((C - 2) / (1 - q)), so p(label) = sigmoid(m); q < e^m keeps it the argmax.
-            m = log_odds[wrong_pixels]
-            share = np.minimum(np.float32(config.runner_up), np.float32(0.9) * np.exp(m))
-            rest = np.float32(NUM_CLASSES - 2) / (np.float32(1.0) - share)
-            top[wrong_pixels] = np.maximum(m + np.log(rest), np.float32(1e-3))
-            runner_up = np.log(np.maximum(share * rest, np.float32(1e-30)))
-            logits[semantic.ravel()[wrong_pixels], wrong_pixels] = (
-                np.minimum(runner_up, top[wrong_pixels] - np.float32(1e-3)) * scale
-            )
+        _add_runner_up(logits, top, log_odds, wrong_pixels, semantic.ravel()[wrong_pixels], config)
         right_pixels = np.flatnonzero(~wrong.ravel() & (_RUNNER_UP[labels.ravel()] >= 0))
-        if right_pixels.size:
-            # A right label's runner-up is its usual confusion, with the same share q of the rest.
-            m = log_odds[right_pixels]
-            share = np.minimum(np.float32(config.runner_up), np.float32(0.9) * np.exp(m))
-            rest = np.float32(NUM_CLASSES - 2) / (np.float32(1.0) - share)
-            top[right_pixels] = np.maximum(m + np.log(rest), np.float32(1e-3))
-            runner_up = np.log(np.maximum(share * rest, np.float32(1e-30)))
-            logits[_RUNNER_UP[labels.ravel()[right_pixels]], right_pixels] = (
-                np.minimum(runner_up, top[right_pixels] - np.float32(1e-3)) * scale
-            )
+        runner_ups = _RUNNER_UP[labels.ravel()[right_pixels]]
+        _add_runner_up(logits, top, log_odds, right_pixels, runner_ups, config)
         logits[labels.ravel(), pixels] = top * scale
         return logits.reshape(NUM_CLASSES, height, width)
+
+
+def _add_runner_up(
+    logits: np.ndarray,
+    top: np.ndarray,
+    log_odds: np.ndarray,
+    pixels: np.ndarray,
+    runner_ups: np.ndarray,
+    config: StandinConfig,
+) -> None:
+    """Give ``pixels`` (flat indices) their runner-up class, in place: it takes the share q of
+    the mass 1 - sigmoid(m) their label leaves, the C - 2 others the rest evenly, so logits
+    log(q (C - 2) / (1 - q)) and (``top``) m + log((C - 2) / (1 - q)) keep p(label) =
+    sigmoid(m); q < e^m keeps the label the argmax."""
+    if not pixels.size:
+        return
+    m = log_odds[pixels]
+    share = np.minimum(np.float32(config.runner_up), np.float32(0.9) * np.exp(m))
+    rest = np.float32(NUM_CLASSES - 2) / (np.float32(1.0) - share)
+    top[pixels] = np.maximum(m + np.log(rest), np.float32(1e-3))
+    runner_up = np.log(np.maximum(share * rest, np.float32(1e-30)))
+    logits[runner_ups, pixels] = np.minimum(runner_up, top[pixels] - np.float32(1e-3)) * np.float32(
+        config.overconfidence
+    )
 
 
 def fit_path(network: str, folder: Path = STANDIN_DIR) -> Path:

@@ -382,21 +382,12 @@ def fit(
         start: the first trial's parameters (default: :class:`StandinConfig`'s defaults).
         target: the table to fit (default: the paper's for ``network``).
     """
-    import optuna
     from optuna.trial import TrialState
 
-    from objnav_env.pipelines.tune_methods import _ask
+    from objnav_env.pipelines.tune_methods import _ask, open_study
 
     target = target or Target.from_paper(network)
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    study = optuna.create_study(
-        direction="minimize",
-        storage=storage,
-        study_name=f"standin/{network}/{budget.name}/seed{seed}",
-        load_if_exists=True,
-    )
-    for stale in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
-        study.tell(stale.number, state=TrialState.FAIL)
+    study = open_study(f"standin/{network}/{budget.name}/seed{seed}", storage, "minimize")
     env = shared_env(split="train", perception="gt")
     total = len(env.unwrapped.episodes.episodes)
     env.close()

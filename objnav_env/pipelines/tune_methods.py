@@ -76,22 +76,22 @@ def _studies(specs: Sequence[MethodConfig], storage: str | None, prefix: str) ->
     """One study per configuration, kept in ``storage`` (an Optuna URL, e.g. ``sqlite:///x.db``)
     and loaded from it when it already holds one; trials a killed run left running are failed,
     so that only complete ones count."""
+    return {spec.key: open_study(f"{prefix}/{spec.key}", storage, "maximize") for spec in specs}
+
+
+def open_study(name: str, storage: str | None, direction: str) -> Any:
+    """The Optuna study ``name`` in ``storage`` (created, or loaded when it holds one), with the
+    trials a killed run left running failed, so that only complete ones count."""
     import optuna
     from optuna.trial import TrialState
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    studies = {}
-    for spec in specs:
-        study = optuna.create_study(
-            direction="maximize",
-            storage=storage,
-            study_name=f"{prefix}/{spec.key}",
-            load_if_exists=True,
-        )
-        for stale in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
-            study.tell(stale.number, state=TrialState.FAIL)
-        studies[spec.key] = study
-    return studies
+    study = optuna.create_study(
+        direction=direction, storage=storage, study_name=name, load_if_exists=True
+    )
+    for stale in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+        study.tell(stale.number, state=TrialState.FAIL)
+    return study
 
 
 def _complete(study: Any) -> list[Any]:
