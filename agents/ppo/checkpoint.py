@@ -28,7 +28,12 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-from objnav_env.core.limits import CHECKPOINT_MB, UnsafeInputError
+from objnav_env.core.limits import (
+    CHECKPOINT_MB,
+    TRUST_HINT,
+    UnsafeInputError,
+    checkpoints_trusted,
+)
 from objnav_env.core.safe_pickle import restricted_loads
 
 #: The key SB3 marks a cloudpickled entry of ``data`` with.
@@ -194,8 +199,8 @@ def safe_objects(checkpoint: CheckpointFile, skip: tuple[str, ...] = ()) -> dict
         try:
             payload = base64.b64decode(str(item[SERIALIZED]).encode(), validate=True)
             decoded[key] = restricted_loads(payload, allowed_globals(), _callables(), source=source)
-        except UnsafeInputError:
-            raise
+        except UnsafeInputError as error:
+            raise _with_trust_hint(error) from None
         except (binascii.Error, pickle.UnpicklingError, EOFError, ValueError, TypeError) + (
             AttributeError,
             IndexError,
@@ -210,19 +215,31 @@ def safe_objects(checkpoint: CheckpointFile, skip: tuple[str, ...] = ()) -> dict
         isinstance(policy, type) and policy in policies and hasattr(policy, "predict")
     ):
         raise UnsafeInputError(
-            checkpoint.path, f"its policy_class is {policy!r}, not an SB3 policy class"
+            checkpoint.path,
+            f"its policy_class is {policy!r}, not an SB3 policy class; {TRUST_HINT}",
         )
     return decoded
+
+
+def _with_trust_hint(error: UnsafeInputError) -> UnsafeInputError:
+    """The refusal of a pickle, with how to load it anyway when its author is trusted."""
+    reason = str(error)[len(error.path) + 2 :]
+    return UnsafeInputError(error.path, f"{reason}; {TRUST_HINT}", error.limit)
 
 
 def verify_checkpoint(path: str | Path) -> CheckpointFile:
     """Read a checkpoint and decode all its pickles, loading nothing: what a command checks
     before it starts anything that writes (``train.py --init/--resume``, ``evaluate.py``).
 
+    With ``--trust-checkpoint`` (:func:`~objnav_env.core.limits.checkpoints_trusted`) only the
+    size cap is checked: SB3's unpickler will run the pickles.
+
     Raises:
-        UnsafeInputError: over the size cap, or a pickle holds more than data.
+        UnsafeInputError: over the size cap, or a pickle holds more than data (naming
+            ``--trust-checkpoint``).
         zipfile.BadZipFile, KeyError, ValueError, OSError: not a readable SB3 checkpoint.
     """
     checkpoint = read_checkpoint(path)
-    safe_objects(checkpoint)
+    if not checkpoints_trusted():
+        safe_objects(checkpoint)
     return checkpoint

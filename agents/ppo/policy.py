@@ -13,7 +13,7 @@ from objnav_env.agents.base import POLICIES, Policy, unwrap
 from objnav_env.agents.found_decision import WithLearnedFound, env_found_model
 from objnav_env.agents.ppo.checkpoint import read_checkpoint, safe_objects, verify_checkpoint
 from objnav_env.agents.ppo.extractor import EgoMapExtractor
-from objnav_env.core.limits import UnsafeInputError
+from objnav_env.core.limits import UnsafeInputError, checkpoints_trusted
 from objnav_env.core.validation import check_int, did_you_mean
 
 #: Shipped checkpoints: ``<name>.zip`` (SB3), ``<name>.json`` (its PPOSettings), ``<name>.md`` (card).
@@ -77,6 +77,9 @@ def load_ppo(path: str | Path, **kwargs: Any) -> Any:
         path: the ``.zip`` checkpoint.
         kwargs: further ``PPO.load`` arguments (``custom_objects`` entries take precedence).
 
+    With ``--trust-checkpoint`` (``OBJNAV_TRUST_CHECKPOINTS=1``) SB3 unpickles the entries
+    itself, running whatever they hold: for checkpoints from authors you trust.
+
     Raises:
         UnsafeInputError: the file is over the size cap or its pickles hold more than data.
         zipfile.BadZipFile, KeyError, ValueError: not a readable SB3 checkpoint.
@@ -86,7 +89,8 @@ def load_ppo(path: str | Path, **kwargs: Any) -> Any:
     checkpoint = read_checkpoint(path)
     custom = dict(kwargs.pop("custom_objects", None) or {})
     custom.setdefault("policy_kwargs", _policy_kwargs(checkpoint.data))
-    custom = {**safe_objects(checkpoint, skip=tuple(custom)), **custom}
+    if not checkpoints_trusted():  # trusted: SB3 unpickles the rest itself
+        custom = {**safe_objects(checkpoint, skip=tuple(custom)), **custom}
     model_class = PPO
     if _uses_direction_head(checkpoint.data):
         from objnav_env.agents.ppo.direction import DirectionPPO

@@ -27,6 +27,22 @@ _MIB = 1 << 20
 _CHUNK = 1 << 20
 
 
+#: Set to 1 (``--trust-checkpoint`` on the commands) to load PPO checkpoints with SB3's own
+#: unpickler: for a checkpoint whose pickles hold more than data, from an author you trust.
+TRUST_CHECKPOINTS = "OBJNAV_TRUST_CHECKPOINTS"
+
+#: What a refused checkpoint's message tells to do when its author is trusted.
+TRUST_HINT = (
+    f"if you trust its author, pass --trust-checkpoint (or set {TRUST_CHECKPOINTS}=1), "
+    "which unpickles it and so runs what it holds"
+)
+
+
+def checkpoints_trusted() -> bool:
+    """Whether PPO checkpoints load with SB3's own unpickler (:data:`TRUST_CHECKPOINTS` is 1)."""
+    return os.environ.get(TRUST_CHECKPOINTS, "").strip() == "1"
+
+
 class UnsafeInputError(ValueError):
     """A file is refused because reading it would break a cap or run foreign code.
 

@@ -65,6 +65,7 @@ from objnav_env.perception import PERCEPTIONS, Perception
 from objnav_env.pipelines._flags import add_renamed
 from objnav_env.pipelines._plugins import add_plugin_option, import_plugins
 from objnav_env.pipelines._stop import StopRequest
+from objnav_env.pipelines._trust import add_trust_option, apply_trust
 from objnav_env.scene.dataset.library import load_split
 from objnav_env.sim.camera import RENDERER_NAMES
 from objnav_env.sim.gl_renderer import resolve_renderer
@@ -225,6 +226,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="log the map layers every STEPS steps (and at decisions; default 5)",
     )
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    add_trust_option(parser)
     parser.add_argument(
         "--ray",
         nargs="?",
@@ -339,6 +341,7 @@ def main(argv: list[str] | None = None, on_episode: Callable[[], None] | None = 
     import_plugins(argv, "evaluate.py")
     parser = build_parser()
     args = parser.parse_args(argv)
+    apply_trust(args)
     if args.out is not None and args.out.is_dir():
         parser.error(
             f"--out {args.out} is a directory: give the results file, e.g. {args.out / 'results.json'}"

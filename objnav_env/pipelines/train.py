@@ -28,6 +28,7 @@ from pathlib import Path
 from objnav_env.agents.ppo.settings import PPOSettings, config_names
 from objnav_env.evaluation.identity import differences
 from objnav_env.pipelines._stop import StopRequest
+from objnav_env.pipelines._trust import add_trust_option, apply_trust
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -58,6 +59,7 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument("--no-eval", action="store_true", help="skip the periodic val evaluations")
     parser.add_argument("--no-progress", action="store_true")
+    add_trust_option(parser)
     defaults = PPOSettings()
     for f in fields(PPOSettings):
         value = getattr(defaults, f.name)
@@ -67,6 +69,7 @@ def main(argv: list[str] | None = None) -> None:
         else:
             parser.add_argument(flag, type=type(value), help=f"default {value}")
     args = parser.parse_args(argv)
+    apply_trust(args)
     if args.init and args.resume is not None:
         parser.error("--init and --resume are exclusive")
     if args.force and args.resume is not None:

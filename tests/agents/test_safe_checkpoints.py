@@ -5,6 +5,7 @@ counted in docs/reliability.md's table."""
 
 from __future__ import annotations
 
+import argparse
 import base64
 import io
 import json
@@ -25,7 +26,7 @@ from stable_baselines3.common.save_util import load_from_zip_file
 import evaluate
 import train
 from objnav_env.agents.ppo.checkpoint import read_checkpoint, verify_checkpoint
-from objnav_env.agents.ppo.policy import CHECKPOINT_DIR, load_ppo, shipped_checkpoints
+from objnav_env.agents.ppo.policy import CHECKPOINT_DIR, PPOPolicy, load_ppo, shipped_checkpoints
 from objnav_env.core.limits import CHECKPOINT_MB, UnsafeInputError
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -273,3 +274,27 @@ def test_an_array_the_pickle_sizes_itself_is_refused_before_it_is_allocated(tmp_
             tmp_path / f"p{protocol}.zip", "_last_obs", pickle.dumps(arrays, protocol=protocol)
         )
         assert load_ppo(crafted, device="cpu")._last_obs[0].tolist() == arrays[0].tolist()
+
+
+def test_a_refusal_names_the_flag_that_trusts_the_file_and_the_flag_loads_it(
+    marker, tmp_path, monkeypatch
+):
+    """``--trust-checkpoint`` (OBJNAV_TRUST_CHECKPOINTS=1) hands the file to SB3's unpickler,
+    which runs its payload: the refusal says so, and the flag does it."""
+    from objnav_env.core.limits import TRUST_CHECKPOINTS
+    from objnav_env.pipelines._trust import add_trust_option, apply_trust
+
+    crafted = craft(
+        tmp_path / "crafted.zip", "observation_space", pickle.dumps(_Call(exec, _writes(marker)))
+    )
+    with pytest.raises(UnsafeInputError, match="--trust-checkpoint") as refusal:
+        PPOPolicy.check_checkpoint(crafted)
+    assert f"{TRUST_CHECKPOINTS}=1" in str(refusal.value) and not marker.exists()
+    monkeypatch.setenv(TRUST_CHECKPOINTS, "0")  # restored (unset) after the test
+    parser = argparse.ArgumentParser()
+    add_trust_option(parser)
+    apply_trust(parser.parse_args(["--trust-checkpoint"]))
+    PPOPolicy.check_checkpoint(crafted)  # only the size cap now
+    with pytest.raises(Exception):  # noqa: B017 - the payload replaced the space: SB3 fails after
+        load_ppo(crafted, device="cpu")
+    assert marker.read_text() == "ran"
