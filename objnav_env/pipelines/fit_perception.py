@@ -51,7 +51,7 @@ import json
 import sys
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -62,6 +62,7 @@ from tqdm import tqdm
 from objnav_env.agents import POLICIES
 from objnav_env.core.frame import Frame
 from objnav_env.core.metrics import summarize
+from objnav_env.core.validation import check_int
 from objnav_env.evaluation.paper import PaperKey, load_paper_results, paper_key, paper_rows
 from objnav_env.evaluation.rollout import rollout, spread
 from objnav_env.evaluation.shared import evaluate_shared, shared_env
@@ -78,6 +79,7 @@ from objnav_env.perception.standin import (
 )
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
 from objnav_env.pipelines.tune_methods import search_space as method_search_space
+from objnav_env.scene.dataset.library import load_split
 
 #: Threshold sets each tunable row runs with in every trial (its defaults and seeded draws).
 CANDIDATES = 8
@@ -96,6 +98,29 @@ FIT_ROWS: tuple[MethodConfig, ...] = tuple(
     if spec.method not in ("ground_truth", "stubborn")
     and spec.key != "weighted_averaging/complement"
 )
+
+
+#: The smallest value of each :class:`FitBudget` field.
+_BUDGET_LOWEST = {
+    "trials": 1,
+    "startup": 0,
+    "select_episodes": 1,
+    "score_episodes": 1,
+    "calibration_episodes": 1,
+    "candidates": 1,
+    "max_steps": 10,
+}
+
+#: The ``--help`` line of each :class:`FitBudget` field's flag.
+_BUDGET_HELP = {
+    "trials": "TPE trials",
+    "startup": "random start-up trials",
+    "select_episodes": "training episodes that choose thresholds",
+    "score_episodes": "training episodes that score rows",
+    "calibration_episodes": "training episodes whose frames calibrate",
+    "candidates": "threshold sets per tunable row",
+    "max_steps": "step limit per episode",
+}
 
 
 @dataclass(frozen=True)
@@ -121,17 +146,8 @@ class FitBudget:
     max_steps: int = 300
 
     def __post_init__(self) -> None:
-        for name in ("trials", "select_episodes", "score_episodes", "calibration_episodes"):
-            if not isinstance(getattr(self, name), int) or getattr(self, name) < 1:
-                raise ValueError(
-                    f"FitBudget.{name} must be an int >= 1, got {getattr(self, name)!r}"
-                )
-        if not isinstance(self.startup, int) or self.startup < 0:
-            raise ValueError(f"FitBudget.startup must be an int >= 0, got {self.startup!r}")
-        if not isinstance(self.candidates, int) or self.candidates < 1:
-            raise ValueError(f"FitBudget.candidates must be an int >= 1, got {self.candidates!r}")
-        if not isinstance(self.max_steps, int) or self.max_steps < 10:
-            raise ValueError(f"FitBudget.max_steps must be an int >= 10, got {self.max_steps!r}")
+        for item in fields(self):
+            check_int(f"FitBudget.{item.name}", getattr(self, item.name), _BUDGET_LOWEST[item.name])
 
     @property
     def name(self) -> str:
@@ -388,9 +404,7 @@ def fit(
 
     target = target or Target.from_paper(network)
     study = open_study(f"standin/{network}/{budget.name}/seed{seed}", storage, "minimize")
-    env = shared_env(split="train", perception="gt")
-    total = len(env.unwrapped.episodes.episodes)
-    env.close()
+    total = len(load_split("train").episodes)
     select, score, calibration_set = episode_sets(budget, total)
     frames = collect_frames(calibration_set, budget.max_steps)
     start_params = {name: getattr(start or StandinConfig(), name) for name in search_space()}
@@ -537,48 +551,13 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--network", required=True, choices=NETWORKS, help="the paper's network to stand in for"
     )
-    parser.add_argument(
-        "--trials",
-        type=int,
-        default=FitBudget.trials,
-        help=f"TPE trials (default {FitBudget.trials})",
-    )
-    parser.add_argument(
-        "--startup",
-        type=int,
-        default=FitBudget.startup,
-        help=f"random start-up trials (default {FitBudget.startup})",
-    )
-    parser.add_argument(
-        "--select-episodes",
-        type=int,
-        default=FitBudget.select_episodes,
-        help="training episodes that choose thresholds (default %(default)s)",
-    )
-    parser.add_argument(
-        "--score-episodes",
-        type=int,
-        default=FitBudget.score_episodes,
-        help="training episodes that score rows (default %(default)s)",
-    )
-    parser.add_argument(
-        "--calibration-episodes",
-        type=int,
-        default=FitBudget.calibration_episodes,
-        help="training episodes whose frames calibrate (default %(default)s)",
-    )
-    parser.add_argument(
-        "--candidates",
-        type=int,
-        default=FitBudget.candidates,
-        help="threshold sets per tunable row (default %(default)s)",
-    )
-    parser.add_argument(
-        "--max-steps",
-        type=int,
-        default=FitBudget.max_steps,
-        help="step limit per episode (default %(default)s)",
-    )
+    for item in fields(FitBudget):
+        parser.add_argument(
+            f"--{item.name.replace('_', '-')}",
+            type=int,
+            default=item.default,
+            help=f"{_BUDGET_HELP[item.name]} (default %(default)s)",
+        )
     parser.add_argument("--seed", type=int, default=0, help="sampler seed (default 0)")
     parser.add_argument(
         "--out", type=Path, help=f"output folder (default {RESULTS_DIR}/fit_perception)"
@@ -587,7 +566,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--storage",
         type=Path,
-        help="SQLite file of the trials (default <out>/standin_<network>.optuna.db): the same command after a kill goes on",
+        help=f"SQLite file of the trials (default {RESULTS_DIR}/fit_perception/standin_<network>.optuna.db, "
+        "whatever --out is): the same command after a kill goes on",
     )
     parser.add_argument(
         "--fresh", action="store_true", help="start afresh (delete the --storage file)"
@@ -595,15 +575,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     try:
-        budget = FitBudget(
-            trials=args.trials,
-            startup=args.startup,
-            select_episodes=args.select_episodes,
-            score_episodes=args.score_episodes,
-            calibration_episodes=args.calibration_episodes,
-            candidates=args.candidates,
-            max_steps=args.max_steps,
-        )
+        budget = FitBudget(**{item.name: getattr(args, item.name) for item in fields(FitBudget)})
     except ValueError as error:
         parser.error(str(error))
     folder = output_path(
