@@ -36,7 +36,7 @@ from objnav_env.mapping.methods.base import MethodMap
 from objnav_env.mapping.methods.configs import MethodConfig, build_method_map
 from objnav_env.mapping.projection import CellObservation, ProjectionConfig, Projector
 from objnav_env.mapping.telemetry import MethodTelemetry, ViewTracker, decision_cells
-from objnav_env.perception.base import Perception, PerceptionOutput
+from objnav_env.perception.base import GoalConditioned, Perception, PerceptionOutput
 from objnav_env.task.objectnav import ObjectNavTask
 from objnav_env.task.scoring import FoundDecisionScorer
 
@@ -265,10 +265,13 @@ class MapPipeline:
     def reset(
         self, target: int, boxes: Mapping[int, Box], task: ObjectNavTask, rng: np.random.Generator
     ) -> None:
-        """Start an episode: the perception model draws from ``rng``; every map is emptied."""
+        """Start an episode: the perception model draws from ``rng`` (and learns the goal
+        ``target`` if it is :class:`GoalConditioned`); every map is emptied."""
         if self.grid is None or self.geometry is None:
             raise RuntimeError("set_scene() first")
         self.perception.reset(rng)
+        if isinstance(self.perception, GoalConditioned):
+            self.perception.set_goal(target)
         self.geometry.reset()
         self.views.reset(self.grid, task.episode.goal_ids)
         for method in self.methods:

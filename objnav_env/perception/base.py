@@ -5,7 +5,7 @@ from __future__ import annotations
 import inspect
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
-from typing import Any, Protocol
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -74,6 +74,17 @@ class Perception(Protocol):
         Raises:
             FileNotFoundError / ValueError: the calibration record is missing or corrupt.
         """
+
+
+@runtime_checkable
+class GoalConditioned(Protocol):
+    """A perception model whose errors are drawn relative to the episode's goal category (a
+    stand-in that models how often a look-alike of the goal is taken for it). The map pipeline
+    tells it the goal after :meth:`Perception.reset`; a model without this method never learns
+    it, as a network does not."""
+
+    def set_goal(self, category: int) -> None:
+        """The episode's goal category (an env category index)."""
 
 
 PERCEPTIONS: Registry[Perception] = Registry("perception")

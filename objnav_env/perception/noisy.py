@@ -304,14 +304,22 @@ class NoisyPerception:
             ] > 0
             pixels = confused[inverse] & ((draws[:, 3] < 0.5)[inverse] | side)
             labels[pixels] = alike[inverse[pixels]]
-        if self._episode_rng is not None:
-            mistaken = self._mistaken_as(ids, category)
+        mistaken = self._persistent_labels(ids, category, rng)
+        if mistaken is not None:
             pixels = (mistaken >= 0)[inverse]
             labels[pixels] = mistaken[inverse[pixels]]
         pixels = missed[inverse]
         if pixels.any():
             labels[pixels] = self._context(semantic).ravel()[pixels]
         return labels.reshape(height, width)
+
+    def _persistent_labels(
+        self, ids: np.ndarray, category: np.ndarray, rng: np.random.Generator
+    ) -> np.ndarray | None:
+        """(count,) the label each instance of the frame is mistaken for by an error that holds
+        all episode, -1 for none (None: none is): the ``systematic`` errors. ``rng`` is the
+        frame's generator, for subclasses whose episode-long errors show in some frames only."""
+        return self._mistaken_as(ids, category) if self._episode_rng is not None else None
 
     def _mistaken_as(self, ids: np.ndarray, category: np.ndarray) -> np.ndarray:
         """(count,) the look-alike each instance is mistaken for all episode, -1 for none;

@@ -4,9 +4,16 @@ A stand-in is fitted to a published table (``objnav-fit-perception``) so that th
 shortest-path table reproduces the paper's for one network; the RL table then tests it. Its
 errors are the ``noisy`` model's (:class:`~objnav_env.perception.noisy.NoisyPerception`:
 whole or half instances confused with look-alikes, per frame or all episode, misses that grow
-with distance, bleeding edges, spurious discs), so they stay coherent objects. What it adds is
-the confidence a segmentation network puts on them, calibrated by construction and then
-overconfident:
+with distance, bleeding edges, spurious discs), so they stay coherent objects. It adds two
+things. First, the persistent false positives a network's averaged map holds: furniture taken
+for the episode's goal all episode (``goal_lookalikes`` of the instances that look like the
+goal, ``goal_others`` of the rest), shown in the ``goal_lookalike_views`` share of frames. The
+``noisy`` model's ``systematic`` errors persist too, but symmetrically: each look-alike taken
+for the goal costs as many goals taken for look-alikes, which a network's tables do not show
+(EMSANet: 4.3 false detections and 0.08 missed ones per episode). So the model is told the goal
+(:class:`~objnav_env.perception.base.GoalConditioned`); a model of the error *statistics* the
+paper's tables condition on the goal may be, though a network is not. Second, the confidence a
+segmentation network puts on its labels, calibrated by construction and then overconfident:
 
 - each pixel's *calibrated* log-odds m of its label against the rest is drawn so that a
   pixel of log-odds m is right with probability sigmoid(m): wrong pixels draw m from
@@ -41,7 +48,7 @@ from typing import Any
 
 import numpy as np
 
-from objnav_env.core.categories import STRUCTURE_CATEGORIES, category_index
+from objnav_env.core.categories import FURNITURE_CATEGORIES, STRUCTURE_CATEGORIES, category_index
 from objnav_env.core.frame import Frame
 from objnav_env.core.validation import check_number
 from objnav_env.perception.base import PERCEPTIONS, PerceptionOutput
@@ -63,6 +70,11 @@ for _true, _said in (("wall", "floor"), ("floor", "wall"), ("door_frame", "wall"
 _RUNNER_UP = np.where(_STRUCTURE_SWAP != np.arange(NUM_CLASSES), _STRUCTURE_SWAP, -1)
 for _name, _alikes in LOOKALIKES.items():
     _RUNNER_UP[category_index(_name)] = category_index(_alikes[0])
+#: [category, goal]: whether ``category``'s look-alikes include ``goal``.
+_LOOKS_LIKE = np.zeros((NUM_CLASSES, NUM_CLASSES), dtype=bool)
+for _name, _alikes in LOOKALIKES.items():
+    _LOOKS_LIKE[category_index(_name), [category_index(alike) for alike in _alikes]] = True
+_IS_FURNITURE = np.isin(np.arange(NUM_CLASSES), [category_index(c) for c in FURNITURE_CATEGORIES])
 _IS_STRUCTURE = np.isin(np.arange(NUM_CLASSES), [category_index(c) for c in STRUCTURE_CATEGORIES])
 
 
@@ -110,6 +122,14 @@ class StandinConfig:
             does. In [0, 1).
         confidence_spread: s, the standard deviation of the calibrated log-odds within right
             and within wrong pixels (the module docstring), > 0.
+        goal_lookalikes: share of the instances that look like the episode's goal (whose
+            look-alikes include it) which are taken for the goal all episode: the persistent
+            false positives a network's averaged map holds, drawn without the symmetric
+            ``systematic`` errors' cost of goals taken for look-alikes. In [0, 1].
+        goal_others: the same share for the other furniture instances (not of the goal's
+            category), whatever they look like. In [0, 1].
+        goal_lookalike_views: share of the frames in which such an instance shows as the
+            goal (the rest of the frames: as the other errors leave it). In (0, 1].
         runner_up: share of the probability a label leaves that goes to its runner-up (a
             wrong label's: the true category; a right one's: its usual confusion), in [0, 0.9]
             (less where the label would not stay the argmax).
@@ -127,6 +147,9 @@ class StandinConfig:
     max_depth: float = 5.0
     boundary_px: int = 1
     region_errors: float = searched(0.1, 0.0, 0.5)
+    goal_lookalikes: float = searched(0.0, 0.0, 1.0)
+    goal_others: float = searched(0.0, 0.0, 0.5)
+    goal_lookalike_views: float = searched(1.0, 0.2, 1.0)
     confidence_spread: float = searched(1.0, 0.2, 3.0)
     runner_up: float = searched(0.7, 0.3, 0.9)
     overconfidence: float = searched(3.0, 1.0, 6.0)
@@ -134,6 +157,9 @@ class StandinConfig:
 
     def __post_init__(self) -> None:
         check_number("StandinConfig.region_errors", self.region_errors, 0.0, 0.999)
+        check_number("StandinConfig.goal_lookalikes", self.goal_lookalikes, 0.0, 1.0)
+        check_number("StandinConfig.goal_others", self.goal_others, 0.0, 1.0)
+        check_number("StandinConfig.goal_lookalike_views", self.goal_lookalike_views, 1e-3, 1.0)
         check_number("StandinConfig.blob_radius_max", self.blob_radius_max, 3.0, 1e4)
         check_number("StandinConfig.confidence_spread", self.confidence_spread, 1e-3, 1e2)
         check_number("StandinConfig.runner_up", self.runner_up, 0.0, 0.9)
@@ -186,7 +212,9 @@ def smooth_field(rng: np.random.Generator, height: int, width: int) -> np.ndarra
 class StandinPerception(NoisyPerception):
     """The ``noisy`` model's coherent errors with a network's (over)confidence on them.
 
-    Outputs logits over every env category (``class_to_category`` is the identity).
+    Outputs logits over every env category (``class_to_category`` is the identity). It is
+    :class:`~objnav_env.perception.base.GoalConditioned`: with ``goal_lookalikes`` > 0 the map
+    pipeline tells it the episode's goal, and look-alikes of the goal are taken for it.
 
     Args:
         config: the parameters (a shipped fit's, or your own).
@@ -201,6 +229,28 @@ class StandinPerception(NoisyPerception):
         super().__init__(config.errors())
         self.standin = config
         self.name = name
+        self._goal = -1
+        self._goal_rng: np.random.Generator | None = None
+        self._taken_for_goal: dict[int, bool] = {}  # instance id -> taken for the goal
+
+    def reset(self, rng: np.random.Generator) -> None:
+        """As the ``noisy`` model's; with ``goal_lookalikes`` > 0, one more draw seeds the
+        episode's generator that decides which look-alikes of the goal are taken for it. The
+        goal is forgotten until :meth:`set_goal`."""
+        super().reset(rng)
+        self._goal = -1
+        self._taken_for_goal = {}
+        self._goal_rng = (
+            np.random.default_rng(int(rng.integers(2**63)))
+            if self.standin.goal_lookalikes > 0 or self.standin.goal_others > 0
+            else None
+        )
+
+    def set_goal(self, category: int) -> None:
+        """The episode's goal category (an env category index; the map pipeline calls it)."""
+        if not 0 <= int(category) < NUM_CLASSES:
+            raise ValueError(f"goal category must be in 0..{NUM_CLASSES - 1}, got {category}")
+        self._goal = int(category)
 
     def fitted_temperature(self) -> float:
         """The temperature fitted on this model's outputs (``StandinConfig.temperature``)."""
@@ -215,6 +265,37 @@ class StandinPerception(NoisyPerception):
             logits=self._confident_logits(labels, semantic, depth, rng),
             class_to_category=self._class_to_category.copy(),
         )
+
+    def _persistent_labels(
+        self, ids: np.ndarray, category: np.ndarray, rng: np.random.Generator
+    ) -> np.ndarray | None:
+        """The ``systematic`` errors, and over them the goal's look-alikes taken for the goal
+        (each decided when first seen, in id order; shown in the ``goal_lookalike_views``
+        share of frames)."""
+        mistaken = super()._persistent_labels(ids, category, rng)
+        if self._goal_rng is None or self._goal < 0:
+            return mistaken
+        for ident, kind in zip(ids.tolist(), category.tolist()):
+            if ident not in self._taken_for_goal:
+                share = (
+                    self.standin.goal_lookalikes
+                    if _LOOKS_LIKE[kind, self._goal]
+                    else self.standin.goal_others
+                )
+                self._taken_for_goal[ident] = bool(
+                    self._goal_rng.random() < share
+                    and ident != 0
+                    and _IS_FURNITURE[kind]
+                    and kind != self._goal
+                )
+        taken = np.array([self._taken_for_goal[i] for i in ids.tolist()], dtype=bool)
+        taken &= rng.random(len(ids)) < self.standin.goal_lookalike_views
+        if not taken.any():
+            return mistaken
+        if mistaken is None:
+            mistaken = np.full(len(ids), -1, dtype=np.int64)
+        mistaken[taken] = self._goal
+        return mistaken
 
     def _confuse_regions(
         self, labels: np.ndarray, semantic: np.ndarray, rng: np.random.Generator

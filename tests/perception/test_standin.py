@@ -20,7 +20,7 @@ from objnav_env.perception.standin import (
     search_space,
     smooth_field,
 )
-from tests.perception.test_noisy import CHAIR, make_frame
+from tests.perception.test_noisy import CHAIR, SOFA, make_frame
 
 QUIET = StandinConfig(
     confusion=0.0,
@@ -137,13 +137,96 @@ def test_it_is_calibrated_at_its_overconfidence_and_a_fitted_temperature_finds_i
     assert ece(logits, labels, temperature) < 0.08  # NLL's T is not quite ECE's
 
 
+def goal_outputs(config: StandinConfig, goal: str | None, frames: int = 1, seed: int = 0):
+    model = StandinPerception(config)
+    model.reset(np.random.default_rng(seed))
+    if goal is not None:
+        model.set_goal(category_index(goal))
+    frame = make_frame()
+    return frame, [model(frame) for _ in range(frames)]
+
+
+def test_a_look_alike_of_the_goal_is_taken_for_it_whole_and_the_goal_never_for_another():
+    # the frame's sofa looks like a chair (its look-alikes: bed, chair), and the chair like a sofa
+    frame, frames = goal_outputs(replace(QUIET, goal_lookalikes=1.0), "chair", frames=5)
+    sofa, chair = frame.semantic == SOFA, frame.semantic == CHAIR
+    for output in frames:
+        assert np.all(output.labels[sofa] == CHAIR)
+        assert np.all(output.labels[chair] == CHAIR)
+        np.testing.assert_array_equal(output.logits.argmax(axis=0), output.labels)
+    _, (other,) = goal_outputs(replace(QUIET, goal_lookalikes=1.0), "toilet")
+    np.testing.assert_array_equal(other.labels, frame.semantic)  # nothing here looks like one
+
+
+def test_other_furniture_is_taken_for_the_goal_at_its_own_share():
+    frame, (output,) = goal_outputs(replace(QUIET, goal_others=1.0), "toilet")
+    furniture = np.isin(frame.semantic, [CHAIR, SOFA])
+    assert np.all(output.labels[furniture] == category_index("toilet"))
+    assert np.all(output.labels[~furniture] == frame.semantic[~furniture])
+    # the sofa looks like the chair goal, so goal_others does not apply to it
+    _, (output,) = goal_outputs(replace(QUIET, goal_others=1.0), "chair")
+    np.testing.assert_array_equal(output.labels, frame.semantic)
+
+
+def test_a_look_alike_shows_as_the_goal_in_its_share_of_frames():
+    config = replace(QUIET, goal_lookalikes=1.0, goal_lookalike_views=0.5)
+    frame, frames = goal_outputs(config, "chair", frames=60, seed=3)
+    sofa = frame.semantic == SOFA
+    shown = [np.all(output.labels[sofa] == CHAIR) for output in frames]
+    untouched = [np.all(output.labels[sofa] == SOFA) for output in frames]
+    assert all(a or b for a, b in zip(shown, untouched))  # the whole instance, or none of it
+    assert 0.3 < np.mean(shown) < 0.7
+
+
+def test_which_look_alikes_are_taken_holds_all_episode_and_a_reset_draws_again():
+    config = replace(QUIET, goal_lookalikes=0.5)
+    taken = []
+    for seed in range(12):
+        frame, frames = goal_outputs(config, "chair", frames=4, seed=seed)
+        sofa = frame.semantic == SOFA
+        per_frame = {bool(np.all(output.labels[sofa] == CHAIR)) for output in frames}
+        assert len(per_frame) == 1  # one decision per episode
+        taken.append(per_frame.pop())
+    assert 0 < sum(taken) < len(taken)
+
+
+def test_without_a_goal_nothing_is_taken_for_one():
+    # as when frames are calibrated outside an episode
+    frame, (output,) = goal_outputs(replace(QUIET, goal_lookalikes=1.0, goal_others=1.0), None)
+    np.testing.assert_array_equal(output.labels, frame.semantic)
+    with pytest.raises(ValueError, match="goal category"):
+        StandinPerception().set_goal(-1)
+
+
+def test_the_env_tells_a_goal_conditioned_model_its_goal():
+    import gymnasium
+
+    import objnav_env  # noqa: F401  (registers the env IDs)
+
+    env = gymnasium.make(
+        "ObjNav-v0", perception="standin", perception_params={"goal_lookalikes": 0.5}
+    )
+    env.reset(seed=0)
+    model = env.unwrapped.mapper.perception
+    assert model._goal == category_index(env.unwrapped.task.episode.target)
+    env.close()
+
+
 def test_fitted_temperature_is_the_configs():
     assert StandinPerception(StandinConfig(temperature=2.7)).fitted_temperature() == 2.7
 
 
 @pytest.mark.parametrize(
     ("field", "value"),
-    [("overconfidence", 0.0), ("region_errors", 1.0), ("confusion", 1.5), ("runner_up", 0.95)],
+    [
+        ("overconfidence", 0.0),
+        ("region_errors", 1.0),
+        ("confusion", 1.5),
+        ("runner_up", 0.95),
+        ("goal_lookalikes", 1.5),
+        ("goal_others", -0.1),
+        ("goal_lookalike_views", 0.0),
+    ],
 )
 def test_bad_parameters_are_refused_naming_the_field(field, value):
     with pytest.raises(ValueError, match=field):
