@@ -6,7 +6,7 @@ The command lives in :mod:`objnav_env.pipelines.evaluate`; this file keeps the l
 ``python evaluate.py`` working from a checkout.
 """
 
-from objnav_env.pipelines.evaluate import main
+from objnav_env.pipelines._launch import evaluate as main
 
 if __name__ == "__main__":
     main()

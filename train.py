@@ -5,7 +5,7 @@ The command lives in :mod:`objnav_env.pipelines.train`; this file keeps the layo
 ``python train.py`` working from a checkout.
 """
 
-from objnav_env.pipelines.train import main
+from objnav_env.pipelines._launch import train as main
 
 if __name__ == "__main__":
     main()

@@ -10,7 +10,7 @@ import gymnasium
 
 from objnav_env.scene.spec import SceneError
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 #: Registered env IDs and the keyword arguments they fix.
 ENV_SPECS: dict[str, dict[str, object]] = {

@@ -162,9 +162,9 @@ def makefile_commands(path: Path) -> list[Command]:
     for number, raw in enumerate(lines, start=1):
         if not raw.startswith("\t") and not pending:
             continue
-        line = raw.strip().lstrip("@-")
-        if not pending:
-            start = number
+        line = raw.strip()
+        if not pending:  # make's @ and - prefixes start a recipe line, not a continuation
+            line, start = line.lstrip("@-"), number
         if line.endswith("\\"):
             pending += line[:-1].strip() + " "
             continue

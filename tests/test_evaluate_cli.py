@@ -382,16 +382,46 @@ def test_an_out_that_is_a_directory_is_refused_before_any_episode(tmp_path, caps
     assert not list(tmp_path.iterdir())  # nothing ran, nothing written
 
 
-def test_the_old_method_flags_still_work_and_warn(tmp_path, capsys):
-    """``--aggregator`` / ``--aggregators`` became ``--method`` / ``--methods``: for one release
-    the old names give the same results, with a warning naming the new one."""
+def test_the_old_method_flags_are_gone(capsys):
+    """``--aggregator`` / ``--aggregators`` became ``--method`` / ``--methods`` in 0.1; the old
+    names went in 0.2 (CHANGELOG.md)."""
     from objnav_env.pipelines import evaluate
 
-    common = ["--episodes", "1", "--max-steps", "10", "--perception", "noisy", "--no-progress"]
-    for flag, new in (("--aggregators", "--methods"), ("--aggregator", "--method")):
-        evaluate.main([*common, flag, "latest", "--out", str(tmp_path / "old.json"), "--force"])
-        assert f"warning: {flag} is now {new}" in capsys.readouterr().err
-        evaluate.main([*common, new, "latest", "--out", str(tmp_path / "new.json"), "--force"])
-        assert "warning" not in capsys.readouterr().err
-        old, now = (json.loads((tmp_path / f).read_text()) for f in ("old.json", "new.json"))
-        assert old["episodes"] == now["episodes"]
+    for flag in ("--aggregators", "--aggregator"):
+        with pytest.raises(SystemExit) as exited:
+            evaluate.main(["--episodes", "1", flag, "latest"])
+        assert exited.value.code == 2 and "unrecognized arguments" in capsys.readouterr().err
+
+
+def test_a_method_without_probabilities_has_no_calibration_to_show():
+    """The calibrated column read "no" for label-only methods and "yes" for others, unsaid why."""
+    rows = [
+        {"method": "latest", "calibrated": False},
+        {"method": "averaging", "calibrated": True},
+        {"method": "averaging/uncalibrated", "calibrated": False},
+    ]
+    lines = format_table(rows, columns=("method", "calibrated")).splitlines()
+    assert [line.split()[1] for line in lines[2:5]] == ["–", "yes", "no"]
+    assert "reads labels" in lines[5]
+    assert len(format_table(rows[1:], columns=("method", "calibrated")).splitlines()) == 4
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        # one flag used to win without a word
+        (
+            ["--methods", "latest", "--method", "hits_views"],
+            "give one method (--method) or several",
+        ),
+        # used to end in a FileExistsError traceback
+        (["--out", "{file}/results.json"], "is a file, not a folder"),
+    ],
+)
+def test_contradictory_or_impossible_flags_are_refused_in_one_line(argv, message, tmp_path, capsys):
+    afile = tmp_path / "afile"
+    afile.write_text("")
+    with pytest.raises(SystemExit) as exited:
+        evaluate.main([part.format(file=afile) for part in argv] + ["--episodes", "1"])
+    error = capsys.readouterr().err
+    assert exited.value.code == 2 and message in error and error.count("\n") == 1

@@ -42,7 +42,8 @@ def test_every_pipelines_command_is_an_installed_script():
     )
     assert {"evaluate", "train", "tune_methods"} <= set(commands)
     expected = {
-        f"objnav-{name.replace('_', '-')}": f"objnav_env.pipelines.{name}:main" for name in commands
+        f"objnav-{name.replace('_', '-')}": f"objnav_env.pipelines._launch:{name}"
+        for name in commands
     }
     assert {k: v for k, v in scripts.items() if k != "objnav-pipelines"} == expected
     assert scripts["objnav-pipelines"] == "objnav_env.pipelines.__main__:main"

@@ -35,8 +35,15 @@ class PPOSettings:
         ray_address: with ``vec_env="ray"``: the cluster address ("" starts a local Ray).
         total_steps: environment steps to train for.
         n_steps: rollout length per env and update.
-        batch_size, n_epochs, learning_rate, gamma, gae_lambda, clip_range, ent_coef, vf_coef,
-        max_grad_norm: PPO's own.
+        batch_size: minibatch size of the PPO update.
+        n_epochs: passes over each rollout per update.
+        learning_rate: Adam's step size.
+        gamma: discount factor.
+        gae_lambda: GAE's lambda (bias against variance of the advantages).
+        clip_range: PPO's clipping of the probability ratio.
+        ent_coef: weight of the entropy bonus in the loss.
+        vf_coef: weight of the value loss.
+        max_grad_norm: the gradient norm clipped to.
         log_std_init: initial log standard deviation of the Gaussian actions (also applied
             to an ``--init`` checkpoint).
         critic_warmup_steps: environment steps at the start during which only the value

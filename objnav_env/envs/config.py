@@ -7,7 +7,7 @@ from dataclasses import dataclass, field, fields, replace
 from numbers import Integral
 from typing import Any
 
-from objnav_env.core.deprecation import warn_renamed
+from objnav_env.core.docstrings import attribute_docs, markdown_roles
 from objnav_env.core.validation import (
     UnknownOptionError,
     check_choice,
@@ -172,28 +172,13 @@ class EnvConfig:
         known = {f.name: f for f in fields(cls)}
         nested = NESTED
         values = {}
-        for key, value in _renamed_options(kwargs).items():
+        for key, value in kwargs.items():
             if key not in known:
                 raise unknown_option("ObjNavEnv.__init__", key, known)
             if key in nested and isinstance(value, dict):
                 value = _nested(nested[key], key, value)
             values[key] = value
         return cls(**values)  # type: ignore[arg-type]
-
-
-#: Options renamed in this release (old name -> new name); the old names warn and go in the next.
-RENAMED_OPTIONS = {"aggregator": "method", "aggregator_params": "method_params"}
-
-
-def _renamed_options(kwargs: Mapping[str, Any]) -> dict[str, Any]:
-    """``kwargs`` with the old option names of :data:`RENAMED_OPTIONS` moved to the new ones
-    (each with a DeprecationWarning); an old name overrides the new one's default."""
-    options = dict(kwargs)
-    for old, new in RENAMED_OPTIONS.items():
-        if old in options:
-            warn_renamed(f"env option {old!r}", repr(new), stacklevel=4)
-            options[new] = options.pop(old)
-    return options
 
 
 def horizon_option(task: dict[str, Any] | Any) -> dict[str, Any]:
@@ -218,30 +203,7 @@ def _nested(kind: type, name: str, values: dict) -> object:
 def option_descriptions() -> dict[str, str]:
     """Each :class:`EnvConfig` field → its description, read from the class docstring's
     ``Attributes`` section (one line per field, Sphinx roles reduced to their names)."""
-    doc = EnvConfig.__doc__ or ""
-    described: dict[str, list[str]] = {}
-    current: list[str] = []
-    for line in doc.split("Attributes:", 1)[1].splitlines():
-        if not line.strip():
-            continue
-        indent = len(line) - len(line.lstrip())
-        head, colon, rest = line.strip().partition(": ")
-        if indent == 8 and colon and all(n.strip().isidentifier() for n in head.split(",")):
-            current = [rest]
-            for name in head.split(","):
-                described[name.strip()] = current
-        elif current:
-            current.append(line.strip())
-    text = {name: " ".join(lines) for name, lines in described.items()}
-    return {name: _plain_roles(value) for name, value in text.items()}
-
-
-def _plain_roles(text: str) -> str:
-    """``x`` → `x`; :class:`~a.b.C` → `C` (Markdown for the docs' option table)."""
-    import re
-
-    text = re.sub(r":\w+:`~?([\w.]+)`", lambda m: f"`{m.group(1).rsplit('.', 1)[-1]}`", text)
-    return text.replace("``", "`")
+    return {name: markdown_roles(text) for name, text in attribute_docs(EnvConfig).items()}
 
 
 def options_markdown() -> str:

@@ -14,7 +14,6 @@ from gymnasium.error import ClosedEnvironmentError
 from gymnasium.utils import EzPickle
 
 from objnav_env.core.categories import category_index
-from objnav_env.core.deprecation import warn_renamed
 from objnav_env.core.frame import Frame
 from objnav_env.core.metrics import TEXT_KEYS
 from objnav_env.envs import rendering
@@ -252,12 +251,6 @@ class ObjNavEnv(gym.Env, EzPickle):
     def method_map(self) -> MethodMap:
         """The map of the env's own method (whose found decision ends its episodes)."""
         return self.mapper.main.map
-
-    @property
-    def aggregator(self) -> MethodMap:
-        """Deprecated name of :attr:`method_map`."""
-        warn_renamed("ObjNavEnv.aggregator", "ObjNavEnv.method_map")
-        return self.method_map
 
     @property
     def main_method(self) -> TrackedMethod:

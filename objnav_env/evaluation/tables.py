@@ -69,14 +69,44 @@ def row_labels(
     }
 
 
+#: What ``format_table`` prints in the ``calibrated`` column of a method that reads labels.
+NOT_APPLICABLE = "–"
+
+
 def format_table(rows: Sequence[dict[str, Any]], columns: Sequence[str] = TABLE_COLUMNS) -> str:
-    """A plain-text table of result rows."""
-    cells = [[_format(row.get(c, "")) for c in columns] for row in rows]
+    """A plain-text table of result rows. A method that reads labels, not probabilities, has
+    no calibration to switch: its ``calibrated`` cell reads :data:`NOT_APPLICABLE`, and a line
+    under the table says so."""
+    cells = [[_cell(row, c) for c in columns] for row in rows]
     widths = [max(len(c), *(len(r[i]) for r in cells)) for i, c in enumerate(columns)]
     lines = ["  ".join(c.ljust(w) for c, w in zip(columns, widths))]
     lines.append("  ".join("-" * w for w in widths))
     lines += ["  ".join(v.ljust(w) for v, w in zip(r, widths)) for r in cells]
+    if "calibrated" in columns and any(
+        r[columns.index("calibrated")] == NOT_APPLICABLE for r in cells
+    ):
+        lines.append(
+            f"calibrated {NOT_APPLICABLE}: the method reads labels (or ground truth), not "
+            "probabilities, so there is no temperature to apply"
+        )
     return "\n".join(lines)
+
+
+def _cell(row: dict[str, Any], column: str) -> str:
+    if column == "calibrated" and _reads_labels(row.get("method")):
+        return NOT_APPLICABLE
+    return _format(row.get(column, ""))
+
+
+def _reads_labels(key: Any) -> bool:
+    """Whether the method of result key ``key`` reads no probabilities (False if unknown)."""
+    if not isinstance(key, str):
+        return False
+    try:
+        spec = MethodConfig.parse(key)
+    except (ValueError, KeyError):
+        return False
+    return not spec.uses_probabilities
 
 
 def _format(value: Any) -> str:

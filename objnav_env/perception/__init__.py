@@ -11,7 +11,6 @@ from objnav_env.perception.base import (
     Perception,
     PerceptionOutput,
     provides_probabilities,
-    renamed_registry,
 )
 
 #: Shipped learned segmentation models (weights in ``perception/weights/``).
@@ -70,7 +69,3 @@ __all__ = [
     "PerceptionOutput",
     "provides_probabilities",
 ]
-
-
-def __getattr__(name: str) -> object:
-    return renamed_registry(__name__, name)

@@ -9,7 +9,6 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from objnav_env.core.deprecation import warn_renamed
 from objnav_env.core.frame import Frame
 from objnav_env.core.registry import Registry
 
@@ -139,18 +138,3 @@ def build_perception(
     if threads is not None and "threads" in inspect.signature(factory).parameters:
         kwargs["threads"] = threads
     return factory(**kwargs)
-
-
-def renamed_registry(module: str, name: str) -> object:
-    """A module ``__getattr__``: the registry's name before it became plural like the others
-    (``PERCEPTION``), with a warning; any other name is missing."""
-    if name == "PERCEPTION":
-        warn_renamed(
-            "objnav_env.perception.PERCEPTION", "PERCEPTIONS (like POLICIES and METHODS)", 3
-        )
-        return PERCEPTIONS
-    raise AttributeError(f"module {module!r} has no attribute {name!r}")
-
-
-def __getattr__(name: str) -> object:
-    return renamed_registry(__name__, name)

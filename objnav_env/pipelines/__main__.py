@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-import argparse
 import ast
 from pathlib import Path
+
+from objnav_env.pipelines._parser import CommandParser
 
 HERE = Path(__file__).parent
 
@@ -26,7 +27,7 @@ def commands() -> dict[str, str]:
 
 def main(argv: list[str] | None = None) -> None:
     """Print every command with its summary."""
-    parser = argparse.ArgumentParser(
+    parser = CommandParser(
         prog="python -m objnav_env.pipelines",
         description="List the offline commands and what each does.",
     )

@@ -57,3 +57,17 @@ def output_path(
     if update_shipped:
         return shipped
     return out if out is not None else default
+
+
+def refuse_path_under_a_file(
+    parser: argparse.ArgumentParser, flag: str, path: Path | None, folder: bool = False
+) -> None:
+    """Refuse (through ``parser``) an output ``path`` one of whose folders (with ``folder``: or
+    itself) is a regular file, which would end in a ``FileExistsError`` traceback when the
+    command writes."""
+    if path is None:
+        return
+    path = Path(path)
+    for parent in (path, *path.parents) if folder else path.parents:
+        if parent.is_file():
+            parser.error(f"{flag} {path}: {parent} is a file, not a folder")

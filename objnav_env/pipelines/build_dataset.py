@@ -11,7 +11,6 @@ a view point.
 
 from __future__ import annotations
 
-import argparse
 import json
 import multiprocessing
 import time
@@ -23,6 +22,7 @@ from tqdm import tqdm
 
 from objnav_env.core.categories import TARGET_CATEGORIES
 from objnav_env.core.limits import UnsafeInputError
+from objnav_env.pipelines._parser import CommandParser
 from objnav_env.scene.dataset.episodes import Episode, EpisodeSet, Goal, save_episodes
 from objnav_env.scene.dataset.fields import goal_distance_field
 from objnav_env.scene.dataset.library import SPLITS, build_assets, split_dir
@@ -230,7 +230,7 @@ def build_dataset(
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = CommandParser(description=__doc__.splitlines()[0])
     # No default: `--out scenes` replaces the shipped dataset, which no command does unasked.
     parser.add_argument(
         "--out", type=Path, required=True, help="dataset folder (`scenes` is the shipped one)"

@@ -16,7 +16,6 @@ default), which is how the shipped files are made:
 
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
 
@@ -37,6 +36,7 @@ from objnav_env.perception.calibration import (
 from objnav_env.perception.learned import WEIGHTS_DIR, LearnedSegmentation
 from objnav_env.perception.networks import MODELS
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
+from objnav_env.pipelines._parser import CommandParser
 from objnav_env.pipelines.render_frames import FrameSet
 from objnav_env.pipelines.train_perception import class_weighting_name
 
@@ -331,7 +331,7 @@ def format_report(report: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
+    parser = CommandParser(
         description="Fit a perception model's temperature and report calibration."
     )
     parser.add_argument("--model", required=True, help="shipped model name, e.g. seg_rgbd")

@@ -13,7 +13,6 @@ Example:
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from pathlib import Path
@@ -23,6 +22,7 @@ from objnav_env.core.metrics import summarize
 from objnav_env.evaluation.shared import evaluate_shared, shared_env
 from objnav_env.mapping.methods.configs import MethodConfig
 from objnav_env.mapping.pipeline import TrackedMethod
+from objnav_env.pipelines._parser import CommandParser
 
 
 def ablation(
@@ -59,7 +59,7 @@ def ablation(
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = CommandParser(description=__doc__.split("\n\n")[0])
     parser.add_argument(
         "--perception", required=True, help="a perception model with a fitted temperature"
     )

@@ -7,10 +7,9 @@ Usage::
 
 from __future__ import annotations
 
-import argparse
-
 import cv2
 
+from objnav_env.pipelines._parser import CommandParser
 from objnav_env.scene.generation.config import GeneratorConfig
 from objnav_env.scene.generation.generator import generate_apartment
 from objnav_env.scene.topdown import draw_topdown
@@ -18,7 +17,7 @@ from objnav_env.scene.topdown import draw_topdown
 
 def main(argv: list[str] | None = None) -> None:
     """CLI: draw the top-down layout of one apartment to a PNG."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = CommandParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="apt.png")
     parser.add_argument("--px-per-m", type=float, default=60.0)

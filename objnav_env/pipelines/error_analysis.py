@@ -16,7 +16,6 @@ Example:
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from collections import Counter
@@ -30,6 +29,7 @@ from objnav_env.agents import POLICIES
 from objnav_env.core.categories import category_index
 from objnav_env.evaluation.rollout import rollout
 from objnav_env.evaluation.shared import shared_env
+from objnav_env.pipelines._parser import CommandParser
 
 #: An instance labelled as the target in this many frames of an episode is a systematic error.
 SYSTEMATIC_VIEWS = 3
@@ -93,7 +93,7 @@ def systematic_share(per_episode: list[Counter], views: int = SYSTEMATIC_VIEWS) 
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = CommandParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--perception", required=True, help="perception model name")
     parser.add_argument(
         "--episodes", type=int, default=60, help="first N val episodes (default 60)"

@@ -62,7 +62,8 @@ from objnav_env.mapping.methods.configs import PAPER_ROWS, MethodConfig
 from objnav_env.mapping.methods.tuning import TUNINGS
 from objnav_env.mapping.projection import HEIGHT_CUTS, HEIGHT_TIES
 from objnav_env.perception import PERCEPTIONS, Perception
-from objnav_env.pipelines._flags import add_renamed
+from objnav_env.pipelines._outputs import refuse_path_under_a_file
+from objnav_env.pipelines._parser import CommandParser
 from objnav_env.pipelines._plugins import add_plugin_option, import_plugins
 from objnav_env.pipelines._stop import StopRequest
 from objnav_env.pipelines._trust import add_trust_option, apply_trust
@@ -88,7 +89,7 @@ def parse_methods(text: str, provides_probabilities: bool) -> list[MethodConfig]
 
 def build_parser() -> argparse.ArgumentParser:
     """The command line of ``evaluate.py``."""
-    parser = argparse.ArgumentParser(description="Evaluate a policy on ObjNav episodes.")
+    parser = CommandParser(description="Evaluate a policy on ObjNav episodes.")
     add_plugin_option(parser)
     parser.add_argument(
         "--env-id", default="ObjNav-v0", choices=objnav_env.ENV_IDS, help="registered env ID"
@@ -117,18 +118,9 @@ def build_parser() -> argparse.ArgumentParser:
         "before it, 3 for newer ones; docs/reliability.md)",
     )
     parser.add_argument("--perception", default="gt", help="perception model name (default gt)")
-    add_renamed(
-        parser,
-        "--method",
-        "--aggregator",
-        default="ground_truth",
-        help="one aggregation method (default ground_truth; formerly --aggregator)",
-    )
-    add_renamed(
-        parser,
-        "--methods",
-        "--aggregators",
-        help="several methods: 'all' or comma-separated keys (the paper's tables; formerly --aggregators)",
+    parser.add_argument("--method", help="one aggregation method (default ground_truth)")
+    parser.add_argument(
+        "--methods", help="several methods: 'all' or comma-separated keys (the paper's tables)"
     )
     parser.add_argument("--split", default="val", choices=("train", "val", "test"))
     parser.add_argument("--episodes", type=int, default=50, help="first N episodes of the split")
@@ -342,6 +334,13 @@ def main(argv: list[str] | None = None, on_episode: Callable[[], None] | None = 
     parser = build_parser()
     args = parser.parse_args(argv)
     apply_trust(args)
+    if args.method is not None and args.methods is not None:
+        parser.error(
+            f"--method {args.method} and --methods {args.methods}: give one method (--method) or "
+            f"several (--methods), e.g. --methods {args.methods},{args.method}"
+        )
+    args.method = args.method or "ground_truth"
+    refuse_path_under_a_file(parser, "--out", args.out)
     if args.out is not None and args.out.is_dir():
         parser.error(
             f"--out {args.out} is a directory: give the results file, e.g. {args.out / 'results.json'}"

@@ -20,7 +20,6 @@ the evaluation.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from pathlib import Path
@@ -35,6 +34,7 @@ from objnav_env.evaluation.failures import (
     order_markdown,
 )
 from objnav_env.perception import PERCEPTIONS
+from objnav_env.pipelines._parser import CommandParser
 
 
 def load_rows(
@@ -80,9 +80,7 @@ def figure_label(label: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        description="Why episodes failed, per row of evaluate.py --out files."
-    )
+    parser = CommandParser(description="Why episodes failed, per row of evaluate.py --out files.")
     parser.add_argument("results", nargs="+", type=Path, help="evaluate.py --out JSON files")
     parser.add_argument(
         "--select", help="comma-separated method names: only these rows (e.g. latest,averaging)"

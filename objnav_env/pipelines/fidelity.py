@@ -18,7 +18,6 @@ the counterpart of its perception model, or ``--paper``. The findings are define
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from collections import defaultdict
@@ -27,6 +26,7 @@ from typing import Any
 
 from objnav_env.evaluation.findings import Fidelity, fidelity, fidelity_markdown
 from objnav_env.evaluation.paper import COUNTERPARTS, load_paper_results
+from objnav_env.pipelines._parser import CommandParser
 
 GroupKey = tuple[str, str, str, str, str]
 
@@ -91,7 +91,7 @@ def compare(
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = CommandParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("results", nargs="+", type=Path, help="evaluate.py --out JSON files")
     parser.add_argument(
         "--paper",

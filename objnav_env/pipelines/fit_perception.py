@@ -46,7 +46,6 @@ weights, where ``standin_<network>`` reads them.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
@@ -78,6 +77,7 @@ from objnav_env.perception.standin import (
     search_space,
 )
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
+from objnav_env.pipelines._parser import CommandParser
 from objnav_env.pipelines.tune_methods import search_space as method_search_space
 from objnav_env.scene.dataset.library import load_split
 
@@ -547,7 +547,7 @@ def write_card(record: Mapping[str, Any], path: Path, frame_ms: float | None = N
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = CommandParser(description=__doc__.split("\n\n")[0])
     parser.add_argument(
         "--network", required=True, choices=NETWORKS, help="the paper's network to stand in for"
     )

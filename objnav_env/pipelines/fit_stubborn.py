@@ -25,7 +25,6 @@ Example:
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
@@ -48,6 +47,7 @@ from objnav_env.mapping.methods.stubborn import (
 from objnav_env.mapping.methods.tuning import TUNED_DIR
 from objnav_env.mapping.pipeline import TrackedMethod
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
+from objnav_env.pipelines._parser import CommandParser
 
 #: Steps to keep collecting after ground truth would have decided (two 30-degree look-arounds).
 EXTRA_STEPS = 24
@@ -131,7 +131,7 @@ def collect(
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = CommandParser(description=__doc__.split("\n\n")[0])
     parser.add_argument(
         "--perception", required=True, help="perception model (needs probabilities)"
     )

@@ -11,10 +11,10 @@ The format and its frames are described in :mod:`objnav_env.scene.dataset.habita
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
+from objnav_env.pipelines._parser import CommandParser
 from objnav_env.scene.dataset.episodes import save_episodes
 from objnav_env.scene.dataset.habitat import SCENES_DIR, export_habitat, import_habitat
 from objnav_env.scene.dataset.library import SPLITS, load_split
@@ -23,7 +23,7 @@ from objnav_env.scene.spec import SceneError
 
 def main(argv: list[str] | None = None) -> int:
     """Command line: ``export`` a split of ours, or ``import`` a Habitat split file."""
-    parser = argparse.ArgumentParser(
+    parser = CommandParser(
         prog="python -m objnav_env.pipelines.habitat",
         description="Export episodes to / import them from Habitat's ObjectNav-v1 dataset format (json.gz).",
     )

@@ -47,6 +47,7 @@ from objnav_env.mapping.methods.configs import PAPER_ROWS
 from objnav_env.mapping.methods.stubborn import StubbornReleasedRule
 from objnav_env.perception import PERCEPTIONS, provides_probabilities
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
+from objnav_env.pipelines._parser import CommandParser
 
 #: The stand-in models of the paper's shortest-path tables (``make tables``' MODELS).
 SP_MODELS = (
@@ -186,7 +187,7 @@ class RunProgress:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = CommandParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, help=f"output folder (default {RESULTS_DIR / 'paper'})")
     add_update_shipped(parser, "docs/results/ tables, figures and fidelity report")
     parser.add_argument(

@@ -13,7 +13,6 @@ written.
 
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
 
@@ -23,6 +22,7 @@ from objnav_env.core.categories import CATEGORIES
 from objnav_env.perception import LEARNED_MODELS
 from objnav_env.perception.calibration import ece, per_class_iou
 from objnav_env.perception.learned import LearnedSegmentation
+from objnav_env.pipelines._parser import CommandParser
 from objnav_env.pipelines.calibrate_perception import sampled_logits
 from objnav_env.pipelines.render_frames import FrameSet, render_set
 
@@ -77,7 +77,7 @@ def compare(models: list[str], episodes: int, random_frames: int, seed: int) -> 
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = CommandParser(description=__doc__.splitlines()[0])
     parser.add_argument("--models", nargs="+", default=list(LEARNED_MODELS), choices=LEARNED_MODELS)
     parser.add_argument(
         "--episodes", type=int, default=40, help="expert trajectories (render_frames' test set: 40)"

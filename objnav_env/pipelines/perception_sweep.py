@@ -26,7 +26,6 @@ that trains it), and it is calibrated there on the variant's frames, with its mo
 
 from __future__ import annotations
 
-import argparse
 import json
 import shutil
 import time
@@ -41,6 +40,7 @@ from objnav_env.core.categories import TARGET_CATEGORIES
 from objnav_env.perception.learned import WEIGHTS_DIR
 from objnav_env.perception.networks import MODELS
 from objnav_env.pipelines._outputs import RESULTS_DIR
+from objnav_env.pipelines._parser import CommandParser
 from objnav_env.pipelines.calibrate_perception import calibrate, write_model_card
 from objnav_env.pipelines.train_perception import TrainConfig, train
 
@@ -323,7 +323,7 @@ def ship_variant(
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = CommandParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--spec", type=Path, required=True, help="sweep spec JSON")
     parser.add_argument(
         "--out",

@@ -18,7 +18,6 @@ Example:
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import platform
@@ -29,6 +28,7 @@ from typing import Any
 
 from objnav_env.agents.ppo.policy import CHECKPOINT_DIR
 from objnav_env.pipelines._outputs import add_update_shipped, output_path
+from objnav_env.pipelines._parser import CommandParser
 from objnav_env.training.curves import plot_curve
 
 
@@ -228,7 +228,7 @@ def write_card(
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = CommandParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("run", type=Path, help="train.py --out folder")
     parser.add_argument("--name", required=True, help="checkpoint name")
     parser.add_argument(

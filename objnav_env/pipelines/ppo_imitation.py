@@ -26,7 +26,6 @@ new inputs carry something.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import shutil
@@ -47,7 +46,7 @@ from objnav_env.agents.ppo.policy import (
 from objnav_env.agents.ppo.settings import PPOSettings
 from objnav_env.core.shards import EpisodeShards
 from objnav_env.evaluation.rollout import rollout
-from objnav_env.pipelines._flags import add_renamed
+from objnav_env.pipelines._parser import CommandParser
 from objnav_env.training.ppo import make_model, make_vec_env, widen_from
 
 
@@ -260,7 +259,7 @@ def pretrain(
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = CommandParser(description=__doc__.split("\n\n")[0])
     commands = parser.add_subparsers(dest="command", required=True)
     c = commands.add_parser("collect", help="teacher / DAgger rollouts on training episodes")
     c.add_argument("--episodes", default="0:300", help="train episode indices START:STOP[:STEP]")
@@ -279,12 +278,7 @@ def main(argv: list[str] | None = None) -> None:
     c.add_argument(
         "--perception", help="collect with this perception model instead of the settings'"
     )
-    add_renamed(
-        c,
-        "--method",
-        "--aggregator",
-        help="collect with this aggregation method instead of the settings' (formerly --aggregator)",
-    )
+    c.add_argument("--method", help="collect with this aggregation method instead of the settings'")
     c.add_argument("--tuning", help="collect with this tuning profile (shortest_path or search)")
     p = commands.add_parser("pretrain", help="fit a PPO policy to collected samples")
     p.add_argument("--data", type=Path, nargs="+", required=True)

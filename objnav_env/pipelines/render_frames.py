@@ -18,7 +18,6 @@ uint16 millimetres (0 = invalid) and ``semantic`` (N, H, W) uint8 category indic
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
@@ -32,6 +31,7 @@ from tqdm import tqdm
 
 from objnav_env.agents import POLICIES
 from objnav_env.evaluation.rollout import rollout
+from objnav_env.pipelines._parser import CommandParser
 from objnav_env.pipelines.build_dataset import BuildConfig, build_dataset
 from objnav_env.scene.generation.domain import DomainShift
 from objnav_env.sim.camera import CameraConfig
@@ -249,9 +249,7 @@ def build_source_scenes(out: Path, scenes: int, episodes: int, shift: DomainShif
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        description="Render labelled frame sets for perception training."
-    )
+    parser = CommandParser(description="Render labelled frame sets for perception training.")
     parser.add_argument("--out", type=Path, default=Path("data/frames"))
     parser.add_argument("--width", type=int, default=160)
     parser.add_argument("--height", type=int, default=120)

@@ -26,15 +26,16 @@ from dataclasses import fields
 from pathlib import Path
 
 from objnav_env.agents.ppo.settings import PPOSettings, config_names
+from objnav_env.core.docstrings import attribute_docs, plain_roles
 from objnav_env.evaluation.identity import differences
+from objnav_env.pipelines._outputs import refuse_path_under_a_file
+from objnav_env.pipelines._parser import CommandParser
 from objnav_env.pipelines._stop import StopRequest
 from objnav_env.pipelines._trust import add_trust_option, apply_trust
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        description="Train the PPO agent (ground-truth perception by default)."
-    )
+    parser = CommandParser(description="Train the PPO agent (ground-truth perception by default).")
     parser.add_argument(
         "--out", type=Path, required=True, help="run folder (checkpoints, curve, TensorBoard)"
     )
@@ -57,21 +58,39 @@ def main(argv: list[str] | None = None) -> None:
         action="store_true",
         help="start afresh in an OUT that holds a run (without it, train.py refuses to overwrite it)",
     )
-    parser.add_argument("--no-eval", action="store_true", help="skip the periodic val evaluations")
+    parser.add_argument(
+        "--no-eval",
+        action="store_true",
+        help="skip the val evaluations (a resumed run keeps the choice it started with)",
+    )
+    parser.add_argument(
+        "--eval",
+        action="store_true",
+        help="with --resume: evaluate again, although the run started with --no-eval",
+    )
     parser.add_argument("--no-progress", action="store_true")
     add_trust_option(parser)
     defaults = PPOSettings()
+    described = attribute_docs(PPOSettings)
     for f in fields(PPOSettings):
         value = getattr(defaults, f.name)
         flag = "--" + f.name.replace("_", "-")
+        about = plain_roles(described.get(f.name, "")).rstrip(".").replace("%", "%%")
         if isinstance(value, (dict, tuple)):
-            parser.add_argument(flag, type=json.loads, help=f"JSON (default {json.dumps(value)})")
+            parser.add_argument(
+                flag, type=json.loads, help=f"{about} JSON (default {json.dumps(value)})"
+            )
         else:
-            parser.add_argument(flag, type=type(value), help=f"default {value}")
+            parser.add_argument(flag, type=type(value), help=f"{about} (default {value})")
     args = parser.parse_args(argv)
     apply_trust(args)
+    refuse_path_under_a_file(parser, "--out", args.out, folder=True)
     if args.init and args.resume is not None:
         parser.error("--init and --resume are exclusive")
+    if args.eval and (args.no_eval or args.resume is None):
+        parser.error(
+            "--eval turns the evaluations of a --resume'd run back on: give it with --resume, without --no-eval"
+        )
     if args.force and args.resume is not None:
         parser.error("--force starts afresh and --resume continues: give one of them")
     if args.init is not None and not args.init.is_file():
@@ -100,23 +119,59 @@ def main(argv: list[str] | None = None) -> None:
                 "steps; give a larger --total-steps to train on"
             )
             return
-    from objnav_env.training.ppo import train
+    evaluate = _evaluates(args)
+    from objnav_env.training.ppo import train, write_json_atomically
 
     stopped = StopRequest()
     try:
         with stopped:
+            args.out.mkdir(parents=True, exist_ok=True)
+            write_json_atomically(args.out / OPTIONS_FILE, {"evaluate": evaluate})
             train(
                 settings,
                 args.out,
                 init=args.init,
                 resume=args.resume,
                 progress=not args.no_progress,
-                evaluate=not args.no_eval,
+                evaluate=evaluate,
             )
     except KeyboardInterrupt:  # every file was replaced atomically: the last checkpoint stands
         print(_stopped_line(args.out, stopped.signal_name), file=sys.stderr)
         raise SystemExit(stopped.exit_code) from None
-    print(f"wrote {args.out}/latest.zip")
+    print(f"wrote {args.out}/latest.zip{_last_evaluation(args.out) if evaluate else ''}")
+
+
+#: The run's own options that are not settings (``{"evaluate": bool}``), kept for ``--resume``.
+OPTIONS_FILE = "train_options.json"
+
+
+def _evaluates(args: argparse.Namespace) -> bool:
+    """Whether the run evaluates: ``--no-eval`` / ``--eval``, else as the resumed run started."""
+    if args.no_eval:
+        return False
+    if args.eval or args.resume is None:
+        return True
+    own = args.out / OPTIONS_FILE
+    try:
+        started = bool(json.loads(own.read_text()).get("evaluate", True)) if own.is_file() else True
+    except (ValueError, AttributeError, OSError):
+        started = True
+    if not started:
+        print(
+            f"train.py: resuming {args.out} without val evaluations, as it started (--no-eval); "
+            "--eval turns them on",
+            file=sys.stderr,
+        )
+    return started
+
+
+def _last_evaluation(out: Path) -> str:
+    """``"; val SR x % (SPL y) at step N"`` from the run's curve, or "" without one."""
+    try:
+        point = json.loads((out / "curve.json").read_text())[-1]
+        return f"; val SR {point['SR']:.1f} % (SPL {point['SPL']:.1f}) at step {point['steps']:,}"
+    except (OSError, ValueError, IndexError, KeyError, TypeError):
+        return ""
 
 
 def _stopped_line(out: Path, signal_name: str) -> str:
@@ -158,7 +213,7 @@ def _settings(parser: argparse.ArgumentParser, args: argparse.Namespace) -> PPOS
         if contradictions:
             parser.error(
                 f"--config {args.config} is not the settings {own} the run started with: it differs in "
-                + "; ".join(contradictions)
+                + "; ".join(line.replace("(this run:", "(--config:") for line in contradictions)
                 + ". Drop --config to resume as the run started, or give the settings to change as flags"
             )
     changes = differences({k: started.get(k) for k in flags}, _plain(flags))

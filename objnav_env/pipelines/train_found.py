@@ -19,7 +19,6 @@ Example:
 
 from __future__ import annotations
 
-import argparse
 import json
 import multiprocessing
 import shutil
@@ -50,8 +49,8 @@ from objnav_env.evaluation.jobs import method_env_kwargs
 from objnav_env.evaluation.rollout import rollout
 from objnav_env.mapping.methods.configs import MethodConfig
 from objnav_env.mapping.verifying_planner import VerifyingPlanner
-from objnav_env.pipelines._flags import add_renamed
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
+from objnav_env.pipelines._parser import CommandParser
 
 
 def cluster_rows(env: gym.Env) -> tuple[np.ndarray, np.ndarray]:
@@ -135,14 +134,12 @@ def precision_recall(
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = CommandParser(description=__doc__.splitlines()[0])
     parser.add_argument("--perception", default="seg_rgbd")
-    add_renamed(
-        parser,
+    parser.add_argument(
         "--method",
-        "--aggregator",
         default="weighted_averaging",
-        help="method key, e.g. weighted_averaging/complement (formerly --aggregator)",
+        help="method key, e.g. weighted_averaging/complement (default %(default)s)",
     )
     parser.add_argument("--tuning", default="search", choices=("shortest_path", "search"))
     parser.add_argument("--episodes", type=int, default=300, help="first N training episodes")

@@ -14,7 +14,6 @@ continues from it).
 
 from __future__ import annotations
 
-import argparse
 import json
 import time
 from dataclasses import asdict, dataclass
@@ -35,6 +34,7 @@ from objnav_env.perception.networks import (
     to_tensors,
 )
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
+from objnav_env.pipelines._parser import CommandParser
 from objnav_env.pipelines.render_frames import FrameSet
 
 #: The loss's class weightings (``TrainConfig.class_weighting``).
@@ -371,7 +371,7 @@ def save_weights(model: torch.nn.Module, config: TrainConfig, path: Path) -> Non
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description="Train a segmentation model on rendered frames.")
+    parser = CommandParser(description="Train a segmentation model on rendered frames.")
     parser.add_argument("--model", default="seg_rgbd", choices=sorted(MODELS))
     parser.add_argument("--frames", type=Path, default=Path("data/frames"))
     parser.add_argument(

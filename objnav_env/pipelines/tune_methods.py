@@ -27,7 +27,6 @@ Examples:
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import sys
@@ -49,6 +48,7 @@ from objnav_env.mapping.methods.tuning import TUNINGS, tuned_path
 from objnav_env.mapping.pipeline import TrackedMethod
 from objnav_env.perception import provides_probabilities
 from objnav_env.pipelines._outputs import RESULTS_DIR, add_update_shipped, output_path
+from objnav_env.pipelines._parser import CommandParser
 from objnav_env.pipelines._plugins import add_plugin_option, import_plugins
 
 
@@ -234,7 +234,7 @@ TUNED_WITH: dict[str, tuple[str, str | None]] = {
 
 def main(argv: list[str] | None = None) -> None:
     import_plugins(argv, "tune_methods")
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = CommandParser(description=__doc__.split("\n\n")[0])
     add_plugin_option(parser)
     parser.add_argument("--perception", required=True, help="perception model to tune for")
     parser.add_argument(

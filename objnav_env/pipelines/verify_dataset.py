@@ -10,17 +10,17 @@ Exit status 1 when a split fails (the first problem of each is printed).
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 from objnav_env.core.limits import UnsafeInputError
+from objnav_env.pipelines._parser import CommandParser
 from objnav_env.scene.dataset.library import SPLITS, dataset_dir, split_dir
 from objnav_env.scene.dataset.verify import check_split
 from objnav_env.scene.spec import SceneError
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
+    parser = CommandParser(
         prog="python -m objnav_env.pipelines.verify_dataset", description=__doc__.split("\n\n")[0]
     )
     parser.add_argument(

@@ -194,6 +194,42 @@ class UpdateThreads(BaseCallback):
         self._on_rollout_start()
 
 
+class RunProgress(BaseCallback):
+    """A progress bar over the whole run (a resumed run's bar starts where its checkpoint is,
+    not at 0 of the remaining steps) with the env steps per second, SPS, of this session."""
+
+    def __init__(self, total_steps: int, label: str) -> None:
+        super().__init__()
+        self.total_steps, self.label = total_steps, label
+        self._bar: Any = None
+        self._started = (0.0, 0)
+
+    def _on_training_start(self) -> None:
+        from tqdm import tqdm
+
+        self._bar = tqdm(
+            total=self.total_steps,
+            initial=min(self.num_timesteps, self.total_steps),
+            desc=self.label,
+            unit="step",
+            dynamic_ncols=True,
+        )
+        self._started = (time.perf_counter(), self.num_timesteps)
+
+    def _on_step(self) -> bool:
+        bar = self._bar
+        bar.update(min(self.num_timesteps, self.total_steps) - bar.n)
+        if self.n_calls % 64 == 0:
+            seconds = time.perf_counter() - self._started[0]
+            steps = self.num_timesteps - self._started[1]
+            bar.set_postfix(SPS=f"{steps / max(seconds, 1e-9):.0f}", refresh=False)
+        return True
+
+    def _on_training_end(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+
+
 class TrainingCallback(BaseCallback):
     """Success rate of finished training episodes, periodic checkpoints and val evaluations.
 
@@ -230,6 +266,11 @@ class TrainingCallback(BaseCallback):
     def wall_s(self) -> float:
         """Training wall time so far, seconds, over every session of the run."""
         return self._wall_before + time.time() - self._started
+
+    @property
+    def started_at(self) -> int:
+        """The step this session of the run started from."""
+        return getattr(self, "_start", 0)
 
     def _on_training_start(self) -> None:
         self._last_checkpoint = self._last_eval = self.num_timesteps
@@ -404,17 +445,34 @@ def train(
         eval_env = gym.make(f"objnav_env:{settings.env_id}", split="val", **settings.env_kwargs())
     callback = TrainingCallback(settings, out, eval_env, resumed)
     remaining = settings.total_steps - (model.num_timesteps if resume else 0)
+    callbacks: list[BaseCallback] = [UpdateThreads(settings), callback]
+    if progress:
+        callbacks.append(RunProgress(settings.total_steps, out.name))
     if remaining > 0:
-        model.learn(
-            remaining,
-            callback=[UpdateThreads(settings), callback],
-            progress_bar=progress,
-            reset_num_timesteps=resume is None,
-            tb_log_name="ppo",
-        )
+        try:
+            model.learn(
+                remaining,
+                callback=callbacks,
+                reset_num_timesteps=resume is None,
+                tb_log_name="ppo",
+            )
+        except KeyboardInterrupt:
+            # Keep what was learned: the rollout in progress is dropped, and a resume goes on
+            # from the step the interrupt came at (every file is replaced atomically).
+            if (
+                getattr(callback, "model", None) is not None
+                and model.num_timesteps > callback.started_at
+            ):
+                callback.save_latest()
+            raise
     callback.save_latest()
     if eval_env is not None:
         if not callback.curve or callback.curve[-1]["steps"] != model.num_timesteps:
+            print(
+                f"train: evaluating the policy at step {model.num_timesteps:,} on "
+                f"{settings.eval_episodes} val episodes",
+                file=sys.stderr,
+            )
             callback.evaluate()
         eval_env.close()
     env.close()

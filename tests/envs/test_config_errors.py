@@ -233,24 +233,14 @@ def test_the_docs_show_the_current_option_table():
     )
 
 
-def test_the_old_method_option_names_still_work_and_warn():
-    """``aggregator=`` / ``aggregator_params=`` became ``method=`` / ``method_params=``; for
-    one release the old names configure the same env, with a warning naming the new one."""
+def test_the_old_method_option_names_are_refused_naming_the_new_ones():
+    """``aggregator=`` / ``aggregator_params=`` became ``method=`` / ``method_params=`` in 0.1;
+    the old names went in 0.2 (CHANGELOG.md): an unknown option lists the known ones."""
     from objnav_env.envs.config import EnvConfig
 
-    with pytest.warns(DeprecationWarning) as caught:
-        old = EnvConfig.from_kwargs(aggregator="hits_views", aggregator_params={"min_views": 4})
-    assert [str(w.message).split(";")[0] for w in caught] == [
-        "env option 'aggregator' is now 'method'",
-        "env option 'aggregator_params' is now 'method_params'",
-    ]
-    assert old == EnvConfig.from_kwargs(method="hits_views", method_params={"min_views": 4})
-    with pytest.warns(DeprecationWarning, match="aggregator"):
-        env = gym.make("objnav_env:ObjNav-v0", perception="noisy", aggregator="latest")
-    try:
-        assert env.unwrapped.config.method == "latest"
-        env.reset(seed=0)
-        with pytest.warns(DeprecationWarning, match="method_map"):
-            assert env.unwrapped.aggregator is env.unwrapped.method_map
-    finally:
-        env.close()
+    for old in ("aggregator", "aggregator_params"):
+        with pytest.raises(TypeError, match="known: .*method"):
+            EnvConfig.from_kwargs(**{old: "latest"})
+    from objnav_env.envs.objnav_env import ObjNavEnv
+
+    assert not hasattr(ObjNavEnv, "aggregator")

@@ -482,24 +482,10 @@ print("ok")
     assert done.stdout.strip() == "ok", done.stderr
 
 
-def test_the_old_package_path_and_names_still_import_and_warn():
-    """``objnav_env.mapping.aggregators`` (and its submodules) became
-    ``objnav_env.mapping.methods``; for one release the old imports give the new objects."""
+def test_the_old_package_path_is_gone():
+    """``objnav_env.mapping.aggregators`` became ``objnav_env.mapping.methods`` in 0.1 and its
+    shim went in 0.2 (CHANGELOG.md)."""
     import importlib
-    import sys
 
-    from objnav_env.mapping.methods import METHODS, MethodConfig, register_method
-
-    for name in [m for m in sys.modules if m.startswith("objnav_env.mapping.aggregators")]:
-        del sys.modules[name]
-    with pytest.warns(DeprecationWarning, match="objnav_env.mapping.methods"):
+    with pytest.raises(ModuleNotFoundError):
         importlib.import_module("objnav_env.mapping.aggregators")
-    base = importlib.import_module("objnav_env.mapping.aggregators.base")
-    configs = importlib.import_module("objnav_env.mapping.aggregators.methods")
-    assert base.register_method is register_method
-    with pytest.warns(DeprecationWarning, match="METHODS"):
-        assert base.AGGREGATORS is METHODS
-    with pytest.warns(DeprecationWarning, match="MethodConfig"):
-        assert configs.MethodSpec is MethodConfig
-    with pytest.raises(AttributeError):
-        base.no_such_name  # noqa: B018

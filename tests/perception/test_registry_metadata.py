@@ -25,12 +25,12 @@ def test_an_unknown_name_is_refused_with_the_known_ones():
         provides_probabilities("seg_rgdb")
 
 
-def test_the_old_registry_name_still_works_with_a_warning():
+def test_the_old_registry_name_is_gone():
+    """``PERCEPTION`` became ``PERCEPTIONS`` (like ``POLICIES`` and ``METHODS``) in 0.1; the old
+    name went in 0.2 (CHANGELOG.md)."""
     import objnav_env.perception as perception
     import objnav_env.perception.base as base
 
     for module in (perception, base):
-        with pytest.warns(DeprecationWarning, match="PERCEPTIONS"):
-            assert module.PERCEPTION is PERCEPTIONS
-    with pytest.raises(AttributeError):
-        perception.PERCEPTIONZ  # noqa: B018
+        with pytest.raises(AttributeError):
+            module.PERCEPTION  # noqa: B018

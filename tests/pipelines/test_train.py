@@ -8,6 +8,7 @@ import json
 import shutil
 import signal
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -60,7 +61,7 @@ def test_resume_keeps_the_run_settings_and_lists_what_a_flag_changes(run, capsys
         f"--config {config} is not the settings {out / 'settings.json'} the run started with"
         in error
     )
-    assert "n_steps: 32 (this run: 64)" in error
+    assert "n_steps: 32 (--config: 64)" in error  # the run's value, then the config's
     main(["--out", str(out), "--resume", "--total-steps", "96", "--no-eval", "--no-progress"])
     assert (
         "resuming" in (warning := capsys.readouterr().err)
@@ -143,3 +144,55 @@ def test_a_stopped_run_says_where_it_goes_on_in_one_line(tmp_path, stop):
     line = stop_when_ready(process, (out / "latest.zip").is_file, stop, 120)
     assert f"train.py: stopped by {stop.name}; {out / 'latest.zip'} (step " in line
     assert f"Go on with: python train.py --out {out} --resume" in line
+
+
+def test_a_resume_keeps_the_no_eval_the_run_started_with(run, tmp_path, capsys):
+    """A resume used to forget ``--no-eval`` and run a silent val evaluation at the end."""
+    _, out = run
+    copy = tmp_path / "run"
+    shutil.copytree(out, copy)
+    steps = checkpoint_steps(copy / "latest.zip")
+    main(["--out", str(copy), "--resume", "--total-steps", str(steps + 32), "--no-progress"])
+    captured = capsys.readouterr()
+    assert "without val evaluations, as it started (--no-eval)" in captured.err
+    assert not (copy / "curve.json").exists()
+    assert captured.out.strip() == f"wrote {copy}/latest.zip"
+
+
+def test_a_refusal_is_one_line_naming_help(capsys):
+    error = _refusal(["--out", "x", "--eval"], capsys)
+    assert error.count("\n") == 1 and "usage:" not in error
+    assert error.startswith("train.py: error: --eval") or "error: --eval" in error
+    assert "--help" in error
+
+
+def test_every_settings_flag_says_what_it_sets():
+    from dataclasses import fields
+
+    from objnav_env.core.docstrings import attribute_docs
+
+    described = attribute_docs(PPOSettings)
+    assert [f.name for f in fields(PPOSettings) if not described.get(f.name)] == []
+
+
+def test_a_stop_before_the_first_checkpoint_keeps_one(tmp_path):
+    """Ctrl-C before the first checkpoint used to keep nothing (``nothing to resume``)."""
+    config = tmp_path / "tiny.json"
+    config.write_text(json.dumps({**TINY_PPO, "total_steps": 100_000, "checkpoint_every": 100_000}))
+    out = tmp_path / "run"
+    process = start_stoppable(
+        [sys.executable, str(ROOT / "train.py"), "--config", str(config), "--out", str(out)]
+        + ["--no-eval", "--no-progress"],
+        ROOT,
+    )
+    learning: list[float] = []
+
+    def learning_for_a_while() -> bool:  # the learner has started, and stepped a little
+        if not learning and any((out / "tensorboard").rglob("events.*")):
+            learning.append(time.time())
+        return bool(learning) and time.time() - learning[0] > 3.0
+
+    line = stop_when_ready(process, learning_for_a_while, signal.SIGINT, 120)
+    assert f"{out / 'latest.zip'} (step " in line, line
+    steps = checkpoint_steps(out / "latest.zip")
+    assert 0 < steps < 100_000
