@@ -11,8 +11,9 @@ setup-eval:
 eval: setup-eval
 	.venv/bin/python evaluate.py --policy shortest_path --perception gt --split val --episodes 50 --out results/expert_gt_val.json --force
 
+# The default suite; the last line is its CPU time (user + sys) against the budget of 12 CPU-min.
 test: setup
-	.venv/bin/python -m pytest -q
+	.venv/bin/python scripts/cpu_time.py --budget-min 12 --label tests -- .venv/bin/python -m pytest -q
 
 lint-imports: setup
 	.venv/bin/python scripts/lint_imports.py

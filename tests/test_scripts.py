@@ -144,3 +144,19 @@ def test_compare_records_paired_counts_the_successes_only_one_agent_has(tmp_path
     line = capsys.readouterr().out.splitlines()[1].split()
     assert line[0] == "ppo/seg_rgbd/latest" and line[1:] == ["8", "37.5", "87.5", "1", "5", "0.219"]
     assert sign_test(0, 0) == 1.0 and sign_test(3, 3) == 1.0
+
+
+def test_cpu_time_counts_the_childrens_cpu_and_keeps_their_exit_status():
+    burn = "import time; t = time.process_time(); exec('while time.process_time() - t < 0.6: pass')"
+    done = subprocess.run(
+        [sys.executable, "scripts/cpu_time.py", "--budget-min", "0.001", "--label", "burn", "--"]
+        + [sys.executable, "-c", burn + "; raise SystemExit(3)"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert done.returncode == 3
+    line = done.stdout.strip().splitlines()[-1]
+    assert line.startswith("burn: ") and "exit status 3" in line
+    assert "OVER the budget of 0.001 CPU-min" in line  # 0.6 s of CPU is 0.01 min
