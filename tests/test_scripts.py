@@ -111,7 +111,7 @@ def test_ppo_action_modes_runs_the_shipped_scratch_checkpoint():
     checkpoint = ROOT / "agents/ppo/checkpoints/ppo_scratch.zip"
     command = [
         sys.executable,
-        str(ROOT / "scripts/ppo_action_modes.py"),
+        str(ROOT / "studies/ppo_action_modes.py"),
         str(checkpoint),
         "--episodes",
         "1",

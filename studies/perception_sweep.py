@@ -1,7 +1,7 @@
 """Sweep how overconfident a segmentation model gets: capacity, training length, regularisation, data.
 
 Example:
-    python -m objnav_env.pipelines.perception_sweep --spec objnav_env/perception/sweeps/overconfidence.json \\
+    python -m studies.perception_sweep --spec objnav_env/perception/sweeps/overconfidence.json \\
         --out results/perception_sweep
 
 A spec is a JSON object: ``frames`` (the default frame folder, ``render_frames``' output) and
@@ -306,12 +306,11 @@ def ship_variant(
     if not record_path.is_file() or not (out / f"{variant}.pt").is_file():
         raise FileNotFoundError(
             f"{record_path}: variant {variant!r} has not finished; train it with "
-            f"`python -m objnav_env.pipelines.perception_sweep --spec {spec} --out {out} --only {variant}`"
+            f"`python -m studies.perception_sweep --spec {spec} --out {out} --only {variant}`"
         )
     record = json.loads(record_path.read_text())
     record["command"] = (
-        f"python -m objnav_env.pipelines.perception_sweep --spec {spec} --threads 1"
-        f" --out {out} --only {variant}"
+        f"python -m studies.perception_sweep --spec {spec} --threads 1 --out {out} --only {variant}"
     )
     weights.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(out / f"{variant}.pt", weights / f"{model}.pt")

@@ -11,7 +11,7 @@ instance. An instance so labelled in at least ``--views`` frames of one episode 
 labelled instances) that are systematic against the share that are one-frame noise.
 
 Example:
-    python -m objnav_env.pipelines.error_analysis --perception seg_rgbd --episodes 60
+    python -m studies.error_analysis --perception seg_rgbd --episodes 60
 """
 
 from __future__ import annotations
@@ -116,7 +116,7 @@ def main(argv: list[str] | None = None) -> None:
             args.views,
         ),
     }
-    report["command"] = "python -m objnav_env.pipelines.error_analysis " + " ".join(
+    report["command"] = "python -m studies.error_analysis " + " ".join(
         sys.argv[1:] if argv is None else argv
     )
     print(json.dumps(report, indent=1))

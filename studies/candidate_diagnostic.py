@@ -3,7 +3,7 @@
 
 Reads the scene's ground truth, so it is an analysis tool, not something a policy may use.
 
-usage: python scripts/candidate_diagnostic.py --perception seg_rgbd --episodes 20 [--tuning search]
+usage: python studies/candidate_diagnostic.py --perception seg_rgbd --episodes 20 [--tuning search]
 """
 
 from __future__ import annotations

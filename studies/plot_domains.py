@@ -1,6 +1,6 @@
 """Show what a perception model trains on and where it is deployed: the same frames in each domain.
 
-``python scripts/plot_domains.py data/frames data/frames_sys --out docs/domains.png`` draws,
+``python studies/plot_domains.py data/frames data/frames_sys --out docs/domains.png`` draws,
 for the first frame folder's training frames at a few indices, the frame in every folder
 given (the folders must share poses, as ``render_frames`` outputs with the same ``--seed`` and
 counts do), beside target-domain test frames. Each row is labelled with its folder's shift

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from objnav_env.pipelines.calibration_ablation import main
+from studies.calibration_ablation import main
 
 
 def test_ablation_writes_one_row_per_threshold_and_calibration(tmp_path, capsys):

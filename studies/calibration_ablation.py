@@ -7,7 +7,7 @@ shortest-path rollout per episode (arrival protocol), and writes SR/FPR/FNR with
 errors per (ξ, calibration).
 
 Example:
-    python -m objnav_env.pipelines.calibration_ablation --perception seg_rgbd --episodes 100 \\
+    python -m studies.calibration_ablation --perception seg_rgbd --episodes 100 \\
         --out docs/results/calibration_fixed_threshold_seg_rgbd.json
 """
 
@@ -83,7 +83,7 @@ def main(argv: list[str] | None = None) -> None:
         print(
             f"{key:28s} SR {row['SR']:6.2f} ± {row['SR_se']:.2f}  FPR {row['FPR']:6.2f}  FNR {row['FNR']:6.2f}"
         )
-    command = "python -m objnav_env.pipelines.calibration_ablation " + " ".join(
+    command = "python -m studies.calibration_ablation " + " ".join(
         argv if argv is not None else sys.argv[1:]
     )
     args.out.parent.mkdir(parents=True, exist_ok=True)

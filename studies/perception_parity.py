@@ -1,7 +1,7 @@
 """Each learned model on the same test frames drawn by two renderers: mIoU and ECE side by side.
 
 Example:
-    python -m objnav_env.pipelines.perception_parity --out docs/results/perception_renderer_parity.json
+    python -m studies.perception_parity --out docs/results/perception_renderer_parity.json
 
 Renders the val-scene test frames (expert trajectories and random poses, the poses of
 ``render_frames``' test set for the same seed and counts) once with TinyRenderer, the renderer

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections import Counter
 
-from objnav_env.pipelines.error_analysis import false_target_views, systematic_share
+from studies.error_analysis import false_target_views, systematic_share
 
 
 def test_shares_on_hand_built_counts():

@@ -2,7 +2,7 @@
 the direction head) the true direction shown: where does a gap between training and evaluation
 come from?
 
-usage: python scripts/ppo_action_modes.py agents/ppo/checkpoints/ppo_scratch.zip --episodes 20
+usage: python studies/ppo_action_modes.py agents/ppo/checkpoints/ppo_scratch.zip --episodes 20
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ import json
 import pytest
 
 from helpers import render_tiny_frames
-from objnav_env.pipelines.perception_sweep import load_spec, run_sweep, snapshot_names
+from studies.perception_sweep import load_spec, run_sweep, snapshot_names
 
 SHIPPED_SPEC = "objnav_env/perception/sweeps/overconfidence.json"
 
@@ -99,7 +99,7 @@ def test_the_shipped_spec_is_valid():
 
 def test_a_finished_variant_ships_as_a_model_with_its_card(tiny_frames, tmp_path):
     from objnav_env.perception.learned import LearnedSegmentation, load_temperature
-    from objnav_env.pipelines.perception_sweep import ship_variant
+    from studies.perception_sweep import ship_variant
 
     spec = tmp_path / "spec.json"
     common = {"widths": [4, 8, 8, 8], "batch_size": 4, "crop": [32, 24], "threads": 1, "epochs": 1}
