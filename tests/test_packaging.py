@@ -27,8 +27,10 @@ def test_every_package_folder_is_in_pyproject():
     assert "objnav_env.scenes" in listed
 
 
-def test_every_pipelines_command_is_an_installed_script():
+def test_every_pipelines_command_is_installed_once_in_at_most_twelve_commands():
     import ast
+
+    from objnav_env.pipelines._launch import GROUPS
 
     scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
     commands = sorted(
@@ -41,18 +43,26 @@ def test_every_pipelines_command_is_an_installed_script():
         )
     )
     assert {"evaluate", "train", "tune_methods"} <= set(commands)
-    expected = {
-        f"objnav-{name.replace('_', '-')}": f"objnav_env.pipelines._launch:{name}"
-        for name in commands
-    }
-    assert {k: v for k, v in scripts.items() if k != "objnav-pipelines"} == expected
-    assert scripts["objnav-pipelines"] == "objnav_env.pipelines.__main__:main"
+    reached = []
+    for name, target in scripts.items():
+        module, _, function = target.partition(":")
+        if name == "objnav-pipelines":
+            assert target == "objnav_env.pipelines.__main__:main"
+        elif function.endswith("_group"):
+            group = function.removesuffix("_group")
+            assert name == f"objnav-{group}" and module == "objnav_env.pipelines._launch"
+            reached += GROUPS[group].values()
+        else:
+            assert name == f"objnav-{function.replace('_', '-')}"
+            reached.append(function)
+    assert sorted(reached) == commands  # each command module once, none left out
+    assert len(scripts) <= 12
 
 
 def test_installed_scripts_run(tmp_path):
     """The editable install's console scripts start (``pip install -e .`` wrote them)."""
     bin_dir = Path(sys.executable).parent
-    for name in ("objnav-evaluate", "objnav-train", "objnav-pipelines"):
+    for name in ("objnav-evaluate", "objnav-train", "objnav-pipelines", "objnav-fit"):
         script = bin_dir / name
         if not script.is_file():
             subprocess.run(

@@ -219,11 +219,16 @@ def fit_temperature(
 def plot_reliability(
     bins_before: ReliabilityBins, bins_after: ReliabilityBins, title: str, path: str | Path
 ) -> None:
-    """Write a PNG reliability diagram: accuracy per confidence bin, before vs after calibration."""
+    """Write a PNG reliability diagram: accuracy per confidence bin, before vs after calibration.
+
+    Each bin's gap to the diagonal is drawn in one of two ways: confidence above accuracy
+    (overconfident) as a red bar above the accuracy bar, accuracy above confidence
+    (underconfident) as the hatched top of the accuracy bar.
+    """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    figure = Figure(figsize=(8.0, 4.0))
+    figure = Figure(figsize=(8.0, 4.8), layout="constrained")
     FigureCanvasAgg(figure)
     for axes, bins, name in zip(
         figure.subplots(1, 2, sharey=True), (bins_before, bins_after), ("before", "after")
@@ -231,25 +236,52 @@ def plot_reliability(
         centres = (bins.edges[:-1] + bins.edges[1:]) / 2
         width = np.diff(bins.edges)
         accuracy = np.nan_to_num(bins.accuracy)
+        gap = np.nan_to_num(bins.confidence - bins.accuracy)
         axes.bar(
             centres,
             accuracy,
             width=width,
             edgecolor="black",
             color="tab:blue",
-            label=f"ECE {bins.ece:.3f}",
+            label="accuracy per confidence bin",
         )
-        gap = np.nan_to_num(bins.confidence - bins.accuracy)
+        over, under = np.maximum(gap, 0.0), np.maximum(-gap, 0.0)
         axes.bar(
-            centres, gap, bottom=accuracy, width=width, color="tab:red", alpha=0.35, label="gap"
+            centres,
+            over,
+            bottom=accuracy,
+            width=width,
+            color="tab:red",
+            alpha=0.35,
+            label="gap: confidence above accuracy (overconfident)",
         )
-        axes.plot([0, 1], [0, 1], "k--", linewidth=1)
+        axes.bar(
+            centres,
+            under,
+            bottom=accuracy - under,
+            width=width,
+            color="tab:blue",
+            edgecolor="white",
+            hatch="///",
+            linewidth=0,
+            label="gap: accuracy above confidence (underconfident)",
+        )
+        axes.plot([0, 1], [0, 1], "k--", linewidth=1, label="perfect calibration")
         axes.set(
-            xlim=(0, 1), ylim=(0, 1), xlabel="confidence", title=f"{title}: {name} calibration"
+            xlim=(0, 1),
+            ylim=(0, 1),
+            xlabel="confidence (the predicted class's probability)",
+            title=f"{name} calibration: ECE {bins.ece:.3f}",
         )
-        axes.legend(loc="upper left")
-    figure.axes[0].set_ylabel("accuracy")
-    figure.tight_layout()
+    figure.axes[0].set_ylabel("accuracy (share of pixels correct)")
+    figure.legend(
+        *figure.axes[0].get_legend_handles_labels(),
+        loc="outside lower center",
+        ncol=2,
+        fontsize=9,
+        frameon=False,
+    )
+    figure.suptitle(title)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, format="png", dpi=100)

@@ -1,6 +1,6 @@
 """Stand-in perception: the ``noisy`` model's coherent errors with a learned network's confidence.
 
-A stand-in is fitted to a published table (``objnav-fit-perception``) so that the suite's
+A stand-in is fitted to a published table (``objnav-fit perception``) so that the suite's
 shortest-path table reproduces the paper's for one network; the RL table then tests it. Its
 errors are the ``noisy`` model's (:class:`~objnav_env.perception.noisy.NoisyPerception`:
 whole or half instances confused with look-alikes, per frame or all episode, misses that grow
@@ -105,7 +105,7 @@ class StandinConfig:
 
     Error fields are :class:`~objnav_env.perception.noisy.NoiseConfig`'s (see it for their
     meaning); the confidence fields are this model's. Every field with a search range is fitted
-    by ``objnav-fit-perception`` (:func:`search_space`).
+    by ``objnav-fit perception`` (:func:`search_space`).
 
     Attributes:
         confusion: per-frame probability that an instance (whole or half) is a look-alike.
@@ -135,7 +135,7 @@ class StandinConfig:
             (less where the label would not stay the argmax).
         overconfidence: factor on every output logit (> 0; > 1 is overconfident).
         temperature: the temperature fitted by NLL on this model's outputs (what calibrated
-            methods divide the logits by); ``objnav-fit-perception`` measures and stores it.
+            methods divide the logits by); ``objnav-fit perception`` measures and stores it.
     """
 
     confusion: float = searched(0.15, 0.0, 0.6)
@@ -379,7 +379,7 @@ def load_fit(network: str, folder: Path = STANDIN_DIR) -> StandinConfig:
             that writes it).
     """
     path = fit_path(network, folder)
-    fix = f"fit it with `objnav-fit-perception --network {network} --update-shipped`"
+    fix = f"fit it with `objnav-fit perception --network {network} --update-shipped`"
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no fitted stand-in for {network!r}; {fix}")
     try:

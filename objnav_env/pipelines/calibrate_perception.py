@@ -199,7 +199,8 @@ def _diagram(
     for t in (1.0, temperature):
         p = softmax(logits.astype(np.float64), t, axis=1)
         bins.append(reliability_bins(p.max(axis=1), p.argmax(axis=1) == labels))
-    plot_reliability(bins[0], bins[1], f"{name}: T = {temperature:.2f}", path)
+    title = f"{name}: before and after temperature scaling (T = {temperature:.2f})"
+    plot_reliability(bins[0], bins[1], title, path)
 
 
 #: The ``train_perception`` flag of each class weighting (the default needs none).

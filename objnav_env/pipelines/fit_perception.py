@@ -1,7 +1,7 @@
 """Fit a stand-in perception model to a network's published shortest-path table.
 
 Example:
-    objnav-fit-perception --network emsanet --trials 60 --update-shipped
+    objnav-fit perception --network emsanet --trials 60 --update-shipped
 
 The model is :class:`~objnav_env.perception.standin.StandinPerception` (the ``noisy`` model's
 coherent errors with a network's overconfidence); its fitted fields are those with a search
@@ -34,7 +34,7 @@ How the fit and the tuning alternate: inside the fit, thresholds are re-chosen f
 proposed model (step 2's random search); after it, the fitted model's thresholds are tuned
 as every shipped model's are (``objnav-tune-methods --perception standin_<network>``: TPE,
 20 trials, the shortest-path expert on 30 training episodes) and Stubborn's classifier is
-fitted (``objnav-fit-stubborn``), and the table is measured on the 300 val episodes. Every
+fitted (``objnav-fit stubborn``), and the table is measured on the 300 val episodes. Every
 episode the fit sees is a training episode: none is in the val split that the shortest-path
 and RL tables use.
 
@@ -508,7 +508,7 @@ def write_card(record: Mapping[str, Any], path: Path, frame_ms: float | None = N
     lines = [
         f"# `standin_{record['network']}`: a stand-in for the paper's {record['network']}",
         "",
-        f"Fitted by `objnav-fit-perception --network {record['network']}` "
+        f"Fitted by `objnav-fit perception --network {record['network']}` "
         f"(seed {record['seed']}, {record['trials']} trials, best trial {record['trial']}, "
         f"objective {record['objective']}); the rows are its fit episodes (training split), "
         "with thresholds chosen by the fit's random search, not the shipped tuning.",
@@ -587,7 +587,7 @@ def main(argv: list[str] | None = None) -> None:
     storage.parent.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
     record = fit(args.network, budget, args.seed, f"sqlite:///{storage}", not args.no_progress)
-    record["command"] = "objnav-fit-perception " + " ".join(sys.argv[1:] if argv is None else argv)
+    record["command"] = "objnav-fit perception " + " ".join(sys.argv[1:] if argv is None else argv)
     record["seconds"] = round(time.perf_counter() - started, 1)
     path = fit_path(args.network, folder)
     path.parent.mkdir(parents=True, exist_ok=True)

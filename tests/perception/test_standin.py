@@ -254,7 +254,7 @@ def test_each_shipped_fit_loads_and_registers(network):
 
 
 def test_a_missing_fit_names_the_command_that_writes_it(tmp_path):
-    with pytest.raises(FileNotFoundError, match="objnav-fit-perception --network emsanet"):
+    with pytest.raises(FileNotFoundError, match="objnav-fit perception --network emsanet"):
         load_fit("emsanet", tmp_path)
     fit_path("emsanet", tmp_path).write_text("{not json")
     with pytest.raises(ValueError, match="corrupt"):

@@ -1,4 +1,4 @@
-"""objnav-fit-perception on tiny real cases: the fit moves towards its target, and is
+"""objnav-fit perception on tiny real cases: the fit moves towards its target, and is
 reproducible and resumable."""
 
 from __future__ import annotations
