@@ -96,7 +96,8 @@ def plot_policy_gap(
 ) -> None:
     """Fig. 1 for searching policies: per policy (checkpoint, tuning), ``metric`` with
     ground-truth semantics, the one-step map and the aggregated map of ``perception``, with
-    standard-error bars where the rows carry them (``<metric>_se``)."""
+    standard-error bars where the rows carry them (``<metric>_se``). Horizontal bars, one
+    group per policy holding only the bars it has rows for."""
     plt = _pyplot()
     policies = list(dict.fromkeys(policy_label(r) for r in rows if r["perception"] == perception))
     if not policies:
@@ -105,30 +106,88 @@ def plot_policy_gap(
         (label, perception, keys) for label, keys in GAP_BARS
     ]
     lookup = {(policy_label(r), r["perception"], r["method"]): r for r in rows}
-    fig, ax = plt.subplots(figsize=(2.5 + 1.6 * len(policies), 3.6))
-    width = 0.8 / len(bars)
-    x = np.arange(len(policies))
-    for i, (label, model, keys) in enumerate(bars):
+    groups = []
+    for policy in policies:
         found = [
-            next((lookup[(p, model, k)] for k in keys if (p, model, k) in lookup), None)
-            for p in policies
+            next((lookup[(policy, model, k)] for k in keys if (policy, model, k) in lookup), None)
+            for _, model, keys in bars
         ]
-        values = [np.nan if r is None else r[metric] for r in found]
-        errors = [0.0 if r is None else r.get(f"{metric}_se", 0.0) for r in found]
-        color = "0.6" if model == "gt" else None
-        drawn = ax.bar(
-            x + i * width, values, width, yerr=errors, capsize=2, label=label, color=color
-        )
-        ax.bar_label(drawn, fmt="%.0f", fontsize=7, padding=2)
-    ax.set_xticks(x + width * (len(bars) - 1) / 2, policies, fontsize=8)
-    ax.set_ylabel(f"{metric} (%)")
-    ax.set_ylim(0, 118)
-    ax.legend(fontsize=7, loc="upper center", ncol=3, frameon=False)
-    ax.set_title(
+        groups.append((policy, [(i, r) for i, r in enumerate(found) if r is not None]))
+    series = [
+        (label, "0.6" if model == "gt" else f"C{i - 1}") for i, (label, model, _) in enumerate(bars)
+    ]
+    fig, ax = _barh_figure(plt, groups)
+    _, handles = _grouped_barh(ax, groups, series, metric, values=True)
+    fig.suptitle(
         f"Searching policies with {perception}: ground truth, one-step and aggregated maps",
-        fontsize=9,
+        fontsize=11,
     )
-    fig.tight_layout()
+    _save_barh(plt, fig, ax, path, metric, handles)
+
+
+def _barh_figure(
+    plt: Any, groups: Sequence[tuple[str, Sequence[Any]]], bar_inches: float = 0.24
+) -> tuple[Any, Any]:
+    """A figure 8 inches wide, tall enough for :func:`_grouped_barh` of ``groups`` with bars
+    ``bar_inches`` thick."""
+    bars = sum(len(members) for _, members in groups)
+    height = 1.8 + bar_inches * (bars + 0.6 * len(groups))
+    return plt.subplots(figsize=(8.0, height), layout="constrained")
+
+
+def _grouped_barh(
+    ax: Any,
+    groups: Sequence[tuple[str, Sequence[tuple[int, dict[str, Any]]]]],
+    series: Sequence[tuple[str, str]],
+    metric: str,
+    values: bool = False,
+) -> tuple[list[tuple[float, float]], list[Any]]:
+    """Horizontal bars, top to bottom: per group (its y tick label, then ``(series index,
+    row)`` pairs), one bar per pair in the series' colour, with the row's standard error
+    (``<metric>_se``) as an error bar and, with ``values``, its value beside it.
+
+    Returns:
+        Each group's (top, bottom) y extent, and one legend handle per series drawn, in
+        the order of ``series``.
+    """
+    y, ticks, spans, handles = 0.0, [], [], {}
+    for name, members in groups:
+        top = y
+        for index, row in members:
+            label, colour = series[index]
+            value, error = row[metric], row.get(f"{metric}_se", 0.0)
+            handles[index] = ax.barh(
+                y, value, height=0.85, xerr=error, capsize=2, color=colour, label=label
+            )
+            if values:
+                ax.text(value + error + 1, y, f"{value:.0f}", va="center", fontsize=9)
+            y += 1.0
+        ticks.append(((top + y - 1) / 2, name))
+        spans.append((top - 0.5, y - 0.5))
+        y += 0.6
+    ax.set_yticks([t for t, _ in ticks], [n for _, n in ticks], fontsize=10)
+    ax.set_ylim(y - 0.8, -0.8)  # top to bottom
+    return spans, [handles[i] for i in sorted(handles)]
+
+
+def _save_barh(
+    plt: Any, fig: Any, ax: Any, path: Path, metric: str, handles: Sequence[Any]
+) -> None:
+    """The horizontal bar charts' common finish: a 0-100 % axis with a grid, the legend below
+    the axes (one column when its labels are long), saved to ``path``."""
+    ax.set_xlabel(f"{metric} (% of episodes)", fontsize=10)
+    ax.set_xlim(0, 100)
+    ax.tick_params(axis="x", labelsize=9)
+    ax.grid(axis="x", color="0.9")
+    ax.set_axisbelow(True)
+    long = max(len(h.get_label()) for h in handles) > 40
+    fig.legend(
+        handles=handles,
+        loc="outside lower center",
+        ncol=1 if long else min(len(handles), 3),
+        fontsize=9,
+        frameon=False,
+    )
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -148,8 +207,10 @@ def plot_method_bars(
     reference: Mapping[str, float] | None = None,
     reference_label: str = "",
 ) -> None:
-    """The RL table as a chart: per method (x, in the paper's row order), one bar per policy (checkpoint, tuning) with standard-error bars,
-    and optionally a reference value per method key (e.g. the paper's agent) as a marker.
+    """The RL table as a chart: per method (top to bottom, in the paper's row order), one
+    horizontal bar per policy (checkpoint, tuning) that has a row for it, with standard-error
+    bars, and optionally a reference value per method key (e.g. the paper's agent) as a
+    black tick across the method's bars.
 
     Args:
         rows: result rows; the ``gt`` rows and those of ``perception`` are drawn.
@@ -162,37 +223,27 @@ def plot_method_bars(
     methods = in_paper_order(r["method"] for r in drawn_rows)
     policies = list(dict.fromkeys(policy_label(r) for r in drawn_rows))
     lookup = {(policy_label(r), r["method"]): r for r in drawn_rows}
-    fig, ax = plt.subplots(figsize=(2.0 + 0.75 * len(methods) * max(1, len(policies) / 2), 3.8))
-    width = 0.8 / len(policies)
-    x = np.arange(len(methods))
-    for i, policy in enumerate(policies):
-        found = [lookup.get((policy, m)) for m in methods]
-        values = [np.nan if r is None else r[metric] for r in found]
-        errors = [0.0 if r is None else r.get(f"{metric}_se", 0.0) for r in found]
-        ax.bar(
-            x + i * width, values, width, yerr=errors, capsize=1.5, label=policy.replace("\n", " ")
-        )
-    if reference:
-        marks = [(j, reference[m]) for j, m in enumerate(methods) if m in reference]
-        ax.scatter(
-            [x[j] + width * (len(policies) - 1) / 2 for j, _ in marks],
-            [v for _, v in marks],
-            marker="_",
-            s=300,
-            linewidths=2.5,
+    groups = [
+        (m, [(i, lookup[(p, m)]) for i, p in enumerate(policies) if (p, m) in lookup])
+        for m in methods
+    ]
+    series = [(p.replace("\n", " "), f"C{i}") for i, p in enumerate(policies)]
+    fig, ax = _barh_figure(plt, groups, bar_inches=0.17)
+    spans, handles = _grouped_barh(ax, groups, series, metric)
+    marks = [
+        ax.plot(
+            [reference[method]] * 2,
+            [top, bottom],
             color="black",
+            linewidth=2.5,
             zorder=3,
             label=reference_label or "reference",
-        )
-    ax.set_xticks(x + width * (len(policies) - 1) / 2, methods, rotation=35, ha="right", fontsize=7)
-    ax.set_ylabel(f"{metric} (%)")
-    ax.set_ylim(0, 105)
-    ax.legend(fontsize=7, loc="upper right", frameon=False)
-    ax.set_title(f"Searching policies with {perception}: every aggregation method", fontsize=9)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+        )[0]
+        for method, (top, bottom) in zip(methods, spans)
+        if reference and method in reference
+    ]
+    fig.suptitle(f"Searching policies with {perception}: every aggregation method", fontsize=11)
+    _save_barh(plt, fig, ax, path, metric, handles + marks[:1])
 
 
 def plot_map_triptych(
@@ -294,30 +345,51 @@ FAILURE_COLOURS = {
 def plot_failures(
     breakdowns: Mapping[str, Mapping[str, float]], path: Path, title: str = ""
 ) -> None:
-    """Stacked bars of :func:`~objnav_env.evaluation.failures.failure_breakdown` per row
-    (``{label: breakdown}``, drawn in order), one segment per failure class, in percent."""
+    """Stacked horizontal bars of :func:`~objnav_env.evaluation.failures.failure_breakdown`
+    per row (``{label: breakdown}``, drawn top to bottom; a label's lines are joined by
+    commas and its episode count added), one segment per failure class, in percent."""
     if not breakdowns:
         raise ValueError("no rows to plot")
     plt = _pyplot()
     labels = list(breakdowns)
-    fig, ax = plt.subplots(figsize=(2.0 + 1.1 * len(labels), 4.2))
-    bottom = np.zeros(len(labels))
+    y = np.arange(len(labels))
+    fig, ax = plt.subplots(figsize=(8.0, 2.6 + 0.55 * len(labels)), layout="constrained")
+    left = np.zeros(len(labels))
     for name in FAILURE_CLASSES:
         share = np.array([breakdowns[label][name] for label in labels], dtype=float)
-        ax.bar(
-            labels,
+        ax.barh(
+            y,
             share,
-            bottom=bottom,
+            left=left,
+            height=0.75,
             color=FAILURE_COLOURS[name],
             label=CLASS_DESCRIPTIONS[name],
         )
         for i, value in enumerate(share):
             if value >= 6:
                 ax.text(
-                    i, bottom[i] + value / 2, f"{value:.0f}", ha="center", va="center", fontsize=7
+                    left[i] + value / 2, i, f"{value:.0f}", ha="center", va="center", fontsize=9
                 )
-        bottom += share
-    _save_episode_shares(plt, fig, ax, path, title, top=100)
+        left += share
+    ticks = [
+        ", ".join(label.split("\n"))
+        + (
+            f"\n{breakdowns[label]['episodes']:.0f} episodes"
+            if "episodes" in breakdowns[label]
+            else ""
+        )
+        for label in labels
+    ]
+    ax.set_yticks(y, ticks, fontsize=9)
+    ax.set_ylim(len(labels) - 0.5, -0.5)  # the first row on top
+    ax.set_xlim(0, 100)
+    ax.set_xlabel("episodes (%)", fontsize=10)
+    ax.tick_params(axis="x", labelsize=9)
+    fig.suptitle(title or "Why episodes fail: the outcome of every episode, per row", fontsize=11)
+    fig.legend(loc="outside lower center", ncol=2, fontsize=9, frameon=False)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
 
 
 def plot_exposure(

@@ -93,3 +93,22 @@ def test_perception_gap_chart_is_one_policy_across_perception_models(tmp_path):
     assert (tmp_path / "gap.png").stat().st_size > 10_000
     with pytest.raises(ValueError, match="several policies"):
         plot_perception_gap(rows + rows_for("frontier"), tmp_path / "mixed.png")
+
+
+def test_grouped_bars_draw_only_the_rows_a_group_has():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from objnav_env.evaluation.plots import _grouped_barh
+
+    rows = rows_for("frontier")
+    series = [("truth", "0.6"), ("latest", "C0"), ("aggregated", "C1")]
+    groups = [("frontier", [(0, rows[0]), (2, rows[2])]), ("frontier_verify", [(2, rows[2])])]
+    fig, ax = plt.subplots()
+    spans, handles = _grouped_barh(ax, groups, series, "SR")
+    plt.close(fig)
+    assert len(ax.patches) == 3  # no empty slot for the rows a policy lacks
+    assert spans == [(-0.5, 1.5), (2.1, 3.1)]
+    assert [h.get_label() for h in handles] == ["truth", "aggregated"]
