@@ -15,6 +15,7 @@ nav:
   - Dataset: dataset.md
   - Evaluate: evaluation.md
   - Train the PPO agent: training.md
+  - Findings: findings.md
   - Scale out with Ray: ray.md
   - Other RL libraries: integrations.md
   - Tests: testing.md

@@ -148,7 +148,7 @@ class FoundModel:
                 f"no found model {str(name_or_path)!r}; shipped: {', '.join(shipped) or 'none'}"
             )
         command = "python -m objnav_env.pipelines.train_found --update-shipped"
-        fix = f"refit it with `{command}` (docs/training.md)"
+        fix = f"refit it with `{command}` (docs/findings.md)"
         try:
             values = json.loads(path.read_text())
             features = tuple(values.pop("features"))

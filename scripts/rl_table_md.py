@@ -1,4 +1,4 @@
-"""The RL table of docs/training.md from evaluate.py result files: every row with its standard error,
+"""The RL table of docs/findings.md from evaluate.py result files: every row with its standard error,
 the share of its own ground-truth-to-latest gap a method closes, and the paper's PPO row.
 
 usage: python scripts/rl_table_md.py results/rl/*.json [--model emsanet] [--figure docs/rl_methods.png]

@@ -1,5 +1,5 @@
 #!/bin/bash
-# The RL tables of the uncertainty-aware search (docs/training.md, "RL tables"): every searching policy
+# The RL tables of the uncertainty-aware search (docs/findings.md, "RL tables"): every searching policy
 # with seg_rgbd, rows ground_truth / latest / weighted_averaging, shortest-path and search
 # tuning (the paper's RL table keeps its ground-truth, one-step and best rows). Each (policy, tuning) is one evaluate.py call run as Ray tasks (identical results to
 # a local run); results in results/rl/. Set N (episodes, default 200), STEPS (default 500),

@@ -52,6 +52,8 @@ SLOW: dict[str, str] = {
     "ray_evaluation.py": "starts a local Ray (~25 s on 2 cores) before its two tiny tasks",
     "rllib_throughput.py": "starts Ray and builds two RLlib PPO algorithms (~45 s on 2 cores)",
     "revisions.py": "a git worktree and two env processes (~15 s); its parsing is tested by default",
+    # the CPU-minute budget of the default suite (make test's last line) leaves these out:
+    "ppo_settings.py": "trains PPO once per setting (~35 s of both cores); ppo_throughput runs by default",
 }
 
 

@@ -77,6 +77,9 @@ def _run(script: str, arguments: list[str], tmp: Path) -> subprocess.CompletedPr
 SLOW: dict[str, str] = {
     "07_ray.py": "starts a local Ray (~26 s on 2 cores)",
     "12_rllib.py": "starts Ray and builds an RLlib PPO algorithm (~27 s on 2 cores)",
+    # the CPU-minute budget of the default suite (make test's last line) leaves these out:
+    "10_torchrl.py": "torchrl's ParallelEnv of two env processes (~20 s of both cores)",
+    "11_tianshou.py": "tianshou's collector over two env processes (~20 s of both cores)",
 }
 
 

@@ -73,16 +73,20 @@ def test_a_missing_ray_says_how_to_install_it(monkeypatch):
 @pytest.mark.parametrize(
     "arguments",
     [
-        [
-            "--policy",
-            "frontier",
-            "--perception",
-            "noisy",
-            "--methods",
-            "latest,averaging",
-            "--episodes",
-            "3",
-        ],
+        pytest.param(
+            [
+                "--policy",
+                "frontier",
+                "--perception",
+                "noisy",
+                "--methods",
+                "latest,averaging",
+                "--episodes",
+                "3",
+            ],
+            # a Ray task per episode, each building its env: ~1-2 min of both cores
+            marks=pytest.mark.slow,
+        ),
         [
             "--policy",
             "shortest_path",
@@ -108,6 +112,7 @@ def test_ray_run_writes_the_same_json_as_the_plain_run(local_ray, tmp_path, argu
     assert len(plain["rows"]) == 2 and all(len(v) == 3 for v in plain["episodes"].values())
 
 
+@pytest.mark.slow  # learned nets in Ray workers: ~1-2 min of both cores (the CPU budget)
 def test_ray_tasks_match_with_learned_perception_and_a_ppo_policy(local_ray):
     # Ray workers run torch with one thread; the nets must still give the same actions and maps.
     from objnav_env.evaluation import EvaluationRequest, evaluate_methods

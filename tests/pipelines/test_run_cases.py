@@ -139,7 +139,7 @@ RUN_CASES: tuple[tuple[str, str, str, int, str], ...] = (
         "train",
         "--config {tmp}/other.json --out {run} --resume --no-eval",
         2,
-        "differs in n_epochs: 1 (this run: 2). Drop --config to resume as the run started",
+        "differs in n_epochs: 1 (--config: 2). Drop --config to resume as the run started",
     ),
     (
         "train: --resume of a corrupt checkpoint",

@@ -19,6 +19,7 @@ ENV_KWARGS = {
 }
 
 
+@pytest.mark.slow  # Ray actors stepping beside SB3's envs: ~1-2 min of both cores (the CPU budget)
 def test_transitions_match_sb3_make_vec_env(local_ray):
     from stable_baselines3.common.env_util import make_vec_env
 
