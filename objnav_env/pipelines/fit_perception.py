@@ -395,7 +395,9 @@ def fit(
         budget: what each trial evaluates, and how many trials.
         seed: the TPE sampler's and the threshold draws' seed.
         storage: an Optuna URL (``sqlite:///fit.db``) keeping the trials (None: in memory).
-        start: the first trial's parameters (default: :class:`StandinConfig`'s defaults).
+        start: parameters to try first: the first trial of a new study (default:
+            :class:`StandinConfig`'s defaults), or, given for a study that has trials, the next
+            one unless a trial had them already (a warm start from an earlier fit).
         target: the table to fit (default: the paper's for ``network``).
     """
     from optuna.trial import TrialState
@@ -408,7 +410,8 @@ def fit(
     select, score, calibration_set = episode_sets(budget, total)
     frames = collect_frames(calibration_set, budget.max_steps)
     start_params = {name: getattr(start or StandinConfig(), name) for name in search_space()}
-    if not study.trials:
+    tried = [trial.params for trial in study.get_trials(deepcopy=False)]
+    if not study.trials or (start is not None and start_params not in tried):
         study.enqueue_trial(start_params)
     done = len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
     bar = tqdm(
@@ -572,6 +575,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--fresh", action="store_true", help="start afresh (delete the --storage file)"
     )
+    parser.add_argument(
+        "--start",
+        type=Path,
+        help="a fit record (standin_<network>.json) whose parameters to try next, e.g. the "
+        "shipped fit's (fields it lacks at their defaults): a warm start, kept in the record",
+    )
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     try:
@@ -585,8 +594,18 @@ def main(argv: list[str] | None = None) -> None:
     if args.fresh and storage.exists():
         storage.unlink()
     storage.parent.mkdir(parents=True, exist_ok=True)
+    start = None
+    if args.start is not None:
+        try:
+            start = StandinConfig(**json.loads(args.start.read_text())["params"])
+        except (OSError, ValueError, KeyError, TypeError) as error:
+            parser.error(f"--start {args.start}: not a fit record ({error})")
     started = time.perf_counter()
-    record = fit(args.network, budget, args.seed, f"sqlite:///{storage}", not args.no_progress)
+    record = fit(
+        args.network, budget, args.seed, f"sqlite:///{storage}", not args.no_progress, start
+    )
+    if start is not None:
+        record["start"] = {"from": str(args.start), "params": start.to_dict()}
     record["command"] = "objnav-fit perception " + " ".join(sys.argv[1:] if argv is None else argv)
     record["seconds"] = round(time.perf_counter() - started, 1)
     path = fit_path(args.network, folder)

@@ -128,3 +128,18 @@ def test_the_same_seed_and_budget_give_the_same_fit_and_a_resumed_fit_goes_on(
         target=tiny_target,
     )
     assert json.dumps(resumed["history"]) == json.dumps(whole["history"])
+
+
+def test_a_warm_start_is_tried_next_in_a_study_that_has_trials(tiny_target, tmp_path):
+    storage = f"sqlite:///{tmp_path / 'fit.db'}"
+    one = fp.FitBudget(**{**TINY.__dict__, "trials": 1, "startup": 1})
+    fp.fit("emsanet", one, storage=storage, progress=False, start=START, target=tiny_target)
+    two = fp.FitBudget(**{**one.__dict__, "trials": 2})
+    fp.fit("emsanet", two, storage=storage, progress=False, start=TRUE, target=tiny_target)
+    import optuna
+
+    (summary,) = optuna.get_all_study_summaries(storage)
+    study = optuna.load_study(study_name=summary.study_name, storage=storage)
+    assert study.trials[1].params == {name: getattr(TRUE, name) for name in search_space()}
+    again = fp.fit("emsanet", two, storage=storage, progress=False, start=TRUE, target=tiny_target)
+    assert len(again["history"]) == 2  # tried already: not enqueued twice
