@@ -515,6 +515,7 @@ def write_card(record: Mapping[str, Any], path: Path, frame_ms: float | None = N
         f"(seed {record['seed']}, {record['trials']} trials, best trial {record['trial']}, "
         f"objective {record['objective']}); the rows are its fit episodes (training split), "
         "with thresholds chosen by the fit's random search, not the shipped tuning.",
+        *_start_lines(record),
         "",
         "## Calibration",
         "",
@@ -547,6 +548,23 @@ def write_card(record: Mapping[str, Any], path: Path, frame_ms: float | None = N
         ]
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
+
+
+def _start_lines(record: Mapping[str, Any]) -> list[str]:
+    """The card's line on the warm start a fit was given (``--start``), if any."""
+    start = record.get("start")
+    if not start:
+        return []
+    best = all(
+        abs(record["params"][name] - start["params"].get(name, 0.0)) < 1e-12
+        for name in search_space()
+    )
+    note = f" ({start['note']})" if start.get("note") else ""
+    return [
+        "",
+        f"A warm start was tried as one of the trials: `{start['from']}`{note}. The best "
+        f"trial {'is' if best else 'is not'} that warm start.",
+    ]
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -594,10 +612,11 @@ def main(argv: list[str] | None = None) -> None:
     if args.fresh and storage.exists():
         storage.unlink()
     storage.parent.mkdir(parents=True, exist_ok=True)
-    start = None
+    start, note = None, ""
     if args.start is not None:
         try:
-            start = StandinConfig(**json.loads(args.start.read_text())["params"])
+            given = json.loads(args.start.read_text())
+            start, note = StandinConfig(**given["params"]), str(given.get("note", ""))
         except (OSError, ValueError, KeyError, TypeError) as error:
             parser.error(f"--start {args.start}: not a fit record ({error})")
     started = time.perf_counter()
@@ -605,7 +624,7 @@ def main(argv: list[str] | None = None) -> None:
         args.network, budget, args.seed, f"sqlite:///{storage}", not args.no_progress, start
     )
     if start is not None:
-        record["start"] = {"from": str(args.start), "params": start.to_dict()}
+        record["start"] = {"from": str(args.start), "note": note, "params": start.to_dict()}
     record["command"] = "objnav-fit perception " + " ".join(sys.argv[1:] if argv is None else argv)
     record["seconds"] = round(time.perf_counter() - started, 1)
     path = fit_path(args.network, folder)
