@@ -54,6 +54,7 @@ SLOW: dict[str, str] = {
     "revisions.py": "a git worktree and two env processes (~15 s); its parsing is tested by default",
     # the CPU-minute budget of the default suite (make test's last line) leaves these out:
     "ppo_settings.py": "trains PPO once per setting (~35 s of both cores); ppo_throughput runs by default",
+    "ppo_scaling.py": "trains PPO at two env counts (~20 s of both cores); ppo_throughput runs by default",
 }
 
 

@@ -130,6 +130,7 @@ def test_the_same_seed_and_budget_give_the_same_fit_and_a_resumed_fit_goes_on(
     assert json.dumps(resumed["history"]) == json.dumps(whole["history"])
 
 
+@pytest.mark.slow  # four tiny fit trials (~20 s; the CPU budget)
 def test_a_warm_start_is_tried_next_in_a_study_that_has_trials(tiny_target, tmp_path):
     storage = f"sqlite:///{tmp_path / 'fit.db'}"
     one = fp.FitBudget(**{**TINY.__dict__, "trials": 1, "startup": 1})

@@ -67,6 +67,8 @@ def test_transitions_match_sb3_make_vec_env(local_ray):
     reference.close()
 
 
+@pytest.mark.slow  # Ray actors under PPO: ~1 min of both cores (the CPU budget); the Ray
+# evaluation path stays in the default suite (tests/evaluation/test_distributed.py)
 def test_ppo_trains_with_ray_env_workers(local_ray, tmp_path):
     from helpers import TINY_PPO as TINY
     from objnav_env.training.ppo import train
