@@ -217,6 +217,8 @@ def _state(out: Path) -> dict | None:
         return None
 
 
+@pytest.mark.slow  # two training processes (~20 s; the CPU budget); tests/pipelines/test_train.py
+# stops and resumes runs by default
 def test_a_run_killed_with_sigkill_resumes_from_its_last_checkpoint(tmp_path):
     settings = {**TINY_DIRECTION, "total_steps": 384, "checkpoint_every": 64, "eval_every": 192}
     config = tmp_path / "settings.json"

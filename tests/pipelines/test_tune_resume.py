@@ -58,6 +58,7 @@ def _complete_trials(storage: Path) -> int:
         return 0
 
 
+@pytest.mark.slow  # a killed and a resumed search (~20 s; the CPU budget)
 def test_a_search_killed_after_its_first_round_resumes_to_the_same_result(tmp_path):
     from objnav_env.pipelines.tune_methods import main
 
