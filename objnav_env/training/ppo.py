@@ -258,7 +258,7 @@ class TrainingCallback(BaseCallback):
             self.curve = [point for point in self.curve if point["steps"] <= resumed["steps"]]
         self.best = max((p["SR"] for p in self.curve), default=-1.0)
         self._successes: list[float] = []
-        self._last_checkpoint = self._last_eval = 0
+        self._last_checkpoint = self._last_eval = self._start = 0
         self._started = time.time()
         self._wall_before = float(resumed["wall_s"]) if resumed else 0.0
 
@@ -270,7 +270,7 @@ class TrainingCallback(BaseCallback):
     @property
     def started_at(self) -> int:
         """The step this session of the run started from."""
-        return getattr(self, "_start", 0)
+        return self._start
 
     def _on_training_start(self) -> None:
         self._last_checkpoint = self._last_eval = self.num_timesteps

@@ -71,36 +71,17 @@ def test_a_missing_ray_says_how_to_install_it(monkeypatch):
 
 
 @pytest.mark.parametrize(
-    "arguments",
+    "policy",
     [
-        pytest.param(
-            [
-                "--policy",
-                "frontier",
-                "--perception",
-                "noisy",
-                "--methods",
-                "latest,averaging",
-                "--episodes",
-                "3",
-            ],
-            # a Ray task per episode, each building its env: ~1-2 min of both cores
-            marks=pytest.mark.slow,
-        ),
-        [
-            "--policy",
-            "shortest_path",
-            "--perception",
-            "noisy",
-            "--methods",
-            "latest,averaging",
-            "--episodes",
-            "3",
-        ],
+        # a Ray task per episode, each building its env: ~1-2 min of both cores
+        pytest.param("frontier", marks=pytest.mark.slow),
+        "shortest_path",
     ],
     ids=["separate_rollouts", "shared_rollout"],
 )
-def test_ray_run_writes_the_same_json_as_the_plain_run(local_ray, tmp_path, arguments):
+def test_ray_run_writes_the_same_json_as_the_plain_run(local_ray, tmp_path, policy):
+    arguments = ["--policy", policy, "--perception", "noisy", "--methods", "latest,averaging"]
+    arguments += ["--episodes", "3"]
     common = [*arguments, "--max-steps", "40", "--no-progress"]
     evaluate.main([*common, "--out", str(tmp_path / "plain.json")])
     evaluate.main([*common, "--ray", "--batch-size", "2", "--out", str(tmp_path / "ray.json")])
