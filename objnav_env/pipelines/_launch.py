@@ -18,6 +18,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from objnav_env.pipelines._stop import StopRequest
+
 _PIPELINES = Path(__file__).parent
 
 
@@ -45,7 +47,7 @@ def launcher(name: str) -> Callable[..., None]:
         if interrupted:
             program = Path(sys.argv[0]).name if sys.argv and sys.argv[0] else name
             sys.stderr.write(f"{program}: stopped by SIGINT while starting; nothing was done\n")
-            raise SystemExit(128 + int(signal.SIGINT))
+            raise SystemExit(StopRequest().exit_code)  # SIGINT's, 130
         module.main(argv)
 
     launch.__name__ = launch.__qualname__ = name
